@@ -1,0 +1,18 @@
+// The command-line front end: one file per subcommand under src/cli/, dispatched by app.cpp.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace magcald::cli {
+
+// Runs the whole command line; returns the process exit code. Errors are printed once here.
+int run_app(int argc, char** argv);
+
+// Each subcommand adds itself to the top-level app. The callback it installs does the
+// work and reports failure by throwing magcald::Error (printed by run_app, exit 1).
+void add_fit_command(CLI::App& app);
+void add_apply_command(CLI::App& app);
+void add_read_command(CLI::App& app);
+void add_selftest_command(CLI::App& app);
+
+}  // namespace magcald::cli

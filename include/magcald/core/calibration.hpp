@@ -1,0 +1,43 @@
+// A calibration: corrected = Matrix * (raw_uT - Offset), with raw_uT = counts * 100 / gain.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+
+namespace magcald {
+
+// Default HMC5883L gain setting (GN=1), LSB per gauss.
+inline constexpr double kDefaultGainLsbPerGauss = 1090.0;
+
+// Converts raw counts to microtesla at a gain in LSB/gauss (1 G = 100 uT).
+inline Eigen::Vector3d counts_to_microtesla(const Eigen::Vector3d& counts, double gain_lsb_per_gauss) {
+    return counts * (100.0 / gain_lsb_per_gauss);
+}
+
+// Figures that tell how far a fit can be trusted; written to the calibration file.
+struct Quality {
+    double field_spread_percent = 0.0;    // std dev of |corrected| over all samples, % of its mean
+    double mean_field_ut = 0.0;           // mean |corrected| (uT)
+    std::array<double, 3> axis_angles_deg{90.0, 90.0, 90.0};  // angles X^Y, Y^Z, Z^X of recovered axes
+    double vertical_field_ut = 0.0;       // vertical component V the axes were scaled by (signed)
+    double noise_ut = 0.0;                // noise estimated from the data (uT, per axis)
+    int sample_count = 0;                 // samples the fit used
+};
+
+struct Calibration {
+    std::string method = "identity";      // "seed", "six-face", or "identity" (no calibration)
+    Eigen::Matrix3d matrix = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d offset_ut = Eigen::Vector3d::Zero();  // hard-iron offset, raw space, uT
+    double gain_lsb_per_gauss = kDefaultGainLsbPerGauss;
+    std::string chip = "HMC5883L";
+    std::string date;                     // ISO 8601 UTC, set when the fit is made
+    Quality quality;
+};
+
+// Applies a calibration to a raw reading in microtesla.
+inline Eigen::Vector3d apply_calibration(const Calibration& cal, const Eigen::Vector3d& raw_ut) {
+    return cal.matrix * (raw_ut - cal.offset_ut);
+}
+
+}  // namespace magcald

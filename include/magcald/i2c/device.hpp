@@ -1,0 +1,38 @@
+// The abstract I2C device a chip driver talks to. A driver never sees a file descriptor;
+// a backend never knows which chip it talks to.
+#pragma once
+
+#include "magcald/core/error.hpp"
+
+#include <cstdint>
+#include <span>
+#include <string>
+
+namespace magcald::i2c {
+
+// A failed bus transaction. what() names the device, the address, the transaction and errno.
+class BusError : public Error {
+public:
+    BusError(const std::string& message, int error_number) : Error(message), errno_(error_number) {}
+    int error_number() const { return errno_; }
+
+private:
+    int errno_;
+};
+
+class Device {
+public:
+    virtual ~Device() = default;
+
+    // Writes one register (an SMBus "write byte data").
+    virtual void write_register(std::uint8_t reg, std::uint8_t value) = 0;
+
+    // Reads out.size() consecutive registers starting at `first` in ONE transaction
+    // (an SMBus "read I2C block data"), relying on the chip's pointer auto-increment.
+    virtual void read_registers(std::uint8_t first, std::span<std::uint8_t> out) = 0;
+
+    // "/dev/i2c-1 address 0x1e", for messages.
+    virtual std::string description() const = 0;
+};
+
+}  // namespace magcald::i2c

@@ -1,0 +1,3 @@
+#include "magcald/cli/commands.hpp"
+
+int main(int argc, char** argv) { return magcald::cli::run_app(argc, argv); }
