@@ -1,0 +1,17 @@
+// Loading and saving calibration files on disk.
+#pragma once
+
+#include "magcald/core/calibration.hpp"
+
+#include <string>
+
+namespace magcald::io {
+
+// read_file + parse_calibration; throws ParseError / Error naming the path.
+Calibration load_calibration(const std::string& path);
+
+// format_calibration + write_file_atomically. With keep_backup, an existing file is
+// first copied to PATH.bak (atomically too) so the previous calibration is never lost.
+void save_calibration(const std::string& path, const Calibration& cal, bool keep_backup = false);
+
+}  // namespace magcald::io
