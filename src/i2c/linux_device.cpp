@@ -1,0 +1,109 @@
+#include "magcald/i2c/linux_device.hpp"
+
+#include <fmt/format.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fcntl.h>
+#include <linux/i2c-dev.h>
+#include <linux/i2c.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
+#include <utility>
+
+// <i2c/smbus.h> (i2c-tools) has no extern "C" guard of its own.
+extern "C" {
+#include <i2c/smbus.h>
+}
+
+namespace magcald::i2c {
+namespace {
+
+constexpr std::size_t kMaxBlock = I2C_SMBUS_BLOCK_MAX;  // 32
+
+std::string errno_words(int error_number) {
+    return fmt::format("{} (errno {})", std::strerror(error_number), error_number);
+}
+
+// What a user can do about a failed open, by errno.
+std::string open_hint(const std::string& path, int error_number) {
+    if (error_number == ENOENT)
+        return fmt::format("; {} does not exist: load the i2c-dev module (sudo modprobe i2c-dev) and "
+                           "enable I2C (Raspberry Pi: sudo raspi-config, Interface Options > I2C, or "
+                           "dtparam=i2c_arm=on in /boot/config.txt); `ls /dev/i2c-*` lists the buses",
+                           path);
+    if (error_number == EACCES || error_number == EPERM)
+        return "; the user needs read/write access to the bus (add it to the i2c group, or run as root)";
+    return "";
+}
+
+}  // namespace
+
+UniqueFd& UniqueFd::operator=(UniqueFd&& other) noexcept {
+    if (this != &other) {
+        if (fd_ >= 0) ::close(fd_);
+        fd_ = other.release();
+    }
+    return *this;
+}
+
+UniqueFd::~UniqueFd() {
+    if (fd_ >= 0) ::close(fd_);
+}
+
+int UniqueFd::release() { return std::exchange(fd_, -1); }
+
+LinuxDevice::LinuxDevice(std::string path, std::uint8_t address) : path_(std::move(path)), address_(address) {
+    fd_ = UniqueFd(::open(path_.c_str(), O_RDWR | O_CLOEXEC));
+    if (!fd_.valid()) {
+        const int error_number = errno;
+        throw BusError(fmt::format("opening {} for address {:#04x} failed: {}{}", path_, address_,
+                                   errno_words(error_number), open_hint(path_, error_number)),
+                       error_number);
+    }
+
+    unsigned long funcs = 0;
+    if (::ioctl(fd_.get(), I2C_FUNCS, &funcs) < 0)
+        fail(fmt::format("asking {} for its I2C functions (is it an i2c-dev node?)", path_), errno);
+    const unsigned long needed = I2C_FUNC_SMBUS_WRITE_BYTE_DATA | I2C_FUNC_SMBUS_READ_I2C_BLOCK;
+    if ((funcs & needed) != needed)
+        throw BusError(fmt::format("the I2C adapter behind {} lacks {}{}(functions {:#x}); magcald needs "
+                                   "SMBus write-byte-data and read-I2C-block-data",
+                                   path_,
+                                   (funcs & I2C_FUNC_SMBUS_WRITE_BYTE_DATA) ? "" : "SMBus write byte data ",
+                                   (funcs & I2C_FUNC_SMBUS_READ_I2C_BLOCK) ? "" : "SMBus read I2C block data ",
+                                   funcs),
+                       EOPNOTSUPP);
+
+    if (::ioctl(fd_.get(), I2C_SLAVE, static_cast<unsigned long>(address_)) < 0)
+        fail("selecting the slave address", errno);
+}
+
+void LinuxDevice::write_register(std::uint8_t reg, std::uint8_t value) {
+    const int result = i2c_smbus_write_byte_data(fd_.get(), reg, value);
+    if (result < 0) fail(fmt::format("writing {:#04x} to register {:#04x}", value, reg), -result);
+}
+
+void LinuxDevice::read_registers(std::uint8_t first, std::span<std::uint8_t> out) {
+    const std::string transaction = fmt::format("reading {} registers from {:#04x}", out.size(), first);
+    if (out.empty() || out.size() > kMaxBlock)
+        throw BusError(fmt::format("{} on {}: an SMBus block read moves 1..{} bytes", transaction,
+                                   description(), kMaxBlock),
+                       EINVAL);
+    const int result =
+        i2c_smbus_read_i2c_block_data(fd_.get(), first, static_cast<std::uint8_t>(out.size()), out.data());
+    if (result < 0) fail(transaction, -result);
+    if (static_cast<std::size_t>(result) != out.size())
+        throw BusError(fmt::format("{} on {} failed: short read, got {} of {} bytes", transaction,
+                                   description(), result, out.size()),
+                       EIO);
+}
+
+std::string LinuxDevice::description() const { return fmt::format("{} address {:#04x}", path_, address_); }
+
+void LinuxDevice::fail(const std::string& transaction, int error_number) const {
+    throw BusError(fmt::format("{} on {} failed: {}", transaction, description(), errno_words(error_number)),
+                   error_number);
+}
+
+}  // namespace magcald::i2c
