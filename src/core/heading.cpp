@@ -1,0 +1,36 @@
+#include "magcald/core/heading.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace magcald {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+// Wraps any angle into [0, 360); fmod keeps the sign of its argument, hence the fix-up,
+// and a tiny negative value would otherwise round up to exactly 360.
+double wrap_degrees(double degrees) {
+    double wrapped = std::fmod(degrees, 360.0);
+    if (wrapped < 0.0) wrapped += 360.0;
+    if (wrapped >= 360.0) wrapped = 0.0;
+    return wrapped;
+}
+
+}  // namespace
+
+std::optional<double> heading_degrees(double hx, double hy) {
+    // The paper's formula (1.2), AN-203's piecewise form, kept literally so that the code
+    // can be checked against the paper; it equals atan2(hy, hx) mapped to [0, 360).
+    if (hy > 0.0) return wrap_degrees(90.0 - std::atan(hx / hy) * kRadToDeg);
+    if (hy < 0.0) return wrap_degrees(270.0 - std::atan(hx / hy) * kRadToDeg);
+    if (hx < 0.0) return 180.0;
+    if (hx > 0.0) return 0.0;
+    return std::nullopt;
+}
+
+double true_heading_degrees(double magnetic_heading_deg, double declination_deg) {
+    return wrap_degrees(magnetic_heading_deg + declination_deg);
+}
+
+}  // namespace magcald
