@@ -1,0 +1,30 @@
+// Small text helpers shared by the file-format parsers (pure, no I/O).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace magcald {
+
+// Strips spaces, tabs, CR and LF from both ends.
+std::string_view trim(std::string_view text);
+
+std::string to_lower(std::string_view text);
+
+// Splits on '\n'; a trailing '\r' on each line is dropped (CRLF files), and a final newline
+// does not make an extra empty line.
+std::vector<std::string_view> split_lines(std::string_view text);
+
+// Splits on `separator` without trimming; "a,,b" gives three fields, "" gives one empty field.
+std::vector<std::string_view> split_fields(std::string_view text, char separator);
+
+// Splits on runs of spaces and tabs; no empty fields.
+std::vector<std::string_view> split_whitespace(std::string_view text);
+
+// The whole text as a finite decimal number ("12", "-3.5", "+1e3"); nullopt for anything
+// else, including "nan", "inf" and trailing garbage.
+std::optional<double> parse_finite_double(std::string_view text);
+
+}  // namespace magcald

@@ -1,0 +1,353 @@
+#include "magcald/core/calibration_file.hpp"
+
+#include "magcald/core/error.hpp"
+#include "magcald/core/text.hpp"
+
+#include <Eigen/SVD>
+#include <fmt/format.h>
+#include <ini.h>
+
+#include <array>
+#include <climits>
+#include <cmath>
+#include <set>
+#include <span>
+#include <vector>
+
+namespace magcald {
+namespace {
+
+constexpr std::string_view kSection = "Calibration";
+
+// Plausibility limits. A real correction matrix is close to a rotation times a scale near 1
+// (gain errors of a few percent, a few degrees of non-orthogonality); anything far outside
+// these limits is a typo, a unit mix-up or a fit gone wrong, and would make headings garbage.
+constexpr double kMaxMatrixEntry = 10.0;
+constexpr double kMinSingularValue = 0.05;
+constexpr double kMaxConditionNumber = 20.0;
+// The HMC5883L measures at most +-8 gauss (800 uT); an offset beyond that cannot be real.
+constexpr double kMaxOffsetNormUt = 800.0;
+constexpr double kMaxGainLsbPerGauss = 100000.0;
+
+constexpr std::array<std::string_view, 3> kKnownMethods{"seed", "six-face", "identity"};
+
+// A list of exactly `count` finite numbers separated by spaces (or tabs).
+std::vector<double> parse_numbers(std::string_view value, std::size_t count, std::string_view what) {
+    const std::vector<std::string_view> fields = split_whitespace(value);
+    if (fields.size() != count) {
+        throw ParseError(fmt::format("expected {} numbers ({}), got {}", count, what, fields.size()));
+    }
+    std::vector<double> numbers;
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+        const std::optional<double> number = parse_finite_double(fields[i]);
+        if (!number) {
+            throw ParseError(fmt::format("value {} '{}' is not a finite number", i + 1, fields[i]));
+        }
+        numbers.push_back(*number);
+    }
+    return numbers;
+}
+
+double parse_one_number(std::string_view value) { return parse_numbers(value, 1, "one number")[0]; }
+
+double parse_non_negative(std::string_view value) {
+    const double number = parse_one_number(value);
+    if (number < 0) throw ParseError(fmt::format("{} is negative; it must be >= 0", number));
+    return number;
+}
+
+void validate_matrix(const Eigen::Matrix3d& matrix) {
+    if (!matrix.allFinite()) throw ParseError("the matrix has a non-finite entry");
+    const double largest_entry = matrix.cwiseAbs().maxCoeff();
+    if (largest_entry > kMaxMatrixEntry) {
+        throw ParseError(fmt::format("the matrix has an entry of magnitude {}; entries beyond {} are not a "
+                                     "plausible calibration", largest_entry, kMaxMatrixEntry));
+    }
+    const Eigen::Vector3d singular = Eigen::JacobiSVD<Eigen::Matrix3d>(matrix).singularValues();
+    if (singular(2) < kMinSingularValue) {
+        throw ParseError(fmt::format("the matrix is singular or nearly so (smallest singular value {}, "
+                                     "minimum {}): it would flatten the field", singular(2), kMinSingularValue));
+    }
+    const double condition = singular(0) / singular(2);
+    if (condition > kMaxConditionNumber) {
+        throw ParseError(fmt::format("the matrix is implausibly distorting (condition number {:.3g}, "
+                                     "at most {})", condition, kMaxConditionNumber));
+    }
+}
+
+void validate_offset(const Eigen::Vector3d& offset_ut) {
+    if (!offset_ut.allFinite()) throw ParseError("the offset has a non-finite component");
+    if (offset_ut.norm() > kMaxOffsetNormUt) {
+        throw ParseError(fmt::format("the offset ({} {} {} uT, magnitude {:.1f} uT) exceeds the chip's "
+                                     "{} uT range: not a plausible hard-iron offset",
+                                     offset_ut.x(), offset_ut.y(), offset_ut.z(), offset_ut.norm(),
+                                     kMaxOffsetNormUt));
+    }
+}
+
+void set_method(Calibration& cal, std::string_view value) {
+    for (std::string_view known : kKnownMethods) {
+        if (value == known) {
+            cal.method = std::string(known);
+            return;
+        }
+    }
+    throw ParseError(fmt::format("unknown method '{}' (expected seed, six-face or identity)", value));
+}
+
+void set_matrix(Calibration& cal, std::string_view value) {
+    const std::vector<double> m = parse_numbers(value, 9, "3x3 row-major");
+    Eigen::Matrix3d matrix;
+    for (int row = 0; row < 3; ++row) {
+        for (int col = 0; col < 3; ++col) matrix(row, col) = m[static_cast<std::size_t>(row * 3 + col)];
+    }
+    validate_matrix(matrix);
+    cal.matrix = matrix;
+}
+
+void set_offset(Calibration& cal, std::string_view value) {
+    const std::vector<double> o = parse_numbers(value, 3, "x y z in uT");
+    const Eigen::Vector3d offset(o[0], o[1], o[2]);
+    validate_offset(offset);
+    cal.offset_ut = offset;
+}
+
+void set_gain(Calibration& cal, std::string_view value) {
+    const double gain = parse_one_number(value);
+    if (gain <= 0 || gain > kMaxGainLsbPerGauss) {
+        throw ParseError(fmt::format("{} is not a plausible gain in LSB per gauss (HMC5883L gains: 1370 1090 "
+                                     "820 660 440 390 330 230)", gain));
+    }
+    cal.gain_lsb_per_gauss = gain;
+}
+
+void set_chip(Calibration& cal, std::string_view value) {
+    if (value.empty()) throw ParseError("empty chip name");
+    cal.chip = std::string(value);
+}
+
+void set_date(Calibration& cal, std::string_view value) { cal.date = std::string(value); }
+
+void set_field_spread(Calibration& cal, std::string_view value) {
+    cal.quality.field_spread_percent = parse_non_negative(value);
+}
+
+void set_mean_field(Calibration& cal, std::string_view value) {
+    cal.quality.mean_field_ut = parse_non_negative(value);
+}
+
+void set_axis_angles(Calibration& cal, std::string_view value) {
+    const std::vector<double> angles = parse_numbers(value, 3, "X^Y Y^Z Z^X in degrees");
+    for (std::size_t i = 0; i < 3; ++i) {
+        if (angles[i] < 0 || angles[i] > 180) {
+            throw ParseError(fmt::format("angle {} ({}) is outside 0..180 degrees", i + 1, angles[i]));
+        }
+        cal.quality.axis_angles_deg[i] = angles[i];
+    }
+}
+
+void set_vertical_field(Calibration& cal, std::string_view value) {
+    cal.quality.vertical_field_ut = parse_one_number(value);
+}
+
+void set_noise(Calibration& cal, std::string_view value) { cal.quality.noise_ut = parse_non_negative(value); }
+
+void set_sample_count(Calibration& cal, std::string_view value) {
+    const double count = parse_one_number(value);
+    if (count < 0 || count > INT_MAX || count != std::floor(count)) {
+        throw ParseError(fmt::format("'{}' is not a whole number of samples", value));
+    }
+    cal.quality.sample_count = static_cast<int>(count);
+}
+
+struct KeySpec {
+    std::string_view name;
+    bool required;
+    void (*apply)(Calibration&, std::string_view);
+};
+
+constexpr std::array<KeySpec, 12> kKeys{{
+    {"Method", true, set_method},
+    {"Matrix", true, set_matrix},
+    {"Offset", true, set_offset},
+    {"Gain", true, set_gain},
+    {"Chip", false, set_chip},
+    {"Date", false, set_date},
+    {"FieldSpreadPercent", false, set_field_spread},
+    {"MeanFieldUT", false, set_mean_field},
+    {"AxisAnglesDeg", false, set_axis_angles},
+    {"VerticalFieldUT", false, set_vertical_field},
+    {"NoiseUT", false, set_noise},
+    {"Samples", false, set_sample_count},
+}};
+
+std::string known_key_list() {
+    std::vector<std::string_view> names;
+    for (const KeySpec& key : kKeys) names.push_back(key.name);
+    return fmt::format("{}", fmt::join(names, ", "));
+}
+
+const KeySpec* find_key(std::string_view name) {
+    for (const KeySpec& key : kKeys) {
+        if (to_lower(key.name) == to_lower(name)) return &key;
+    }
+    return nullptr;
+}
+
+// State shared with the inih callback. Errors are recorded (inih is C: no exceptions through it).
+struct ParseState {
+    Calibration cal;
+    std::set<std::string_view> seen;  // canonical key names from kKeys
+    std::string first_error;
+
+    void handle(std::string_view section, std::string_view name, std::string_view value) {
+        if (to_lower(section) != to_lower(kSection)) {
+            throw ParseError(section.empty()
+                                 ? fmt::format("key '{}' is outside any section (expected it under [{}])", name, kSection)
+                                 : fmt::format("key '{}' is in section [{}]; only [{}] is allowed", name, section, kSection));
+        }
+        const KeySpec* key = find_key(name);
+        if (key == nullptr) {
+            throw ParseError(fmt::format("unknown key '{}' (known keys: {})", name, known_key_list()));
+        }
+        if (!seen.insert(key->name).second) throw ParseError(fmt::format("duplicate key '{}'", key->name));
+        try {
+            key->apply(cal, trim(value));
+        } catch (const ParseError& e) {
+            throw ParseError(fmt::format("{}: {}", key->name, e.what()));
+        }
+    }
+};
+
+int on_key_value(void* user, const char* section, const char* name, const char* value) {
+    auto& state = *static_cast<ParseState*>(user);
+    try {
+        state.handle(section, name, value == nullptr ? "" : value);
+        return 1;
+    } catch (const std::exception& e) {
+        if (state.first_error.empty()) state.first_error = e.what();
+        return 0;
+    }
+}
+
+// inih's behaviour is set by process-wide globals (the Debian build): set the ones this format
+// relies on for the duration of one parse and put the previous values back afterwards, so a
+// config parser elsewhere in the process keeps its own settings. Not thread-safe, like inih.
+class InihSettingsScope {
+public:
+    InihSettingsScope()
+        : multiline_(ini_allow_multiline), stop_(ini_stop_on_first_error), stack_(ini_use_stack),
+          realloc_(ini_allow_realloc), max_line_(ini_max_line), no_value_(ini_allow_no_value) {
+        ini_allow_multiline = false;     // an indented line is an error, not a silent continuation
+        ini_stop_on_first_error = true;  // the returned line is the first error's line
+        ini_use_stack = false;           // heap buffer that can grow: a Matrix line exceeds 200 chars
+        ini_allow_realloc = true;
+        ini_max_line = 64 * 1024;
+        ini_allow_no_value = false;
+    }
+    ~InihSettingsScope() {
+        ini_allow_multiline = multiline_;
+        ini_stop_on_first_error = stop_;
+        ini_use_stack = stack_;
+        ini_allow_realloc = realloc_;
+        ini_max_line = max_line_;
+        ini_allow_no_value = no_value_;
+    }
+    InihSettingsScope(const InihSettingsScope&) = delete;
+    InihSettingsScope& operator=(const InihSettingsScope&) = delete;
+
+private:
+    bool multiline_, stop_, stack_, realloc_;
+    int max_line_;
+    bool no_value_;
+};
+
+std::string format_numbers(std::span<const double> numbers) {
+    return fmt::format("{}", fmt::join(numbers, " "));
+}
+
+constexpr std::string_view kFileHeader =
+    R"(# magcald calibration file: written by `magcald fit`, read by `magcald apply`, `magcald read`
+# and the daemon. Lines starting with '#' or ';' are comments.
+#
+# A raw reading (counts, X Y Z) is corrected as
+#     raw_uT    = counts * 100 / Gain              (1 gauss = 100 uT)
+#     corrected = Matrix * (raw_uT - Offset)       (uT, body frame: x forward, y left, z up)
+#     heading   = atan2(corrected_y, corrected_x), degrees mapped to [0, 360)
+#
+# Keys (Method, Matrix, Offset and Gain are required, the others optional):
+#   Method              how it was made: seed (the paper's method), six-face, or identity
+#   Matrix              3x3 correction matrix, 9 numbers row-major: m11 m12 m13 m21 ... m33
+#   Offset              hard-iron offset, 3 numbers in uT, in the raw (uncorrected) space
+#   Gain                gain (LSB per gauss) the raw counts are converted with; 1090 = default
+#   Chip                the magnetometer the calibration belongs to
+#   Date                when the fit was made (ISO 8601, UTC)
+#   FieldSpreadPercent  std dev of |corrected| over the fit's samples, in % of its mean
+#   MeanFieldUT         mean |corrected| over the fit's samples (uT)
+#   AxisAnglesDeg       angles X^Y Y^Z Z^X between the recovered sensor axes (degrees; ideal 90)
+#   VerticalFieldUT     vertical field component the axes were scaled by (uT, signed)
+#   NoiseUT             noise estimated from the data (uT per axis)
+#   Samples             number of samples the fit used
+)";
+
+}  // namespace
+
+void validate_calibration_values(const Eigen::Matrix3d& matrix, const Eigen::Vector3d& offset_ut) {
+    validate_matrix(matrix);
+    validate_offset(offset_ut);
+}
+
+Calibration parse_calibration(std::string_view text, std::string_view source_name) {
+    if (text.find('\0') != std::string_view::npos) {
+        throw ParseError(fmt::format("{}: contains a NUL byte; not a calibration file", source_name));
+    }
+    ParseState state;
+    int error_line = 0;
+    {
+        const InihSettingsScope settings;
+        error_line = ini_parse_string(std::string(text).c_str(), on_key_value, &state);
+    }
+    if (error_line > 0) {
+        const std::string what = state.first_error.empty()
+                                     ? "not a 'Key=Value' line, a '[Section]' header or a comment"
+                                     : state.first_error;
+        throw ParseError(fmt::format("{}:{}: {}", source_name, error_line, what));
+    }
+    if (error_line < 0) throw ParseError(fmt::format("{}: out of memory while parsing", source_name));
+
+    std::vector<std::string_view> missing;
+    for (const KeySpec& key : kKeys) {
+        if (key.required && !state.seen.contains(key.name)) missing.push_back(key.name);
+    }
+    if (!missing.empty()) {
+        throw ParseError(fmt::format("{}: missing required key{} {} in section [{}]", source_name,
+                                     missing.size() > 1 ? "s" : "", fmt::join(missing, ", "), kSection));
+    }
+    return state.cal;
+}
+
+std::string format_calibration(const Calibration& cal) {
+    const Quality& q = cal.quality;
+    const std::array<double, 9> matrix{cal.matrix(0, 0), cal.matrix(0, 1), cal.matrix(0, 2),
+                                       cal.matrix(1, 0), cal.matrix(1, 1), cal.matrix(1, 2),
+                                       cal.matrix(2, 0), cal.matrix(2, 1), cal.matrix(2, 2)};
+    const std::array<double, 3> offset{cal.offset_ut.x(), cal.offset_ut.y(), cal.offset_ut.z()};
+    std::string out(kFileHeader);
+    // "{}" prints the shortest text that reads back to the same double: exact round trip.
+    out += fmt::format("\n[{}]\n", kSection);
+    out += fmt::format("Method={}\n", cal.method);
+    out += fmt::format("Matrix={}\n", format_numbers(matrix));
+    out += fmt::format("Offset={}\n", format_numbers(offset));
+    out += fmt::format("Gain={}\n", cal.gain_lsb_per_gauss);
+    out += fmt::format("Chip={}\n", cal.chip);
+    if (!cal.date.empty()) out += fmt::format("Date={}\n", cal.date);
+    out += fmt::format("FieldSpreadPercent={}\n", q.field_spread_percent);
+    out += fmt::format("MeanFieldUT={}\n", q.mean_field_ut);
+    out += fmt::format("AxisAnglesDeg={}\n", format_numbers(q.axis_angles_deg));
+    out += fmt::format("VerticalFieldUT={}\n", q.vertical_field_ut);
+    out += fmt::format("NoiseUT={}\n", q.noise_ut);
+    out += fmt::format("Samples={}\n", q.sample_count);
+    return out;
+}
+
+}  // namespace magcald

@@ -1,0 +1,158 @@
+#include "magcald/core/sample_csv.hpp"
+
+#include "magcald/core/error.hpp"
+#include "magcald/core/text.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <map>
+#include <optional>
+#include <vector>
+
+namespace magcald {
+namespace {
+
+// Where each known column sits in a row (index into the split fields).
+struct ColumnLayout {
+    std::size_t field_count = 0;
+    std::array<std::size_t, 3> axis{};  // x, y, z
+    std::optional<std::size_t> face;
+    std::optional<std::size_t> turn;
+    std::vector<std::string> names;     // as written, for messages
+};
+
+constexpr std::array<std::string_view, 3> kAxisColumns{"x", "y", "z"};
+
+class RowContext {
+public:
+    RowContext(std::string_view source, int line) : source_(source), line_(line) {}
+
+    [[noreturn]] void fail(const std::string& what) const {
+        throw ParseError(fmt::format("{}:{}: {}", source_, line_, what));
+    }
+
+private:
+    std::string_view source_;
+    int line_;
+};
+
+ColumnLayout parse_header(std::string_view header_line, const RowContext& where) {
+    ColumnLayout layout;
+    std::map<std::string, std::size_t> seen;
+    const std::vector<std::string_view> fields = split_fields(header_line, ',');
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+        const std::string name = to_lower(trim(fields[i]));
+        layout.names.push_back(std::string(trim(fields[i])));
+        if (name.empty()) continue;  // an unnamed column (e.g. a trailing comma) is ignored
+        if (auto [it, inserted] = seen.emplace(name, i); !inserted) {
+            where.fail(fmt::format("duplicate column '{}' in the header (columns {} and {})",
+                                   layout.names[i], it->second + 1, i + 1));
+        }
+    }
+    layout.field_count = fields.size();
+    std::vector<std::string> missing;
+    for (std::size_t a = 0; a < 3; ++a) {
+        auto it = seen.find(std::string(kAxisColumns[a]));
+        if (it == seen.end()) missing.emplace_back(kAxisColumns[a]);
+        else layout.axis[a] = it->second;
+    }
+    if (!missing.empty()) {
+        where.fail(fmt::format("the header '{}' has no {} column{} (x, y and z are required)",
+                               trim(header_line), fmt::join(missing, ", "),
+                               missing.size() > 1 ? "s" : ""));
+    }
+    if (auto it = seen.find("face"); it != seen.end()) layout.face = it->second;
+    if (auto it = seen.find("turn"); it != seen.end()) layout.turn = it->second;
+    return layout;
+}
+
+double parse_number_field(std::string_view field, std::string_view column, const RowContext& where) {
+    const std::string_view text = trim(field);
+    if (text.empty()) where.fail(fmt::format("column {}: empty value, a number is required", column));
+    const std::optional<double> value = parse_finite_double(text);
+    if (!value) {
+        where.fail(fmt::format("column {}: '{}' is not a finite number", column, text));
+    }
+    return *value;
+}
+
+std::optional<Face> parse_face_field(std::string_view field, const RowContext& where) {
+    const std::string text = to_lower(trim(field));
+    if (text.empty()) return std::nullopt;
+    const std::optional<Face> face = parse_face(text);
+    if (!face) {
+        where.fail(fmt::format("column face: unknown face '{}' (expected +x -x +y -y +z -z)", trim(field)));
+    }
+    return face;
+}
+
+// Returns nullopt for a saturated row; throws on anything malformed (saturated rows included,
+// so a broken file is reported even where its values would have been skipped).
+std::optional<Sample> parse_row(std::string_view line, const ColumnLayout& layout, const RowContext& where) {
+    const std::vector<std::string_view> fields = split_fields(line, ',');
+    if (fields.size() != layout.field_count) {
+        where.fail(fmt::format("row has {} field{}, the header names {} ({}){}", fields.size(),
+                               fields.size() == 1 ? "" : "s", layout.field_count,
+                               fmt::join(layout.names, ","),
+                               fields.size() < layout.field_count ? ": truncated row" : ""));
+    }
+    Sample sample;
+    for (std::size_t a = 0; a < 3; ++a) {
+        sample.raw[static_cast<Eigen::Index>(a)] =
+            parse_number_field(fields[layout.axis[a]], kAxisColumns[a], where);
+    }
+    if (layout.face) sample.face = parse_face_field(fields[*layout.face], where);
+    if (layout.turn && !trim(fields[*layout.turn]).empty()) {
+        sample.turn_deg = parse_number_field(fields[*layout.turn], "turn", where);
+        if (!sample.face) where.fail("column turn: a turn is given but no face (a turn is measured on a face)");
+    }
+    const bool saturated = std::any_of(sample.raw.begin(), sample.raw.end(),
+                                       [](double v) { return v == kSaturatedCount; });
+    if (saturated) return std::nullopt;
+    return sample;
+}
+
+bool is_blank_or_comment(std::string_view line) {
+    const std::string_view text = trim(line);
+    return text.empty() || text.front() == '#';
+}
+
+}  // namespace
+
+SampleCsv parse_sample_csv(std::string_view text, std::string_view source_name) {
+    SampleCsv result;
+    std::optional<ColumnLayout> layout;
+    int line_number = 0;
+    for (std::string_view line : split_lines(text)) {
+        ++line_number;
+        if (is_blank_or_comment(line)) continue;
+        const RowContext where(source_name, line_number);
+        if (!layout) {
+            layout = parse_header(line, where);
+            continue;
+        }
+        if (std::optional<Sample> sample = parse_row(line, *layout, where)) {
+            result.samples.push_back(std::move(*sample));
+        } else {
+            ++result.saturated_rows_skipped;
+        }
+    }
+    if (!layout) {
+        throw ParseError(fmt::format("{}: no header row (the file is empty or only comments); "
+                                     "expected a header such as x,y,z,face,turn", source_name));
+    }
+    return result;
+}
+
+std::string format_sample_csv(const Samples& samples) {
+    std::string out = "x,y,z,face,turn\n";
+    for (const Sample& s : samples) {
+        out += fmt::format("{},{},{},{},{}\n", s.raw.x(), s.raw.y(), s.raw.z(),
+                           s.face ? face_name(*s.face) : std::string_view{},
+                           s.turn_deg ? fmt::format("{}", *s.turn_deg) : std::string{});
+    }
+    return out;
+}
+
+}  // namespace magcald

@@ -1,0 +1,125 @@
+#include "magcald/io/files.hpp"
+
+#include "magcald/core/error.hpp"
+
+#include <fmt/core.h>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <string_view>
+#include <vector>
+
+namespace magcald::io {
+namespace {
+
+[[noreturn]] void fail(std::string_view action, const std::string& path, int error_number) {
+    throw Error(fmt::format("cannot {} {}: {}", action, path, std::strerror(error_number)));
+}
+
+// A file descriptor closed on every path out of a function.
+class FileDescriptor {
+public:
+    explicit FileDescriptor(int fd) : fd_(fd) {}
+    ~FileDescriptor() {
+        if (fd_ >= 0) ::close(fd_);
+    }
+    FileDescriptor(const FileDescriptor&) = delete;
+    FileDescriptor& operator=(const FileDescriptor&) = delete;
+    int get() const { return fd_; }
+    // Closes now and reports close's own error (a delayed write error can surface here).
+    int close_checked() {
+        const int result = ::close(fd_);
+        fd_ = -1;
+        return result;
+    }
+
+private:
+    int fd_;
+};
+
+std::string directory_of(const std::string& path) {
+    const std::size_t slash = path.rfind('/');
+    if (slash == std::string::npos) return ".";
+    if (slash == 0) return "/";
+    return path.substr(0, slash);
+}
+
+std::string basename_of(const std::string& path) {
+    const std::size_t slash = path.rfind('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+void write_all(int fd, std::string_view content, const std::string& temp_path) {
+    while (!content.empty()) {
+        const ssize_t written = ::write(fd, content.data(), content.size());
+        if (written < 0) {
+            if (errno == EINTR) continue;
+            fail("write", temp_path, errno);
+        }
+        content.remove_prefix(static_cast<std::size_t>(written));
+    }
+}
+
+// Makes the rename itself durable: the directory entry lives in the directory.
+void sync_directory(const std::string& directory) {
+    const FileDescriptor dir(::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+    if (dir.get() < 0) fail("open directory", directory, errno);
+    if (::fsync(dir.get()) != 0) fail("fsync directory", directory, errno);
+}
+
+// Removes the temp file unless told the rename went through.
+class TempFileGuard {
+public:
+    explicit TempFileGuard(std::string path) : path_(std::move(path)) {}
+    ~TempFileGuard() {
+        if (!path_.empty()) ::unlink(path_.c_str());
+    }
+    TempFileGuard(const TempFileGuard&) = delete;
+    TempFileGuard& operator=(const TempFileGuard&) = delete;
+    void release() { path_.clear(); }
+
+private:
+    std::string path_;
+};
+
+}  // namespace
+
+std::string read_file(const std::string& path) {
+    const FileDescriptor fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+    if (fd.get() < 0) fail("open", path, errno);
+    std::string content;
+    std::vector<char> buffer(64 * 1024);
+    for (;;) {
+        const ssize_t got = ::read(fd.get(), buffer.data(), buffer.size());
+        if (got < 0) {
+            if (errno == EINTR) continue;
+            fail("read", path, errno);
+        }
+        if (got == 0) return content;
+        content.append(buffer.data(), static_cast<std::size_t>(got));
+    }
+}
+
+void write_file_atomically(const std::string& path, const std::string& content, unsigned mode) {
+    const std::string directory = directory_of(path);
+    std::string temp_path = fmt::format("{}/.{}.XXXXXX", directory, basename_of(path));
+    FileDescriptor fd(::mkostemp(temp_path.data(), O_CLOEXEC));
+    if (fd.get() < 0) fail("create a temporary file for", path, errno);
+    TempFileGuard guard(temp_path);
+
+    write_all(fd.get(), content, temp_path);
+    if (::fchmod(fd.get(), static_cast<mode_t>(mode)) != 0) fail("set the mode of", temp_path, errno);
+    if (::fsync(fd.get()) != 0) fail("fsync", temp_path, errno);
+    if (fd.close_checked() != 0) fail("close", temp_path, errno);
+    if (::rename(temp_path.c_str(), path.c_str()) != 0) {
+        throw Error(fmt::format("cannot replace {} (rename from {}): {}", path, temp_path, std::strerror(errno)));
+    }
+    guard.release();
+    sync_directory(directory);
+}
+
+}  // namespace magcald::io
