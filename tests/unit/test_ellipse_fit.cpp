@@ -1,0 +1,95 @@
+#include "magcald/core/error.hpp"
+#include "magcald/core/planar_ellipse.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+using namespace magcald;
+using ::testing::HasSubstr;
+
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+// Points on an ellipse with semi-axes ra, rb, rotated in its plane by `spin`, the plane
+// tilted by `tilt` (rotation), centred at `centre`, from angle start over `span` degrees.
+std::vector<Eigen::Vector3d> ellipse_points(const Eigen::Vector3d& centre, const Eigen::Matrix3d& tilt, double ra,
+                                            double rb, double span_deg, int count, double noise,
+                                            std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> normal(0.0, noise);
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < count; ++i) {
+        const double t = (10.0 + span_deg * i / count) * kDegToRad;
+        const Eigen::Vector3d local(ra * std::cos(t), rb * std::sin(t), 0.0);
+        const Eigen::Vector3d jitter(normal(rng), normal(rng), normal(rng));
+        points.push_back(centre + tilt * local + jitter);
+    }
+    return points;
+}
+
+Eigen::Matrix3d some_tilt() {
+    return Eigen::AngleAxisd(0.7, Eigen::Vector3d(1.0, 2.0, 0.5).normalized()).toRotationMatrix();
+}
+
+}  // namespace
+
+TEST(PlanarEllipse, RecoversCentreOfExactEllipse) {
+    const Eigen::Vector3d centre(12.0, -3.5, 40.0);
+    const auto points = ellipse_points(centre, some_tilt(), 18.0, 16.5, 360.0, 36, 0.0, 1);
+    const PlanarEllipse e = fit_planar_ellipse(points, "face +z");
+    EXPECT_LT((e.centre - centre).norm(), 1e-9);
+    EXPECT_NEAR(std::abs(e.normal.dot(some_tilt().col(2))), 1.0, 1e-12);
+    EXPECT_NEAR(e.coverage_deg, 350.0, 1.5);  // gaps are seen from the centre, not in the parameter
+    EXPECT_LT(e.rms_in_plane, 1e-9);
+    EXPECT_LT(e.rms_out_of_plane, 1e-9);
+    EXPECT_EQ(e.point_count, 36);
+}
+
+TEST(PlanarEllipse, CentreWithNoiseIsWithinStatisticalError) {
+    // 72 points, noise 0.2 per axis: centre error about 0.2 * sqrt(2 / 72) = 0.033 per axis.
+    const Eigen::Vector3d centre(-5.0, 7.0, -44.0);
+    double worst = 0.0, noise_sum = 0.0;
+    for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+        const auto points = ellipse_points(centre, some_tilt(), 17.0, 15.0, 360.0, 72, 0.2, seed);
+        const PlanarEllipse e = fit_planar_ellipse(points, "face -y");
+        worst = std::max(worst, (e.centre - centre).norm());
+        noise_sum += std::sqrt((e.rms_in_plane * e.rms_in_plane + e.rms_out_of_plane * e.rms_out_of_plane) / 2.0);
+    }
+    EXPECT_LT(worst, 0.15);
+    EXPECT_NEAR(noise_sum / 20.0, 0.2, 0.03);  // residuals tell the noise
+}
+
+TEST(PlanarEllipse, CoverageOfPartialTurnIsReported) {
+    const auto points = ellipse_points(Eigen::Vector3d::Zero(), some_tilt(), 10.0, 9.0, 180.0, 40, 0.0, 1);
+    const PlanarEllipse e = fit_planar_ellipse(points, "face +x");
+    EXPECT_NEAR(e.coverage_deg, 180.0 - 180.0 / 40.0, 1.0);
+}
+
+TEST(PlanarEllipse, RefusesTooFewPoints) {
+    const auto points = ellipse_points(Eigen::Vector3d::Zero(), some_tilt(), 10.0, 9.0, 360.0, 5, 0.0, 1);
+    try {
+        fit_planar_ellipse(points, "face +x");
+        FAIL() << "expected FitError";
+    } catch (const FitError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("face +x"));
+        EXPECT_THAT(e.what(), HasSubstr("too few"));
+    }
+}
+
+TEST(PlanarEllipse, RefusesPointsOnALine) {
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < 20; ++i) points.emplace_back(i * 1.0, 2.0 * i, 3.0);
+    try {
+        fit_planar_ellipse(points, "face -z");
+        FAIL() << "expected FitError";
+    } catch (const FitError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("face -z"));
+        EXPECT_THAT(e.what(), HasSubstr("plane"));
+    }
+}
