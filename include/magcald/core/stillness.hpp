@@ -1,0 +1,52 @@
+// Is the brick still? The spread of a short window of readings against the noise the
+// sensor is expected to show (pure, no I/O). Used by `magcald calibrate` before and while
+// it measures a position.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <deque>
+#include <span>
+
+namespace magcald {
+
+struct StillnessOptions {
+    std::size_t window = 20;        // readings in the window
+    double noise_counts = 2.0;      // expected white noise per axis, counts (1-sigma)
+    double tolerance_factor = 3.0;  // still while every axis' std dev <= factor * noise
+};
+
+struct WindowSpread {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    Eigen::Vector3d std_dev = Eigen::Vector3d::Zero();  // per axis, sample std dev (n-1)
+};
+
+// Mean and per-axis standard deviation; a window of fewer than two readings has zero spread.
+WindowSpread window_spread(std::span<const Eigen::Vector3d> readings);
+
+// The largest per-axis std dev divided by the allowed one (noise * factor): <= 1 is still.
+double spread_ratio(const WindowSpread& spread, const StillnessOptions& options);
+
+// A sliding window over the latest readings.
+class StillnessMonitor {
+public:
+    explicit StillnessMonitor(StillnessOptions options = {}) : options_(options) {}
+
+    void add(const Eigen::Vector3d& reading);
+    void clear() { window_.clear(); }
+
+    bool full() const { return window_.size() >= options_.window; }
+    // Full and within the allowed spread.
+    bool still() const;
+    // Spread of the current window (meaningful once full()).
+    WindowSpread spread() const;
+    double ratio() const { return spread_ratio(spread(), options_); }
+    const StillnessOptions& options() const { return options_; }
+
+private:
+    StillnessOptions options_;
+    std::deque<Eigen::Vector3d> window_;
+};
+
+}  // namespace magcald

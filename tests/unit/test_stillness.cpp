@@ -1,0 +1,108 @@
+#include "magcald/core/stillness.hpp"
+#include "magcald/core/turn_coverage.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+namespace magcald {
+namespace {
+
+TEST(WindowSpread, MeanAndSampleStdDevPerAxis) {
+    const std::vector<Eigen::Vector3d> readings{{1, 10, 0}, {3, 10, 0}, {5, 10, 0}};
+    const auto spread = window_spread(readings);
+    EXPECT_DOUBLE_EQ(spread.mean.x(), 3.0);
+    EXPECT_DOUBLE_EQ(spread.std_dev.x(), 2.0);
+    EXPECT_DOUBLE_EQ(spread.std_dev.y(), 0.0);
+}
+
+TEST(StillnessMonitor, NoiseOfTheExpectedSizeIsStill) {
+    std::mt19937_64 rng(1);
+    std::normal_distribution<double> noise(0.0, 2.0);
+    StillnessMonitor monitor({20, 2.0, 3.0});
+    for (int i = 0; i < 19; ++i) monitor.add({100 + noise(rng), -50 + noise(rng), 30 + noise(rng)});
+    EXPECT_FALSE(monitor.still()) << "a window that is not full yet is not still";
+    monitor.add({100, -50, 30});
+    EXPECT_TRUE(monitor.still());
+    EXPECT_LT(monitor.ratio(), 1.0);
+}
+
+TEST(StillnessMonitor, ATurningBrickIsNotStill) {
+    StillnessMonitor monitor({20, 2.0, 3.0});
+    // 200-count horizontal field turning at 30 degrees per reading window of 20 readings.
+    for (int i = 0; i < 20; ++i) {
+        const double a = i * 1.5 * std::numbers::pi / 180.0;
+        monitor.add({200 * std::cos(a), 200 * std::sin(a), -470});
+    }
+    EXPECT_FALSE(monitor.still());
+    EXPECT_GT(monitor.ratio(), 1.0);
+}
+
+TEST(StillnessMonitor, SlidesOverTheLatestReadings) {
+    StillnessMonitor monitor({5, 2.0, 3.0});
+    for (int i = 0; i < 5; ++i) monitor.add({i % 2 == 0 ? 0.0 : 100.0, 0, 0});
+    EXPECT_FALSE(monitor.still());
+    for (int i = 0; i < 5; ++i) monitor.add({7, 7, 7});
+    EXPECT_TRUE(monitor.still());
+    EXPECT_DOUBLE_EQ(monitor.spread().mean.x(), 7.0);
+}
+
+TEST(FitCircle2d, RecoversCentreAndRadiusFromAnArc) {
+    std::vector<Eigen::Vector2d> points;
+    for (int deg = 0; deg <= 90; deg += 5) {
+        const double a = deg * std::numbers::pi / 180.0;
+        points.emplace_back(100 + 200 * std::cos(a), -50 + 200 * std::sin(a));
+    }
+    const auto circle = fit_circle_2d(points);
+    ASSERT_TRUE(circle);
+    EXPECT_NEAR(circle->centre.x(), 100, 1e-6);
+    EXPECT_NEAR(circle->centre.y(), -50, 1e-6);
+    EXPECT_NEAR(circle->radius, 200, 1e-6);
+}
+
+TEST(FitCircle2d, RefusesPointsOnALine) {
+    const std::vector<Eigen::Vector2d> points{{0, 0}, {1, 1}, {2, 2}, {3, 3}};
+    EXPECT_FALSE(fit_circle_2d(points));
+}
+
+// Readings of a turn on face +z: the plane is (y, x) for axis 2, so any order of the two
+// in-plane axes must give the same coverage.
+Eigen::Vector3d on_turn(double deg) {
+    const double a = deg * std::numbers::pi / 180.0;
+    return {100 + 200 * std::cos(a), -50 + 200 * std::sin(a), -470};
+}
+
+TEST(TurnCoverage, GrowsWithTheTurnAndReachesOneAfterAWholeTurn) {
+    TurnCoverage coverage(2);
+    for (int deg = 0; deg < 90; ++deg) coverage.add(on_turn(deg));
+    EXPECT_NEAR(coverage.fraction(), 0.25, 0.03);
+    for (int deg = 90; deg < 270; ++deg) coverage.add(on_turn(deg));
+    EXPECT_NEAR(coverage.fraction(), 0.75, 0.03);
+    for (int deg = 270; deg < 360; ++deg) coverage.add(on_turn(deg));
+    EXPECT_DOUBLE_EQ(coverage.fraction(), 1.0);
+    const auto centre = coverage.centre();
+    ASSERT_TRUE(centre);
+    EXPECT_NEAR((*centre - Eigen::Vector3d(100, -50, -470)).norm(), 0.0, 1e-6);
+}
+
+TEST(TurnCoverage, NoiseWithoutATurnCoversNothing) {
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> noise(0.0, 2.0);
+    TurnCoverage coverage(2);
+    for (int i = 0; i < 500; ++i) coverage.add(on_turn(0) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    EXPECT_DOUBLE_EQ(coverage.fraction(), 0.0);
+}
+
+TEST(TurnCoverage, TracksHowFarReadingsLeaveThePlane) {
+    TurnCoverage coverage(0);
+    coverage.add({10, 0, 0});
+    coverage.add({30, 0, 0});
+    EXPECT_DOUBLE_EQ(coverage.mean_normal(), 20.0);
+    EXPECT_DOUBLE_EQ(coverage.normal_excursion(), 10.0);
+}
+
+}  // namespace
+}  // namespace magcald
