@@ -4,6 +4,7 @@
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/samples.hpp"
 
+#include <optional>
 #include <string_view>
 
 namespace magcald {
@@ -13,9 +14,29 @@ enum class FitMethod { Seed, SixFace };
 std::string_view method_name(FitMethod method);            // "seed" / "six-face"
 std::optional<FitMethod> parse_method(std::string_view text);
 
+// How fit_six_face places the hard-iron offset among the six face centres c_f.
+enum class SixFaceOffset {
+    // The point nearest (least squares) to the three lines through c(+k) and c(-k): the fit of
+    // c_f = o + s_f a_k with a free scale s_f per face. Immune to unequal vertical magnitudes on
+    // opposite faces (a tilted surface), which shift the midpoints along their lines.
+    AxisLines,
+    // The paper's eq. 2.3: the mean of the three midpoints (c(+k) + c(-k)) / 2.
+    Midpoints,
+};
+
 struct FitOptions {
     double gain_lsb_per_gauss = kDefaultGainLsbPerGauss;
+    // Noise of one reading assumed when the data cannot show it (one reading per position).
+    double assumed_noise_counts = 2.0;
+    // A whole-turn face must cover at least this much of the turn for its ellipse fit.
+    double min_turn_coverage_deg = 270.0;
+    SixFaceOffset six_face_offset = SixFaceOffset::AxisLines;
 };
+
+// Limits the fits refuse beyond (FitError), here so tests and documentation can name them.
+inline constexpr double kMinAxisToNoiseRatio = 100.0;  // |d_k| against its own uncertainty
+inline constexpr double kMinVerticalFieldUt = 2.0;     // |V| below this: too near the magnetic equator
+inline constexpr double kMaxConditionNumber = 10.0;    // of C, the recovered axes in raw space
 
 // The paper's algorithm exactly: centres of the 0/180 positions, axis vectors each divided
 // by its most significant member, M = C^-1, offset by eqs 2.2-2.3; applied as M (raw - B).
@@ -23,12 +44,15 @@ struct FitOptions {
 Calibration fit_seed(const Samples& samples, const FitOptions& options = {});
 
 // The same geometry without the paper's losses: one common signed scale for the columns,
-// every sample used, whole-turn faces centred by a planar ellipse fit.
+// every sample used, whole-turn faces centred by a planar ellipse fit, the offset by
+// options.six_face_offset.
 Calibration fit_six_face(const Samples& samples, const FitOptions& options = {});
 
 Calibration fit(FitMethod method, const Samples& samples, const FitOptions& options = {});
 
-// Quality figures of a calibration over a set of samples (used by the fits and by tests).
+// Quality figures of a calibration over a set of samples (used by the fits and by tests):
+// field spread, mean field, axis angles and sample count over every finite, unsaturated
+// sample. vertical_field_ut and noise_ut are left 0: only a fit knows them.
 Quality evaluate_quality(const Calibration& cal, const Samples& samples);
 
 }  // namespace magcald

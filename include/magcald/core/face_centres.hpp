@@ -1,0 +1,48 @@
+// The first half of the six-face fits: where the centre of each face's circle lies in the raw
+// space (see shared six-face.md, eq. 2.1), how sure it is, and how noisy the data are. Pure math.
+#pragma once
+
+#include "magcald/core/samples.hpp"
+
+#include <Eigen/Core>
+#include <array>
+
+namespace magcald {
+
+struct FaceCentre {
+    Eigen::Vector3d centre_ut = Eigen::Vector3d::Zero();
+    double variance_factor = 0.0;  // centre variance per axis = factor * noise^2
+    int samples_used = 0;
+    bool from_ellipse = false;     // whole turn, centred by a planar ellipse fit
+};
+
+struct FaceCentres {
+    std::array<FaceCentre, 6> faces;  // in kAllFaces order
+    double noise_ut = 0.0;            // per-axis noise of one reading used for the checks
+    bool noise_measured = false;      // false: no repeats or residuals, noise_ut was assumed
+    int samples_used = 0;
+
+    const FaceCentre& operator[](Face face) const { return faces[static_cast<std::size_t>(face)]; }
+    double centre_sigma_ut(Face face) const;
+};
+
+struct CentreOptions {
+    double gain_lsb_per_gauss = 1090.0;
+    double assumed_noise_counts = 2.0;     // HMC5883L spec noise, used when the data cannot show it
+    double min_turn_coverage_deg = 270.0;  // a whole-turn face must cover this much of the turn
+};
+
+// Refuses (FitError) saturated (-4096) or non-finite samples, naming the sample and face.
+void check_fit_samples(const Samples& samples);
+
+// The paper's rule: on every face the mean of the samples at turn 0 and at turn 180 (a few
+// tenths of a degree of labelling slack); Pc = (P1 + P2) / 2. Throws FitError naming the face
+// and the position that is missing.
+FaceCentres seed_face_centres(const Samples& samples, const CentreOptions& options);
+
+// Every sample: a face with any sample lacking a turn value is a whole turn and is centred by a
+// planar ellipse fit over all its samples; otherwise the centre is the mean over every pair of
+// positions 180 degrees apart. Throws FitError naming the face that is missing or unusable.
+FaceCentres six_face_centres(const Samples& samples, const CentreOptions& options);
+
+}  // namespace magcald
