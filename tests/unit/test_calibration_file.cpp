@@ -1,0 +1,214 @@
+#include "magcald/core/calibration_file.hpp"
+#include "magcald/core/error.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <ini.h>
+
+#include <string>
+
+namespace magcald {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr const char* kValid =
+    "# a comment\n"
+    "[Calibration]\n"
+    "Method=six-face\n"
+    "Matrix=1.01 0.02 -0.01 0 0.98 0.03 0.001 0 1.05\n"
+    "Offset=12.5 -3.25 40\n"
+    "Gain=1090\n"
+    "Chip=HMC5883L\n"
+    "Date=2026-12-13T16:00:00Z\n"
+    "FieldSpreadPercent=0.42\n"
+    "MeanFieldUT=49.9\n"
+    "AxisAnglesDeg=90.1 89.9 90\n"
+    "VerticalFieldUT=-45.3\n"
+    "NoiseUT=0.15\n"
+    "Samples=1200\n";
+
+std::string parse_error_of(const std::string& text) {
+    try {
+        parse_calibration(text, "cal.conf");
+    } catch (const ParseError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "no ParseError for:\n" << text;
+    return {};
+}
+
+// kValid with one line replaced (matched by its key prefix, e.g. "Matrix=").
+std::string with_line(const std::string& key_prefix, const std::string& replacement) {
+    std::string text = kValid;
+    const std::size_t start = text.find(key_prefix);
+    const std::size_t end = text.find('\n', start);
+    return text.replace(start, end - start, replacement);
+}
+
+TEST(CalibrationFile, ParsesEveryKey) {
+    const Calibration cal = parse_calibration(kValid, "cal.conf");
+    EXPECT_EQ(cal.method, "six-face");
+    EXPECT_DOUBLE_EQ(cal.matrix(0, 1), 0.02);
+    EXPECT_DOUBLE_EQ(cal.matrix(2, 0), 0.001);  // row-major
+    EXPECT_DOUBLE_EQ(cal.matrix(2, 2), 1.05);
+    EXPECT_EQ(cal.offset_ut, Eigen::Vector3d(12.5, -3.25, 40));
+    EXPECT_EQ(cal.gain_lsb_per_gauss, 1090);
+    EXPECT_EQ(cal.chip, "HMC5883L");
+    EXPECT_EQ(cal.date, "2026-12-13T16:00:00Z");
+    EXPECT_EQ(cal.quality.field_spread_percent, 0.42);
+    EXPECT_EQ(cal.quality.mean_field_ut, 49.9);
+    EXPECT_EQ(cal.quality.axis_angles_deg, (std::array<double, 3>{90.1, 89.9, 90}));
+    EXPECT_EQ(cal.quality.vertical_field_ut, -45.3);
+    EXPECT_EQ(cal.quality.noise_ut, 0.15);
+    EXPECT_EQ(cal.quality.sample_count, 1200);
+}
+
+TEST(CalibrationFile, RoundTripsExactly) {
+    Calibration cal;
+    cal.method = "seed";
+    cal.matrix << 1.0 / 3.0, 0.1, -2e-7, 0.25, 0.9999999999999999, 0.3, -0.1, 0.2, 1.1;
+    cal.offset_ut = Eigen::Vector3d(1.0 / 7.0, -123.456789012345, 0.0);
+    cal.gain_lsb_per_gauss = 390;
+    cal.date = "2026-01-02T03:04:05Z";
+    cal.quality = Quality{0.123456789, 50.5, {90.0001, 89.5, 91.25}, -44.4, 0.0917, 37};
+    const std::string text = format_calibration(cal);
+    const Calibration back = parse_calibration(text, "formatted");
+    EXPECT_EQ(back.method, cal.method);
+    EXPECT_EQ(back.matrix, cal.matrix);  // bit-exact, not just close
+    EXPECT_EQ(back.offset_ut, cal.offset_ut);
+    EXPECT_EQ(back.gain_lsb_per_gauss, cal.gain_lsb_per_gauss);
+    EXPECT_EQ(back.chip, cal.chip);
+    EXPECT_EQ(back.date, cal.date);
+    EXPECT_EQ(back.quality.field_spread_percent, cal.quality.field_spread_percent);
+    EXPECT_EQ(back.quality.mean_field_ut, cal.quality.mean_field_ut);
+    EXPECT_EQ(back.quality.axis_angles_deg, cal.quality.axis_angles_deg);
+    EXPECT_EQ(back.quality.vertical_field_ut, cal.quality.vertical_field_ut);
+    EXPECT_EQ(back.quality.noise_ut, cal.quality.noise_ut);
+    EXPECT_EQ(back.quality.sample_count, cal.quality.sample_count);
+}
+
+TEST(CalibrationFile, WrittenFileExplainsItselfAndHasTheFormula) {
+    const std::string text = format_calibration(Calibration{});
+    EXPECT_EQ(text.rfind("# magcald calibration file", 0), 0u);
+    EXPECT_THAT(text, HasSubstr("corrected = Matrix * (raw_uT - Offset)"));
+    EXPECT_THAT(text, HasSubstr("raw_uT    = counts * 100 / Gain"));
+    EXPECT_THAT(text, HasSubstr("\n[Calibration]\nMethod=identity\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=1090\n"));
+}
+
+TEST(CalibrationFile, OptionalKeysMayBeLeftOut) {
+    const Calibration cal =
+        parse_calibration("[Calibration]\nMethod=identity\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=1090\n", "c");
+    EXPECT_EQ(cal.method, "identity");
+    EXPECT_EQ(cal.chip, "HMC5883L");
+    EXPECT_TRUE(cal.date.empty());
+}
+
+TEST(CalibrationFile, KeysAndSectionAreCaseInsensitiveAndCrlfIsFine) {
+    const Calibration cal = parse_calibration(
+        "[calibration]\r\nmethod=seed\r\nMATRIX = 1 0 0 0 1 0 0 0 1\r\noffset=1 2 3\r\ngain=820\r\n", "c");
+    EXPECT_EQ(cal.method, "seed");
+    EXPECT_EQ(cal.offset_ut, Eigen::Vector3d(1, 2, 3));
+    EXPECT_EQ(cal.gain_lsb_per_gauss, 820);
+}
+
+TEST(CalibrationFile, MissingRequiredKeysAreNamed) {
+    EXPECT_THAT(parse_error_of("[Calibration]\nMethod=seed\nGain=1090\n"),
+                HasSubstr("cal.conf: missing required keys Matrix, Offset in section [Calibration]"));
+    EXPECT_THAT(parse_error_of(""), HasSubstr("missing required keys Method, Matrix, Offset, Gain"));
+}
+
+TEST(CalibrationFile, DuplicateKeyNamesKeyAndLine) {
+    EXPECT_THAT(parse_error_of(std::string(kValid) + "Offset=1 2 3\n"), HasSubstr("cal.conf:15: duplicate key 'Offset'"));
+}
+
+TEST(CalibrationFile, UnknownKeyNamesKeyAndLine) {
+    EXPECT_THAT(parse_error_of(with_line("Chip=", "Chipp=HMC5883L")),
+                HasSubstr("cal.conf:7: unknown key 'Chipp' (known keys: Method, Matrix"));
+}
+
+TEST(CalibrationFile, KeyOutsideTheSectionIsRefused) {
+    EXPECT_THAT(parse_error_of("Method=seed\n"), HasSubstr("cal.conf:1: key 'Method' is outside any section"));
+    EXPECT_THAT(parse_error_of(std::string(kValid) + "[Other]\nMethod=seed\n"),
+                HasSubstr("cal.conf:16: key 'Method' is in section [Other]"));
+}
+
+TEST(CalibrationFile, SyntaxErrorNamesTheLine) {
+    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain 1090")), HasSubstr("cal.conf:6: not a 'Key=Value' line"));
+}
+
+TEST(CalibrationFile, IndentedContinuationLineIsAnErrorNotAValue) {
+    // With multi-line values allowed inih would append this to Offset silently.
+    EXPECT_THAT(parse_error_of(with_line("Offset=", "Offset=1 2 3\n  4")), HasSubstr("cal.conf:6:"));
+}
+
+TEST(CalibrationFile, WrongNumberCountNamesKeyAndLine) {
+    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 0 0")),
+                HasSubstr("cal.conf:4: Matrix: expected 9 numbers (3x3 row-major), got 8"));
+    EXPECT_THAT(parse_error_of(with_line("Offset=", "Offset=1 2")), HasSubstr("cal.conf:5: Offset: expected 3 numbers"));
+    EXPECT_THAT(parse_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 90")),
+                HasSubstr("cal.conf:11: AxisAnglesDeg: expected 3 numbers"));
+}
+
+TEST(CalibrationFile, NonNumericAndNonFiniteValuesAreRefused) {
+    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=1 0 0 0 one 0 0 0 1")),
+                HasSubstr("cal.conf:4: Matrix: value 5 'one' is not a finite number"));
+    EXPECT_THAT(parse_error_of(with_line("Offset=", "Offset=1 nan 3")), HasSubstr("Offset: value 2 'nan'"));
+    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=inf")), HasSubstr("cal.conf:6: Gain: value 1 'inf'"));
+    EXPECT_THAT(parse_error_of(with_line("NoiseUT=", "NoiseUT=0.1x")), HasSubstr("cal.conf:13: NoiseUT"));
+}
+
+TEST(CalibrationFile, SingularMatrixIsRefused) {
+    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 1 0 0")),
+                HasSubstr("cal.conf:4: Matrix: the matrix is singular or nearly so"));
+}
+
+TEST(CalibrationFile, ImplausibleMatrixIsRefused) {
+    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 0 0 11")),
+                HasSubstr("Matrix: the matrix has an entry of magnitude 11"));
+    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=5 0 0 0 5 0 0 0 0.2")),
+                HasSubstr("condition number 25"));
+}
+
+TEST(CalibrationFile, ImplausibleOffsetIsRefused) {
+    EXPECT_THAT(parse_error_of(with_line("Offset=", "Offset=900 0 0")),
+                HasSubstr("cal.conf:5: Offset: the offset (900 0 0 uT, magnitude 900.0 uT) exceeds"));
+}
+
+TEST(CalibrationFile, BadGainMethodAndQualityAreRefused) {
+    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is not a plausible gain"));
+    EXPECT_THAT(parse_error_of(with_line("Method=", "Method=ellipsoid")),
+                HasSubstr("cal.conf:3: Method: unknown method 'ellipsoid' (expected seed, six-face or identity)"));
+    EXPECT_THAT(parse_error_of(with_line("Samples=", "Samples=12.5")), HasSubstr("cal.conf:14: Samples: '12.5' is not a whole number"));
+    EXPECT_THAT(parse_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is negative"));
+    EXPECT_THAT(parse_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 190 90")),
+                HasSubstr("AxisAnglesDeg: angle 2 (190) is outside 0..180"));
+}
+
+TEST(CalibrationFile, FirstErrorIsReported) {
+    std::string text = with_line("Method=", "Method=bogus");
+    text = text.replace(text.find("Gain=1090"), 9, "Gain=zero");
+    EXPECT_THAT(parse_error_of(text), HasSubstr("cal.conf:3: Method"));
+}
+
+TEST(CalibrationFile, ParsingLeavesInihGlobalsAsTheyWere) {
+    const bool multiline = ini_allow_multiline;
+    const int max_line = ini_max_line;
+    parse_calibration(kValid, "c");
+    EXPECT_EQ(ini_allow_multiline, multiline);
+    EXPECT_EQ(ini_max_line, max_line);
+}
+
+TEST(CalibrationFile, ValidateValuesIsUsableOnItsOwn) {
+    EXPECT_NO_THROW(validate_calibration_values(Eigen::Matrix3d::Identity(), Eigen::Vector3d(10, 20, -30)));
+    EXPECT_NO_THROW(validate_calibration_values(-Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()));
+    EXPECT_THROW(validate_calibration_values(Eigen::Matrix3d::Zero(), Eigen::Vector3d::Zero()), ParseError);
+    Eigen::Matrix3d nan_matrix = Eigen::Matrix3d::Identity();
+    nan_matrix(1, 1) = std::nan("");
+    EXPECT_THROW(validate_calibration_values(nan_matrix, Eigen::Vector3d::Zero()), ParseError);
+    EXPECT_THROW(validate_calibration_values(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, INFINITY)), ParseError);
+}
+
+}  // namespace
+}  // namespace magcald

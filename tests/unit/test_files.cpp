@@ -1,0 +1,211 @@
+#include "magcald/core/calibration_file.hpp"
+#include "magcald/core/error.hpp"
+#include "magcald/io/calibration_store.hpp"
+#include "magcald/io/files.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <csignal>
+#include <filesystem>
+#include <functional>
+#include <fstream>
+
+namespace magcald::io {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+class FilesTest : public ::testing::Test {
+protected:
+    void SetUp() override {
+        std::string pattern = (fs::temp_directory_path() / "magcald-files-XXXXXX").string();
+        ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
+        dir_ = pattern;
+    }
+    void TearDown() override {
+        fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add);
+        fs::remove_all(dir_);
+    }
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+    std::vector<std::string> entries() const {
+        std::vector<std::string> names;
+        for (const auto& entry : fs::directory_iterator(dir_)) names.push_back(entry.path().filename().string());
+        std::sort(names.begin(), names.end());
+        return names;
+    }
+    static unsigned mode_of(const std::string& p) {
+        struct stat info {};
+        EXPECT_EQ(::stat(p.c_str(), &info), 0);
+        return info.st_mode & 07777;
+    }
+
+    fs::path dir_;
+};
+
+std::string error_of(const std::function<void()>& action) {
+    try {
+        action();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "no magcald::Error";
+    return {};
+}
+
+TEST_F(FilesTest, WritesNewFileWithModeAndNoTempLeft) {
+    write_file_atomically(path("a.conf"), "hello\n", 0600);
+    EXPECT_EQ(read_file(path("a.conf")), "hello\n");
+    EXPECT_EQ(mode_of(path("a.conf")), 0600u);
+    EXPECT_EQ(entries(), std::vector<std::string>{"a.conf"});
+}
+
+TEST_F(FilesTest, ReplacesContentCompletely) {
+    write_file_atomically(path("a.conf"), std::string(10000, 'x'));
+    write_file_atomically(path("a.conf"), "short");
+    EXPECT_EQ(read_file(path("a.conf")), "short");
+    EXPECT_EQ(mode_of(path("a.conf")), 0644u);
+    EXPECT_EQ(entries(), std::vector<std::string>{"a.conf"});
+}
+
+TEST_F(FilesTest, ReadsLargeAndEmptyFiles) {
+    std::string big(300000, '\0');
+    for (std::size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>(i % 251);
+    write_file_atomically(path("big"), big);
+    EXPECT_EQ(read_file(path("big")), big);
+    write_file_atomically(path("empty"), "");
+    EXPECT_EQ(read_file(path("empty")), "");
+}
+
+TEST_F(FilesTest, ReadOfMissingFileNamesPathAndReason) {
+    const std::string message = error_of([&] { read_file(path("missing.conf")); });
+    EXPECT_THAT(message, HasSubstr(path("missing.conf")));
+    EXPECT_THAT(message, HasSubstr("No such file or directory"));
+}
+
+// Tries to replace `path` in a directory the caller cannot write to, from a child process
+// (root writes anywhere, so a root test run drops to "nobody" in the child). Returns the
+// child's exit status: 0 when write_file_atomically threw an Error naming the path and reason.
+int replace_without_write_permission(const std::string& path, const fs::path& dir) {
+    const pid_t child = ::fork();
+    if (child == 0) {
+        if (::geteuid() == 0) {
+            if (::setresgid(65534, 65534, 65534) != 0 || ::setresuid(65534, 65534, 65534) != 0) ::_exit(3);
+        } else {
+            fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec);
+        }
+        try {
+            write_file_atomically(path, "new");
+        } catch (const Error& e) {
+            const std::string message = e.what();
+            const bool clear = message.find(path) != std::string::npos &&
+                               message.find("Permission denied") != std::string::npos;
+            ::_exit(clear ? 0 : 2);
+        }
+        ::_exit(1);  // the write went through
+    }
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST_F(FilesTest, FailureInUnwritableDirectoryLeavesOldFileIntact) {
+    write_file_atomically(path("a.conf"), "old");
+    fs::permissions(dir_, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                              fs::perms::others_read | fs::perms::others_exec);
+    EXPECT_EQ(replace_without_write_permission(path("a.conf"), dir_), 0);
+    fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add);
+    EXPECT_EQ(read_file(path("a.conf")), "old");
+    EXPECT_EQ(entries(), std::vector<std::string>{"a.conf"});
+}
+
+TEST_F(FilesTest, FailedWriteRemovesTheTempFileAndKeepsTheOldFile) {
+    // A file-size limit makes write() itself fail (EFBIG) half-way, for root as well.
+    write_file_atomically(path("a.conf"), "old");
+    struct rlimit saved {};
+    ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &saved), 0);
+    const auto previous_handler = std::signal(SIGXFSZ, SIG_IGN);
+    struct rlimit small = saved;
+    small.rlim_cur = 1024;
+    ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+    const std::string message = error_of([&] { write_file_atomically(path("a.conf"), std::string(4096, 'n')); });
+    ::setrlimit(RLIMIT_FSIZE, &saved);
+    std::signal(SIGXFSZ, previous_handler);
+    EXPECT_THAT(message, HasSubstr("cannot write " + path(".a.conf.")));
+    EXPECT_THAT(message, HasSubstr("File too large"));
+    EXPECT_EQ(read_file(path("a.conf")), "old");
+    EXPECT_EQ(entries(), std::vector<std::string>{"a.conf"});
+}
+
+TEST_F(FilesTest, FailedRenameRemovesTheTempFile) {
+    // The target is a non-empty directory: everything up to rename works, rename fails.
+    fs::create_directory(path("target"));
+    std::ofstream(path("target/inside")) << "x";
+    const std::string message = error_of([&] { write_file_atomically(path("target"), "new"); });
+    EXPECT_THAT(message, HasSubstr("cannot replace " + path("target")));
+    EXPECT_EQ(entries(), std::vector<std::string>{"target"});
+}
+
+TEST_F(FilesTest, MissingDirectoryIsNamed) {
+    const std::string message = error_of([&] { write_file_atomically(path("no/such/dir/a.conf"), "x"); });
+    EXPECT_THAT(message, HasSubstr(path("no/such/dir/a.conf")));
+    EXPECT_THAT(message, HasSubstr("No such file or directory"));
+}
+
+Calibration sample_calibration(double offset_x) {
+    Calibration cal;
+    cal.method = "six-face";
+    cal.offset_ut = Eigen::Vector3d(offset_x, -2, 3);
+    cal.date = "2026-12-13T16:00:00Z";
+    return cal;
+}
+
+TEST_F(FilesTest, SaveAndLoadCalibration) {
+    save_calibration(path("cal.conf"), sample_calibration(1.5));
+    const Calibration back = load_calibration(path("cal.conf"));
+    EXPECT_EQ(back.method, "six-face");
+    EXPECT_EQ(back.offset_ut, Eigen::Vector3d(1.5, -2, 3));
+    EXPECT_EQ(entries(), std::vector<std::string>{"cal.conf"});
+}
+
+TEST_F(FilesTest, BackupKeepsThePreviousCalibration) {
+    save_calibration(path("cal.conf"), sample_calibration(1.0));
+    ::chmod(path("cal.conf").c_str(), 0640);
+    save_calibration(path("cal.conf"), sample_calibration(2.0), /*keep_backup=*/true);
+    EXPECT_EQ(load_calibration(path("cal.conf")).offset_ut.x(), 2.0);
+    EXPECT_EQ(load_calibration(path("cal.conf.bak")).offset_ut.x(), 1.0);
+    EXPECT_EQ(mode_of(path("cal.conf")), 0640u);  // an existing file keeps its mode
+    EXPECT_EQ(mode_of(path("cal.conf.bak")), 0640u);
+    EXPECT_EQ((entries()), (std::vector<std::string>{"cal.conf", "cal.conf.bak"}));
+}
+
+TEST_F(FilesTest, BackupOfNothingIsNoBackup) {
+    save_calibration(path("cal.conf"), sample_calibration(1.0), /*keep_backup=*/true);
+    EXPECT_EQ(entries(), std::vector<std::string>{"cal.conf"});
+}
+
+TEST_F(FilesTest, InvalidCalibrationIsRefusedAndOldFileKept) {
+    save_calibration(path("cal.conf"), sample_calibration(1.0));
+    Calibration bad = sample_calibration(1.0);
+    bad.matrix.setZero();
+    const std::string message = error_of([&] { save_calibration(path("cal.conf"), bad, true); });
+    EXPECT_THAT(message, HasSubstr("singular"));
+    EXPECT_EQ(load_calibration(path("cal.conf")).offset_ut.x(), 1.0);
+    EXPECT_EQ(entries(), std::vector<std::string>{"cal.conf"});
+}
+
+TEST_F(FilesTest, LoadNamesThePathOnParseErrors) {
+    write_file_atomically(path("cal.conf"), "[Calibration]\nMethod=seed\nBogus=1\n");
+    EXPECT_THAT(error_of([&] { load_calibration(path("cal.conf")); }),
+                HasSubstr(path("cal.conf") + ":3: unknown key 'Bogus'"));
+}
+
+}  // namespace
+}  // namespace magcald::io
