@@ -37,7 +37,7 @@ struct ProcedureOptions {
     double same_face_distance_ut = 10.0;     // face centres closer than this: the same face
     double min_turn_change_ut = 10.0;        // seed: 180 degrees moves the reading by 2H
     double coverage_target = 0.95;           // whole turn done at this fraction of 360
-    double max_turn_tilt_ut = 6.0;           // reading along the face axis may wander this much
+    double max_turn_tilt_ut = 3.0;           // reading along the face axis may wander this much
     double drift_factor = 3.0;               // window mean may move this many noise sigmas
 };
 

@@ -1,0 +1,284 @@
+#include "magcald/cli/calibrate_procedure.hpp"
+#include "magcald/sim/sensor_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace magcald::cli {
+namespace {
+
+using Kind = Notice::Kind;
+
+// A simulated brick the tests put in poses and read from, as a user would.
+class Brick {
+public:
+    Brick() : model_(sim::WorldField{}, make_errors(), kDefaultGainLsbPerGauss, 7) {}
+
+    void pose(Face face, double turn_deg, const Eigen::Vector3d& tilt_deg = Eigen::Vector3d::Zero()) {
+        model_.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn_deg, tilt_deg));
+    }
+    RawReading read() { return {model_.sample_counts(), false}; }
+
+private:
+    static sim::SensorErrors make_errors() {
+        std::mt19937_64 rng(11);
+        return sim::random_sensor({}, rng);
+    }
+    sim::SensorModel model_;
+};
+
+ProcedureOptions seed_options() {
+    ProcedureOptions options;
+    options.method = FitMethod::Seed;
+    options.samples_per_position = 50;
+    return options;
+}
+
+ProcedureOptions turn_options() {
+    ProcedureOptions options;
+    options.method = FitMethod::SixFace;
+    return options;
+}
+
+bool has(const std::vector<Notice>& notices, Kind kind) {
+    for (const auto& n : notices) {
+        if (n.kind == kind) return true;
+    }
+    return false;
+}
+
+// Feeds still readings until the step is taken or rejected (or 400 readings pass).
+std::vector<Notice> hold_still(Procedure& procedure, Brick& brick, int max_readings = 400) {
+    std::vector<Notice> seen;
+    const std::size_t start = procedure.step_index();
+    for (int i = 0; i < max_readings; ++i) {
+        procedure.feed(brick.read());
+        for (auto& n : procedure.take_notices()) seen.push_back(n);
+        if (!seen.empty() || procedure.step_index() != start) break;
+    }
+    return seen;
+}
+
+void settle(Procedure& procedure, Brick& brick) {
+    for (int i = 0; i < 30; ++i) procedure.feed(brick.read());
+}
+
+std::vector<Notice> take_position(Procedure& procedure, Brick& brick, Face face, double turn) {
+    brick.pose(face, turn);
+    settle(procedure, brick);
+    procedure.press(Key::Take);
+    return hold_still(procedure, brick);
+}
+
+std::vector<Notice> turn_face(Procedure& procedure, Brick& brick, Face face, double step_deg = 1.0) {
+    brick.pose(face, 0);
+    settle(procedure, brick);
+    procedure.press(Key::Take);
+    std::vector<Notice> seen;
+    const std::size_t start = procedure.step_index();
+    for (double deg = 0; deg < 720 && procedure.step_index() == start; deg += step_deg) {
+        brick.pose(face, deg);
+        procedure.feed(brick.read());
+        for (auto& n : procedure.take_notices()) seen.push_back(n);
+        if (!seen.empty()) break;
+    }
+    return seen;
+}
+
+TEST(CalibrateProcedure, SeedAsksForTwoPositionsOnEachOfSixFaces) {
+    Procedure procedure(seed_options());
+    ASSERT_EQ(procedure.steps().size(), 12u);
+    EXPECT_EQ(procedure.steps()[0].face, Face::PlusZ);
+    EXPECT_EQ(procedure.steps()[1].turn_deg(), 180.0);
+    Procedure turns(turn_options());
+    ASSERT_EQ(turns.steps().size(), 6u);
+    EXPECT_FALSE(turns.steps()[3].turn_deg().has_value());
+}
+
+TEST(CalibrateProcedure, ACompleteSeedRunRecordsEveryAveragedReadingWithFaceAndTurn) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    for (const auto& step : std::vector<Step>(procedure.steps())) {
+        const auto notices = take_position(procedure, brick, step.face, *step.turn_deg());
+        ASSERT_TRUE(has(notices, Kind::Taken)) << face_name(step.face) << " " << step.position << ": "
+                                               << (notices.empty() ? "none" : notices.front().message);
+    }
+    EXPECT_EQ(procedure.phase(), Phase::Review);
+    const Samples samples = procedure.samples();
+    ASSERT_EQ(samples.size(), 12u * 50u);
+    EXPECT_EQ(samples.front().face, Face::PlusZ);
+    EXPECT_EQ(samples.front().turn_deg, 0.0);
+    EXPECT_EQ(samples.back().face, Face::MinusY);
+    EXPECT_EQ(samples.back().turn_deg, 180.0);
+}
+
+TEST(CalibrateProcedure, WaitsForStillnessBeforeMeasuring) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    // Enter pressed while the brick is still being turned: nothing is measured until it rests.
+    procedure.press(Key::Take);
+    for (int deg = 0; deg < 60; deg += 3) {
+        brick.pose(Face::PlusZ, deg);
+        procedure.feed(brick.read());
+    }
+    EXPECT_EQ(procedure.phase(), Phase::Settling);
+    EXPECT_TRUE(has(hold_still(procedure, brick), Kind::Taken));
+}
+
+TEST(CalibrateProcedure, MovementWhileMeasuringThrowsThePositionAway) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    brick.pose(Face::PlusZ, 0);
+    settle(procedure, brick);
+    procedure.press(Key::Take);
+    for (int i = 0; i < 20; ++i) procedure.feed(brick.read());
+    ASSERT_EQ(procedure.phase(), Phase::Measuring);
+    brick.pose(Face::PlusZ, 8);  // bumped
+    const auto notices = hold_still(procedure, brick);
+    ASSERT_TRUE(has(notices, Kind::Moved));
+    EXPECT_EQ(procedure.phase(), Phase::Waiting);
+    EXPECT_EQ(procedure.step_index(), 0u);
+    EXPECT_TRUE(procedure.samples().empty());
+}
+
+TEST(CalibrateProcedure, ASecondPositionThatWasNotTurnedIsCaught) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    ASSERT_TRUE(has(take_position(procedure, brick, Face::PlusZ, 0), Kind::Taken));
+    const auto notices = take_position(procedure, brick, Face::PlusZ, 2);  // forgot to turn
+    ASSERT_TRUE(has(notices, Kind::NotTurned));
+    EXPECT_EQ(procedure.step_index(), 1u);
+    EXPECT_TRUE(has(take_position(procedure, brick, Face::PlusZ, 180), Kind::Taken));
+    EXPECT_EQ(procedure.step_index(), 2u);
+}
+
+TEST(CalibrateProcedure, TheSameFaceTwiceIsCaughtAndThatFaceStartsAgain) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    take_position(procedure, brick, Face::PlusZ, 0);
+    take_position(procedure, brick, Face::PlusZ, 180);
+    take_position(procedure, brick, Face::PlusZ, 90);  // asked for -z, put +z up again
+    const auto notices = take_position(procedure, brick, Face::PlusZ, 270);
+    ASSERT_TRUE(has(notices, Kind::SameFace));
+    EXPECT_NE(notices.back().message.find("+z"), std::string::npos) << notices.back().message;
+    EXPECT_EQ(procedure.step_index(), 2u);
+    EXPECT_EQ(procedure.step().face, Face::MinusZ);
+    EXPECT_EQ(procedure.samples().size(), 100u);
+}
+
+TEST(CalibrateProcedure, SaturatedReadingsAreNeverTaken) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    brick.pose(Face::PlusZ, 0);
+    settle(procedure, brick);
+    procedure.press(Key::Take);
+    procedure.feed(brick.read());
+    procedure.feed({Eigen::Vector3d(-4096, 12, 40), true});
+    const auto notices = procedure.take_notices();
+    ASSERT_TRUE(has(notices, Kind::Saturated));
+    EXPECT_EQ(procedure.phase(), Phase::Waiting);
+    EXPECT_TRUE(procedure.samples().empty());
+}
+
+TEST(CalibrateProcedure, AWholeTurnEndsWhenCoverageReachesItsTarget) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    const auto notices = turn_face(procedure, brick, Face::PlusZ);
+    ASSERT_TRUE(has(notices, Kind::Taken));
+    const auto count = procedure.samples().size();
+    EXPECT_GT(count, 330u) << "stopped before 95 % of the turn";
+    EXPECT_LT(count, 370u) << "went on after the turn was complete";
+    EXPECT_FALSE(procedure.samples().front().turn_deg.has_value());
+}
+
+TEST(CalibrateProcedure, ACompleteWholeTurnRunCoversEveryFace) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    for (Face face : kProcedureFaces) ASSERT_TRUE(has(turn_face(procedure, brick, face), Kind::Taken));
+    EXPECT_EQ(procedure.phase(), Phase::Review);
+}
+
+TEST(CalibrateProcedure, TippingTheBrickDuringATurnIsCaught) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    brick.pose(Face::PlusZ, 0);
+    settle(procedure, brick);
+    procedure.press(Key::Take);
+    for (int deg = 0; deg < 90; ++deg) {
+        brick.pose(Face::PlusZ, deg);
+        procedure.feed(brick.read());
+    }
+    brick.pose(Face::PlusZ, 90, Eigen::Vector3d(0, 15, 0));
+    procedure.feed(brick.read());
+    EXPECT_TRUE(has(procedure.take_notices(), Kind::Tilted));
+    EXPECT_EQ(procedure.phase(), Phase::Waiting);
+}
+
+TEST(CalibrateProcedure, TheSameFaceTwiceIsCaughtInWholeTurnsToo) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    turn_face(procedure, brick, Face::PlusZ);
+    EXPECT_TRUE(has(turn_face(procedure, brick, Face::PlusZ), Kind::SameFace));
+    EXPECT_EQ(procedure.step_index(), 1u);
+}
+
+TEST(CalibrateProcedure, RedoDropsTheMeasurementInProgressOrTheLastStep) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    procedure.press(Key::Redo);
+    EXPECT_TRUE(has(procedure.take_notices(), Kind::Nothing));
+    take_position(procedure, brick, Face::PlusZ, 0);
+    ASSERT_EQ(procedure.step_index(), 1u);
+    procedure.press(Key::Redo);  // waiting: redo the last taken step
+    EXPECT_EQ(procedure.step_index(), 0u);
+    EXPECT_TRUE(procedure.samples().empty());
+    brick.pose(Face::PlusZ, 0);
+    settle(procedure, brick);
+    procedure.press(Key::Take);
+    procedure.feed(brick.read());
+    ASSERT_EQ(procedure.phase(), Phase::Measuring);
+    procedure.press(Key::Redo);  // measuring: restart this step
+    EXPECT_EQ(procedure.phase(), Phase::Waiting);
+    EXPECT_EQ(procedure.step_index(), 0u);
+}
+
+TEST(CalibrateProcedure, BackGoesToThePreviousFaceAndDropsItsPositions) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    take_position(procedure, brick, Face::PlusZ, 0);
+    take_position(procedure, brick, Face::PlusZ, 180);
+    take_position(procedure, brick, Face::MinusZ, 0);
+    ASSERT_EQ(procedure.step_index(), 3u);
+    procedure.press(Key::Back);
+    EXPECT_EQ(procedure.step_index(), 0u);
+    EXPECT_EQ(procedure.step().face, Face::PlusZ);
+    EXPECT_TRUE(procedure.samples().empty());
+    procedure.press(Key::Back);
+    EXPECT_TRUE(has(procedure.take_notices(), Kind::Nothing));
+}
+
+TEST(CalibrateProcedure, BackFromReviewReopensTheLastFace) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    for (Face face : kProcedureFaces) turn_face(procedure, brick, face);
+    ASSERT_EQ(procedure.phase(), Phase::Review);
+    procedure.press(Key::Back);
+    EXPECT_EQ(procedure.phase(), Phase::Waiting);
+    EXPECT_EQ(procedure.step().face, Face::MinusY);
+    EXPECT_EQ(procedure.step_index(), 5u);
+}
+
+TEST(CalibrateProcedure, QuitStopsEverything) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    take_position(procedure, brick, Face::PlusZ, 0);
+    procedure.press(Key::Quit);
+    EXPECT_EQ(procedure.phase(), Phase::Quit);
+    procedure.press(Key::Take);
+    procedure.feed(brick.read());
+    EXPECT_EQ(procedure.phase(), Phase::Quit);
+}
+
+}  // namespace
+}  // namespace magcald::cli
