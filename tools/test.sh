@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Builds magcald and runs the whole test suite twice: a normal build, then an
+# AddressSanitizer + UndefinedBehaviorSanitizer build. Also checks the systemd unit's
+# hardening score. Usage: tools/test.sh [--no-sanitize]
+set -euo pipefail
+top=$(cd "$(dirname "$0")/.." && pwd)
+jobs=$(nproc 2>/dev/null || echo 2)
+sanitize=1
+[ "${1:-}" = "--no-sanitize" ] && sanitize=0
+
+run_suite() {  # build-dir extra-cmake-args...
+    local dir=$1; shift
+    cmake -S "$top" -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+    cmake --build "$dir" -j"$jobs"
+    ctest --test-dir "$dir" --output-on-failure -j"$jobs" --timeout 300
+}
+
+echo "== normal build"
+run_suite "$top/build"
+
+if [ -x "$top/tools/check-unit-security.sh" ]; then
+    echo "== systemd unit hardening"
+    "$top/tools/check-unit-security.sh"
+fi
+
+if [ "$sanitize" = 1 ]; then
+    echo "== AddressSanitizer + UndefinedBehaviorSanitizer build"
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+        run_suite "$top/build-sanitize" -DMAGCALD_SANITIZE=ON -DMAGCALD_BUILD_BENCH=OFF
+fi
+echo "== all tests passed"
