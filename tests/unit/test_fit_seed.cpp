@@ -1,0 +1,159 @@
+#include "magcald/core/fit.hpp"
+#include "test_fit_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <random>
+
+using namespace magcald;
+using magcald::test::level_heading_error;
+using magcald::test::record_seed;
+
+namespace {
+
+constexpr double kCountsToUt = 100.0 / 1090.0;
+
+// six-face.md's worked example, all six faces: ideal sensor, offset (100, -50, 30) counts,
+// V = -500 counts, horizontal 200 counts. Face +z: P1 = (300, -50, -470), P2 = (-100, -50, -470).
+Samples worked_example() {
+    const Eigen::Vector3d o(100.0, -50.0, 30.0);
+    const double v = -500.0, h = 200.0;
+    Samples samples;
+    for (Face face : kAllFaces) {
+        const int up = face_axis(face);
+        const int across = (up + 1) % 3;  // some horizontal body axis
+        Eigen::Vector3d vertical = Eigen::Vector3d::Zero(), horizontal = Eigen::Vector3d::Zero();
+        vertical[up] = v * face_sign(face);
+        horizontal[up == 2 ? 0 : across] = h;
+        samples.push_back({o + vertical + horizontal, face, 0.0});
+        samples.push_back({o + vertical - horizontal, face, 180.0});
+    }
+    return samples;
+}
+
+// A deliberately separate seed: plain arrays, counts -> uT per reading, sums by hand, the
+// inverse by cofactors. Shares nothing with src/core but the paper.
+struct PlainSeed {
+    double m[3][3];
+    double b[3];
+};
+
+PlainSeed plain_seed(const Samples& samples, double gain) {
+    // sum and count per face (0..5 in +x -x +y -y +z -z order) and position (0 or 180).
+    double sum[6][2][3] = {};
+    int count[6][2] = {};
+    for (const Sample& s : samples) {
+        const int f = static_cast<int>(*s.face);
+        const int p = *s.turn_deg > 90.0 ? 1 : 0;
+        for (int i = 0; i < 3; ++i) sum[f][p][i] += s.raw[i] * 100.0 / gain;
+        ++count[f][p];
+    }
+    double centre[6][3];
+    for (int f = 0; f < 6; ++f)
+        for (int i = 0; i < 3; ++i) centre[f][i] = 0.5 * (sum[f][0][i] / count[f][0] + sum[f][1][i] / count[f][1]);
+    double c[3][3];
+    PlainSeed out{};
+    for (int k = 0; k < 3; ++k) {
+        double d[3], big = 0.0;
+        for (int i = 0; i < 3; ++i) {
+            d[i] = centre[2 * k][i] - centre[2 * k + 1][i];
+            if (std::abs(d[i]) > std::abs(big)) big = d[i];
+        }
+        for (int i = 0; i < 3; ++i) {
+            c[i][k] = d[i] / big;
+            out.b[i] += (centre[2 * k][i] + centre[2 * k + 1][i]) / 2.0 / 3.0;
+        }
+    }
+    const double det = c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1]) -
+                       c[0][1] * (c[1][0] * c[2][2] - c[1][2] * c[2][0]) +
+                       c[0][2] * (c[1][0] * c[2][1] - c[1][1] * c[2][0]);
+    for (int r = 0; r < 3; ++r)
+        for (int col = 0; col < 3; ++col) {
+            // inverse(r, col) = cofactor(col, r) / det
+            const int r1 = (col + 1) % 3, r2 = (col + 2) % 3, c1 = (r + 1) % 3, c2 = (r + 2) % 3;
+            out.m[r][col] = (c[r1][c1] * c[r2][c2] - c[r1][c2] * c[r2][c1]) / det;
+        }
+    return out;
+}
+
+sim::SensorModel random_model(std::uint64_t seed, double inclination_deg = 72.0) {
+    std::mt19937_64 rng(seed);
+    return sim::SensorModel(sim::WorldField{50.0, inclination_deg}, sim::random_sensor(sim::RandomSensorSpec{}, rng),
+                            1090.0, seed);
+}
+
+}  // namespace
+
+TEST(FitSeed, ReproducesTheWorkedExample) {
+    const Calibration cal = fit_seed(worked_example());
+    EXPECT_EQ(cal.method, "seed");
+    EXPECT_TRUE(cal.matrix.isApprox(Eigen::Matrix3d::Identity(), 1e-12)) << cal.matrix;
+    const Eigen::Vector3d expected_offset = Eigen::Vector3d(100.0, -50.0, 30.0) * kCountsToUt;
+    EXPECT_LT((cal.offset_ut - expected_offset).norm(), 1e-9) << cal.offset_ut.transpose();
+    EXPECT_NEAR(cal.quality.vertical_field_ut, -500.0 * kCountsToUt, 1e-9);
+    EXPECT_EQ(cal.quality.sample_count, 12);
+    for (double angle : cal.quality.axis_angles_deg) EXPECT_NEAR(angle, 90.0, 1e-9);
+}
+
+TEST(FitSeed, WorkedExampleFaceZCentreAndAxis) {
+    // The example's own numbers: centre (100, -50, -470), d_z = (0, 0, -1000), column (0, 0, 1).
+    Samples z_only = worked_example();
+    const Calibration cal = fit_seed(z_only);
+    const Eigen::Vector3d p1(300.0, -50.0, -470.0), p2(-100.0, -50.0, -470.0);
+    EXPECT_EQ(z_only[8].raw, p1);
+    EXPECT_EQ(z_only[9].raw, p2);
+    const Eigen::Matrix3d c = cal.matrix.inverse();
+    EXPECT_LT((c.col(2) - Eigen::Vector3d(0.0, 0.0, 1.0)).norm(), 1e-12);
+}
+
+TEST(FitSeed, AgreesWithIndependentImplementationOnSimulatedSensors) {
+    for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+        sim::SensorModel model = random_model(seed);
+        const Samples samples = record_seed(model, 20, 2.0);
+        const Calibration cal = fit_seed(samples);
+        const PlainSeed plain = plain_seed(samples, 1090.0);
+        for (int r = 0; r < 3; ++r) {
+            EXPECT_NEAR(cal.offset_ut[r], plain.b[r], 1e-9) << "seed " << seed;
+            for (int c = 0; c < 3; ++c) EXPECT_NEAR(cal.matrix(r, c), plain.m[r][c], 1e-9) << "seed " << seed;
+        }
+    }
+}
+
+TEST(FitSeed, SampleCountAndNoiseFromRepeatedReadings) {
+    sim::SensorModel model = random_model(3);
+    const Calibration cal = fit_seed(record_seed(model, 20));
+    EXPECT_EQ(cal.quality.sample_count, 240);
+    // 2 counts of noise at 1090 LSB/G (plus rounding) is about 0.185 uT.
+    EXPECT_NEAR(cal.quality.noise_ut, std::hypot(2.0, 0.2887) * kCountsToUt, 0.02);
+    EXPECT_LT(cal.quality.field_spread_percent, 6.0);  // the kept gain mismatch (up to 5 %) and soft iron
+    EXPECT_LT(cal.quality.vertical_field_ut, 0.0);  // northern hemisphere: field dips down
+}
+
+TEST(FitSeed, KeepsPerAxisGainMismatchWhichSixFaceRemoves) {
+    // The paper's loss: X reads 5 % more than Y. Dividing each column by its own largest member
+    // equalises nothing, so the X/Y mismatch stays: up to about eps/2 = 1.4 degrees.
+    sim::ErrorBudget budget;
+    budget.gain_error = Eigen::Vector3d(0.025, -0.025, 0.0);
+    sim::SensorErrors errors;
+    errors.distortion = sim::make_distortion(budget);
+    errors.offset_ut = Eigen::Vector3d(5.0, -8.0, 3.0);
+    sim::SensorModel model(sim::WorldField{50.0, 72.0}, errors, 1090.0, 5);
+
+    sim::SensorModel recorder = model;
+    const Calibration seed = fit_seed(record_seed(recorder, 10));
+    recorder = model;
+    const Calibration six = fit_six_face(magcald::test::record_whole_turns(recorder, 72));
+    const auto seed_error = level_heading_error(seed, model);
+    const auto six_error = level_heading_error(six, model);
+    EXPECT_NEAR(seed_error.max_deg, 1.43, 0.1);
+    EXPECT_LT(six_error.max_deg, 0.1);
+}
+
+TEST(FitSeed, SouthernHemisphereHasPositiveVerticalField) {
+    sim::SensorModel model = random_model(7, -60.0);
+    sim::SensorModel recorder = model;
+    const Calibration cal = fit_seed(record_seed(recorder, 10));
+    EXPECT_GT(cal.quality.vertical_field_ut, 0.0);
+    EXPECT_LT(level_heading_error(cal, model).max_deg, 3.0);  // seed losses, but no 180 degree flip
+}

@@ -1,0 +1,151 @@
+#include "magcald/core/fit.hpp"
+#include "test_fit_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace magcald;
+using magcald::test::FaceTilts;
+using magcald::test::level_heading_error;
+using magcald::test::record_seed;
+using magcald::test::record_whole_turns;
+
+namespace {
+
+sim::SensorModel random_model(std::uint64_t seed, double inclination_deg = 72.0, double noise_counts = 2.0) {
+    std::mt19937_64 rng(seed);
+    sim::RandomSensorSpec spec;
+    spec.noise_counts = noise_counts;
+    return sim::SensorModel(sim::WorldField{50.0, inclination_deg}, sim::random_sensor(spec, rng), 1090.0, seed);
+}
+
+FaceTilts random_tilts(std::uint64_t seed, double degrees) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> angle(0.0, 2.0 * 3.141592653589793);
+    FaceTilts tilts;
+    for (auto& t : tilts) {
+        const double a = angle(rng);
+        t = Eigen::Vector3d(std::cos(a), std::sin(a), 0.0) * degrees;
+    }
+    return tilts;
+}
+
+}  // namespace
+
+TEST(FitSixFace, RemovesAllLinearErrorsFromWholeTurns) {
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+        const sim::SensorModel model = random_model(seed);
+        sim::SensorModel recorder = model;
+        const Calibration cal = fit_six_face(record_whole_turns(recorder, 72));
+        EXPECT_EQ(cal.method, "six-face");
+        EXPECT_LT(level_heading_error(cal, model).rms_deg, 0.2) << "seed " << seed;
+        EXPECT_LT(cal.quality.field_spread_percent, 0.5);
+        EXPECT_EQ(cal.quality.sample_count, 6 * 72);
+        EXPECT_NEAR(cal.quality.noise_ut, std::hypot(2.0, 0.2887) * 100.0 / 1090.0, 0.03);
+    }
+}
+
+TEST(FitSixFace, OffsetMatchesTruthAndCorrectedFieldKeepsItsSize) {
+    const sim::SensorModel model = random_model(11, 72.0, 0.0);
+    sim::SensorModel recorder = model;
+    const Calibration cal = fit_six_face(record_whole_turns(recorder, 72));
+    EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 0.02) << cal.offset_ut.transpose();
+    // One common scale: the corrected field is the true field times the mean column length.
+    EXPECT_NEAR(cal.quality.mean_field_ut, 50.0, 50.0 * 0.05);
+    EXPECT_NEAR(cal.quality.vertical_field_ut, model.field().vertical_ut(), std::abs(model.field().vertical_ut()) * 0.06);
+}
+
+TEST(FitSixFace, AxisLinesOffsetIgnoresTiltedSurfacesMidpointsDoNot) {
+    // Tilting a face's surface changes how much vertical field it sees, moving its centre along
+    // its axis line; the midpoints (eq. 2.3) move, the point nearest to the lines does not.
+    const sim::SensorModel model = random_model(12, 72.0, 0.0);
+    const FaceTilts tilts = random_tilts(12, 2.0);
+    sim::SensorModel recorder = model;
+    const Samples samples = record_whole_turns(recorder, 72, tilts);
+    FitOptions midpoints;
+    midpoints.six_face_offset = SixFaceOffset::Midpoints;
+    const Calibration lines_cal = fit_six_face(samples);
+    const Calibration mid_cal = fit_six_face(samples, midpoints);
+    const double lines_error = (lines_cal.offset_ut - model.errors().offset_ut).norm();
+    const double mid_error = (mid_cal.offset_ut - model.errors().offset_ut).norm();
+    EXPECT_LT(lines_error, 0.02);
+    EXPECT_GT(mid_error, 3.0 * lines_error);
+}
+
+TEST(FitSixFace, WholeTurnsMakeTheSecondPositionsPrecisionIrrelevant) {
+    // Seed with the second position 3 degrees off: centres miss by R sin(1.5 deg).
+    const sim::SensorModel model = random_model(21);
+    sim::SensorModel recorder = model;
+    const Calibration seed = fit_seed(record_seed(recorder, 20, 3.0));
+    recorder = model;
+    const Calibration six = fit_six_face(record_whole_turns(recorder, 72));
+    EXPECT_GT(level_heading_error(seed, model).rms_deg, 3.0 * level_heading_error(six, model).rms_deg);
+}
+
+TEST(FitSixFace, PositionsWithTurnValuesUseOppositePairs) {
+    // Four positions per face, no noise: two pairs 180 apart give the centre exactly.
+    const sim::SensorModel model = random_model(31, 72.0, 0.0);
+    sim::SensorModel recorder = model;
+    Samples samples;
+    for (Face face : kAllFaces)
+        for (double turn : {0.0, 90.0, 180.0, 270.0}) {
+            recorder.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn));
+            samples.push_back({recorder.ideal_counts(), face, turn});
+        }
+    const Calibration cal = fit_six_face(samples);
+    EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 1e-9);
+    EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-6);
+    EXPECT_EQ(cal.quality.sample_count, 24);
+}
+
+TEST(FitSixFace, SouthernHemisphereDoesNotFlipTheHeading) {
+    for (double inclination : {-72.0, -40.0}) {
+        const sim::SensorModel model = random_model(41, inclination);
+        sim::SensorModel recorder = model;
+        const Calibration cal = fit_six_face(record_whole_turns(recorder, 72));
+        EXPECT_GT(cal.quality.vertical_field_ut, 0.0);
+        EXPECT_LT(level_heading_error(cal, model).rms_deg, 0.3) << "inclination " << inclination;
+    }
+}
+
+TEST(FitSixFace, SensorMountedTurnedByNinetyDegreesIsStillRecovered) {
+    // Sensor X along body y, sensor Y along body -x: column signs disagree, det does not.
+    sim::ErrorBudget budget;
+    budget.mount_rotation_deg = Eigen::Vector3d(0.0, 0.0, 90.0);
+    sim::SensorErrors errors;
+    errors.distortion = sim::make_distortion(budget);
+    const sim::SensorModel model(sim::WorldField{50.0, 65.0}, errors, 1090.0, 3);
+    sim::SensorModel recorder = model;
+    const Calibration cal = fit_six_face(record_whole_turns(recorder, 36));
+    EXPECT_LT(level_heading_error(cal, model).max_deg, 0.2);
+}
+
+TEST(FitDispatch, MethodNamesRoundTrip) {
+    EXPECT_EQ(method_name(FitMethod::Seed), "seed");
+    EXPECT_EQ(method_name(FitMethod::SixFace), "six-face");
+    EXPECT_EQ(parse_method("seed"), FitMethod::Seed);
+    EXPECT_EQ(parse_method("six-face"), FitMethod::SixFace);
+    EXPECT_FALSE(parse_method("sixface").has_value());
+    const sim::SensorModel model = random_model(51);
+    sim::SensorModel recorder = model;
+    const Samples samples = record_seed(recorder, 5);
+    EXPECT_EQ(fit(FitMethod::Seed, samples).method, "seed");
+    EXPECT_EQ(fit(FitMethod::SixFace, samples).method, "six-face");
+}
+
+TEST(EvaluateQuality, IdentityOnAPerfectFieldHasNoSpread) {
+    Calibration cal;
+    cal.gain_lsb_per_gauss = 1000.0;  // 10 counts per uT
+    Samples samples;
+    for (int i = 0; i < 36; ++i) {
+        const double a = i * 10.0 * 3.141592653589793 / 180.0;
+        samples.push_back({Eigen::Vector3d(300.0 * std::cos(a), 300.0 * std::sin(a), -400.0), Face::PlusZ, std::nullopt});
+    }
+    samples.push_back({Eigen::Vector3d(-4096.0, 0.0, 0.0), Face::PlusZ, std::nullopt});  // skipped
+    const Quality q = evaluate_quality(cal, samples);
+    EXPECT_EQ(q.sample_count, 36);
+    EXPECT_NEAR(q.mean_field_ut, 50.0, 1e-9);
+    EXPECT_NEAR(q.field_spread_percent, 0.0, 1e-6);
+    for (double angle : q.axis_angles_deg) EXPECT_NEAR(angle, 90.0, 1e-9);
+}

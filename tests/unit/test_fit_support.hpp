@@ -1,0 +1,77 @@
+// Shared by the fit tests: six-face recordings from the simulated sensor, and the heading error
+// a calibration leaves on a level brick.
+#pragma once
+
+#include "magcald/core/calibration.hpp"
+#include "magcald/core/heading.hpp"
+#include "magcald/core/samples.hpp"
+#include "magcald/sim/sensor_model.hpp"
+
+#include <array>
+#include <cmath>
+
+namespace magcald::test {
+
+// Per-face surface tilt (rotation vector, degrees, world frame); zero by default.
+using FaceTilts = std::array<Eigen::Vector3d, 6>;
+inline FaceTilts no_tilts() {
+    FaceTilts t;
+    t.fill(Eigen::Vector3d::Zero());
+    return t;
+}
+
+// The paper's recording: on each face `per_position` readings at turn 0 and at 180 + error.
+inline Samples record_seed(sim::SensorModel& model, int per_position, double second_turn_error_deg = 0.0,
+                           const FaceTilts& tilts = no_tilts()) {
+    Samples samples;
+    for (Face face : kAllFaces) {
+        for (double turn : {0.0, 180.0}) {
+            const double actual = turn == 0.0 ? 0.0 : turn + second_turn_error_deg;
+            model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), actual,
+                                                        tilts[static_cast<std::size_t>(face)]));
+            for (int i = 0; i < per_position; ++i) samples.push_back({model.sample_counts(), face, turn});
+        }
+    }
+    return samples;
+}
+
+// A whole turn per face: `count` readings evenly over 360 degrees, no turn values.
+inline Samples record_whole_turns(sim::SensorModel& model, int count, const FaceTilts& tilts = no_tilts(),
+                                  double span_deg = 360.0) {
+    Samples samples;
+    for (Face face : kAllFaces) {
+        for (int i = 0; i < count; ++i) {
+            const double turn = 7.0 + span_deg * i / count;
+            model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn,
+                                                        tilts[static_cast<std::size_t>(face)]));
+            samples.push_back({model.sample_counts(), face, std::nullopt});
+        }
+    }
+    return samples;
+}
+
+// RMS and worst heading error (degrees) over level headings 0..355 step 5, from noise-free
+// (unrounded) readings: what the calibration itself leaves.
+struct HeadingError {
+    double rms_deg = 0.0;
+    double max_deg = 0.0;
+};
+inline HeadingError level_heading_error(const Calibration& cal, const sim::SensorModel& reference) {
+    sim::SensorModel model = reference;
+    HeadingError e;
+    double sum_sq = 0.0;
+    int n = 0;
+    for (double heading = 0.0; heading < 360.0; heading += 5.0) {
+        model.set_orientation(sim::level_orientation(heading));
+        const Eigen::Vector3d h = apply_calibration(cal, counts_to_microtesla(model.ideal_counts(), model.gain()));
+        double diff = *heading_degrees(h.x(), h.y()) - heading;
+        diff = std::remainder(diff, 360.0);
+        sum_sq += diff * diff;
+        e.max_deg = std::max(e.max_deg, std::abs(diff));
+        ++n;
+    }
+    e.rms_deg = std::sqrt(sum_sq / n);
+    return e;
+}
+
+}  // namespace magcald::test
