@@ -1,0 +1,227 @@
+#include "magcald/sim/sim_control.hpp"
+
+#include "magcald/core/error.hpp"
+
+#include <cerrno>
+#include <charconv>
+#include <cstdlib>
+#include <fcntl.h>
+#include <iostream>
+#include <random>
+#include <sstream>
+#include <unistd.h>
+
+namespace magcald::sim {
+namespace {
+
+std::vector<std::string> words_of(std::string_view line) {
+    const auto hash = line.find('#');
+    std::istringstream in(std::string(line.substr(0, hash)));
+    std::vector<std::string> words;
+    for (std::string word; in >> word;) words.push_back(word);
+    return words;
+}
+
+[[noreturn]] void bad(std::string_view line, const std::string& why) {
+    throw ParseError("simulator command \"" + std::string(line) + "\": " + why);
+}
+
+double number(std::string_view line, const std::string& word, const char* what) {
+    double value = 0;
+    const auto [end, ec] = std::from_chars(word.data(), word.data() + word.size(), value);
+    if (ec != std::errc() || end != word.data() + word.size())
+        bad(line, std::string(what) + " must be a number, not \"" + word + "\"");
+    return value;
+}
+
+int error_number(std::string_view line, const std::string& word) {
+    static const std::pair<const char*, int> kNames[] = {{"eio", EIO},           {"enxio", ENXIO},
+                                                         {"eremoteio", EREMOTEIO}, {"etimedout", ETIMEDOUT},
+                                                         {"ebusy", EBUSY},       {"eagain", EAGAIN}};
+    for (const auto& [name, value] : kNames)
+        if (word == name) return value;
+    const double value = number(line, word, "the error (eio, enxio, eremoteio, etimedout, ebusy, eagain or a number)");
+    if (value < 1 || value != static_cast<int>(value)) bad(line, "an errno must be a positive integer");
+    return static_cast<int>(value);
+}
+
+void expect_count(std::string_view line, const std::vector<std::string>& words, std::size_t low, std::size_t high,
+                  const char* usage) {
+    if (words.size() < low || words.size() > high) bad(line, std::string("usage: ") + usage);
+}
+
+bool on_off(std::string_view line, const std::string& word) {
+    if (word == "on") return true;
+    if (word == "off") return false;
+    bad(line, "expected on or off, not \"" + word + "\"");
+}
+
+}  // namespace
+
+SimController::SimController(SimHmc5883l& sim) : sim_(sim) { update_motion(); }
+
+double SimController::turn_at(double seconds) const {
+    return turn_deg_ + spin_deg_per_s_ * (seconds - spin_start_s_);
+}
+
+void SimController::update_motion() {
+    const int axis = axis_, sign = sign_;
+    const double turn = turn_deg_, rate = spin_deg_per_s_, start = spin_start_s_;
+    const Eigen::Vector3d tilt = tilt_deg_;
+    if (rate == 0.0) {
+        sim_.set_orientation(face_orientation(axis, sign, turn, tilt));
+        return;
+    }
+    sim_.set_motion([=](double seconds) { return face_orientation(axis, sign, turn + rate * (seconds - start), tilt); });
+}
+
+void SimController::apply(std::string_view line) {
+    const auto words = words_of(line);
+    if (words.empty()) return;
+    const std::string& command = words[0];
+    const double now = sim_.seconds();
+    auto hold_pose = [&] {  // freeze the current spin angle before changing the pose
+        turn_deg_ = turn_at(now);
+        spin_start_s_ = now;
+    };
+
+    if (command == "heading") {
+        expect_count(line, words, 2, 2, "heading DEG");
+        axis_ = 2, sign_ = 1;
+        turn_deg_ = number(line, words[1], "the heading");
+        tilt_deg_.setZero();
+        spin_deg_per_s_ = 0;
+        update_motion();
+    } else if (command == "face") {
+        expect_count(line, words, 2, 3, "face AXIS [DEG]");
+        const std::string& face = words[1];
+        if (face.size() != 2 || (face[0] != '+' && face[0] != '-') || face[1] < 'x' || face[1] > 'z')
+            bad(line, "the face must be one of +x -x +y -y +z -z, not \"" + face + "\"");
+        axis_ = face[1] - 'x';
+        sign_ = face[0] == '+' ? 1 : -1;
+        turn_deg_ = words.size() == 3 ? number(line, words[2], "the turn") : 0.0;
+        spin_deg_per_s_ = 0;
+        update_motion();
+    } else if (command == "tilt") {
+        expect_count(line, words, 3, 3, "tilt DX DY");
+        hold_pose();
+        tilt_deg_ = {number(line, words[1], "DX"), number(line, words[2], "DY"), 0.0};
+        update_motion();
+    } else if (command == "spin") {
+        expect_count(line, words, 2, 2, "spin RATE");
+        hold_pose();
+        spin_deg_per_s_ = number(line, words[1], "the rate");
+        update_motion();
+    } else if (command == "fault") {
+        expect_count(line, words, 3, 3, "fault ERR N");
+        const double count = number(line, words[2], "N");
+        if (count < 0 || count != static_cast<int>(count)) bad(line, "N must be a whole number of transactions");
+        sim_.fail_next(static_cast<int>(count), error_number(line, words[1]));
+    } else if (command == "unplug") {
+        expect_count(line, words, 1, 1, "unplug");
+        sim_.unplug();
+    } else if (command == "replug") {
+        expect_count(line, words, 1, 1, "replug");
+        sim_.replug();
+    } else if (command == "chip") {
+        expect_count(line, words, 2, 2, "chip hmc5883l|qmc5883l");
+        if (words[1] == "hmc5883l")
+            sim_.set_id(SimHmc5883l::kHmcId);
+        else if (words[1] == "qmc5883l")
+            sim_.set_id(SimHmc5883l::kQmcId);
+        else
+            bad(line, "the chip must be hmc5883l or qmc5883l, not \"" + words[1] + "\"");
+    } else if (command == "id") {
+        expect_count(line, words, 4, 4, "id XX YY ZZ");
+        std::array<std::uint8_t, 3> id{};
+        for (int i = 0; i < 3; ++i) {
+            const std::string& w = words[static_cast<std::size_t>(i + 1)];
+            unsigned value = 0;
+            const auto [end, ec] = std::from_chars(w.data(), w.data() + w.size(), value, 16);
+            if (ec != std::errc() || end != w.data() + w.size() || value > 0xff)
+                bad(line, "an ID byte must be two hex digits, not \"" + w + "\"");
+            id[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(value);
+        }
+        sim_.set_id(id);
+    } else if (command == "saturate") {
+        expect_count(line, words, 2, 2, "saturate on|off");
+        sim_.set_forced_overflow(on_off(line, words[1]));
+    } else if (command == "field") {
+        expect_count(line, words, 3, 3, "field UT INCL");
+        const WorldField field{number(line, words[1], "the field"), number(line, words[2], "the inclination")};
+        if (field.total_ut <= 0) bad(line, "the field must be positive");
+        auto& model = sim_.model();
+        model = SensorModel(field, model.errors(), model.gain(), 0x5eed);
+    } else {
+        bad(line, "unknown command \"" + command +
+                      "\" (known: heading, face, tilt, spin, fault, unplug, replug, chip, id, saturate, field)");
+    }
+}
+
+// --- the control file ----------------------------------------------------------------------
+
+ControlFile::ControlFile(std::string path) : path_(std::move(path)) {}
+
+ControlFile::~ControlFile() {
+    if (fd_ >= 0) ::close(fd_);
+}
+
+std::vector<std::string> ControlFile::poll() {
+    if (fd_ < 0) fd_ = ::open(path_.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    std::vector<std::string> lines;
+    if (fd_ < 0) return lines;
+    char buffer[4096];
+    for (;;) {
+        const ssize_t n = ::read(fd_, buffer, sizeof buffer);
+        if (n <= 0) break;  // 0: nothing new (end of file, or a FIFO without writers); -1: EAGAIN
+        partial_.append(buffer, static_cast<std::size_t>(n));
+    }
+    for (auto newline = partial_.find('\n'); newline != std::string::npos; newline = partial_.find('\n')) {
+        lines.push_back(partial_.substr(0, newline));
+        partial_.erase(0, newline + 1);
+    }
+    return lines;
+}
+
+// --- the demo ------------------------------------------------------------------------------
+
+DemoOptions demo_options_from_environment() {
+    DemoOptions options;
+    if (const char* seed = std::getenv("MAGCALD_SIM_SEED"); seed && *seed) {
+        const std::string_view text(seed);
+        std::uint64_t value = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        if (ec != std::errc() || end != text.data() + text.size())
+            throw ParseError("MAGCALD_SIM_SEED must be a whole number, not \"" + std::string(text) + "\"");
+        options.seed = value;
+    }
+    if (const char* control = std::getenv("MAGCALD_SIM_CONTROL"); control && *control) options.control_path = control;
+    return options;
+}
+
+std::unique_ptr<SimHmc5883l> make_demo_sim(const DemoOptions& options) {
+    std::mt19937_64 rng(options.seed);
+    SensorModel model(options.field, random_sensor(RandomSensorSpec{}, rng), 1090.0, options.seed + 1);
+    auto sim = std::make_unique<SimHmc5883l>(std::move(model), options.clock,
+                                             "sim (simulated HMC5883L, seed " + std::to_string(options.seed) + ")");
+    auto controller = std::make_shared<SimController>(*sim);
+    controller->apply("spin " + std::to_string(options.spin_deg_per_s));
+    if (options.control_path) {
+        auto file = std::make_shared<ControlFile>(*options.control_path);
+        sim->set_before_transaction([controller, file] {
+            for (const auto& line : file->poll()) {
+                try {
+                    controller->apply(line);
+                } catch (const ParseError& error) {
+                    std::cerr << "magcald: " << file->path() << ": " << error.what() << " (ignored)\n";
+                }
+            }
+        });
+    } else {
+        // Keep the controller alive with the sim (it holds the spin state).
+        sim->set_before_transaction([controller] {});
+    }
+    return sim;
+}
+
+}  // namespace magcald::sim
