@@ -69,9 +69,9 @@ std::array<double, 3> axis_angles_deg(const Eigen::Matrix3d& c) {
     return angles;
 }
 
-// M = C^-1 after refusing a C whose axes are nearly dependent (mislabelled faces, a brick
-// that was not turned over, a broken axis).
-Eigen::Matrix3d invert_axes(const Eigen::Matrix3d& c) {
+// Refuses a C whose axes are nearly dependent (mislabelled faces, a brick that was not
+// turned over, a broken axis).
+void check_conditioning(const Eigen::Matrix3d& c) {
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(c);
     const Eigen::Vector3d s = svd.singularValues();
     const double condition = s[2] > 0.0 ? s[0] / s[2] : INFINITY;
@@ -83,6 +83,10 @@ Eigen::Matrix3d invert_axes(const Eigen::Matrix3d& c) {
                        format_number(angles[2]) +
                        " degrees): check that each face was recorded with the right face up and labelled so");
     }
+}
+
+Eigen::Matrix3d invert_axes(const Eigen::Matrix3d& c) {
+    check_conditioning(c);
     return c.inverse();
 }
 
@@ -149,6 +153,7 @@ Calibration fit_seed(const Samples& samples, const FitOptions& options) {
         d.col(k).cwiseAbs().maxCoeff(&row);
         c.col(k) = d.col(k) / d(row, k);
     }
+    check_conditioning(c);
     if (c.determinant() < 0.0)
         throw FitError("the seed method gives a mirror-image matrix: an axis vector's largest member has the "
                        "opposite sign to the others (sensor mounted turned by 90 or 180 degrees in the brick, or a "

@@ -1,0 +1,154 @@
+#include "magcald/core/error.hpp"
+#include "magcald/core/fit.hpp"
+#include "test_fit_support.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <functional>
+#include <random>
+
+using namespace magcald;
+using magcald::test::record_seed;
+using magcald::test::record_whole_turns;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+namespace {
+
+sim::SensorModel random_model(std::uint64_t seed, double inclination_deg = 72.0) {
+    std::mt19937_64 rng(seed);
+    return sim::SensorModel(sim::WorldField{50.0, inclination_deg}, sim::random_sensor(sim::RandomSensorSpec{}, rng),
+                            1090.0, seed);
+}
+
+Samples seed_samples(std::uint64_t seed = 1) {
+    sim::SensorModel model = random_model(seed);
+    return record_seed(model, 5);
+}
+
+Samples whole_turn_samples(std::uint64_t seed = 1) {
+    sim::SensorModel model = random_model(seed);
+    return record_whole_turns(model, 72);
+}
+
+std::string fit_error_of(const std::function<void()>& fit_call) {
+    try {
+        fit_call();
+    } catch (const FitError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "expected a FitError";
+    return {};
+}
+
+void erase_face(Samples& samples, Face face) {
+    std::erase_if(samples, [face](const Sample& s) { return s.face == face; });
+}
+
+}  // namespace
+
+TEST(FitRefusals, MissingFaceIsNamed) {
+    for (FitMethod method : {FitMethod::Seed, FitMethod::SixFace}) {
+        Samples samples = seed_samples();
+        erase_face(samples, Face::MinusY);
+        EXPECT_THAT(fit_error_of([&] { fit(method, samples); }), AllOf(HasSubstr("face -y"), HasSubstr("missing")));
+    }
+}
+
+TEST(FitRefusals, SeedMissingPositionNamesFaceAndTurn) {
+    Samples samples = seed_samples();
+    std::erase_if(samples, [](const Sample& s) { return s.face == Face::PlusZ && *s.turn_deg == 180.0; });
+    EXPECT_THAT(fit_error_of([&] { fit_seed(samples); }), AllOf(HasSubstr("face +z"), HasSubstr("turn 180")));
+}
+
+TEST(FitRefusals, SeedOnWholeTurnDataPointsToSixFace) {
+    const Samples samples = whole_turn_samples();
+    EXPECT_THAT(fit_error_of([&] { fit_seed(samples); }),
+                AllOf(HasSubstr("face +x"), HasSubstr("turn 0"), HasSubstr("six-face")));
+}
+
+TEST(FitRefusals, SixFacePositionsWithoutOppositeAreNamed) {
+    Samples samples = seed_samples();
+    for (Sample& s : samples)
+        if (s.face == Face::MinusX && *s.turn_deg == 180.0) s.turn_deg = 90.0;
+    EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }),
+                AllOf(HasSubstr("face -x"), HasSubstr("180 degrees apart"), HasSubstr("0, 90")));
+}
+
+TEST(FitRefusals, SaturatedSampleIsNamed) {
+    for (FitMethod method : {FitMethod::Seed, FitMethod::SixFace}) {
+        Samples samples = seed_samples();
+        samples[7].raw.y() = kSaturatedCount;
+        EXPECT_THAT(fit_error_of([&] { fit(method, samples); }),
+                    AllOf(HasSubstr("sample 8"), HasSubstr("saturated"), HasSubstr("-4096 on y")));
+    }
+}
+
+TEST(FitRefusals, NonFiniteSampleIsNamed) {
+    Samples samples = seed_samples();
+    samples[2].raw.z() = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }), AllOf(HasSubstr("sample 3"), HasSubstr("non-finite z")));
+}
+
+TEST(FitRefusals, WeakVerticalFieldNearTheMagneticEquator) {
+    for (double inclination : {0.0, 0.5, 2.0}) {
+        sim::SensorModel model = random_model(3, inclination);
+        const Samples turns = record_whole_turns(model, 72);
+        const Samples positions = record_seed(model, 20);
+        for (auto call : std::vector<std::function<void()>>{[&] { fit_six_face(turns); }, [&] { fit_seed(positions); }})
+            EXPECT_THAT(fit_error_of(call), AllOf(HasSubstr("vertical field is too weak"), HasSubstr("equator")))
+                << "inclination " << inclination;
+    }
+}
+
+TEST(FitRefusals, ModerateInclinationIsAccepted) {
+    sim::SensorModel model = random_model(3, 20.0);  // about Nairobi's, V = 17 uT
+    EXPECT_NO_THROW(fit_six_face(record_whole_turns(model, 72)));
+}
+
+TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
+    // The +y/-y recordings are really +x/-x again: the y axis vector repeats the x one.
+    Samples samples = seed_samples();
+    erase_face(samples, Face::PlusY);
+    erase_face(samples, Face::MinusY);
+    const Samples copy = samples;
+    for (const Sample& s : copy) {
+        if (s.face == Face::PlusX) samples.push_back({s.raw * 1.001, Face::PlusY, s.turn_deg});
+        if (s.face == Face::MinusX) samples.push_back({s.raw * 1.001, Face::MinusY, s.turn_deg});
+    }
+    for (FitMethod method : {FitMethod::Seed, FitMethod::SixFace})
+        EXPECT_THAT(fit_error_of([&] { fit(method, samples); }),
+                    AllOf(HasSubstr("ill-conditioned"), HasSubstr("condition number"), HasSubstr("labelled")));
+}
+
+TEST(FitRefusals, SeedRefusesAMirrorImageMatrix) {
+    // Sensor turned by 90 degrees in the brick: one column's largest member is negative.
+    sim::ErrorBudget budget;
+    budget.mount_rotation_deg = Eigen::Vector3d(0.0, 0.0, 90.0);
+    sim::SensorErrors errors;
+    errors.distortion = sim::make_distortion(budget);
+    sim::SensorModel model(sim::WorldField{50.0, 65.0}, errors, 1090.0, 3);
+    const Samples samples = record_seed(model, 3);
+    EXPECT_THAT(fit_error_of([&] { fit_seed(samples); }), AllOf(HasSubstr("mirror"), HasSubstr("six-face")));
+}
+
+TEST(FitRefusals, WholeTurnCoveringTooLittleIsNamed) {
+    sim::SensorModel model = random_model(4);
+    Samples samples = record_whole_turns(model, 72);
+    erase_face(samples, Face::PlusY);
+    model.set_orientation(sim::face_orientation(1, 1, 0.0));
+    const Samples partial = record_whole_turns(model, 40, magcald::test::no_tilts(), 120.0);
+    for (const Sample& s : partial)
+        if (s.face == Face::PlusY) samples.push_back(s);
+    EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }),
+                AllOf(HasSubstr("face +y"), HasSubstr("cover only"), HasSubstr("need at least 270")));
+}
+
+TEST(FitRefusals, BadGainIsNamed) {
+    FitOptions options;
+    options.gain_lsb_per_gauss = 0.0;
+    const Samples samples = seed_samples();
+    EXPECT_THAT(fit_error_of([&] { fit_seed(samples, options); }), HasSubstr("gain 0"));
+}
