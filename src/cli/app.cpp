@@ -17,6 +17,7 @@ int run_app(int argc, char** argv) {
     add_apply_command(app);
     add_read_command(app);
     add_selftest_command(app);
+    add_run_command(app);
 
     try {
         app.parse(argc, argv);

@@ -1,0 +1,34 @@
+// `magcald run`: the daemon (src/service/daemon.cpp), and the hidden `magcald introspect`
+// that prints the D-Bus interface XML from the real vtable (used at build time).
+#include "magcald/cli/commands.hpp"
+#include "magcald/service/daemon.hpp"
+#include "magcald/service/config.hpp"
+#include "magcald/service/dbus_object.hpp"
+
+#include <fmt/core.h>
+
+#include <cstdio>
+#include <memory>
+
+namespace magcald::cli {
+
+void add_run_command(CLI::App& app) {
+    auto options = std::make_shared<service::RunOptions>();
+    auto* run = app.add_subcommand("run", "Run the compass daemon: poll the sensor, serve org.magcald.Magnetometer1 on D-Bus");
+    run->add_option("--config", options->config_path,
+                    fmt::format("Config file (default {}; missing is fine there)", service::default_config_path()));
+    run->add_option_function<std::string>(
+        "--device", [options](const std::string& device) { options->device = device; },
+        "I2C device node, or sim for the simulated HMC5883L (overrides Device= in the config)");
+    run->add_option("--bus", options->bus, "system, session, or a D-Bus address like unix:path=/run/x")
+        ->default_val("system");
+    run->add_flag("--verbose", options->verbose, "Log debug lines too");
+    run->callback([options] { service::run_daemon(*options); });
+
+    // Hidden (empty group): for the build, not for users.
+    auto* introspect = app.add_subcommand("introspect", "Print the D-Bus introspection XML of the interface");
+    introspect->group("");
+    introspect->callback([] { fmt::print("{}", service::DbusObject::introspection_xml()); });
+}
+
+}  // namespace magcald::cli
