@@ -1,0 +1,226 @@
+// LD_PRELOAD library that emulates the kernel's i2c-dev interface for one bus, served by the
+// demo simulated HMC5883L, so the shipped magcald binary runs unmodified without hardware:
+//
+//   LD_PRELOAD=libmagcald_i2c_sim_preload.so MAGCALD_PRELOAD_I2C_BUS=7 magcald read --device /dev/i2c-7
+//
+// Interposed: open, open64, openat, openat64, __open_2, __open64_2 (only the path
+// /dev/i2c-N, N from MAGCALD_PRELOAD_I2C_BUS, default 1, is emulated: it gets a real memfd so
+// the descriptor is an honest one), ioctl (I2C_SLAVE, I2C_SLAVE_FORCE, I2C_FUNCS, I2C_SMBUS with
+// quick, byte, byte data and I2C block data; anything else fails like the kernel would), and
+// close. Every other call goes to the next definition (libc, or a sanitizer's interceptor).
+// The simulator answers at 0x1e only; other addresses fail with EREMOTEIO, like a NACK on a
+// Raspberry Pi. MAGCALD_SIM_SEED and MAGCALD_SIM_CONTROL work as for --device sim.
+#include "magcald/sim/sim_control.hpp"
+
+#include <cerrno>
+#include <cstdarg>
+#include <cstdlib>
+#include <cstring>
+#include <dlfcn.h>
+#include <fcntl.h>
+#include <linux/i2c-dev.h>
+#include <linux/i2c.h>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <sys/mman.h>
+#include <unistd.h>
+
+namespace {
+
+constexpr unsigned kSimAddress = 0x1E;
+
+struct Handle {
+    unsigned address = 0;  // selected by I2C_SLAVE; 0 = none yet
+};
+
+struct Emulation {
+    std::mutex mutex;
+    std::map<int, Handle> handles;
+    std::unique_ptr<magcald::sim::SimHmc5883l> sim;  // made on the first open
+};
+
+Emulation& emulation() {
+    static Emulation* instance = new Emulation;  // never destroyed: close() may run at exit
+    return *instance;
+}
+
+template <typename F>
+F next(const char* name) {
+    return reinterpret_cast<F>(::dlsym(RTLD_NEXT, name));
+}
+
+std::string emulated_path() {
+    const char* bus = std::getenv("MAGCALD_PRELOAD_I2C_BUS");
+    return std::string("/dev/i2c-") + (bus && *bus ? bus : "1");
+}
+
+bool is_emulated(const char* path) { return path && emulated_path() == path; }
+
+int open_emulated(int flags) {
+    const int fd = ::memfd_create("magcald-i2c-sim", (flags & O_CLOEXEC) ? MFD_CLOEXEC : 0);
+    if (fd < 0) return -1;
+    auto& e = emulation();
+    std::lock_guard lock(e.mutex);
+    try {
+        if (!e.sim) e.sim = magcald::sim::make_demo_sim(magcald::sim::demo_options_from_environment());
+    } catch (const std::exception& error) {
+        ::close(fd);
+        std::fprintf(stderr, "i2c-sim-preload: %s\n", error.what());
+        errno = EINVAL;
+        return -1;
+    }
+    e.handles[fd] = Handle{};
+    return fd;
+}
+
+mode_t mode_argument(int flags, va_list args) {
+    return (flags & O_CREAT) || (flags & O_TMPFILE) == O_TMPFILE ? static_cast<mode_t>(va_arg(args, int)) : 0;
+}
+
+// --- SMBus ---------------------------------------------------------------------------------
+
+int fail(int error_number) {
+    errno = error_number;
+    return -1;
+}
+
+int smbus(magcald::sim::SimHmc5883l& sim, const i2c_smbus_ioctl_data& request) {
+    const bool reading = request.read_write == I2C_SMBUS_READ;
+    i2c_smbus_data* data = request.data;
+    switch (request.size) {
+    case I2C_SMBUS_QUICK:
+        sim.set_pointer(0);  // an address-only transaction: just needs an acknowledge
+        return 0;
+    case I2C_SMBUS_BYTE:
+        if (reading) data->byte = sim.read_byte();
+        else sim.set_pointer(request.command);
+        return 0;
+    case I2C_SMBUS_BYTE_DATA:
+        if (reading) {
+            std::uint8_t byte = 0;
+            sim.read_registers(request.command, std::span<std::uint8_t>(&byte, 1));
+            data->byte = byte;
+        } else {
+            sim.write_register(request.command, data->byte);
+        }
+        return 0;
+    case I2C_SMBUS_I2C_BLOCK_BROKEN:
+    case I2C_SMBUS_I2C_BLOCK_DATA: {
+        if (!reading) return fail(EOPNOTSUPP);  // magcald never writes blocks
+        const std::size_t length = request.size == I2C_SMBUS_I2C_BLOCK_BROKEN ? I2C_SMBUS_BLOCK_MAX : data->block[0];
+        if (length < 1 || length > I2C_SMBUS_BLOCK_MAX) return fail(EINVAL);
+        sim.read_registers(request.command, std::span<std::uint8_t>(&data->block[1], length));
+        data->block[0] = static_cast<std::uint8_t>(length);
+        return 0;
+    }
+    default:
+        return fail(EOPNOTSUPP);
+    }
+}
+
+int emulated_ioctl(Handle& handle, unsigned long request, void* argument) {
+    auto& e = emulation();
+    switch (request) {
+    case I2C_SLAVE:
+    case I2C_SLAVE_FORCE: {
+        const auto address = reinterpret_cast<unsigned long>(argument);
+        if (address > 0x7F) return fail(EINVAL);
+        handle.address = static_cast<unsigned>(address);
+        return 0;
+    }
+    case I2C_FUNCS:
+        *static_cast<unsigned long*>(argument) = I2C_FUNC_I2C | I2C_FUNC_SMBUS_QUICK | I2C_FUNC_SMBUS_BYTE |
+                                                 I2C_FUNC_SMBUS_BYTE_DATA | I2C_FUNC_SMBUS_READ_I2C_BLOCK;
+        return 0;
+    case I2C_SMBUS: {
+        if (handle.address != kSimAddress) return fail(EREMOTEIO);
+        try {
+            return smbus(*e.sim, *static_cast<i2c_smbus_ioctl_data*>(argument));
+        } catch (const magcald::i2c::BusError& error) {
+            return fail(error.error_number());
+        } catch (const std::exception&) {
+            return fail(EIO);
+        }
+    }
+    default:
+        return fail(ENOTTY);
+    }
+}
+
+}  // namespace
+
+extern "C" {
+
+int open(const char* path, int flags, ...) {
+    va_list args;
+    va_start(args, flags);
+    const mode_t mode = mode_argument(flags, args);
+    va_end(args);
+    if (is_emulated(path)) return open_emulated(flags);
+    return next<int (*)(const char*, int, ...)>("open")(path, flags, mode);
+}
+
+int open64(const char* path, int flags, ...) {
+    va_list args;
+    va_start(args, flags);
+    const mode_t mode = mode_argument(flags, args);
+    va_end(args);
+    if (is_emulated(path)) return open_emulated(flags);
+    return next<int (*)(const char*, int, ...)>("open64")(path, flags, mode);
+}
+
+int openat(int dirfd, const char* path, int flags, ...) {
+    va_list args;
+    va_start(args, flags);
+    const mode_t mode = mode_argument(flags, args);
+    va_end(args);
+    if (is_emulated(path)) return open_emulated(flags);
+    return next<int (*)(int, const char*, int, ...)>("openat")(dirfd, path, flags, mode);
+}
+
+int openat64(int dirfd, const char* path, int flags, ...) {
+    va_list args;
+    va_start(args, flags);
+    const mode_t mode = mode_argument(flags, args);
+    va_end(args);
+    if (is_emulated(path)) return open_emulated(flags);
+    return next<int (*)(int, const char*, int, ...)>("openat64")(dirfd, path, flags, mode);
+}
+
+// _FORTIFY_SOURCE builds call these when the flags are not known at compile time.
+int __open_2(const char* path, int flags) {
+    if (is_emulated(path)) return open_emulated(flags);
+    return next<int (*)(const char*, int)>("__open_2")(path, flags);
+}
+
+int __open64_2(const char* path, int flags) {
+    if (is_emulated(path)) return open_emulated(flags);
+    return next<int (*)(const char*, int)>("__open64_2")(path, flags);
+}
+
+int ioctl(int fd, unsigned long request, ...) noexcept {
+    va_list args;
+    va_start(args, request);
+    void* argument = va_arg(args, void*);
+    va_end(args);
+    {
+        auto& e = emulation();
+        std::lock_guard lock(e.mutex);
+        const auto found = e.handles.find(fd);
+        if (found != e.handles.end()) return emulated_ioctl(found->second, request, argument);
+    }
+    return next<int (*)(int, unsigned long, ...)>("ioctl")(fd, request, argument);
+}
+
+int close(int fd) {
+    {
+        auto& e = emulation();
+        std::lock_guard lock(e.mutex);
+        e.handles.erase(fd);
+    }
+    return next<int (*)(int)>("close")(fd);
+}
+
+}  // extern "C"

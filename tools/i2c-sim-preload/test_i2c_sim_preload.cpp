@@ -1,0 +1,98 @@
+// Runs only under the i2c-sim preload (see CMakeLists.txt): the real LinuxDevice (open, ioctl
+// I2C_FUNCS / I2C_SLAVE, libi2c's SMBus calls) and the real HMC5883L driver against the
+// emulated /dev/i2c-N. Without the preload the bus does not exist and every test fails.
+#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/i2c/linux_device.hpp"
+#include "magcald/sim/sim_hmc5883l.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <fstream>
+
+namespace magcald {
+namespace {
+
+using chip::Hmc5883l;
+using ::testing::HasSubstr;
+
+std::string bus_path() {
+    const char* bus = std::getenv("MAGCALD_PRELOAD_TEST_BUS");
+    return std::string("/dev/i2c-") + (bus ? bus : "77");
+}
+
+void control(const std::string& line) {
+    const char* path = std::getenv("MAGCALD_SIM_CONTROL");
+    ASSERT_NE(path, nullptr) << "MAGCALD_SIM_CONTROL must be set by the ctest";
+    std::ofstream(path, std::ios::app) << line << '\n';
+}
+
+class PreloadTest : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        const char* path = std::getenv("MAGCALD_SIM_CONTROL");
+        if (path) std::ofstream(path, std::ios::trunc).flush();  // before the sim opens it
+    }
+};
+
+TEST_F(PreloadTest, TheDriverProbesConfiguresAndReadsThroughLibi2c) {
+    i2c::LinuxDevice bus(bus_path(), Hmc5883l::kAddress);
+    EXPECT_EQ(bus.description(), bus_path() + " address 0x1e");
+    Hmc5883l chip = Hmc5883l::open(bus);
+    chip.configure({});
+    const auto reading = chip.read();
+    EXPECT_TRUE(reading.discarded_stale);
+    ASSERT_FALSE(reading.saturated);
+    const double field_ut = reading.counts.norm() * 100.0 / 1090.0;
+    EXPECT_GT(field_ut, 25.0);  // 50 uT through a random imperfect sensor
+    EXPECT_LT(field_ut, 85.0);
+}
+
+TEST_F(PreloadTest, SelfTestPassesOverTheEmulatedBus) {
+    i2c::LinuxDevice bus(bus_path(), Hmc5883l::kAddress);
+    Hmc5883l chip = Hmc5883l::open(bus);
+    chip.configure({});
+    const auto result = chip.self_test();
+    EXPECT_TRUE(result.passed) << result.summary;
+}
+
+TEST_F(PreloadTest, InjectedErrnoTravelsThroughIoctlAndLibi2cIntoTheMessage) {
+    i2c::LinuxDevice bus(bus_path(), Hmc5883l::kAddress);
+    control("fault eio 1");
+    std::array<std::uint8_t, 6> data{};
+    try {
+        bus.read_registers(0x03, data);
+        FAIL() << "the injected fault did not arrive";
+    } catch (const i2c::BusError& error) {
+        EXPECT_EQ(error.error_number(), EIO);
+        EXPECT_EQ(std::string(error.what()), "reading 6 registers from 0x03 on " + bus_path() +
+                                                 " address 0x1e failed: Input/output error (errno 5)");
+    }
+    bus.read_registers(0x03, data);  // one fault only
+}
+
+TEST_F(PreloadTest, AnAddressNobodyAnswersAtIsARemoteIoErrorWithTheQmcHint) {
+    i2c::LinuxDevice bus(bus_path(), 0x0D);
+    try {
+        Hmc5883l::probe(bus);
+        FAIL();
+    } catch (const i2c::BusError& error) {
+        EXPECT_EQ(error.error_number(), EREMOTEIO);
+        EXPECT_THAT(error.what(), HasSubstr("address 0x0d failed: Remote I/O error (errno 121)"));
+        EXPECT_THAT(error.what(), HasSubstr("QMC5883L"));
+    }
+}
+
+TEST_F(PreloadTest, AWrongChipIsReportedByTheProbe) {
+    i2c::LinuxDevice bus(bus_path(), Hmc5883l::kAddress);
+    control("chip qmc5883l");
+    EXPECT_FALSE(Hmc5883l::probe(bus).has_value());
+    EXPECT_THAT(Hmc5883l::probe_error(bus), HasSubstr("read 00 01 01"));
+    control("chip hmc5883l");
+    EXPECT_TRUE(Hmc5883l::probe(bus).has_value());
+}
+
+}  // namespace
+}  // namespace magcald
