@@ -1,0 +1,59 @@
+// Where `magcald calibrate` gets its readings: straight from the chip (a real bus or the
+// "sim" device), or through the running daemon's ReadRaw when the daemon owns the sensor.
+#pragma once
+
+#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/cli/calibrate_procedure.hpp"
+#include "magcald/i2c/device.hpp"
+
+#include <deque>
+#include <memory>
+#include <string>
+
+namespace magcald::cli {
+
+class DaemonClient;
+
+class SampleSource {
+public:
+    virtual ~SampleSource() = default;
+    // Blocks until the next reading; at most about one output period of the sensor.
+    virtual RawReading next() = 0;
+    virtual double gain_lsb_per_gauss() const = 0;
+    // "simulated HMC5883L (direct)", "magcald daemon on the system bus", for the screen.
+    virtual std::string description() const = 0;
+};
+
+// The chip driver over an I2C device this process opened itself.
+class DirectSource final : public SampleSource {
+public:
+    // Probes and configures the chip (8x averaging, 75 Hz, the default gain); throws
+    // magcald::Error when the chip does not answer as an HMC5883L.
+    explicit DirectSource(std::unique_ptr<i2c::Device> device);
+    RawReading next() override;
+    double gain_lsb_per_gauss() const override;
+    std::string description() const override;
+
+private:
+    std::unique_ptr<i2c::Device> device_;
+    chip::Hmc5883l chip_;
+};
+
+// Readings through the daemon's ReadRaw, in small batches.
+class DbusSource final : public SampleSource {
+public:
+    DbusSource(DaemonClient& daemon, double gain_lsb_per_gauss);
+    RawReading next() override;
+    double gain_lsb_per_gauss() const override { return gain_; }
+    std::string description() const override;
+
+private:
+    DaemonClient* daemon_;
+    double gain_;
+    std::deque<RawReading> queue_;
+};
+
+// -4096 on any axis marks a saturated reading.
+RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw);
+
+}  // namespace magcald::cli

@@ -1,0 +1,119 @@
+#include "magcald/cli/calibrate_dbus.hpp"
+
+#include "magcald/core/error.hpp"
+
+#include <fmt/core.h>
+#include <systemd/sd-bus.h>
+
+#include <cstring>
+
+namespace magcald::cli {
+namespace {
+
+constexpr const char* kBusName = "org.magcald.Magnetometer1";
+constexpr const char* kObjectPath = "/org/magcald/Magnetometer1";
+constexpr const char* kInterface = "org.magcald.Magnetometer1";
+
+// sd_bus_error and sd_bus_message freed on every path.
+struct CallResult {
+    sd_bus_error error = SD_BUS_ERROR_NULL;
+    sd_bus_message* reply = nullptr;
+    ~CallResult() {
+        sd_bus_error_free(&error);
+        sd_bus_message_unref(reply);
+    }
+    std::string why(int r) const {
+        if (error.message) return error.message;
+        return std::strerror(-r);
+    }
+};
+
+// nullptr when the bus is not there (no system bus in a container, for example).
+sd_bus* open_bus(const std::string& bus) {
+    sd_bus* handle = nullptr;
+    int r = 0;
+    if (bus == "system") {
+        r = sd_bus_open_system(&handle);
+    } else if (bus == "session") {
+        r = sd_bus_open_user(&handle);
+    } else {
+        r = sd_bus_new(&handle);
+        if (r >= 0) r = sd_bus_set_address(handle, bus.c_str());
+        if (r >= 0) r = sd_bus_set_bus_client(handle, 1);
+        if (r >= 0) r = sd_bus_start(handle);
+    }
+    if (r < 0) {
+        sd_bus_unref(handle);
+        return nullptr;
+    }
+    return handle;
+}
+
+bool name_has_owner(sd_bus* bus) {
+    CallResult call;
+    const int r = sd_bus_call_method(bus, "org.freedesktop.DBus", "/org/freedesktop/DBus", "org.freedesktop.DBus",
+                                     "NameHasOwner", &call.error, &call.reply, "s", kBusName);
+    if (r < 0) return false;
+    int owned = 0;
+    if (sd_bus_message_read(call.reply, "b", &owned) < 0) return false;
+    return owned != 0;
+}
+
+}  // namespace
+
+void DaemonClient::BusDeleter::operator()(sd_bus* bus) const { sd_bus_flush_close_unref(bus); }
+
+DaemonClient::DaemonClient(sd_bus* bus, std::string description)
+    : bus_(bus), bus_description_(std::move(description)) {}
+DaemonClient::DaemonClient(DaemonClient&&) noexcept = default;
+DaemonClient& DaemonClient::operator=(DaemonClient&&) noexcept = default;
+DaemonClient::~DaemonClient() = default;
+
+std::optional<DaemonClient> DaemonClient::connect_if_running(const std::string& bus) {
+    sd_bus* handle = open_bus(bus);
+    if (!handle) return std::nullopt;
+    DaemonClient client(handle, bus == "system" || bus == "session" ? bus + " bus" : "bus " + bus);
+    if (!name_has_owner(handle)) return std::nullopt;
+    return client;
+}
+
+std::vector<std::array<std::int16_t, 3>> DaemonClient::read_raw(std::uint32_t count) {
+    CallResult call;
+    int r = sd_bus_call_method(bus_.get(), kBusName, kObjectPath, kInterface, "ReadRaw", &call.error, &call.reply,
+                               "u", count);
+    if (r < 0) throw Error(fmt::format("ReadRaw({}) on the magcald daemon failed: {}", count, call.why(r)));
+    std::vector<std::array<std::int16_t, 3>> samples;
+    r = sd_bus_message_enter_container(call.reply, SD_BUS_TYPE_ARRAY, "(nnn)");
+    while (r >= 0) {
+        std::array<std::int16_t, 3> s{};
+        r = sd_bus_message_read(call.reply, "(nnn)", &s[0], &s[1], &s[2]);
+        if (r <= 0) break;
+        samples.push_back(s);
+    }
+    if (r < 0) throw Error(fmt::format("the reply of ReadRaw({}) is not a(nnn): {}", count, std::strerror(-r)));
+    return samples;
+}
+
+void DaemonClient::set_calibration(const Calibration& cal) {
+    sd_bus_message* message = nullptr;
+    int r = sd_bus_message_new_method_call(bus_.get(), &message, kBusName, kObjectPath, kInterface, "SetCalibration");
+    std::unique_ptr<sd_bus_message, decltype(&sd_bus_message_unref)> owned(message, &sd_bus_message_unref);
+    double matrix[9];
+    for (int row = 0; row < 3; ++row) {
+        for (int col = 0; col < 3; ++col) matrix[row * 3 + col] = cal.matrix(row, col);
+    }
+    const double offset[3] = {cal.offset_ut.x(), cal.offset_ut.y(), cal.offset_ut.z()};
+    if (r >= 0) r = sd_bus_message_append_array(message, 'd', matrix, sizeof matrix);
+    if (r >= 0) r = sd_bus_message_append_array(message, 'd', offset, sizeof offset);
+    if (r >= 0) r = sd_bus_message_append(message, "s", cal.method.c_str());
+    if (r < 0) throw Error(fmt::format("could not build the SetCalibration call: {}", std::strerror(-r)));
+    CallResult call;
+    r = sd_bus_call(bus_.get(), message, 0, &call.error, &call.reply);
+    if (r < 0) {
+        throw Error(fmt::format("the magcald daemon refused SetCalibration: {} (the file was saved; run "
+                                "'systemctl reload magcald' or restart it to load it)",
+                                call.why(r)));
+    }
+}
+
+}  // namespace magcald::cli

@@ -1,0 +1,67 @@
+#include "magcald/cli/calibrate_report.hpp"
+
+#include <gtest/gtest.h>
+
+namespace magcald::cli {
+namespace {
+
+Calibration with_quality(double spread_percent, double vertical_ut = -45.32, double field_ut = 50.0) {
+    Calibration cal;
+    cal.method = "six-face";
+    cal.quality.field_spread_percent = spread_percent;
+    cal.quality.mean_field_ut = field_ut;
+    cal.quality.vertical_field_ut = vertical_ut;
+    cal.quality.noise_ut = 0.18;
+    cal.quality.sample_count = 2000;
+    return cal;
+}
+
+TEST(CalibrateVerdict, ASmallFieldSpreadIsGood) {
+    const auto v = judge_calibration(with_quality(0.5));
+    EXPECT_EQ(v.level, Verdict::Level::Good);
+    EXPECT_NEAR(v.predicted_heading_rms_deg, 0.27, 0.03);  // sqrt(0.5 % ^2 - 0.36 % ^2) in degrees
+    EXPECT_NEAR(v.horizontal_field_ut, 21.13, 0.05);  // 50 uT at 65 degrees
+    EXPECT_NEAR(v.jitter_deg, 0.49, 0.01);
+}
+
+TEST(CalibrateVerdict, NoiseAloneDoesNotCountAsDistortion) {
+    EXPECT_DOUBLE_EQ(judge_calibration(with_quality(0.3)).predicted_heading_rms_deg, 0.0);
+}
+
+TEST(CalibrateVerdict, TheSpreadOfAFivePercentGainMismatchIsAcceptable) {
+    // 5 % X/Y mismatch: |H| varies +-2.5 %, about 1.8 % RMS, heading error about 1 degree RMS.
+    const auto v = judge_calibration(with_quality(3.0));
+    EXPECT_EQ(v.level, Verdict::Level::Acceptable);
+    EXPECT_GT(v.reasons.size(), 1u);
+}
+
+TEST(CalibrateVerdict, ALargeSpreadMeansRedo) {
+    EXPECT_EQ(judge_calibration(with_quality(8.0)).level, Verdict::Level::Redo);
+}
+
+TEST(CalibrateVerdict, AWeakVerticalFieldMeansRedoAndSaysWhy) {
+    const auto v = judge_calibration(with_quality(0.4, -4.0));
+    EXPECT_EQ(v.level, Verdict::Level::Redo);
+    ASSERT_FALSE(v.reasons.empty());
+    EXPECT_NE(v.reasons.front().find("vertical"), std::string::npos);
+}
+
+TEST(CalibrateVerdict, SkewedAxesPointToAMislabelledFace) {
+    auto cal = with_quality(0.4);
+    cal.quality.axis_angles_deg = {90.5, 62.0, 89.0};
+    const auto v = judge_calibration(cal);
+    EXPECT_EQ(v.level, Verdict::Level::Redo);
+    EXPECT_NE(v.reasons.front().find("wrong side up"), std::string::npos);
+}
+
+TEST(CalibrateVerdict, ReportShowsMatrixOffsetAndVerdict) {
+    auto cal = with_quality(0.5);
+    cal.offset_ut = {9.25, -4.5, 2.75};
+    const std::string text = format_report(cal, judge_calibration(cal));
+    EXPECT_NE(text.find("9.250 -4.500 2.750"), std::string::npos) << text;
+    EXPECT_NE(text.find("GOOD"), std::string::npos) << text;
+    EXPECT_NE(text.find("[  1.00000   0.00000   0.00000]"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace magcald::cli
