@@ -19,7 +19,7 @@ Calibration with_quality(double spread_percent, double vertical_ut = -45.32, dou
 TEST(CalibrateVerdict, ASmallFieldSpreadIsGood) {
     const auto v = judge_calibration(with_quality(0.5));
     EXPECT_EQ(v.level, Verdict::Level::Good);
-    EXPECT_NEAR(v.predicted_heading_rms_deg, 0.27, 0.03);  // sqrt(0.5 % ^2 - 0.36 % ^2) in degrees
+    EXPECT_NEAR(v.predicted_heading_rms_deg, 0.199, 0.002);  // sqrt(0.5 %^2 - 0.36 %^2) rad in degrees
     EXPECT_NEAR(v.horizontal_field_ut, 21.13, 0.05);  // 50 uT at 65 degrees
     EXPECT_NEAR(v.jitter_deg, 0.49, 0.01);
 }
