@@ -4,6 +4,7 @@
 #include <fmt/core.h>
 
 #include <cstdio>
+#include <iostream>
 
 namespace magcald::cli {
 
@@ -19,10 +20,19 @@ int run_app(int argc, char** argv) {
     add_selftest_command(app);
     add_run_command(app);
 
+    // Bare `magcald`: the overview of subcommands, but as a failure (nothing was done).
+    if (argc <= 1) {
+        std::cerr << app.help();
+        return kUsageExitCode;
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // --help / --version (0), a failed verdict already printed (RuntimeError, its own code),
+        // or a usage error: CLI11 prints it naming the option; the exit code is kUsageExitCode.
+        const int code = app.exit(e);
+        const bool usage_error = code != 0 && e.get_name() != "RuntimeError";
+        return usage_error ? kUsageExitCode : code;
     } catch (const Error& e) {
         fmt::print(stderr, "magcald: {}\n", e.what());
         return 1;

@@ -5,6 +5,11 @@
 
 namespace magcald::cli {
 
+// Exit codes: 0 success; 1 an error (magcald::Error, printed once as "magcald: <what>") or a
+// failed verdict (selftest FAIL); kUsageExitCode for a bad command line (unknown option,
+// missing or invalid value, no subcommand), which CLI11 reports naming the option.
+inline constexpr int kUsageExitCode = 2;
+
 // Runs the whole command line; returns the process exit code. Errors are printed once here.
 int run_app(int argc, char** argv);
 

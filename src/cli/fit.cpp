@@ -1,0 +1,80 @@
+// `magcald fit`: six-face samples (CSV) in, a calibration file out.
+#include "magcald/cli/commands.hpp"
+#include "magcald/cli/options.hpp"
+#include "magcald/core/error.hpp"
+#include "magcald/core/fit.hpp"
+#include "magcald/core/sample_csv.hpp"
+#include "magcald/io/calibration_store.hpp"
+#include "magcald/io/files.hpp"
+
+#include <fmt/core.h>
+
+#include <memory>
+
+namespace magcald::cli {
+namespace {
+
+struct FitArguments {
+    std::string method;
+    std::string input;
+    std::string output;
+    double gain = kDefaultGainLsbPerGauss;
+    bool keep_backup = false;
+};
+
+void print_calibration(const Calibration& cal, const std::string& input) {
+    const Quality& q = cal.quality;
+    fmt::print("method     {} ({} samples from {}, gain {} LSB/G)\n", cal.method, q.sample_count, input,
+               cal.gain_lsb_per_gauss);
+    for (int row = 0; row < 3; ++row) {
+        fmt::print("{}[ {:>9} {:>9} {:>9} ]\n", row == 0 ? "matrix     " : "           ",
+                   format_fixed(cal.matrix(row, 0), 6), format_fixed(cal.matrix(row, 1), 6),
+                   format_fixed(cal.matrix(row, 2), 6));
+    }
+    fmt::print("offset     {} uT (raw space)\n", format_vector(cal.offset_ut));
+    fmt::print("quality    field spread {} % of the mean field {} uT\n", format_fixed(q.field_spread_percent, 3),
+               format_fixed(q.mean_field_ut, 3));
+    fmt::print("           axis angles {} {} {} deg (X^Y Y^Z Z^X)\n", format_fixed(q.axis_angles_deg[0], 3),
+               format_fixed(q.axis_angles_deg[1], 3), format_fixed(q.axis_angles_deg[2], 3));
+    fmt::print("           vertical field {} uT, noise {} uT\n", format_fixed(q.vertical_field_ut, 3),
+               format_fixed(q.noise_ut, 3));
+}
+
+void run_fit(const FitArguments& args) {
+    const FitMethod method = parse_method(args.method).value();  // CLI11 checked the spelling
+    const SampleCsv csv = parse_sample_csv(io::read_file(args.input), args.input);
+    if (csv.saturated_rows_skipped > 0) {
+        fmt::print(stderr, "magcald: {}: skipped {} rows with -4096 (saturated)\n", args.input,
+                   csv.saturated_rows_skipped);
+    }
+    Calibration cal;
+    try {
+        cal = fit(method, csv.samples, FitOptions{.gain_lsb_per_gauss = args.gain});
+    } catch (const FitError& e) {
+        throw FitError(fmt::format("the {} fit refused {}: {}", args.method, args.input, e.what()));
+    }
+    cal.gain_lsb_per_gauss = args.gain;
+    cal.chip = "HMC5883L";
+    cal.date = utc_timestamp_now();
+    io::save_calibration(args.output, cal, args.keep_backup);
+    print_calibration(cal, args.input);
+    fmt::print("wrote      {}\n", args.output);
+}
+
+}  // namespace
+
+void add_fit_command(CLI::App& app) {
+    auto args = std::make_shared<FitArguments>();
+    CLI::App* command = app.add_subcommand(
+        "fit", "Fit a calibration to six-face samples (CSV: x,y,z,face[,turn]) and write the calibration file");
+    command->add_option("--method", args->method, "seed (the paper's method) or six-face (recommended)")
+        ->required()
+        ->check(CLI::IsMember({std::string(method_name(FitMethod::Seed)), std::string(method_name(FitMethod::SixFace))}));
+    command->add_option("--input", args->input, "sample CSV (raw counts, face, turn)")->required();
+    command->add_option("--output", args->output, "calibration file to write (atomically)")->required();
+    add_gain_option(*command, args->gain, "gain the samples were recorded at, LSB per gauss");
+    command->add_flag("--keep-backup", args->keep_backup, "copy an existing OUTPUT to OUTPUT.bak first");
+    command->callback([args] { run_fit(*args); });
+}
+
+}  // namespace magcald::cli
