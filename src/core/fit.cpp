@@ -111,6 +111,36 @@ Eigen::Vector3d axis_lines_offset(const FaceCentres& centres, const Eigen::Matri
     return normal.ldlt().solve(rhs);
 }
 
+// The axis vectors' directions are exact even on tilted surfaces (a face's circle centre stays
+// on its axis line), but their lengths are scaled by the vertical field each face saw, which a
+// tilt changes by about H * tilt. The field's strength is the same in every sample, so the
+// column scales can be read from the data: corrected c = M (r - o), find lambda with
+// sum_k lambda_k^2 c_k^2 = const (linear in lambda^2), normalised to mean 1. Returns ones
+// when the data cannot tell (too few samples, a non-positive solution).
+Eigen::Vector3d refined_column_scales(const Eigen::Matrix3d& c, const Eigen::Vector3d& offset, const Samples& samples,
+                                      const FitOptions& options) {
+    const Eigen::Matrix3d m = c.inverse();
+    const double counts_to_ut = 100.0 / options.gain_lsb_per_gauss;
+    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const Sample& s : samples) {
+        if (!s.face) continue;
+        const Eigen::Vector3d squares = (m * (s.raw * counts_to_ut - offset)).array().square();
+        normal += squares * squares.transpose();
+        rhs += squares;
+        ++n;
+    }
+    const Eigen::Vector3d ones = Eigen::Vector3d::Ones();
+    if (n < 12) return ones;
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(normal, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    if (svd.singularValues()[2] < 1e-9 * svd.singularValues()[0]) return ones;
+    const Eigen::Vector3d lambda_sq = svd.solve(rhs);
+    if ((lambda_sq.array() <= 0.0).any()) return ones;
+    const Eigen::Vector3d lambda = lambda_sq.cwiseSqrt();
+    return lambda / lambda.mean();
+}
+
 Calibration finish(std::string method, const Eigen::Matrix3d& c, const Eigen::Vector3d& offset,
                    const FaceCentres& centres, const Eigen::Matrix3d& d, const Samples& samples,
                    const FitOptions& options) {
@@ -170,7 +200,9 @@ Calibration fit_six_face(const Samples& samples, const FitOptions& options) {
     const double scale = 2.0 * vertical_field(d);
     const Eigen::Vector3d offset = options.six_face_offset == SixFaceOffset::AxisLines ? axis_lines_offset(centres, d)
                                                                                       : midpoint_offset(centres);
-    return finish("six-face", d / scale, offset, centres, d, samples, options);
+    Eigen::Matrix3d c = d / scale;
+    if (options.refine_axis_scales) c = c * refined_column_scales(c, offset, samples, options).cwiseInverse().asDiagonal();
+    return finish("six-face", c, offset, centres, d, samples, options);
 }
 
 Calibration fit(FitMethod method, const Samples& samples, const FitOptions& options) {

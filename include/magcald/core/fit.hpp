@@ -31,6 +31,9 @@ struct FitOptions {
     // A whole-turn face must cover at least this much of the turn for its ellipse fit.
     double min_turn_coverage_deg = 270.0;
     SixFaceOffset six_face_offset = SixFaceOffset::AxisLines;
+    // Six-face: rescale the three columns so the corrected field strength is the same in every
+    // sample (removes the column-length errors that tilted surfaces cause; directions are kept).
+    bool refine_axis_scales = true;
 };
 
 // Limits the fits refuse beyond (FitError), here so tests and documentation can name them.
