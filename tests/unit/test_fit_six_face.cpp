@@ -149,3 +149,21 @@ TEST(EvaluateQuality, IdentityOnAPerfectFieldHasNoSpread) {
     EXPECT_NEAR(q.field_spread_percent, 0.0, 1e-6);
     for (double angle : q.axis_angles_deg) EXPECT_NEAR(angle, 90.0, 1e-9);
 }
+
+TEST(FitSixFace, ColumnScaleRefinementRemovesTiltedSurfaceGainErrors) {
+    // 3-degree surface tilts change each face's vertical field by up to H * 3 deg, so the axis
+    // vectors' lengths disagree by several tenths of a percent; constant field strength fixes it.
+    double refined_sum = 0.0, plain_sum = 0.0;
+    FitOptions plain;
+    plain.refine_axis_scales = false;
+    for (std::uint64_t seed = 60; seed < 70; ++seed) {
+        const sim::SensorModel model = random_model(seed, 72.0, 0.0);
+        sim::SensorModel recorder = model;
+        const Samples samples = record_whole_turns(recorder, 72, random_tilts(seed, 3.0));
+        const Calibration refined = fit_six_face(samples);
+        refined_sum += level_heading_error(refined, model).rms_deg;
+        plain_sum += level_heading_error(fit_six_face(samples, plain), model).rms_deg;
+        EXPECT_LT(refined.quality.field_spread_percent, fit_six_face(samples, plain).quality.field_spread_percent);
+    }
+    EXPECT_LT(refined_sum, 0.5 * plain_sum) << "refined " << refined_sum / 10 << " plain " << plain_sum / 10;
+}
