@@ -57,6 +57,11 @@ endif()
 
 if(MAGCALD_BUILD_TESTS)
   enable_testing()
+endif()
+# The LD_PRELOAD emulation of /dev/i2c-N over the simulator: runs the shipped binary's real
+# Linux I2C backend without hardware (tests, demos).
+add_subdirectory(tools/i2c-sim-preload)
+if(MAGCALD_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(MAGCALD_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
