@@ -143,6 +143,7 @@ void Procedure::feed_turning(const RawReading& reading) {
                                   "away. Keep it flat on {} and press Enter to turn again.",
                                   face_name(step().face), face_name(step().face)));
     }
+    if (static_cast<int>(measuring_.size()) < options_.samples_per_position) return;
     if (coverage_.fraction() < options_.coverage_target) return;
     const auto centre = coverage_.centre();
     if (!centre) return;

@@ -31,7 +31,8 @@ enum class Key { Take, Redo, Back, Quit };  // Enter, r, b, q
 
 struct ProcedureOptions {
     FitMethod method = FitMethod::SixFace;
-    int samples_per_position = 100;          // readings averaged at a seed position
+    int samples_per_position = 100;          // readings averaged at a seed position; at least
+                                             // this many in a whole turn too
     StillnessOptions stillness{};
     double gain_lsb_per_gauss = kDefaultGainLsbPerGauss;
     double same_face_distance_ut = 10.0;     // face centres closer than this: the same face

@@ -20,5 +20,6 @@ void add_apply_command(CLI::App& app);
 void add_read_command(CLI::App& app);
 void add_selftest_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_calibrate_command(CLI::App& app);
 
 }  // namespace magcald::cli

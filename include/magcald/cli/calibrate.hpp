@@ -1,0 +1,33 @@
+// `magcald calibrate`: the guided six-face procedure in the terminal (see calibrate_*.hpp for
+// its parts: the procedure, the terminal, the sample sources, the verdict, the plot).
+#pragma once
+
+#include "magcald/core/fit.hpp"
+
+#include <optional>
+#include <string>
+
+namespace magcald::cli {
+
+// Exit codes besides 0 (saved) and 1 (an error, printed as "magcald: ...").
+inline constexpr int kExitQuit = 2;          // q, or no at the save question: nothing written
+inline constexpr int kExitNotGoodEnough = 3; // --yes and the verdict was "redo": nothing written
+inline constexpr int kExitInterrupted = 130; // Ctrl-C / SIGINT / SIGTERM: nothing written
+
+struct CalibrateOptions {
+    FitMethod method = FitMethod::SixFace;
+    std::optional<std::string> device;   // --device; default: the daemon config's Device=
+    int address = 0x1E;
+    int samples = 100;
+    std::optional<std::string> record_path;
+    std::optional<std::string> plot_path;
+    std::string output_path;             // default: the daemon's calibration path
+    std::string bus = "system";
+    bool yes = false;                    // answer every prompt; needs --device sim
+    double noise_counts = 2.0;
+};
+
+// Runs the whole procedure; returns the exit code.
+int run_calibrate(const CalibrateOptions& options);
+
+}  // namespace magcald::cli

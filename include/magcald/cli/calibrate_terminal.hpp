@@ -1,0 +1,62 @@
+// The terminal side of `magcald calibrate`: key input without line buffering (restored on
+// every exit path, Ctrl-C included), and what the screen shows. The text builders are pure so
+// they can be tested without a terminal.
+#pragma once
+
+#include "magcald/cli/calibrate_procedure.hpp"
+
+#include <termios.h>
+
+#include <csignal>
+#include <optional>
+#include <string>
+
+namespace magcald::cli {
+
+enum class Input { Take, Redo, Back, Quit, Yes, No, Interrupt };
+
+// Enter -> Take, r -> Redo, b -> Back, q -> Quit, y -> Yes, n -> No, Ctrl-C -> Interrupt.
+std::optional<Input> input_from_byte(char byte);
+
+// No line buffering and no echo on `fd` while alive; the previous settings come back in the
+// destructor. Signals stay on, so Ctrl-C still raises SIGINT (see InterruptGuard).
+class TerminalMode {
+public:
+    explicit TerminalMode(int fd);
+    ~TerminalMode();
+    TerminalMode(const TerminalMode&) = delete;
+    TerminalMode& operator=(const TerminalMode&) = delete;
+
+private:
+    int fd_;
+    bool changed_ = false;
+    termios saved_{};
+};
+
+// SIGINT, SIGTERM and SIGHUP set a flag instead of killing the process, so the terminal is
+// restored and nothing is written; the previous handlers come back in the destructor.
+class InterruptGuard {
+public:
+    InterruptGuard();
+    ~InterruptGuard();
+    InterruptGuard(const InterruptGuard&) = delete;
+    InterruptGuard& operator=(const InterruptGuard&) = delete;
+    static bool interrupted();
+
+private:
+    struct sigaction saved_int_{}, saved_term_{}, saved_hup_{};
+};
+
+// Waits up to timeout_ms for one key on fd; nullopt when none came (or on a signal).
+std::optional<Input> poll_input(int fd, int timeout_ms);
+
+// The brick with the face that must point up marked on its top.
+std::string brick_picture(Face up);
+// What to do for a step, with the picture at the first position of a face.
+std::string step_prompt(const Step& step, std::size_t index, std::size_t total);
+// "[#########...........]"
+std::string progress_bar(double fraction, int width);
+// One line of live state: the reading, still or moving, and the progress of the step.
+std::string status_line(const Procedure& procedure);
+
+}  // namespace magcald::cli

@@ -1,0 +1,307 @@
+#include "magcald/cli/calibrate.hpp"
+
+#include "magcald/cli/calibrate_dbus.hpp"
+#include "magcald/cli/calibrate_procedure.hpp"
+#include "magcald/cli/calibrate_report.hpp"
+#include "magcald/cli/calibrate_source.hpp"
+#include "magcald/cli/calibrate_terminal.hpp"
+#include "magcald/cli/commands.hpp"
+#include "magcald/cli/options.hpp"
+#include "magcald/core/error.hpp"
+#include "magcald/core/sample_csv.hpp"
+#include "magcald/core/svg_plot.hpp"
+#include "magcald/io/calibration_store.hpp"
+#include "magcald/io/device_opener.hpp"
+#include "magcald/io/files.hpp"
+#include "magcald/service/config.hpp"
+#include "magcald/sim/sim_control.hpp"
+
+#include <fmt/core.h>
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+namespace magcald::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// What the person at the keyboard sees. Live: the status line is redrawn in place.
+class Screen {
+public:
+    explicit Screen(bool live) : live_(live) {}
+    void text(const std::string& s) {
+        clear_status();
+        std::fputs(s.c_str(), stdout);
+        std::fflush(stdout);
+    }
+    void status(const std::string& line) {
+        if (!live_) return;
+        const auto now = Clock::now();
+        if (now - last_status_ < std::chrono::milliseconds(100)) return;
+        last_status_ = now;
+        std::fputs(("\r\x1b[K" + line).c_str(), stdout);
+        std::fflush(stdout);
+        status_shown_ = true;
+    }
+    void clear_status() {
+        if (status_shown_) std::fputs("\r\x1b[K", stdout);
+        status_shown_ = false;
+    }
+
+private:
+    bool live_;
+    bool status_shown_ = false;
+    Clock::time_point last_status_{};
+};
+
+// For --yes on the simulator: the simulated brick does what each prompt asks.
+class SimPoseFollower {
+public:
+    explicit SimPoseFollower(sim::SimHmc5883l& sim) : controller_(sim) {}
+
+    // Poses the brick for the step once, presses Enter when it is still (or at once for a turn)
+    // and starts the turn.
+    void act(Procedure& procedure) {
+        if (procedure.phase() != Phase::Waiting) return;
+        const Step& step = procedure.step();
+        const auto key = std::make_pair(procedure.step_index(), step.position);
+        if (posed_ != key) {
+            controller_.apply(fmt::format("face {} {}", face_name(step.face), step.whole_turn ? 0.0 : *step.turn_deg()));
+            posed_ = key;
+            return;
+        }
+        if (!procedure.live_still()) return;
+        procedure.press(Key::Take);
+        if (step.whole_turn) controller_.apply("spin 45");
+        else posed_.reset();  // after a rejection the step is posed again
+    }
+
+private:
+    sim::SimController controller_;
+    std::optional<std::pair<std::size_t, int>> posed_;
+};
+
+struct Session {
+    std::unique_ptr<SampleSource> source;
+    std::optional<DaemonClient> daemon;
+    sim::SimHmc5883l* sim = nullptr;  // the simulated chip, when the source is the direct "sim"
+};
+
+Session open_session(const CalibrateOptions& options, Screen& screen) {
+    Session session;
+    const auto config = service::load_config(service::default_config_path(), true);
+    session.daemon = DaemonClient::connect_if_running(options.bus);
+    if (session.daemon) {
+        if (options.yes) throw Error("--yes drives the simulator directly, but the magcald daemon is running on the " +
+                                     session.daemon->bus_description() + " and owns the sensor");
+        session.source = std::make_unique<DbusSource>(*session.daemon, config.gain_lsb_per_gauss);
+        screen.text(fmt::format("The magcald daemon is running: readings come through its ReadRaw ({}).\n",
+                                session.daemon->bus_description()));
+        return session;
+    }
+    const std::string path = options.device.value_or(config.device);
+    auto device = open_i2c_device(path, static_cast<std::uint8_t>(options.address));
+    session.sim = dynamic_cast<sim::SimHmc5883l*>(device.get());
+    session.source = std::make_unique<DirectSource>(std::move(device));
+    screen.text(fmt::format("Reading {} directly.\n", session.source->description()));
+    return session;
+}
+
+enum class Outcome { Review, Quit, Interrupted };
+
+std::optional<Key> key_for(Input input) {
+    switch (input) {
+        case Input::Take: return Key::Take;
+        case Input::Redo: return Key::Redo;
+        case Input::Back: return Key::Back;
+        case Input::Quit: return Key::Quit;
+        default: return std::nullopt;
+    }
+}
+
+void show_notices(Procedure& procedure, Screen& screen) {
+    for (const auto& notice : procedure.take_notices()) {
+        const bool problem = notice.kind != Notice::Kind::Taken;
+        screen.text(fmt::format("{}{}\n", problem ? "  ! " : "  ok ", notice.message));
+    }
+}
+
+Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, SimPoseFollower* follower) {
+    std::optional<std::size_t> prompted;
+    while (true) {
+        if (InterruptGuard::interrupted()) return Outcome::Interrupted;
+        if (procedure.phase() == Phase::Review) return Outcome::Review;
+        if (procedure.phase() == Phase::Quit) return Outcome::Quit;
+        if (prompted != procedure.step_index()) {
+            screen.text(step_prompt(procedure.step(), procedure.step_index(), procedure.steps().size()));
+            prompted = procedure.step_index();
+        }
+        if (follower) {
+            follower->act(procedure);
+        } else if (const auto input = poll_input(STDIN_FILENO, 0)) {
+            if (*input == Input::Interrupt) return Outcome::Interrupted;
+            if (const auto key = key_for(*input)) procedure.press(*key);
+        }
+        procedure.feed(source.next());
+        show_notices(procedure, screen);
+        screen.status(status_line(procedure));
+    }
+}
+
+void write_side_files(const CalibrateOptions& options, const Samples& samples, const Calibration* cal,
+                      Screen& screen) {
+    if (options.record_path) {
+        io::write_file_atomically(*options.record_path,
+                                  "# magcald calibrate --method " + std::string(method_name(options.method)) +
+                                      "; refit with: magcald fit --method " + std::string(method_name(options.method)) +
+                                      "\n" + format_sample_csv(samples));
+        screen.text(fmt::format("Recorded {} readings to {}.\n", samples.size(), *options.record_path));
+    }
+    if (options.plot_path && cal) {
+        io::write_file_atomically(*options.plot_path, render_calibration_svg(samples, *cal));
+        screen.text(fmt::format("Plot written to {}.\n", *options.plot_path));
+    }
+}
+
+std::optional<Input> wait_for_answer() {
+    while (!InterruptGuard::interrupted()) {
+        if (const auto input = poll_input(STDIN_FILENO, 100)) return input;
+    }
+    return Input::Interrupt;
+}
+
+int leave_untouched(Screen& screen, int code, std::string_view why) {
+    screen.text(fmt::format("\n{} Nothing was written; the existing calibration is untouched.\n", why));
+    return code;
+}
+
+void save(const CalibrateOptions& options, const Calibration& cal, Session& session, Screen& screen) {
+    io::save_calibration(options.output_path, cal, true);
+    screen.text(fmt::format("Saved to {} (the previous file, if any, is kept as {}.bak).\n", options.output_path,
+                            options.output_path));
+    if (session.daemon) {
+        session.daemon->set_calibration(cal);
+        screen.text("The running daemon took the new calibration (SetCalibration); it applies now.\n");
+    }
+}
+
+}  // namespace
+
+int run_calibrate(const CalibrateOptions& options) {
+    const bool terminal = ::isatty(STDIN_FILENO) == 1;
+    if (!terminal && !options.yes) {
+        throw Error(
+            "standard input is not a terminal: 'magcald calibrate' is interactive (it asks you to turn the "
+            "brick and waits for keys). Run it in a terminal, or, for a scripted run on the simulator, add "
+            "--yes --device sim.");
+    }
+    if (options.yes && options.device != "sim") {
+        throw Error("--yes answers every prompt itself, which only the simulated brick can follow: add --device sim");
+    }
+    if (options.samples < 10) throw ParseError(fmt::format("--samples {} is too few: use 10 or more", options.samples));
+
+    InterruptGuard interrupts;
+    TerminalMode mode(STDIN_FILENO);
+    Screen screen(terminal && !options.yes);
+    Session session = open_session(options, screen);
+    std::optional<SimPoseFollower> follower;
+    if (options.yes) {
+        if (!session.sim) throw Error("--yes: the 'sim' device is not the simulated HMC5883L");
+        follower.emplace(*session.sim);
+    }
+
+    ProcedureOptions procedure_options;
+    procedure_options.method = options.method;
+    procedure_options.samples_per_position = options.samples;
+    procedure_options.gain_lsb_per_gauss = session.source->gain_lsb_per_gauss();
+    procedure_options.stillness.noise_counts = options.noise_counts;
+    Procedure procedure(procedure_options);
+    screen.text(fmt::format(
+        "Six-face calibration, method {}. Keys: Enter = take, r = redo the last step, b = back a face, "
+        "q = quit.\nMark the faces of the brick +X -X +Y -Y +Z -Z (x forward, y left, z up) before you start.\n",
+        method_name(options.method)));
+
+    while (true) {
+        const Outcome outcome = run_steps(procedure, *session.source, screen, follower ? &*follower : nullptr);
+        if (outcome == Outcome::Interrupted) return leave_untouched(screen, kExitInterrupted, "Interrupted.");
+        if (outcome == Outcome::Quit) return leave_untouched(screen, kExitQuit, "Quit.");
+
+        const Samples samples = procedure.samples();
+        std::optional<Calibration> cal;
+        std::optional<Verdict> verdict;
+        try {
+            cal = fit(options.method, samples, {procedure_options.gain_lsb_per_gauss});
+            cal->date = utc_timestamp_now();
+            verdict = judge_calibration(*cal);
+            screen.text("\nAll faces done.\n" + format_report(*cal, *verdict));
+        } catch (const FitError& e) {
+            if (options.yes) throw;
+            screen.text(fmt::format("\nThe fit refused these readings: {}\nVerdict:       REDO\n", e.what()));
+        }
+        write_side_files(options, samples, cal ? &*cal : nullptr, screen);
+
+        if (options.yes) {
+            if (verdict->level == Verdict::Level::Redo) {
+                return leave_untouched(screen, kExitNotGoodEnough, "The verdict is redo.");
+            }
+            save(options, *cal, session, screen);
+            return 0;
+        }
+        screen.text(cal ? fmt::format("Save to {}? y = save, r = redo the last step, b = back a face, "
+                                      "q = quit without saving\n",
+                                      options.output_path)
+                        : "r = redo the last step, b = back a face, q = quit\n");
+        while (true) {
+            const auto answer = wait_for_answer();
+            if (*answer == Input::Interrupt) return leave_untouched(screen, kExitInterrupted, "Interrupted.");
+            if (*answer == Input::Quit || *answer == Input::No) return leave_untouched(screen, kExitQuit, "Not saved.");
+            if (cal && (*answer == Input::Yes || (*answer == Input::Take && verdict->level != Verdict::Level::Redo))) {
+                save(options, *cal, session, screen);
+                return 0;
+            }
+            if (*answer == Input::Redo || *answer == Input::Back) {
+                procedure.press(*key_for(*answer));
+                show_notices(procedure, screen);
+                break;
+            }
+        }
+    }
+}
+
+void add_calibrate_command(CLI::App& app) {
+    auto options = std::make_shared<CalibrateOptions>();
+    options->output_path = service::default_calibration_path();
+    auto* command = app.add_subcommand(
+        "calibrate", "Interactive six-face calibration: guides you through the faces, fits, saves atomically");
+    command->add_option("--method", options->method, "seed (the paper: two positions a face) or six-face (a whole "
+                                                     "turn a face; default)")
+        ->transform(CLI::CheckedTransformer(std::map<std::string, FitMethod>{{"seed", FitMethod::Seed},
+                                                                             {"six-face", FitMethod::SixFace}}));
+    command->add_option("--device", options->device,
+                        "I2C bus device (e.g. /dev/i2c-1) or 'sim'; default: Device= of the daemon's config. "
+                        "Ignored when the daemon is running (readings then come through it)");
+    command->add_option("--address", options->address, "7-bit I2C address of the chip (default 0x1e)")
+        ->check(CLI::Range(0x03, 0x77));
+    command->add_option("--samples", options->samples,
+                        "readings averaged at each position (seed), at least this many a turn (six-face); default 100");
+    command->add_option("--record", options->record_path, "write every reading used to FILE.csv (magcald fit's format)");
+    command->add_option("--plot", options->plot_path, "write an SVG of the readings before and after correction");
+    command->add_option("--output", options->output_path, "calibration file to write (default: the daemon's, " +
+                                                              options->output_path + ")");
+    command->add_option("--bus", options->bus, "D-Bus to look for the daemon on: system (default), session, or an "
+                                               "address");
+    command->add_option("--noise", options->noise_counts, "sensor noise in counts the stillness test allows for "
+                                                          "(default 2)")
+        ->check(CLI::Range(0.5, 50.0));
+    command->add_flag("--yes", options->yes,
+                      "answer every prompt (for scripted runs: needs --device sim, whose brick follows the prompts)");
+    command->callback([options] {
+        const int code = run_calibrate(*options);
+        if (code != 0) throw CLI::RuntimeError(code);
+    });
+}
+
+}  // namespace magcald::cli

@@ -1,0 +1,166 @@
+#include "magcald/cli/calibrate_terminal.hpp"
+
+#include <fmt/core.h>
+
+#include <poll.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+
+namespace magcald::cli {
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+
+extern "C" void on_interrupt_signal(int) { g_interrupted = 1; }
+
+std::string upper(std::string_view text) {
+    std::string out(text);
+    for (char& c : out) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return out;
+}
+
+}  // namespace
+
+std::optional<Input> input_from_byte(char byte) {
+    switch (byte) {
+        case '\r':
+        case '\n':
+        case ' ':
+            return Input::Take;
+        case 'r':
+        case 'R':
+            return Input::Redo;
+        case 'b':
+        case 'B':
+            return Input::Back;
+        case 'q':
+        case 'Q':
+            return Input::Quit;
+        case 'y':
+        case 'Y':
+            return Input::Yes;
+        case 'n':
+        case 'N':
+            return Input::No;
+        case 0x03:
+            return Input::Interrupt;
+        default:
+            return std::nullopt;
+    }
+}
+
+TerminalMode::TerminalMode(int fd) : fd_(fd) {
+    if (::tcgetattr(fd_, &saved_) != 0) return;  // not a terminal: nothing to change
+    termios raw = saved_;
+    raw.c_lflag &= static_cast<tcflag_t>(~(ICANON | ECHO));
+    raw.c_cc[VMIN] = 1;
+    raw.c_cc[VTIME] = 0;
+    changed_ = ::tcsetattr(fd_, TCSANOW, &raw) == 0;
+}
+
+TerminalMode::~TerminalMode() {
+    if (changed_) ::tcsetattr(fd_, TCSANOW, &saved_);
+}
+
+InterruptGuard::InterruptGuard() {
+    g_interrupted = 0;
+    struct sigaction action {};
+    action.sa_handler = on_interrupt_signal;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = 0;  // no SA_RESTART: poll() returns at once
+    ::sigaction(SIGINT, &action, &saved_int_);
+    ::sigaction(SIGTERM, &action, &saved_term_);
+    ::sigaction(SIGHUP, &action, &saved_hup_);
+}
+
+InterruptGuard::~InterruptGuard() {
+    ::sigaction(SIGINT, &saved_int_, nullptr);
+    ::sigaction(SIGTERM, &saved_term_, nullptr);
+    ::sigaction(SIGHUP, &saved_hup_, nullptr);
+}
+
+bool InterruptGuard::interrupted() { return g_interrupted != 0; }
+
+std::optional<Input> poll_input(int fd, int timeout_ms) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, timeout_ms) <= 0 || !(p.revents & (POLLIN | POLLHUP))) return std::nullopt;
+    char byte = 0;
+    if (::read(fd, &byte, 1) != 1) return Input::Quit;  // end of input: nobody is there to answer
+    return input_from_byte(byte);
+}
+
+std::string brick_picture(Face up) {
+    const std::string label = upper(face_name(up));
+    return fmt::format(
+        "        +------------+\n"
+        "       /    {:<3}     /|\n"
+        "      /    up      / |\n"
+        "     +------------+  |\n"
+        "     |            |  +\n"
+        "     |            | /\n"
+        "     +------------+/\n"
+        "     =====table=====\n",
+        label);
+}
+
+std::string step_prompt(const Step& step, std::size_t index, std::size_t total) {
+    const std::string face = upper(face_name(step.face));
+    std::string text = fmt::format("\nStep {} of {}: face {} up", index + 1, total, face);
+    if (step.whole_turn) {
+        text += fmt::format(
+            "\n{}Put the brick flat with {} up, hands off, and press Enter. Then turn it slowly, flat on the\n"
+            "table, one whole turn (about 20 seconds); it ends by itself when the turn is covered.\n",
+            brick_picture(step.face), face);
+    } else if (step.position == 0) {
+        text += fmt::format("\n{}Put the brick flat with {} up, let go, and press Enter.\n", brick_picture(step.face),
+                            face);
+    } else {
+        text += fmt::format(", turned half a turn.\nTurn the brick 180 degrees about the vertical, keep {} up, let "
+                            "go, and press Enter.\n",
+                            face);
+    }
+    return text;
+}
+
+std::string progress_bar(double fraction, int width) {
+    const int filled = std::clamp(static_cast<int>(std::lround(fraction * width)), 0, width);
+    return "[" + std::string(static_cast<std::size_t>(filled), '#') +
+           std::string(static_cast<std::size_t>(width - filled), '.') + "]";
+}
+
+std::string status_line(const Procedure& procedure) {
+    std::string line;
+    if (const auto& r = procedure.latest()) {
+        if (r->saturated) {
+            line = "  reading SATURATED (-4096)";
+        } else {
+            line = fmt::format("  X {:6.0f}  Y {:6.0f}  Z {:6.0f}", r->counts.x(), r->counts.y(), r->counts.z());
+        }
+    } else {
+        line = "  no reading yet";
+    }
+    switch (procedure.phase()) {
+        case Phase::Waiting:
+            line += procedure.live_still() ? "  still   - press Enter" : "  moving";
+            break;
+        case Phase::Settling:
+            line += "  waiting for the brick to be still";
+            break;
+        case Phase::Measuring:
+            line += fmt::format("  measuring {} {:3.0f} %", progress_bar(procedure.progress(), 20),
+                                100.0 * procedure.progress());
+            break;
+        case Phase::Turning:
+            line += fmt::format("  turn covered {} {:3.0f} %", progress_bar(procedure.coverage(), 20),
+                                100.0 * procedure.coverage());
+            break;
+        default:
+            break;
+    }
+    return line;
+}
+
+}  // namespace magcald::cli
