@@ -60,15 +60,20 @@ void draw_panel(std::string& svg, const Panel& panel, const Row& row) {
             "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"{:.1f}\" fill=\"none\" stroke=\"#bbb\" stroke-dasharray=\"4 3\"/>\n",
             panel.px(row.origin), panel.py(row.origin), *row.reference_radius / panel.half_range * kPanel / 2.0);
     }
-    for (const auto& [p, face] : row.points) {
-        svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"1.3\" fill=\"{}\"/>\n", panel.px(p), panel.py(p),
+    // One path of round dots per face keeps the file small.
+    for (std::size_t face = 0; face <= 6; ++face) {
+        std::string dots;
+        for (const auto& [p, f] : row.points) {
+            if (f == face) dots += fmt::format("M{:.1f} {:.1f}h0", panel.px(p), panel.py(p));
+        }
+        if (dots.empty()) continue;
+        svg += fmt::format("<path d=\"{}\" stroke=\"{}\" stroke-width=\"2.6\" stroke-linecap=\"round\"/>\n", dots,
                            face < 6 ? kFaceColours[face] : "#555");
     }
-    for (const auto& [c, face] : row.centres) {
-        const double x = panel.px(c), y = panel.py(c);
+    for (const auto& centre : row.centres) {
+        const double x = panel.px(centre.first), y = panel.py(centre.first);
         svg += fmt::format("<path d=\"M{:.1f} {:.1f}l8 8m0 -8l-8 8\" stroke=\"#000\" stroke-width=\"2\"/>\n", x - 4,
                            y - 4);
-        (void)face;
     }
     for (std::size_t k = 0; k < 3; ++k) {
         const Eigen::Vector3d tip = row.origin + row.axes[k];

@@ -11,7 +11,7 @@
 namespace magcald {
 
 struct SvgPlotOptions {
-    int points_per_face = 400;  // readings drawn per face at most (evenly thinned)
+    int points_per_face = 200;  // readings drawn per face at most (evenly thinned)
     std::string title = "magcald calibrate";
 };
 
