@@ -1,10 +1,13 @@
 #include "magcald/cli/commands.hpp"
 #include "magcald/core/error.hpp"
 
-#include <fmt/core.h>
+#include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <string>
+#include <vector>
 
 namespace magcald::cli {
 
@@ -25,6 +28,16 @@ int run_app(int argc, char** argv) {
     if (argc <= 1) {
         std::cerr << app.help();
         return kUsageExitCode;
+    }
+    // CLI11 would only say "A subcommand is required" for a misspelt one: name it.
+    if (const std::string first = argv[1]; !first.starts_with('-')) {
+        std::vector<std::string> names;
+        for (const CLI::App* command : app.get_subcommands({})) names.push_back(command->get_name());
+        if (std::find(names.begin(), names.end(), first) == names.end()) {
+            fmt::print(stderr, "unknown subcommand '{}' (one of {})\nRun with --help for more information.\n", first,
+                       fmt::join(names, ", "));
+            return kUsageExitCode;
+        }
     }
     try {
         app.parse(argc, argv);

@@ -1,0 +1,146 @@
+// `magcald read` and `magcald selftest` on the simulated chip ("sim") and on missing devices.
+#include "cli_fixture.hpp"
+#include "cli_process.hpp"
+
+#include "magcald/core/calibration_file.hpp"
+
+#include <gmock/gmock.h>
+
+#include <sstream>
+
+namespace magcald::test {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+class CliDevice : public CliTest {
+protected:
+    // Environment for a simulator told `commands` (see sim/sim_control.hpp) before it starts.
+    std::vector<std::string> sim_env(const std::string& commands) {
+        return {"MAGCALD_SIM_CONTROL=" + write("control", commands), "MAGCALD_SIM_SEED=3"};
+    }
+};
+
+std::vector<double> numbers_of(const std::string& line) {
+    std::istringstream in(line);
+    std::vector<double> numbers;
+    double value = 0;
+    while (in >> value) numbers.push_back(value);
+    return numbers;
+}
+
+TEST_F(CliDevice, ReadPrintsRawCountsAndMicrotesla) {
+    const ProcessResult r = run_magcald({"read", "--device", "sim", "--count", "3", "--interval-ms", "1"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::vector<std::string> lines = lines_of(r.out);
+    ASSERT_EQ(lines.size(), 4u) << r.out;
+    EXPECT_EQ(lines[0], "  raw_x   raw_y   raw_z      x_uT      y_uT      z_uT");
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+        const std::vector<double> n = numbers_of(lines[i]);
+        ASSERT_EQ(n.size(), 6u) << lines[i];
+        for (int axis = 0; axis < 3; ++axis) EXPECT_NEAR(n[3 + axis], n[axis] * 100.0 / 1090.0, 0.001) << lines[i];
+        const double field = std::hypot(n[3], n[4], n[5]);
+        EXPECT_GT(field, 35.0);  // a 50 uT field through a few percent of sensor error
+        EXPECT_LT(field, 65.0);
+    }
+}
+
+TEST_F(CliDevice, ReadAtAnotherGainScalesTheCounts) {
+    const ProcessResult r = run_magcald({"read", "--device", "sim", "--count", "1", "--gain", "390"},
+                                        sim_env("heading 0\n"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::vector<double> n = numbers_of(lines_of(r.out).at(1));
+    ASSERT_EQ(n.size(), 6u);
+    EXPECT_NEAR(n[3], n[0] * 100.0 / 390.0, 0.001);
+    EXPECT_GT(std::hypot(n[3], n[4], n[5]), 35.0);  // still uT, whatever the gain
+}
+
+TEST_F(CliDevice, ReadWithCalibrationAddsCorrectedFieldAndHeading) {
+    Calibration cal;
+    cal.offset_ut = Eigen::Vector3d(1, 2, 3);
+    const std::string cal_path = write("cal.conf", format_calibration(cal));
+    const ProcessResult r = run_magcald({"read", "--device", "sim", "--count", "2", "--calibration", cal_path},
+                                        sim_env("heading 0\n"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::vector<std::string> lines = lines_of(r.out);
+    ASSERT_EQ(lines.size(), 3u) << r.out;
+    EXPECT_EQ(lines[0], "  raw_x   raw_y   raw_z      x_uT      y_uT      z_uT  cal_x_uT  cal_y_uT  cal_z_uT  heading");
+    const std::vector<double> n = numbers_of(lines[1]);
+    ASSERT_EQ(n.size(), 10u) << lines[1];
+    EXPECT_NEAR(n[6], n[3] - 1, 0.002);
+    EXPECT_NEAR(n[7], n[4] - 2, 0.002);
+    EXPECT_NEAR(n[8], n[5] - 3, 0.002);
+    double heading = std::atan2(n[7], n[6]) * 180.0 / 3.141592653589793;
+    if (heading < 0) heading += 360.0;
+    EXPECT_NEAR(std::abs(heading_difference(n[9], heading)), 0.0, 0.05);
+}
+
+TEST_F(CliDevice, SaturatedReadingsAreShownAsSuchNotAsValues) {
+    const ProcessResult r = run_magcald({"read", "--device", "sim", "--count", "2"}, sim_env("saturate on\n"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::vector<std::string> lines = lines_of(r.out);
+    ASSERT_EQ(lines.size(), 3u) << r.out;
+    EXPECT_EQ(lines[1], "  -4096   -4096   -4096 saturated: an axis read -4096 (field beyond the range at 1090 LSB/G; "
+                        "try a lower gain)");
+}
+
+TEST_F(CliDevice, WrongChipIsAClearErrorAndExit1) {
+    const ProcessResult r = run_magcald({"read", "--device", "sim"}, sim_env("chip qmc5883l\n"));
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_EQ(r.out, "");
+    EXPECT_THAT(r.err, StartsWith("magcald: "));
+    EXPECT_THAT(r.err, HasSubstr("QMC5883L"));
+}
+
+TEST_F(CliDevice, MissingDeviceNamesThePathAndExit1) {
+    const ProcessResult r = run_magcald({"read", "--device", path("i2c-77")});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, StartsWith("magcald: "));
+    EXPECT_THAT(r.err, HasSubstr(path("i2c-77")));
+    EXPECT_THAT(r.err, HasSubstr("No such file or directory"));
+    EXPECT_EQ(run_magcald({"selftest", "--device", path("i2c-77")}).exit_code, 1);
+}
+
+TEST_F(CliDevice, NothingAtTheAddressIsAClearError) {
+    const ProcessResult r = run_magcald({"selftest", "--device", "sim", "--address", "0x0d"});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr("0x0d"));
+}
+
+TEST_F(CliDevice, ReadWithBadCalibrationFileFailsBeforeTouchingTheChip) {
+    const ProcessResult r =
+        run_magcald({"read", "--device", "sim", "--calibration", write("cal.conf", "[Calibration]\nMethod=seed\n")});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr("missing required keys Matrix, Offset, Gain"));
+}
+
+TEST_F(CliDevice, SelftestPassesOnAHealthyChip) {
+    const ProcessResult r = run_magcald({"selftest", "--device", "sim"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const std::vector<std::string> lines = lines_of(r.out);
+    ASSERT_EQ(lines.size(), 6u) << r.out;
+    EXPECT_EQ(lines[0], "self-test at gain code 5 (390 LSB/G): pass limits 243..575 counts (positive bias), "
+                        "-575..-243 (negative bias)");
+    EXPECT_EQ(lines[1], "axis  positive  negative");
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+        const std::vector<double> n = numbers_of(lines[2 + axis].substr(4));
+        ASSERT_EQ(n.size(), 2u) << lines[2 + axis];
+        EXPECT_GE(n[0], 243);
+        EXPECT_LE(n[0], 575);
+        EXPECT_LE(n[1], -243);
+        EXPECT_GE(n[1], -575);
+    }
+    EXPECT_THAT(lines[5], StartsWith("PASS: "));
+}
+
+TEST_F(CliDevice, SelftestFailsWhenTheChipSaturates) {
+    const ProcessResult r = run_magcald({"selftest", "--device", "sim"}, sim_env("saturate on\n"));
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.out, HasSubstr("\nFAIL: "));
+    EXPECT_THAT(r.out, HasSubstr("-4096"));
+    EXPECT_EQ(r.err, "");  // the verdict is printed once, on stdout
+}
+
+}  // namespace
+}  // namespace magcald::test

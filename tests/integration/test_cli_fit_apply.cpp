@@ -1,0 +1,207 @@
+// `magcald fit` and `magcald apply`, the real binary on files made from the sensor model.
+#include "cli_fixture.hpp"
+#include "cli_process.hpp"
+
+#include "magcald/core/calibration_file.hpp"
+#include "magcald/io/calibration_store.hpp"
+
+#include <gmock/gmock.h>
+
+#include <algorithm>
+#include <sstream>
+
+namespace magcald::test {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::MatchesRegex;
+
+struct HeadingErrors {
+    double max_deg = 0.0;
+    double rms_deg = 0.0;
+};
+
+// Parses apply's CSV and compares its heading column with the truth.
+HeadingErrors heading_errors(const std::string& apply_output, const std::vector<double>& truth) {
+    const std::vector<std::string> lines = lines_of(apply_output);
+    EXPECT_EQ(lines.size(), truth.size() + 1);
+    HeadingErrors errors;
+    for (std::size_t i = 1; i < lines.size() && i <= truth.size(); ++i) {
+        const double heading = std::stod(lines[i].substr(lines[i].rfind(',') + 1));
+        EXPECT_GE(heading, 0.0);
+        EXPECT_LT(heading, 360.0);
+        const double error = std::abs(heading_difference(heading, truth[i - 1]));
+        errors.max_deg = std::max(errors.max_deg, error);
+        errors.rms_deg += error * error;
+    }
+    errors.rms_deg = std::sqrt(errors.rms_deg / static_cast<double>(truth.size()));
+    return errors;
+}
+
+class FitApply : public CliTest {
+protected:
+    // Fits `method` on a recording of a random sensor and applies it to level readings of the
+    // same sensor; returns the heading errors of apply's output.
+    HeadingErrors fit_and_apply(const std::string& method, bool whole_turn, std::uint64_t seed) {
+        sim::SensorModel model = random_sensor_model(seed);
+        const std::string samples = write("samples.csv", format_sample_csv(record_six_faces(model, whole_turn)));
+        const ProcessResult fit =
+            run_magcald({"fit", "--method", method, "--input", samples, "--output", path("cal.conf")});
+        EXPECT_EQ(fit.exit_code, 0) << fit.err;
+        const LevelRun level = record_level_headings(model, 5.0);
+        const ProcessResult apply =
+            run_magcald({"apply", "--calibration", path("cal.conf"), "--input", write("level.csv", level.csv)});
+        EXPECT_EQ(apply.exit_code, 0) << apply.err;
+        return heading_errors(apply.out, level.headings_deg);
+    }
+};
+
+TEST_F(FitApply, SixFaceOnWholeTurnsGivesAccurateHeadings) {
+    for (std::uint64_t seed : {1u, 2u, 3u}) {
+        const HeadingErrors errors = fit_and_apply("six-face", /*whole_turn=*/true, seed);
+        EXPECT_LT(errors.max_deg, 0.5) << "seed " << seed;
+        EXPECT_LT(errors.rms_deg, 0.2) << "seed " << seed;
+    }
+}
+
+TEST_F(FitApply, SixFaceOnLabelledTurnsGivesAccurateHeadings) {
+    const HeadingErrors errors = fit_and_apply("six-face", /*whole_turn=*/false, 4);
+    EXPECT_LT(errors.max_deg, 0.5);
+    EXPECT_LT(errors.rms_deg, 0.2);
+}
+
+TEST_F(FitApply, SeedIsUsableButLosesTheAxisGains) {
+    const HeadingErrors seed = fit_and_apply("seed", /*whole_turn=*/false, 4);
+    const HeadingErrors six = fit_and_apply("six-face", /*whole_turn=*/false, 4);
+    EXPECT_LT(seed.max_deg, 6.0);
+    EXPECT_GT(seed.rms_deg, 2.0 * six.rms_deg);
+}
+
+TEST_F(FitApply, WithoutCalibrationTheSameSensorIsFarOff) {
+    // The error the calibration removes is large: the tests above would notice a no-op fit.
+    sim::SensorModel model = random_sensor_model(1);
+    const LevelRun level = record_level_headings(model, 5.0);
+    const std::string identity = write("identity.conf", format_calibration(Calibration{}));
+    const ProcessResult apply = run_magcald({"apply", "--calibration", identity, "--input", write("level.csv", level.csv)});
+    ASSERT_EQ(apply.exit_code, 0) << apply.err;
+    EXPECT_GT(heading_errors(apply.out, level.headings_deg).max_deg, 10.0);
+}
+
+TEST_F(FitApply, FitWritesAFileThatLoadsAndPrintsASummary) {
+    sim::SensorModel model = random_sensor_model(5);
+    const std::string samples = write("samples.csv", format_sample_csv(record_six_faces(model, true)));
+    const ProcessResult fit = run_magcald({"fit", "--method", "six-face", "--input", samples, "--output", path("cal.conf")});
+    ASSERT_EQ(fit.exit_code, 0) << fit.err;
+    EXPECT_EQ(fit.err, "");
+    EXPECT_THAT(fit.out, HasSubstr("method     six-face (432 samples from " + samples + ", gain 1090 LSB/G)\n"));
+    EXPECT_THAT(fit.out, HasSubstr("\nmatrix     [ "));
+    EXPECT_THAT(fit.out, HasSubstr(" uT (raw space)\n"));
+    EXPECT_THAT(fit.out, HasSubstr("quality    field spread "));
+    EXPECT_THAT(fit.out, HasSubstr("wrote      " + path("cal.conf") + "\n"));
+
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.method, "six-face");
+    EXPECT_EQ(cal.chip, "HMC5883L");
+    EXPECT_EQ(cal.gain_lsb_per_gauss, 1090.0);
+    EXPECT_EQ(cal.quality.sample_count, 432);
+    EXPECT_THAT(cal.date, MatchesRegex("20[0-9][0-9]-[01][0-9]-[0-3][0-9]T[0-2][0-9]:[0-5][0-9]:[0-6][0-9]Z"));
+    EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 0.1);
+}
+
+TEST_F(FitApply, SeedOnThePapersWorkedExampleRecoversTheOffset) {
+    const ProcessResult fit = run_magcald({"fit", "--method", "seed", "--input",
+                                           std::string(MAGCALD_TEST_DATA_DIR) + "/six_face_seed.csv", "--output",
+                                           path("cal.conf")});
+    ASSERT_EQ(fit.exit_code, 0) << fit.err;
+    EXPECT_THAT(fit.err, HasSubstr("skipped 1 rows with -4096 (saturated)"));
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_TRUE(cal.matrix.isApprox(Eigen::Matrix3d::Identity(), 1e-12));
+    EXPECT_TRUE(cal.offset_ut.isApprox(Eigen::Vector3d(100, -50, 30) * 100.0 / 1090.0, 1e-12));
+}
+
+TEST_F(FitApply, GainIsUsedForTheConversionAndRecorded) {
+    const ProcessResult fit = run_magcald({"fit", "--method", "seed", "--gain", "390", "--input",
+                                           std::string(MAGCALD_TEST_DATA_DIR) + "/six_face_seed.csv", "--output",
+                                           path("cal.conf")});
+    ASSERT_EQ(fit.exit_code, 0) << fit.err;
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.gain_lsb_per_gauss, 390.0);
+    EXPECT_TRUE(cal.offset_ut.isApprox(Eigen::Vector3d(100, -50, 30) * 100.0 / 390.0, 1e-12));
+}
+
+TEST_F(FitApply, MissingFaceIsRefusedWithTheReasonAndNoFileWritten) {
+    sim::SensorModel model = random_sensor_model(6);
+    Samples samples = record_six_faces(model, true);
+    std::erase_if(samples, [](const Sample& s) { return s.face == Face::MinusY; });
+    const ProcessResult fit = run_magcald({"fit", "--method", "six-face", "--input",
+                                           write("samples.csv", format_sample_csv(samples)), "--output", path("cal.conf")});
+    EXPECT_EQ(fit.exit_code, 1);
+    EXPECT_THAT(fit.err, HasSubstr("magcald: the six-face fit refused " + path("samples.csv")));
+    EXPECT_THAT(fit.err, HasSubstr("face -y is missing"));
+    EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
+}
+
+TEST_F(FitApply, BadSampleFileIsReportedWithLineAndColumn) {
+    const std::string samples = write("samples.csv", "x,y,z,face\n1,2,3,+x\n1,2,oops,+x\n");
+    const ProcessResult fit = run_magcald({"fit", "--method", "seed", "--input", samples, "--output", path("cal.conf")});
+    EXPECT_EQ(fit.exit_code, 1);
+    EXPECT_EQ(fit.err, "magcald: " + samples + ":3: column z: 'oops' is not a finite number\n");
+}
+
+TEST_F(FitApply, MissingInputFileNamesThePath) {
+    const ProcessResult fit =
+        run_magcald({"fit", "--method", "seed", "--input", path("nope.csv"), "--output", path("cal.conf")});
+    EXPECT_EQ(fit.exit_code, 1);
+    EXPECT_THAT(fit.err, HasSubstr(path("nope.csv")));
+    EXPECT_THAT(fit.err, HasSubstr("No such file or directory"));
+}
+
+TEST_F(FitApply, KeepBackupKeepsThePreviousCalibration) {
+    const std::string old_text = format_calibration(Calibration{});
+    write("cal.conf", old_text);
+    const ProcessResult fit = run_magcald({"fit", "--method", "seed", "--keep-backup", "--input",
+                                           std::string(MAGCALD_TEST_DATA_DIR) + "/six_face_seed.csv", "--output",
+                                           path("cal.conf")});
+    ASSERT_EQ(fit.exit_code, 0) << fit.err;
+    EXPECT_EQ(io::read_file(path("cal.conf.bak")), old_text);
+    EXPECT_EQ(io::load_calibration(path("cal.conf")).method, "seed");
+}
+
+TEST_F(FitApply, ApplyOutputFormat) {
+    Calibration cal;
+    cal.offset_ut = Eigen::Vector3d(10, 0, 0);
+    const std::string cal_path = write("cal.conf", format_calibration(cal));
+    // 1090 counts = 100 uT. Row 2 has no horizontal field (no heading); row 3 is saturated.
+    const std::string input = write("raw.csv", "# raw\nx,y,z\n1090,109,0\n109,0,545\n-4096,0,0\n0,-1090,0\n");
+    const ProcessResult apply = run_magcald({"apply", "--calibration", cal_path, "--input", input});
+    ASSERT_EQ(apply.exit_code, 0) << apply.err;
+    EXPECT_EQ(apply.out,
+              "x,y,z,magnitude,heading\n"
+              "90.0000,10.0000,0.0000,90.5539,6.3402\n"
+              "0.0000,0.0000,50.0000,50.0000,\n"
+              "-10.0000,-100.0000,0.0000,100.4988,264.2894\n");
+    EXPECT_EQ(apply.err, "magcald: " + input + ": skipped 1 rows with -4096 (saturated)\n");
+}
+
+TEST_F(FitApply, ApplyWritesTheOutputFileWhenAsked) {
+    const std::string cal_path = write("cal.conf", format_calibration(Calibration{}));
+    const std::string input = write("raw.csv", "x,y,z\n100,200,300\n");
+    const ProcessResult to_stdout = run_magcald({"apply", "--calibration", cal_path, "--input", input});
+    const ProcessResult to_file =
+        run_magcald({"apply", "--calibration", cal_path, "--input", input, "--output", path("out.csv")});
+    ASSERT_EQ(to_file.exit_code, 0) << to_file.err;
+    EXPECT_EQ(to_file.out, "");
+    EXPECT_EQ(io::read_file(path("out.csv")), to_stdout.out);
+}
+
+TEST_F(FitApply, BadCalibrationFileIsReportedWithKeyAndLine) {
+    std::string text = format_calibration(Calibration{});
+    text += "Offset=1 2 3\n";
+    const std::string cal_path = write("cal.conf", text);
+    const ProcessResult apply = run_magcald({"apply", "--calibration", cal_path, "--input", write("raw.csv", "x,y,z\n")});
+    EXPECT_EQ(apply.exit_code, 1);
+    EXPECT_THAT(apply.err, MatchesRegex("magcald: .*cal\\.conf:[0-9]+: duplicate key 'Offset'\n"));
+}
+
+}  // namespace
+}  // namespace magcald::test

@@ -1,0 +1,97 @@
+// The command line itself: help, usage errors and their exit codes.
+#include "cli_process.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace magcald::test {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+constexpr int kUsageError = 2;
+
+TEST(CliOptions, NoSubcommandPrintsHelpAndFails) {
+    const ProcessResult r = run_magcald({});
+    EXPECT_EQ(r.exit_code, kUsageError);
+    EXPECT_THAT(r.err, HasSubstr("Usage: magcald [OPTIONS] SUBCOMMAND"));
+    for (const char* command : {"fit", "apply", "read", "selftest"}) EXPECT_THAT(r.err, HasSubstr(command));
+}
+
+TEST(CliOptions, HelpOfEverySubcommandNamesItsOptions) {
+    const std::vector<std::pair<std::string, std::vector<std::string>>> expected{
+        {"fit", {"--method", "--input", "--output", "--gain", "--keep-backup"}},
+        {"apply", {"--calibration", "--input", "--output"}},
+        {"read", {"--device", "--address", "--count", "--interval-ms", "--calibration", "--gain"}},
+        {"selftest", {"--device", "--address"}},
+    };
+    for (const auto& [command, options] : expected) {
+        const ProcessResult r = run_magcald({command, "--help"});
+        EXPECT_EQ(r.exit_code, 0) << command;
+        EXPECT_THAT(r.out, HasSubstr("Usage: magcald " + command)) << command;
+        for (const std::string& option : options) EXPECT_THAT(r.out, HasSubstr(option)) << command;
+    }
+}
+
+TEST(CliOptions, TopLevelHelpAndVersionSucceed) {
+    EXPECT_EQ(run_magcald({"--help"}).exit_code, 0);
+    const ProcessResult version = run_magcald({"--version"});
+    EXPECT_EQ(version.exit_code, 0);
+    EXPECT_THAT(version.out, HasSubstr(MAGCALD_VERSION));
+}
+
+TEST(CliOptions, UnknownSubcommandIsAUsageError) {
+    const ProcessResult r = run_magcald({"calibrat"});
+    EXPECT_EQ(r.exit_code, kUsageError);
+    EXPECT_THAT(r.err, HasSubstr("calibrat"));
+}
+
+TEST(CliOptions, UnknownOptionIsNamed) {
+    const ProcessResult r = run_magcald({"apply", "--calibration", "c", "--input", "i", "--frobnicate"});
+    EXPECT_EQ(r.exit_code, kUsageError);
+    EXPECT_THAT(r.err, HasSubstr("--frobnicate"));
+}
+
+TEST(CliOptions, MissingRequiredOptionIsNamed) {
+    const ProcessResult r = run_magcald({"fit", "--method", "seed", "--input", "samples.csv"});
+    EXPECT_EQ(r.exit_code, kUsageError);
+    EXPECT_THAT(r.err, HasSubstr("--output is required"));
+}
+
+TEST(CliOptions, MissingValueIsNamed) {
+    const ProcessResult r = run_magcald({"read", "--device"});
+    EXPECT_EQ(r.exit_code, kUsageError);
+    EXPECT_THAT(r.err, HasSubstr("--device"));
+}
+
+TEST(CliOptions, UnknownMethodListsTheChoices) {
+    const ProcessResult r = run_magcald({"fit", "--method", "ellipsoid", "--input", "i", "--output", "o"});
+    EXPECT_EQ(r.exit_code, kUsageError);
+    EXPECT_THAT(r.err, HasSubstr("--method: ellipsoid not in {seed,six-face}"));
+}
+
+TEST(CliOptions, GainMustBeAnHmc5883lGain) {
+    const ProcessResult r = run_magcald({"fit", "--method", "seed", "--input", "i", "--output", "o", "--gain", "1000"});
+    EXPECT_EQ(r.exit_code, kUsageError);
+    EXPECT_THAT(r.err, HasSubstr("--gain: 1000 is not an HMC5883L gain (one of 1370 1090 820 660 440 390 330 230)"));
+    EXPECT_THAT(run_magcald({"read", "--device", "sim", "--gain", "lots"}).err, HasSubstr("--gain: 'lots' is not a number"));
+}
+
+TEST(CliOptions, AddressAndCountAreChecked) {
+    const ProcessResult address = run_magcald({"read", "--device", "sim", "--address", "0x80"});
+    EXPECT_EQ(address.exit_code, kUsageError);
+    EXPECT_THAT(address.err, HasSubstr("--address"));
+    const ProcessResult count = run_magcald({"read", "--device", "sim", "--count", "-1"});
+    EXPECT_EQ(count.exit_code, kUsageError);
+    EXPECT_THAT(count.err, HasSubstr("--count"));
+    EXPECT_THAT(run_magcald({"read", "--device", "sim", "--count", "two"}).err, HasSubstr("--count"));
+}
+
+TEST(CliOptions, UsageErrorsDoNotPrintAMagcaldErrorLine) {
+    // Usage errors come from CLI11 once; "magcald: ..." lines are for errors while working.
+    EXPECT_THAT(run_magcald({"fit", "--method", "seed"}).err, Not(HasSubstr("magcald: ")));
+}
+
+}  // namespace
+}  // namespace magcald::test
