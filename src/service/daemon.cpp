@@ -184,6 +184,9 @@ void Daemon::set_calibration(const Eigen::Matrix3d& matrix, const Eigen::Vector3
 }
 
 void Daemon::publish() {
+    // New settings apply at once: the last sample is shown through them, not the old ones.
+    if (state_.sample.valid)
+        state_.sample = compute_sample(state_.sample.raw, false, compass_, state_.sample.timestamp_usec);
     state_.declination_deg = config_.declination_deg;
     state_.sample_rate_hz = config_.sample_rate_hz;
     if (object_) object_->publish(state_);

@@ -152,7 +152,7 @@ const std::map<std::string, std::string>& DbusObject::member_docs() {
         {"ReloadCalibration", "Re-reads the calibration file; a bad file is refused with the reason and the "
                               "old calibration kept. Root or group magcald only."},
         {"SetCalibration", "Validates MATRIX (9 finite numbers, row-major, invertible, plausible), OFFSET "
-                           "(3 finite numbers, uT, raw space) and METHOD ([a-z0-9-], 1..32), writes the "
+                           "(3 finite numbers, uT, raw space) and METHOD (seed, six-face or identity), writes the "
                            "calibration file atomically and applies it at once; InvalidArgs with the reason "
                            "and nothing changed otherwise. Root or group magcald only."},
     };

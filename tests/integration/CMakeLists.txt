@@ -12,3 +12,26 @@ if(CLI_TEST_SOURCES)
   add_dependencies(magcald_cli_tests magcald)
   gtest_discover_tests(magcald_cli_tests DISCOVERY_TIMEOUT 60)
 endif()
+
+# ---------------------------------------------------------------------------------------
+# D-Bus tests (owner: daemon): a private dbus-daemon with dbus-test.conf (the installed
+# policy, included from systemd/), the real `magcald run --device sim` on it, busctl and an
+# sd-bus client. Needs dbus-daemon, busctl and setpriv; runs as root (CI does) so that the
+# "nobody is denied" tests can switch user. ctest label: dbus.
+file(GLOB DBUS_TEST_SOURCES CONFIGURE_DEPENDS test_dbus_*.cpp)
+if(DBUS_TEST_SOURCES)
+  add_executable(magcald_dbus_tests ${DBUS_TEST_SOURCES} dbus_harness.cpp)
+  target_include_directories(magcald_dbus_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(magcald_dbus_tests PRIVATE magcald_lib GTest::gmock_main)
+  target_compile_definitions(magcald_dbus_tests PRIVATE
+    MAGCALD_BINARY="$<TARGET_FILE:magcald>"
+    MAGCALD_DBUS_TEST_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/dbus-test.conf"
+    MAGCALD_INTERFACE_XML="${PROJECT_BINARY_DIR}/systemd/org.magcald.Magnetometer1.xml")
+  add_dependencies(magcald_dbus_tests magcald)
+  # The LD_PRELOAD i2c-dev emulation (tools/i2c-sim-preload), when the build has it: the
+  # shipped binary on /dev/i2c-N. Known only at generate time (it may be added after us).
+  target_compile_definitions(magcald_dbus_tests PRIVATE
+    MAGCALD_HAVE_I2C_SIM_PRELOAD=$<TARGET_EXISTS:magcald_i2c_sim_preload>
+    "MAGCALD_I2C_SIM_PRELOAD=\"$<$<TARGET_EXISTS:magcald_i2c_sim_preload>:$<TARGET_FILE:magcald_i2c_sim_preload>>\"")
+  gtest_discover_tests(magcald_dbus_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS dbus TIMEOUT 60)
+endif()
