@@ -10,3 +10,9 @@ if(benchmark_FOUND)
 else()
   message(STATUS "Google Benchmark not found: magcald_fit_benchmark is not built")
 endif()
+
+# ---------------------------------------------------------------------------------------
+# Daemon benchmark client (owner: daemon): GetSample round-trip latency through sd-bus,
+# driven by bench/daemon_bench.sh (a script, not a test).
+add_executable(magcald_getsample_latency getsample_latency.cpp)
+target_link_libraries(magcald_getsample_latency PRIVATE magcald_lib)
