@@ -122,11 +122,16 @@ std::optional<Key> key_for(Input input) {
     }
 }
 
-void show_notices(Procedure& procedure, Screen& screen) {
+// Prints the notices; true when the step's prompt should be shown again (the step restarted).
+bool show_notices(Procedure& procedure, Screen& screen) {
+    bool prompt_again = false;
     for (const auto& notice : procedure.take_notices()) {
         const bool problem = notice.kind != Notice::Kind::Taken;
         screen.text(fmt::format("{}{}\n", problem ? "  ! " : "  ok ", notice.message));
+        using Kind = Notice::Kind;
+        if (notice.kind == Kind::SameFace || notice.kind == Kind::Redo || notice.kind == Kind::Back) prompt_again = true;
     }
+    return prompt_again;
 }
 
 Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, SimPoseFollower* follower) {
@@ -146,7 +151,7 @@ Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, Si
             if (const auto key = key_for(*input)) procedure.press(*key);
         }
         procedure.feed(source.next());
-        show_notices(procedure, screen);
+        if (show_notices(procedure, screen)) prompted.reset();
         screen.status(status_line(procedure));
     }
 }

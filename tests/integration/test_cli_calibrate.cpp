@@ -1,0 +1,266 @@
+// `magcald calibrate` end to end through a real pseudo-terminal against --device sim: the test
+// reads the prompts and moves the simulated brick through the simulator's control file, as a
+// person would move the real one.
+#include "calibrate_pty.hpp"
+#include "cli_fixture.hpp"
+#include "cli_process.hpp"
+
+#include "magcald/core/fit.hpp"
+#include "magcald/core/sample_csv.hpp"
+#include "magcald/io/calibration_store.hpp"
+#include "magcald/io/files.hpp"
+
+#include <fmt/core.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace magcald::test {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr std::uint64_t kSimSeed = 5;
+constexpr const char* kSeedFaces[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
+
+std::string upper(std::string s) {
+    for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return s;
+}
+
+class CalibratePty : public CliTest {
+protected:
+    void SetUp() override {
+        CliTest::SetUp();
+        control_ = path("control");
+        std::ofstream(control_).close();
+    }
+
+    // No daemon is looked for on the system bus: the tests must not meet a real one.
+    std::vector<std::string> args(const std::string& method, std::vector<std::string> extra = {},
+                                  int samples = 60) const {
+        std::vector<std::string> a{"calibrate", "--method", method, "--device", "sim", "--output", path("cal.conf"),
+                                   "--bus", "unix:path=" + path("no-bus"), "--samples", std::to_string(samples)};
+        a.insert(a.end(), extra.begin(), extra.end());
+        return a;
+    }
+    std::vector<std::string> env() const {
+        return {"MAGCALD_SIM_CONTROL=" + control_, "MAGCALD_SIM_SEED=" + std::to_string(kSimSeed), "TERM=dumb"};
+    }
+    void hands(const std::string& line) const { sim_command(control_, line); }
+
+    // Places the brick as step `step` of a seed run asks, waits for the still readings, presses Enter.
+    void seed_position(PtySession& pty, int face, int position) const {
+        hands(std::string("face ") + kSeedFaces[face] + (position == 0 ? " 0" : " 180"));
+        std::this_thread::sleep_for(500ms);
+        pty.send("\r");
+    }
+
+    // Puts the brick on `face`, presses Enter and turns it one whole turn (and more) at 90 deg/s.
+    void whole_turn(PtySession& pty, int face) const {
+        hands(std::string("face ") + kSeedFaces[face] + " 0");
+        std::this_thread::sleep_for(300ms);
+        pty.send("\r");
+        hands("spin 90");
+    }
+
+    void run_seed(PtySession& pty) const {
+        for (int face = 0; face < 6; ++face) {
+            for (int position = 0; position < 2; ++position) {
+                const int step = face * 2 + position + 1;
+                ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 12: face {} up", step, upper(kSeedFaces[face]))))
+                    << screen_text(pty.since_cursor());
+                seed_position(pty, face, position);
+                ASSERT_TRUE(pty.wait_for(" taken.")) << screen_text(pty.since_cursor());
+            }
+        }
+    }
+
+    void run_six_face(PtySession& pty) const {
+        for (int face = 0; face < 6; ++face) {
+            ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 6: face {} up", face + 1, upper(kSeedFaces[face]))))
+                << screen_text(pty.since_cursor());
+            whole_turn(pty, face);
+            ASSERT_TRUE(pty.wait_for(fmt::format("Face {} done.", kSeedFaces[face]))) << screen_text(pty.since_cursor());
+        }
+    }
+
+    std::string control_;
+};
+
+TEST_F(CalibratePty, ASixFaceRunSavesACalibrationGoodToHalfADegree) {
+    PtySession pty(args("six-face", {"--record", path("run.csv"), "--plot", path("run.svg")}), env());
+    run_six_face(pty);
+    ASSERT_TRUE(pty.wait_for("Verdict:       GOOD")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Save to"));
+    pty.send("y");
+    ASSERT_TRUE(pty.wait_for("Saved to"));
+    EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.method, "six-face");
+    const double rms = demo_sim_heading_rms_error(cal, kSimSeed);
+    std::printf("six-face pty run: heading error %.3f deg RMS\n", rms);
+    EXPECT_LE(rms, 0.5);
+    EXPECT_NE(io::read_file(path("run.svg")).find("</svg>"), std::string::npos);
+
+    // The recording refits offline to the same calibration.
+    const auto refit = run_magcald({"fit", "--method", "six-face", "--input", path("run.csv"), "--output",
+                                    path("refit.conf")});
+    ASSERT_EQ(refit.exit_code, 0) << refit.err;
+    const Calibration again = io::load_calibration(path("refit.conf"));
+    EXPECT_LT((again.matrix - cal.matrix).cwiseAbs().maxCoeff(), 1e-5);
+    EXPECT_LT((again.offset_ut - cal.offset_ut).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+TEST_F(CalibratePty, ASeedRunSavesACalibrationAndItsRecordingRefits) {
+    PtySession pty(args("seed", {"--record", path("run.csv")}), env());
+    run_seed(pty);
+    ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.output());
+    pty.send("y");
+    EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.method, "seed");
+    const double rms = demo_sim_heading_rms_error(cal, kSimSeed);
+    std::printf("seed pty run: heading error %.3f deg RMS\n", rms);
+    EXPECT_LE(rms, 0.5);
+
+    const auto refit = run_magcald({"fit", "--method", "seed", "--input", path("run.csv"), "--output",
+                                    path("refit.conf")});
+    ASSERT_EQ(refit.exit_code, 0) << refit.err;
+    const Calibration again = io::load_calibration(path("refit.conf"));
+    EXPECT_LT((again.matrix - cal.matrix).cwiseAbs().maxCoeff(), 1e-5);
+    EXPECT_LT((again.offset_ut - cal.offset_ut).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+TEST_F(CalibratePty, QuitLeavesTheExistingCalibrationUntouched) {
+    const std::string before = "# the previous calibration\n";
+    write("cal.conf", before);
+    PtySession pty(args("seed"), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 12"));
+    seed_position(pty, 0, 0);
+    ASSERT_TRUE(pty.wait_for(" taken."));
+    pty.send("q");
+    ASSERT_TRUE(pty.wait_for("Nothing was written"));
+    EXPECT_EQ(pty.wait_exit(), 2);
+    EXPECT_EQ(io::read_file(path("cal.conf")), before);
+    EXPECT_FALSE(std::filesystem::exists(path("cal.conf.bak")));
+}
+
+TEST_F(CalibratePty, CtrlCRestoresTheTerminalAndWritesNothing) {
+    const std::string before = "# the previous calibration\n";
+    write("cal.conf", before);
+    PtySession pty(args("six-face", {"--record", path("run.csv")}), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 6"));
+    whole_turn(pty, 0);
+    std::this_thread::sleep_for(1s);
+    const termios during = pty.terminal_settings();
+    EXPECT_EQ(during.c_lflag & (ICANON | ECHO), 0u) << "keys are read one by one while it runs";
+    pty.send("\x03");
+    ASSERT_TRUE(pty.wait_for("Interrupted.")) << screen_text(pty.output());
+    EXPECT_EQ(pty.wait_exit(), 130);
+    const termios after = pty.terminal_settings();
+    EXPECT_NE(after.c_lflag & ICANON, 0u);
+    EXPECT_NE(after.c_lflag & ECHO, 0u);
+    EXPECT_EQ(io::read_file(path("cal.conf")), before);
+    EXPECT_FALSE(std::filesystem::exists(path("run.csv")));
+}
+
+TEST_F(CalibratePty, SigintFromOutsideAlsoLeavesFilesAlone) {
+    PtySession pty(args("seed"), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 12"));
+    ::kill(pty.pid(), SIGINT);
+    EXPECT_EQ(pty.wait_exit(), 130);
+    EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
+}
+
+TEST_F(CalibratePty, RedoAndBackGoToTheRightStep) {
+    PtySession pty(args("seed"), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 12: face +Z up"));
+    seed_position(pty, 0, 0);
+    ASSERT_TRUE(pty.wait_for("Face +z, position 0 taken."));
+    ASSERT_TRUE(pty.wait_for("Step 2 of 12"));
+    pty.send("r");  // redo the position just taken
+    ASSERT_TRUE(pty.wait_for("The last step is dropped"));
+    ASSERT_TRUE(pty.wait_for("Step 1 of 12: face +Z up"));
+    seed_position(pty, 0, 0);
+    ASSERT_TRUE(pty.wait_for("Step 2 of 12"));
+    seed_position(pty, 0, 1);
+    ASSERT_TRUE(pty.wait_for("Step 3 of 12: face -Z up"));
+    seed_position(pty, 1, 0);
+    ASSERT_TRUE(pty.wait_for("Face -z, position 0 taken."));
+    pty.send("b");  // back a face: to +z, dropping it and the -z position
+    ASSERT_TRUE(pty.wait_for("Back to face +z."));
+    ASSERT_TRUE(pty.wait_for("Step 1 of 12: face +Z up"));
+    pty.send("q");
+    EXPECT_EQ(pty.wait_exit(), 2);
+}
+
+TEST_F(CalibratePty, AMovedPositionIsCaughtAndMeasuredAgain) {
+    PtySession pty(args("seed", {}, 150), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 12"));
+    seed_position(pty, 0, 0);
+    std::this_thread::sleep_for(400ms);
+    hands("spin 20");  // bumped while it measures
+    ASSERT_TRUE(pty.wait_for("moved while it was being measured")) << screen_text(pty.output());
+    seed_position(pty, 0, 0);
+    ASSERT_TRUE(pty.wait_for("Face +z, position 0 taken."));
+    pty.send("q");
+    EXPECT_EQ(pty.wait_exit(), 2);
+}
+
+TEST_F(CalibratePty, APositionNotTurnedIsCaught) {
+    PtySession pty(args("seed"), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 12"));
+    seed_position(pty, 0, 0);
+    ASSERT_TRUE(pty.wait_for("Step 2 of 12"));
+    hands("face +z 4");  // nudged, not turned
+    std::this_thread::sleep_for(500ms);
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("the brick was not turned")) << screen_text(pty.output());
+    seed_position(pty, 0, 1);
+    ASSERT_TRUE(pty.wait_for("Face +z, position 180 taken."));
+    pty.send("q");
+    EXPECT_EQ(pty.wait_exit(), 2);
+}
+
+TEST_F(CalibratePty, TheSameFaceTwiceIsCaught) {
+    PtySession pty(args("six-face"), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 6"));
+    whole_turn(pty, 0);
+    ASSERT_TRUE(pty.wait_for("Step 2 of 6: face -Z up"));
+    whole_turn(pty, 0);  // +z up again
+    ASSERT_TRUE(pty.wait_for("reads the same as face +z")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Step 2 of 6: face -Z up"));
+    pty.send("q");
+    EXPECT_EQ(pty.wait_exit(), 2);
+}
+
+TEST_F(CliTest, CalibrateRefusesToRunWithoutATerminal) {
+    const auto result = run_magcald({"calibrate", "--device", "sim", "--output", path("cal.conf")});
+    EXPECT_EQ(result.exit_code, 1);
+    EXPECT_NE(result.err.find("standard input is not a terminal"), std::string::npos) << result.err;
+    EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
+}
+
+TEST_F(CliTest, CalibrateYesNeedsTheSimulatedBrick) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "/dev/i2c-1", "--output", path("cal.conf")});
+    EXPECT_EQ(result.exit_code, 1);
+    EXPECT_NE(result.err.find("--device sim"), std::string::npos) << result.err;
+}
+
+TEST_F(CliTest, CalibrateYesOnTheSimulatorRunsTheWholeProcedureUnattended) {
+    write("cal.conf", "# old\n");
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "seed", "--samples", "30",
+                                     "--output", path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=9"}, std::chrono::seconds(90));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    EXPECT_NE(result.out.find("Step 12 of 12"), std::string::npos);
+    EXPECT_EQ(io::read_file(path("cal.conf.bak")), "# old\n") << "the previous file is kept as a backup";
+    EXPECT_EQ(io::load_calibration(path("cal.conf")).method, "seed");
+}
+
+}  // namespace
+}  // namespace magcald::test
