@@ -9,8 +9,10 @@ set(MAGCALD_SIM_SOURCES
   ${magcald_SOURCE_DIR}/src/sim/sim_hmc5883l.cpp
   ${magcald_SOURCE_DIR}/src/sim/sim_control.cpp)
 
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(magcald_i2c_sim_preload SHARED i2c_sim_preload.cpp ${MAGCALD_SIM_SOURCES})
 set_target_properties(magcald_i2c_sim_preload PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_features(magcald_i2c_sim_preload PRIVATE cxx_std_20)
 target_include_directories(magcald_i2c_sim_preload PRIVATE ${magcald_SOURCE_DIR}/include)
 target_link_libraries(magcald_i2c_sim_preload PRIVATE Eigen3::Eigen ${CMAKE_DL_LIBS})
 
@@ -23,6 +25,7 @@ if(MAGCALD_BUILD_TESTS)
   set(MAGCALD_PRELOAD_CONTROL ${CMAKE_CURRENT_BINARY_DIR}/preload_control.txt)
   add_executable(magcald_i2c_preload_tests test_i2c_sim_preload.cpp)
   target_link_libraries(magcald_i2c_preload_tests PRIVATE magcald_lib GTest::gmock_main)
+  target_compile_features(magcald_i2c_preload_tests PRIVATE cxx_std_20)
   add_dependencies(magcald_i2c_preload_tests magcald_i2c_sim_preload)
 
   # Under ASan the sanitizer runtime is a dependency of the preload library, not the first
