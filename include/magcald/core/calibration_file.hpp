@@ -16,15 +16,27 @@
 
 namespace magcald {
 
-// Throws ParseError naming the source, the key and the line that is wrong: unknown or
-// duplicate keys, missing required keys, non-finite numbers, wrong counts, a singular or
-// implausible matrix, an implausible offset or gain.
+// Method, Matrix, Offset and Gain are required; the others are optional (defaults of Calibration).
+// Keys and the section name are case-insensitive; '#' and ';' start comment lines.
+//
+// Throws ParseError "SOURCE:LINE: Key: what" for the first bad line: an unknown or duplicate
+// key, a key outside [Calibration], a line that is not Key=Value, a non-finite or non-numeric
+// number, a wrong count, a singular or implausible matrix, an implausible offset, a gain that
+// is not positive, an unknown method, a negative noise/spread, a non-whole sample count; and
+// "SOURCE: missing required key(s) ..." after the last line.
+// Uses inih, whose settings are process-wide globals: it sets them for the parse and restores
+// them afterwards, so it must not run concurrently with another inih parse.
 Calibration parse_calibration(std::string_view text, std::string_view source_name);
 
+// The documented file (a header comment explaining every key and the formula, then the
+// section). Numbers are written in the shortest form that reads back to the same double,
+// so parse_calibration(format_calibration(c)) == c exactly.
 std::string format_calibration(const Calibration& cal);
 
 // Validation shared by the file parser and the D-Bus SetCalibration method: throws
-// ParseError saying what is wrong with the matrix/offset (finite, invertible, plausible).
+// ParseError saying what is wrong with the matrix/offset. The matrix must be finite, every
+// entry within +-10, smallest singular value >= 0.05 and condition number <= 20; the offset
+// finite with |offset| <= 800 uT (the chip's +-8 gauss range).
 void validate_calibration_values(const Eigen::Matrix3d& matrix, const Eigen::Vector3d& offset_ut);
 
 }  // namespace magcald

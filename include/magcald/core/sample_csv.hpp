@@ -4,6 +4,8 @@
 //   face   +x -x +y -y +z -z (the axis pointing up)   -- optional
 //   turn   degrees from the face's first position; empty/absent = a whole turn -- optional
 //   other columns are ignored. Rows with -4096 on any axis are skipped and counted.
+// Column names are case-insensitive and trimmed; values are trimmed; blank lines are skipped;
+// CRLF line ends are fine. Every row must have exactly as many fields as the header.
 #pragma once
 
 #include "magcald/core/samples.hpp"
@@ -18,8 +20,11 @@ struct SampleCsv {
     int saturated_rows_skipped = 0;
 };
 
-// Throws ParseError naming the source, line and column on bad input (truncated rows,
-// non-numeric or NaN values, missing x/y/z columns, an unknown face, duplicate columns).
+// Throws ParseError "SOURCE:LINE: what" naming the column and value on bad input: a row with
+// too few (truncated) or too many fields, a non-numeric, empty, NaN or infinite x/y/z/turn, a
+// missing x/y/z column, a duplicate column, an unknown face, a turn without a face; and
+// "SOURCE: no header row" for an empty (or comments-only) text. A saturated row is still
+// checked, so a broken file is reported even where its values would have been skipped.
 SampleCsv parse_sample_csv(std::string_view text, std::string_view source_name);
 
 // Writes samples with header "x,y,z,face,turn" (empty face/turn where absent).

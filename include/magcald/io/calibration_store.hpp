@@ -10,7 +10,9 @@ namespace magcald::io {
 // read_file + parse_calibration; throws ParseError / Error naming the path.
 Calibration load_calibration(const std::string& path);
 
-// format_calibration + write_file_atomically. With keep_backup, an existing file is
+// format_calibration + write_file_atomically. The text is parsed back first, so a calibration
+// that would not load again (ParseError) is refused and nothing on disk changes. An existing
+// file keeps its permission bits (new files: 0644). With keep_backup, an existing file is
 // first copied to PATH.bak (atomically too) so the previous calibration is never lost.
 void save_calibration(const std::string& path, const Calibration& cal, bool keep_backup = false);
 
