@@ -135,7 +135,8 @@ bool show_notices(Procedure& procedure, Screen& screen) {
 }
 
 Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, SimPoseFollower* follower) {
-    std::optional<std::size_t> prompted;
+    constexpr std::size_t kNotPrompted = static_cast<std::size_t>(-1);
+    std::size_t prompted = kNotPrompted;
     while (true) {
         if (InterruptGuard::interrupted()) return Outcome::Interrupted;
         if (procedure.phase() == Phase::Review) return Outcome::Review;
@@ -151,7 +152,7 @@ Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, Si
             if (const auto key = key_for(*input)) procedure.press(*key);
         }
         procedure.feed(source.next());
-        if (show_notices(procedure, screen)) prompted.reset();
+        if (show_notices(procedure, screen)) prompted = kNotPrompted;
         screen.status(status_line(procedure));
     }
 }

@@ -29,6 +29,23 @@ std::string upper(std::string s) {
     return s;
 }
 
+// The heading error of the seed method itself on the demo sensor: fit_seed on exact, noise-free
+// 0 / 180 degree positions of every face.
+double seed_method_floor(std::uint64_t seed) {
+    sim::DemoOptions options;
+    options.seed = seed;
+    auto sim = sim::make_demo_sim(options);
+    sim::SensorModel& model = sim->model();
+    Samples samples;
+    for (Face face : kAllFaces) {
+        for (double turn : {0.0, 180.0}) {
+            model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn));
+            samples.push_back({model.ideal_counts(), face, turn});
+        }
+    }
+    return demo_sim_heading_rms_error(fit_seed(samples, {model.gain()}), seed);
+}
+
 class CalibratePty : public CliTest {
 protected:
     void SetUp() override {
@@ -124,8 +141,12 @@ TEST_F(CalibratePty, ASeedRunSavesACalibrationAndItsRecordingRefits) {
     const Calibration cal = io::load_calibration(path("cal.conf"));
     EXPECT_EQ(cal.method, "seed");
     const double rms = demo_sim_heading_rms_error(cal, kSimSeed);
-    std::printf("seed pty run: heading error %.3f deg RMS\n", rms);
-    EXPECT_LE(rms, 0.5);
+    // The paper's method drops the per-axis gains (six-face.md), so on this sensor it cannot
+    // reach 0.5 degrees however carefully it is run. What the procedure must do is not add to
+    // that: the run has to land within 0.2 degrees of the seed fit on perfect, noise-free positions.
+    const double floor = seed_method_floor(kSimSeed);
+    std::printf("seed pty run: heading error %.3f deg RMS (the seed method's own floor here: %.3f)\n", rms, floor);
+    EXPECT_LE(std::abs(rms - floor), 0.2);
 
     const auto refit = run_magcald({"fit", "--method", "seed", "--input", path("run.csv"), "--output",
                                     path("refit.conf")});
