@@ -33,5 +33,12 @@ if(DBUS_TEST_SOURCES)
   target_compile_definitions(magcald_dbus_tests PRIVATE
     MAGCALD_HAVE_I2C_SIM_PRELOAD=$<TARGET_EXISTS:magcald_i2c_sim_preload>
     "MAGCALD_I2C_SIM_PRELOAD=\"$<$<TARGET_EXISTS:magcald_i2c_sim_preload>:$<TARGET_FILE:magcald_i2c_sim_preload>>\"")
+  if(TARGET magcald_i2c_sim_preload)
+    add_dependencies(magcald_dbus_tests magcald_i2c_sim_preload)
+  endif()
+  # The interface XML the tests compare with the live introspection.
+  if(TARGET magcald_interface_xml)
+    add_dependencies(magcald_dbus_tests magcald_interface_xml)
+  endif()
   gtest_discover_tests(magcald_dbus_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS dbus TIMEOUT 60)
 endif()

@@ -1,0 +1,61 @@
+// The shipped binary, unmodified, on the real Linux I2C backend (/dev/i2c-N through libi2c
+// and ioctl), served by the LD_PRELOAD emulation of the i2c-dev ABI (tools/i2c-sim-preload).
+#include "dbus_harness.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fmt/core.h>
+
+#include <cmath>
+#include <thread>
+
+#if MAGCALD_HAVE_I2C_SIM_PRELOAD
+
+namespace magcald::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+DaemonOptions on_emulated_bus() {
+    DaemonOptions options = sim_options("[Sensor]\nSampleRate=75\n", {"heading 75"});
+    options.device = "/dev/i2c-78";
+    options.env = {{"LD_PRELOAD", MAGCALD_I2C_SIM_PRELOAD},
+                   {"MAGCALD_PRELOAD_I2C_BUS", "78"},
+                   {"MAGCALD_SIM_SEED", "1"},
+                   // Under ASan the runtime is not the first library loaded; let it start anyway.
+                   {"ASAN_OPTIONS", "verify_asan_link_order=0:detect_leaks=0"}};
+    return options;
+}
+
+TEST(DbusPreload, TheRealI2cBackendServesTheCalibratedHeading) {
+    DaemonFixture f(on_emulated_bus());
+    EXPECT_EQ(f.client().get_string("Device"), "/dev/i2c-78");
+    const auto exact = exact_demo_calibration(1);
+    ASSERT_EQ(f.client().set_calibration(exact.matrix, exact.offset, "six-face"), "");
+    std::this_thread::sleep_for(200ms);
+    std::vector<double> headings;
+    std::uint64_t last = 0;
+    ASSERT_TRUE(eventually(
+        [&] {
+            const auto s = f.client().get_sample();
+            if (s.timestamp_usec != last) headings.push_back(s.heading);
+            last = s.timestamp_usec;
+            return headings.size() >= 40;
+        },
+        10s));
+    EXPECT_NEAR(heading_difference(mean_heading(headings), 75.0), 0.0, 0.5);
+}
+
+TEST(DbusPreload, AnUnpluggedChipOnTheRealBackendRecovers) {
+    DaemonFixture f(on_emulated_bus());
+    f.control("unplug");
+    ASSERT_TRUE(f.wait_for_state("no-device", 5s));
+    f.control("replug");
+    ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
+}
+
+}  // namespace
+}  // namespace magcald::testing
+
+#endif
