@@ -63,7 +63,7 @@ Verdict judge_calibration(const Calibration& cal) {
         return v;
     }
     const std::string why = fmt::format(
-        "The corrected field strength varies by {:.2f} % over all readings, which leaves about {:.1f} "
+        "The corrected field strength varies by {:.2f} % over all readings, which leaves about {:.2f} "
         "degrees of heading error.",
         q.field_spread_percent, v.predicted_heading_rms_deg);
     if (v.predicted_heading_rms_deg <= kGoodHeadingDeg) {

@@ -103,11 +103,29 @@ protected:
         }
     }
 
+    // The command line as a reader would type it: files in the current directory.
+    std::string shown_command(const std::vector<std::string>& command) const {
+        std::string line;
+        for (std::string word : command) {
+            const std::string dir = dir_.string() + "/";
+            if (word.find(dir) != std::string::npos) word.replace(word.find(dir), dir.size(), "");
+            line += " " + word;
+        }
+        return line;
+    }
+
+    std::string without_dir(std::string text) const {
+        const std::string dir = dir_.string() + "/";
+        for (auto pos = text.find(dir); pos != std::string::npos; pos = text.find(dir)) text.erase(pos, dir.size());
+        return text;
+    }
+
     std::string control_;
 };
 
 TEST_F(CalibratePty, ASixFaceRunSavesACalibrationGoodToHalfADegree) {
-    PtySession pty(args("six-face", {"--record", path("run.csv"), "--plot", path("run.svg")}), env());
+    const auto command = args("six-face", {"--record", path("run.csv"), "--plot", path("run.svg")});
+    PtySession pty(command, env());
     run_six_face(pty);
     ASSERT_TRUE(pty.wait_for("Verdict:       GOOD")) << screen_text(pty.output());
     ASSERT_TRUE(pty.wait_for("Save to"));
@@ -121,6 +139,12 @@ TEST_F(CalibratePty, ASixFaceRunSavesACalibrationGoodToHalfADegree) {
     std::printf("six-face pty run: heading error %.3f deg RMS\n", rms);
     EXPECT_LE(rms, 0.5);
     EXPECT_NE(io::read_file(path("run.svg")).find("</svg>"), std::string::npos);
+    // The README's transcript and plot come from this run: set MAGCALD_DOCS_DIR to keep them.
+    if (const char* docs = std::getenv("MAGCALD_DOCS_DIR")) {
+        io::write_file_atomically(std::string(docs) + "/calibrate-transcript.txt",
+                                  "$ magcald" + shown_command(command) + "\n" + without_dir(screen_text(pty.output())));
+        io::write_file_atomically(std::string(docs) + "/calibrate-plot.svg", io::read_file(path("run.svg")));
+    }
 
     // The recording refits offline to the same calibration.
     const auto refit = run_magcald({"fit", "--method", "six-face", "--input", path("run.csv"), "--output",
