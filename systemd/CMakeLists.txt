@@ -1,9 +1,12 @@
 # Installed system integration: the unit, the sysusers entry, the D-Bus policy, the
 # introspection XML (generated from the daemon's vtable at build time) and the sample config.
 
-set(MAGCALD_UNIT_DIR "${CMAKE_INSTALL_PREFIX}/lib/systemd/system" CACHE PATH "Where magcald.service goes")
-set(MAGCALD_SYSUSERS_DIR "${CMAKE_INSTALL_PREFIX}/lib/sysusers.d" CACHE PATH "Where the sysusers entry goes")
-set(MAGCALD_DBUS_DIR "${CMAKE_INSTALL_FULL_DATAROOTDIR}/dbus-1" CACHE PATH "dbus-1 data directory")
+# Configure with -DCMAKE_INSTALL_PREFIX=/usr for a system install: then the unit goes to
+# /usr/lib/systemd/system, the policy to /usr/share/dbus-1/system.d and the config to
+# /etc/magcald (GNUInstallDirs maps the sysconfdir of prefix /usr to /etc).
+set(MAGCALD_UNIT_DIR "lib/systemd/system" CACHE STRING "Where magcald.service goes (relative: under the prefix)")
+set(MAGCALD_SYSUSERS_DIR "lib/sysusers.d" CACHE STRING "Where the sysusers entry goes")
+set(MAGCALD_DBUS_DIR "${CMAKE_INSTALL_DATAROOTDIR}/dbus-1" CACHE STRING "dbus-1 data directory")
 
 # The unit names /usr/bin/magcald; with another prefix, install a copy that names ours.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/magcald.service MAGCALD_UNIT_TEXT)
@@ -26,4 +29,4 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/magcald.service DESTINATION ${MAGCALD_
 install(FILES magcald.sysusers DESTINATION ${MAGCALD_SYSUSERS_DIR} RENAME magcald.conf)
 install(FILES org.magcald.Magnetometer1.conf DESTINATION ${MAGCALD_DBUS_DIR}/system.d)
 install(FILES ${MAGCALD_INTERFACE_XML} DESTINATION ${MAGCALD_DBUS_DIR}/interfaces)
-install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/../conf/magcald.conf DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/magcald)
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/../conf/magcald.conf DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/magcald)
