@@ -1,0 +1,52 @@
+// `magcald calibrate` while the daemon owns the sensor: readings come through ReadRaw on the
+// daemon's bus and the result is handed over with SetCalibration, so it applies at once.
+#include "calibrate_pty.hpp"
+#include "dbus_harness.hpp"
+
+#include "magcald/io/calibration_store.hpp"
+
+#include <fmt/core.h>
+#include <gtest/gtest.h>
+
+#include <thread>
+
+namespace magcald::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n", {"heading 0"}));
+    ASSERT_FALSE(f.client().get_bool("Calibrated"));
+    TempDir dir;
+    test::PtySession pty({"calibrate", "--method", "six-face", "--bus", f.address(), "--output", dir.file("cal.conf"),
+                          "--samples", "60"},
+                         {"TERM=dumb"});
+    ASSERT_TRUE(pty.wait_for("readings come through its ReadRaw")) << test::screen_text(pty.output());
+    const char* faces[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
+    for (int i = 0; i < 6; ++i) {
+        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 6", i + 1))) << test::screen_text(pty.output());
+        f.control(std::string("face ") + faces[i] + " 0");
+        std::this_thread::sleep_for(300ms);
+        pty.send("\r");
+        f.control("spin 90");
+        ASSERT_TRUE(pty.wait_for(fmt::format("Face {} done.", faces[i]), 40s)) << test::screen_text(pty.output());
+    }
+    ASSERT_TRUE(pty.wait_for("Save to")) << test::screen_text(pty.output());
+    pty.send("y");
+    ASSERT_TRUE(pty.wait_for("The running daemon took the new calibration")) << test::screen_text(pty.output());
+    EXPECT_EQ(pty.wait_exit(), 0);
+
+    EXPECT_TRUE(f.client().get_bool("Calibrated"));
+    EXPECT_EQ(f.client().get_string("CalibrationMethod"), "six-face");
+    const Calibration cal = io::load_calibration(dir.file("cal.conf"));
+    const double rms = test::demo_sim_heading_rms_error(cal, 1);
+    std::printf("six-face run through the daemon: heading error %.3f deg RMS\n", rms);
+    EXPECT_LE(rms, 0.5);
+    // The daemon stored what it was handed.
+    const Calibration stored = io::load_calibration(f.calibration_path());
+    EXPECT_LT((stored.matrix - cal.matrix).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+}  // namespace
+}  // namespace magcald::testing
