@@ -178,6 +178,79 @@ TEST(DemoSim, SeedComesFromTheEnvironment) {
     ::unsetenv("MAGCALD_SIM_CONTROL");
 }
 
+// The error sizes of the demo's sensor from MAGCALD_SIM_SENSOR; what is not named keeps its default.
+TEST(DemoSim, SensorErrorSizesComeFromTheEnvironment) {
+    ::setenv("MAGCALD_SIM_SENSOR", " gain_mismatch=0, soft_iron = 0,noise_counts=0.5,", 1);
+    const auto options = demo_options_from_environment();
+    ::unsetenv("MAGCALD_SIM_SENSOR");
+    const RandomSensorSpec defaults;
+    EXPECT_EQ(options.sensor.gain_mismatch, 0.0);
+    EXPECT_EQ(options.sensor.soft_iron, 0.0);
+    EXPECT_EQ(options.sensor.noise_counts, 0.5);
+    EXPECT_EQ(options.sensor.nonorthogonality_deg, defaults.nonorthogonality_deg);
+    EXPECT_EQ(options.sensor.mount_error_deg, defaults.mount_error_deg);
+    EXPECT_EQ(options.sensor.offset_counts, defaults.offset_counts);
+
+    ::setenv("MAGCALD_SIM_SENSOR", "nonorthogonality_deg=3,mount_error_deg=0.5,offset_counts=20", 1);
+    const auto more = demo_options_from_environment();
+    ::unsetenv("MAGCALD_SIM_SENSOR");
+    EXPECT_EQ(more.sensor.nonorthogonality_deg, 3.0);
+    EXPECT_EQ(more.sensor.mount_error_deg, 0.5);
+    EXPECT_EQ(more.sensor.offset_counts, 20.0);
+    EXPECT_EQ(more.sensor.gain_mismatch, defaults.gain_mismatch);
+}
+
+TEST(DemoSim, WithoutGainMismatchAndSoftIronTheSensorKeepsOnlyItsOtherErrors) {
+    DemoOptions options;
+    options.seed = 5;
+    options.sensor.gain_mismatch = 0;
+    options.sensor.soft_iron = 0;
+    options.sensor.mount_error_deg = 0;
+    options.sensor.offset_counts = 0;
+    options.sensor.noise_counts = 0;
+    const auto skewed = make_demo_sim(options)->model().errors();
+    EXPECT_EQ(skewed.offset_ut, Eigen::Vector3d::Zero());
+    EXPECT_EQ(skewed.noise_counts, 0.0);
+    // Only non-orthogonality is left: every sensing axis still has unit gain, X is the reference.
+    EXPECT_NEAR((skewed.distortion.rowwise().norm() - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff(), 0, 1e-12);
+    EXPECT_NEAR((skewed.distortion.row(0) - Eigen::RowVector3d::UnitX()).norm(), 0, 1e-12);
+    EXPECT_GT((skewed.distortion - Eigen::Matrix3d::Identity()).norm(), 1e-3) << "2 degrees of skew";
+
+    options.sensor.nonorthogonality_deg = 0;
+    EXPECT_NEAR((make_demo_sim(options)->model().errors().distortion - Eigen::Matrix3d::Identity()).norm(), 0, 1e-12)
+        << "every size 0: a perfect sensor";
+
+    // The same seed draws the same offsets whatever the other sizes.
+    DemoOptions defaults;
+    defaults.seed = 5;
+    DemoOptions matched = defaults;
+    matched.sensor.gain_mismatch = 0;
+    matched.sensor.soft_iron = 0;
+    EXPECT_EQ(make_demo_sim(matched)->model().errors().offset_ut, make_demo_sim(defaults)->model().errors().offset_ut);
+}
+
+TEST(DemoSim, ABadSensorSpecNamesTheVariableAndTheKey) {
+    auto message = [](const char* value) {
+        ::setenv("MAGCALD_SIM_SENSOR", value, 1);
+        std::string what = "(accepted)";
+        try {
+            demo_options_from_environment();
+        } catch (const ParseError& error) {
+            what = error.what();
+        }
+        ::unsetenv("MAGCALD_SIM_SENSOR");
+        return what;
+    };
+    EXPECT_THAT(message("gain_mismatch=lots"),
+                HasSubstr("MAGCALD_SIM_SENSOR: gain_mismatch must be a number >= 0, not \"lots\""));
+    EXPECT_THAT(message("soft_iron=-0.1"), HasSubstr("soft_iron must be a number >= 0, not \"-0.1\""));
+    EXPECT_THAT(message("noise_counts="), HasSubstr("noise_counts must be a number >= 0, not \"\""));
+    EXPECT_THAT(message("offset_counts=inf"), HasSubstr("offset_counts must be a number >= 0"));
+    EXPECT_THAT(message("gain=0"), HasSubstr("MAGCALD_SIM_SENSOR: unknown key \"gain\" (known: gain_mismatch"));
+    EXPECT_THAT(message("gain_mismatch"), HasSubstr("MAGCALD_SIM_SENSOR: \"gain_mismatch\" is not KEY=VALUE"));
+    EXPECT_EQ(message(""), "(accepted)");
+}
+
 TEST(OpenI2cDevice, SimGivesTheDemoSimulatorAndOtherAddressesDoNotAnswer) {
     auto device = open_i2c_device("sim", 0x1E);
     ASSERT_NE(dynamic_cast<SimHmc5883l*>(device.get()), nullptr);
