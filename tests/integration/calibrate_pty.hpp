@@ -146,11 +146,10 @@ inline std::string screen_text(const std::string& raw) {
     return out + line;
 }
 
-// RMS heading error of a calibration on the demo simulator with `seed`, level, every 5 degrees,
-// from noise-free readings: the calibration's own error, not the noise of one reading.
-inline double demo_sim_heading_rms_error(const Calibration& cal, std::uint64_t seed) {
-    sim::DemoOptions options;
-    options.seed = seed;
+// RMS heading error of a calibration on the demo simulator built from `options` (seed and
+// sensor error sizes), level, every 5 degrees, from noise-free readings: the calibration's own
+// error, not the noise of one reading.
+inline double demo_sim_heading_rms_error(const Calibration& cal, const sim::DemoOptions& options) {
     auto sim = sim::make_demo_sim(options);
     sim::SensorModel& model = sim->model();
     double sum_sq = 0;
@@ -163,6 +162,13 @@ inline double demo_sim_heading_rms_error(const Calibration& cal, std::uint64_t s
         sum_sq += error * error;
     }
     return std::sqrt(sum_sq / n);
+}
+
+// The same on the demo simulator's default sensor with `seed`.
+inline double demo_sim_heading_rms_error(const Calibration& cal, std::uint64_t seed) {
+    sim::DemoOptions options;
+    options.seed = seed;
+    return demo_sim_heading_rms_error(cal, options);
 }
 
 }  // namespace magcald::test

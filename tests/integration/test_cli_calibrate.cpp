@@ -31,9 +31,7 @@ std::string upper(std::string s) {
 
 // The heading error of the seed method itself on the demo sensor: fit_seed on exact, noise-free
 // 0 / 180 degree positions of every face.
-double seed_method_floor(std::uint64_t seed) {
-    sim::DemoOptions options;
-    options.seed = seed;
+double seed_method_floor(const sim::DemoOptions& options) {
     auto sim = sim::make_demo_sim(options);
     sim::SensorModel& model = sim->model();
     Samples samples;
@@ -43,7 +41,16 @@ double seed_method_floor(std::uint64_t seed) {
             samples.push_back({model.ideal_counts(), face, turn});
         }
     }
-    return demo_sim_heading_rms_error(fit_seed(samples, {model.gain()}), seed);
+    return demo_sim_heading_rms_error(fit_seed(samples, {model.gain()}), options);
+}
+
+// MAGCALD_SIM_SENSOR for `spec`: every size spelled out, so the child's sensor is this one.
+std::string sensor_variable(const sim::RandomSensorSpec& spec) {
+    return fmt::format(
+        "MAGCALD_SIM_SENSOR=gain_mismatch={},nonorthogonality_deg={},mount_error_deg={},soft_iron={},"
+        "offset_counts={},noise_counts={}",
+        spec.gain_mismatch, spec.nonorthogonality_deg, spec.mount_error_deg, spec.soft_iron, spec.offset_counts,
+        spec.noise_counts);
 }
 
 class CalibratePty : public CliTest {
@@ -63,7 +70,15 @@ protected:
         return a;
     }
     std::vector<std::string> env() const {
-        return {"MAGCALD_SIM_CONTROL=" + control_, "MAGCALD_SIM_SEED=" + std::to_string(kSimSeed), "TERM=dumb"};
+        return {"MAGCALD_SIM_CONTROL=" + control_, "MAGCALD_SIM_SEED=" + std::to_string(kSimSeed),
+                sensor_variable(sensor_), "TERM=dumb"};
+    }
+    // The simulator the program runs on (seed and sensor), to judge its calibration against.
+    sim::DemoOptions sim_options() const {
+        sim::DemoOptions options;
+        options.seed = kSimSeed;
+        options.sensor = sensor_;
+        return options;
     }
     void hands(const std::string& line) const { sim_command(control_, line); }
 
@@ -94,6 +109,15 @@ protected:
         }
     }
 
+    // A complete seed run, answering yes to saving the calibration.
+    void save_a_seed_run(const std::vector<std::string>& extra = {}) const {
+        PtySession pty(args("seed", extra), env());
+        run_seed(pty);
+        ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.output());
+        pty.send("y");
+        ASSERT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+    }
+
     void run_six_face(PtySession& pty) const {
         for (int face = 0; face < 6; ++face) {
             ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 6: face {} up", face + 1, upper(kSeedFaces[face]))))
@@ -121,6 +145,7 @@ protected:
     }
 
     std::string control_;
+    sim::RandomSensorSpec sensor_;  // the simulated sensor's error sizes (default: the demo's)
 };
 
 TEST_F(CalibratePty, ASixFaceRunSavesACalibrationGoodToHalfADegree) {
@@ -156,11 +181,7 @@ TEST_F(CalibratePty, ASixFaceRunSavesACalibrationGoodToHalfADegree) {
 }
 
 TEST_F(CalibratePty, ASeedRunSavesACalibrationAndItsRecordingRefits) {
-    PtySession pty(args("seed", {"--record", path("run.csv")}), env());
-    run_seed(pty);
-    ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.output());
-    pty.send("y");
-    EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+    ASSERT_NO_FATAL_FAILURE(save_a_seed_run({"--record", path("run.csv")}));
 
     const Calibration cal = io::load_calibration(path("cal.conf"));
     EXPECT_EQ(cal.method, "seed");
@@ -168,7 +189,7 @@ TEST_F(CalibratePty, ASeedRunSavesACalibrationAndItsRecordingRefits) {
     // The paper's method drops the per-axis gains (six-face.md), so on this sensor it cannot
     // reach 0.5 degrees however carefully it is run. What the procedure must do is not add to
     // that: the run has to land within 0.2 degrees of the seed fit on perfect, noise-free positions.
-    const double floor = seed_method_floor(kSimSeed);
+    const double floor = seed_method_floor(sim_options());
     std::printf("seed pty run: heading error %.3f deg RMS (the seed method's own floor here: %.3f)\n", rms, floor);
     EXPECT_LE(std::abs(rms - floor), 0.2);
 
@@ -178,6 +199,46 @@ TEST_F(CalibratePty, ASeedRunSavesACalibrationAndItsRecordingRefits) {
     const Calibration again = io::load_calibration(path("refit.conf"));
     EXPECT_LT((again.matrix - cal.matrix).cwiseAbs().maxCoeff(), 1e-5);
     EXPECT_LT((again.offset_ut - cal.offset_ut).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// What the seed method can do: on a sensor whose axes have matched gains and no soft iron (the
+// errors it cannot remove), with the demo's skew, mount error, offsets and noise, a complete run
+// is good to half a degree.
+TEST_F(CalibratePty, ASeedRunOnAMatchedGainSensorIsGoodToHalfADegree) {
+    sensor_.gain_mismatch = 0;
+    sensor_.soft_iron = 0;
+    ASSERT_NO_FATAL_FAILURE(save_a_seed_run());
+
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.method, "seed");
+    const double rms = demo_sim_heading_rms_error(cal, sim_options());
+    std::printf("seed pty run, matched gains, no soft iron: heading error %.3f deg RMS (seed floor here: %.3f)\n",
+                rms, seed_method_floor(sim_options()));
+    EXPECT_LE(rms, 0.5);
+}
+
+TEST_F(CalibratePty, ASaturatedReadingIsCaughtAndTheStepIsNotTaken) {
+    PtySession pty(args("seed"), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 12: face +Z up"));
+    hands("face +z 0");
+    hands("saturate on");  // a magnet next to the brick
+    ASSERT_TRUE(pty.wait_for("reading SATURATED (-4096)")) << screen_text(pty.output());
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("A reading saturated (-4096): the field here is too strong for the sensor."))
+        << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("measure +z again."));
+    std::this_thread::sleep_for(1s);  // still saturated: nothing may be taken meanwhile
+    ASSERT_TRUE(pty.wait_for("reading SATURATED (-4096)"));
+    EXPECT_EQ(pty.output().find(" taken."), std::string::npos) << screen_text(pty.output());
+
+    hands("saturate off");  // the magnet taken away: the same step goes on
+    seed_position(pty, 0, 0);
+    ASSERT_TRUE(pty.wait_for("Face +z, position 0 taken.")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Step 2 of 12: face +Z up"));
+    pty.send("q");
+    ASSERT_TRUE(pty.wait_for("Nothing was written"));
+    EXPECT_EQ(pty.wait_exit(), 2);
+    EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
 }
 
 TEST_F(CalibratePty, QuitLeavesTheExistingCalibrationUntouched) {
