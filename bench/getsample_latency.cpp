@@ -1,6 +1,8 @@
 // GetSample round-trip latency through sd-bus: N synchronous calls on one connection to a
 // running magcald, then the median and the 99th percentile in microseconds.
 // Usage: magcald_getsample_latency ADDRESS|system [N=2000]
+#include "magcald/core/error.hpp"
+#include "magcald/service/bus_connection.hpp"
 #include "magcald/service/dbus_object.hpp"
 #include "magcald/service/sd_handles.hpp"
 
@@ -19,25 +21,6 @@ namespace {
 using magcald::service::BusPtr;
 using magcald::service::MessagePtr;
 
-BusPtr connect(const std::string& where) {
-    sd_bus* raw = nullptr;
-    int r = 0;
-    if (where == "system") {
-        r = sd_bus_open_system(&raw);
-    } else {
-        r = sd_bus_new(&raw);
-        if (r >= 0) r = sd_bus_set_address(raw, where.c_str());
-        if (r >= 0) r = sd_bus_set_bus_client(raw, 1);
-        if (r >= 0) r = sd_bus_start(raw);
-    }
-    BusPtr bus(raw);
-    if (r < 0) {
-        fmt::print(stderr, "cannot connect to {}: {}\n", where, std::strerror(-r));
-        std::exit(1);
-    }
-    return bus;
-}
-
 double percentile(std::vector<double> sorted, double p) {
     const auto index = static_cast<std::size_t>(p * static_cast<double>(sorted.size() - 1) + 0.5);
     return sorted[std::min(index, sorted.size() - 1)];
@@ -47,11 +30,17 @@ double percentile(std::vector<double> sorted, double p) {
 
 int main(int argc, char** argv) {
     if (argc < 2) {
-        fmt::print(stderr, "usage: {} ADDRESS|system [N]\n", argv[0]);
+        fmt::print(stderr, "usage: {} ADDRESS|system|session [N]\n", argv[0]);
         return 2;
     }
     const int n = argc > 2 ? std::atoi(argv[2]) : 2000;
-    BusPtr bus = connect(argv[1]);
+    BusPtr bus;
+    try {
+        bus = magcald::service::connect_bus(argv[1]);
+    } catch (const magcald::Error& e) {
+        fmt::print(stderr, "{}\n", e.what());
+        return 1;
+    }
     std::vector<double> micros;
     micros.reserve(static_cast<std::size_t>(n));
     for (int i = 0; i < n + 50; ++i) {

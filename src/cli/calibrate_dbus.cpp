@@ -1,6 +1,8 @@
 #include "magcald/cli/calibrate_dbus.hpp"
 
 #include "magcald/core/error.hpp"
+#include "magcald/service/bus_connection.hpp"
+#include "magcald/service/dbus_object.hpp"
 
 #include <fmt/core.h>
 #include <systemd/sd-bus.h>
@@ -10,9 +12,9 @@
 namespace magcald::cli {
 namespace {
 
-constexpr const char* kBusName = "org.magcald.Magnetometer1";
-constexpr const char* kObjectPath = "/org/magcald/Magnetometer1";
-constexpr const char* kInterface = "org.magcald.Magnetometer1";
+using service::kBusName;
+using service::kInterface;
+using service::kObjectPath;
 
 // sd_bus_error and sd_bus_message freed on every path.
 struct CallResult {
@@ -28,27 +30,6 @@ struct CallResult {
     }
 };
 
-// nullptr when the bus is not there (no system bus in a container, for example).
-sd_bus* open_bus(const std::string& bus) {
-    sd_bus* handle = nullptr;
-    int r = 0;
-    if (bus == "system") {
-        r = sd_bus_open_system(&handle);
-    } else if (bus == "session") {
-        r = sd_bus_open_user(&handle);
-    } else {
-        r = sd_bus_new(&handle);
-        if (r >= 0) r = sd_bus_set_address(handle, bus.c_str());
-        if (r >= 0) r = sd_bus_set_bus_client(handle, 1);
-        if (r >= 0) r = sd_bus_start(handle);
-    }
-    if (r < 0) {
-        sd_bus_unref(handle);
-        return nullptr;
-    }
-    return handle;
-}
-
 bool name_has_owner(sd_bus* bus) {
     CallResult call;
     const int r = sd_bus_call_method(bus, "org.freedesktop.DBus", "/org/freedesktop/DBus", "org.freedesktop.DBus",
@@ -61,20 +42,21 @@ bool name_has_owner(sd_bus* bus) {
 
 }  // namespace
 
-void DaemonClient::BusDeleter::operator()(sd_bus* bus) const { sd_bus_flush_close_unref(bus); }
-
-DaemonClient::DaemonClient(sd_bus* bus, std::string description)
-    : bus_(bus), bus_description_(std::move(description)) {}
+DaemonClient::DaemonClient(service::BusPtr bus, std::string description)
+    : bus_(std::move(bus)), bus_description_(std::move(description)) {}
 DaemonClient::DaemonClient(DaemonClient&&) noexcept = default;
 DaemonClient& DaemonClient::operator=(DaemonClient&&) noexcept = default;
 DaemonClient::~DaemonClient() = default;
 
 std::optional<DaemonClient> DaemonClient::connect_if_running(const std::string& bus) {
-    sd_bus* handle = open_bus(bus);
-    if (!handle) return std::nullopt;
-    DaemonClient client(handle, bus == "system" || bus == "session" ? bus + " bus" : "bus " + bus);
-    if (!name_has_owner(handle)) return std::nullopt;
-    return client;
+    service::BusPtr connection;
+    try {
+        connection = service::connect_bus(bus);
+    } catch (const Error&) {
+        return std::nullopt;  // no such bus (no system bus in a container, for example)
+    }
+    if (!name_has_owner(connection.get())) return std::nullopt;
+    return DaemonClient(std::move(connection), service::describe_bus(bus));
 }
 
 std::vector<std::array<std::int16_t, 3>> DaemonClient::read_raw(std::uint32_t count) {
@@ -95,20 +77,20 @@ std::vector<std::array<std::int16_t, 3>> DaemonClient::read_raw(std::uint32_t co
 }
 
 void DaemonClient::set_calibration(const Calibration& cal) {
-    sd_bus_message* message = nullptr;
-    int r = sd_bus_message_new_method_call(bus_.get(), &message, kBusName, kObjectPath, kInterface, "SetCalibration");
-    std::unique_ptr<sd_bus_message, decltype(&sd_bus_message_unref)> owned(message, &sd_bus_message_unref);
+    sd_bus_message* raw = nullptr;
+    int r = sd_bus_message_new_method_call(bus_.get(), &raw, kBusName, kObjectPath, kInterface, "SetCalibration");
+    const service::MessagePtr message(raw);
     double matrix[9];
     for (int row = 0; row < 3; ++row) {
         for (int col = 0; col < 3; ++col) matrix[row * 3 + col] = cal.matrix(row, col);
     }
     const double offset[3] = {cal.offset_ut.x(), cal.offset_ut.y(), cal.offset_ut.z()};
-    if (r >= 0) r = sd_bus_message_append_array(message, 'd', matrix, sizeof matrix);
-    if (r >= 0) r = sd_bus_message_append_array(message, 'd', offset, sizeof offset);
-    if (r >= 0) r = sd_bus_message_append(message, "s", cal.method.c_str());
+    if (r >= 0) r = sd_bus_message_append_array(message.get(), 'd', matrix, sizeof matrix);
+    if (r >= 0) r = sd_bus_message_append_array(message.get(), 'd', offset, sizeof offset);
+    if (r >= 0) r = sd_bus_message_append(message.get(), "s", cal.method.c_str());
     if (r < 0) throw Error(fmt::format("could not build the SetCalibration call: {}", std::strerror(-r)));
     CallResult call;
-    r = sd_bus_call(bus_.get(), message, 0, &call.error, &call.reply);
+    r = sd_bus_call(bus_.get(), message.get(), 0, &call.error, &call.reply);
     if (r < 0) {
         throw Error(fmt::format("the magcald daemon refused SetCalibration: {} (the file was saved; run "
                                 "'systemctl reload magcald' or restart it to load it)",

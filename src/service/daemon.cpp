@@ -6,6 +6,7 @@
 #include "magcald/i2c/device.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/device_opener.hpp"
+#include "magcald/service/bus_connection.hpp"
 #include "magcald/service/compass.hpp"
 #include "magcald/service/config.hpp"
 #include "magcald/service/dbus_object.hpp"
@@ -355,20 +356,8 @@ void Daemon::add_signal(int signal_number) {
 }
 
 void Daemon::connect_bus() {
-    sd_bus* raw = nullptr;
+    bus_ = service::connect_bus(options_.bus);
     int r = 0;
-    if (options_.bus == "system") {
-        r = sd_bus_open_system(&raw);
-    } else if (options_.bus == "session") {
-        r = sd_bus_open_user(&raw);
-    } else {
-        r = sd_bus_new(&raw);
-        if (r >= 0) r = sd_bus_set_address(raw, options_.bus.c_str());
-        if (r >= 0) r = sd_bus_set_bus_client(raw, 1);
-        if (r >= 0) r = sd_bus_start(raw);
-    }
-    bus_.reset(raw);
-    if (r < 0) throw Error(fmt::format("cannot connect to the {} bus: {}", options_.bus, std::strerror(-r)));
     r = sd_bus_attach_event(bus_.get(), event_.get(), SD_EVENT_PRIORITY_NORMAL);
     if (r >= 0) r = sd_bus_set_exit_on_disconnect(bus_.get(), 1);
     if (r < 0) throw Error(fmt::format("cannot attach the bus to the event loop: {}", std::strerror(-r)));

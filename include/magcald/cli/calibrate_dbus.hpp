@@ -2,15 +2,13 @@
 #pragma once
 
 #include "magcald/core/calibration.hpp"
+#include "magcald/service/sd_handles.hpp"
 
 #include <array>
 #include <cstdint>
-#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-struct sd_bus;
 
 namespace magcald::cli {
 
@@ -33,11 +31,8 @@ public:
     const std::string& bus_description() const { return bus_description_; }
 
 private:
-    DaemonClient(sd_bus* bus, std::string description);
-    struct BusDeleter {
-        void operator()(sd_bus* bus) const;
-    };
-    std::unique_ptr<sd_bus, BusDeleter> bus_;
+    DaemonClient(service::BusPtr bus, std::string description);
+    service::BusPtr bus_;
     std::string bus_description_;
 };
 
