@@ -13,27 +13,11 @@ if [ ! -x "$build/magcald" ] || [ ! -x "$build/bench/magcald_getsample_latency" 
     cmake --build "$build" -j"$(nproc 2>/dev/null || echo 2)" --target magcald magcald_getsample_latency
 fi
 
-work=$(mktemp -d /tmp/magcald-bench-XXXXXX)
-bus_pid= daemon_pid=
-cleanup() {
-    [ -n "$daemon_pid" ] && kill "$daemon_pid" 2>/dev/null && wait "$daemon_pid" 2>/dev/null || true
-    [ -n "$bus_pid" ] && kill "$bus_pid" 2>/dev/null && wait "$bus_pid" 2>/dev/null || true
-    rm -rf "$work"
-}
-trap cleanup EXIT INT TERM
-
-dbus-daemon --session --nofork --print-address=3 3>"$work/address" 2>"$work/dbus.log" &
-bus_pid=$!
-for _ in $(seq 50); do [ -s "$work/address" ] && break; sleep 0.1; done
-address=$(head -n1 "$work/address")
+. "$top/tools/lib/private-bus.sh"
+start_private_bus
 printf '[Sensor]\nSampleRate=%s\n[Service]\nCalibrationPath=%s/calibration.conf\n' "$rate" "$work" >"$work/magcald.conf"
-"$build/magcald" run --device sim --bus "$address" --config "$work/magcald.conf" 2>"$work/magcald.log" &
-daemon_pid=$!
-object="org.magcald.Magnetometer1 /org/magcald/Magnetometer1 org.magcald.Magnetometer1"
-for _ in $(seq 100); do
-    [ "$(busctl --address="$address" get-property $object State 2>/dev/null)" = 's "running"' ] && break
-    sleep 0.1
-done
+start_daemon "$build/magcald" "$work/magcald.conf"
+wait_until_running
 sleep 1
 
 clk=$(getconf CLK_TCK)
