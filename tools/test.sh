@@ -8,6 +8,8 @@ jobs=$(nproc 2>/dev/null || echo 2)
 sanitize=1
 [ "${1:-}" = "--no-sanitize" ] && sanitize=0
 
+# The tests need no debugger symbols; leaving full -g out saves about a third of the build
+# (the compile is most of CI's time on two cores). Optimised as shipped: -O2.
 run_suite() {  # build-dir extra-cmake-args...
     local dir=$1; shift
     cmake -S "$top" -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
@@ -15,8 +17,9 @@ run_suite() {  # build-dir extra-cmake-args...
     ctest --test-dir "$dir" --output-on-failure -j"$jobs" --timeout 300
 }
 
+SECONDS=0
 echo "== normal build"
-run_suite "$top/build"
+run_suite "$top/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -DNDEBUG"
 
 if [ -x "$top/tools/check-unit-security.sh" ]; then
     echo "== systemd unit hardening"
@@ -26,6 +29,7 @@ fi
 if [ "$sanitize" = 1 ]; then
     echo "== AddressSanitizer + UndefinedBehaviorSanitizer build"
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-        run_suite "$top/build-sanitize" -DMAGCALD_SANITIZE=ON -DMAGCALD_BUILD_BENCH=OFF
+        run_suite "$top/build-sanitize" -DMAGCALD_SANITIZE=ON -DMAGCALD_BUILD_BENCH=OFF \
+            -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1"  # the sanitizers' usual level; g1 keeps stack traces
 fi
-echo "== all tests passed"
+echo "== all tests passed (${SECONDS} s)"
