@@ -176,8 +176,8 @@ void Daemon::set_calibration(const Eigen::Matrix3d& matrix, const Eigen::Vector3
     cal.gain_lsb_per_gauss = config_.gain_lsb_per_gauss;
     cal.chip = config_.chip;
     cal.date = format_utc_timestamp(now_usec(CLOCK_REALTIME));
-    // What is written must load again after a restart: check it as the loader will.
-    parse_calibration(format_calibration(cal), "the new calibration");
+    // save_calibration reads the text back first (ParseError -> InvalidArgs): what is
+    // written loads again after a restart.
     io::save_calibration(config_.calibration_path, cal, /*keep_backup=*/true);
     apply_calibration(cal, true);
     log(LogLevel::Notice, "calibration set over D-Bus (method {}), written to {}", method, config_.calibration_path);
