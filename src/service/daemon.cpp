@@ -96,7 +96,8 @@ private:
     void connect_bus();
     void add_signal(int signal_number);
     void start_timer();
-    void publish();
+    void publish();           // the state as it is
+    void reapply_settings();  // the last sample again through new settings, then publish
     void notify_status(bool force);
     void set_state(const std::string& state, const std::string& detail);
 
@@ -163,7 +164,7 @@ void Daemon::load_calibration_file(bool at_startup) {
 
 void Daemon::reload_calibration() {
     load_calibration_file(false);
-    publish();
+    reapply_settings();
 }
 
 void Daemon::set_calibration(const Eigen::Matrix3d& matrix, const Eigen::Vector3d& offset_ut,
@@ -181,13 +182,17 @@ void Daemon::set_calibration(const Eigen::Matrix3d& matrix, const Eigen::Vector3
     io::save_calibration(config_.calibration_path, cal, /*keep_backup=*/true);
     apply_calibration(cal, true);
     log(LogLevel::Notice, "calibration set over D-Bus (method {}), written to {}", method, config_.calibration_path);
+    reapply_settings();
+}
+
+void Daemon::reapply_settings() {
+    // New settings apply at once: the last sample is shown through them, not the old ones.
+    if (state_.sample.valid)
+        state_.sample = compute_sample(state_.sample.raw, false, compass_, state_.sample.timestamp_usec);
     publish();
 }
 
 void Daemon::publish() {
-    // New settings apply at once: the last sample is shown through them, not the old ones.
-    if (state_.sample.valid)
-        state_.sample = compute_sample(state_.sample.raw, false, compass_, state_.sample.timestamp_usec);
     state_.declination_deg = config_.declination_deg;
     state_.sample_rate_hz = config_.sample_rate_hz;
     if (object_) object_->publish(state_);
@@ -334,7 +339,7 @@ void Daemon::reload() {
     } catch (const Error& e) {
         log(LogLevel::Error, "calibration not reloaded, keeping the one in use: {}", e.what());
     }
-    publish();
+    reapply_settings();
 }
 
 int Daemon::on_signal(sd_event_source* source, const signalfd_siginfo* info, void* userdata) {
