@@ -56,6 +56,12 @@ protected:
         expect_data(x, y, z);
     }
     void expect_write(std::uint8_t reg, std::uint8_t value) { EXPECT_CALL(bus, write_register(reg, value)); }
+    // configure(): CRA, CRB, mode, in that order (call inside an InSequence).
+    void expect_configure(std::uint8_t cra, std::uint8_t crb, std::uint8_t mode) {
+        expect_write(kCra, cra);
+        expect_write(kCrb, crb);
+        expect_write(kMode, mode);
+    }
 
     Hmc5883l probed() {
         expect_id({'H', '4', '3'});
@@ -69,9 +75,7 @@ protected:
     Hmc5883l configured_and_primed() {
         Hmc5883l chip = probed();
         InSequence order;
-        expect_write(kCra, 0x78);
-        expect_write(kCrb, 0x20);
-        expect_write(kMode, 0x00);
+        expect_configure(0x78, 0x20, 0x00);
         chip.configure({});
         expect_ready_data(1, 2, 3);
         expect_ready_data(4, 5, 6);
@@ -155,9 +159,7 @@ TEST_F(Hmc5883lTest, OtherBusErrorsDuringProbePropagateUnchanged) {
 TEST_F(Hmc5883lTest, ConfigureWritesConfigAThenConfigBThenMode) {
     Hmc5883l chip = probed();
     InSequence order;
-    expect_write(kCra, 0x78);  // 8 averaged, 75 Hz, normal bias
-    expect_write(kCrb, 0x20);  // GN 1
-    expect_write(kMode, 0x00);
+    expect_configure(0x78, 0x20, 0x00);  // 8 averaged, 75 Hz, normal bias; GN 1; continuous
     chip.configure({});
     expect_write(kCra, 0x30);  // 2 averaged, 15 Hz
     expect_write(kCrb, 0xA0);  // GN 5
@@ -179,9 +181,7 @@ TEST_F(Hmc5883lTest, ConfigureRejectsAGainCodeAbove7WithoutTouchingTheBus) {
 TEST_F(Hmc5883lTest, FirstReadAfterConfigureDropsTheStaleDataSetAndPollsReady) {
     Hmc5883l chip = probed();
     InSequence order;
-    expect_write(kCra, 0x78);
-    expect_write(kCrb, 0x20);
-    expect_write(kMode, 0x00);
+    expect_configure(0x78, 0x20, 0x00);
     chip.configure({});
     expect_status(0x00);            // not ready yet: the driver sleeps and polls again
     expect_ready_data(999, 999, 999);  // taken with the old gain: dropped
@@ -223,18 +223,14 @@ TEST_F(Hmc5883lTest, AGainChangeDropsOneReadingAndTheSameGainDoesNot) {
     Hmc5883l chip = configured_and_primed();
     InSequence order;
     Hmc5883l::Settings same;
-    expect_write(kCra, 0x78);
-    expect_write(kCrb, 0x20);
-    expect_write(kMode, 0x00);
+    expect_configure(0x78, 0x20, 0x00);
     chip.configure(same);
     expect_ready_data(7, 8, 9);
     EXPECT_FALSE(chip.read().discarded_stale);
 
     Hmc5883l::Settings lower = same;
     lower.gain_code = 3;
-    expect_write(kCra, 0x78);
-    expect_write(kCrb, 0x60);
-    expect_write(kMode, 0x00);
+    expect_configure(0x78, 0x60, 0x00);
     chip.configure(lower);
     expect_ready_data(1090, 1090, 1090);  // old gain
     expect_ready_data(660, 660, 660);
@@ -249,9 +245,7 @@ TEST_F(Hmc5883lTest, AGainChangeDropsOneReadingAndTheSameGainDoesNot) {
 TEST_F(Hmc5883lTest, SingleModeTriggersAMeasurementAndWaitsSixMilliseconds) {
     Hmc5883l chip = probed();
     InSequence order;
-    expect_write(kCra, 0x78);
-    expect_write(kCrb, 0x20);
-    expect_write(kMode, 0x01);
+    expect_configure(0x78, 0x20, 0x01);
     chip.configure({Hmc5883l::Averaging::X8, Hmc5883l::OutputRate::Hz75, 1, Hmc5883l::Mode::Single});
     for (int i = 0; i < 2; ++i) {  // the dropped one, then the kept one
         expect_write(kMode, 0x01);
@@ -264,9 +258,7 @@ TEST_F(Hmc5883lTest, SingleModeTriggersAMeasurementAndWaitsSixMilliseconds) {
 TEST_F(Hmc5883lTest, ReadRefusesBeforeConfigureAndInIdleMode) {
     Hmc5883l chip = probed();
     EXPECT_THROW(chip.read(), Error);
-    expect_write(kCra, 0x78);
-    expect_write(kCrb, 0x20);
-    expect_write(kMode, 0x02);
+    expect_configure(0x78, 0x20, 0x02);
     chip.configure({Hmc5883l::Averaging::X8, Hmc5883l::OutputRate::Hz75, 1, Hmc5883l::Mode::Idle});
     try {
         chip.read();
@@ -327,9 +319,7 @@ protected:
         expect_ready_data(negative[0], negative[1], negative[2]);
     }
     void expect_restore_defaults() {
-        expect_write(kCra, 0x78);
-        expect_write(kCrb, 0x20);
-        expect_write(kMode, 0x00);
+        expect_configure(0x78, 0x20, 0x00);
     }
 };
 
