@@ -1,12 +1,12 @@
 # The accuracy study (a seeded Monte-Carlo over simulated sensors) and, when Google Benchmark
 # is installed, a micro-benchmark of the fits.
 add_executable(magcald_accuracy_study accuracy_study.cpp)
-target_link_libraries(magcald_accuracy_study PRIVATE magcald_lib)
+target_link_libraries(magcald_accuracy_study PRIVATE magcald_cli)
 
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(magcald_fit_benchmark fit_benchmark.cpp)
-  target_link_libraries(magcald_fit_benchmark PRIVATE magcald_lib benchmark::benchmark)
+  target_link_libraries(magcald_fit_benchmark PRIVATE magcald_cli benchmark::benchmark)
 else()
   message(STATUS "Google Benchmark not found: magcald_fit_benchmark is not built")
 endif()
@@ -15,4 +15,4 @@ endif()
 # Daemon benchmark client (owner: daemon): GetSample round-trip latency through sd-bus,
 # driven by bench/daemon_bench.sh (a script, not a test).
 add_executable(magcald_getsample_latency getsample_latency.cpp)
-target_link_libraries(magcald_getsample_latency PRIVATE magcald_lib)
+target_link_libraries(magcald_getsample_latency PRIVATE magcald_cli)

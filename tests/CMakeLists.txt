@@ -5,7 +5,7 @@ include(GoogleTest)
 file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS unit/*.cpp)
 add_executable(magcald_unit_tests ${UNIT_TEST_SOURCES})
 target_include_directories(magcald_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(magcald_unit_tests PRIVATE magcald_lib GTest::gmock_main)
+target_link_libraries(magcald_unit_tests PRIVATE magcald_cli magcald_i2c_linux GTest::gmock_main)
 target_compile_definitions(magcald_unit_tests PRIVATE
   MAGCALD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(magcald_unit_tests DISCOVERY_TIMEOUT 60)
@@ -13,3 +13,8 @@ gtest_discover_tests(magcald_unit_tests DISCOVERY_TIMEOUT 60)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
+
+# The layering: each layer's link check needs only the libraries its arrows allow, and an
+# include across a missing arrow does not compile (tools/check-layers.sh).
+add_test(NAME layers.link_and_include_only_along_the_arrows
+         COMMAND ${PROJECT_SOURCE_DIR}/tools/check-layers.sh ${PROJECT_BINARY_DIR} ${CMAKE_CXX_COMPILER})

@@ -16,8 +16,8 @@ using namespace std::chrono_literals;
 
 constexpr std::array<double, 8> kGainTable{1370, 1090, 820, 660, 440, 390, 330, 230};
 constexpr std::array<double, 7> kRateTable{0.75, 1.5, 3, 7.5, 15, 30, 75};
-constexpr std::uint8_t kFirstSelfTestGain = 5;
-constexpr std::uint8_t kLastGain = 7;
+constexpr std::array<Hmc5883l::Gain, 3> kSelfTestGains{Hmc5883l::Gain::Ga4_7, Hmc5883l::Gain::Ga5_6,
+                                                        Hmc5883l::Gain::Ga8_1};
 // Datasheet p.2 / p.19: limits at GN=5 (390 LSB/G), scaled by gain/390 for the others.
 constexpr double kSelfTestLowAt390 = 243.0, kSelfTestHighAt390 = 575.0;
 // Single mode: command received -> data ready takes 6 ms (datasheet p.2).
@@ -60,10 +60,39 @@ Hmc5883l::Hmc5883l(i2c::Device& device, Sleeper sleeper) : device_(&device) { se
 
 void Hmc5883l::set_sleeper(Sleeper sleeper) { sleeper_ = sleeper ? std::move(sleeper) : real_sleeper(); }
 
-double Hmc5883l::gain_lsb_per_gauss(std::uint8_t gain_code) {
-    if (gain_code >= kGainTable.size())
-        throw Error(fmt::format("HMC5883L gain code {} is out of range 0..7", gain_code));
-    return kGainTable[gain_code];
+double Hmc5883l::gain_lsb_per_gauss(Gain gain) {
+    const auto code = static_cast<std::size_t>(gain);
+    if (code >= kGainTable.size()) throw Error(fmt::format("HMC5883L gain code {} is out of range 0..7", code));
+    return kGainTable[code];
+}
+
+std::optional<Hmc5883l::Gain> Hmc5883l::gain_for_lsb_per_gauss(double lsb_per_gauss) {
+    for (std::size_t code = 0; code < kGainTable.size(); ++code)
+        if (kGainTable[code] == lsb_per_gauss) return static_cast<Gain>(code);
+    return std::nullopt;
+}
+
+std::string Hmc5883l::gain_choices() { return fmt::format("{}", fmt::join(kGainTable, " ")); }
+
+std::optional<Hmc5883l::Averaging> Hmc5883l::averaging_for_count(int measurements) {
+    switch (measurements) {
+        case 1: return Averaging::X1;
+        case 2: return Averaging::X2;
+        case 4: return Averaging::X4;
+        case 8: return Averaging::X8;
+        default: return std::nullopt;
+    }
+}
+
+Hmc5883l::Settings Hmc5883l::continuous_settings(Gain gain, Averaging averaging, double sample_rate_hz) {
+    Settings settings{.averaging = averaging, .rate = OutputRate::Hz75, .gain = gain, .mode = Mode::Continuous};
+    for (std::size_t code = 0; code < kRateTable.size(); ++code) {
+        if (kRateTable[code] >= sample_rate_hz) {
+            settings.rate = static_cast<OutputRate>(code);
+            break;
+        }
+    }
+    return settings;
 }
 
 double Hmc5883l::rate_hz(OutputRate rate) {
@@ -78,13 +107,9 @@ std::uint8_t Hmc5883l::config_a(Averaging averaging, OutputRate rate, Bias bias)
                                      static_cast<unsigned>(bias));
 }
 
-double Hmc5883l::self_test_low_limit(std::uint8_t gain_code) {
-    return kSelfTestLowAt390 * gain_lsb_per_gauss(gain_code) / 390.0;
-}
+double Hmc5883l::self_test_low_limit(Gain gain) { return kSelfTestLowAt390 * gain_lsb_per_gauss(gain) / 390.0; }
 
-double Hmc5883l::self_test_high_limit(std::uint8_t gain_code) {
-    return kSelfTestHighAt390 * gain_lsb_per_gauss(gain_code) / 390.0;
-}
+double Hmc5883l::self_test_high_limit(Gain gain) { return kSelfTestHighAt390 * gain_lsb_per_gauss(gain) / 390.0; }
 
 // --- probing -------------------------------------------------------------------------------
 
@@ -133,12 +158,12 @@ Hmc5883l Hmc5883l::open(i2c::Device& device, Sleeper sleeper) {
 void Hmc5883l::write(Register r, std::uint8_t value) { device_->write_register(reg(r), value); }
 
 void Hmc5883l::configure(const Settings& settings) {
-    gain_lsb_per_gauss(settings.gain_code);  // validates
+    gain_lsb_per_gauss(settings.gain);  // validates
     rate_hz(settings.rate);
     write(Register::ConfigA, config_a(settings.averaging, settings.rate, Bias::Normal));
-    write(Register::ConfigB, config_b(settings.gain_code));
+    write(Register::ConfigB, config_b(settings.gain));
     write(Register::Mode, static_cast<std::uint8_t>(settings.mode));
-    if (!configured_ || settings.gain_code != settings_.gain_code) drop_next_reading_ = true;
+    if (!configured_ || settings.gain != settings_.gain) drop_next_reading_ = true;
     settings_ = settings;
     configured_ = true;
 }
@@ -198,7 +223,7 @@ Hmc5883l::Reading Hmc5883l::decode(const std::array<std::uint8_t, 6>& bytes) con
     Reading reading;
     // Chip order X, Z, Y; sensor order X, Y, Z.
     reading.raw = {big_endian(bytes[0], bytes[1]), big_endian(bytes[4], bytes[5]), big_endian(bytes[2], bytes[3])};
-    reading.gain_code = settings_.gain_code;
+    reading.gain = settings_.gain;
     for (int axis = 0; axis < 3; ++axis) {
         const bool overflow = reading.raw[axis] == kOverflow;
         reading.saturated = reading.saturated || overflow;
@@ -231,17 +256,17 @@ Hmc5883l::Reading Hmc5883l::bias_reading(Bias bias) {
     return decode(acquire_continuous(OutputRate::Hz15));
 }
 
-Hmc5883l::SelfTestResult Hmc5883l::self_test_at(std::uint8_t gain_code) {
+Hmc5883l::SelfTestResult Hmc5883l::self_test_at(Gain gain) {
     SelfTestResult result;
-    result.gain_code = gain_code;
-    result.low_limit = self_test_low_limit(gain_code);
-    result.high_limit = self_test_high_limit(gain_code);
+    result.gain = gain;
+    result.low_limit = self_test_low_limit(gain);
+    result.high_limit = self_test_high_limit(gain);
 
     // Datasheet order: CRA (positive bias), CRB (gain), mode (continuous).
     write(Register::ConfigA, config_a(settings_.averaging, OutputRate::Hz15, Bias::Positive));
-    write(Register::ConfigB, config_b(gain_code));
+    write(Register::ConfigB, config_b(gain));
     write(Register::Mode, static_cast<std::uint8_t>(Mode::Continuous));
-    settings_.gain_code = gain_code;  // decode() labels readings with it
+    settings_.gain = gain;  // decode() labels readings with it
     acquire_continuous(OutputRate::Hz15);  // the old gain's data set
     const Reading positive = decode(acquire_continuous(OutputRate::Hz15));
     const Reading negative = bias_reading(Bias::Negative);
@@ -261,18 +286,18 @@ Hmc5883l::SelfTestResult Hmc5883l::self_test_at(std::uint8_t gain_code) {
 Hmc5883l::SelfTestResult Hmc5883l::self_test() {
     const Settings saved = settings_;
     SelfTestResult result;
-    for (std::uint8_t gain_code = kFirstSelfTestGain; gain_code <= kLastGain; ++gain_code) {
-        result = self_test_at(gain_code);
+    for (Gain gain : kSelfTestGains) {
+        result = self_test_at(gain);
         if (result.passed) break;
     }
-    settings_.gain_code = result.gain_code;
+    settings_.gain = result.gain;
     configure(saved);
 
     const auto& a = result.axes;
     result.summary = fmt::format(
         "self-test {} at gain code {} ({} LSB/G): X {:+.0f}/{:+.0f}, Y {:+.0f}/{:+.0f}, Z {:+.0f}/{:+.0f} counts "
         "(positive/negative bias), limits {:.0f}..{:.0f}{}",
-        result.passed ? "passed" : "FAILED", result.gain_code, gain_lsb_per_gauss(result.gain_code), a[0].positive,
+        result.passed ? "passed" : "FAILED", static_cast<unsigned>(result.gain), gain_lsb_per_gauss(result.gain), a[0].positive,
         a[0].negative, a[1].positive, a[1].negative, a[2].positive, a[2].negative, result.low_limit,
         result.high_limit, result.saturated ? "; an axis saturated (-4096) even at the lowest gain" : "");
     return result;

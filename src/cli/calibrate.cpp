@@ -15,6 +15,7 @@
 #include "magcald/io/files.hpp"
 #include "magcald/service/config.hpp"
 #include "magcald/sim/sim_control.hpp"
+#include "magcald/sim/sim_hmc5883l.hpp"
 
 #include <fmt/core.h>
 
@@ -27,6 +28,12 @@ namespace magcald::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+std::map<std::string, CalibrationMethod> fit_method_map() {
+    std::map<std::string, CalibrationMethod> map;
+    for (CalibrationMethod method : fit_methods()) map.emplace(method_name(method), method);
+    return map;
+}
 
 // What the person at the keyboard sees. Live: the status line is redrawn in place.
 class Screen {
@@ -97,13 +104,13 @@ Session open_session(const CalibrateOptions& options, Screen& screen) {
     if (session.daemon) {
         if (options.yes) throw Error("--yes drives the simulator directly, but the magcald daemon is running on the " +
                                      session.daemon->bus_description() + " and owns the sensor");
-        session.source = std::make_unique<DbusSource>(*session.daemon, config.gain_lsb_per_gauss);
+        session.source = std::make_unique<DbusSource>(*session.daemon, config.gain_lsb_per_gauss());
         screen.text(fmt::format("The magcald daemon is running: readings come through its ReadRaw ({}).\n",
                                 session.daemon->bus_description()));
         return session;
     }
     const std::string path = options.device.value_or(config.device);
-    auto device = open_i2c_device(path, static_cast<std::uint8_t>(options.address));
+    auto device = io::open_i2c_device(path, static_cast<std::uint8_t>(options.address));
     session.sim = dynamic_cast<sim::SimHmc5883l*>(device.get());
     session.source = std::make_unique<DirectSource>(std::move(device));
     screen.text(fmt::format("Reading {} directly.\n", session.source->description()));
@@ -284,13 +291,11 @@ void add_calibrate_command(CLI::App& app) {
         "calibrate", "Interactive six-face calibration: guides you through the faces, fits, saves atomically");
     command->add_option("--method", options->method, "seed (the paper: two positions a face) or six-face (a whole "
                                                      "turn a face; default)")
-        ->transform(CLI::CheckedTransformer(std::map<std::string, FitMethod>{{"seed", FitMethod::Seed},
-                                                                             {"six-face", FitMethod::SixFace}}));
+        ->transform(CLI::CheckedTransformer(fit_method_map()));
     command->add_option("--device", options->device,
                         "I2C bus device (e.g. /dev/i2c-1) or 'sim'; default: Device= of the daemon's config. "
                         "Ignored when the daemon is running (readings then come through it)");
-    command->add_option("--address", options->address, "7-bit I2C address of the chip (default 0x1e)")
-        ->check(CLI::Range(0x03, 0x77));
+    add_address_option(*command, options->address);
     command->add_option("--samples", options->samples,
                         "readings averaged at each position (seed), at least this many a turn (six-face); default 100");
     command->add_option("--record", options->record_path, "write every reading used to FILE.csv (magcald fit's format)");

@@ -87,7 +87,7 @@ void DaemonClient::set_calibration(const Calibration& cal) {
     const double offset[3] = {cal.offset_ut.x(), cal.offset_ut.y(), cal.offset_ut.z()};
     if (r >= 0) r = sd_bus_message_append_array(message.get(), 'd', matrix, sizeof matrix);
     if (r >= 0) r = sd_bus_message_append_array(message.get(), 'd', offset, sizeof offset);
-    if (r >= 0) r = sd_bus_message_append(message.get(), "s", cal.method.c_str());
+    if (r >= 0) r = sd_bus_message_append(message.get(), "s", std::string(method_name(cal.method)).c_str());
     if (r < 0) throw Error(fmt::format("could not build the SetCalibration call: {}", std::strerror(-r)));
     CallResult call;
     r = sd_bus_call(bus_.get(), message.get(), 0, &call.error, &call.reply);

@@ -12,7 +12,7 @@ std::optional<double> Step::turn_deg() const {
 }
 
 Procedure::Procedure(ProcedureOptions options) : options_(options), live_(options.stillness) {
-    const bool whole_turn = options_.method == FitMethod::SixFace;
+    const bool whole_turn = options_.method == CalibrationMethod::SixFace;
     for (Face face : kProcedureFaces) {
         steps_.push_back({face, 0, whole_turn});
         if (!whole_turn) steps_.push_back({face, 1, false});

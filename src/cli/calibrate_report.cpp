@@ -84,7 +84,7 @@ Verdict judge_calibration(const Calibration& cal) {
 std::string format_report(const Calibration& cal, const Verdict& verdict) {
     const Quality& q = cal.quality;
     std::string out;
-    out += fmt::format("Method {}, {} readings, gain {} LSB/gauss.\n", cal.method, q.sample_count,
+    out += fmt::format("Method {}, {} readings, gain {} LSB/gauss.\n", method_name(cal.method), q.sample_count,
                        cal.gain_lsb_per_gauss);
     out += "Matrix (corrected = M (raw_uT - offset)):\n";
     for (int r = 0; r < 3; ++r) {

@@ -18,34 +18,29 @@ RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw) {
 
 namespace {
 
-chip::Hmc5883l open_and_configure(i2c::Device& device) {
-    chip::Hmc5883l chip = chip::Hmc5883l::open(device);
+chip::Sensor open_and_configure(std::unique_ptr<i2c::Device> device) {
+    chip::Sensor sensor = chip::Sensor::open(std::move(device));
     // The calibration runs at the daemon's default gain, as fast as the chip goes, with the
     // chip's own 8x averaging: the noise the stillness test expects.
-    chip::Hmc5883l::Settings settings;
-    settings.averaging = chip::Hmc5883l::Averaging::X8;
-    settings.rate = chip::Hmc5883l::OutputRate::Hz75;
-    settings.gain_code = 1;
-    settings.mode = chip::Hmc5883l::Mode::Continuous;
-    chip.configure(settings);
-    return chip;
+    sensor.driver().configure(chip::Hmc5883l::continuous_settings(chip::Hmc5883l::kDefaultGain,
+                                                                  chip::Hmc5883l::Averaging::X8, 75.0));
+    return sensor;
 }
 
 }  // namespace
 
-DirectSource::DirectSource(std::unique_ptr<i2c::Device> device)
-    : device_(std::move(device)), chip_(open_and_configure(*device_)) {}
+DirectSource::DirectSource(std::unique_ptr<i2c::Device> device) : sensor_(open_and_configure(std::move(device))) {}
 
 RawReading DirectSource::next() {
-    const auto reading = chip_.read();
+    const auto reading = sensor_.driver().read();
     return raw_reading_from_counts(reading.raw);
 }
 
 double DirectSource::gain_lsb_per_gauss() const {
-    return chip::Hmc5883l::gain_lsb_per_gauss(chip_.settings().gain_code);
+    return chip::Hmc5883l::gain_lsb_per_gauss(sensor_.driver().settings().gain);
 }
 
-std::string DirectSource::description() const { return device_->description(); }
+std::string DirectSource::description() const { return sensor_.description(); }
 
 DbusSource::DbusSource(DaemonClient& daemon, double gain_lsb_per_gauss)
     : daemon_(&daemon), gain_(gain_lsb_per_gauss) {}

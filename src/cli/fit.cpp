@@ -14,6 +14,12 @@
 namespace magcald::cli {
 namespace {
 
+std::vector<std::string> fit_method_names() {
+    std::vector<std::string> names;
+    for (CalibrationMethod method : fit_methods()) names.emplace_back(method_name(method));
+    return names;
+}
+
 struct FitArguments {
     std::string method;
     std::string input;
@@ -24,7 +30,7 @@ struct FitArguments {
 
 void print_calibration(const Calibration& cal, const std::string& input) {
     const Quality& q = cal.quality;
-    fmt::print("method     {} ({} samples from {}, gain {} LSB/G)\n", cal.method, q.sample_count, input,
+    fmt::print("method     {} ({} samples from {}, gain {} LSB/G)\n", method_name(cal.method), q.sample_count, input,
                cal.gain_lsb_per_gauss);
     for (int row = 0; row < 3; ++row) {
         fmt::print("{}[ {:>9} {:>9} {:>9} ]\n", row == 0 ? "matrix     " : "           ",
@@ -41,7 +47,7 @@ void print_calibration(const Calibration& cal, const std::string& input) {
 }
 
 void run_fit(const FitArguments& args) {
-    const FitMethod method = parse_method(args.method).value();  // CLI11 checked the spelling
+    const CalibrationMethod method = parse_method(args.method).value();  // CLI11 checked the spelling
     const SampleCsv csv = parse_sample_csv(io::read_file(args.input), args.input);
     if (csv.saturated_rows_skipped > 0) {
         fmt::print(stderr, "magcald: {}: skipped {} rows with -4096 (saturated)\n", args.input,
@@ -54,7 +60,7 @@ void run_fit(const FitArguments& args) {
         throw FitError(fmt::format("the {} fit refused {}: {}", args.method, args.input, e.what()));
     }
     cal.gain_lsb_per_gauss = args.gain;
-    cal.chip = "HMC5883L";
+    cal.chip = ChipModel::Hmc5883l;
     cal.date = utc_timestamp_now();
     io::save_calibration(args.output, cal, args.keep_backup);
     print_calibration(cal, args.input);
@@ -69,7 +75,7 @@ void add_fit_command(CLI::App& app) {
         "fit", "Fit a calibration to six-face samples (CSV: x,y,z,face[,turn]) and write the calibration file");
     command->add_option("--method", args->method, "seed (the paper's method) or six-face (recommended)")
         ->required()
-        ->check(CLI::IsMember({std::string(method_name(FitMethod::Seed)), std::string(method_name(FitMethod::SixFace))}));
+        ->check(CLI::IsMember(fit_method_names()));
     command->add_option("--input", args->input, "sample CSV (raw counts, face, turn)")->required();
     command->add_option("--output", args->output, "calibration file to write (atomically)")->required();
     add_gain_option(*command, args->gain, "gain the samples were recorded at, LSB per gauss");

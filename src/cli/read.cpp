@@ -1,6 +1,6 @@
 // `magcald read`: readings from the chip (raw counts, uT, and corrected field and heading
 // when given a calibration).
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/sensor.hpp"
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/options.hpp"
 #include "magcald/core/calibration.hpp"
@@ -62,12 +62,10 @@ void run_read(const ReadArguments& args) {
     std::optional<Calibration> cal;
     if (!args.calibration.empty()) cal = io::load_calibration(args.calibration);
     const double gain = chosen_gain(args, cal);
-    const std::uint8_t gain_code = gain_code_for(gain);
-
-    const std::unique_ptr<i2c::Device> device =
-        open_i2c_device(args.device.path, static_cast<std::uint8_t>(args.device.address));
-    chip::Hmc5883l chip = chip::Hmc5883l::open(*device);
-    chip.configure(chip::Hmc5883l::Settings{.gain_code = gain_code});
+    chip::Sensor sensor =
+        chip::Sensor::open(io::open_i2c_device(args.device.path, static_cast<std::uint8_t>(args.device.address)));
+    chip::Hmc5883l& chip = sensor.driver();
+    chip.configure(chip::Hmc5883l::Settings{.gain = hmc5883l_gain(gain)});
 
     print_header(cal.has_value());
     for (int i = 0; args.count == 0 || i < args.count; ++i) {

@@ -1,5 +1,5 @@
 // `magcald selftest`: the datasheet's positive/negative bias self-test, PASS or FAIL.
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/sensor.hpp"
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/options.hpp"
 #include "magcald/io/device_opener.hpp"
@@ -17,7 +17,7 @@ std::string format_count(double counts) { return std::isnan(counts) ? "-4096" : 
 void print_result(const chip::Hmc5883l::SelfTestResult& result) {
     fmt::print("self-test at gain code {} ({} LSB/G): pass limits {:.0f}..{:.0f} counts (positive bias), "
                "-{:.0f}..-{:.0f} (negative bias)\n",
-               result.gain_code, chip::Hmc5883l::gain_lsb_per_gauss(result.gain_code), result.low_limit,
+               static_cast<unsigned>(result.gain), chip::Hmc5883l::gain_lsb_per_gauss(result.gain), result.low_limit,
                result.high_limit, result.high_limit, result.low_limit);
     fmt::print("{:>4} {:>9} {:>9}\n", "axis", "positive", "negative");
     constexpr std::array<const char*, 3> kAxisNames{"X", "Y", "Z"};
@@ -29,8 +29,8 @@ void print_result(const chip::Hmc5883l::SelfTestResult& result) {
 }
 
 void run_selftest(const DeviceOptions& options) {
-    const std::unique_ptr<i2c::Device> device = open_i2c_device(options.path, static_cast<std::uint8_t>(options.address));
-    chip::Hmc5883l chip = chip::Hmc5883l::open(*device);
+    chip::Sensor sensor = chip::Sensor::open(io::open_i2c_device(options.path, static_cast<std::uint8_t>(options.address)));
+    chip::Hmc5883l& chip = sensor.driver();
     chip.configure(chip::Hmc5883l::Settings{});
     const chip::Hmc5883l::SelfTestResult result = chip.self_test();
     print_result(result);

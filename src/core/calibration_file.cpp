@@ -1,11 +1,11 @@
 #include "magcald/core/calibration_file.hpp"
 
 #include "magcald/core/error.hpp"
+#include "magcald/core/ini.hpp"
 #include "magcald/core/text.hpp"
 
 #include <Eigen/SVD>
 #include <fmt/format.h>
-#include <ini.h>
 
 #include <array>
 #include <climits>
@@ -28,8 +28,6 @@ constexpr double kMaxConditionNumber = 20.0;
 // The HMC5883L measures at most +-8 gauss (800 uT); an offset beyond that cannot be real.
 constexpr double kMaxOffsetNormUt = 800.0;
 constexpr double kMaxGainLsbPerGauss = 100000.0;
-
-constexpr std::array<std::string_view, 3> kKnownMethods{"seed", "six-face", "identity"};
 
 // A list of exactly `count` finite numbers separated by spaces (or tabs).
 std::vector<double> parse_numbers(std::string_view value, std::size_t count, std::string_view what) {
@@ -85,14 +83,16 @@ void validate_offset(const Eigen::Vector3d& offset_ut) {
     }
 }
 
+// Every method a file may name: the fits' and identity.
+constexpr std::array<CalibrationMethod, 3> kFileMethods{CalibrationMethod::Identity, CalibrationMethod::Seed,
+                                                        CalibrationMethod::SixFace};
+
 void set_method(Calibration& cal, std::string_view value) {
-    for (std::string_view known : kKnownMethods) {
-        if (value == known) {
-            cal.method = std::string(known);
-            return;
-        }
-    }
-    throw ParseError(fmt::format("unknown method '{}' (expected seed, six-face or identity)", value));
+    const std::optional<CalibrationMethod> method = parse_method(value);
+    if (!method)
+        throw ParseError(fmt::format("unknown method {} (expected one of {})", quote_for_message(value),
+                                     method_names(kFileMethods)));
+    cal.method = *method;
 }
 
 void set_matrix(Calibration& cal, std::string_view value) {
@@ -122,8 +122,10 @@ void set_gain(Calibration& cal, std::string_view value) {
 }
 
 void set_chip(Calibration& cal, std::string_view value) {
-    if (value.empty()) throw ParseError("empty chip name");
-    cal.chip = std::string(value);
+    const std::optional<ChipModel> chip = parse_chip_name(value);
+    if (!chip)
+        throw ParseError(fmt::format("unknown chip {} (known: {})", quote_for_message(value), known_chip_names()));
+    cal.chip = *chip;
 }
 
 void set_date(Calibration& cal, std::string_view value) { cal.date = std::string(value); }
@@ -194,73 +196,26 @@ const KeySpec* find_key(std::string_view name) {
     return nullptr;
 }
 
-// State shared with the inih callback. Errors are recorded (inih is C: no exceptions through it).
-struct ParseState {
-    Calibration cal;
-    std::set<std::string_view> seen;  // canonical key names from kKeys
-    std::string first_error;
-
-    void handle(std::string_view section, std::string_view name, std::string_view value) {
-        if (to_lower(section) != to_lower(kSection)) {
-            throw ParseError(section.empty()
-                                 ? fmt::format("key '{}' is outside any section (expected it under [{}])", name, kSection)
-                                 : fmt::format("key '{}' is in section [{}]; only [{}] is allowed", name, section, kSection));
-        }
-        const KeySpec* key = find_key(name);
-        if (key == nullptr) {
-            throw ParseError(fmt::format("unknown key '{}' (known keys: {})", name, known_key_list()));
-        }
-        if (!seen.insert(key->name).second) throw ParseError(fmt::format("duplicate key '{}'", key->name));
-        try {
-            key->apply(cal, trim(value));
-        } catch (const ParseError& e) {
-            throw ParseError(fmt::format("{}: {}", key->name, e.what()));
-        }
+// Applies one key of the [Calibration] section; throws ParseError without the line number.
+void apply_entry(Calibration& cal, std::set<std::string_view>& seen, const IniEntry& entry) {
+    if (to_lower(entry.section) != to_lower(kSection)) {
+        throw ParseError(entry.section.empty()
+                             ? fmt::format("key {} is outside any section (expected it under [{}])",
+                                           quote_for_message(entry.key), kSection)
+                             : fmt::format("key {} is in section [{}]; only [{}] is allowed",
+                                           quote_for_message(entry.key), message_excerpt(entry.section), kSection));
     }
-};
-
-int on_key_value(void* user, const char* section, const char* name, const char* value) {
-    auto& state = *static_cast<ParseState*>(user);
+    const KeySpec* key = find_key(entry.key);
+    if (key == nullptr) {
+        throw ParseError(fmt::format("unknown key {} (known keys: {})", quote_for_message(entry.key), known_key_list()));
+    }
+    if (!seen.insert(key->name).second) throw ParseError(fmt::format("duplicate key '{}'", key->name));
     try {
-        state.handle(section, name, value == nullptr ? "" : value);
-        return 1;
-    } catch (const std::exception& e) {
-        if (state.first_error.empty()) state.first_error = e.what();
-        return 0;
+        key->apply(cal, entry.value);
+    } catch (const ParseError& e) {
+        throw ParseError(fmt::format("{}: {}", key->name, e.what()));
     }
 }
-
-// inih's behaviour is set by process-wide globals (the Debian build): set the ones this format
-// relies on for the duration of one parse and put the previous values back afterwards, so a
-// config parser elsewhere in the process keeps its own settings. Not thread-safe, like inih.
-class InihSettingsScope {
-public:
-    InihSettingsScope()
-        : multiline_(ini_allow_multiline), stop_(ini_stop_on_first_error), stack_(ini_use_stack),
-          realloc_(ini_allow_realloc), max_line_(ini_max_line), no_value_(ini_allow_no_value) {
-        ini_allow_multiline = false;     // an indented line is an error, not a silent continuation
-        ini_stop_on_first_error = true;  // the returned line is the first error's line
-        ini_use_stack = false;           // heap buffer that can grow: a Matrix line exceeds 200 chars
-        ini_allow_realloc = true;
-        ini_max_line = 64 * 1024;
-        ini_allow_no_value = false;
-    }
-    ~InihSettingsScope() {
-        ini_allow_multiline = multiline_;
-        ini_stop_on_first_error = stop_;
-        ini_use_stack = stack_;
-        ini_allow_realloc = realloc_;
-        ini_max_line = max_line_;
-        ini_allow_no_value = no_value_;
-    }
-    InihSettingsScope(const InihSettingsScope&) = delete;
-    InihSettingsScope& operator=(const InihSettingsScope&) = delete;
-
-private:
-    bool multiline_, stop_, stack_, realloc_;
-    int max_line_;
-    bool no_value_;
-};
 
 std::string format_numbers(std::span<const double> numbers) {
     return fmt::format("{}", fmt::join(numbers, " "));
@@ -298,32 +253,27 @@ void validate_calibration_values(const Eigen::Matrix3d& matrix, const Eigen::Vec
 }
 
 Calibration parse_calibration(std::string_view text, std::string_view source_name) {
-    if (text.find('\0') != std::string_view::npos) {
-        throw ParseError(fmt::format("{}: contains a NUL byte; not a calibration file", source_name));
+    // A Matrix line with full precision is about 200 characters; no real line comes near 4 kB.
+    const std::vector<IniEntry> entries = parse_ini(text, source_name, IniOptions{.inline_comments = false});
+    Calibration cal;
+    std::set<std::string_view> seen;  // canonical key names from kKeys
+    for (const IniEntry& entry : entries) {
+        try {
+            apply_entry(cal, seen, entry);
+        } catch (const ParseError& e) {
+            throw ParseError(fmt::format("{}:{}: {}", source_name, entry.line, e.what()));
+        }
     }
-    ParseState state;
-    int error_line = 0;
-    {
-        const InihSettingsScope settings;
-        error_line = ini_parse_string(std::string(text).c_str(), on_key_value, &state);
-    }
-    if (error_line > 0) {
-        const std::string what = state.first_error.empty()
-                                     ? "not a 'Key=Value' line, a '[Section]' header or a comment"
-                                     : state.first_error;
-        throw ParseError(fmt::format("{}:{}: {}", source_name, error_line, what));
-    }
-    if (error_line < 0) throw ParseError(fmt::format("{}: out of memory while parsing", source_name));
 
     std::vector<std::string_view> missing;
     for (const KeySpec& key : kKeys) {
-        if (key.required && !state.seen.contains(key.name)) missing.push_back(key.name);
+        if (key.required && !seen.contains(key.name)) missing.push_back(key.name);
     }
     if (!missing.empty()) {
         throw ParseError(fmt::format("{}: missing required key{} {} in section [{}]", source_name,
                                      missing.size() > 1 ? "s" : "", fmt::join(missing, ", "), kSection));
     }
-    return state.cal;
+    return cal;
 }
 
 std::string format_calibration(const Calibration& cal) {
@@ -335,11 +285,11 @@ std::string format_calibration(const Calibration& cal) {
     std::string out(kFileHeader);
     // "{}" prints the shortest text that reads back to the same double: exact round trip.
     out += fmt::format("\n[{}]\n", kSection);
-    out += fmt::format("Method={}\n", cal.method);
+    out += fmt::format("Method={}\n", method_name(cal.method));
     out += fmt::format("Matrix={}\n", format_numbers(matrix));
     out += fmt::format("Offset={}\n", format_numbers(offset));
     out += fmt::format("Gain={}\n", cal.gain_lsb_per_gauss);
-    out += fmt::format("Chip={}\n", cal.chip);
+    out += fmt::format("Chip={}\n", chip_name(cal.chip));
     if (!cal.date.empty()) out += fmt::format("Date={}\n", cal.date);
     out += fmt::format("FieldSpreadPercent={}\n", q.field_spread_percent);
     out += fmt::format("MeanFieldUT={}\n", q.mean_field_ut);

@@ -2,9 +2,9 @@
 
 #include "magcald/core/error.hpp"
 #include "magcald/core/planar_ellipse.hpp"
+#include "magcald/core/text.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -27,13 +27,6 @@ double wrap_turn(double turn_deg) {
 double turn_distance(double a, double b) {
     const double d = std::abs(wrap_turn(a) - wrap_turn(b));
     return std::min(d, 360.0 - d);
-}
-
-std::string format_number(double value) {
-    std::ostringstream out;
-    out.precision(4);
-    out << value;
-    return out.str();
 }
 
 struct Position {

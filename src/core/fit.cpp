@@ -2,11 +2,12 @@
 
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
+#include "magcald/core/text.hpp"
 
 #include <Eigen/Dense>
+#include <fmt/format.h>
 #include <cmath>
 #include <numbers>
-#include <sstream>
 #include <string>
 
 namespace magcald {
@@ -14,13 +15,6 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr const char* kAxisPairNames[3] = {"+x/-x", "+y/-y", "+z/-z"};
-
-std::string format_number(double value) {
-    std::ostringstream out;
-    out.precision(4);
-    out << value;
-    return out.str();
-}
 
 Face plus_face(int axis) { return kAllFaces[static_cast<std::size_t>(2 * axis)]; }
 Face minus_face(int axis) { return kAllFaces[static_cast<std::size_t>(2 * axis + 1)]; }
@@ -141,11 +135,11 @@ Eigen::Vector3d refined_column_scales(const Eigen::Matrix3d& c, const Eigen::Vec
     return lambda / lambda.mean();
 }
 
-Calibration finish(std::string method, const Eigen::Matrix3d& c, const Eigen::Vector3d& offset,
+Calibration finish(CalibrationMethod method, const Eigen::Matrix3d& c, const Eigen::Vector3d& offset,
                    const FaceCentres& centres, const Eigen::Matrix3d& d, const Samples& samples,
                    const FitOptions& options) {
     Calibration cal;
-    cal.method = std::move(method);
+    cal.method = method;
     cal.matrix = invert_axes(c);
     cal.offset_ut = offset;
     cal.gain_lsb_per_gauss = options.gain_lsb_per_gauss;
@@ -157,20 +151,6 @@ Calibration finish(std::string method, const Eigen::Matrix3d& c, const Eigen::Ve
 }
 
 }  // namespace
-
-std::string_view method_name(FitMethod method) {
-    switch (method) {
-        case FitMethod::Seed: return "seed";
-        case FitMethod::SixFace: return "six-face";
-    }
-    return "?";
-}
-
-std::optional<FitMethod> parse_method(std::string_view text) {
-    for (FitMethod m : {FitMethod::Seed, FitMethod::SixFace})
-        if (text == method_name(m)) return m;
-    return std::nullopt;
-}
 
 Calibration fit_seed(const Samples& samples, const FitOptions& options) {
     const FaceCentres centres = seed_face_centres(samples, centre_options(options));
@@ -188,7 +168,7 @@ Calibration fit_seed(const Samples& samples, const FitOptions& options) {
         throw FitError("the seed method gives a mirror-image matrix: an axis vector's largest member has the "
                        "opposite sign to the others (sensor mounted turned by 90 or 180 degrees in the brick, or a "
                        "face pair swapped); use the six-face method, or check the face labels");
-    return finish("seed", c, midpoint_offset(centres), centres, d, samples, options);
+    return finish(CalibrationMethod::Seed, c, midpoint_offset(centres), centres, d, samples, options);
 }
 
 Calibration fit_six_face(const Samples& samples, const FitOptions& options) {
@@ -202,11 +182,16 @@ Calibration fit_six_face(const Samples& samples, const FitOptions& options) {
                                                                                       : midpoint_offset(centres);
     Eigen::Matrix3d c = d / scale;
     if (options.refine_axis_scales) c = c * refined_column_scales(c, offset, samples, options).cwiseInverse().asDiagonal();
-    return finish("six-face", c, offset, centres, d, samples, options);
+    return finish(CalibrationMethod::SixFace, c, offset, centres, d, samples, options);
 }
 
-Calibration fit(FitMethod method, const Samples& samples, const FitOptions& options) {
-    return method == FitMethod::Seed ? fit_seed(samples, options) : fit_six_face(samples, options);
+Calibration fit(CalibrationMethod method, const Samples& samples, const FitOptions& options) {
+    switch (method) {
+        case CalibrationMethod::Seed: return fit_seed(samples, options);
+        case CalibrationMethod::SixFace: return fit_six_face(samples, options);
+        case CalibrationMethod::Identity: break;
+    }
+    throw FitError(fmt::format("{} is not a fit method (one of {})", method_name(method), method_names(fit_methods())));
 }
 
 Quality evaluate_quality(const Calibration& cal, const Samples& samples) {

@@ -158,7 +158,7 @@ std::string render_calibration_svg(const Samples& samples, const Calibration& ca
     svg += "</defs>\n<rect width=\"100%\" height=\"100%\" fill=\"#fff\"/>\n";
     svg += fmt::format(
         "<text x=\"{}\" y=\"28\" font-size=\"16\">{}: method {}, {} readings, field spread {:.2f} %</text>\n", kLeft,
-        options.title, cal.method, samples.size(), cal.quality.field_spread_percent);
+        options.title, method_name(cal.method), samples.size(), cal.quality.field_spread_percent);
 
     const std::array<const Row*, 2> rows{&raw, &corrected};
     for (std::size_t r = 0; r < 2; ++r) {

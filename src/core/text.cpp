@@ -3,6 +3,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 
 namespace magcald {
 namespace {
@@ -68,6 +69,12 @@ std::optional<double> parse_finite_double(std::string_view text) {
         return std::nullopt;
     }
     return value;
+}
+
+std::string format_number(double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.4g", value);
+    return text;
 }
 
 }  // namespace magcald

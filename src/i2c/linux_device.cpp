@@ -9,7 +9,6 @@
 #include <linux/i2c.h>
 #include <sys/ioctl.h>
 #include <unistd.h>
-#include <utility>
 
 // <i2c/smbus.h> (i2c-tools) has no extern "C" guard of its own.
 extern "C" {
@@ -39,22 +38,8 @@ std::string open_hint(const std::string& path, int error_number) {
 
 }  // namespace
 
-UniqueFd& UniqueFd::operator=(UniqueFd&& other) noexcept {
-    if (this != &other) {
-        if (fd_ >= 0) ::close(fd_);
-        fd_ = other.release();
-    }
-    return *this;
-}
-
-UniqueFd::~UniqueFd() {
-    if (fd_ >= 0) ::close(fd_);
-}
-
-int UniqueFd::release() { return std::exchange(fd_, -1); }
-
 LinuxDevice::LinuxDevice(std::string path, std::uint8_t address) : path_(std::move(path)), address_(address) {
-    fd_ = UniqueFd(::open(path_.c_str(), O_RDWR | O_CLOEXEC));
+    fd_.reset(::open(path_.c_str(), O_RDWR | O_CLOEXEC));
     if (!fd_.valid()) {
         const int error_number = errno;
         throw BusError(fmt::format("opening {} for address {:#04x} failed: {}{}", path_, address_,

@@ -1,18 +1,17 @@
 #include "magcald/io/device_opener.hpp"
 
-#include "magcald/chip/hmc5883l.hpp"
 #include "magcald/i2c/linux_device.hpp"
-#include "magcald/sim/sim_control.hpp"
+#include "magcald/io/demo_sim.hpp"
 
 #include <cerrno>
 
-namespace magcald {
+namespace magcald::io {
 
 std::unique_ptr<i2c::Device> open_i2c_device(const std::string& path, std::uint8_t address) {
     if (path != "sim") return std::make_unique<i2c::LinuxDevice>(path, address);
-    auto sim = sim::make_demo_sim(sim::demo_options_from_environment());
-    if (address != chip::Hmc5883l::kAddress) sim->unplug(EREMOTEIO);  // nothing answers there
+    auto sim = make_demo_sim(demo_options_from_environment());
+    if (address != sim::SimHmc5883l::kAddress) sim->unplug(EREMOTEIO);  // nothing answers there
     return sim;
 }
 
-}  // namespace magcald
+}  // namespace magcald::io

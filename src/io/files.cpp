@@ -1,6 +1,7 @@
 #include "magcald/io/files.hpp"
 
 #include "magcald/core/error.hpp"
+#include "magcald/sys/unique_fd.hpp"
 
 #include <fmt/core.h>
 
@@ -19,27 +20,6 @@ namespace {
 [[noreturn]] void fail(std::string_view action, const std::string& path, int error_number) {
     throw Error(fmt::format("cannot {} {}: {}", action, path, std::strerror(error_number)));
 }
-
-// A file descriptor closed on every path out of a function.
-class FileDescriptor {
-public:
-    explicit FileDescriptor(int fd) : fd_(fd) {}
-    ~FileDescriptor() {
-        if (fd_ >= 0) ::close(fd_);
-    }
-    FileDescriptor(const FileDescriptor&) = delete;
-    FileDescriptor& operator=(const FileDescriptor&) = delete;
-    int get() const { return fd_; }
-    // Closes now and reports close's own error (a delayed write error can surface here).
-    int close_checked() {
-        const int result = ::close(fd_);
-        fd_ = -1;
-        return result;
-    }
-
-private:
-    int fd_;
-};
 
 std::string directory_of(const std::string& path) {
     const std::size_t slash = path.rfind('/');
@@ -66,8 +46,8 @@ void write_all(int fd, std::string_view content, const std::string& temp_path) {
 
 // Makes the rename itself durable: the directory entry lives in the directory.
 void sync_directory(const std::string& directory) {
-    const FileDescriptor dir(::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-    if (dir.get() < 0) fail("open directory", directory, errno);
+    const sys::UniqueFd dir(::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+    if (!dir) fail("open directory", directory, errno);
     if (::fsync(dir.get()) != 0) fail("fsync directory", directory, errno);
 }
 
@@ -89,8 +69,8 @@ private:
 }  // namespace
 
 std::string read_file(const std::string& path) {
-    const FileDescriptor fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
-    if (fd.get() < 0) fail("open", path, errno);
+    const sys::UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+    if (!fd) fail("open", path, errno);
     std::string content;
     std::vector<char> buffer(64 * 1024);
     for (;;) {
@@ -107,8 +87,8 @@ std::string read_file(const std::string& path) {
 void write_file_atomically(const std::string& path, const std::string& content, unsigned mode) {
     const std::string directory = directory_of(path);
     std::string temp_path = fmt::format("{}/.{}.XXXXXX", directory, basename_of(path));
-    FileDescriptor fd(::mkostemp(temp_path.data(), O_CLOEXEC));
-    if (fd.get() < 0) fail("create a temporary file for", path, errno);
+    sys::UniqueFd fd(::mkostemp(temp_path.data(), O_CLOEXEC));
+    if (!fd) fail("create a temporary file for", path, errno);
     TempFileGuard guard(temp_path);
 
     write_all(fd.get(), content, temp_path);

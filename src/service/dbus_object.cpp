@@ -1,10 +1,13 @@
 #include "magcald/service/dbus_object.hpp"
 
 #include "magcald/core/error.hpp"
+#include "magcald/core/ini.hpp"
+#include "magcald/service/access.hpp"
 #include "magcald/service/log.hpp"
+#include "magcald/service/properties.hpp"
+#include "magcald/sys/clock.hpp"
 
 #include <fmt/core.h>
-#include <grp.h>
 #include <sys/socket.h>
 #include <systemd/sd-id128.h>
 #include <unistd.h>
@@ -22,49 +25,6 @@ namespace {
 
 constexpr const char* kTimeoutError = "org.magcald.Magnetometer1.Error.Timeout";
 
-// The properties that change, in the order their values are compared and announced.
-constexpr std::array<const char*, 13> kChangingProperties{
-    "Heading",     "TrueHeading", "Declination", "Field",      "FieldStrength",
-    "RawField",    "TimestampUSec", "SampleRate", "State",     "StateDetail",
-    "Calibrated",  "CalibrationMethod", "CalibrationTimeUSec"};
-
-std::uint64_t monotonic_usec() {
-    timespec ts{};
-    ::clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000u + static_cast<std::uint64_t>(ts.tv_nsec) / 1000u;
-}
-
-// A property's value as text, for "did it change". NaN equals NaN here (still no sample).
-std::string value_text(const PublishedState& s, std::string_view property) {
-    const auto& f = s.sample.field_ut;
-    if (property == "Heading") return fmt::format("{}", s.sample.heading_deg);
-    if (property == "TrueHeading") return fmt::format("{}", s.sample.true_heading_deg);
-    if (property == "Declination") return fmt::format("{}", s.declination_deg);
-    if (property == "Field") return fmt::format("{} {} {}", f.x(), f.y(), f.z());
-    if (property == "FieldStrength") return fmt::format("{}", s.sample.field_strength_ut);
-    if (property == "RawField")
-        return fmt::format("{} {} {}", s.sample.raw[0], s.sample.raw[1], s.sample.raw[2]);
-    if (property == "TimestampUSec") return fmt::format("{}", s.sample.timestamp_usec);
-    if (property == "SampleRate") return fmt::format("{}", s.sample_rate_hz);
-    if (property == "State") return s.state;
-    if (property == "StateDetail") return s.state_detail;
-    if (property == "Calibrated") return s.calibrated ? "1" : "0";
-    if (property == "CalibrationMethod") return s.calibration_method;
-    if (property == "CalibrationTimeUSec") return fmt::format("{}", s.calibration_time_usec);
-    return {};
-}
-
-std::vector<std::string> all_values(const PublishedState& s) {
-    std::vector<std::string> values;
-    values.reserve(kChangingProperties.size());
-    for (const char* name : kChangingProperties) values.push_back(value_text(s, name));
-    return values;
-}
-
-int append_field(sd_bus_message* reply, const Eigen::Vector3d& f) {
-    return sd_bus_message_append(reply, "(ddd)", f.x(), f.y(), f.z());
-}
-
 // Reads an "ad" argument into a vector.
 int read_doubles(sd_bus_message* m, std::vector<double>& out) {
     const void* data = nullptr;
@@ -76,94 +36,75 @@ int read_doubles(sd_bus_message* m, std::vector<double>& out) {
     return 0;
 }
 
-std::optional<gid_t> lookup_group(const char* name) {
-    group entry{};
-    group* result = nullptr;
-    std::vector<char> buffer(4096);
-    if (::getgrnam_r(name, &entry, buffer.data(), buffer.size(), &result) != 0 || !result) return std::nullopt;
-    return result->gr_gid;
-}
-
 }  // namespace
 
+// A method of the interface: its vtable entry and its documentation, side by side.
+struct DbusObject::Method {
+    sd_bus_vtable entry;
+    const char* doc;
+};
+
 // clang-format off
-const sd_bus_vtable* DbusObject::vtable() {
-    // Methods are UNPRIVILEGED for sd-bus (it would demand CAP_SYS_ADMIN otherwise): reads
-    // are open, and the writing methods do their own root-or-group check (check_writer)
-    // on top of the bus policy.
-    static const sd_bus_vtable table[] = {
-        SD_BUS_VTABLE_START(0),
-        SD_BUS_PROPERTY("Heading", "d", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("TrueHeading", "d", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("Declination", "d", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("Field", "(ddd)", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("FieldStrength", "d", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("RawField", "(nnn)", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("TimestampUSec", "t", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("SampleRate", "d", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("State", "s", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("StateDetail", "s", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("Calibrated", "b", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("CalibrationMethod", "s", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("CalibrationTimeUSec", "t", get_property, 0, SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE),
-        SD_BUS_PROPERTY("Chip", "s", get_property, 0, SD_BUS_VTABLE_PROPERTY_CONST),
-        SD_BUS_PROPERTY("Device", "s", get_property, 0, SD_BUS_VTABLE_PROPERTY_CONST),
-        SD_BUS_PROPERTY("Address", "q", get_property, 0, SD_BUS_VTABLE_PROPERTY_CONST),
-        SD_BUS_METHOD_WITH_ARGS("GetSample", SD_BUS_NO_ARGS,
-                                SD_BUS_RESULT("(ddd)", field, "d", heading, "d", true_heading, "t", timestamp_usec),
-                                method_get_sample, SD_BUS_VTABLE_UNPRIVILEGED),
-        SD_BUS_METHOD_WITH_ARGS("ReadRaw", SD_BUS_ARGS("u", count), SD_BUS_RESULT("a(nnn)", samples),
-                                method_read_raw, SD_BUS_VTABLE_UNPRIVILEGED),
-        SD_BUS_METHOD_WITH_ARGS("ReloadCalibration", SD_BUS_NO_ARGS, SD_BUS_NO_RESULT,
-                                method_reload_calibration, SD_BUS_VTABLE_UNPRIVILEGED),
-        SD_BUS_METHOD_WITH_ARGS("SetCalibration", SD_BUS_ARGS("ad", matrix, "ad", offset, "s", method),
-                                SD_BUS_NO_RESULT, method_set_calibration, SD_BUS_VTABLE_UNPRIVILEGED),
-        SD_BUS_VTABLE_END,
-    };
-    return table;
+// Methods are UNPRIVILEGED for sd-bus (it would demand CAP_SYS_ADMIN otherwise): reads are
+// open, and the writing methods do their own root-or-group check (check_writer) on top of the
+// bus policy.
+std::span<const DbusObject::Method> DbusObject::methods() {
+    static const std::array<Method, 4> kMethods{{
+    {SD_BUS_METHOD_WITH_ARGS("GetSample", SD_BUS_NO_ARGS,
+                             SD_BUS_RESULT("(ddd)", field, "d", heading, "d", true_heading, "t", timestamp_usec),
+                             DbusObject::method_get_sample, SD_BUS_VTABLE_UNPRIVILEGED),
+     "One atomic snapshot: the calibrated body field (uT), heading, true heading, timestamp (CLOCK_REALTIME, "
+     "usec). NaN values while there is no valid sample."},
+    {SD_BUS_METHOD_WITH_ARGS("ReadRaw", SD_BUS_ARGS("u", count), SD_BUS_RESULT("a(nnn)", samples),
+                             DbusObject::method_read_raw, SD_BUS_VTABLE_UNPRIVILEGED),
+     "Replies once COUNT (1..1000, at most 60 s of samples at SampleRate) fresh raw samples X Y Z are read; "
+     "error org.magcald.Magnetometer1.Error.Timeout if they do not come in time."},
+    {SD_BUS_METHOD_WITH_ARGS("ReloadCalibration", SD_BUS_NO_ARGS, SD_BUS_NO_RESULT,
+                             DbusObject::method_reload_calibration, SD_BUS_VTABLE_UNPRIVILEGED),
+     "Re-reads the calibration file; a bad file is refused with the reason and the old calibration kept. Root "
+     "or group magcald only."},
+    {SD_BUS_METHOD_WITH_ARGS("SetCalibration", SD_BUS_ARGS("ad", matrix, "ad", offset, "s", method),
+                             SD_BUS_NO_RESULT, DbusObject::method_set_calibration, SD_BUS_VTABLE_UNPRIVILEGED),
+     "Validates MATRIX (9 finite numbers, row-major, invertible, plausible), OFFSET (3 finite numbers, uT, raw "
+     "space) and METHOD (seed, six-face or identity), writes the calibration file atomically and applies it at "
+     "once; InvalidArgs with the reason and nothing changed otherwise. Root or group magcald only."},
+    }};
+    return kMethods;
 }
 // clang-format on
 
-// One line of documentation per member; introspection_xml() puts them into the XML.
-const std::map<std::string, std::string>& DbusObject::member_docs() {
-    static const std::map<std::string, std::string> docs{
-        {"Heading", "Magnetic heading, degrees clockwise from magnetic north in [0, 360), atan2 of the "
-                    "calibrated body-frame Hy, Hx (AN-203 formula 1.2). NaN while there is no valid sample."},
-        {"TrueHeading", "Heading plus Declination, wrapped into [0, 360). NaN while there is no valid sample."},
-        {"Declination", "Magnetic declination from the config, degrees, east positive."},
-        {"Field", "Calibrated field in the body frame (x forward, y left, z up), microtesla: "
-                  "mount * M * (raw_uT - offset). NaN while there is no valid sample."},
-        {"FieldStrength", "Magnitude of Field, microtesla."},
-        {"RawField", "Last raw counts as read, X Y Z order (-4096 on an axis = saturated)."},
-        {"TimestampUSec", "CLOCK_REALTIME of the last sample, microseconds since the epoch; 0 before the first."},
-        {"SampleRate", "Samples the daemon reads per second (config SampleRate)."},
-        {"State", "starting, running, no-device, device-error or saturated."},
-        {"StateDetail", "Why State is not running, in words (the error, or the chip found); empty when running."},
-        {"Calibrated", "True when a calibration file is applied; false means raw field (identity)."},
-        {"CalibrationMethod", "Method of the applied calibration (seed, six-face, ...), identity when none."},
-        {"CalibrationTimeUSec", "When the applied calibration was made, microseconds since the epoch; 0 if unknown."},
-        {"Chip", "The chip the daemon drives (HMC5883L)."},
-        {"Device", "The I2C device node (or sim for the simulator)."},
-        {"Address", "The 7-bit I2C address of the chip."},
-        {"GetSample", "One atomic snapshot: the calibrated body field (uT), heading, true heading, timestamp "
-                      "(CLOCK_REALTIME, usec). NaN values while there is no valid sample."},
-        {"ReadRaw", "Replies once COUNT (1..1000, at most 60 s of samples at SampleRate) fresh raw samples "
-                    "X Y Z are read; error org.magcald.Magnetometer1.Error.Timeout if they do not come in time."},
-        {"ReloadCalibration", "Re-reads the calibration file; a bad file is refused with the reason and the "
-                              "old calibration kept. Root or group magcald only."},
-        {"SetCalibration", "Validates MATRIX (9 finite numbers, row-major, invertible, plausible), OFFSET "
-                           "(3 finite numbers, uT, raw space) and METHOD (seed, six-face or identity), writes the "
-                           "calibration file atomically and applies it at once; InvalidArgs with the reason "
-                           "and nothing changed otherwise. Root or group magcald only."},
-    };
+// The vtable: the property table's rows, then the methods. Built once; sd-bus keeps a
+// pointer to it for as long as the object is registered.
+const sd_bus_vtable* DbusObject::vtable() {
+    static const std::vector<sd_bus_vtable> table = [] {
+        std::vector<sd_bus_vtable> v;
+        v.push_back(SD_BUS_VTABLE_START(0));
+        const PublishedState example;
+        for (const Property& p : properties()) {
+            const std::uint64_t flags = p.change == Change::Announced ? SD_BUS_VTABLE_PROPERTY_EMITS_CHANGE
+                                                                      : SD_BUS_VTABLE_PROPERTY_CONST;
+            v.push_back(SD_BUS_PROPERTY(p.name, dbus_signature(p.value(example)), get_property, 0, flags));
+        }
+        for (const Method& method : methods()) v.push_back(method.entry);
+        v.push_back(SD_BUS_VTABLE_END);
+        return v;
+    }();
+    return table.data();
+}
+
+// One line of documentation per member, from the two tables; introspection_xml() puts them
+// into the XML.
+std::map<std::string, std::string> DbusObject::member_docs() {
+    std::map<std::string, std::string> docs;
+    for (const Property& p : properties()) docs.emplace(p.name, p.doc);
+    for (const Method& m : methods()) docs.emplace(m.entry.x.method.member, m.doc);
     return docs;
 }
 
 DbusObject::DbusObject(sd_bus* bus, sd_event* event, CalibrationSink& sink, PublishedState initial,
                        double signal_rate_hz, std::optional<gid_t> privileged_gid)
-    : bus_(bus), event_(event), sink_(sink), state_(std::move(initial)), privileged_gid_(privileged_gid) {
-    set_signal_rate(signal_rate_hz);
-    announced_ = all_values(state_);
+    : bus_(bus), event_(event), sink_(sink), state_(std::move(initial)), announced_(state_),
+      privileged_gid_(privileged_gid), limiter_(signal_rate_hz) {
     sd_bus_slot* slot = nullptr;
     const int r = sd_bus_add_object_vtable(bus_, &slot, kObjectPath, kInterface, vtable(), this);
     if (r < 0) throw Error(fmt::format("cannot register {} on the bus: {}", kObjectPath, std::strerror(-r)));
@@ -172,20 +113,25 @@ DbusObject::DbusObject(sd_bus* bus, sd_event* event, CalibrationSink& sink, Publ
 
 DbusObject::~DbusObject() = default;
 
-void DbusObject::set_signal_rate(double signal_rate_hz) {
-    signal_interval_usec_ = 1e6 / signal_rate_hz;
+std::uint64_t DbusObject::now_usec() const {
+    std::uint64_t now = 0;
+    // sd-event's cached time of this loop iteration; the clock itself if the loop is not running.
+    if (sd_event_now(event_, CLOCK_MONOTONIC, &now) < 0) now = sys::monotonic_usec();
+    return now;
 }
 
 void DbusObject::publish(const PublishedState& state) {
     state_ = state;
     if (signal_timer_) return;  // a signal is already scheduled; it will carry these values
-    const std::uint64_t now = monotonic_usec();
-    const auto due = last_signal_usec_ + static_cast<std::uint64_t>(signal_interval_usec_);
-    if (last_signal_usec_ == 0 || now >= due) {
+    const std::uint64_t now = now_usec();
+    const std::uint64_t due = limiter_.earliest_signal(now);
+    if (due == now) {
         emit_changes();
         return;
     }
-    if (all_values(state_) == announced_) return;
+    changed_.clear();
+    changed_properties(announced_, state_, changed_);
+    if (changed_.empty()) return;
     sd_event_source* source = nullptr;
     const int r = sd_event_add_time(event_, &source, CLOCK_MONOTONIC, due, 1000, on_signal_timer, this);
     if (r < 0) {
@@ -203,44 +149,25 @@ int DbusObject::on_signal_timer(sd_event_source*, std::uint64_t, void* userdata)
 }
 
 void DbusObject::emit_changes() {
-    std::vector<std::string> values = all_values(state_);
-    std::vector<const char*> changed;
-    for (std::size_t i = 0; i < values.size(); ++i)
-        if (values[i] != announced_[i]) changed.push_back(kChangingProperties[i]);
-    if (changed.empty()) return;
-    changed.push_back(nullptr);
-    const int r = sd_bus_emit_properties_changed_strv(bus_, kObjectPath, kInterface, const_cast<char**>(changed.data()));
+    changed_.clear();
+    changed_properties(announced_, state_, changed_);
+    if (changed_.empty()) return;
+    changed_.push_back(nullptr);
+    const int r = sd_bus_emit_properties_changed_strv(bus_, kObjectPath, kInterface, const_cast<char**>(changed_.data()));
     if (r < 0) log(LogLevel::Warning, "cannot emit PropertiesChanged: {}", std::strerror(-r));
-    announced_ = std::move(values);
-    last_signal_usec_ = monotonic_usec();
+    announced_ = state_;
+    limiter_.signalled(now_usec());
 }
 
 int DbusObject::get_property(sd_bus*, const char*, const char*, const char* property, sd_bus_message* reply,
                              void* userdata, sd_bus_error* error) {
-    const auto& s = static_cast<DbusObject*>(userdata)->state_;
-    const std::string_view name = property;
-    if (name == "Heading") return sd_bus_message_append(reply, "d", s.sample.heading_deg);
-    if (name == "TrueHeading") return sd_bus_message_append(reply, "d", s.sample.true_heading_deg);
-    if (name == "Declination") return sd_bus_message_append(reply, "d", s.declination_deg);
-    if (name == "Field") return append_field(reply, s.sample.field_ut);
-    if (name == "FieldStrength") return sd_bus_message_append(reply, "d", s.sample.field_strength_ut);
-    if (name == "RawField")
-        return sd_bus_message_append(reply, "(nnn)", s.sample.raw[0], s.sample.raw[1], s.sample.raw[2]);
-    if (name == "TimestampUSec") return sd_bus_message_append(reply, "t", s.sample.timestamp_usec);
-    if (name == "SampleRate") return sd_bus_message_append(reply, "d", s.sample_rate_hz);
-    if (name == "State") return sd_bus_message_append(reply, "s", s.state.c_str());
-    if (name == "StateDetail") return sd_bus_message_append(reply, "s", s.state_detail.c_str());
-    if (name == "Calibrated") return sd_bus_message_append(reply, "b", static_cast<int>(s.calibrated));
-    if (name == "CalibrationMethod") return sd_bus_message_append(reply, "s", s.calibration_method.c_str());
-    if (name == "CalibrationTimeUSec") return sd_bus_message_append(reply, "t", s.calibration_time_usec);
-    if (name == "Chip") return sd_bus_message_append(reply, "s", s.chip.c_str());
-    if (name == "Device") return sd_bus_message_append(reply, "s", s.device.c_str());
-    if (name == "Address") return sd_bus_message_append(reply, "q", s.address);
-    return sd_bus_error_setf(error, SD_BUS_ERROR_UNKNOWN_PROPERTY, "no property %s", property);
+    const Property* p = find_property(property);
+    if (!p) return sd_bus_error_setf(error, SD_BUS_ERROR_UNKNOWN_PROPERTY, "no property %s", property);
+    return append_value(reply, p->value(static_cast<DbusObject*>(userdata)->state_));
 }
 
 int DbusObject::method_get_sample(sd_bus_message* m, void* userdata, sd_bus_error*) {
-    const auto& s = static_cast<DbusObject*>(userdata)->state_.sample;
+    const CompassSample& s = static_cast<DbusObject*>(userdata)->state_.sample;
     return sd_bus_reply_method_return(m, "(ddd)ddt", s.field_ut.x(), s.field_ut.y(), s.field_ut.z(),
                                       s.heading_deg, s.true_heading_deg, s.timestamp_usec);
 }
@@ -306,7 +233,8 @@ int DbusObject::on_read_timeout(sd_event_source*, std::uint64_t, void* userdata)
     DbusObject* self = read->owner;
     const std::string message =
         fmt::format("got {} of {} raw samples in time; State is {}{}{}", read->samples.size(), read->count,
-                    self->state_.state, self->state_.state_detail.empty() ? "" : ": ", self->state_.state_detail);
+                    state_name(self->state_.state), self->state_.state_detail.empty() ? "" : ": ",
+                    self->state_.state_detail);
     sd_bus_reply_method_errorf(read->call.get(), kTimeoutError, "%s", message.c_str());
     for (auto it = self->pending_reads_.begin(); it != self->pending_reads_.end(); ++it) {
         if (&*it == read) {
@@ -368,13 +296,17 @@ int DbusObject::method_set_calibration(sd_bus_message* m, void* userdata, sd_bus
     if (offset.size() != 3)
         return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "offset needs 3 numbers (uT), got %zu",
                                  offset.size());
-    if (!is_valid_method_name(method))
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS,
-                                 "method \"%s\" must be 1..32 characters of a-z, 0-9 and -", method);
+    const std::optional<CalibrationMethod> parsed_method = parse_method(method);
+    if (!parsed_method)
+        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "unknown method %s (one of %s)",
+                                 quote_for_message(method).c_str(),
+                                 method_names(std::array{CalibrationMethod::Identity, CalibrationMethod::Seed,
+                                                         CalibrationMethod::SixFace})
+                                     .c_str());
     const Eigen::Matrix3d m3 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(matrix.data());
     const Eigen::Vector3d o3(offset[0], offset[1], offset[2]);
     try {
-        self->sink_.set_calibration(m3, o3, method);
+        self->sink_.set_calibration(m3, o3, *parsed_method);
     } catch (const ParseError& e) {
         return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "%s", e.what());
     } catch (const Error& e) {
@@ -383,14 +315,12 @@ int DbusObject::method_set_calibration(sd_bus_message* m, void* userdata, sd_bus
     return sd_bus_reply_method_return(m, "");
 }
 
-std::optional<gid_t> privileged_group_id() { return lookup_group(kPrivilegedGroup); }
-
 namespace {
 
 // A CalibrationSink for the introspection run: no method is ever called there.
 class NoCalibration final : public CalibrationSink {
 public:
-    void set_calibration(const Eigen::Matrix3d&, const Eigen::Vector3d&, const std::string&) override {
+    void set_calibration(const Eigen::Matrix3d&, const Eigen::Vector3d&, CalibrationMethod) override {
         throw Error("introspection only");
     }
     void reload_calibration() override { throw Error("introspection only"); }

@@ -110,10 +110,10 @@ void SimHmc5883l::replug() {
     next_measurement_ = now() + kSingleMeasurement;
 }
 
-void SimHmc5883l::begin_transaction(const std::string& what) {
+void SimHmc5883l::begin_transaction(const std::function<std::string()>& what) {
     if (before_transaction_) before_transaction_();
     auto fail = [&](int error_number, const char* why) {
-        throw i2c::BusError(description_ + ": " + what + " failed: " + std::strerror(error_number) + " (errno " +
+        throw i2c::BusError(description_ + ": " + what() + " failed: " + std::strerror(error_number) + " (errno " +
                                 std::to_string(error_number) + ") (" + why + ")",
                             error_number);
     };
@@ -247,23 +247,23 @@ void SimHmc5883l::write_at(std::uint8_t reg, std::uint8_t value) {
 }
 
 void SimHmc5883l::write_register(std::uint8_t reg, std::uint8_t value) {
-    begin_transaction("writing " + hex(value) + " to register " + hex(reg));
+    begin_transaction([&] { return "writing " + hex(value) + " to register " + hex(reg); });
     write_at(reg, value);
 }
 
 void SimHmc5883l::read_registers(std::uint8_t first, std::span<std::uint8_t> out) {
-    begin_transaction("reading " + std::to_string(out.size()) + " registers from " + hex(first));
+    begin_transaction([&] { return "reading " + std::to_string(out.size()) + " registers from " + hex(first); });
     pointer_ = first;
     for (auto& byte : out) byte = read_at_pointer();
 }
 
 void SimHmc5883l::set_pointer(std::uint8_t reg) {
-    begin_transaction("pointing at register " + hex(reg));
+    begin_transaction([&] { return "pointing at register " + hex(reg); });
     pointer_ = reg;
 }
 
 std::uint8_t SimHmc5883l::read_byte() {
-    begin_transaction("reading one byte");
+    begin_transaction([] { return std::string("reading one byte"); });
     return read_at_pointer();
 }
 

@@ -5,7 +5,7 @@
 
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/heading.hpp"
-#include "magcald/sim/sim_control.hpp"
+#include "magcald/io/demo_sim.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -149,8 +149,8 @@ inline std::string screen_text(const std::string& raw) {
 // RMS heading error of a calibration on the demo simulator built from `options` (seed and
 // sensor error sizes), level, every 5 degrees, from noise-free readings: the calibration's own
 // error, not the noise of one reading.
-inline double demo_sim_heading_rms_error(const Calibration& cal, const sim::DemoOptions& options) {
-    auto sim = sim::make_demo_sim(options);
+inline double demo_sim_heading_rms_error(const Calibration& cal, const io::DemoOptions& options) {
+    auto sim = io::make_demo_sim(options);
     sim::SensorModel& model = sim->model();
     double sum_sq = 0;
     int n = 0;
@@ -166,7 +166,7 @@ inline double demo_sim_heading_rms_error(const Calibration& cal, const sim::Demo
 
 // The same on the demo simulator's default sensor with `seed`.
 inline double demo_sim_heading_rms_error(const Calibration& cal, std::uint64_t seed) {
-    sim::DemoOptions options;
+    io::DemoOptions options;
     options.seed = seed;
     return demo_sim_heading_rms_error(cal, options);
 }

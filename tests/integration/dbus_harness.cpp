@@ -1,7 +1,7 @@
 #include "dbus_harness.hpp"
 
 #include "magcald/service/dbus_object.hpp"
-#include "magcald/sim/sim_control.hpp"
+#include "magcald/io/demo_sim.hpp"
 
 #include <Eigen/Dense>
 #include <fcntl.h>
@@ -490,9 +490,9 @@ bool DaemonFixture::wait_for_state(const std::string& state, std::chrono::millis
 std::string DaemonFixture::busctl() const { return "busctl --address=" + shell_quote(bus_->address()); }
 
 ExactCalibration exact_demo_calibration(std::uint64_t seed) {
-    sim::DemoOptions options;
+    io::DemoOptions options;
     options.seed = seed;
-    auto sim = sim::make_demo_sim(options);
+    auto sim = io::make_demo_sim(options);
     const auto& errors = sim->model().errors();
     const Eigen::Matrix3d inverse = errors.distortion.inverse();
     ExactCalibration cal;

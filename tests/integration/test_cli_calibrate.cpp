@@ -31,8 +31,8 @@ std::string upper(std::string s) {
 
 // The heading error of the seed method itself on the demo sensor: fit_seed on exact, noise-free
 // 0 / 180 degree positions of every face.
-double seed_method_floor(const sim::DemoOptions& options) {
-    auto sim = sim::make_demo_sim(options);
+double seed_method_floor(const io::DemoOptions& options) {
+    auto sim = io::make_demo_sim(options);
     sim::SensorModel& model = sim->model();
     Samples samples;
     for (Face face : kAllFaces) {
@@ -74,8 +74,8 @@ protected:
                 sensor_variable(sensor_), "TERM=dumb"};
     }
     // The simulator the program runs on (seed and sensor), to judge its calibration against.
-    sim::DemoOptions sim_options() const {
-        sim::DemoOptions options;
+    io::DemoOptions sim_options() const {
+        io::DemoOptions options;
         options.seed = kSimSeed;
         options.sensor = sensor_;
         return options;
@@ -159,7 +159,7 @@ TEST_F(CalibratePty, ASixFaceRunSavesACalibrationGoodToHalfADegree) {
     EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
 
     const Calibration cal = io::load_calibration(path("cal.conf"));
-    EXPECT_EQ(cal.method, "six-face");
+    EXPECT_EQ(cal.method, CalibrationMethod::SixFace);
     const double rms = demo_sim_heading_rms_error(cal, kSimSeed);
     std::printf("six-face pty run: heading error %.3f deg RMS\n", rms);
     EXPECT_LE(rms, 0.5);
@@ -184,7 +184,7 @@ TEST_F(CalibratePty, ASeedRunSavesACalibrationAndItsRecordingRefits) {
     ASSERT_NO_FATAL_FAILURE(save_a_seed_run({"--record", path("run.csv")}));
 
     const Calibration cal = io::load_calibration(path("cal.conf"));
-    EXPECT_EQ(cal.method, "seed");
+    EXPECT_EQ(cal.method, CalibrationMethod::Seed);
     const double rms = demo_sim_heading_rms_error(cal, kSimSeed);
     // The paper's method drops the per-axis gains (six-face.md), so on this sensor it cannot
     // reach 0.5 degrees however carefully it is run. What the procedure must do is not add to
@@ -210,7 +210,7 @@ TEST_F(CalibratePty, ASeedRunOnAMatchedGainSensorIsGoodToHalfADegree) {
     ASSERT_NO_FATAL_FAILURE(save_a_seed_run());
 
     const Calibration cal = io::load_calibration(path("cal.conf"));
-    EXPECT_EQ(cal.method, "seed");
+    EXPECT_EQ(cal.method, CalibrationMethod::Seed);
     const double rms = demo_sim_heading_rms_error(cal, sim_options());
     std::printf("seed pty run, matched gains, no soft iron: heading error %.3f deg RMS (seed floor here: %.3f)\n",
                 rms, seed_method_floor(sim_options()));
@@ -365,7 +365,7 @@ TEST_F(CliTest, CalibrateYesOnTheSimulatorRunsTheWholeProcedureUnattended) {
     ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
     EXPECT_NE(result.out.find("Step 12 of 12"), std::string::npos);
     EXPECT_EQ(io::read_file(path("cal.conf.bak")), "# old\n") << "the previous file is kept as a backup";
-    EXPECT_EQ(io::load_calibration(path("cal.conf")).method, "seed");
+    EXPECT_EQ(io::load_calibration(path("cal.conf")).method, CalibrationMethod::Seed);
 }
 
 }  // namespace

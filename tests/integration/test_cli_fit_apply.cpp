@@ -100,8 +100,8 @@ TEST_F(FitApply, FitWritesAFileThatLoadsAndPrintsASummary) {
     EXPECT_THAT(fit.out, HasSubstr("wrote      " + path("cal.conf") + "\n"));
 
     const Calibration cal = io::load_calibration(path("cal.conf"));
-    EXPECT_EQ(cal.method, "six-face");
-    EXPECT_EQ(cal.chip, "HMC5883L");
+    EXPECT_EQ(cal.method, CalibrationMethod::SixFace);
+    EXPECT_EQ(cal.chip, ChipModel::Hmc5883l);
     EXPECT_EQ(cal.gain_lsb_per_gauss, 1090.0);
     EXPECT_EQ(cal.quality.sample_count, 432);
     EXPECT_THAT(cal.date, MatchesRegex("20[0-9][0-9]-[01][0-9]-[0-3][0-9]T[0-2][0-9]:[0-5][0-9]:[0-6][0-9]Z"));
@@ -164,7 +164,7 @@ TEST_F(FitApply, KeepBackupKeepsThePreviousCalibration) {
                                            path("cal.conf")});
     ASSERT_EQ(fit.exit_code, 0) << fit.err;
     EXPECT_EQ(io::read_file(path("cal.conf.bak")), old_text);
-    EXPECT_EQ(io::load_calibration(path("cal.conf")).method, "seed");
+    EXPECT_EQ(io::load_calibration(path("cal.conf")).method, CalibrationMethod::Seed);
 }
 
 TEST_F(FitApply, ApplyOutputFormat) {

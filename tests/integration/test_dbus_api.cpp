@@ -217,7 +217,7 @@ TEST(DbusApi, SetCalibrationAppliesAtOnceAndSurvivesARestart) {
 
     // The file is a valid calibration file with exactly these numbers.
     const Calibration saved = parse_calibration(read_text(f.calibration_path()), f.calibration_path());
-    EXPECT_EQ(saved.method, "six-face");
+    EXPECT_EQ(saved.method, CalibrationMethod::SixFace);
     EXPECT_DOUBLE_EQ(saved.matrix(0, 1), 0.01);
     EXPECT_DOUBLE_EQ(saved.offset_ut.y(), -7.25);
 
@@ -297,7 +297,7 @@ TEST(DbusApi, SighupReloadsConfigAndCalibrationAndRefusesBadFiles) {
     // Good new config and a good calibration file.
     f.write_config("[Compass]\nDeclination=7.5\n");
     Calibration cal;
-    cal.method = "seed";
+    cal.method = CalibrationMethod::Seed;
     cal.date = "2026-01-02T03:04:05Z";
     cal.offset_ut = Eigen::Vector3d(1, 2, 3);
     write_text(f.calibration_path(), format_calibration(cal));

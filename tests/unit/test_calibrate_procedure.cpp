@@ -30,14 +30,14 @@ private:
 
 ProcedureOptions seed_options() {
     ProcedureOptions options;
-    options.method = FitMethod::Seed;
+    options.method = CalibrationMethod::Seed;
     options.samples_per_position = 50;
     return options;
 }
 
 ProcedureOptions turn_options() {
     ProcedureOptions options;
-    options.method = FitMethod::SixFace;
+    options.method = CalibrationMethod::SixFace;
     return options;
 }
 

@@ -7,7 +7,7 @@ namespace {
 
 Calibration with_quality(double spread_percent, double vertical_ut = -45.32, double field_ut = 50.0) {
     Calibration cal;
-    cal.method = "six-face";
+    cal.method = CalibrationMethod::SixFace;
     cal.quality.field_spread_percent = spread_percent;
     cal.quality.mean_field_ut = field_ut;
     cal.quality.vertical_field_ut = vertical_ut;

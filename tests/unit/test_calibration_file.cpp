@@ -4,7 +4,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <ini.h>
 
 #include <string>
 
@@ -49,13 +48,13 @@ std::string with_line(const std::string& key_prefix, const std::string& replacem
 
 TEST(CalibrationFile, ParsesEveryKey) {
     const Calibration cal = parse_calibration(kValid, "cal.conf");
-    EXPECT_EQ(cal.method, "six-face");
+    EXPECT_EQ(cal.method, CalibrationMethod::SixFace);
     EXPECT_DOUBLE_EQ(cal.matrix(0, 1), 0.02);
     EXPECT_DOUBLE_EQ(cal.matrix(2, 0), 0.001);  // row-major
     EXPECT_DOUBLE_EQ(cal.matrix(2, 2), 1.05);
     EXPECT_EQ(cal.offset_ut, Eigen::Vector3d(12.5, -3.25, 40));
     EXPECT_EQ(cal.gain_lsb_per_gauss, 1090);
-    EXPECT_EQ(cal.chip, "HMC5883L");
+    EXPECT_EQ(cal.chip, ChipModel::Hmc5883l);
     EXPECT_EQ(cal.date, "2026-12-13T16:00:00Z");
     EXPECT_EQ(cal.quality.field_spread_percent, 0.42);
     EXPECT_EQ(cal.quality.mean_field_ut, 49.9);
@@ -67,7 +66,7 @@ TEST(CalibrationFile, ParsesEveryKey) {
 
 TEST(CalibrationFile, RoundTripsExactly) {
     Calibration cal;
-    cal.method = "seed";
+    cal.method = CalibrationMethod::Seed;
     cal.matrix << 1.0 / 3.0, 0.1, -2e-7, 0.25, 0.9999999999999999, 0.3, -0.1, 0.2, 1.1;
     cal.offset_ut = Eigen::Vector3d(1.0 / 7.0, -123.456789012345, 0.0);
     cal.gain_lsb_per_gauss = 390;
@@ -100,15 +99,15 @@ TEST(CalibrationFile, WrittenFileExplainsItselfAndHasTheFormula) {
 TEST(CalibrationFile, OptionalKeysMayBeLeftOut) {
     const Calibration cal =
         parse_calibration("[Calibration]\nMethod=identity\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=1090\n", "c");
-    EXPECT_EQ(cal.method, "identity");
-    EXPECT_EQ(cal.chip, "HMC5883L");
+    EXPECT_EQ(cal.method, CalibrationMethod::Identity);
+    EXPECT_EQ(cal.chip, ChipModel::Hmc5883l);
     EXPECT_TRUE(cal.date.empty());
 }
 
 TEST(CalibrationFile, KeysAndSectionAreCaseInsensitiveAndCrlfIsFine) {
     const Calibration cal = parse_calibration(
         "[calibration]\r\nmethod=seed\r\nMATRIX = 1 0 0 0 1 0 0 0 1\r\noffset=1 2 3\r\ngain=820\r\n", "c");
-    EXPECT_EQ(cal.method, "seed");
+    EXPECT_EQ(cal.method, CalibrationMethod::Seed);
     EXPECT_EQ(cal.offset_ut, Eigen::Vector3d(1, 2, 3));
     EXPECT_EQ(cal.gain_lsb_per_gauss, 820);
 }
@@ -135,7 +134,7 @@ TEST(CalibrationFile, KeyOutsideTheSectionIsRefused) {
 }
 
 TEST(CalibrationFile, SyntaxErrorNamesTheLine) {
-    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain 1090")), HasSubstr("cal.conf:6: not a 'Key=Value' line"));
+    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain 1090")), HasSubstr("cal.conf:6: 'Gain 1090' is not a Key=value line, a [Section] header or a comment"));
 }
 
 TEST(CalibrationFile, IndentedContinuationLineIsAnErrorNotAValue) {
@@ -179,7 +178,7 @@ TEST(CalibrationFile, ImplausibleOffsetIsRefused) {
 TEST(CalibrationFile, BadGainMethodAndQualityAreRefused) {
     EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is not a plausible gain"));
     EXPECT_THAT(parse_error_of(with_line("Method=", "Method=ellipsoid")),
-                HasSubstr("cal.conf:3: Method: unknown method 'ellipsoid' (expected seed, six-face or identity)"));
+                HasSubstr("cal.conf:3: Method: unknown method 'ellipsoid' (expected one of identity, seed, six-face)"));
     EXPECT_THAT(parse_error_of(with_line("Samples=", "Samples=12.5")), HasSubstr("cal.conf:14: Samples: '12.5' is not a whole number"));
     EXPECT_THAT(parse_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is negative"));
     EXPECT_THAT(parse_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 190 90")),
@@ -192,12 +191,18 @@ TEST(CalibrationFile, FirstErrorIsReported) {
     EXPECT_THAT(parse_error_of(text), HasSubstr("cal.conf:3: Method"));
 }
 
-TEST(CalibrationFile, ParsingLeavesInihGlobalsAsTheyWere) {
-    const bool multiline = ini_allow_multiline;
-    const int max_line = ini_max_line;
-    parse_calibration(kValid, "c");
-    EXPECT_EQ(ini_allow_multiline, multiline);
-    EXPECT_EQ(ini_max_line, max_line);
+// inih (which this parser used) split a line longer than its buffer and read the rest as a
+// new line, so a 64 KiB comment could carry a mirrored Matrix=. Now the line is refused whole.
+TEST(CalibrationFile, ALongCommentCannotCarryAHiddenKey) {
+    const std::string hidden = "# " + std::string(64 * 1024, ' ') + "Matrix=-1 0 0 0 1 0 0 0 1\n";
+    const std::string text = std::string(kValid) + hidden;
+    try {
+        parse_calibration(text, "c.conf");
+        FAIL() << "accepted a 64 KiB line";
+    } catch (const ParseError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("c.conf:"));
+        EXPECT_THAT(e.what(), HasSubstr("bytes long; at most 4096 are allowed"));
+    }
 }
 
 TEST(CalibrationFile, ValidateValuesIsUsableOnItsOwn) {

@@ -161,7 +161,7 @@ TEST_F(FilesTest, MissingDirectoryIsNamed) {
 
 Calibration sample_calibration(double offset_x) {
     Calibration cal;
-    cal.method = "six-face";
+    cal.method = CalibrationMethod::SixFace;
     cal.offset_ut = Eigen::Vector3d(offset_x, -2, 3);
     cal.date = "2026-12-13T16:00:00Z";
     return cal;
@@ -170,7 +170,7 @@ Calibration sample_calibration(double offset_x) {
 TEST_F(FilesTest, SaveAndLoadCalibration) {
     save_calibration(path("cal.conf"), sample_calibration(1.5));
     const Calibration back = load_calibration(path("cal.conf"));
-    EXPECT_EQ(back.method, "six-face");
+    EXPECT_EQ(back.method, CalibrationMethod::SixFace);
     EXPECT_EQ(back.offset_ut, Eigen::Vector3d(1.5, -2, 3));
     EXPECT_EQ(entries(), std::vector<std::string>{"cal.conf"});
 }

@@ -50,7 +50,7 @@ void erase_face(Samples& samples, Face face) {
 }  // namespace
 
 TEST(FitRefusals, MissingFaceIsNamed) {
-    for (FitMethod method : {FitMethod::Seed, FitMethod::SixFace}) {
+    for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace}) {
         Samples samples = seed_samples();
         erase_face(samples, Face::MinusY);
         EXPECT_THAT(fit_error_of([&] { fit(method, samples); }), AllOf(HasSubstr("face -y"), HasSubstr("missing")));
@@ -78,7 +78,7 @@ TEST(FitRefusals, SixFacePositionsWithoutOppositeAreNamed) {
 }
 
 TEST(FitRefusals, SaturatedSampleIsNamed) {
-    for (FitMethod method : {FitMethod::Seed, FitMethod::SixFace}) {
+    for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace}) {
         Samples samples = seed_samples();
         samples[7].raw.y() = kSaturatedCount;
         EXPECT_THAT(fit_error_of([&] { fit(method, samples); }),
@@ -118,7 +118,7 @@ TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
         if (s.face == Face::PlusX) samples.push_back({s.raw * 1.001, Face::PlusY, s.turn_deg});
         if (s.face == Face::MinusX) samples.push_back({s.raw * 1.001, Face::MinusY, s.turn_deg});
     }
-    for (FitMethod method : {FitMethod::Seed, FitMethod::SixFace})
+    for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace})
         EXPECT_THAT(fit_error_of([&] { fit(method, samples); }),
                     AllOf(HasSubstr("ill-conditioned"), HasSubstr("condition number"), HasSubstr("labelled")));
 }

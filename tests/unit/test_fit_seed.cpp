@@ -87,7 +87,7 @@ sim::SensorModel random_model(std::uint64_t seed, double inclination_deg = 72.0)
 
 TEST(FitSeed, ReproducesTheWorkedExample) {
     const Calibration cal = fit_seed(worked_example());
-    EXPECT_EQ(cal.method, "seed");
+    EXPECT_EQ(cal.method, CalibrationMethod::Seed);
     EXPECT_TRUE(cal.matrix.isApprox(Eigen::Matrix3d::Identity(), 1e-12)) << cal.matrix;
     const Eigen::Vector3d expected_offset = Eigen::Vector3d(100.0, -50.0, 30.0) * kCountsToUt;
     EXPECT_LT((cal.offset_ut - expected_offset).norm(), 1e-9) << cal.offset_ut.transpose();

@@ -38,7 +38,7 @@ TEST(FitSixFace, RemovesAllLinearErrorsFromWholeTurns) {
         const sim::SensorModel model = random_model(seed);
         sim::SensorModel recorder = model;
         const Calibration cal = fit_six_face(record_whole_turns(recorder, 72));
-        EXPECT_EQ(cal.method, "six-face");
+        EXPECT_EQ(cal.method, CalibrationMethod::SixFace);
         EXPECT_LT(level_heading_error(cal, model).rms_deg, 0.2) << "seed " << seed;
         EXPECT_LT(cal.quality.field_spread_percent, 0.5);
         EXPECT_EQ(cal.quality.sample_count, 6 * 72);
@@ -122,16 +122,16 @@ TEST(FitSixFace, SensorMountedTurnedByNinetyDegreesIsStillRecovered) {
 }
 
 TEST(FitDispatch, MethodNamesRoundTrip) {
-    EXPECT_EQ(method_name(FitMethod::Seed), "seed");
-    EXPECT_EQ(method_name(FitMethod::SixFace), "six-face");
-    EXPECT_EQ(parse_method("seed"), FitMethod::Seed);
-    EXPECT_EQ(parse_method("six-face"), FitMethod::SixFace);
+    EXPECT_EQ(method_name(CalibrationMethod::Seed), "seed");
+    EXPECT_EQ(method_name(CalibrationMethod::SixFace), "six-face");
+    EXPECT_EQ(parse_method("seed"), CalibrationMethod::Seed);
+    EXPECT_EQ(parse_method("six-face"), CalibrationMethod::SixFace);
     EXPECT_FALSE(parse_method("sixface").has_value());
     const sim::SensorModel model = random_model(51);
     sim::SensorModel recorder = model;
     const Samples samples = record_seed(recorder, 5);
-    EXPECT_EQ(fit(FitMethod::Seed, samples).method, "seed");
-    EXPECT_EQ(fit(FitMethod::SixFace, samples).method, "six-face");
+    EXPECT_EQ(fit(CalibrationMethod::Seed, samples).method, CalibrationMethod::Seed);
+    EXPECT_EQ(fit(CalibrationMethod::SixFace, samples).method, CalibrationMethod::SixFace);
 }
 
 TEST(EvaluateQuality, IdentityOnAPerfectFieldHasNoSpread) {

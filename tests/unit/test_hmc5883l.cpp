@@ -67,7 +67,7 @@ protected:
         expect_id({'H', '4', '3'});
         auto chip = Hmc5883l::probe(bus, [this](microseconds d) { sleeps.push_back(d); });
         if (!chip) throw std::logic_error("probe failed in the fixture");
-        return *chip;
+        return std::move(*chip);
     }
 
     // Probes and configures with the defaults (X8, 75 Hz, GN 1, continuous), then reads once
@@ -164,14 +164,14 @@ TEST_F(Hmc5883lTest, ConfigureWritesConfigAThenConfigBThenMode) {
     expect_write(kCra, 0x30);  // 2 averaged, 15 Hz
     expect_write(kCrb, 0xA0);  // GN 5
     expect_write(kMode, 0x01); // single
-    chip.configure({Hmc5883l::Averaging::X2, Hmc5883l::OutputRate::Hz15, 5, Hmc5883l::Mode::Single});
-    EXPECT_EQ(chip.settings().gain_code, 5);
+    chip.configure({Hmc5883l::Averaging::X2, Hmc5883l::OutputRate::Hz15, Hmc5883l::Gain::Ga4_7, Hmc5883l::Mode::Single});
+    EXPECT_EQ(chip.settings().gain, Hmc5883l::Gain::Ga4_7);
 }
 
 TEST_F(Hmc5883lTest, ConfigureRejectsAGainCodeAbove7WithoutTouchingTheBus) {
     Hmc5883l chip = probed();
     Hmc5883l::Settings settings;
-    settings.gain_code = 8;
+    settings.gain = static_cast<Hmc5883l::Gain>(8);
     EXPECT_THROW(chip.configure(settings), Error);
     EXPECT_FALSE(chip.configured());
 }
@@ -205,7 +205,7 @@ TEST_F(Hmc5883lTest, ReadDecodesChipOrderXZYBigEndianIntoSensorOrder) {
     EXPECT_FALSE(reading.saturated);
     EXPECT_EQ(reading.raw, (std::array<std::int16_t, 3>{-100, -2048, 300}));
     EXPECT_EQ(reading.counts, Eigen::Vector3d(-100, -2048, 300));
-    EXPECT_EQ(reading.gain_code, 1);
+    EXPECT_EQ(reading.gain, Hmc5883l::Gain::Ga1_3);
 }
 
 TEST_F(Hmc5883lTest, MinusFourThousandNinetySixIsSaturationNeverAValue) {
@@ -229,7 +229,7 @@ TEST_F(Hmc5883lTest, AGainChangeDropsOneReadingAndTheSameGainDoesNot) {
     EXPECT_FALSE(chip.read().discarded_stale);
 
     Hmc5883l::Settings lower = same;
-    lower.gain_code = 3;
+    lower.gain = Hmc5883l::Gain::Ga2_5;
     expect_configure(0x78, 0x60, 0x00);
     chip.configure(lower);
     expect_ready_data(1090, 1090, 1090);  // old gain
@@ -237,7 +237,7 @@ TEST_F(Hmc5883lTest, AGainChangeDropsOneReadingAndTheSameGainDoesNot) {
     const auto reading = chip.read();
     EXPECT_TRUE(reading.discarded_stale);
     EXPECT_EQ(reading.counts, Eigen::Vector3d(660, 660, 660));
-    EXPECT_EQ(reading.gain_code, 3);
+    EXPECT_EQ(reading.gain, Hmc5883l::Gain::Ga2_5);
     expect_ready_data(661, 661, 661);
     EXPECT_FALSE(chip.read().discarded_stale);
 }
@@ -246,7 +246,7 @@ TEST_F(Hmc5883lTest, SingleModeTriggersAMeasurementAndWaitsSixMilliseconds) {
     Hmc5883l chip = probed();
     InSequence order;
     expect_configure(0x78, 0x20, 0x01);
-    chip.configure({Hmc5883l::Averaging::X8, Hmc5883l::OutputRate::Hz75, 1, Hmc5883l::Mode::Single});
+    chip.configure({Hmc5883l::Averaging::X8, Hmc5883l::OutputRate::Hz75, Hmc5883l::Gain::Ga1_3, Hmc5883l::Mode::Single});
     for (int i = 0; i < 2; ++i) {  // the dropped one, then the kept one
         expect_write(kMode, 0x01);
         expect_ready_data(i, i, i);
@@ -259,7 +259,7 @@ TEST_F(Hmc5883lTest, ReadRefusesBeforeConfigureAndInIdleMode) {
     Hmc5883l chip = probed();
     EXPECT_THROW(chip.read(), Error);
     expect_configure(0x78, 0x20, 0x02);
-    chip.configure({Hmc5883l::Averaging::X8, Hmc5883l::OutputRate::Hz75, 1, Hmc5883l::Mode::Idle});
+    chip.configure({Hmc5883l::Averaging::X8, Hmc5883l::OutputRate::Hz75, Hmc5883l::Gain::Ga1_3, Hmc5883l::Mode::Idle});
     try {
         chip.read();
         FAIL();
@@ -330,7 +330,7 @@ TEST_F(Hmc5883lSelfTest, PassesAtGain5WithTheDatasheetTrafficThenRestores) {
     expect_restore_defaults();
     const auto result = chip.self_test();
     EXPECT_TRUE(result.passed);
-    EXPECT_EQ(result.gain_code, 5);
+    EXPECT_EQ(result.gain, Hmc5883l::Gain::Ga4_7);
     EXPECT_DOUBLE_EQ(result.low_limit, 243);
     EXPECT_DOUBLE_EQ(result.high_limit, 575);
     EXPECT_EQ(result.axes[1].positive, 450);
@@ -351,7 +351,7 @@ TEST_F(Hmc5883lSelfTest, SaturationAtGain5RetriesAtGain6) {
     expect_restore_defaults();
     const auto result = chip.self_test();
     EXPECT_TRUE(result.passed);
-    EXPECT_EQ(result.gain_code, 6);
+    EXPECT_EQ(result.gain, Hmc5883l::Gain::Ga5_6);
     EXPECT_NEAR(result.low_limit, 205.6, 0.1);
     EXPECT_NEAR(result.high_limit, 486.5, 0.1);
 }
@@ -363,7 +363,7 @@ TEST_F(Hmc5883lSelfTest, FailsAfterGain7AndStillRestoresTheSettings) {
     expect_restore_defaults();
     const auto result = chip.self_test();
     EXPECT_FALSE(result.passed);
-    EXPECT_EQ(result.gain_code, 7);
+    EXPECT_EQ(result.gain, Hmc5883l::Gain::Ga8_1);
     EXPECT_THAT(result.summary, HasSubstr("FAILED at gain code 7"));
 }
 
@@ -377,12 +377,18 @@ TEST_F(Hmc5883lSelfTest, ANegativeBiasWithTheWrongSignFails) {
 
 TEST(Hmc5883lTables, GainsRatesAndLimitsFollowTheDatasheet) {
     const std::array<double, 8> gains{1370, 1090, 820, 660, 440, 390, 330, 230};
-    for (std::uint8_t gn = 0; gn < 8; ++gn) EXPECT_EQ(Hmc5883l::gain_lsb_per_gauss(gn), gains[gn]);
-    EXPECT_THROW(Hmc5883l::gain_lsb_per_gauss(8), Error);
+    for (std::uint8_t gn = 0; gn < 8; ++gn) {
+        const auto gain = static_cast<Hmc5883l::Gain>(gn);
+        EXPECT_EQ(Hmc5883l::gain_lsb_per_gauss(gain), gains[gn]);
+        EXPECT_EQ(Hmc5883l::gain_for_lsb_per_gauss(gains[gn]), gain);
+    }
+    EXPECT_THROW(Hmc5883l::gain_lsb_per_gauss(static_cast<Hmc5883l::Gain>(8)), Error);
+    EXPECT_EQ(Hmc5883l::gain_for_lsb_per_gauss(1000), std::nullopt);
+    EXPECT_EQ(Hmc5883l::gain_choices(), "1370 1090 820 660 440 390 330 230");
     EXPECT_EQ(Hmc5883l::rate_hz(Hmc5883l::OutputRate::Hz0_75), 0.75);
     EXPECT_EQ(Hmc5883l::rate_hz(Hmc5883l::OutputRate::Hz75), 75);
-    EXPECT_NEAR(Hmc5883l::self_test_low_limit(7), 143.3, 0.1);
-    EXPECT_NEAR(Hmc5883l::self_test_high_limit(7), 339.1, 0.1);
+    EXPECT_NEAR(Hmc5883l::self_test_low_limit(Hmc5883l::Gain::Ga8_1), 143.3, 0.1);
+    EXPECT_NEAR(Hmc5883l::self_test_high_limit(Hmc5883l::Gain::Ga8_1), 339.1, 0.1);
     EXPECT_EQ(Hmc5883l::config_a(Hmc5883l::Averaging::X8, Hmc5883l::OutputRate::Hz15, Hmc5883l::Bias::Positive),
               0x71);
 }

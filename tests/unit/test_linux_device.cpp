@@ -50,22 +50,5 @@ TEST(LinuxDevice, ADirectoryCannotBeOpenedForWriting) {
     }
 }
 
-TEST(UniqueFd, ClosesOnceAndMovesOwnership) {
-    int raw = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
-    ASSERT_GE(raw, 0);
-    {
-        UniqueFd first(raw);
-        UniqueFd second(std::move(first));
-        EXPECT_FALSE(first.valid());
-        EXPECT_EQ(second.get(), raw);
-        UniqueFd third;
-        third = std::move(second);
-        EXPECT_EQ(third.get(), raw);
-        EXPECT_NE(::fcntl(raw, F_GETFD), -1) << "still open while owned";
-    }
-    EXPECT_EQ(::fcntl(raw, F_GETFD), -1) << "closed when the owner went away";
-    EXPECT_EQ(errno, EBADF);
-}
-
 }  // namespace
 }  // namespace magcald::i2c

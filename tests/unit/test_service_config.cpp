@@ -1,6 +1,5 @@
-// The daemon's config parser and the pure compass step behind the D-Bus properties.
+// The daemon's config parser.
 #include "magcald/core/error.hpp"
-#include "magcald/service/compass.hpp"
 #include "magcald/service/config.hpp"
 
 #include <Eigen/Geometry>
@@ -27,9 +26,9 @@ TEST(ServiceConfig, EmptyTextGivesTheDocumentedDefaults) {
     const DaemonConfig c = parse_config("", "test.conf");
     EXPECT_EQ(c.device, "/dev/i2c-1");
     EXPECT_EQ(c.address, 0x1E);
-    EXPECT_EQ(c.chip, "HMC5883L");
-    EXPECT_EQ(c.gain_lsb_per_gauss, 1090.0);
-    EXPECT_EQ(c.averaging, 8);
+    EXPECT_EQ(c.chip, ChipModel::Hmc5883l);
+    EXPECT_EQ(c.gain_lsb_per_gauss(), 1090.0);
+    EXPECT_EQ(c.averaging, chip::Hmc5883l::Averaging::X8);
     EXPECT_EQ(c.sample_rate_hz, 15.0);
     EXPECT_EQ(c.declination_deg, 0.0);
     EXPECT_EQ(c.signal_rate_hz, 10.0);
@@ -45,10 +44,10 @@ TEST(ServiceConfig, EveryKeyIsRead) {
         "test.conf");
     EXPECT_EQ(c.device, "/dev/i2c-3");
     EXPECT_EQ(c.address, 0x1F);
-    EXPECT_EQ(c.chip, "HMC5883L");
-    EXPECT_EQ(c.gain_lsb_per_gauss, 440.0);
-    EXPECT_EQ(gain_code_for(c.gain_lsb_per_gauss), 4);
-    EXPECT_EQ(c.averaging, 2);
+    EXPECT_EQ(c.chip, ChipModel::Hmc5883l);
+    EXPECT_EQ(c.gain_lsb_per_gauss(), 440.0);
+    EXPECT_EQ(c.gain, chip::Hmc5883l::Gain::Ga4_0);
+    EXPECT_EQ(c.averaging, chip::Hmc5883l::Averaging::X2);
     EXPECT_EQ(c.sample_rate_hz, 75.0);
     EXPECT_EQ(c.declination_deg, -3.5);
     EXPECT_EQ(c.signal_rate_hz, 2.0);
@@ -67,7 +66,7 @@ TEST(ServiceConfig, BadValuesNameTheFileLineAndKey) {
     EXPECT_THAT(parse_error("[Sensor]\nAddress=0x80\n"), HasSubstr(":2: [Sensor] Address=0x80: must be a 7-bit"));
     EXPECT_THAT(parse_error("[Sensor]\nAddress=zz\n"), HasSubstr("not an address"));
     EXPECT_THAT(parse_error("[Sensor]\nAveraging=3\n"), HasSubstr("must be 1, 2, 4 or 8"));
-    EXPECT_THAT(parse_error("[Sensor]\nChip=QMC5883L\n"), HasSubstr("the only supported chip is HMC5883L"));
+    EXPECT_THAT(parse_error("[Sensor]\nChip=QMC5883X\n"), HasSubstr("unknown chip (supported: HMC5883L)"));
     EXPECT_THAT(parse_error("[Sensor]\nMountRotation=1 2\n"), HasSubstr("three angles"));
     EXPECT_THAT(parse_error("[Sensor]\nMountRotation=1 2 3 4\n"), HasSubstr("three angles"));
     EXPECT_THAT(parse_error("[Sensor]\nDevice=\n"), HasSubstr("needs a device path"));
@@ -84,83 +83,17 @@ TEST(ServiceConfig, UnknownKeysSectionsDuplicatesAndJunkAreErrors) {
     EXPECT_THAT(parse_error("Device=/dev/i2c-1\n"), HasSubstr("test.conf:1: [] Device=/dev/i2c-1: unknown section"));
     EXPECT_EQ(parse_error("[Compass]\nDeclination=1\n[Compass]\nDeclination=2\n"),
               "test.conf:4: [Compass] Declination=2: set twice");
-    EXPECT_THAT(parse_error("[Sensor]\njunk line\n"), HasSubstr("test.conf:2: not a [Section] header"));
+    EXPECT_THAT(parse_error("[Sensor]\njunk line\n"),
+                HasSubstr("test.conf:2: 'junk line' is not a Key=value line, a [Section] header or a comment"));
     // An indented line is a key of its own, never a continuation of the value above it.
     const DaemonConfig indented = parse_config("[Sensor]\nSampleRate=15\n  Averaging=2\n", "test.conf");
     EXPECT_EQ(indented.sample_rate_hz, 15.0);
-    EXPECT_EQ(indented.averaging, 2);
+    EXPECT_EQ(indented.averaging, chip::Hmc5883l::Averaging::X2);
 }
 
 TEST(ServiceConfig, LoadConfigMissingFileIsDefaultsOnlyWhenAllowed) {
     EXPECT_EQ(load_config("/nonexistent/magcald.conf", true).sample_rate_hz, 15.0);
     EXPECT_THROW(load_config("/nonexistent/magcald.conf", false), Error);
-}
-
-TEST(ServiceCompass, CalibrationThenMountThenHeading) {
-    CompassSettings settings;
-    settings.calibration.matrix = Eigen::Vector3d(2, 1, 1).asDiagonal();
-    settings.calibration.offset_ut = Eigen::Vector3d(10, 0, 0);
-    settings.gain_lsb_per_gauss = 1000;  // 10 counts per uT
-    settings.declination_deg = 5;
-    // raw_uT (20, 10, -40) -> calibrated (20, 10, -40) -> heading atan2(10, 20).
-    const CompassSample s = compute_sample({200, 100, -400}, false, settings, 42);
-    ASSERT_TRUE(s.valid);
-    EXPECT_NEAR(s.field_ut.x(), 20, 1e-12);
-    EXPECT_NEAR(s.field_ut.y(), 10, 1e-12);
-    EXPECT_NEAR(s.field_ut.z(), -40, 1e-12);
-    EXPECT_NEAR(s.field_strength_ut, std::sqrt(400 + 100 + 1600), 1e-12);
-    EXPECT_NEAR(s.heading_deg, std::atan2(10, 20) * 180 / M_PI, 1e-9);
-    EXPECT_NEAR(s.true_heading_deg, s.heading_deg + 5, 1e-9);
-    EXPECT_EQ(s.timestamp_usec, 42u);
-
-    // The mount rotation acts on the calibrated field (yaw 90: sensor x is body y).
-    settings.mount = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    const CompassSample m = compute_sample({200, 100, -400}, false, settings, 42);
-    EXPECT_NEAR(m.field_ut.x(), -10, 1e-12);
-    EXPECT_NEAR(m.field_ut.y(), 20, 1e-12);
-}
-
-TEST(ServiceCompass, SaturationGivesNoValues) {
-    const CompassSample s = compute_sample({-4096, 10, 10}, false, CompassSettings{}, 7);
-    EXPECT_FALSE(s.valid);
-    EXPECT_TRUE(std::isnan(s.heading_deg));
-    EXPECT_TRUE(std::isnan(s.field_ut.x()));
-    EXPECT_EQ(s.raw[0], -4096);
-    EXPECT_EQ(s.timestamp_usec, 7u);
-    EXPECT_FALSE(compute_sample({1, 2, 3}, true, CompassSettings{}, 7).valid);
-}
-
-TEST(ServiceCompass, NoHorizontalFieldIsNoHeading) {
-    const CompassSample s = compute_sample({0, 0, -500}, false, CompassSettings{}, 1);
-    EXPECT_TRUE(s.valid);
-    EXPECT_TRUE(std::isnan(s.heading_deg));
-    EXPECT_TRUE(std::isnan(s.true_heading_deg));
-}
-
-TEST(ServiceCompass, WritersAreRootOrTheGroup) {
-    const std::vector<gid_t> groups{100, 200};
-    EXPECT_TRUE(may_write(0, 0, {}, std::nullopt));
-    EXPECT_FALSE(may_write(1000, 1000, groups, std::nullopt));
-    EXPECT_TRUE(may_write(1000, 1000, groups, 200));
-    EXPECT_TRUE(may_write(1000, 300, {}, 300));
-    EXPECT_FALSE(may_write(1000, 1000, groups, 300));
-    EXPECT_FALSE(may_write(65534, 65534, {}, 300));
-}
-
-TEST(ServiceCompass, MethodNamesCannotCarryNewlines) {
-    EXPECT_TRUE(is_valid_method_name("six-face"));
-    EXPECT_FALSE(is_valid_method_name(""));
-    EXPECT_FALSE(is_valid_method_name("six\nface"));
-    EXPECT_FALSE(is_valid_method_name("Six"));
-    EXPECT_FALSE(is_valid_method_name(std::string(33, 'a')));
-}
-
-TEST(ServiceCompass, UtcTimestampsRoundTrip) {
-    EXPECT_EQ(parse_utc_timestamp("2026-01-02T03:04:05Z"), std::optional<std::uint64_t>(1767323045000000u));
-    EXPECT_EQ(format_utc_timestamp(1767323045123456u), "2026-01-02T03:04:05Z");
-    EXPECT_EQ(parse_utc_timestamp("2026-01-02 03:04:05"), std::nullopt);
-    EXPECT_EQ(parse_utc_timestamp("2026-13-02T03:04:05Z"), std::nullopt);
-    EXPECT_EQ(parse_utc_timestamp(""), std::nullopt);
 }
 
 }  // namespace

@@ -235,11 +235,11 @@ TEST_F(SimTest, TheDriverFollowsAMovingBodyOnTheSimulatedClock) {
 TEST_F(SimTest, TheDriverSelfTestPassesAndRestoresTheSettings) {
     Hmc5883l chip = driver();
     Hmc5883l::Settings settings;
-    settings.gain_code = 2;
+    settings.gain = Hmc5883l::Gain::Ga1_9;
     chip.configure(settings);
     const auto result = chip.self_test();
     EXPECT_TRUE(result.passed) << result.summary;
-    EXPECT_EQ(result.gain_code, 5);
+    EXPECT_EQ(result.gain, Hmc5883l::Gain::Ga4_7);
     EXPECT_NEAR(result.axes[0].positive, 452, 5);
     EXPECT_NEAR(result.axes[2].negative, -421, 5);
     EXPECT_EQ(sim.peek(0x00), 0x78);
@@ -266,7 +266,7 @@ TEST_F(SimTest, TheDriverDropsTheOldGainsDataSetAfterAGainChange) {
     chip.configure({});
     const double x1090 = chip.read().counts.x();
     Hmc5883l::Settings lower;
-    lower.gain_code = 4;  // 440 LSB/G
+    lower.gain = Hmc5883l::Gain::Ga4_0;  // 440 LSB/G
     chip.configure(lower);
     const auto reading = chip.read();
     EXPECT_TRUE(reading.discarded_stale);

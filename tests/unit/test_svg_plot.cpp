@@ -30,7 +30,7 @@ Samples worked_example_turns() {
 
 Calibration worked_example_calibration() {
     Calibration cal;
-    cal.method = "six-face";
+    cal.method = CalibrationMethod::SixFace;
     cal.offset_ut = Eigen::Vector3d(100, -50, 30) * (100.0 / 1090.0);
     cal.quality.mean_field_ut = std::hypot(500.0, 200.0) * 100.0 / 1090.0;
     cal.quality.field_spread_percent = 0.25;

@@ -1,20 +1,13 @@
 # LD_PRELOAD library emulating /dev/i2c-N with the simulated HMC5883L (see i2c_sim_preload.cpp).
 # Added from the top-level CMakeLists.txt with add_subdirectory(tools/i2c-sim-preload).
 #
-# It compiles its own position-independent copies of the simulator sources (magcald_lib is a
-# static, non-PIC archive) with the project's flags, so under MAGCALD_SANITIZE=ON it is
-# instrumented like everything else.
-set(MAGCALD_SIM_SOURCES
-  ${magcald_SOURCE_DIR}/src/sim/sensor_model.cpp
-  ${magcald_SOURCE_DIR}/src/sim/sim_hmc5883l.cpp
-  ${magcald_SOURCE_DIR}/src/sim/sim_control.cpp)
-
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-add_library(magcald_i2c_sim_preload SHARED i2c_sim_preload.cpp ${MAGCALD_SIM_SOURCES})
-set_target_properties(magcald_i2c_sim_preload PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_compile_features(magcald_i2c_sim_preload PRIVATE cxx_std_20)
-target_include_directories(magcald_i2c_sim_preload PRIVATE ${magcald_SOURCE_DIR}/include)
-target_link_libraries(magcald_i2c_sim_preload PRIVATE Eigen3::Eigen ${CMAKE_DL_LIBS})
+# It links the io layer (the demo simulator and its control file) and, through it, the
+# simulator; the layers are position-independent static libraries built with the project's
+# flags, so under MAGCALD_SANITIZE=ON it is instrumented like everything else. The layers'
+# symbols are not exported (--exclude-libs): only the interposed C functions are, so the C++
+# inside never interposes on the same code linked into the program it is loaded into.
+add_library(magcald_i2c_sim_preload SHARED i2c_sim_preload.cpp)
+target_link_libraries(magcald_i2c_sim_preload PRIVATE magcald_io ${CMAKE_DL_LIBS} -Wl,--exclude-libs,ALL)
 
 if(MAGCALD_BUILD_TESTS)
   find_package(GTest REQUIRED)
@@ -24,8 +17,7 @@ if(MAGCALD_BUILD_TESTS)
   set(MAGCALD_PRELOAD_TEST_BUS 77)
   set(MAGCALD_PRELOAD_CONTROL ${CMAKE_CURRENT_BINARY_DIR}/preload_control.txt)
   add_executable(magcald_i2c_preload_tests test_i2c_sim_preload.cpp)
-  target_link_libraries(magcald_i2c_preload_tests PRIVATE magcald_lib GTest::gmock_main)
-  target_compile_features(magcald_i2c_preload_tests PRIVATE cxx_std_20)
+  target_link_libraries(magcald_i2c_preload_tests PRIVATE magcald_chip magcald_i2c_linux GTest::gmock_main)
   add_dependencies(magcald_i2c_preload_tests magcald_i2c_sim_preload)
 
   # Under ASan the sanitizer runtime is a dependency of the preload library, not the first

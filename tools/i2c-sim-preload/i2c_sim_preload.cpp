@@ -10,7 +10,7 @@
 // close. Every other call goes to the next definition (libc, or a sanitizer's interceptor).
 // The simulator answers at 0x1e only; other addresses fail with EREMOTEIO, like a NACK on a
 // Raspberry Pi. MAGCALD_SIM_SEED and MAGCALD_SIM_CONTROL work as for --device sim.
-#include "magcald/sim/sim_control.hpp"
+#include "magcald/io/demo_sim.hpp"
 
 #include <cerrno>
 #include <cstdarg>
@@ -64,7 +64,7 @@ int open_emulated(int flags) {
     auto& e = emulation();
     std::lock_guard lock(e.mutex);
     try {
-        if (!e.sim) e.sim = magcald::sim::make_demo_sim(magcald::sim::demo_options_from_environment());
+        if (!e.sim) e.sim = magcald::io::make_demo_sim(magcald::io::demo_options_from_environment());
     } catch (const std::exception& error) {
         ::close(fd);
         std::fprintf(stderr, "i2c-sim-preload: %s\n", error.what());

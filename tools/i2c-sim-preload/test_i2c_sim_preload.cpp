@@ -3,7 +3,6 @@
 // emulated /dev/i2c-N. Without the preload the bus does not exist and every test fails.
 #include "magcald/chip/hmc5883l.hpp"
 #include "magcald/i2c/linux_device.hpp"
-#include "magcald/sim/sim_hmc5883l.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -43,6 +43,9 @@ public:
     enum class Status : std::uint8_t { Ready = 0x01, Lock = 0x02 };
 
     enum class Averaging : std::uint8_t { X1 = 0, X2 = 1, X4 = 2, X8 = 3 };
+    // CRB GN2:GN0, named by the field range (gauss) of each setting (datasheet table 9).
+    enum class Gain : std::uint8_t { Ga0_88 = 0, Ga1_3 = 1, Ga1_9 = 2, Ga2_5 = 3, Ga4_0 = 4, Ga4_7 = 5, Ga5_6 = 6, Ga8_1 = 7 };
+    static constexpr Gain kDefaultGain = Gain::Ga1_3;  // 1090 LSB/G, +-1.3 G: suits the Earth's field
     enum class OutputRate : std::uint8_t {
         Hz0_75 = 0, Hz1_5 = 1, Hz3 = 2, Hz7_5 = 3, Hz15 = 4, Hz30 = 5, Hz75 = 6
     };
@@ -53,25 +56,28 @@ public:
     struct Settings {
         Averaging averaging = Averaging::X8;
         OutputRate rate = OutputRate::Hz75;
-        std::uint8_t gain_code = 1;  // GN 0..7; 1 = 1090 LSB/G
+        Gain gain = kDefaultGain;
         Mode mode = Mode::Continuous;
         bool operator==(const Settings&) const = default;
     };
+    // Continuous mode at the slowest output rate that is at least `sample_rate_hz`, so every
+    // read at that rate finds a fresh data set (75 Hz above 30).
+    static Settings continuous_settings(Gain gain, Averaging averaging, double sample_rate_hz);
 
     struct Reading {
-        // X Y Z counts at `gain_code`. A saturated axis holds NaN: -4096 is never a value.
+        // X Y Z counts at `gain`. A saturated axis holds NaN: -4096 is never a value.
         Eigen::Vector3d counts = Eigen::Vector3d::Zero();
         std::array<std::int16_t, 3> raw{};  // X Y Z as read, including -4096
         bool saturated = false;             // an axis read -4096
         bool discarded_stale = false;       // a data set taken with the old gain was thrown away first
-        std::uint8_t gain_code = 1;         // the gain these counts were taken at
+        Gain gain = kDefaultGain;           // the gain these counts were taken at
     };
 
     struct SelfTestAxis { double positive = 0; double negative = 0; };
     struct SelfTestResult {
         bool passed = false;
         bool saturated = false;                 // the last attempt saw -4096 (axes hold NaN there)
-        std::uint8_t gain_code = 5;             // gain the verdict was reached at
+        Gain gain = Gain::Ga4_7;                // gain the verdict was reached at
         double low_limit = 0, high_limit = 0;   // counts at that gain (negative bias: -high..-low)
         std::array<SelfTestAxis, 3> axes{};     // X Y Z counts with positive / negative bias
         std::string summary;                    // one line in words
@@ -95,7 +101,7 @@ public:
                                             const std::array<std::uint8_t, 3>& id);
 
     // Writes CRA (averaging, rate, normal bias), CRB (gain code << 5) and mode, in that order.
-    // Throws magcald::Error for a gain code above 7. A gain change drops the next data set.
+    // Throws magcald::Error for a gain or rate outside the tables. A gain change drops the next data set.
     void configure(const Settings& settings);
     const Settings& settings() const { return settings_; }
     bool configured() const { return configured_; }
@@ -113,13 +119,27 @@ public:
     void set_sleeper(Sleeper sleeper);
     i2c::Device& device() const { return *device_; }
 
-    static double gain_lsb_per_gauss(std::uint8_t gain_code);
+    // The chip's facts, from the datasheet; other layers ask here instead of keeping copies.
+    static double gain_lsb_per_gauss(Gain gain);
+    // The setting with exactly this many LSB per gauss; nullopt for any other number.
+    static std::optional<Gain> gain_for_lsb_per_gauss(double lsb_per_gauss);
+    // "1370 1090 820 660 440 390 330 230": the allowed LSB-per-gauss values, for messages.
+    static std::string gain_choices();
+    // 1, 2, 4 or 8 measurements averaged per output; nullopt for any other count.
+    static std::optional<Averaging> averaging_for_count(int measurements);
     static double rate_hz(OutputRate rate);
     static std::uint8_t config_a(Averaging averaging, OutputRate rate, Bias bias);
-    static std::uint8_t config_b(std::uint8_t gain_code) { return static_cast<std::uint8_t>(gain_code << 5); }
-    // The self-test pass limits (counts, positive bias) at a gain code.
-    static double self_test_low_limit(std::uint8_t gain_code);
-    static double self_test_high_limit(std::uint8_t gain_code);
+    static std::uint8_t config_b(Gain gain) { return static_cast<std::uint8_t>(static_cast<unsigned>(gain) << 5); }
+    // The self-test pass limits (counts, positive bias) at a gain.
+    static double self_test_low_limit(Gain gain);
+    static double self_test_high_limit(Gain gain);
+
+    // A driver talks to one device for its whole life: not copyable (two drivers would keep
+    // two ideas of the chip's state), movable (Sensor moves it together with its device).
+    Hmc5883l(const Hmc5883l&) = delete;
+    Hmc5883l& operator=(const Hmc5883l&) = delete;
+    Hmc5883l(Hmc5883l&&) noexcept = default;
+    Hmc5883l& operator=(Hmc5883l&&) noexcept = default;
 
 private:
     Hmc5883l(i2c::Device& device, Sleeper sleeper);
@@ -130,7 +150,7 @@ private:
     std::array<std::uint8_t, 6> acquire();
     std::array<std::uint8_t, 6> acquire_continuous(OutputRate rate);
     Reading decode(const std::array<std::uint8_t, 6>& bytes) const;
-    SelfTestResult self_test_at(std::uint8_t gain_code);
+    SelfTestResult self_test_at(Gain gain);
     Reading bias_reading(Bias bias);
 
     i2c::Device* device_;

@@ -15,7 +15,7 @@ inline constexpr int kExitNotGoodEnough = 3; // --yes and the verdict was "redo"
 inline constexpr int kExitInterrupted = 130; // Ctrl-C / SIGINT / SIGTERM: nothing written
 
 struct CalibrateOptions {
-    FitMethod method = FitMethod::SixFace;
+    CalibrationMethod method = CalibrationMethod::SixFace;
     std::optional<std::string> device;   // --device; default: the daemon config's Device=
     int address = 0x1E;
     int samples = 100;

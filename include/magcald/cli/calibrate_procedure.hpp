@@ -30,7 +30,7 @@ struct RawReading {
 enum class Key { Take, Redo, Back, Quit };  // Enter, r, b, q
 
 struct ProcedureOptions {
-    FitMethod method = FitMethod::SixFace;
+    CalibrationMethod method = CalibrationMethod::SixFace;
     int samples_per_position = 100;          // readings averaged at a seed position; at least
                                              // this many in a whole turn too
     StillnessOptions stillness{};

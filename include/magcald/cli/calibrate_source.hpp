@@ -2,7 +2,7 @@
 // "sim" device), or through the running daemon's ReadRaw when the daemon owns the sensor.
 #pragma once
 
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/sensor.hpp"
 #include "magcald/cli/calibrate_procedure.hpp"
 #include "magcald/i2c/device.hpp"
 
@@ -35,8 +35,7 @@ public:
     std::string description() const override;
 
 private:
-    std::unique_ptr<i2c::Device> device_;
-    chip::Hmc5883l chip_;
+    chip::Sensor sensor_;
 };
 
 // Readings through the daemon's ReadRaw, in small batches.

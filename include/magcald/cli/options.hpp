@@ -1,6 +1,8 @@
 // Helpers shared by the subcommands: common options and the way numbers are shown.
 #pragma once
 
+#include "magcald/chip/hmc5883l.hpp"
+
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
 
@@ -12,10 +14,11 @@ namespace magcald::cli {
 // --gain LSB_PER_GAUSS, checked against the HMC5883L gain table (1370 1090 820 660 440 390 330 230).
 CLI::Option* add_gain_option(CLI::App& command, double& gain_lsb_per_gauss, const std::string& description);
 
-// The HMC5883L gain code (GN 0..7) of a gain in LSB/gauss; throws ParseError listing the valid gains.
-std::uint8_t gain_code_for(double gain_lsb_per_gauss);
+// The HMC5883L gain setting of a gain in LSB/gauss; throws ParseError listing the valid gains.
+chip::Hmc5883l::Gain hmc5883l_gain(double gain_lsb_per_gauss);
 
-// Where the chip is: --device PATH|sim (required) and --address (default 0x1e, 7-bit).
+// Where the chip is: --device PATH|sim (required) and --address (default 0x1e, 7-bit, in the
+// range every front end accepts: i2c::kFirstAddress..kLastAddress).
 struct DeviceOptions {
     std::string path;
     int address = 0x1E;  // int, not uint8_t: CLI11 would read a uint8_t as a character
@@ -24,6 +27,9 @@ void add_device_options(CLI::App& command, DeviceOptions& options);
 
 // Now as ISO 8601 UTC, e.g. "2026-12-13T16:00:00Z": the Date of a new calibration.
 std::string utc_timestamp_now();
+
+// --address: the I2C address option, checked against the one valid range.
+CLI::Option* add_address_option(CLI::App& command, int& address);
 
 // Fixed four decimals, with "-0.0000" shown as "0.0000".
 std::string format_fixed(double value, int decimals = 4);

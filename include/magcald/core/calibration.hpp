@@ -1,9 +1,14 @@
 // A calibration: corrected = Matrix * (raw_uT - Offset), with raw_uT = counts * 100 / gain.
 #pragma once
 
+#include "magcald/core/chip_model.hpp"
+
 #include <Eigen/Core>
 #include <array>
+#include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 
 namespace magcald {
 
@@ -14,6 +19,22 @@ inline constexpr double kDefaultGainLsbPerGauss = 1090.0;
 inline Eigen::Vector3d counts_to_microtesla(const Eigen::Vector3d& counts, double gain_lsb_per_gauss) {
     return counts * (100.0 / gain_lsb_per_gauss);
 }
+
+// How a calibration was made. Text only at the edges (files, D-Bus, the command line).
+enum class CalibrationMethod {
+    Identity,  // no calibration: the raw field
+    Seed,      // the founding paper's six-face recipe, exactly
+    SixFace,   // the same geometry without the recipe's losses
+};
+
+// "identity", "seed", "six-face".
+std::string_view method_name(CalibrationMethod method);
+// The inverse; nullopt for an unknown name.
+std::optional<CalibrationMethod> parse_method(std::string_view text);
+// The methods a fit can make (all but identity), in the order the command line lists them.
+std::span<const CalibrationMethod> fit_methods();
+// "seed, six-face" / "identity, seed, six-face", for messages.
+std::string method_names(std::span<const CalibrationMethod> methods);
 
 // Figures that tell how far a fit can be trusted; written to the calibration file.
 struct Quality {
@@ -26,11 +47,11 @@ struct Quality {
 };
 
 struct Calibration {
-    std::string method = "identity";      // "seed", "six-face", or "identity" (no calibration)
+    CalibrationMethod method = CalibrationMethod::Identity;
     Eigen::Matrix3d matrix = Eigen::Matrix3d::Identity();
     Eigen::Vector3d offset_ut = Eigen::Vector3d::Zero();  // hard-iron offset, raw space, uT
     double gain_lsb_per_gauss = kDefaultGainLsbPerGauss;
-    std::string chip = "HMC5883L";
+    ChipModel chip = ChipModel::Hmc5883l;
     std::string date;                     // ISO 8601 UTC, set when the fit is made
     Quality quality;
 };

@@ -24,8 +24,8 @@ namespace magcald {
 // number, a wrong count, a singular or implausible matrix, an implausible offset, a gain that
 // is not positive, an unknown method, a negative noise/spread, a non-whole sample count; and
 // "SOURCE: missing required key(s) ..." after the last line.
-// Uses inih, whose settings are process-wide globals: it sets them for the parse and restores
-// them afterwards, so it must not run concurrently with another inih parse.
+// The text is read by parse_ini (core/ini.hpp): lines over 4096 bytes, NUL bytes and texts
+// over 1 MiB are refused with the line's number; no inline comments (a value is all numbers).
 Calibration parse_calibration(std::string_view text, std::string_view source_name);
 
 // The documented file (a header comment explaining every key and the formula, then the

@@ -9,11 +9,6 @@
 
 namespace magcald {
 
-enum class FitMethod { Seed, SixFace };
-
-std::string_view method_name(FitMethod method);            // "seed" / "six-face"
-std::optional<FitMethod> parse_method(std::string_view text);
-
 // How fit_six_face places the hard-iron offset among the six face centres c_f.
 enum class SixFaceOffset {
     // The point nearest (least squares) to the three lines through c(+k) and c(-k): the fit of
@@ -51,7 +46,8 @@ Calibration fit_seed(const Samples& samples, const FitOptions& options = {});
 // options.six_face_offset.
 Calibration fit_six_face(const Samples& samples, const FitOptions& options = {});
 
-Calibration fit(FitMethod method, const Samples& samples, const FitOptions& options = {});
+// Dispatches to the fit for `method` (one of fit_methods()); FitError for identity.
+Calibration fit(CalibrationMethod method, const Samples& samples, const FitOptions& options = {});
 
 // Quality figures of a calibration over a set of samples (used by the fits and by tests):
 // field spread, mean field, axis angles and sample count over every finite, unsaturated

@@ -27,4 +27,7 @@ std::vector<std::string_view> split_whitespace(std::string_view text);
 // else, including "nan", "inf" and trailing garbage.
 std::optional<double> parse_finite_double(std::string_view text);
 
+// A number for a message: four significant digits ("0.1235", "1.235e+04").
+std::string format_number(double value);
+
 }  // namespace magcald

@@ -20,6 +20,12 @@ private:
     int errno_;
 };
 
+// Ordinary 7-bit addresses: 0x00-0x07 and 0x78-0x7f are reserved by the I2C specification
+// (general call, CBUS, high-speed and 10-bit prefixes). One range for every front end.
+inline constexpr std::uint8_t kFirstAddress = 0x08;
+inline constexpr std::uint8_t kLastAddress = 0x77;
+inline constexpr bool is_valid_address(long address) { return address >= kFirstAddress && address <= kLastAddress; }
+
 class Device {
 public:
     virtual ~Device() = default;

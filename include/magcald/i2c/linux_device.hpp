@@ -2,31 +2,13 @@
 #pragma once
 
 #include "magcald/i2c/device.hpp"
+#include "magcald/sys/unique_fd.hpp"
 
 #include <cstdint>
 #include <span>
 #include <string>
 
 namespace magcald::i2c {
-
-// Owns one file descriptor and closes it exactly once (move-only).
-class UniqueFd {
-public:
-    UniqueFd() = default;
-    explicit UniqueFd(int fd) : fd_(fd) {}
-    UniqueFd(UniqueFd&& other) noexcept : fd_(other.release()) {}
-    UniqueFd& operator=(UniqueFd&& other) noexcept;
-    UniqueFd(const UniqueFd&) = delete;
-    UniqueFd& operator=(const UniqueFd&) = delete;
-    ~UniqueFd();
-
-    int get() const { return fd_; }
-    bool valid() const { return fd_ >= 0; }
-    int release();
-
-private:
-    int fd_ = -1;
-};
 
 // One slave address on one bus. The constructor opens the bus, checks that the adapter
 // can do the two SMBus transactions the drivers use (write byte data, read I2C block
@@ -49,7 +31,7 @@ private:
 
     std::string path_;
     std::uint8_t address_;
-    UniqueFd fd_;
+    sys::UniqueFd fd_;
 };
 
 }  // namespace magcald::i2c

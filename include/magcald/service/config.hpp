@@ -6,6 +6,9 @@
 // duplicate keys and bad values are errors naming the file, the line and the key.
 #pragma once
 
+#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/core/chip_model.hpp"
+
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -17,9 +20,9 @@ namespace magcald::service {
 struct DaemonConfig {
     std::string device = "/dev/i2c-1";   // i2c-dev node, or "sim" for the simulated HMC5883L
     std::uint8_t address = 0x1E;         // 7-bit I2C address
-    std::string chip = "HMC5883L";       // the chip expected at the address
-    double gain_lsb_per_gauss = 1090.0;  // one of the chip's eight gain settings
-    int averaging = 8;                   // samples averaged on the chip per output: 1 2 4 8
+    ChipModel chip = ChipModel::Hmc5883l;
+    chip::Hmc5883l::Gain gain = chip::Hmc5883l::kDefaultGain;
+    chip::Hmc5883l::Averaging averaging = chip::Hmc5883l::Averaging::X8;
     double sample_rate_hz = 15.0;        // how often the daemon reads a sample, (0, 75]
     // Sensor frame to body frame, degrees: body = Rz(yaw) Ry(pitch) Rx(roll) sensor.
     Eigen::Vector3d mount_rotation_deg = Eigen::Vector3d::Zero();  // roll pitch yaw
@@ -28,19 +31,19 @@ struct DaemonConfig {
     std::string calibration_path;        // default: default_calibration_path()
 
     Eigen::Matrix3d mount_matrix() const;  // the rotation MountRotation= describes
+    double gain_lsb_per_gauss() const { return chip::Hmc5883l::gain_lsb_per_gauss(gain); }
+    // What the chip is set to for this config (continuous, fast enough for SampleRate).
+    chip::Hmc5883l::Settings chip_settings() const;
 };
 
 std::string default_config_path();       // <sysconfdir>/magcald/magcald.conf
 std::string default_calibration_path();  // <localstatedir>/lib/magcald/calibration.conf
 
-// Pure: text in, config out. Throws ParseError "SOURCE:LINE: Key=value: why".
+// Pure: text in, config out. Throws ParseError "SOURCE:LINE: [Section] Key=value: why".
 DaemonConfig parse_config(std::string_view text, std::string_view source_name);
 
 // Reads and parses PATH. With missing_ok, a file that does not exist gives the defaults
 // (the daemon runs without any config file); any other failure throws naming the path.
 DaemonConfig load_config(const std::string& path, bool missing_ok);
-
-// The chip's gain settings in LSB/gauss, GN code 0..7 (HMC5883L datasheet table 9).
-std::uint8_t gain_code_for(double gain_lsb_per_gauss);
 
 }  // namespace magcald::service

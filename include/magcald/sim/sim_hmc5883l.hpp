@@ -47,6 +47,9 @@ public:
         double heading_deg = 0;              // where body x points, clockwise from north, [0, 360)
     };
 
+    // The chip's fixed 7-bit address (datasheet p.12). The simulator keeps its own copy of this
+    // and of every other chip fact rather than using the driver's: it is the driver's test oracle.
+    static constexpr std::uint8_t kAddress = 0x1E;
     static constexpr std::array<std::uint8_t, 3> kHmcId{'H', '4', '3'};
     // What a QMC5883L holds at 0x0A..0x0C after its usual init (control 2, SET/RESET period,
     // the reserved 0x0C that ArduPilot checks): a register-incompatible chip.
@@ -90,7 +93,9 @@ public:
 
 private:
     std::chrono::nanoseconds now() const { return clock_() - epoch_; }
-    void begin_transaction(const std::string& what);
+    // `what` describes the transaction for an injected fault's message; it is only called
+    // then, so a healthy transaction formats nothing.
+    void begin_transaction(const std::function<std::string()>& what);
     void advance();
     void measure(std::chrono::nanoseconds at, int gain_code);
     void restart_measuring();

@@ -1,0 +1,46 @@
+// The demo simulator behind `--device sim`: a seeded random imperfect sensor in a simulated
+// HMC5883L, steered by a control file. It lives with the other edges (it reads the
+// environment and a file); the simulated chip itself is in src/sim/.
+//
+// Environment (open_i2c_device("sim", ...) and the LD_PRELOAD library read it):
+//   MAGCALD_SIM_SEED      the random sensor's seed (default 1)
+//   MAGCALD_SIM_SENSOR    the sizes of the random sensor's errors, as comma-separated KEY=VALUE
+//                         pairs overriding RandomSensorSpec's defaults, e.g. "gain_mismatch=0,
+//                         soft_iron=0" for matched axis gains and no soft iron. Keys (all >= 0):
+//                         gain_mismatch, soft_iron (fractions), nonorthogonality_deg,
+//                         mount_error_deg, offset_counts, noise_counts. The seed draws the same
+//                         directions and signs whatever the sizes, so a size of 0 removes that
+//                         error and leaves the others as they were.
+//   MAGCALD_SIM_CONTROL   a file or FIFO of commands, read incrementally without blocking; new
+//                         complete lines are applied before each transaction
+#pragma once
+
+#include "magcald/sim/sensor_model.hpp"
+#include "magcald/sim/sim_hmc5883l.hpp"
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace magcald::io {
+
+struct DemoOptions {
+    std::uint64_t seed = 1;
+    sim::RandomSensorSpec sensor;  // the sizes of the random sensor's errors
+    double spin_deg_per_s = 6.0;
+    sim::WorldField field{50.0, 65.0};
+    std::optional<std::string> control_path;
+    sim::SimHmc5883l::Clock clock;  // empty: steady_clock
+};
+// Seed from MAGCALD_SIM_SEED, error sizes from MAGCALD_SIM_SENSOR and the control file from
+// MAGCALD_SIM_CONTROL. A seed that is not a number, or a MAGCALD_SIM_SENSOR with an unknown key
+// or a value that is not a number >= 0, throws ParseError naming the variable and the key.
+DemoOptions demo_options_from_environment();
+
+// The demo: a seeded random imperfect sensor (random_sensor with options.sensor) in the given
+// field, level, turning at spin_deg_per_s; the control file (if any) applied before each
+// transaction (bad lines are reported on stderr and skipped).
+std::unique_ptr<sim::SimHmc5883l> make_demo_sim(const DemoOptions& options);
+
+}  // namespace magcald::io

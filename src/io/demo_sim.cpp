@@ -1,0 +1,107 @@
+#include "magcald/io/demo_sim.hpp"
+
+#include "magcald/core/error.hpp"
+#include "magcald/io/control_file.hpp"
+#include "magcald/sim/sim_control.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <random>
+#include <string_view>
+
+namespace magcald::io {
+namespace {
+
+constexpr const char* kSensorVariable = "MAGCALD_SIM_SENSOR";
+
+std::string_view trimmed(std::string_view text) {
+    const auto first = text.find_first_not_of(" \t");
+    if (first == std::string_view::npos) return {};
+    return text.substr(first, text.find_last_not_of(" \t") - first + 1);
+}
+
+// The sim::RandomSensorSpec field a MAGCALD_SIM_SENSOR key names.
+double& sensor_field(sim::RandomSensorSpec& spec, std::string_view key) {
+    if (key == "gain_mismatch") return spec.gain_mismatch;
+    if (key == "nonorthogonality_deg") return spec.nonorthogonality_deg;
+    if (key == "mount_error_deg") return spec.mount_error_deg;
+    if (key == "soft_iron") return spec.soft_iron;
+    if (key == "offset_counts") return spec.offset_counts;
+    if (key == "noise_counts") return spec.noise_counts;
+    throw ParseError(std::string(kSensorVariable) + ": unknown key \"" + std::string(key) +
+                     "\" (known: gain_mismatch, nonorthogonality_deg, mount_error_deg, soft_iron, "
+                     "offset_counts, noise_counts)");
+}
+
+double sensor_size(std::string_view key, std::string_view text) {
+    double value = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value) || value < 0)
+        throw ParseError(std::string(kSensorVariable) + ": " + std::string(key) + " must be a number >= 0, not \"" +
+                         std::string(text) + "\"");
+    return value;
+}
+
+// "key=value,key=value": each pair overrides one of the default sizes.
+sim::RandomSensorSpec parse_sensor_spec(std::string_view text) {
+    sim::RandomSensorSpec spec;
+    while (!text.empty()) {
+        const auto comma = text.find(',');
+        const std::string_view pair = trimmed(text.substr(0, comma));
+        text = comma == std::string_view::npos ? std::string_view{} : text.substr(comma + 1);
+        if (pair.empty()) continue;
+        const auto equals = pair.find('=');
+        if (equals == std::string_view::npos)
+            throw ParseError(std::string(kSensorVariable) + ": \"" + std::string(pair) +
+                             "\" is not KEY=VALUE (e.g. gain_mismatch=0)");
+        const std::string_view key = trimmed(pair.substr(0, equals));
+        sensor_field(spec, key) = sensor_size(key, trimmed(pair.substr(equals + 1)));
+    }
+    return spec;
+}
+
+}  // namespace
+
+DemoOptions demo_options_from_environment() {
+    DemoOptions options;
+    if (const char* sensor = std::getenv(kSensorVariable); sensor && *sensor) options.sensor = parse_sensor_spec(sensor);
+    if (const char* seed = std::getenv("MAGCALD_SIM_SEED"); seed && *seed) {
+        const std::string_view text(seed);
+        std::uint64_t value = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        if (ec != std::errc() || end != text.data() + text.size())
+            throw ParseError("MAGCALD_SIM_SEED must be a whole number, not \"" + std::string(text) + "\"");
+        options.seed = value;
+    }
+    if (const char* control = std::getenv("MAGCALD_SIM_CONTROL"); control && *control) options.control_path = control;
+    return options;
+}
+
+std::unique_ptr<sim::SimHmc5883l> make_demo_sim(const DemoOptions& options) {
+    std::mt19937_64 rng(options.seed);
+    sim::SensorModel model(options.field, sim::random_sensor(options.sensor, rng), 1090.0, options.seed + 1);
+    auto sim = std::make_unique<sim::SimHmc5883l>(std::move(model), options.clock,
+                                             "sim (simulated HMC5883L, seed " + std::to_string(options.seed) + ")");
+    auto controller = std::make_shared<sim::SimController>(*sim);
+    controller->apply("spin " + std::to_string(options.spin_deg_per_s));
+    if (options.control_path) {
+        auto file = std::make_shared<ControlFile>(*options.control_path);
+        sim->set_before_transaction([controller, file] {
+            for (const auto& line : file->poll()) {
+                try {
+                    controller->apply(line);
+                } catch (const ParseError& error) {
+                    std::cerr << "magcald: " << file->path() << ": " << error.what() << " (ignored)\n";
+                }
+            }
+        });
+    } else {
+        // Keep the controller alive with the sim (it holds the spin state).
+        sim->set_before_transaction([controller] {});
+    }
+    return sim;
+}
+
+}  // namespace magcald::io

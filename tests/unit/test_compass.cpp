@@ -1,0 +1,62 @@
+// The pure compass step behind the D-Bus properties: counts -> uT -> calibration -> mount -> heading.
+#include "magcald/core/compass.hpp"
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace magcald {
+namespace {
+
+TEST(Compass, CalibrationThenMountThenHeading) {
+    CompassSettings settings;
+    settings.calibration.matrix = Eigen::Vector3d(2, 1, 1).asDiagonal();
+    settings.calibration.offset_ut = Eigen::Vector3d(10, 0, 0);
+    settings.declination_deg = 5;
+    // raw_uT (20, 10, -40) -> calibrated (20, 10, -40) -> heading atan2(10, 20).
+    const CompassSample s = compute_sample(RawSample{{200, 100, -400}, false, 1000}, settings, 42);
+    ASSERT_TRUE(s.valid);
+    EXPECT_NEAR(s.field_ut.x(), 20, 1e-12);
+    EXPECT_NEAR(s.field_ut.y(), 10, 1e-12);
+    EXPECT_NEAR(s.field_ut.z(), -40, 1e-12);
+    EXPECT_NEAR(s.field_strength_ut, std::sqrt(400 + 100 + 1600), 1e-12);
+    EXPECT_NEAR(s.heading_deg, std::atan2(10, 20) * 180 / M_PI, 1e-9);
+    EXPECT_NEAR(s.true_heading_deg, s.heading_deg + 5, 1e-9);
+    EXPECT_EQ(s.timestamp_usec, 42u);
+
+    // The mount rotation acts on the calibrated field (yaw 90: sensor x is body y).
+    settings.mount = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const CompassSample m = compute_sample(RawSample{{200, 100, -400}, false, 1000}, settings, 42);
+    EXPECT_NEAR(m.field_ut.x(), -10, 1e-12);
+    EXPECT_NEAR(m.field_ut.y(), 20, 1e-12);
+}
+
+TEST(Compass, SaturationGivesNoValuesButKeepsTheCounts) {
+    const CompassSample s = compute_sample(RawSample{{-4096, 10, 10}, true}, CompassSettings{}, 7);
+    EXPECT_FALSE(s.valid);
+    EXPECT_TRUE(std::isnan(s.heading_deg));
+    EXPECT_TRUE(std::isnan(s.field_ut.x()));
+    EXPECT_TRUE(std::isnan(s.field_strength_ut));
+    EXPECT_EQ(s.raw.counts[0], -4096);
+    EXPECT_EQ(s.timestamp_usec, 7u);
+}
+
+TEST(Compass, TheCountsAreConvertedWithTheGainTheyWereTakenAt) {
+    // 1090 counts at 1090 LSB/G are 1 G = 100 uT; the same counts at 230 LSB/G are 474 uT.
+    const CompassSample at_1090 = compute_sample(RawSample{{1090, 0, 0}, false, 1090}, CompassSettings{}, 0);
+    const CompassSample at_230 = compute_sample(RawSample{{1090, 0, 0}, false, 230}, CompassSettings{}, 0);
+    EXPECT_NEAR(at_1090.field_ut.x(), 100.0, 1e-9);
+    EXPECT_NEAR(at_230.field_ut.x(), 1090.0 / 230.0 * 100.0, 1e-9);
+    EXPECT_EQ(at_230.raw.gain_lsb_per_gauss, 230.0) << "the sample keeps its gain for a later recompute";
+}
+
+TEST(Compass, NoHorizontalFieldIsNoHeading) {
+    const CompassSample s = compute_sample(RawSample{{0, 0, -500}}, CompassSettings{}, 1);
+    EXPECT_TRUE(s.valid);
+    EXPECT_TRUE(std::isnan(s.heading_deg));
+    EXPECT_TRUE(std::isnan(s.true_heading_deg));
+}
+
+}  // namespace
+}  // namespace magcald

@@ -1,0 +1,40 @@
+// The name tables: one spelling per method, chip and state, text only at the edges.
+#include "magcald/core/calibration.hpp"
+#include "magcald/core/chip_model.hpp"
+#include "magcald/service/published_state.hpp"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+
+namespace magcald {
+namespace {
+
+TEST(Names, MethodNamesRoundTripAndTheFitMethodsExcludeIdentity) {
+    for (CalibrationMethod m : {CalibrationMethod::Identity, CalibrationMethod::Seed, CalibrationMethod::SixFace})
+        EXPECT_EQ(parse_method(method_name(m)), m);
+    EXPECT_EQ(method_name(CalibrationMethod::SixFace), "six-face");
+    EXPECT_EQ(parse_method("Six-Face"), std::nullopt) << "method names are exact";
+    EXPECT_EQ(parse_method("sixface"), std::nullopt);
+    EXPECT_EQ(method_names(fit_methods()), "seed, six-face");
+}
+
+TEST(Names, ChipNamesAreCaseInsensitiveOnInput) {
+    EXPECT_EQ(chip_name(ChipModel::Hmc5883l), "HMC5883L");
+    EXPECT_EQ(parse_chip_name("hmc5883l"), ChipModel::Hmc5883l);
+    EXPECT_EQ(parse_chip_name("HMC5883"), std::nullopt);
+    EXPECT_EQ(known_chip_names(), "HMC5883L");
+}
+
+TEST(Names, EveryStateHasItsOwnName) {
+    using service::SensorState;
+    std::set<std::string> names;
+    for (SensorState s : {SensorState::Starting, SensorState::Running, SensorState::NoDevice, SensorState::DeviceError,
+                          SensorState::Saturated})
+        names.insert(std::string(service::state_name(s)));
+    EXPECT_EQ(names, (std::set<std::string>{"starting", "running", "no-device", "device-error", "saturated"}));
+}
+
+}  // namespace
+}  // namespace magcald

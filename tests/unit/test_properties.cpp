@@ -1,0 +1,97 @@
+// The D-Bus property table: one row per property; signatures, documentation and change
+// detection come from it. (The live vtable and the XML are checked over a real bus in
+// tests/integration/test_dbus_api.cpp.)
+#include "magcald/service/properties.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <set>
+#include <string>
+
+namespace magcald::service {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::IsEmpty;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::vector<std::string> changes(const PublishedState& before, const PublishedState& after) {
+    std::vector<const char*> names;
+    changed_properties(before, after, names);
+    return {names.begin(), names.end()};
+}
+
+TEST(Properties, EveryRowHasAUniqueNameADocAndASignatureFromItsType) {
+    std::set<std::string> names;
+    const PublishedState state;
+    for (const Property& p : properties()) {
+        EXPECT_TRUE(names.insert(p.name).second) << p.name << " twice";
+        EXPECT_GT(std::string(p.doc).size(), 10u) << p.name;
+        EXPECT_EQ(find_property(p.name), &p);
+    }
+    EXPECT_EQ(names.size(), 16u);
+    EXPECT_STREQ(dbus_signature(find_property("Heading")->value(state)), "d");
+    EXPECT_STREQ(dbus_signature(find_property("Field")->value(state)), "(ddd)");
+    EXPECT_STREQ(dbus_signature(find_property("RawField")->value(state)), "(nnn)");
+    EXPECT_STREQ(dbus_signature(find_property("TimestampUSec")->value(state)), "t");
+    EXPECT_STREQ(dbus_signature(find_property("State")->value(state)), "s");
+    EXPECT_STREQ(dbus_signature(find_property("Calibrated")->value(state)), "b");
+    EXPECT_STREQ(dbus_signature(find_property("Address")->value(state)), "q");
+    EXPECT_EQ(find_property("Nope"), nullptr);
+}
+
+TEST(Properties, ValuesComeFromTheStateAndEnumsShowTheirNames) {
+    PublishedState s;
+    s.state = SensorState::NoDevice;
+    s.calibration_method = CalibrationMethod::SixFace;
+    s.device = "/dev/i2c-3";
+    s.address = 0x1E;
+    EXPECT_STREQ(std::get<Text>(find_property("State")->value(s)).value, "no-device");
+    EXPECT_STREQ(std::get<Text>(find_property("CalibrationMethod")->value(s)).value, "six-face");
+    EXPECT_STREQ(std::get<Text>(find_property("Chip")->value(s)).value, "HMC5883L");
+    EXPECT_STREQ(std::get<Text>(find_property("Device")->value(s)).value, "/dev/i2c-3");
+    EXPECT_EQ(std::get<std::uint16_t>(find_property("Address")->value(s)), 0x1E);
+}
+
+TEST(Properties, OnlyChangedAnnouncedValuesAreReportedInTableOrder) {
+    PublishedState before;
+    EXPECT_THAT(changes(before, before), IsEmpty()) << "NaN (no sample) equals NaN";
+    PublishedState after = before;
+    after.sample.heading_deg = 12.5;
+    after.sample.raw.counts = {1, 2, 3};
+    after.state = SensorState::Running;
+    EXPECT_THAT(changes(before, after), ElementsAre("Heading", "RawField", "State"));
+
+    PublishedState field = after;
+    field.sample.field_ut.y() = 3.0;  // one component of three
+    EXPECT_THAT(changes(after, field), ElementsAre("Field"));
+
+    PublishedState detail = after;
+    detail.state_detail = "gone";
+    EXPECT_THAT(changes(after, detail), ElementsAre("StateDetail"));
+
+    PublishedState constant = after;
+    constant.device = "/dev/i2c-9";  // Device is constant: never announced
+    constant.address = 0x0D;
+    EXPECT_THAT(changes(after, constant), IsEmpty());
+
+    PublishedState back = after;
+    back.sample.heading_deg = kNaN;
+    EXPECT_THAT(changes(after, back), ElementsAre("Heading")) << "a value becoming NaN is a change";
+}
+
+TEST(Properties, SameValueComparesByTypeAndValue) {
+    EXPECT_TRUE(same_value(PropertyValue{kNaN}, PropertyValue{kNaN}));
+    EXPECT_FALSE(same_value(PropertyValue{1.0}, PropertyValue{kNaN}));
+    EXPECT_FALSE(same_value(PropertyValue{1.0}, PropertyValue{true}));
+    EXPECT_TRUE(same_value(PropertyValue{Text{"a"}}, PropertyValue{Text{std::string("a").c_str()}}));
+    EXPECT_FALSE(same_value(PropertyValue{Counts3{1, 2, 3}}, PropertyValue{Counts3{1, 2, 4}}));
+    EXPECT_TRUE(same_value(PropertyValue{Vector3{kNaN, 1, 2}}, PropertyValue{Vector3{kNaN, 1, 2}}));
+}
+
+}  // namespace
+}  // namespace magcald::service

@@ -1,0 +1,49 @@
+// UTC timestamps as text and the calendar arithmetic behind them.
+#include "magcald/core/utc_time.hpp"
+
+#include <gtest/gtest.h>
+
+namespace magcald {
+namespace {
+
+TEST(UtcTime, TimestampsRoundTrip) {
+    EXPECT_EQ(parse_utc_timestamp("2026-01-02T03:04:05Z"), std::optional<std::uint64_t>(1767323045000000u));
+    EXPECT_EQ(format_utc_timestamp(1767323045123456u), "2026-01-02T03:04:05Z");
+    EXPECT_EQ(format_utc_timestamp(0), "1970-01-01T00:00:00Z");
+    // Every day of a leap year and the years around a century rule survive the round trip.
+    for (std::uint64_t day = 0; day < 366 * 3; ++day) {
+        const std::uint64_t usec = (1'704'067'200u + day * 86'400u + 86'399u) * 1'000'000u;  // from 2024-01-01
+        EXPECT_EQ(parse_utc_timestamp(format_utc_timestamp(usec)), usec / 1'000'000u * 1'000'000u);
+    }
+    EXPECT_EQ(format_utc_timestamp(951'782'400'000'000u), "2000-02-29T00:00:00Z");
+    EXPECT_EQ(format_utc_timestamp(4'107'542'400'000'000u), "2100-03-01T00:00:00Z") << "2100 is no leap year";
+}
+
+TEST(UtcTime, OnlyTheExactFormWithARealDateIsRead) {
+    EXPECT_EQ(parse_utc_timestamp("2026-01-02 03:04:05"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-13-02T03:04:05Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-02-29T00:00:00Z"), std::nullopt) << "2026 is no leap year";
+    EXPECT_NE(parse_utc_timestamp("2028-02-29T00:00:00Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-04-31T00:00:00Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-01-02T24:00:00Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-01-02T23:60:00Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("1969-12-31T23:59:59Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-01-02T03:04:05+"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-0a-02T03:04:05Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("+026-01-02T03:04:05Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp(""), std::nullopt);
+}
+
+TEST(UtcTime, DaysFromCivilAndDaysInMonth) {
+    EXPECT_EQ(days_from_civil(1970, 1, 1), 0);
+    EXPECT_EQ(days_from_civil(2000, 3, 1), 11'017);
+    EXPECT_EQ(days_from_civil(1969, 12, 31), -1);
+    EXPECT_EQ(days_in_month(2024, 2), 29u);
+    EXPECT_EQ(days_in_month(2100, 2), 28u);
+    EXPECT_EQ(days_in_month(2000, 2), 29u);
+    EXPECT_EQ(days_in_month(2026, 12), 31u);
+    EXPECT_EQ(days_in_month(2026, 11), 30u);
+}
+
+}  // namespace
+}  // namespace magcald
