@@ -12,9 +12,12 @@ sanitize=1
 # (the compile is most of CI's time on two cores). Optimised as shipped: -O2.
 run_suite() {  # build-dir extra-cmake-args...
     local dir=$1; shift
-    cmake -S "$top" -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+    # The options the suite needs are forced, whatever an earlier configure (tools/demo.sh
+    # configures build/ without tests) left in the cache; warnings are errors for us.
+    cmake -S "$top" -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCALD_BUILD_TESTS=ON -DMAGCALD_WERROR=ON "$@" >/dev/null
     cmake --build "$dir" -j"$jobs"
-    ctest --test-dir "$dir" --output-on-failure -j"$jobs" --timeout 300
+    # --no-tests=error: a run that found no test is a failure, never a green one.
+    ctest --test-dir "$dir" --output-on-failure --no-tests=error -j"$jobs" --timeout 300
 }
 
 SECONDS=0
