@@ -45,11 +45,16 @@ target_link_libraries(magcald_lib PUBLIC
 target_compile_definitions(magcald_lib PUBLIC
   MAGCALD_VERSION="${PROJECT_VERSION}"
   MAGCALD_SYSCONFDIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}"
-  MAGCALD_LOCALSTATEDIR="${CMAKE_INSTALL_FULL_LOCALSTATEDIR}")
+  MAGCALD_LOCALSTATEDIR="${CMAKE_INSTALL_FULL_LOCALSTATEDIR}"
+  MAGCALD_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}"
+  # The source tree's copy: `magcald field` falls back to it when run from a build tree.
+  MAGCALD_SOURCE_WMM_FILE="${CMAKE_CURRENT_SOURCE_DIR}/data/wmm/WMM2025.COF")
 
 add_executable(magcald src/cli/main.cpp)
 target_link_libraries(magcald PRIVATE magcald_lib)
 install(TARGETS magcald RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The World Magnetic Model coefficients that `magcald field` reads (NOAA, public domain).
+install(FILES data/wmm/WMM2025.COF DESTINATION ${CMAKE_INSTALL_DATADIR}/magcald)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/systemd/CMakeLists.txt)
   add_subdirectory(systemd)
