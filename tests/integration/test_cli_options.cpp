@@ -25,6 +25,7 @@ TEST(CliOptions, HelpOfEverySubcommandNamesItsOptions) {
         {"apply", {"--calibration", "--input", "--output"}},
         {"read", {"--device", "--address", "--count", "--interval-ms", "--calibration", "--gain"}},
         {"selftest", {"--device", "--address"}},
+        {"field", {"--latitude", "--longitude", "--altitude-km", "--date", "--model", "--allow-outside-validity"}},
     };
     for (const auto& [command, options] : expected) {
         const ProcessResult r = run_magcald({command, "--help"});

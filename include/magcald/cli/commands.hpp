@@ -21,5 +21,6 @@ void add_read_command(CLI::App& app);
 void add_selftest_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
+void add_field_command(CLI::App& app);
 
 }  // namespace magcald::cli

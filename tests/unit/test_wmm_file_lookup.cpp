@@ -1,0 +1,45 @@
+// Where `magcald field` looks for the World Magnetic Model file, and what it says when it is nowhere.
+#include "magcald/cli/field.hpp"
+#include "magcald/core/error.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace magcald::cli {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::ElementsAre;
+using ::testing::Field;
+using ::testing::HasSubstr;
+
+auto candidate(const std::string& path, const std::string& origin) {
+    return AllOf(Field(&WmmFileCandidate::path, path), Field(&WmmFileCandidate::origin, origin));
+}
+
+TEST(WmmFileLookup, AnExplicitFileIsTheOnlyCandidate) {
+    EXPECT_THAT(wmm_file_candidates("my.COF", "env.COF"), ElementsAre(candidate("my.COF", "--model")));
+    EXPECT_THAT(wmm_file_candidates("", "env.COF"), ElementsAre(candidate("env.COF", "MAGCALD_WMM_FILE")));
+}
+
+TEST(WmmFileLookup, OtherwiseTheInstalledFileThenTheSourceTree) {
+    const auto installed = candidate(std::string(MAGCALD_DATADIR) + "/magcald/WMM2025.COF", "installed");
+    const auto source = candidate(MAGCALD_SOURCE_WMM_FILE, "source tree");
+    EXPECT_THAT(wmm_file_candidates("", nullptr), ElementsAre(installed, source));
+    EXPECT_THAT(wmm_file_candidates("", ""), ElementsAre(installed, source));  // set but empty
+}
+
+TEST(WmmFileLookup, TakesTheFirstExistingFile) {
+    EXPECT_EQ(locate_wmm_file({{"/nonexistent/a.COF", "installed"}, {MAGCALD_SOURCE_WMM_FILE, "source tree"}}),
+              MAGCALD_SOURCE_WMM_FILE);
+}
+
+TEST(WmmFileLookup, NoFileNamesEveryPathTried) {
+    EXPECT_THAT([] { locate_wmm_file({{"/nonexistent/a.COF", "installed"}, {"/tmp", "source tree"}}); },
+                ::testing::ThrowsMessage<Error>(AllOf(
+                    HasSubstr("tried /nonexistent/a.COF (installed), /tmp (source tree)"),  // a directory is no file
+                    HasSubstr("--model FILE or MAGCALD_WMM_FILE"))));
+}
+
+}  // namespace
+}  // namespace magcald::cli
