@@ -1,5 +1,5 @@
 # The accuracy study (a seeded Monte-Carlo over simulated sensors) and, when Google Benchmark
-# is installed, a micro-benchmark of the fits.
+# is installed, micro-benchmarks of the fits and of the World Magnetic Model.
 add_executable(magcald_accuracy_study accuracy_study.cpp)
 target_link_libraries(magcald_accuracy_study PRIVATE magcald_lib)
 
@@ -7,8 +7,10 @@ find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(magcald_fit_benchmark fit_benchmark.cpp)
   target_link_libraries(magcald_fit_benchmark PRIVATE magcald_lib benchmark::benchmark)
+  add_executable(magcald_wmm_benchmark wmm_benchmark.cpp)
+  target_link_libraries(magcald_wmm_benchmark PRIVATE magcald_lib benchmark::benchmark)
 else()
-  message(STATUS "Google Benchmark not found: magcald_fit_benchmark is not built")
+  message(STATUS "Google Benchmark not found: magcald_fit_benchmark and magcald_wmm_benchmark are not built")
 endif()
 
 # ---------------------------------------------------------------------------------------
