@@ -42,6 +42,8 @@ add_subdirectory(src)
 add_executable(magcald src/cli/main.cpp)
 target_link_libraries(magcald PRIVATE magcald_cli)
 install(TARGETS magcald RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The World Magnetic Model coefficients that `magcald field` reads (NOAA, public domain).
+install(FILES data/wmm/WMM2025.COF DESTINATION ${CMAKE_INSTALL_DATADIR}/magcald)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/systemd/CMakeLists.txt)
   add_subdirectory(systemd)

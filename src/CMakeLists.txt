@@ -64,6 +64,11 @@ magcald_layer(sim SOURCES sim/*.cpp PUBLIC magcald_core magcald_i2c VIEW magcald
 
 magcald_layer(io SOURCES io/*.cpp
   PUBLIC magcald_core magcald_sys magcald_sim PRIVATE magcald_i2c_linux fmt::fmt VIEW magcald/io)
+# Where the World Magnetic Model file is installed, and the source tree's copy (used when
+# running from a build tree).
+target_compile_definitions(magcald_io PUBLIC
+  MAGCALD_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}"
+  MAGCALD_SOURCE_WMM_FILE="${PROJECT_SOURCE_DIR}/data/wmm/WMM2025.COF")
 
 magcald_layer(service SOURCES service/*.cpp
   PUBLIC magcald_core magcald_sys magcald_chip magcald_io PkgConfig::SYSTEMD fmt::fmt VIEW magcald/service)
