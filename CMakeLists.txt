@@ -33,7 +33,7 @@ find_path(I2C_INCLUDE_DIR NAMES i2c/smbus.h REQUIRED)
 # One library holds everything; the binary and the tests link it. Sources are
 # listed per layer (see README "Layout"): core -> i2c -> chip -> sim -> service -> cli.
 file(GLOB MAGCALD_SOURCES CONFIGURE_DEPENDS
-  src/core/*.cpp src/io/*.cpp src/i2c/*.cpp src/chip/*.cpp src/sim/*.cpp
+  src/core/*.cpp src/io/*.cpp src/i2c/*.cpp src/chip/*.cpp src/chip/*/*.cpp src/sim/*.cpp
   src/service/*.cpp src/cli/*.cpp)
 list(FILTER MAGCALD_SOURCES EXCLUDE REGEX ".*/src/cli/main\\.cpp$")
 
