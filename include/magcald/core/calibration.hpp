@@ -23,10 +23,20 @@ struct Quality {
     double vertical_field_ut = 0.0;       // vertical component V the axes were scaled by (signed)
     double noise_ut = 0.0;                // noise estimated from the data (uT, per axis)
     int sample_count = 0;                 // samples the fit used
+    // Share (%) of the direction sphere's equal-area cells (sphere_coverage.hpp) that hold a
+    // corrected reading: how much of the sphere the data show.
+    double coverage_percent = 0.0;
+    int rejected_count = 0;               // readings the fit rejected as outliers (not in sample_count)
+    // RMS heading error over level headings that the fit's own uncertainty leaves, estimated
+    // from its residuals and the readings' geometry (fit_quality.hpp); degrees.
+    double expected_heading_error_deg = 0.0;
+    // How the sensor package is turned against the body (rotation vector, degrees); zero where
+    // the method cannot see it (ellipsoid: no gravity reference).
+    std::array<double, 3> mount_rotation_deg{0.0, 0.0, 0.0};
 };
 
 struct Calibration {
-    std::string method = "identity";      // "seed", "six-face", or "identity" (no calibration)
+    std::string method = "identity";      // "seed", "six-face", "ellipsoid", "hybrid", or "identity"
     Eigen::Matrix3d matrix = Eigen::Matrix3d::Identity();
     Eigen::Vector3d offset_ut = Eigen::Vector3d::Zero();  // hard-iron offset, raw space, uT
     double gain_lsb_per_gauss = kDefaultGainLsbPerGauss;

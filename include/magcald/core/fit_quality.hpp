@@ -1,0 +1,48 @@
+// The figures every fit reports in the same terms (field-strength spread, coverage, rejected
+// readings, expected heading error, mounting rotation). Pure math.
+#pragma once
+
+#include "magcald/core/calibration.hpp"
+#include "magcald/core/samples.hpp"
+
+#include <Eigen/Core>
+#include <span>
+#include <vector>
+
+namespace magcald {
+
+// Inclination assumed for the expected heading error where the data hold no gravity reference
+// (the ellipsoid) and FitOptions::expected_inclination_deg is not given: mid-latitudes, where
+// most users are (London 66, New York 66, Tokyo 50 degrees).
+inline constexpr double kAssumedInclinationDeg = 60.0;
+
+// The RMS heading error over level headings that the uncertainty of a calibration fitted to
+// these readings leaves, from the linear model r = A b + o + n with noise sigma per axis:
+// fitting [A o] row by row from readings at field vectors b_i gives each row the covariance
+// sigma^2 (X^T X)^-1 with X = [b_i^T 1]; a level reading at b then errs across the horizontal
+// by sigma^2 q(b), q(b) = [b; 1]^T (X^T X)^-1 [b; 1], which is sigma^2 q / H^2 in heading. The
+// result is (sigma / H) sqrt(mean q) over level headings every 5 degrees, in degrees. With the
+// true field vectors and noise this is the noise-limited bound of a protocol (the best any fit
+// can do knowing every orientation); with the corrected readings and the residual scale it is
+// the estimate a fit reports. `field_vectors` and sigma share a unit with horizontal/vertical
+// (vertical signed, negative where the field dips down). Infinite when the readings do not
+// span the model.
+double expected_heading_error_deg(std::span<const Eigen::Vector3d> field_vectors, double sigma,
+                                  double horizontal, double vertical);
+
+// The rotation part R of the sensor's distortion A = R P (P symmetric positive definite: gains,
+// soft iron, the symmetric part of non-orthogonality), from a body-frame calibration matrix
+// M = k A^-1: how the sensor package is turned against the body, as a rotation vector in
+// degrees (the sim's ErrorBudget::mount_rotation_deg when that is its only error).
+Eigen::Vector3d mount_rotation_deg(const Eigen::Matrix3d& calibration_matrix);
+
+// The expected heading error of a gravity-referenced calibration (seed, six-face, hybrid) over
+// its face rows: the field's vertical part is the mean of the corrected readings along each
+// face's up axis, sigma the larger of `noise_ut` and the RMS field-strength residual (which
+// holds what the model leaves unexplained, not only noise).
+double face_rows_heading_error_deg(const Calibration& cal, const Samples& samples, double noise_ut);
+
+// Direction coverage (0..100) of the corrected readings, over the sphere_coverage cells.
+double corrected_coverage_percent(const Calibration& cal, const Samples& samples);
+
+}  // namespace magcald
