@@ -2,6 +2,10 @@
 
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
+#include "magcald/core/fit_auto.hpp"
+#include "magcald/core/fit_ellipsoid.hpp"
+#include "magcald/core/fit_hybrid.hpp"
+#include "magcald/core/fit_quality.hpp"
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -153,6 +157,9 @@ Calibration finish(std::string method, const Eigen::Matrix3d& c, const Eigen::Ve
     cal.quality.vertical_field_ut = vertical_field(d);
     cal.quality.noise_ut = centres.noise_ut;
     cal.quality.sample_count = centres.samples_used;
+    cal.quality.expected_heading_error_deg = face_rows_heading_error_deg(cal, samples, centres.noise_ut);
+    const Eigen::Vector3d mount = mount_rotation_deg(cal.matrix);
+    cal.quality.mount_rotation_deg = {mount.x(), mount.y(), mount.z()};
     return cal;
 }
 
@@ -162,12 +169,15 @@ std::string_view method_name(FitMethod method) {
     switch (method) {
         case FitMethod::Seed: return "seed";
         case FitMethod::SixFace: return "six-face";
+        case FitMethod::Ellipsoid: return "ellipsoid";
+        case FitMethod::Hybrid: return "hybrid";
+        case FitMethod::Auto: return "auto";
     }
     return "?";
 }
 
 std::optional<FitMethod> parse_method(std::string_view text) {
-    for (FitMethod m : {FitMethod::Seed, FitMethod::SixFace})
+    for (FitMethod m : {FitMethod::Seed, FitMethod::SixFace, FitMethod::Ellipsoid, FitMethod::Hybrid, FitMethod::Auto})
         if (text == method_name(m)) return m;
     return std::nullopt;
 }
@@ -206,7 +216,14 @@ Calibration fit_six_face(const Samples& samples, const FitOptions& options) {
 }
 
 Calibration fit(FitMethod method, const Samples& samples, const FitOptions& options) {
-    return method == FitMethod::Seed ? fit_seed(samples, options) : fit_six_face(samples, options);
+    switch (method) {
+        case FitMethod::Seed: return fit_seed(samples, options);
+        case FitMethod::SixFace: return fit_six_face(samples, options);
+        case FitMethod::Ellipsoid: return fit_ellipsoid(samples, options);
+        case FitMethod::Hybrid: return fit_hybrid(samples, options);
+        case FitMethod::Auto: return fit_auto(samples, options).calibration;
+    }
+    return fit_six_face(samples, options);
 }
 
 Quality evaluate_quality(const Calibration& cal, const Samples& samples) {
@@ -227,6 +244,7 @@ Quality evaluate_quality(const Calibration& cal, const Samples& samples) {
     q.mean_field_ut = sum / n;
     const double variance = std::max(sum_sq / n - q.mean_field_ut * q.mean_field_ut, 0.0);
     q.field_spread_percent = q.mean_field_ut > 0.0 ? 100.0 * std::sqrt(variance) / q.mean_field_ut : 0.0;
+    q.coverage_percent = corrected_coverage_percent(cal, samples);
     return q;
 }
 

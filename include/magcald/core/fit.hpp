@@ -9,9 +9,10 @@
 
 namespace magcald {
 
-enum class FitMethod { Seed, SixFace };
+enum class FitMethod { Seed, SixFace, Ellipsoid, Hybrid, Auto };
 
-std::string_view method_name(FitMethod method);            // "seed" / "six-face"
+// "seed" / "six-face" / "ellipsoid" / "hybrid" / "auto"
+std::string_view method_name(FitMethod method);
 std::optional<FitMethod> parse_method(std::string_view text);
 
 // How fit_six_face places the hard-iron offset among the six face centres c_f.
@@ -34,6 +35,12 @@ struct FitOptions {
     // Six-face: rescale the three columns so the corrected field strength is the same in every
     // sample (removes the column-length errors that tilted surfaces cause; directions are kept).
     bool refine_axis_scales = true;
+    // Ellipsoid and hybrid: the local field strength (uT) the corrected field is scaled to (a
+    // location's field model supplies it); without it, the data's own mean |raw - offset|.
+    std::optional<double> expected_field_ut = std::nullopt;
+    // Ellipsoid: the local inclination (degrees, positive down) its expected heading error is
+    // computed at; without it kAssumedInclinationDeg (fit_quality.hpp).
+    std::optional<double> expected_inclination_deg = std::nullopt;
 };
 
 // Limits the fits refuse beyond (FitError), here so tests and documentation can name them.
@@ -51,11 +58,13 @@ Calibration fit_seed(const Samples& samples, const FitOptions& options = {});
 // options.six_face_offset.
 Calibration fit_six_face(const Samples& samples, const FitOptions& options = {});
 
+// Dispatches to fit_seed, fit_six_face, fit_ellipsoid (fit_ellipsoid.hpp), fit_hybrid
+// (fit_hybrid.hpp) or fit_auto (fit_auto.hpp; its reason is dropped here).
 Calibration fit(FitMethod method, const Samples& samples, const FitOptions& options = {});
 
 // Quality figures of a calibration over a set of samples (used by the fits and by tests):
-// field spread, mean field, axis angles and sample count over every finite, unsaturated
-// sample. vertical_field_ut and noise_ut are left 0: only a fit knows them.
+// field spread, mean field, axis angles, direction coverage and sample count over every finite,
+// unsaturated sample. The other figures are left 0: only a fit knows them.
 Quality evaluate_quality(const Calibration& cal, const Samples& samples);
 
 }  // namespace magcald

@@ -1,0 +1,52 @@
+// The free-rotation calibration (`ellipsoid`): offset plus a full symmetric soft-iron matrix
+// from readings taken in all directions, with no face and no gravity reference. Pure math.
+//
+// The readings r = A h + o + n lie on an ellipsoid; with M symmetric positive definite and
+// |M (r - o)| = const, M A is a rotation, so corrected = M (r - o) is the field up to that
+// rotation: gains, non-orthogonality, soft iron and offset are removed, the sensor's rotation
+// against the body is not. A residual tilt of e degrees then costs about e tan(inclination)
+// degrees of heading; only a gravity reference (the hybrid's face rows) removes it.
+#pragma once
+
+#include "magcald/core/calibration.hpp"
+#include "magcald/core/fit.hpp"
+#include "magcald/core/samples.hpp"
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace magcald {
+
+// The limits the ellipsoid refuses beyond (FitError names the limit and the figure).
+inline constexpr int kMinEllipsoidReadings = 60;          // nine unknowns and outlier rejection
+inline constexpr double kMinThicknessPercent = 5.0;        // thinnest / widest spread of the raw readings
+inline constexpr double kMinCoveragePercent = 60.0;        // of the direction sphere's cells
+inline constexpr double kMaxEllipsoidSpreadPercent = 5.0;  // field-strength spread after the fit
+inline constexpr double kMaxShapeCondition = 4.0;          // largest / smallest axis of the soft-iron matrix
+inline constexpr double kMaxEllipsoidCondition = 1e5;      // of the fit's scaled normal matrix
+
+// An ellipsoid found in a set of readings: corrected = matrix (raw_ut - offset_ut).
+struct EllipsoidShape {
+    Eigen::Vector3d offset_ut = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d matrix = Eigen::Matrix3d::Identity();  // symmetric positive definite
+    double field_ut = 0.0;           // |corrected| the matrix is scaled to (expected field or data mean)
+    std::vector<bool> inlier;        // per point given
+    int rejected = 0;
+    double sigma_ut = 0.0;           // robust scale of the field-strength residuals, corrected units
+    double coverage_percent = 0.0;   // of the corrected inliers' directions
+    double condition = 0.0;          // scaled normal-matrix condition number at the solution
+};
+
+// Algebraic quadric start, then Levenberg-Marquardt on the field-strength residual
+// |M (r - o)| - R under a Huber loss, rejecting readings beyond RobustFitOptions::reject_sigmas.
+// Points in uT; `noise_floor_ut` is the smallest noise believed (rounding). Throws FitError
+// when the limits above say the points cannot support the fit.
+EllipsoidShape fit_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points_ut, double noise_floor_ut,
+                                   const FitOptions& options);
+
+// The `ellipsoid` method over the free-rotation rows (empty face) of `samples`; face rows are
+// ignored. Quality: spread, coverage, rejected count and expected heading error over the
+// inliers; sample_count counts the inliers; vertical field and mount rotation stay 0.
+Calibration fit_ellipsoid(const Samples& samples, const FitOptions& options = {});
+
+}  // namespace magcald

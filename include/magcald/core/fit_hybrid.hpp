@@ -1,0 +1,38 @@
+// The `hybrid` method: a full calibration (gains, non-orthogonality, soft iron, offset and the
+// sensor's mounting rotation) without an accelerometer, from one sample set holding both
+// free-rotation rows (empty face) and face rows (the paper's positions or whole turns). Pure.
+//
+// 1. The ellipsoid (fit_ellipsoid.hpp) over all rows gives offset and shape: c = M_e (r - o)
+//    is the field up to an unknown rotation Q, c = k Q h.
+// 2. The face rows are the gravity reference: on face f (up axis u_f in the body) the brick
+//    turns about the surface normal, which is u_f, so u_f . h is the same on every row of the
+//    face even on a tilted surface and whatever the turn angles. The face centroids, about
+//    V_f Q u_f, give Q by Procrustes (the sign of V decided by the better alignment).
+// 3. One joint Levenberg-Marquardt over all rows with a Huber loss: parameters M (full 3x3),
+//    o and one vertical component V_f per face. Each reading's error is split into the
+//    directions the model pins: |c| - F on free rows; u_f . c - V_f and the radius across
+//    u_f, |c_perp| - sqrt(F^2 - V_f^2), on face rows (only the turn angle stays free). Pairs
+//    of labelled positions 180 degrees apart add their midpoint's distance from the axis,
+//    weighted by its uncertainty (noise and kAssumedTurnImprecisionDeg): with two positions a
+//    face the rows alone leave the rotation about each chord free. Outliers are rejected and
+//    counted (a pair with a bad turn too, though only readings count in rejected_count).
+#pragma once
+
+#include "magcald/core/calibration.hpp"
+#include "magcald/core/fit.hpp"
+#include "magcald/core/samples.hpp"
+
+namespace magcald {
+
+// Of the joint fit's scaled normal matrix: beyond this the face rows do not pin the rotation.
+inline constexpr double kMaxHybridCondition = 1e7;
+// How far (1 sigma) a person's "turn 180 degrees" is taken to miss, for the weight of a
+// position pair's midpoint.
+inline constexpr double kAssumedTurnImprecisionDeg = 2.0;
+
+// Throws FitError when a kind of row is missing, fewer than two body axes have a turned face,
+// or the ellipsoid stage refuses (its message, prefixed). Quality as for the ellipsoid, plus
+// vertical_field_ut (mean V_f) and mount_rotation_deg.
+Calibration fit_hybrid(const Samples& samples, const FitOptions& options = {});
+
+}  // namespace magcald

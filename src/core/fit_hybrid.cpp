@@ -1,0 +1,355 @@
+#include "magcald/core/fit_hybrid.hpp"
+
+#include "magcald/core/error.hpp"
+#include "magcald/core/face_centres.hpp"
+#include "magcald/core/fit_ellipsoid.hpp"
+#include "magcald/core/fit_quality.hpp"
+#include "magcald/core/robust_least_squares.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <set>
+
+#include <fmt/format.h>
+
+namespace magcald {
+namespace {
+
+constexpr double kQuantisationNoiseCounts = 0.28867513459481287;
+// Turn labels closer than this are one position (as in face_centres.cpp).
+constexpr double kPositionToleranceDeg = 0.5;
+// A face counts as turned when its readings spread over at least this share of the field.
+constexpr double kMinFaceSpread = 0.2;
+
+struct Rows {
+    std::vector<Eigen::Vector3d> points_ut;   // every row
+    std::vector<std::optional<Face>> face;    // per row
+    std::array<int, 6> face_rows{};           // rows per face
+    int free_rows = 0;
+};
+
+Rows split_rows(const Samples& samples, double to_ut) {
+    Rows rows;
+    for (const Sample& s : samples) {
+        rows.points_ut.push_back(s.raw * to_ut);
+        rows.face.push_back(s.face);
+        if (s.face) ++rows.face_rows[static_cast<std::size_t>(*s.face)];
+        else ++rows.free_rows;
+    }
+    return rows;
+}
+
+// Each face that is present must have been turned (its rows must not all be one position),
+// and the turned faces must name at least two body axes, or the rotation about the one axis
+// stays free. Returns the faces used.
+std::vector<Face> turned_faces(const Rows& rows, double field_ut) {
+    std::vector<Face> faces;
+    std::set<int> axes;
+    for (Face face : kAllFaces) {
+        if (rows.face_rows[static_cast<std::size_t>(face)] == 0) continue;
+        Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
+        for (std::size_t i = 0; i < rows.points_ut.size(); ++i) {
+            if (rows.face[i] != face) continue;
+            lo = lo.cwiseMin(rows.points_ut[i]);
+            hi = hi.cwiseMax(rows.points_ut[i]);
+        }
+        if ((hi - lo).norm() < kMinFaceSpread * field_ut)
+            throw FitError(fmt::format("hybrid: face {} was not turned (its readings span {:.3g} uT, under {:.0f} % of "
+                                       "the field): record turn 0 and turn 180, or a whole turn",
+                                       face_name(face), (hi - lo).norm(), 100.0 * kMinFaceSpread));
+        faces.push_back(face);
+        axes.insert(face_axis(face));
+    }
+    if (axes.size() < 2)
+        throw FitError(fmt::format("hybrid: the face rows name {} body axis (need faces on at least two axes, better "
+                                   "all six faces), so the rotation about it is not fixed",
+                                   axes.size()));
+    return faces;
+}
+
+Eigen::Vector3d up_axis(Face face) { return face_sign(face) * Eigen::Vector3d::Unit(face_axis(face)); }
+
+// Kabsch: the rotation Q maximising trace(Q^T B), B = sum b_f a_f^T.
+Eigen::Matrix3d best_rotation(const Eigen::Matrix3d& b) {
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Vector3d d(1.0, 1.0, (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0);
+    return svd.matrixU() * d.asDiagonal() * svd.matrixV().transpose();
+}
+
+// The rotation Q with face centroids m_f ~ V Q u_f. V's sign is unknown (it is negative where
+// the field dips down): try both and keep the better aligned.
+Eigen::Matrix3d ellipsoid_to_body_start(const Rows& rows, const std::vector<bool>& inlier, const Eigen::Matrix3d& m,
+                                        const Eigen::Vector3d& o) {
+    std::array<Eigen::Vector3d, 6> sum;
+    sum.fill(Eigen::Vector3d::Zero());
+    std::array<int, 6> count{};
+    for (std::size_t i = 0; i < rows.points_ut.size(); ++i) {
+        if (!rows.face[i] || !inlier[i]) continue;
+        const auto f = static_cast<std::size_t>(*rows.face[i]);
+        sum[f] += m * (rows.points_ut[i] - o);
+        ++count[f];
+    }
+    Eigen::Matrix3d b = Eigen::Matrix3d::Zero();
+    for (Face face : kAllFaces) {
+        const auto f = static_cast<std::size_t>(face);
+        if (count[f] > 0) b += (sum[f] / count[f]) * up_axis(face).transpose();
+    }
+    const Eigen::Matrix3d q_plus = best_rotation(b), q_minus = best_rotation(-b);
+    return (q_plus.transpose() * b).trace() >= (q_minus.transpose() * -b).trace() ? q_plus : q_minus;
+}
+
+// Parameters: M row-major (9), o (3), then V_f for each face used.
+struct JointLayout {
+    std::array<int, 6> v_index{-1, -1, -1, -1, -1, -1};
+    int count = 12;
+};
+
+JointLayout layout_for(const std::vector<Face>& faces) {
+    JointLayout layout;
+    for (Face face : faces) layout.v_index[static_cast<std::size_t>(face)] = layout.count++;
+    return layout;
+}
+
+Eigen::Matrix3d matrix_of(const Eigen::VectorXd& p) {
+    Eigen::Matrix3d m;
+    m << p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8];
+    return m;
+}
+
+// Two labelled positions 180 degrees apart on one face. With the ellipsoid's offset their
+// midpoint lies on the face's axis, off it only by H sin(t/2) for a turn t off 180: the one
+// thing that pins the rotation about the chord between them (the rows alone allow any turn).
+struct PositionPair {
+    Face face = Face::PlusZ;
+    Eigen::Vector3d midpoint_ut = Eigen::Vector3d::Zero();  // raw space
+    int readings = 0;                                        // in both positions
+    double weight = 1.0;  // row noise / midpoint uncertainty, so its residuals weigh like rows
+};
+
+struct Position {
+    Face face;
+    double turn_deg;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int count = 0;
+};
+
+double turn_distance(double a, double b) {
+    const double d = std::abs(std::remainder(a - b, 360.0));
+    return d;
+}
+
+std::vector<PositionPair> position_pairs(const Samples& samples, const Rows& rows) {
+    std::vector<Position> positions;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        if (!samples[i].face || !samples[i].turn_deg) continue;
+        auto it = std::find_if(positions.begin(), positions.end(), [&](const Position& p) {
+            return p.face == *samples[i].face && turn_distance(p.turn_deg, *samples[i].turn_deg) <= kPositionToleranceDeg;
+        });
+        if (it == positions.end()) it = positions.insert(positions.end(), Position{*samples[i].face, *samples[i].turn_deg});
+        it->sum += rows.points_ut[i];
+        ++it->count;
+    }
+    std::vector<PositionPair> pairs;
+    for (std::size_t a = 0; a < positions.size(); ++a)
+        for (std::size_t b = a + 1; b < positions.size(); ++b) {
+            const Position &p = positions[a], &q = positions[b];
+            if (p.face != q.face || std::abs(turn_distance(p.turn_deg, q.turn_deg) - 180.0) > kPositionToleranceDeg) continue;
+            pairs.push_back({p.face, (p.sum / p.count + q.sum / q.count) / 2.0, p.count + q.count, 1.0});
+        }
+    return pairs;
+}
+
+// The midpoint's uncertainty across the axis: noise sigma^2 (1/n1 + 1/n2) / 4 (taken as
+// 4 sigma^2 / n for n readings in both), and H t / 2 for a turn t off 180 degrees.
+void weigh_pairs(std::vector<PositionPair>& pairs, double sigma, double horizontal) {
+    const double turn_rad = kAssumedTurnImprecisionDeg * std::numbers::pi / 180.0;
+    for (PositionPair& pair : pairs) {
+        const double noise_sq = sigma * sigma / pair.readings;
+        const double turn = horizontal * turn_rad / 2.0;
+        pair.weight = sigma / std::sqrt(noise_sq + turn * turn);
+    }
+}
+
+// Residuals, each with the noise of one reading along one direction (c = M (r - o)):
+//   free rows:  |c| - F                                   (the field's strength)
+//   face rows:  s c_a - V_f                               (along the up axis a, sign s)
+//               |c without its a part| - sqrt(F^2 - V_f^2) (across it, in the turn's plane)
+//   pairs:      weight * (M (midpoint - o))_j, j != a      (the midpoint on the axis)
+// Only the turn angle of a row and the orientation of a free row are left free, as they are.
+struct JointProblemData {
+    const Rows* rows;
+    const std::vector<PositionPair>* pairs;
+    JointLayout layout;
+    double field_ut;
+};
+
+void add_row_residuals(const JointProblemData& data, std::size_t i, const Eigen::Matrix3d& m, const Eigen::Vector3d& o,
+                       const Eigen::VectorXd& p, Eigen::VectorXd& r, Jacobian* j, Eigen::Index& k) {
+    const Rows& rows = *data.rows;
+    const Eigen::Vector3d d = rows.points_ut[i] - o;
+    const Eigen::Vector3d c = m * d;
+    if (!rows.face[i]) {
+        const double length = c.norm();
+        r[k] = length - data.field_ut;
+        if (j) {
+            const Eigen::Vector3d u = length > 0.0 ? Eigen::Vector3d(c / length) : Eigen::Vector3d::Zero();
+            for (int row = 0; row < 3; ++row) j->block<1, 3>(k, 3 * row) = u[row] * d.transpose();
+            j->block<1, 3>(k, 9) = -(m.transpose() * u).transpose();
+        }
+        ++k;
+        return;
+    }
+    const int axis = face_axis(*rows.face[i]);
+    const double sign = face_sign(*rows.face[i]);
+    const int v = data.layout.v_index[static_cast<std::size_t>(*rows.face[i])];
+    r[k] = sign * c[axis] - p[v];
+    if (j) {
+        j->block<1, 3>(k, 3 * axis) = sign * d.transpose();
+        j->block<1, 3>(k, 9) = -sign * m.row(axis);
+        (*j)(k, v) = -1.0;
+    }
+    ++k;
+    Eigen::Vector3d across = c;
+    across[axis] = 0.0;
+    const double length = across.norm();
+    const double radius = std::sqrt(std::max(data.field_ut * data.field_ut - p[v] * p[v], 1e-12 * data.field_ut * data.field_ut));
+    r[k] = length - radius;
+    if (j) {
+        const Eigen::Vector3d w = length > 0.0 ? Eigen::Vector3d(across / length) : Eigen::Vector3d::Zero();
+        for (int row = 0; row < 3; ++row)
+            if (row != axis) j->block<1, 3>(k, 3 * row) = w[row] * d.transpose();
+        j->block<1, 3>(k, 9) = -(m.transpose() * w).transpose();
+        (*j)(k, v) = p[v] / radius;
+    }
+    ++k;
+}
+
+void add_pair_residuals(const PositionPair& pair, const Eigen::Matrix3d& m, const Eigen::Vector3d& o,
+                        Eigen::VectorXd& r, Jacobian* j, Eigen::Index& k) {
+    const Eigen::Vector3d d = pair.midpoint_ut - o;
+    const Eigen::Vector3d c = m * d;
+    const int axis = face_axis(pair.face);
+    for (int row = 0; row < 3; ++row) {
+        if (row == axis) continue;
+        r[k] = pair.weight * c[row];
+        if (j) {
+            j->block<1, 3>(k, 3 * row) = pair.weight * d.transpose();
+            j->block<1, 3>(k, 9) = -pair.weight * m.row(row);
+        }
+        ++k;
+    }
+}
+
+LeastSquaresProblem joint_problem(const JointProblemData& data) {
+    const Rows& rows = *data.rows;
+    LeastSquaresProblem problem;
+    problem.parameter_count = data.layout.count;
+    problem.reading_count = static_cast<int>(rows.points_ut.size() + data.pairs->size());
+    for (std::size_t i = 0; i < rows.points_ut.size(); ++i)
+        for (int n = rows.face[i] ? 2 : 1; n > 0; --n) problem.reading_of_residual.push_back(static_cast<int>(i));
+    for (std::size_t k = 0; k < data.pairs->size(); ++k)
+        for (int n = 0; n < 2; ++n) problem.reading_of_residual.push_back(static_cast<int>(rows.points_ut.size() + k));
+    const auto total = static_cast<Eigen::Index>(problem.reading_of_residual.size());
+    problem.evaluate = [data, total](const Eigen::VectorXd& p, Eigen::VectorXd& r, Jacobian* j) {
+        const Eigen::Matrix3d m = matrix_of(p);
+        const Eigen::Vector3d o = p.segment<3>(9);
+        r.resize(total);
+        if (j) j->setZero(total, data.layout.count);
+        Eigen::Index k = 0;
+        for (std::size_t i = 0; i < data.rows->points_ut.size(); ++i) add_row_residuals(data, i, m, o, p, r, j, k);
+        for (const PositionPair& pair : *data.pairs) add_pair_residuals(pair, m, o, r, j, k);
+    };
+    return problem;
+}
+
+Eigen::VectorXd joint_start(const Rows& rows, const std::vector<bool>& inlier, const Eigen::Matrix3d& m,
+                            const Eigen::Vector3d& o, const JointLayout& layout) {
+    Eigen::VectorXd p = Eigen::VectorXd::Zero(layout.count);
+    for (int row = 0; row < 3; ++row) p.segment<3>(3 * row) = m.row(row).transpose();
+    p.segment<3>(9) = o;
+    std::array<int, 6> count{};
+    for (std::size_t i = 0; i < rows.points_ut.size(); ++i) {
+        if (!rows.face[i] || !inlier[i]) continue;
+        const auto f = static_cast<std::size_t>(*rows.face[i]);
+        p[layout.v_index[f]] += face_sign(*rows.face[i]) * (m * (rows.points_ut[i] - o))[face_axis(*rows.face[i])];
+        ++count[f];
+    }
+    for (std::size_t f = 0; f < 6; ++f)
+        if (layout.v_index[f] >= 0 && count[f] > 0) p[layout.v_index[f]] /= count[f];
+    return p;
+}
+
+void check_rows(const Rows& rows) {
+    const int face_total = static_cast<int>(rows.points_ut.size()) - rows.free_rows;
+    if (rows.free_rows == 0 || face_total == 0)
+        throw FitError(fmt::format("hybrid needs both kinds of rows: {} free-rotation rows (empty face) and {} face "
+                                   "rows; use ellipsoid for free rows only, six-face for face rows only",
+                                   rows.free_rows, face_total));
+}
+
+}  // namespace
+
+Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
+    check_fit_samples(samples);
+    if (!(options.gain_lsb_per_gauss > 0.0) || !std::isfinite(options.gain_lsb_per_gauss))
+        throw FitError(fmt::format("gain {} LSB/gauss is not a positive number", options.gain_lsb_per_gauss));
+    const double to_ut = 100.0 / options.gain_lsb_per_gauss;
+    const Rows rows = split_rows(samples, to_ut);
+    check_rows(rows);
+    EllipsoidShape shape;
+    try {
+        shape = fit_ellipsoid_shape(rows.points_ut, kQuantisationNoiseCounts * to_ut, options);
+    } catch (const FitError& e) {
+        throw FitError(std::string("hybrid, ellipsoid stage: ") + e.what());
+    }
+    const std::vector<Face> faces = turned_faces(rows, shape.field_ut);
+    const Eigen::Matrix3d q = ellipsoid_to_body_start(rows, shape.inlier, shape.matrix, shape.offset_ut);
+    const JointLayout layout = layout_for(faces);
+    const Eigen::VectorXd start = joint_start(rows, shape.inlier, q.transpose() * shape.matrix, shape.offset_ut, layout);
+    std::vector<PositionPair> pairs = position_pairs(samples, rows);
+    double start_vertical = 0.0;
+    for (Face face : faces) start_vertical += start[layout.v_index[static_cast<std::size_t>(face)]] / faces.size();
+    weigh_pairs(pairs, shape.sigma_ut,
+                std::sqrt(std::max(shape.field_ut * shape.field_ut - start_vertical * start_vertical, 0.0)));
+    const LeastSquaresProblem problem = joint_problem({&rows, &pairs, layout, shape.field_ut});
+    RobustFitOptions robust;
+    robust.sigma_floor = std::max(kQuantisationNoiseCounts * to_ut, 1e-9 * shape.field_ut);
+    const RobustFitResult joint = robust_fit(problem, start, robust);
+    const double condition = scaled_condition_number(joint.normal);
+    if (!(condition <= kMaxHybridCondition) || !joint.parameters.allFinite())
+        throw FitError(fmt::format("hybrid: the face rows do not pin the rotation (normal-matrix condition {:.3g}, need "
+                                   "at most {:.3g}); record all six faces",
+                                   condition, kMaxHybridCondition));
+
+    Calibration cal;
+    cal.method = "hybrid";
+    cal.matrix = matrix_of(joint.parameters);
+    cal.offset_ut = joint.parameters.segment<3>(9);
+    cal.gain_lsb_per_gauss = options.gain_lsb_per_gauss;
+    Samples inliers;
+    std::vector<Eigen::Vector3d> corrected;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        if (!joint.inlier[i]) continue;
+        inliers.push_back(samples[i]);
+        corrected.push_back(apply_calibration(cal, rows.points_ut[i]));
+    }
+    cal.quality = evaluate_quality(cal, inliers);
+    double vertical = 0.0;
+    for (Face face : faces) vertical += joint.parameters[layout.v_index[static_cast<std::size_t>(face)]];
+    vertical /= static_cast<double>(faces.size());
+    cal.quality.vertical_field_ut = vertical;
+    cal.quality.noise_ut = joint.sigma;
+    cal.quality.rejected_count =
+        static_cast<int>(std::count(joint.inlier.begin(), joint.inlier.begin() + static_cast<std::ptrdiff_t>(samples.size()), false));
+    const double horizontal = std::sqrt(std::max(shape.field_ut * shape.field_ut - vertical * vertical, 0.0));
+    cal.quality.expected_heading_error_deg = expected_heading_error_deg(corrected, joint.sigma, horizontal, vertical);
+    const Eigen::Vector3d mount = mount_rotation_deg(cal.matrix);
+    cal.quality.mount_rotation_deg = {mount.x(), mount.y(), mount.z()};
+    return cal;
+}
+
+}  // namespace magcald
