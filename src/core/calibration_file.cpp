@@ -29,7 +29,7 @@ constexpr double kMaxConditionNumber = 20.0;
 constexpr double kMaxOffsetNormUt = 800.0;
 constexpr double kMaxGainLsbPerGauss = 100000.0;
 
-constexpr std::array<std::string_view, 3> kKnownMethods{"seed", "six-face", "identity"};
+constexpr std::array<std::string_view, 5> kKnownMethods{"seed", "six-face", "ellipsoid", "hybrid", "identity"};
 
 // A list of exactly `count` finite numbers separated by spaces (or tabs).
 std::vector<double> parse_numbers(std::string_view value, std::size_t count, std::string_view what) {
@@ -92,7 +92,7 @@ void set_method(Calibration& cal, std::string_view value) {
             return;
         }
     }
-    throw ParseError(fmt::format("unknown method '{}' (expected seed, six-face or identity)", value));
+    throw ParseError(fmt::format("unknown method '{}' (expected seed, six-face, ellipsoid, hybrid or identity)", value));
 }
 
 void set_matrix(Calibration& cal, std::string_view value) {
@@ -160,13 +160,36 @@ void set_sample_count(Calibration& cal, std::string_view value) {
     cal.quality.sample_count = static_cast<int>(count);
 }
 
+void set_coverage(Calibration& cal, std::string_view value) {
+    const double percent = parse_non_negative(value);
+    if (percent > 100) throw ParseError(fmt::format("coverage {} % is above 100 %", percent));
+    cal.quality.coverage_percent = percent;
+}
+
+void set_rejected_count(Calibration& cal, std::string_view value) {
+    const double count = parse_one_number(value);
+    if (count < 0 || count > INT_MAX || count != std::floor(count)) {
+        throw ParseError(fmt::format("'{}' is not a whole number of samples", value));
+    }
+    cal.quality.rejected_count = static_cast<int>(count);
+}
+
+void set_expected_heading_error(Calibration& cal, std::string_view value) {
+    cal.quality.expected_heading_error_deg = parse_non_negative(value);
+}
+
+void set_mount_rotation(Calibration& cal, std::string_view value) {
+    const std::vector<double> v = parse_numbers(value, 3, "rotation vector x y z in degrees");
+    for (std::size_t i = 0; i < 3; ++i) cal.quality.mount_rotation_deg[i] = v[i];
+}
+
 struct KeySpec {
     std::string_view name;
     bool required;
     void (*apply)(Calibration&, std::string_view);
 };
 
-constexpr std::array<KeySpec, 12> kKeys{{
+constexpr std::array<KeySpec, 16> kKeys{{
     {"Method", true, set_method},
     {"Matrix", true, set_matrix},
     {"Offset", true, set_offset},
@@ -179,6 +202,10 @@ constexpr std::array<KeySpec, 12> kKeys{{
     {"VerticalFieldUT", false, set_vertical_field},
     {"NoiseUT", false, set_noise},
     {"Samples", false, set_sample_count},
+    {"CoveragePercent", false, set_coverage},
+    {"RejectedSamples", false, set_rejected_count},
+    {"ExpectedHeadingErrorDeg", false, set_expected_heading_error},
+    {"MountRotationDeg", false, set_mount_rotation},
 }};
 
 std::string known_key_list() {
@@ -276,7 +303,8 @@ constexpr std::string_view kFileHeader =
 #     heading   = atan2(corrected_y, corrected_x), degrees mapped to [0, 360)
 #
 # Keys (Method, Matrix, Offset and Gain are required, the others optional):
-#   Method              how it was made: seed (the paper's method), six-face, or identity
+#   Method              how it was made: seed (the paper's method), six-face, ellipsoid, hybrid,
+#                       or identity
 #   Matrix              3x3 correction matrix, 9 numbers row-major: m11 m12 m13 m21 ... m33
 #   Offset              hard-iron offset, 3 numbers in uT, in the raw (uncorrected) space
 #   Gain                gain (LSB per gauss) the raw counts are converted with; 1090 = default
@@ -288,6 +316,10 @@ constexpr std::string_view kFileHeader =
 #   VerticalFieldUT     vertical field component the axes were scaled by (uT, signed)
 #   NoiseUT             noise estimated from the data (uT per axis)
 #   Samples             number of samples the fit used
+#   CoveragePercent     share of the direction sphere's 100 equal-area cells holding a reading
+#   RejectedSamples     readings the fit rejected as outliers
+#   ExpectedHeadingErrorDeg  RMS heading error the fit's own uncertainty leaves (estimate, degrees)
+#   MountRotationDeg    the sensor's rotation against the body (rotation vector, degrees; 0 = unknown)
 )";
 
 }  // namespace
@@ -347,6 +379,10 @@ std::string format_calibration(const Calibration& cal) {
     out += fmt::format("VerticalFieldUT={}\n", q.vertical_field_ut);
     out += fmt::format("NoiseUT={}\n", q.noise_ut);
     out += fmt::format("Samples={}\n", q.sample_count);
+    out += fmt::format("CoveragePercent={}\n", q.coverage_percent);
+    out += fmt::format("RejectedSamples={}\n", q.rejected_count);
+    out += fmt::format("ExpectedHeadingErrorDeg={}\n", q.expected_heading_error_deg);
+    out += fmt::format("MountRotationDeg={}\n", format_numbers(q.mount_rotation_deg));
     return out;
 }
 

@@ -89,6 +89,23 @@ TEST(CalibrationFile, RoundTripsExactly) {
     EXPECT_EQ(back.quality.sample_count, cal.quality.sample_count);
 }
 
+TEST(CalibrationFile, FitQualityKeysRoundTrip) {
+    Calibration cal;
+    cal.method = "hybrid";
+    cal.quality.coverage_percent = 87.0;
+    cal.quality.rejected_count = 4;
+    cal.quality.expected_heading_error_deg = 0.0371;
+    cal.quality.mount_rotation_deg = {0.5, -1.25, 2.0};
+    const Calibration back = parse_calibration(format_calibration(cal), "formatted");
+    EXPECT_EQ(back.method, "hybrid");
+    EXPECT_EQ(back.quality.coverage_percent, 87.0);
+    EXPECT_EQ(back.quality.rejected_count, 4);
+    EXPECT_EQ(back.quality.expected_heading_error_deg, 0.0371);
+    EXPECT_EQ(back.quality.mount_rotation_deg, cal.quality.mount_rotation_deg);
+    cal.method = "ellipsoid";
+    EXPECT_EQ(parse_calibration(format_calibration(cal), "formatted").method, "ellipsoid");
+}
+
 TEST(CalibrationFile, WrittenFileExplainsItselfAndHasTheFormula) {
     const std::string text = format_calibration(Calibration{});
     EXPECT_EQ(text.rfind("# magcald calibration file", 0), 0u);
@@ -178,8 +195,8 @@ TEST(CalibrationFile, ImplausibleOffsetIsRefused) {
 
 TEST(CalibrationFile, BadGainMethodAndQualityAreRefused) {
     EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is not a plausible gain"));
-    EXPECT_THAT(parse_error_of(with_line("Method=", "Method=ellipsoid")),
-                HasSubstr("cal.conf:3: Method: unknown method 'ellipsoid' (expected seed, six-face or identity)"));
+    EXPECT_THAT(parse_error_of(with_line("Method=", "Method=magneto")),
+                HasSubstr("cal.conf:3: Method: unknown method 'magneto' (expected seed, six-face, ellipsoid, hybrid or identity)"));
     EXPECT_THAT(parse_error_of(with_line("Samples=", "Samples=12.5")), HasSubstr("cal.conf:14: Samples: '12.5' is not a whole number"));
     EXPECT_THAT(parse_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is negative"));
     EXPECT_THAT(parse_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 190 90")),
