@@ -1,0 +1,92 @@
+#include "magcald/core/error.hpp"
+#include "magcald/core/fit.hpp"
+#include "magcald/core/fit_auto.hpp"
+#include "test_fit_support.hpp"
+#include "test_free_rotation_support.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+using namespace magcald;
+using magcald::test::random_sensor_model;
+using magcald::test::record_free;
+using magcald::test::record_seed;
+using magcald::test::record_whole_turns;
+using ::testing::HasSubstr;
+
+namespace {
+
+Samples joined(Samples a, const Samples& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+}
+
+}  // namespace
+
+TEST(FitAuto, FaceRowsOnlyChooseSixFace) {
+    sim::SensorModel recorder = random_sensor_model(1);
+    const AutoFit a = fit_auto(record_whole_turns(recorder, 36));
+    EXPECT_EQ(a.method, FitMethod::SixFace);
+    EXPECT_EQ(a.calibration.method, "six-face");
+    EXPECT_THAT(a.reason, HasSubstr("216 face rows on 6 faces and no free-rotation rows"));
+}
+
+TEST(FitAuto, FreeRowsOnlyChooseEllipsoidAndSayWhatItCannotSee) {
+    sim::SensorModel recorder = random_sensor_model(2);
+    const AutoFit a = fit_auto(record_free(recorder, 300, 2));
+    EXPECT_EQ(a.method, FitMethod::Ellipsoid);
+    EXPECT_EQ(a.calibration.method, "ellipsoid");
+    EXPECT_THAT(a.reason, HasSubstr("300 free-rotation rows and no face rows"));
+    EXPECT_THAT(a.reason, HasSubstr("tan(inclination)"));
+}
+
+TEST(FitAuto, BothKindsChooseHybrid) {
+    sim::SensorModel recorder = random_sensor_model(3);
+    const Samples samples = joined(record_free(recorder, 300, 3), record_seed(recorder, 5));
+    const AutoFit a = fit_auto(samples);
+    EXPECT_EQ(a.method, FitMethod::Hybrid);
+    EXPECT_EQ(a.calibration.method, "hybrid");
+    EXPECT_THAT(a.reason, HasSubstr("300 free-rotation rows and 60 face rows on 6 faces"));
+    EXPECT_EQ(fit(FitMethod::Auto, samples).method, "hybrid");
+}
+
+TEST(FitAuto, FallsBackAndSaysWhyWhenTheBetterMethodRefuses) {
+    // The free rows are a turn on the table (one axis), so the hybrid's ellipsoid refuses;
+    // the six faces still support six-face.
+    sim::SensorModel recorder = random_sensor_model(4);
+    Samples samples = record_seed(recorder, 5);
+    for (int i = 0; i < 100; ++i) {
+        recorder.set_orientation(sim::level_orientation(3.6 * i));
+        samples.push_back({recorder.sample_counts(), std::nullopt, std::nullopt});
+    }
+    const AutoFit a = fit_auto(samples);
+    EXPECT_EQ(a.method, FitMethod::SixFace);
+    EXPECT_THAT(a.reason, HasSubstr("hybrid refused: hybrid, ellipsoid stage"));
+}
+
+TEST(FitAuto, RefusesWhenNothingFitsAndNamesEveryRefusal) {
+    sim::SensorModel recorder = random_sensor_model(5);
+    try {
+        fit_auto(record_free(recorder, 20, 5));
+        ADD_FAILURE() << "expected a FitError";
+    } catch (const FitError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("ellipsoid refused: 20 free-rotation readings are too few"));
+    }
+    EXPECT_THROW(fit_auto(Samples{}), FitError);
+}
+
+TEST(FitAuto, CandidatesAreOrderedBestFirst) {
+    sim::SensorModel recorder = random_sensor_model(6);
+    const auto choices = candidate_methods(joined(record_free(recorder, 10, 6), record_seed(recorder, 1)));
+    ASSERT_EQ(choices.size(), 3u);
+    EXPECT_EQ(choices[0].method, FitMethod::Hybrid);
+    EXPECT_EQ(choices[1].method, FitMethod::SixFace);
+    EXPECT_EQ(choices[2].method, FitMethod::Ellipsoid);
+}
+
+TEST(FitDispatch, NewMethodNamesRoundTrip) {
+    for (FitMethod m : {FitMethod::Ellipsoid, FitMethod::Hybrid, FitMethod::Auto}) EXPECT_EQ(parse_method(method_name(m)), m);
+    EXPECT_EQ(method_name(FitMethod::Ellipsoid), "ellipsoid");
+    EXPECT_EQ(method_name(FitMethod::Hybrid), "hybrid");
+    EXPECT_EQ(method_name(FitMethod::Auto), "auto");
+}

@@ -1,0 +1,190 @@
+#include "magcald/core/error.hpp"
+#include "magcald/core/fit.hpp"
+#include "magcald/core/fit_ellipsoid.hpp"
+#include "magcald/core/sphere_coverage.hpp"
+#include "test_free_rotation_support.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <random>
+
+using namespace magcald;
+using magcald::test::random_sensor_model;
+using magcald::test::reading_sigma_ut;
+using magcald::test::record_free;
+using magcald::test::symmetric_inverse_shape;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+namespace {
+
+std::string fit_error_of(const std::function<void()>& fit_call) {
+    try {
+        fit_call();
+    } catch (const FitError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "expected a FitError";
+    return {};
+}
+
+// M A / k: the identity up to a rotation when the shape is recovered; its singular values'
+// spread is what is left of gains, non-orthogonality and soft iron.
+double shape_error(const Calibration& cal, const sim::SensorModel& model) {
+    const Eigen::Vector3d s = Eigen::JacobiSVD<Eigen::Matrix3d>(cal.matrix * model.errors().distortion).singularValues();
+    return (s[0] - s[2]) / s.mean();
+}
+
+}  // namespace
+
+TEST(FitEllipsoid, NoiseFreeReadingsGiveTheTruthExactly) {
+    const sim::SensorModel model = random_sensor_model(1);
+    sim::SensorModel recorder = model;
+    const Calibration cal = fit_ellipsoid(record_free(recorder, 300, 1, false));
+    EXPECT_EQ(cal.method, "ellipsoid");
+    EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 1e-6);
+    EXPECT_LT(shape_error(cal, model), 1e-8);
+    // Symmetric, so it is (A A^T)^-1/2 up to scale and leaves the polar rotation of A.
+    const Eigen::Matrix3d truth = symmetric_inverse_shape(model.errors().distortion);
+    EXPECT_LT((cal.matrix / cal.matrix.norm() - truth / truth.norm()).norm(), 1e-8);
+    EXPECT_EQ(cal.quality.rejected_count, 0);
+    EXPECT_EQ(cal.quality.sample_count, 300);
+}
+
+TEST(FitEllipsoid, RecoversOffsetAndShapeWithinTheNoise) {
+    // 600 readings, sigma = 0.185 uT per axis: the offset's per-axis standard error is about
+    // sigma sqrt(3 / N) = 0.013 uT; allow 5 of them on the norm (0.065 uT). The axes' relative
+    // lengths are known to about sigma / F sqrt(9 / N) = 4.5e-4; allow 5 of them.
+    const double sigma = reading_sigma_ut(2.0);
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+        const sim::SensorModel model = random_sensor_model(seed);
+        sim::SensorModel recorder = model;
+        const Calibration cal = fit_ellipsoid(record_free(recorder, 600, seed));
+        EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 5.0 * sigma * std::sqrt(3.0 / 600.0)) << seed;
+        EXPECT_LT(shape_error(cal, model), 5.0 * sigma / 50.0 * std::sqrt(9.0 / 600.0)) << seed;
+        EXPECT_NEAR(cal.quality.noise_ut, sigma, 0.15 * sigma);  // the field-strength residual is one axis of noise
+        EXPECT_LT(cal.quality.field_spread_percent, 100.0 * 1.5 * sigma / 50.0);
+        EXPECT_GT(cal.quality.coverage_percent, 95.0);
+    }
+}
+
+TEST(FitEllipsoid, ScalesToTheExpectedFieldOrElseTheDataMean) {
+    const sim::SensorModel model = random_sensor_model(7);
+    sim::SensorModel recorder = model;
+    const Samples samples = record_free(recorder, 400, 7);
+    FitOptions options;
+    options.expected_field_ut = 47.0;
+    EXPECT_NEAR(fit_ellipsoid(samples, options).quality.mean_field_ut, 47.0, 1e-9);
+    const Calibration own = fit_ellipsoid(samples);
+    double raw_mean = 0.0;
+    for (const Sample& s : samples) raw_mean += (s.raw * 100.0 / 1090.0 - own.offset_ut).norm() / samples.size();
+    EXPECT_NEAR(own.quality.mean_field_ut, raw_mean, 1e-9);
+}
+
+TEST(FitEllipsoid, RejectsAndCountsOutliersWithoutBeingBiased) {
+    // 30 of 630 readings disturbed: 20 while a car adds 12 uT in one world direction, 10 with
+    // a 40-count spike on one axis (a bump). A strength fit sees a disturbance only through
+    // the change of |field| it causes (one across the field looks like another direction and
+    // does no harm): those beyond 6 sigma must be rejected, those under 4 sigma cannot be.
+    const double sigma = reading_sigma_ut(2.0);
+    const sim::SensorModel model = random_sensor_model(11);
+    const Eigen::Matrix3d a_inverse = model.errors().distortion.inverse();
+    const auto strength = [&](const Eigen::Vector3d& counts) {
+        return (a_inverse * (counts * 100.0 / 1090.0 - model.errors().offset_ut)).norm();
+    };
+    sim::SensorModel recorder = model;
+    Samples samples = record_free(recorder, 600, 11);
+    const Samples clean = record_free(recorder, 30, 12);
+    int must_reject = 0, may_reject = 0;
+    for (std::size_t i = 0; i < clean.size(); ++i) {
+        Sample s = clean[i];
+        if (i < 20) s.raw += model.errors().distortion * Eigen::Vector3d(7.0, -9.0, 3.5) * 10.9;
+        else s.raw[i % 3] += 40.0;
+        const double change = std::abs(strength(s.raw) - strength(clean[i].raw));
+        must_reject += change > 6.0 * sigma;
+        may_reject += change > 4.0 * sigma;
+        samples.insert(samples.begin() + static_cast<std::ptrdiff_t>(20 * i + 5), s);
+    }
+    ASSERT_GE(must_reject, 20);  // the test's own premise: most disturbances are visible
+    const Calibration cal = fit_ellipsoid(samples);
+    EXPECT_GE(cal.quality.rejected_count, must_reject);
+    EXPECT_LE(cal.quality.rejected_count, may_reject + 2);  // a clean reading beyond 5 sigma is rare
+    EXPECT_EQ(cal.quality.sample_count + cal.quality.rejected_count, 630);
+    EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 5.0 * sigma * std::sqrt(3.0 / 600.0));
+    EXPECT_LT(shape_error(cal, model), 5.0 * sigma / 50.0 * std::sqrt(9.0 / 600.0));
+}
+
+TEST(FitEllipsoid, ExpectedHeadingErrorFollowsNoiseAndReadingCount) {
+    // The estimate scales as sigma / sqrt(N): four times the readings halve it, twice the
+    // noise doubles it (within the scatter of the residual estimate).
+    const auto expected = [](double noise, int count) {
+        sim::SensorModel model = random_sensor_model(21, 65.0, noise);
+        return fit_ellipsoid(record_free(model, count, 21)).quality.expected_heading_error_deg;
+    };
+    const double base = expected(2.0, 200);
+    EXPECT_GT(base, 0.0);
+    EXPECT_NEAR(expected(2.0, 800) / base, 0.5, 0.1);
+    EXPECT_NEAR(expected(4.0, 200) / base, 2.0, 0.3);
+}
+
+TEST(FitEllipsoid, IgnoresFaceRows) {
+    const sim::SensorModel model = random_sensor_model(31);
+    sim::SensorModel recorder = model;
+    Samples samples = record_free(recorder, 300, 31);
+    samples.push_back({Eigen::Vector3d(9000.0, 0.0, 0.0), Face::PlusZ, 0.0});  // would be a gross outlier
+    const Calibration cal = fit_ellipsoid(samples);
+    EXPECT_EQ(cal.quality.sample_count, 300);
+    EXPECT_EQ(cal.quality.rejected_count, 0);
+}
+
+TEST(FitEllipsoidRefusals, TooFewReadings) {
+    sim::SensorModel model = random_sensor_model(41);
+    EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(record_free(model, 40, 41)); }),
+                AllOf(HasSubstr("40 free-rotation readings are too few"), HasSubstr("at least 60")));
+}
+
+TEST(FitEllipsoidRefusals, RotationAboutOneAxisOnly) {
+    // Turning on a table: the readings trace one circle in one plane.
+    sim::SensorModel model = random_sensor_model(42);
+    Samples samples;
+    for (int i = 0; i < 300; ++i) {
+        model.set_orientation(sim::level_orientation(1.2 * i));
+        samples.push_back({model.sample_counts(), std::nullopt, std::nullopt});
+    }
+    EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(samples); }), AllOf(HasSubstr("one plane"), HasSubstr("one axis")));
+}
+
+TEST(FitEllipsoidRefusals, HalfTheSphereEmpty) {
+    sim::SensorModel model = random_sensor_model(43);
+    const Samples samples = record_free(model, 600, 43, true, [](const Eigen::Vector3d& h) { return h.z() > 0.0; });
+    EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(samples); }),
+                AllOf(HasSubstr("cover only"), HasSubstr("% of the direction sphere"), HasSubstr("need at least 60 %")));
+}
+
+TEST(FitEllipsoidRefusals, FieldThatChangesWhileRecording) {
+    // The field's strength wanders by +-12 % (iron moving nearby): no ellipsoid explains it.
+    sim::SensorModel model = random_sensor_model(44);
+    std::mt19937_64 rng(44);
+    std::uniform_real_distribution<double> wander(0.88, 1.12);
+    Samples samples;
+    for (int i = 0; i < 600; ++i) {
+        model.set_orientation(magcald::test::random_orientation(rng));
+        const Eigen::Vector3d h = model.body_field_ut() * wander(rng);
+        const Eigen::Vector3d counts = (model.errors().distortion * h + model.errors().offset_ut) * 10.9;
+        samples.push_back({counts.array().round().matrix(), std::nullopt, std::nullopt});
+    }
+    EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(samples); }),
+                AllOf(HasSubstr("do not lie on an ellipsoid"), HasSubstr("field-strength spread")));
+}
+
+TEST(FitEllipsoidRefusals, ImplausiblySquashedShape) {
+    // One axis at a fifth of the others' gain: beyond any soft iron, the fit is not believed.
+    sim::SensorErrors errors;
+    errors.distortion = Eigen::Vector3d(1.0, 1.0, 0.2).asDiagonal();
+    errors.noise_counts = 2.0;
+    sim::SensorModel model(sim::WorldField{50.0, 65.0}, errors, 1090.0, 45);
+    EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(record_free(model, 600, 45)); }),
+                AllOf(HasSubstr("ill-conditioned"), HasSubstr("soft-iron axes"), HasSubstr("need at most 4")));
+}

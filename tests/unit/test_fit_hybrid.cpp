@@ -1,0 +1,194 @@
+#include "magcald/core/error.hpp"
+#include "magcald/core/fit.hpp"
+#include "magcald/core/fit_hybrid.hpp"
+#include "magcald/core/fit_quality.hpp"
+#include "test_fit_support.hpp"
+#include "test_free_rotation_support.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <functional>
+#include <random>
+
+using namespace magcald;
+using magcald::test::FaceTilts;
+using magcald::test::level_heading_error;
+using magcald::test::random_sensor_model;
+using magcald::test::reading_sigma_ut;
+using magcald::test::record_free;
+using magcald::test::record_seed;
+using magcald::test::record_whole_turns;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+namespace {
+
+std::string fit_error_of(const std::function<void()>& fit_call) {
+    try {
+        fit_call();
+    } catch (const FitError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "expected a FitError";
+    return {};
+}
+
+Samples joined(Samples a, const Samples& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+}
+
+// Free rows and whole turns of `per_face` readings, noise-free or not.
+Samples free_and_turns(sim::SensorModel& recorder, int per_face, std::uint64_t seed, bool noisy = true) {
+    Samples samples = record_free(recorder, 600, seed, noisy);
+    for (Face face : kAllFaces)
+        for (int i = 0; i < per_face; ++i) {
+            recorder.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 3.0 + 360.0 * i / per_face));
+            samples.push_back({noisy ? recorder.sample_counts() : recorder.ideal_counts(), face, std::nullopt});
+        }
+    return samples;
+}
+
+FaceTilts random_tilts(std::uint64_t seed, double degrees) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> angle(0.0, 2.0 * 3.141592653589793);
+    FaceTilts tilts;
+    for (auto& t : tilts) {
+        const double a = angle(rng);
+        t = Eigen::Vector3d(std::cos(a), std::sin(a), 0.0) * degrees;
+    }
+    return tilts;
+}
+
+Eigen::Vector3d reported_mount(const Calibration& cal) {
+    return {cal.quality.mount_rotation_deg[0], cal.quality.mount_rotation_deg[1], cal.quality.mount_rotation_deg[2]};
+}
+
+}  // namespace
+
+TEST(FitHybrid, NoiseFreeRowsGiveTheFullCalibrationExactly) {
+    const sim::SensorModel model = random_sensor_model(1, 65.0);
+    sim::SensorModel recorder = model;
+    const Calibration cal = fit_hybrid(free_and_turns(recorder, 36, 1, false));
+    EXPECT_EQ(cal.method, "hybrid");
+    EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 1e-6);
+    // M A is k times the identity: gains, axes, soft iron and the mounting rotation all removed.
+    const Eigen::Matrix3d ma = cal.matrix * model.errors().distortion;
+    EXPECT_LT((ma / ma(0, 0) - Eigen::Matrix3d::Identity()).norm(), 1e-8);
+    EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-5);
+    const Eigen::Vector3d truth = mount_rotation_deg(model.errors().distortion.inverse());
+    EXPECT_LT((reported_mount(cal) - truth).norm(), 1e-6);
+    EXPECT_NEAR(cal.quality.vertical_field_ut, model.field().vertical_ut(), 1e-6 * 50.0 + 0.03 * 50.0);
+}
+
+TEST(FitHybrid, WholeTurnsOnTiltedSurfacesStayWithinTheNoiseBound) {
+    // Tilted surfaces change each face's vertical component, which the fit carries per face,
+    // so only noise is left: allow 4 times the noise-limited bound for these very readings
+    // (fit_quality.hpp; a fit that knew every orientation could reach 1 times).
+    const FaceTilts tilts = random_tilts(2, 1.0);
+    for (std::uint64_t seed = 2; seed <= 6; ++seed) {
+        const sim::SensorModel model = random_sensor_model(seed, 72.0);
+        sim::SensorModel recorder = model;
+        Samples samples = record_free(recorder, 600, seed);
+        const Samples turns = record_whole_turns(recorder, 72, tilts);
+        std::vector<Eigen::Vector3d> truth_fields;
+        sim::SensorModel probe = model;
+        std::mt19937_64 rng(seed);
+        for (int i = 0; i < 600; ++i) {
+            probe.set_orientation(magcald::test::random_orientation(rng));
+            truth_fields.push_back(probe.body_field_ut());
+        }
+        for (Face face : kAllFaces)
+            for (int i = 0; i < 72; ++i) {
+                probe.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 7.0 + 5.0 * i,
+                                                            tilts[static_cast<std::size_t>(face)]));
+                truth_fields.push_back(probe.body_field_ut());
+            }
+        const double bound = expected_heading_error_deg(truth_fields, reading_sigma_ut(2.0), model.field().horizontal_ut(),
+                                                        model.field().vertical_ut());
+        const Calibration cal = fit_hybrid(joined(samples, turns));
+        EXPECT_LT(level_heading_error(cal, model).rms_deg, 4.0 * bound) << "seed " << seed << ", bound " << bound;
+    }
+}
+
+TEST(FitHybrid, ReportsTheMountingRotation) {
+    // A sensor whose only error is a 3-degree mount about x and 2 about z; 2 counts of noise.
+    // The rotation's uncertainty is about the heading's, well under 0.05 degrees here.
+    sim::ErrorBudget budget;
+    budget.mount_rotation_deg = Eigen::Vector3d(3.0, 0.0, 2.0);
+    sim::SensorErrors errors;
+    errors.distortion = sim::make_distortion(budget);
+    errors.noise_counts = 2.0;
+    const sim::SensorModel model(sim::WorldField{50.0, 60.0}, errors, 1090.0, 3);
+    sim::SensorModel recorder = model;
+    const Calibration cal = fit_hybrid(free_and_turns(recorder, 72, 3));
+    EXPECT_LT((reported_mount(cal) - budget.mount_rotation_deg).norm(), 0.05) << reported_mount(cal).transpose();
+}
+
+TEST(FitHybrid, TwoPositionsAFaceBeatSixFaceWhenTheTurnsAreImprecise) {
+    // The second position 3 degrees off 180 moves six-face's centres by H sin(1.5 deg); at 10
+    // degrees inclination (H = 49 uT, V = 8.7 uT) that tilts its axes by degrees. The hybrid
+    // takes offset and shape from the free rows and pins the rotation mostly with the rows.
+    std::vector<double> hybrid, six_face;
+    for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+        const sim::SensorModel model = random_sensor_model(seed, 10.0);
+        sim::SensorModel recorder = model;
+        const Samples free_rows = record_free(recorder, 600, seed);
+        const Samples faces = record_seed(recorder, 20, seed % 2 ? 3.0 : -3.0);
+        hybrid.push_back(level_heading_error(fit_hybrid(joined(free_rows, faces)), model).rms_deg);
+        six_face.push_back(level_heading_error(fit_six_face(faces), model).rms_deg);
+    }
+    std::sort(hybrid.begin(), hybrid.end());
+    std::sort(six_face.begin(), six_face.end());
+    EXPECT_LT(hybrid[2], 0.5 * six_face[2]) << "medians " << hybrid[2] << " vs " << six_face[2];
+}
+
+TEST(FitHybrid, RejectsAndCountsOutliers) {
+    const sim::SensorModel model = random_sensor_model(8, 65.0);
+    sim::SensorModel recorder = model;
+    Samples samples = free_and_turns(recorder, 36, 8);
+    // 12 readings 20 % too strong (a magnet passing), free and face rows alike: visible to
+    // the field-strength residual, each far beyond 5 sigma.
+    const Eigen::Vector3d offset_counts = model.errors().offset_ut * 10.9;
+    for (int i = 0; i < 12; ++i) {
+        Eigen::Vector3d& raw = samples[static_cast<std::size_t>(70 * i + 3)].raw;
+        raw = offset_counts + 1.2 * (raw - offset_counts);
+    }
+    const Calibration cal = fit_hybrid(samples);
+    EXPECT_GE(cal.quality.rejected_count, 12);
+    EXPECT_LE(cal.quality.rejected_count, 15);
+    EXPECT_LT(level_heading_error(cal, model).rms_deg, 0.15);
+}
+
+TEST(FitHybridRefusals, NeedsBothKindsOfRows) {
+    sim::SensorModel recorder = random_sensor_model(9);
+    EXPECT_THAT(fit_error_of([&] { fit_hybrid(record_whole_turns(recorder, 36)); }),
+                AllOf(HasSubstr("hybrid needs both kinds of rows"), HasSubstr("0 free-rotation rows")));
+    EXPECT_THAT(fit_error_of([&] { fit_hybrid(record_free(recorder, 300, 9)); }), HasSubstr("and 0 face rows"));
+}
+
+TEST(FitHybridRefusals, FacesOnOneAxisOnly) {
+    sim::SensorModel recorder = random_sensor_model(10);
+    Samples samples = free_and_turns(recorder, 36, 10);
+    std::erase_if(samples, [](const Sample& s) { return s.face && face_axis(*s.face) != 2; });
+    EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }), AllOf(HasSubstr("1 body axis"), HasSubstr("at least two axes")));
+}
+
+TEST(FitHybridRefusals, AFaceThatWasNotTurned) {
+    sim::SensorModel recorder = random_sensor_model(11);
+    Samples samples = free_and_turns(recorder, 36, 11);
+    std::erase_if(samples, [](const Sample& s) { return s.face == Face::MinusY; });
+    recorder.set_orientation(sim::face_orientation(1, -1, 0.0));
+    for (int i = 0; i < 10; ++i) samples.push_back({recorder.sample_counts(), Face::MinusY, std::nullopt});
+    EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }), AllOf(HasSubstr("face -y was not turned"), HasSubstr("uT")));
+}
+
+TEST(FitHybridRefusals, EllipsoidStageNamesItself) {
+    sim::SensorModel recorder = random_sensor_model(12);
+    Samples samples;
+    for (int i = 0; i < 30; ++i) samples.push_back({recorder.sample_counts(), std::nullopt, std::nullopt});
+    samples.push_back({recorder.sample_counts(), Face::PlusZ, 0.0});
+    EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }), AllOf(HasSubstr("hybrid, ellipsoid stage"), HasSubstr("too few")));
+}

@@ -1,0 +1,74 @@
+#include "magcald/core/sphere_coverage.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+using namespace magcald;
+
+namespace {
+
+std::vector<Eigen::Vector3d> cell_centres(int first, int count) {
+    std::vector<Eigen::Vector3d> v;
+    for (int c = first; c < first + count; ++c) v.push_back(sphere_cell_centre(c));
+    return v;
+}
+
+// Nearly uniform points on the sphere (Fibonacci lattice): every cell of equal area gets
+// nearly the same number.
+std::vector<Eigen::Vector3d> fibonacci_sphere(int n) {
+    std::vector<Eigen::Vector3d> v;
+    const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+    for (int i = 0; i < n; ++i) {
+        const double z = 1.0 - 2.0 * (i + 0.5) / n, r = std::sqrt(1.0 - z * z);
+        v.emplace_back(r * std::cos(golden * i), r * std::sin(golden * i), z);
+    }
+    return v;
+}
+
+}  // namespace
+
+TEST(SphereCoverage, EveryCellCentreFallsInItsOwnCell) {
+    for (int cell = 0; cell < kSphereCellCount; ++cell) EXPECT_EQ(sphere_cell_of(sphere_cell_centre(cell)), cell);
+    EXPECT_DOUBLE_EQ(sphere_coverage(cell_centres(0, kSphereCellCount)), 1.0);
+}
+
+TEST(SphereCoverage, CountsCellsNotReadings) {
+    std::vector<Eigen::Vector3d> points = cell_centres(10, 37);
+    const std::vector<Eigen::Vector3d> again = cell_centres(10, 37);
+    points.insert(points.end(), again.begin(), again.end());
+    for (auto& p : points) p *= 1000.0;               // length does not matter
+    points.push_back(Eigen::Vector3d::Zero());         // no direction: ignored
+    EXPECT_DOUBLE_EQ(sphere_coverage(points), 0.37);
+    EXPECT_EQ(sphere_cell_of(Eigen::Vector3d::Zero()), -1);
+    EXPECT_EQ(sphere_cell_of(Eigen::Vector3d(NAN, 0.0, 1.0)), -1);
+}
+
+TEST(SphereCoverage, AHemisphereIsExactlyHalf) {
+    std::vector<Eigen::Vector3d> upper, lower;
+    for (const auto& p : fibonacci_sphere(20000)) (p.z() > 0.0 ? upper : lower).push_back(p);
+    EXPECT_DOUBLE_EQ(sphere_coverage(upper), 0.5);
+    EXPECT_DOUBLE_EQ(sphere_coverage(lower), 0.5);
+}
+
+TEST(SphereCoverage, CellsHaveEqualArea) {
+    // 100000 evenly spread points: 1000 a cell if the areas are equal; the lattice's own
+    // unevenness along a cell's edge is a few points.
+    std::vector<int> counts(kSphereCellCount, 0);
+    for (const auto& p : fibonacci_sphere(100000)) ++counts[static_cast<std::size_t>(sphere_cell_of(p))];
+    for (int cell = 0; cell < kSphereCellCount; ++cell) EXPECT_NEAR(counts[static_cast<std::size_t>(cell)], 1000, 15) << cell;
+}
+
+TEST(SphereCoverage, OneGreatCircleCoversLittle) {
+    // A turn about one axis: the directions stay on one circle, crossing a few cells only.
+    std::vector<Eigen::Vector3d> circle;
+    for (int i = 0; i < 3600; ++i) {
+        const double a = i * std::numbers::pi / 1800.0;
+        circle.emplace_back(std::cos(a), 0.3 * std::sin(a), 0.95 * std::sin(a));
+    }
+    const double coverage = sphere_coverage(circle);
+    EXPECT_GT(coverage, 0.05);
+    EXPECT_LT(coverage, 0.3);
+}
