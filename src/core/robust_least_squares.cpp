@@ -57,21 +57,27 @@ LmOutcome levenberg_marquardt(const LeastSquaresProblem& problem, Eigen::VectorX
     double lambda = 1e-3;
     for (int iteration = 0; iteration < max_iterations; ++iteration) {
         const Eigen::VectorXd w = huber_weights(r, reading_of, inlier, k);
-        wj = j.array().colwise() * w.array();
-        const Eigen::MatrixXd normal = j.transpose() * wj;
-        const Eigen::VectorXd gradient = wj.transpose() * r;
+        // J^T W J as a symmetric rank update of sqrt(W) J: half the work of a general product.
+        wj = j.array().colwise() * w.array().sqrt();
+        Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(j.cols(), j.cols());
+        normal.selfadjointView<Eigen::Lower>().rankUpdate(wj.transpose());
+        normal = normal.selfadjointView<Eigen::Lower>();
+        const Eigen::VectorXd gradient = j.transpose() * w.cwiseProduct(r);
         const Eigen::VectorXd diagonal = normal.diagonal().cwiseMax(1e-12 * std::max(normal.diagonal().maxCoeff(), 1e-300));
         bool stepped = false;
         while (lambda < 1e12) {
             Eigen::MatrixXd damped = normal;
             damped.diagonal() += lambda * diagonal;
             const Eigen::VectorXd delta = -damped.ldlt().solve(gradient);
+            // At the minimum no step can gain more than rounding: stop instead of damping on.
+            const double predicted_gain = -gradient.dot(delta) - 0.5 * delta.dot(normal * delta);
+            if (!(predicted_gain > 1e-10 * cost)) return {p, true};
             const Eigen::VectorXd trial = p + delta;
             problem.evaluate(trial, r_trial, nullptr);
             const double trial_cost = huber_cost(r_trial, reading_of, inlier, k);
             if (trial_cost <= cost) {
                 const bool small_step = delta.norm() <= 1e-10 * (p.norm() + 1e-10);
-                const bool small_gain = cost - trial_cost <= 1e-12 * cost;
+                const bool small_gain = cost - trial_cost <= 1e-10 * cost;
                 p = trial;
                 cost = trial_cost;
                 lambda = std::max(lambda / 3.0, 1e-12);
@@ -142,8 +148,10 @@ RobustFitResult robust_fit(const LeastSquaresProblem& problem, const Eigen::Vect
     Eigen::VectorXd keep(r.size());
     for (Eigen::Index i = 0; i < r.size(); ++i)
         keep[i] = result.inlier[static_cast<std::size_t>(reading_of[static_cast<std::size_t>(i)])] ? 1.0 : 0.0;
-    const Jacobian kept_j = j.array().colwise() * keep.array();
-    result.normal = kept_j.transpose() * kept_j;
+    work.wj = j.array().colwise() * keep.array();
+    result.normal = Eigen::MatrixXd::Zero(j.cols(), j.cols());
+    result.normal.selfadjointView<Eigen::Lower>().rankUpdate(work.wj.transpose());
+    result.normal = result.normal.selfadjointView<Eigen::Lower>();
     const double used = keep.sum();
     result.rms = used > 0.0 ? std::sqrt(r.cwiseProduct(keep).squaredNorm() / used) : 0.0;
     result.rejected = static_cast<int>(std::count(result.inlier.begin(), result.inlier.end(), false));
