@@ -19,7 +19,10 @@ namespace magcald {
 
 // The limits the ellipsoid refuses beyond (FitError names the limit and the figure).
 inline constexpr int kMinEllipsoidReadings = 60;          // nine unknowns and outlier rejection
-inline constexpr double kMinThicknessPercent = 5.0;        // thinnest / widest spread of the raw readings
+// Thinnest against widest spread of the raw readings: a full sphere is 100 %, a hemisphere
+// 50 %, a sphere squashed 4 : 1 (kMaxShapeCondition) 25 %; a turn about one axis is a flat
+// circle, thickened only by drift (the real wind-vane recording: 11 %).
+inline constexpr double kMinThicknessPercent = 15.0;
 inline constexpr double kMinCoveragePercent = 60.0;        // of the direction sphere's cells
 inline constexpr double kMaxEllipsoidSpreadPercent = 5.0;  // field-strength spread after the fit
 inline constexpr double kMaxShapeCondition = 4.0;          // largest / smallest axis of the soft-iron matrix
