@@ -16,3 +16,9 @@ endif()
 # driven by bench/daemon_bench.sh (a script, not a test).
 add_executable(magcald_getsample_latency getsample_latency.cpp)
 target_link_libraries(magcald_getsample_latency PRIVATE magcald_lib)
+
+# The calibration benchmark (owner: fits): every method and protocol on simulated sensors at
+# three inclinations, and the real recordings read at run time (a program, not a test).
+find_package(Threads REQUIRED)
+add_executable(magcald_calibration_benchmark calibration_benchmark.cpp)
+target_link_libraries(magcald_calibration_benchmark PRIVATE magcald_lib Threads::Threads)
