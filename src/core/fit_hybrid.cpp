@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -283,6 +284,33 @@ Eigen::VectorXd joint_start(const Rows& rows, const std::vector<bool>& inlier, c
     return p;
 }
 
+// The RMS heading error over level headings that the fit's covariance sigma^2 N^-1 implies.
+// A level reading of body field b = (H cos psi, H sin psi, V) is r - o = M^-1 b; errors dM, do
+// move the corrected field by dh = dM (r - o) - M do, and the heading by
+// (b_x dh_y - b_y dh_x) / H^2, a linear form g in the parameters: variance g^T C g. Unlike the
+// linear-model estimate this sees how weakly the face rows pin the rotation (two positions a
+// face lean on their midpoints, weighted by the assumed turn imprecision).
+double covariance_heading_error_deg(const Eigen::MatrixXd& normal, double sigma, const Eigen::Matrix3d& m,
+                                    double horizontal, double vertical) {
+    if (!(horizontal > 0.0)) return std::numeric_limits<double>::infinity();
+    const Eigen::MatrixXd covariance =
+        sigma * sigma * normal.ldlt().solve(Eigen::MatrixXd::Identity(normal.rows(), normal.cols()));
+    const Eigen::Matrix3d m_inverse = m.inverse();
+    const double h_sq = horizontal * horizontal;
+    double sum = 0.0;
+    for (int step = 0; step < 72; ++step) {
+        const double psi = step * 5.0 * std::numbers::pi / 180.0;
+        const Eigen::Vector3d b(horizontal * std::cos(psi), horizontal * std::sin(psi), vertical);
+        const Eigen::Vector3d d = m_inverse * b;
+        Eigen::VectorXd g = Eigen::VectorXd::Zero(normal.rows());
+        g.segment<3>(3) = b.x() * d / h_sq;   // row y of M
+        g.segment<3>(0) = -b.y() * d / h_sq;  // row x of M
+        g.segment<3>(9) = -(b.x() * m.row(1) - b.y() * m.row(0)).transpose() / h_sq;
+        sum += g.dot(covariance * g);
+    }
+    return std::sqrt(sum / 72.0) * 180.0 / std::numbers::pi;
+}
+
 void check_rows(const Rows& rows) {
     const int face_total = static_cast<int>(rows.points_ut.size()) - rows.free_rows;
     if (rows.free_rows == 0 || face_total == 0)
@@ -331,12 +359,8 @@ Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
     cal.offset_ut = joint.parameters.segment<3>(9);
     cal.gain_lsb_per_gauss = options.gain_lsb_per_gauss;
     Samples inliers;
-    std::vector<Eigen::Vector3d> corrected;
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-        if (!joint.inlier[i]) continue;
-        inliers.push_back(samples[i]);
-        corrected.push_back(apply_calibration(cal, rows.points_ut[i]));
-    }
+    for (std::size_t i = 0; i < samples.size(); ++i)
+        if (joint.inlier[i]) inliers.push_back(samples[i]);
     cal.quality = evaluate_quality(cal, inliers);
     double vertical = 0.0;
     for (Face face : faces) vertical += joint.parameters[layout.v_index[static_cast<std::size_t>(face)]];
@@ -346,7 +370,8 @@ Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
     cal.quality.rejected_count =
         static_cast<int>(std::count(joint.inlier.begin(), joint.inlier.begin() + static_cast<std::ptrdiff_t>(samples.size()), false));
     const double horizontal = std::sqrt(std::max(shape.field_ut * shape.field_ut - vertical * vertical, 0.0));
-    cal.quality.expected_heading_error_deg = expected_heading_error_deg(corrected, joint.sigma, horizontal, vertical);
+    cal.quality.expected_heading_error_deg =
+        covariance_heading_error_deg(joint.normal, joint.sigma, cal.matrix, horizontal, vertical);
     const Eigen::Vector3d mount = mount_rotation_deg(cal.matrix);
     cal.quality.mount_rotation_deg = {mount.x(), mount.y(), mount.z()};
     return cal;

@@ -145,6 +145,35 @@ TEST(FitHybrid, TwoPositionsAFaceBeatSixFaceWhenTheTurnsAreImprecise) {
     EXPECT_LT(hybrid[2], 0.5 * six_face[2]) << "medians " << hybrid[2] << " vs " << six_face[2];
 }
 
+TEST(FitHybrid, ExpectedHeadingErrorTracksTheMeasuredOne) {
+    // From the joint fit's covariance: it must follow the protocol, not be a constant. Two
+    // positions a face (rotation pinned by midpoints under the assumed turn imprecision) must
+    // expect more error than whole turns, and each estimate must be within a factor of 2.5 of
+    // the median error measured over the same sensors.
+    const auto medians = [](bool whole_turns) {
+        std::vector<double> measured, expected;
+        for (std::uint64_t seed = 1; seed <= 7; ++seed) {
+            const sim::SensorModel model = random_sensor_model(seed, 45.0);
+            sim::SensorModel recorder = model;
+            const Samples faces = whole_turns ? record_whole_turns(recorder, 72) : record_seed(recorder, 20, seed % 2 ? 2.0 : -2.0);
+            const Calibration cal = fit_hybrid(joined(record_free(recorder, 600, seed), faces));
+            measured.push_back(level_heading_error(cal, model).rms_deg);
+            expected.push_back(cal.quality.expected_heading_error_deg);
+        }
+        std::sort(measured.begin(), measured.end());
+        std::sort(expected.begin(), expected.end());
+        return std::pair{measured[3], expected[3]};
+    };
+    const auto [turns_measured, turns_expected] = medians(true);
+    const auto [pairs_measured, pairs_expected] = medians(false);
+    const std::string figures = "turns " + std::to_string(turns_measured) + " measured, " + std::to_string(turns_expected) +
+                                " expected; pairs " + std::to_string(pairs_measured) + " measured, " +
+                                std::to_string(pairs_expected) + " expected";
+    EXPECT_GT(pairs_expected, 2.0 * turns_expected) << figures;
+    EXPECT_LT(std::max(turns_measured / turns_expected, turns_expected / turns_measured), 2.5) << figures;
+    EXPECT_LT(std::max(pairs_measured / pairs_expected, pairs_expected / pairs_measured), 2.5) << figures;
+}
+
 TEST(FitHybrid, RejectsAndCountsOutliers) {
     const sim::SensorModel model = random_sensor_model(8, 65.0);
     sim::SensorModel recorder = model;
