@@ -29,9 +29,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// The methods the interactive procedure can collect readings for (the brick's faces).
 std::map<std::string, CalibrationMethod> fit_method_map() {
     std::map<std::string, CalibrationMethod> map;
-    for (CalibrationMethod method : fit_methods()) map.emplace(method_name(method), method);
+    for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace})
+        map.emplace(method_name(method), method);
     return map;
 }
 

@@ -7,13 +7,17 @@ namespace magcald {
 namespace {
 
 // The one table of method names.
-constexpr std::array<std::pair<CalibrationMethod, std::string_view>, 3> kMethodNames{{
+constexpr std::array<std::pair<CalibrationMethod, std::string_view>, 5> kMethodNames{{
     {CalibrationMethod::Identity, "identity"},
     {CalibrationMethod::Seed, "seed"},
     {CalibrationMethod::SixFace, "six-face"},
+    {CalibrationMethod::Ellipsoid, "ellipsoid"},
+    {CalibrationMethod::Hybrid, "hybrid"},
 }};
 
-constexpr std::array<CalibrationMethod, 2> kFitMethods{CalibrationMethod::Seed, CalibrationMethod::SixFace};
+constexpr std::array<CalibrationMethod, 5> kAllMethods{CalibrationMethod::Identity, CalibrationMethod::Seed,
+                                                       CalibrationMethod::SixFace, CalibrationMethod::Ellipsoid,
+                                                       CalibrationMethod::Hybrid};
 
 }  // namespace
 
@@ -29,7 +33,8 @@ std::optional<CalibrationMethod> parse_method(std::string_view text) {
     return std::nullopt;
 }
 
-std::span<const CalibrationMethod> fit_methods() { return kFitMethods; }
+std::span<const CalibrationMethod> fit_methods() { return std::span(kAllMethods).subspan(1); }
+std::span<const CalibrationMethod> all_methods() { return kAllMethods; }
 
 std::string method_names(std::span<const CalibrationMethod> methods) {
     std::string names;

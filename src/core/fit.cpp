@@ -2,6 +2,9 @@
 
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
+#include "magcald/core/fit_ellipsoid.hpp"
+#include "magcald/core/fit_hybrid.hpp"
+#include "magcald/core/fit_quality.hpp"
 #include "magcald/core/text.hpp"
 
 #include <Eigen/Dense>
@@ -147,6 +150,9 @@ Calibration finish(CalibrationMethod method, const Eigen::Matrix3d& c, const Eig
     cal.quality.vertical_field_ut = vertical_field(d);
     cal.quality.noise_ut = centres.noise_ut;
     cal.quality.sample_count = centres.samples_used;
+    cal.quality.expected_heading_error_deg = face_rows_heading_error_deg(cal, samples, centres.noise_ut);
+    const Eigen::Vector3d mount = mount_rotation_deg(cal.matrix);
+    cal.quality.mount_rotation_deg = {mount.x(), mount.y(), mount.z()};
     return cal;
 }
 
@@ -189,6 +195,8 @@ Calibration fit(CalibrationMethod method, const Samples& samples, const FitOptio
     switch (method) {
         case CalibrationMethod::Seed: return fit_seed(samples, options);
         case CalibrationMethod::SixFace: return fit_six_face(samples, options);
+        case CalibrationMethod::Ellipsoid: return fit_ellipsoid(samples, options);
+        case CalibrationMethod::Hybrid: return fit_hybrid(samples, options);
         case CalibrationMethod::Identity: break;
     }
     throw FitError(fmt::format("{} is not a fit method (one of {})", method_name(method), method_names(fit_methods())));
@@ -212,6 +220,7 @@ Quality evaluate_quality(const Calibration& cal, const Samples& samples) {
     q.mean_field_ut = sum / n;
     const double variance = std::max(sum_sq / n - q.mean_field_ut * q.mean_field_ut, 0.0);
     q.field_spread_percent = q.mean_field_ut > 0.0 ? 100.0 * std::sqrt(variance) / q.mean_field_ut : 0.0;
+    q.coverage_percent = corrected_coverage_percent(cal, samples);
     return q;
 }
 

@@ -300,9 +300,7 @@ int DbusObject::method_set_calibration(sd_bus_message* m, void* userdata, sd_bus
     if (!parsed_method)
         return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "unknown method %s (one of %s)",
                                  quote_for_message(method).c_str(),
-                                 method_names(std::array{CalibrationMethod::Identity, CalibrationMethod::Seed,
-                                                         CalibrationMethod::SixFace})
-                                     .c_str());
+                                 method_names(all_methods()).c_str());
     const Eigen::Matrix3d m3 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(matrix.data());
     const Eigen::Vector3d o3(offset[0], offset[1], offset[2]);
     try {

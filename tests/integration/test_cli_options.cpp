@@ -67,9 +67,9 @@ TEST(CliOptions, MissingValueIsNamed) {
 }
 
 TEST(CliOptions, UnknownMethodListsTheChoices) {
-    const ProcessResult r = run_magcald({"fit", "--method", "ellipsoid", "--input", "i", "--output", "o"});
+    const ProcessResult r = run_magcald({"fit", "--method", "magneto", "--input", "i", "--output", "o"});
     EXPECT_EQ(r.exit_code, kUsageError);
-    EXPECT_THAT(r.err, HasSubstr("--method: ellipsoid not in {seed,six-face}"));
+    EXPECT_THAT(r.err, HasSubstr("--method: magneto not in {seed,six-face,ellipsoid,hybrid}"));
 }
 
 TEST(CliOptions, GainMustBeAnHmc5883lGain) {

@@ -88,6 +88,23 @@ TEST(CalibrationFile, RoundTripsExactly) {
     EXPECT_EQ(back.quality.sample_count, cal.quality.sample_count);
 }
 
+TEST(CalibrationFile, FitQualityKeysRoundTrip) {
+    Calibration cal;
+    cal.method = CalibrationMethod::Hybrid;
+    cal.quality.coverage_percent = 87.0;
+    cal.quality.rejected_count = 4;
+    cal.quality.expected_heading_error_deg = 0.0371;
+    cal.quality.mount_rotation_deg = {0.5, -1.25, 2.0};
+    const Calibration back = parse_calibration(format_calibration(cal), "formatted");
+    EXPECT_EQ(back.method, CalibrationMethod::Hybrid);
+    EXPECT_EQ(back.quality.coverage_percent, 87.0);
+    EXPECT_EQ(back.quality.rejected_count, 4);
+    EXPECT_EQ(back.quality.expected_heading_error_deg, 0.0371);
+    EXPECT_EQ(back.quality.mount_rotation_deg, cal.quality.mount_rotation_deg);
+    cal.method = CalibrationMethod::Ellipsoid;
+    EXPECT_EQ(parse_calibration(format_calibration(cal), "formatted").method, CalibrationMethod::Ellipsoid);
+}
+
 TEST(CalibrationFile, WrittenFileExplainsItselfAndHasTheFormula) {
     const std::string text = format_calibration(Calibration{});
     EXPECT_EQ(text.rfind("# magcald calibration file", 0), 0u);
@@ -177,8 +194,9 @@ TEST(CalibrationFile, ImplausibleOffsetIsRefused) {
 
 TEST(CalibrationFile, BadGainMethodAndQualityAreRefused) {
     EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is not a plausible gain"));
-    EXPECT_THAT(parse_error_of(with_line("Method=", "Method=ellipsoid")),
-                HasSubstr("cal.conf:3: Method: unknown method 'ellipsoid' (expected one of identity, seed, six-face)"));
+    EXPECT_THAT(parse_error_of(with_line("Method=", "Method=magneto")),
+                HasSubstr("cal.conf:3: Method: unknown method 'magneto' (expected one of identity, seed, six-face, "
+                          "ellipsoid, hybrid)"));
     EXPECT_THAT(parse_error_of(with_line("Samples=", "Samples=12.5")), HasSubstr("cal.conf:14: Samples: '12.5' is not a whole number"));
     EXPECT_THAT(parse_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is negative"));
     EXPECT_THAT(parse_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 190 90")),

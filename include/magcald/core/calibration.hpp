@@ -25,15 +25,19 @@ enum class CalibrationMethod {
     Identity,  // no calibration: the raw field
     Seed,      // the founding paper's six-face recipe, exactly
     SixFace,   // the same geometry without the recipe's losses
+    Ellipsoid, // free rotation: offset and soft iron, no reference to the body
+    Hybrid,    // the ellipsoid's shape, the faces' gravity reference, one joint refinement
 };
 
-// "identity", "seed", "six-face".
+// "identity", "seed", "six-face", "ellipsoid", "hybrid".
 std::string_view method_name(CalibrationMethod method);
 // The inverse; nullopt for an unknown name.
 std::optional<CalibrationMethod> parse_method(std::string_view text);
 // The methods a fit can make (all but identity), in the order the command line lists them.
 std::span<const CalibrationMethod> fit_methods();
-// "seed, six-face" / "identity, seed, six-face", for messages.
+// Every method, identity first: what a calibration file or SetCalibration may name.
+std::span<const CalibrationMethod> all_methods();
+// "seed, six-face, ellipsoid, hybrid" and the like, for messages.
 std::string method_names(std::span<const CalibrationMethod> methods);
 
 // Figures that tell how far a fit can be trusted; written to the calibration file.
@@ -44,6 +48,16 @@ struct Quality {
     double vertical_field_ut = 0.0;       // vertical component V the axes were scaled by (signed)
     double noise_ut = 0.0;                // noise estimated from the data (uT, per axis)
     int sample_count = 0;                 // samples the fit used
+    // Share (%) of the direction sphere's equal-area cells (sphere_coverage.hpp) that hold a
+    // corrected reading: how much of the sphere the data show.
+    double coverage_percent = 0.0;
+    int rejected_count = 0;               // readings the fit rejected as outliers (not in sample_count)
+    // RMS heading error over level headings that the fit's own uncertainty leaves, estimated
+    // from its residuals and the readings' geometry (fit_quality.hpp); degrees.
+    double expected_heading_error_deg = 0.0;
+    // How the sensor package is turned against the body (rotation vector, degrees); zero where
+    // the method cannot see it (ellipsoid: no gravity reference).
+    std::array<double, 3> mount_rotation_deg{0.0, 0.0, 0.0};
 };
 
 struct Calibration {

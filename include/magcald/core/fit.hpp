@@ -29,6 +29,12 @@ struct FitOptions {
     // Six-face: rescale the three columns so the corrected field strength is the same in every
     // sample (removes the column-length errors that tilted surfaces cause; directions are kept).
     bool refine_axis_scales = true;
+    // Ellipsoid and hybrid: the local field strength (uT) the corrected field is scaled to (a
+    // location's field model supplies it); without it, the data's own mean |raw - offset|.
+    std::optional<double> expected_field_ut = std::nullopt;
+    // Ellipsoid: the local inclination (degrees, positive down) its expected heading error is
+    // computed at; without it kAssumedInclinationDeg (fit_quality.hpp).
+    std::optional<double> expected_inclination_deg = std::nullopt;
 };
 
 // Limits the fits refuse beyond (FitError), here so tests and documentation can name them.
@@ -50,8 +56,8 @@ Calibration fit_six_face(const Samples& samples, const FitOptions& options = {})
 Calibration fit(CalibrationMethod method, const Samples& samples, const FitOptions& options = {});
 
 // Quality figures of a calibration over a set of samples (used by the fits and by tests):
-// field spread, mean field, axis angles and sample count over every finite, unsaturated
-// sample. vertical_field_ut and noise_ut are left 0: only a fit knows them.
+// field spread, mean field, axis angles, direction coverage and sample count over every finite,
+// unsaturated sample. The other figures are left 0: only a fit knows them.
 Quality evaluate_quality(const Calibration& cal, const Samples& samples);
 
 }  // namespace magcald
