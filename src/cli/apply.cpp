@@ -31,18 +31,14 @@ std::string corrected_row(const Calibration& cal, const Sample& sample) {
 
 void run_apply(const ApplyArguments& args) {
     const Calibration cal = io::load_calibration(args.calibration);
-    const SampleCsv csv = parse_sample_csv(io::read_file(args.input), args.input);
+    const SampleCsv csv = parse_sample_csv(io::read_file(args.input, io::kMaxSampleCsvBytes), args.input);
     if (csv.saturated_rows_skipped > 0) {
         fmt::print(stderr, "magcald: {}: skipped {} rows with -4096 (saturated)\n", args.input,
                    csv.saturated_rows_skipped);
     }
     std::string out = "x,y,z,magnitude,heading\n";
     for (const Sample& sample : csv.samples) out += corrected_row(cal, sample);
-    if (args.output.empty()) {
-        fmt::print("{}", out);
-    } else {
-        io::write_file_atomically(args.output, out);
-    }
+    write_output(args.output.empty() ? "-" : args.output, out);
 }
 
 }  // namespace
@@ -53,7 +49,7 @@ void add_apply_command(CLI::App& app) {
         "apply", "Correct raw samples with a calibration: CSV x,y,z,magnitude,heading (uT, degrees)");
     command->add_option("--calibration", args->calibration, "calibration file (from `magcald fit`)")->required();
     command->add_option("--input", args->input, "raw sample CSV (x,y,z counts; other columns ignored)")->required();
-    command->add_option("--output", args->output, "CSV to write (atomically); default: standard output");
+    command->add_option("--output", args->output, "CSV to write (atomically); - or none: standard output");
     command->callback([args] { run_apply(*args); });
 }
 

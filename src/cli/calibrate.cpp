@@ -169,14 +169,14 @@ Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, Si
 void write_side_files(const CalibrateOptions& options, const Samples& samples, const Calibration* cal,
                       Screen& screen) {
     if (options.record_path) {
-        io::write_file_atomically(*options.record_path,
+        write_output(*options.record_path,
                                   "# magcald calibrate --method " + std::string(method_name(options.method)) +
                                       "; refit with: magcald fit --method " + std::string(method_name(options.method)) +
                                       "\n" + format_sample_csv(samples));
         screen.text(fmt::format("Recorded {} readings to {}.\n", samples.size(), *options.record_path));
     }
     if (options.plot_path && cal) {
-        io::write_file_atomically(*options.plot_path, render_calibration_svg(samples, *cal));
+        write_output(*options.plot_path, render_calibration_svg(samples, *cal));
         screen.text(fmt::format("Plot written to {}.\n", *options.plot_path));
     }
 }
@@ -194,13 +194,17 @@ int leave_untouched(Screen& screen, int code, std::string_view why) {
 }
 
 void save(const CalibrateOptions& options, const Calibration& cal, Session& session, Screen& screen) {
-    io::save_calibration(options.output_path, cal, true);
+    if (session.daemon) {
+        // The running daemon is the one writer of its file: it keeps the previous one as .bak.
+        // This process needs no write access to the file (a member of group magcald may calibrate).
+        session.daemon->set_calibration(cal);
+        screen.text("The running daemon took the new calibration (SetCalibration): it saved it, keeping the "
+                    "previous one as .bak, and applies it now.\n");
+        return;
+    }
+    warn_if_not_durable(io::save_calibration(options.output_path, cal, true));
     screen.text(fmt::format("Saved to {} (the previous file, if any, is kept as {}.bak).\n", options.output_path,
                             options.output_path));
-    if (session.daemon) {
-        session.daemon->set_calibration(cal);
-        screen.text("The running daemon took the new calibration (SetCalibration); it applies now.\n");
-    }
 }
 
 }  // namespace

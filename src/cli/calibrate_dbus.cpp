@@ -1,5 +1,6 @@
 #include "magcald/cli/calibrate_dbus.hpp"
 
+#include "magcald/core/calibration_file.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/service/bus_connection.hpp"
 #include "magcald/service/dbus_object.hpp"
@@ -88,13 +89,19 @@ void DaemonClient::set_calibration(const Calibration& cal) {
     if (r >= 0) r = sd_bus_message_append_array(message.get(), 'd', matrix, sizeof matrix);
     if (r >= 0) r = sd_bus_message_append_array(message.get(), 'd', offset, sizeof offset);
     if (r >= 0) r = sd_bus_message_append(message.get(), "s", std::string(method_name(cal.method)).c_str());
+    // Everything else the file would hold (quality, date), as the file's text: the daemon reads
+    // it with the file's own rules and keeps it.
+    if (r >= 0) r = sd_bus_message_open_container(message.get(), 'a', "{sv}");
+    for (const CalibrationKey& key : calibration_detail_keys(cal)) {
+        if (r < 0) break;
+        r = sd_bus_message_append(message.get(), "{sv}", key.name.c_str(), "s", key.value.c_str());
+    }
+    if (r >= 0) r = sd_bus_message_close_container(message.get());
     if (r < 0) throw Error(fmt::format("could not build the SetCalibration call: {}", std::strerror(-r)));
     CallResult call;
     r = sd_bus_call(bus_.get(), message.get(), 0, &call.error, &call.reply);
     if (r < 0) {
-        throw Error(fmt::format("the magcald daemon refused SetCalibration: {} (the file was saved; run "
-                                "'systemctl reload magcald' or restart it to load it)",
-                                call.why(r)));
+        throw Error(fmt::format("the magcald daemon refused the calibration: {}", call.why(r)));
     }
 }
 

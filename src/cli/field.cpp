@@ -65,7 +65,7 @@ std::string today_utc() {
 
 WmmModel load_model(const std::string& model_option) {
     const std::string path = locate_wmm_file(wmm_file_candidates(model_option, std::getenv("MAGCALD_WMM_FILE")));
-    return parse_wmm_coefficients(io::read_file(path), path);
+    return parse_wmm_coefficients(io::read_file(path, io::kMaxConfigBytes), path);
 }
 
 WmmResult evaluate_for(const WmmModel& model, const FieldArguments& args, const std::string& date) {

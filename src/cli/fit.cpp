@@ -1,6 +1,7 @@
 // `magcald fit`: six-face samples (CSV) in, a calibration file out.
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/options.hpp"
+#include "magcald/core/calibration_file.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
 #include "magcald/core/sample_csv.hpp"
@@ -9,6 +10,7 @@
 
 #include <fmt/core.h>
 
+#include <cstdio>
 #include <memory>
 
 namespace magcald::cli {
@@ -28,27 +30,27 @@ struct FitArguments {
     bool keep_backup = false;
 };
 
-void print_calibration(const Calibration& cal, const std::string& input) {
+void print_calibration(const Calibration& cal, const std::string& input, std::FILE* out) {
     const Quality& q = cal.quality;
-    fmt::print("method     {} ({} samples from {}, gain {} LSB/G)\n", method_name(cal.method), q.sample_count, input,
+    fmt::print(out, "method     {} ({} samples from {}, gain {} LSB/G)\n", method_name(cal.method), q.sample_count, input,
                cal.gain_lsb_per_gauss);
     for (int row = 0; row < 3; ++row) {
-        fmt::print("{}[ {:>9} {:>9} {:>9} ]\n", row == 0 ? "matrix     " : "           ",
+        fmt::print(out, "{}[ {:>9} {:>9} {:>9} ]\n", row == 0 ? "matrix     " : "           ",
                    format_fixed(cal.matrix(row, 0), 6), format_fixed(cal.matrix(row, 1), 6),
                    format_fixed(cal.matrix(row, 2), 6));
     }
-    fmt::print("offset     {} uT (raw space)\n", format_vector(cal.offset_ut));
-    fmt::print("quality    field spread {} % of the mean field {} uT\n", format_fixed(q.field_spread_percent, 3),
+    fmt::print(out, "offset     {} uT (raw space)\n", format_vector(cal.offset_ut));
+    fmt::print(out, "quality    field spread {} % of the mean field {} uT\n", format_fixed(q.field_spread_percent, 3),
                format_fixed(q.mean_field_ut, 3));
-    fmt::print("           axis angles {} {} {} deg (X^Y Y^Z Z^X)\n", format_fixed(q.axis_angles_deg[0], 3),
+    fmt::print(out, "           axis angles {} {} {} deg (X^Y Y^Z Z^X)\n", format_fixed(q.axis_angles_deg[0], 3),
                format_fixed(q.axis_angles_deg[1], 3), format_fixed(q.axis_angles_deg[2], 3));
-    fmt::print("           vertical field {} uT, noise {} uT\n", format_fixed(q.vertical_field_ut, 3),
+    fmt::print(out, "           vertical field {} uT, noise {} uT\n", format_fixed(q.vertical_field_ut, 3),
                format_fixed(q.noise_ut, 3));
 }
 
 void run_fit(const FitArguments& args) {
     const CalibrationMethod method = parse_method(args.method).value();  // CLI11 checked the spelling
-    const SampleCsv csv = parse_sample_csv(io::read_file(args.input), args.input);
+    const SampleCsv csv = parse_sample_csv(io::read_file(args.input, io::kMaxSampleCsvBytes), args.input);
     if (csv.saturated_rows_skipped > 0) {
         fmt::print(stderr, "magcald: {}: skipped {} rows with -4096 (saturated)\n", args.input,
                    csv.saturated_rows_skipped);
@@ -62,8 +64,15 @@ void run_fit(const FitArguments& args) {
     cal.gain_lsb_per_gauss = args.gain;
     cal.chip = ChipModel::Hmc5883l;
     cal.date = utc_timestamp_now();
-    io::save_calibration(args.output, cal, args.keep_backup);
-    print_calibration(cal, args.input);
+    if (args.output == "-") {
+        // The calibration file on standard output, the report beside it on stderr.
+        parse_calibration(format_calibration(cal), "the calibration");  // what is printed must load again
+        print_calibration(cal, args.input, stderr);
+        write_output("-", format_calibration(cal));
+        return;
+    }
+    warn_if_not_durable(io::save_calibration(args.output, cal, args.keep_backup));
+    print_calibration(cal, args.input, stdout);
     fmt::print("wrote      {}\n", args.output);
 }
 
@@ -77,7 +86,7 @@ void add_fit_command(CLI::App& app) {
         ->required()
         ->check(CLI::IsMember(fit_method_names()));
     command->add_option("--input", args->input, "sample CSV (raw counts, face, turn)")->required();
-    command->add_option("--output", args->output, "calibration file to write (atomically)")->required();
+    command->add_option("--output", args->output, "calibration file to write (atomically), or - for standard output")->required();
     add_gain_option(*command, args->gain, "gain the samples were recorded at, LSB per gauss");
     command->add_flag("--keep-backup", args->keep_backup, "copy an existing OUTPUT to OUTPUT.bak first");
     command->callback([args] { run_fit(*args); });

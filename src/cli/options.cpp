@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdio>
 
 namespace magcald::cli {
 
@@ -49,6 +50,20 @@ void add_device_options(CLI::App& command, DeviceOptions& options) {
 }
 
 std::string utc_timestamp_now() { return format_utc_timestamp(sys::realtime_usec()); }
+
+void warn_if_not_durable(const io::WriteResult& result) {
+    if (!result.warning.empty()) fmt::print(stderr, "magcald: warning: {}\n", result.warning);
+}
+
+void write_output(const std::string& path, const std::string& text) {
+    if (path == "-") {
+        std::fwrite(text.data(), 1, text.size(), stdout);
+        std::fflush(stdout);
+        if (std::ferror(stdout)) throw Error("cannot write to standard output");
+        return;
+    }
+    warn_if_not_durable(io::write_file_atomically(path, text));
+}
 std::string format_fixed(double value, int decimals) {
     const double scale = std::pow(10.0, decimals);
     if (std::round(value * scale) == 0.0) value = 0.0;  // no "-0.0000"

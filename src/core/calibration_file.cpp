@@ -4,6 +4,7 @@
 #include "magcald/core/ini.hpp"
 #include "magcald/core/text.hpp"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
@@ -27,6 +28,9 @@ constexpr double kMinSingularValue = 0.05;
 constexpr double kMaxConditionNumber = 20.0;
 // The HMC5883L measures at most +-8 gauss (800 uT); an offset beyond that cannot be real.
 constexpr double kMaxOffsetNormUt = 800.0;
+// The chips' gains span 230 (HMC5883L at 8.1 G) to 12000 LSB/G (QMC5883L at 2 G); a gain
+// far outside that is a typo or a unit mix-up and would scale every reading wrongly.
+constexpr double kMinGainLsbPerGauss = 10.0;
 constexpr double kMaxGainLsbPerGauss = 100000.0;
 
 // A list of exactly `count` finite numbers separated by spaces (or tabs).
@@ -71,6 +75,13 @@ void validate_matrix(const Eigen::Matrix3d& matrix) {
         throw ParseError(fmt::format("the matrix is implausibly distorting (condition number {:.3g}, "
                                      "at most {})", condition, kMaxConditionNumber));
     }
+    // A sensor's axes are right-handed like the body's: a correction with a negative
+    // determinant is a reflection, and a reflected field gives a mirrored heading.
+    const double determinant = matrix.determinant();
+    if (determinant < 0) {
+        throw ParseError(fmt::format("the matrix is a reflection (determinant {:.4g} < 0): it would mirror the "
+                                     "heading (a swapped face pair or a sign typo)", determinant));
+    }
 }
 
 void validate_offset(const Eigen::Vector3d& offset_ut) {
@@ -110,9 +121,9 @@ void set_offset(Calibration& cal, std::string_view value) {
 
 void set_gain(Calibration& cal, std::string_view value) {
     const double gain = parse_one_number(value);
-    if (gain <= 0 || gain > kMaxGainLsbPerGauss) {
-        throw ParseError(fmt::format("{} is not a plausible gain in LSB per gauss (HMC5883L gains: 1370 1090 "
-                                     "820 660 440 390 330 230)", gain));
+    if (!(gain >= kMinGainLsbPerGauss && gain <= kMaxGainLsbPerGauss)) {
+        throw ParseError(fmt::format("{} is not a plausible gain in LSB per gauss ({} to {}; HMC5883L gains: 1370 "
+                                     "1090 820 660 440 390 330 230)", gain, kMinGainLsbPerGauss, kMaxGainLsbPerGauss));
     }
     cal.gain_lsb_per_gauss = gain;
 }
@@ -240,6 +251,15 @@ void apply_entry(Calibration& cal, std::set<std::string_view>& seen, const IniEn
     }
 }
 
+// What a calibration says as a whole, beyond each key: identity means no correction at all.
+void check_consistency(const Calibration& cal) {
+    if (cal.method == CalibrationMethod::Identity &&
+        (cal.matrix != Eigen::Matrix3d::Identity() || cal.offset_ut != Eigen::Vector3d::Zero())) {
+        throw ParseError("Method is identity but the matrix or offset is not: an identity calibration has the "
+                         "identity matrix and a zero offset (name the method that made it)");
+    }
+}
+
 std::string format_numbers(std::span<const double> numbers) {
     return fmt::format("{}", fmt::join(numbers, " "));
 }
@@ -301,6 +321,46 @@ Calibration parse_calibration(std::string_view text, std::string_view source_nam
         throw ParseError(fmt::format("{}: missing required key{} {} in section [{}]", source_name,
                                      missing.size() > 1 ? "s" : "", fmt::join(missing, ", "), kSection));
     }
+    try {
+        check_consistency(cal);
+    } catch (const ParseError& e) {
+        throw ParseError(fmt::format("{}: {}", source_name, e.what()));
+    }
+    return cal;
+}
+
+std::vector<CalibrationKey> calibration_detail_keys(const Calibration& cal) {
+    const std::string text = format_calibration(cal);
+    std::vector<CalibrationKey> keys;
+    for (const IniEntry& entry : parse_ini(text, "formatted calibration", IniOptions{.inline_comments = false})) {
+        const KeySpec* key = find_key(entry.key);
+        if (key && key->name != "Method" && key->name != "Matrix" && key->name != "Offset" && key->name != "Gain" &&
+            key->name != "Chip")
+            keys.push_back({std::string(key->name), std::string(entry.value)});
+    }
+    return keys;
+}
+
+Calibration calibration_from_parts(std::span<const double> matrix, std::span<const double> offset_ut,
+                                   std::string_view method, std::span<const CalibrationKey> keys) {
+    if (matrix.size() != 9)
+        throw ParseError(fmt::format("the matrix needs 9 numbers (row-major), got {}", matrix.size()));
+    if (offset_ut.size() != 3) throw ParseError(fmt::format("the offset needs 3 numbers (uT), got {}", offset_ut.size()));
+    Calibration cal;
+    set_method(cal, method);
+    cal.matrix = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(matrix.data());
+    cal.offset_ut = Eigen::Vector3d(offset_ut[0], offset_ut[1], offset_ut[2]);
+    validate_matrix(cal.matrix);
+    validate_offset(cal.offset_ut);
+    std::set<std::string_view> seen{"Method", "Matrix", "Offset"};
+    for (const CalibrationKey& key : keys) {
+        const KeySpec* spec = find_key(key.name);
+        if (spec && (spec->name == "Gain" || spec->name == "Chip"))
+            throw ParseError(fmt::format("{} is not the caller's to set: the daemon records the gain and the chip "
+                                         "the readings were taken with", spec->name));
+        apply_entry(cal, seen, IniEntry{kSection, key.name, key.value, 0});
+    }
+    check_consistency(cal);
     return cal;
 }
 

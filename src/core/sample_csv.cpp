@@ -1,6 +1,7 @@
 #include "magcald/core/sample_csv.hpp"
 
 #include "magcald/core/error.hpp"
+#include "magcald/core/ini.hpp"
 #include "magcald/core/text.hpp"
 
 #include <fmt/format.h>
@@ -23,6 +24,10 @@ struct ColumnLayout {
 };
 
 constexpr std::array<std::string_view, 3> kAxisColumns{"x", "y", "z"};
+// Raw counts are 16-bit on every chip; a larger value is not a reading (and would overflow
+// to inf in the corrections downstream).
+constexpr double kMinCount = -32768, kMaxCount = 32767;
+constexpr std::string_view kUtf8Bom = "\xEF\xBB\xBF";
 
 class RowContext {
 public:
@@ -59,7 +64,7 @@ ColumnLayout parse_header(std::string_view header_line, const RowContext& where)
     }
     if (!missing.empty()) {
         where.fail(fmt::format("the header '{}' has no {} column{} (x, y and z are required)",
-                               trim(header_line), fmt::join(missing, ", "),
+                               message_excerpt(trim(header_line)), fmt::join(missing, ", "),
                                missing.size() > 1 ? "s" : ""));
     }
     if (auto it = seen.find("face"); it != seen.end()) layout.face = it->second;
@@ -72,9 +77,17 @@ double parse_number_field(std::string_view field, std::string_view column, const
     if (text.empty()) where.fail(fmt::format("column {}: empty value, a number is required", column));
     const std::optional<double> value = parse_finite_double(text);
     if (!value) {
-        where.fail(fmt::format("column {}: '{}' is not a finite number", column, text));
+        where.fail(fmt::format("column {}: '{}' is not a finite number", column, message_excerpt(text)));
     }
     return *value;
+}
+
+double parse_count_field(std::string_view field, std::string_view column, const RowContext& where) {
+    const double value = parse_number_field(field, column, where);
+    if (value < kMinCount || value > kMaxCount)
+        where.fail(fmt::format("column {}: {} is not a raw count (counts are {}..{})", column, value, kMinCount,
+                               kMaxCount));
+    return value;
 }
 
 std::optional<Face> parse_face_field(std::string_view field, const RowContext& where) {
@@ -82,7 +95,8 @@ std::optional<Face> parse_face_field(std::string_view field, const RowContext& w
     if (text.empty()) return std::nullopt;
     const std::optional<Face> face = parse_face(text);
     if (!face) {
-        where.fail(fmt::format("column face: unknown face '{}' (expected +x -x +y -y +z -z)", trim(field)));
+        where.fail(fmt::format("column face: unknown face '{}' (expected +x -x +y -y +z -z)",
+                               message_excerpt(trim(field))));
     }
     return face;
 }
@@ -94,13 +108,12 @@ std::optional<Sample> parse_row(std::string_view line, const ColumnLayout& layou
     if (fields.size() != layout.field_count) {
         where.fail(fmt::format("row has {} field{}, the header names {} ({}){}", fields.size(),
                                fields.size() == 1 ? "" : "s", layout.field_count,
-                               fmt::join(layout.names, ","),
+                               message_excerpt(fmt::format("{}", fmt::join(layout.names, ","))),
                                fields.size() < layout.field_count ? ": truncated row" : ""));
     }
     Sample sample;
     for (std::size_t a = 0; a < 3; ++a) {
-        sample.raw[static_cast<Eigen::Index>(a)] =
-            parse_number_field(fields[layout.axis[a]], kAxisColumns[a], where);
+        sample.raw[static_cast<Eigen::Index>(a)] = parse_count_field(fields[layout.axis[a]], kAxisColumns[a], where);
     }
     if (layout.face) sample.face = parse_face_field(fields[*layout.face], where);
     if (layout.turn && !trim(fields[*layout.turn]).empty()) {
@@ -121,6 +134,11 @@ bool is_blank_or_comment(std::string_view line) {
 }  // namespace
 
 SampleCsv parse_sample_csv(std::string_view text, std::string_view source_name) {
+    // A spreadsheet's UTF-8 byte order mark is not part of the first column's name.
+    if (text.starts_with(kUtf8Bom)) text.remove_prefix(kUtf8Bom.size());
+    if (text.find('\r') != std::string_view::npos && text.find('\n') == std::string_view::npos)
+        throw ParseError(fmt::format("{}: lines end in CR only (old Mac style); save it with LF or CRLF line ends",
+                                     source_name));
     SampleCsv result;
     std::optional<ColumnLayout> layout;
     int line_number = 0;

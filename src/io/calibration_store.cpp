@@ -21,16 +21,20 @@ std::optional<unsigned> existing_mode(const std::string& path) {
 
 }  // namespace
 
-Calibration load_calibration(const std::string& path) { return parse_calibration(read_file(path), path); }
+Calibration load_calibration(const std::string& path) {
+    return parse_calibration(read_file(path, kMaxConfigBytes), path);
+}
 
-void save_calibration(const std::string& path, const Calibration& cal, bool keep_backup) {
+WriteResult save_calibration(const std::string& path, const Calibration& cal, bool keep_backup) {
     // Read the text back before touching the disk: a calibration that would not load again
     // (a singular matrix, an unknown method) is refused and the old file stays.
     const std::string text = format_calibration(cal);
     parse_calibration(text, path + " (about to be written)");
     const std::optional<unsigned> old_mode = existing_mode(path);
-    if (keep_backup && old_mode) write_file_atomically(path + ".bak", read_file(path), *old_mode);
-    write_file_atomically(path, text, old_mode.value_or(kCalibrationFileMode));
+    WriteResult backup;
+    if (keep_backup && old_mode) backup = write_file_atomically(path + ".bak", read_file(path, kMaxConfigBytes), *old_mode);
+    const WriteResult written = write_file_atomically(path, text, old_mode.value_or(kCalibrationFileMode));
+    return written.warning.empty() ? backup : written;
 }
 
 }  // namespace magcald::io

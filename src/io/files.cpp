@@ -5,12 +5,14 @@
 
 #include <fmt/core.h>
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 #include <string_view>
 #include <vector>
 
@@ -51,6 +53,34 @@ void sync_directory(const std::string& directory) {
     if (::fsync(dir.get()) != 0) fail("fsync directory", directory, errno);
 }
 
+// An atomic replace puts a new regular file at the path: refuse a path that is something else.
+void refuse_special(const std::string& path) {
+    struct stat info {};
+    if (::lstat(path.c_str(), &info) != 0) return;  // nothing there yet (or unreadable: open will say)
+    if (S_ISLNK(info.st_mode))
+        throw Error(fmt::format("cannot write {}: it is a symbolic link; name the file it points to instead", path));
+    if (!S_ISREG(info.st_mode))
+        throw Error(fmt::format("cannot write {}: it is not a regular file (a device, a pipe or a directory)", path));
+}
+
+// Temp files of this name that a killed writer left behind: ".NAME." and six characters,
+// older than a minute (a live writer holds its temp file for milliseconds).
+void remove_stale_temp_files(const std::string& directory, const std::string& name) {
+    DIR* dir = ::opendir(directory.c_str());
+    if (!dir) return;
+    const std::string prefix = "." + name + ".";
+    const auto now = std::time(nullptr);
+    while (const dirent* entry = ::readdir(dir)) {
+        const std::string_view file = entry->d_name;
+        if (file.size() != prefix.size() + 6 || !file.starts_with(prefix)) continue;
+        const std::string full = directory + "/" + std::string(file);
+        struct stat info {};
+        if (::lstat(full.c_str(), &info) == 0 && S_ISREG(info.st_mode) && now - info.st_mtime > 60)
+            ::unlink(full.c_str());
+    }
+    ::closedir(dir);
+}
+
 // Removes the temp file unless told the rename went through.
 class TempFileGuard {
 public:
@@ -68,7 +98,7 @@ private:
 
 }  // namespace
 
-std::string read_file(const std::string& path) {
+std::string read_file(const std::string& path, std::size_t max_bytes) {
     const sys::UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
     if (!fd) fail("open", path, errno);
     std::string content;
@@ -81,11 +111,16 @@ std::string read_file(const std::string& path) {
         }
         if (got == 0) return content;
         content.append(buffer.data(), static_cast<std::size_t>(got));
+        if (content.size() > max_bytes)
+            throw Error(fmt::format("{} is larger than {} bytes: not a file magcald reads (wrong path?)", path,
+                                    max_bytes));
     }
 }
 
-void write_file_atomically(const std::string& path, const std::string& content, unsigned mode) {
+WriteResult write_file_atomically(const std::string& path, const std::string& content, unsigned mode) {
+    refuse_special(path);
     const std::string directory = directory_of(path);
+    remove_stale_temp_files(directory, basename_of(path));
     std::string temp_path = fmt::format("{}/.{}.XXXXXX", directory, basename_of(path));
     sys::UniqueFd fd(::mkostemp(temp_path.data(), O_CLOEXEC));
     if (!fd) fail("create a temporary file for", path, errno);
@@ -99,7 +134,14 @@ void write_file_atomically(const std::string& path, const std::string& content, 
         throw Error(fmt::format("cannot replace {} (rename from {}): {}", path, temp_path, std::strerror(errno)));
     }
     guard.release();
-    sync_directory(directory);
+    // The new content is in place from here on: a failure now is a warning, not an error
+    // (reporting the write as failed would make a caller act on a file it did replace).
+    try {
+        sync_directory(directory);
+    } catch (const Error& e) {
+        return {fmt::format("{} was replaced, but it may not survive a crash right now: {}", path, e.what())};
+    }
+    return {};
 }
 
 }  // namespace magcald::io

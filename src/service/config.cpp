@@ -94,9 +94,11 @@ void apply_sensor_key(DaemonConfig& config, std::string_view key, std::string_vi
     } else if (key == "Averaging") {
         config.averaging = parse_averaging(value);
     } else if (key == "SampleRate") {
+        // At least 0.1 Hz: the sample period (and ReadRaw's timeouts) must stay a sane number of
+        // microseconds; at most the chip's fastest rate.
         config.sample_rate_hz = parse_number(value);
-        if (config.sample_rate_hz <= 0 || config.sample_rate_hz > 75)
-            throw ParseError("must be more than 0 and at most 75 (Hz, the chip's fastest rate)");
+        if (config.sample_rate_hz < 0.1 || config.sample_rate_hz > 75)
+            throw ParseError("must be at least 0.1 and at most 75 (Hz, the chip's fastest rate)");
     } else if (key == "MountRotation") {
         config.mount_rotation_deg = parse_angles(value);
     } else {
@@ -169,7 +171,7 @@ DaemonConfig parse_config(std::string_view text, std::string_view source_name) {
 DaemonConfig load_config(const std::string& path, bool missing_ok) {
     struct stat info {};
     if (missing_ok && ::stat(path.c_str(), &info) != 0 && errno == ENOENT) return defaults();
-    return parse_config(io::read_file(path), path);
+    return parse_config(io::read_file(path, io::kMaxConfigBytes), path);
 }
 
 }  // namespace magcald::service

@@ -8,6 +8,7 @@
 #include "magcald/io/device_opener.hpp"
 #include "magcald/service/access.hpp"
 #include "magcald/service/bus_connection.hpp"
+#include "magcald/service/callback_guard.hpp"
 #include "magcald/service/config.hpp"
 #include "magcald/service/dbus_object.hpp"
 #include "magcald/service/log.hpp"
@@ -29,6 +30,9 @@ namespace magcald::service {
 namespace {
 
 constexpr std::uint64_t kStatusIntervalUsec = 1'000'000;
+// Reconnecting to a bus that went away: first after 100 ms, then doubling up to 5 s.
+constexpr std::uint64_t kFirstReconnectUsec = 100'000;
+constexpr std::uint64_t kMaxReconnectUsec = 5'000'000;
 
 bool file_exists(const std::string& path) {
     struct stat info {};
@@ -37,22 +41,36 @@ bool file_exists(const std::string& path) {
 
 std::uint64_t period_usec(double sample_rate_hz) { return static_cast<std::uint64_t>(1e6 / sample_rate_hz); }
 
+// "unix:path=/run/x,guid=0123" -> "unix:path=/run/x" (a guid pins one instance of a bus).
+std::string without_guid(const std::string& address) {
+    std::string out;
+    std::size_t start = 0;
+    while (start <= address.size()) {
+        const std::size_t end = std::min(address.find(',', start), address.size());
+        const std::string part = address.substr(start, end - start);
+        if (!part.starts_with("guid=")) out += (out.empty() ? "" : ",") + part;
+        start = end + 1;
+    }
+    return out;
+}
+
 class Daemon final : public CalibrationSink {
 public:
     explicit Daemon(const RunOptions& options) : options_(options) {}
 
     void run();
 
-    void set_calibration(const Eigen::Matrix3d& matrix, const Eigen::Vector3d& offset_ut,
-                         CalibrationMethod method) override;
+    void set_calibration(const Calibration& cal) override;
     void reload_calibration() override;
 
 private:
     DaemonConfig load_config_with_overrides() const;
     void apply_config(const DaemonConfig& config);
     void load_calibration_file(bool at_startup);
-    void apply_calibration(const Calibration& cal, bool calibrated);
+    void apply_calibration(const Calibration& cal);
     void connect_bus();
+    bool try_reconnect();
+    void schedule_reconnect(std::uint64_t delay_usec);
     void add_signal(int signal_number);
     void start_timer();
     void publish();           // the state as it is
@@ -62,6 +80,8 @@ private:
 
     static int on_tick(sd_event_source* source, std::uint64_t usec, void* userdata);
     static int on_signal(sd_event_source* source, const signalfd_siginfo* info, void* userdata);
+    static int on_disconnected(sd_bus_message* m, void* userdata, sd_bus_error* error);
+    static int on_reconnect_timer(sd_event_source* source, std::uint64_t usec, void* userdata);
     void tick();
     void on_reading(const chip::Hmc5883l::Reading& reading);
     void on_failure(const SensorEvent& event);
@@ -74,7 +94,11 @@ private:
 
     EventPtr event_;
     BusPtr bus_;
+    SlotPtr disconnect_slot_;
     std::unique_ptr<DbusObject> object_;
+    EventSourcePtr reconnect_timer_;
+    std::uint64_t reconnect_delay_usec_ = kFirstReconnectUsec;
+    std::string bus_address_;  // --bus, without its guid once the bus was lost
     EventSourcePtr timer_;
     std::vector<EventSourcePtr> signal_sources_;
     std::optional<SensorSupervisor> sensor_;
@@ -97,8 +121,10 @@ void Daemon::apply_config(const DaemonConfig& config) {
     state_.sample_rate_hz = config_.sample_rate_hz;
 }
 
-void Daemon::apply_calibration(const Calibration& cal, bool calibrated) {
+void Daemon::apply_calibration(const Calibration& cal) {
     compass_.calibration = cal;
+    // Identity is the raw field: no calibration, whoever wrote the file saying so.
+    const bool calibrated = cal.method != CalibrationMethod::Identity;
     state_.calibrated = calibrated;
     state_.calibration_method = calibrated ? cal.method : CalibrationMethod::Identity;
     state_.calibration_time_usec = calibrated ? parse_utc_timestamp(cal.date).value_or(0) : 0;
@@ -110,7 +136,7 @@ void Daemon::load_calibration_file(bool at_startup) {
     if (!file_exists(path)) {
         if (at_startup) {
             log(LogLevel::Notice, "no calibration file at {}: publishing the uncalibrated field", path);
-            apply_calibration(Calibration{}, false);
+            apply_calibration(Calibration{});
             return;
         }
         throw Error(fmt::format("no calibration file at {}", path));
@@ -119,7 +145,7 @@ void Daemon::load_calibration_file(bool at_startup) {
     if (cal.chip != config_.chip)
         throw Error(fmt::format("{} is a calibration for a {}, but the daemon drives a {}", path, chip_name(cal.chip),
                                 chip_name(config_.chip)));
-    apply_calibration(cal, true);
+    apply_calibration(cal);
     log(LogLevel::Info, "calibration from {} applied (method {}, made {})", path, method_name(cal.method),
         cal.date.empty() ? "at an unknown time" : cal.date);
 }
@@ -129,22 +155,21 @@ void Daemon::reload_calibration() {
     reapply_settings();
 }
 
-void Daemon::set_calibration(const Eigen::Matrix3d& matrix, const Eigen::Vector3d& offset_ut,
-                             CalibrationMethod method) {
-    validate_calibration_values(matrix, offset_ut);  // ParseError -> InvalidArgs
-    Calibration cal;
-    cal.method = method;
-    cal.matrix = matrix;
-    cal.offset_ut = offset_ut;
+void Daemon::set_calibration(const Calibration& given) {
+    // The daemon is the one writer of its calibration file: it records the gain and chip its
+    // readings are taken with, keeps the previous file as .bak, and keeps every figure the
+    // caller measured (quality, date).
+    Calibration cal = given;
     cal.gain_lsb_per_gauss = config_.gain_lsb_per_gauss();
     cal.chip = config_.chip;
-    cal.date = format_utc_timestamp(sys::realtime_usec());
+    if (cal.date.empty()) cal.date = format_utc_timestamp(sys::realtime_usec());
     // save_calibration reads the text back first (ParseError -> InvalidArgs): what is
     // written loads again after a restart.
-    io::save_calibration(config_.calibration_path, cal, /*keep_backup=*/true);
-    apply_calibration(cal, true);
-    log(LogLevel::Notice, "calibration set over D-Bus (method {}), written to {}", method_name(method),
-        config_.calibration_path);
+    const io::WriteResult written = io::save_calibration(config_.calibration_path, cal, /*keep_backup=*/true);
+    if (!written.warning.empty()) log(LogLevel::Warning, "{}", written.warning);
+    apply_calibration(cal);
+    log(LogLevel::Notice, "calibration set over D-Bus (method {}, made {}), written to {}", method_name(cal.method),
+        cal.date, config_.calibration_path);
     reapply_settings();
 }
 
@@ -204,7 +229,7 @@ void Daemon::on_reading(const chip::Hmc5883l::Reading& reading) {
                               reading.raw[0], reading.raw[1], reading.raw[2], raw.gain_lsb_per_gauss));
     else
         set_state(SensorState::Running, "");
-    object_->on_raw_sample(reading.raw);
+    if (object_) object_->on_raw_sample(reading.raw);  // no object while reconnecting
     publish();
     notify_status(false);
 }
@@ -228,7 +253,7 @@ void Daemon::tick() {
 
 int Daemon::on_tick(sd_event_source* source, std::uint64_t usec, void* userdata) {
     auto* self = static_cast<Daemon*>(userdata);
-    self->tick();
+    guard_event("a sample", [&] { self->tick(); });  // a failure skips this sample, never the next
     // Next tick one period after this one was due (no drift); skip ticks we fell behind on.
     const std::uint64_t period = period_usec(self->config_.sample_rate_hz);
     std::uint64_t next = usec + period;
@@ -262,7 +287,7 @@ void Daemon::reload() {
             fresh.chip = config_.chip;
         }
         apply_config(fresh);
-        object_->set_signal_rate(config_.signal_rate_hz);
+        if (object_) object_->set_signal_rate(config_.signal_rate_hz);
         sensor_->reconfigure(config_.chip_settings());
     } catch (const Error& e) {
         log(LogLevel::Error, "new configuration rejected, keeping the old one: {}", e.what());
@@ -277,10 +302,7 @@ void Daemon::reload() {
 
 int Daemon::on_signal(sd_event_source* source, const signalfd_siginfo* info, void* userdata) {
     auto* self = static_cast<Daemon*>(userdata);
-    if (info->ssi_signo == SIGHUP) {
-        self->reload();
-        return 0;
-    }
+    if (info->ssi_signo == SIGHUP) return guard_event("SIGHUP reload", [&] { self->reload(); });
     log(LogLevel::Info, "{}: exiting", strsignal(static_cast<int>(info->ssi_signo)));
     sd_notify(0, "STOPPING=1");
     return sd_event_exit(sd_event_source_get_event(source), 0);
@@ -294,24 +316,91 @@ void Daemon::add_signal(int signal_number) {
 }
 
 void Daemon::connect_bus() {
-    bus_ = service::connect_bus(options_.bus);
-    int r = 0;
-    r = sd_bus_attach_event(bus_.get(), event_.get(), SD_EVENT_PRIORITY_NORMAL);
-    if (r >= 0) r = sd_bus_set_exit_on_disconnect(bus_.get(), 1);
+    BusPtr bus = service::connect_bus(bus_address_, BusOptions{.accept_fds = false});
+    int r = sd_bus_attach_event(bus.get(), event_.get(), SD_EVENT_PRIORITY_NORMAL);
     if (r < 0) throw Error(fmt::format("cannot attach the bus to the event loop: {}", std::strerror(-r)));
-
-    object_ = std::make_unique<DbusObject>(bus_.get(), event_.get(), *this, state_, config_.signal_rate_hz,
-                                           privileged_group_id());
-    r = sd_bus_request_name(bus_.get(), kBusName, 0);
+    // A lost connection (dbus-daemon restarted) is a reconnect, not an exit: sd-bus delivers
+    // a local Disconnected signal instead of leaving the loop.
+    sd_bus_slot* slot = nullptr;
+    r = sd_bus_match_signal(bus.get(), &slot, "org.freedesktop.DBus.Local", "/org/freedesktop/DBus/Local",
+                            "org.freedesktop.DBus.Local", "Disconnected", on_disconnected, this);
+    if (r < 0) throw Error(fmt::format("cannot watch the bus connection: {}", std::strerror(-r)));
+    SlotPtr disconnect_slot(slot);
+    auto object = std::make_unique<DbusObject>(bus.get(), event_.get(), *this, state_, config_.signal_rate_hz,
+                                               privileged_group_id());
+    r = sd_bus_request_name(bus.get(), kBusName, 0);
     if (r < 0)
         throw Error(fmt::format("cannot own {} on the {} bus: {} (another magcald running, or a bus policy that "
                                 "does not let this user own the name?)",
-                                kBusName, options_.bus, std::strerror(-r)));
+                                kBusName, options_.bus, std::strerror(-r)),
+                    -r);
+    bus_ = std::move(bus);
+    disconnect_slot_ = std::move(disconnect_slot);
+    object_ = std::move(object);
+}
+
+int Daemon::on_disconnected(sd_bus_message*, void* userdata, sd_bus_error*) {
+    auto* self = static_cast<Daemon*>(userdata);
+    return guard_event("handling the lost bus", [&] {
+        log(LogLevel::Warning, "lost the connection to the {}: reconnecting (sampling goes on)",
+            describe_bus(self->options_.bus));
+        // The bus is torn down outside its own callback.
+        self->reconnect_delay_usec_ = kFirstReconnectUsec;
+        self->schedule_reconnect(0);
+    });
+}
+
+void Daemon::schedule_reconnect(std::uint64_t delay_usec) {
+    sd_event_source* source = nullptr;
+    const int r = sd_event_add_time_relative(event_.get(), &source, CLOCK_MONOTONIC, delay_usec, 1000,
+                                             on_reconnect_timer, this);
+    if (r < 0) {
+        log(LogLevel::Error, "cannot schedule the reconnect: {}; exiting", std::strerror(-r));
+        sd_event_exit(event_.get(), 1);
+        return;
+    }
+    reconnect_timer_.reset(source);
+}
+
+int Daemon::on_reconnect_timer(sd_event_source*, std::uint64_t, void* userdata) {
+    auto* self = static_cast<Daemon*>(userdata);
+    return guard_event("reconnecting to the bus", [&] {
+        if (self->try_reconnect()) return;
+        self->reconnect_delay_usec_ = std::min(kMaxReconnectUsec, self->reconnect_delay_usec_ * 2);
+        self->schedule_reconnect(self->reconnect_delay_usec_);
+    });
+}
+
+// True when connected again (or when it is pointless to go on: then the loop exits).
+bool Daemon::try_reconnect() {
+    object_.reset();  // its pending ReadRaw callers were on the old connection
+    disconnect_slot_.reset();
+    bus_.reset();
+    // A restarted bus has a new guid: one fixed in the address would refuse it.
+    bus_address_ = without_guid(bus_address_);
+    try {
+        connect_bus();
+    } catch (const Error& e) {
+        if (e.error_number() == EEXIST) {
+            log(LogLevel::Error, "{}; another daemon has taken over: exiting", e.what());
+            sd_event_exit(event_.get(), 1);
+            return true;
+        }
+        log(LogLevel::Debug, "reconnect failed, next in {} ms: {}", reconnect_delay_usec_ * 2 / 1000, e.what());
+        return false;
+    }
+    log(LogLevel::Notice, "reconnected to the {} and serving {} again", describe_bus(options_.bus), kBusName);
+    publish();
+    return true;
 }
 
 void Daemon::run() {
     set_log_level(options_.verbose ? LogLevel::Debug : LogLevel::Info);
+    // Outside systemd stderr may be a pipe whose reader went away: a failed log line must
+    // not kill the compass.
+    ::signal(SIGPIPE, SIG_IGN);
     apply_config(load_config_with_overrides());
+    bus_address_ = options_.bus;
     state_.chip = config_.chip;
     state_.device = config_.device;
     state_.address = config_.address;
@@ -322,7 +411,7 @@ void Daemon::run() {
     } catch (const Error& e) {
         // A broken file must not keep the compass off the bus: run uncalibrated and say so.
         log(LogLevel::Error, "calibration not applied, publishing the uncalibrated field: {}", e.what());
-        apply_calibration(Calibration{}, false);
+        apply_calibration(Calibration{});
     }
 
     sd_event* raw_event = nullptr;
@@ -338,7 +427,7 @@ void Daemon::run() {
     sd_notify(0, "READY=1\nSTATUS=starting");
     const int r = sd_event_loop(event_.get());
     if (r < 0) throw Error(fmt::format("the event loop failed: {}", std::strerror(-r)));
-    if (r != 0) throw Error(fmt::format("lost the connection to the {} bus", options_.bus));
+    if (r != 0) throw Error(fmt::format("stopped: the name {} is owned by another process", kBusName));
 }
 
 }  // namespace

@@ -1,13 +1,15 @@
 #include "magcald/service/dbus_object.hpp"
 
+#include "magcald/core/calibration_file.hpp"
 #include "magcald/core/error.hpp"
+#include "magcald/service/callback_guard.hpp"
 #include "magcald/core/ini.hpp"
 #include "magcald/service/access.hpp"
 #include "magcald/service/log.hpp"
 #include "magcald/service/properties.hpp"
 #include "magcald/sys/clock.hpp"
 
-#include <fmt/core.h>
+#include <fmt/format.h>
 #include <sys/socket.h>
 #include <systemd/sd-id128.h>
 #include <unistd.h>
@@ -34,6 +36,59 @@ int read_doubles(sd_bus_message* m, std::vector<double>& out) {
     out.resize(size / sizeof(double));
     if (size > 0) std::memcpy(out.data(), data, size);
     return 0;
+}
+
+// SetCalibration's a{sv}: the further keys of the calibration file, each value as the text
+// the file would hold, so the file's parser validates them (one set of rules for both).
+constexpr std::size_t kMaxCalibrationKeys = 32;
+
+int read_variant_text(sd_bus_message* m, const std::string& key, std::string& text, sd_bus_error* error) {
+    char type = 0;
+    const char* contents = nullptr;
+    int r = sd_bus_message_peek_type(m, &type, &contents);
+    if (r < 0) return r;
+    const std::string_view signature = contents ? contents : "";
+    if (r = sd_bus_message_enter_container(m, 'v', contents); r < 0) return r;
+    if (signature == "d") {
+        double value = 0;
+        r = sd_bus_message_read(m, "d", &value);
+        text = fmt::format("{}", value);
+    } else if (signature == "s") {
+        const char* value = nullptr;
+        r = sd_bus_message_read(m, "s", &value);
+        if (r >= 0) text = value;
+    } else if (signature == "u" || signature == "i") {
+        std::uint32_t value = 0;
+        r = sd_bus_message_read_basic(m, signature[0], &value);
+        text = signature == "u" ? fmt::format("{}", value) : fmt::format("{}", static_cast<std::int32_t>(value));
+    } else if (signature == "ad") {
+        std::vector<double> values;
+        r = read_doubles(m, values);
+        text = fmt::format("{}", fmt::join(values, " "));
+    } else {
+        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS,
+                                 "key %s: a value of type '%s' is not taken (d, s, u, i or ad)",
+                                 quote_for_message(key).c_str(), quote_for_message(signature).c_str());
+    }
+    if (r < 0) return r;
+    return sd_bus_message_exit_container(m);
+}
+
+int read_calibration_keys(sd_bus_message* m, std::vector<CalibrationKey>& keys, sd_bus_error* error) {
+    int r = sd_bus_message_enter_container(m, 'a', "{sv}");
+    if (r < 0) return r;
+    while ((r = sd_bus_message_enter_container(m, 'e', "sv")) > 0) {
+        if (keys.size() == kMaxCalibrationKeys)
+            return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "more than %zu keys", kMaxCalibrationKeys);
+        const char* key = nullptr;
+        if (r = sd_bus_message_read(m, "s", &key); r < 0) return r;
+        CalibrationKey entry{key, {}};
+        if (r = read_variant_text(m, entry.name, entry.value, error); r < 0) return r;
+        keys.push_back(std::move(entry));
+        if (r = sd_bus_message_exit_container(m); r < 0) return r;
+    }
+    if (r < 0) return r;
+    return sd_bus_message_exit_container(m);
 }
 
 }  // namespace
@@ -63,11 +118,15 @@ std::span<const DbusObject::Method> DbusObject::methods() {
                              DbusObject::method_reload_calibration, SD_BUS_VTABLE_UNPRIVILEGED),
      "Re-reads the calibration file; a bad file is refused with the reason and the old calibration kept. Root "
      "or group magcald only."},
-    {SD_BUS_METHOD_WITH_ARGS("SetCalibration", SD_BUS_ARGS("ad", matrix, "ad", offset, "s", method),
+    {SD_BUS_METHOD_WITH_ARGS("SetCalibration",
+                             SD_BUS_ARGS("ad", matrix, "ad", offset, "s", method, "a{sv}", details),
                              SD_BUS_NO_RESULT, DbusObject::method_set_calibration, SD_BUS_VTABLE_UNPRIVILEGED),
-     "Validates MATRIX (9 finite numbers, row-major, invertible, plausible), OFFSET (3 finite numbers, uT, raw "
-     "space) and METHOD (seed, six-face or identity), writes the calibration file atomically and applies it at "
-     "once; InvalidArgs with the reason and nothing changed otherwise. Root or group magcald only."},
+     "Validates MATRIX (9 finite numbers, row-major, invertible, plausible, not a reflection), OFFSET (3 finite "
+     "numbers, uT, raw space), METHOD (a method name; identity only with the identity matrix and a zero offset, "
+     "and then Calibrated is false) and DETAILS (further keys of the calibration file by name: Date, "
+     "FieldSpreadPercent, ExpectedHeadingErrorDeg, ... as d, s, u, i or ad; Gain and Chip are the daemon's), "
+     "keeps the previous file as .bak, writes the new one atomically and applies it at once; InvalidArgs with "
+     "the reason and nothing changed otherwise. Root or group magcald only."},
     }};
     return kMethods;
 }
@@ -142,10 +201,11 @@ void DbusObject::publish(const PublishedState& state) {
 }
 
 int DbusObject::on_signal_timer(sd_event_source*, std::uint64_t, void* userdata) {
-    auto* self = static_cast<DbusObject*>(userdata);
-    self->signal_timer_.reset();
-    self->emit_changes();
-    return 0;
+    return guard_event("PropertiesChanged", [&] {
+        auto* self = static_cast<DbusObject*>(userdata);
+        self->signal_timer_.reset();
+        self->emit_changes();
+    });
 }
 
 void DbusObject::emit_changes() {
@@ -161,156 +221,194 @@ void DbusObject::emit_changes() {
 
 int DbusObject::get_property(sd_bus*, const char*, const char*, const char* property, sd_bus_message* reply,
                              void* userdata, sd_bus_error* error) {
-    const Property* p = find_property(property);
-    if (!p) return sd_bus_error_setf(error, SD_BUS_ERROR_UNKNOWN_PROPERTY, "no property %s", property);
-    return append_value(reply, p->value(static_cast<DbusObject*>(userdata)->state_));
+    return guard_method(error, "Get", [&] {
+        const Property* p = find_property(property);
+        if (!p) return sd_bus_error_setf(error, SD_BUS_ERROR_UNKNOWN_PROPERTY, "no property %s", property);
+        return append_value(reply, p->value(static_cast<DbusObject*>(userdata)->state_));
+    });
 }
 
-int DbusObject::method_get_sample(sd_bus_message* m, void* userdata, sd_bus_error*) {
-    const CompassSample& s = static_cast<DbusObject*>(userdata)->state_.sample;
-    return sd_bus_reply_method_return(m, "(ddd)ddt", s.field_ut.x(), s.field_ut.y(), s.field_ut.z(),
-                                      s.heading_deg, s.true_heading_deg, s.timestamp_usec);
+int DbusObject::method_get_sample(sd_bus_message* m, void* userdata, sd_bus_error* error) {
+    return guard_method(error, "GetSample", [&] {
+        const CompassSample& s = static_cast<DbusObject*>(userdata)->state_.sample;
+        return sd_bus_reply_method_return(m, "(ddd)ddt", s.field_ut.x(), s.field_ut.y(), s.field_ut.z(),
+                                          s.heading_deg, s.true_heading_deg, s.timestamp_usec);
+    });
 }
 
 int DbusObject::method_read_raw(sd_bus_message* m, void* userdata, sd_bus_error* error) {
-    auto* self = static_cast<DbusObject*>(userdata);
+    return guard_method(error, "ReadRaw", [&] { return static_cast<DbusObject*>(userdata)->start_read(m, error); });
+}
+
+int DbusObject::start_read(sd_bus_message* m, sd_bus_error* error) {
     std::uint32_t count = 0;
     int r = sd_bus_message_read(m, "u", &count);
     if (r < 0) return r;
-    const double rate = self->state_.sample_rate_hz;
+    const double rate = state_.sample_rate_hz;
     if (count < 1 || count > kMaxReadRawCount)
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "count must be 1..%u, got %u",
-                                 kMaxReadRawCount, count);
+        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "count must be 1..%u, got %u", kMaxReadRawCount,
+                                 count);
     const double expected_seconds = count / rate;
     if (expected_seconds > kMaxReadRawSeconds)
         return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS,
                                  "count %u takes %.0f s at SampleRate %g Hz; at most %.0f s per call", count,
                                  expected_seconds, rate, kMaxReadRawSeconds);
+    const char* sender = sd_bus_message_get_sender(m);
+    if (!sender) return sd_bus_error_set(error, SD_BUS_ERROR_ACCESS_DENIED, "ReadRaw needs a caller on a bus");
+    if (pending_.size() >= kMaxPendingReadRaw)
+        return sd_bus_error_setf(error, SD_BUS_ERROR_LIMITS_EXCEEDED,
+                                 "%zu ReadRaw calls are waiting already (at most %u): try again shortly",
+                                 pending_.size(), kMaxPendingReadRaw);
+    Caller& caller = caller_for(sender);
+    if (caller.pending >= kMaxPendingReadRawPerCaller)
+        return sd_bus_error_setf(error, SD_BUS_ERROR_LIMITS_EXCEEDED,
+                                 "this caller has %u ReadRaw calls waiting (at most %u); wait for their replies",
+                                 caller.pending, kMaxPendingReadRawPerCaller);
 
     // Twice the expected time plus two seconds: room for a retry after a transient fault.
     const auto timeout_usec = static_cast<std::uint64_t>((2.0 * expected_seconds + 2.0) * 1e6);
-    auto& read = self->pending_reads_.emplace_back();
-    read.owner = self;
+    const RawReadQueue::Id id = queue_.start(count);
+    PendingRead& read = pending_[id];
+    read.owner = this;
+    read.id = id;
     read.call = ref_message(m);
-    read.count = count;
-    read.samples.reserve(count);
+    read.sender = sender;
     sd_event_source* source = nullptr;
-    r = sd_event_add_time_relative(self->event_, &source, CLOCK_MONOTONIC, timeout_usec, 10000, on_read_timeout,
-                                   &read);
+    r = sd_event_add_time_relative(event_, &source, CLOCK_MONOTONIC, timeout_usec, 10000, on_read_timeout, &read);
     if (r < 0) {
-        self->pending_reads_.pop_back();
+        drop_read(id);
         return r;
     }
     read.timeout.reset(source);
+    ++caller.pending;
     return 1;  // replied later, from on_raw_sample or on_read_timeout
 }
 
-void DbusObject::on_raw_sample(const std::array<std::int16_t, 3>& raw) {
-    for (auto it = pending_reads_.begin(); it != pending_reads_.end();) {
-        auto current = it++;
-        current->samples.push_back(raw);
-        if (current->samples.size() >= current->count) finish_read(current);
-    }
+DbusObject::Caller& DbusObject::caller_for(const std::string& sender) {
+    auto found = callers_.find(sender);
+    if (found != callers_.end()) return *found->second;
+    auto caller = std::make_unique<Caller>();
+    caller->owner = this;
+    caller->name = sender;
+    sd_bus_track* track = nullptr;
+    // The track's handler runs once the caller has left the bus: its reads are dropped then,
+    // not when they time out.
+    int r = sd_bus_track_new(bus_, &track, on_caller_gone, caller.get());
+    if (r >= 0) caller->track.reset(track);
+    if (r >= 0) r = sd_bus_track_add_name(track, sender.c_str());
+    if (r < 0) throw Error(fmt::format("cannot track the caller {}: {}", sender, std::strerror(-r)));
+    return *callers_.emplace(sender, std::move(caller)).first->second;
 }
 
-void DbusObject::finish_read(std::list<PendingRead>::iterator read) {
+int DbusObject::on_caller_gone(sd_bus_track*, void* userdata) {
+    return guard_event("dropping a departed caller's ReadRaw calls", [&] {
+        auto* caller = static_cast<Caller*>(userdata);
+        DbusObject* self = caller->owner;
+        const std::string name = caller->name;
+        std::vector<RawReadQueue::Id> ids;
+        for (const auto& [id, read] : self->pending_)
+            if (read.sender == name) ids.push_back(id);
+        for (RawReadQueue::Id id : ids) self->drop_read(id);
+        self->callers_.erase(name);  // `caller` is gone from here on
+    });
+}
+
+void DbusObject::drop_read(RawReadQueue::Id id) {
+    const auto read = pending_.find(id);
+    if (read == pending_.end()) return;
+    if (const auto caller = callers_.find(read->second.sender); caller != callers_.end() && caller->second->pending > 0)
+        --caller->second->pending;
+    queue_.cancel(id);
+    pending_.erase(read);  // also drops its timer source
+}
+
+void DbusObject::on_raw_sample(const std::array<std::int16_t, 3>& raw) {
+    completed_.clear();
+    queue_.push(raw, completed_);
+    for (RawReadQueue::Id id : completed_) finish_read(id);
+}
+
+void DbusObject::finish_read(RawReadQueue::Id id) {
+    const auto read = pending_.find(id);
+    if (read == pending_.end()) return;
     sd_bus_message* reply_raw = nullptr;
-    int r = sd_bus_message_new_method_return(read->call.get(), &reply_raw);
+    int r = sd_bus_message_new_method_return(read->second.call.get(), &reply_raw);
     MessagePtr reply(reply_raw);
     if (r >= 0) r = sd_bus_message_open_container(reply.get(), 'a', "(nnn)");
-    for (const auto& s : read->samples) {
+    for (const auto& s : queue_.samples(id)) {
         if (r < 0) break;
         r = sd_bus_message_append(reply.get(), "(nnn)", s[0], s[1], s[2]);
     }
     if (r >= 0) r = sd_bus_message_close_container(reply.get());
     if (r >= 0) r = sd_bus_send(bus_, reply.get(), nullptr);
     if (r < 0) log(LogLevel::Warning, "cannot reply to ReadRaw: {}", std::strerror(-r));
-    pending_reads_.erase(read);
+    drop_read(id);
 }
 
 int DbusObject::on_read_timeout(sd_event_source*, std::uint64_t, void* userdata) {
-    auto* read = static_cast<PendingRead*>(userdata);
-    DbusObject* self = read->owner;
-    const std::string message =
-        fmt::format("got {} of {} raw samples in time; State is {}{}{}", read->samples.size(), read->count,
-                    state_name(self->state_.state), self->state_.state_detail.empty() ? "" : ": ",
-                    self->state_.state_detail);
-    sd_bus_reply_method_errorf(read->call.get(), kTimeoutError, "%s", message.c_str());
-    for (auto it = self->pending_reads_.begin(); it != self->pending_reads_.end(); ++it) {
-        if (&*it == read) {
-            self->pending_reads_.erase(it);  // also drops this timer source
-            break;
-        }
-    }
-    return 0;
+    return guard_event("ReadRaw timeout", [&] {
+        auto* read = static_cast<PendingRead*>(userdata);
+        DbusObject* self = read->owner;
+        const std::string message = fmt::format(
+            "got {} of {} raw samples in time; State is {}{}{}", self->queue_.received(read->id),
+            self->queue_.wanted(read->id), state_name(self->state_.state),
+            self->state_.state_detail.empty() ? "" : ": ", self->state_.state_detail);
+        sd_bus_reply_method_errorf(read->call.get(), kTimeoutError, "%s", message.c_str());
+        self->drop_read(read->id);
+    });
 }
 
 int DbusObject::check_writer(sd_bus_message* m, sd_bus_error* error) const {
     sd_bus_creds* raw_creds = nullptr;
-    // AUGMENT fills what the bus does not vouch for (groups) from /proc, as sd-bus's own
-    // privilege checks do.
-    const int r = sd_bus_query_sender_creds(
-        m, SD_BUS_CREDS_EUID | SD_BUS_CREDS_EGID | SD_BUS_CREDS_SUPPLEMENTARY_GIDS | SD_BUS_CREDS_AUGMENT,
-        &raw_creds);
-    if (r < 0) return sd_bus_error_setf(error, SD_BUS_ERROR_ACCESS_DENIED, "cannot identify the caller: %s",
-                                        std::strerror(-r));
+    // Only what the bus itself vouches for: the caller's user id (dbus-daemon reads it from
+    // the socket). Its groups come from the user database, as the bus policy's group rules do,
+    // never from /proc (a process can change or exit between the call and a look there).
+    const int r = sd_bus_query_sender_creds(m, SD_BUS_CREDS_UID | SD_BUS_CREDS_EUID, &raw_creds);
+    if (r < 0)
+        return sd_bus_error_setf(error, SD_BUS_ERROR_ACCESS_DENIED, "cannot identify the caller: %s",
+                                 std::strerror(-r));
     CredsPtr creds(raw_creds);
-    uid_t euid = 0;
-    if (sd_bus_creds_get_euid(creds.get(), &euid) < 0)
+    uid_t uid = 0;
+    if (sd_bus_creds_get_euid(creds.get(), &uid) < 0 && sd_bus_creds_get_uid(creds.get(), &uid) < 0)
         return sd_bus_error_set(error, SD_BUS_ERROR_ACCESS_DENIED, "cannot tell the caller's user id");
-    gid_t egid = static_cast<gid_t>(-1);
-    sd_bus_creds_get_egid(creds.get(), &egid);
-    const gid_t* gids = nullptr;
-    const int n = sd_bus_creds_get_supplementary_gids(creds.get(), &gids);
-    const std::span<const gid_t> groups(gids, n > 0 ? static_cast<std::size_t>(n) : 0u);
-    if (may_write(euid, egid, groups, privileged_gid_)) return 0;
+    if (may_write(uid, group_ids_of_user(uid), privileged_gid_)) return 0;
     return sd_bus_error_setf(error, SD_BUS_ERROR_ACCESS_DENIED,
                              "only root and members of group %s may change the calibration (caller uid %u)",
-                             kPrivilegedGroup, static_cast<unsigned>(euid));
+                             kPrivilegedGroup, static_cast<unsigned>(uid));
 }
 
 int DbusObject::method_reload_calibration(sd_bus_message* m, void* userdata, sd_bus_error* error) {
-    auto* self = static_cast<DbusObject*>(userdata);
-    if (int r = self->check_writer(m, error); r < 0) return r;
-    try {
-        self->sink_.reload_calibration();
-    } catch (const Error& e) {
-        return sd_bus_error_setf(error, SD_BUS_ERROR_FAILED, "%s", e.what());
-    }
-    return sd_bus_reply_method_return(m, "");
+    return guard_method(error, "ReloadCalibration", [&] {
+        auto* self = static_cast<DbusObject*>(userdata);
+        if (int r = self->check_writer(m, error); r < 0) return r;
+        try {
+            self->sink_.reload_calibration();
+        } catch (const ParseError& e) {
+            // A bad file is not a bad argument: the call itself was fine.
+            return sd_bus_error_setf(error, SD_BUS_ERROR_FAILED, "%s", e.what());
+        }
+        return sd_bus_reply_method_return(m, "");
+    });
 }
 
 int DbusObject::method_set_calibration(sd_bus_message* m, void* userdata, sd_bus_error* error) {
-    auto* self = static_cast<DbusObject*>(userdata);
-    if (int r = self->check_writer(m, error); r < 0) return r;
-    std::vector<double> matrix;
-    std::vector<double> offset;
-    const char* method = nullptr;
-    int r = read_doubles(m, matrix);
-    if (r >= 0) r = read_doubles(m, offset);
-    if (r >= 0) r = sd_bus_message_read(m, "s", &method);
-    if (r < 0) return r;
-    if (matrix.size() != 9)
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "matrix needs 9 numbers (row-major), got %zu",
-                                 matrix.size());
-    if (offset.size() != 3)
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "offset needs 3 numbers (uT), got %zu",
-                                 offset.size());
-    const std::optional<CalibrationMethod> parsed_method = parse_method(method);
-    if (!parsed_method)
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "unknown method %s (one of %s)",
-                                 quote_for_message(method).c_str(),
-                                 method_names(all_methods()).c_str());
-    const Eigen::Matrix3d m3 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(matrix.data());
-    const Eigen::Vector3d o3(offset[0], offset[1], offset[2]);
-    try {
-        self->sink_.set_calibration(m3, o3, *parsed_method);
-    } catch (const ParseError& e) {
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "%s", e.what());
-    } catch (const Error& e) {
-        return sd_bus_error_setf(error, SD_BUS_ERROR_FAILED, "%s", e.what());
-    }
-    return sd_bus_reply_method_return(m, "");
+    return guard_method(error, "SetCalibration", [&] {
+        auto* self = static_cast<DbusObject*>(userdata);
+        if (int r = self->check_writer(m, error); r < 0) return r;
+        std::vector<double> matrix;
+        std::vector<double> offset;
+        const char* method = nullptr;
+        int r = read_doubles(m, matrix);
+        if (r >= 0) r = read_doubles(m, offset);
+        if (r >= 0) r = sd_bus_message_read(m, "s", &method);
+        if (r < 0) return r;
+        std::vector<CalibrationKey> keys;
+        if (r = read_calibration_keys(m, keys, error); r < 0) return r;
+        // ParseError (InvalidArgs) names what is wrong; nothing has changed then.
+        const Calibration cal = calibration_from_parts(matrix, offset, method, keys);
+        self->sink_.set_calibration(cal);
+        return sd_bus_reply_method_return(m, "");
+    });
 }
 
 namespace {
@@ -318,9 +416,7 @@ namespace {
 // A CalibrationSink for the introspection run: no method is ever called there.
 class NoCalibration final : public CalibrationSink {
 public:
-    void set_calibration(const Eigen::Matrix3d&, const Eigen::Vector3d&, CalibrationMethod) override {
-        throw Error("introspection only");
-    }
+    void set_calibration(const Calibration&) override { throw Error("introspection only"); }
     void reload_calibration() override { throw Error("introspection only"); }
 };
 

@@ -2,7 +2,12 @@
 
 #include <systemd/sd-daemon.h>
 
+#include "magcald/service/callback_guard.hpp"
+
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 namespace magcald::service {
@@ -34,6 +39,16 @@ void log_line(LogLevel level, std::string_view text) {
     line.push_back('\n');
     std::fwrite(line.data(), 1, line.size(), stderr);
     std::fflush(stderr);
+}
+
+void log_callback_failure(const char* where, const char* why) noexcept {
+    // A fixed buffer and one write(2): nothing here allocates or throws.
+    char line[512];
+    const int n = std::snprintf(line, sizeof line, "%s%s failed: %s (the daemon goes on)\n", SD_ERR, where, why);
+    if (n > 0) {
+        const auto size = static_cast<std::size_t>(n) < sizeof line ? static_cast<std::size_t>(n) : sizeof line - 1;
+        [[maybe_unused]] const ssize_t written = ::write(STDERR_FILENO, line, size);
+    }
 }
 
 }  // namespace magcald::service

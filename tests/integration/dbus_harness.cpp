@@ -147,13 +147,26 @@ std::optional<int> Process::wait(std::chrono::milliseconds timeout) {
     return status_;
 }
 
-PrivateBus::PrivateBus(const std::string& config_file, const std::string& log_path) {
+PrivateBus::PrivateBus(const std::string& config_file, const std::string& log_path, const std::string& listen)
+    : config_file_(config_file), log_path_(log_path), listen_(listen) {
+    start();
+}
+
+void PrivateBus::restart() {
+    if (listen_.empty()) fail("only a bus with a fixed address can be restarted");
+    process_->signal(SIGKILL);
+    process_->wait(5s);
+    process_.reset();
+    start();
+}
+
+void PrivateBus::start() {
     int fds[2];
     if (::pipe2(fds, O_CLOEXEC) != 0) fail("pipe failed");
+    std::vector<std::string> argv{"dbus-daemon", "--config-file=" + config_file_, "--nofork", "--print-address=3"};
+    if (!listen_.empty()) argv.push_back("--address=" + listen_);
     // The child gets the write end as fd 3 (dup2 clears CLOEXEC on the copy).
-    process_ = std::make_unique<Process>(
-        std::vector<std::string>{"dbus-daemon", "--config-file=" + config_file, "--nofork", "--print-address=3"},
-        log_path, std::map<std::string, std::string>{}, fds[1]);
+    process_ = std::make_unique<Process>(argv, log_path_, std::map<std::string, std::string>{}, fds[1]);
     ::close(fds[1]);
     std::string text;
     const auto deadline = std::chrono::steady_clock::now() + 10s;
@@ -169,7 +182,7 @@ PrivateBus::PrivateBus(const std::string& config_file, const std::string& log_pa
     }
     ::close(fds[0]);
     if (text.find('\n') == std::string::npos)
-        fail("dbus-daemon printed no address; its log: " + read_text(log_path));
+        fail("dbus-daemon printed no address; its log: " + read_text(log_path_));
     address_ = text.substr(0, text.find('\n'));
 }
 
@@ -300,7 +313,8 @@ Client::Sample Client::get_sample() {
 }
 
 std::string Client::set_calibration(const std::vector<double>& matrix, const std::vector<double>& offset,
-                                    const std::string& method, std::string* message) {
+                                    const std::string& method, std::string* message,
+                                    const std::vector<std::pair<std::string, std::string>>& details) {
     sd_bus_message* raw = nullptr;
     check(sd_bus_message_new_method_call(bus(), &raw, kBusName, kObjectPath, kInterface, "SetCalibration"),
           "new SetCalibration");
@@ -308,6 +322,10 @@ std::string Client::set_calibration(const std::vector<double>& matrix, const std
     check(sd_bus_message_append_array(call.get(), 'd', matrix.data(), matrix.size() * sizeof(double)), "append");
     check(sd_bus_message_append_array(call.get(), 'd', offset.data(), offset.size() * sizeof(double)), "append");
     check(sd_bus_message_append(call.get(), "s", method.c_str()), "append");
+    check(sd_bus_message_open_container(call.get(), 'a', "{sv}"), "open a{sv}");
+    for (const auto& [key, value] : details)
+        check(sd_bus_message_append(call.get(), "{sv}", key.c_str(), "s", value.c_str()), "append detail");
+    check(sd_bus_message_close_container(call.get()), "close a{sv}");
     BusError error;
     sd_bus_message* reply_raw = nullptr;
     sd_bus_call(bus(), call.get(), 0, &error.error, &reply_raw);
@@ -416,6 +434,22 @@ std::string as_nobody(const std::function<std::string()>& body) {
     return result;
 }
 
+int open_fd_count(pid_t pid) {
+    std::error_code error;
+    int count = 0;
+    for (auto it = std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", error);
+         !error && it != std::filesystem::directory_iterator(); it.increment(error))
+        ++count;
+    return count;
+}
+
+long status_kb(pid_t pid, const std::string& field) {
+    std::istringstream status(read_text("/proc/" + std::to_string(pid) + "/status"));
+    for (std::string line; std::getline(status, line);)
+        if (line.starts_with(field + ":")) return std::stol(line.substr(field.size() + 1));
+    return -1;
+}
+
 std::string magcald_binary() { return MAGCALD_BINARY; }
 std::string dbus_test_config() { return MAGCALD_DBUS_TEST_CONFIG; }
 
@@ -441,7 +475,8 @@ DaemonFixture::DaemonFixture(DaemonOptions options) : options_(std::move(options
     for (const auto& line : options_.initial_control) control(line);
     std::string bus_config = options_.bus_config;
     if (bus_config.empty()) bus_config = dbus_test_config();
-    bus_ = std::make_unique<PrivateBus>(bus_config, dir_.file("dbus.log"));
+    bus_ = std::make_unique<PrivateBus>(bus_config, dir_.file("dbus.log"),
+                                        options_.fixed_bus_address ? "unix:path=" + dir_.file("bus") : "");
     client_ = std::make_unique<Client>(bus_->address());
     start(options_.wait_running);
 }

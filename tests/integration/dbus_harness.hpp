@@ -62,10 +62,20 @@ private:
 // dbus-daemon --nofork --print-address with a config file.
 class PrivateBus {
 public:
-    explicit PrivateBus(const std::string& config_file, const std::string& log_path);
+    // `listen`: a fixed address (unix:path=...) instead of the config's, so the bus can be
+    // stopped and started again where clients reconnect.
+    PrivateBus(const std::string& config_file, const std::string& log_path, const std::string& listen = "");
     const std::string& address() const { return address_; }
+    // Kills the dbus-daemon (every connection drops) and starts it again on the same address;
+    // only for a bus with a fixed `listen` address.
+    void restart();
 
 private:
+    void start();
+
+    std::string config_file_;
+    std::string log_path_;
+    std::string listen_;
     std::unique_ptr<Process> process_;
     std::string address_;
 };
@@ -105,8 +115,10 @@ public:
     Sample get_sample();
 
     // Calls a method; returns the D-Bus error name ("" on success) and fills `message`.
+    // SetCalibration with DETAILS as text values (the calibration file's keys).
     std::string set_calibration(const std::vector<double>& matrix, const std::vector<double>& offset,
-                                const std::string& method, std::string* message = nullptr);
+                                const std::string& method, std::string* message = nullptr,
+                                const std::vector<std::pair<std::string, std::string>>& details = {});
     std::string reload_calibration(std::string* message = nullptr);
     std::string read_raw(std::uint32_t count, std::vector<std::array<std::int16_t, 3>>* out,
                          std::string* message = nullptr, std::uint64_t timeout_usec = 30'000'000);
@@ -134,6 +146,7 @@ struct DaemonOptions {
     std::vector<std::string> initial_control;  // control lines written before the start
     std::map<std::string, std::string> env;
     std::string bus_config;           // empty: dbus-test.conf
+    bool fixed_bus_address = false;   // the bus listens on a path in the temp dir (restartable)
     bool wait_running = true;         // the constructor waits for State=running
 };
 
@@ -153,6 +166,7 @@ public:
     void reload();  // SIGHUP
 
     const std::string& address() const { return bus_->address(); }
+    PrivateBus& bus() { return *bus_; }
     Client& client() { return *client_; }
     Process& daemon() { return *daemon_; }
     const TempDir& dir() const { return dir_; }
@@ -175,6 +189,10 @@ private:
     std::unique_ptr<Client> client_;
     std::unique_ptr<Process> daemon_;
 };
+
+// What a process holds: its open descriptors and its resident memory (VmRSS, VmHWM in kB).
+int open_fd_count(pid_t pid);
+long status_kb(pid_t pid, const std::string& field);
 
 // Polls `condition` every 10 ms until it holds or `timeout` passes.
 bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout);

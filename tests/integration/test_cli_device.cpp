@@ -58,6 +58,7 @@ TEST_F(CliDevice, ReadAtAnotherGainScalesTheCounts) {
 
 TEST_F(CliDevice, ReadWithCalibrationAddsCorrectedFieldAndHeading) {
     Calibration cal;
+    cal.method = CalibrationMethod::SixFace;  // an offset is a calibration, not identity
     cal.offset_ut = Eigen::Vector3d(1, 2, 3);
     const std::string cal_path = write("cal.conf", format_calibration(cal));
     const ProcessResult r = run_magcald({"read", "--device", "sim", "--count", "2", "--calibration", cal_path},

@@ -169,6 +169,7 @@ TEST_F(FitApply, KeepBackupKeepsThePreviousCalibration) {
 
 TEST_F(FitApply, ApplyOutputFormat) {
     Calibration cal;
+    cal.method = CalibrationMethod::SixFace;  // an offset is a calibration, not identity
     cal.offset_ut = Eigen::Vector3d(10, 0, 0);
     const std::string cal_path = write("cal.conf", format_calibration(cal));
     // 1090 counts = 100 uT. Row 2 has no horizontal field (no heading); row 3 is saturated.

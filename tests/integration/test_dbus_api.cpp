@@ -197,7 +197,7 @@ TEST(DbusApi, InvalidArgumentsAreRefusedWithTheReasonAndChangeNothing) {
     EXPECT_THAT(message, HasSubstr("at most 60 s"));
 
     // busctl shows the same error.
-    const auto r = run_command(f.busctl() + " call " + kObject + " SetCalibration adads 2 1 0 3 0 0 0 x");
+    const auto r = run_command(f.busctl() + " call " + kObject + " SetCalibration adadsa{sv} 2 1 0 3 0 0 0 x 0");
     EXPECT_NE(r.exit_code, 0);
     EXPECT_THAT(r.err, HasSubstr("9 numbers"));
 }

@@ -18,9 +18,7 @@ using namespace std::chrono_literals;
 TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n", {"heading 0"}));
     ASSERT_FALSE(f.client().get_bool("Calibrated"));
-    TempDir dir;
-    test::PtySession pty({"calibrate", "--method", "six-face", "--bus", f.address(), "--output", dir.file("cal.conf"),
-                          "--samples", "60"},
+    test::PtySession pty({"calibrate", "--method", "six-face", "--bus", f.address(), "--samples", "60"},
                          {"TERM=dumb"});
     ASSERT_TRUE(pty.wait_for("readings come through its ReadRaw")) << test::screen_text(pty.output());
     const char* faces[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
@@ -39,13 +37,18 @@ TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
 
     EXPECT_TRUE(f.client().get_bool("Calibrated"));
     EXPECT_EQ(f.client().get_string("CalibrationMethod"), "six-face");
-    const Calibration cal = io::load_calibration(dir.file("cal.conf"));
-    const double rms = test::demo_sim_heading_rms_error(cal, 1);
+    // The daemon is the one writer: it stored the whole calibration it was handed, the quality
+    // figures and the date included (calibrate itself wrote nothing).
+    const Calibration stored = io::load_calibration(f.calibration_path());
+    const double rms = test::demo_sim_heading_rms_error(stored, 1);
     std::printf("six-face run through the daemon: heading error %.3f deg RMS\n", rms);
     EXPECT_LE(rms, 0.5);
-    // The daemon stored what it was handed.
-    const Calibration stored = io::load_calibration(f.calibration_path());
-    EXPECT_LT((stored.matrix - cal.matrix).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_EQ(stored.method, CalibrationMethod::SixFace);
+    EXPECT_GT(stored.quality.sample_count, 300);
+    EXPECT_GT(stored.quality.mean_field_ut, 20.0);
+    EXPECT_GT(stored.quality.noise_ut, 0.0);
+    EXPECT_FALSE(stored.date.empty());
+    EXPECT_FALSE(exists(f.calibration_path() + ".bak")) << "there was no calibration before this one"; 
 }
 
 }  // namespace

@@ -1,21 +1,31 @@
-// Who may change the calibration.
+// Who may change the calibration: root, and users whose groups include magcald.
 #include "magcald/service/access.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <unistd.h>
 #include <vector>
 
 namespace magcald::service {
 namespace {
 
-TEST(Access, WritersAreRootOrTheGroup) {
+TEST(Access, WritersAreRootOrMembersOfTheGroup) {
     const std::vector<gid_t> groups{100, 200};
-    EXPECT_TRUE(may_write(0, 0, {}, std::nullopt));
-    EXPECT_FALSE(may_write(1000, 1000, groups, std::nullopt));
-    EXPECT_TRUE(may_write(1000, 1000, groups, 200));
-    EXPECT_TRUE(may_write(1000, 300, {}, 300));
-    EXPECT_FALSE(may_write(1000, 1000, groups, 300));
-    EXPECT_FALSE(may_write(65534, 65534, {}, 300));
+    EXPECT_TRUE(may_write(0, {}, std::nullopt)) << "root, even where the group does not exist";
+    EXPECT_FALSE(may_write(1000, groups, std::nullopt));
+    EXPECT_TRUE(may_write(1000, groups, 200));
+    EXPECT_TRUE(may_write(1000, std::vector<gid_t>{300}, 300));
+    EXPECT_FALSE(may_write(1000, groups, 300));
+    EXPECT_FALSE(may_write(65534, {}, 300));
+}
+
+// The groups come from the user database (as the bus policy's group rules do), not from the
+// calling process.
+TEST(Access, GroupsOfAUserComeFromTheUserDatabase) {
+    const std::vector<gid_t> root = group_ids_of_user(0);
+    EXPECT_NE(std::find(root.begin(), root.end(), 0u), root.end()) << "root's primary group";
+    EXPECT_TRUE(group_ids_of_user(4'000'000'000u).empty()) << "an unknown user has no groups";
 }
 
 }  // namespace

@@ -223,9 +223,68 @@ TEST(CalibrationFile, ALongCommentCannotCarryAHiddenKey) {
     }
 }
 
+// Calibrations that would load but give wrong headings (issue: implausible calibrations).
+TEST(CalibrationFile, AReflectionIsRefusedBecauseItMirrorsTheHeading) {
+    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=-1 0 0 0 1 0 0 0 1")),
+                HasSubstr("cal.conf:4: Matrix: the matrix is a reflection (determinant -1 < 0): it would mirror the "
+                          "heading"));
+    EXPECT_THROW(validate_calibration_values(-Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()), ParseError);
+}
+
+TEST(CalibrationFile, IdentityMeansTheIdentityMatrixAndNoOffset) {
+    const std::string identity_method = with_line("Method=", "Method=identity");
+    EXPECT_THAT(parse_error_of(identity_method), HasSubstr("cal.conf: Method is identity but the matrix or offset is not"));
+    std::string clean = "[Calibration]\nMethod=identity\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=1090\n";
+    EXPECT_EQ(parse_calibration(clean, "c").method, CalibrationMethod::Identity);
+}
+
+TEST(CalibrationFile, AGainFarFromAnyChipsIsRefused) {
+    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=1e-300")),
+                HasSubstr("cal.conf:6: Gain: 1e-300 is not a plausible gain in LSB per gauss (10 to 100000"));
+    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=200000")), HasSubstr("is not a plausible gain"));
+    EXPECT_EQ(parse_calibration(with_line("Gain=", "Gain=12000"), "c").gain_lsb_per_gauss, 12000.0);
+}
+
+// SetCalibration builds its calibration with the file's rules, from parts and file keys.
+TEST(CalibrationFile, FromPartsUsesTheFileRulesAndTakesTheDetailsBack) {
+    Calibration cal = parse_calibration(kValid, "c");
+    const std::vector<double> matrix{1.01, 0.02, -0.01, 0, 0.98, 0.03, 0.001, 0, 1.05};
+    const std::vector<double> offset{12.5, -3.25, 40};
+    const Calibration back = calibration_from_parts(matrix, offset, "six-face", calibration_detail_keys(cal));
+    EXPECT_EQ(back.matrix, cal.matrix);
+    EXPECT_EQ(back.offset_ut, cal.offset_ut);
+    EXPECT_EQ(back.method, CalibrationMethod::SixFace);
+    EXPECT_EQ(back.date, "2026-12-13T16:00:00Z");
+    EXPECT_EQ(back.quality.field_spread_percent, 0.42);
+    EXPECT_EQ(back.quality.sample_count, 1200);
+    EXPECT_EQ(back.quality.axis_angles_deg, cal.quality.axis_angles_deg);
+
+    auto error_of = [&](std::vector<double> m, std::vector<double> o, const char* method,
+                        std::vector<CalibrationKey> keys) -> std::string {
+        try {
+            calibration_from_parts(m, o, method, keys);
+        } catch (const ParseError& e) {
+            return e.what();
+        }
+        return "(accepted)";
+    };
+    EXPECT_EQ(error_of({1, 0, 0}, offset, "seed", {}), "the matrix needs 9 numbers (row-major), got 3");
+    EXPECT_EQ(error_of(matrix, {1}, "seed", {}), "the offset needs 3 numbers (uT), got 1");
+    EXPECT_THAT(error_of(matrix, offset, "magneto", {}), HasSubstr("unknown method 'magneto'"));
+    EXPECT_THAT(error_of(matrix, offset, "seed", {{"Gain", "230"}}), HasSubstr("Gain is not the caller's to set"));
+    EXPECT_THAT(error_of(matrix, offset, "seed", {{"Chip", "HMC5883L"}}), HasSubstr("Chip is not the caller's to set"));
+    EXPECT_THAT(error_of(matrix, offset, "seed", {{"NoiseUT", "-1"}}), HasSubstr("NoiseUT: -1 is negative"));
+    EXPECT_THAT(error_of(matrix, offset, "seed", {{"Matrix", "1 0 0 0 1 0 0 0 1"}}), HasSubstr("duplicate key 'Matrix'"));
+    EXPECT_THAT(error_of(matrix, offset, "seed", {{"Colour", "red"}}), HasSubstr("unknown key 'Colour'"));
+    EXPECT_THAT(error_of({-1, 0, 0, 0, 1, 0, 0, 0, 1}, offset, "seed", {}), HasSubstr("reflection"));
+    EXPECT_THAT(error_of(matrix, offset, "identity", {}), HasSubstr("Method is identity but"));
+}
+
 TEST(CalibrationFile, ValidateValuesIsUsableOnItsOwn) {
     EXPECT_NO_THROW(validate_calibration_values(Eigen::Matrix3d::Identity(), Eigen::Vector3d(10, 20, -30)));
-    EXPECT_NO_THROW(validate_calibration_values(-Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()));
+    EXPECT_NO_THROW(validate_calibration_values(Eigen::Vector3d(-1, -1, 1).asDiagonal().toDenseMatrix(),
+                                                Eigen::Vector3d::Zero()))
+        << "a rotation by 180 degrees about z is a proper rotation";
     EXPECT_THROW(validate_calibration_values(Eigen::Matrix3d::Zero(), Eigen::Vector3d::Zero()), ParseError);
     Eigen::Matrix3d nan_matrix = Eigen::Matrix3d::Identity();
     nan_matrix(1, 1) = std::nan("");

@@ -144,13 +144,13 @@ TEST_F(FilesTest, FailedWriteRemovesTheTempFileAndKeepsTheOldFile) {
     EXPECT_EQ(entries(), std::vector<std::string>{"a.conf"});
 }
 
-TEST_F(FilesTest, FailedRenameRemovesTheTempFile) {
-    // The target is a non-empty directory: everything up to rename works, rename fails.
+TEST_F(FilesTest, ADirectoryTargetIsRefusedBeforeAnyTempFile) {
     fs::create_directory(path("target"));
     std::ofstream(path("target/inside")) << "x";
     const std::string message = error_of([&] { write_file_atomically(path("target"), "new"); });
-    EXPECT_THAT(message, HasSubstr("cannot replace " + path("target")));
+    EXPECT_THAT(message, HasSubstr("cannot write " + path("target") + ": it is not a regular file"));
     EXPECT_EQ(entries(), std::vector<std::string>{"target"});
+    EXPECT_TRUE(fs::exists(path("target/inside")));
 }
 
 TEST_F(FilesTest, MissingDirectoryIsNamed) {
@@ -165,6 +165,41 @@ Calibration sample_calibration(double offset_x) {
     cal.offset_ut = Eigen::Vector3d(offset_x, -2, 3);
     cal.date = "2026-12-13T16:00:00Z";
     return cal;
+}
+
+// An atomic replace would turn a symlink or a device into a plain file (and, as root, follow
+// a link planted in a writable directory): both are refused and left as they were.
+TEST_F(FilesTest, ASymlinkOrASpecialFileIsRefusedAndLeftAlone) {
+    write_file_atomically(path("target"), "keep\n");
+    ASSERT_EQ(::symlink(path("target").c_str(), path("link").c_str()), 0);
+    EXPECT_THAT(error_of([&] { write_file_atomically(path("link"), "new\n"); }),
+                HasSubstr("cannot write " + path("link") + ": it is a symbolic link"));
+    EXPECT_EQ(read_file(path("target")), "keep\n");
+    EXPECT_TRUE(fs::is_symlink(path("link")));
+    EXPECT_THAT(error_of([&] { write_file_atomically("/dev/null", "x"); }), HasSubstr("it is not a regular file"));
+    ASSERT_EQ(::mkfifo(path("fifo").c_str(), 0600), 0);
+    EXPECT_THAT(error_of([&] { write_file_atomically(path("fifo"), "x"); }), HasSubstr("it is not a regular file"));
+    EXPECT_EQ(entries(), (std::vector<std::string>{"fifo", "link", "target"})) << "no temp file left";
+}
+
+TEST_F(FilesTest, TempFilesOfAKilledWriterAreCleanedUpByTheNextWrite) {
+    write_file_atomically(path("cal.conf"), "old\n");
+    const std::string stale = path(".cal.conf.AbC123");
+    const std::string fresh = path(".cal.conf.XyZ789");  // maybe a live writer: kept
+    write_file_atomically(stale, "half");
+    write_file_atomically(fresh, "half");
+    const auto old_time = fs::file_time_type::clock::now() - std::chrono::minutes(5);
+    fs::last_write_time(stale, old_time);
+    write_file_atomically(path("cal.conf"), "new\n");
+    EXPECT_EQ(entries(), (std::vector<std::string>{".cal.conf.XyZ789", "cal.conf"}));
+}
+
+TEST_F(FilesTest, ReadsHaveASizeLimitSoAWrongPathCannotGrowTheProcess) {
+    EXPECT_THAT(error_of([&] { read_file("/dev/zero", 1 << 16); }),
+                HasSubstr("/dev/zero is larger than 65536 bytes: not a file magcald reads"));
+    write_file_atomically(path("exact"), std::string(100, 'x'));
+    EXPECT_EQ(read_file(path("exact"), 100).size(), 100u);
+    EXPECT_THROW(read_file(path("exact"), 99), Error);
 }
 
 TEST_F(FilesTest, SaveAndLoadCalibration) {

@@ -66,6 +66,41 @@ TEST(SampleCsv, SkipsAndCountsSaturatedRows) {
     EXPECT_EQ(csv.samples[1].raw, Eigen::Vector3d(7, 8, 9));
 }
 
+TEST(SampleCsv, AUtf8ByteOrderMarkIsNotPartOfTheFirstColumn) {
+    const SampleCsv csv = parse_sample_csv("\xEF\xBB\xBFx,y,z\n1,2,3\n", "bom.csv");
+    ASSERT_EQ(csv.samples.size(), 1u);
+    EXPECT_EQ(csv.samples[0].raw, Eigen::Vector3d(1, 2, 3));
+}
+
+TEST(SampleCsv, CrOnlyLineEndsAreNamed) {
+    try {
+        parse_sample_csv("x,y,z\r1,2,3\r", "mac.csv");
+        FAIL();
+    } catch (const ParseError& e) {
+        EXPECT_STREQ(e.what(), "mac.csv: lines end in CR only (old Mac style); save it with LF or CRLF line ends");
+    }
+}
+
+TEST(SampleCsv, CountsBeyond16BitsAreNotReadings) {
+    try {
+        parse_sample_csv("x,y,z\n1,2,3\n1e300,0,0\n", "big.csv");
+        FAIL();
+    } catch (const ParseError& e) {
+        EXPECT_STREQ(e.what(), "big.csv:3: column x: 1e+300 is not a raw count (counts are -32768..32767)");
+    }
+    EXPECT_EQ(parse_sample_csv("x,y,z\n-32768,32767,0\n", "edge.csv").samples.size(), 1u);
+}
+
+TEST(SampleCsv, ALongBadValueIsShownShort) {
+    try {
+        parse_sample_csv("x,y,z\n" + std::string(5000, 'q') + ",1,2\n", "long.csv");
+        FAIL();
+    } catch (const ParseError& e) {
+        EXPECT_LT(std::string(e.what()).size(), 200u);
+        EXPECT_THAT(e.what(), HasSubstr("..."));
+    }
+}
+
 TEST(SampleCsv, HeaderOnlyGivesNoSamples) {
     EXPECT_TRUE(parse_sample_csv("x,y,z\n", "s.csv").samples.empty());
 }

@@ -61,7 +61,7 @@ TEST(ServiceConfig, EveryKeyIsRead) {
 
 TEST(ServiceConfig, BadValuesNameTheFileLineAndKey) {
     EXPECT_EQ(parse_error("[Sensor]\nSampleRate=0\n"),
-              "test.conf:2: [Sensor] SampleRate=0: must be more than 0 and at most 75 (Hz, the chip's fastest rate)");
+              "test.conf:2: [Sensor] SampleRate=0: must be at least 0.1 and at most 75 (Hz, the chip's fastest rate)");
     EXPECT_THAT(parse_error("\n[Sensor]\nGain=1000\n"), HasSubstr("test.conf:3: [Sensor] Gain=1000: must be one of"));
     EXPECT_THAT(parse_error("[Sensor]\nAddress=0x80\n"), HasSubstr(":2: [Sensor] Address=0x80: must be a 7-bit"));
     EXPECT_THAT(parse_error("[Sensor]\nAddress=zz\n"), HasSubstr("not an address"));
@@ -89,6 +89,29 @@ TEST(ServiceConfig, UnknownKeysSectionsDuplicatesAndJunkAreErrors) {
     const DaemonConfig indented = parse_config("[Sensor]\nSampleRate=15\n  Averaging=2\n", "test.conf");
     EXPECT_EQ(indented.sample_rate_hz, 15.0);
     EXPECT_EQ(indented.averaging, chip::Hmc5883l::Averaging::X2);
+}
+
+// inih split a line longer than its 200-byte buffer and read the rest as a line of its own: a
+// long comment could carry a live key. The whole line is one comment now.
+TEST(ServiceConfig, ALongCommentStaysAComment) {
+    const DaemonConfig c =
+        parse_config("[Sensor]\n# " + std::string(300, 'x') + "SampleRate=75\nAveraging=2\n", "test.conf");
+    EXPECT_EQ(c.sample_rate_hz, 15.0) << "the SampleRate at the end of the comment is not live";
+    EXPECT_EQ(c.averaging, chip::Hmc5883l::Averaging::X2);
+    EXPECT_THAT(parse_error("[Sensor]\n# " + std::string(5000, 'x') + "\n"),
+                HasSubstr("test.conf:2: line is 5002 bytes long; at most 4096 are allowed"));
+}
+
+TEST(ServiceConfig, ANulByteOrCrOnlyLinesAreErrors) {
+    EXPECT_THAT(parse_error(std::string("[Sensor]\nDevice=/dev/i2c-1\0x\n", 29)),
+                HasSubstr("test.conf:2: contains a NUL byte"));
+    EXPECT_THAT(parse_error("[Sensor]\rSampleRate=10\r"), HasSubstr("lines end in CR only"));
+}
+
+// A tiny rate overflowed the sample period (undefined behaviour); now it is refused.
+TEST(ServiceConfig, ASampleRateTooSmallForAPeriodIsRefused) {
+    EXPECT_THAT(parse_error("[Sensor]\nSampleRate=1e-300\n"), HasSubstr("must be at least 0.1 and at most 75"));
+    EXPECT_EQ(parse_config("[Sensor]\nSampleRate=0.1\n", "t").sample_rate_hz, 0.1);
 }
 
 TEST(ServiceConfig, LoadConfigMissingFileIsDefaultsOnlyWhenAllowed) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "magcald/chip/hmc5883l.hpp"
+#include "magcald/io/files.hpp"
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
@@ -35,6 +36,12 @@ CLI::Option* add_address_option(CLI::App& command, int& address);
 std::string format_fixed(double value, int decimals = 4);
 // A heading rounded to `decimals`, kept in [0, 360) after rounding (359.99999 -> "0.0000").
 std::string format_heading(double heading_deg, int decimals = 4);
+
+// An output file of a command: "-" is standard output; anything else is written atomically
+// (io::write_file_atomically's rules), with its warning, if any, on stderr.
+void write_output(const std::string& path, const std::string& text);
+// Prints a write's warning (the file is in place but may not be durable yet) on stderr.
+void warn_if_not_durable(const io::WriteResult& result);
 
 // "x y z" with fixed decimals, separated by spaces.
 std::string format_vector(const Eigen::Vector3d& v, int decimals = 4);

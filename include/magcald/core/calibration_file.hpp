@@ -11,6 +11,7 @@
 
 #include "magcald/core/calibration.hpp"
 
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -33,10 +34,26 @@ Calibration parse_calibration(std::string_view text, std::string_view source_nam
 // so parse_calibration(format_calibration(c)) == c exactly.
 std::string format_calibration(const Calibration& cal);
 
+// A calibration from its parts, with the file's rules (SetCalibration): a 9-number row-major
+// matrix, a 3-number offset, a method name, and optional further keys of the file by name
+// and text value (the quality figures, Date, ...). Gain and Chip are refused: whoever takes
+// the readings records those. Throws ParseError saying what is wrong; never partly applies.
+struct CalibrationKey {
+    std::string name;
+    std::string value;
+};
+Calibration calibration_from_parts(std::span<const double> matrix, std::span<const double> offset_ut,
+                                   std::string_view method, std::span<const CalibrationKey> keys);
+// The further keys of a calibration as its file would hold them (everything but Method,
+// Matrix, Offset, Gain and Chip): what calibration_from_parts takes back.
+std::vector<CalibrationKey> calibration_detail_keys(const Calibration& cal);
+
 // Validation shared by the file parser and the D-Bus SetCalibration method: throws
 // ParseError saying what is wrong with the matrix/offset. The matrix must be finite, every
-// entry within +-10, smallest singular value >= 0.05 and condition number <= 20; the offset
-// finite with |offset| <= 800 uT (the chip's +-8 gauss range).
+// entry within +-10, smallest singular value >= 0.05, condition number <= 20 and determinant
+// positive (a reflection mirrors the heading); the offset finite with |offset| <= 800 uT (the
+// chip's +-8 gauss range). A whole calibration is also refused when its Method is identity and
+// its matrix or offset are not, and when its Gain is outside 10..100000 LSB/gauss.
 void validate_calibration_values(const Eigen::Matrix3d& matrix, const Eigen::Vector3d& offset_ut);
 
 }  // namespace magcald

@@ -5,7 +5,9 @@
 //   turn   degrees from the face's first position; empty/absent = a whole turn -- optional
 //   other columns are ignored. Rows with -4096 on any axis are skipped and counted.
 // Column names are case-insensitive and trimmed; values are trimmed; blank lines are skipped;
-// CRLF line ends are fine. Every row must have exactly as many fields as the header.
+// CRLF line ends and a leading UTF-8 byte order mark are fine (CR-only line ends are refused).
+// Every row must have exactly as many fields as the header; x, y, z must be counts
+// (-32768..32767).
 #pragma once
 
 #include "magcald/core/samples.hpp"

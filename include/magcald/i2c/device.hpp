@@ -13,11 +13,7 @@ namespace magcald::i2c {
 // A failed bus transaction. what() names the device, the address, the transaction and errno.
 class BusError : public Error {
 public:
-    BusError(const std::string& message, int error_number) : Error(message), errno_(error_number) {}
-    int error_number() const { return errno_; }
-
-private:
-    int errno_;
+    BusError(const std::string& message, int error_number) : Error(message, error_number) {}
 };
 
 // Ordinary 7-bit addresses: 0x00-0x07 and 0x78-0x7f are reserved by the I2C specification

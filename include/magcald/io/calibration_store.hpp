@@ -2,6 +2,7 @@
 #pragma once
 
 #include "magcald/core/calibration.hpp"
+#include "magcald/io/files.hpp"
 
 #include <string>
 
@@ -14,6 +15,7 @@ Calibration load_calibration(const std::string& path);
 // that would not load again (ParseError) is refused and nothing on disk changes. An existing
 // file keeps its permission bits (new files: 0644). With keep_backup, an existing file is
 // first copied to PATH.bak (atomically too) so the previous calibration is never lost.
-void save_calibration(const std::string& path, const Calibration& cal, bool keep_backup = false);
+// Returns the warning of a write that happened but may not be durable yet (see WriteResult).
+WriteResult save_calibration(const std::string& path, const Calibration& cal, bool keep_backup = false);
 
 }  // namespace magcald::io

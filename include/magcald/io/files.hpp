@@ -1,18 +1,36 @@
-// File I/O at the edges: whole-file reads and atomic writes of files that matter.
+// File I/O at the edges: whole-file reads with a size limit and atomic writes of files that
+// matter.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 namespace magcald::io {
 
-// Reads a whole file; throws magcald::Error naming the path and errno on failure.
-std::string read_file(const std::string& path);
+// Size limits of the files magcald reads: each is far above any real file of its kind, and
+// keeps a wrong path (/dev/zero, a 100 MB file) from growing the process or stalling it.
+inline constexpr std::size_t kMaxConfigBytes = 1 << 20;        // config and calibration files
+inline constexpr std::size_t kMaxSampleCsvBytes = 64u << 20;   // recordings
+inline constexpr std::size_t kMaxFileBytes = 16u << 20;        // anything else
 
-// Writes via a temp file in the same directory (".NAME.XXXXXX", mkstemp), write all, fchmod,
-// fsync, rename, fsync of the directory. Either the old content or the new one is there
-// afterwards, never a mix, and no temp file is left behind on failure. `mode` applies to the
-// new file. Throws magcald::Error "cannot <action> <path>: <strerror>".
-void write_file_atomically(const std::string& path, const std::string& content, unsigned mode = 0644);
+// Reads a whole file of at most `max_bytes`; throws magcald::Error naming the path and errno
+// on failure, or the limit when the file is larger.
+std::string read_file(const std::string& path, std::size_t max_bytes = kMaxFileBytes);
 
+// What an atomic write leaves to say: empty when the new content is in place and durable;
+// otherwise the words of a problem that came after the rename (the new content is in place,
+// but a crash right now might lose the rename), for the caller to warn about.
+struct WriteResult {
+    std::string warning;
+};
+
+// Writes via a temp file in the same directory (".NAME.XXXXXX"): write all, fchmod, fsync,
+// rename, fsync of the directory. Either the old content or the new one is there afterwards,
+// never a mix, and no temp file is left behind on failure; temp files of earlier writers
+// that were killed (older than a minute) are removed first. `mode` applies to the new file.
+// A path that is a symbolic link or not a regular file is refused (an atomic replace would
+// turn the link or device into a plain file). Throws magcald::Error "cannot <action> <path>:
+// <strerror>" for failures up to the rename.
+WriteResult write_file_atomically(const std::string& path, const std::string& content, unsigned mode = 0644);
 
 }  // namespace magcald::io

@@ -23,7 +23,7 @@ struct DaemonConfig {
     ChipModel chip = ChipModel::Hmc5883l;
     chip::Hmc5883l::Gain gain = chip::Hmc5883l::kDefaultGain;
     chip::Hmc5883l::Averaging averaging = chip::Hmc5883l::Averaging::X8;
-    double sample_rate_hz = 15.0;        // how often the daemon reads a sample, (0, 75]
+    double sample_rate_hz = 15.0;        // how often the daemon reads a sample, [0.1, 75]
     // Sensor frame to body frame, degrees: body = Rz(yaw) Ry(pitch) Rx(roll) sensor.
     Eigen::Vector3d mount_rotation_deg = Eigen::Vector3d::Zero();  // roll pitch yaw
     double declination_deg = 0.0;        // east positive, [-180, 180]

@@ -6,6 +6,7 @@
 
 #include "magcald/core/calibration.hpp"
 #include "magcald/service/published_state.hpp"
+#include "magcald/service/raw_read_queue.hpp"
 #include "magcald/service/sd_handles.hpp"
 #include "magcald/service/signal_limiter.hpp"
 
@@ -14,7 +15,7 @@
 
 #include <array>
 #include <cstdint>
-#include <list>
+#include <memory>
 #include <map>
 #include <optional>
 #include <span>
@@ -29,14 +30,19 @@ inline constexpr const char* kInterface = "org.magcald.Magnetometer1";
 // ReadRaw bounds: at most this many samples, and at most this long at the current rate.
 inline constexpr std::uint32_t kMaxReadRawCount = 1000;
 inline constexpr double kMaxReadRawSeconds = 60.0;
+// ReadRaw calls waiting at once: a caller gets its samples a few calls at a time, and all
+// callers together cannot make the daemon hold more (each waiting call keeps its message, a
+// timer and a tracked name; the samples themselves sit once in a 1000-sample ring).
+inline constexpr std::uint32_t kMaxPendingReadRawPerCaller = 4;
+inline constexpr std::uint32_t kMaxPendingReadRaw = 64;
 
 // What the writing methods do; the daemon implements it. ParseError means the arguments
 // are invalid (InvalidArgs, nothing changed); any other magcald::Error means it failed.
 class CalibrationSink {
 public:
     virtual ~CalibrationSink() = default;
-    virtual void set_calibration(const Eigen::Matrix3d& matrix, const Eigen::Vector3d& offset_ut,
-                                 CalibrationMethod method) = 0;
+    // A validated calibration from SetCalibration (its gain and chip are the sink's to set).
+    virtual void set_calibration(const Calibration& cal) = 0;
     virtual void reload_calibration() = 0;
 };
 
@@ -65,10 +71,17 @@ public:
 private:
     struct PendingRead {
         DbusObject* owner = nullptr;
+        RawReadQueue::Id id = 0;
         MessagePtr call;
-        std::uint32_t count = 0;
-        std::vector<std::array<std::int16_t, 3>> samples;
+        std::string sender;  // unique bus name
         EventSourcePtr timeout;
+    };
+    // A caller with ReadRaw calls waiting, tracked so its calls go when it leaves the bus.
+    struct Caller {
+        DbusObject* owner = nullptr;
+        std::string name;
+        TrackPtr track;
+        std::uint32_t pending = 0;
     };
 
     struct Method;  // a method's vtable entry and its documentation
@@ -83,11 +96,15 @@ private:
     static int method_set_calibration(sd_bus_message* m, void* userdata, sd_bus_error* error);
     static int on_signal_timer(sd_event_source* source, std::uint64_t usec, void* userdata);
     static int on_read_timeout(sd_event_source* source, std::uint64_t usec, void* userdata);
+    static int on_caller_gone(sd_bus_track* track, void* userdata);
 
     std::uint64_t now_usec() const;
     int check_writer(sd_bus_message* m, sd_bus_error* error) const;
     void emit_changes();
-    void finish_read(std::list<PendingRead>::iterator read);
+    int start_read(sd_bus_message* m, sd_bus_error* error);
+    Caller& caller_for(const std::string& sender);
+    void finish_read(RawReadQueue::Id id);
+    void drop_read(RawReadQueue::Id id);
 
     sd_bus* bus_;
     sd_event* event_;
@@ -99,7 +116,10 @@ private:
     SignalLimiter limiter_;
     EventSourcePtr signal_timer_;
     std::vector<const char*> changed_;  // reused: no allocation per sample
-    std::list<PendingRead> pending_reads_;
+    RawReadQueue queue_{kMaxReadRawCount};
+    std::vector<RawReadQueue::Id> completed_;  // reused by on_raw_sample
+    std::map<RawReadQueue::Id, PendingRead> pending_;
+    std::map<std::string, std::unique_ptr<Caller>> callers_;
 };
 
 }  // namespace magcald::service

@@ -1,0 +1,276 @@
+// What an unprivileged caller, a crash or a careless file can do to the daemon, tried on the
+// real binary over a real private bus: none of it may stop the compass or make it hold more.
+#include "dbus_harness.hpp"
+#include "raw_dbus_client.hpp"
+
+#include "magcald/io/calibration_store.hpp"
+
+#include <fcntl.h>
+#include <fmt/core.h>
+#include <gmock/gmock.h>
+#include <grp.h>
+#include <gtest/gtest.h>
+#include <pwd.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <thread>
+
+namespace magcald::testing {
+namespace {
+
+using namespace std::chrono_literals;
+using ::testing::HasSubstr;
+
+constexpr const char* kBusName = "org.magcald.Magnetometer1";
+constexpr const char* kPath = "/org/magcald/Magnetometer1";
+constexpr const char* kInterface = "org.magcald.Magnetometer1";
+constexpr const char* kLimitsExceeded = "org.freedesktop.DBus.Error.LimitsExceeded";
+
+// Asynchronous ReadRaw calls on one connection, and the error names of their replies.
+class PendingCalls {
+public:
+    explicit PendingCalls(Client& client) : client_(client) {}
+    void read_raw(std::uint32_t count) {
+        sd_bus_slot* slot = nullptr;
+        const int r = sd_bus_call_method_async(client_.bus(), &slot, kBusName, kPath, kInterface, "ReadRaw",
+                                               &PendingCalls::on_reply, this, "u", count);
+        if (r < 0) throw std::runtime_error("ReadRaw async: " + std::string(std::strerror(-r)));
+        slots_.emplace_back(slot);
+        ++sent_;
+    }
+    // Processes the connection until `replies` replies came or `timeout` passed.
+    void wait_for(std::size_t replies, std::chrono::milliseconds timeout) {
+        const auto deadline = std::chrono::steady_clock::now() + timeout;
+        while (errors_.size() < replies && std::chrono::steady_clock::now() < deadline) {
+            if (sd_bus_process(client_.bus(), nullptr) > 0) continue;
+            sd_bus_wait(client_.bus(), 20'000);
+        }
+    }
+    // Returns once the daemon has taken every call sent so far: a synchronous call on the same
+    // connection is handled after them.
+    void sync() { client_.get_sample(); }
+    const std::vector<std::string>& replies() const { return errors_; }
+    long count(const std::string& name) const { return std::count(errors_.begin(), errors_.end(), name); }
+
+private:
+    static int on_reply(sd_bus_message* m, void* userdata, sd_bus_error*) {
+        auto* self = static_cast<PendingCalls*>(userdata);
+        const sd_bus_error* e = sd_bus_message_get_error(m);
+        self->errors_.push_back(e && e->name ? e->name : "");
+        return 0;
+    }
+    Client& client_;
+    std::vector<service::SlotPtr> slots_;
+    std::vector<std::string> errors_;
+    std::size_t sent_ = 0;
+};
+
+// 16 descriptors attached to each of 80 ReadRaw calls once filled the daemon's descriptor
+// table (the "u" signature ignored them; the pending calls kept them) and sd-bus dropped the
+// connection. The daemon now takes no descriptors at all: the bus refuses such calls.
+TEST(DbusHardening, DescriptorsAttachedToACallAreRefusedAndNeverHeld) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n"));
+    const pid_t daemon = f.daemon().pid();
+    const int fds_before = open_fd_count(daemon);
+    RawDbusClient attacker(f.address());
+    std::vector<int> fds;
+    for (int i = 0; i < 16; ++i) fds.push_back(::open("/dev/null", O_RDONLY | O_CLOEXEC));
+    // One after another, each answered before the next: the bus's own queue limits stay out of it.
+    for (int call = 0; call < 80; ++call) {
+        const std::uint32_t serial = attacker.call_u32_with_fds(kBusName, kPath, kInterface, "ReadRaw", 1000, fds);
+        const std::string reply = attacker.wait_reply(serial, 10'000);
+        ASSERT_NE(reply, "") << "call " << call << ": a call carrying descriptors must not be taken";
+        ASSERT_NE(reply, "timeout") << "call " << call << ": and must be answered at once";
+    }
+    for (int fd : fds) ::close(fd);
+    EXPECT_LE(open_fd_count(daemon), fds_before) << "the daemon holds none of them";
+    EXPECT_TRUE(f.daemon().running());
+    EXPECT_EQ(f.client().get_string("State"), "running");
+    std::vector<std::array<std::int16_t, 3>> samples;
+    EXPECT_EQ(f.client().read_raw(5, &samples), "") << "an honest caller is still served";
+    EXPECT_EQ(samples.size(), 5u);
+}
+
+TEST(DbusHardening, WaitingReadRawCallsAreBoundedPerCallerAndInTotal) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=20\n"));
+    PendingCalls first(f.client());
+    for (int i = 0; i < 5; ++i) first.read_raw(1000 / 20 * 10);  // 10 s each: they stay waiting
+    first.wait_for(1, 5s);
+    ASSERT_EQ(first.replies().size(), 1u) << "only the call over the per-caller limit is answered now";
+    EXPECT_EQ(first.replies()[0], kLimitsExceeded);
+
+    // 15 more callers with 4 each fill the 64 the daemon holds; the next caller is refused.
+    std::vector<std::unique_ptr<Client>> clients;
+    std::vector<std::unique_ptr<PendingCalls>> calls;
+    for (int c = 0; c < 16; ++c) {
+        clients.push_back(std::make_unique<Client>(f.address()));
+        calls.push_back(std::make_unique<PendingCalls>(*clients.back()));
+        for (int i = 0; i < 4; ++i) calls.back()->read_raw(200);
+        calls.back()->sync();
+    }
+    calls.back()->wait_for(4, 5s);
+    EXPECT_EQ(calls.back()->count(kLimitsExceeded), 4) << "64 calls wait already";
+    std::string message;
+    EXPECT_EQ(f.client().read_raw(1, nullptr, &message), kLimitsExceeded);
+    EXPECT_THAT(message, HasSubstr("64 ReadRaw calls are waiting already (at most 64)"));
+    EXPECT_TRUE(f.daemon().running());
+}
+
+// A caller that left with calls waiting used to hold them until they timed out.
+TEST(DbusHardening, TheCallsOfADepartedCallerAreDroppedAtOnce) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=20\n"));
+    {
+        std::vector<std::unique_ptr<Client>> clients;
+        std::vector<std::unique_ptr<PendingCalls>> calls;
+        for (int c = 0; c < 16; ++c) {
+            clients.push_back(std::make_unique<Client>(f.address()));
+            calls.push_back(std::make_unique<PendingCalls>(*clients.back()));
+            for (int i = 0; i < 4; ++i) calls.back()->read_raw(200);
+            calls.back()->sync();
+        }
+        // All 64 places are taken now.
+        ASSERT_EQ(f.client().read_raw(1, nullptr), kLimitsExceeded);
+    }  // the 16 callers disconnect with their 64 calls waiting (10 s each)
+    EXPECT_TRUE(eventually([&] { return f.client().read_raw(1, nullptr) == ""; }, 5s))
+        << "the departed callers' calls were dropped long before their 22 s timeout";
+}
+
+// 12,800 waiting ReadRaw(1000) calls took the daemon from 7 MB to 100 MB and stalled sampling.
+TEST(DbusHardening, AFloodOfReadRawCallsNeitherGrowsTheDaemonNorStopsSampling) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n"));
+    const pid_t daemon = f.daemon().pid();
+    const long rss_before = status_kb(daemon, "VmRSS");
+    const std::uint64_t stamp_before = f.client().get_u64("TimestampUSec");
+    std::vector<std::unique_ptr<Client>> clients;
+    std::vector<std::unique_ptr<PendingCalls>> calls;
+    for (int c = 0; c < 100; ++c) {
+        clients.push_back(std::make_unique<Client>(f.address()));
+        calls.push_back(std::make_unique<PendingCalls>(*clients.back()));
+        for (int i = 0; i < 128; ++i) calls.back()->read_raw(1000);
+        sd_bus_flush(clients.back()->bus());
+    }
+    // Every call past the 64 the daemon holds is refused at once.
+    auto refused = [&] {
+        long n = 0;
+        for (auto& c : calls) n += c->count(kLimitsExceeded);
+        return n;
+    };
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    while (refused() < 100 * 128 - 64 && std::chrono::steady_clock::now() < deadline)
+        for (auto& c : calls) c->wait_for(c->replies().size() + 1, 10ms);
+    EXPECT_EQ(refused(), 100 * 128 - 64);
+    EXPECT_TRUE(f.daemon().running());
+    const long rss_after = status_kb(daemon, "VmRSS");
+    EXPECT_LT(rss_after - rss_before, 4 * 1024) << "kB; before " << rss_before << ", after " << rss_after;
+    EXPECT_GT(f.client().get_u64("TimestampUSec"), stamp_before) << "sampling went on";
+}
+
+// The daemon used to exit when its bus connection dropped (dbus-daemon restarted).
+TEST(DbusHardening, ALostBusConnectionIsAReconnectNotAnExit) {
+    DaemonOptions options = sim_options("");
+    options.fixed_bus_address = true;
+    DaemonFixture f(options);
+    f.bus().restart();
+    Client fresh(f.address());
+    EXPECT_TRUE(eventually([&] { return fresh.name_has_owner(kBusName); }, 15s))
+        << "the daemon owns its name on the new bus; its log:\n" << f.daemon_log();
+    EXPECT_TRUE(f.daemon().running());
+    EXPECT_TRUE(eventually([&] { return fresh.get_string("State") == "running"; }, 5s));
+    EXPECT_THAT(f.daemon_log(), HasSubstr("lost the connection"));
+    EXPECT_THAT(f.daemon_log(), HasSubstr("reconnected"));
+}
+
+TEST(DbusHardening, ImplausibleCalibrationsAreRefusedAndIdentityIsNotACalibration) {
+    DaemonFixture f;
+    std::string message;
+    EXPECT_EQ(f.client().set_calibration({-1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "six-face", &message),
+              "org.freedesktop.DBus.Error.InvalidArgs");
+    EXPECT_THAT(message, HasSubstr("reflection"));
+    EXPECT_EQ(f.client().set_calibration({1.1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "identity", &message),
+              "org.freedesktop.DBus.Error.InvalidArgs");
+    EXPECT_THAT(message, HasSubstr("Method is identity but"));
+    EXPECT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "six-face", &message, {{"Gain", "1e-300"}}),
+              "org.freedesktop.DBus.Error.InvalidArgs");
+    EXPECT_FALSE(exists(f.calibration_path())) << "nothing was written";
+
+    ASSERT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "identity"), "");
+    EXPECT_FALSE(f.client().get_bool("Calibrated")) << "identity is the raw field, not a calibration";
+    EXPECT_EQ(f.client().get_string("CalibrationMethod"), "identity");
+}
+
+// calibrate with a daemon running wrote the file and its .bak, then SetCalibration wrote the
+// file again: the .bak held the new calibration, and the daemon dropped the quality figures.
+TEST(DbusHardening, SetCalibrationKeepsTheWholeCalibrationAndTheOneTrueBackup) {
+    DaemonFixture f;
+    const auto exact = exact_demo_calibration(1);
+    ASSERT_EQ(f.client().set_calibration(exact.matrix, exact.offset, "seed", nullptr,
+                                         {{"Date", "2026-12-01T10:00:00Z"}, {"FieldSpreadPercent", "0.9"}}),
+              "");
+    ASSERT_EQ(f.client().set_calibration(exact.matrix, exact.offset, "six-face", nullptr,
+                                         {{"Date", "2026-12-14T08:00:00Z"},
+                                          {"FieldSpreadPercent", "0.38"},
+                                          {"NoiseUT", "0.186"},
+                                          {"Samples", "1697"}}),
+              "");
+    const Calibration saved = io::load_calibration(f.calibration_path());
+    EXPECT_EQ(saved.method, CalibrationMethod::SixFace);
+    EXPECT_EQ(saved.date, "2026-12-14T08:00:00Z") << "the date the caller made it, not when it was handed over";
+    EXPECT_EQ(saved.quality.field_spread_percent, 0.38);
+    EXPECT_EQ(saved.quality.noise_ut, 0.186);
+    EXPECT_EQ(saved.quality.sample_count, 1697);
+    const Calibration backup = io::load_calibration(f.calibration_path() + ".bak");
+    EXPECT_EQ(backup.method, CalibrationMethod::Seed) << "the .bak is the previous calibration";
+    EXPECT_EQ(backup.date, "2026-12-01T10:00:00Z");
+    EXPECT_EQ(f.client().get_u64("CalibrationTimeUSec"), 1'797'235'200'000'000u) << "2026-12-14T08:00:00Z";
+}
+
+// A gain change on SIGHUP republished the last counts converted with the new gain.
+TEST(DbusHardening, AGainChangeOnReloadDoesNotRescaleTheLastSample) {
+    // One sample every 10 s: the reload happens between two of them.
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=0.1\n", {"spin 0"}));
+    const double before = f.client().get_double("FieldStrength");
+    const std::uint64_t stamp = f.client().get_u64("TimestampUSec");
+    f.write_config("[Sensor]\nSampleRate=0.1\nGain=820\n");
+    f.reload();
+    // Logged in the reload, just before the last sample is shown again through the new settings.
+    ASSERT_TRUE(eventually([&] { return f.daemon_log().find("calibration not reloaded") != std::string::npos; }, 5s));
+    ASSERT_EQ(f.client().get_u64("TimestampUSec"), stamp) << "still the sample from before the reload";
+    EXPECT_DOUBLE_EQ(f.client().get_double("FieldStrength"), before)
+        << "its counts keep the gain they were taken at (820/1090 would change it by a third)";
+}
+
+// Outside systemd stderr may be a pipe whose reader is gone: SIGPIPE killed the daemon.
+TEST(DbusHardening, AClosedStderrPipeDoesNotKillTheDaemon) {
+    DaemonFixture f;  // for the bus; the daemon under test is a second one with its own name
+    f.stop();
+    int pipe_fds[2];
+    ASSERT_EQ(::pipe(pipe_fds), 0);
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        ::dup2(pipe_fds[1], STDERR_FILENO);
+        ::close(pipe_fds[0]);
+        ::setenv("MAGCALD_SIM_CONTROL", f.dir().file("control").c_str(), 1);
+        ::execl(magcald_binary().c_str(), "magcald", "run", "--device", "sim", "--bus", f.address().c_str(),
+                "--config", f.config_path().c_str(), "--verbose", static_cast<char*>(nullptr));
+        ::_exit(127);
+    }
+    ::close(pipe_fds[1]);
+    ::close(pipe_fds[0]);  // the reader goes away; every log line now meets a closed pipe
+    EXPECT_TRUE(eventually([&] { return f.client().name_has_owner(kBusName); }, 20s));
+    ::kill(pid, SIGHUP);  // more log lines, each one into the closed pipe
+    // It goes on sampling after the reload: a second of new samples.
+    const std::uint64_t stamp = f.client().get_u64("TimestampUSec");
+    EXPECT_TRUE(eventually([&] { return f.client().get_u64("TimestampUSec") > stamp + 1'000'000; }, 10s));
+    int status = 0;
+    EXPECT_EQ(::waitpid(pid, &status, WNOHANG), 0) << "still running";
+    EXPECT_EQ(f.client().get_string("State"), "running");
+    ::kill(pid, SIGTERM);
+    ::waitpid(pid, &status, 0);
+    EXPECT_TRUE(WIFEXITED(status)) << "it ended by SIGTERM's clean exit, not a signal";
+}
+
+}  // namespace
+}  // namespace magcald::testing
