@@ -1,11 +1,9 @@
 // `magcald field`: the World Magnetic Model's field at a place and date, as one CSV row.
-#include "magcald/cli/field.hpp"
-
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/options.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/wmm.hpp"
-#include "magcald/io/files.hpp"
+#include "magcald/io/wmm_file.hpp"
 
 #include <fmt/format.h>
 
@@ -14,7 +12,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
-#include <filesystem>
 #include <memory>
 
 namespace magcald::cli {
@@ -64,8 +61,8 @@ std::string today_utc() {
 }
 
 WmmModel load_model(const std::string& model_option) {
-    const std::string path = locate_wmm_file(wmm_file_candidates(model_option, std::getenv("MAGCALD_WMM_FILE")));
-    return parse_wmm_coefficients(io::read_file(path), path);
+    return io::load_wmm_model(
+        io::locate_wmm_file(io::wmm_file_candidates(model_option, std::getenv("MAGCALD_WMM_FILE"))));
 }
 
 WmmResult evaluate_for(const WmmModel& model, const FieldArguments& args, const std::string& date) {
@@ -103,25 +100,6 @@ void run_field(const FieldArguments& args) {
 }
 
 }  // namespace
-
-std::vector<WmmFileCandidate> wmm_file_candidates(const std::string& model_option, const char* environment_value) {
-    if (!model_option.empty()) return {{model_option, "--model"}};
-    if (environment_value != nullptr && *environment_value != '\0') return {{environment_value, "MAGCALD_WMM_FILE"}};
-    return {{std::string(MAGCALD_DATADIR) + "/magcald/WMM2025.COF", "installed"},
-            {MAGCALD_SOURCE_WMM_FILE, "source tree"}};
-}
-
-std::string locate_wmm_file(const std::vector<WmmFileCandidate>& candidates) {
-    std::vector<std::string> tried;
-    for (const WmmFileCandidate& candidate : candidates) {
-        std::error_code error;
-        if (std::filesystem::is_regular_file(candidate.path, error)) return candidate.path;
-        tried.push_back(fmt::format("{} ({})", candidate.path, candidate.origin));
-    }
-    throw Error(fmt::format("no World Magnetic Model file found: tried {}; name one with --model FILE or "
-                            "MAGCALD_WMM_FILE",
-                            fmt::join(tried, ", ")));
-}
 
 void add_field_command(CLI::App& app) {
     auto args = std::make_shared<FieldArguments>();

@@ -1,11 +1,11 @@
-// Where `magcald field` looks for the World Magnetic Model file, and what it says when it is nowhere.
-#include "magcald/cli/field.hpp"
+// Where `magcald field` (and fit, calibrate, the daemon) look for the World Magnetic Model file, and what it says when it is nowhere.
+#include "magcald/io/wmm_file.hpp"
 #include "magcald/core/error.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-namespace magcald::cli {
+namespace magcald::io {
 namespace {
 
 using ::testing::AllOf;
@@ -41,5 +41,19 @@ TEST(WmmFileLookup, NoFileNamesEveryPathTried) {
                     HasSubstr("--model FILE or MAGCALD_WMM_FILE"))));
 }
 
+TEST(WmmFileLookup, TheDaemonNamesItsOwnOriginAndHint) {
+    EXPECT_THAT(wmm_file_candidates("/etc/x.COF", "env.COF", "Model= in magcald.conf"),
+                ElementsAre(candidate("/etc/x.COF", "Model= in magcald.conf")));
+    EXPECT_THAT([] { locate_wmm_file({{"/nonexistent/x.COF", "Model="}}, "[Location] Model="); },
+                ::testing::ThrowsMessage<Error>(HasSubstr("name one with [Location] Model= or MAGCALD_WMM_FILE")));
+}
+
+TEST(WmmFileLookup, LoadsTheSourceTreeModel) {
+    const WmmModel model = load_wmm_model(MAGCALD_SOURCE_WMM_FILE);
+    EXPECT_EQ(model.name, "WMM-2025");
+    EXPECT_EQ(model.epoch, 2025.0);
+    EXPECT_THROW(load_wmm_model("/nonexistent/x.COF"), Error);
+}
+
 }  // namespace
-}  // namespace magcald::cli
+}  // namespace magcald::io
