@@ -26,20 +26,6 @@ struct FieldArguments {
     bool allow_outside_validity = false;
 };
 
-// A CLI11 check that the number is finite and in [low, high]; CLI11 prefixes the option name.
-CLI::Validator number_in_range(double low, double high, const std::string& unit) {
-    return CLI::Validator(
-        [=](std::string& text) -> std::string {
-            double value = 0.0;
-            if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value)) {
-                return fmt::format("'{}' is not a number", text);
-            }
-            if (value < low || value > high) return fmt::format("{} is outside {} to {} {}", text, low, high, unit);
-            return {};
-        },
-        fmt::format("{}..{}", low, high));
-}
-
 CLI::Validator date_text() {
     return CLI::Validator(
         [](std::string& text) -> std::string {

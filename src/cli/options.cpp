@@ -36,6 +36,19 @@ CLI::Option* add_gain_option(CLI::App& command, double& gain_lsb_per_gauss, cons
         ->capture_default_str();
 }
 
+CLI::Validator number_in_range(double low, double high, const std::string& unit) {
+    return CLI::Validator(
+        [=](std::string& text) -> std::string {
+            double value = 0.0;
+            if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value)) {
+                return fmt::format("'{}' is not a number", text);
+            }
+            if (value < low || value > high) return fmt::format("{} is outside {} to {} {}", text, low, high, unit);
+            return {};
+        },
+        fmt::format("{}..{}", low, high));
+}
+
 CLI::Option* add_address_option(CLI::App& command, int& address) {
     // CLI11 reads "0x1e" as hexadecimal.
     return command.add_option("--address", address, "7-bit I2C address of the chip (default 0x1e)")

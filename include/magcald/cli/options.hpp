@@ -31,6 +31,9 @@ std::string utc_timestamp_now();
 // --address: the I2C address option, checked against the one valid range.
 CLI::Option* add_address_option(CLI::App& command, int& address);
 
+// A CLI11 check that the number is finite and in [low, high]; CLI11 prefixes the option name.
+CLI::Validator number_in_range(double low, double high, const std::string& unit);
+
 // Fixed four decimals, with "-0.0000" shown as "0.0000".
 std::string format_fixed(double value, int decimals = 4);
 // A heading rounded to `decimals`, kept in [0, 360) after rounding (359.99999 -> "0.0000").
