@@ -16,6 +16,7 @@ CompassSample compute_sample(const RawSample& raw, const CompassSettings& settin
     sample.valid = true;
     sample.field_ut = body;
     sample.field_strength_ut = body.norm();
+    sample.inclination_deg = level_inclination_degrees(body.x(), body.y(), body.z());
     if (auto heading = heading_degrees(body.x(), body.y())) {
         sample.heading_deg = *heading;
         sample.true_heading_deg = true_heading_degrees(*heading, settings.declination_deg);

@@ -29,6 +29,12 @@ std::optional<double> heading_degrees(double hx, double hy) {
     return std::nullopt;
 }
 
+double level_inclination_degrees(double hx, double hy, double hz) {
+    const double horizontal = std::hypot(hx, hy);
+    if (!std::isfinite(horizontal) || !std::isfinite(hz) || (horizontal == 0.0 && hz == 0.0)) return std::nan("");
+    return std::atan2(-hz, horizontal) * kRadToDeg;
+}
+
 double true_heading_degrees(double magnetic_heading_deg, double declination_deg) {
     return wrap_degrees(magnetic_heading_deg + declination_deg);
 }

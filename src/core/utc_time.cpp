@@ -66,6 +66,21 @@ std::string format_utc_timestamp(std::uint64_t usec_since_epoch) {
                        in_day / 60 % 60, in_day % 60);
 }
 
+UtcDate utc_date(std::uint64_t usec_since_epoch) {
+    const auto seconds = static_cast<std::int64_t>(usec_since_epoch / 1'000'000u);
+    const CivilDate date = civil_from_days(seconds / kSecondsPerDay);
+    return {date.year, date.month, date.day};
+}
+
+std::string format_utc_date(const UtcDate& date) {
+    return fmt::format("{:04}-{:02}-{:02}", date.year, date.month, date.day);
+}
+
+std::uint64_t next_utc_midnight_usec(std::uint64_t usec_since_epoch) {
+    constexpr std::uint64_t kUsecPerDay = static_cast<std::uint64_t>(kSecondsPerDay) * 1'000'000u;
+    return (usec_since_epoch / kUsecPerDay + 1) * kUsecPerDay;
+}
+
 std::optional<std::uint64_t> parse_utc_timestamp(std::string_view text) {
     // YYYY-MM-DDTHH:MM:SSZ
     if (text.size() != 20 || text[4] != '-' || text[7] != '-' || text[10] != 'T' || text[13] != ':' ||

@@ -34,6 +34,8 @@ struct CompassSample {
     double field_strength_ut = std::numeric_limits<double>::quiet_NaN();
     double heading_deg = std::numeric_limits<double>::quiet_NaN();
     double true_heading_deg = std::numeric_limits<double>::quiet_NaN();
+    // Of field_ut, assuming a level body (level_inclination_degrees): degrees, down positive.
+    double inclination_deg = std::numeric_limits<double>::quiet_NaN();
     std::uint64_t timestamp_usec = 0;    // CLOCK_REALTIME of the reading
 };
 

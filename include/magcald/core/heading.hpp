@@ -10,6 +10,13 @@ namespace magcald {
 // formula assumes a level sensor.
 std::optional<double> heading_degrees(double hx, double hy);
 
+// The inclination of a field seen by a level body, degrees in [-90, 90], positive where the
+// field points down (the WMM's convention: positive in the northern hemisphere). Body frame
+// x forward, y left, z up, so a field dipping down has a negative z: I = atan2(-hz, hypot(hx, hy)).
+// NaN for a zero or non-finite field. Like the heading, it assumes the sensor is level: a tilt
+// of the body changes it by up to the tilt angle.
+double level_inclination_degrees(double hx, double hy, double hz);
+
 // Adds a declination (degrees, east positive) and wraps into [0, 360).
 double true_heading_degrees(double magnetic_heading_deg, double declination_deg);
 
