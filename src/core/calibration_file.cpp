@@ -162,13 +162,43 @@ void set_sample_count(Calibration& cal, std::string_view value) {
     cal.quality.sample_count = static_cast<int>(count);
 }
 
+void set_expected_field(Calibration& cal, std::string_view value) {
+    const double field = parse_one_number(value);
+    if (field <= 0 || field > 1000) throw ParseError(fmt::format("{} is not a plausible field strength in uT", field));
+    cal.expected_field_ut = field;
+}
+
+GeodeticPosition& location(Calibration& cal) {
+    if (!cal.location) cal.location = GeodeticPosition{};
+    return *cal.location;
+}
+
+double parse_in_range(std::string_view value, double low, double high, std::string_view unit) {
+    const double number = parse_one_number(value);
+    if (number < low || number > high)
+        throw ParseError(fmt::format("{} is outside {} to {} {}", number, low, high, unit));
+    return number;
+}
+
+void set_latitude(Calibration& cal, std::string_view value) {
+    location(cal).latitude_deg = parse_in_range(value, kWmmMinLatitudeDeg, kWmmMaxLatitudeDeg, "degrees");
+}
+
+void set_longitude(Calibration& cal, std::string_view value) {
+    location(cal).longitude_deg = parse_in_range(value, kWmmMinLongitudeDeg, kWmmMaxLongitudeDeg, "degrees");
+}
+
+void set_altitude(Calibration& cal, std::string_view value) {
+    location(cal).altitude_km = parse_in_range(value, kWmmMinAltitudeKm, kWmmMaxAltitudeKm, "km");
+}
+
 struct KeySpec {
     std::string_view name;
     bool required;
     void (*apply)(Calibration&, std::string_view);
 };
 
-constexpr std::array<KeySpec, 12> kKeys{{
+constexpr std::array<KeySpec, 16> kKeys{{
     {"Method", true, set_method},
     {"Matrix", true, set_matrix},
     {"Offset", true, set_offset},
@@ -181,6 +211,10 @@ constexpr std::array<KeySpec, 12> kKeys{{
     {"VerticalFieldUT", false, set_vertical_field},
     {"NoiseUT", false, set_noise},
     {"Samples", false, set_sample_count},
+    {"ExpectedFieldUT", false, set_expected_field},
+    {"Latitude", false, set_latitude},
+    {"Longitude", false, set_longitude},
+    {"AltitudeKm", false, set_altitude},
 }};
 
 std::string known_key_list() {
@@ -243,6 +277,10 @@ constexpr std::string_view kFileHeader =
 #   VerticalFieldUT     vertical field component the axes were scaled by (uT, signed)
 #   NoiseUT             noise estimated from the data (uT per axis)
 #   Samples             number of samples the fit used
+#   ExpectedFieldUT     the Earth's field strength at the place (uT, World Magnetic Model) the
+#                       corrected field was scaled to; absent when the place was not given
+#   Latitude Longitude  the place (degrees, geodetic, east positive) and its height above the
+#   AltitudeKm          WGS-84 ellipsoid (km); Latitude and Longitude come together
 )";
 
 }  // namespace
@@ -273,6 +311,12 @@ Calibration parse_calibration(std::string_view text, std::string_view source_nam
         throw ParseError(fmt::format("{}: missing required key{} {} in section [{}]", source_name,
                                      missing.size() > 1 ? "s" : "", fmt::join(missing, ", "), kSection));
     }
+    if (seen.contains("Latitude") != seen.contains("Longitude") ||
+        (seen.contains("AltitudeKm") && !seen.contains("Latitude"))) {
+        throw ParseError(fmt::format("{}: a location needs both Latitude and Longitude (AltitudeKm is optional) in "
+                                     "section [{}]",
+                                     source_name, kSection));
+    }
     return cal;
 }
 
@@ -297,6 +341,12 @@ std::string format_calibration(const Calibration& cal) {
     out += fmt::format("VerticalFieldUT={}\n", q.vertical_field_ut);
     out += fmt::format("NoiseUT={}\n", q.noise_ut);
     out += fmt::format("Samples={}\n", q.sample_count);
+    if (cal.expected_field_ut) out += fmt::format("ExpectedFieldUT={}\n", *cal.expected_field_ut);
+    if (cal.location) {
+        out += fmt::format("Latitude={}\n", cal.location->latitude_deg);
+        out += fmt::format("Longitude={}\n", cal.location->longitude_deg);
+        out += fmt::format("AltitudeKm={}\n", cal.location->altitude_km);
+    }
     return out;
 }
 

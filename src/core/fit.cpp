@@ -147,7 +147,7 @@ Calibration finish(CalibrationMethod method, const Eigen::Matrix3d& c, const Eig
     cal.quality.vertical_field_ut = vertical_field(d);
     cal.quality.noise_ut = centres.noise_ut;
     cal.quality.sample_count = centres.samples_used;
-    return cal;
+    return scale_to_expected_field(std::move(cal), options);
 }
 
 }  // namespace

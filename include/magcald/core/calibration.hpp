@@ -2,6 +2,7 @@
 #pragma once
 
 #include "magcald/core/chip_model.hpp"
+#include "magcald/core/wmm.hpp"
 
 #include <Eigen/Core>
 #include <array>
@@ -54,6 +55,10 @@ struct Calibration {
     ChipModel chip = ChipModel::Hmc5883l;
     std::string date;                     // ISO 8601 UTC, set when the fit is made
     Quality quality;
+    // The field strength the fit scaled the corrected field to (uT), when the place's field was
+    // known (FitOptions::expected_field_ut), and the place it came from.
+    std::optional<double> expected_field_ut;
+    std::optional<GeodeticPosition> location;
 };
 
 // Applies a calibration to a raw reading in microtesla.

@@ -29,12 +29,21 @@ struct FitOptions {
     // Six-face: rescale the three columns so the corrected field strength is the same in every
     // sample (removes the column-length errors that tilted surfaces cause; directions are kept).
     bool refine_axis_scales = true;
+    // The Earth's field strength where the data was taken (uT, e.g. from the World Magnetic
+    // Model at the place): the fit scales the corrected field to it (instead of the data's own
+    // scale, which carries the chip's gain error) and refuses data whose own field departs from
+    // it by more than kMaxExpectedFieldDeparture (see scale_to_expected_field). The initializer
+    // keeps -Wmissing-field-initializers quiet for positional FitOptions{gain}.
+    std::optional<double> expected_field_ut{};
 };
 
 // Limits the fits refuse beyond (FitError), here so tests and documentation can name them.
 inline constexpr double kMinAxisToNoiseRatio = 100.0;  // |d_k| against its own uncertainty
 inline constexpr double kMinVerticalFieldUt = 2.0;     // |V| below this: too near the magnetic equator
 inline constexpr double kMaxConditionNumber = 10.0;    // of C, the recovered axes in raw space
+// |data's field / expected field - 1| beyond this: not the Earth's field at that place (a magnet
+// or steel near the brick, or the wrong place). The chip's own gain tolerance is 5 %.
+inline constexpr double kMaxExpectedFieldDeparture = 0.25;
 
 // The paper's algorithm exactly: centres of the 0/180 positions, axis vectors each divided
 // by its most significant member, M = C^-1, offset by eqs 2.2-2.3; applied as M (raw - B).
@@ -48,6 +57,14 @@ Calibration fit_six_face(const Samples& samples, const FitOptions& options = {})
 
 // Dispatches to the fit for `method` (one of fit_methods()); FitError for identity.
 Calibration fit(CalibrationMethod method, const Samples& samples, const FitOptions& options = {});
+
+// When options.expected_field_ut is set: refuses (FitError naming both figures) a calibration
+// whose mean corrected field departs from it by more than kMaxExpectedFieldDeparture, else
+// scales its matrix so the mean corrected field is the expected one (mean_field_ut and
+// vertical_field_ut scale with it; the spread and the axis angles do not change, nor does any
+// heading) and records expected_field_ut. Without it, returns `cal` as it is. Every fit ends
+// with it.
+Calibration scale_to_expected_field(Calibration cal, const FitOptions& options);
 
 // Quality figures of a calibration over a set of samples (used by the fits and by tests):
 // field spread, mean field, axis angles and sample count over every finite, unsaturated
