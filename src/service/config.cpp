@@ -13,8 +13,9 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <limits>
+#include <map>
 #include <numbers>
-#include <set>
 #include <sys/stat.h>
 
 namespace magcald::service {
@@ -104,12 +105,89 @@ void apply_sensor_key(DaemonConfig& config, std::string_view key, std::string_vi
     }
 }
 
+constexpr double kOff = std::numeric_limits<double>::infinity();
+
+// A limit in [low, high], or "off" (infinity: not judged).
+double parse_limit(std::string_view value, double low, double high) {
+    if (value == "off") return kOff;
+    return parse_in_range(value, low, high);
+}
+
+void apply_compass_key(DaemonConfig& config, std::string_view key, std::string_view value) {
+    if (key == "Declination") {
+        config.declination_auto = value == "auto";
+        if (!config.declination_auto) config.declination_deg = parse_in_range(value, -180, 180);
+    } else if (key == "DisturbanceThreshold") {
+        if (value.ends_with('%')) value.remove_suffix(1);
+        config.disturbance_percent = parse_limit(trim(value), 1, 100);
+    } else if (key == "InclinationThreshold") {
+        config.inclination_limit_deg = parse_limit(value, 0.1, 90);
+    } else if (key == "DisturbanceHoldSec") {
+        config.disturbance_hold_sec = parse_in_range(value, 0, 60);
+    } else {
+        throw ParseError("unknown key in [Compass]");
+    }
+}
+
+void apply_location_key(DaemonConfig& config, std::string_view key, std::string_view value) {
+    GeodeticPosition& place = config.location ? *config.location : config.location.emplace();
+    if (key == "Latitude") {
+        place.latitude_deg = parse_in_range(value, kWmmMinLatitudeDeg, kWmmMaxLatitudeDeg);
+    } else if (key == "Longitude") {
+        place.longitude_deg = parse_in_range(value, kWmmMinLongitudeDeg, kWmmMaxLongitudeDeg);
+    } else if (key == "AltitudeKm") {
+        place.altitude_km = parse_in_range(value, kWmmMinAltitudeKm, kWmmMaxAltitudeKm);
+    } else if (key == "Model") {
+        if (!value.starts_with('/')) throw ParseError("must be an absolute path");
+        config.wmm_model_path = value;
+    } else {
+        throw ParseError("unknown key in [Location]");
+    }
+}
+
+// Where each "Section.Key" was set (its line and value), for the checks across keys.
+struct KeyAt {
+    int line = 0;
+    std::string value;
+};
+using KeyLines = std::map<std::string, KeyAt, std::less<>>;
+
+// The keys that only make sense together: a location is Latitude and Longitude; Declination=auto,
+// AltitudeKm and Model need one. Throws ParseError naming the line of the key that is alone.
+void check_location(DaemonConfig& config, const KeyLines& lines, std::string_view source_name) {
+    const auto line_of = [&](std::string_view key) -> int {
+        const auto it = lines.find(key);
+        return it == lines.end() ? 0 : it->second.line;
+    };
+    const auto fail = [&](std::string_view key, std::string_view why) {
+        const auto dot = key.find('.');
+        const KeyAt& at = lines.find(key)->second;
+        throw ParseError(fmt::format("{}:{}: [{}] {}={}: {}", source_name, at.line, key.substr(0, dot),
+                                     key.substr(dot + 1), message_excerpt(at.value), why));
+    };
+    const bool latitude = line_of("Location.Latitude") > 0, longitude = line_of("Location.Longitude") > 0;
+    if (latitude && !longitude) fail("Location.Latitude", "needs Longitude= too");
+    if (longitude && !latitude) fail("Location.Longitude", "needs Latitude= too");
+    if (!latitude) {
+        config.location.reset();  // only Model= or AltitudeKm= may have made one
+        if (line_of("Location.AltitudeKm") > 0) fail("Location.AltitudeKm", "needs Latitude= and Longitude=");
+        if (line_of("Location.Model") > 0) fail("Location.Model", "needs Latitude= and Longitude=");
+        if (config.declination_auto)
+            fail("Compass.Declination",
+                 "auto needs a location: set Latitude= and Longitude= in [Location], or give the declination in "
+                 "degrees");
+    } else if (line_of("Compass.Declination") == 0) {
+        config.declination_auto = true;  // the default when a location is set
+    }
+}
+
 void apply_key(DaemonConfig& config, std::string_view section, std::string_view key, std::string_view value) {
     if (section == "Sensor") {
         apply_sensor_key(config, key, value);
     } else if (section == "Compass") {
-        if (key != "Declination") throw ParseError("unknown key in [Compass]");
-        config.declination_deg = parse_in_range(value, -180, 180);
+        apply_compass_key(config, key, value);
+    } else if (section == "Location") {
+        apply_location_key(config, key, value);
     } else if (section == "Service") {
         if (key == "SignalRate") {
             config.signal_rate_hz = parse_in_range(value, 0.1, 1000);
@@ -120,7 +198,7 @@ void apply_key(DaemonConfig& config, std::string_view section, std::string_view 
             throw ParseError("unknown key in [Service]");
         }
     } else {
-        throw ParseError("unknown section (expected [Sensor], [Compass] or [Service])");
+        throw ParseError("unknown section (expected [Sensor], [Compass], [Location] or [Service])");
     }
 }
 
@@ -144,6 +222,14 @@ chip::Hmc5883l::Settings DaemonConfig::chip_settings() const {
     return Hmc5883l::continuous_settings(gain, averaging, sample_rate_hz);
 }
 
+DisturbanceLimits DaemonConfig::disturbance_limits() const {
+    DisturbanceLimits limits;
+    limits.strength_percent = disturbance_percent;
+    limits.inclination_deg = inclination_limit_deg.value_or(default_inclination_limit_deg(disturbance_percent));
+    limits.hold_usec = static_cast<std::uint64_t>(std::llround(disturbance_hold_sec * 1e6));
+    return limits;
+}
+
 std::string default_config_path() { return std::string(MAGCALD_SYSCONFDIR) + "/magcald/magcald.conf"; }
 
 std::string default_calibration_path() {
@@ -152,10 +238,12 @@ std::string default_calibration_path() {
 
 DaemonConfig parse_config(std::string_view text, std::string_view source_name) {
     DaemonConfig config = defaults();
-    std::set<std::string, std::less<>> seen;  // "Section.Key", to refuse duplicates
+    KeyLines seen;  // "Section.Key" -> line, to refuse duplicates and check keys that go together
     for (const IniEntry& entry : parse_ini(text, source_name)) {
         try {
-            if (!seen.insert(fmt::format("{}.{}", entry.section, entry.key)).second) throw ParseError("set twice");
+            if (!seen.emplace(fmt::format("{}.{}", entry.section, entry.key), KeyAt{entry.line, std::string(entry.value)})
+                     .second)
+                throw ParseError("set twice");
             apply_key(config, entry.section, entry.key, entry.value);
         } catch (const ParseError& e) {
             throw ParseError(fmt::format("{}:{}: [{}] {}={}: {}", source_name, entry.line, entry.section, entry.key,
@@ -163,6 +251,7 @@ DaemonConfig parse_config(std::string_view text, std::string_view source_name) {
                                          e.what()));
         }
     }
+    check_location(config, seen, source_name);
     return config;
 }
 

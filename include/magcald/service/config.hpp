@@ -1,6 +1,7 @@
 // The daemon's configuration file, /etc/magcald/magcald.conf (documented sample in conf/).
 //   [Sensor]  Device= Address= Chip= Gain= Averaging= SampleRate= MountRotation=
-//   [Compass] Declination=
+//   [Compass] Declination= DisturbanceThreshold= InclinationThreshold= DisturbanceHoldSec=
+//   [Location] Latitude= Longitude= AltitudeKm= Model=
 //   [Service] SignalRate= CalibrationPath=
 // Every key is optional; a missing key keeps its default. Unknown sections or keys,
 // duplicate keys and bad values are errors naming the file, the line and the key.
@@ -8,10 +9,13 @@
 
 #include "magcald/chip/hmc5883l.hpp"
 #include "magcald/core/chip_model.hpp"
+#include "magcald/core/disturbance.hpp"
+#include "magcald/core/wmm.hpp"
 
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -26,7 +30,18 @@ struct DaemonConfig {
     double sample_rate_hz = 15.0;        // how often the daemon reads a sample, (0, 75]
     // Sensor frame to body frame, degrees: body = Rz(yaw) Ry(pitch) Rx(roll) sensor.
     Eigen::Vector3d mount_rotation_deg = Eigen::Vector3d::Zero();  // roll pitch yaw
-    double declination_deg = 0.0;        // east positive, [-180, 180]
+    double declination_deg = 0.0;        // east positive, [-180, 180]; unused when declination_auto
+    // Declination=auto: from the World Magnetic Model for today at `location`. The default when
+    // a location is set; refused without one.
+    bool declination_auto = false;
+    // [Location]: where the sensor is (Latitude and Longitude together; AltitudeKm default 0).
+    std::optional<GeodeticPosition> location;
+    std::string wmm_model_path;          // [Location] Model=: the coefficient file; empty: the default lookup
+    // [Compass] DisturbanceThreshold= (percent, infinity = off), InclinationThreshold= (degrees;
+    // nullopt: the one matching the strength limit; infinity = off), DisturbanceHoldSec=.
+    double disturbance_percent = kDefaultDisturbancePercent;
+    std::optional<double> inclination_limit_deg;
+    double disturbance_hold_sec = 1.0;
     double signal_rate_hz = 10.0;        // max PropertiesChanged signals per second, [0.1, 1000]
     std::string calibration_path;        // default: default_calibration_path()
 
@@ -34,6 +49,8 @@ struct DaemonConfig {
     double gain_lsb_per_gauss() const { return chip::Hmc5883l::gain_lsb_per_gauss(gain); }
     // What the chip is set to for this config (continuous, fast enough for SampleRate).
     chip::Hmc5883l::Settings chip_settings() const;
+    // The disturbance limits these keys describe.
+    DisturbanceLimits disturbance_limits() const;
 };
 
 std::string default_config_path();       // <sysconfdir>/magcald/magcald.conf
