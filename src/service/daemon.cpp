@@ -2,14 +2,17 @@
 
 #include "magcald/core/calibration_file.hpp"
 #include "magcald/core/compass.hpp"
+#include "magcald/core/disturbance.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/utc_time.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/device_opener.hpp"
+#include "magcald/io/wmm_file.hpp"
 #include "magcald/service/access.hpp"
 #include "magcald/service/bus_connection.hpp"
 #include "magcald/service/config.hpp"
 #include "magcald/service/dbus_object.hpp"
+#include "magcald/service/location.hpp"
 #include "magcald/service/log.hpp"
 #include "magcald/service/sd_handles.hpp"
 #include "magcald/service/sensor_supervisor.hpp"
@@ -22,6 +25,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 
@@ -36,6 +40,29 @@ bool file_exists(const std::string& path) {
 }
 
 std::uint64_t period_usec(double sample_rate_hz) { return static_cast<std::uint64_t>(1e6 / sample_rate_hz); }
+
+// The location's model is evaluated again when the UTC date changes: the timer looks at the
+// next midnight (just after), and at least hourly so that a clock set late (a Raspberry Pi
+// without a real-time clock, until NTP) or turned back is followed soon.
+constexpr std::uint64_t kLocationCheckUsec = 3'600'000'000;
+
+std::uint64_t next_location_check_usec(std::uint64_t realtime_now) {
+    return std::min(next_utc_midnight_usec(realtime_now) + 1'000'000, realtime_now + kLocationCheckUsec);
+}
+
+// The model file for `config`, or why there is none. Only read when a location is set.
+WmmSource load_wmm(const DaemonConfig& config) {
+    WmmSource source;
+    try {
+        source.path = io::locate_wmm_file(
+            io::wmm_file_candidates(config.wmm_model_path, std::getenv("MAGCALD_WMM_FILE"), "[Location] Model="),
+            "[Location] Model=");
+        source.model = io::load_wmm_model(source.path);
+    } catch (const Error& e) {
+        source.problem = e.what();
+    }
+    return source;
+}
 
 class Daemon final : public CalibrationSink {
 public:
@@ -59,6 +86,14 @@ private:
     void reapply_settings();  // the last sample again through new settings, then publish
     void notify_status(bool force);
     void set_state(SensorState state, std::string detail);
+    // The location (src/service/location.cpp) and the disturbance check.
+    void configure_location();
+    bool refresh_location(bool force);  // true when evaluated (a new date, or forced)
+    void start_location_timer();
+    static int on_location_timer(sd_event_source* source, std::uint64_t usec, void* userdata);
+    void update_disturbance_reference();
+    void judge_field();   // a valid sample: running or disturbed
+    void forget_field();  // no valid sample
 
     static int on_tick(sd_event_source* source, std::uint64_t usec, void* userdata);
     static int on_signal(sd_event_source* source, const signalfd_siginfo* info, void* userdata);
@@ -79,6 +114,11 @@ private:
     std::vector<EventSourcePtr> signal_sources_;
     std::optional<SensorSupervisor> sensor_;
     std::uint64_t last_status_usec_ = 0;
+    WmmSource wmm_;
+    LocationEstimate location_;
+    UtcDate location_date_;
+    DisturbanceMonitor disturbance_;
+    EventSourcePtr location_timer_;
 };
 
 DaemonConfig Daemon::load_config_with_overrides() const {
@@ -95,6 +135,72 @@ void Daemon::apply_config(const DaemonConfig& config) {
     compass_.declination_deg = config_.declination_deg;
     state_.declination_deg = config_.declination_deg;
     state_.sample_rate_hz = config_.sample_rate_hz;
+    configure_location();
+}
+
+void Daemon::configure_location() {
+    disturbance_.set_limits(config_.disturbance_limits());
+    wmm_ = config_.location ? load_wmm(config_) : WmmSource{};
+    refresh_location(true);
+}
+
+bool Daemon::refresh_location(bool force) {
+    const UtcDate today = utc_date(sys::realtime_usec());
+    if (!force && today == location_date_) return false;
+    location_date_ = today;
+    LocationEstimate fresh = estimate_location(config_, wmm_, today);
+    if (!fresh.warning.empty())
+        log(LogLevel::Warning, "location: {}", fresh.detail);
+    else if (!fresh.detail.empty())
+        log(LogLevel::Info, "location: {}", fresh.detail);
+    location_ = std::move(fresh);
+    compass_.declination_deg = location_.declination_deg;
+    publish_location(location_, config_, state_);
+    update_disturbance_reference();
+    return true;
+}
+
+int Daemon::on_location_timer(sd_event_source* source, std::uint64_t, void* userdata) {
+    auto* self = static_cast<Daemon*>(userdata);
+    if (self->refresh_location(false)) self->reapply_settings();
+    sd_event_source_set_time(source, next_location_check_usec(sys::realtime_usec()));
+    sd_event_source_set_enabled(source, SD_EVENT_ONESHOT);
+    return 0;
+}
+
+void Daemon::start_location_timer() {
+    sd_event_source* source = nullptr;
+    const int r = sd_event_add_time(event_.get(), &source, CLOCK_REALTIME, next_location_check_usec(sys::realtime_usec()),
+                                    1'000'000, on_location_timer, this);
+    if (r < 0) throw Error(fmt::format("cannot add the location timer: {}", std::strerror(-r)));
+    location_timer_.reset(source);
+}
+
+void Daemon::update_disturbance_reference() {
+    disturbance_.set_reference(disturbance_reference(location_, compass_.calibration));
+}
+
+void Daemon::judge_field() {
+    const CompassSample& sample = state_.sample;
+    state_.disturbance_percent = kNaN;
+    if (disturbance_.judging()) {
+        const bool changed = disturbance_.observe(sys::monotonic_usec(), sample.field_strength_ut, sample.inclination_deg);
+        state_.disturbance_percent = disturbance_.departure().strength_percent;
+        if (changed && disturbance_.disturbed())
+            log(LogLevel::Warning, "field disturbed: {}", disturbance_.detail());
+        else if (changed)
+            log(LogLevel::Notice, "field back to the expected (strength {:.1f} uT, inclination {:.1f} deg)",
+                sample.field_strength_ut, sample.inclination_deg);
+    }
+    if (disturbance_.disturbed())
+        set_state(SensorState::Disturbed, disturbance_.detail());
+    else
+        set_state(SensorState::Running, location_.warning);
+}
+
+void Daemon::forget_field() {
+    disturbance_.reset();
+    state_.disturbance_percent = kNaN;
 }
 
 void Daemon::apply_calibration(const Calibration& cal, bool calibrated) {
@@ -102,6 +208,7 @@ void Daemon::apply_calibration(const Calibration& cal, bool calibrated) {
     state_.calibrated = calibrated;
     state_.calibration_method = calibrated ? cal.method : CalibrationMethod::Identity;
     state_.calibration_time_usec = calibrated ? parse_utc_timestamp(cal.date).value_or(0) : 0;
+    update_disturbance_reference();
 }
 
 // Throws Error with the reason when the file cannot be used; the old calibration stays.
@@ -183,6 +290,7 @@ void Daemon::set_state(SensorState state, std::string detail) {
 void Daemon::on_failure(const SensorEvent& event) {
     // The counts stay (RawField shows what was last read); the values are gone.
     state_.sample = CompassSample{.raw = state_.sample.raw, .timestamp_usec = state_.sample.timestamp_usec};
+    forget_field();
     const std::string_view state = state_name(event.state);
     if (!event.same_problem)
         log(LogLevel::Warning, "sensor {}: {} (retrying with backoff, next in {} ms)", state, event.detail,
@@ -198,12 +306,14 @@ void Daemon::on_reading(const chip::Hmc5883l::Reading& reading) {
     const RawSample raw{.counts = reading.raw, .saturated = reading.saturated,
                         .gain_lsb_per_gauss = chip::Hmc5883l::gain_lsb_per_gauss(reading.gain)};
     state_.sample = compute_sample(raw, compass_, sys::realtime_usec());
-    if (reading.saturated)
+    if (reading.saturated) {
+        forget_field();
         set_state(SensorState::Saturated,
                   fmt::format("an axis read -4096 (raw {} {} {}): the field is too strong for gain {}",
                               reading.raw[0], reading.raw[1], reading.raw[2], raw.gain_lsb_per_gauss));
-    else
-        set_state(SensorState::Running, "");
+    } else {
+        judge_field();
+    }
     object_->on_raw_sample(reading.raw);
     publish();
     notify_status(false);
@@ -332,6 +442,7 @@ void Daemon::run() {
     sd_event_set_watchdog(event_.get(), 1);  // WATCHDOG=1 from the loop when WatchdogSec= is set
     connect_bus();
     start_timer();
+    start_location_timer();
 
     log(LogLevel::Info, "serving {} on the {} bus: {} address {:#04x}, {} Hz", kBusName, options_.bus,
         config_.device, config_.address, config_.sample_rate_hz);

@@ -20,7 +20,9 @@ const std::array kProperties{
     Property{"TrueHeading", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.sample.true_heading_deg; },
              "Heading plus Declination, wrapped into [0, 360). NaN while there is no valid sample."},
     Property{"Declination", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.declination_deg; },
-             "Magnetic declination from the config, degrees, east positive."},
+             "Magnetic declination added to Heading, degrees, east positive: the World Magnetic Model's for today "
+             "at Location (Declination=auto, the default with a location; refreshed daily), the config's number, "
+             "or 0 as a fallback when the model is unavailable (see DeclinationSource)."},
     Property{"Field", kAnnounced, [](const PublishedState& s) -> PropertyValue { return vector3(s.sample.field_ut); },
              "Calibrated field in the body frame (x forward, y left, z up), microtesla: mount * M * (raw_uT - offset). "
              "NaN while there is no valid sample."},
@@ -37,9 +39,13 @@ const std::array kProperties{
     Property{"SampleRate", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.sample_rate_hz; },
              "Samples the daemon reads per second (config SampleRate)."},
     Property{"State", kAnnounced, [](const PublishedState& s) -> PropertyValue { return Text{state_name(s.state).data()}; },
-             "starting, running, no-device, device-error or saturated."},
+             "starting, running, disturbed, no-device, device-error or saturated. disturbed: samples come in and "
+             "the heading is published, but FieldStrength (or Inclination) has departed from the expected field "
+             "by more than the config's DisturbanceThreshold (InclinationThreshold) for DisturbanceHoldSec (a "
+             "magnet, a motor, steel nearby). no-device, device-error and saturated take precedence."},
     Property{"StateDetail", kAnnounced, [](const PublishedState& s) -> PropertyValue { return Text{s.state_detail.c_str()}; },
-             "Why State is not running, in words (the error, or the chip found); empty when running."},
+             "Why State is not running, in words (the error, the chip found, by how much the field departs); "
+             "while running, a warning when TrueHeading rests on a fallback declination; empty otherwise."},
     Property{"Calibrated", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.calibrated; },
              "True when a calibration file is applied; false means raw field (identity)."},
     Property{"CalibrationMethod", kAnnounced,
@@ -48,6 +54,36 @@ const std::array kProperties{
     Property{"CalibrationTimeUSec", kAnnounced,
              [](const PublishedState& s) -> PropertyValue { return s.calibration_time_usec; },
              "When the applied calibration was made, microseconds since the epoch; 0 if unknown."},
+    // The location (location.hpp): the declination's source and the field expected there.
+    Property{"DeclinationSource", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue {
+                 return Text{declination_source_name(s.declination_source).data()};
+             },
+             "config (Declination= a number, or no location), model (the World Magnetic Model for today at "
+             "Location) or fallback (Declination=auto but the model is unavailable: 0, see LocationDetail)."},
+    Property{"Location", kAnnounced, [](const PublishedState& s) -> PropertyValue { return vector3(s.location); },
+             "The config's [Location]: geodetic latitude and longitude (degrees, east positive) and altitude (km "
+             "above the WGS-84 ellipsoid); NaN when no location is set."},
+    Property{"LocationDetail", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue { return Text{s.location_detail.c_str()}; },
+             "Where Declination and the expected field come from, in words: the model, the place and the date, or "
+             "why the model is not used; empty without a location."},
+    Property{"ExpectedFieldStrength", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue { return s.expected_field_ut; },
+             "The Earth's field strength at Location today from the World Magnetic Model, microtesla; NaN when "
+             "unknown (no location, or the model unavailable)."},
+    Property{"ExpectedInclination", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue { return s.expected_inclination_deg; },
+             "The model's inclination at Location today, degrees, positive where the field points down; NaN when "
+             "unknown."},
+    Property{"Inclination", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.sample.inclination_deg; },
+             "Measured inclination of Field assuming a level body, degrees, positive down: atan2(-z, hypot(x, y)) "
+             "in the body frame (z up). NaN while there is no valid sample."},
+    Property{"Disturbance", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue { return s.disturbance_percent; },
+             "Relative departure of FieldStrength from the expected field, percent, signed: from "
+             "ExpectedFieldStrength when a location is set, else from the calibration's mean field. NaN when "
+             "nothing is expected (uncalibrated, or neither known) or there is no valid sample."},
     Property{"Chip", kConstant, [](const PublishedState& s) -> PropertyValue { return Text{chip_name(s.chip).data()}; },
              "The chip the daemon drives (HMC5883L)."},
     Property{"Device", kConstant, [](const PublishedState& s) -> PropertyValue { return Text{s.device.c_str()}; },

@@ -87,7 +87,8 @@ TEST(DbusApi, IntrospectionShowsTheInstalledInterface) {
     for (const std::string member :
          {"Heading", "TrueHeading", "Declination", "Field", "FieldStrength", "RawField", "TimestampUSec",
           "SampleRate", "State", "Calibrated", "CalibrationMethod", "CalibrationTimeUSec", "Chip", "Device",
-          "Address", "GetSample", "ReadRaw", "ReloadCalibration", "SetCalibration"}) {
+          "Address", "GetSample", "ReadRaw", "ReloadCalibration", "SetCalibration", "DeclinationSource", "Location",
+          "LocationDetail", "ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance"}) {
         EXPECT_THAT(r.out, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("<!-- " + member + ": ")) << member << " is documented";

@@ -30,10 +30,19 @@ TEST(Names, ChipNamesAreCaseInsensitiveOnInput) {
 TEST(Names, EveryStateHasItsOwnName) {
     using service::SensorState;
     std::set<std::string> names;
-    for (SensorState s : {SensorState::Starting, SensorState::Running, SensorState::NoDevice, SensorState::DeviceError,
-                          SensorState::Saturated})
+    for (SensorState s : {SensorState::Starting, SensorState::Running, SensorState::Disturbed, SensorState::NoDevice,
+                          SensorState::DeviceError, SensorState::Saturated})
         names.insert(std::string(service::state_name(s)));
-    EXPECT_EQ(names, (std::set<std::string>{"starting", "running", "no-device", "device-error", "saturated"}));
+    EXPECT_EQ(names, (std::set<std::string>{"starting", "running", "disturbed", "no-device", "device-error",
+                                            "saturated"}));
+}
+
+TEST(Names, EveryDeclinationSourceHasItsOwnName) {
+    using service::DeclinationSource;
+    std::set<std::string> names;
+    for (DeclinationSource s : {DeclinationSource::Config, DeclinationSource::Model, DeclinationSource::Fallback})
+        names.insert(std::string(service::declination_source_name(s)));
+    EXPECT_EQ(names, (std::set<std::string>{"config", "model", "fallback"}));
 }
 
 }  // namespace

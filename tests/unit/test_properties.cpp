@@ -33,7 +33,7 @@ TEST(Properties, EveryRowHasAUniqueNameADocAndASignatureFromItsType) {
         EXPECT_GT(std::string(p.doc).size(), 10u) << p.name;
         EXPECT_EQ(find_property(p.name), &p);
     }
-    EXPECT_EQ(names.size(), 16u);
+    EXPECT_EQ(names.size(), 23u);
     EXPECT_STREQ(dbus_signature(find_property("Heading")->value(state)), "d");
     EXPECT_STREQ(dbus_signature(find_property("Field")->value(state)), "(ddd)");
     EXPECT_STREQ(dbus_signature(find_property("RawField")->value(state)), "(nnn)");
@@ -55,6 +55,31 @@ TEST(Properties, ValuesComeFromTheStateAndEnumsShowTheirNames) {
     EXPECT_STREQ(std::get<Text>(find_property("Chip")->value(s)).value, "HMC5883L");
     EXPECT_STREQ(std::get<Text>(find_property("Device")->value(s)).value, "/dev/i2c-3");
     EXPECT_EQ(std::get<std::uint16_t>(find_property("Address")->value(s)), 0x1E);
+    s.state = SensorState::Disturbed;
+    s.declination_source = DeclinationSource::Fallback;
+    EXPECT_STREQ(std::get<Text>(find_property("State")->value(s)).value, "disturbed");
+    EXPECT_STREQ(std::get<Text>(find_property("DeclinationSource")->value(s)).value, "fallback");
+}
+
+TEST(Properties, TheLocationRowsReadTheirMembers) {
+    PublishedState s;
+    for (const char* name : {"ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance"})
+        EXPECT_TRUE(std::isnan(std::get<double>(find_property(name)->value(s)))) << name << " is NaN until known";
+    EXPECT_TRUE(std::isnan(std::get<Vector3>(find_property("Location")->value(s)).x));
+    s.expected_field_ut = 49.5;
+    s.expected_inclination_deg = 67.1;
+    s.sample.inclination_deg = 66.0;
+    s.disturbance_percent = -3.5;
+    s.location = Eigen::Vector3d(52, 4, 0.1);
+    s.location_detail = "WMM-2025";
+    EXPECT_EQ(std::get<double>(find_property("ExpectedFieldStrength")->value(s)), 49.5);
+    EXPECT_EQ(std::get<double>(find_property("ExpectedInclination")->value(s)), 67.1);
+    EXPECT_EQ(std::get<double>(find_property("Inclination")->value(s)), 66.0);
+    EXPECT_EQ(std::get<double>(find_property("Disturbance")->value(s)), -3.5);
+    EXPECT_EQ(std::get<Vector3>(find_property("Location")->value(s)).z, 0.1);
+    EXPECT_STREQ(std::get<Text>(find_property("LocationDetail")->value(s)).value, "WMM-2025");
+    for (const char* name : {"ExpectedFieldStrength", "Inclination", "Disturbance", "DeclinationSource"})
+        EXPECT_EQ(find_property(name)->change, Change::Announced) << name;
 }
 
 TEST(Properties, OnlyChangedAnnouncedValuesAreReportedInTableOrder) {

@@ -6,7 +6,10 @@
 #include "magcald/core/chip_model.hpp"
 #include "magcald/core/compass.hpp"
 
+#include <Eigen/Core>
+
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <string_view>
 
@@ -16,19 +19,44 @@ namespace magcald::service {
 enum class SensorState {
     Starting,     // no sample yet
     Running,      // samples are coming in
+    Disturbed,    // samples are coming in, but the field is not the Earth's (a magnet, a motor, steel
+                  // nearby): its strength or inclination departs from the expected for a while.
+                  // The heading is still published. NoDevice, DeviceError and Saturated take
+                  // precedence (they have no valid field to judge).
     NoDevice,     // nothing at the device node or the address
     DeviceError,  // the device answers wrongly (another chip, bus errors, no data)
     Saturated,    // the chip over-ranged: the field is too strong for the gain
 };
 
-// "starting", "running", "no-device", "device-error", "saturated".
+// "starting", "running", "disturbed", "no-device", "device-error", "saturated".
 std::string_view state_name(SensorState state);
+
+// Where the Declination property comes from.
+enum class DeclinationSource {
+    Config,    // [Compass] Declination= a number (or no location: the default 0)
+    Model,     // Declination=auto: the World Magnetic Model for today at the location
+    Fallback,  // Declination=auto, but the model is unavailable (no file, a bad file, a date
+               // outside its validity): 0, with a warning in StateDetail and LocationDetail
+};
+
+// "config", "model", "fallback".
+std::string_view declination_source_name(DeclinationSource source);
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 struct PublishedState {
     CompassSample sample;
     SensorState state = SensorState::Starting;
-    std::string state_detail;        // words for a state other than running
+    std::string state_detail;        // words for a state other than running (or a running warning)
     double declination_deg = 0.0;
+    // What the location gives (location.hpp); NaN where it is not known.
+    DeclinationSource declination_source = DeclinationSource::Config;
+    Eigen::Vector3d location = Eigen::Vector3d::Constant(kNaN);  // latitude, longitude (deg), altitude (km)
+    std::string location_detail;     // where the declination and the expected field come from, in words
+    double expected_field_ut = kNaN;
+    double expected_inclination_deg = kNaN;
+    // 100 (FieldStrength - expected) / expected of the last sample; NaN when nothing is expected.
+    double disturbance_percent = kNaN;
     double sample_rate_hz = 0.0;
     bool calibrated = false;
     CalibrationMethod calibration_method = CalibrationMethod::Identity;
