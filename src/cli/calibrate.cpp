@@ -97,9 +97,30 @@ struct Session {
     sim::SimHmc5883l* sim = nullptr;  // the simulated chip, when the source is the direct "sim"
 };
 
-Session open_session(const CalibrateOptions& options, Screen& screen) {
+service::DaemonConfig load_daemon_config(const CalibrateOptions& options) {
+    if (!options.config_path.empty()) return service::load_config(options.config_path, false);
+    return service::load_config(service::default_config_path(), true);
+}
+
+// The field the place has: from --latitude/--longitude (a failure stops the run: it was asked
+// for), else from the daemon config's [Location] (a failure is a warning: the fit goes on
+// without it), else none.
+std::optional<ExpectedField> place_field(const CalibrateOptions& options, const service::DaemonConfig& config,
+                                         Screen& screen) {
+    if (const auto position = options.location.position()) return expected_field_today(*position, options.location.model);
+    if (!config.location) return std::nullopt;
+    try {
+        return expected_field_today(*config.location, config.wmm_model_path, "[Location] Model=");
+    } catch (const Error& e) {
+        screen.text(fmt::format("Warning: the daemon config's location gives no expected field ({}); the fit uses the "
+                                "readings' own scale.\n",
+                                e.what()));
+        return std::nullopt;
+    }
+}
+
+Session open_session(const CalibrateOptions& options, const service::DaemonConfig& config, Screen& screen) {
     Session session;
-    const auto config = service::load_config(service::default_config_path(), true);
     session.daemon = DaemonClient::connect_if_running(options.bus);
     if (session.daemon) {
         if (options.yes) throw Error("--yes drives the simulator directly, but the magcald daemon is running on the " +
@@ -219,7 +240,9 @@ int run_calibrate(const CalibrateOptions& options) {
     InterruptGuard interrupts;
     TerminalMode mode(STDIN_FILENO);
     Screen screen(terminal && !options.yes);
-    Session session = open_session(options, screen);
+    const service::DaemonConfig config = load_daemon_config(options);
+    const std::optional<ExpectedField> expected = place_field(options, config, screen);
+    Session session = open_session(options, config, screen);
     std::optional<SimPoseFollower> follower;
     if (options.yes) {
         if (!session.sim) throw Error("--yes: the 'sim' device is not the simulated HMC5883L");
@@ -246,13 +269,19 @@ int run_calibrate(const CalibrateOptions& options) {
         std::optional<Calibration> cal;
         std::optional<Verdict> verdict;
         try {
-            cal = fit(options.method, samples, {procedure_options.gain_lsb_per_gauss});
+            FitOptions fit_options;
+            fit_options.gain_lsb_per_gauss = procedure_options.gain_lsb_per_gauss;
+            if (expected) fit_options.expected_field_ut = expected->total_ut;
+            cal = fit(options.method, samples, fit_options);
             cal->date = utc_timestamp_now();
+            if (expected) cal->location = expected->position;
             verdict = judge_calibration(*cal);
             screen.text("\nAll faces done.\n" + format_report(*cal, *verdict));
+            if (expected) screen.text(fmt::format("Expected:      {}; the field is scaled to it.\n", describe(*expected)));
         } catch (const FitError& e) {
-            if (options.yes) throw;
-            screen.text(fmt::format("\nThe fit refused these readings: {}\nVerdict:       REDO\n", e.what()));
+            const std::string why = expected ? fmt::format("{} (expected: {})", e.what(), describe(*expected)) : e.what();
+            if (options.yes) throw FitError(why);
+            screen.text(fmt::format("\nThe fit refused these readings: {}\nVerdict:       REDO\n", why));
         }
         write_side_files(options, samples, cal ? &*cal : nullptr, screen);
 
@@ -307,6 +336,10 @@ void add_calibrate_command(CLI::App& app) {
     command->add_option("--noise", options->noise_counts, "sensor noise in counts the stillness test allows for "
                                                           "(default 2)")
         ->check(CLI::Range(0.5, 50.0));
+    add_location_options(*command, options->location);
+    command->add_option("--config", options->config_path,
+                        "the daemon's config, for Device= and [Location] (default " + service::default_config_path() +
+                            ", if it exists)");
     command->add_flag("--yes", options->yes,
                       "answer every prompt (for scripted runs: needs --device sim, whose brick follows the prompts)");
     command->callback([options] {

@@ -1,5 +1,6 @@
 // `magcald fit`: six-face samples (CSV) in, a calibration file out.
 #include "magcald/cli/commands.hpp"
+#include "magcald/cli/location_options.hpp"
 #include "magcald/cli/options.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
@@ -10,6 +11,7 @@
 #include <fmt/core.h>
 
 #include <memory>
+#include <optional>
 
 namespace magcald::cli {
 namespace {
@@ -26,6 +28,7 @@ struct FitArguments {
     std::string output;
     double gain = kDefaultGainLsbPerGauss;
     bool keep_backup = false;
+    LocationArguments location;
 };
 
 void print_calibration(const Calibration& cal, const std::string& input) {
@@ -53,17 +56,27 @@ void run_fit(const FitArguments& args) {
         fmt::print(stderr, "magcald: {}: skipped {} rows with -4096 (saturated)\n", args.input,
                    csv.saturated_rows_skipped);
     }
+    FitOptions options;
+    options.gain_lsb_per_gauss = args.gain;
+    std::optional<ExpectedField> expected;
+    if (const auto position = args.location.position()) {
+        expected = expected_field_today(*position, args.location.model);
+        options.expected_field_ut = expected->total_ut;
+    }
     Calibration cal;
     try {
-        cal = fit(method, csv.samples, FitOptions{.gain_lsb_per_gauss = args.gain});
+        cal = fit(method, csv.samples, options);
     } catch (const FitError& e) {
-        throw FitError(fmt::format("the {} fit refused {}: {}", args.method, args.input, e.what()));
+        throw FitError(fmt::format("the {} fit refused {}: {}{}", args.method, args.input, e.what(),
+                                   expected ? " (expected: " + describe(*expected) + ")" : ""));
     }
+    if (expected) cal.location = expected->position;
     cal.gain_lsb_per_gauss = args.gain;
     cal.chip = ChipModel::Hmc5883l;
     cal.date = utc_timestamp_now();
     io::save_calibration(args.output, cal, args.keep_backup);
     print_calibration(cal, args.input);
+    if (expected) fmt::print("expected   {}: the corrected field is scaled to it\n", describe(*expected));
     fmt::print("wrote      {}\n", args.output);
 }
 
@@ -80,6 +93,7 @@ void add_fit_command(CLI::App& app) {
     command->add_option("--output", args->output, "calibration file to write (atomically)")->required();
     add_gain_option(*command, args->gain, "gain the samples were recorded at, LSB per gauss");
     command->add_flag("--keep-backup", args->keep_backup, "copy an existing OUTPUT to OUTPUT.bak first");
+    add_location_options(*command, args->location);
     command->callback([args] { run_fit(*args); });
 }
 

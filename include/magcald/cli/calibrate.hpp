@@ -2,6 +2,7 @@
 // its parts: the procedure, the terminal, the sample sources, the verdict, the plot).
 #pragma once
 
+#include "magcald/cli/location_options.hpp"
 #include "magcald/core/fit.hpp"
 
 #include <optional>
@@ -25,6 +26,10 @@ struct CalibrateOptions {
     std::string bus = "system";
     bool yes = false;                    // answer every prompt; needs --device sim
     double noise_counts = 2.0;
+    // --latitude/--longitude: the expected field the fit scales to and checks against; when
+    // not given, the daemon config's [Location] (if it has one).
+    LocationArguments location;
+    std::string config_path;             // --config; empty: the daemon's default, may be missing
 };
 
 // Runs the whole procedure; returns the exit code.
