@@ -192,13 +192,43 @@ void set_mount_rotation(Calibration& cal, std::string_view value) {
     for (std::size_t i = 0; i < 3; ++i) cal.quality.mount_rotation_deg[i] = v[i];
 }
 
+void set_expected_field(Calibration& cal, std::string_view value) {
+    const double field = parse_one_number(value);
+    if (field <= 0 || field > 1000) throw ParseError(fmt::format("{} is not a plausible field strength in uT", field));
+    cal.expected_field_ut = field;
+}
+
+GeodeticPosition& location(Calibration& cal) {
+    if (!cal.location) cal.location = GeodeticPosition{};
+    return *cal.location;
+}
+
+double parse_in_range(std::string_view value, double low, double high, std::string_view unit) {
+    const double number = parse_one_number(value);
+    if (number < low || number > high)
+        throw ParseError(fmt::format("{} is outside {} to {} {}", number, low, high, unit));
+    return number;
+}
+
+void set_latitude(Calibration& cal, std::string_view value) {
+    location(cal).latitude_deg = parse_in_range(value, kWmmMinLatitudeDeg, kWmmMaxLatitudeDeg, "degrees");
+}
+
+void set_longitude(Calibration& cal, std::string_view value) {
+    location(cal).longitude_deg = parse_in_range(value, kWmmMinLongitudeDeg, kWmmMaxLongitudeDeg, "degrees");
+}
+
+void set_altitude(Calibration& cal, std::string_view value) {
+    location(cal).altitude_km = parse_in_range(value, kWmmMinAltitudeKm, kWmmMaxAltitudeKm, "km");
+}
+
 struct KeySpec {
     std::string_view name;
     bool required;
     void (*apply)(Calibration&, std::string_view);
 };
 
-constexpr std::array<KeySpec, 16> kKeys{{
+constexpr std::array<KeySpec, 20> kKeys{{
     {"Method", true, set_method},
     {"Matrix", true, set_matrix},
     {"Offset", true, set_offset},
@@ -215,6 +245,10 @@ constexpr std::array<KeySpec, 16> kKeys{{
     {"RejectedSamples", false, set_rejected_count},
     {"ExpectedHeadingErrorDeg", false, set_expected_heading_error},
     {"MountRotationDeg", false, set_mount_rotation},
+    {"ExpectedFieldUT", false, set_expected_field},
+    {"Latitude", false, set_latitude},
+    {"Longitude", false, set_longitude},
+    {"AltitudeKm", false, set_altitude},
 }};
 
 std::string known_key_list() {
@@ -248,6 +282,16 @@ void apply_entry(Calibration& cal, std::set<std::string_view>& seen, const IniEn
         key->apply(cal, entry.value);
     } catch (const ParseError& e) {
         throw ParseError(fmt::format("{}: {}", key->name, e.what()));
+    }
+}
+
+// A place is a latitude and a longitude (the altitude is optional).
+void check_location_keys(const std::set<std::string_view>& seen) {
+    if (seen.contains("Latitude") != seen.contains("Longitude") ||
+        (seen.contains("AltitudeKm") && !seen.contains("Latitude"))) {
+        throw ParseError(fmt::format("a location needs both Latitude and Longitude (AltitudeKm is optional) in "
+                                     "section [{}]",
+                                     kSection));
     }
 }
 
@@ -291,6 +335,10 @@ constexpr std::string_view kFileHeader =
 #   RejectedSamples     readings the fit rejected as outliers
 #   ExpectedHeadingErrorDeg  RMS heading error the fit's own uncertainty leaves (estimate, degrees)
 #   MountRotationDeg    the sensor's rotation against the body (rotation vector, degrees; 0 = unknown)
+#   ExpectedFieldUT     the Earth's field strength at the place (uT, World Magnetic Model) the
+#                       corrected field was scaled to; absent when the place was not given
+#   Latitude Longitude  the place (degrees, geodetic, east positive) and its height above the
+#   AltitudeKm          WGS-84 ellipsoid (km); Latitude and Longitude come together
 )";
 
 }  // namespace
@@ -322,6 +370,7 @@ Calibration parse_calibration(std::string_view text, std::string_view source_nam
                                      missing.size() > 1 ? "s" : "", fmt::join(missing, ", "), kSection));
     }
     try {
+        check_location_keys(seen);
         check_consistency(cal);
     } catch (const ParseError& e) {
         throw ParseError(fmt::format("{}: {}", source_name, e.what()));
@@ -360,6 +409,7 @@ Calibration calibration_from_parts(std::span<const double> matrix, std::span<con
                                          "the readings were taken with", spec->name));
         apply_entry(cal, seen, IniEntry{kSection, key.name, key.value, 0});
     }
+    check_location_keys(seen);
     check_consistency(cal);
     return cal;
 }
@@ -389,6 +439,12 @@ std::string format_calibration(const Calibration& cal) {
     out += fmt::format("RejectedSamples={}\n", q.rejected_count);
     out += fmt::format("ExpectedHeadingErrorDeg={}\n", q.expected_heading_error_deg);
     out += fmt::format("MountRotationDeg={}\n", format_numbers(q.mount_rotation_deg));
+    if (cal.expected_field_ut) out += fmt::format("ExpectedFieldUT={}\n", *cal.expected_field_ut);
+    if (cal.location) {
+        out += fmt::format("Latitude={}\n", cal.location->latitude_deg);
+        out += fmt::format("Longitude={}\n", cal.location->longitude_deg);
+        out += fmt::format("AltitudeKm={}\n", cal.location->altitude_km);
+    }
     return out;
 }
 
