@@ -24,3 +24,7 @@ target_link_libraries(magcald_getsample_latency PRIVATE magcald_cli)
 find_package(Threads REQUIRED)
 add_executable(magcald_calibration_benchmark calibration_benchmark.cpp)
 target_link_libraries(magcald_calibration_benchmark PRIVATE magcald_cli Threads::Threads)
+
+# The soak's load generator (bench/soak.sh drives it; a program, not a test).
+add_executable(magcald_soak_client soak_client.cpp)
+target_link_libraries(magcald_soak_client PRIVATE magcald_service)

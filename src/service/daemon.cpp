@@ -382,6 +382,9 @@ void Daemon::start_timer() {
                                     std::max<std::uint64_t>(period / 20, 100), on_tick, this);
     if (r < 0) throw Error(fmt::format("cannot add the sample timer: {}", std::strerror(-r)));
     timer_.reset(source);
+    // Sampling comes before answering calls: a flood of D-Bus calls delays the replies, never
+    // the samples (nor the watchdog, which the loop pings whatever it runs).
+    sd_event_source_set_priority(source, SD_EVENT_PRIORITY_IMPORTANT);
 }
 
 void Daemon::reload() {
