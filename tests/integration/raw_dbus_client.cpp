@@ -5,6 +5,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <stdexcept>
@@ -178,7 +179,7 @@ std::uint32_t RawDbusClient::call_u32_with_fds(const std::string& destination, c
     return send_message(method_call(destination, path, interface, member, "u", body.bytes, fds.size()), fds);
 }
 
-bool RawDbusClient::read_message(int timeout_ms, std::uint8_t& type, std::uint32_t& reply_serial,
+RawDbusClient::Read RawDbusClient::read_message(int timeout_ms, std::uint8_t& type, std::uint32_t& reply_serial,
                                  std::string& error_name) {
     for (;;) {
         if (buffer_.size() >= 16) {
@@ -212,14 +213,18 @@ bool RawDbusClient::read_message(int timeout_ms, std::uint8_t& type, std::uint32
                     }
                 }
                 buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(header + body));
-                return true;
+                return Read::message;
             }
         }
         pollfd p{fd_, POLLIN, 0};
-        if (::poll(&p, 1, timeout_ms) <= 0) return false;
+        const int ready = ::poll(&p, 1, timeout_ms);
+        if (ready < 0 && errno == EINTR) continue;
+        if (ready < 0) fail("poll");
+        if (ready == 0) return Read::timeout;
         std::uint8_t chunk[4096];
         const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
-        if (n <= 0) return false;
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return Read::closed;
         buffer_.insert(buffer_.end(), chunk, chunk + n);
     }
 }
@@ -232,7 +237,9 @@ std::string RawDbusClient::wait_reply(std::uint32_t serial, int timeout_ms) {
         std::uint8_t type = 0;
         std::uint32_t reply_serial = 0;
         std::string error_name;
-        if (!read_message(static_cast<int>(left.count()), type, reply_serial, error_name)) return "timeout";
+        const Read read = read_message(static_cast<int>(left.count()), type, reply_serial, error_name);
+        if (read == Read::timeout) return "timeout";
+        if (read == Read::closed) return "closed";
         if (reply_serial != serial) continue;
         if (type == 2) return "";
         if (type == 3) return error_name;

@@ -24,7 +24,8 @@ public:
                                     const std::string& interface, const std::string& member, std::uint32_t value,
                                     const std::vector<int>& fds);
     // Waits up to `timeout_ms` for the reply to `serial`: "" for a method return, the error
-    // name for an error, "timeout" when none came.
+    // name for an error, "timeout" when none came, "closed" when the bus closed the connection
+    // (what a bus does to a client whose message it will not take at all).
     std::string wait_reply(std::uint32_t serial, int timeout_ms);
 
 private:
@@ -33,7 +34,8 @@ private:
                                                  const std::string& signature, const std::vector<std::uint8_t>& body,
                                                  std::size_t fd_count);
     std::uint32_t send_message(std::vector<std::uint8_t> message, const std::vector<int>& fds);
-    bool read_message(int timeout_ms, std::uint8_t& type, std::uint32_t& reply_serial, std::string& error_name);
+    enum class Read { message, timeout, closed };
+    Read read_message(int timeout_ms, std::uint8_t& type, std::uint32_t& reply_serial, std::string& error_name);
 
     int fd_ = -1;
     std::uint32_t serial_ = 0;

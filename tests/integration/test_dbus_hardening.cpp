@@ -69,21 +69,35 @@ private:
 
 // 16 descriptors attached to each of 80 ReadRaw calls once filled the daemon's descriptor
 // table (the "u" signature ignored them; the pending calls kept them) and sd-bus dropped the
-// connection. The daemon now takes no descriptors at all: the bus refuses such calls.
+// connection. The daemon now takes no descriptors at all, so the bus refuses such calls: with an
+// error reply, or (some dbus-daemon builds and kernels) by closing the sender's connection.
+// Either way the daemon never sees them; what matters is that it holds none and keeps serving.
 TEST(DbusHardening, DescriptorsAttachedToACallAreRefusedAndNeverHeld) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n"));
     const pid_t daemon = f.daemon().pid();
     const int fds_before = open_fd_count(daemon);
-    RawDbusClient attacker(f.address());
+    auto attacker = std::make_unique<RawDbusClient>(f.address());
     std::vector<int> fds;
     for (int i = 0; i < 16; ++i) fds.push_back(::open("/dev/null", O_RDONLY | O_CLOEXEC));
+    int errors = 0;
+    int closed = 0;
     // One after another, each answered before the next: the bus's own queue limits stay out of it.
     for (int call = 0; call < 80; ++call) {
-        const std::uint32_t serial = attacker.call_u32_with_fds(kBusName, kPath, kInterface, "ReadRaw", 1000, fds);
-        const std::string reply = attacker.wait_reply(serial, 10'000);
+        const std::uint32_t serial =
+            attacker->call_u32_with_fds(kBusName, kPath, kInterface, "ReadRaw", 1000, fds);
+        const std::string reply = attacker->wait_reply(serial, 10'000);
         ASSERT_NE(reply, "") << "call " << call << ": a call carrying descriptors must not be taken";
-        ASSERT_NE(reply, "timeout") << "call " << call << ": and must be answered at once";
+        ASSERT_NE(reply, "timeout") << "call " << call << ": and must be refused at once";
+        if (reply == "closed") {
+            ++closed;
+            attacker = std::make_unique<RawDbusClient>(f.address());
+        } else {
+            ++errors;
+        }
     }
+    EXPECT_EQ(errors + closed, 80);
+    RecordProperty("refused_with_an_error", errors);
+    RecordProperty("refused_by_closing", closed);
     for (int fd : fds) ::close(fd);
     EXPECT_LE(open_fd_count(daemon), fds_before) << "the daemon holds none of them";
     EXPECT_TRUE(f.daemon().running());

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Line and branch coverage of the unit suite, per layer (gcovr, from Debian's gcovr package).
+# Builds build-coverage/ with gcc --coverage, runs the unit tests (not the integration tests:
+# the figure is what the unit tests alone prove), and prints one row per layer; the HTML
+# report is build-coverage/coverage/index.html.
+# Usage: tools/coverage.sh
+set -euo pipefail
+top=$(cd "$(dirname "$0")/.." && pwd)
+build=$top/build-coverage
+jobs=$(nproc 2>/dev/null || echo 2)
+if ! command -v gcovr >/dev/null; then
+    echo "== installing gcovr"
+    if [ "$(id -u)" -eq 0 ]; then apt-get install -y --no-install-recommends gcovr >/dev/null
+    else sudo apt-get install -y --no-install-recommends gcovr >/dev/null; fi
+fi
+cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=Debug -DMAGCALD_BUILD_BENCH=OFF -DMAGCALD_BUILD_TESTS=ON \
+    -DCMAKE_CXX_FLAGS="--coverage -O0" -DCMAKE_EXE_LINKER_FLAGS="--coverage" >/dev/null
+cmake --build "$build" -j"$jobs" --target magcald_unit_tests
+find "$build" -name '*.gcda' -delete
+(cd "$build" && ./tests/magcald_unit_tests --gtest_brief=1 >/dev/null)
+mkdir -p "$build/coverage"
+printf '%-10s %8s %8s\n' layer lines branches
+for layer in core sys chip sim io service cli; do
+    summary=$(gcovr --root "$top" --object-directory "$build" --filter "$top/src/$layer/" \
+        --exclude-throw-branches --exclude-unreachable-branches --print-summary --txt /dev/null 2>/dev/null)
+    lines=$(printf '%s\n' "$summary" | sed -n 's/^lines: *\([0-9.]*%\).*/\1/p')
+    branches=$(printf '%s\n' "$summary" | sed -n 's/^branches: *\([0-9.]*%\).*/\1/p')
+    printf '%-10s %8s %8s\n' "$layer" "$lines" "$branches"
+done
+gcovr --root "$top" --object-directory "$build" --filter "$top/src/" --exclude-throw-branches \
+    --exclude-unreachable-branches --html-details "$build/coverage/index.html" >/dev/null 2>&1
+echo "HTML report: $build/coverage/index.html"
