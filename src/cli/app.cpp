@@ -1,4 +1,5 @@
 #include "magcald/cli/commands.hpp"
+#include "magcald/cli/plain_help.hpp"
 #include "magcald/core/error.hpp"
 
 #include <fmt/format.h>
@@ -16,6 +17,8 @@ int run_app(int argc, char** argv) {
     app.set_version_flag("--version", MAGCALD_VERSION);
     app.require_subcommand(1);
     app.fallthrough(false);
+    // Before the subcommands are added: each copies its parent's formatter.
+    app.formatter(std::make_shared<PlainFormatter>());
 
     add_fit_command(app);
     add_apply_command(app);
@@ -37,6 +40,12 @@ int run_app(int argc, char** argv) {
         if (std::find(names.begin(), names.end(), first) == names.end()) {
             fmt::print(stderr, "unknown subcommand '{}' (one of {})\nRun with --help for more information.\n", first,
                        fmt::join(names, ", "));
+            return kUsageExitCode;
+        }
+        // CLI11 would report a misspelt option as "not expected", or as a missing required one.
+        const std::vector<std::string> args(argv + 2, argv + argc);
+        if (const auto message = unknown_option_message(*app.get_subcommand(first), args)) {
+            fmt::print(stderr, "{}\n", *message);
             return kUsageExitCode;
         }
     }

@@ -332,7 +332,8 @@ void add_calibrate_command(CLI::App& app) {
                         "Ignored when the daemon is running (readings then come through it)");
     add_address_option(*command, options->address);
     command->add_option("--samples", options->samples,
-                        "readings averaged at each position (seed), at least this many a turn (six-face); default 100");
+                        "readings averaged at each position (seed), at least this many a turn (six-face); default 100")
+        ->check(CLI::Range(10, 100000));  // a usage error (exit 2), before anything is asked
     command->add_option("--record", options->record_path, "write every reading used to FILE.csv (magcald fit's format)");
     command->add_option("--plot", options->plot_path, "write an SVG of the readings before and after correction");
     command->add_option("--output", options->output_path, "calibration file to write (default: the daemon's, " +

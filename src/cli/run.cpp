@@ -1,4 +1,4 @@
-// `magcald run`: the daemon (src/service/daemon.cpp), and the hidden `magcald introspect`
+// `magcald run`: the daemon (src/service/daemon.cpp), and `magcald introspect`
 // that prints the D-Bus interface XML from the real vtable (used at build time).
 #include "magcald/cli/commands.hpp"
 #include "magcald/service/daemon.hpp"
@@ -25,9 +25,8 @@ void add_run_command(CLI::App& app) {
     run->add_flag("--verbose", options->verbose, "Log debug lines too");
     run->callback([options] { service::run_daemon(*options); });
 
-    // Hidden (empty group): for the build, not for users.
-    auto* introspect = app.add_subcommand("introspect", "Print the D-Bus introspection XML of the interface");
-    introspect->group("");
+    // Listed in the help: the build uses it, and so can a user writing a client.
+    auto* introspect = app.add_subcommand("introspect", "Print the D-Bus interface of the daemon (org.magcald.Magnetometer1) as introspection XML");
     introspect->callback([] { fmt::print("{}", service::DbusObject::introspection_xml()); });
 }
 

@@ -94,5 +94,40 @@ TEST(CliOptions, UsageErrorsDoNotPrintAMagcaldErrorLine) {
     EXPECT_THAT(run_magcald({"fit", "--method", "seed"}).err, Not(HasSubstr("magcald: ")));
 }
 
+// Help is for people: no CLI11 type jargon, and every subcommand listed.
+TEST(CliOptions, HelpIsInPlainWords) {
+    const ProcessResult top = run_magcald({"--help"});
+    for (const char* command : {"fit", "apply", "read", "selftest", "run", "calibrate", "field", "introspect"})
+        EXPECT_THAT(top.out, HasSubstr(std::string("\n  ") + command + " ")) << command;
+    for (const char* command : {"fit", "apply", "read", "selftest", "run", "calibrate", "field"}) {
+        const ProcessResult r = run_magcald({command, "--help"});
+        for (const char* jargon : {"ENUM", "FLOAT", "INT:", "->", "OR {", "LSB_PER_GAUSS", "REQUIRED", "Needs:"})
+            EXPECT_THAT(r.out, Not(HasSubstr(jargon))) << command << " --help shows " << jargon;
+    }
+    EXPECT_THAT(run_magcald({"read", "--help"}).out, HasSubstr("--count N (default 10)"));
+    EXPECT_THAT(run_magcald({"fit", "--help"}).out, HasSubstr("--latitude NUMBER (needs --longitude)"));
+}
+
+// A misspelt option used to come out as "--method is required" or "arguments were not expected".
+TEST(CliOptions, AMisspeltOptionIsAnsweredWithTheOneMeant) {
+    const ProcessResult typo = run_magcald({"fit", "--methd", "seed", "--input", "i", "--output", "o"});
+    EXPECT_EQ(typo.exit_code, kUsageError);
+    EXPECT_THAT(typo.err, HasSubstr("magcald fit: there is no option --methd; did you mean --method?"));
+    const ProcessResult prefix = run_magcald({"read", "--device", "sim", "--calib=c.conf"});
+    EXPECT_EQ(prefix.exit_code, kUsageError);
+    EXPECT_THAT(prefix.err, HasSubstr("did you mean --calibration?"));
+    const ProcessResult unrelated = run_magcald({"read", "--device", "sim", "--frobnicate"});
+    EXPECT_EQ(unrelated.exit_code, kUsageError);
+    EXPECT_THAT(unrelated.err, HasSubstr("there is no option --frobnicate"));
+    EXPECT_THAT(unrelated.err, Not(HasSubstr("did you mean")));
+}
+
+// Usage errors exit 2 everywhere, before anything is asked or opened.
+TEST(CliOptions, ABadCalibrateSampleCountIsAUsageError) {
+    const ProcessResult r = run_magcald({"calibrate", "--device", "sim", "--samples", "-5"});
+    EXPECT_EQ(r.exit_code, kUsageError);
+    EXPECT_THAT(r.err, HasSubstr("--samples"));
+}
+
 }  // namespace
 }  // namespace magcald::test

@@ -1,0 +1,31 @@
+// The command line in plain words: help without CLI11's type jargon ("ENUM:value in {...}",
+// "FLOAT:LSB_PER_GAUSS"), and a misspelt option answered with the option that was meant.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace magcald::cli {
+
+// Shows an option's value as a plain placeholder (N, NUMBER, NAME, TEXT), its default as
+// "(default X)", and "(required)" / "(needs --x)" in words. Set it on the top-level app before
+// the subcommands are added: they copy the parent's formatter when created.
+class PlainFormatter : public CLI::Formatter {
+public:
+    std::string make_option_opts(const CLI::Option* option) const override;
+};
+
+// The placeholder shown for a CLI11 type name: "ENUM:value in {a->0}" -> "NAME", "INT" -> "N".
+std::string plain_value_label(const std::string& type_name);
+
+// Edit distance between two option names (insertions, deletions, substitutions).
+std::size_t edit_distance(const std::string& a, const std::string& b);
+
+// For the arguments of one subcommand: the first long option it does not have, as a message
+// naming it and, when one is close (a typo or a prefix), the option that was probably meant.
+std::optional<std::string> unknown_option_message(const CLI::App& command, const std::vector<std::string>& args);
+
+}  // namespace magcald::cli

@@ -1,0 +1,89 @@
+#include "magcald/cli/plain_help.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <numeric>
+#include <sstream>
+
+namespace magcald::cli {
+
+std::string plain_value_label(const std::string& type_name) {
+    const std::string kind = type_name.substr(0, type_name.find(':'));
+    if (kind == "ENUM") return "NAME";
+    if (kind == "INT" || kind == "UINT") return "N";
+    if (kind == "FLOAT") return "NUMBER";
+    return kind;
+}
+
+std::string PlainFormatter::make_option_opts(const CLI::Option* option) const {
+    if (!option->get_option_text().empty()) return " " + option->get_option_text();
+    std::ostringstream out;
+    if (option->get_type_size() != 0 && !option->get_type_name().empty()) {
+        out << " " << plain_value_label(option->get_type_name());
+        if (option->get_expected_max() == CLI::detail::expected_max_vector_size) out << " ...";
+        if (!option->get_default_str().empty()) out << " (default " << option->get_default_str() << ")";
+        if (option->get_required()) out << " (required)";
+    }
+    for (const CLI::Option* needed : option->get_needs()) out << " (needs " << needed->get_name() << ")";
+    for (const CLI::Option* excluded : option->get_excludes()) out << " (not with " << excluded->get_name() << ")";
+    return out.str();
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    std::iota(row.begin(), row.end(), std::size_t{0});
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        std::size_t diagonal = row[0];
+        row[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            const std::size_t substitution = diagonal + (a[i - 1] == b[j - 1] ? 0 : 1);
+            diagonal = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, substitution});
+        }
+    }
+    return row[b.size()];
+}
+
+namespace {
+
+std::vector<std::string> long_option_names(const CLI::App& command) {
+    std::vector<std::string> names;
+    for (const CLI::Option* option : command.get_options()) {
+        for (const std::string& name : option->get_lnames()) names.push_back("--" + name);
+    }
+    return names;
+}
+
+// The closest known name: within two edits (a typo), or one the given text begins or ends.
+std::optional<std::string> closest_option(const std::string& given, const std::vector<std::string>& names) {
+    std::optional<std::string> best;
+    std::size_t best_distance = 3;
+    for (const std::string& name : names) {
+        const std::size_t distance = edit_distance(given, name);
+        if (distance < best_distance) best = name, best_distance = distance;
+    }
+    if (best) return best;
+    for (const std::string& name : names) {
+        if (name.starts_with(given) || given.starts_with(name)) return name;
+    }
+    return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<std::string> unknown_option_message(const CLI::App& command, const std::vector<std::string>& args) {
+    const std::vector<std::string> names = long_option_names(command);
+    for (const std::string& arg : args) {
+        if (arg == "--") break;  // what follows is not an option
+        if (!arg.starts_with("--") || arg.size() == 2) continue;
+        const std::string name = arg.substr(0, arg.find('='));
+        if (std::find(names.begin(), names.end(), name) != names.end()) continue;
+        std::string message = fmt::format("magcald {}: there is no option {}", command.get_name(), name);
+        if (const auto meant = closest_option(name, names)) message += fmt::format("; did you mean {}?", *meant);
+        return message + fmt::format("\nRun 'magcald {} --help' for its options.", command.get_name());
+    }
+    return std::nullopt;
+}
+
+}  // namespace magcald::cli
