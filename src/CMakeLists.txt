@@ -70,11 +70,14 @@ target_compile_definitions(magcald_io PUBLIC
   MAGCALD_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}"
   MAGCALD_SOURCE_WMM_FILE="${PROJECT_SOURCE_DIR}/data/wmm/WMM2025.COF")
 
+# The unit's StateDirectory=magcald is /var/lib/magcald whatever the install prefix, so the
+# daemon's calibration lives there by default (a /usr/local build too: CLI and daemon agree).
+set(MAGCALD_STATE_DIR "/var/lib/magcald" CACHE PATH "Where the daemon keeps its calibration (systemd's StateDirectory)")
 magcald_layer(service SOURCES service/*.cpp
   PUBLIC magcald_core magcald_sys magcald_chip magcald_io PkgConfig::SYSTEMD fmt::fmt VIEW magcald/service)
 target_compile_definitions(magcald_service PUBLIC
   MAGCALD_SYSCONFDIR="${CMAKE_INSTALL_FULL_SYSCONFDIR}"
-  MAGCALD_LOCALSTATEDIR="${CMAKE_INSTALL_FULL_LOCALSTATEDIR}")
+  MAGCALD_STATE_DIR="${MAGCALD_STATE_DIR}")
 
 magcald_layer(cli SOURCES cli/*.cpp
   PUBLIC magcald_service magcald_io magcald_chip magcald_sim magcald_core magcald_sys CLI11::CLI11 fmt::fmt

@@ -235,7 +235,7 @@ DisturbanceLimits DaemonConfig::disturbance_limits() const {
 std::string default_config_path() { return std::string(MAGCALD_SYSCONFDIR) + "/magcald/magcald.conf"; }
 
 std::string default_calibration_path() {
-    return std::string(MAGCALD_LOCALSTATEDIR) + "/lib/magcald/calibration.conf";
+    return std::string(MAGCALD_STATE_DIR) + "/calibration.conf";
 }
 
 DaemonConfig parse_config(std::string_view text, std::string_view source_name) {

@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <cmath>
 
 namespace magcald::service {
@@ -117,6 +119,27 @@ TEST(ServiceConfig, ASampleRateTooSmallForAPeriodIsRefused) {
 TEST(ServiceConfig, LoadConfigMissingFileIsDefaultsOnlyWhenAllowed) {
     EXPECT_EQ(load_config("/nonexistent/magcald.conf", true).sample_rate_hz, 15.0);
     EXPECT_THROW(load_config("/nonexistent/magcald.conf", false), Error);
+}
+
+}  // namespace
+}  // namespace magcald::service
+
+namespace magcald::service {
+namespace {
+
+// The unit's StateDirectory= is where systemd lets the daemon write, under /var/lib whatever the
+// install prefix; calibrate and the daemon default to the same file there (a /usr/local build
+// once defaulted to /usr/local/var/lib/..., which the daemon could not write).
+TEST(ServiceConfigPaths, TheDefaultCalibrationIsInTheUnitsStateDirectory) {
+    std::ifstream unit(std::string(MAGCALD_TEST_DATA_DIR) + "/../../systemd/magcald.service");
+    ASSERT_TRUE(unit) << "systemd/magcald.service";
+    std::string line;
+    std::string state_directory;
+    while (std::getline(unit, line)) {
+        if (line.starts_with("StateDirectory=")) state_directory = line.substr(std::string("StateDirectory=").size());
+    }
+    ASSERT_FALSE(state_directory.empty());
+    EXPECT_EQ(default_calibration_path(), "/var/lib/" + state_directory + "/calibration.conf");
 }
 
 }  // namespace
