@@ -234,6 +234,9 @@ void Daemon::apply_calibration(const Calibration& cal) {
     state_.calibrated = calibrated;
     state_.calibration_method = calibrated ? cal.method : CalibrationMethod::Identity;
     state_.calibration_time_usec = calibrated ? parse_utc_timestamp(cal.date).value_or(0) : 0;
+    // 0 is what a file without the key reads as: not estimated, never "no error".
+    const double expected_error = cal.quality.expected_heading_error_deg;
+    state_.calibration_expected_error_deg = calibrated && expected_error > 0.0 ? expected_error : kNaN;
     update_disturbance_reference();
 }
 

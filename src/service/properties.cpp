@@ -54,6 +54,10 @@ const std::array kProperties{
     Property{"CalibrationTimeUSec", kAnnounced,
              [](const PublishedState& s) -> PropertyValue { return s.calibration_time_usec; },
              "When the applied calibration was made, microseconds since the epoch; 0 if unknown."},
+    Property{"CalibrationExpectedErrorDeg", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue { return s.calibration_expected_error_deg; },
+             "RMS heading error over level headings the applied calibration is expected to leave (its "
+             "ExpectedHeadingErrorDeg, estimated from the calibration's own data), degrees; NaN if unknown."},
     // The location (location.hpp): the declination's source and the field expected there.
     Property{"DeclinationSource", kAnnounced,
              [](const PublishedState& s) -> PropertyValue {

@@ -60,6 +60,7 @@ TEST(DbusApi, EveryPropertyReadsWithBusctl) {
         EXPECT_EQ(r.exit_code, 0) << property << ": " << r.err;
         EXPECT_EQ(r.out, value + "\n") << property;
     }
+    EXPECT_TRUE(std::isnan(f.client().get_double("CalibrationExpectedErrorDeg"))) << "uncalibrated: unknown, not 0";
     for (const std::string property : {"Heading", "TrueHeading", "FieldStrength"}) {
         const auto r = busctl_get(f, property);
         ASSERT_EQ(r.exit_code, 0) << property << ": " << r.err;
@@ -88,7 +89,8 @@ TEST(DbusApi, IntrospectionShowsTheInstalledInterface) {
          {"Heading", "TrueHeading", "Declination", "Field", "FieldStrength", "RawField", "TimestampUSec",
           "SampleRate", "State", "Calibrated", "CalibrationMethod", "CalibrationTimeUSec", "Chip", "Device",
           "Address", "GetSample", "ReadRaw", "ReloadCalibration", "SetCalibration", "DeclinationSource", "Location",
-          "LocationDetail", "ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance"}) {
+          "LocationDetail", "ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance",
+          "CalibrationExpectedErrorDeg"}) {
         EXPECT_THAT(r.out, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("<!-- " + member + ": ")) << member << " is documented";

@@ -226,7 +226,8 @@ TEST(DbusHardening, SetCalibrationKeepsTheWholeCalibrationAndTheOneTrueBackup) {
                                          {{"Date", "2026-12-14T08:00:00Z"},
                                           {"FieldSpreadPercent", "0.38"},
                                           {"NoiseUT", "0.186"},
-                                          {"Samples", "1697"}}),
+                                          {"Samples", "1697"},
+                                          {"ExpectedHeadingErrorDeg", "0.42"}}),
               "");
     const Calibration saved = io::load_calibration(f.calibration_path());
     EXPECT_EQ(saved.method, CalibrationMethod::SixFace);
@@ -238,6 +239,8 @@ TEST(DbusHardening, SetCalibrationKeepsTheWholeCalibrationAndTheOneTrueBackup) {
     EXPECT_EQ(backup.method, CalibrationMethod::Seed) << "the .bak is the previous calibration";
     EXPECT_EQ(backup.date, "2026-12-01T10:00:00Z");
     EXPECT_EQ(f.client().get_u64("CalibrationTimeUSec"), 1'797'235'200'000'000u) << "2026-12-14T08:00:00Z";
+    EXPECT_EQ(saved.quality.expected_heading_error_deg, 0.42);
+    EXPECT_EQ(f.client().get_double("CalibrationExpectedErrorDeg"), 0.42) << "published as the file has it";
 }
 
 // A gain change on SIGHUP republished the last counts converted with the new gain.

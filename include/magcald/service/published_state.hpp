@@ -61,6 +61,8 @@ struct PublishedState {
     bool calibrated = false;
     CalibrationMethod calibration_method = CalibrationMethod::Identity;
     std::uint64_t calibration_time_usec = 0;
+    // The applied calibration's ExpectedHeadingErrorDeg; NaN when uncalibrated or not estimated.
+    double calibration_expected_error_deg = kNaN;
     ChipModel chip = ChipModel::Hmc5883l;  // const on the bus
     std::string device;              // const on the bus
     std::uint16_t address = 0;       // const on the bus
