@@ -219,6 +219,24 @@ TEST_F(Hmc5883lTest, MinusFourThousandNinetySixIsSaturationNeverAValue) {
     EXPECT_EQ(reading.counts[0], 10);
 }
 
+// Each axis saturates on its own: the flag must say so whichever axis it is, not only the last
+// one decoded, and only that axis loses its value.
+TEST_F(Hmc5883lTest, SaturationOfAnyOneAxisAloneFlagsTheReading) {
+    Hmc5883l chip = configured_and_primed();
+    for (int axis = 0; axis < 3; ++axis) {
+        std::array<int, 3> counts{10, 20, 30};
+        counts[static_cast<std::size_t>(axis)] = -4096;
+        InSequence order;
+        expect_ready_data(counts[0], counts[1], counts[2]);
+        const auto reading = chip.read();
+        EXPECT_TRUE(reading.saturated) << "axis " << axis;
+        for (int other = 0; other < 3; ++other) {
+            if (other == axis) EXPECT_TRUE(std::isnan(reading.counts[other])) << "axis " << axis;
+            else EXPECT_EQ(reading.counts[other], counts[static_cast<std::size_t>(other)]) << "axis " << axis;
+        }
+    }
+}
+
 TEST_F(Hmc5883lTest, AGainChangeDropsOneReadingAndTheSameGainDoesNot) {
     Hmc5883l chip = configured_and_primed();
     InSequence order;

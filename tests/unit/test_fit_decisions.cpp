@@ -1,0 +1,222 @@
+// The fits' individual decisions, each stated exactly on noise-free (unrounded) readings where
+// the maths is exact: one common scale for the columns, the quantisation floor of the noise, the
+// degrees of freedom of the noise estimate, the turn-label tolerance, the vertical-field floor,
+// the ellipse centre on uneven turns, the plane refusal and the wrapped coverage gap. Each test
+// was written against a mutation that survived the rest of the suite (tools/mutants/).
+#include "magcald/core/error.hpp"
+#include "magcald/core/fit.hpp"
+#include "magcald/core/planar_ellipse.hpp"
+#include "test_fit_support.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <string>
+
+using namespace magcald;
+using magcald::test::level_heading_error;
+using ::testing::HasSubstr;
+
+namespace {
+
+constexpr double kGain = 1090.0;
+constexpr double kCountsToUt = 100.0 / kGain;
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+// Rounding to whole counts alone: 1/sqrt(12) count (the floor face_centres.cpp never goes under).
+const double kQuantisationCounts = 1.0 / std::sqrt(12.0);
+
+// A sensor with unequal axis gains (the error the common scale must keep), non-orthogonal axes
+// and a hard-iron offset; no noise (readings are taken unrounded, from ideal_counts()).
+sim::SensorModel gain_mismatched_model(double inclination_deg = 65.0, double total_ut = 50.0) {
+    sim::ErrorBudget budget;
+    budget.gain_error = {0.05, -0.05, 0.02};
+    budget.nonorthogonality_deg = {1.0, -0.5, 0.7};
+    sim::SensorErrors errors;
+    errors.distortion = sim::make_distortion(budget);
+    errors.offset_ut = {12.0, -7.0, 4.0};
+    return sim::SensorModel(sim::WorldField{total_ut, inclination_deg}, errors, kGain, 1);
+}
+
+Samples ideal_whole_turns(sim::SensorModel& model, int count) {
+    Samples samples;
+    for (Face face : kAllFaces) {
+        for (int i = 0; i < count; ++i) {
+            model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 7.0 + 360.0 * i / count));
+            samples.push_back({model.ideal_counts(), face, std::nullopt});
+        }
+    }
+    return samples;
+}
+
+// The paper's positions, unrounded: `per_position` copies of the reading at turn 0 and at 180.
+Samples ideal_positions(sim::SensorModel& model, int per_position) {
+    Samples samples;
+    for (Face face : kAllFaces) {
+        for (double turn : {0.0, 180.0}) {
+            model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn));
+            for (int i = 0; i < per_position; ++i) samples.push_back({model.ideal_counts(), face, turn});
+        }
+    }
+    return samples;
+}
+
+std::string fit_error_of(const std::function<void()>& fit_call) {
+    try {
+        fit_call();
+    } catch (const FitError& e) {
+        return e.what();
+    }
+    return "no FitError";
+}
+
+}  // namespace
+
+// C = d / (2V) with one V for all three columns: M A is then a multiple of the identity (the
+// mean column length), so the corrected field is the true field times one number and every
+// heading is exact, even with the column-scale refinement off. Normalising each column on its
+// own would turn the 5 % gain mismatch into about 1.4 degrees of heading error.
+TEST(FitDecisions, SixFaceUsesOneCommonScaleForTheThreeColumns) {
+    sim::SensorModel model = gain_mismatched_model();
+    const Samples samples = ideal_whole_turns(model, 72);
+    FitOptions options;
+    options.refine_axis_scales = false;
+    const Calibration cal = fit_six_face(samples, options);
+    const Eigen::Matrix3d& a = model.errors().distortion;
+    const double mean_column = (a.col(0).norm() + a.col(1).norm() + a.col(2).norm()) / 3.0;
+    const Eigen::Matrix3d product = cal.matrix * a;
+    EXPECT_LT((product - mean_column * Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-9) << product;
+    EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-6);
+    EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 1e-9);
+}
+
+// On readings with no noise at all the measured residuals are ~0, but readings are whole counts:
+// the estimate never drops under the 1/sqrt(12) count of rounding.
+TEST(FitDecisions, TheNoiseEstimateNeverDropsUnderTheQuantisationFloor) {
+    sim::SensorModel model = gain_mismatched_model();
+    EXPECT_DOUBLE_EQ(fit_six_face(ideal_whole_turns(model, 72)).quality.noise_ut, kQuantisationCounts * kCountsToUt);
+    EXPECT_DOUBLE_EQ(fit_seed(ideal_positions(model, 5)).quality.noise_ut, kQuantisationCounts * kCountsToUt);
+}
+
+// Pooled over the positions: noise^2 = sum of squared residuals / (3 (n - 1)) per position (the
+// mean of each position is fitted). Two readings m +- e per position: residuals 2 |e|^2, 3
+// degrees of freedom, so the noise is exactly sqrt(2/3) |e|.
+TEST(FitDecisions, TheSeedNoiseEstimateCountsEachPositionsMeanAsFitted) {
+    sim::SensorModel model = gain_mismatched_model();
+    const Samples means = ideal_positions(model, 1);
+    const Eigen::Vector3d e(3.0, 1.0, -2.0);
+    Samples samples;
+    for (const Sample& s : means) {
+        samples.push_back({s.raw + e, s.face, s.turn_deg});
+        samples.push_back({s.raw - e, s.face, s.turn_deg});
+    }
+    const Calibration cal = fit_seed(samples);
+    EXPECT_NEAR(cal.quality.noise_ut, std::sqrt(2.0 / 3.0) * e.norm() * kCountsToUt, 1e-12);
+    // The centres are the means: the readings' deviations cancel exactly.
+    EXPECT_LT((cal.offset_ut - fit_seed(means).offset_ut).norm(), 1e-9);
+}
+
+// Turn labels within 0.5 degrees are one position ("180" and "179.8" are the same place); a
+// position 3 degrees away is another one, which the seed method (positions 0 and 180 only) must
+// leave out entirely.
+TEST(FitDecisions, TurnLabelsHalfADegreeApartAreOnePositionThreeDegreesApartAreNot) {
+    sim::SensorModel model = gain_mismatched_model();
+    const Samples plain = ideal_positions(model, 4);
+    const Calibration reference = fit_seed(plain);
+
+    Samples with_stray = plain;
+    for (Face face : kAllFaces) {
+        model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 183.0));
+        for (int i = 0; i < 4; ++i) with_stray.push_back({model.ideal_counts(), face, 183.0});
+    }
+    const Calibration stray = fit_seed(with_stray);
+    EXPECT_LT((stray.matrix - reference.matrix).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((stray.offset_ut - reference.offset_ut).norm(), 1e-12);
+
+    Samples relabelled = plain;
+    for (Sample& s : relabelled)
+        if (s.turn_deg && *s.turn_deg == 180.0 && s.face == Face::PlusZ) s.turn_deg = 179.6;
+    const Calibration same = fit_seed(relabelled);
+    EXPECT_LT((same.matrix - reference.matrix).cwiseAbs().maxCoeff(), 1e-12);
+
+    for (Sample& s : relabelled)
+        if (s.turn_deg && *s.turn_deg == 179.6) s.turn_deg = 179.4;
+    EXPECT_THAT(fit_error_of([&] { fit_seed(relabelled); }), HasSubstr("face +z has no sample at turn 180"));
+}
+
+// The floor is on the vertical field |V| = |d_k| / 2, not on the axis vector: with V = 1.5 uT
+// (|d| = 3 uT, far above the noise of noise-free data) the fit refuses, with 2.5 uT it works.
+TEST(FitDecisions, TheVerticalFieldFloorIsOnHalfTheAxisVector) {
+    const double total = 50.0;
+    const auto inclination_for = [&](double vertical_ut) { return std::asin(vertical_ut / total) / kDegToRad; };
+    sim::SensorModel weak = gain_mismatched_model(inclination_for(1.5), total);
+    const std::string refusal = fit_error_of([&] { fit_six_face(ideal_whole_turns(weak, 72)); });
+    EXPECT_THAT(refusal, HasSubstr("the vertical field is too weak"));
+
+    sim::SensorModel enough = gain_mismatched_model(inclination_for(2.5), total);
+    const Calibration cal = fit_six_face(ideal_whole_turns(enough, 72));
+    EXPECT_NEAR(std::abs(cal.quality.vertical_field_ut), 2.5 * cal.quality.mean_field_ut / total, 1e-6);
+}
+
+// Points on an exact ellipse, bunched on one side of the turn: their mean is far from the centre,
+// the conic's centre is the centre.
+TEST(FitDecisions, TheEllipseCentreIsTheConicsNotTheMeanOfUnevenPoints) {
+    const Eigen::Vector3d centre(20.0, -35.0, 8.0);
+    const Eigen::Vector3d u = Eigen::Vector3d(1.0, 0.2, 0.1).normalized();
+    const Eigen::Vector3d v = u.cross(Eigen::Vector3d(0.1, -0.3, 1.0)).normalized();
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < 60; ++i) {
+        // Two thirds of the points in a quarter of the turn.
+        const double t = i < 40 ? 90.0 * i / 40.0 : 90.0 + 270.0 * (i - 40) / 20.0;
+        points.push_back(centre + 30.0 * std::cos(t * kDegToRad) * u + 27.0 * std::sin(t * kDegToRad) * v);
+    }
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& p : points) mean += p;
+    mean /= static_cast<double>(points.size());
+    ASSERT_GT((mean - centre).norm(), 5.0);  // the test means something only if the mean is off
+    const PlanarEllipse e = fit_planar_ellipse(points, "uneven turn");
+    EXPECT_LT((e.centre - centre).norm(), 1e-9) << e.centre.transpose();
+}
+
+// A "turn" whose out-of-plane scatter is a tenth of its in-plane spread (eigenvalue ratio 10,
+// under the 25 the fit demands) is refused; the same at a ratio of 50 is fitted.
+TEST(FitDecisions, SamplesThatHardlySpreadAcrossAPlaneAreRefused) {
+    const auto turn_with_ratio = [](double ratio) {
+        // In-plane eigenvalues N r^2 / 2 each, out-of-plane N s^2: ratio = r^2 / (2 s^2).
+        const double r = 20.0, s = r / std::sqrt(2.0 * ratio);
+        std::vector<Eigen::Vector3d> points;
+        for (int i = 0; i < 72; ++i) {
+            const double t = 5.0 * i * kDegToRad;
+            points.emplace_back(r * std::cos(t), r * std::sin(t), (i % 2 == 0 ? s : -s));
+        }
+        return points;
+    };
+    try {
+        fit_planar_ellipse(turn_with_ratio(10.0), "thick turn");
+        ADD_FAILURE() << "a turn with an eigenvalue ratio of 10 was fitted";
+    } catch (const FitError& e) {
+        EXPECT_THAT(std::string(e.what()), HasSubstr("hardly spread across a plane"));
+    }
+    EXPECT_NO_THROW(fit_planar_ellipse(turn_with_ratio(50.0), "thin turn"));
+}
+
+// The largest gap may straddle -180/+180 degrees of the angles the fit measures in its plane.
+// Where those angles start depends on the sign of an eigenvector, so the same part turn is tried
+// as it is and mirrored through its centre (same scatter, so the same plane axes, and the gap on
+// the other side): in one of the two the gap wraps. An ellipse elongated along x puts the plane's
+// first axis along x, where the gap is. Parameter angles -100..100 every 5 degrees.
+TEST(FitDecisions, CoverageCountsTheGapAcrossMinus180) {
+    const Eigen::Vector3d centre(10.0, 0.0, 3.0);
+    std::vector<Eigen::Vector3d> points;
+    for (int deg = -100; deg <= 100; deg += 5)
+        points.push_back(centre + Eigen::Vector3d(40.0 * std::cos(deg * kDegToRad), 12.0 * std::sin(deg * kDegToRad), 0.0));
+    // The gap runs between the end points, across -x: seen from the centre they lie at +-end.
+    const Eigen::Vector3d end = points.back() - centre;
+    const double expected = 2.0 * std::atan2(end.y(), end.x()) / kDegToRad;
+    std::vector<Eigen::Vector3d> mirrored;
+    for (const auto& p : points) mirrored.push_back(2.0 * centre - p);
+    EXPECT_NEAR(fit_planar_ellipse(points, "part turn").coverage_deg, expected, 1e-6);
+    EXPECT_NEAR(fit_planar_ellipse(mirrored, "mirrored part turn").coverage_deg, expected, 1e-6);
+}
