@@ -7,7 +7,7 @@
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 build=$top/build-coverage
-jobs=$(nproc 2>/dev/null || echo 2)
+jobs=${COVERAGE_JOBS:-$(nproc 2>/dev/null || echo 2)}
 if ! command -v gcovr >/dev/null; then
     echo "== installing gcovr"
     if [ "$(id -u)" -eq 0 ]; then apt-get install -y --no-install-recommends gcovr >/dev/null

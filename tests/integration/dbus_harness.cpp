@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -366,23 +367,29 @@ std::string Client::read_raw(std::uint32_t count, std::vector<std::array<std::in
 
 namespace {
 struct WatchState {
-    const Client::SignalHandler* handler;
+    const Client::SignalHandler* handler = nullptr;
+    std::vector<Client::PropertiesSignal>* collected = nullptr;
 };
 
 int on_properties_changed(sd_bus_message* m, void* userdata, sd_bus_error*) {
     auto* state = static_cast<WatchState*>(userdata);
     const char* interface = nullptr;
     if (sd_bus_message_read(m, "s", &interface) < 0) return 0;
-    std::vector<std::string> changed;
+    Client::PropertiesSignal signal;
     if (sd_bus_message_enter_container(m, 'a', "{sv}") < 0) return 0;
     while (sd_bus_message_enter_container(m, 'e', "sv") > 0) {
         const char* name = nullptr;
-        sd_bus_message_read(m, "s", &name);
-        changed.emplace_back(name);
-        sd_bus_message_skip(m, "v");
+        if (sd_bus_message_read(m, "s", &name) < 0 || !name) return 0;
+        signal.changed.emplace_back(name);
+        std::uint64_t timestamp = 0;
+        if (signal.changed.back() == "TimestampUSec" && sd_bus_message_read(m, "v", "t", &timestamp) >= 0)
+            signal.timestamp_usec = timestamp;
+        else
+            sd_bus_message_skip(m, "v");
         sd_bus_message_exit_container(m);
     }
-    (*state->handler)(changed);
+    if (state->handler) (*state->handler)(signal.changed);
+    if (state->collected) state->collected->push_back(std::move(signal));
     return 0;
 }
 }  // namespace
@@ -400,6 +407,45 @@ void Client::watch_properties(std::chrono::milliseconds duration, const SignalHa
         check(r, "sd_bus_process");
         if (r == 0) sd_bus_wait(bus(), end - now);
     }
+}
+
+std::vector<Client::PropertiesSignal> Client::collect_signals(std::size_t count, std::chrono::milliseconds timeout) {
+    std::vector<PropertiesSignal> collected;
+    WatchState state{nullptr, &collected};
+    sd_bus_slot* raw = nullptr;
+    check(sd_bus_match_signal(bus(), &raw, kBusName, kObjectPath, "org.freedesktop.DBus.Properties",
+                              "PropertiesChanged", on_properties_changed, &state),
+          "AddMatch PropertiesChanged");
+    service::SlotPtr slot(raw);
+    const std::uint64_t end = monotonic_usec() + static_cast<std::uint64_t>(timeout.count()) * 1000u;
+    for (std::uint64_t now = monotonic_usec(); now < end && collected.size() < count; now = monotonic_usec()) {
+        const int r = sd_bus_process(bus(), nullptr);
+        check(r, "sd_bus_process");
+        if (r == 0) sd_bus_wait(bus(), end - now);
+    }
+    return collected;
+}
+
+bool wait_for_fresh_sample(Client& client, std::chrono::milliseconds timeout) {
+    timespec now{};
+    ::clock_gettime(CLOCK_REALTIME, &now);
+    const auto after = static_cast<std::uint64_t>(now.tv_sec) * 1000000u + static_cast<std::uint64_t>(now.tv_nsec) / 1000u;
+    return eventually([&] { return client.get_sample().timestamp_usec > after; }, timeout);
+}
+
+std::string signals_exceeding_rate(const std::vector<Client::PropertiesSignal>& signals, double rate_hz) {
+    constexpr double kNewestSampleAgeSec = 0.2;
+    std::vector<std::uint64_t> stamps;
+    for (const auto& s : signals)
+        if (s.timestamp_usec) stamps.push_back(*s.timestamp_usec);
+    if (stamps.size() < 2) return fmt::format("only {} of {} signals carry TimestampUSec", stamps.size(), signals.size());
+    for (std::size_t i = 1; i < stamps.size(); ++i)
+        if (stamps[i] <= stamps[i - 1]) return fmt::format("signal {} announces an older or the same sample", i);
+    const double span_sec = static_cast<double>(stamps.back() - stamps.front()) / 1e6;
+    const double allowed = 1.0 + (span_sec + kNewestSampleAgeSec) * rate_hz;
+    if (static_cast<double>(stamps.size()) <= allowed) return "";
+    return fmt::format("{} signals announce samples spanning {:.3f} s: more than the {:.1f} that {} a second allow",
+                       stamps.size(), span_sec, allowed, rate_hz);
 }
 
 std::string as_nobody(const std::function<std::string()>& body) {
@@ -496,10 +542,10 @@ void DaemonFixture::control(const std::string& line) const { append_text(dir_.fi
 void DaemonFixture::start(bool wait_running) {
     auto env = options_.env;
     env["MAGCALD_SIM_CONTROL"] = dir_.file("control");
-    daemon_ = std::make_unique<Process>(
-        std::vector<std::string>{magcald_binary(), "run", "--config", config_path(), "--device", options_.device,
-                                 "--bus", bus_->address()},
-        log_path(), env);
+    std::vector<std::string> argv{magcald_binary(), "run",    "--config", config_path(), "--device",
+                                  options_.device,  "--bus", bus_->address()};
+    if (options_.verbose) argv.emplace_back("--verbose");
+    daemon_ = std::make_unique<Process>(argv, log_path(), env);
     if (!eventually([&] { return client_->name_has_owner(kBusName) || !daemon_->running(); }, 20s) ||
         !daemon_->running())
         fail("magcald did not take the bus name; its log:\n" + daemon_log());

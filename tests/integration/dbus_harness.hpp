@@ -127,6 +127,14 @@ public:
     // of the magcald object with the names of the changed properties.
     using SignalHandler = std::function<void(const std::vector<std::string>& changed)>;
     void watch_properties(std::chrono::milliseconds duration, const SignalHandler& on_signal);
+    // One PropertiesChanged as received: the names it announces and, when it carries one, the
+    // TimestampUSec of the sample it announces (the daemon's own time of that sample).
+    struct PropertiesSignal {
+        std::vector<std::string> changed;
+        std::optional<std::uint64_t> timestamp_usec;
+    };
+    // Receives PropertiesChanged until `count` have come or `timeout` has passed.
+    std::vector<PropertiesSignal> collect_signals(std::size_t count, std::chrono::milliseconds timeout);
 
 private:
     service::BusPtr bus_;
@@ -148,6 +156,7 @@ struct DaemonOptions {
     std::string bus_config;           // empty: dbus-test.conf
     bool fixed_bus_address = false;   // the bus listens on a path in the temp dir (restartable)
     bool wait_running = true;         // the constructor waits for State=running
+    bool verbose = false;             // --verbose: the daemon logs its debug lines (every retry) too
 };
 
 DaemonOptions sim_options(std::string config_text, std::vector<std::string> initial_control = {});
@@ -204,6 +213,17 @@ struct ExactCalibration {
     std::vector<double> offset;
 };
 ExactCalibration exact_demo_calibration(std::uint64_t seed = 1);
+
+// Waits until the daemon has published a sample taken after this call (CLOCK_REALTIME, the
+// clock of TimestampUSec): what the daemon was told before is in every sample from then on.
+bool wait_for_fresh_sample(Client& client, std::chrono::milliseconds timeout);
+
+// Checks signals against a rate limit on the samples' own timestamps, not on when they were
+// received: emissions are at least 1/rate apart and each carries a sample no newer than its
+// emission, so n signals whose samples span T seconds need T >= (n - 1)/rate - age, with age how
+// old the newest sample may be when it goes out (0.2 s: a loaded machine). Returns a failure
+// message, empty when the signals keep to the rate.
+std::string signals_exceeding_rate(const std::vector<Client::PropertiesSignal>& signals, double rate_hz);
 
 // Circular mean of headings in degrees, [0, 360).
 double mean_heading(const std::vector<double>& headings);

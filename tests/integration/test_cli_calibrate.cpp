@@ -227,8 +227,10 @@ TEST_F(CalibratePty, ASaturatedReadingIsCaughtAndTheStepIsNotTaken) {
     ASSERT_TRUE(pty.wait_for("A reading saturated (-4096): the field here is too strong for the sensor."))
         << screen_text(pty.output());
     ASSERT_TRUE(pty.wait_for("measure +z again."));
-    std::this_thread::sleep_for(1s);  // still saturated: nothing may be taken meanwhile
-    ASSERT_TRUE(pty.wait_for("reading SATURATED (-4096)"));
+    // Still saturated: nothing may be taken meanwhile. Not a fixed wait: ten more readings shown
+    // by the program itself, all saturated.
+    for (int shown = 0; shown < 10; ++shown)
+        ASSERT_TRUE(pty.wait_for("reading SATURATED (-4096)")) << "reading " << shown << "\n" << screen_text(pty.output());
     EXPECT_EQ(pty.output().find(" taken."), std::string::npos) << screen_text(pty.output());
 
     hands("saturate off");  // the magnet taken away: the same step goes on

@@ -137,7 +137,7 @@ TEST(DbusApi, HeadingMatchesTheSimulatorWithinHalfADegreeOnceCalibrated) {
     // Uncalibrated, the demo sensor's hard iron pulls the heading well off.
     f.control("heading 120");
     ASSERT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "identity"), "");
-    std::this_thread::sleep_for(100ms);
+    ASSERT_TRUE(wait_for_fresh_sample(f.client(), 10s));
     EXPECT_GT(std::abs(heading_difference(mean_heading(sample_headings(f.client(), 20)), 120)), 1.0);
 }
 
@@ -258,24 +258,22 @@ TEST(DbusApi, MountRotationTurnsTheFieldIntoTheBodyFrameAfterTheCalibration) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\nMountRotation=0 0 90\n", {"heading 100"}));
     const auto exact = exact_demo_calibration(1);
     ASSERT_EQ(f.client().set_calibration(exact.matrix, exact.offset, "six-face"), "");
-    std::this_thread::sleep_for(100ms);
+    ASSERT_TRUE(wait_for_fresh_sample(f.client(), 10s));
     const double heading = mean_heading(sample_headings(f.client(), 40));
     EXPECT_NEAR(heading_difference(heading, 190.0), 0.0, 0.5);
 }
 
+// The limit is checked on the samples the signals announce (their TimestampUSec), not on when
+// the signals arrive here: a slow test process reading late must neither fail nor pass it.
 TEST(DbusApi, PropertiesChangedObeysTheRateLimitAndCarriesOnlyChanges) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n[Service]\nSignalRate=10\n"));
-    std::vector<std::chrono::steady_clock::time_point> times;
-    std::map<std::string, int> seen;
-    f.client().watch_properties(2000ms, [&](const std::vector<std::string>& changed) {
-        times.push_back(std::chrono::steady_clock::now());
-        for (const auto& name : changed) ++seen[name];
-    });
     // 75 samples a second, each changing Heading: at most 10 signals a second get out.
-    EXPECT_GE(times.size(), 15u);
-    EXPECT_LE(times.size(), 21u);
-    for (std::size_t i = 1; i < times.size(); ++i)
-        EXPECT_GE(times[i] - times[i - 1], 80ms) << "signal " << i;
+    const auto signals = f.client().collect_signals(20, 30s);
+    ASSERT_EQ(signals.size(), 20u) << "the signals stopped coming";
+    EXPECT_EQ(signals_exceeding_rate(signals, 10.0), "");
+    std::map<std::string, int> seen;
+    for (const auto& signal : signals)
+        for (const auto& name : signal.changed) ++seen[name];
     EXPECT_GT(seen["Heading"], 10);
     EXPECT_GT(seen["TimestampUSec"], 10);
     // Unchanged and const properties are not announced.
@@ -285,10 +283,10 @@ TEST(DbusApi, PropertiesChangedObeysTheRateLimitAndCarriesOnlyChanges) {
 
 TEST(DbusApi, SlowerSignalRateFromTheConfig) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n[Service]\nSignalRate=2\n"));
-    int signals = 0;
-    f.client().watch_properties(2000ms, [&](const std::vector<std::string>&) { ++signals; });
-    EXPECT_GE(signals, 3);
-    EXPECT_LE(signals, 5);
+    const auto signals = f.client().collect_signals(6, 30s);
+    ASSERT_EQ(signals.size(), 6u) << "the signals stopped coming";
+    // Six signals at the default 10 a second would announce samples only half a second apart.
+    EXPECT_EQ(signals_exceeding_rate(signals, 2.0), "");
 }
 
 TEST(DbusApi, SighupReloadsConfigAndCalibrationAndRefusesBadFiles) {

@@ -35,10 +35,15 @@ TEST(DbusFaults, InjectedBusErrorsGiveDeviceErrorThenRecovery) {
 }
 
 TEST(DbusFaults, UnpluggedDeviceIsNoDeviceUntilReplugged) {
-    DaemonFixture f(sim_options("[Sensor]\nSampleRate=30\n"));
+    DaemonOptions options = sim_options("[Sensor]\nSampleRate=30\n");
+    options.verbose = true;  // each retry is a debug line
+    DaemonFixture f(options);
     f.control("unplug");
     ASSERT_TRUE(f.wait_for_state("no-device", 5s));
-    std::this_thread::sleep_for(1500ms);
+    // Not a fixed wait: the daemon says when it has tried again (100, 200, 400 ms backoff).
+    ASSERT_TRUE(eventually([&] { return f.daemon_log().find("sensor still no-device") != std::string::npos &&
+                                        f.daemon_log().find("(attempt 3,") != std::string::npos; }, 20s))
+        << f.daemon_log();
     EXPECT_EQ(f.client().get_string("State"), "no-device") << "stays so while unplugged";
     f.control("replug");
     ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
@@ -76,12 +81,15 @@ TEST(DbusFaults, SaturationIsAStateAndNoHeading) {
 TEST(DbusFaults, AMissingDeviceNodeIsNoDeviceAndTheDaemonStaysUp) {
     DaemonOptions options = not_waiting(sim_options(""));
     options.device = "/dev/i2c-magcald-test-missing";
+    options.verbose = true;  // each retry is a debug line
     DaemonFixture f(options);
     ASSERT_TRUE(f.wait_for_state("no-device", 5s));
     EXPECT_THAT(f.client().get_string("StateDetail"), HasSubstr("/dev/i2c-magcald-test-missing"));
     EXPECT_EQ(f.client().get_string("Device"), "/dev/i2c-magcald-test-missing");
     EXPECT_TRUE(std::isnan(f.client().get_sample().heading));
-    std::this_thread::sleep_for(500ms);
+    // Still up after it has retried (the daemon's own line), not after some fixed time.
+    ASSERT_TRUE(eventually([&] { return f.daemon_log().find("(attempt 2,") != std::string::npos; }, 20s))
+        << f.daemon_log();
     EXPECT_TRUE(f.daemon().running());
 }
 

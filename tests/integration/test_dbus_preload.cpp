@@ -8,7 +8,6 @@
 #include <fmt/core.h>
 
 #include <cmath>
-#include <thread>
 
 #if MAGCALD_HAVE_I2C_SIM_PRELOAD
 
@@ -33,7 +32,7 @@ TEST(DbusPreload, TheRealI2cBackendServesTheCalibratedHeading) {
     EXPECT_EQ(f.client().get_string("Device"), "/dev/i2c-78");
     const auto exact = exact_demo_calibration(1);
     ASSERT_EQ(f.client().set_calibration(exact.matrix, exact.offset, "six-face"), "");
-    std::this_thread::sleep_for(200ms);
+    ASSERT_TRUE(wait_for_fresh_sample(f.client(), 10s));
     std::vector<double> headings;
     std::uint64_t last = 0;
     ASSERT_TRUE(eventually(
@@ -54,6 +53,23 @@ TEST(DbusPreload, AnUnpluggedChipOnTheRealBackendRecovers) {
     f.control("replug");
     ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
 }
+
+}  // namespace
+}  // namespace magcald::testing
+
+#else
+
+// Without the preload library in this build the tests are reported as skipped, never silently
+// absent (a file that compiles to zero tests looks like a green run).
+namespace magcald::testing {
+namespace {
+
+constexpr const char* kNoPreload =
+    "the build has no magcald_i2c_sim_preload target (tools/i2c-sim-preload): the real I2C backend is not exercised";
+
+TEST(DbusPreload, TheRealI2cBackendServesTheCalibratedHeading) { GTEST_SKIP() << kNoPreload; }
+
+TEST(DbusPreload, AnUnpluggedChipOnTheRealBackendRecovers) { GTEST_SKIP() << kNoPreload; }
 
 }  // namespace
 }  // namespace magcald::testing
