@@ -227,7 +227,10 @@ if [ -z "$in_namespace" ]; then
         rm -rf "$scratch/build" "$scratch/build.new" "$scratch/view"
         seed=${MUTANTS_SEED_BUILD:-}
         if [ -z "$seed" ] && grep -qs '^MAGCALD_BUILD_TESTS:BOOL=ON' "$top/build/CMakeCache.txt"; then seed=$top/build; fi
-        if [ -n "$seed" ] && [ "$seed" != none ]; then seed_build "$seed"; fi
+        if [ -n "$seed" ] && [ "$seed" != none ]; then
+            if unshare --mount --propagation private true 2>/dev/null; then seed_build "$seed"
+            else echo "== no mount namespace here (unshare -m needs root): building the scratch tree from nothing"; fi
+        fi
     fi
     if [ -f "$scratch/view" ]; then
         # The build names another tree's paths: see the copies there, in a namespace of our own.
