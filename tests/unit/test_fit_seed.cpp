@@ -125,8 +125,36 @@ TEST(FitSeed, SampleCountAndNoiseFromRepeatedReadings) {
     const Calibration cal = fit_seed(record_seed(model, 20));
     EXPECT_EQ(cal.quality.sample_count, 240);
     // 2 counts of noise at 1090 LSB/G (plus rounding) is about 0.185 uT.
-    EXPECT_NEAR(cal.quality.noise_ut, std::hypot(2.0, 0.2887) * kCountsToUt, 0.02);
-    EXPECT_LT(cal.quality.field_spread_percent, 6.0);  // the kept gain mismatch (up to 5 %) and soft iron
+    // Pooled over 12 positions of 20 readings: 3 * 19 * 12 degrees of freedom, so the estimate's
+    // relative standard error is 1/sqrt(2 dof) (2.7 %); allow four of them.
+    const double noise_ut = std::hypot(2.0, 0.2887) * kCountsToUt;
+    EXPECT_NEAR(cal.quality.noise_ut, noise_ut, 4.0 * noise_ut / std::sqrt(2.0 * 3 * 19 * 12));
+    // The paper's scaling keeps each column's most significant member: the corrected field is
+    // diag(g) b, g_k = A(row_k, k), b the true body field. Its strength spread over the recorded
+    // poses, computed from the truth, plus the readings' noise in quadrature, is what the fit
+    // must report.
+    const Eigen::Matrix3d& a = model.errors().distortion;
+    Eigen::Vector3d g;
+    for (int k = 0; k < 3; ++k) {
+        Eigen::Index row = 0;
+        a.col(k).cwiseAbs().maxCoeff(&row);
+        g[k] = a(row, k);
+    }
+    double sum = 0.0, sum_sq = 0.0;
+    sim::SensorModel poses = model;
+    for (Face face : kAllFaces) {
+        for (double turn : {0.0, 180.0}) {
+            poses.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn));
+            const double strength = g.cwiseProduct(poses.body_field_ut()).norm();
+            sum += strength;
+            sum_sq += strength * strength;
+        }
+    }
+    const double mean = sum / 12.0;
+    const double true_spread = 100.0 * std::sqrt(std::max(sum_sq / 12.0 - mean * mean, 0.0)) / mean;
+    const double expected_spread = std::hypot(true_spread, 100.0 * noise_ut / mean);
+    EXPECT_NEAR(cal.quality.field_spread_percent, expected_spread, 0.1 * expected_spread)
+        << "true spread " << true_spread << " %";
     EXPECT_LT(cal.quality.vertical_field_ut, 0.0);  // northern hemisphere: field dips down
 }
 

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 using namespace magcald;
@@ -42,7 +43,10 @@ TEST(FitSixFace, RemovesAllLinearErrorsFromWholeTurns) {
         EXPECT_LT(level_heading_error(cal, model).rms_deg, 0.2) << "seed " << seed;
         EXPECT_LT(cal.quality.field_spread_percent, 0.5);
         EXPECT_EQ(cal.quality.sample_count, 6 * 72);
-        EXPECT_NEAR(cal.quality.noise_ut, std::hypot(2.0, 0.2887) * 100.0 / 1090.0, 0.03);
+        // Residuals in two directions of each of 72 readings on 6 faces, 8 unknowns per face:
+        // 6 (2 * 72 - 8) degrees of freedom, relative standard error 1/sqrt(2 dof) = 2.5 %; four.
+        const double noise_ut = std::hypot(2.0, 0.2887) * 100.0 / 1090.0;
+        EXPECT_NEAR(cal.quality.noise_ut, noise_ut, 4.0 * noise_ut / std::sqrt(2.0 * 6 * (2 * 72 - 8))) << "seed " << seed;
     }
 }
 
@@ -51,9 +55,13 @@ TEST(FitSixFace, OffsetMatchesTruthAndCorrectedFieldKeepsItsSize) {
     sim::SensorModel recorder = model;
     const Calibration cal = fit_six_face(record_whole_turns(recorder, 72));
     EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 0.02) << cal.offset_ut.transpose();
-    // One common scale: the corrected field is the true field times the mean column length.
-    EXPECT_NEAR(cal.quality.mean_field_ut, 50.0, 50.0 * 0.05);
-    EXPECT_NEAR(cal.quality.vertical_field_ut, model.field().vertical_ut(), std::abs(model.field().vertical_ut()) * 0.06);
+    // One common scale: the corrected field is the true field times the mean column length of
+    // the sensor's distortion A, and so is the vertical field. Only whole-count rounding (0.29
+    // count, 0.026 uT per reading) blurs it: a thousandth of the field is many times that.
+    const Eigen::Matrix3d& a = model.errors().distortion;
+    const double mean_column = (a.col(0).norm() + a.col(1).norm() + a.col(2).norm()) / 3.0;
+    EXPECT_NEAR(cal.quality.mean_field_ut, 50.0 * mean_column, 0.05);
+    EXPECT_NEAR(cal.quality.vertical_field_ut, model.field().vertical_ut() * mean_column, 0.05);
 }
 
 TEST(FitSixFace, AxisLinesOffsetIgnoresTiltedSurfacesMidpointsDoNot) {
