@@ -117,8 +117,17 @@ TEST(DbusApi, GetSampleIsOneConsistentSnapshot) {
     }
     const auto s = f.client().get_sample();
     EXPECT_LT(realtime_usec() - s.timestamp_usec, 2'000'000u);
-    EXPECT_NEAR(f.client().get_double("FieldStrength"), f.client().get_field().norm(), 10.0)
-        << "the field keeps its size while the sim turns";
+    // FieldStrength is |Field| of the same sample: both read between two equal TimestampUSec.
+    ASSERT_TRUE(eventually(
+        [&] {
+            const std::uint64_t before = f.client().get_sample().timestamp_usec;
+            const double strength = f.client().get_double("FieldStrength");
+            const Eigen::Vector3d field = f.client().get_field();
+            if (f.client().get_sample().timestamp_usec != before) return false;  // a sample came in between
+            EXPECT_NEAR(strength, field.norm(), 1e-12 * field.norm());
+            return true;
+        },
+        10s));
 }
 
 TEST(DbusApi, HeadingMatchesTheSimulatorWithinHalfADegreeOnceCalibrated) {
@@ -132,7 +141,9 @@ TEST(DbusApi, HeadingMatchesTheSimulatorWithinHalfADegreeOnceCalibrated) {
         ASSERT_TRUE(eventually([&] { return std::abs(heading_difference(f.client().get_double("Heading"), truth)) < 3; }, 5s));
         const double heading = mean_heading(sample_headings(f.client(), 40));
         EXPECT_NEAR(heading_difference(heading, truth), 0.0, 0.5) << "truth " << truth;
-        EXPECT_NEAR(heading_difference(f.client().get_double("TrueHeading"), truth + 2), 0.0, 2.0);
+        // TrueHeading is that sample's Heading plus the 2 degrees of Declination, exactly.
+        const auto sample = f.client().get_sample();
+        EXPECT_NEAR(heading_difference(sample.true_heading, sample.heading), 2.0, 1e-9) << "truth " << truth;
     }
     // Uncalibrated, the demo sensor's hard iron pulls the heading well off.
     f.control("heading 120");
