@@ -52,6 +52,13 @@ Eigen::Quaterniond face_orientation(int axis, int sign, double turn_deg,
     return tilt * level_orientation(turn_deg) * face_up_base(axis, sign);
 }
 
+Eigen::Quaterniond euler_orientation(double roll_deg, double pitch_deg, double yaw_deg) {
+    // With y to the left, nose up is a negative turn about body y and right side down a
+    // positive one about body x; the turns are about the body's axes, yaw first.
+    return level_orientation(yaw_deg) * about(Eigen::Vector3d::UnitY(), -pitch_deg) *
+           about(Eigen::Vector3d::UnitX(), roll_deg);
+}
+
 Eigen::Matrix3d make_distortion(const ErrorBudget& budget) {
     // Rows of `axes` are the directions the three sensing elements measure along, in the
     // sensor package frame: X is the reference, Y leans toward X, Z leans toward X and Y.

@@ -64,11 +64,17 @@ void SimController::update_motion() {
     const int axis = axis_, sign = sign_;
     const double turn = turn_deg_, rate = spin_deg_per_s_, start = spin_start_s_;
     const Eigen::Vector3d tilt = tilt_deg_;
+    const std::optional<Eigen::Quaterniond> base = base_;
+    // The face's pose, or the oriented one turned about the (tilted) vertical the same way.
+    const auto pose = [=](double turn_deg) {
+        if (!base) return face_orientation(axis, sign, turn_deg, tilt);
+        return Eigen::Quaterniond(face_orientation(2, 1, turn_deg, tilt) * *base);
+    };
     if (rate == 0.0) {
-        sim_.set_orientation(face_orientation(axis, sign, turn, tilt));
+        sim_.set_orientation(pose(turn));
         return;
     }
-    sim_.set_motion([=](double seconds) { return face_orientation(axis, sign, turn + rate * (seconds - start), tilt); });
+    sim_.set_motion([=](double seconds) { return pose(turn + rate * (seconds - start)); });
 }
 
 void SimController::apply(std::string_view line) {
@@ -84,6 +90,7 @@ void SimController::apply(std::string_view line) {
     if (command == "heading") {
         expect_count(line, words, 2, 2, "heading DEG");
         axis_ = 2, sign_ = 1;
+        base_.reset();
         turn_deg_ = number(line, words[1], "the heading");
         tilt_deg_.setZero();
         spin_deg_per_s_ = 0;
@@ -95,7 +102,19 @@ void SimController::apply(std::string_view line) {
             bad(line, "the face must be one of +x -x +y -y +z -z, not \"" + face + "\"");
         axis_ = face[1] - 'x';
         sign_ = face[0] == '+' ? 1 : -1;
+        base_.reset();
         turn_deg_ = words.size() == 3 ? number(line, words[2], "the turn") : 0.0;
+        spin_deg_per_s_ = 0;
+        update_motion();
+    } else if (command == "orient") {
+        expect_count(line, words, 4, 4, "orient ROLL PITCH YAW");
+        const double roll = number(line, words[1], "ROLL"), pitch = number(line, words[2], "PITCH"),
+                     yaw = number(line, words[3], "YAW");
+        if (!std::isfinite(roll) || !std::isfinite(pitch) || !std::isfinite(yaw))
+            bad(line, "the angles must be finite numbers of degrees");
+        base_ = euler_orientation(roll, pitch, yaw);
+        turn_deg_ = 0;
+        tilt_deg_.setZero();
         spin_deg_per_s_ = 0;
         update_motion();
     } else if (command == "tilt") {
@@ -150,7 +169,7 @@ void SimController::apply(std::string_view line) {
         model = SensorModel(field, model.errors(), model.gain(), 0x5eed);
     } else {
         bad(line, "unknown command \"" + command +
-                      "\" (known: heading, face, tilt, spin, fault, unplug, replug, chip, id, saturate, field)");
+                      "\" (known: heading, face, orient, tilt, spin, fault, unplug, replug, chip, id, saturate, field)");
     }
 }
 

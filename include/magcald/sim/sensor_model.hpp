@@ -26,6 +26,10 @@ Eigen::Quaterniond level_orientation(double heading_deg);
 // the turn then happens about the tilted surface normal.
 Eigen::Quaterniond face_orientation(int axis, int sign, double turn_deg,
                                     const Eigen::Vector3d& tilt_rotation_vector = Eigen::Vector3d::Zero());
+// Any orientation, as the aircraft angles of the body (x forward, y left, z up): `yaw_deg` the
+// heading (clockwise from north), then `pitch_deg` nose up, then `roll_deg` the right side down
+// (the left side up). (0, 0, yaw) is level_orientation(yaw).
+Eigen::Quaterniond euler_orientation(double roll_deg, double pitch_deg, double yaw_deg);
 
 // The imperfect sensor: distortion A (gains, non-orthogonality, soft iron, mount rotation),
 // hard-iron offset (a field, uT, so it scales with the gain setting like the real thing),

@@ -5,6 +5,8 @@
 //   heading DEG          level body, x facing DEG clockwise from north (clears tilt, stops spin)
 //   face AXIS [DEG]      AXIS (+x -x +y -y +z -z) up, turned DEG (default 0) about the vertical;
 //                        keeps the tilt, stops the spin
+//   orient ROLL PITCH YAW  any orientation: heading YAW, nose up PITCH, right side down ROLL
+//                        (the body's axes, yaw first; euler_orientation); clears tilt, stops spin
 //   tilt DX DY           tilts the surface DX about world x (north) and DY about world y (west)
 //   spin RATE            turns about the (tilted) vertical at RATE deg/s from the current pose;
 //                        0 stops and holds the pose reached
@@ -22,6 +24,8 @@
 #include "magcald/sim/sim_hmc5883l.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -41,6 +45,8 @@ private:
 
     SimHmc5883l& sim_;
     int axis_ = 2, sign_ = 1;
+    // Set by `orient`: the pose turned and tilted instead of a face (face/heading clear it).
+    std::optional<Eigen::Quaterniond> base_;
     double turn_deg_ = 0;          // at spin_start_s_
     double spin_deg_per_s_ = 0;
     double spin_start_s_ = 0;
