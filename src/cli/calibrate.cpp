@@ -8,9 +8,11 @@
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/options.hpp"
 #include "magcald/core/error.hpp"
+#include "magcald/core/fit_auto.hpp"
 #include "magcald/core/sample_csv.hpp"
 #include "magcald/core/svg_plot.hpp"
 #include "magcald/io/calibration_store.hpp"
+#include "magcald/io/demo_sim.hpp"
 #include "magcald/io/device_opener.hpp"
 #include "magcald/io/files.hpp"
 #include "magcald/service/config.hpp"
@@ -21,23 +23,38 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <random>
 
 namespace magcald::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The methods the interactive procedure can collect readings for (the brick's faces).
-std::map<std::string, CalibrationMethod> fit_method_map() {
-    std::map<std::string, CalibrationMethod> map;
-    for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace})
-        map.emplace(method_name(method), method);
-    return map;
+constexpr const char* kAutoMethod = "auto";
+
+// What --method may name: every fit method, and auto.
+std::vector<std::string> calibrate_method_names() {
+    std::vector<std::string> names;
+    for (CalibrationMethod method : fit_methods()) names.emplace_back(method_name(method));
+    names.emplace_back(kAutoMethod);
+    return names;
 }
 
-// What the person at the keyboard sees. Live: the status line is redrawn in place.
+std::string method_label(const std::optional<CalibrationMethod>& method) {
+    return method ? std::string(method_name(*method)) : kAutoMethod;
+}
+
+bool faces_only(const std::optional<CalibrationMethod>& method) {
+    return method == CalibrationMethod::Seed || method == CalibrationMethod::SixFace;
+}
+
+// What the person at the keyboard sees. Live: the status (a line, or the sphere map and a
+// line) is redrawn in place.
 class Screen {
 public:
     explicit Screen(bool live) : live_(live) {}
@@ -46,23 +63,36 @@ public:
         std::fputs(s.c_str(), stdout);
         std::fflush(stdout);
     }
-    void status(const std::string& line) {
+    void status(const std::string& block) {
         if (!live_) return;
         const auto now = Clock::now();
         if (now - last_status_ < std::chrono::milliseconds(100)) return;
         last_status_ = now;
-        std::fputs(("\r\x1b[K" + line).c_str(), stdout);
+        clear_status();
+        std::string out;
+        std::size_t start = 0;
+        while (true) {  // each line cleared before it is drawn, the cursor left on the last
+            const std::size_t end = block.find('\n', start);
+            out += "\x1b[K" + block.substr(start, end == std::string::npos ? end : end - start);
+            if (end == std::string::npos) break;
+            out += "\n";
+            start = end + 1;
+        }
+        std::fputs(out.c_str(), stdout);
         std::fflush(stdout);
-        status_shown_ = true;
+        status_lines_ = static_cast<int>(std::count(block.begin(), block.end(), '\n')) + 1;
     }
     void clear_status() {
-        if (status_shown_) std::fputs("\r\x1b[K", stdout);
-        status_shown_ = false;
+        if (status_lines_ == 0) return;
+        std::string out = "\r\x1b[K";
+        for (int i = 1; i < status_lines_; ++i) out += "\x1b[A\x1b[K";  // up a line, cleared
+        std::fputs(out.c_str(), stdout);
+        status_lines_ = 0;
     }
 
 private:
     bool live_;
-    bool status_shown_ = false;
+    int status_lines_ = 0;  // lines of the status on the screen, the cursor on the last
     Clock::time_point last_status_{};
 };
 
@@ -72,9 +102,11 @@ public:
     explicit SimPoseFollower(sim::SimHmc5883l& sim) : controller_(sim) {}
 
     // Poses the brick for the step once, presses Enter when it is still (or at once for a turn)
-    // and starts the turn.
+    // and starts the turn; in the free rotation, a new random orientation every few readings.
     void act(Procedure& procedure) {
+        if (procedure.phase() == Phase::Rotating) return tumble();
         if (procedure.phase() != Phase::Waiting) return;
+        if (procedure.step().free_rotation) return procedure.press(Key::Take);
         const Step& step = procedure.step();
         const auto key = std::make_pair(procedure.step_index(), step.position);
         if (posed_ != key) {
@@ -89,8 +121,18 @@ public:
     }
 
 private:
+    // Uniform over all orientations: yaw and roll uniform, pitch with the cosine density.
+    void tumble() {
+        if (readings_++ % 3 != 0) return;
+        std::uniform_real_distribution<double> turn(-180.0, 180.0), sine(-1.0, 1.0);
+        const double roll = turn(rng_), pitch = std::asin(sine(rng_)) * 180.0 / 3.141592653589793, yaw = turn(rng_);
+        controller_.apply(fmt::format("orient {} {} {}", roll, pitch, yaw));
+    }
+
     sim::SimController controller_;
     std::optional<std::pair<std::size_t, int>> posed_;
+    std::mt19937_64 rng_{20261218};
+    long readings_ = 0;
 };
 
 struct Session {
@@ -121,6 +163,16 @@ std::optional<ExpectedField> place_field(const CalibrateOptions& options, const 
     }
 }
 
+// The simulator, holding still: the demo's slow turn would smear the faces and can never cover
+// the sphere; the hands (the control file, or --yes) move it.
+std::unique_ptr<i2c::Device> open_still_sim(std::uint8_t address) {
+    io::DemoOptions demo = io::demo_options_from_environment();
+    demo.spin_deg_per_s = 0.0;
+    auto sim = io::make_demo_sim(demo);
+    if (address != sim::SimHmc5883l::kAddress) sim->unplug(EREMOTEIO);  // nothing answers there
+    return sim;
+}
+
 Session open_session(const CalibrateOptions& options, const service::DaemonConfig& config, Screen& screen) {
     Session session;
     session.daemon = DaemonClient::connect_if_running(options.bus);
@@ -133,11 +185,27 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
         return session;
     }
     const std::string path = options.device.value_or(config.device);
-    auto device = io::open_i2c_device(path, static_cast<std::uint8_t>(options.address));
+    auto device = path == "sim" ? open_still_sim(static_cast<std::uint8_t>(options.address))
+                                : io::open_i2c_device(path, static_cast<std::uint8_t>(options.address));
     session.sim = dynamic_cast<sim::SimHmc5883l*>(device.get());
     session.source = std::make_unique<DirectSource>(std::move(device));
     screen.text(fmt::format("Reading {} directly.\n", session.source->description()));
     return session;
+}
+
+std::string introduction(const std::optional<CalibrationMethod>& method) {
+    const std::string keys = "Keys: Enter = take, r = redo the last step, b = back a face, q = quit";
+    const std::string faces =
+        "Mark the faces of the brick +X -X +Y -Y +Z -Z (x forward, y left, z up) before you start.\n";
+    if (faces_only(method))
+        return fmt::format("Six-face calibration, method {}. {}.\n{}", method_label(method), keys, faces);
+    if (method == CalibrationMethod::Ellipsoid)
+        return fmt::format("Free-rotation calibration, method ellipsoid: turn the sensor in every direction. {}.\n"
+                           "It finds offset and soft iron but not how the sensor sits in the body: mount it level.\n",
+                           keys);
+    return fmt::format("Calibration, method {}: a free rotation, then the six faces of the brick. {}{}.\n{}",
+                       method_label(method), keys, method ? "" : ", f = finish after the free rotation (no brick)",
+                       faces);
 }
 
 enum class Outcome { Review, Quit, Interrupted };
@@ -148,6 +216,7 @@ std::optional<Key> key_for(Input input) {
         case Input::Redo: return Key::Redo;
         case Input::Back: return Key::Back;
         case Input::Quit: return Key::Quit;
+        case Input::Finish: return Key::Finish;
         default: return std::nullopt;
     }
 }
@@ -172,7 +241,8 @@ Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, Si
         if (procedure.phase() == Phase::Review) return Outcome::Review;
         if (procedure.phase() == Phase::Quit) return Outcome::Quit;
         if (prompted != procedure.step_index()) {
-            screen.text(step_prompt(procedure.step(), procedure.step_index(), procedure.steps().size()));
+            screen.text(step_prompt(procedure.step(), procedure.step_index(), procedure.steps().size(),
+                                    procedure.can_finish()));
             prompted = procedure.step_index();
         }
         if (follower) {
@@ -190,10 +260,10 @@ Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, Si
 void write_side_files(const CalibrateOptions& options, const Samples& samples, const Calibration* cal,
                       Screen& screen) {
     if (options.record_path) {
-        write_output(*options.record_path,
-                                  "# magcald calibrate --method " + std::string(method_name(options.method)) +
-                                      "; refit with: magcald fit --method " + std::string(method_name(options.method)) +
-                                      "\n" + format_sample_csv(samples));
+        const std::string method = method_label(options.method);
+        write_output(*options.record_path, "# magcald calibrate --method " + method +
+                                               "; refit with: magcald fit --method " + method + "\n" +
+                                               format_sample_csv(samples));
         screen.text(fmt::format("Recorded {} readings to {}.\n", samples.size(), *options.record_path));
     }
     if (options.plot_path && cal) {
@@ -260,11 +330,14 @@ int run_calibrate(const CalibrateOptions& options) {
     procedure_options.samples_per_position = options.samples;
     procedure_options.gain_lsb_per_gauss = session.source->gain_lsb_per_gauss();
     procedure_options.stillness.noise_counts = options.noise_counts;
+    FitOptions fit_options;
+    fit_options.gain_lsb_per_gauss = procedure_options.gain_lsb_per_gauss;
+    if (expected) {
+        fit_options.expected_field_ut = procedure_options.expected_field_ut = expected->total_ut;
+        fit_options.expected_inclination_deg = procedure_options.expected_inclination_deg = expected->inclination_deg;
+    }
     Procedure procedure(procedure_options);
-    screen.text(fmt::format(
-        "Six-face calibration, method {}. Keys: Enter = take, r = redo the last step, b = back a face, "
-        "q = quit.\nMark the faces of the brick +X -X +Y -Y +Z -Z (x forward, y left, z up) before you start.\n",
-        method_name(options.method)));
+    screen.text(introduction(options.method));
 
     while (true) {
         const Outcome outcome = run_steps(procedure, *session.source, screen, follower ? &*follower : nullptr);
@@ -275,14 +348,19 @@ int run_calibrate(const CalibrateOptions& options) {
         std::optional<Calibration> cal;
         std::optional<Verdict> verdict;
         try {
-            FitOptions fit_options;
-            fit_options.gain_lsb_per_gauss = procedure_options.gain_lsb_per_gauss;
-            if (expected) fit_options.expected_field_ut = expected->total_ut;
-            cal = fit(options.method, samples, fit_options);
+            std::string chosen;
+            if (options.method) {
+                cal = fit(*options.method, samples, fit_options);
+            } else {
+                AutoFit best = fit_auto(samples, fit_options);
+                cal = std::move(best.calibration);
+                chosen = "auto chose " + best.reason + "\n";
+            }
             cal->date = utc_timestamp_now();
             if (expected) cal->location = expected->position;
             verdict = judge_calibration(*cal);
-            screen.text("\nAll faces done.\n" + format_report(*cal, *verdict));
+            screen.text(std::string(faces_only(options.method) ? "\nAll faces done.\n" : "\nAll steps done.\n") + chosen +
+                        format_report(*cal, *verdict));
             if (expected) screen.text(fmt::format("Expected:      {}; the field is scaled to it.\n", describe(*expected)));
         } catch (const FitError& e) {
             const std::string why = expected ? fmt::format("{} (expected: {})", e.what(), describe(*expected)) : e.what();
@@ -322,11 +400,15 @@ int run_calibrate(const CalibrateOptions& options) {
 void add_calibrate_command(CLI::App& app) {
     auto options = std::make_shared<CalibrateOptions>();
     options->output_path = service::default_calibration_path();
+    auto method = std::make_shared<std::string>(method_label(options->method));
     auto* command = app.add_subcommand(
-        "calibrate", "Interactive six-face calibration: guides you through the faces, fits, saves atomically");
-    command->add_option("--method", options->method, "seed (the paper: two positions a face) or six-face (a whole "
-                                                     "turn a face; default)")
-        ->transform(CLI::CheckedTransformer(fit_method_map()));
+        "calibrate", "Interactive calibration: guides you through the free rotation and the faces, fits, saves atomically");
+    command->add_option("--method", *method,
+                        "seed (the paper: two positions a face), six-face (a whole turn a face), ellipsoid (the "
+                        "sensor turned in every direction, no brick), hybrid (that, then the six whole turns) or "
+                        "auto (hybrid's steps, the faces may be skipped; the best fit the readings support); "
+                        "default " + *method)
+        ->check(CLI::IsMember(calibrate_method_names()));
     command->add_option("--device", options->device,
                         "I2C bus device (e.g. /dev/i2c-1) or 'sim'; default: Device= of the daemon's config. "
                         "Ignored when the daemon is running (readings then come through it)");
@@ -348,7 +430,8 @@ void add_calibrate_command(CLI::App& app) {
                             ", if it exists)");
     command->add_flag("--yes", options->yes,
                       "answer every prompt (for scripted runs: needs --device sim, whose brick follows the prompts)");
-    command->callback([options] {
+    command->callback([options, method] {
+        options->method = parse_method(*method);  // empty for auto (IsMember checked the rest)
         const int code = run_calibrate(*options);
         if (code != 0) throw CLI::RuntimeError(code);
     });

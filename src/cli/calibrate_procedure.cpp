@@ -1,5 +1,8 @@
 #include "magcald/cli/calibrate_procedure.hpp"
 
+#include "magcald/core/error.hpp"
+#include "magcald/core/fit_ellipsoid.hpp"
+
 #include <fmt/core.h>
 
 #include <algorithm>
@@ -12,10 +15,15 @@ std::optional<double> Step::turn_deg() const {
 }
 
 Procedure::Procedure(ProcedureOptions options) : options_(options), live_(options.stillness) {
-    const bool whole_turn = options_.method == CalibrationMethod::SixFace;
-    for (Face face : kProcedureFaces) {
-        steps_.push_back({face, 0, whole_turn});
-        if (!whole_turn) steps_.push_back({face, 1, false});
+    const bool faces_only = options_.method == CalibrationMethod::Seed || options_.method == CalibrationMethod::SixFace;
+    if (!faces_only) steps_.push_back({Face::PlusZ, 0, false, true});
+    if (options_.method != CalibrationMethod::Ellipsoid) {
+        // Whole turns but for the paper's method: they are what six-face and hybrid do best with.
+        const bool whole_turn = options_.method != CalibrationMethod::Seed;
+        for (Face face : kProcedureFaces) {
+            steps_.push_back({face, 0, whole_turn, false});
+            if (!whole_turn) steps_.push_back({face, 1, false, false});
+        }
     }
     start_step();
 }
@@ -36,6 +44,15 @@ void Procedure::start_step() {
     measuring_.clear();
     coverage_ = TurnCoverage(face_axis(step().face), {36, counts_from_ut(4.0)});
     phase_ = current_ >= steps_.size() ? Phase::Review : Phase::Waiting;
+    if (phase_ == Phase::Waiting && step().free_rotation) {
+        free_.clear();
+        free_saturated_ = 0;
+        free_fitted_at_ = 0;
+        free_fit_.reset();
+        free_refusal_.clear();
+        free_centre_.setZero();
+        free_cells_.fill(false);
+    }
 }
 
 void Procedure::press(Key key) {
@@ -50,9 +67,24 @@ void Procedure::press(Key key) {
         case Key::Back:
             back();
             return;
+        case Key::Finish:
+            if (!can_finish()) {
+                notify(Notice::Kind::Nothing, options_.method ? "f finishes early only with --method auto."
+                                                              : "f finishes once the free rotation is done.");
+                return;
+            }
+            phase_ = Phase::Review;
+            notify(Notice::Kind::Finished,
+                   current_ == 1 ? "Finished after the free rotation, without the faces: auto fits what that "
+                                   "supports (the ellipsoid, which cannot see how the sensor sits in the body)."
+                                 : "Finished with the steps taken so far: auto fits what they support.");
+            return;
         case Key::Take:
+            if (phase_ == Phase::Rotating) return finish_free(true);  // Enter ends the free rotation early
             if (phase_ != Phase::Waiting) return;  // Enter while measuring changes nothing
-            if (step().whole_turn) {
+            if (step().free_rotation) {
+                phase_ = Phase::Rotating;
+            } else if (step().whole_turn) {
                 phase_ = Phase::Turning;
             } else if (live_.still()) {
                 begin_measuring();
@@ -79,6 +111,9 @@ void Procedure::feed(const RawReading& reading) {
             return;
         case Phase::Turning:
             feed_turning(reading);
+            return;
+        case Phase::Rotating:
+            feed_rotating(reading);
             return;
         default:
             return;
@@ -150,6 +185,91 @@ void Procedure::feed_turning(const RawReading& reading) {
     finish_step(std::move(measuring_), *centre, centre);
 }
 
+void Procedure::feed_rotating(const RawReading& reading) {
+    // One saturated reading among hundreds is dropped and counted, not a reason to start over.
+    if (reading.saturated) {
+        ++free_saturated_;
+        return;
+    }
+    free_.push_back({reading.counts, std::nullopt, std::nullopt});
+    map_free_reading(free_.back());
+    const std::size_t n = free_.size();
+    const auto every = std::max<std::size_t>(25, static_cast<std::size_t>(options_.free_refit_fraction *
+                                                                           static_cast<double>(free_fitted_at_)));
+    if (n - free_fitted_at_ < every) return;
+    refit_free();
+    if (free_good_enough()) finish_free(false);
+}
+
+// The trial fit, and the map seen through it; before the ellipsoid can be fitted, through the
+// centre of the readings' bounding box (the hard-iron offset's first guess).
+void Procedure::refit_free() {
+    free_fitted_at_ = free_.size();
+    free_fit_.reset();
+    if (static_cast<int>(free_.size()) < kMinEllipsoidReadings) {
+        free_refusal_ = fmt::format("{} readings so far, the fit needs {}", free_.size(), kMinEllipsoidReadings);
+    } else {
+        FitOptions fit_options;
+        fit_options.gain_lsb_per_gauss = options_.gain_lsb_per_gauss;
+        fit_options.expected_field_ut = options_.expected_field_ut;
+        fit_options.expected_inclination_deg = options_.expected_inclination_deg;
+        try {
+            free_fit_ = fit(CalibrationMethod::Ellipsoid, free_, fit_options);
+            free_refusal_.clear();
+        } catch (const FitError& e) {
+            free_refusal_ = e.what();
+        }
+    }
+    Eigen::Vector3d low = free_.front().raw, high = low;
+    for (const Sample& s : free_) {
+        low = low.cwiseMin(s.raw);
+        high = high.cwiseMax(s.raw);
+    }
+    free_centre_ = (low + high) / 2.0;
+    free_cells_.fill(false);
+    for (const Sample& s : free_) map_free_reading(s);
+}
+
+void Procedure::map_free_reading(const Sample& sample) {
+    const Eigen::Vector3d direction =
+        free_fit_ ? apply_calibration(*free_fit_, counts_to_microtesla(sample.raw, options_.gain_lsb_per_gauss))
+                  : Eigen::Vector3d(sample.raw - free_centre_);
+    const int cell = sphere_cell_of(direction);
+    if (cell >= 0) free_cells_[static_cast<std::size_t>(cell)] = true;
+}
+
+double Procedure::free_coverage() const {
+    return static_cast<double>(std::count(free_cells_.begin(), free_cells_.end(), true)) / kSphereCellCount;
+}
+
+int Procedure::free_rejected() const { return (free_fit_ ? free_fit_->quality.rejected_count : 0) + free_saturated_; }
+
+bool Procedure::free_good_enough() const {
+    return free_fit_ && static_cast<int>(free_.size()) >= options_.free_min_readings &&
+           free_coverage() >= options_.free_coverage_target &&
+           free_fit_->quality.expected_heading_error_deg <= options_.free_max_heading_error_deg;
+}
+
+// Ends the free rotation: by itself once it is good enough, or asked (Enter) once the fit no
+// longer refuses the readings.
+void Procedure::finish_free(bool asked) {
+    if (asked) {
+        refit_free();
+        if (!free_fit_) {
+            notify(Notice::Kind::NotYet,
+                   fmt::format("Not yet: {}. Keep turning the sensor through the empty parts of the map.", free_refusal_));
+            return;
+        }
+    }
+    finish_step(free_, Eigen::Vector3d::Zero(), std::nullopt);
+}
+
+bool Procedure::can_finish() const {
+    const bool collecting = phase_ == Phase::Waiting || phase_ == Phase::Settling || phase_ == Phase::Measuring ||
+                            phase_ == Phase::Turning;
+    return !options_.method && current_ >= 1 && current_ < steps_.size() && collecting;
+}
+
 std::optional<Face> Procedure::earlier_face_near(const Eigen::Vector3d& centre) const {
     for (const auto& taken : taken_) {
         if (!taken.face_centre) continue;
@@ -175,12 +295,18 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
         }
     }
     const Step done = step();
+    std::string message;
+    if (done.free_rotation) {
+        message = fmt::format("Free rotation done: {} readings, {:.0f} % of the direction sphere covered, {} rejected.",
+                              samples.size(), 100.0 * free_coverage(), free_rejected());
+    } else if (done.whole_turn) {
+        message = fmt::format("Face {} done.", face_name(done.face));
+    } else {
+        message = fmt::format("Face {}, position {} taken.", face_name(done.face), done.position == 0 ? "0" : "180");
+    }
     taken_.push_back({std::move(samples), mean, face_centre});
     ++current_;
-    notify(Notice::Kind::Taken,
-           done.whole_turn ? fmt::format("Face {} done.", face_name(done.face))
-                           : fmt::format("Face {}, position {} taken.", face_name(done.face),
-                                         done.position == 0 ? "0" : "180"));
+    notify(Notice::Kind::Taken, std::move(message));
     start_step();
 }
 
@@ -191,7 +317,8 @@ void Procedure::go_to(std::size_t step_index) {
 }
 
 void Procedure::redo() {
-    if (phase_ == Phase::Settling || phase_ == Phase::Measuring || phase_ == Phase::Turning) {
+    if (phase_ == Phase::Settling || phase_ == Phase::Measuring || phase_ == Phase::Turning ||
+        phase_ == Phase::Rotating) {
         start_step();
         notify(Notice::Kind::Redo, "Measurement dropped; press Enter to start this step again.");
         return;
@@ -205,7 +332,11 @@ void Procedure::redo() {
 }
 
 std::size_t Procedure::first_step_of_face(std::size_t step_index) const {
-    while (step_index > 0 && steps_[step_index - 1].face == steps_[step_index].face) --step_index;
+    // The free rotation is a group of its own, though its unused face is +z like the first face's.
+    const auto same_group = [this](std::size_t a, std::size_t b) {
+        return steps_[a].face == steps_[b].face && steps_[a].free_rotation == steps_[b].free_rotation;
+    };
+    while (step_index > 0 && same_group(step_index - 1, step_index)) --step_index;
     return step_index;
 }
 
@@ -220,7 +351,8 @@ void Procedure::back() {
         return;
     }
     go_to(target);
-    notify(Notice::Kind::Back, fmt::format("Back to face {}.", face_name(step().face)));
+    notify(Notice::Kind::Back, step().free_rotation ? std::string("Back to the free rotation.")
+                                                    : fmt::format("Back to face {}.", face_name(step().face)));
 }
 
 double Procedure::progress() const {
@@ -228,6 +360,7 @@ double Procedure::progress() const {
         return static_cast<double>(measuring_.size()) / options_.samples_per_position;
     }
     if (phase_ == Phase::Turning) return std::min(1.0, coverage_.fraction() / options_.coverage_target);
+    if (phase_ == Phase::Rotating) return std::min(1.0, free_coverage() / options_.free_coverage_target);
     return 0.0;
 }
 

@@ -1,5 +1,7 @@
 #include "magcald/cli/calibrate_report.hpp"
 
+#include "magcald/core/fit_quality.hpp"
+
 #include <fmt/core.h>
 
 #include <algorithm>
@@ -26,11 +28,24 @@ std::string_view level_name(Verdict::Level level) {
     return "redo";
 }
 
+namespace {
+
+// The ellipsoid has no gravity reference: it cannot know the vertical.
+bool knows_the_vertical(const Calibration& cal) { return cal.method != CalibrationMethod::Ellipsoid; }
+
+double horizontal_field_ut(const Calibration& cal) {
+    const Quality& q = cal.quality;
+    if (!knows_the_vertical(cal)) return q.mean_field_ut * std::cos(kAssumedInclinationDeg / kRadToDeg);
+    return std::sqrt(std::max(q.mean_field_ut * q.mean_field_ut - q.vertical_field_ut * q.vertical_field_ut, 0.0));
+}
+
+}  // namespace
+
 Verdict judge_calibration(const Calibration& cal) {
     const Quality& q = cal.quality;
     Verdict v;
     const double field = q.mean_field_ut;
-    v.horizontal_field_ut = std::sqrt(std::max(field * field - q.vertical_field_ut * q.vertical_field_ut, 0.0));
+    v.horizontal_field_ut = horizontal_field_ut(cal);
     const double spread = q.field_spread_percent / 100.0;
     const double noise_part = field > 0.0 ? q.noise_ut / field : 0.0;
     const double distortion = std::sqrt(std::max(spread * spread - noise_part * noise_part, 0.0));
@@ -38,7 +53,7 @@ Verdict judge_calibration(const Calibration& cal) {
     v.jitter_deg = v.horizontal_field_ut > 0.0 ? q.noise_ut / v.horizontal_field_ut * kRadToDeg : 0.0;
 
     std::vector<std::string> problems;
-    if (std::abs(q.vertical_field_ut) < kMinVerticalUt) {
+    if (knows_the_vertical(cal) && std::abs(q.vertical_field_ut) < kMinVerticalUt) {
         problems.push_back(fmt::format(
             "The vertical field is only {:.1f} uT; the six faces need a clearly vertical field to find the axes.",
             q.vertical_field_ut));
@@ -74,6 +89,13 @@ Verdict judge_calibration(const Calibration& cal) {
         v.level = Verdict::Level::Redo;
     }
     v.reasons.push_back(why);
+    if (!knows_the_vertical(cal)) {
+        v.reasons.push_back(fmt::format(
+            "Without a gravity reference the ellipsoid cannot see how the sensor sits in the body: a tilt of e "
+            "degrees costs about e tan(inclination) degrees of heading ({:.1f} e at {:.0f} degrees). Mount it level, "
+            "or add the six faces of a brick (--method hybrid).",
+            std::tan(kAssumedInclinationDeg / kRadToDeg), kAssumedInclinationDeg));
+    }
     if (v.level != Verdict::Level::Good) {
         v.reasons.push_back("Keep the brick flat and still on each face, away from steel, and turn it evenly; "
                             "the six-face method with whole turns is the more forgiving one.");
@@ -92,8 +114,23 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
     }
     out += fmt::format("Offset (uT):   {:.3f} {:.3f} {:.3f}\n", cal.offset_ut.x(), cal.offset_ut.y(),
                        cal.offset_ut.z());
-    out += fmt::format("Field:         {:.2f} uT, vertical {:.2f} uT, horizontal {:.2f} uT\n", q.mean_field_ut,
-                       q.vertical_field_ut, verdict.horizontal_field_ut);
+    if (knows_the_vertical(cal)) {
+        out += fmt::format("Field:         {:.2f} uT, vertical {:.2f} uT, horizontal {:.2f} uT\n", q.mean_field_ut,
+                           q.vertical_field_ut, verdict.horizontal_field_ut);
+    } else {
+        out += fmt::format("Field:         {:.2f} uT (no gravity reference: the vertical is unknown)\n", q.mean_field_ut);
+    }
+    if (cal.method == CalibrationMethod::Ellipsoid || cal.method == CalibrationMethod::Hybrid) {
+        out += fmt::format("Coverage:      {:.0f} % of the direction sphere, {} readings rejected, {:.2f} deg heading "
+                           "error from the fit's own uncertainty\n",
+                           q.coverage_percent, q.rejected_count, q.expected_heading_error_deg);
+    }
+    if (cal.method == CalibrationMethod::Hybrid) {
+        const auto& r = q.mount_rotation_deg;
+        out += fmt::format("Mounting:      the sensor is turned {:.2f} deg in the body (rotation vector {:.2f} {:.2f} "
+                           "{:.2f} deg)\n",
+                           std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), r[0], r[1], r[2]);
+    }
     out += fmt::format("Field spread:  {:.2f} %   noise {:.3f} uT   axes at {:.2f} / {:.2f} / {:.2f} deg\n",
                        q.field_spread_percent, q.noise_ut, q.axis_angles_deg[0], q.axis_angles_deg[1],
                        q.axis_angles_deg[2]);

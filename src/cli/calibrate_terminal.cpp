@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <vector>
 
 namespace magcald::cli {
 namespace {
@@ -39,6 +40,9 @@ std::optional<Input> input_from_byte(char byte) {
         case 'q':
         case 'Q':
             return Input::Quit;
+        case 'f':
+        case 'F':
+            return Input::Finish;
         case 'y':
         case 'Y':
             return Input::Yes;
@@ -106,7 +110,16 @@ std::string brick_picture(Face up) {
         label);
 }
 
-std::string step_prompt(const Step& step, std::size_t index, std::size_t total) {
+std::string step_prompt(const Step& step, std::size_t index, std::size_t total, bool can_finish) {
+    if (step.free_rotation) {
+        return fmt::format(
+            "\nStep {} of {}: free rotation\n"
+            "Hold the sensor (or the brick) in your hand, away from steel, magnets and cables, and press Enter.\n"
+            "Then turn it slowly in every direction: round and round, on its sides, nose up and down, upside\n"
+            "down (about a minute). The map shows the directions seen so far (#) and the empty ones (.): turn\n"
+            "towards the empty ones. It ends by itself when the sphere is covered and the fit is good.\n",
+            index + 1, total);
+    }
     const std::string face = upper(face_name(step.face));
     std::string text = fmt::format("\nStep {} of {}: face {} up", index + 1, total, face);
     if (step.whole_turn) {
@@ -122,7 +135,34 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total) 
                             "go, and press Enter.\n",
                             face);
     }
+    if (can_finish) text += "No square brick? Press f to finish with the free rotation alone.\n";
     return text;
+}
+
+std::string sphere_map(const std::array<bool, kSphereCellCount>& covered) {
+    // Consecutive cells with the same centre height form one collar (a row of the map).
+    std::vector<std::string> rows;
+    double row_z = 2.0;
+    for (int cell = 0; cell < kSphereCellCount; ++cell) {
+        const double z = sphere_cell_centre(cell).z();
+        if (std::abs(z - row_z) > 1e-9 || rows.empty()) {
+            rows.emplace_back();
+            row_z = z;
+        }
+        if (!rows.back().empty()) rows.back() += ' ';
+        rows.back() += covered[static_cast<std::size_t>(cell)] ? '#' : '.';
+    }
+    // Cells are numbered north half first, each half from its pole; show north to south.
+    const std::size_t half = rows.size() / 2;
+    std::reverse(rows.begin() + static_cast<std::ptrdiff_t>(half), rows.end());
+    std::size_t width = 0;
+    for (const auto& row : rows) width = std::max(width, row.size());
+    std::string out;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        const char* label = i == 0 ? "  up   " : i + 1 == rows.size() ? "  down " : "       ";
+        out += label + std::string((width - rows[i].size()) / 2, ' ') + rows[i] + "\n";
+    }
+    return out;
 }
 
 std::string progress_bar(double fraction, int width) {
@@ -157,6 +197,15 @@ std::string status_line(const Procedure& procedure) {
             line += fmt::format("  turn covered {} {:3.0f} %", progress_bar(procedure.coverage(), 20),
                                 100.0 * procedure.coverage());
             break;
+        case Phase::Rotating: {
+            const auto& fit = procedure.free_fit();
+            return sphere_map(procedure.free_cells()) + line +
+                   fmt::format("\n  sphere covered {} {:3.0f} %  {} readings, {} rejected  {}",
+                               progress_bar(procedure.free_coverage(), 20), 100.0 * procedure.free_coverage(),
+                               procedure.free_readings(), procedure.free_rejected(),
+                               fit ? fmt::format("fit: about {:.2f} deg", fit->quality.expected_heading_error_deg)
+                                   : "fit: not yet");
+        }
         default:
             break;
     }

@@ -1,16 +1,18 @@
-// `magcald fit`: six-face samples (CSV) in, a calibration file out.
+// `magcald fit`: samples (CSV: face rows, free-rotation rows or both) in, a calibration file out.
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/location_options.hpp"
 #include "magcald/cli/options.hpp"
 #include "magcald/core/calibration_file.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/fit_auto.hpp"
 #include "magcald/core/sample_csv.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/files.hpp"
 
 #include <fmt/core.h>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -18,9 +20,13 @@
 namespace magcald::cli {
 namespace {
 
+// `auto` is not a method a calibration can have: it picks one of the others (fit_auto.hpp).
+constexpr const char* kAutoMethod = "auto";
+
 std::vector<std::string> fit_method_names() {
     std::vector<std::string> names;
     for (CalibrationMethod method : fit_methods()) names.emplace_back(method_name(method));
+    names.emplace_back(kAutoMethod);
     return names;
 }
 
@@ -49,10 +55,23 @@ void print_calibration(const Calibration& cal, const std::string& input, std::FI
                format_fixed(q.axis_angles_deg[1], 3), format_fixed(q.axis_angles_deg[2], 3));
     fmt::print(out, "           vertical field {} uT, noise {} uT\n", format_fixed(q.vertical_field_ut, 3),
                format_fixed(q.noise_ut, 3));
+    fmt::print(out, "           coverage {} % of the direction sphere, {} readings rejected, expected heading error {} deg\n",
+               format_fixed(q.coverage_percent, 0), q.rejected_count, format_fixed(q.expected_heading_error_deg, 3));
+    if (cal.method == CalibrationMethod::Hybrid) {
+        fmt::print(out, "           mounting rotation {} deg (rotation vector, sensor against the body)\n",
+                   format_fixed(std::hypot(q.mount_rotation_deg[0], q.mount_rotation_deg[1], q.mount_rotation_deg[2]), 3));
+    }
+}
+
+// The method asked for, or for auto the one the data support best (and why, printed to `out`).
+Calibration fit_as_asked(const FitArguments& args, const Samples& samples, const FitOptions& options, std::FILE* out) {
+    if (args.method != kAutoMethod) return fit(parse_method(args.method).value(), samples, options);  // CLI11 checked
+    const AutoFit chosen = fit_auto(samples, options);
+    fmt::print(out, "auto chose {}\n", chosen.reason);
+    return chosen.calibration;
 }
 
 void run_fit(const FitArguments& args) {
-    const CalibrationMethod method = parse_method(args.method).value();  // CLI11 checked the spelling
     const SampleCsv csv = parse_sample_csv(io::read_file(args.input, io::kMaxSampleCsvBytes), args.input);
     if (csv.saturated_rows_skipped > 0) {
         fmt::print(stderr, "magcald: {}: skipped {} rows with -4096 (saturated)\n", args.input,
@@ -64,10 +83,11 @@ void run_fit(const FitArguments& args) {
     if (const auto position = args.location.position()) {
         expected = expected_field_today(*position, args.location.model);
         options.expected_field_ut = expected->total_ut;
+        options.expected_inclination_deg = expected->inclination_deg;
     }
     Calibration cal;
     try {
-        cal = fit(method, csv.samples, options);
+        cal = fit_as_asked(args, csv.samples, options, args.output == "-" ? stderr : stdout);
     } catch (const FitError& e) {
         throw FitError(fmt::format("the {} fit refused {}: {}{}", args.method, args.input, e.what(),
                                    expected ? " (expected: " + describe(*expected) + ")" : ""));
@@ -95,8 +115,10 @@ void run_fit(const FitArguments& args) {
 void add_fit_command(CLI::App& app) {
     auto args = std::make_shared<FitArguments>();
     CLI::App* command = app.add_subcommand(
-        "fit", "Fit a calibration to six-face samples (CSV: x,y,z,face[,turn]) and write the calibration file");
-    command->add_option("--method", args->method, "seed (the paper's method) or six-face (recommended)")
+        "fit", "Fit a calibration to samples (CSV: x,y,z[,face[,turn]]) and write the calibration file");
+    command->add_option("--method", args->method,
+                        "seed (the paper's method), six-face (the faces), ellipsoid (free rotation: rows with no "
+                        "face), hybrid (both kinds of rows), or auto (the best the rows support, and why)")
         ->required()
         ->check(CLI::IsMember(fit_method_names()));
     command->add_option("--input", args->input, "sample CSV (raw counts, face, turn)")->required();

@@ -112,6 +112,34 @@ std::vector<std::pair<Eigen::Vector3d, std::size_t>> face_centres_ut(const Sampl
     return out;
 }
 
+constexpr double kPi = 3.14159265358979323846;
+constexpr int kMapHeight = 160;  // the direction map's height, px; its width is the three panels'
+
+// The free rows' corrected directions on an equal-area map of the sphere (longitude across,
+// z = sin(latitude) up, so equal areas of the sphere are equal areas of the map): the parts of
+// the sphere the free rotation missed are the empty parts of the map.
+void draw_direction_map(std::string& svg, double x0, double y0, const std::vector<Eigen::Vector3d>& directions) {
+    const double width = 3 * kPanel + 2 * kGap;
+    svg += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"#f4f4f8\" stroke=\"#999\"/>\n", x0,
+                       y0, width, kMapHeight);
+    svg += fmt::format("<text x=\"{}\" y=\"{}\" font-size=\"13\" text-anchor=\"middle\">free rotation: directions of the "
+                       "corrected readings (equal-area map: longitude across, +z at the top)</text>\n",
+                       x0 + width / 2.0, y0 - 6);
+    for (double z : {-0.5, 0.0, 0.5})  // height lines: each band between them is a quarter of the sphere
+        svg += fmt::format("<line x1=\"{}\" y1=\"{:.1f}\" x2=\"{}\" y2=\"{:.1f}\" stroke=\"#ccc\"/>\n", x0,
+                           y0 + (1.0 - z) / 2.0 * kMapHeight, x0 + width, y0 + (1.0 - z) / 2.0 * kMapHeight);
+    std::string dots;
+    for (const Eigen::Vector3d& d : directions) {
+        const double length = d.norm();
+        if (!(length > 0.0)) continue;
+        const double longitude = std::atan2(d.y(), d.x());
+        dots += fmt::format("M{:.1f} {:.1f}h0", x0 + (longitude + kPi) / (2.0 * kPi) * width,
+                            y0 + (1.0 - d.z() / length) / 2.0 * kMapHeight);
+    }
+    if (!dots.empty())
+        svg += fmt::format("<path d=\"{}\" stroke=\"#555\" stroke-width=\"2.6\" stroke-linecap=\"round\"/>\n", dots);
+}
+
 }  // namespace
 
 std::string render_calibration_svg(const Samples& samples, const Calibration& cal, const SvgPlotOptions& options) {
@@ -124,7 +152,10 @@ std::string render_calibration_svg(const Samples& samples, const Calibration& ca
     std::array<std::size_t, 7> seen{};
     Row raw{"raw", {}, {}, cal.offset_ut, {}, std::nullopt};
     Row corrected{"corrected", {}, {}, Eigen::Vector3d::Zero(), {}, field};
+    std::vector<Eigen::Vector3d> free_directions;
     for (const auto& s : samples) {
+        if (!s.face && !(s.raw.array() == static_cast<double>(kSaturatedCount)).any())
+            free_directions.push_back(apply_calibration(cal, s.raw * to_ut));  // every one: gaps matter
         const std::size_t f = s.face ? face_index(*s.face) : 6;
         const std::size_t stride = std::max<std::size_t>(1, per_face[f] / static_cast<std::size_t>(options.points_per_face));
         if (seen[f]++ % stride != 0) continue;
@@ -144,7 +175,8 @@ std::string render_calibration_svg(const Samples& samples, const Calibration& ca
     }
 
     const int width = kLeft + 3 * kPanel + 2 * kGap + 140;
-    const int height = kTop + 2 * kPanel + kGap + 60;
+    const int map_top = kTop + 2 * (kPanel + kGap + 10) + 10;
+    const int height = free_directions.empty() ? kTop + 2 * kPanel + kGap + 60 : map_top + kMapHeight + 30;
     std::string svg = fmt::format(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" "
         "font-family=\"sans-serif\">\n<defs>\n",
@@ -173,6 +205,7 @@ std::string render_calibration_svg(const Samples& samples, const Calibration& ca
             draw_panel(svg, panel, *rows[r]);
         }
     }
+    if (!free_directions.empty()) draw_direction_map(svg, kLeft, map_top, free_directions);
     // Legend: face colours, centre marks, axis arrows.
     const int lx = kLeft + 3 * kPanel + 2 * kGap + 15;
     int ly = kTop + 10;
@@ -180,6 +213,12 @@ std::string render_calibration_svg(const Samples& samples, const Calibration& ca
         svg += fmt::format("<circle cx=\"{}\" cy=\"{}\" r=\"5\" fill=\"{}\"/><text x=\"{}\" y=\"{}\" "
                            "font-size=\"12\">face {} up</text>\n",
                            lx, ly - 4, kFaceColours[i], lx + 10, ly, face_name(kAllFaces[i]));
+    }
+    if (per_face[6] > 0) {
+        svg += fmt::format("<circle cx=\"{}\" cy=\"{}\" r=\"5\" fill=\"#555\"/><text x=\"{}\" y=\"{}\" "
+                           "font-size=\"12\">free rotation</text>\n",
+                           lx, ly - 4, lx + 10, ly);
+        ly += 18;
     }
     svg += fmt::format("<path d=\"M{} {}l8 8m0 -8l-8 8\" stroke=\"#000\" stroke-width=\"2\"/><text x=\"{}\" y=\"{}\" "
                        "font-size=\"12\">circle centre</text>\n",
@@ -192,6 +231,9 @@ std::string render_calibration_svg(const Samples& samples, const Calibration& ca
     }
     svg += fmt::format("<text x=\"{}\" y=\"{}\" font-size=\"11\" fill=\"#666\">dashed: |field| {:.1f} uT</text>\n", lx - 6,
                        ly + 4, field);
+    if (!free_directions.empty())
+        svg += fmt::format("<text x=\"{}\" y=\"{}\" font-size=\"11\" fill=\"#666\">(the sphere's outline)</text>\n",
+                           lx - 6, ly + 18);
     svg += "</svg>\n";
     return svg;
 }

@@ -54,6 +54,41 @@ TEST(SvgPlot, IsOneSvgDocumentWithSixPanels) {
     EXPECT_NE(svg.find("field spread 0.25 %"), std::string::npos);
 }
 
+TEST(SvgPlot, FreeRotationRowsGetTheirLegendAndADirectionMapWithTheGapsLeftEmpty) {
+    const Calibration cal = worked_example_calibration();
+    const double radius = cal.quality.mean_field_ut * 1090.0 / 100.0;  // counts
+    Samples samples = worked_example_turns();
+    const std::string faces_only = render_calibration_svg(samples, cal);
+    // Free rows on the upper half only (z > 0), at known longitudes.
+    for (int i = 0; i < 40; ++i) {
+        const double z = 0.1 + 0.02 * i, longitude = 9.0 * i * std::numbers::pi / 180;
+        const double r = std::sqrt(1 - z * z);
+        samples.push_back({Eigen::Vector3d(100, -50, 30) + radius * Eigen::Vector3d(r * std::cos(longitude),
+                                                                                     r * std::sin(longitude), z),
+                           std::nullopt, std::nullopt});
+    }
+    const std::string svg = render_calibration_svg(samples, cal);
+    EXPECT_EQ(faces_only.find("free rotation"), std::string::npos);
+    EXPECT_NE(svg.find(">free rotation</text>"), std::string::npos) << "the legend names the grey dots";
+    EXPECT_NE(svg.find("free rotation: directions of the corrected readings"), std::string::npos);
+    // The map's dots: one per free row, all in its upper half (z > 0 is above the middle line).
+    const std::size_t map = svg.find("fill=\"#f4f4f8\"");
+    ASSERT_NE(map, std::string::npos);
+    const std::size_t path = svg.find("<path d=\"", map) + 9;
+    const std::string dots = svg.substr(path, svg.find('"', path) - path);
+    EXPECT_EQ(count(dots, "h0"), 40u);
+    const std::regex y_of("M[-0-9.]+ ([-0-9.]+)h0");
+    std::smatch rect;
+    ASSERT_TRUE(std::regex_search(svg, rect, std::regex("<rect x=\"[0-9.]+\" y=\"([0-9.]+)\" width=\"[0-9.]+\" "
+                                                        "height=\"([0-9.]+)\" fill=\"#f4f4f8\"")));
+    const double top = std::stod(rect[1]), middle = top + std::stod(rect[2]) / 2;
+    for (auto it = std::sregex_iterator(dots.begin(), dots.end(), y_of); it != std::sregex_iterator(); ++it) {
+        const double y = std::stod((*it)[1]);
+        EXPECT_GT(y, top);
+        EXPECT_LT(y, middle);
+    }
+}
+
 TEST(SvgPlot, MarksSixCircleCentresAndThreeAxesInEveryPanel) {
     const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
     // Centres: 6 per panel x 6 panels, plus the legend's mark.

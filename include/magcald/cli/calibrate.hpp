@@ -1,4 +1,4 @@
-// `magcald calibrate`: the guided six-face procedure in the terminal (see calibrate_*.hpp for
+// `magcald calibrate`: the guided procedure (free rotation, six faces) in the terminal (see calibrate_*.hpp for
 // its parts: the procedure, the terminal, the sample sources, the verdict, the plot).
 #pragma once
 
@@ -16,7 +16,8 @@ inline constexpr int kExitNotGoodEnough = 3; // --yes and the verdict was "redo"
 inline constexpr int kExitInterrupted = 130; // Ctrl-C / SIGINT / SIGTERM: nothing written
 
 struct CalibrateOptions {
-    CalibrationMethod method = CalibrationMethod::SixFace;
+    // The fit; empty: auto (hybrid's steps, the faces may be skipped, the best fit the readings support).
+    std::optional<CalibrationMethod> method = CalibrationMethod::SixFace;
     std::optional<std::string> device;   // --device; default: the daemon config's Device=
     int address = 0x1E;
     int samples = 100;

@@ -1,13 +1,17 @@
-// The six-face procedure of `magcald calibrate` as a state machine, free of terminal and
-// bus: the front end feeds it readings and keys and draws what it reports. Steps are
-// (face, position): two positions a face (0 and 180 degrees) for `seed`, one whole turn a
-// face for `six-face`. It takes a position only when the brick is still, and catches what
-// it can see: movement while measuring, a position not turned, the same face twice,
-// saturated readings, a brick that tipped while turning.
+// The procedure of `magcald calibrate` as a state machine, free of terminal and bus: the
+// front end feeds it readings and keys and draws what it reports. Steps are (face, position):
+// two positions a face (0 and 180 degrees) for `seed`, one whole turn a face for `six-face`;
+// `ellipsoid` is one free-rotation step (the sensor turned in every direction), `hybrid` and
+// `auto` that step and then the six whole turns. It takes a position only when the brick is
+// still, and catches what it can see: movement while measuring, a position not turned, the
+// same face twice, saturated readings, a brick that tipped while turning. The free-rotation
+// step fits the ellipsoid as the readings come and ends by itself once they cover the
+// direction sphere and the fit is good enough.
 #pragma once
 
 #include "magcald/core/fit.hpp"
 #include "magcald/core/samples.hpp"
+#include "magcald/core/sphere_coverage.hpp"
 #include "magcald/core/stillness.hpp"
 #include "magcald/core/turn_coverage.hpp"
 
@@ -27,10 +31,12 @@ struct RawReading {
     bool saturated = false;                            // an axis read -4096
 };
 
-enum class Key { Take, Redo, Back, Quit };  // Enter, r, b, q
+enum class Key { Take, Redo, Back, Quit, Finish };  // Enter, r, b, q, f
 
 struct ProcedureOptions {
-    CalibrationMethod method = CalibrationMethod::SixFace;
+    // The method the readings are for; empty: `auto` (the hybrid's steps, and f may end the
+    // run after the free rotation, for a user without a brick).
+    std::optional<CalibrationMethod> method = CalibrationMethod::SixFace;
     int samples_per_position = 100;          // readings averaged at a seed position; at least
                                              // this many in a whole turn too
     StillnessOptions stillness{};
@@ -40,6 +46,18 @@ struct ProcedureOptions {
     double coverage_target = 0.95;           // whole turn done at this fraction of 360
     double max_turn_tilt_ut = 3.0;           // reading along the face axis may wander this much
     double drift_factor = 3.0;               // window mean may move this many noise sigmas
+    // The free rotation ends by itself once it has this many readings, the ellipsoid fit does
+    // not refuse them, they cover this share of the direction sphere (sphere_coverage.hpp) and
+    // the fit's own expected heading error is at most this.
+    int free_min_readings = 300;
+    double free_coverage_target = 0.85;
+    double free_max_heading_error_deg = 0.3;
+    // The ellipsoid is refitted after this share of new readings (at least 25): often enough
+    // for a live view, seldom enough that the fits cost little.
+    double free_refit_fraction = 0.1;
+    // For the free rotation's trial fits (gain_lsb_per_gauss above is the one used).
+    std::optional<double> expected_field_ut;
+    std::optional<double> expected_inclination_deg;
 };
 
 // The order the faces are asked for: start the way the brick normally sits.
@@ -47,9 +65,10 @@ inline constexpr std::array<Face, 6> kProcedureFaces{Face::PlusZ, Face::MinusZ, 
                                                      Face::MinusX, Face::PlusY, Face::MinusY};
 
 struct Step {
-    Face face;
+    Face face;     // for the free rotation: unused (+z)
     int position;  // 0 or 1 (seed: 0 / 180 degrees); always 0 for a whole turn
     bool whole_turn;
+    bool free_rotation;  // turned in every direction, no face down
     std::optional<double> turn_deg() const;  // 0 / 180, empty for a whole turn
 };
 
@@ -58,12 +77,13 @@ enum class Phase {
     Settling,   // Enter pressed; waiting for the readings to be still
     Measuring,  // averaging a still position
     Turning,    // collecting a whole turn
+    Rotating,   // collecting the free rotation
     Review,     // all steps taken
     Quit,       // the user quit
 };
 
 struct Notice {
-    enum class Kind { Taken, Moved, NotTurned, SameFace, Saturated, Tilted, Redo, Back, Nothing };
+    enum class Kind { Taken, Moved, NotTurned, SameFace, Saturated, Tilted, Redo, Back, Nothing, NotYet, Finished };
     Kind kind;
     std::string message;
 };
@@ -85,6 +105,18 @@ public:
     // 0..1: readings averaged so far, or coverage of the turn against its target.
     double progress() const;
     double coverage() const { return coverage_.fraction(); }
+    // The free rotation so far: its readings, the share of the direction sphere they cover and
+    // which cells (seen through the latest trial fit, or centred on the readings' box before
+    // there is one), the readings rejected (the fit's outliers and saturated ones), and the
+    // latest trial fit or why it refused.
+    std::size_t free_readings() const { return free_.size(); }
+    double free_coverage() const;
+    const std::array<bool, kSphereCellCount>& free_cells() const { return free_cells_; }
+    int free_rejected() const;
+    const std::optional<Calibration>& free_fit() const { return free_fit_; }
+    const std::string& free_refusal() const { return free_refusal_; }
+    // Whether Finish (f) ends the run here: auto, after the free rotation.
+    bool can_finish() const;
     // Live view for the screen.
     const std::optional<RawReading>& latest() const { return latest_; }
     bool live_still() const { return live_.still(); }
@@ -108,6 +140,11 @@ private:
     void begin_measuring();
     void feed_measuring(const RawReading& reading);
     void feed_turning(const RawReading& reading);
+    void feed_rotating(const RawReading& reading);
+    void refit_free();
+    void map_free_reading(const Sample& sample);
+    bool free_good_enough() const;
+    void finish_free(bool asked);
     void finish_step(Samples samples, const Eigen::Vector3d& mean,
                      const std::optional<Eigen::Vector3d>& face_centre);
     void reject(Notice::Kind kind, std::string message);
@@ -129,6 +166,14 @@ private:
     Samples measuring_;
     Eigen::Vector3d measuring_start_mean_ = Eigen::Vector3d::Zero();
     TurnCoverage coverage_{2};
+    // The free rotation's state (see free_*() above).
+    Samples free_;
+    int free_saturated_ = 0;
+    std::size_t free_fitted_at_ = 0;  // readings when the latest trial fit ran
+    std::optional<Calibration> free_fit_;
+    std::string free_refusal_;
+    Eigen::Vector3d free_centre_ = Eigen::Vector3d::Zero();  // counts, before a fit
+    std::array<bool, kSphereCellCount> free_cells_{};
     std::deque<Notice> notices_;
 };
 

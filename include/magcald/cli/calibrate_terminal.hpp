@@ -13,9 +13,10 @@
 
 namespace magcald::cli {
 
-enum class Input { Take, Redo, Back, Quit, Yes, No, Interrupt };
+enum class Input { Take, Redo, Back, Quit, Finish, Yes, No, Interrupt };
 
-// Enter -> Take, r -> Redo, b -> Back, q -> Quit, y -> Yes, n -> No, Ctrl-C -> Interrupt.
+// Enter -> Take, r -> Redo, b -> Back, q -> Quit, f -> Finish, y -> Yes, n -> No,
+// Ctrl-C -> Interrupt.
 std::optional<Input> input_from_byte(char byte);
 
 // No line buffering and no echo on `fd` while alive; the previous settings come back in the
@@ -52,11 +53,16 @@ std::optional<Input> poll_input(int fd, int timeout_ms);
 
 // The brick with the face that must point up marked on its top.
 std::string brick_picture(Face up);
-// What to do for a step, with the picture at the first position of a face.
-std::string step_prompt(const Step& step, std::size_t index, std::size_t total);
+// What to do for a step, with the picture at the first position of a face; `can_finish` adds
+// that f ends the run here (auto, after the free rotation).
+std::string step_prompt(const Step& step, std::size_t index, std::size_t total, bool can_finish = false);
+// The direction sphere's cells (sphere_coverage.hpp) as rows of text from the north pole
+// (+z up) to the south: '#' a cell holding a reading, '.' an empty one, each row centred.
+std::string sphere_map(const std::array<bool, kSphereCellCount>& covered);
 // "[#########...........]"
 std::string progress_bar(double fraction, int width);
-// One line of live state: the reading, still or moving, and the progress of the step.
+// The live state: the reading, still or moving, and the progress of the step; during the free
+// rotation the sphere map above it, and the share covered, the readings rejected and the fit.
 std::string status_line(const Procedure& procedure);
 
 }  // namespace magcald::cli
