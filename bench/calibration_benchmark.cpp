@@ -300,6 +300,48 @@ void print_auto_choices(std::uint64_t seed) {
     }
 }
 
+// Wall time of each fit on 1000 readings of one sensor (45 deg), one thread, the median of
+// `repeats` runs: the budget is 20 ms a fit on this machine.
+void print_fit_times(std::uint64_t seed, int repeats) {
+    std::printf("\n### Fit time on 1000 readings (wall, one thread, median of %d)\n\n| method | readings | median ms | max ms |\n|---|---|---|---|\n",
+                repeats);
+    const Trial trial = make_trial(1, 45.0, seed);
+    sim::SensorModel model = trial.model;
+    std::mt19937_64 rng(seed);
+    Recording positions, turns, free_rows, both;
+    for (int i = 0; i < 4; ++i) record_two_positions(trial, model, positions, rng);  // 4 x 240 = 960
+    record_whole_turns(trial, model, turns, rng, 167);  // 1002
+    for (int i = 0; i < 1000; ++i) {
+        model.set_orientation(random_orientation(rng));
+        take(model, free_rows, std::nullopt, std::nullopt);
+    }
+    for (int i = 0; i < 496; ++i) {
+        model.set_orientation(random_orientation(rng));
+        take(model, both, std::nullopt, std::nullopt);
+    }
+    record_whole_turns(trial, model, both, rng, 84);  // 496 + 504
+    const std::pair<CalibrationMethod, const Recording*> cases[] = {{CalibrationMethod::Seed, &positions},
+                                                                    {CalibrationMethod::SixFace, &turns},
+                                                                    {CalibrationMethod::Ellipsoid, &free_rows},
+                                                                    {CalibrationMethod::Hybrid, &both}};
+    for (const auto& [method, rec] : cases) {
+        std::vector<double> ms;
+        for (int r = 0; r < repeats; ++r) {
+            const auto start = std::chrono::steady_clock::now();
+            try {
+                (void)fit(method, rec->samples);
+            } catch (const FitError& e) {
+                std::printf("| %s | %zu | refused: %s | |\n", std::string(method_name(method)).c_str(), rec->samples.size(), e.what());
+                break;
+            }
+            ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+        }
+        if (ms.empty()) continue;
+        std::printf("| %s | %zu | %.2f | %.2f |\n", std::string(method_name(method)).c_str(), rec->samples.size(),
+                    percentile(ms, 0.5), percentile(ms, 1.0));
+    }
+}
+
 // ---- Real recordings ------------------------------------------------------------------
 
 struct RealRecording {
@@ -467,6 +509,7 @@ int main(int argc, char** argv) {
     for (auto& w : workers) w.join();
     print_simulation_table(results, sensors);
     print_auto_choices(seed);
+    print_fit_times(seed, 21);
     run_real(real_dir);
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("\nseed %llu, run time %.1f s\n", static_cast<unsigned long long>(seed), total);

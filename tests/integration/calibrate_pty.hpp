@@ -15,6 +15,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -71,6 +72,17 @@ public:
             if (std::chrono::steady_clock::now() > deadline || !pump(100)) return false;
         }
     }
+
+    // Reads what the program prints for `duration` (a pace for scripted hands: the program
+    // never blocks on a full terminal meanwhile).
+    void read_for(std::chrono::milliseconds duration) {
+        const auto deadline = std::chrono::steady_clock::now() + duration;
+        while (std::chrono::steady_clock::now() < deadline) {
+            const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+            if (!pump(static_cast<int>(std::max<long>(1, left.count())))) return;
+        }
+    }
+    bool printed(const std::string& text) const { return output_.find(text, cursor_) != std::string::npos; }
 
     // Waits for the program to end, reading what it still prints; its exit code (-1: signal).
     int wait_exit(std::chrono::seconds timeout = std::chrono::seconds(30)) {

@@ -6,6 +6,7 @@
 #include "cli_process.hpp"
 
 #include "magcald/core/fit.hpp"
+#include "magcald/core/fit_ellipsoid.hpp"
 #include "magcald/core/sample_csv.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/files.hpp"
@@ -15,6 +16,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <numbers>
+#include <random>
 
 namespace magcald::test {
 namespace {
@@ -42,6 +45,35 @@ double seed_method_floor(const io::DemoOptions& options) {
         }
     }
     return demo_sim_heading_rms_error(fit_seed(samples, {model.gain()}), options);
+}
+
+// The ellipsoid's own heading error on the demo sensor: the fit on noise-free readings at 2000
+// random orientations. What it cannot remove (no gravity reference) is the sensor's rotation
+// in the body: its 1 degree mount error and the rotation part of its non-orthogonality.
+double ellipsoid_method_floor(const io::DemoOptions& options) {
+    auto sim = io::make_demo_sim(options);
+    sim::SensorModel& model = sim->model();
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    Samples samples;
+    for (int i = 0; i < 2000; ++i) {
+        model.set_orientation(Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized());
+        samples.push_back({model.ideal_counts(), std::nullopt, std::nullopt});
+    }
+    return demo_sim_heading_rms_error(fit_ellipsoid(samples, {model.gain()}), options);
+}
+
+// The user's hands in the free rotation: `count` orientations, uniform over all of them (yaw and
+// roll uniform, pitch with the cosine density), as the simulator's orient commands.
+std::vector<std::string> scripted_orientations(int count, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> turn(-180.0, 180.0), sine(-1.0, 1.0);
+    std::vector<std::string> lines;
+    for (int i = 0; i < count; ++i) {
+        const double roll = turn(rng), pitch = std::asin(sine(rng)) * 180.0 / std::numbers::pi, yaw = turn(rng);
+        lines.push_back(fmt::format("orient {:.2f} {:.2f} {:.2f}", roll, pitch, yaw));
+    }
+    return lines;
 }
 
 // MAGCALD_SIM_SENSOR for `spec`: every size spelled out, so the child's sensor is this one.
@@ -118,9 +150,29 @@ protected:
         ASSERT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
     }
 
-    void run_six_face(PtySession& pty) const {
+    // The free rotation: Enter, then the brick turned to a new orientation every 40 ms until the
+    // program says the rotation is done (it must, well before the script runs out).
+    void run_free_rotation(PtySession& pty, std::size_t total_steps) const {
+        ASSERT_TRUE(pty.wait_for(fmt::format("Step 1 of {}: free rotation", total_steps)))
+            << screen_text(pty.since_cursor());
+        hands("orient 0 0 0");
+        pty.send("\r");
+        ASSERT_TRUE(pty.wait_for("sphere covered")) << screen_text(pty.since_cursor());
+        int used = 0;
+        for (const std::string& line : scripted_orientations(1500, 77)) {
+            if (pty.printed("Free rotation done:")) break;
+            hands(line);
+            pty.read_for(40ms);
+            ++used;
+        }
+        ASSERT_TRUE(pty.wait_for("Free rotation done: ")) << screen_text(pty.output());
+        std::printf("free rotation: ended by itself after %d scripted orientations\n", used);
+    }
+
+    void run_six_face(PtySession& pty, int first_step = 1, int total_steps = 6) const {
         for (int face = 0; face < 6; ++face) {
-            ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 6: face {} up", face + 1, upper(kSeedFaces[face]))))
+            ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of {}: face {} up", face + first_step, total_steps,
+                                                 upper(kSeedFaces[face]))))
                 << screen_text(pty.since_cursor());
             whole_turn(pty, face);
             ASSERT_TRUE(pty.wait_for(fmt::format("Face {} done.", kSeedFaces[face]))) << screen_text(pty.since_cursor());
@@ -342,6 +394,117 @@ TEST_F(CalibratePty, TheSameFaceTwiceIsCaught) {
     ASSERT_TRUE(pty.wait_for("Step 2 of 6: face -Z up"));
     pty.send("q");
     EXPECT_EQ(pty.wait_exit(), 2);
+}
+
+TEST_F(CalibratePty, AnEllipsoidRunTurnedThroughScriptedOrientationsEndsByItselfAndSaves) {
+    const auto command = args("ellipsoid", {"--record", path("run.csv"), "--plot", path("run.svg")});
+    PtySession pty(command, env());
+    ASSERT_NO_FATAL_FAILURE(run_free_rotation(pty, 1));
+    ASSERT_TRUE(pty.wait_for("All steps done.")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Method ellipsoid, "));
+    ASSERT_TRUE(pty.wait_for("Coverage:      "));
+    ASSERT_TRUE(pty.wait_for("Verdict:       ")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Without a gravity reference")) << "the verdict names the ellipsoid's limit";
+    ASSERT_TRUE(pty.wait_for("Save to"));
+    pty.send("y");
+    ASSERT_TRUE(pty.wait_for("Saved to"));
+    EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+    // The live map was shown, with empty cells marked while the sphere filled.
+    EXPECT_NE(pty.output().find("  up   "), std::string::npos);
+    EXPECT_NE(pty.output().find(" . "), std::string::npos);
+
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.method, CalibrationMethod::Ellipsoid);
+    EXPECT_GE(cal.quality.coverage_percent, 85.0);
+    const double rms = demo_sim_heading_rms_error(cal, sim_options());
+    const double floor = ellipsoid_method_floor(sim_options());
+    std::printf("ellipsoid pty run: heading error %.3f deg RMS (the ellipsoid's own floor on this sensor: %.3f)\n",
+                rms, floor);
+    EXPECT_LE(std::abs(rms - floor), 0.3) << "the procedure must add little to what the method leaves";
+    EXPECT_LT(rms, demo_sim_heading_rms_error(Calibration{}, sim_options()) / 5.0) << "and it calibrates";
+
+    const std::string svg = io::read_file(path("run.svg"));
+    EXPECT_NE(svg.find("free rotation: directions of the corrected readings"), std::string::npos);
+    const auto refit = run_magcald({"fit", "--method", "ellipsoid", "--input", path("run.csv"), "--output",
+                                    path("refit.conf")});
+    ASSERT_EQ(refit.exit_code, 0) << refit.err;
+    const Calibration again = io::load_calibration(path("refit.conf"));
+    EXPECT_LT((again.matrix - cal.matrix).cwiseAbs().maxCoeff(), 1e-5);
+    EXPECT_LT((again.offset_ut - cal.offset_ut).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// With no rotation of the sensor in the body (no mount error, square axes), nothing is left that
+// the ellipsoid cannot see: the same run is then good to a fraction of a degree.
+TEST_F(CalibratePty, AnEllipsoidRunOnASensorMountedSquareIsGoodToHalfADegree) {
+    sensor_.mount_error_deg = 0;
+    sensor_.nonorthogonality_deg = 0;
+    PtySession pty(args("ellipsoid"), env());
+    ASSERT_NO_FATAL_FAILURE(run_free_rotation(pty, 1));
+    ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.output());
+    pty.send("y");
+    ASSERT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+    const double rms = demo_sim_heading_rms_error(io::load_calibration(path("cal.conf")), sim_options());
+    std::printf("ellipsoid pty run, sensor mounted square: heading error %.3f deg RMS\n", rms);
+    EXPECT_LE(rms, 0.5);
+}
+
+TEST_F(CalibratePty, AHybridRunDoesTheFreeRotationThenTheSixFacesAndFindsTheMount) {
+    PtySession pty(args("hybrid", {"--record", path("run.csv")}), env());
+    ASSERT_NO_FATAL_FAILURE(run_free_rotation(pty, 7));
+    ASSERT_NO_FATAL_FAILURE(run_six_face(pty, 2, 7));
+    ASSERT_TRUE(pty.wait_for("Method hybrid, ")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Mounting:      the sensor is turned "));
+    ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.output());
+    pty.send("y");
+    ASSERT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.method, CalibrationMethod::Hybrid);
+    const double rms = demo_sim_heading_rms_error(cal, sim_options());
+    std::printf("hybrid pty run: heading error %.3f deg RMS\n", rms);
+    EXPECT_LE(rms, 0.5) << "the faces give what the free rotation cannot: the rotation to the body";
+    const SampleCsv recorded = parse_sample_csv(io::read_file(path("run.csv")), "run.csv");
+    const auto free_rows = std::count_if(recorded.samples.begin(), recorded.samples.end(),
+                                         [](const Sample& s) { return !s.face; });
+    EXPECT_GE(free_rows, 300);
+    EXPECT_GT(static_cast<long>(recorded.samples.size()), free_rows + 6 * 60);
+}
+
+TEST_F(CalibratePty, AutoWithoutABrickFinishesAfterTheFreeRotationAndSaysWhatItChose) {
+    PtySession pty(args("auto"), env());
+    ASSERT_NO_FATAL_FAILURE(run_free_rotation(pty, 7));
+    ASSERT_TRUE(pty.wait_for("Step 2 of 7: face +Z up"));
+    ASSERT_TRUE(pty.wait_for("No square brick? Press f to finish with the free rotation alone."));
+    pty.send("f");
+    ASSERT_TRUE(pty.wait_for("Finished after the free rotation, without the faces")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("auto chose ellipsoid: ")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Save to"));
+    pty.send("y");
+    ASSERT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+    EXPECT_EQ(io::load_calibration(path("cal.conf")).method, CalibrationMethod::Ellipsoid);
+}
+
+TEST_F(CliTest, CalibrateYesTurnsTheSimulatedSensorInEveryDirectionForTheEllipsoid) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "ellipsoid", "--output",
+                                     path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=9"}, std::chrono::seconds(90));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    EXPECT_NE(result.out.find("Free rotation done: "), std::string::npos) << result.out;
+    EXPECT_EQ(io::load_calibration(path("cal.conf")).method, CalibrationMethod::Ellipsoid);
+}
+
+// The default (README, "Calibration accuracy": the most accurate for a user with a brick) is
+// hybrid: the free rotation, then the six whole turns.
+TEST_F(CliTest, CalibrateWithoutAMethodDoesTheHybridSteps) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--samples", "30", "--output",
+                                     path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=4"}, std::chrono::seconds(120));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    EXPECT_NE(result.out.find("Step 1 of 7: free rotation"), std::string::npos) << result.out;
+    EXPECT_NE(result.out.find("Step 7 of 7: face -Y up"), std::string::npos) << result.out;
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.method, CalibrationMethod::Hybrid);
+    EXPECT_LE(demo_sim_heading_rms_error(cal, 4), 0.5);
 }
 
 TEST_F(CliTest, CalibrateRefusesToRunWithoutATerminal) {

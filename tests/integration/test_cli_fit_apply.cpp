@@ -167,6 +167,106 @@ TEST_F(FitApply, KeepBackupKeepsThePreviousCalibration) {
     EXPECT_EQ(io::load_calibration(path("cal.conf")).method, CalibrationMethod::Seed);
 }
 
+// Free-rotation rows (empty face): the sensor at `count` uniformly random orientations.
+Samples record_free_rotation(sim::SensorModel& model, int count, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    Samples samples;
+    for (int i = 0; i < count; ++i) {
+        model.set_orientation(Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized());
+        samples.push_back(Sample{model.sample_counts(), std::nullopt, std::nullopt});
+    }
+    return samples;
+}
+
+class FitAuto : public FitApply {
+protected:
+    // Runs fit --method auto on `samples`; the calibration it wrote, its heading errors on level
+    // readings of the same sensor, and what it printed.
+    struct Result {
+        ProcessResult fit;
+        Calibration cal;
+        HeadingErrors errors;
+    };
+    Result fit_auto(sim::SensorModel& model, const Samples& samples) {
+        Result r;
+        r.fit = run_magcald({"fit", "--method", "auto", "--input", write("samples.csv", format_sample_csv(samples)),
+                             "--output", path("cal.conf")});
+        EXPECT_EQ(r.fit.exit_code, 0) << r.fit.err;
+        if (r.fit.exit_code != 0) return r;
+        r.cal = io::load_calibration(path("cal.conf"));
+        const LevelRun level = record_level_headings(model, 5.0);
+        const ProcessResult apply =
+            run_magcald({"apply", "--calibration", path("cal.conf"), "--input", write("level.csv", level.csv)});
+        EXPECT_EQ(apply.exit_code, 0) << apply.err;
+        r.errors = heading_errors(apply.out, level.headings_deg);
+        return r;
+    }
+};
+
+TEST_F(FitAuto, MixedRowsChooseHybridAndSayWhy) {
+    sim::SensorModel model = random_sensor_model(11);
+    Samples samples = record_free_rotation(model, 600, 11);
+    const Samples faces = record_six_faces(model, /*whole_turn=*/true);
+    samples.insert(samples.end(), faces.begin(), faces.end());
+    const Result r = fit_auto(model, samples);
+    EXPECT_THAT(r.fit.out, HasSubstr("auto chose hybrid: 600 free-rotation rows and 432 face rows on 6 faces"));
+    EXPECT_THAT(r.fit.out, HasSubstr("the faces the rotation to the body"));
+    EXPECT_THAT(r.fit.out, HasSubstr("method     hybrid (")) << "the report names the method chosen, not auto";
+    EXPECT_THAT(r.fit.out, HasSubstr("mounting rotation "));
+    EXPECT_EQ(r.cal.method, CalibrationMethod::Hybrid);
+    EXPECT_LT(r.errors.rms_deg, 0.2);
+}
+
+TEST_F(FitAuto, FaceRowsOnlyChooseSixFace) {
+    sim::SensorModel model = random_sensor_model(12);
+    const Result r = fit_auto(model, record_six_faces(model, /*whole_turn=*/true));
+    EXPECT_THAT(r.fit.out, HasSubstr("auto chose six-face: 432 face rows on 6 faces and no free-rotation rows"));
+    EXPECT_EQ(r.cal.method, CalibrationMethod::SixFace);
+    EXPECT_LT(r.errors.rms_deg, 0.2);
+}
+
+TEST_F(FitAuto, FreeRowsOnlyChooseTheEllipsoidAndNameItsLimit) {
+    sim::SensorModel model = random_sensor_model(13);
+    const Result r = fit_auto(model, record_free_rotation(model, 600, 13));
+    EXPECT_THAT(r.fit.out, HasSubstr("auto chose ellipsoid: 600 free-rotation rows and no face rows"));
+    EXPECT_THAT(r.fit.out, HasSubstr("the sensor's tilt in the body stays"));
+    EXPECT_THAT(r.fit.out, HasSubstr("% of the direction sphere, "));
+    EXPECT_EQ(r.cal.method, CalibrationMethod::Ellipsoid);
+    // No gravity reference: the 1-degree mount error of the random sensor stays, costing about
+    // tan(65) = 2.1 degrees of heading per degree of tilt; far better than none, worse than the faces.
+    EXPECT_LT(r.errors.rms_deg, 5.0);
+}
+
+TEST_F(FitAuto, ARefusedBetterMethodIsNamedInTheReason) {
+    // A single face beside the free rows: hybrid needs two turned body axes, six-face all six.
+    sim::SensorModel model = random_sensor_model(14);
+    Samples samples = record_free_rotation(model, 600, 14);
+    Samples faces = record_six_faces(model, /*whole_turn=*/true);
+    std::erase_if(faces, [](const Sample& s) { return s.face != Face::PlusZ; });
+    samples.insert(samples.end(), faces.begin(), faces.end());
+    const Result r = fit_auto(model, samples);
+    EXPECT_THAT(r.fit.out, HasSubstr("auto chose ellipsoid: "));
+    EXPECT_THAT(r.fit.out, HasSubstr("hybrid refused: "));
+    EXPECT_THAT(r.fit.out, HasSubstr("six-face refused: "));
+    EXPECT_EQ(r.cal.method, CalibrationMethod::Ellipsoid);
+}
+
+TEST_F(FitAuto, NothingUsableIsRefusedNamingEveryMethodTried) {
+    sim::SensorModel model = random_sensor_model(15);
+    Samples samples;
+    for (int i = 0; i < 100; ++i) {  // one turn about one axis: a flat circle, and no faces
+        model.set_orientation(sim::level_orientation(3.6 * i));
+        samples.push_back(Sample{model.sample_counts(), std::nullopt, std::nullopt});
+    }
+    const ProcessResult fit = run_magcald({"fit", "--method", "auto", "--input",
+                                           write("samples.csv", format_sample_csv(samples)), "--output", path("cal.conf")});
+    EXPECT_EQ(fit.exit_code, 1);
+    EXPECT_THAT(fit.err, HasSubstr("the auto fit refused"));
+    EXPECT_THAT(fit.err, HasSubstr("ellipsoid refused: the readings lie in one plane"));
+    EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
+}
+
 TEST_F(FitApply, ApplyOutputFormat) {
     Calibration cal;
     cal.method = CalibrationMethod::SixFace;  // an offset is a calibration, not identity
