@@ -19,7 +19,7 @@
 #include "magcald/sim/sim_control.hpp"
 #include "magcald/sim/sim_hmc5883l.hpp"
 
-#include <fmt/core.h>
+#include <fmt/format.h>
 
 #include <unistd.h>
 
@@ -28,6 +28,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <random>
 
 namespace magcald::cli {
@@ -197,8 +198,12 @@ std::string introduction(const std::optional<CalibrationMethod>& method) {
     const std::string keys = "Keys: Enter = take, r = redo the last step, b = back a face, q = quit";
     const std::string faces =
         "Mark the faces of the brick +X -X +Y -Y +Z -Z (x forward, y left, z up) before you start.\n";
+    if (method == CalibrationMethod::Seed)
+        return fmt::format("Face calibration, the paper's method (seed): two positions 180 degrees apart on each "
+                           "face. {}.\n{}", keys, faces);
     if (faces_only(method))
-        return fmt::format("Six-face calibration, method {}. {}.\n{}", method_label(method), keys, faces);
+        return fmt::format("Six-face calibration, method {}: one whole turn on each face. {}.\n{}",
+                           method_label(method), keys, faces);
     if (method == CalibrationMethod::Ellipsoid)
         return fmt::format("Free-rotation calibration, method ellipsoid: turn the sensor in every direction. {}.\n"
                            "It finds offset and soft iron but not how the sensor sits in the body: mount it level.\n",
@@ -209,6 +214,63 @@ std::string introduction(const std::optional<CalibrationMethod>& method) {
 }
 
 enum class Outcome { Review, Quit, Interrupted };
+
+std::optional<Input> wait_for_answer() {
+    while (!InterruptGuard::interrupted()) {
+        if (const auto input = poll_input(STDIN_FILENO, 100)) return input;
+    }
+    return Input::Interrupt;
+}
+
+// "The 1 step" / "The 5 steps", for messages about the work done.
+std::string steps_done(const Procedure& procedure) {
+    const std::size_t done = procedure.step_index();
+    return fmt::format("The {} step{}", done, done == 1 ? "" : "s");
+}
+
+// Failed reads in a row that count as a passing glitch (a bit error on the wire), retried at
+// once; more than that and the person is asked to look at the wiring.
+constexpr int kTransientReadFailures = 3;
+
+// The sensor stopped answering: plain words, the steps done kept, Enter retries (the chip is
+// configured again: one that lost power comes back with its defaults), q quits. nullopt: go on.
+std::optional<Outcome> pause_for_the_sensor(const Error& e, const Procedure& procedure, SampleSource& source,
+                                            Screen& screen) {
+    screen.text(fmt::format("  ! The sensor stopped answering ({}).\n    Check the wiring and the board's power. "
+                            "Enter tries again; q quits. {} done so far {} kept.\n",
+                            e.what(), steps_done(procedure), procedure.step_index() == 1 ? "is" : "are"));
+    while (true) {
+        const auto input = wait_for_answer();
+        if (*input == Input::Interrupt) return Outcome::Interrupted;
+        if (*input == Input::Quit) return Outcome::Quit;
+        if (*input != Input::Take) continue;
+        std::string why;
+        for (int attempt = 0; attempt < kTransientReadFailures && why.empty(); ++attempt) {
+            try {
+                source.recover();
+                source.next();
+                screen.text("  ok The sensor answers again: go on with this step.\n");
+                return std::nullopt;
+            } catch (const FitError&) {
+                throw;
+            } catch (const Error& again) {
+                if (attempt + 1 == kTransientReadFailures) why = again.what();
+            }
+        }
+        screen.text(fmt::format("  ! Still no answer ({}). Enter tries again; q quits.\n", why));
+    }
+}
+
+// q with steps done asks first: the work would be lost. True when the person confirmed.
+bool confirm_quit(const Procedure& procedure, Screen& screen) {
+    if (procedure.step_index() == 0) return true;
+    screen.text(fmt::format("  Quit? {} done would be lost. q again quits; Enter goes on.\n",
+                            steps_done(procedure)));
+    const auto input = wait_for_answer();
+    if (*input == Input::Quit || *input == Input::Interrupt) return true;
+    screen.text("  Going on.\n");
+    return false;
+}
 
 std::optional<Key> key_for(Input input) {
     switch (input) {
@@ -236,6 +298,7 @@ bool show_notices(Procedure& procedure, Screen& screen) {
 Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, SimPoseFollower* follower) {
     constexpr std::size_t kNotPrompted = static_cast<std::size_t>(-1);
     std::size_t prompted = kNotPrompted;
+    int failures = 0;  // reads failed in a row
     while (true) {
         if (InterruptGuard::interrupted()) return Outcome::Interrupted;
         if (procedure.phase() == Phase::Review) return Outcome::Review;
@@ -249,39 +312,95 @@ Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, Si
             follower->act(procedure);
         } else if (const auto input = poll_input(STDIN_FILENO, 0)) {
             if (*input == Input::Interrupt) return Outcome::Interrupted;
+            if (*input == Input::Quit && !confirm_quit(procedure, screen)) {
+                prompted = kNotPrompted;
+                continue;
+            }
             if (const auto key = key_for(*input)) procedure.press(*key);
         }
-        procedure.feed(source.next());
+        RawReading reading;
+        try {
+            reading = source.next();
+            failures = 0;
+        } catch (const FitError&) {
+            throw;
+        } catch (const Error& e) {
+            if (++failures < kTransientReadFailures) continue;
+            failures = 0;
+            if (const auto outcome = pause_for_the_sensor(e, procedure, source, screen)) return *outcome;
+            prompted = kNotPrompted;
+            continue;
+        }
+        procedure.feed(reading);
         if (show_notices(procedure, screen)) prompted = kNotPrompted;
         screen.status(status_line(procedure));
     }
 }
 
-void write_side_files(const CalibrateOptions& options, const Samples& samples, const Calibration* cal,
-                      Screen& screen) {
+// Returns the paths written.
+std::vector<std::string> write_side_files(const CalibrateOptions& options, const Samples& samples,
+                                          const Calibration* cal, Screen& screen) {
+    std::vector<std::string> written;
     if (options.record_path) {
         const std::string method = method_label(options.method);
         write_output(*options.record_path, "# magcald calibrate --method " + method +
                                                "; refit with: magcald fit --method " + method + "\n" +
                                                format_sample_csv(samples));
         screen.text(fmt::format("Recorded {} readings to {}.\n", samples.size(), *options.record_path));
+        written.push_back(*options.record_path);
     }
     if (options.plot_path && cal) {
         write_output(*options.plot_path, render_calibration_svg(samples, *cal));
         screen.text(fmt::format("Plot written to {}.\n", *options.plot_path));
+        written.push_back(*options.plot_path);
     }
+    return written;
 }
 
-std::optional<Input> wait_for_answer() {
-    while (!InterruptGuard::interrupted()) {
-        if (const auto input = poll_input(STDIN_FILENO, 100)) return input;
+// `written`: what the run wrote besides the calibration (--record, --plot), so that the goodbye
+// tells the truth.
+int leave_untouched(Screen& screen, int code, std::string_view why, const std::vector<std::string>& written = {}) {
+    if (written.empty()) {
+        screen.text(fmt::format("\n{} Nothing was written; the existing calibration is untouched.\n", why));
+    } else {
+        screen.text(fmt::format("\n{} The calibration was not saved (the existing one is untouched); written: {}.\n",
+                                why, fmt::join(written, ", ")));
     }
-    return Input::Interrupt;
-}
-
-int leave_untouched(Screen& screen, int code, std::string_view why) {
-    screen.text(fmt::format("\n{} Nothing was written; the existing calibration is untouched.\n", why));
     return code;
+}
+
+// The header's first line names the command: "`magcald calibrate --method hybrid`".
+std::string writer_of(const Calibration& cal) {
+    return fmt::format("`magcald calibrate --method {}`", method_name(cal.method));
+}
+
+// A calibration that could not be saved where asked, written to the current directory (or
+// /tmp) under a new name; returns the path.
+std::string keep_unsaved_result(const Calibration& cal) {
+    const std::string name = fmt::format("magcald-calibration-{}.conf", ::getpid());
+    for (const char* dir : {".", "/tmp"}) {
+        try {
+            io::save_calibration(std::string(dir) + "/" + name, cal, false, writer_of(cal));
+            return std::filesystem::absolute(std::string(dir) + "/" + name).string();
+        } catch (const Error&) {
+        }
+    }
+    throw Error("could not save the calibration anywhere (the current directory and /tmp refused it)");
+}
+
+// Found at the start, not after six faces: the result could not be saved where asked.
+void check_output_is_writable(const std::string& path) {
+    const std::filesystem::path file(path);
+    const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec))
+        throw Error(fmt::format("cannot save to {}: the folder {} does not exist; choose another --output",
+                                path, dir.string()));
+    if (::access(dir.c_str(), W_OK) != 0)
+        throw Error(fmt::format("cannot save to {}: no permission to write in {} (run as root, or choose another "
+                                "--output)", path, dir.string()));
+    if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec))
+        throw Error(fmt::format("cannot save to {}: it is not a regular file; choose another --output", path));
 }
 
 void save(const CalibrateOptions& options, const Calibration& cal, Session& session, Screen& screen) {
@@ -293,9 +412,19 @@ void save(const CalibrateOptions& options, const Calibration& cal, Session& sess
                     "previous one as .bak, and applies it now.\n");
         return;
     }
-    warn_if_not_durable(io::save_calibration(options.output_path, cal, true));
-    screen.text(fmt::format("Saved to {} (the previous file, if any, is kept as {}.bak).\n", options.output_path,
-                            options.output_path));
+    const bool had_previous = std::filesystem::exists(options.output_path);
+    try {
+        warn_if_not_durable(io::save_calibration(options.output_path, cal, true, writer_of(cal)));
+    } catch (const Error& e) {
+        // The run is not lost: the result goes where this user can write, with the way home.
+        const std::string kept = keep_unsaved_result(cal);
+        throw Error(fmt::format("could not save to {}: {}. The new calibration is kept in {}; install it with: "
+                                "sudo cp {} {}",
+                                options.output_path, e.what(), kept, kept, options.output_path));
+    }
+    screen.text(had_previous ? fmt::format("Saved to {}; the previous calibration is kept as {}.bak.\n",
+                                           options.output_path, options.output_path)
+                             : fmt::format("Saved to {} (there was no previous calibration).\n", options.output_path));
 }
 
 }  // namespace
@@ -319,6 +448,8 @@ int run_calibrate(const CalibrateOptions& options) {
     const service::DaemonConfig config = load_daemon_config(options);
     const std::optional<ExpectedField> expected = place_field(options, config, screen);
     Session session = open_session(options, config, screen);
+    // A running daemon saves it itself (this user may not write its folder).
+    if (!session.daemon) check_output_is_writable(options.output_path);
     std::optional<SimPoseFollower> follower;
     if (options.yes) {
         if (!session.sim) throw Error("--yes: the 'sim' device is not the simulated HMC5883L");
@@ -367,23 +498,29 @@ int run_calibrate(const CalibrateOptions& options) {
             if (options.yes) throw FitError(why);
             screen.text(fmt::format("\nThe fit refused these readings: {}\nVerdict:       REDO\n", why));
         }
-        write_side_files(options, samples, cal ? &*cal : nullptr, screen);
+        const std::vector<std::string> written = write_side_files(options, samples, cal ? &*cal : nullptr, screen);
 
         if (options.yes) {
             if (verdict->level == Verdict::Level::Redo) {
-                return leave_untouched(screen, kExitNotGoodEnough, "The verdict is redo.");
+                return leave_untouched(screen, kExitNotGoodEnough, "The verdict is redo.", written);
             }
             save(options, *cal, session, screen);
             return 0;
         }
-        screen.text(cal ? fmt::format("Save to {}? y = save, r = redo the last step, b = back a face, "
-                                      "q = quit without saving\n",
-                                      options.output_path)
-                        : "r = redo the last step, b = back a face, q = quit\n");
+        // The keys the prompt names are the keys that work: Enter saves only a result worth saving.
+        const bool enter_saves = cal && verdict->level != Verdict::Level::Redo;
+        const std::string where = session.daemon ? "the running daemon" : options.output_path;
+        screen.text(!cal ? "r = redo the last step, b = back a face, q = quit\n"
+                    : enter_saves
+                        ? fmt::format("Save to {}? y or Enter = save, r = redo the last step, b = back a face, "
+                                      "q = quit without saving\n", where)
+                        : fmt::format("Save to {} anyway? y = save, r = redo the last step, b = back a face, "
+                                      "q = quit without saving\n", where));
         while (true) {
             const auto answer = wait_for_answer();
-            if (*answer == Input::Interrupt) return leave_untouched(screen, kExitInterrupted, "Interrupted.");
-            if (*answer == Input::Quit || *answer == Input::No) return leave_untouched(screen, kExitQuit, "Not saved.");
+            if (*answer == Input::Interrupt) return leave_untouched(screen, kExitInterrupted, "Interrupted.", written);
+            if (*answer == Input::Quit || *answer == Input::No)
+                return leave_untouched(screen, kExitQuit, "Not saved.", written);
             if (cal && (*answer == Input::Yes || (*answer == Input::Take && verdict->level != Verdict::Level::Redo))) {
                 save(options, *cal, session, screen);
                 return 0;

@@ -18,12 +18,16 @@ RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw) {
 
 namespace {
 
-chip::Sensor open_and_configure(std::unique_ptr<i2c::Device> device) {
-    chip::Sensor sensor = chip::Sensor::open(std::move(device));
-    // The calibration runs at the daemon's default gain, as fast as the chip goes, with the
-    // chip's own 8x averaging: the noise the stillness test expects.
+// The calibration runs at the daemon's default gain, as fast as the chip goes, with the
+// chip's own 8x averaging: the noise the stillness test expects.
+void configure_for_calibration(chip::Sensor& sensor) {
     sensor.driver().configure(chip::Hmc5883l::continuous_settings(chip::Hmc5883l::kDefaultGain,
                                                                   chip::Hmc5883l::Averaging::X8, 75.0));
+}
+
+chip::Sensor open_and_configure(std::unique_ptr<i2c::Device> device) {
+    chip::Sensor sensor = chip::Sensor::open(std::move(device));
+    configure_for_calibration(sensor);
     return sensor;
 }
 
@@ -35,6 +39,8 @@ RawReading DirectSource::next() {
     const auto reading = sensor_.driver().read();
     return raw_reading_from_counts(reading.raw);
 }
+
+void DirectSource::recover() { configure_for_calibration(sensor_); }
 
 double DirectSource::gain_lsb_per_gauss() const {
     return chip::Hmc5883l::gain_lsb_per_gauss(sensor_.driver().settings().gain);

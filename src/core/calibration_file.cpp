@@ -308,9 +308,10 @@ std::string format_numbers(std::span<const double> numbers) {
     return fmt::format("{}", fmt::join(numbers, " "));
 }
 
+// After the first line, which names the writer.
 constexpr std::string_view kFileHeader =
-    R"(# magcald calibration file: written by `magcald fit`, read by `magcald apply`, `magcald read`
-# and the daemon. Lines starting with '#' or ';' are comments.
+    R"(# Read by `magcald apply`, `magcald read` and the daemon. Lines starting with '#' or ';' are
+# comments.
 #
 # A raw reading (counts, X Y Z) is corrected as
 #     raw_uT    = counts * 100 / Gain              (1 gauss = 100 uT)
@@ -414,13 +415,14 @@ Calibration calibration_from_parts(std::span<const double> matrix, std::span<con
     return cal;
 }
 
-std::string format_calibration(const Calibration& cal) {
+std::string format_calibration(const Calibration& cal, std::string_view writer) {
     const Quality& q = cal.quality;
     const std::array<double, 9> matrix{cal.matrix(0, 0), cal.matrix(0, 1), cal.matrix(0, 2),
                                        cal.matrix(1, 0), cal.matrix(1, 1), cal.matrix(1, 2),
                                        cal.matrix(2, 0), cal.matrix(2, 1), cal.matrix(2, 2)};
     const std::array<double, 3> offset{cal.offset_ut.x(), cal.offset_ut.y(), cal.offset_ut.z()};
-    std::string out(kFileHeader);
+    std::string out = fmt::format("# magcald calibration file, written by {}.\n", writer);
+    out += kFileHeader;
     // "{}" prints the shortest text that reads back to the same double: exact round trip.
     out += fmt::format("\n[{}]\n", kSection);
     out += fmt::format("Method={}\n", method_name(cal.method));

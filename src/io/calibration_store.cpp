@@ -25,10 +25,11 @@ Calibration load_calibration(const std::string& path) {
     return parse_calibration(read_file(path, kMaxConfigBytes), path);
 }
 
-WriteResult save_calibration(const std::string& path, const Calibration& cal, bool keep_backup) {
+WriteResult save_calibration(const std::string& path, const Calibration& cal, bool keep_backup,
+                             std::string_view writer) {
     // Read the text back before touching the disk: a calibration that would not load again
     // (a singular matrix, an unknown method) is refused and the old file stays.
-    const std::string text = format_calibration(cal);
+    const std::string text = format_calibration(cal, writer);
     parse_calibration(text, path + " (about to be written)");
     const std::optional<unsigned> old_mode = existing_mode(path);
     WriteResult backup;

@@ -275,7 +275,8 @@ void Daemon::set_calibration(const Calibration& given) {
     if (cal.date.empty()) cal.date = format_utc_timestamp(sys::realtime_usec());
     // save_calibration reads the text back first (ParseError -> InvalidArgs): what is
     // written loads again after a restart.
-    const io::WriteResult written = io::save_calibration(config_.calibration_path, cal, /*keep_backup=*/true);
+    const io::WriteResult written = io::save_calibration(config_.calibration_path, cal, /*keep_backup=*/true,
+                                                               "the magcald daemon (SetCalibration)");
     if (!written.warning.empty()) log(LogLevel::Warning, "{}", written.warning);
     apply_calibration(cal);
     log(LogLevel::Notice, "calibration set over D-Bus (method {}, made {}), written to {}", method_name(cal.method),

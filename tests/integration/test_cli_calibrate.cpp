@@ -113,6 +113,12 @@ protected:
         return options;
     }
     void hands(const std::string& line) const { sim_command(control_, line); }
+    // q, and q again when the program asks (it does once a step is done: the work would be lost).
+    static void quit(PtySession& pty) {
+        pty.send("q");
+        ASSERT_TRUE(pty.wait_for("q again quits")) << screen_text(pty.output());
+        pty.send("q");
+    }
 
     // Places the brick as step `step` of a seed run asks, waits for the still readings, presses Enter.
     void seed_position(PtySession& pty, int face, int position) const {
@@ -289,7 +295,7 @@ TEST_F(CalibratePty, ASaturatedReadingIsCaughtAndTheStepIsNotTaken) {
     seed_position(pty, 0, 0);
     ASSERT_TRUE(pty.wait_for("Face +z, position 0 taken.")) << screen_text(pty.output());
     ASSERT_TRUE(pty.wait_for("Step 2 of 12: face +Z up"));
-    pty.send("q");
+    quit(pty);
     ASSERT_TRUE(pty.wait_for("Nothing was written"));
     EXPECT_EQ(pty.wait_exit(), 2);
     EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
@@ -302,11 +308,114 @@ TEST_F(CalibratePty, QuitLeavesTheExistingCalibrationUntouched) {
     ASSERT_TRUE(pty.wait_for("Step 1 of 12"));
     seed_position(pty, 0, 0);
     ASSERT_TRUE(pty.wait_for(" taken."));
+    // q with work done asks first (it once quit at once after five faces); another key goes on.
+    pty.send("q");
+    ASSERT_TRUE(pty.wait_for("Quit? The 1 step done would be lost. q again quits; Enter goes on."))
+        << screen_text(pty.output());
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("Going on.")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Step 2 of 12")) << "the prompt of the step it was on, again";
+    pty.send("q");
+    ASSERT_TRUE(pty.wait_for("q again quits"));
     pty.send("q");
     ASSERT_TRUE(pty.wait_for("Nothing was written"));
     EXPECT_EQ(pty.wait_exit(), 2);
     EXPECT_EQ(io::read_file(path("cal.conf")), before);
     EXPECT_FALSE(std::filesystem::exists(path("cal.conf.bak")));
+}
+
+// One I2C error ended the program and lost every face done. A glitch is retried unseen; a
+// sensor gone for good pauses the run with plain words, and Enter goes on once it is back.
+TEST_F(CalibratePty, ALostSensorPausesTheRunAndTheFacesDoneAreKept) {
+    PtySession pty(args("six-face"), env());
+    auto step = [&](int face) {
+        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 6: face {} up", face + 1, upper(kSeedFaces[face]))))
+            << screen_text(pty.since_cursor());
+    };
+    auto turn = [&](int face) {
+        whole_turn(pty, face);
+        ASSERT_TRUE(pty.wait_for(fmt::format("Face {} done.", kSeedFaces[face]))) << screen_text(pty.since_cursor());
+    };
+    step(0);
+    turn(0);
+    step(1);
+    hands("fault eio 2");  // two failed transfers in the turn: retried, nobody is bothered
+    turn(1);
+    EXPECT_EQ(pty.output().find("stopped answering"), std::string::npos) << screen_text(pty.output());
+    step(2);
+    hands("unplug");
+    ASSERT_TRUE(pty.wait_for("The sensor stopped answering (")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Check the wiring and the board's power. Enter tries again; q quits. The 2 steps done "
+                             "so far are kept."))
+        << screen_text(pty.output());
+    EXPECT_EQ(pty.output().find("magcald: "), std::string::npos) << "no low-level error line: the program goes on";
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("Still no answer (")) << screen_text(pty.output());
+    hands("replug");  // a power cycle: the chip is back with its reset defaults
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("The sensor answers again: go on with this step.")) << screen_text(pty.output());
+    turn(2);
+    for (int face = 3; face < 6; ++face) {
+        step(face);
+        turn(face);
+    }
+    ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.output());
+    pty.send("y");
+    EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.method, CalibrationMethod::SixFace);
+    EXPECT_LE(demo_sim_heading_rms_error(cal, kSimSeed), 0.5) << "the faces before and after the pause fit together";
+}
+
+// A bad output path was found after all six faces, and the result lost.
+TEST_F(CalibratePty, AnOutputThatCannotBeWrittenIsRefusedBeforeTheFirstStep) {
+    auto command = args("six-face");
+    const auto output = std::find(command.begin(), command.end(), "--output");
+    *(output + 1) = path("no-such-folder/cal.conf");
+    PtySession pty(command, env());
+    EXPECT_EQ(pty.wait_exit(), 1) << screen_text(pty.output());
+    EXPECT_NE(screen_text(pty.output()).find("cannot save to " + path("no-such-folder/cal.conf") + ": the folder " +
+                                             path("no-such-folder") + " does not exist; choose another --output"),
+              std::string::npos)
+        << screen_text(pty.output());
+    EXPECT_EQ(pty.output().find("Step 1"), std::string::npos) << "refused before any work";
+}
+
+// The prompt named only y while Enter saved; the goodbye said "Nothing was written" after the
+// recording was; "the previous file, if any" now says which; the header names the command.
+TEST_F(CalibratePty, ThePromptsAndTheGoodbyeSayWhatIsTrue) {
+    {
+        PtySession pty(args("six-face", {"--record", path("run.csv")}), env());
+        ASSERT_TRUE(pty.wait_for("Six-face calibration, method six-face: one whole turn on each face."));
+        run_six_face(pty);
+        ASSERT_TRUE(pty.wait_for("Save to " + path("cal.conf") + "? y or Enter = save, r = redo the last step"))
+            << screen_text(pty.output());
+        pty.send("q");
+        ASSERT_TRUE(pty.wait_for("The calibration was not saved (the existing one is untouched); written: " +
+                                 path("run.csv") + "."))
+            << screen_text(pty.output());
+        EXPECT_EQ(pty.output().find("Nothing was written"), std::string::npos);
+        EXPECT_EQ(pty.wait_exit(), 2);
+        EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
+    }
+    PtySession pty(args("six-face"), env());
+    run_six_face(pty);
+    ASSERT_TRUE(pty.wait_for("y or Enter = save")) << screen_text(pty.output());
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("Saved to " + path("cal.conf") + " (there was no previous calibration)."))
+        << screen_text(pty.output());
+    EXPECT_EQ(pty.wait_exit(), 0);
+    EXPECT_EQ(io::read_file(path("cal.conf")).rfind("# magcald calibration file, written by `magcald calibrate "
+                                                    "--method six-face`.\n", 0),
+              0u);
+}
+
+TEST_F(CalibratePty, TheSeedRunIsTitledAsThePapersMethod) {
+    PtySession pty(args("seed"), env());
+    ASSERT_TRUE(pty.wait_for("Face calibration, the paper's method (seed): two positions 180 degrees apart on each "
+                             "face."))
+        << screen_text(pty.output());
+    EXPECT_EQ(pty.output().find("Six-face calibration"), std::string::npos);
 }
 
 TEST_F(CalibratePty, CtrlCRestoresTheTerminalAndWritesNothing) {
@@ -367,7 +476,7 @@ TEST_F(CalibratePty, AMovedPositionIsCaughtAndMeasuredAgain) {
     ASSERT_TRUE(pty.wait_for("moved while it was being measured")) << screen_text(pty.output());
     seed_position(pty, 0, 0);
     ASSERT_TRUE(pty.wait_for("Face +z, position 0 taken."));
-    pty.send("q");
+    quit(pty);
     EXPECT_EQ(pty.wait_exit(), 2);
 }
 
@@ -382,7 +491,7 @@ TEST_F(CalibratePty, APositionNotTurnedIsCaught) {
     ASSERT_TRUE(pty.wait_for("the brick was not turned")) << screen_text(pty.output());
     seed_position(pty, 0, 1);
     ASSERT_TRUE(pty.wait_for("Face +z, position 180 taken."));
-    pty.send("q");
+    quit(pty);
     EXPECT_EQ(pty.wait_exit(), 2);
 }
 
@@ -394,7 +503,7 @@ TEST_F(CalibratePty, TheSameFaceTwiceIsCaught) {
     whole_turn(pty, 0);  // +z up again
     ASSERT_TRUE(pty.wait_for("reads the same as face +z")) << screen_text(pty.output());
     ASSERT_TRUE(pty.wait_for("Step 2 of 6: face -Z up"));
-    pty.send("q");
+    quit(pty);
     EXPECT_EQ(pty.wait_exit(), 2);
 }
 

@@ -22,6 +22,9 @@ public:
     virtual double gain_lsb_per_gauss() const = 0;
     // "simulated HMC5883L (direct)", "magcald daemon on the system bus", for the screen.
     virtual std::string description() const = 0;
+    // After the sensor stopped answering (a loose wire, a chip that reset): make it read again,
+    // or throw magcald::Error with the reason. The steps done are the caller's and stay.
+    virtual void recover() {}
 };
 
 // The chip driver over an I2C device this process opened itself.
@@ -33,6 +36,8 @@ public:
     RawReading next() override;
     double gain_lsb_per_gauss() const override;
     std::string description() const override;
+    // Configures the chip again: one that lost power came back with its reset defaults.
+    void recover() override;
 
 private:
     chip::Sensor sensor_;

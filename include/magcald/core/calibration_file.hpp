@@ -31,8 +31,9 @@ Calibration parse_calibration(std::string_view text, std::string_view source_nam
 
 // The documented file (a header comment explaining every key and the formula, then the
 // section). Numbers are written in the shortest form that reads back to the same double,
-// so parse_calibration(format_calibration(c)) == c exactly.
-std::string format_calibration(const Calibration& cal);
+// so parse_calibration(format_calibration(c)) == c exactly. `writer` names what wrote it in the
+// header's first line (`magcald fit`, `magcald calibrate --method six-face`, the daemon).
+std::string format_calibration(const Calibration& cal, std::string_view writer = "`magcald fit`");
 
 // A calibration from its parts, with the file's rules (SetCalibration): a 9-number row-major
 // matrix, a 3-number offset, a method name, and optional further keys of the file by name

@@ -16,6 +16,8 @@ Calibration load_calibration(const std::string& path);
 // file keeps its permission bits (new files: 0644). With keep_backup, an existing file is
 // first copied to PATH.bak (atomically too) so the previous calibration is never lost.
 // Returns the warning of a write that happened but may not be durable yet (see WriteResult).
-WriteResult save_calibration(const std::string& path, const Calibration& cal, bool keep_backup = false);
+// `writer` names the writer in the file's header (format_calibration).
+WriteResult save_calibration(const std::string& path, const Calibration& cal, bool keep_backup = false,
+                             std::string_view writer = "`magcald fit`");
 
 }  // namespace magcald::io
