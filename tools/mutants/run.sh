@@ -23,6 +23,7 @@
 #              MUTANTS_JOBS  parallel compile jobs (default: the number of cores)
 #              MUTANTS_TEST_TIMEOUT  seconds per test binary run (default 600)
 set -euo pipefail
+{  # parsed whole before it runs: editing this file during a run cannot derail the run
 top=$(cd "$(dirname "$0")/../.." && pwd)
 rules=$top/tools/mutants/mutations.txt
 scratch=${MUTANTS_DIR:-$top/build-mutants}
@@ -332,3 +333,5 @@ total=$((killed + survived + invalid))
 echo "${SECONDS} s; killed $killed, survived $survived${survivors[*]:+ (${survivors[*]})}, invalid $invalid"
 echo "mutation score: $killed of $total killed"
 [ "$killed" -eq "$total" ]
+exit
+}
