@@ -116,8 +116,9 @@ source_files() {
     fi
 }
 
-# Copies what changed since the last run (modification times kept, so make rebuilds only
-# that) and removes what is gone (the CMake globs would still see it).
+# Copies what changed since the last run, stamped with the present time (a copy keeping an
+# older time than the object built from the previous copy would not be rebuilt), and removes
+# what is gone (the CMake globs would still see it).
 sync_tree() {
     mkdir -p "$scratch/tree"
     local list=$scratch/files.txt f
@@ -125,7 +126,8 @@ sync_tree() {
     while IFS= read -r f; do
         if ! cmp -s "$top/$f" "$scratch/tree/$f"; then
             mkdir -p "$(dirname "$scratch/tree/$f")"
-            cp -p "$top/$f" "$scratch/tree/$f"
+            cp "$top/$f" "$scratch/tree/$f"
+            touch "$scratch/tree/$f"
         fi
     done < "$list"
     (cd "$scratch/tree" && find . -type f -print | sed 's|^\./||' | sort) |
