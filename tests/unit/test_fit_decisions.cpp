@@ -40,11 +40,13 @@ sim::SensorModel gain_mismatched_model(double inclination_deg = 65.0, double tot
     return sim::SensorModel(sim::WorldField{total_ut, inclination_deg}, errors, kGain, 1);
 }
 
-Samples ideal_whole_turns(sim::SensorModel& model, int count) {
+// `count` readings per face evenly over its turn; face +x turned only `plus_x_span_deg`.
+Samples ideal_whole_turns(sim::SensorModel& model, int count, double plus_x_span_deg = 360.0) {
     Samples samples;
     for (Face face : kAllFaces) {
+        const double span = face == Face::PlusX ? plus_x_span_deg : 360.0;
         for (int i = 0; i < count; ++i) {
-            model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 7.0 + 360.0 * i / count));
+            model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 7.0 + span * i / count));
             samples.push_back({model.ideal_counts(), face, std::nullopt});
         }
     }
@@ -158,6 +160,16 @@ TEST(FitDecisions, TheVerticalFieldFloorIsOnHalfTheAxisVector) {
     sim::SensorModel enough = gain_mismatched_model(inclination_for(2.5), total);
     const Calibration cal = fit_six_face(ideal_whole_turns(enough, 72));
     EXPECT_NEAR(std::abs(cal.quality.vertical_field_ut), 2.5 * cal.quality.mean_field_ut / total, 1e-6);
+}
+
+// A whole-turn face must cover 270 degrees (min_turn_coverage_deg): 200 degrees is refused,
+// naming the face, 280 is fitted.
+TEST(FitDecisions, AWholeTurnMustCoverThreeQuartersOfTheTurn) {
+    sim::SensorModel model = gain_mismatched_model();
+    const std::string refusal = fit_error_of([&] { fit_six_face(ideal_whole_turns(model, 72, 200.0)); });
+    EXPECT_THAT(refusal, HasSubstr("face +x: the whole-turn samples cover only"));
+    EXPECT_THAT(refusal, HasSubstr("need at least 270"));
+    EXPECT_NO_THROW(fit_six_face(ideal_whole_turns(model, 72, 280.0)));
 }
 
 // Points on an exact ellipse, bunched on one side of the turn: their mean is far from the centre,

@@ -393,6 +393,42 @@ TEST_F(Hmc5883lSelfTest, ANegativeBiasWithTheWrongSignFails) {
     EXPECT_FALSE(chip.self_test().passed);
 }
 
+// Each bias direction must reach the datasheet's window on its own: a negative-bias reading
+// weaker than -low (here -100 on Z, inside +-low at every gain tried) fails however good the
+// positive one is; readings exactly at the limits pass.
+TEST_F(Hmc5883lSelfTest, ANegativeBiasWeakerThanTheLowerLimitFailsAndTheLimitsThemselvesPass) {
+    {
+        Hmc5883l chip = configured_and_primed();
+        InSequence order;
+        for (std::uint8_t gn = 5; gn <= 7; ++gn) expect_attempt(gn, {452, 450, 421}, {-452, -455, -100});
+        expect_restore_defaults();
+        EXPECT_FALSE(chip.self_test().passed);
+    }
+    ::testing::Mock::VerifyAndClearExpectations(&bus);
+    EXPECT_CALL(bus, description()).Times(AnyNumber());
+    Hmc5883l chip = configured_and_primed();
+    InSequence order;
+    expect_attempt(5, {243, 575, 243}, {-243, -575, -575});
+    expect_restore_defaults();
+    EXPECT_TRUE(chip.self_test().passed);
+}
+
+// The chip's output rate is the slowest one at or above the sample rate asked for: a rate in the
+// table is taken as it is (polling 15 Hz from a 30 Hz chip would waste half the data sets), one
+// between two entries takes the faster, and anything above 75 Hz gets the fastest.
+TEST(Hmc5883lTables, ContinuousSettingsTakeTheSlowestOutputRateAtOrAboveTheSampleRate) {
+    const auto rate_for = [](double hz) {
+        return Hmc5883l::continuous_settings(Hmc5883l::kDefaultGain, Hmc5883l::Averaging::X8, hz).rate;
+    };
+    const std::array<double, 7> table{0.75, 1.5, 3, 7.5, 15, 30, 75};
+    for (std::uint8_t code = 0; code < table.size(); ++code)
+        EXPECT_EQ(rate_for(table[code]), static_cast<Hmc5883l::OutputRate>(code)) << table[code] << " Hz";
+    EXPECT_EQ(rate_for(0.1), Hmc5883l::OutputRate::Hz0_75);
+    EXPECT_EQ(rate_for(10), Hmc5883l::OutputRate::Hz15);
+    EXPECT_EQ(rate_for(16), Hmc5883l::OutputRate::Hz30);
+    EXPECT_EQ(rate_for(100), Hmc5883l::OutputRate::Hz75);
+}
+
 TEST(Hmc5883lTables, GainsRatesAndLimitsFollowTheDatasheet) {
     const std::array<double, 8> gains{1370, 1090, 820, 660, 440, 390, 330, 230};
     for (std::uint8_t gn = 0; gn < 8; ++gn) {

@@ -96,6 +96,19 @@ TEST(TurnCoverage, NoiseWithoutATurnCoversNothing) {
     EXPECT_DOUBLE_EQ(coverage.fraction(), 0.0);
 }
 
+// A short arc fits its circle exactly, yet covers only its own angles; and an arc whose points
+// span less than one radius (a 40-degree arc: chord 0.68 r) counts as no turn at all, since a
+// noisy short arc can fit a small circle whose angles seem to go all round. At 70 degrees (chord
+// 1.15 r) the covered bins count: 0..69 degrees are seven 10-degree bins.
+TEST(TurnCoverage, AnArcSpanningLessThanItsRadiusCoversNothing) {
+    TurnCoverage short_arc(2);
+    for (int deg = 0; deg < 40; ++deg) short_arc.add(on_turn(deg));
+    EXPECT_DOUBLE_EQ(short_arc.fraction(), 0.0);
+    TurnCoverage longer_arc(2);
+    for (int deg = 0; deg < 70; ++deg) longer_arc.add(on_turn(deg));
+    EXPECT_NEAR(longer_arc.fraction(), 7.0 / 36.0, 1.01 / 36.0);
+}
+
 TEST(TurnCoverage, TracksHowFarReadingsLeaveThePlane) {
     TurnCoverage coverage(0);
     coverage.add({10, 0, 0});
