@@ -114,6 +114,15 @@ TEST(ServiceConfig, ASampleRateTooSmallForAPeriodIsRefused) {
     EXPECT_EQ(parse_config("[Sensor]\nSampleRate=0.1\n", "t").sample_rate_hz, 0.1);
 }
 
+// The chip's fastest output rate is the ceiling: 75 Hz is taken, anything above is refused.
+TEST(ServiceConfig, ASampleRateAboveTheChipsFastestIsRefused) {
+    EXPECT_EQ(parse_config("[Sensor]\nSampleRate=75\n", "t").sample_rate_hz, 75.0);
+    for (const char* rate : {"75.5", "76", "100", "1000"})
+        EXPECT_EQ(parse_error(std::string("[Sensor]\nSampleRate=") + rate + "\n"),
+                  std::string("test.conf:2: [Sensor] SampleRate=") + rate +
+                      ": must be at least 0.1 and at most 75 (Hz, the chip's fastest rate)");
+}
+
 TEST(ServiceConfig, LoadConfigMissingFileIsDefaultsOnlyWhenAllowed) {
     EXPECT_EQ(load_config("/nonexistent/magcald.conf", true).sample_rate_hz, 15.0);
     EXPECT_THROW(load_config("/nonexistent/magcald.conf", false), Error);
