@@ -172,6 +172,46 @@ TEST(FitDecisions, AWholeTurnMustCoverThreeQuartersOfTheTurn) {
     EXPECT_NO_THROW(fit_six_face(ideal_whole_turns(model, 72, 280.0)));
 }
 
+// Each axis vector must stand 100 times above its own uncertainty. Two readings m +- e per
+// position give a known noise sigma = sqrt(2/3) |e|; a pair's centre has sigma / 2 per axis, an
+// axis vector (two centres) sigma / sqrt(2). With V = 5 uT (|d| about 10 uT) and sigma = 0.5 uT
+// the margin is about 28: refused for the noise, though |V| is well above the 2 uT floor. The
+// same geometry with a twentieth of the noise passes.
+TEST(FitDecisions, AnAxisVectorMustStandAHundredTimesAboveItsNoise) {
+    const double total = 50.0;
+    sim::SensorModel model = gain_mismatched_model(std::asin(5.0 / total) / kDegToRad, total);
+    const Samples means = ideal_positions(model, 1);
+    const auto with_noise = [&](double sigma_ut) {
+        const Eigen::Vector3d e = Eigen::Vector3d(1.0, -1.0, 1.0).normalized() * sigma_ut / std::sqrt(2.0 / 3.0) / kCountsToUt;
+        Samples samples;
+        for (const Sample& s : means) {
+            samples.push_back({s.raw + e, s.face, s.turn_deg});
+            samples.push_back({s.raw - e, s.face, s.turn_deg});
+        }
+        return samples;
+    };
+    const std::string refusal = fit_error_of([&] { fit_seed(with_noise(0.5)); });
+    EXPECT_THAT(refusal, HasSubstr("the vertical field is too weak"));
+    EXPECT_THAT(refusal, HasSubstr("times its noise of"));
+    EXPECT_THAT(refusal, HasSubstr("(need 100 times"));
+    EXPECT_NO_THROW(fit_seed(with_noise(0.025)));
+}
+
+// Recovered axes with a condition number above 10 are refused (here an axis with a fourteenth of
+// the others' gain: condition 14); at condition 5 they are accepted.
+TEST(FitDecisions, AxesWithAConditionNumberAboveTenAreRefused) {
+    const auto model_with_z_gain = [](double z_gain) {
+        sim::SensorErrors errors;
+        errors.distortion = Eigen::Vector3d(1.0, 1.0, z_gain).asDiagonal();
+        return sim::SensorModel(sim::WorldField{50.0, 65.0}, errors, kGain, 1);
+    };
+    sim::SensorModel flat = model_with_z_gain(1.0 / 14.0);
+    const std::string refusal = fit_error_of([&] { fit_six_face(ideal_whole_turns(flat, 72)); });
+    EXPECT_THAT(refusal, HasSubstr("ill-conditioned (condition number 14"));
+    sim::SensorModel fine = model_with_z_gain(0.2);
+    EXPECT_NO_THROW(fit_six_face(ideal_whole_turns(fine, 72)));
+}
+
 // Points on an exact ellipse, bunched on one side of the turn: their mean is far from the centre,
 // the conic's centre is the centre.
 TEST(FitDecisions, TheEllipseCentreIsTheConicsNotTheMeanOfUnevenPoints) {
