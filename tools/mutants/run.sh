@@ -23,6 +23,7 @@
 #              MUTANTS_JOBS  parallel compile jobs (default: the number of cores)
 #              MUTANTS_TEST_TIMEOUT  seconds per test binary run (default 600)
 set -euo pipefail
+{  # parsed whole before it runs: editing this file during a run cannot derail the run
 top=$(cd "$(dirname "$0")/../.." && pwd)
 rules=$top/tools/mutants/mutations.txt
 scratch=${MUTANTS_DIR:-$top/build-mutants}
@@ -115,8 +116,9 @@ source_files() {
     fi
 }
 
-# Copies what changed since the last run (modification times kept, so make rebuilds only
-# that) and removes what is gone (the CMake globs would still see it).
+# Copies what changed since the last run, stamped with the present time (a copy keeping an
+# older time than the object built from the previous copy would not be rebuilt), and removes
+# what is gone (the CMake globs would still see it).
 sync_tree() {
     mkdir -p "$scratch/tree"
     local list=$scratch/files.txt f
@@ -124,7 +126,8 @@ sync_tree() {
     while IFS= read -r f; do
         if ! cmp -s "$top/$f" "$scratch/tree/$f"; then
             mkdir -p "$(dirname "$scratch/tree/$f")"
-            cp -p "$top/$f" "$scratch/tree/$f"
+            cp "$top/$f" "$scratch/tree/$f"
+            touch "$scratch/tree/$f"
         fi
     done < "$list"
     (cd "$scratch/tree" && find . -type f -print | sed 's|^\./||' | sort) |
@@ -332,3 +335,5 @@ total=$((killed + survived + invalid))
 echo "${SECONDS} s; killed $killed, survived $survived${survivors[*]:+ (${survivors[*]})}, invalid $invalid"
 echo "mutation score: $killed of $total killed"
 [ "$killed" -eq "$total" ]
+exit
+}
