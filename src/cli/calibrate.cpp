@@ -28,6 +28,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <random>
 
 namespace magcald::cli {
@@ -125,7 +126,7 @@ private:
     void tumble() {
         if (readings_++ % 3 != 0) return;
         std::uniform_real_distribution<double> turn(-180.0, 180.0), sine(-1.0, 1.0);
-        const double roll = turn(rng_), pitch = std::asin(sine(rng_)) * 180.0 / 3.141592653589793, yaw = turn(rng_);
+        const double roll = turn(rng_), pitch = std::asin(sine(rng_)) * 180.0 / std::numbers::pi, yaw = turn(rng_);
         controller_.apply(fmt::format("orient {} {} {}", roll, pitch, yaw));
     }
 
