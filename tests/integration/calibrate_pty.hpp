@@ -19,6 +19,8 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <numbers>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -133,6 +135,19 @@ private:
 inline void sim_command(const std::string& control_path, const std::string& line) {
     std::ofstream out(control_path, std::ios::app);
     out << line << "\n";
+}
+
+// The user's hands in the free rotation: `count` orientations, uniform over all of them (yaw and
+// roll uniform, pitch with the cosine density), as the simulator's orient commands.
+inline std::vector<std::string> scripted_orientations(int count, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> turn(-180.0, 180.0), sine(-1.0, 1.0);
+    std::vector<std::string> lines;
+    for (int i = 0; i < count; ++i) {
+        const double roll = turn(rng), pitch = std::asin(sine(rng)) * 180.0 / std::numbers::pi, yaw = turn(rng);
+        lines.push_back("orient " + std::to_string(roll) + " " + std::to_string(pitch) + " " + std::to_string(yaw));
+    }
+    return lines;
 }
 
 // What the terminal shows once carriage returns and erase-line codes have done their work:

@@ -63,19 +63,6 @@ double ellipsoid_method_floor(const io::DemoOptions& options) {
     return demo_sim_heading_rms_error(fit_ellipsoid(samples, {model.gain()}), options);
 }
 
-// The user's hands in the free rotation: `count` orientations, uniform over all of them (yaw and
-// roll uniform, pitch with the cosine density), as the simulator's orient commands.
-std::vector<std::string> scripted_orientations(int count, std::uint64_t seed) {
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> turn(-180.0, 180.0), sine(-1.0, 1.0);
-    std::vector<std::string> lines;
-    for (int i = 0; i < count; ++i) {
-        const double roll = turn(rng), pitch = std::asin(sine(rng)) * 180.0 / std::numbers::pi, yaw = turn(rng);
-        lines.push_back(fmt::format("orient {:.2f} {:.2f} {:.2f}", roll, pitch, yaw));
-    }
-    return lines;
-}
-
 // MAGCALD_SIM_SENSOR for `spec`: every size spelled out, so the child's sensor is this one.
 std::string sensor_variable(const sim::RandomSensorSpec& spec) {
     return fmt::format(

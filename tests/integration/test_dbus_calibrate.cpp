@@ -51,5 +51,42 @@ TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
     EXPECT_FALSE(exists(f.calibration_path() + ".bak")) << "there was no calibration before this one"; 
 }
 
+// The default method, hybrid, through the daemon: the free rotation scripted on the daemon's
+// simulator, then the six whole turns; the daemon takes a hybrid calibration and applies it.
+TEST(DbusCalibrate, AHybridRunThroughTheDaemonIsAppliedAtOnce) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n", {"heading 0"}));
+    test::PtySession pty({"calibrate", "--bus", f.address(), "--samples", "60"}, {"TERM=dumb"});
+    ASSERT_TRUE(pty.wait_for("readings come through its ReadRaw")) << test::screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 7: free rotation")) << test::screen_text(pty.output());
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("sphere covered")) << test::screen_text(pty.output());
+    for (const std::string& line : test::scripted_orientations(1500, 78)) {
+        if (pty.printed("Free rotation done:")) break;
+        f.control(line);
+        pty.read_for(40ms);
+    }
+    ASSERT_TRUE(pty.wait_for("Free rotation done: ")) << test::screen_text(pty.output());
+    const char* faces[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
+    for (int i = 0; i < 6; ++i) {
+        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 7", i + 2))) << test::screen_text(pty.output());
+        f.control(std::string("face ") + faces[i] + " 0");
+        std::this_thread::sleep_for(300ms);
+        pty.send("\r");
+        f.control("spin 90");
+        ASSERT_TRUE(pty.wait_for(fmt::format("Face {} done.", faces[i]), 40s)) << test::screen_text(pty.output());
+    }
+    ASSERT_TRUE(pty.wait_for("Save to")) << test::screen_text(pty.output());
+    pty.send("y");
+    ASSERT_TRUE(pty.wait_for("The running daemon took the new calibration")) << test::screen_text(pty.output());
+    EXPECT_EQ(pty.wait_exit(), 0);
+
+    EXPECT_EQ(f.client().get_string("CalibrationMethod"), "hybrid");
+    const Calibration stored = io::load_calibration(f.calibration_path());
+    EXPECT_EQ(stored.method, CalibrationMethod::Hybrid);
+    const double rms = test::demo_sim_heading_rms_error(stored, 1);
+    std::printf("hybrid run through the daemon: heading error %.3f deg RMS\n", rms);
+    EXPECT_LE(rms, 0.5);
+}
+
 }  // namespace
 }  // namespace magcald::testing
