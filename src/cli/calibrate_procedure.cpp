@@ -220,13 +220,14 @@ void Procedure::refit_free() {
             free_refusal_ = e.what();
         }
     }
+    free_cells_.fill(false);
+    if (free_.empty()) return;  // Enter pressed before the first reading
     Eigen::Vector3d low = free_.front().raw, high = low;
     for (const Sample& s : free_) {
         low = low.cwiseMin(s.raw);
         high = high.cwiseMax(s.raw);
     }
     free_centre_ = (low + high) / 2.0;
-    free_cells_.fill(false);
     for (const Sample& s : free_) map_free_reading(s);
 }
 

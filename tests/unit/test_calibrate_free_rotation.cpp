@@ -120,6 +120,17 @@ TEST(CalibrateFreeRotation, ATurnAboutOneAxisNeverEndsAndEnterSaysWhy) {
     EXPECT_EQ(procedure.phase(), Phase::Rotating);
 }
 
+TEST(CalibrateFreeRotation, EnterBeforeAnyReadingSaysNotYet) {
+    Procedure procedure(options_for(CalibrationMethod::Ellipsoid));
+    procedure.press(Key::Take);
+    procedure.press(Key::Take);
+    const auto notices = procedure.take_notices();
+    ASSERT_EQ(notices.size(), 1u);
+    EXPECT_EQ(notices[0].kind, Kind::NotYet);
+    EXPECT_THAT(notices[0].message, HasSubstr("0 readings so far, the fit needs 60"));
+    EXPECT_EQ(procedure.phase(), Phase::Rotating);
+}
+
 TEST(CalibrateFreeRotation, EnterEndsItEarlyOnceTheFitAcceptsTheReadings) {
     Hand hand;
     Procedure procedure(options_for(CalibrationMethod::Ellipsoid));
