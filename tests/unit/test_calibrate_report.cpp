@@ -35,6 +35,37 @@ TEST(CalibrateVerdict, TheSpreadOfAFivePercentGainMismatchIsAcceptable) {
     EXPECT_GT(v.reasons.size(), 1u);
 }
 
+TEST(CalibrateVerdict, TheEllipsoidNeedsNoVerticalButNamesTheTiltItCannotSee) {
+    Calibration cal = with_quality(0.5, /*vertical_ut=*/0.0);  // no gravity reference: no vertical
+    cal.method = CalibrationMethod::Ellipsoid;
+    cal.quality.coverage_percent = 91;
+    cal.quality.rejected_count = 3;
+    cal.quality.expected_heading_error_deg = 0.04;
+    const auto v = judge_calibration(cal);
+    EXPECT_EQ(v.level, Verdict::Level::Good);
+    EXPECT_NEAR(v.horizontal_field_ut, 25.0, 0.01) << "50 uT at the assumed 60 degrees";
+    ASSERT_EQ(v.reasons.size(), 2u);
+    EXPECT_NE(v.reasons[1].find("a tilt of e degrees costs about e tan(inclination) degrees"), std::string::npos);
+    const std::string report = format_report(cal, v);
+    EXPECT_NE(report.find("Field:         50.00 uT (no gravity reference: the vertical is unknown)"), std::string::npos)
+        << report;
+    EXPECT_NE(report.find("Coverage:      91 % of the direction sphere, 3 readings rejected, 0.04 deg"), std::string::npos);
+    EXPECT_EQ(report.find("Mounting:"), std::string::npos);
+
+    cal.method = CalibrationMethod::SixFace;  // the same figures from a face method: the vertical is required
+    EXPECT_EQ(judge_calibration(cal).level, Verdict::Level::Redo);
+}
+
+TEST(CalibrateVerdict, HybridReportsTheMountingRotation) {
+    Calibration cal = with_quality(0.4);
+    cal.method = CalibrationMethod::Hybrid;
+    cal.quality.mount_rotation_deg = {0.6, -0.8, 0.0};
+    const std::string report = format_report(cal, judge_calibration(cal));
+    EXPECT_NE(report.find("Mounting:      the sensor is turned 1.00 deg in the body (rotation vector 0.60 -0.80 0.00 deg)"),
+              std::string::npos)
+        << report;
+}
+
 TEST(CalibrateVerdict, ALargeSpreadMeansRedo) {
     EXPECT_EQ(judge_calibration(with_quality(8.0)).level, Verdict::Level::Redo);
 }
