@@ -16,6 +16,7 @@ option(MAGCALD_WERROR "Treat compiler warnings as errors (on in CI and tools/tes
 option(MAGCALD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MAGCALD_BUILD_TESTS "Build the test suite" ON)
 option(MAGCALD_BUILD_BENCH "Build benchmarks and the accuracy study" ON)
+option(MAGCALD_FUZZ "Build the libFuzzer targets (tests/fuzz/; clang only, with ASan and UBSan; tools/fuzz.sh)" OFF)
 
 include(GNUInstallDirs)
 
@@ -25,6 +26,17 @@ if(MAGCALD_WERROR)
 endif()
 if(MAGCALD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(MAGCALD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MAGCALD_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: "
+                        "configure with -DCMAKE_CXX_COMPILER=clang++-14, or run tools/fuzz.sh")
+  endif()
+  # Every layer is instrumented for coverage (fuzzer-no-link); only the fuzz binaries link
+  # libFuzzer's main (tests/fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -57,6 +69,10 @@ endif()
 add_subdirectory(tools/i2c-sim-preload)
 if(MAGCALD_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+# The fuzz targets, and their corpus replay in the normal test suite.
+if(MAGCALD_BUILD_TESTS OR MAGCALD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(MAGCALD_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)

@@ -15,4 +15,5 @@ apt-get install -y --no-install-recommends \
     cmake g++ make pkg-config git ca-certificates \
     libeigen3-dev libi2c-dev libsystemd-dev libcli11-dev libfmt-dev \
     libgtest-dev libgmock-dev libbenchmark-dev \
-    dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools
+    dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools \
+    clang-14 libclang-rt-14-dev clang-tidy-14 cppcheck

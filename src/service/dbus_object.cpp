@@ -3,6 +3,7 @@
 #include "magcald/core/calibration_file.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/service/callback_guard.hpp"
+#include "magcald/service/dbus_arguments.hpp"
 #include "magcald/core/ini.hpp"
 #include "magcald/service/access.hpp"
 #include "magcald/service/log.hpp"
@@ -26,70 +27,6 @@ namespace magcald::service {
 namespace {
 
 constexpr const char* kTimeoutError = "org.magcald.Magnetometer1.Error.Timeout";
-
-// Reads an "ad" argument into a vector.
-int read_doubles(sd_bus_message* m, std::vector<double>& out) {
-    const void* data = nullptr;
-    std::size_t size = 0;
-    const int r = sd_bus_message_read_array(m, 'd', &data, &size);
-    if (r < 0) return r;
-    out.resize(size / sizeof(double));
-    if (size > 0) std::memcpy(out.data(), data, size);
-    return 0;
-}
-
-// SetCalibration's a{sv}: the further keys of the calibration file, each value as the text
-// the file would hold, so the file's parser validates them (one set of rules for both).
-constexpr std::size_t kMaxCalibrationKeys = 32;
-
-int read_variant_text(sd_bus_message* m, const std::string& key, std::string& text, sd_bus_error* error) {
-    char type = 0;
-    const char* contents = nullptr;
-    int r = sd_bus_message_peek_type(m, &type, &contents);
-    if (r < 0) return r;
-    const std::string_view signature = contents ? contents : "";
-    if (r = sd_bus_message_enter_container(m, 'v', contents); r < 0) return r;
-    if (signature == "d") {
-        double value = 0;
-        r = sd_bus_message_read(m, "d", &value);
-        text = fmt::format("{}", value);
-    } else if (signature == "s") {
-        const char* value = nullptr;
-        r = sd_bus_message_read(m, "s", &value);
-        if (r >= 0) text = value;
-    } else if (signature == "u" || signature == "i") {
-        std::uint32_t value = 0;
-        r = sd_bus_message_read_basic(m, signature[0], &value);
-        text = signature == "u" ? fmt::format("{}", value) : fmt::format("{}", static_cast<std::int32_t>(value));
-    } else if (signature == "ad") {
-        std::vector<double> values;
-        r = read_doubles(m, values);
-        text = fmt::format("{}", fmt::join(values, " "));
-    } else {
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS,
-                                 "key %s: a value of type '%s' is not taken (d, s, u, i or ad)",
-                                 quote_for_message(key).c_str(), quote_for_message(signature).c_str());
-    }
-    if (r < 0) return r;
-    return sd_bus_message_exit_container(m);
-}
-
-int read_calibration_keys(sd_bus_message* m, std::vector<CalibrationKey>& keys, sd_bus_error* error) {
-    int r = sd_bus_message_enter_container(m, 'a', "{sv}");
-    if (r < 0) return r;
-    while ((r = sd_bus_message_enter_container(m, 'e', "sv")) > 0) {
-        if (keys.size() == kMaxCalibrationKeys)
-            return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "more than %zu keys", kMaxCalibrationKeys);
-        const char* key = nullptr;
-        if (r = sd_bus_message_read(m, "s", &key); r < 0) return r;
-        CalibrationKey entry{key, {}};
-        if (r = read_variant_text(m, entry.name, entry.value, error); r < 0) return r;
-        keys.push_back(std::move(entry));
-        if (r = sd_bus_message_exit_container(m); r < 0) return r;
-    }
-    if (r < 0) return r;
-    return sd_bus_message_exit_container(m);
-}
 
 }  // namespace
 
@@ -245,14 +182,8 @@ int DbusObject::start_read(sd_bus_message* m, sd_bus_error* error) {
     int r = sd_bus_message_read(m, "u", &count);
     if (r < 0) return r;
     const double rate = state_.sample_rate_hz;
-    if (count < 1 || count > kMaxReadRawCount)
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "count must be 1..%u, got %u", kMaxReadRawCount,
-                                 count);
-    const double expected_seconds = count / rate;
-    if (expected_seconds > kMaxReadRawSeconds)
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS,
-                                 "count %u takes %.0f s at SampleRate %g Hz; at most %.0f s per call", count,
-                                 expected_seconds, rate, kMaxReadRawSeconds);
+    if (const auto refusal = read_raw_count_refusal(count, rate))
+        return sd_bus_error_set(error, SD_BUS_ERROR_INVALID_ARGS, refusal->c_str());
     const char* sender = sd_bus_message_get_sender(m);
     if (!sender) return sd_bus_error_set(error, SD_BUS_ERROR_ACCESS_DENIED, "ReadRaw needs a caller on a bus");
     if (pending_.size() >= kMaxPendingReadRaw)
@@ -265,8 +196,7 @@ int DbusObject::start_read(sd_bus_message* m, sd_bus_error* error) {
                                  "this caller has %u ReadRaw calls waiting (at most %u); wait for their replies",
                                  caller.pending, kMaxPendingReadRawPerCaller);
 
-    // Twice the expected time plus two seconds: room for a retry after a transient fault.
-    const auto timeout_usec = static_cast<std::uint64_t>((2.0 * expected_seconds + 2.0) * 1e6);
+    const std::uint64_t timeout_usec = read_raw_timeout_usec(count, rate);
     const RawReadQueue::Id id = queue_.start(count);
     PendingRead& read = pending_[id];
     read.owner = this;
@@ -294,8 +224,10 @@ DbusObject::Caller& DbusObject::caller_for(const std::string& sender) {
     // The track's handler runs once the caller has left the bus: its reads are dropped then,
     // not when they time out.
     int r = sd_bus_track_new(bus_, &track, on_caller_gone, caller.get());
-    if (r >= 0) caller->track.reset(track);
-    if (r >= 0) r = sd_bus_track_add_name(track, sender.c_str());
+    if (r >= 0) {
+        caller->track.reset(track);
+        r = sd_bus_track_add_name(track, sender.c_str());
+    }
     if (r < 0) throw Error(fmt::format("cannot track the caller {}: {}", sender, std::strerror(-r)));
     return *callers_.emplace(sender, std::move(caller)).first->second;
 }
@@ -395,17 +327,10 @@ int DbusObject::method_set_calibration(sd_bus_message* m, void* userdata, sd_bus
     return guard_method(error, "SetCalibration", [&] {
         auto* self = static_cast<DbusObject*>(userdata);
         if (int r = self->check_writer(m, error); r < 0) return r;
-        std::vector<double> matrix;
-        std::vector<double> offset;
-        const char* method = nullptr;
-        int r = read_doubles(m, matrix);
-        if (r >= 0) r = read_doubles(m, offset);
-        if (r >= 0) r = sd_bus_message_read(m, "s", &method);
-        if (r < 0) return r;
-        std::vector<CalibrationKey> keys;
-        if (r = read_calibration_keys(m, keys, error); r < 0) return r;
+        SetCalibrationArguments args;
+        if (int r = read_set_calibration_arguments(m, args, error); r < 0) return r;
         // ParseError (InvalidArgs) names what is wrong; nothing has changed then.
-        const Calibration cal = calibration_from_parts(matrix, offset, method, keys);
+        const Calibration cal = calibration_from_parts(args.matrix, args.offset_ut, args.method, args.keys);
         self->sink_.set_calibration(cal);
         return sd_bus_reply_method_return(m, "");
     });

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "magcald/core/calibration.hpp"
+#include "magcald/service/dbus_arguments.hpp"
 #include "magcald/service/published_state.hpp"
 #include "magcald/service/raw_read_queue.hpp"
 #include "magcald/service/sd_handles.hpp"
@@ -27,9 +28,6 @@ namespace magcald::service {
 inline constexpr const char* kBusName = "org.magcald.Magnetometer1";
 inline constexpr const char* kObjectPath = "/org/magcald/Magnetometer1";
 inline constexpr const char* kInterface = "org.magcald.Magnetometer1";
-// ReadRaw bounds: at most this many samples, and at most this long at the current rate.
-inline constexpr std::uint32_t kMaxReadRawCount = 1000;
-inline constexpr double kMaxReadRawSeconds = 60.0;
 // ReadRaw calls waiting at once: a caller gets its samples a few calls at a time, and all
 // callers together cannot make the daemon hold more (each waiting call keeps its message, a
 // timer and a tracked name; the samples themselves sit once in a 1000-sample ring).
