@@ -60,8 +60,7 @@ public:
     explicit Screen(bool live) : live_(live) {}
     void text(const std::string& s) {
         clear_status();
-        std::fputs(s.c_str(), stdout);
-        std::fflush(stdout);
+        show(s);
     }
     void status(const std::string& block) {
         if (!live_) return;
@@ -78,19 +77,25 @@ public:
             out += "\n";
             start = end + 1;
         }
-        std::fputs(out.c_str(), stdout);
-        std::fflush(stdout);
+        show(out);
         status_lines_ = static_cast<int>(std::count(block.begin(), block.end(), '\n')) + 1;
     }
     void clear_status() {
         if (status_lines_ == 0) return;
         std::string out = "\r\x1b[K";
         for (int i = 1; i < status_lines_; ++i) out += "\x1b[A\x1b[K";  // up a line, cleared
-        std::fputs(out.c_str(), stdout);
+        show(out);
         status_lines_ = 0;
     }
 
 private:
+    // A terminal that takes no more output leaves nobody to tell: the results go to the file
+    // and the exit code, and a hung-up terminal ends the procedure through its input.
+    static void show(const std::string& s) {
+        (void)std::fputs(s.c_str(), stdout);
+        (void)std::fflush(stdout);
+    }
+
     bool live_;
     int status_lines_ = 0;  // lines of the status on the screen, the cursor on the last
     Clock::time_point last_status_{};

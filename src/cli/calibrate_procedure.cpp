@@ -14,7 +14,7 @@ std::optional<double> Step::turn_deg() const {
     return position == 0 ? 0.0 : 180.0;
 }
 
-Procedure::Procedure(ProcedureOptions options) : options_(options), live_(options.stillness) {
+Procedure::Procedure(const ProcedureOptions& options) : options_(options), live_(options.stillness) {
     const bool faces_only = options_.method == CalibrationMethod::Seed || options_.method == CalibrationMethod::SixFace;
     if (!faces_only) steps_.push_back({Face::PlusZ, 0, false, true});
     if (options_.method != CalibrationMethod::Ellipsoid) {

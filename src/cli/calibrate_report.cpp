@@ -97,7 +97,7 @@ Verdict judge_calibration(const Calibration& cal) {
             std::tan(kAssumedInclinationDeg / kRadToDeg), kAssumedInclinationDeg));
     }
     if (v.level != Verdict::Level::Good) {
-        v.reasons.push_back("Keep the brick flat and still on each face, away from steel, and turn it evenly; "
+        v.reasons.emplace_back("Keep the brick flat and still on each face, away from steel, and turn it evenly; "
                             "the six-face method with whole turns is the more forgiving one.");
     }
     return v;

@@ -28,6 +28,8 @@ struct FieldArguments {
 
 CLI::Validator date_text() {
     return CLI::Validator(
+        // CLI11's validator signature: a validator may rewrite the text, this one does not.
+        // cppcheck-suppress constParameter
         [](std::string& text) -> std::string {
             try {
                 parse_decimal_year(text);

@@ -55,10 +55,9 @@ SimHmc5883l::Clock SimHmc5883l::steady_clock() {
 
 SimHmc5883l::SimHmc5883l(SensorModel model, Clock clock, std::string description)
     : model_(std::move(model)), clock_(clock ? std::move(clock) : steady_clock()), epoch_(clock_()),
-      description_(std::move(description)) {
-    // Power-on: the default single-measurement mode takes one measurement, then idles.
-    next_measurement_ = kSingleMeasurement;
-}
+      description_(std::move(description)),
+      // Power-on: the default single-measurement mode takes one measurement, then idles.
+      next_measurement_(kSingleMeasurement) {}
 
 // --- motion and truth ----------------------------------------------------------------------
 

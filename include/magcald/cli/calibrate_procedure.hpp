@@ -90,7 +90,7 @@ struct Notice {
 
 class Procedure {
 public:
-    explicit Procedure(ProcedureOptions options);
+    explicit Procedure(const ProcedureOptions& options);
 
     void press(Key key);
     void feed(const RawReading& reading);

@@ -54,7 +54,7 @@ struct FieldDeparture {
 
 class DisturbanceMonitor {
 public:
-    explicit DisturbanceMonitor(DisturbanceLimits limits = {}) : limits_(limits) {}
+    explicit DisturbanceMonitor(const DisturbanceLimits& limits = {}) : limits_(limits) {}
 
     void set_limits(const DisturbanceLimits& limits) { limits_ = limits; }
     const DisturbanceLimits& limits() const { return limits_; }

@@ -31,7 +31,7 @@ double spread_ratio(const WindowSpread& spread, const StillnessOptions& options)
 // A sliding window over the latest readings.
 class StillnessMonitor {
 public:
-    explicit StillnessMonitor(StillnessOptions options = {}) : options_(options) {}
+    explicit StillnessMonitor(const StillnessOptions& options = {}) : options_(options) {}
 
     void add(const Eigen::Vector3d& reading);
     void clear() { window_.clear(); }

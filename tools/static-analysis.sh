@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Static analysis of src/ (and the project's headers it includes): clang-tidy 14 with the
+# checks in .clang-tidy, then cppcheck with the settings below and tools/cppcheck/. Both read
+# BUILD_DIR/compile_commands.json (configured here if missing: the include views exist after
+# configuring; nothing needs to be built). Fails on any finding.
+# Usage: tools/static-analysis.sh [BUILD_DIR (default build)]
+set -euo pipefail
+top=$(cd "$(dirname "$0")/.." && pwd)
+build=$(realpath -m "${1:-$top/build}")
+jobs=$(nproc 2>/dev/null || echo 2)
+for tool in clang-tidy-14 cppcheck; do
+    if ! command -v "$tool" >/dev/null; then
+        echo "tools/static-analysis.sh: needs $tool (tools/deps.sh installs it)" >&2
+        exit 1
+    fi
+done
+if [ ! -f "$build/compile_commands.json" ]; then
+    echo "== configuring $build for its compile_commands.json"
+    cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCALD_BUILD_TESTS=ON >/dev/null
+fi
+cd "$top"
+mapfile -t sources < <(find src -name '*.cpp' | sort)
+SECONDS=0
+status=0
+
+echo "== clang-tidy ($(printf '%s' "${#sources[@]}") files, $jobs at a time)"
+logs=$(mktemp -d)
+trap 'rm -rf "$logs"' EXIT
+# One process per file, its output kept apart so parallel runs do not interleave; a failed
+# file leaves a mark. -Wno-unknown-warning-option: the database is g++'s.
+printf '%s\n' "${sources[@]}" | xargs -P "$jobs" -I{} sh -c '
+    log="$2/$(echo "$1" | tr / _).log"
+    clang-tidy-14 -p "$0" --quiet --extra-arg=-Wno-unknown-warning-option "$1" >"$log" 2>&1 || touch "$log.failed"
+' "$build" {} "$logs"
+tidy_failed=$(find "$logs" -name '*.failed' | wc -l)
+if [ "$tidy_failed" -gt 0 ]; then
+    status=1
+    for mark in "$logs"/*.failed; do
+        # The findings (and the lines they point at), without clang's "N warnings generated".
+        grep -v -e ' warnings\? generated\.$' -e '^Suppressed ' -e '^Use -header-filter' "${mark%.failed}" || true
+    done
+    echo "!! clang-tidy: findings in $tidy_failed file(s)" >&2
+else
+    echo "   clean (${SECONDS} s)"
+fi
+
+echo "== cppcheck"
+# warning, performance and portability in full; style too, but for the ids in
+# tools/cppcheck/suppressions.txt (each with its reason). Inline suppressions need a reason
+# in a comment beside them.
+if ! cppcheck --project="$build/compile_commands.json" --file-filter='src/*' -j "$jobs" --std=c++20 \
+        --enable=warning,performance,portability,style --inline-suppr \
+        --suppressions-list="$top/tools/cppcheck/suppressions.txt" --error-exitcode=1 --quiet \
+        --template='{file}:{line}: {severity} [{id}] {message}'; then
+    status=1
+    echo "!! cppcheck: findings above" >&2
+else
+    echo "   clean"
+fi
+[ "$status" -eq 0 ] && echo "== static analysis clean (${SECONDS} s)"
+exit "$status"
