@@ -60,10 +60,11 @@ std::vector<double> numbers(std::istringstream& words) {
     return out;
 }
 
+// The rest of the line, as a D-Bus string can carry it: up to the first NUL byte.
 std::string rest_of(std::istringstream& words) {
     std::string rest;
     std::getline(words >> std::ws, rest);
-    return rest;
+    return rest.substr(0, rest.find('\0'));
 }
 
 struct Input {
