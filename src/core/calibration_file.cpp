@@ -2,6 +2,7 @@
 
 #include "magcald/core/error.hpp"
 #include "magcald/core/ini.hpp"
+#include "magcald/core/utc_time.hpp"
 #include "magcald/core/text.hpp"
 
 #include <Eigen/LU>
@@ -135,7 +136,14 @@ void set_chip(Calibration& cal, std::string_view value) {
     cal.chip = *chip;
 }
 
-void set_date(Calibration& cal, std::string_view value) { cal.date = std::string(value); }
+// Only the form the writers use: the daemon turns it into CalibrationTimeUSec, and free text
+// could carry spaces the file trims (the value would change on the way back) or, through
+// SetCalibration, a line break that writes a key of its own into the file.
+void set_date(Calibration& cal, std::string_view value) {
+    if (!parse_utc_timestamp(value))
+        throw ParseError(fmt::format("{} is not a UTC time like 2026-12-13T16:00:00Z", quote_for_message(value)));
+    cal.date = std::string(value);
+}
 
 void set_field_spread(Calibration& cal, std::string_view value) {
     cal.quality.field_spread_percent = parse_non_negative(value);

@@ -292,5 +292,29 @@ TEST(CalibrationFile, ValidateValuesIsUsableOnItsOwn) {
     EXPECT_THROW(validate_calibration_values(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, INFINITY)), ParseError);
 }
 
+// Found by the D-Bus fuzz target (tests/fuzz/dbus_arguments/date_with_trailing_space.txt):
+// Date was free text. A trailing space was trimmed when the file was read back, so the
+// calibration changed on its way through the file; and a line break, which a D-Bus string
+// can carry, wrote a key of its own into the file SetCalibration saves.
+TEST(CalibrationFile, DateIsAUtcTimeAndNothingElse) {
+    EXPECT_THAT(parse_error_of(with_line("Date=", "Date=yesterday")), HasSubstr("cal.conf:8: Date: 'yesterday' is not a UTC time"));
+    EXPECT_THAT(parse_error_of(with_line("Date=", "Date=2026-13-13T16:00:00Z")), HasSubstr("is not a UTC time"));
+    const std::vector<double> m{1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const std::vector<double> o{0, 0, 0};
+    const auto from_parts_error = [&](const std::string& date) {
+        const std::vector<CalibrationKey> keys{{"Date", date}};
+        try {
+            calibration_from_parts(m, o, "six-face", keys);
+        } catch (const ParseError& e) {
+            return std::string(e.what());
+        }
+        return std::string("taken");
+    };
+    EXPECT_THAT(from_parts_error("2026-12-13T16:00:00Z "), HasSubstr("is not a UTC time"));
+    EXPECT_THAT(from_parts_error("2026-12-13T16:00:00Z\nMatrix=-1 0 0 0 1 0 0 0 1"),
+                HasSubstr("'2026-12-13T16:00:00Z\\x0aMatrix=-1 0 0 0 1 0 0 0 1' is not a UTC time"));
+    EXPECT_EQ(from_parts_error("2026-12-13T16:00:00Z"), "taken");
+}
+
 }  // namespace
 }  // namespace magcald
