@@ -3,10 +3,12 @@
 # checks in .clang-tidy, then cppcheck with the settings below and tools/cppcheck/. Both read
 # BUILD_DIR/compile_commands.json (configured here if missing: the include views exist after
 # configuring; nothing needs to be built). Fails on any finding.
-# Usage: tools/static-analysis.sh [BUILD_DIR (default build)]
+# Usage: tools/static-analysis.sh [BUILD_DIR (default build)] [FILE.cpp...]
+# With files, only those (e.g. the ones a change touched); CI checks all of src/.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 build=$(realpath -m "${1:-$top/build}")
+[ $# -gt 0 ] && shift
 jobs=$(nproc 2>/dev/null || echo 2)
 for tool in clang-tidy-14 cppcheck; do
     if ! command -v "$tool" >/dev/null; then
@@ -19,7 +21,14 @@ if [ ! -f "$build/compile_commands.json" ]; then
     cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCALD_BUILD_TESTS=ON >/dev/null
 fi
 cd "$top"
-mapfile -t sources < <(find src -name '*.cpp' | sort)
+if [ $# -gt 0 ]; then
+    sources=("$@")
+else
+    mapfile -t sources < <(find src -name '*.cpp' | sort)
+fi
+filters=()
+# cppcheck names the files as the database does: absolute paths.
+for f in "${sources[@]}"; do filters+=(--file-filter="$(realpath -m "$f")"); done
 SECONDS=0
 status=0
 
@@ -48,7 +57,7 @@ echo "== cppcheck"
 # warning, performance and portability in full; style too, but for the ids in
 # tools/cppcheck/suppressions.txt (each with its reason). Inline suppressions need a reason
 # in a comment beside them.
-if ! cppcheck --project="$build/compile_commands.json" --file-filter='src/*' -j "$jobs" --std=c++20 \
+if ! cppcheck --project="$build/compile_commands.json" "${filters[@]}" -j "$jobs" --std=c++20 \
         --enable=warning,performance,portability,style --inline-suppr \
         --suppressions-list="$top/tools/cppcheck/suppressions.txt" --error-exitcode=1 --quiet \
         --template='{file}:{line}: {severity} [{id}] {message}'; then

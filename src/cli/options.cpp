@@ -70,9 +70,9 @@ void warn_if_not_durable(const io::WriteResult& result) {
 
 void write_output(const std::string& path, const std::string& text) {
     if (path == "-") {
-        std::fwrite(text.data(), 1, text.size(), stdout);
-        std::fflush(stdout);
-        if (std::ferror(stdout)) throw Error("cannot write to standard output");
+        const bool written = std::fwrite(text.data(), 1, text.size(), stdout) == text.size();
+        const bool flushed = std::fflush(stdout) == 0;
+        if (!written || !flushed) throw Error("cannot write to standard output");
         return;
     }
     warn_if_not_durable(io::write_file_atomically(path, text));

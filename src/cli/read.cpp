@@ -4,6 +4,7 @@
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/options.hpp"
 #include "magcald/core/calibration.hpp"
+#include "magcald/core/error.hpp"
 #include "magcald/core/heading.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/device_opener.hpp"
@@ -71,7 +72,8 @@ void run_read(const ReadArguments& args) {
     for (int i = 0; args.count == 0 || i < args.count; ++i) {
         if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(args.interval_ms));
         print_reading(chip.read(), gain, cal);
-        std::fflush(stdout);  // one line at a time when piped
+        // One line at a time when piped; a reader that went away ends an endless read.
+        if (std::fflush(stdout) != 0) throw Error("cannot write to standard output");
     }
 }
 

@@ -261,6 +261,7 @@ constexpr std::array<KeySpec, 20> kKeys{{
 
 std::string known_key_list() {
     std::vector<std::string_view> names;
+    names.reserve(kKeys.size());
     for (const KeySpec& key : kKeys) names.push_back(key.name);
     return fmt::format("{}", fmt::join(names, ", "));
 }

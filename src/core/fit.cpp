@@ -70,7 +70,7 @@ std::array<double, 3> axis_angles_deg(const Eigen::Matrix3d& c) {
 // turned over, a broken axis).
 void check_conditioning(const Eigen::Matrix3d& c) {
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(c);
-    const Eigen::Vector3d s = svd.singularValues();
+    const Eigen::Vector3d& s = svd.singularValues();
     const double condition = s[2] > 0.0 ? s[0] / s[2] : INFINITY;
     if (!(condition <= kMaxConditionNumber) || !c.allFinite()) {
         const auto angles = axis_angles_deg(c);
@@ -128,12 +128,11 @@ Eigen::Vector3d refined_column_scales(const Eigen::Matrix3d& c, const Eigen::Vec
         rhs += squares;
         ++n;
     }
-    const Eigen::Vector3d ones = Eigen::Vector3d::Ones();
-    if (n < 12) return ones;
+    if (n < 12) return Eigen::Vector3d::Ones();
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(normal, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    if (svd.singularValues()[2] < 1e-9 * svd.singularValues()[0]) return ones;
+    if (svd.singularValues()[2] < 1e-9 * svd.singularValues()[0]) return Eigen::Vector3d::Ones();
     const Eigen::Vector3d lambda_sq = svd.solve(rhs);
-    if ((lambda_sq.array() <= 0.0).any()) return ones;
+    if ((lambda_sq.array() <= 0.0).any()) return Eigen::Vector3d::Ones();
     const Eigen::Vector3d lambda = lambda_sq.cwiseSqrt();
     return lambda / lambda.mean();
 }
