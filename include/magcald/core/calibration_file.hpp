@@ -23,7 +23,8 @@ namespace magcald {
 // Throws ParseError "SOURCE:LINE: Key: what" for the first bad line: an unknown or duplicate
 // key, a key outside [Calibration], a line that is not Key=Value, a non-finite or non-numeric
 // number, a wrong count, a singular or implausible matrix, an implausible offset, a gain that
-// is not positive, an unknown method, a negative noise/spread, a non-whole sample count; and
+// is not positive, an unknown method, a negative noise/spread, a non-whole sample count, a Date
+// that is not a UTC time "YYYY-MM-DDTHH:MM:SSZ"; and
 // "SOURCE: missing required key(s) ..." after the last line.
 // The text is read by parse_ini (core/ini.hpp): lines over 4096 bytes, NUL bytes and texts
 // over 1 MiB are refused with the line's number; no inline comments (a value is all numbers).
