@@ -27,7 +27,7 @@ Plane fit_plane(const std::vector<Eigen::Vector3d>& points, const std::string& w
     Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
     for (const auto& p : points) scatter += (p - plane.centroid) * (p - plane.centroid).transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
-    const Eigen::Vector3d values = eigen.eigenvalues();  // ascending
+    const Eigen::Vector3d& values = eigen.eigenvalues();  // ascending
     // The two in-plane directions must both be spread out, or there is no ellipse to fit.
     // (A ratio of 25 is an in-plane spread of 5 noise widths: below that the plane, and the
     // ellipse in it, are noise.)

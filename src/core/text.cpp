@@ -73,7 +73,8 @@ std::optional<double> parse_finite_double(std::string_view text) {
 
 std::string format_number(double value) {
     char text[32];
-    std::snprintf(text, sizeof text, "%.4g", value);
+    // Cannot fail or truncate: "%.4g" of any double is at most 11 characters.
+    (void)std::snprintf(text, sizeof text, "%.4g", value);
     return text;
 }
 
