@@ -23,8 +23,8 @@ std::string address_of(const std::string& bus) {
         return address.empty() ? "unix:path=/run/dbus/system_bus_socket" : address;
     }
     if (bus == "session") {
-        const std::string address = environment("DBUS_SESSION_BUS_ADDRESS");
-        if (!address.empty()) return address;
+        std::string address = environment("DBUS_SESSION_BUS_ADDRESS");
+        if (!address.empty()) return address;  // moved out, not copied
         const std::string runtime = environment("XDG_RUNTIME_DIR");
         if (runtime.empty()) throw Error("cannot find the session bus: neither DBUS_SESSION_BUS_ADDRESS nor XDG_RUNTIME_DIR is set");
         return "unix:path=" + runtime + "/bus";
