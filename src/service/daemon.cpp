@@ -20,12 +20,13 @@
 #include "magcald/sys/clock.hpp"
 
 #include <fmt/core.h>
-#include <signal.h>
 #include <sys/stat.h>
 #include <systemd/sd-daemon.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -87,7 +88,7 @@ public:
 
     void run();
 
-    void set_calibration(const Calibration& cal) override;
+    void set_calibration(const Calibration& given) override;
     void reload_calibration() override;
 
 private:
@@ -514,7 +515,7 @@ void Daemon::run() {
     set_log_level(options_.verbose ? LogLevel::Debug : LogLevel::Info);
     // Outside systemd stderr may be a pipe whose reader went away: a failed log line must
     // not kill the compass.
-    ::signal(SIGPIPE, SIG_IGN);
+    if (std::signal(SIGPIPE, SIG_IGN) == SIG_ERR) log(LogLevel::Warning, "cannot ignore SIGPIPE: {}", std::strerror(errno));
     apply_config(load_config_with_overrides());
     bus_address_ = options_.bus;
     state_.chip = config_.chip;
