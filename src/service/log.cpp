@@ -37,8 +37,10 @@ void log_line(LogLevel level, std::string_view text) {
     std::string line = prefix(level);
     line.append(text);
     line.push_back('\n');
-    std::fwrite(line.data(), 1, line.size(), stderr);
-    std::fflush(stderr);
+    // A log that cannot be written has nowhere to report that: the daemon carries on (with
+    // SIGPIPE ignored, a closed stderr is only a failed write here).
+    (void)std::fwrite(line.data(), 1, line.size(), stderr);
+    (void)std::fflush(stderr);
 }
 
 void log_callback_failure(const char* where, const char* why) noexcept {
