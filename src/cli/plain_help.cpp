@@ -9,7 +9,7 @@
 namespace magcald::cli {
 
 std::string plain_value_label(const std::string& type_name) {
-    const std::string kind = type_name.substr(0, type_name.find(':'));
+    std::string kind = type_name.substr(0, type_name.find(':'));  // returned by move when no label fits
     if (kind == "ENUM") return "NAME";
     if (kind == "INT" || kind == "UINT") return "N";
     if (kind == "FLOAT") return "NUMBER";

@@ -25,8 +25,8 @@ constexpr std::uint8_t kAllSixRead = 0x3F;
 constexpr std::uint8_t kModeIdleAfterSingle = 0x03;
 
 std::string hex(unsigned value) {
-    char text[8];
-    std::snprintf(text, sizeof text, "0x%02x", value);
+    char text[16];  // "0xffffffff" at most: it cannot fail or truncate
+    (void)std::snprintf(text, sizeof text, "0x%02x", value);
     return text;
 }
 

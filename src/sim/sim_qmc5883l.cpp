@@ -24,8 +24,8 @@ constexpr double kMin = -32768, kMax = 32767;
 constexpr double kTemperatureLsbPerCelsius = 100;
 
 std::string hex(unsigned value) {
-    char text[8];
-    std::snprintf(text, sizeof text, "0x%02x", value);
+    char text[16];  // "0xffffffff" at most: it cannot fail or truncate
+    (void)std::snprintf(text, sizeof text, "0x%02x", value);
     return text;
 }
 
@@ -169,7 +169,7 @@ Eigen::Vector3d SimQmc5883l::sample_counts() {
     SensorErrors with_chip_noise = own;
     with_chip_noise.noise_counts = noise_gauss(control1_ >> 6) * model_.gain() * noise_scale_;
     model_.set_errors(with_chip_noise);
-    const Eigen::Vector3d counts = model_.sample_counts();
+    Eigen::Vector3d counts = model_.sample_counts();
     model_.set_errors(own);
     return counts;
 }
