@@ -25,8 +25,8 @@ constexpr std::uint8_t kAllSixRead = 0x3F;
 constexpr std::uint8_t kModeIdleAfterSingle = 0x03;
 
 std::string hex(unsigned value) {
-    char text[8];
-    std::snprintf(text, sizeof text, "0x%02x", value);
+    char text[16];  // "0xffffffff" at most: it cannot fail or truncate
+    (void)std::snprintf(text, sizeof text, "0x%02x", value);
     return text;
 }
 
@@ -55,10 +55,9 @@ SimHmc5883l::Clock SimHmc5883l::steady_clock() {
 
 SimHmc5883l::SimHmc5883l(SensorModel model, Clock clock, std::string description)
     : model_(std::move(model)), clock_(clock ? std::move(clock) : steady_clock()), epoch_(clock_()),
-      description_(std::move(description)) {
-    // Power-on: the default single-measurement mode takes one measurement, then idles.
-    next_measurement_ = kSingleMeasurement;
-}
+      description_(std::move(description)),
+      // Power-on: the default single-measurement mode takes one measurement, then idles.
+      next_measurement_(kSingleMeasurement) {}
 
 // --- motion and truth ----------------------------------------------------------------------
 
