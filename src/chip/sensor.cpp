@@ -2,26 +2,44 @@
 
 #include "magcald/core/error.hpp"
 
+#include <fmt/format.h>
+
+#include <cerrno>
+
 namespace magcald::chip {
+namespace {
 
-Sensor::Sensor(std::unique_ptr<i2c::Device> device, Hmc5883l driver)
-    : device_(std::move(device)), driver_(std::move(driver)) {}
+bool no_acknowledge(int error_number) { return error_number == ENXIO || error_number == EREMOTEIO; }
 
-std::optional<Sensor> Sensor::probe(std::unique_ptr<i2c::Device>& device, std::string* why_not,
-                                    Hmc5883l::Sleeper sleeper) {
-    std::optional<Hmc5883l> driver = Hmc5883l::probe(*device, std::move(sleeper));
-    if (!driver) {
-        if (why_not) *why_not = Hmc5883l::probe_error(*device);
-        return std::nullopt;
+}  // namespace
+
+Sensor::Sensor(std::unique_ptr<i2c::Device> device, std::unique_ptr<Magnetometer> chip)
+    : device_(std::move(device)), chip_(std::move(chip)) {}
+
+Sensor::~Sensor() = default;
+
+Sensor Sensor::find(const DeviceOpener& open, const ChipChoice& choice) {
+    std::string tried;  // "at 0x1e (HMC5883L): ...; at 0x0d (QMC5883L): ..."
+    bool something_answered = false;
+    int last_errno = ENXIO;
+    for (const auto& [model, address] : probe_order(choice)) {
+        std::string why_not;
+        try {
+            std::unique_ptr<i2c::Device> device = open(address);
+            if (auto chip = probe_chip(model, *device, address, &why_not)) return Sensor(std::move(device), std::move(chip));
+            something_answered = true;
+        } catch (const i2c::BusError& e) {
+            // A missing node or adapter is the same at every address: say it once, as it is.
+            if (!no_acknowledge(e.error_number())) throw;
+            last_errno = e.error_number();
+            why_not = e.what();
+        }
+        tried += fmt::format("{}{} at {:#04x}: {}", tried.empty() ? "" : "; ", chip_name(model), address, why_not);
     }
-    return Sensor(std::move(device), std::move(*driver));
-}
-
-Sensor Sensor::open(std::unique_ptr<i2c::Device> device, Hmc5883l::Sleeper sleeper) {
-    std::string why_not;
-    std::optional<Sensor> sensor = probe(device, &why_not, std::move(sleeper));
-    if (!sensor) throw Error(why_not);
-    return std::move(*sensor);
+    const std::string message =
+        fmt::format("no supported magnetometer found (Chip={}); tried {}", describe_choice(choice), tried);
+    if (something_answered) throw Error(message);
+    throw i2c::BusError(message, last_errno);
 }
 
 }  // namespace magcald::chip

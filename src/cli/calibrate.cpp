@@ -69,7 +69,7 @@ private:
 // For --yes on the simulator: the simulated brick does what each prompt asks.
 class SimPoseFollower {
 public:
-    explicit SimPoseFollower(sim::SimHmc5883l& sim) : controller_(sim) {}
+    explicit SimPoseFollower(sim::SimTarget& sim) : controller_(sim) {}
 
     // Poses the brick for the step once, presses Enter when it is still (or at once for a turn)
     // and starts the turn.
@@ -96,7 +96,8 @@ private:
 struct Session {
     std::unique_ptr<SampleSource> source;
     std::optional<DaemonClient> daemon;
-    sim::SimHmc5883l* sim = nullptr;  // the simulated chip, when the source is the direct "sim"
+    std::optional<ChipModel> chip;  // the chip read directly (the daemon records its own)
+    std::shared_ptr<sim::SimBoard> sim;  // the simulated board, when the source is a direct "sim"
 };
 
 service::DaemonConfig load_daemon_config(const CalibrateOptions& options) {
@@ -127,15 +128,22 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
     if (session.daemon) {
         if (options.yes) throw Error("--yes drives the simulator directly, but the magcald daemon is running on the " +
                                      session.daemon->bus_description() + " and owns the sensor");
-        session.source = std::make_unique<DbusSource>(*session.daemon, config.gain_lsb_per_gauss());
+        const std::optional<ChipModel> chip = session.daemon->chip();
+        if (!chip) throw Error("the magcald daemon has not found its chip yet (its State says why): try again when it runs");
+        const double default_gain = *chip == ChipModel::Qmc5883l ? 12000.0 : kDefaultGainLsbPerGauss;
+        session.source = std::make_unique<DbusSource>(*session.daemon, config.gain_lsb_per_gauss.value_or(default_gain));
         screen.text(fmt::format("The magcald daemon is running: readings come through its ReadRaw ({}).\n",
                                 session.daemon->bus_description()));
         return session;
     }
     const std::string path = options.device.value_or(config.device);
-    auto device = io::open_i2c_device(path, static_cast<std::uint8_t>(options.address));
-    session.sim = dynamic_cast<sim::SimHmc5883l*>(device.get());
-    session.source = std::make_unique<DirectSource>(std::move(device));
+    session.sim = io::demo_board(path);
+    DeviceOptions device{.path = path, .address = options.address, .chip = options.chip};
+    if (!options.chip_given && config.chip) device.chip = std::string(chip_name(*config.chip));
+    if (options.address == 0 && config.address) device.address = *config.address;
+    chip::Sensor sensor = open_sensor(device);
+    session.chip = sensor.model();
+    session.source = std::make_unique<DirectSource>(std::move(sensor));
     screen.text(fmt::format("Reading {} directly.\n", session.source->description()));
     return session;
 }
@@ -223,7 +231,9 @@ void save(const CalibrateOptions& options, const Calibration& cal, Session& sess
                     "previous one as .bak, and applies it now.\n");
         return;
     }
-    warn_if_not_durable(io::save_calibration(options.output_path, cal, true));
+    Calibration recorded = cal;
+    if (session.chip) recorded.chip = *session.chip;  // the calibration belongs to this chip
+    warn_if_not_durable(io::save_calibration(options.output_path, recorded, true));
     screen.text(fmt::format("Saved to {} (the previous file, if any, is kept as {}.bak).\n", options.output_path,
                             options.output_path));
 }
@@ -238,7 +248,7 @@ int run_calibrate(const CalibrateOptions& options) {
             "brick and waits for keys). Run it in a terminal, or, for a scripted run on the simulator, add "
             "--yes --device sim.");
     }
-    if (options.yes && options.device != "sim") {
+    if (options.yes && !(options.device && options.device->starts_with("sim"))) {
         throw Error("--yes answers every prompt itself, which only the simulated brick can follow: add --device sim");
     }
     if (options.samples < 10) throw ParseError(fmt::format("--samples {} is too few: use 10 or more", options.samples));
@@ -251,7 +261,7 @@ int run_calibrate(const CalibrateOptions& options) {
     Session session = open_session(options, config, screen);
     std::optional<SimPoseFollower> follower;
     if (options.yes) {
-        if (!session.sim) throw Error("--yes: the 'sim' device is not the simulated HMC5883L");
+        if (!session.sim) throw Error("--yes: the device is not a simulated board (sim, sim:hmc5883l, sim:qmc5883l)");
         follower.emplace(*session.sim);
     }
 
@@ -259,7 +269,10 @@ int run_calibrate(const CalibrateOptions& options) {
     procedure_options.method = options.method;
     procedure_options.samples_per_position = options.samples;
     procedure_options.gain_lsb_per_gauss = session.source->gain_lsb_per_gauss();
-    procedure_options.stillness.noise_counts = options.noise_counts;
+    // --noise is in counts at the HMC5883L's 1090 LSB/G; the same field noise is more counts
+    // at a finer gain (the QMC5883L's 12000).
+    procedure_options.stillness.noise_counts =
+        options.noise_counts * procedure_options.gain_lsb_per_gauss / kDefaultGainLsbPerGauss;
     Procedure procedure(procedure_options);
     screen.text(fmt::format(
         "Six-face calibration, method {}. Keys: Enter = take, r = redo the last step, b = back a face, "
@@ -331,6 +344,9 @@ void add_calibrate_command(CLI::App& app) {
                         "I2C bus device (e.g. /dev/i2c-1) or 'sim'; default: Device= of the daemon's config. "
                         "Ignored when the daemon is running (readings then come through it)");
     add_address_option(*command, options->address);
+    command->add_option("--chip", options->chip, "auto, hmc5883l or qmc5883l (default: Chip= of the daemon's config, "
+                                                 "else auto)")
+        ->each([options](const std::string&) { options->chip_given = true; });
     command->add_option("--samples", options->samples,
                         "readings averaged at each position (seed), at least this many a turn (six-face); default 100");
     command->add_option("--record", options->record_path, "write every reading used to FILE.csv (magcald fit's format)");

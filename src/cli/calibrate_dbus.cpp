@@ -8,6 +8,7 @@
 #include <fmt/core.h>
 #include <systemd/sd-bus.h>
 
+#include <cstdlib>
 #include <cstring>
 
 namespace magcald::cli {
@@ -75,6 +76,17 @@ std::vector<std::array<std::int16_t, 3>> DaemonClient::read_raw(std::uint32_t co
     }
     if (r < 0) throw Error(fmt::format("the reply of ReadRaw({}) is not a(nnn): {}", count, std::strerror(-r)));
     return samples;
+}
+
+std::optional<ChipModel> DaemonClient::chip() {
+    sd_bus_error error = SD_BUS_ERROR_NULL;
+    char* text = nullptr;
+    const int r = sd_bus_get_property_string(bus_.get(), kBusName, kObjectPath, kInterface, "Chip", &error, &text);
+    sd_bus_error_free(&error);
+    if (r < 0) throw Error(fmt::format("reading the magcald daemon's Chip property failed: {}", std::strerror(-r)));
+    const std::string name = text ? text : "";
+    std::free(text);
+    return parse_chip_name(name);
 }
 
 void DaemonClient::set_calibration(const Calibration& cal) {

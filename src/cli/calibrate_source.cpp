@@ -11,34 +11,36 @@ RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw) {
     RawReading reading;
     for (int i = 0; i < 3; ++i) {
         reading.counts[i] = raw[static_cast<std::size_t>(i)];
-        if (raw[static_cast<std::size_t>(i)] == kSaturatedCount) reading.saturated = true;
+        const std::int16_t count = raw[static_cast<std::size_t>(i)];
+        if (count == kSaturatedCount || count == -32768 || count == 32767) reading.saturated = true;
     }
     return reading;
 }
 
 namespace {
 
-chip::Sensor open_and_configure(std::unique_ptr<i2c::Device> device) {
-    chip::Sensor sensor = chip::Sensor::open(std::move(device));
-    // The calibration runs at the daemon's default gain, as fast as the chip goes, with the
-    // chip's own 8x averaging: the noise the stillness test expects.
-    sensor.driver().configure(chip::Hmc5883l::continuous_settings(chip::Hmc5883l::kDefaultGain,
-                                                                  chip::Hmc5883l::Averaging::X8, 75.0));
+chip::Sensor configured(chip::Sensor sensor) {
+    // The chip's default gain, as fast as it goes up to 75 Hz, and the HMC5883L's own 8x
+    // averaging: the noise the stillness test expects.
+    chip::MeasurementSettings settings;
+    settings.sample_rate_hz = 75;
+    if (sensor.model() == ChipModel::Hmc5883l) settings.averaging = 8;
+    sensor.chip().configure(settings);
     return sensor;
 }
 
 }  // namespace
 
-DirectSource::DirectSource(std::unique_ptr<i2c::Device> device) : sensor_(open_and_configure(std::move(device))) {}
+DirectSource::DirectSource(chip::Sensor sensor) : sensor_(configured(std::move(sensor))) {}
 
 RawReading DirectSource::next() {
-    const auto reading = sensor_.driver().read();
-    return raw_reading_from_counts(reading.raw);
+    const chip::Measurement reading = sensor_.chip().read();
+    RawReading raw = raw_reading_from_counts(reading.raw);
+    raw.saturated = raw.saturated || reading.saturated;
+    return raw;
 }
 
-double DirectSource::gain_lsb_per_gauss() const {
-    return chip::Hmc5883l::gain_lsb_per_gauss(sensor_.driver().settings().gain);
-}
+double DirectSource::gain_lsb_per_gauss() const { return sensor_.chip().gain_lsb_per_gauss(); }
 
 std::string DirectSource::description() const { return sensor_.description(); }
 

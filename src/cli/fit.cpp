@@ -74,7 +74,8 @@ void run_fit(const FitArguments& args) {
     }
     if (expected) cal.location = expected->position;
     cal.gain_lsb_per_gauss = args.gain;
-    cal.chip = ChipModel::Hmc5883l;
+    // The gain says which chip took the counts: 12000 and 3000 LSB/G are the QMC5883L's ranges.
+    cal.chip = args.gain == 12000 || args.gain == 3000 ? ChipModel::Qmc5883l : ChipModel::Hmc5883l;
     cal.date = utc_timestamp_now();
     if (args.output == "-") {
         // The calibration file on standard output, the report beside it on stderr.

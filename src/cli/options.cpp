@@ -1,6 +1,8 @@
 #include "magcald/cli/options.hpp"
 
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/hmc5883l/hmc5883l.hpp"
+#include "magcald/core/text.hpp"
+#include "magcald/io/device_opener.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/utc_time.hpp"
 #include "magcald/i2c/device.hpp"
@@ -13,10 +15,33 @@
 
 namespace magcald::cli {
 
-chip::Hmc5883l::Gain hmc5883l_gain(double gain_lsb_per_gauss) {
-    if (const auto gain = chip::Hmc5883l::gain_for_lsb_per_gauss(gain_lsb_per_gauss)) return *gain;
-    throw ParseError(fmt::format("{} LSB/gauss is not an HMC5883L gain (one of {})", gain_lsb_per_gauss,
-                                 chip::Hmc5883l::gain_choices()));
+namespace {
+
+// A gain some supported chip has; throws ParseError listing them per chip.
+void check_gain(double gain_lsb_per_gauss) {
+    if (chip::Hmc5883l::gain_for_lsb_per_gauss(gain_lsb_per_gauss)) return;
+    if (gain_lsb_per_gauss == 12000 || gain_lsb_per_gauss == 3000) return;
+    throw ParseError(fmt::format("{} LSB/gauss is no chip's gain (HMC5883L: {}; QMC5883L: 12000 3000)",
+                                 gain_lsb_per_gauss, chip::Hmc5883l::gain_choices()));
+}
+
+}  // namespace
+
+chip::ChipChoice chip_choice(const DeviceOptions& options) {
+    chip::ChipChoice choice;
+    if (to_lower(options.chip) != "auto") {
+        const std::optional<ChipModel> model = parse_chip_name(options.chip);
+        if (!model) throw ParseError(fmt::format("--chip {}: unknown chip (supported: auto, {})", options.chip,
+                                                 known_chip_names()));
+        choice.model = *model;
+    }
+    if (options.address != 0) choice.address = static_cast<std::uint8_t>(options.address);
+    return choice;
+}
+
+chip::Sensor open_sensor(const DeviceOptions& options) {
+    return chip::Sensor::find([path = options.path](std::uint8_t address) { return io::open_i2c_device(path, address); },
+                              chip_choice(options));
 }
 
 CLI::Option* add_gain_option(CLI::App& command, double& gain_lsb_per_gauss, const std::string& description) {
@@ -25,7 +50,7 @@ CLI::Option* add_gain_option(CLI::App& command, double& gain_lsb_per_gauss, cons
             double gain = 0;
             if (!CLI::detail::lexical_cast(text, gain)) return fmt::format("'{}' is not a number", text);
             try {
-                hmc5883l_gain(gain);
+                check_gain(gain);
             } catch (const ParseError& e) {
                 return e.what();
             }
@@ -52,13 +77,16 @@ CLI::Validator number_in_range(double low, double high, const std::string& unit)
 
 CLI::Option* add_address_option(CLI::App& command, int& address) {
     // CLI11 reads "0x1e" as hexadecimal.
-    return command.add_option("--address", address, "7-bit I2C address of the chip (default 0x1e)")
+    return command.add_option("--address", address, "7-bit I2C address of the chip (default: the chip's own, 0x1e or 0x0d)")
         ->check(CLI::Range(static_cast<int>(i2c::kFirstAddress), static_cast<int>(i2c::kLastAddress)));
 }
 
 void add_device_options(CLI::App& command, DeviceOptions& options) {
-    command.add_option("--device", options.path, "I2C bus device (e.g. /dev/i2c-1), or 'sim' for the simulated chip")
+    command.add_option("--device", options.path,
+                       "I2C bus device (e.g. /dev/i2c-1), or 'sim' ('sim:hmc5883l', 'sim:qmc5883l') for a simulated chip")
         ->required();
+    command.add_option("--chip", options.chip, "auto (probe 0x1e for an HMC5883L, then 0x0d for a QMC5883L), hmc5883l or qmc5883l")
+        ->capture_default_str();
     add_address_option(command, options.address);
 }
 

@@ -4,6 +4,7 @@
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/options.hpp"
 #include "magcald/core/calibration.hpp"
+#include "magcald/core/error.hpp"
 #include "magcald/core/heading.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/device_opener.hpp"
@@ -28,10 +29,11 @@ struct ReadArguments {
     const CLI::Option* gain_option = nullptr;  // to tell a given --gain from the default
 };
 
-// Without --gain: the calibration's gain (its counts were taken there), else the default.
-double chosen_gain(const ReadArguments& args, const std::optional<Calibration>& cal) {
+// Without --gain: the calibration's gain (its counts were taken there), else the chip's default.
+std::optional<double> chosen_gain(const ReadArguments& args, const std::optional<Calibration>& cal) {
     if (args.gain_option->count() > 0) return args.gain;
-    return cal ? cal->gain_lsb_per_gauss : kDefaultGainLsbPerGauss;
+    if (cal) return cal->gain_lsb_per_gauss;
+    return std::nullopt;
 }
 
 void print_header(bool calibrated) {
@@ -40,10 +42,11 @@ void print_header(bool calibrated) {
     fmt::print("\n");
 }
 
-void print_reading(const chip::Hmc5883l::Reading& reading, double gain, const std::optional<Calibration>& cal) {
+void print_reading(const chip::Measurement& reading, const std::optional<Calibration>& cal) {
+    const double gain = reading.gain_lsb_per_gauss;
     fmt::print("{:>7} {:>7} {:>7}", reading.raw[0], reading.raw[1], reading.raw[2]);
     if (reading.saturated) {
-        fmt::print(" saturated: an axis read -4096 (field beyond the range at {} LSB/G; try a lower gain)\n", gain);
+        fmt::print(" saturated: an axis over-ranged (field beyond the range at {} LSB/G; try a lower gain)\n", gain);
         return;
     }
     const Eigen::Vector3d field_ut = counts_to_microtesla(reading.counts, gain);
@@ -61,16 +64,23 @@ void print_reading(const chip::Hmc5883l::Reading& reading, double gain, const st
 void run_read(const ReadArguments& args) {
     std::optional<Calibration> cal;
     if (!args.calibration.empty()) cal = io::load_calibration(args.calibration);
-    const double gain = chosen_gain(args, cal);
-    chip::Sensor sensor =
-        chip::Sensor::open(io::open_i2c_device(args.device.path, static_cast<std::uint8_t>(args.device.address)));
-    chip::Hmc5883l& chip = sensor.driver();
-    chip.configure(chip::Hmc5883l::Settings{.gain = hmc5883l_gain(gain)});
+    chip::Sensor sensor = open_sensor(args.device);
+    if (cal && cal->chip != sensor.model())
+        throw Error(fmt::format("{} is a calibration made on a {}, but the chip on {} is a {}: the units agree, the "
+                                "sensor does not; calibrate this one",
+                                args.calibration, chip_name(cal->chip), args.device.path, chip_name(sensor.model())));
+    chip::Magnetometer& chip = sensor.chip();
+    // The command line reads slowly: the chip's slowest output rate keeps its noise lowest.
+    chip::MeasurementSettings settings;
+    settings.gain_lsb_per_gauss = chosen_gain(args, cal);
+    settings.sample_rate_hz = 10;
+    chip.configure(settings);
+    fmt::print(stderr, "{} on {}: {}\n", chip_name(sensor.model()), sensor.description(), chip.describe_settings());
 
     print_header(cal.has_value());
     for (int i = 0; args.count == 0 || i < args.count; ++i) {
         if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(args.interval_ms));
-        print_reading(chip.read(), gain, cal);
+        print_reading(chip.read(), cal);
         std::fflush(stdout);  // one line at a time when piped
     }
 }
@@ -90,7 +100,7 @@ void add_read_command(CLI::App& app) {
         ->capture_default_str();
     command->add_option("--calibration", args->calibration, "calibration file to correct the readings with");
     args->gain_option = add_gain_option(*command, args->gain,
-                                        "gain to configure, LSB per gauss (default: the calibration's, else 1090)");
+                                        "gain to configure, LSB per gauss (default: the calibration's, else the chip's: 1090 HMC5883L, 12000 QMC5883L)");
     command->callback([args] { run_read(*args); });
 }
 

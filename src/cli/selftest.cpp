@@ -2,7 +2,7 @@
 #include "magcald/chip/sensor.hpp"
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/options.hpp"
-#include "magcald/io/device_opener.hpp"
+#include "magcald/core/error.hpp"
 
 #include <fmt/core.h>
 
@@ -12,30 +12,19 @@
 namespace magcald::cli {
 namespace {
 
-std::string format_count(double counts) { return std::isnan(counts) ? "-4096" : fmt::format("{:.0f}", counts); }
-
-void print_result(const chip::Hmc5883l::SelfTestResult& result) {
-    fmt::print("self-test at gain code {} ({} LSB/G): pass limits {:.0f}..{:.0f} counts (positive bias), "
-               "-{:.0f}..-{:.0f} (negative bias)\n",
-               static_cast<unsigned>(result.gain), chip::Hmc5883l::gain_lsb_per_gauss(result.gain), result.low_limit,
-               result.high_limit, result.high_limit, result.low_limit);
-    fmt::print("{:>4} {:>9} {:>9}\n", "axis", "positive", "negative");
-    constexpr std::array<const char*, 3> kAxisNames{"X", "Y", "Z"};
-    for (std::size_t axis = 0; axis < 3; ++axis) {
-        fmt::print("{:>4} {:>9} {:>9}\n", kAxisNames[axis], format_count(result.axes[axis].positive),
-                   format_count(result.axes[axis].negative));
-    }
-    fmt::print("{}: {}\n", result.passed ? "PASS" : "FAIL", result.summary);
-}
-
 void run_selftest(const DeviceOptions& options) {
-    chip::Sensor sensor = chip::Sensor::open(io::open_i2c_device(options.path, static_cast<std::uint8_t>(options.address)));
-    chip::Hmc5883l& chip = sensor.driver();
-    chip.configure(chip::Hmc5883l::Settings{});
-    const chip::Hmc5883l::SelfTestResult result = chip.self_test();
-    print_result(result);
+    chip::Sensor sensor = open_sensor(options);
+    chip::Magnetometer& chip = sensor.chip();
+    chip.configure(chip::MeasurementSettings{});
+    const std::optional<chip::SelfTestReport> report = chip.self_test();
+    if (!report)
+        throw Error(fmt::format("the {} on {} has no self-test (its datasheet gives no bias field); `magcald read` "
+                                "shows whether it measures",
+                                chip_name(sensor.model()), sensor.description()));
+    fmt::print("{}", report->details);
+    fmt::print("{}: {}\n", report->passed ? "PASS" : "FAIL", report->summary);
     // A failed test is a verdict, not an error: already printed, so exit 1 without another message.
-    if (!result.passed) throw CLI::RuntimeError(1);
+    if (!report->passed) throw CLI::RuntimeError(1);
 }
 
 }  // namespace

@@ -8,8 +8,9 @@
 namespace magcald {
 namespace {
 
-constexpr std::array<std::pair<ChipModel, std::string_view>, 1> kChipNames{{
+constexpr std::array<std::pair<ChipModel, std::string_view>, 2> kChipNames{{
     {ChipModel::Hmc5883l, "HMC5883L"},
+    {ChipModel::Qmc5883l, "QMC5883L"},
 }};
 
 }  // namespace

@@ -79,28 +79,43 @@ DemoOptions demo_options_from_environment() {
     return options;
 }
 
+namespace {
+
+// The control file (if any) applied to `target` before each transaction; bad lines are
+// reported on stderr and skipped. The controller holds the spin state, so the hook keeps it.
+std::function<void()> control_hook(sim::SimTarget& target, const DemoOptions& options) {
+    auto controller = std::make_shared<sim::SimController>(target);
+    controller->apply("spin " + std::to_string(options.spin_deg_per_s));
+    if (!options.control_path) return [controller] {};
+    auto file = std::make_shared<ControlFile>(*options.control_path);
+    return [controller, file] {
+        for (const auto& line : file->poll()) {
+            try {
+                controller->apply(line);
+            } catch (const ParseError& error) {
+                std::cerr << "magcald: " << file->path() << ": " << error.what() << " (ignored)\n";
+            }
+        }
+    };
+}
+
+}  // namespace
+
+std::shared_ptr<sim::SimBoard> make_demo_board(const DemoOptions& options, ChipModel chip) {
+    std::mt19937_64 rng(options.seed);
+    sim::SensorModel model(options.field, sim::random_sensor(options.sensor, rng), 1090.0, options.seed + 1);
+    auto board = std::make_shared<sim::SimBoard>(std::move(model), options.clock, chip,
+                                                 "sim (simulated board, seed " + std::to_string(options.seed) + ")");
+    board->set_before_transaction(control_hook(*board, options));
+    return board;
+}
+
 std::unique_ptr<sim::SimHmc5883l> make_demo_sim(const DemoOptions& options) {
     std::mt19937_64 rng(options.seed);
     sim::SensorModel model(options.field, sim::random_sensor(options.sensor, rng), 1090.0, options.seed + 1);
     auto sim = std::make_unique<sim::SimHmc5883l>(std::move(model), options.clock,
                                              "sim (simulated HMC5883L, seed " + std::to_string(options.seed) + ")");
-    auto controller = std::make_shared<sim::SimController>(*sim);
-    controller->apply("spin " + std::to_string(options.spin_deg_per_s));
-    if (options.control_path) {
-        auto file = std::make_shared<ControlFile>(*options.control_path);
-        sim->set_before_transaction([controller, file] {
-            for (const auto& line : file->poll()) {
-                try {
-                    controller->apply(line);
-                } catch (const ParseError& error) {
-                    std::cerr << "magcald: " << file->path() << ": " << error.what() << " (ignored)\n";
-                }
-            }
-        });
-    } else {
-        // Keep the controller alive with the sim (it holds the spin state).
-        sim->set_before_transaction([controller] {});
-    }
+    sim->set_before_transaction(control_hook(*sim, options));
     return sim;
 }
 

@@ -2,16 +2,26 @@
 
 #include "magcald/i2c/linux_device.hpp"
 #include "magcald/io/demo_sim.hpp"
+#include "magcald/sim/sim_board.hpp"
 
-#include <cerrno>
+#include <map>
 
 namespace magcald::io {
 
+std::shared_ptr<sim::SimBoard> demo_board(const std::string& name) {
+    const std::optional<ChipModel> chip = sim::simulated_chip(name);
+    if (!chip) return nullptr;
+    // One board per name for the whole process: every open (each address probed, each
+    // re-open after a failure) sees the same chip, pose and control file position.
+    static std::map<std::string, std::shared_ptr<sim::SimBoard>> boards;
+    auto& board = boards[name];
+    if (!board) board = make_demo_board(demo_options_from_environment(), *chip);
+    return board;
+}
+
 std::unique_ptr<i2c::Device> open_i2c_device(const std::string& path, std::uint8_t address) {
-    if (path != "sim") return std::make_unique<i2c::LinuxDevice>(path, address);
-    auto sim = make_demo_sim(demo_options_from_environment());
-    if (address != sim::SimHmc5883l::kAddress) sim->unplug(EREMOTEIO);  // nothing answers there
-    return sim;
+    if (auto board = demo_board(path)) return board->open(address);
+    return std::make_unique<i2c::LinuxDevice>(path, address);
 }
 
 }  // namespace magcald::io

@@ -21,8 +21,6 @@
 namespace magcald::service {
 namespace {
 
-using chip::Hmc5883l;
-
 double parse_number(std::string_view text) {
     double value = 0;
     const char* end = text.data() + text.size();
@@ -62,24 +60,17 @@ Eigen::Vector3d parse_angles(std::string_view text) {
     return angles;
 }
 
-ChipModel parse_chip(std::string_view text) {
+std::optional<ChipModel> parse_chip(std::string_view text) {
+    if (to_lower(text) == "auto") return std::nullopt;
     const std::optional<ChipModel> chip = parse_chip_name(text);
-    if (!chip) throw ParseError(fmt::format("unknown chip (supported: {})", known_chip_names()));
+    if (!chip) throw ParseError(fmt::format("unknown chip (supported: auto, {})", known_chip_names()));
     return *chip;
 }
 
-Hmc5883l::Gain parse_gain(std::string_view text) {
-    const std::optional<Hmc5883l::Gain> gain = Hmc5883l::gain_for_lsb_per_gauss(parse_number(text));
-    if (!gain) throw ParseError(fmt::format("must be one of the HMC5883L gains {} (LSB/gauss)", Hmc5883l::gain_choices()));
-    return *gain;
-}
-
-Hmc5883l::Averaging parse_averaging(std::string_view text) {
+int parse_whole(std::string_view text) {
     const double n = parse_number(text);
-    const std::optional<Hmc5883l::Averaging> averaging =
-        n == std::floor(n) && std::abs(n) < 16 ? Hmc5883l::averaging_for_count(static_cast<int>(n)) : std::nullopt;
-    if (!averaging) throw ParseError("must be 1, 2, 4 or 8");
-    return *averaging;
+    if (n != std::floor(n) || std::abs(n) > 1e6) throw ParseError("must be a whole number");
+    return static_cast<int>(n);
 }
 
 void apply_sensor_key(DaemonConfig& config, std::string_view key, std::string_view value) {
@@ -91,15 +82,17 @@ void apply_sensor_key(DaemonConfig& config, std::string_view key, std::string_vi
     } else if (key == "Chip") {
         config.chip = parse_chip(value);
     } else if (key == "Gain") {
-        config.gain = parse_gain(value);
+        config.gain_lsb_per_gauss = parse_number(value);  // checked per chip (check_sensor)
     } else if (key == "Averaging") {
-        config.averaging = parse_averaging(value);
+        config.averaging = parse_whole(value);
+    } else if (key == "Oversampling") {
+        config.oversampling = parse_whole(value);
     } else if (key == "SampleRate") {
         // At least 0.1 Hz: the sample period (and ReadRaw's timeouts) must stay a sane number of
-        // microseconds; at most the chip's fastest rate.
+        // microseconds; at most the fastest chip's rate (each chip checks its own).
         config.sample_rate_hz = parse_number(value);
-        if (config.sample_rate_hz < 0.1 || config.sample_rate_hz > 75)
-            throw ParseError("must be at least 0.1 and at most 75 (Hz, the chip's fastest rate)");
+        if (config.sample_rate_hz < 0.1 || config.sample_rate_hz > 200)
+            throw ParseError("must be at least 0.1 and at most 200 (Hz; the HMC5883L stops at 75)");
     } else if (key == "MountRotation") {
         config.mount_rotation_deg = parse_angles(value);
     } else {
@@ -183,6 +176,46 @@ void check_location(DaemonConfig& config, const KeyLines& lines, std::string_vie
     }
 }
 
+// The words of every chip in question refusing `settings`; empty when one of them takes them.
+std::string refusals(const std::optional<ChipModel>& fixed, const chip::MeasurementSettings& settings) {
+    std::string why;
+    for (ChipModel model : {ChipModel::Hmc5883l, ChipModel::Qmc5883l}) {
+        if (fixed && *fixed != model) continue;
+        try {
+            chip::validate_settings(model, settings);
+            return {};
+        } catch (const Error& e) {
+            why += (why.empty() ? "" : "; ") + std::string(e.what());
+        }
+    }
+    return why;
+}
+
+// The [Sensor] keys against the chip they are for. With a fixed chip the driver's own rules
+// apply now, naming the allowed values; with Chip=auto a key that no chip takes is refused now
+// (the rest waits for the chip found). The error names the line of the key at fault.
+void check_sensor(const DaemonConfig& config, const KeyLines& lines, std::string_view source_name) {
+    const chip::MeasurementSettings all = config.measurement_settings();
+    const auto fail_at = [&](std::string_view key, const std::string& why) {
+        const auto it = lines.find(key);
+        if (it == lines.end()) throw ParseError(fmt::format("{}: [Sensor]: {}", source_name, why));
+        throw ParseError(fmt::format("{}:{}: [Sensor] {}={}: {}", source_name, it->second.line, key.substr(7),
+                                     message_excerpt(it->second.value), why));
+    };
+    // One key at a time, so the message points at the line that is wrong.
+    const std::pair<std::string_view, chip::MeasurementSettings> alone[] = {
+        {"Sensor.Gain", {.gain_lsb_per_gauss = all.gain_lsb_per_gauss, .averaging = {}, .oversampling = {}}},
+        {"Sensor.Averaging", {.gain_lsb_per_gauss = {}, .averaging = all.averaging, .oversampling = {}}},
+        {"Sensor.Oversampling", {.gain_lsb_per_gauss = {}, .averaging = {}, .oversampling = all.oversampling}},
+        {"Sensor.SampleRate",
+         {.gain_lsb_per_gauss = {}, .averaging = {}, .oversampling = {}, .sample_rate_hz = all.sample_rate_hz}},
+    };
+    for (const auto& [key, settings] : alone)
+        if (const std::string why = refusals(config.chip, settings); !why.empty()) fail_at(key, why);
+    if (const std::string why = refusals(config.chip, all); !why.empty())
+        fail_at(lines.contains("Sensor.Chip") ? "Sensor.Chip" : "Sensor.Averaging", "no chip takes these settings together: " + why);
+}
+
 void apply_key(DaemonConfig& config, std::string_view section, std::string_view key, std::string_view value) {
     if (section == "Sensor") {
         apply_sensor_key(config, key, value);
@@ -220,8 +253,9 @@ Eigen::Matrix3d DaemonConfig::mount_matrix() const {
         .toRotationMatrix();
 }
 
-chip::Hmc5883l::Settings DaemonConfig::chip_settings() const {
-    return Hmc5883l::continuous_settings(gain, averaging, sample_rate_hz);
+chip::MeasurementSettings DaemonConfig::measurement_settings() const {
+    return {.gain_lsb_per_gauss = gain_lsb_per_gauss, .averaging = averaging, .oversampling = oversampling,
+            .sample_rate_hz = sample_rate_hz};
 }
 
 DisturbanceLimits DaemonConfig::disturbance_limits() const {
@@ -254,6 +288,7 @@ DaemonConfig parse_config(std::string_view text, std::string_view source_name) {
         }
     }
     check_location(config, seen, source_name);
+    check_sensor(config, seen, source_name);
     return config;
 }
 

@@ -118,7 +118,11 @@ private:
     static int on_disconnected(sd_bus_message* m, void* userdata, sd_bus_error* error);
     static int on_reconnect_timer(sd_event_source* source, std::uint64_t usec, void* userdata);
     void tick();
-    void on_reading(const chip::Hmc5883l::Reading& reading);
+    void on_reading(const chip::Measurement& reading);
+    void on_set_up(const SensorEvent& event);
+    void apply_file_calibration();   // the file's calibration, if it is for the chip in use
+    std::optional<ChipModel> chip_in_use() const;
+    std::string running_detail() const;
     void on_failure(const SensorEvent& event);
     void reload();
 
@@ -143,6 +147,9 @@ private:
     UtcDate location_date_;
     DisturbanceMonitor disturbance_;
     EventSourcePtr location_timer_;
+    // The calibration file as loaded, and why it is not applied (made on another chip).
+    std::optional<Calibration> file_calibration_;
+    std::string calibration_problem_;
 };
 
 DaemonConfig Daemon::load_config_with_overrides() const {
@@ -219,7 +226,7 @@ void Daemon::judge_field() {
     if (disturbance_.disturbed())
         set_state(SensorState::Disturbed, disturbance_.detail());
     else
-        set_state(SensorState::Running, location_.warning);
+        set_state(SensorState::Running, running_detail());
 }
 
 void Daemon::forget_field() {
@@ -243,18 +250,48 @@ void Daemon::load_calibration_file(bool at_startup) {
     if (!file_exists(path)) {
         if (at_startup) {
             log(LogLevel::Notice, "no calibration file at {}: publishing the uncalibrated field", path);
+            file_calibration_.reset();
+            calibration_problem_.clear();
             apply_calibration(Calibration{});
             return;
         }
         throw Error(fmt::format("no calibration file at {}", path));
     }
     Calibration cal = io::load_calibration(path);
-    if (cal.chip != config_.chip)
-        throw Error(fmt::format("{} is a calibration for a {}, but the daemon drives a {}", path, chip_name(cal.chip),
-                                chip_name(config_.chip)));
+    file_calibration_ = cal;
+    apply_file_calibration();
+}
+
+std::optional<ChipModel> Daemon::chip_in_use() const {
+    if (sensor_ && sensor_->chip()) return sensor_->chip();
+    return config_.chip;
+}
+
+// A calibration belongs to one chip: another one's (a board swapped, Chip=auto finding the
+// other part) is refused and the field published uncalibrated, saying so in StateDetail.
+void Daemon::apply_file_calibration() {
+    calibration_problem_.clear();
+    if (!file_calibration_) return;
+    const Calibration& cal = *file_calibration_;
+    const std::optional<ChipModel> chip = chip_in_use();
+    if (chip && cal.chip != *chip) {
+        calibration_problem_ = fmt::format(
+            "the calibration in {} was made on a {}, but the chip found is a {}: publishing the uncalibrated field "
+            "(the units agree, the sensor does not; run magcald calibrate)",
+            config_.calibration_path, chip_name(cal.chip), chip_name(*chip));
+        log(LogLevel::Warning, "{}", calibration_problem_);
+        apply_calibration(Calibration{});
+        return;
+    }
     apply_calibration(cal);
-    log(LogLevel::Info, "calibration from {} applied (method {}, made {})", path, method_name(cal.method),
-        cal.date.empty() ? "at an unknown time" : cal.date);
+    log(LogLevel::Info, "calibration from {} applied (method {}, made {}, chip {})", config_.calibration_path,
+        method_name(cal.method), cal.date.empty() ? "at an unknown time" : cal.date, chip_name(cal.chip));
+}
+
+std::string Daemon::running_detail() const {
+    if (calibration_problem_.empty()) return location_.warning;
+    if (location_.warning.empty()) return calibration_problem_;
+    return calibration_problem_ + "; " + location_.warning;
 }
 
 void Daemon::reload_calibration() {
@@ -266,14 +303,20 @@ void Daemon::set_calibration(const Calibration& given) {
     // The daemon is the one writer of its calibration file: it records the gain and chip its
     // readings are taken with, keeps the previous file as .bak, and keeps every figure the
     // caller measured (quality, date).
+    const std::optional<ChipModel> chip = chip_in_use();
+    if (!chip)
+        throw Error("no chip has been found yet, so the calibration cannot be recorded for one: wait until State "
+                    "is running");
     Calibration cal = given;
-    cal.gain_lsb_per_gauss = config_.gain_lsb_per_gauss();
-    cal.chip = config_.chip;
+    if (state_.sample.raw.gain_lsb_per_gauss > 0) cal.gain_lsb_per_gauss = state_.sample.raw.gain_lsb_per_gauss;
+    cal.chip = *chip;
     if (cal.date.empty()) cal.date = format_utc_timestamp(sys::realtime_usec());
     // save_calibration reads the text back first (ParseError -> InvalidArgs): what is
     // written loads again after a restart.
     const io::WriteResult written = io::save_calibration(config_.calibration_path, cal, /*keep_backup=*/true);
     if (!written.warning.empty()) log(LogLevel::Warning, "{}", written.warning);
+    file_calibration_ = cal;
+    calibration_problem_.clear();
     apply_calibration(cal);
     log(LogLevel::Notice, "calibration set over D-Bus (method {}, made {}), written to {}", method_name(cal.method),
         cal.date, config_.calibration_path);
@@ -327,14 +370,14 @@ void Daemon::on_failure(const SensorEvent& event) {
     publish();
 }
 
-void Daemon::on_reading(const chip::Hmc5883l::Reading& reading) {
+void Daemon::on_reading(const chip::Measurement& reading) {
     const RawSample raw{.counts = reading.raw, .saturated = reading.saturated,
-                        .gain_lsb_per_gauss = chip::Hmc5883l::gain_lsb_per_gauss(reading.gain)};
+                        .gain_lsb_per_gauss = reading.gain_lsb_per_gauss};
     state_.sample = compute_sample(raw, compass_, sys::realtime_usec());
     if (reading.saturated) {
         forget_field();
         set_state(SensorState::Saturated,
-                  fmt::format("an axis read -4096 (raw {} {} {}): the field is too strong for gain {}",
+                  fmt::format("an axis over-ranged (raw {} {} {}): the field is too strong for gain {} LSB/G",
                               reading.raw[0], reading.raw[1], reading.raw[2], raw.gain_lsb_per_gauss));
     } else {
         judge_field();
@@ -344,15 +387,34 @@ void Daemon::on_reading(const chip::Hmc5883l::Reading& reading) {
     notify_status(false);
 }
 
+void Daemon::on_set_up(const SensorEvent& event) {
+    const ChipModel chip = *sensor_->chip();
+    const bool changed = state_.chip != chip || state_.address != sensor_->address();
+    if (event.failures_before > 0)
+        log(LogLevel::Notice, "sensor on {} is back after {} failed attempts: {} at address {:#04x}", config_.device,
+            event.failures_before, chip_name(chip), sensor_->address());
+    else
+        log(LogLevel::Info, "found a {} at address {:#04x} on {} (Chip={})", chip_name(chip), sensor_->address(),
+            config_.device, describe_choice(config_.chip_choice()));
+    if (changed && state_.chip)
+        log(LogLevel::Notice, "the chip changed: now a {} at address {:#04x} (was a {} at {:#04x})", chip_name(chip),
+            sensor_->address(), chip_name(*state_.chip), state_.address);
+    state_.chip = chip;
+    state_.address = sensor_->address();
+    if (changed) {
+        apply_file_calibration();
+        publish();
+    }
+}
+
 void Daemon::tick() {
     const SensorEvent event = sensor_->tick(sys::monotonic_usec());
-    if (event.set_up) {
-        if (event.failures_before > 0)
-            log(LogLevel::Notice, "sensor on {} is back after {} failed attempts", config_.device,
-                event.failures_before);
-        else
-            log(LogLevel::Info, "sensor {} on {} address {:#04x} set up", chip_name(config_.chip), config_.device,
-                config_.address);
+    if (event.set_up) on_set_up(event);
+    if (!event.reinitialised.empty()) {
+        state_.reinitialisations = static_cast<std::uint64_t>(sensor_->reinitialisations());
+        log(LogLevel::Warning, "configuration read-back: {}; the chip was configured again ({} times so far)",
+            event.reinitialised, state_.reinitialisations);
+        publish();
     }
     switch (event.kind) {
         case SensorEvent::Kind::Reading: on_reading(*event.reading); break;
@@ -393,15 +455,15 @@ void Daemon::reload() {
         DaemonConfig fresh = load_config_with_overrides();
         if (fresh.device != config_.device || fresh.address != config_.address || fresh.chip != config_.chip) {
             log(LogLevel::Warning, "Device, Address and Chip are fixed while running (restart to change them); "
-                                   "keeping {} address {:#04x} {}",
-                config_.device, config_.address, chip_name(config_.chip));
+                                   "keeping {} Chip={}",
+                config_.device, describe_choice(config_.chip_choice()));
             fresh.device = config_.device;
             fresh.address = config_.address;
             fresh.chip = config_.chip;
         }
         apply_config(fresh);
         if (object_) object_->set_signal_rate(config_.signal_rate_hz);
-        sensor_->reconfigure(config_.chip_settings());
+        sensor_->reconfigure(config_.measurement_settings());
     } catch (const Error& e) {
         log(LogLevel::Error, "new configuration rejected, keeping the old one: {}", e.what());
     }
@@ -514,11 +576,9 @@ void Daemon::run() {
     ::signal(SIGPIPE, SIG_IGN);
     apply_config(load_config_with_overrides());
     bus_address_ = options_.bus;
-    state_.chip = config_.chip;
     state_.device = config_.device;
-    state_.address = config_.address;
-    sensor_.emplace([device = config_.device, address = config_.address] { return io::open_i2c_device(device, address); },
-                    config_.chip_settings());
+    sensor_.emplace([device = config_.device](std::uint8_t address) { return io::open_i2c_device(device, address); },
+                    config_.chip_choice(), config_.measurement_settings());
     try {
         load_calibration_file(true);
     } catch (const Error& e) {
@@ -536,8 +596,8 @@ void Daemon::run() {
     start_timer();
     start_location_timer();
 
-    log(LogLevel::Info, "serving {} on the {} bus: {} address {:#04x}, {} Hz", kBusName, options_.bus,
-        config_.device, config_.address, config_.sample_rate_hz);
+    log(LogLevel::Info, "serving {} on the {} bus: {} Chip={}, {} Hz", kBusName, options_.bus, config_.device,
+        describe_choice(config_.chip_choice()), config_.sample_rate_hz);
     sd_notify(0, "READY=1\nSTATUS=starting");
     const int r = sd_event_loop(event_.get());
     if (r < 0) throw Error(fmt::format("the event loop failed: {}", std::strerror(-r)));

@@ -84,12 +84,18 @@ const std::array kProperties{
              "Relative departure of FieldStrength from the expected field, percent, signed: from "
              "ExpectedFieldStrength when a location is set, else from the calibration's mean field. NaN when "
              "nothing is expected (uncalibrated, or neither known) or there is no valid sample."},
-    Property{"Chip", kConstant, [](const PublishedState& s) -> PropertyValue { return Text{chip_name(s.chip).data()}; },
-             "The chip the daemon drives (HMC5883L)."},
+    Property{"Chip", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue { return Text{s.chip ? chip_name(*s.chip).data() : ""}; },
+             "The chip the daemon drives: HMC5883L or QMC5883L, as found by the probe (Chip=auto) or configured; "
+             "empty before a chip was found. Changes when the board is swapped."},
     Property{"Device", kConstant, [](const PublishedState& s) -> PropertyValue { return Text{s.device.c_str()}; },
              "The I2C device node (or sim for the simulator)."},
-    Property{"Address", kConstant, [](const PublishedState& s) -> PropertyValue { return s.address; },
-             "The 7-bit I2C address of the chip."},
+    Property{"Address", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.address; },
+             "The 7-bit I2C address of the chip found (0x1e HMC5883L, 0x0d QMC5883L); 0 before one was found."},
+    Property{"Reinitialisations", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue { return s.reinitialisations; },
+             "How often the periodic read-back of the chip's configuration registers found them changed (a "
+             "brown-out or glitch reset the chip) and the chip was configured again."},
 };
 // clang-format on
 

@@ -2,6 +2,8 @@
 
 #include "magcald/core/error.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cerrno>
 
@@ -17,10 +19,7 @@ SensorState state_for_errno(int error_number) {
     }
 }
 
-// A vanished node needs a new open; a chip that does not answer is retried on the same fd.
-bool needs_reopen(int error_number) {
-    return error_number == ENOENT || error_number == ENODEV || error_number == EBADF;
-}
+std::uint64_t usec_of(std::chrono::microseconds d) { return static_cast<std::uint64_t>(std::max<long long>(0, d.count())); }
 
 }  // namespace
 
@@ -28,76 +27,97 @@ std::uint64_t backoff_usec(int failures) {
     return std::min(kMaxBackoffUsec, kFirstBackoffUsec << std::clamp(failures - 1, 0, 16));
 }
 
-SensorSupervisor::SensorSupervisor(DeviceOpener open_device, chip::Hmc5883l::Settings settings,
-                                   chip::Hmc5883l::Sleeper sleeper)
-    : open_device_(std::move(open_device)), settings_(settings), sleeper_(std::move(sleeper)) {}
+SensorSupervisor::SensorSupervisor(chip::DeviceOpener open_device, chip::ChipChoice choice,
+                                   chip::MeasurementSettings settings)
+    : open_device_(std::move(open_device)), choice_(choice), settings_(settings) {}
 
-void SensorSupervisor::reconfigure(const chip::Hmc5883l::Settings& settings) {
+void SensorSupervisor::reconfigure(const chip::MeasurementSettings& settings) {
     if (settings == settings_) return;
     settings_ = settings;
-    // Set the chip up again on the next tick, on the same open device: probe and configure
-    // go through the same path (and the same failure handling) as at start-up.
-    if (sensor_) {
-        device_ = chip::Sensor::into_device(std::move(*sensor_));
-        sensor_.reset();
-    }
+    // Found and set up again on the next tick, through the same path (and the same failure
+    // handling) as at start-up.
+    sensor_.reset();
 }
 
 SensorEvent SensorSupervisor::tick(std::uint64_t now_usec) {
     if (!sensor_) {
         if (now_usec < retry_at_usec_) return {};
-        SensorEvent event = set_up(now_usec);
-        if (event.kind == SensorEvent::Kind::Failed) return event;
-        SensorEvent reading = read(now_usec);
-        reading.set_up = reading.kind == SensorEvent::Kind::Reading;
-        reading.failures_before = event.failures_before;
-        return reading;
+        return set_up(now_usec);
     }
-    return read(now_usec);
+    if (now_usec < first_data_at_usec_) return {};  // the first data set is not there yet
+    return collect(now_usec);
+}
+
+SensorEvent SensorSupervisor::guarded(std::uint64_t now_usec, const std::function<SensorEvent()>& step) {
+    try {
+        return step();
+    } catch (const i2c::BusError& e) {
+        return fail(now_usec, state_for_errno(e.error_number()), e.what());
+    } catch (const Error& e) {
+        return fail(now_usec, SensorState::DeviceError, e.what());
+    }
 }
 
 SensorEvent SensorSupervisor::set_up(std::uint64_t now_usec) {
-    try {
-        if (!device_) device_ = open_device_();
-        std::string why_not;
-        std::optional<chip::Sensor> probed = chip::Sensor::probe(device_, &why_not, sleeper_);
-        if (!probed) return fail(now_usec, SensorState::DeviceError, why_not, 0);
-        probed->driver().configure(settings_);
-        sensor_ = std::move(probed);
-    } catch (const i2c::BusError& e) {
-        return fail(now_usec, state_for_errno(e.error_number()), e.what(), e.error_number());
-    } catch (const Error& e) {
-        return fail(now_usec, SensorState::DeviceError, e.what(), 0);
-    }
-    SensorEvent event;
-    event.failures_before = failures_;
-    failures_ = 0;
-    last_problem_.clear();
-    return event;
-}
-
-SensorEvent SensorSupervisor::read(std::uint64_t now_usec) {
-    try {
+    return guarded(now_usec, [&] {
+        chip::Sensor sensor = chip::Sensor::find(open_device_, choice_);
+        found_chip_ = sensor.model();
+        found_address_ = sensor.address();
+        schedule_ = sensor.chip().configure(settings_);
+        sensor_ = std::move(sensor);
+        first_data_at_usec_ = now_usec + usec_of(schedule_.first_data);
+        last_data_usec_ = first_data_at_usec_;
+        since_check_ = 0;
         SensorEvent event;
-        event.kind = SensorEvent::Kind::Reading;
-        event.reading = sensor_->driver().read();
+        event.set_up = true;
+        event.failures_before = failures_;
+        failures_ = 0;
+        last_problem_.clear();
         return event;
-    } catch (const i2c::BusError& e) {
-        return fail(now_usec, state_for_errno(e.error_number()), e.what(), e.error_number());
-    } catch (const Error& e) {
-        return fail(now_usec, SensorState::DeviceError, e.what(), 0);
-    }
+    });
 }
 
-SensorEvent SensorSupervisor::fail(std::uint64_t now_usec, SensorState state, std::string what, int error_number) {
-    // The sensor (and with it the device) is dropped unless the same node can recover: then
-    // the device is kept and only the chip is probed and configured again.
-    if (sensor_) {
-        if (!needs_reopen(error_number)) device_ = chip::Sensor::into_device(std::move(*sensor_));
-        sensor_.reset();
-    } else if (needs_reopen(error_number)) {
-        device_.reset();
-    }
+// A chip that has had nothing new for this long has stopped (reset, stalled, DRDY stuck).
+std::uint64_t SensorSupervisor::stall_limit_usec() const { return 4 * usec_of(schedule_.period) + 250'000; }
+
+// Reads the configuration registers back; when they changed (a brown-out or a glitch reset
+// the chip), configures it again, counted, and waits for its first data set as after any
+// configure (PX4's check_conf). True when it did.
+bool SensorSupervisor::reinitialise_if_changed(std::uint64_t now_usec, SensorEvent& event) {
+    since_check_ = 0;
+    std::string mismatch = sensor_->chip().check_configuration();
+    if (mismatch.empty()) return false;
+    ++reinitialisations_;
+    schedule_ = sensor_->chip().configure(settings_);
+    first_data_at_usec_ = now_usec + usec_of(schedule_.first_data);
+    last_data_usec_ = first_data_at_usec_;
+    event.reinitialised = std::move(mismatch);
+    return true;
+}
+
+SensorEvent SensorSupervisor::collect(std::uint64_t now_usec) {
+    return guarded(now_usec, [&] {
+        SensorEvent event;
+        if (since_check_ >= kConfigurationCheckInterval && reinitialise_if_changed(now_usec, event)) return event;
+        std::optional<chip::Measurement> measurement = sensor_->chip().collect();
+        if (!measurement) {
+            if (now_usec <= last_data_usec_ + stall_limit_usec()) return event;  // Waiting: nothing new yet
+            // Stopped: a chip reset to standby looks like this; the read-back tells.
+            if (reinitialise_if_changed(now_usec, event)) return event;
+            throw Error(fmt::format("the {} on {} has had no new data set for {} ms (data ready never set; {})",
+                                    chip_name(sensor_->model()), sensor_->description(),
+                                    (now_usec - last_data_usec_) / 1000, sensor_->chip().describe_settings()));
+        }
+        ++since_check_;
+        last_data_usec_ = now_usec;
+        event.kind = SensorEvent::Kind::Reading;
+        event.reading = std::move(measurement);
+        return event;
+    });
+}
+
+SensorEvent SensorSupervisor::fail(std::uint64_t now_usec, SensorState state, std::string what) {
+    sensor_.reset();  // found again on the next attempt: the chip may have changed
     ++failures_;
     SensorEvent event;
     event.kind = SensorEvent::Kind::Failed;

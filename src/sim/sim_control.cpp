@@ -54,7 +54,7 @@ bool on_off(std::string_view line, const std::string& word) {
 
 }  // namespace
 
-SimController::SimController(SimHmc5883l& sim) : sim_(sim) { update_motion(); }
+SimController::SimController(SimTarget& sim) : sim_(sim) { update_motion(); }
 
 double SimController::turn_at(double seconds) const {
     return turn_deg_ + spin_deg_per_s_ * (seconds - spin_start_s_);
@@ -122,11 +122,14 @@ void SimController::apply(std::string_view line) {
     } else if (command == "chip") {
         expect_count(line, words, 2, 2, "chip hmc5883l|qmc5883l");
         if (words[1] == "hmc5883l")
-            sim_.set_id(SimHmc5883l::kHmcId);
+            sim_.select_chip(ChipModel::Hmc5883l);
         else if (words[1] == "qmc5883l")
-            sim_.set_id(SimHmc5883l::kQmcId);
+            sim_.select_chip(ChipModel::Qmc5883l);
         else
             bad(line, "the chip must be hmc5883l or qmc5883l, not \"" + words[1] + "\"");
+    } else if (command == "stall") {
+        expect_count(line, words, 2, 2, "stall on|off");
+        sim_.hold_data(on_off(line, words[1]));
     } else if (command == "id") {
         expect_count(line, words, 4, 4, "id XX YY ZZ");
         std::array<std::uint8_t, 3> id{};
@@ -146,11 +149,10 @@ void SimController::apply(std::string_view line) {
         expect_count(line, words, 3, 3, "field UT INCL");
         const WorldField field{number(line, words[1], "the field"), number(line, words[2], "the inclination")};
         if (field.total_ut <= 0) bad(line, "the field must be positive");
-        auto& model = sim_.model();
-        model = SensorModel(field, model.errors(), model.gain(), 0x5eed);
+        sim_.set_field(field);
     } else {
         bad(line, "unknown command \"" + command +
-                      "\" (known: heading, face, tilt, spin, fault, unplug, replug, chip, id, saturate, field)");
+                      "\" (known: heading, face, tilt, spin, fault, unplug, replug, chip, stall, id, saturate, field)");
     }
 }
 

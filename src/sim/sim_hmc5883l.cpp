@@ -146,6 +146,7 @@ void SimHmc5883l::restart_measuring() {
 // counts for the gain-change rule.
 void SimHmc5883l::advance() {
     const nanoseconds t = now();
+    if (data_held_) return;  // no data set lands; the ones due meanwhile are made up on release
     if (!next_measurement_ || *next_measurement_ > t) return;
     const int crb_gain = config_b_ >> 5;
     if ((mode_ & 3) == 1) {  // single: one measurement, then idle

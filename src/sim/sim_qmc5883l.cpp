@@ -1,5 +1,7 @@
 #include "magcald/sim/sim_qmc5883l.hpp"
 
+#include "magcald/core/error.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -101,6 +103,15 @@ void SimQmc5883l::set_forced_overflow(bool on) {
     forced_overflow_ = on;
 }
 
+void SimQmc5883l::select_chip(ChipModel chip) {
+    if (chip != ChipModel::Qmc5883l)
+        throw ParseError("a lone simulated QMC5883L cannot become another chip: use the board (sim, sim:qmc5883l)");
+}
+
+void SimQmc5883l::set_id(const std::array<std::uint8_t, 3>&) {
+    throw ParseError("the QMC5883L has no HMC5883L identification registers to set");
+}
+
 void SimQmc5883l::unplug(int error_number) { unplugged_errno_ = error_number; }
 
 void SimQmc5883l::replug() {
@@ -153,6 +164,7 @@ void SimQmc5883l::restart_measuring() {
 // unread, which is what DOR reports.
 void SimQmc5883l::advance() {
     const nanoseconds t = now();
+    if (data_held_) return;  // DRDY stays low; on release the sets due meanwhile count as skipped
     if (!next_measurement_ || *next_measurement_ > t) return;
     const nanoseconds p = period();
     const long due = static_cast<long>((t - *next_measurement_) / p) + 1;

@@ -82,7 +82,7 @@ TEST_F(CliDevice, SaturatedReadingsAreShownAsSuchNotAsValues) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const std::vector<std::string> lines = lines_of(r.out);
     ASSERT_EQ(lines.size(), 3u) << r.out;
-    EXPECT_EQ(lines[1], "  -4096   -4096   -4096 saturated: an axis read -4096 (field beyond the range at 1090 LSB/G; "
+    EXPECT_EQ(lines[1], "  -4096   -4096   -4096 saturated: an axis over-ranged (field beyond the range at 1090 LSB/G; "
                         "try a lower gain)");
 }
 

@@ -72,10 +72,10 @@ TEST(CliOptions, UnknownMethodListsTheChoices) {
     EXPECT_THAT(r.err, HasSubstr("--method: magneto not in {seed,six-face,ellipsoid,hybrid}"));
 }
 
-TEST(CliOptions, GainMustBeAnHmc5883lGain) {
+TEST(CliOptions, GainMustBeSomeChipsGain) {
     const ProcessResult r = run_magcald({"fit", "--method", "seed", "--input", "i", "--output", "o", "--gain", "1000"});
     EXPECT_EQ(r.exit_code, kUsageError);
-    EXPECT_THAT(r.err, HasSubstr("--gain: 1000 LSB/gauss is not an HMC5883L gain (one of 1370 1090 820 660 440 390 330 230)"));
+    EXPECT_THAT(r.err, HasSubstr("--gain: 1000 LSB/gauss is no chip's gain (HMC5883L: 1370 1090 820 660 440 390 330 230; QMC5883L: 12000 3000)"));
     EXPECT_THAT(run_magcald({"read", "--device", "sim", "--gain", "lots"}).err, HasSubstr("--gain: 'lots' is not a number"));
 }
 

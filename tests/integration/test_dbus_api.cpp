@@ -88,15 +88,18 @@ TEST(DbusApi, IntrospectionShowsTheInstalledInterface) {
          {"Heading", "TrueHeading", "Declination", "Field", "FieldStrength", "RawField", "TimestampUSec",
           "SampleRate", "State", "Calibrated", "CalibrationMethod", "CalibrationTimeUSec", "Chip", "Device",
           "Address", "GetSample", "ReadRaw", "ReloadCalibration", "SetCalibration", "DeclinationSource", "Location",
-          "LocationDetail", "ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance"}) {
+          "LocationDetail", "ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance",
+          "Reinitialisations"}) {
         EXPECT_THAT(r.out, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("<!-- " + member + ": ")) << member << " is documented";
     }
     // Const properties are annotated const, live and in the file.
-    EXPECT_THAT(r.out, HasSubstr("<property name=\"Chip\" type=\"s\" access=\"read\">\n   <annotation "
+    EXPECT_THAT(r.out, HasSubstr("<property name=\"Device\" type=\"s\" access=\"read\">\n   <annotation "
                                  "name=\"org.freedesktop.DBus.Property.EmitsChangedSignal\" value=\"const\"/>"));
-    EXPECT_THAT(xml, HasSubstr("<property name=\"Address\" type=\"q\" access=\"read\">\n   <annotation "
+    // Chip and Address follow a board swap: announced, not const.
+    EXPECT_THAT(r.out, HasSubstr("<property name=\"Chip\" type=\"s\" access=\"read\">\n  </property>"));
+    EXPECT_THAT(xml, HasSubstr("<property name=\"Device\" type=\"s\" access=\"read\">\n   <annotation "
                                "name=\"org.freedesktop.DBus.Property.EmitsChangedSignal\" value=\"const\"/>"));
 }
 
@@ -267,6 +270,9 @@ TEST(DbusApi, PropertiesChangedObeysTheRateLimitAndCarriesOnlyChanges) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n[Service]\nSignalRate=10\n"));
     std::vector<std::chrono::steady_clock::time_point> times;
     std::map<std::string, int> seen;
+    // The start-up's changes (starting -> running, the chip found) may still be held back by
+    // the rate limit (at most 100 ms at 10 Hz): let them out first.
+    f.client().watch_properties(300ms, [](const std::vector<std::string>&) {});
     f.client().watch_properties(2000ms, [&](const std::vector<std::string>& changed) {
         times.push_back(std::chrono::steady_clock::now());
         for (const auto& name : changed) ++seen[name];

@@ -50,13 +50,26 @@ DaemonOptions not_waiting(DaemonOptions options) {
     return options;
 }
 
-TEST(DbusFaults, AWrongChipIsReportedByName) {
-    DaemonFixture f(not_waiting(sim_options("", {"chip qmc5883l"})));
+TEST(DbusFaults, AWrongChipIsReportedWithWhatAnsweredAtBothAddresses) {
+    DaemonFixture f(not_waiting(sim_options("", {"id 58 59 5a"})));
     ASSERT_TRUE(f.wait_for_state("device-error", 5s));
-    EXPECT_THAT(f.client().get_string("StateDetail"), HasSubstr("QMC5883L"));
-    EXPECT_THAT(f.daemon_log(), HasSubstr("QMC5883L"));
-    f.control("chip hmc5883l");
+    const std::string detail = f.client().get_string("StateDetail");
+    EXPECT_THAT(detail, HasSubstr("HMC5883L at 0x1e: no HMC5883L on"));
+    EXPECT_THAT(detail, HasSubstr("read 58 59 5a"));
+    EXPECT_THAT(detail, HasSubstr("QMC5883L at 0x0d"));
+    EXPECT_THAT(f.daemon_log(), HasSubstr("read 58 59 5a"));
+    f.control("id 48 34 33");
     ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
+}
+
+TEST(DbusFaults, AFixedChipThatIsNotThereSaysWhich) {
+    DaemonFixture f(not_waiting(sim_options("[Sensor]\nChip=qmc5883l\n")));
+    ASSERT_TRUE(f.wait_for_state("no-device", 5s));
+    EXPECT_THAT(f.client().get_string("StateDetail"), HasSubstr("Chip=QMC5883L"));
+    EXPECT_THAT(f.client().get_string("StateDetail"), HasSubstr("QMC5883L at 0x0d"));
+    f.control("chip qmc5883l");
+    ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
+    EXPECT_EQ(f.client().get_string("Chip"), "QMC5883L");
 }
 
 TEST(DbusFaults, SaturationIsAStateAndNoHeading) {

@@ -1,6 +1,7 @@
 // The io layer's edges of the simulator: the control file, the demo sim behind --device sim,
 // its environment, and open_i2c_device.
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/hmc5883l/hmc5883l.hpp"
+#include "magcald/chip/qmc5883l/qmc5883l.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/io/control_file.hpp"
 #include "magcald/io/demo_sim.hpp"
@@ -160,9 +161,8 @@ TEST(DemoSim, ABadSensorSpecNamesTheVariableAndTheKey) {
     EXPECT_EQ(message(""), "(accepted)");
 }
 
-TEST(OpenI2cDevice, SimGivesTheDemoSimulatorAndOtherAddressesDoNotAnswer) {
+TEST(OpenI2cDevice, SimGivesTheDemoBoardWhoseChipAloneAnswers) {
     auto device = open_i2c_device("sim", 0x1E);
-    ASSERT_NE(dynamic_cast<sim::SimHmc5883l*>(device.get()), nullptr);
     EXPECT_TRUE(chip::Hmc5883l::probe(*device).has_value());
     auto elsewhere = open_i2c_device("sim", 0x0D);
     try {
@@ -170,8 +170,18 @@ TEST(OpenI2cDevice, SimGivesTheDemoSimulatorAndOtherAddressesDoNotAnswer) {
         FAIL();
     } catch (const i2c::BusError& error) {
         EXPECT_EQ(error.error_number(), EREMOTEIO);
-        EXPECT_THAT(error.what(), HasSubstr("QMC5883L"));
+        EXPECT_THAT(error.what(), HasSubstr("nothing acknowledged the address (the board carries a HMC5883L)"));
     }
+    // sim:qmc5883l is the same body under a QMC5883L at 0x0d, and 0x1e is silent there.
+    auto qmc = open_i2c_device("sim:qmc5883l", 0x0D);
+    EXPECT_TRUE(chip::Qmc5883l::probe(*qmc).has_value());
+    EXPECT_THROW(chip::Hmc5883l::probe(*open_i2c_device("sim:qmc5883l", 0x1E)), i2c::BusError);
+    EXPECT_TRUE(chip::Hmc5883l::probe(*open_i2c_device("sim:hmc5883l", 0x1E)).has_value());
+    // Every open of one name is a view of one board: a swap seen on one is seen on all.
+    demo_board("sim:qmc5883l")->select_chip(ChipModel::Hmc5883l);
+    EXPECT_THROW(chip::Qmc5883l::probe(*qmc), i2c::BusError);
+    demo_board("sim:qmc5883l")->select_chip(ChipModel::Qmc5883l);
+    EXPECT_THROW(open_i2c_device("sim:xyz", 0x1E), ParseError);
 }
 
 TEST(OpenI2cDevice, AnythingElseIsALinuxBusPath) {

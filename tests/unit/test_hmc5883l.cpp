@@ -1,5 +1,5 @@
 // The HMC5883L driver against the GoogleMock bus: exact register traffic, decoding, errors.
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/hmc5883l/hmc5883l.hpp"
 #include "mocks/mock_i2c_device.hpp"
 
 #include <gmock/gmock.h>

@@ -24,7 +24,9 @@ TEST(Names, ChipNamesAreCaseInsensitiveOnInput) {
     EXPECT_EQ(chip_name(ChipModel::Hmc5883l), "HMC5883L");
     EXPECT_EQ(parse_chip_name("hmc5883l"), ChipModel::Hmc5883l);
     EXPECT_EQ(parse_chip_name("HMC5883"), std::nullopt);
-    EXPECT_EQ(known_chip_names(), "HMC5883L");
+    EXPECT_EQ(chip_name(ChipModel::Qmc5883l), "QMC5883L");
+    EXPECT_EQ(parse_chip_name("QMC5883l"), ChipModel::Qmc5883l);
+    EXPECT_EQ(known_chip_names(), "HMC5883L, QMC5883L");
 }
 
 TEST(Names, EveryStateHasItsOwnName) {

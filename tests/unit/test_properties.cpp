@@ -33,7 +33,7 @@ TEST(Properties, EveryRowHasAUniqueNameADocAndASignatureFromItsType) {
         EXPECT_GT(std::string(p.doc).size(), 10u) << p.name;
         EXPECT_EQ(find_property(p.name), &p);
     }
-    EXPECT_EQ(names.size(), 23u);
+    EXPECT_EQ(names.size(), 24u);
     EXPECT_STREQ(dbus_signature(find_property("Heading")->value(state)), "d");
     EXPECT_STREQ(dbus_signature(find_property("Field")->value(state)), "(ddd)");
     EXPECT_STREQ(dbus_signature(find_property("RawField")->value(state)), "(nnn)");
@@ -52,6 +52,8 @@ TEST(Properties, ValuesComeFromTheStateAndEnumsShowTheirNames) {
     s.address = 0x1E;
     EXPECT_STREQ(std::get<Text>(find_property("State")->value(s)).value, "no-device");
     EXPECT_STREQ(std::get<Text>(find_property("CalibrationMethod")->value(s)).value, "six-face");
+    EXPECT_STREQ(std::get<Text>(find_property("Chip")->value(s)).value, "") << "no chip found yet";
+    s.chip = ChipModel::Hmc5883l;
     EXPECT_STREQ(std::get<Text>(find_property("Chip")->value(s)).value, "HMC5883L");
     EXPECT_STREQ(std::get<Text>(find_property("Device")->value(s)).value, "/dev/i2c-3");
     EXPECT_EQ(std::get<std::uint16_t>(find_property("Address")->value(s)), 0x1E);
@@ -101,8 +103,11 @@ TEST(Properties, OnlyChangedAnnouncedValuesAreReportedInTableOrder) {
 
     PublishedState constant = after;
     constant.device = "/dev/i2c-9";  // Device is constant: never announced
-    constant.address = 0x0D;
     EXPECT_THAT(changes(after, constant), IsEmpty());
+    PublishedState swapped = after;  // a board swap: Chip and Address are announced
+    swapped.chip = ChipModel::Qmc5883l;
+    swapped.address = 0x0D;
+    EXPECT_THAT(changes(after, swapped), ElementsAre("Chip", "Address"));
 
     PublishedState back = after;
     back.sample.heading_deg = kNaN;

@@ -25,10 +25,11 @@ std::string parse_error(const std::string& text) {
 TEST(ServiceConfig, EmptyTextGivesTheDocumentedDefaults) {
     const DaemonConfig c = parse_config("", "test.conf");
     EXPECT_EQ(c.device, "/dev/i2c-1");
-    EXPECT_EQ(c.address, 0x1E);
-    EXPECT_EQ(c.chip, ChipModel::Hmc5883l);
-    EXPECT_EQ(c.gain_lsb_per_gauss(), 1090.0);
-    EXPECT_EQ(c.averaging, chip::Hmc5883l::Averaging::X8);
+    EXPECT_EQ(c.address, std::nullopt) << "the chip's own address";
+    EXPECT_EQ(c.chip, std::nullopt) << "Chip=auto";
+    EXPECT_EQ(c.gain_lsb_per_gauss, std::nullopt) << "the chip's default gain";
+    EXPECT_EQ(c.averaging, std::nullopt);
+    EXPECT_EQ(c.oversampling, std::nullopt);
     EXPECT_EQ(c.sample_rate_hz, 15.0);
     EXPECT_EQ(c.declination_deg, 0.0);
     EXPECT_EQ(c.signal_rate_hz, 10.0);
@@ -45,9 +46,8 @@ TEST(ServiceConfig, EveryKeyIsRead) {
     EXPECT_EQ(c.device, "/dev/i2c-3");
     EXPECT_EQ(c.address, 0x1F);
     EXPECT_EQ(c.chip, ChipModel::Hmc5883l);
-    EXPECT_EQ(c.gain_lsb_per_gauss(), 440.0);
-    EXPECT_EQ(c.gain, chip::Hmc5883l::Gain::Ga4_0);
-    EXPECT_EQ(c.averaging, chip::Hmc5883l::Averaging::X2);
+    EXPECT_EQ(c.gain_lsb_per_gauss, 440.0);
+    EXPECT_EQ(c.averaging, 2);
     EXPECT_EQ(c.sample_rate_hz, 75.0);
     EXPECT_EQ(c.declination_deg, -3.5);
     EXPECT_EQ(c.signal_rate_hz, 2.0);
@@ -61,12 +61,15 @@ TEST(ServiceConfig, EveryKeyIsRead) {
 
 TEST(ServiceConfig, BadValuesNameTheFileLineAndKey) {
     EXPECT_EQ(parse_error("[Sensor]\nSampleRate=0\n"),
-              "test.conf:2: [Sensor] SampleRate=0: must be at least 0.1 and at most 75 (Hz, the chip's fastest rate)");
-    EXPECT_THAT(parse_error("\n[Sensor]\nGain=1000\n"), HasSubstr("test.conf:3: [Sensor] Gain=1000: must be one of"));
+              "test.conf:2: [Sensor] SampleRate=0: must be at least 0.1 and at most 200 (Hz; the HMC5883L stops at 75)");
+    // Chip=auto: a gain no chip has names both chips' gains.
+    EXPECT_EQ(parse_error("\n[Sensor]\nGain=1000\n"),
+              "test.conf:3: [Sensor] Gain=1000: the HMC5883L has no gain 1000 LSB/gauss: choose one of 1370 1090 820 660 "
+              "440 390 330 230; the QMC5883L has no gain 1000 LSB/gauss: choose 12000 (2 G range) or 3000 (8 G range)");
     EXPECT_THAT(parse_error("[Sensor]\nAddress=0x80\n"), HasSubstr(":2: [Sensor] Address=0x80: must be a 7-bit"));
     EXPECT_THAT(parse_error("[Sensor]\nAddress=zz\n"), HasSubstr("not an address"));
-    EXPECT_THAT(parse_error("[Sensor]\nAveraging=3\n"), HasSubstr("must be 1, 2, 4 or 8"));
-    EXPECT_THAT(parse_error("[Sensor]\nChip=QMC5883X\n"), HasSubstr("unknown chip (supported: HMC5883L)"));
+    EXPECT_THAT(parse_error("[Sensor]\nAveraging=3\n"), HasSubstr(":2: [Sensor] Averaging=3: the HMC5883L cannot average 3 measurements: choose 1, 2, 4 or 8"));
+    EXPECT_THAT(parse_error("[Sensor]\nChip=QMC5883X\n"), HasSubstr("unknown chip (supported: auto, HMC5883L, QMC5883L)"));
     EXPECT_THAT(parse_error("[Sensor]\nMountRotation=1 2\n"), HasSubstr("three angles"));
     EXPECT_THAT(parse_error("[Sensor]\nMountRotation=1 2 3 4\n"), HasSubstr("three angles"));
     EXPECT_THAT(parse_error("[Sensor]\nDevice=\n"), HasSubstr("needs a device path"));
@@ -88,7 +91,7 @@ TEST(ServiceConfig, UnknownKeysSectionsDuplicatesAndJunkAreErrors) {
     // An indented line is a key of its own, never a continuation of the value above it.
     const DaemonConfig indented = parse_config("[Sensor]\nSampleRate=15\n  Averaging=2\n", "test.conf");
     EXPECT_EQ(indented.sample_rate_hz, 15.0);
-    EXPECT_EQ(indented.averaging, chip::Hmc5883l::Averaging::X2);
+    EXPECT_EQ(indented.averaging, 2);
 }
 
 // inih split a line longer than its 200-byte buffer and read the rest as a line of its own: a
@@ -97,7 +100,7 @@ TEST(ServiceConfig, ALongCommentStaysAComment) {
     const DaemonConfig c =
         parse_config("[Sensor]\n# " + std::string(300, 'x') + "SampleRate=75\nAveraging=2\n", "test.conf");
     EXPECT_EQ(c.sample_rate_hz, 15.0) << "the SampleRate at the end of the comment is not live";
-    EXPECT_EQ(c.averaging, chip::Hmc5883l::Averaging::X2);
+    EXPECT_EQ(c.averaging, 2);
     EXPECT_THAT(parse_error("[Sensor]\n# " + std::string(5000, 'x') + "\n"),
                 HasSubstr("test.conf:2: line is 5002 bytes long; at most 4096 are allowed"));
 }
@@ -109,8 +112,34 @@ TEST(ServiceConfig, ANulByteOrCrOnlyLinesAreErrors) {
 }
 
 // A tiny rate overflowed the sample period (undefined behaviour); now it is refused.
+// Each chip's own rules, naming the values that chip allows and the line at fault.
+TEST(ServiceConfig, SensorKeysAreCheckedAgainstTheChipInUse) {
+    EXPECT_EQ(parse_error("[Sensor]\nChip=qmc5883l\nGain=1090\n"),
+              "test.conf:3: [Sensor] Gain=1090: the QMC5883L has no gain 1090 LSB/gauss: choose 12000 (2 G range) or "
+              "3000 (8 G range)");
+    EXPECT_EQ(parse_error("[Sensor]\nChip=hmc5883l\nGain=12000\n"),
+              "test.conf:3: [Sensor] Gain=12000: the HMC5883L has no gain 12000 LSB/gauss: choose one of 1370 1090 "
+              "820 660 440 390 330 230");
+    EXPECT_THAT(parse_error("[Sensor]\nChip=qmc5883l\nAveraging=8\n"),
+                HasSubstr(":3: [Sensor] Averaging=8: the QMC5883L has no on-chip averaging (Averaging=8); its "
+                          "over-sample ratio (Oversampling=) is 64, 128, 256 or 512"));
+    EXPECT_THAT(parse_error("[Sensor]\nChip=qmc5883l\nOversampling=100\n"),
+                HasSubstr(":3: [Sensor] Oversampling=100: the QMC5883L has no over-sample ratio 100: choose 64, 128, "
+                          "256 or 512"));
+    EXPECT_THAT(parse_error("[Sensor]\nChip=hmc5883l\nOversampling=64\n"),
+                HasSubstr(":3: [Sensor] Oversampling=64: the HMC5883L has no over-sample ratio"));
+    EXPECT_THAT(parse_error("[Sensor]\nChip=hmc5883l\nSampleRate=100\n"),
+                HasSubstr(":3: [Sensor] SampleRate=100: the HMC5883L measures at most 75 times a second"));
+    // The QMC5883L goes to 200 Hz; with Chip=auto a rate some chip reaches waits for the chip found.
+    EXPECT_EQ(parse_config("[Sensor]\nChip=qmc5883l\nSampleRate=150\nOversampling=64\nGain=3000\n", "t").oversampling, 64);
+    EXPECT_EQ(parse_config("[Sensor]\nSampleRate=150\n", "t").sample_rate_hz, 150);
+    // Averaging (HMC only) with Oversampling (QMC only): no chip takes both.
+    EXPECT_THAT(parse_error("[Sensor]\nAveraging=2\nOversampling=64\n"), HasSubstr("no chip takes these settings together"));
+    EXPECT_EQ(parse_config("[Sensor]\nChip=auto\nAddress=0x0e\n", "t").address, 0x0e);
+}
+
 TEST(ServiceConfig, ASampleRateTooSmallForAPeriodIsRefused) {
-    EXPECT_THAT(parse_error("[Sensor]\nSampleRate=1e-300\n"), HasSubstr("must be at least 0.1 and at most 75"));
+    EXPECT_THAT(parse_error("[Sensor]\nSampleRate=1e-300\n"), HasSubstr("must be at least 0.1 and at most 200"));
     EXPECT_EQ(parse_config("[Sensor]\nSampleRate=0.1\n", "t").sample_rate_hz, 0.1);
 }
 

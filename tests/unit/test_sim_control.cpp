@@ -1,5 +1,5 @@
 // The simulator's text control channel.
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/hmc5883l/hmc5883l.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/sim/sim_control.hpp"
 

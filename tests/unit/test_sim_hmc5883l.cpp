@@ -1,5 +1,5 @@
 // The simulated HMC5883L at register level, and the real driver running on it.
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/hmc5883l/hmc5883l.hpp"
 #include "magcald/core/heading.hpp"
 #include "magcald/sim/sim_hmc5883l.hpp"
 

@@ -1,5 +1,6 @@
 // LD_PRELOAD library that emulates the kernel's i2c-dev interface for one bus, served by the
-// demo simulated HMC5883L, so the shipped magcald binary runs unmodified without hardware:
+// demo simulated board (an HMC5883L at 0x1e or a QMC5883L at 0x0d), so the shipped magcald
+// binary runs unmodified without hardware:
 //
 //   LD_PRELOAD=libmagcald_i2c_sim_preload.so MAGCALD_PRELOAD_I2C_BUS=7 magcald read --device /dev/i2c-7
 //
@@ -8,8 +9,10 @@
 // the descriptor is an honest one), ioctl (I2C_SLAVE, I2C_SLAVE_FORCE, I2C_FUNCS, I2C_SMBUS with
 // quick, byte, byte data and I2C block data; anything else fails like the kernel would), and
 // close. Every other call goes to the next definition (libc, or a sanitizer's interceptor).
-// The simulator answers at 0x1e only; other addresses fail with EREMOTEIO, like a NACK on a
-// Raspberry Pi. MAGCALD_SIM_SEED and MAGCALD_SIM_CONTROL work as for --device sim.
+// The board carries the chip MAGCALD_SIM_CHIP names (hmc5883l, the default, or qmc5883l); only
+// that chip's address answers, every other fails with EREMOTEIO, like a NACK on a Raspberry Pi.
+// MAGCALD_SIM_SEED and MAGCALD_SIM_CONTROL work as for --device sim; the control file's `chip`
+// command swaps the chip while running.
 #include "magcald/io/demo_sim.hpp"
 
 #include <cerrno>
@@ -29,8 +32,6 @@
 
 namespace {
 
-constexpr unsigned kSimAddress = 0x1E;
-
 struct Handle {
     unsigned address = 0;  // selected by I2C_SLAVE; 0 = none yet
 };
@@ -38,7 +39,7 @@ struct Handle {
 struct Emulation {
     std::mutex mutex;
     std::map<int, Handle> handles;
-    std::unique_ptr<magcald::sim::SimHmc5883l> sim;  // made on the first open
+    std::shared_ptr<magcald::sim::SimBoard> board;  // made on the first open
 };
 
 Emulation& emulation() {
@@ -58,13 +59,21 @@ std::string emulated_path() {
 
 bool is_emulated(const char* path) { return path && emulated_path() == path; }
 
+magcald::ChipModel initial_chip() {
+    const char* name = std::getenv("MAGCALD_SIM_CHIP");
+    if (!name || !*name) return magcald::ChipModel::Hmc5883l;
+    const auto chip = magcald::parse_chip_name(name);
+    if (!chip) throw magcald::ParseError(std::string("MAGCALD_SIM_CHIP must be hmc5883l or qmc5883l, not \"") + name + "\"");
+    return *chip;
+}
+
 int open_emulated(int flags) {
     const int fd = ::memfd_create("magcald-i2c-sim", (flags & O_CLOEXEC) ? MFD_CLOEXEC : 0);
     if (fd < 0) return -1;
     auto& e = emulation();
     std::lock_guard lock(e.mutex);
     try {
-        if (!e.sim) e.sim = magcald::io::make_demo_sim(magcald::io::demo_options_from_environment());
+        if (!e.board) e.board = magcald::io::make_demo_board(magcald::io::demo_options_from_environment(), initial_chip());
     } catch (const std::exception& error) {
         ::close(fd);
         std::fprintf(stderr, "i2c-sim-preload: %s\n", error.what());
@@ -86,7 +95,8 @@ int fail(int error_number) {
     return -1;
 }
 
-int smbus(magcald::sim::SimHmc5883l& sim, const i2c_smbus_ioctl_data& request) {
+template <typename Sim>
+int smbus(Sim& sim, const i2c_smbus_ioctl_data& request) {
     const bool reading = request.read_write == I2C_SMBUS_READ;
     i2c_smbus_data* data = request.data;
     switch (request.size) {
@@ -135,9 +145,15 @@ int emulated_ioctl(Handle& handle, unsigned long request, void* argument) {
                                                  I2C_FUNC_SMBUS_BYTE_DATA | I2C_FUNC_SMBUS_READ_I2C_BLOCK;
         return 0;
     case I2C_SMBUS: {
-        if (handle.address != kSimAddress) return fail(EREMOTEIO);
+        auto& board = *e.board;
+        const auto& data = *static_cast<i2c_smbus_ioctl_data*>(argument);
         try {
-            return smbus(*e.sim, *static_cast<i2c_smbus_ioctl_data*>(argument));
+            board.before_transaction();  // the control file, also for an address nobody answers at
+            if (board.chip() == magcald::ChipModel::Hmc5883l && handle.address == magcald::sim::SimHmc5883l::kAddress)
+                return smbus(board.hmc(), data);
+            if (board.chip() == magcald::ChipModel::Qmc5883l && handle.address == magcald::sim::SimQmc5883l::kAddress)
+                return smbus(board.qmc(), data);
+            return fail(EREMOTEIO);
         } catch (const magcald::i2c::BusError& error) {
             return fail(error.error_number());
         } catch (const std::exception&) {

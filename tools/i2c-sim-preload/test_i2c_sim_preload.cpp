@@ -1,11 +1,14 @@
 // Runs only under the i2c-sim preload (see CMakeLists.txt): the real LinuxDevice (open, ioctl
 // I2C_FUNCS / I2C_SLAVE, libi2c's SMBus calls) and the real HMC5883L driver against the
 // emulated /dev/i2c-N. Without the preload the bus does not exist and every test fails.
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/hmc5883l/hmc5883l.hpp"
+#include "magcald/chip/qmc5883l/qmc5883l.hpp"
 #include "magcald/i2c/linux_device.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <chrono>
 
 #include <cerrno>
 #include <cstdlib>
@@ -86,11 +89,34 @@ TEST_F(PreloadTest, AnAddressNobodyAnswersAtIsARemoteIoErrorWithTheQmcHint) {
 
 TEST_F(PreloadTest, AWrongChipIsReportedByTheProbe) {
     i2c::LinuxDevice bus(bus_path(), Hmc5883l::kAddress);
-    control("chip qmc5883l");
+    control("id 58 59 5a");
     EXPECT_FALSE(Hmc5883l::probe(bus).has_value());
-    EXPECT_THAT(Hmc5883l::probe_error(bus), HasSubstr("read 00 01 01"));
-    control("chip hmc5883l");
+    EXPECT_THAT(Hmc5883l::probe_error(bus), HasSubstr("read 58 59 5a"));
+    control("id 48 34 33");
     EXPECT_TRUE(Hmc5883l::probe(bus).has_value());
+}
+
+// A board swap: the HMC5883L's address stops answering and a QMC5883L answers at 0x0d, through
+// the real Linux backend.
+TEST_F(PreloadTest, ABoardSwapMovesTheChipToItsAddress) {
+    i2c::LinuxDevice hmc(bus_path(), Hmc5883l::kAddress);
+    i2c::LinuxDevice qmc(bus_path(), chip::Qmc5883l::kAddress);
+    control("chip qmc5883l");
+    EXPECT_THROW(Hmc5883l::probe(hmc), i2c::BusError);
+    // The new chip NACKs for its power-on time (350 us): wait for it to answer.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    bool answered = false;
+    while (!answered && std::chrono::steady_clock::now() < deadline) {
+        try {
+            answered = chip::Qmc5883l::probe(qmc).has_value();
+        } catch (const i2c::BusError& error) {
+            ASSERT_EQ(error.error_number(), EREMOTEIO) << error.what();
+        }
+    }
+    EXPECT_TRUE(answered);
+    control("chip hmc5883l");
+    EXPECT_TRUE(Hmc5883l::probe(hmc).has_value());
+    EXPECT_THROW(chip::Qmc5883l::probe(qmc), i2c::BusError);
 }
 
 }  // namespace

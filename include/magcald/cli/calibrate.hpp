@@ -18,7 +18,9 @@ inline constexpr int kExitInterrupted = 130; // Ctrl-C / SIGINT / SIGTERM: nothi
 struct CalibrateOptions {
     CalibrationMethod method = CalibrationMethod::SixFace;
     std::optional<std::string> device;   // --device; default: the daemon config's Device=
-    int address = 0x1E;
+    int address = 0;                     // --address; 0: the config's Address=, else the chip's own
+    std::string chip = "auto";           // --chip
+    bool chip_given = false;             // --chip on the command line (else the config's Chip=)
     int samples = 100;
     std::optional<std::string> record_path;
     std::optional<std::string> plot_path;

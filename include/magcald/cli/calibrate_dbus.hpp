@@ -2,6 +2,7 @@
 #pragma once
 
 #include "magcald/core/calibration.hpp"
+#include "magcald/core/chip_model.hpp"
 #include "magcald/service/sd_handles.hpp"
 
 #include <array>
@@ -28,6 +29,8 @@ public:
     // SetCalibration(matrix row-major, offset uT, method): the daemon validates, stores
     // and applies it. Throws magcald::Error with the daemon's reason.
     void set_calibration(const Calibration& cal);
+    // The Chip property: the chip the daemon found (nullopt before it found one).
+    std::optional<ChipModel> chip();
     const std::string& bus_description() const { return bus_description_; }
 
 private:

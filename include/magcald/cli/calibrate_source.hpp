@@ -27,9 +27,9 @@ public:
 // The chip driver over an I2C device this process opened itself.
 class DirectSource final : public SampleSource {
 public:
-    // Probes and configures the chip (8x averaging, 75 Hz, the default gain); throws
-    // magcald::Error when the chip does not answer as an HMC5883L.
-    explicit DirectSource(std::unique_ptr<i2c::Device> device);
+    // Configures the chip found (its default gain, as fast as it goes up to 75 Hz, 8x
+    // averaging on an HMC5883L): the noise the stillness test expects.
+    explicit DirectSource(chip::Sensor sensor);
     RawReading next() override;
     double gain_lsb_per_gauss() const override;
     std::string description() const override;
@@ -52,7 +52,7 @@ private:
     std::deque<RawReading> queue_;
 };
 
-// -4096 on any axis marks a saturated reading.
+// -4096 (HMC5883L) or a rail -32768 / +32767 (QMC5883L) on any axis marks a saturated reading.
 RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw);
 
 }  // namespace magcald::cli

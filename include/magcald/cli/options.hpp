@@ -1,7 +1,8 @@
 // Helpers shared by the subcommands: common options and the way numbers are shown.
 #pragma once
 
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/probe.hpp"
+#include "magcald/chip/sensor.hpp"
 #include "magcald/io/files.hpp"
 
 #include <CLI/CLI.hpp>
@@ -12,19 +13,23 @@
 
 namespace magcald::cli {
 
-// --gain LSB_PER_GAUSS, checked against the HMC5883L gain table (1370 1090 820 660 440 390 330 230).
+// --gain LSB_PER_GAUSS, checked against the gains of every supported chip (HMC5883L: 1370 1090
+// 820 660 440 390 330 230; QMC5883L: 12000 3000); the chip found checks its own.
 CLI::Option* add_gain_option(CLI::App& command, double& gain_lsb_per_gauss, const std::string& description);
 
-// The HMC5883L gain setting of a gain in LSB/gauss; throws ParseError listing the valid gains.
-chip::Hmc5883l::Gain hmc5883l_gain(double gain_lsb_per_gauss);
-
-// Where the chip is: --device PATH|sim (required) and --address (default 0x1e, 7-bit, in the
-// range every front end accepts: i2c::kFirstAddress..kLastAddress).
+// Where the chip is: --device PATH|sim|sim:qmc5883l (required), --chip auto|hmc5883l|qmc5883l
+// (default auto: 0x1e, then 0x0d) and --address (default: the chip's own; 7-bit, in the range
+// every front end accepts: i2c::kFirstAddress..kLastAddress).
 struct DeviceOptions {
     std::string path;
-    int address = 0x1E;  // int, not uint8_t: CLI11 would read a uint8_t as a character
+    int address = 0;  // 0: the chip's own. int, not uint8_t: CLI11 would read a uint8_t as a character
+    std::string chip = "auto";
 };
 void add_device_options(CLI::App& command, DeviceOptions& options);
+// The chip and address the options ask for; throws ParseError for an unknown chip.
+chip::ChipChoice chip_choice(const DeviceOptions& options);
+// Finds the chip the options name on their device (chip::Sensor::find's errors).
+chip::Sensor open_sensor(const DeviceOptions& options);
 
 // Now as ISO 8601 UTC, e.g. "2026-12-13T16:00:00Z": the Date of a new calibration.
 std::string utc_timestamp_now();

@@ -3,6 +3,8 @@
 // environment and a file); the simulated chip itself is in src/sim/.
 //
 // Environment (open_i2c_device("sim", ...) and the LD_PRELOAD library read it):
+//   MAGCALD_SIM_CHIP      hmc5883l (default) or qmc5883l: the chip the LD_PRELOAD emulation's
+//                         board carries at start (`--device sim:qmc5883l` does this directly)
 //   MAGCALD_SIM_SEED      the random sensor's seed (default 1)
 //   MAGCALD_SIM_SENSOR    the sizes of the random sensor's errors, as comma-separated KEY=VALUE
 //                         pairs overriding RandomSensorSpec's defaults, e.g. "gain_mismatch=0,
@@ -16,6 +18,7 @@
 #pragma once
 
 #include "magcald/sim/sensor_model.hpp"
+#include "magcald/sim/sim_board.hpp"
 #include "magcald/sim/sim_hmc5883l.hpp"
 
 #include <cstdint>
@@ -42,5 +45,9 @@ DemoOptions demo_options_from_environment();
 // field, level, turning at spin_deg_per_s; the control file (if any) applied before each
 // transaction (bad lines are reported on stderr and skipped).
 std::unique_ptr<sim::SimHmc5883l> make_demo_sim(const DemoOptions& options);
+
+// The same demo on a board that carries `chip` (sim::SimBoard): the control file's `chip`
+// command swaps it while running.
+std::shared_ptr<sim::SimBoard> make_demo_board(const DemoOptions& options, ChipModel chip);
 
 }  // namespace magcald::io

@@ -1,7 +1,8 @@
-// Opens the I2C device a command names: a real bus, or the built-in simulator.
+// Opens the I2C device a command names: a real bus, or the built-in simulated board.
 #pragma once
 
 #include "magcald/i2c/device.hpp"
+#include "magcald/sim/sim_board.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -9,10 +10,14 @@
 
 namespace magcald::io {
 
-// "sim" gives the demo simulated HMC5883L (see io/demo_sim.hpp: MAGCALD_SIM_SEED,
-// MAGCALD_SIM_CONTROL; it answers only at address 0x1e, other addresses fail with EREMOTEIO
-// like an unacknowledged address); anything else is a Linux i2c-dev path such as /dev/i2c-1.
-// Throws i2c::BusError (real bus) or ParseError (a bad MAGCALD_SIM_SEED).
+// "sim" / "sim:hmc5883l" / "sim:qmc5883l" give a view at `address` of the demo board (see
+// io/demo_sim.hpp: MAGCALD_SIM_SEED, MAGCALD_SIM_CONTROL) carrying that chip: it answers only
+// at the chip's address (0x1e or 0x0d), other addresses fail with EREMOTEIO like an
+// unacknowledged address. Anything else is a Linux i2c-dev path such as /dev/i2c-1.
+// Throws i2c::BusError (real bus) or ParseError (a bad MAGCALD_SIM_SEED, an unknown sim: chip).
 std::unique_ptr<i2c::Device> open_i2c_device(const std::string& path, std::uint8_t address);
+
+// The process's demo board for a simulated device name (nullptr for a real path).
+std::shared_ptr<sim::SimBoard> demo_board(const std::string& name);
 
 }  // namespace magcald::io

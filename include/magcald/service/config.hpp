@@ -7,7 +7,8 @@
 // duplicate keys and bad values are errors naming the file, the line and the key.
 #pragma once
 
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/magnetometer.hpp"
+#include "magcald/chip/probe.hpp"
 #include "magcald/core/chip_model.hpp"
 #include "magcald/core/disturbance.hpp"
 #include "magcald/core/wmm.hpp"
@@ -22,12 +23,13 @@
 namespace magcald::service {
 
 struct DaemonConfig {
-    std::string device = "/dev/i2c-1";   // i2c-dev node, or "sim" for the simulated HMC5883L
-    std::uint8_t address = 0x1E;         // 7-bit I2C address
-    ChipModel chip = ChipModel::Hmc5883l;
-    chip::Hmc5883l::Gain gain = chip::Hmc5883l::kDefaultGain;
-    chip::Hmc5883l::Averaging averaging = chip::Hmc5883l::Averaging::X8;
-    double sample_rate_hz = 15.0;        // how often the daemon reads a sample, [0.1, 75]
+    std::string device = "/dev/i2c-1";   // i2c-dev node, or "sim" / "sim:hmc5883l" / "sim:qmc5883l"
+    std::optional<std::uint8_t> address; // 7-bit I2C address; nullopt: the chip's own
+    std::optional<ChipModel> chip;       // nullopt: Chip=auto (probe 0x1e, then 0x0d)
+    std::optional<double> gain_lsb_per_gauss;  // nullopt: the chip's default
+    std::optional<int> averaging;        // HMC5883L only
+    std::optional<int> oversampling;     // QMC5883L only
+    double sample_rate_hz = 15.0;        // how often the daemon reads a sample, [0.1, 200] and the chip's limit
     // Sensor frame to body frame, degrees: body = Rz(yaw) Ry(pitch) Rx(roll) sensor.
     Eigen::Vector3d mount_rotation_deg = Eigen::Vector3d::Zero();  // roll pitch yaw
     double declination_deg = 0.0;        // east positive, [-180, 180]; unused when declination_auto
@@ -46,9 +48,10 @@ struct DaemonConfig {
     std::string calibration_path;        // default: default_calibration_path()
 
     Eigen::Matrix3d mount_matrix() const;  // the rotation MountRotation= describes
-    double gain_lsb_per_gauss() const { return chip::Hmc5883l::gain_lsb_per_gauss(gain); }
-    // What the chip is set to for this config (continuous, fast enough for SampleRate).
-    chip::Hmc5883l::Settings chip_settings() const;
+    // What the chip is set to for this config (continuous, fast enough for SampleRate); each
+    // driver validates them (the allowed values depend on the chip).
+    chip::MeasurementSettings measurement_settings() const;
+    chip::ChipChoice chip_choice() const { return {chip, address}; }
     // The disturbance limits these keys describe.
     DisturbanceLimits disturbance_limits() const;
 };

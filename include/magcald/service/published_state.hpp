@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -61,9 +62,10 @@ struct PublishedState {
     bool calibrated = false;
     CalibrationMethod calibration_method = CalibrationMethod::Identity;
     std::uint64_t calibration_time_usec = 0;
-    ChipModel chip = ChipModel::Hmc5883l;  // const on the bus
+    std::optional<ChipModel> chip;   // the chip found (Chip=auto: none before the first probe)
     std::string device;              // const on the bus
-    std::uint16_t address = 0;       // const on the bus
+    std::uint16_t address = 0;       // of the chip found (or configured); 0 before
+    std::uint64_t reinitialisations = 0;  // configuration read-backs that found the chip reset
 };
 
 }  // namespace magcald::service

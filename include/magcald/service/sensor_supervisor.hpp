@@ -1,12 +1,17 @@
-// Keeps the daemon's sensor working: opens the device, probes and configures the chip, reads
-// it, and when anything fails, says what (State and words), drops what must be set up again
-// and retries with exponential backoff. Time is given to it (monotonic microseconds), so the
-// backoff is tested with a made-up clock and a simulated chip, without waiting.
+// Keeps the daemon's sensor working: finds the chip (Chip=auto probes 0x1e then 0x0d),
+// configures it, collects its data sets on a schedule, and when anything fails, says what
+// (State and words), drops the sensor and retries with exponential backoff. A chip that is
+// swapped while running (the device vanishes, another answers) is found by the next set-up.
+//
+// Nothing here waits: tick() does at most the few transactions its step needs (PX4's Run()
+// state machine: set up -> wait for the first data set -> collect once per tick), so the
+// event loop that calls it keeps answering D-Bus whatever the chip does. Time is given to it
+// (monotonic microseconds), so tests use a made-up clock and a simulated chip.
 #pragma once
 
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/magnetometer.hpp"
+#include "magcald/chip/probe.hpp"
 #include "magcald/chip/sensor.hpp"
-#include "magcald/i2c/device.hpp"
 #include "magcald/service/published_state.hpp"
 
 #include <cstdint>
@@ -19,6 +24,9 @@ namespace magcald::service {
 
 inline constexpr std::uint64_t kFirstBackoffUsec = 100'000;
 inline constexpr std::uint64_t kMaxBackoffUsec = 3'000'000;
+// Every this many data sets the configuration registers are read back (PX4's check_conf), and
+// whenever the chip stops delivering.
+inline constexpr int kConfigurationCheckInterval = 300;
 
 // The wait before attempt `failures` + 1: 100 ms, doubled per failure, at most 3 s.
 std::uint64_t backoff_usec(int failures);
@@ -26,51 +34,60 @@ std::uint64_t backoff_usec(int failures);
 // What one tick did.
 struct SensorEvent {
     enum class Kind {
-        Reading,  // `reading` holds a new reading
+        Reading,  // `reading` holds a new data set
         Failed,   // setting up or reading failed: `state`, `detail`, `retry_in_usec`
-        Waiting,  // backing off: nothing was tried
+        Waiting,  // backing off, or no data set due yet
     };
     Kind kind = Kind::Waiting;
-    std::optional<chip::Hmc5883l::Reading> reading;
+    std::optional<chip::Measurement> reading;
     SensorState state = SensorState::Running;
     std::string detail;
     std::uint64_t retry_in_usec = 0;
     bool same_problem = false;     // Failed: the same words as the failure before
     bool set_up = false;           // the sensor was set up (again) on this tick
     int failures_before = 0;       // set_up: the failures it recovered from
+    std::string reinitialised;     // the read-back found this and the chip was configured again
 };
 
 class SensorSupervisor {
 public:
-    // Opens the I2C device; throws i2c::BusError (or magcald::Error) when it cannot.
-    using DeviceOpener = std::function<std::unique_ptr<i2c::Device>()>;
+    SensorSupervisor(chip::DeviceOpener open_device, chip::ChipChoice choice, chip::MeasurementSettings settings);
 
-    SensorSupervisor(DeviceOpener open_device, chip::Hmc5883l::Settings settings,
-                     chip::Hmc5883l::Sleeper sleeper = {});
-
-    // One sampling tick at `now_usec` (monotonic): sets the sensor up when it is not and the
-    // backoff allows, then reads it.
+    // One tick at `now_usec` (monotonic).
     SensorEvent tick(std::uint64_t now_usec);
 
-    // New chip settings apply from the next tick on (the chip is set up again).
-    void reconfigure(const chip::Hmc5883l::Settings& settings);
-    const chip::Hmc5883l::Settings& settings() const { return settings_; }
+    // New settings apply from the next tick on (the chip is found and set up again).
+    void reconfigure(const chip::MeasurementSettings& settings);
+    const chip::MeasurementSettings& settings() const { return settings_; }
     bool ready() const { return sensor_.has_value(); }
     int failures() const { return failures_; }
+    int reinitialisations() const { return reinitialisations_; }
+    // The chip found by the last set-up (also after it failed since).
+    std::optional<ChipModel> chip() const { return found_chip_; }
+    std::uint8_t address() const { return found_address_; }
 
 private:
     SensorEvent set_up(std::uint64_t now_usec);
-    SensorEvent read(std::uint64_t now_usec);
-    SensorEvent fail(std::uint64_t now_usec, SensorState state, std::string what, int error_number);
+    SensorEvent collect(std::uint64_t now_usec);
+    bool reinitialise_if_changed(std::uint64_t now_usec, SensorEvent& event);
+    SensorEvent fail(std::uint64_t now_usec, SensorState state, std::string what);
+    SensorEvent guarded(std::uint64_t now_usec, const std::function<SensorEvent()>& step);
+    std::uint64_t stall_limit_usec() const;
 
-    DeviceOpener open_device_;
-    chip::Hmc5883l::Settings settings_;
-    chip::Hmc5883l::Sleeper sleeper_;
-    std::unique_ptr<i2c::Device> device_;  // kept across failures the same node can recover from
-    std::optional<chip::Sensor> sensor_;   // probed and configured; owns the device while set
+    chip::DeviceOpener open_device_;
+    chip::ChipChoice choice_;
+    chip::MeasurementSettings settings_;
+    std::optional<chip::Sensor> sensor_;  // found and configured
+    chip::Schedule schedule_;
+    std::uint64_t first_data_at_usec_ = 0;
+    std::uint64_t last_data_usec_ = 0;
+    int since_check_ = 0;
     int failures_ = 0;
+    int reinitialisations_ = 0;
     std::uint64_t retry_at_usec_ = 0;
     std::string last_problem_;
+    std::optional<ChipModel> found_chip_;
+    std::uint8_t found_address_ = 0;
 };
 
 }  // namespace magcald::service

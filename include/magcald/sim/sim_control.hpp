@@ -1,4 +1,4 @@
-// A text control channel for the simulated HMC5883L (the demo simulator behind "sim" and its
+// A text control channel for the simulated chips and board (the demo simulator behind "sim" and its
 // environment are in io/demo_sim.hpp).
 //
 // Commands, one per line; blank lines and text after '#' are ignored; angles in degrees:
@@ -11,7 +11,11 @@
 //   fault ERR N          fails the next N transactions with ERR: eio, enxio, eremoteio, etimedout,
 //                        ebusy, eagain, or a number
 //   unplug / replug      every transaction fails with ENXIO / the chip powers up again (defaults)
-//   chip hmc5883l|qmc5883l   the ID registers read "H43", or what a QMC5883L holds at 0x0A..0x0C
+//   chip hmc5883l|qmc5883l   a board (sim, sim:qmc5883l) swaps the chip it carries, as a board swap
+//                        would: the old address stops answering, the new chip powers up; a lone
+//                        simulated HMC5883L only changes its ID registers ("H43", or what a
+//                        QMC5883L holds at 0x0A..0x0C)
+//   stall on|off         the chip stops delivering data sets (data ready held low) / resumes
 //   id XX YY ZZ          the ID registers read these hex bytes
 //   saturate on|off      a strong magnet nearby: every axis reads -4096
 //   field UT INCL        the world field's total (uT) and inclination (deg, positive down)
@@ -20,6 +24,7 @@
 
 #include "magcald/sim/sensor_model.hpp"
 #include "magcald/sim/sim_hmc5883l.hpp"
+#include "magcald/sim/sim_target.hpp"
 
 #include <Eigen/Core>
 #include <string>
@@ -29,7 +34,7 @@ namespace magcald::sim {
 
 class SimController {
 public:
-    explicit SimController(SimHmc5883l& sim);
+    explicit SimController(SimTarget& sim);
     // Applies one command line (see above). Throws ParseError.
     void apply(std::string_view line);
 
@@ -39,7 +44,7 @@ private:
     void update_motion();
     double turn_at(double seconds) const;
 
-    SimHmc5883l& sim_;
+    SimTarget& sim_;
     int axis_ = 2, sign_ = 1;
     double turn_deg_ = 0;          // at spin_start_s_
     double spin_deg_per_s_ = 0;

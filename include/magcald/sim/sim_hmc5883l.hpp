@@ -19,6 +19,7 @@
 
 #include "magcald/i2c/device.hpp"
 #include "magcald/sim/sensor_model.hpp"
+#include "magcald/sim/sim_target.hpp"
 
 #include <Eigen/Geometry>
 #include <array>
@@ -32,12 +33,12 @@
 
 namespace magcald::sim {
 
-class SimHmc5883l : public i2c::Device {
+class SimHmc5883l : public i2c::Device, public SimTarget {
 public:
     // Monotonic time; only differences matter.
     using Clock = std::function<std::chrono::nanoseconds()>;
     static Clock steady_clock();
-    using Motion = std::function<Eigen::Quaterniond(double seconds)>;
+    using Motion = SimTarget::Motion;
 
     // What the simulated body really does, for tests.
     struct Truth {
@@ -68,21 +69,23 @@ public:
     std::uint8_t read_byte();
 
     // Motion: a fixed orientation (clears any motion), or a function of the sim's seconds.
-    void set_orientation(const Eigen::Quaterniond& body_to_world);
-    void set_motion(Motion motion);
-    double seconds() const;
+    void set_orientation(const Eigen::Quaterniond& body_to_world) override;
+    void set_motion(Motion motion) override;
+    double seconds() const override;
     Truth truth() const;  // now
-    SensorModel& model() { return model_; }
+    SensorModel& model() override { return model_; }
 
     // Faults.
-    void fail_next(int transactions, int error_number);
-    void unplug(int error_number = ENXIO);
-    void replug();
+    void fail_next(int transactions, int error_number) override;
+    void unplug(int error_number = ENXIO) override;
+    void replug() override;
     bool plugged() const { return !unplugged_errno_; }
-    void set_id(const std::array<std::uint8_t, 3>& id) { id_ = id; }
+    void set_id(const std::array<std::uint8_t, 3>& id) override { id_ = id; }
+    void select_chip(ChipModel chip) override { id_ = chip == ChipModel::Qmc5883l ? kQmcId : kHmcId; }
+    void hold_data(bool on) override { data_held_ = on; }
     const std::array<std::uint8_t, 3>& id() const { return id_; }
     // A strong magnet nearby: every measured axis over-ranges (-4096).
-    void set_forced_overflow(bool on) { forced_overflow_ = on; }
+    void set_forced_overflow(bool on) override { forced_overflow_ = on; }
 
     // Runs before every transaction (the control channel hooks in here).
     void set_before_transaction(std::function<void()> hook) { before_transaction_ = std::move(hook); }
@@ -126,6 +129,7 @@ private:
     int unplugged_errno_ = 0;
     std::array<std::uint8_t, 3> id_ = kHmcId;
     bool forced_overflow_ = false;
+    bool data_held_ = false;
     std::function<void()> before_transaction_;
 };
 

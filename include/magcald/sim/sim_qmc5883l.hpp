@@ -54,7 +54,7 @@
 
 namespace magcald::sim {
 
-class SimQmc5883l : public i2c::Device {
+class SimQmc5883l : public i2c::Device, public SimTarget {
 public:
     using Clock = SimHmc5883l::Clock;
     using Motion = SimHmc5883l::Motion;
@@ -78,11 +78,11 @@ public:
     std::uint8_t read_byte();
 
     // Motion: a fixed orientation (clears any motion), or a function of the sim's seconds.
-    void set_orientation(const Eigen::Quaterniond& body_to_world);
-    void set_motion(Motion motion);
-    double seconds() const;
+    void set_orientation(const Eigen::Quaterniond& body_to_world) override;
+    void set_motion(Motion motion) override;
+    double seconds() const override;
     Truth truth() const;  // now
-    SensorModel& model() { return model_; }
+    SensorModel& model() override { return model_; }
 
     // Environment and noise.
     // From now on: data sets due before see the old values (as for the orientation).
@@ -96,12 +96,16 @@ public:
     static double rate_hz(int rate_code);
 
     // Faults.
-    void fail_next(int transactions, int error_number);
-    void unplug(int error_number = ENXIO);
-    void replug();  // a power cycle: registers to their power-on defaults, the POR window
+    void fail_next(int transactions, int error_number) override;
+    void unplug(int error_number = ENXIO) override;
+    void replug() override;  // a power cycle: registers to their power-on defaults, the POR window
     bool plugged() const { return !unplugged_errno_; }
     // A strong magnet nearby: every axis saturates (toward its field's sign) and OVL is set.
-    void set_forced_overflow(bool on);
+    void set_forced_overflow(bool on) override;
+    void hold_data(bool on) override { data_held_ = on; }
+    // A lone QMC5883L cannot become another chip, nor has it HMC identification registers.
+    void select_chip(ChipModel chip) override;
+    void set_id(const std::array<std::uint8_t, 3>& id) override;
     void set_before_transaction(std::function<void()> hook) { before_transaction_ = std::move(hook); }
 
     // Inspection without side effects, for tests.
@@ -149,6 +153,7 @@ private:
     int failures_left_ = 0, failure_errno_ = 0;
     int unplugged_errno_ = 0;
     bool forced_overflow_ = false;
+    bool data_held_ = false;
     std::function<void()> before_transaction_;
 };
 

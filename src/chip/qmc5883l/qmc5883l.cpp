@@ -320,6 +320,27 @@ Qmc5883l::Reading Qmc5883l::read() {
     return collect();
 }
 
+void Qmc5883l::enable_pointer_roll_over() { write(Register::Control2, bit(Control2::PointerRollOver)); }
+
+Qmc5883l::Identity Qmc5883l::read_configuration() { return read_identity(*device_); }
+
+std::optional<Qmc5883l::Reading> Qmc5883l::collect_if_ready() {
+    if (!configured_)
+        throw Error(fmt::format("the QMC5883L driver on {} was asked for data before configure()",
+                                device_->description()));
+    std::array<std::uint8_t, 7> wrapped{};  // status, X LSB ... Z MSB
+    device_->read_registers(reg(Register::Status), wrapped);
+    std::array<std::uint8_t, 7> block{wrapped[1], wrapped[2], wrapped[3], wrapped[4], wrapped[5], wrapped[6],
+                                      wrapped[0]};
+    const StatusFlags status = decode_status(wrapped[0]);
+    skipped_since_collect_ = skipped_since_collect_ || status.data_skipped;
+    if (!status.data_ready) return std::nullopt;
+    Reading reading = decode(block, settings_.range);
+    reading.data_skipped = reading.data_skipped || skipped_since_collect_;
+    skipped_since_collect_ = false;
+    return reading;
+}
+
 Qmc5883l::Temperature Qmc5883l::read_temperature() {
     std::array<std::uint8_t, 2> bytes{};
     device_->read_registers(reg(Register::TemperatureLsb), bytes);

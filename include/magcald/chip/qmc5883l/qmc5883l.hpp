@@ -157,6 +157,15 @@ public:
     // One block read of 0x07..0x08.
     Temperature read_temperature();
 
+    // Sets ROL_PNT in control 2 (p.18): a read that starts at 0x06 then wraps to 0x00, so ONE
+    // transaction carries the status byte FIRST (DRDY still valid) and then X Y Z.
+    void enable_pointer_roll_over();
+    // ONE block read from 0x06 (needs enable_pointer_roll_over()): nullopt when DRDY says no new
+    // data set has landed; the data registers are read all the same, which keeps the lock free.
+    std::optional<Reading> collect_if_ready();
+    // Registers 0x09..0x0D in one block read.
+    Identity read_configuration();
+
     void set_sleeper(Sleeper sleeper);
     i2c::Device& device() const { return *device_; }
 

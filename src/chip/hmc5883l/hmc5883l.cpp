@@ -1,4 +1,4 @@
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/hmc5883l/hmc5883l.hpp"
 
 #include <fmt/format.h>
 
@@ -245,6 +245,27 @@ Hmc5883l::Reading Hmc5883l::read() {
     Reading reading = decode(acquire());
     reading.discarded_stale = discarded;
     return reading;
+}
+
+Hmc5883l::Reading Hmc5883l::collect() {
+    if (!configured_)
+        throw Error(fmt::format("the HMC5883L driver on {} was asked for data before configure()",
+                                device_->description()));
+    std::array<std::uint8_t, 6> bytes{};
+    device_->read_registers(reg(Register::DataXMsb), bytes);
+    drop_next_reading_ = false;  // the caller's schedule waited the old gain's data set out
+    return decode(bytes);
+}
+
+std::array<std::uint8_t, 3> Hmc5883l::read_configuration() {
+    std::array<std::uint8_t, 3> bytes{};
+    device_->read_registers(reg(Register::ConfigA), bytes);
+    return bytes;
+}
+
+std::array<std::uint8_t, 3> Hmc5883l::expected_configuration() const {
+    return {config_a(settings_.averaging, settings_.rate, Bias::Normal), config_b(settings_.gain),
+            static_cast<std::uint8_t>(settings_.mode)};
 }
 
 // --- self-test -----------------------------------------------------------------------------

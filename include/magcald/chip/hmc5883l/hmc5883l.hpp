@@ -110,6 +110,16 @@ public:
     // status RDY bit), then reads the six data bytes in ONE block read (chip order X, Z, Y,
     // big-endian). Throws magcald::Error when not configured, idle, or no data came in time.
     Reading read();
+    // ONE block read of the six data bytes, no waiting and no status read: in continuous mode
+    // the caller's schedule (a data set every 1/f_DO, the first 2/f_DO after configure) says
+    // when one is new. The status register cannot ride along: the pointer wraps from 0x08 back
+    // to 0x03 (datasheet p.18), so a 7-byte read from 0x03 re-reads X instead of 0x09.
+    Reading collect();
+    // CRA, CRB and mode in ONE block read. Reading the mode register sets LOCK, which the next
+    // full data read clears (that read may return the data set before the lock).
+    std::array<std::uint8_t, 3> read_configuration();
+    // What configure() wrote to CRA, CRB and mode.
+    std::array<std::uint8_t, 3> expected_configuration() const;
 
     // The datasheet self-test: positive then negative bias at GN=5, each after a discarded data
     // set, against 243..575 counts scaled by gain/390; on failure retries at GN 6 and 7. Then
