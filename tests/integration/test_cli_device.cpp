@@ -87,11 +87,28 @@ TEST_F(CliDevice, SaturatedReadingsAreShownAsSuchNotAsValues) {
 }
 
 TEST_F(CliDevice, WrongChipIsAClearErrorAndExit1) {
-    const ProcessResult r = run_magcald({"read", "--device", "sim"}, sim_env("chip qmc5883l\n"));
+    const ProcessResult r = run_magcald({"read", "--device", "sim"}, sim_env("id 58 59 5a\n"));
     EXPECT_EQ(r.exit_code, 1);
     EXPECT_EQ(r.out, "");
-    EXPECT_THAT(r.err, StartsWith("magcald: "));
-    EXPECT_THAT(r.err, HasSubstr("QMC5883L"));
+    EXPECT_THAT(r.err, StartsWith("magcald: no supported magnetometer found (Chip=auto); tried HMC5883L at 0x1e: "));
+    EXPECT_THAT(r.err, HasSubstr("read 58 59 5a"));
+    EXPECT_THAT(r.err, HasSubstr("QMC5883L at 0x0d: "));
+}
+
+TEST_F(CliDevice, ReadFindsAQmc5883lBoardAndAFixedChipIsHeldToIt) {
+    // A board carrying a QMC5883L: auto finds it at 0x0d, after 0x1e stayed silent.
+    ProcessResult r = run_magcald({"read", "--device", "sim:qmc5883l", "--count", "2"}, sim_env(""));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("QMC5883L on sim (simulated board, seed 3) address 0x0d: range 2 G (12000 LSB/G)"));
+    r = run_magcald({"read", "--device", "sim:qmc5883l", "--chip", "hmc5883l", "--count", "1"});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr("no supported magnetometer found (Chip=HMC5883L); tried HMC5883L at 0x1e"));
+    r = run_magcald({"read", "--device", "sim", "--chip", "qmc5883x"});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr("--chip qmc5883x: unknown chip (supported: auto, HMC5883L, QMC5883L)"));
+    r = run_magcald({"selftest", "--device", "sim:qmc5883l"});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_THAT(r.err, HasSubstr("has no self-test"));
 }
 
 TEST_F(CliDevice, MissingDeviceNamesThePathAndExit1) {

@@ -55,6 +55,20 @@ TEST(DbusPreload, AnUnpluggedChipOnTheRealBackendRecovers) {
     ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
 }
 
+// The emulated bus carries a QMC5883L (MAGCALD_SIM_CHIP): Chip=auto finds it at 0x0d through
+// the real backend, and a board swap to an HMC5883L is picked up and named.
+TEST(DbusPreload, AutoProbeAndABoardSwapOnTheRealBackend) {
+    DaemonOptions options = on_emulated_bus();
+    options.env["MAGCALD_SIM_CHIP"] = "qmc5883l";
+    DaemonFixture f(options);
+    EXPECT_EQ(f.client().get_string("Chip"), "QMC5883L");
+    EXPECT_THAT(f.daemon_log(), ::testing::HasSubstr("found a QMC5883L at address 0x0d on /dev/i2c-78"));
+    f.control("chip hmc5883l");
+    ASSERT_TRUE(eventually([&] { return f.client().get_string("Chip") == "HMC5883L"; }, 10s)) << f.daemon_log();
+    ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
+    EXPECT_THAT(f.daemon_log(), ::testing::HasSubstr("the chip changed: now a HMC5883L at address 0x1e"));
+}
+
 }  // namespace
 }  // namespace magcald::testing
 
