@@ -131,7 +131,8 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
         const std::optional<ChipModel> chip = session.daemon->chip();
         if (!chip) throw Error("the magcald daemon has not found its chip yet (its State says why): try again when it runs");
         const double default_gain = *chip == ChipModel::Qmc5883l ? 12000.0 : kDefaultGainLsbPerGauss;
-        session.source = std::make_unique<DbusSource>(*session.daemon, config.gain_lsb_per_gauss.value_or(default_gain));
+        session.source =
+            std::make_unique<DbusSource>(*session.daemon, config.gain_lsb_per_gauss.value_or(default_gain), *chip);
         screen.text(fmt::format("The magcald daemon is running: readings come through its ReadRaw ({}).\n",
                                 session.daemon->bus_description()));
         return session;

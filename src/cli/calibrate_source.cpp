@@ -7,12 +7,15 @@
 
 namespace magcald::cli {
 
-RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw) {
+RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw, ChipModel chip) {
     RawReading reading;
     for (int i = 0; i < 3; ++i) {
         reading.counts[i] = raw[static_cast<std::size_t>(i)];
         const std::int16_t count = raw[static_cast<std::size_t>(i)];
-        if (count == kSaturatedCount || count == -32768 || count == 32767) reading.saturated = true;
+        // -4096 is the HMC5883L's overflow mark but an ordinary QMC5883L count; its rails are
+        // -32768 and +32767.
+        const bool saturated = chip == ChipModel::Qmc5883l ? count == -32768 || count == 32767 : count == kSaturatedCount;
+        if (saturated) reading.saturated = true;
     }
     return reading;
 }
@@ -35,8 +38,8 @@ DirectSource::DirectSource(chip::Sensor sensor) : sensor_(configured(std::move(s
 
 RawReading DirectSource::next() {
     const chip::Measurement reading = sensor_.chip().read();
-    RawReading raw = raw_reading_from_counts(reading.raw);
-    raw.saturated = raw.saturated || reading.saturated;
+    RawReading raw = raw_reading_from_counts(reading.raw, sensor_.model());
+    raw.saturated = reading.saturated;  // the driver's word (an OVL without a rail counts too)
     return raw;
 }
 
@@ -44,13 +47,13 @@ double DirectSource::gain_lsb_per_gauss() const { return sensor_.chip().gain_lsb
 
 std::string DirectSource::description() const { return sensor_.description(); }
 
-DbusSource::DbusSource(DaemonClient& daemon, double gain_lsb_per_gauss)
-    : daemon_(&daemon), gain_(gain_lsb_per_gauss) {}
+DbusSource::DbusSource(DaemonClient& daemon, double gain_lsb_per_gauss, ChipModel chip)
+    : daemon_(&daemon), gain_(gain_lsb_per_gauss), chip_(chip) {}
 
 RawReading DbusSource::next() {
     if (queue_.empty()) {
         // One sample a call keeps the keys responsive at the daemon's rate (15 Hz by default).
-        for (const auto& raw : daemon_->read_raw(1)) queue_.push_back(raw_reading_from_counts(raw));
+        for (const auto& raw : daemon_->read_raw(1)) queue_.push_back(raw_reading_from_counts(raw, chip_));
         if (queue_.empty()) throw Error("the magcald daemon answered ReadRaw(1) with no samples");
     }
     RawReading reading = queue_.front();

@@ -368,5 +368,19 @@ TEST_F(CliTest, CalibrateYesOnTheSimulatorRunsTheWholeProcedureUnattended) {
     EXPECT_EQ(io::load_calibration(path("cal.conf")).method, CalibrationMethod::Seed);
 }
 
+// On a board carrying a QMC5883L the same procedure works at its 12000 LSB/G (the stillness
+// noise scaled to it, -4096 an ordinary count), and the file records the chip and its gain.
+TEST_F(CliTest, CalibrateOnTheSimulatedQmc5883lRecordsTheChip) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim:qmc5883l", "--samples", "40", "--output",
+                                     path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=5"}, std::chrono::seconds(120));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    EXPECT_NE(result.out.find("Verdict:       GOOD"), std::string::npos) << result.out;
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.chip, ChipModel::Qmc5883l);
+    EXPECT_EQ(cal.gain_lsb_per_gauss, 12000);
+    EXPECT_EQ(cal.method, CalibrationMethod::SixFace);
+}
+
 }  // namespace
 }  // namespace magcald::test

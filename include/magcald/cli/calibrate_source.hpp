@@ -41,7 +41,7 @@ private:
 // Readings through the daemon's ReadRaw, in small batches.
 class DbusSource final : public SampleSource {
 public:
-    DbusSource(DaemonClient& daemon, double gain_lsb_per_gauss);
+    DbusSource(DaemonClient& daemon, double gain_lsb_per_gauss, ChipModel chip);
     RawReading next() override;
     double gain_lsb_per_gauss() const override { return gain_; }
     std::string description() const override;
@@ -49,10 +49,11 @@ public:
 private:
     DaemonClient* daemon_;
     double gain_;
+    ChipModel chip_;
     std::deque<RawReading> queue_;
 };
 
 // -4096 (HMC5883L) or a rail -32768 / +32767 (QMC5883L) on any axis marks a saturated reading.
-RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw);
+RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw, ChipModel chip);
 
 }  // namespace magcald::cli
