@@ -162,7 +162,7 @@ double counts_to_ut(const CentreOptions& options) {
 
 double FaceCentres::centre_sigma_ut(Face face) const { return noise_ut * std::sqrt((*this)[face].variance_factor); }
 
-void check_fit_samples(const Samples& samples) {
+void check_fit_samples(const Samples& samples, double gain_lsb_per_gauss) {
     static constexpr const char* kAxisNames[3] = {"x", "y", "z"};
     for (std::size_t i = 0; i < samples.size(); ++i) {
         const Sample& s = samples[i];
@@ -170,8 +170,8 @@ void check_fit_samples(const Samples& samples) {
         for (int axis = 0; axis < 3; ++axis) {
             if (!std::isfinite(s.raw[axis]))
                 throw FitError(where + " has a non-finite " + kAxisNames[axis] + " value");
-            if (s.raw[axis] == kSaturatedCount)
-                throw FitError(where + " is saturated (-4096 on " + kAxisNames[axis] +
+            if (is_saturated_count(s.raw[axis], gain_lsb_per_gauss))
+                throw FitError(where + " is saturated (" + std::to_string(static_cast<int>(s.raw[axis])) + " on " + kAxisNames[axis] +
                                "): the field overflowed the gain range; use a lower gain or move away from magnets");
         }
         if (s.turn_deg && !std::isfinite(*s.turn_deg)) throw FitError(where + " has a non-finite turn value");
@@ -179,7 +179,7 @@ void check_fit_samples(const Samples& samples) {
 }
 
 FaceCentres seed_face_centres(const Samples& samples, const CentreOptions& options) {
-    check_fit_samples(samples);
+    check_fit_samples(samples, options.gain_lsb_per_gauss);
     const auto faces = group_by_face(samples, counts_to_ut(options));
     FaceCentres centres;
     NoiseTally tally;
@@ -202,7 +202,7 @@ FaceCentres seed_face_centres(const Samples& samples, const CentreOptions& optio
 }
 
 FaceCentres six_face_centres(const Samples& samples, const CentreOptions& options) {
-    check_fit_samples(samples);
+    check_fit_samples(samples, options.gain_lsb_per_gauss);
     const auto faces = group_by_face(samples, counts_to_ut(options));
     FaceCentres centres;
     NoiseTally tally;

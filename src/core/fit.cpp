@@ -209,7 +209,7 @@ Quality evaluate_quality(const Calibration& cal, const Samples& samples) {
     double sum = 0.0, sum_sq = 0.0;
     int n = 0;
     for (const Sample& s : samples) {
-        if (!s.raw.allFinite() || (s.raw.array() == static_cast<double>(kSaturatedCount)).any()) continue;
+        if (!s.raw.allFinite() || any_saturated(s.raw, cal.gain_lsb_per_gauss)) continue;
         const double strength = apply_calibration(cal, s.raw * counts_to_ut).norm();
         sum += strength;
         sum_sq += strength * strength;

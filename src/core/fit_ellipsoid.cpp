@@ -246,7 +246,7 @@ EllipsoidShape fit_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points, d
 }
 
 Calibration fit_ellipsoid(const Samples& samples, const FitOptions& options) {
-    check_fit_samples(samples);
+    check_fit_samples(samples, options.gain_lsb_per_gauss);
     const double to_ut = counts_to_ut(options);
     Samples free_rows;
     std::vector<Eigen::Vector3d> points;

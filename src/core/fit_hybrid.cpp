@@ -322,7 +322,7 @@ void check_rows(const Rows& rows) {
 }  // namespace
 
 Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
-    check_fit_samples(samples);
+    check_fit_samples(samples, options.gain_lsb_per_gauss);
     if (!(options.gain_lsb_per_gauss > 0.0) || !std::isfinite(options.gain_lsb_per_gauss))
         throw FitError(fmt::format("gain {} LSB/gauss is not a positive number", options.gain_lsb_per_gauss));
     const double to_ut = 100.0 / options.gain_lsb_per_gauss;

@@ -74,7 +74,7 @@ double corrected_coverage_percent(const Calibration& cal, const Samples& samples
     std::vector<Eigen::Vector3d> directions;
     directions.reserve(samples.size());
     for (const Sample& s : samples) {
-        if (!s.raw.allFinite() || (s.raw.array() == static_cast<double>(kSaturatedCount)).any()) continue;
+        if (!s.raw.allFinite() || any_saturated(s.raw, cal.gain_lsb_per_gauss)) continue;
         directions.push_back(apply_calibration(cal, counts_to_microtesla(s.raw, cal.gain_lsb_per_gauss)));
     }
     return 100.0 * sphere_coverage(directions);

@@ -128,7 +128,7 @@ std::string render_calibration_svg(const Samples& samples, const Calibration& ca
         const std::size_t f = s.face ? face_index(*s.face) : 6;
         const std::size_t stride = std::max<std::size_t>(1, per_face[f] / static_cast<std::size_t>(options.points_per_face));
         if (seen[f]++ % stride != 0) continue;
-        if ((s.raw.array() == static_cast<double>(kSaturatedCount)).any()) continue;
+        if (any_saturated(s.raw, cal.gain_lsb_per_gauss)) continue;
         const Eigen::Vector3d ut = s.raw * to_ut;
         raw.points.emplace_back(ut, f);
         corrected.points.emplace_back(apply_calibration(cal, ut), f);

@@ -86,6 +86,23 @@ TEST(FitRefusals, SaturatedSampleIsNamed) {
     }
 }
 
+// The saturation mark is the chip's, told by the gain: -4096 is the HMC5883L's overflow but an
+// ordinary QMC5883L count (12000 or 3000 LSB/G), whose axes rail at -32768 / +32767.
+TEST(FitRefusals, SaturationIsTheChipsMarkToldByTheGain) {
+    EXPECT_TRUE(is_saturated_count(-4096, 1090));
+    EXPECT_FALSE(is_saturated_count(-4095, 1090));
+    EXPECT_FALSE(is_saturated_count(-4096, 12000));
+    EXPECT_TRUE(is_saturated_count(-32768, 12000));
+    EXPECT_TRUE(is_saturated_count(32767, 3000));
+    EXPECT_FALSE(is_saturated_count(32766, 3000));
+    Samples samples = seed_samples();
+    samples[7].raw.y() = 32767;
+    FitOptions qmc;
+    qmc.gain_lsb_per_gauss = 12000;
+    EXPECT_THAT(fit_error_of([&] { fit(CalibrationMethod::Seed, samples, qmc); }),
+                AllOf(HasSubstr("sample 8"), HasSubstr("saturated (32767 on y)")));
+}
+
 TEST(FitRefusals, NonFiniteSampleIsNamed) {
     Samples samples = seed_samples();
     samples[2].raw.z() = std::numeric_limits<double>::quiet_NaN();

@@ -32,8 +32,9 @@ struct CentreOptions {
     double min_turn_coverage_deg = 270.0;  // a whole-turn face must cover this much of the turn
 };
 
-// Refuses (FitError) saturated (-4096) or non-finite samples, naming the sample and face.
-void check_fit_samples(const Samples& samples);
+// Refuses (FitError) saturated (is_saturated_count at the gain) or non-finite samples, naming
+// the sample and face.
+void check_fit_samples(const Samples& samples, double gain_lsb_per_gauss);
 
 // The paper's rule: on every face the mean of the samples at turn 0 and at turn 180 (a few
 // tenths of a degree of labelling slack); Pc = (P1 + P2) / 2. Throws FitError naming the face

@@ -26,6 +26,18 @@ int face_sign(Face face);
 // The HMC5883L reports -4096 on an axis whose ADC over- or under-flowed.
 inline constexpr int kSaturatedCount = -4096;
 
+// Whether a count is the chip's saturation mark, told by the gain the counts were taken at:
+// at the QMC5883L's gains (3000 and 12000 LSB/G, beyond every HMC5883L gain) an axis rails
+// at -32768 / +32767 and -4096 is an ordinary count; at the HMC5883L's, -4096 marks an overflow.
+inline bool is_saturated_count(double count, double gain_lsb_per_gauss) {
+    if (gain_lsb_per_gauss >= 3000) return count <= -32768 || count >= 32767;
+    return count == kSaturatedCount;
+}
+inline bool any_saturated(const Eigen::Vector3d& counts, double gain_lsb_per_gauss) {
+    return is_saturated_count(counts.x(), gain_lsb_per_gauss) || is_saturated_count(counts.y(), gain_lsb_per_gauss) ||
+           is_saturated_count(counts.z(), gain_lsb_per_gauss);
+}
+
 struct Sample {
     Eigen::Vector3d raw;             // raw counts, X Y Z (sensor order, not chip register order)
     std::optional<Face> face;        // which face was up; empty for free-rotation data
