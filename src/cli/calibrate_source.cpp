@@ -7,54 +7,59 @@
 
 namespace magcald::cli {
 
-RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw) {
+RawReading raw_reading_from_counts(const std::array<std::int16_t, 3>& raw, ChipModel chip) {
     RawReading reading;
     for (int i = 0; i < 3; ++i) {
         reading.counts[i] = raw[static_cast<std::size_t>(i)];
-        if (raw[static_cast<std::size_t>(i)] == kSaturatedCount) reading.saturated = true;
+        const std::int16_t count = raw[static_cast<std::size_t>(i)];
+        // -4096 is the HMC5883L's overflow mark but an ordinary QMC5883L count; its rails are
+        // -32768 and +32767.
+        const bool saturated = chip == ChipModel::Qmc5883l ? count == -32768 || count == 32767 : count == kSaturatedCount;
+        if (saturated) reading.saturated = true;
     }
     return reading;
 }
 
 namespace {
 
-// The calibration runs at the daemon's default gain, as fast as the chip goes, with the
-// chip's own 8x averaging: the noise the stillness test expects.
+// The chip's default gain, as fast as it goes up to 75 Hz, and the HMC5883L's own 8x
+// averaging: the noise the stillness test expects.
 void configure_for_calibration(chip::Sensor& sensor) {
-    sensor.driver().configure(chip::Hmc5883l::continuous_settings(chip::Hmc5883l::kDefaultGain,
-                                                                  chip::Hmc5883l::Averaging::X8, 75.0));
+    chip::MeasurementSettings settings;
+    settings.sample_rate_hz = 75;
+    if (sensor.model() == ChipModel::Hmc5883l) settings.averaging = 8;
+    sensor.chip().configure(settings);
 }
 
-chip::Sensor open_and_configure(std::unique_ptr<i2c::Device> device) {
-    chip::Sensor sensor = chip::Sensor::open(std::move(device));
+chip::Sensor configured(chip::Sensor sensor) {
     configure_for_calibration(sensor);
     return sensor;
 }
 
 }  // namespace
 
-DirectSource::DirectSource(std::unique_ptr<i2c::Device> device) : sensor_(open_and_configure(std::move(device))) {}
+DirectSource::DirectSource(chip::Sensor sensor) : sensor_(configured(std::move(sensor))) {}
 
 RawReading DirectSource::next() {
-    const auto reading = sensor_.driver().read();
-    return raw_reading_from_counts(reading.raw);
+    const chip::Measurement reading = sensor_.chip().read();
+    RawReading raw = raw_reading_from_counts(reading.raw, sensor_.model());
+    raw.saturated = reading.saturated;  // the driver's word (an OVL without a rail counts too)
+    return raw;
 }
 
 void DirectSource::recover() { configure_for_calibration(sensor_); }
 
-double DirectSource::gain_lsb_per_gauss() const {
-    return chip::Hmc5883l::gain_lsb_per_gauss(sensor_.driver().settings().gain);
-}
+double DirectSource::gain_lsb_per_gauss() const { return sensor_.chip().gain_lsb_per_gauss(); }
 
 std::string DirectSource::description() const { return sensor_.description(); }
 
-DbusSource::DbusSource(DaemonClient& daemon, double gain_lsb_per_gauss)
-    : daemon_(&daemon), gain_(gain_lsb_per_gauss) {}
+DbusSource::DbusSource(DaemonClient& daemon, double gain_lsb_per_gauss, ChipModel chip)
+    : daemon_(&daemon), gain_(gain_lsb_per_gauss), chip_(chip) {}
 
 RawReading DbusSource::next() {
     if (queue_.empty()) {
         // One sample a call keeps the keys responsive at the daemon's rate (15 Hz by default).
-        for (const auto& raw : daemon_->read_raw(1)) queue_.push_back(raw_reading_from_counts(raw));
+        for (const auto& raw : daemon_->read_raw(1)) queue_.push_back(raw_reading_from_counts(raw, chip_));
         if (queue_.empty()) throw Error("the magcald daemon answered ReadRaw(1) with no samples");
     }
     RawReading reading = queue_.front();

@@ -2,16 +2,30 @@
 
 #include "magcald/i2c/linux_device.hpp"
 #include "magcald/io/demo_sim.hpp"
+#include "magcald/sim/sim_board.hpp"
 
-#include <cerrno>
+#include <map>
 
 namespace magcald::io {
 
+std::shared_ptr<sim::SimBoard> demo_board(const std::string& name, std::optional<double> spin_deg_per_s) {
+    const std::optional<ChipModel> chip = sim::simulated_chip(name);
+    if (!chip) return nullptr;
+    // One board per name for the whole process: every open (each address probed, each
+    // re-open after a failure) sees the same chip, pose and control file position.
+    static std::map<std::string, std::shared_ptr<sim::SimBoard>> boards;
+    auto& board = boards[name];
+    if (!board) {
+        DemoOptions options = demo_options_from_environment();
+        if (spin_deg_per_s) options.spin_deg_per_s = *spin_deg_per_s;
+        board = make_demo_board(options, *chip);
+    }
+    return board;
+}
+
 std::unique_ptr<i2c::Device> open_i2c_device(const std::string& path, std::uint8_t address) {
-    if (path != "sim") return std::make_unique<i2c::LinuxDevice>(path, address);
-    auto sim = make_demo_sim(demo_options_from_environment());
-    if (address != sim::SimHmc5883l::kAddress) sim->unplug(EREMOTEIO);  // nothing answers there
-    return sim;
+    if (auto board = demo_board(path)) return board->open(address);
+    return std::make_unique<i2c::LinuxDevice>(path, address);
 }
 
 }  // namespace magcald::io

@@ -90,15 +90,17 @@ TEST(DbusApi, IntrospectionShowsTheInstalledInterface) {
           "SampleRate", "State", "Calibrated", "CalibrationMethod", "CalibrationTimeUSec", "Chip", "Device",
           "Address", "GetSample", "ReadRaw", "ReloadCalibration", "SetCalibration", "DeclinationSource", "Location",
           "LocationDetail", "ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance",
-          "CalibrationExpectedErrorDeg"}) {
+          "CalibrationExpectedErrorDeg", "Reinitialisations"}) {
         EXPECT_THAT(r.out, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("<!-- " + member + ": ")) << member << " is documented";
     }
     // Const properties are annotated const, live and in the file.
-    EXPECT_THAT(r.out, HasSubstr("<property name=\"Chip\" type=\"s\" access=\"read\">\n   <annotation "
+    EXPECT_THAT(r.out, HasSubstr("<property name=\"Device\" type=\"s\" access=\"read\">\n   <annotation "
                                  "name=\"org.freedesktop.DBus.Property.EmitsChangedSignal\" value=\"const\"/>"));
-    EXPECT_THAT(xml, HasSubstr("<property name=\"Address\" type=\"q\" access=\"read\">\n   <annotation "
+    // Chip and Address follow a board swap: announced, not const.
+    EXPECT_THAT(r.out, HasSubstr("<property name=\"Chip\" type=\"s\" access=\"read\">\n  </property>"));
+    EXPECT_THAT(xml, HasSubstr("<property name=\"Device\" type=\"s\" access=\"read\">\n   <annotation "
                                "name=\"org.freedesktop.DBus.Property.EmitsChangedSignal\" value=\"const\"/>"));
 }
 
@@ -280,6 +282,9 @@ TEST(DbusApi, MountRotationTurnsTheFieldIntoTheBodyFrameAfterTheCalibration) {
 // the signals arrive here: a slow test process reading late must neither fail nor pass it.
 TEST(DbusApi, PropertiesChangedObeysTheRateLimitAndCarriesOnlyChanges) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n[Service]\nSignalRate=10\n"));
+    // The start-up's changes (starting -> running, the chip found) may still be held back by
+    // the rate limit (at most 100 ms at 10 Hz): let them out first.
+    f.client().watch_properties(300ms, [](const std::vector<std::string>&) {});
     // 75 samples a second, each changing Heading: at most 10 signals a second get out.
     const auto signals = f.client().collect_signals(20, 30s);
     ASSERT_EQ(signals.size(), 20u) << "the signals stopped coming";

@@ -19,7 +19,9 @@ struct CalibrateOptions {
     // The fit; empty: auto (hybrid's steps, the faces may be skipped, the best fit the readings support).
     std::optional<CalibrationMethod> method = CalibrationMethod::Hybrid;  // the most accurate (README)
     std::optional<std::string> device;   // --device; default: the daemon config's Device=
-    int address = 0x1E;
+    int address = 0;                     // --address; 0: the config's Address=, else the chip's own
+    std::string chip = "auto";           // --chip
+    bool chip_given = false;             // --chip on the command line (else the config's Chip=)
     int samples = 100;
     std::optional<std::string> record_path;
     std::optional<std::string> plot_path;

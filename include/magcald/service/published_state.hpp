@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -63,9 +64,10 @@ struct PublishedState {
     std::uint64_t calibration_time_usec = 0;
     // The applied calibration's ExpectedHeadingErrorDeg; NaN when uncalibrated or not estimated.
     double calibration_expected_error_deg = kNaN;
-    ChipModel chip = ChipModel::Hmc5883l;  // const on the bus
+    std::optional<ChipModel> chip;   // the chip found (Chip=auto: none before the first probe)
     std::string device;              // const on the bus
-    std::uint16_t address = 0;       // const on the bus
+    std::uint16_t address = 0;       // of the chip found (or configured); 0 before
+    std::uint64_t reinitialisations = 0;  // configuration read-backs that found the chip reset
 };
 
 }  // namespace magcald::service
