@@ -68,7 +68,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     try {
         const magcald::service::DaemonConfig config = magcald::service::parse_config(text, "fuzz.conf");
         check_config_ranges(config);
-        (void)config.chip_settings();
+        (void)config.measurement_settings();
         (void)config.disturbance_limits();
         check(config.mount_matrix().allFinite(), "a non-finite mount matrix");
     } catch (const magcald::ParseError&) {

@@ -33,7 +33,7 @@ TEST(Properties, EveryRowHasAUniqueNameADocAndASignatureFromItsType) {
         EXPECT_GT(std::string(p.doc).size(), 10u) << p.name;
         EXPECT_EQ(find_property(p.name), &p);
     }
-    EXPECT_EQ(names.size(), 24u);
+    EXPECT_EQ(names.size(), 25u);
     EXPECT_STREQ(dbus_signature(find_property("Heading")->value(state)), "d");
     EXPECT_STREQ(dbus_signature(find_property("Field")->value(state)), "(ddd)");
     EXPECT_STREQ(dbus_signature(find_property("RawField")->value(state)), "(nnn)");

@@ -145,13 +145,21 @@ TEST(ServiceConfig, ASampleRateTooSmallForAPeriodIsRefused) {
     EXPECT_EQ(parse_config("[Sensor]\nSampleRate=0.1\n", "t").sample_rate_hz, 0.1);
 }
 
-// The chip's fastest output rate is the ceiling: 75 Hz is taken, anything above is refused.
+// The chip's fastest output rate is the ceiling: each chip's own when it is named (75 Hz is
+// taken, anything above refused), the fastest chip's (200 Hz) for Chip=auto.
 TEST(ServiceConfig, ASampleRateAboveTheChipsFastestIsRefused) {
-    EXPECT_EQ(parse_config("[Sensor]\nSampleRate=75\n", "t").sample_rate_hz, 75.0);
-    for (const char* rate : {"75.5", "76", "100", "1000"})
+    EXPECT_EQ(parse_config("[Sensor]\nChip=hmc5883l\nSampleRate=75\n", "t").sample_rate_hz, 75.0);
+    for (const char* rate : {"75.5", "76", "100"})
+        EXPECT_EQ(parse_error(std::string("[Sensor]\nChip=hmc5883l\nSampleRate=") + rate + "\n"),
+                  std::string("test.conf:3: [Sensor] SampleRate=") + rate +
+                      ": the HMC5883L measures at most 75 times a second")
+            << rate;
+    EXPECT_EQ(parse_config("[Sensor]\nSampleRate=200\n", "t").sample_rate_hz, 200.0);
+    for (const char* rate : {"200.5", "1000"})
         EXPECT_EQ(parse_error(std::string("[Sensor]\nSampleRate=") + rate + "\n"),
                   std::string("test.conf:2: [Sensor] SampleRate=") + rate +
-                      ": must be at least 0.1 and at most 75 (Hz, the chip's fastest rate)");
+                      ": must be at least 0.1 and at most 200 (Hz; the HMC5883L stops at 75)")
+            << rate;
 }
 
 TEST(ServiceConfig, LoadConfigMissingFileIsDefaultsOnlyWhenAllowed) {

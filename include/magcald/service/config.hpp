@@ -57,7 +57,7 @@ struct DaemonConfig {
 };
 
 std::string default_config_path();       // <sysconfdir>/magcald/magcald.conf
-std::string default_calibration_path();  // <localstatedir>/lib/magcald/calibration.conf
+std::string default_calibration_path();  // MAGCALD_STATE_DIR/calibration.conf: /var/lib/magcald, systemd's StateDirectory
 
 // Pure: text in, config out. Throws ParseError "SOURCE:LINE: [Section] Key=value: why".
 DaemonConfig parse_config(std::string_view text, std::string_view source_name);
