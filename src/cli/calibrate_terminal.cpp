@@ -127,8 +127,9 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total) 
 
 std::string progress_bar(double fraction, int width) {
     const int filled = std::clamp(static_cast<int>(std::lround(fraction * width)), 0, width);
-    return "[" + std::string(static_cast<std::size_t>(filled), '#') +
-           std::string(static_cast<std::size_t>(width - filled), '.') + "]";
+    // Not "[" + std::string&&: g++ 12 at -O3 warns -Wrestrict there (a false positive, GCC PR 105329).
+    return fmt::format("[{}{}]", std::string(static_cast<std::size_t>(filled), '#'),
+                       std::string(static_cast<std::size_t>(width - filled), '.'));
 }
 
 std::string status_line(const Procedure& procedure) {

@@ -35,7 +35,8 @@ void check_text(std::string_view text, std::string_view source, const IniOptions
 }  // namespace
 
 std::string quote_for_message(std::string_view text, std::size_t max_chars) {
-    return "'" + message_excerpt(text, max_chars) + "'";
+    // Not "'" + std::string&&: g++ 12 at -O3 warns -Wrestrict there (a false positive, GCC PR 105329).
+    return fmt::format("'{}'", message_excerpt(text, max_chars));
 }
 
 std::string message_excerpt(std::string_view text, std::size_t max_chars) {
