@@ -49,6 +49,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/systemd/CMakeLists.txt)
   add_subdirectory(systemd)
 endif()
 
+include(cmake/packaging.cmake)
+
 if(MAGCALD_BUILD_TESTS)
   enable_testing()
 endif()

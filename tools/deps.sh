@@ -15,4 +15,4 @@ apt-get install -y --no-install-recommends \
     cmake g++ make pkg-config git ca-certificates \
     libeigen3-dev libi2c-dev libsystemd-dev libcli11-dev libfmt-dev \
     libgtest-dev libgmock-dev libbenchmark-dev \
-    dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools
+    dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools dpkg-dev file
