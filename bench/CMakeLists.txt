@@ -28,3 +28,13 @@ target_link_libraries(magcald_calibration_benchmark PRIVATE magcald_cli Threads:
 # The soak's load generator (bench/soak.sh drives it; a program, not a test).
 add_executable(magcald_soak_client soak_client.cpp)
 target_link_libraries(magcald_soak_client PRIVATE magcald_service)
+
+# The cost at the floor (bench/floor.sh): the per-sample path stage by stage, and the bare
+# sd-event timer loop on the same bus that the daemon's CPU time and RSS are compared with.
+# The loop links libsystemd only: no project code, so what it costs is the floor.
+if(benchmark_FOUND)
+  add_executable(magcald_sample_path_benchmark sample_path_benchmark.cpp)
+  target_link_libraries(magcald_sample_path_benchmark PRIVATE magcald_chip magcald_core benchmark::benchmark)
+endif()
+add_executable(magcald_bare_loop bare_loop.cpp)
+target_link_libraries(magcald_bare_loop PRIVATE PkgConfig::SYSTEMD)
