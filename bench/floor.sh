@@ -8,6 +8,8 @@
 #     libi2c) of the daemon on the LD_PRELOAD emulation of /dev/i2c-N.
 # Usage: bench/floor.sh [SECONDS=20] [BUILD_DIR=build-release]   (env RATE=75)
 # The build is Release, as packaged; it is configured with the benchmarks when they are missing.
+# Needs valgrind, strace and ltrace (apt-get install valgrind strace ltrace); what is missing
+# is said and skipped.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-20}
@@ -87,8 +89,12 @@ per_sample() {  # PID LABEL: strace -c attached for the window; syscalls per sam
             for (s in per) if (per[s] >= 0.05) printf " %s %.2f", s, per[s]
             printf "\n" }' "$work/strace.$1"
 }
-per_sample "$daemon_pid" daemon
-per_sample "$bare_pid" "bare loop"
+if command -v strace >/dev/null; then
+    per_sample "$daemon_pid" daemon
+    per_sample "$bare_pid" "bare loop"
+else
+    echo "  strace not installed: syscalls not counted"
+fi
 if command -v ltrace >/dev/null; then
     ltrace -c -f -p "$daemon_pid" -e 'i2c_smbus_*' -o "$work/ltrace" 2>/dev/null &
     tracer=$!
