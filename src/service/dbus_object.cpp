@@ -91,6 +91,34 @@ int read_calibration_keys(sd_bus_message* m, std::vector<CalibrationKey>& keys, 
     return sd_bus_message_exit_container(m);
 }
 
+// The signal sd_bus_emit_properties_changed_strv would send (every changed property with its
+// value, no invalidated ones: all of them are EMITS_CHANGE), built straight from the property
+// table: sd-bus's own looks each name up in the object tree and calls its getter, about 51 000
+// instructions a signal, a third of all the daemon ran at 75 Hz (bench/floor.sh).
+int send_properties_changed(sd_bus* bus, const std::vector<const char*>& changed, const PublishedState& state) {
+    sd_bus_message* raw = nullptr;
+    int r = sd_bus_message_new_signal(bus, &raw, kObjectPath, "org.freedesktop.DBus.Properties", "PropertiesChanged");
+    MessagePtr message(raw);
+    if (r >= 0) r = sd_bus_message_append(message.get(), "s", kInterface);
+    if (r >= 0) r = sd_bus_message_open_container(message.get(), 'a', "{sv}");
+    for (const char* name : changed) {
+        if (r < 0) break;
+        const Property* property = find_property(name);
+        if (!property) continue;  // changed_properties only names the table's own
+        const PropertyValue value = property->value(state);
+        r = sd_bus_message_open_container(message.get(), 'e', "sv");
+        if (r >= 0) r = sd_bus_message_append(message.get(), "s", name);
+        if (r >= 0) r = sd_bus_message_open_container(message.get(), 'v', dbus_signature(value));
+        if (r >= 0) r = append_value(message.get(), value);
+        if (r >= 0) r = sd_bus_message_close_container(message.get());
+        if (r >= 0) r = sd_bus_message_close_container(message.get());
+    }
+    if (r >= 0) r = sd_bus_message_close_container(message.get());
+    if (r >= 0) r = sd_bus_message_append(message.get(), "as", 0);  // nothing invalidated
+    if (r >= 0) r = sd_bus_send(bus, message.get(), nullptr);
+    return r;
+}
+
 }  // namespace
 
 // A method of the interface: its vtable entry and its documentation, side by side.
@@ -212,8 +240,7 @@ void DbusObject::emit_changes() {
     changed_.clear();
     changed_properties(announced_, state_, changed_);
     if (changed_.empty()) return;
-    changed_.push_back(nullptr);
-    const int r = sd_bus_emit_properties_changed_strv(bus_, kObjectPath, kInterface, const_cast<char**>(changed_.data()));
+    const int r = send_properties_changed(bus_, changed_, state_);
     if (r < 0) log(LogLevel::Warning, "cannot emit PropertiesChanged: {}", std::strerror(-r));
     announced_ = state_;
     limiter_.signalled(now_usec());
