@@ -60,6 +60,7 @@ TEST(DbusApi, EveryPropertyReadsWithBusctl) {
         EXPECT_EQ(r.exit_code, 0) << property << ": " << r.err;
         EXPECT_EQ(r.out, value + "\n") << property;
     }
+    EXPECT_TRUE(std::isnan(f.client().get_double("CalibrationExpectedErrorDeg"))) << "uncalibrated: unknown, not 0";
     for (const std::string property : {"Heading", "TrueHeading", "FieldStrength"}) {
         const auto r = busctl_get(f, property);
         ASSERT_EQ(r.exit_code, 0) << property << ": " << r.err;
@@ -88,7 +89,8 @@ TEST(DbusApi, IntrospectionShowsTheInstalledInterface) {
          {"Heading", "TrueHeading", "Declination", "Field", "FieldStrength", "RawField", "TimestampUSec",
           "SampleRate", "State", "Calibrated", "CalibrationMethod", "CalibrationTimeUSec", "Chip", "Device",
           "Address", "GetSample", "ReadRaw", "ReloadCalibration", "SetCalibration", "DeclinationSource", "Location",
-          "LocationDetail", "ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance"}) {
+          "LocationDetail", "ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance",
+          "CalibrationExpectedErrorDeg"}) {
         EXPECT_THAT(r.out, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("<!-- " + member + ": ")) << member << " is documented";
@@ -117,8 +119,17 @@ TEST(DbusApi, GetSampleIsOneConsistentSnapshot) {
     }
     const auto s = f.client().get_sample();
     EXPECT_LT(realtime_usec() - s.timestamp_usec, 2'000'000u);
-    EXPECT_NEAR(f.client().get_double("FieldStrength"), f.client().get_field().norm(), 10.0)
-        << "the field keeps its size while the sim turns";
+    // FieldStrength is |Field| of the same sample: both read between two equal TimestampUSec.
+    ASSERT_TRUE(eventually(
+        [&] {
+            const std::uint64_t before = f.client().get_sample().timestamp_usec;
+            const double strength = f.client().get_double("FieldStrength");
+            const Eigen::Vector3d field = f.client().get_field();
+            if (f.client().get_sample().timestamp_usec != before) return false;  // a sample came in between
+            EXPECT_NEAR(strength, field.norm(), 1e-12 * field.norm());
+            return true;
+        },
+        10s));
 }
 
 TEST(DbusApi, HeadingMatchesTheSimulatorWithinHalfADegreeOnceCalibrated) {
@@ -132,12 +143,14 @@ TEST(DbusApi, HeadingMatchesTheSimulatorWithinHalfADegreeOnceCalibrated) {
         ASSERT_TRUE(eventually([&] { return std::abs(heading_difference(f.client().get_double("Heading"), truth)) < 3; }, 5s));
         const double heading = mean_heading(sample_headings(f.client(), 40));
         EXPECT_NEAR(heading_difference(heading, truth), 0.0, 0.5) << "truth " << truth;
-        EXPECT_NEAR(heading_difference(f.client().get_double("TrueHeading"), truth + 2), 0.0, 2.0);
+        // TrueHeading is that sample's Heading plus the 2 degrees of Declination, exactly.
+        const auto sample = f.client().get_sample();
+        EXPECT_NEAR(heading_difference(sample.true_heading, sample.heading), 2.0, 1e-9) << "truth " << truth;
     }
     // Uncalibrated, the demo sensor's hard iron pulls the heading well off.
     f.control("heading 120");
     ASSERT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "identity"), "");
-    std::this_thread::sleep_for(100ms);
+    ASSERT_TRUE(wait_for_fresh_sample(f.client(), 10s));
     EXPECT_GT(std::abs(heading_difference(mean_heading(sample_headings(f.client(), 20)), 120)), 1.0);
 }
 
@@ -258,24 +271,22 @@ TEST(DbusApi, MountRotationTurnsTheFieldIntoTheBodyFrameAfterTheCalibration) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\nMountRotation=0 0 90\n", {"heading 100"}));
     const auto exact = exact_demo_calibration(1);
     ASSERT_EQ(f.client().set_calibration(exact.matrix, exact.offset, "six-face"), "");
-    std::this_thread::sleep_for(100ms);
+    ASSERT_TRUE(wait_for_fresh_sample(f.client(), 10s));
     const double heading = mean_heading(sample_headings(f.client(), 40));
     EXPECT_NEAR(heading_difference(heading, 190.0), 0.0, 0.5);
 }
 
+// The limit is checked on the samples the signals announce (their TimestampUSec), not on when
+// the signals arrive here: a slow test process reading late must neither fail nor pass it.
 TEST(DbusApi, PropertiesChangedObeysTheRateLimitAndCarriesOnlyChanges) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n[Service]\nSignalRate=10\n"));
-    std::vector<std::chrono::steady_clock::time_point> times;
-    std::map<std::string, int> seen;
-    f.client().watch_properties(2000ms, [&](const std::vector<std::string>& changed) {
-        times.push_back(std::chrono::steady_clock::now());
-        for (const auto& name : changed) ++seen[name];
-    });
     // 75 samples a second, each changing Heading: at most 10 signals a second get out.
-    EXPECT_GE(times.size(), 15u);
-    EXPECT_LE(times.size(), 21u);
-    for (std::size_t i = 1; i < times.size(); ++i)
-        EXPECT_GE(times[i] - times[i - 1], 80ms) << "signal " << i;
+    const auto signals = f.client().collect_signals(20, 30s);
+    ASSERT_EQ(signals.size(), 20u) << "the signals stopped coming";
+    EXPECT_EQ(signals_exceeding_rate(signals, 10.0), "");
+    std::map<std::string, int> seen;
+    for (const auto& signal : signals)
+        for (const auto& name : signal.changed) ++seen[name];
     EXPECT_GT(seen["Heading"], 10);
     EXPECT_GT(seen["TimestampUSec"], 10);
     // Unchanged and const properties are not announced.
@@ -285,10 +296,10 @@ TEST(DbusApi, PropertiesChangedObeysTheRateLimitAndCarriesOnlyChanges) {
 
 TEST(DbusApi, SlowerSignalRateFromTheConfig) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n[Service]\nSignalRate=2\n"));
-    int signals = 0;
-    f.client().watch_properties(2000ms, [&](const std::vector<std::string>&) { ++signals; });
-    EXPECT_GE(signals, 3);
-    EXPECT_LE(signals, 5);
+    const auto signals = f.client().collect_signals(6, 30s);
+    ASSERT_EQ(signals.size(), 6u) << "the signals stopped coming";
+    // Six signals at the default 10 a second would announce samples only half a second apart.
+    EXPECT_EQ(signals_exceeding_rate(signals, 2.0), "");
 }
 
 TEST(DbusApi, SighupReloadsConfigAndCalibrationAndRefusesBadFiles) {
