@@ -8,3 +8,7 @@ set(CMAKE_SYSTEM_PROCESSOR arm)
 set(MAGCALD_DEB_ARCHITECTURE armhf)
 set(MAGCALD_QEMU qemu-arm)
 include(${CMAKE_CURRENT_LIST_DIR}/debian-multiarch.cmake)
+# g++ notes "parameter passing for argument of type ... changed in GCC 7.1" on every
+# std::vector instantiation here: an ABI note about code built with GCC < 7.1, none of which
+# is linked in; silenced so real warnings stand out.
+set(CMAKE_CXX_FLAGS_INIT "-Wno-psabi")
