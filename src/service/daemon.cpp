@@ -35,8 +35,6 @@ namespace magcald::service {
 namespace {
 
 constexpr std::uint64_t kStatusIntervalUsec = 1'000'000;
-// A sample takes tens of microseconds; one the chip kept waiting took a status poll (1 ms or more).
-constexpr std::uint64_t kSlowTickUsec = 800;
 // Reconnecting to a bus that went away: first after 100 ms, then doubling up to 5 s.
 constexpr std::uint64_t kFirstReconnectUsec = 100'000;
 constexpr std::uint64_t kMaxReconnectUsec = 5'000'000;
@@ -432,18 +430,11 @@ void Daemon::tick() {
 
 int Daemon::on_tick(sd_event_source* source, std::uint64_t usec, void* userdata) {
     auto* self = static_cast<Daemon*>(userdata);
-    const std::uint64_t started = sys::monotonic_usec();
     guard_event("a sample", [&] { self->tick(); });  // a failure skips this sample, never the next
     // Next tick one period after this one was due (no drift); skip ticks we fell behind on.
     const std::uint64_t period = period_usec(self->config_.sample_rate_hz);
     std::uint64_t next = usec + period;
     const std::uint64_t now = sys::monotonic_usec();
-    // A tick that took long waited for the chip: in continuous mode it delivers a data set
-    // per output period, and a tick just before one polls and sleeps until it comes, every
-    // period alike. Moving the ticks to just after the data set the chip gave ends that
-    // (bench/floor.sh: the sleeps and the status reads they cost per sample go away). The
-    // tick's own duration, not its lateness: sd-event fires up to the accuracy late anyway.
-    if (now - started >= kSlowTickUsec) next = now + period;
     if (next <= now) next = now + period;
     sd_event_source_set_time(source, next);
     sd_event_source_set_enabled(source, SD_EVENT_ONESHOT);
