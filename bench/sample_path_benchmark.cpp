@@ -1,13 +1,13 @@
 // The daemon's per-sample path, stage by stage (Google Benchmark): decode (the HMC5883L
-// driver's status poll, block read and decoding, over an in-memory register file so the bus
-// itself costs nothing), scale (counts to uT), calibrate (M (raw - B), then the mount
+// driver's collect(): the one block read the daemon's schedule does per sample, and decoding,
+// over an in-memory register file so the bus itself costs nothing), scale (counts to uT), calibrate (M (raw - B), then the mount
 // rotation), heading (strength, inclination, heading, true heading), and all of it as the
-// daemon runs it (read() then compute_sample()).
+// daemon runs it (collect() then compute_sample()).
 //
 // `magcald_sample_path_benchmark --repeat N` runs the whole path N times and nothing else, for
 // valgrind --tool=callgrind: bench/floor.sh runs two N and divides the difference, so start-up
 // and set-up cancel out and what is left is the instructions of one sample.
-#include "magcald/chip/hmc5883l.hpp"
+#include "magcald/chip/hmc5883l/hmc5883l.hpp"
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/compass.hpp"
 #include "magcald/core/heading.hpp"
@@ -80,7 +80,7 @@ struct Driver {
     chip::Hmc5883l chip = chip::Hmc5883l::open(device, [](std::chrono::microseconds) {});
     Driver() {
         chip.configure(chip::Hmc5883l::continuous_settings(chip::Hmc5883l::kDefaultGain, chip::Hmc5883l::Averaging::X8, 75));
-        chip.read();  // the first reading after configure() is the dropped stale one
+        chip.collect();  // the data set of the old settings
     }
 };
 
@@ -91,7 +91,7 @@ RawSample raw_of(const chip::Hmc5883l::Reading& reading) {
 
 void BM_Decode(benchmark::State& state) {
     Driver driver;
-    for (auto _ : state) benchmark::DoNotOptimize(driver.chip.read());
+    for (auto _ : state) benchmark::DoNotOptimize(driver.chip.collect());
 }
 BENCHMARK(BM_Decode);
 
@@ -130,7 +130,7 @@ void BM_SamplePath(benchmark::State& state) {
     Driver driver;
     const CompassSettings settings = daemon_settings();
     std::uint64_t timestamp = 1'700'000'000'000'000;
-    for (auto _ : state) benchmark::DoNotOptimize(compute_sample(raw_of(driver.chip.read()), settings, ++timestamp));
+    for (auto _ : state) benchmark::DoNotOptimize(compute_sample(raw_of(driver.chip.collect()), settings, ++timestamp));
 }
 BENCHMARK(BM_SamplePath);
 
@@ -139,7 +139,7 @@ int repeat(long count) {
     Driver driver;
     const CompassSettings settings = daemon_settings();
     double sum = 0;
-    for (long i = 0; i < count; ++i) sum += compute_sample(raw_of(driver.chip.read()), settings, static_cast<std::uint64_t>(i)).heading_deg;
+    for (long i = 0; i < count; ++i) sum += compute_sample(raw_of(driver.chip.collect()), settings, static_cast<std::uint64_t>(i)).heading_deg;
     std::printf("%ld samples, mean heading %.3f deg\n", count, count > 0 ? sum / static_cast<double>(count) : 0.0);
     return 0;
 }

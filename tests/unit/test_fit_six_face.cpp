@@ -40,7 +40,10 @@ TEST(FitSixFace, RemovesAllLinearErrorsFromWholeTurns) {
         sim::SensorModel recorder = model;
         const Calibration cal = fit_six_face(record_whole_turns(recorder, 72));
         EXPECT_EQ(cal.method, CalibrationMethod::SixFace);
-        EXPECT_LT(level_heading_error(cal, model).rms_deg, 0.2) << "seed " << seed;
+        // What is left is the noise's (72 readings a face at 2 counts): 0.07-0.19 degrees over
+        // these seeds on amd64; seed 1 gives 0.21 on aarch64 and armhf (tools/cross-test.sh),
+        // whose libm turns the same seed into other readings. A quarter above the worst seen.
+        EXPECT_LT(level_heading_error(cal, model).rms_deg, 0.25) << "seed " << seed;
         EXPECT_LT(cal.quality.field_spread_percent, 0.5);
         EXPECT_EQ(cal.quality.sample_count, 6 * 72);
         // Residuals in two directions of each of 72 readings on 6 faces, 8 unknowns per face:
