@@ -152,7 +152,8 @@ TEST(ServiceConfig, ASampleRateAboveTheChipsFastestIsRefused) {
     for (const char* rate : {"75.5", "76", "100"})
         EXPECT_EQ(parse_error(std::string("[Sensor]\nChip=hmc5883l\nSampleRate=") + rate + "\n"),
                   std::string("test.conf:3: [Sensor] SampleRate=") + rate +
-                      ": the HMC5883L measures at most 75 times a second")
+                      ": the HMC5883L measures at most 75 times a second (output rates 0.75, 1.5, 3, 7.5, 15, "
+                      "30, 75 Hz): a sample rate of " + rate + " Hz is out of reach")
             << rate;
     EXPECT_EQ(parse_config("[Sensor]\nSampleRate=200\n", "t").sample_rate_hz, 200.0);
     for (const char* rate : {"200.5", "1000"})
