@@ -48,7 +48,7 @@ ColumnLayout parse_header(std::string_view header_line, const RowContext& where)
     const std::vector<std::string_view> fields = split_fields(header_line, ',');
     for (std::size_t i = 0; i < fields.size(); ++i) {
         const std::string name = to_lower(trim(fields[i]));
-        layout.names.push_back(std::string(trim(fields[i])));
+        layout.names.emplace_back(trim(fields[i]));
         if (name.empty()) continue;  // an unnamed column (e.g. a trailing comma) is ignored
         if (auto [it, inserted] = seen.emplace(name, i); !inserted) {
             where.fail(fmt::format("duplicate column '{}' in the header (columns {} and {})",

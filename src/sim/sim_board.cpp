@@ -2,15 +2,14 @@
 
 #include "magcald/core/error.hpp"
 
-#include <cstdio>
+#include <string_view>
 
 namespace magcald::sim {
 namespace {
 
 std::string hex_address(std::uint8_t address) {
-    char text[8];
-    std::snprintf(text, sizeof text, "0x%02x", address);
-    return text;
+    constexpr std::string_view kDigits = "0123456789abcdef";
+    return {'0', 'x', kDigits[address >> 4], kDigits[address & 0xF]};
 }
 
 // One address on the board's bus.
@@ -41,7 +40,7 @@ private:
 
 }  // namespace
 
-SimBoard::SimBoard(SensorModel model, Clock clock, ChipModel chip, std::string description)
+SimBoard::SimBoard(SensorModel model, const Clock& clock, ChipModel chip, std::string description)
     : description_(std::move(description)),
       hmc_(model, clock, description_ + " (HMC5883L)"),
       qmc_(std::move(model), clock, description_ + " (QMC5883L)"),

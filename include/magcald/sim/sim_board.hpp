@@ -25,7 +25,7 @@ class SimBoard final : public SimTarget, public std::enable_shared_from_this<Sim
 public:
     using Clock = SimHmc5883l::Clock;
 
-    SimBoard(SensorModel model, Clock clock, ChipModel chip, std::string description);
+    SimBoard(SensorModel model, const Clock& clock, ChipModel chip, std::string description);
 
     // A view of the bus at `address` (transactions fail with EREMOTEIO unless the chip the
     // board carries answers there). Keeps the board alive.
