@@ -640,7 +640,7 @@ TEST_F(CliTest, CalibrateOnTheSimulatedQmc5883lRecordsTheChip) {
     const Calibration cal = io::load_calibration(path("cal.conf"));
     EXPECT_EQ(cal.chip, ChipModel::Qmc5883l);
     EXPECT_EQ(cal.gain_lsb_per_gauss, 12000);
-    EXPECT_EQ(cal.method, CalibrationMethod::SixFace);
+    EXPECT_EQ(cal.method, CalibrationMethod::Hybrid) << "calibrate's default";
 }
 
 }  // namespace
