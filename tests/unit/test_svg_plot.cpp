@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <numbers>
-#include <regex>
 
 namespace magcald {
 namespace {
@@ -77,16 +76,26 @@ TEST(SvgPlot, FreeRotationRowsGetTheirLegendAndADirectionMapWithTheGapsLeftEmpty
     const std::size_t path = svg.find("<path d=\"", map) + 9;
     const std::string dots = svg.substr(path, svg.find('"', path) - path);
     EXPECT_EQ(count(dots, "h0"), 40u);
-    const std::regex y_of("M[-0-9.]+ ([-0-9.]+)h0");
-    std::smatch rect;
-    ASSERT_TRUE(std::regex_search(svg, rect, std::regex("<rect x=\"[0-9.]+\" y=\"([0-9.]+)\" width=\"[0-9.]+\" "
-                                                        "height=\"([0-9.]+)\" fill=\"#f4f4f8\"")));
-    const double top = std::stod(rect[1]), middle = top + std::stod(rect[2]) / 2;
-    for (auto it = std::sregex_iterator(dots.begin(), dots.end(), y_of); it != std::sregex_iterator(); ++it) {
-        const double y = std::stod((*it)[1]);
+    // (No std::regex: g++ 12 warns inside it under the sanitizers, a false positive.)
+    const std::size_t rect_at = svg.rfind("<rect ", map);
+    ASSERT_NE(rect_at, std::string::npos);
+    const std::string rect = svg.substr(rect_at, map - rect_at);
+    auto attribute = [&](const std::string& name) {
+        const std::size_t at = rect.find(" " + name + "=\"");
+        EXPECT_NE(at, std::string::npos) << name << " in " << rect;
+        return std::stod(rect.substr(at + name.size() + 3));
+    };
+    const double top = attribute("y"), middle = top + attribute("height") / 2;
+    std::size_t dots_seen = 0;
+    for (std::size_t at = dots.find('M'); at != std::string::npos; at = dots.find('M', at + 1)) {
+        const std::size_t space = dots.find(' ', at);
+        ASSERT_NE(space, std::string::npos) << dots.substr(at, 20);
+        const double y = std::stod(dots.substr(space + 1));
+        ++dots_seen;
         EXPECT_GT(y, top);
         EXPECT_LT(y, middle);
     }
+    EXPECT_EQ(dots_seen, 40u);
 }
 
 TEST(SvgPlot, MarksSixCircleCentresAndThreeAxesInEveryPanel) {
