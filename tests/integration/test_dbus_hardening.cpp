@@ -15,6 +15,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <thread>
 
 namespace magcald::testing {
@@ -177,7 +178,13 @@ TEST(DbusHardening, AFloodOfReadRawCallsNeitherGrowsTheDaemonNorStopsSampling) {
     EXPECT_EQ(refused(), 100 * 128 - 64);
     EXPECT_TRUE(f.daemon().running());
     const long rss_after = status_kb(daemon, "VmRSS");
+#ifndef __SANITIZE_ADDRESS__
     EXPECT_LT(rss_after - rss_before, 4 * 1024) << "kB; before " << rss_before << ", after " << rss_after;
+#else
+    // Under AddressSanitizer freed memory waits in its quarantine (256 MB) instead of being
+    // reused, so RSS measures the sanitizer, not the daemon: the bound is the normal pass's.
+    std::printf("AddressSanitizer build: RSS %ld -> %ld kB not judged (quarantine)\n", rss_before, rss_after);
+#endif
     EXPECT_GT(f.client().get_u64("TimestampUSec"), stamp_before) << "sampling went on";
 }
 
