@@ -15,15 +15,13 @@ namespace {
 
 using namespace std::chrono_literals;
 
-TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
-    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n", {"heading 0"}));
-    ASSERT_FALSE(f.client().get_bool("Calibrated"));
-    test::PtySession pty({"calibrate", "--method", "six-face", "--bus", f.address(), "--samples", "60"},
-                         {"TERM=dumb"});
-    ASSERT_TRUE(pty.wait_for("readings come through its ReadRaw")) << test::screen_text(pty.output());
+// The six faces turned whole on the simulated brick (steps first_step.. of total_steps), then
+// the result saved through the daemon.
+void turn_the_faces_and_hand_over(DaemonFixture& f, test::PtySession& pty, int first_step, int total_steps) {
     const char* faces[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
     for (int i = 0; i < 6; ++i) {
-        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 6", i + 1))) << test::screen_text(pty.output());
+        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of {}", i + first_step, total_steps)))
+            << test::screen_text(pty.output());
         f.control(std::string("face ") + faces[i] + " 0");
         std::this_thread::sleep_for(300ms);
         pty.send("\r");
@@ -34,6 +32,16 @@ TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
     pty.send("y");
     ASSERT_TRUE(pty.wait_for("The running daemon took the new calibration")) << test::screen_text(pty.output());
     EXPECT_EQ(pty.wait_exit(), 0);
+}
+
+TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n", {"heading 0"}));
+    ASSERT_FALSE(f.client().get_bool("Calibrated"));
+    test::PtySession pty({"calibrate", "--method", "six-face", "--bus", f.address(), "--samples", "60"},
+                         {"TERM=dumb"});
+    ASSERT_TRUE(pty.wait_for("readings come through its ReadRaw")) << test::screen_text(pty.output());
+    turn_the_faces_and_hand_over(f, pty, 1, 6);
+    if (HasFatalFailure()) return;
 
     EXPECT_TRUE(f.client().get_bool("Calibrated"));
     EXPECT_EQ(f.client().get_string("CalibrationMethod"), "six-face");
@@ -66,19 +74,8 @@ TEST(DbusCalibrate, AHybridRunThroughTheDaemonIsAppliedAtOnce) {
         pty.read_for(40ms);
     }
     ASSERT_TRUE(pty.wait_for("Free rotation done: ")) << test::screen_text(pty.output());
-    const char* faces[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
-    for (int i = 0; i < 6; ++i) {
-        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 7", i + 2))) << test::screen_text(pty.output());
-        f.control(std::string("face ") + faces[i] + " 0");
-        std::this_thread::sleep_for(300ms);
-        pty.send("\r");
-        f.control("spin 90");
-        ASSERT_TRUE(pty.wait_for(fmt::format("Face {} done.", faces[i]), 40s)) << test::screen_text(pty.output());
-    }
-    ASSERT_TRUE(pty.wait_for("Save to")) << test::screen_text(pty.output());
-    pty.send("y");
-    ASSERT_TRUE(pty.wait_for("The running daemon took the new calibration")) << test::screen_text(pty.output());
-    EXPECT_EQ(pty.wait_exit(), 0);
+    turn_the_faces_and_hand_over(f, pty, 2, 7);
+    if (HasFatalFailure()) return;
 
     EXPECT_EQ(f.client().get_string("CalibrationMethod"), "hybrid");
     const Calibration stored = io::load_calibration(f.calibration_path());
