@@ -1,6 +1,7 @@
 #include "magcald/cli/calibrate_report.hpp"
 
 #include "magcald/core/fit_quality.hpp"
+#include "magcald/core/units.hpp"
 
 #include <fmt/core.h>
 
@@ -11,7 +12,6 @@
 namespace magcald::cli {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr double kMinVerticalUt = 10.0;    // below this the axis vectors drown in noise
 constexpr double kMinFieldUt = 20.0;       // Earth's field is 22..67 uT everywhere
 constexpr double kMaxFieldUt = 75.0;

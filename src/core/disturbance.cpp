@@ -1,4 +1,5 @@
 #include "magcald/core/disturbance.hpp"
+#include "magcald/core/units.hpp"
 
 #include <fmt/format.h>
 
@@ -8,8 +9,6 @@
 
 namespace magcald {
 namespace {
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 // A departure's part is judged only when it is a number (it has a reference).
 bool beyond(double value, double limit) { return std::isfinite(value) && std::abs(value) > limit; }

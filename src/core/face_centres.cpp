@@ -3,6 +3,7 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/planar_ellipse.hpp"
 #include "magcald/core/text.hpp"
+#include "magcald/core/units.hpp"
 
 #include <cmath>
 #include <string>
@@ -10,11 +11,6 @@
 
 namespace magcald {
 namespace {
-
-// Turn labels closer than this are one position (people type 180 or 179.9).
-constexpr double kPositionToleranceDeg = 0.5;
-// Rounding to whole counts alone leaves 1/sqrt(12) count of noise: never assume less.
-constexpr double kQuantisationNoiseCounts = 0.28867513459481287;
 
 std::string face_label(Face face) { return "face " + std::string(face_name(face)); }
 

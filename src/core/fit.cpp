@@ -6,6 +6,7 @@
 #include "magcald/core/fit_hybrid.hpp"
 #include "magcald/core/fit_quality.hpp"
 #include "magcald/core/text.hpp"
+#include "magcald/core/units.hpp"
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -16,7 +17,6 @@
 namespace magcald {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr const char* kAxisPairNames[3] = {"+x/-x", "+y/-y", "+z/-z"};
 
 Face plus_face(int axis) { return kAllFaces[static_cast<std::size_t>(2 * axis)]; }

@@ -5,6 +5,7 @@
 #include "magcald/core/fit_quality.hpp"
 #include "magcald/core/robust_least_squares.hpp"
 #include "magcald/core/sphere_coverage.hpp"
+#include "magcald/core/units.hpp"
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -14,10 +15,6 @@
 
 namespace magcald {
 namespace {
-
-constexpr double kDegToRad = std::numbers::pi / 180.0;
-// Rounding to whole counts alone leaves 1/sqrt(12) count of noise per axis.
-constexpr double kQuantisationNoiseCounts = 0.28867513459481287;
 
 struct Quadric {
     Eigen::Vector3d centre;

@@ -5,6 +5,7 @@
 #include "magcald/core/fit_ellipsoid.hpp"
 #include "magcald/core/fit_quality.hpp"
 #include "magcald/core/robust_least_squares.hpp"
+#include "magcald/core/units.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -20,9 +21,6 @@
 namespace magcald {
 namespace {
 
-constexpr double kQuantisationNoiseCounts = 0.28867513459481287;
-// Turn labels closer than this are one position (as in face_centres.cpp).
-constexpr double kPositionToleranceDeg = 0.5;
 // A face counts as turned when its readings spread over at least this share of the field.
 constexpr double kMinFaceSpread = 0.2;
 

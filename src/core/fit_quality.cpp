@@ -1,6 +1,7 @@
 #include "magcald/core/fit_quality.hpp"
 
 #include "magcald/core/sphere_coverage.hpp"
+#include "magcald/core/units.hpp"
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -10,8 +11,6 @@
 
 namespace magcald {
 namespace {
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 }  // namespace
 

@@ -1,12 +1,11 @@
 #include "magcald/core/heading.hpp"
+#include "magcald/core/units.hpp"
 
 #include <cmath>
 #include <numbers>
 
 namespace magcald {
 namespace {
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 // Wraps any angle into [0, 360); fmod keeps the sign of its argument, hence the fix-up,
 // and a tiny negative value would otherwise round up to exactly 360.

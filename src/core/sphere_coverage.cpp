@@ -1,4 +1,5 @@
 #include "magcald/core/sphere_coverage.hpp"
+#include "magcald/core/units.hpp"
 
 #include <algorithm>
 #include <array>
@@ -8,8 +9,6 @@
 
 namespace magcald {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 struct Collar {
     double z_top = 1.0;     // edges in z = cos(colatitude); equal area means equal steps in z per cell

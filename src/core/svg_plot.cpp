@@ -2,6 +2,7 @@
 
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
+#include "magcald/core/units.hpp"
 
 #include <Eigen/Dense>
 #include <fmt/core.h>
@@ -112,7 +113,6 @@ std::vector<std::pair<Eigen::Vector3d, std::size_t>> face_centres_ut(const Sampl
     return out;
 }
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kMapHeight = 160;  // the direction map's height, px; its width is the three panels'
 
 // The free rows' corrected directions on an equal-area map of the sphere (longitude across,

@@ -416,7 +416,9 @@ std::string document_interface(const std::string& node_xml, const std::map<std::
     const auto end = node_xml.find("</interface>", begin);
     if (begin == std::string::npos || end == std::string::npos)
         throw Error(fmt::format("introspection lacks interface {}", kInterface));
-    std::string body = " " + node_xml.substr(begin, end + std::strlen("</interface>") - begin);
+    // Appended, not " " + substr(): g++ 12 at -O3 sees a false -Wrestrict overlap in operator+.
+    std::string body(1, ' ');
+    body.append(node_xml, begin, end + std::strlen("</interface>") - begin);
 
     std::set<std::string> documented;
     std::string out;

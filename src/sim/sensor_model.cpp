@@ -1,12 +1,11 @@
 #include "magcald/sim/sensor_model.hpp"
+#include "magcald/core/units.hpp"
 
 #include <cmath>
 #include <numbers>
 
 namespace magcald::sim {
 namespace {
-
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 Eigen::Quaterniond about(const Eigen::Vector3d& axis, double angle_deg) {
     return Eigen::Quaterniond(Eigen::AngleAxisd(angle_deg * kDegToRad, axis.normalized()));

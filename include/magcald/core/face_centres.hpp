@@ -9,6 +9,10 @@
 
 namespace magcald {
 
+// Turn labels closer than this are one position (people type 180 or 179.9); the six-face
+// and hybrid fits both pair positions with it.
+inline constexpr double kPositionToleranceDeg = 0.5;
+
 struct FaceCentre {
     Eigen::Vector3d centre_ut = Eigen::Vector3d::Zero();
     double variance_factor = 0.0;  // centre variance per axis = factor * noise^2
