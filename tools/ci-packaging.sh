@@ -14,9 +14,12 @@ step() {  # NAME COMMAND...
     "$@"
     timings+=("$(printf '%-44s %4d s' "$name" $((SECONDS - start)))")
 }
-step "Release package, amd64 (tools/package.sh)" "$top/tools/package.sh" amd64
-step "install, check, purge (tools/check-package.sh)" "$top/tools/check-package.sh"
+# tools/test.sh's normal pass built build/ as the package is built (Release, for /usr):
+# packaging that build adds only the configure and cpack, not a second compile.
+step "Release package, amd64 (tools/package.sh)" "$top/tools/package.sh" amd64 "$top/build"
+step "install, check, purge (tools/check-package.sh)" "$top/tools/check-package.sh" "$(ls "$top"/build/magcald_*.deb)"
 step "cross packages (tools/cross-deps.sh aarch64)" "$top/tools/cross-deps.sh" aarch64
-step "aarch64 unit tests under qemu (tools/cross-test.sh)" "$top/tools/cross-test.sh" aarch64
+# -O1: the same code paths for a third less compile than -O2 (tools/cross-test.sh's default).
+step "aarch64 unit tests under qemu (tools/cross-test.sh)" env MAGCALD_CROSS_CXXFLAGS=-O1 "$top/tools/cross-test.sh" aarch64
 echo "== packaging and cross legs done in ${SECONDS} s:"
 printf '  %s\n' "${timings[@]}"

@@ -37,34 +37,52 @@ cmake --build "$build" -j"$jobs" --target "${targets[@]/#/magcald_fuzz_}"
 
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:allocator_may_return_null=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-summary=()
-failed=()
-for t in "${targets[@]}"; do
-    corpus=$build/corpus/$t        # grows across runs; the seeds stay untouched
-    findings=$build/findings/$t/
-    log=$build/fuzz-$t.log
-    mkdir -p "$corpus" "$findings"
-    echo "== fuzzing $t for $seconds s"
+results=$build/results
+rm -rf "$results"
+mkdir -p "$results"
+
+fuzz_one() {  # TARGET: runs it, leaves its summary line (and a mark if it failed) in $results
+    local t=$1 corpus=$build/corpus/$1 findings=$build/findings/$1/ log=$build/fuzz-$1.log status=0
+    mkdir -p "$corpus" "$findings"    # the corpus grows across runs; the seeds stay untouched
     # -max_len: the biggest seed is the 4.5 kB WMM file; 16 kB lets inputs grow past the
     # parsers' line limit (4096) without slowing every run. -timeout: a parser that spends a
     # second on 16 kB is a finding too.
-    status=0
     "$build/tests/fuzz/magcald_fuzz_$t" -max_total_time="$seconds" -max_len=16384 -timeout=5 \
         -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$findings" \
         "$corpus" "$top/tests/fuzz/$t" >"$log" 2>&1 || status=$?
+    local runs rate cov ft units
+    # A crashed run may lack some of these lines: "?" then, not an abort.
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n1)
     rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -n1)
-    cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n1 | cut -d' ' -f2)
-    ft=$(grep -o 'ft: [0-9]*' "$log" | tail -n1 | cut -d' ' -f2)
+    cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n1 | cut -d' ' -f2 || true)
+    ft=$(grep -o 'ft: [0-9]*' "$log" | tail -n1 | cut -d' ' -f2 || true)
     units=$(find "$corpus" -type f | wc -l)
-    summary+=("$(printf '%-17s %6s s %12s runs %8s/s  cov %6s  ft %6s  corpus %5s' \
-        "$t" "$seconds" "${runs:-?}" "${rate:-?}" "${cov:-?}" "${ft:-?}" "$units")")
+    printf '%-17s %6s s %12s runs %8s/s  cov %6s  ft %6s  corpus %5s\n' \
+        "$t" "$seconds" "${runs:-?}" "${rate:-?}" "${cov:-?}" "${ft:-?}" "$units" >"$results/$t"
     if [ "$status" -ne 0 ]; then
-        failed+=("$t")
-        echo "!! $t failed (exit $status); the last lines of $log:" >&2
-        tail -n 40 "$log" >&2
-        echo "!! the input is in $findings" >&2
+        touch "$results/$t.failed"
+        { echo "!! $t failed (exit $status); the last lines of $log:"; tail -n 40 "$log"
+          echo "!! the input is in $findings"; } >&2
     fi
+}
+
+# One target per core at a time: each fuzzer is a single process.
+echo "== fuzzing ${targets[*]} for $seconds s each, $jobs at a time"
+running=0
+for t in "${targets[@]}"; do
+    if [ "$running" -ge "$jobs" ]; then
+        wait -n
+        running=$((running - 1))
+    fi
+    fuzz_one "$t" &
+    running=$((running + 1))
+done
+wait
+summary=()
+failed=()
+for t in "${targets[@]}"; do
+    summary+=("$(cat "$results/$t")")
+    [ -e "$results/$t.failed" ] && failed+=("$t")
 done
 echo "== fuzzing summary (cov: instrumented edges reached; ft: libFuzzer's features)"
 printf '%s\n' "${summary[@]}"
