@@ -83,3 +83,6 @@ magcald_layer(cli SOURCES cli/*.cpp
   PUBLIC magcald_service magcald_io magcald_chip magcald_sim magcald_core magcald_sys CLI11::CLI11 fmt::fmt
   VIEW magcald/cli)
 target_compile_definitions(magcald_cli PRIVATE MAGCALD_VERSION="${PROJECT_VERSION}")
+# Compiled as two units, not sixteen: CLI11 is header-only and costs about 7 s of compile in
+# every file that includes it (g++ and clang-tidy alike); one unit per core of a 2-core machine.
+set_target_properties(magcald_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)

@@ -18,8 +18,13 @@ step() {  # NAME COMMAND...
 # packaging that build adds only the configure and cpack, not a second compile.
 step "Release package, amd64 (tools/package.sh)" "$top/tools/package.sh" amd64 "$top/build"
 step "install, check, purge (tools/check-package.sh)" "$top/tools/check-package.sh" "$(ls "$top"/build/magcald_*.deb)"
-step "cross packages (tools/cross-deps.sh aarch64)" "$top/tools/cross-deps.sh" aarch64
-# -O1: the same code paths for a third less compile than -O2 (tools/cross-test.sh's default).
+# .ci/run installs them beforehand, beside the builds.
+if command -v aarch64-linux-gnu-g++ >/dev/null && command -v qemu-aarch64 >/dev/null; then
+    echo "== cross packages: the aarch64 compiler and qemu are installed already"
+else
+    step "cross packages (tools/cross-deps.sh aarch64)" "$top/tools/cross-deps.sh" aarch64
+fi
+# -O1: the same code paths, about a sixth less compile than -O2 (tools/cross-test.sh's default).
 step "aarch64 unit tests under qemu (tools/cross-test.sh)" env MAGCALD_CROSS_CXXFLAGS=-O1 "$top/tools/cross-test.sh" aarch64
 echo "== packaging and cross legs done in ${SECONDS} s:"
 printf '  %s\n' "${timings[@]}"

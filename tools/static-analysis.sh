@@ -18,14 +18,19 @@ for tool in clang-tidy-14 cppcheck; do
 done
 if [ ! -f "$build/compile_commands.json" ]; then
     echo "== configuring $build for its compile_commands.json"
-    cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCALD_BUILD_TESTS=ON >/dev/null
+    cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCALD_BUILD_TESTS=ON -DCMAKE_EXPORT_COMPILE_COMMANDS=ON >/dev/null
 fi
 cd "$top"
 if [ $# -gt 0 ]; then
     sources=("$@")
 else
-    mapfile -t sources < <(find src -name '*.cpp' | sort)
+    # What the build compiles from src/: the files themselves, and for a layer built as a unity
+    # (the CLI, src/CMakeLists.txt) the unit that includes them, so its headers are read once.
+    mapfile -t sources < <(sed -n 's/^ *"file": "\(.*\)",\{0,1\}$/\1/p' "$build/compile_commands.json" | sort -u |
+        grep -E -e "^$top/src/" -e "^$build/src/.*/Unity/")
 fi
+# Findings in the project's headers, and in the src/ files a unity includes.
+header_filter="$(sed -n "s/^HeaderFilterRegex: '\(.*\)'$/\1/p" .clang-tidy)|^$top/src/.*\.cpp\$"
 filters=()
 # cppcheck names the files as the database does: absolute paths.
 for f in "${sources[@]}"; do filters+=(--file-filter="$(realpath -m "$f")"); done
@@ -37,10 +42,14 @@ logs=$(mktemp -d)
 trap 'rm -rf "$logs"' EXIT
 # One process per file, its output kept apart so parallel runs do not interleave; a failed
 # file leaves a mark. -Wno-unknown-warning-option: the database is g++'s.
+# The config named, not looked up: a unity file lives in the build folder, which may be
+# anywhere. A unity includes .cpp files by design, which bugprone-suspicious-include reports.
 printf '%s\n' "${sources[@]}" | xargs -P "$jobs" -I{} sh -c '
     log="$2/$(echo "$1" | tr / _).log"
-    clang-tidy-14 -p "$0" --quiet --extra-arg=-Wno-unknown-warning-option "$1" >"$log" 2>&1 || touch "$log.failed"
-' "$build" {} "$logs"
+    case $1 in */Unity/*) unity=-bugprone-suspicious-include ;; *) unity= ;; esac
+    clang-tidy-14 -p "$0" --config-file="$4/.clang-tidy" --checks="$unity" --quiet --header-filter="$3" \
+        --extra-arg=-Wno-unknown-warning-option "$1" >"$log" 2>&1 || touch "$log.failed"
+' "$build" {} "$logs" "$header_filter" "$top"
 tidy_failed=$(find "$logs" -name '*.failed' | wc -l)
 if [ "$tidy_failed" -gt 0 ]; then
     status=1
