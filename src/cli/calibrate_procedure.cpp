@@ -6,6 +6,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace magcald::cli {
 
@@ -14,7 +15,21 @@ std::optional<double> Step::turn_deg() const {
     return position == 0 ? 0.0 : 180.0;
 }
 
-Procedure::Procedure(const ProcedureOptions& options) : options_(options), live_(options.stillness) {
+namespace {
+
+// The live indicator and the measurement judge stillness alike: the window's spread, and its
+// mean's drift over a measurement's length against the limit the measurement applies (a slow
+// turn that keeps each window tight would otherwise show "still" and then be thrown away).
+StillnessOptions live_stillness(const ProcedureOptions& options) {
+    StillnessOptions live = options.stillness;
+    live.drift_span = static_cast<std::size_t>(std::max(options.samples_per_position, 1));
+    live.drift_factor = options.drift_factor;
+    return live;
+}
+
+}  // namespace
+
+Procedure::Procedure(const ProcedureOptions& options) : options_(options), live_(live_stillness(options)) {
     const bool faces_only = options_.method == CalibrationMethod::Seed || options_.method == CalibrationMethod::SixFace;
     if (!faces_only) steps_.push_back({Face::PlusZ, 0, false, true});
     if (options_.method != CalibrationMethod::Ellipsoid) {
@@ -42,6 +57,7 @@ std::vector<Notice> Procedure::take_notices() {
 
 void Procedure::start_step() {
     measuring_.clear();
+    told_not_turning_ = false;
     coverage_ = TurnCoverage(face_axis(step().face), {36, counts_from_ut(4.0)});
     phase_ = current_ >= steps_.size() ? Phase::Review : Phase::Waiting;
     if (phase_ == Phase::Waiting && step().free_rotation) {
@@ -81,7 +97,7 @@ void Procedure::press(Key key) {
             return;
         case Key::Take:
             if (phase_ == Phase::Rotating) return finish_free(true);  // Enter ends the free rotation early
-            if (phase_ != Phase::Waiting) return;  // Enter while measuring changes nothing
+            if (phase_ != Phase::Waiting) return say_what_is_left();  // Enter again changes nothing
             if (step().free_rotation) {
                 phase_ = Phase::Rotating;
             } else if (step().whole_turn) {
@@ -139,9 +155,10 @@ void Procedure::reject(Notice::Kind kind, std::string message) {
 
 void Procedure::feed_measuring(const RawReading& reading) {
     if (reading.saturated) return reject(Notice::Kind::Saturated, "");
+    // The limits the live indicator applied before the measurement began, now to the
+    // measurement's own readings (the history before it no longer counts).
     const double drift = (live_.spread().mean - measuring_start_mean_).norm();
-    const double allowed_drift = options_.drift_factor * std::max(options_.stillness.noise_counts, 1.0);
-    if (!live_.still() || drift > allowed_drift) {
+    if (live_.ratio() > 1.0 || drift > live_.allowed_drift()) {
         return reject(Notice::Kind::Moved,
                       "The brick moved while it was being measured; that position is thrown away. "
                       "Hold it still and press Enter to measure it again.");
@@ -168,10 +185,40 @@ void Procedure::feed_measuring(const RawReading& reading) {
     finish_step(std::move(measuring_), mean, face_centre);
 }
 
+// Enter while a step is under way: what it is waiting for, and how much is left.
+void Procedure::say_what_is_left() {
+    const std::string face = std::string(face_name(step().face));
+    switch (phase_) {
+        case Phase::Settling:
+            return notify(Notice::Kind::Nothing, "Waiting for the brick to rest: it is measured by itself once it "
+                                                 "is still, no need to press Enter again.");
+        case Phase::Measuring:
+            return notify(Notice::Kind::Nothing,
+                          fmt::format("Measuring: {} of {} readings taken; hold the brick still on face {}.",
+                                      measuring_.size(), options_.samples_per_position, face));
+        case Phase::Turning:
+            return notify(Notice::Kind::Nothing,
+                          fmt::format("The turn is {:.0f} % done: keep turning the brick about the vertical, "
+                                      "face {} up, until the bar is full.",
+                                      std::floor(100.0 * progress()), face));
+        default:
+            return;
+    }
+}
+
 void Procedure::feed_turning(const RawReading& reading) {
     if (reading.saturated) return reject(Notice::Kind::Saturated, "");
     coverage_.add(reading.counts);
     measuring_.push_back({reading.counts, step().face, std::nullopt});
+    // Less than a tenth of the way after a few seconds: the brick is not being turned.
+    if (!told_not_turning_ && static_cast<int>(measuring_.size()) >= options_.not_turning_readings &&
+        progress() < 0.1) {
+        told_not_turning_ = true;
+        notify(Notice::Kind::Nothing,
+               fmt::format("Nothing is turning: turn the brick slowly about the vertical, face {} up, one whole "
+                           "turn (the bar fills as it goes).",
+                           face_name(step().face)));
+    }
     if (coverage_.normal_excursion() > counts_from_ut(options_.max_turn_tilt_ut)) {
         return reject(Notice::Kind::Tilted,
                       fmt::format("The brick tipped or left face {} while turning; the turn is thrown "

@@ -1,8 +1,10 @@
 #include "magcald/cli/calibrate_procedure.hpp"
 #include "magcald/sim/sensor_model.hpp"
 
+#include <fmt/core.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 namespace magcald::cli {
@@ -60,8 +62,12 @@ std::vector<Notice> hold_still(Procedure& procedure, Brick& brick, int max_readi
     return seen;
 }
 
+// Feeds readings of the brick as it is, a window's worth (20) and then until the procedure
+// sees it still (at most 400): until the new pose fills the window, the old readings can
+// hide a small move.
 void settle(Procedure& procedure, Brick& brick) {
-    for (int i = 0; i < 30; ++i) procedure.feed(brick.read());
+    for (int i = 0; i < 20; ++i) procedure.feed(brick.read());
+    for (int i = 0; i < 400 && !procedure.live_still(); ++i) procedure.feed(brick.read());
 }
 
 std::vector<Notice> take_position(Procedure& procedure, Brick& brick, Face face, double turn) {
@@ -126,6 +132,101 @@ TEST(CalibrateProcedure, WaitsForStillnessBeforeMeasuring) {
     EXPECT_TRUE(has(hold_still(procedure, brick), Kind::Taken));
 }
 
+// A brick turned slowly (0.05 degrees a reading) keeps each window of readings tight, but a
+// measurement would see its mean move: the indicator says "moving", Enter waits (Settling)
+// instead of measuring and throwing the position away, and the measurement starts once it rests.
+TEST(CalibrateProcedure, TheStillIndicatorAgreesWithTheMeasurement) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    double turn = 0.0;
+    for (int i = 0; i < 200; ++i, turn += 0.05) {
+        brick.pose(Face::PlusZ, turn);
+        procedure.feed(brick.read());
+        ASSERT_FALSE(procedure.live_still()) << "reading " << i << ": spread ratio " << procedure.live_spread_ratio();
+    }
+    EXPECT_LT(procedure.live_spread_ratio(), 1.0) << "the window alone would call this still";
+    procedure.press(Key::Take);
+    std::vector<Notice> seen;
+    for (int i = 0; i < 200; ++i, turn += 0.05) {
+        brick.pose(Face::PlusZ, turn);
+        procedure.feed(brick.read());
+        for (auto& n : procedure.take_notices()) seen.push_back(n);
+    }
+    EXPECT_FALSE(has(seen, Kind::Moved)) << "nothing was measured, so nothing is thrown away";
+    EXPECT_EQ(procedure.phase(), Phase::Settling);
+    const auto rest = hold_still(procedure, brick);
+    EXPECT_TRUE(has(rest, Kind::Taken)) << (rest.empty() ? "no notice" : rest.front().message);
+}
+
+std::vector<Notice> notices_of(Procedure& procedure, Kind kind) {
+    std::vector<Notice> out;
+    for (auto& n : procedure.take_notices()) {
+        if (n.kind == kind) out.push_back(n);
+    }
+    return out;
+}
+
+// Enter pressed again while a step is under way changes nothing but says how far it is.
+TEST(CalibrateProcedure, EnterDuringAStepSaysWhatIsLeft) {
+    Brick brick;
+    Procedure seed(seed_options());
+    brick.pose(Face::PlusZ, 0);
+    settle(seed, brick);
+    seed.press(Key::Take);
+    for (int i = 0; i < 10; ++i) seed.feed(brick.read());
+    ASSERT_EQ(seed.phase(), Phase::Measuring);
+    seed.press(Key::Take);
+    auto told = notices_of(seed, Kind::Nothing);
+    ASSERT_EQ(told.size(), 1u);
+    EXPECT_NE(told[0].message.find("10 of 50 readings"), std::string::npos) << told[0].message;
+    EXPECT_EQ(seed.phase(), Phase::Measuring);
+    EXPECT_TRUE(has(hold_still(seed, brick), Kind::Taken));
+
+    Procedure turns(turn_options());
+    brick.pose(Face::PlusZ, 0);
+    settle(turns, brick);
+    turns.press(Key::Take);
+    ASSERT_EQ(turns.phase(), Phase::Turning);
+    for (int deg = 0; deg < 120; ++deg) {
+        brick.pose(Face::PlusZ, deg);
+        turns.feed(brick.read());
+    }
+    const double done = turns.progress();
+    turns.press(Key::Take);
+    told = notices_of(turns, Kind::Nothing);
+    ASSERT_EQ(told.size(), 1u);
+    EXPECT_GT(done, 0.2);
+    EXPECT_LT(done, 0.5);
+    EXPECT_NE(told[0].message.find(fmt::format("{:.0f} % done", std::floor(100 * done))), std::string::npos)
+        << told[0].message;
+    EXPECT_EQ(turns.phase(), Phase::Turning) << "the turn goes on";
+    EXPECT_GE(turns.progress(), done);
+}
+
+// Enter for a whole turn, then nothing turns: after a few seconds of readings the person is
+// told, once, what to do; the turn then goes on as usual.
+TEST(CalibrateProcedure, ATurnThatDoesNotTurnIsToldSoOnce) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    brick.pose(Face::PlusZ, 0);
+    settle(procedure, brick);
+    procedure.press(Key::Take);
+    for (int i = 0; i < procedure.options().not_turning_readings - 1; ++i) procedure.feed(brick.read());
+    EXPECT_TRUE(notices_of(procedure, Kind::Nothing).empty()) << "not before the readings it waits for";
+    for (int i = 0; i < 300; ++i) procedure.feed(brick.read());
+    const auto told = notices_of(procedure, Kind::Nothing);
+    ASSERT_EQ(told.size(), 1u) << "told once, not at every reading";
+    EXPECT_NE(told[0].message.find("Nothing is turning"), std::string::npos) << told[0].message;
+    EXPECT_NE(told[0].message.find("face +z up"), std::string::npos) << told[0].message;
+    std::vector<Notice> seen;
+    for (int deg = 0; deg < 720 && procedure.step_index() == 0; ++deg) {
+        brick.pose(Face::PlusZ, deg);
+        procedure.feed(brick.read());
+        for (auto& n : procedure.take_notices()) seen.push_back(n);
+    }
+    EXPECT_TRUE(has(seen, Kind::Taken));
+}
+
 TEST(CalibrateProcedure, MovementWhileMeasuringThrowsThePositionAway) {
     Brick brick;
     Procedure procedure(seed_options());
@@ -147,7 +248,7 @@ TEST(CalibrateProcedure, ASecondPositionThatWasNotTurnedIsCaught) {
     Procedure procedure(seed_options());
     ASSERT_TRUE(has(take_position(procedure, brick, Face::PlusZ, 0), Kind::Taken));
     const auto notices = take_position(procedure, brick, Face::PlusZ, 2);  // forgot to turn
-    ASSERT_TRUE(has(notices, Kind::NotTurned));
+    ASSERT_TRUE(has(notices, Kind::NotTurned)) << (notices.empty() ? "no notice" : notices.front().message);
     EXPECT_EQ(procedure.step_index(), 1u);
     EXPECT_TRUE(has(take_position(procedure, brick, Face::PlusZ, 180), Kind::Taken));
     EXPECT_EQ(procedure.step_index(), 2u);

@@ -50,6 +50,43 @@ TEST(StillnessMonitor, SlidesOverTheLatestReadings) {
     EXPECT_DOUBLE_EQ(monitor.spread().mean.x(), 7.0);
 }
 
+// 218 counts of horizontal field (20 uT at 1090 LSB/G) turning 0.04 degrees a reading (3 deg/s
+// at 75 Hz): each 20-reading window moves 3 counts (its spread passes), its mean 15 counts
+// over a 100-reading measurement (3 noise sigmas allow 6).
+Eigen::Vector3d slowly_turned(int reading) {
+    const double a = reading * 0.04 * std::numbers::pi / 180.0;
+    return {218 * std::cos(a), 218 * std::sin(a), -470};
+}
+
+TEST(StillnessMonitor, ASlowTurnPassesTheWindowButNotTheDriftOverAMeasurement) {
+    StillnessMonitor window_only({20, 2.0, 3.0});
+    StillnessMonitor with_drift({20, 2.0, 3.0, 100, 3.0});
+    for (int i = 0; i < 300; ++i) {
+        window_only.add(slowly_turned(i));
+        with_drift.add(slowly_turned(i));
+    }
+    EXPECT_TRUE(window_only.still()) << "the window alone cannot see a slow turn: ratio " << window_only.ratio();
+    EXPECT_LT(with_drift.ratio(), 1.0);
+    EXPECT_NEAR(with_drift.drift(), 218 * 4.0 * std::numbers::pi / 180.0, 0.5) << "100 readings of 0.04 degrees";
+    EXPECT_DOUBLE_EQ(with_drift.allowed_drift(), 6.0);
+    EXPECT_FALSE(with_drift.still());
+}
+
+TEST(StillnessMonitor, WithADriftSpanAStillBrickIsStillOnceTheSpanIsSeen) {
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> noise(0.0, 2.0);
+    StillnessMonitor monitor({20, 2.0, 3.0, 100, 3.0});
+    for (int i = 0; i < 119; ++i) monitor.add({100 + noise(rng), -50 + noise(rng), 30 + noise(rng)});
+    EXPECT_FALSE(monitor.still()) << "119 readings: the window and the span before it are 120";
+    monitor.add({100, -50, 30});
+    EXPECT_TRUE(monitor.still()) << "ratio " << monitor.ratio() << ", drift " << monitor.drift();
+    // A step of 8 counts (a bump) stays in the span until it has slid out of it.
+    for (int i = 0; i < 20; ++i) monitor.add({108, -50, 30});
+    EXPECT_FALSE(monitor.still()) << "drift " << monitor.drift();
+    for (int i = 0; i < 100; ++i) monitor.add({108, -50, 30});
+    EXPECT_TRUE(monitor.still());
+}
+
 TEST(FitCircle2d, RecoversCentreAndRadiusFromAnArc) {
     std::vector<Eigen::Vector2d> points;
     for (int deg = 0; deg <= 90; deg += 5) {

@@ -46,6 +46,9 @@ struct ProcedureOptions {
     double coverage_target = 0.95;           // whole turn done at this fraction of 360
     double max_turn_tilt_ut = 3.0;           // reading along the face axis may wander this much
     double drift_factor = 3.0;               // window mean may move this many noise sigmas
+    // Enter pressed for a whole turn, and nothing turns: said after this many readings (3 s at
+    // the 75 Hz calibrate reads a chip at directly).
+    int not_turning_readings = 225;
     // The free rotation ends by itself once it has this many readings, the ellipsoid fit does
     // not refuse them, they cover this share of the direction sphere (sphere_coverage.hpp) and
     // the fit's own expected heading error is at most this.
@@ -140,6 +143,7 @@ private:
     void begin_measuring();
     void feed_measuring(const RawReading& reading);
     void feed_turning(const RawReading& reading);
+    void say_what_is_left();
     void feed_rotating(const RawReading& reading);
     void refit_free();
     void map_free_reading(const Sample& sample);
@@ -169,6 +173,7 @@ private:
     // The free rotation's state (see free_*() above).
     Samples free_;
     int free_saturated_ = 0;
+    bool told_not_turning_ = false;  // this turn was already told that nothing turns
     std::size_t free_fitted_at_ = 0;  // readings when the latest trial fit ran
     std::optional<Calibration> free_fit_;
     std::string free_refusal_;
