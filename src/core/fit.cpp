@@ -11,7 +11,6 @@
 #include <Eigen/Dense>
 #include <fmt/format.h>
 #include <cmath>
-#include <numbers>
 #include <string>
 
 namespace magcald {

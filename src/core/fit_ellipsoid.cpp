@@ -9,7 +9,6 @@
 
 #include <Eigen/Dense>
 #include <cmath>
-#include <numbers>
 
 #include <fmt/format.h>
 

@@ -2,7 +2,6 @@
 #include "magcald/core/units.hpp"
 
 #include <cmath>
-#include <numbers>
 
 namespace magcald {
 namespace {
