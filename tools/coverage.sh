@@ -19,10 +19,13 @@ cmake --build "$build" -j"$jobs" --target magcald_unit_tests
 find "$build" -name '*.gcda' -delete
 (cd "$build" && ./tests/magcald_unit_tests --gtest_brief=1 >/dev/null)
 mkdir -p "$build/coverage"
+# Each layer's table goes to a file of its own: gcovr replaces its output file, and as root
+# "--txt /dev/null" turned /dev/null into a regular file for the whole machine.
 printf '%-10s %8s %8s\n' layer lines branches
 for layer in core sys chip sim io service cli; do
     summary=$(gcovr --root "$top" --object-directory "$build" --filter "$top/src/$layer/" \
-        --exclude-throw-branches --exclude-unreachable-branches --print-summary --txt /dev/null 2>/dev/null)
+        --exclude-throw-branches --exclude-unreachable-branches --print-summary \
+        --txt "$build/coverage/$layer.txt" 2>/dev/null)
     lines=$(printf '%s\n' "$summary" | sed -n 's/^lines: *\([0-9.]*%\).*/\1/p')
     branches=$(printf '%s\n' "$summary" | sed -n 's/^branches: *\([0-9.]*%\).*/\1/p')
     printf '%-10s %8s %8s\n' "$layer" "$lines" "$branches"
