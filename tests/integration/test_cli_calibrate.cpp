@@ -458,7 +458,7 @@ TEST_F(CalibratePty, AMovedPositionIsCaughtAndMeasuredAgain) {
     PtySession pty(args("seed", {}, 150), env());
     ASSERT_TRUE(pty.wait_for("Step 1 of 12"));
     seed_position(pty, 0, 0);
-    std::this_thread::sleep_for(400ms);
+    ASSERT_TRUE(pty.wait_for("  measuring ")) << screen_text(pty.output());
     hands("spin 20");  // bumped while it measures
     ASSERT_TRUE(pty.wait_for("moved while it was being measured")) << screen_text(pty.output());
     seed_position(pty, 0, 0);
