@@ -44,7 +44,8 @@ void check_ini_entries(std::string_view text, bool inline_comments) {
 
 void check_config_ranges(const magcald::service::DaemonConfig& c) {
     check(!c.device.empty(), "an empty device");
-    check(c.sample_rate_hz >= 0.1 && c.sample_rate_hz <= 75, "SampleRate outside [0.1, 75]");
+    // The config's own range: the QMC5883L's fastest (200 Hz); each chip checks its own.
+    check(c.sample_rate_hz >= 0.1 && c.sample_rate_hz <= 200, "SampleRate outside [0.1, 200]");
     check(c.signal_rate_hz >= 0.1 && c.signal_rate_hz <= 1000, "SignalRate outside [0.1, 1000]");
     check(c.address <= 0x7f, "an address wider than 7 bits");
     check(c.mount_rotation_deg.allFinite(), "a non-finite mount rotation");
@@ -56,7 +57,7 @@ void check_config_ranges(const magcald::service::DaemonConfig& c) {
     check(c.wmm_model_path.empty() || c.wmm_model_path.front() == '/', "a relative Model path");
     // The period the daemon derives from the rate must be a sane number of microseconds.
     const double period_usec = 1e6 / c.sample_rate_hz;
-    check(period_usec >= 1e6 / 75 && period_usec <= 1e7, "a sample period outside its range");
+    check(period_usec >= 1e6 / 200 && period_usec <= 1e7, "a sample period outside its range");
 }
 
 }  // namespace
