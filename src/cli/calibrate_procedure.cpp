@@ -23,7 +23,6 @@ namespace {
 StillnessOptions live_stillness(const ProcedureOptions& options) {
     StillnessOptions live = options.stillness;
     live.drift_span = static_cast<std::size_t>(std::max(options.samples_per_position, 1));
-    live.drift_factor = options.drift_factor;
     return live;
 }
 

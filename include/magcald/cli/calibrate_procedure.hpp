@@ -39,13 +39,14 @@ struct ProcedureOptions {
     std::optional<CalibrationMethod> method = CalibrationMethod::SixFace;
     int samples_per_position = 100;          // readings averaged at a seed position; at least
                                              // this many in a whole turn too
+    // The window, its spread and the drift its mean may show (stillness.hpp); the drift span
+    // is always a measurement's length (samples_per_position).
     StillnessOptions stillness{};
     double gain_lsb_per_gauss = kDefaultGainLsbPerGauss;
     double same_face_distance_ut = 10.0;     // face centres closer than this: the same face
     double min_turn_change_ut = 10.0;        // seed: 180 degrees moves the reading by 2H
     double coverage_target = 0.95;           // whole turn done at this fraction of 360
     double max_turn_tilt_ut = 3.0;           // reading along the face axis may wander this much
-    double drift_factor = 3.0;               // window mean may move this many noise sigmas
     // Enter pressed for a whole turn, and nothing turns: said after this many readings (3 s at
     // the 75 Hz calibrate reads a chip at directly).
     int not_turning_readings = 225;
