@@ -70,17 +70,20 @@ void settle(Procedure& procedure, Brick& brick) {
     for (int i = 0; i < 400 && !procedure.live_still(); ++i) procedure.feed(brick.read());
 }
 
-std::vector<Notice> take_position(Procedure& procedure, Brick& brick, Face face, double turn) {
+// Puts the brick in the pose, lets it settle and presses Enter, as a person does.
+void pose_and_press_enter(Procedure& procedure, Brick& brick, Face face, double turn) {
     brick.pose(face, turn);
     settle(procedure, brick);
     procedure.press(Key::Take);
+}
+
+std::vector<Notice> take_position(Procedure& procedure, Brick& brick, Face face, double turn) {
+    pose_and_press_enter(procedure, brick, face, turn);
     return hold_still(procedure, brick);
 }
 
-std::vector<Notice> turn_face(Procedure& procedure, Brick& brick, Face face, double step_deg = 1.0) {
-    brick.pose(face, 0);
-    settle(procedure, brick);
-    procedure.press(Key::Take);
+// Turns the brick on `face` from 0 degrees until the step ends or a notice comes (two turns at most).
+std::vector<Notice> keep_turning(Procedure& procedure, Brick& brick, Face face, double step_deg = 1.0) {
     std::vector<Notice> seen;
     const std::size_t start = procedure.step_index();
     for (double deg = 0; deg < 720 && procedure.step_index() == start; deg += step_deg) {
@@ -90,6 +93,11 @@ std::vector<Notice> turn_face(Procedure& procedure, Brick& brick, Face face, dou
         if (!seen.empty()) break;
     }
     return seen;
+}
+
+std::vector<Notice> turn_face(Procedure& procedure, Brick& brick, Face face, double step_deg = 1.0) {
+    pose_and_press_enter(procedure, brick, face, 0);
+    return keep_turning(procedure, brick, face, step_deg);
 }
 
 TEST(CalibrateProcedure, SeedAsksForTwoPositionsOnEachOfSixFaces) {
@@ -170,9 +178,7 @@ std::vector<Notice> notices_of(Procedure& procedure, Kind kind) {
 TEST(CalibrateProcedure, EnterDuringAStepSaysWhatIsLeft) {
     Brick brick;
     Procedure seed(seed_options());
-    brick.pose(Face::PlusZ, 0);
-    settle(seed, brick);
-    seed.press(Key::Take);
+    pose_and_press_enter(seed, brick, Face::PlusZ, 0);
     for (int i = 0; i < 10; ++i) seed.feed(brick.read());
     ASSERT_EQ(seed.phase(), Phase::Measuring);
     seed.press(Key::Take);
@@ -183,9 +189,7 @@ TEST(CalibrateProcedure, EnterDuringAStepSaysWhatIsLeft) {
     EXPECT_TRUE(has(hold_still(seed, brick), Kind::Taken));
 
     Procedure turns(turn_options());
-    brick.pose(Face::PlusZ, 0);
-    settle(turns, brick);
-    turns.press(Key::Take);
+    pose_and_press_enter(turns, brick, Face::PlusZ, 0);
     ASSERT_EQ(turns.phase(), Phase::Turning);
     for (int deg = 0; deg < 120; ++deg) {
         brick.pose(Face::PlusZ, deg);
@@ -208,9 +212,7 @@ TEST(CalibrateProcedure, EnterDuringAStepSaysWhatIsLeft) {
 TEST(CalibrateProcedure, ATurnThatDoesNotTurnIsToldSoOnce) {
     Brick brick;
     Procedure procedure(turn_options());
-    brick.pose(Face::PlusZ, 0);
-    settle(procedure, brick);
-    procedure.press(Key::Take);
+    pose_and_press_enter(procedure, brick, Face::PlusZ, 0);
     for (int i = 0; i < procedure.options().not_turning_readings - 1; ++i) procedure.feed(brick.read());
     EXPECT_TRUE(notices_of(procedure, Kind::Nothing).empty()) << "not before the readings it waits for";
     for (int i = 0; i < 300; ++i) procedure.feed(brick.read());
@@ -218,21 +220,13 @@ TEST(CalibrateProcedure, ATurnThatDoesNotTurnIsToldSoOnce) {
     ASSERT_EQ(told.size(), 1u) << "told once, not at every reading";
     EXPECT_NE(told[0].message.find("Nothing is turning"), std::string::npos) << told[0].message;
     EXPECT_NE(told[0].message.find("face +z up"), std::string::npos) << told[0].message;
-    std::vector<Notice> seen;
-    for (int deg = 0; deg < 720 && procedure.step_index() == 0; ++deg) {
-        brick.pose(Face::PlusZ, deg);
-        procedure.feed(brick.read());
-        for (auto& n : procedure.take_notices()) seen.push_back(n);
-    }
-    EXPECT_TRUE(has(seen, Kind::Taken));
+    EXPECT_TRUE(has(keep_turning(procedure, brick, Face::PlusZ), Kind::Taken));
 }
 
 TEST(CalibrateProcedure, MovementWhileMeasuringThrowsThePositionAway) {
     Brick brick;
     Procedure procedure(seed_options());
-    brick.pose(Face::PlusZ, 0);
-    settle(procedure, brick);
-    procedure.press(Key::Take);
+    pose_and_press_enter(procedure, brick, Face::PlusZ, 0);
     for (int i = 0; i < 20; ++i) procedure.feed(brick.read());
     ASSERT_EQ(procedure.phase(), Phase::Measuring);
     brick.pose(Face::PlusZ, 8);  // bumped
@@ -271,9 +265,7 @@ TEST(CalibrateProcedure, TheSameFaceTwiceIsCaughtAndThatFaceStartsAgain) {
 TEST(CalibrateProcedure, SaturatedReadingsAreNeverTaken) {
     Brick brick;
     Procedure procedure(seed_options());
-    brick.pose(Face::PlusZ, 0);
-    settle(procedure, brick);
-    procedure.press(Key::Take);
+    pose_and_press_enter(procedure, brick, Face::PlusZ, 0);
     procedure.feed(brick.read());
     procedure.feed({Eigen::Vector3d(-4096, 12, 40), true});
     const auto notices = procedure.take_notices();
@@ -303,9 +295,7 @@ TEST(CalibrateProcedure, ACompleteWholeTurnRunCoversEveryFace) {
 TEST(CalibrateProcedure, TippingTheBrickDuringATurnIsCaught) {
     Brick brick;
     Procedure procedure(turn_options());
-    brick.pose(Face::PlusZ, 0);
-    settle(procedure, brick);
-    procedure.press(Key::Take);
+    pose_and_press_enter(procedure, brick, Face::PlusZ, 0);
     for (int deg = 0; deg < 90; ++deg) {
         brick.pose(Face::PlusZ, deg);
         procedure.feed(brick.read());
@@ -334,9 +324,7 @@ TEST(CalibrateProcedure, RedoDropsTheMeasurementInProgressOrTheLastStep) {
     procedure.press(Key::Redo);  // waiting: redo the last taken step
     EXPECT_EQ(procedure.step_index(), 0u);
     EXPECT_TRUE(procedure.samples().empty());
-    brick.pose(Face::PlusZ, 0);
-    settle(procedure, brick);
-    procedure.press(Key::Take);
+    pose_and_press_enter(procedure, brick, Face::PlusZ, 0);
     procedure.feed(brick.read());
     ASSERT_EQ(procedure.phase(), Phase::Measuring);
     procedure.press(Key::Redo);  // measuring: restart this step
