@@ -33,7 +33,16 @@ fi
 header_filter="$(sed -n "s/^HeaderFilterRegex: '\(.*\)'$/\1/p" .clang-tidy)|^$top/src/.*\.cpp\$"
 filters=()
 # cppcheck names the files as the database does: absolute paths.
-for f in "${sources[@]}"; do filters+=(--file-filter="$(realpath -m "$f")"); done
+# A file built inside a unity (the CLI) is not in the database itself: cppcheck checks the
+# unity that includes it.
+for f in "${sources[@]}"; do
+    f=$(realpath -m "$f")
+    filters+=(--file-filter="$f")
+    if ! grep -qF "\"file\": \"$f\"" "$build/compile_commands.json"; then
+        while IFS= read -r unity; do filters+=(--file-filter="$unity"); done < <(
+            grep -rlF "#include \"$f\"" "$build/src" --include='unity_*.cxx' 2>/dev/null || true)
+    fi
+done
 SECONDS=0
 status=0
 
