@@ -212,11 +212,13 @@ else
 fi
 
 if [ -z "$in_namespace" ]; then
-    # The rules must match the tree they are run on: each find text exactly once, in a .cpp.
+    # The rules must match the tree they are run on: each find text exactly once, in a source
+    # file or a project header (a header's includers all recompile, twice: mutant and restore).
     for i in "${selected[@]}"; do
         f=$top/${files[i]}
         [ -f "$f" ] || die "mutation '${names[i]}': no file ${files[i]}"
-        [[ "${files[i]}" == src/*.cpp ]] || die "mutation '${names[i]}': only src/**/*.cpp files can be mutated"
+        [[ "${files[i]}" == src/*.cpp || "${files[i]}" == include/magcald/*.hpp ]] ||
+            die "mutation '${names[i]}': only src/**/*.cpp and include/magcald/**/*.hpp files can be mutated"
         count=$(occurrences "$f" "${finds[i]}")
         [ "$count" -eq 1 ] || die "mutation '${names[i]}': its find text occurs $count times in ${files[i]} (must be exactly once)"
     done
