@@ -5,6 +5,9 @@
 # configuring; nothing needs to be built). Fails on any finding.
 # Usage: tools/static-analysis.sh [BUILD_DIR (default build)] [FILE.cpp...]
 # With files, only those (e.g. the ones a change touched); CI checks all of src/.
+# Environment: STATIC_ANALYSIS_NO_ANALYZER=1 leaves out clang-tidy's clang-analyzer-* checks
+# (the path-sensitive ones: a third or more of the time). CI sets it to keep its run under 30
+# minutes; run without it by hand before a release, and on the files a change touched.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 build=$(realpath -m "${1:-$top/build}")
@@ -46,7 +49,13 @@ done
 SECONDS=0
 status=0
 
-echo "== clang-tidy ($(printf '%s' "${#sources[@]}") files, $jobs at a time)"
+extra_checks=
+analyzer="with clang-analyzer"
+if [ "${STATIC_ANALYSIS_NO_ANALYZER:-0}" = 1 ]; then
+    extra_checks=-clang-analyzer-*
+    analyzer="without clang-analyzer (STATIC_ANALYSIS_NO_ANALYZER=1)"
+fi
+echo "== clang-tidy ($(printf '%s' "${#sources[@]}") files, $jobs at a time, $analyzer)"
 logs=$(mktemp -d)
 trap 'rm -rf "$logs"' EXIT
 # One process per file, its output kept apart so parallel runs do not interleave; a failed
@@ -55,10 +64,11 @@ trap 'rm -rf "$logs"' EXIT
 # anywhere. A unity includes .cpp files by design, which bugprone-suspicious-include reports.
 printf '%s\n' "${sources[@]}" | xargs -P "$jobs" -I{} sh -c '
     log="$2/$(echo "$1" | tr / _).log"
-    case $1 in */Unity/*) unity=-bugprone-suspicious-include ;; *) unity= ;; esac
-    clang-tidy-14 -p "$0" --config-file="$4/.clang-tidy" --checks="$unity" --quiet --header-filter="$3" \
+    checks=$5
+    case $1 in */Unity/*) checks="${checks:+$checks,}-bugprone-suspicious-include" ;; esac
+    clang-tidy-14 -p "$0" --config-file="$4/.clang-tidy" --checks="$checks" --quiet --header-filter="$3" \
         --extra-arg=-Wno-unknown-warning-option "$1" >"$log" 2>&1 || touch "$log.failed"
-' "$build" {} "$logs" "$header_filter" "$top"
+' "$build" {} "$logs" "$header_filter" "$top" "$extra_checks"
 tidy_failed=$(find "$logs" -name '*.failed' | wc -l)
 if [ "$tidy_failed" -gt 0 ]; then
     status=1
