@@ -17,6 +17,10 @@ std::optional<double> Step::turn_deg() const {
 
 namespace {
 
+// A level axis is taken for the one up once the other two have circled 60 degrees about it:
+// no tip is that large, and two axes that circle rule out any other axis being up.
+constexpr double kWrongFaceTurnFraction = 1.0 / 6.0;
+
 // The live indicator and the measurement judge stillness alike: the window's spread, and its
 // mean's drift over a measurement's length against the limit the measurement applies (a slow
 // turn that keeps each window tight would otherwise show "still" and then be thrown away).
@@ -57,7 +61,10 @@ std::vector<Notice> Procedure::take_notices() {
 void Procedure::start_step() {
     measuring_.clear();
     told_not_turning_ = false;
-    coverage_ = TurnCoverage(face_axis(step().face), {36, counts_from_ut(4.0)});
+    const TurnCoverageOptions turn{36, counts_from_ut(4.0)};
+    coverage_ = TurnCoverage(face_axis(step().face), turn);
+    for (int axis = 0; axis < 3; ++axis) as_if_up_[static_cast<std::size_t>(axis)] = TurnCoverage(axis, turn);
+    off_face_since_.reset();
     phase_ = current_ >= steps_.size() ? Phase::Review : Phase::Waiting;
     if (phase_ == Phase::Waiting && step().free_rotation) {
         free_.clear();
@@ -208,6 +215,7 @@ void Procedure::say_what_is_left() {
 void Procedure::feed_turning(const RawReading& reading) {
     if (reading.saturated) return reject(Notice::Kind::Saturated, "");
     coverage_.add(reading.counts);
+    for (auto& view : as_if_up_) view.add(reading.counts);
     measuring_.push_back({reading.counts, step().face, std::nullopt});
     // Less than a tenth of the way after a few seconds: the brick is not being turned.
     if (!told_not_turning_ && static_cast<int>(measuring_.size()) >= options_.not_turning_readings &&
@@ -218,17 +226,62 @@ void Procedure::feed_turning(const RawReading& reading) {
                            "turn (the bar fills as it goes).",
                            face_name(step().face)));
     }
-    if (coverage_.normal_excursion() > counts_from_ut(options_.max_turn_tilt_ut)) {
-        return reject(Notice::Kind::Tilted,
-                      fmt::format("The brick tipped or left face {} while turning; the turn is thrown "
-                                  "away. Keep it flat on {} and press Enter to turn again.",
-                                  face_name(step().face), face_name(step().face)));
+    if (!off_face_since_ && coverage_.normal_excursion() > counts_from_ut(options_.max_turn_tilt_ut)) {
+        off_face_since_ = measuring_.size();
     }
+    if (off_face_since_) return check_face_axis();
     if (static_cast<int>(measuring_.size()) < options_.samples_per_position) return;
     if (coverage_.fraction() < options_.coverage_target) return;
     const auto centre = coverage_.centre();
     if (!centre) return;
     finish_step(std::move(measuring_), *centre, centre);
+}
+
+// The face axis wandered off the level during a turn: the brick tipped, or the wrong face is
+// up. With the wrong face up, the axis really up stays level while the other two circle, so
+// that is looked for: at once if no other axis is level any more (a tip), else for up to
+// wrong_face_readings while the turn goes on (early in a turn a level axis proves nothing).
+void Procedure::check_face_axis() {
+    const double limit = counts_from_ut(options_.max_turn_tilt_ut);
+    const int axis = face_axis(step().face);
+    std::vector<int> level;  // the other axes that have stayed level so far
+    for (int other = 0; other < 3; ++other) {
+        if (other != axis && as_if_up_[static_cast<std::size_t>(other)].normal_excursion() <= limit) {
+            level.push_back(other);
+        }
+    }
+    // One level axis, the two others moving, and the turn seen about it: that axis is up (a
+    // noisy line, where only one axis moves, can fit a circle too).
+    if (level.size() == 1 &&
+        as_if_up_[static_cast<std::size_t>(level.front())].fraction() >= kWrongFaceTurnFraction) {
+        return reject_wrong_face(level.front());
+    }
+    const bool waited = measuring_.size() - *off_face_since_ >= static_cast<std::size_t>(options_.wrong_face_readings);
+    if (!level.empty() && !waited) return;
+    const std::string face = std::string(face_name(step().face));
+    reject(Notice::Kind::Tilted, fmt::format("The brick tipped or left face {} while turning; the turn is thrown "
+                                             "away. Keep it flat on {} and press Enter to turn again.",
+                                             face, face));
+}
+
+// Names the face really up: the face done earlier whose reading along that axis this one
+// repeats, or both signs when no such face was done (the sign needs the field's direction).
+void Procedure::reject_wrong_face(int up_axis) {
+    const TurnCoverage& view = as_if_up_[static_cast<std::size_t>(up_axis)];
+    std::string up = fmt::format("±{}", "xyz"[up_axis]);
+    for (std::size_t i = 0; i < taken_.size(); ++i) {
+        const Face done = steps_[i].face;  // taken_[i] is step i's
+        const auto& centre = taken_[i].face_centre;
+        if (!centre || steps_[i].free_rotation || face_axis(done) != up_axis) continue;
+        if (std::abs((*centre)[up_axis] - view.mean_normal()) < counts_from_ut(options_.same_face_distance_ut)) {
+            up = fmt::format("{} (it reads as face {} did)", face_name(done), face_name(done));
+        }
+    }
+    const Face asked = step().face;
+    reject(Notice::Kind::WrongFace,
+           fmt::format("The {} reading held steady while the brick turned, and {} did not: {} is up, not {}. "
+                       "Put the brick down with {} up and press Enter to turn again.",
+                       "xyz"[up_axis], "xyz"[face_axis(asked)], up, face_name(asked), face_name(asked)));
 }
 
 void Procedure::feed_rotating(const RawReading& reading) {
@@ -317,12 +370,11 @@ bool Procedure::can_finish() const {
     return !options_.method && current_ >= 1 && current_ < steps_.size() && collecting;
 }
 
-std::optional<Face> Procedure::earlier_face_near(const Eigen::Vector3d& centre) const {
-    for (const auto& taken : taken_) {
-        if (!taken.face_centre) continue;
-        if ((*taken.face_centre - centre).norm() < counts_from_ut(options_.same_face_distance_ut)) {
-            return taken.samples.front().face;
-        }
+// The step (index into taken_) of an earlier face whose centre this one repeats.
+std::optional<std::size_t> Procedure::earlier_face_near(const Eigen::Vector3d& centre) const {
+    for (std::size_t i = 0; i < taken_.size(); ++i) {
+        const auto& face_centre = taken_[i].face_centre;
+        if (face_centre && (*face_centre - centre).norm() < counts_from_ut(options_.same_face_distance_ut)) return i;
     }
     return std::nullopt;
 }
@@ -331,13 +383,18 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
                             const std::optional<Eigen::Vector3d>& face_centre) {
     const Face face = step().face;
     if (face_centre) {
-        if (const auto twin = earlier_face_near(*face_centre)) {
-            // Throw the whole face away: its first position had the wrong face up as well.
+        if (const auto twin_step = earlier_face_near(*face_centre)) {
+            // Throw the whole face away: its first position had the wrong face up as well. Which
+            // of the two faces had the wrong one up the readings cannot tell, so both ways out
+            // are offered (else a face measured early, on the wrong step, blocks its own step).
+            const std::string twin = std::string(face_name(steps_[*twin_step].face));
             go_to(first_step_of_face(current_));
+            suspect_face_step_ = first_step_of_face(*twin_step);
             notify(Notice::Kind::SameFace,
-                   fmt::format("This face reads the same as face {}, which is done already: the brick "
-                               "had {} up again. Put it down with {} up and start this face again.",
-                               face_name(*twin), face_name(*twin), face_name(face)));
+                   fmt::format("This face reads the same as face {}, which is done already. If the brick had {} "
+                               "up again, put it down with {} up and start this face again. If {} is up now, "
+                               "face {} was measured with the wrong face up: press b to redo face {}.",
+                               twin, twin, face_name(face), face_name(face), twin, twin));
             return;
         }
     }
@@ -352,12 +409,14 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
         message = fmt::format("Face {}, position {} taken.", face_name(done.face), done.position == 0 ? "0" : "180");
     }
     taken_.push_back({std::move(samples), mean, face_centre});
+    suspect_face_step_.reset();
     ++current_;
     notify(Notice::Kind::Taken, std::move(message));
     start_step();
 }
 
 void Procedure::go_to(std::size_t step_index) {
+    suspect_face_step_.reset();
     taken_.resize(std::min(step_index, taken_.size()));
     current_ = taken_.size();
     start_step();
@@ -390,6 +449,13 @@ std::size_t Procedure::first_step_of_face(std::size_t step_index) const {
 void Procedure::back() {
     // From Review: back to the last face. Otherwise to the start of the previous face (on the
     // first face: to its start).
+    if (suspect_face_step_ && phase_ != Phase::Review) {
+        const std::size_t suspect = *suspect_face_step_;
+        go_to(suspect);
+        notify(Notice::Kind::Back, fmt::format("Back to face {}, to measure it again with {} up.",
+                                               face_name(step().face), face_name(step().face)));
+        return;
+    }
     const std::size_t face_start = first_step_of_face(std::min(current_, steps_.size() - 1));
     std::size_t target = face_start;
     if (phase_ != Phase::Review && face_start > 0) target = first_step_of_face(face_start - 1);

@@ -314,6 +314,94 @@ TEST(CalibrateProcedure, TheSameFaceTwiceIsCaughtInWholeTurnsToo) {
     EXPECT_EQ(procedure.step_index(), 1u);
 }
 
+// The loop the issue found: a face put up a step early is taken for the face asked, and the
+// later, correct step then "reads the same" however often it is done. b leads out.
+TEST(CalibrateProcedure, AFaceMeasuredOnTheWrongStepCanBeRedoneFromTheStepItBlocks) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    ASSERT_TRUE(has(turn_face(procedure, brick, Face::PlusZ), Kind::Taken));
+    ASSERT_TRUE(has(turn_face(procedure, brick, Face::MinusZ), Kind::Taken));
+    ASSERT_TRUE(has(turn_face(procedure, brick, Face::MinusX), Kind::Taken)) << "asked +x, -x put up";
+    for (int attempt = 0; attempt < 2; ++attempt) {
+        const auto notices = turn_face(procedure, brick, Face::MinusX);  // asked -x: right, yet refused
+        ASSERT_TRUE(has(notices, Kind::SameFace));
+        EXPECT_NE(notices.back().message.find("press b to redo face +x"), std::string::npos)
+            << notices.back().message;
+        EXPECT_EQ(procedure.step().face, Face::MinusX);
+    }
+    procedure.press(Key::Back);
+    const auto back = procedure.take_notices();
+    ASSERT_TRUE(has(back, Kind::Back));
+    EXPECT_EQ(back.back().message, "Back to face +x, to measure it again with +x up.");
+    EXPECT_EQ(procedure.step().face, Face::PlusX);
+    EXPECT_EQ(procedure.step_index(), 2u) << "the faces before +x are kept";
+    ASSERT_TRUE(has(turn_face(procedure, brick, Face::PlusX), Kind::Taken));
+    ASSERT_TRUE(has(turn_face(procedure, brick, Face::MinusX), Kind::Taken));
+    EXPECT_EQ(procedure.step().face, Face::PlusY);
+}
+
+// b goes back to the suspect face only while the refusal stands: once a face is taken, b is
+// the plain step back again.
+TEST(CalibrateProcedure, BackAfterTheRefusedFaceIsTakenIsThePlainStepBack) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    turn_face(procedure, brick, Face::PlusZ);
+    ASSERT_TRUE(has(turn_face(procedure, brick, Face::PlusZ), Kind::SameFace));
+    ASSERT_TRUE(has(turn_face(procedure, brick, Face::MinusZ), Kind::Taken));
+    procedure.press(Key::Back);
+    EXPECT_EQ(procedure.step().face, Face::MinusZ) << "back to the start of the face just done";
+    EXPECT_EQ(procedure.step_index(), 1u);
+}
+
+TEST(CalibrateProcedure, TheWrongFaceUpIsNamedFromTheAxisThatHeldSteady) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    ASSERT_TRUE(has(turn_face(procedure, brick, Face::PlusZ), Kind::Taken));
+    ASSERT_TRUE(has(turn_face(procedure, brick, Face::MinusZ), Kind::Taken));
+    const auto kept = procedure.samples().size();
+    const auto notices = turn_face(procedure, brick, Face::PlusZ);  // asked +x, left on +z
+    ASSERT_TRUE(has(notices, Kind::WrongFace)) << (notices.empty() ? "none" : notices.back().message);
+    EXPECT_EQ(notices.back().message,
+              "The z reading held steady while the brick turned, and x did not: +z (it reads as face +z did) "
+              "is up, not +x. Put the brick down with +x up and press Enter to turn again.");
+    EXPECT_EQ(procedure.phase(), Phase::Waiting);
+    EXPECT_EQ(procedure.step().face, Face::PlusX);
+    EXPECT_EQ(procedure.samples().size(), kept) << "the faces done are kept, the wrong turn is not";
+}
+
+TEST(CalibrateProcedure, TheWrongFaceUpOnTheFirstStepIsNamedWithBothSigns) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    const auto notices = turn_face(procedure, brick, Face::MinusY);  // asked +z
+    ASSERT_TRUE(has(notices, Kind::WrongFace)) << (notices.empty() ? "none" : notices.back().message);
+    EXPECT_NE(notices.back().message.find("The y reading held steady while the brick turned, and z did not: "
+                                          "±y is up, not +z."),
+              std::string::npos)
+        << notices.back().message;
+    EXPECT_EQ(procedure.step_index(), 0u);
+}
+
+// Tipped at once, before the turn has moved the other axes: some other axis is still level,
+// so the procedure watches a while for a wrong face, then says the brick tipped.
+TEST(CalibrateProcedure, ATipBeforeTheTurnHasStartedIsCalledATipWithinTheWatch) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    pose_and_press_enter(procedure, brick, Face::PlusZ, 0);
+    for (int i = 0; i < 20; ++i) procedure.feed(brick.read());  // the turn starts level
+    brick.pose(Face::PlusZ, 0, Eigen::Vector3d(0, 15, 0));
+    std::vector<Notice> notices;
+    int readings = 0;
+    while (!has(notices, Kind::Tilted) && readings < 1000) {  // "Nothing is turning" may come first
+        procedure.feed(brick.read());
+        ++readings;
+        for (auto& n : procedure.take_notices()) notices.push_back(n);
+    }
+    ASSERT_TRUE(has(notices, Kind::Tilted)) << (notices.empty() ? "none" : notices.back().message);
+    EXPECT_LE(readings, procedure.options().wrong_face_readings + 2);
+    EXPECT_GE(readings, procedure.options().wrong_face_readings) << "called a tip before the watch ended";
+    EXPECT_EQ(procedure.phase(), Phase::Waiting);
+}
+
 TEST(CalibrateProcedure, RedoDropsTheMeasurementInProgressOrTheLastStep) {
     Brick brick;
     Procedure procedure(seed_options());

@@ -47,6 +47,10 @@ struct ProcedureOptions {
     double min_turn_change_ut = 10.0;        // seed: 180 degrees moves the reading by 2H
     double coverage_target = 0.95;           // whole turn done at this fraction of 360
     double max_turn_tilt_ut = 3.0;           // reading along the face axis may wander this much
+    // When it wanders further while another axis has not yet, that axis may be the one up (the
+    // wrong face): up to this many readings (2 s at 75 Hz) are watched for that axis's own
+    // turn before the turn is called tipped.
+    int wrong_face_readings = 150;
     // Enter pressed for a whole turn, and nothing turns: said after this many readings (3 s at
     // the 75 Hz calibrate reads a chip at directly).
     int not_turning_readings = 225;
@@ -87,7 +91,7 @@ enum class Phase {
 };
 
 struct Notice {
-    enum class Kind { Taken, Moved, NotTurned, SameFace, Saturated, Tilted, Redo, Back, Nothing, NotYet, Finished };
+    enum class Kind { Taken, Moved, NotTurned, SameFace, Saturated, Tilted, WrongFace, Redo, Back, Nothing, NotYet, Finished };
     Kind kind;
     std::string message;
 };
@@ -153,7 +157,9 @@ private:
     void finish_step(Samples samples, const Eigen::Vector3d& mean,
                      const std::optional<Eigen::Vector3d>& face_centre);
     void reject(Notice::Kind kind, std::string message);
-    std::optional<Face> earlier_face_near(const Eigen::Vector3d& centre) const;
+    void check_face_axis();
+    void reject_wrong_face(int up_axis);
+    std::optional<std::size_t> earlier_face_near(const Eigen::Vector3d& centre) const;
     void redo();
     void back();
     void go_to(std::size_t step);
@@ -171,6 +177,13 @@ private:
     Samples measuring_;
     Eigen::Vector3d measuring_start_mean_ = Eigen::Vector3d::Zero();
     TurnCoverage coverage_{2};
+    // The same turn seen as if each other body axis were the one up: the axis that stays level
+    // while the others circle is the face really up.
+    std::array<TurnCoverage, 3> as_if_up_{TurnCoverage{0}, TurnCoverage{1}, TurnCoverage{2}};
+    std::optional<std::size_t> off_face_since_;  // readings when the face axis first wandered
+    // After "reads the same as face X": the first step of face X, which b goes back to redo (it,
+    // not this face, may be the one measured with the wrong face up).
+    std::optional<std::size_t> suspect_face_step_;
     // The free rotation's state (see free_*() above).
     Samples free_;
     int free_saturated_ = 0;
