@@ -11,6 +11,7 @@
 #include "magcald/core/fit_auto.hpp"
 #include "magcald/core/sample_csv.hpp"
 #include "magcald/core/svg_plot.hpp"
+#include "magcald/core/text.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/demo_sim.hpp"
 #include "magcald/io/device_opener.hpp"
@@ -21,6 +22,7 @@
 
 #include <fmt/format.h>
 
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -62,14 +64,16 @@ public:
     explicit Screen(bool live) : live_(live) {}
     void text(const std::string& s) {
         clear_status();
-        show(s);
+        show(wrap_text(s, terminal_width()));
     }
-    void status(const std::string& block) {
+    void status(const std::string& unwrapped) {
         if (!live_) return;
         const auto now = Clock::now();
         if (now - last_status_ < std::chrono::milliseconds(100)) return;
         last_status_ = now;
         clear_status();
+        // Wrapped here, not by the terminal, so the lines to clear next time are known.
+        const std::string block = wrap_text(unwrapped, terminal_width());
         std::string out;
         std::size_t start = 0;
         while (true) {  // each line cleared before it is drawn, the cursor left on the last
@@ -91,6 +95,13 @@ public:
     }
 
 private:
+    // Asked each time: the window may be resized mid-run. Not a terminal: no wrapping (a file
+    // or a pipe is read by something that wraps for itself).
+    static std::size_t terminal_width() {
+        winsize size{};
+        if (::ioctl(STDOUT_FILENO, TIOCGWINSZ, &size) != 0 || size.ws_col == 0) return 0;
+        return size.ws_col;
+    }
     // A terminal that takes no more output leaves nobody to tell: the results go to the file
     // and the exit code, and a hung-up terminal ends the procedure through its input.
     static void show(const std::string& s) {
@@ -296,7 +307,11 @@ bool show_notices(Procedure& procedure, Screen& screen) {
         const bool problem = notice.kind != Notice::Kind::Taken;
         screen.text(fmt::format("{}{}\n", problem ? "  ! " : "  ok ", notice.message));
         using Kind = Notice::Kind;
-        if (notice.kind == Kind::SameFace || notice.kind == Kind::Redo || notice.kind == Kind::Back) prompt_again = true;
+        // The wrong face up too: the picture shows the face that belongs up.
+        if (notice.kind == Kind::SameFace || notice.kind == Kind::WrongFace || notice.kind == Kind::Redo ||
+            notice.kind == Kind::Back) {
+            prompt_again = true;
+        }
     }
     return prompt_again;
 }

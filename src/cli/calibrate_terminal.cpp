@@ -114,9 +114,9 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total, 
     if (step.free_rotation) {
         return fmt::format(
             "\nStep {} of {}: free rotation\n"
-            "Hold the sensor (or the brick) in your hand, away from steel, magnets and cables, and press Enter.\n"
-            "Then turn it slowly in every direction: round and round, on its sides, nose up and down, upside\n"
-            "down (about a minute). The map shows the directions seen so far (#) and the empty ones (.): turn\n"
+            "Hold the sensor (or the brick) in your hand, away from steel, magnets and cables, and press Enter. "
+            "Then turn it slowly in every direction: round and round, on its sides, nose up and down, upside "
+            "down (about a minute). The map shows the directions seen so far (#) and the empty ones (.): turn "
             "towards the empty ones. It ends by itself when the sphere is covered and the fit is good.\n",
             index + 1, total);
     }
@@ -124,7 +124,7 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total, 
     std::string text = fmt::format("\nStep {} of {}: face {} up", index + 1, total, face);
     if (step.whole_turn) {
         text += fmt::format(
-            "\n{}Put the brick flat with {} up, hands off, and press Enter. Then turn it slowly, flat on the\n"
+            "\n{}Put the brick flat with {} up, hands off, and press Enter. Then turn it slowly, flat on the "
             "table, one whole turn (about 20 seconds); it ends by itself when the turn is covered.\n",
             brick_picture(step.face), face);
     } else if (step.position == 0) {

@@ -1,5 +1,6 @@
 #include "magcald/core/text.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -76,6 +77,62 @@ std::string format_number(double value) {
     // Cannot fail or truncate: "%.4g" of any double is at most 11 characters.
     (void)std::snprintf(text, sizeof text, "%.4g", value);
     return text;
+}
+
+std::size_t text_columns(std::string_view text) {
+    // Every byte but UTF-8's continuation bytes (10xxxxxx) starts a code point.
+    return static_cast<std::size_t>(
+        std::count_if(text.begin(), text.end(), [](char c) { return (static_cast<unsigned char>(c) & 0xC0) != 0x80; }));
+}
+
+namespace {
+
+void wrap_line(std::string_view line, std::size_t width, std::string& out) {
+    if (text_columns(line) <= width) {
+        out += line;
+        return;
+    }
+    const std::size_t indent = line.find_first_not_of(' ');
+    // An indent that leaves less than half the width is not kept for the continuation lines.
+    const std::string margin(indent != std::string_view::npos && indent < width / 2 ? indent : 0, ' ');
+    std::string current(line.substr(0, indent == std::string_view::npos ? 0 : indent));
+    std::size_t columns = current.size();
+    bool empty = true;  // no word on the current line yet
+    for (std::string_view word : split_whitespace(line)) {
+        const std::size_t word_columns = text_columns(word);
+        if (!empty && columns + 1 + word_columns > width) {
+            out += current;
+            out += '\n';
+            current = margin;
+            columns = margin.size();
+            empty = true;
+        }
+        if (!empty) {
+            current += ' ';
+            ++columns;
+        }
+        current += word;
+        columns += word_columns;
+        empty = false;
+    }
+    out += current;
+}
+
+}  // namespace
+
+std::string wrap_text(std::string_view text, std::size_t width) {
+    if (width == 0) return std::string(text);
+    std::string out;
+    out.reserve(text.size() + text.size() / width + 1);
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t end = text.find('\n', start);
+        wrap_line(text.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start), width, out);
+        if (end == std::string_view::npos) break;
+        out += '\n';
+        start = end + 1;
+    }
+    return out;
 }
 
 }  // namespace magcald

@@ -30,13 +30,16 @@ namespace magcald::test {
 
 class PtySession {
 public:
-    PtySession(const std::vector<std::string>& args, const std::vector<std::string>& env) {
+    // The program wraps its text to the terminal's width: 250 columns unless told, so that a
+    // test can wait for a whole message (with a temporary path in it) on one line.
+    PtySession(const std::vector<std::string>& args, const std::vector<std::string>& env,
+               unsigned short columns = 250) {
         std::vector<std::string> argv_strings{MAGCALD_BINARY};
         argv_strings.insert(argv_strings.end(), args.begin(), args.end());
         std::vector<char*> argv;
         for (std::string& s : argv_strings) argv.push_back(s.data());
         argv.push_back(nullptr);
-        winsize size{40, 120, 0, 0};
+        winsize size{40, columns, 0, 0};
         child_ = ::forkpty(&master_, nullptr, nullptr, &size);
         if (child_ < 0) throw std::runtime_error("forkpty failed");
         if (child_ == 0) {

@@ -8,6 +8,7 @@
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_ellipsoid.hpp"
 #include "magcald/core/sample_csv.hpp"
+#include "magcald/core/text.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/files.hpp"
 
@@ -183,6 +184,9 @@ protected:
         return line;
     }
 
+    // The screen as a 100-column terminal shows it (the program wraps as wrap_text does; the
+    // pty is wider, so that the tests can wait for whole messages).
+    std::string docs_screen(PtySession& pty) const { return wrap_text(without_dir(screen_text(pty.output())), 100); }
     std::string without_dir(std::string text) const {
         const std::string dir = dir_.string() + "/";
         for (auto pos = text.find(dir); pos != std::string::npos; pos = text.find(dir)) text.erase(pos, dir.size());
@@ -212,7 +216,7 @@ TEST_F(CalibratePty, ASixFaceRunSavesACalibrationGoodToHalfADegree) {
     // The README's transcript and plot come from this run: set MAGCALD_DOCS_DIR to keep them.
     if (const char* docs = std::getenv("MAGCALD_DOCS_DIR")) {
         io::write_file_atomically(std::string(docs) + "/calibrate-transcript.txt",
-                                  "$ magcald" + shown_command(command) + "\n" + without_dir(screen_text(pty.output())));
+                                  "$ magcald" + shown_command(command) + "\n" + docs_screen(pty));
         io::write_file_atomically(std::string(docs) + "/calibrate-plot.svg", io::read_file(path("run.svg")));
     }
 
@@ -490,6 +494,154 @@ TEST_F(CalibratePty, TheSameFaceTwiceIsCaught) {
     whole_turn(pty, 0);  // +z up again
     ASSERT_TRUE(pty.wait_for("reads the same as face +z")) << screen_text(pty.output());
     ASSERT_TRUE(pty.wait_for("Step 2 of 6: face -Z up"));
+    quit(pty);
+    EXPECT_EQ(pty.wait_exit(), 2);
+}
+
+// A run with the mistakes people make, each told in words that lead out of it, ending in a
+// good calibration: Enter with nothing turning, the same face twice, the wrong face up, a face
+// put up a step early (taken, then found and redone with b), Enter mid-turn, a tip, a lost
+// sensor, q with work done. docs/calibrate-mistakes-transcript.txt is this run's screen
+// (MAGCALD_DOCS_DIR keeps it).
+TEST_F(CalibratePty, AMistakeFilledRunIsLedOutOfEveryMistakeAndEndsGood) {
+    const auto command = args("six-face");
+    PtySession pty(command, env());
+    auto wait = [&](const std::string& text) {
+        ASSERT_TRUE(pty.wait_for(text)) << "waiting for: " << text << "\n" << screen_text(pty.since_cursor());
+    };
+    auto step = [&](int face) { wait(fmt::format("Step {} of 6: face {} up", face + 1, upper(kSeedFaces[face]))); };
+    auto turn_to_done = [&](int face, int shown) {
+        whole_turn(pty, face);
+        wait(fmt::format("Face {} done.", kSeedFaces[shown]));
+    };
+    step(0);
+    hands("face +z 0");
+    std::this_thread::sleep_for(300ms);
+    pty.send("\r");
+    wait("Nothing is turning: turn the brick slowly about the vertical, face +z up");
+    hands("spin 90");
+    wait("Face +z done.");
+    step(1);
+    whole_turn(pty, 0);  // +z up again
+    wait("This face reads the same as face +z, which is done already.");
+    step(1);
+    turn_to_done(1, 1);
+    step(2);
+    whole_turn(pty, 1);  // left on -z
+    wait("The z reading held steady while the brick turned, and x did not: -z (it reads as face -z did) is up, "
+         "not +x.");
+    step(2);
+    turn_to_done(3, 2);  // -x up, a step early: nothing can tell yet
+    step(3);
+    whole_turn(pty, 3);
+    wait("If -x is up now, face +x was measured with the wrong face up: press b to redo face +x.");
+    pty.send("b");
+    wait("Back to face +x, to measure it again with +x up.");
+    step(2);
+    turn_to_done(2, 2);
+    step(3);
+    turn_to_done(3, 3);
+    step(4);
+    hands("face +y 0");
+    std::this_thread::sleep_for(300ms);
+    pty.send("\r");
+    hands("spin 45");
+    std::this_thread::sleep_for(1500ms);
+    pty.send("\r");
+    wait("% done: keep turning the brick about the vertical, face +y up, until the bar is full.");
+    hands("tilt 0 15");  // tipped 15 degrees (about the other world axis a tip hardly moves the reading)
+    wait("The brick tipped or left face +y while turning; the turn is thrown away.");
+    hands("tilt 0 0");
+    turn_to_done(4, 4);
+    step(5);
+    pty.send("q");
+    wait("Quit? The 5 steps done would be lost. q again quits; Enter goes on.");
+    pty.send("\r");
+    wait("Going on.");
+    step(5);
+    hands("unplug");
+    wait("The sensor stopped answering (");
+    hands("replug");
+    pty.send("\r");
+    wait("The sensor answers again: go on with this step.");
+    turn_to_done(5, 5);
+    wait("Verdict:       GOOD");
+    wait("Save to");
+    pty.send("y");
+    wait("Saved to");
+    EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+    const double rms = demo_sim_heading_rms_error(io::load_calibration(path("cal.conf")), kSimSeed);
+    std::printf("mistake-filled pty run: heading error %.3f deg RMS\n", rms);
+    EXPECT_LE(rms, 0.5) << "the mistakes left nothing in the calibration";
+    if (const char* docs = std::getenv("MAGCALD_DOCS_DIR")) {
+        io::write_file_atomically(std::string(docs) + "/calibrate-mistakes-transcript.txt",
+                                  "$ magcald" + shown_command(command) + "\n" + docs_screen(pty));
+    }
+}
+
+// Text is wrapped to the terminal's width, at spaces: a sentence survives whole, no line is wider.
+TEST_F(CalibratePty, TextWrapsToTheTerminalsWidthBetweenWords) {
+    constexpr std::size_t kColumns = 50;
+    PtySession pty(args("six-face"), env(), kColumns);
+    ASSERT_TRUE(pty.wait_for("Step 1 of 6"));
+    whole_turn(pty, 2);  // the wrong face: a long message, then the step's prompt again
+    ASSERT_TRUE(pty.wait_for("is up, not +z.")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 6")) << screen_text(pty.output());
+    pty.send("q");
+    EXPECT_EQ(pty.wait_exit(), 2);
+    const std::string screen = screen_text(pty.output());
+    std::string joined;  // the lines joined again with spaces, without their indents
+    std::size_t start = 0;
+    while (start <= screen.size()) {
+        const std::size_t end = std::min(screen.find('\n', start), screen.size());
+        const std::string line = screen.substr(start, end - start);
+        EXPECT_LE(text_columns(line), kColumns) << "too wide: '" << line << "'";
+        joined += line.substr(std::min(line.find_first_not_of(' '), line.size())) + " ";
+        start = end + 1;
+    }
+    EXPECT_NE(joined.find("Put the brick flat with +Z up, hands off, and press Enter. Then turn it slowly, flat on "
+                          "the table, one whole turn (about 20 seconds); it ends by itself when the turn is covered."),
+              std::string::npos)
+        << screen;
+    EXPECT_NE(joined.find("±x is up, not +z. Put the brick down with +z up and press Enter to turn again."),
+              std::string::npos)
+        << screen;
+}
+
+// The wrong face up is named from the reading that held steady, not called a tip.
+TEST_F(CalibratePty, TheWrongFaceUpIsNamed) {
+    PtySession pty(args("six-face"), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 6"));
+    whole_turn(pty, 0);
+    ASSERT_TRUE(pty.wait_for("Step 2 of 6: face -Z up"));
+    whole_turn(pty, 2);  // +x up
+    ASSERT_TRUE(pty.wait_for("The x reading held steady while the brick turned, and z did not: ±x is up, not -z."))
+        << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Step 2 of 6: face -Z up")) << "the same step again, the face done kept";
+    quit(pty);
+    EXPECT_EQ(pty.wait_exit(), 2);
+}
+
+// The loop the issue found: -x put up for +x is taken, and the right -x step then "reads the
+// same as face +x" every time. The message names b, and b leads to +x.
+TEST_F(CalibratePty, AFaceMeasuredOnTheWrongStepIsRedoneWithB) {
+    PtySession pty(args("six-face"), env());
+    for (int face = 0; face < 2; ++face) {
+        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 6", face + 1)));
+        whole_turn(pty, face);
+    }
+    ASSERT_TRUE(pty.wait_for("Step 3 of 6: face +X up"));
+    whole_turn(pty, 3);  // -x put up early
+    ASSERT_TRUE(pty.wait_for("Step 4 of 6: face -X up"));
+    whole_turn(pty, 3);
+    ASSERT_TRUE(pty.wait_for("press b to redo face +x.")) << screen_text(pty.output());
+    pty.send("b");
+    ASSERT_TRUE(pty.wait_for("Back to face +x, to measure it again with +x up.")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Step 3 of 6: face +X up"));
+    whole_turn(pty, 2);
+    ASSERT_TRUE(pty.wait_for("Step 4 of 6: face -X up"));
+    whole_turn(pty, 3);
+    ASSERT_TRUE(pty.wait_for("Step 5 of 6: face +Y up")) << screen_text(pty.output());
     quit(pty);
     EXPECT_EQ(pty.wait_exit(), 2);
 }

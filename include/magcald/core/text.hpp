@@ -30,4 +30,12 @@ std::optional<double> parse_finite_double(std::string_view text);
 // A number for a message: four significant digits ("0.1235", "1.235e+04").
 std::string format_number(double value);
 
+// Columns `text` takes on a terminal: UTF-8 code points ("±" and "°" are one each).
+std::size_t text_columns(std::string_view text);
+
+// Each line of `text` broken at spaces so that none is wider than `width` columns (a word
+// wider than that stands alone, unbroken: a path is never cut). Continuation lines keep the
+// line's leading spaces; line breaks already in the text stay. Width 0: the text as it is.
+std::string wrap_text(std::string_view text, std::size_t width);
+
 }  // namespace magcald
