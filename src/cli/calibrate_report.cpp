@@ -48,7 +48,9 @@ Verdict judge_calibration(const Calibration& cal) {
     const double spread = q.field_spread_percent / 100.0;
     const double noise_part = field > 0.0 ? q.noise_ut / field : 0.0;
     const double distortion = std::sqrt(std::max(spread * spread - noise_part * noise_part, 0.0));
-    v.predicted_heading_rms_deg = distortion * kRadToDeg;
+    v.distortion_heading_rms_deg = distortion * kRadToDeg;
+    const double uncertainty = std::isfinite(q.expected_heading_error_deg) ? q.expected_heading_error_deg : 0.0;
+    v.predicted_heading_rms_deg = std::hypot(v.distortion_heading_rms_deg, uncertainty);
     v.jitter_deg = v.horizontal_field_ut > 0.0 ? q.noise_ut / v.horizontal_field_ut * kRadToDeg : 0.0;
 
     std::vector<std::string> problems;
@@ -77,9 +79,10 @@ Verdict judge_calibration(const Calibration& cal) {
         return v;
     }
     const std::string why = fmt::format(
-        "The corrected field strength varies by {:.2f} % over all readings, which leaves about {:.2f} "
-        "degrees of heading error.",
-        q.field_spread_percent, v.predicted_heading_rms_deg);
+        "The corrected field strength varies by {:.2f} % over all readings ({} degrees of heading error beyond "
+        "the noise), and the fit's own uncertainty leaves {}: {} degrees RMS in all.",
+        q.field_spread_percent, format_heading_error(v.distortion_heading_rms_deg),
+        format_heading_error(uncertainty), about_heading_error(v.predicted_heading_rms_deg));
     if (v.predicted_heading_rms_deg <= kGoodHeadingDeg) {
         v.level = Verdict::Level::Good;
     } else if (v.predicted_heading_rms_deg <= kAcceptableHeadingDeg) {
@@ -102,6 +105,17 @@ Verdict judge_calibration(const Calibration& cal) {
     return v;
 }
 
+std::string format_heading_error(double deg) {
+    if (!std::isfinite(deg)) return "unknown";
+    if (deg < 0.005) return "under 0.01";
+    return fmt::format("{:.2f}", deg);
+}
+
+std::string about_heading_error(double deg) {
+    const std::string figure = format_heading_error(deg);
+    return std::isfinite(deg) && deg >= 0.005 ? "about " + figure : figure;
+}
+
 std::string format_report(const Calibration& cal, const Verdict& verdict) {
     const Quality& q = cal.quality;
     std::string out;
@@ -120,9 +134,9 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
         out += fmt::format("Field:         {:.2f} uT (no gravity reference: the vertical is unknown)\n", q.mean_field_ut);
     }
     if (cal.method == CalibrationMethod::Ellipsoid || cal.method == CalibrationMethod::Hybrid) {
-        out += fmt::format("Coverage:      {:.0f} % of the direction sphere, {} readings rejected, {:.2f} deg heading "
+        out += fmt::format("Coverage:      {:.0f} % of the direction sphere, {} readings rejected, {} deg heading "
                            "error from the fit's own uncertainty\n",
-                           q.coverage_percent, q.rejected_count, q.expected_heading_error_deg);
+                           q.coverage_percent, q.rejected_count, format_heading_error(q.expected_heading_error_deg));
     }
     if (cal.method == CalibrationMethod::Hybrid) {
         const auto& r = q.mount_rotation_deg;
@@ -133,8 +147,8 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
     out += fmt::format("Field spread:  {:.2f} %   noise {:.3f} uT   axes at {:.2f} / {:.2f} / {:.2f} deg\n",
                        q.field_spread_percent, q.noise_ut, q.axis_angles_deg[0], q.axis_angles_deg[1],
                        q.axis_angles_deg[2]);
-    out += fmt::format("Heading:       about {:.2f} deg RMS error expected, {:.2f} deg jitter per reading\n",
-                       verdict.predicted_heading_rms_deg, verdict.jitter_deg);
+    out += fmt::format("Heading:       {} deg RMS error expected, {:.2f} deg jitter per reading\n",
+                       about_heading_error(verdict.predicted_heading_rms_deg), verdict.jitter_deg);
     std::string verdict_word = std::string(level_name(verdict.level));
     std::transform(verdict_word.begin(), verdict_word.end(), verdict_word.begin(), ::toupper);
     out += fmt::format("Verdict:       {}\n", verdict_word);

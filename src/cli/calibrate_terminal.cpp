@@ -1,5 +1,7 @@
 #include "magcald/cli/calibrate_terminal.hpp"
 
+#include "magcald/cli/calibrate_report.hpp"
+
 #include <fmt/core.h>
 
 #include <poll.h>
@@ -204,7 +206,7 @@ std::string status_line(const Procedure& procedure) {
                    fmt::format("\n  sphere covered {} {:3.0f} %  {} readings, {} rejected  {}",
                                progress_bar(procedure.free_coverage(), 20), 100.0 * procedure.free_coverage(),
                                procedure.free_readings(), procedure.free_rejected(),
-                               fit ? fmt::format("fit: about {:.2f} deg", fit->quality.expected_heading_error_deg)
+                               fit ? fmt::format("fit: {} deg", about_heading_error(fit->quality.expected_heading_error_deg))
                                    : "fit: not yet");
         }
         default:

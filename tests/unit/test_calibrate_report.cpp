@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 namespace magcald::cli {
 namespace {
 
@@ -25,7 +28,41 @@ TEST(CalibrateVerdict, ASmallFieldSpreadIsGood) {
 }
 
 TEST(CalibrateVerdict, NoiseAloneDoesNotCountAsDistortion) {
-    EXPECT_DOUBLE_EQ(judge_calibration(with_quality(0.3)).predicted_heading_rms_deg, 0.0);
+    EXPECT_DOUBLE_EQ(judge_calibration(with_quality(0.3)).distortion_heading_rms_deg, 0.0);
+}
+
+// The spread cannot show every error (a fit uncertain along the vertical, say): the fit's own
+// uncertainty is added to it, as an independent error, and the verdict follows the sum.
+TEST(CalibrateVerdict, TheFitsOwnUncertaintyCountsTowardTheEstimateAndTheVerdict) {
+    Calibration cal = with_quality(0.5);  // distortion 0.199 deg
+    cal.quality.expected_heading_error_deg = 0.3;
+    auto v = judge_calibration(cal);
+    EXPECT_NEAR(v.predicted_heading_rms_deg, std::hypot(0.199, 0.3), 0.002);
+    ASSERT_FALSE(v.reasons.empty());
+    EXPECT_EQ(v.reasons.front(),
+              "The corrected field strength varies by 0.50 % over all readings (0.20 degrees of heading error beyond "
+              "the noise), and the fit's own uncertainty leaves 0.30: about 0.36 degrees RMS in all.");
+    cal.quality.expected_heading_error_deg = 2.0;  // small spread, yet the fit is unsure
+    v = judge_calibration(cal);
+    EXPECT_EQ(v.level, Verdict::Level::Acceptable);
+    cal.quality.expected_heading_error_deg = 3.5;
+    EXPECT_EQ(judge_calibration(cal).level, Verdict::Level::Redo);
+}
+
+TEST(CalibrateVerdict, NeverAbout0_00) {
+    EXPECT_EQ(format_heading_error(0.0), "under 0.01");
+    EXPECT_EQ(format_heading_error(0.0049), "under 0.01");
+    EXPECT_EQ(format_heading_error(0.005), "0.01");
+    EXPECT_EQ(format_heading_error(1.234), "1.23");
+    EXPECT_EQ(format_heading_error(std::numeric_limits<double>::infinity()), "unknown");
+    const Calibration cal = with_quality(0.3);  // spread all noise, no uncertainty recorded
+    const std::string report = format_report(cal, judge_calibration(cal));
+    EXPECT_EQ(report.find(" 0.00 degrees"), std::string::npos) << report;
+    EXPECT_EQ(report.find("leaves 0.00"), std::string::npos) << report;
+    EXPECT_EQ(report.find("about 0.00"), std::string::npos) << report;
+    EXPECT_NE(report.find("Heading:       under 0.01 deg RMS error expected"), std::string::npos) << report;
+    EXPECT_EQ(about_heading_error(0.42), "about 0.42");
+    EXPECT_EQ(about_heading_error(0.001), "under 0.01");
 }
 
 TEST(CalibrateVerdict, TheSpreadOfAFivePercentGainMismatchIsAcceptable) {

@@ -14,6 +14,9 @@ struct Verdict {
     Level level = Level::Redo;
     // Heading error (RMS, degrees) from the distortion the calibration leaves: the spread of
     // the corrected field strength, less the part the noise explains.
+    double distortion_heading_rms_deg = 0.0;
+    // What the verdict follows: that distortion and the fit's own uncertainty (the file's
+    // ExpectedHeadingErrorDeg: what the spread cannot show), added as independent errors.
     double predicted_heading_rms_deg = 0.0;
     // Heading jitter of one reading (RMS, degrees): noise over the horizontal field.
     double jitter_deg = 0.0;
@@ -27,6 +30,12 @@ inline constexpr double kAcceptableHeadingDeg = 3.0;
 Verdict judge_calibration(const Calibration& cal);
 
 std::string_view level_name(Verdict::Level level);  // "good" / "acceptable" / "redo"
+
+// Degrees of heading error for a message: "0.42", or "under 0.01" (never "about 0.00": no
+// calibration is exact, and a rounded zero reads as if it were).
+std::string format_heading_error(double deg);
+// The same with "about " before a figure: "about 0.42", "under 0.01".
+std::string about_heading_error(double deg);
 
 // The matrix, offset, quality figures and the verdict, as lines for the screen.
 std::string format_report(const Calibration& cal, const Verdict& verdict);
