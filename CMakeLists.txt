@@ -24,6 +24,15 @@ add_compile_options(-Wall -Wextra)
 if(MAGCALD_WERROR)
   add_compile_options(-Werror)
 endif()
+# On 32-bit targets (armhf) glibc's readdir() fails with EOVERFLOW as soon as a directory
+# cookie does not fit a 32-bit off_t, which ext4's hashed directories hand out under a 64-bit
+# kernel (a Pi 4 or 5 running 32-bit Raspberry Pi OS, or qemu-arm): the stale-temp cleanup saw
+# an empty directory. stat() has the same limit for inodes and sizes, and time_t ends in 2038.
+# Our own calls take the 64-bit forms; no time_t or off_t crosses into the C libraries we link
+# (sd-bus speaks uint64_t microseconds).
+if(CMAKE_SIZEOF_VOID_P EQUAL 4)
+  add_compile_definitions(_FILE_OFFSET_BITS=64 _TIME_BITS=64)
+endif()
 if(MAGCALD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
