@@ -115,26 +115,52 @@ TEST(DbusChips, AForeignCalibrationFileIsRefusedAtStartSayingSo) {
 }
 
 // Every call answered within `limit` while `during` runs; returns the slowest reply.
-std::chrono::microseconds slowest_reply(DaemonFixture& f, std::chrono::milliseconds during) {
+// How long the daemon takes to answer while the test calls it back to back: every reply's
+// time. A driver that waits for the chip inside the event loop shows in two ways: a reply held
+// for the whole wait (seconds, as the old driver's), and, for short waits repeated at every
+// sample, a large share of the time spent in slow replies. A loaded machine delays a reply now
+// and then (runs under stress-ng saw 150 ms), so neither figure is judged at a hair's breadth.
+struct ReplyTimes {
     std::chrono::microseconds slowest{0};
-    const auto end = std::chrono::steady_clock::now() + during;
-    while (std::chrono::steady_clock::now() < end) {
+    double slow_share = 0.0;  // of the window, spent in replies slower than 20 ms
+    std::size_t count = 0;
+};
+
+ReplyTimes reply_times(DaemonFixture& f, std::chrono::milliseconds during) {
+    ReplyTimes r;
+    std::chrono::microseconds in_slow{0};
+    const auto begin = std::chrono::steady_clock::now();
+    const auto end = begin + during;
+    auto timed = [&](auto&& call) {
         const auto start = std::chrono::steady_clock::now();
-        f.client().get_sample();
-        f.client().get_string("State");
-        f.client().get_double("Heading");
+        call();
         const auto took = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - start);
-        slowest = std::max(slowest, took / 3);
+        r.slowest = std::max(r.slowest, took);
+        if (took > 20ms) in_slow += took;
+        ++r.count;
+    };
+    while (std::chrono::steady_clock::now() < end) {
+        timed([&] { f.client().get_sample(); });
+        timed([&] { f.client().get_string("State"); });
+        timed([&] { f.client().get_double("Heading"); });
     }
-    return slowest;
+    const auto window = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - begin);
+    r.slow_share = static_cast<double>(in_slow.count()) / static_cast<double>(window.count());
+    return r;
+}
+
+void expect_replies_undelayed(const ReplyTimes& r, const char* while_what) {
+    std::fprintf(stderr, "replies %s: %zu, slowest %lld us, %.1f %% of the time in replies over 20 ms\n", while_what,
+                 r.count, static_cast<long long>(r.slowest.count()), 100.0 * r.slow_share);
+    ASSERT_GE(r.count, 30u) << "too few replies to judge";
+    EXPECT_LT(r.slowest, 500ms) << "a reply waited for the chip";
+    EXPECT_LT(r.slow_share, 0.25) << "the loop keeps waiting: " << 100.0 * r.slow_share << " % of the time";
 }
 
 TEST(DbusChips, DataReadyHeldLowForSecondsNeverDelaysAReply) {
     DaemonFixture f(on_board("sim:qmc5883l", "[Sensor]\nSampleRate=10\n"));
     f.control("stall on");  // the chip stops: DRDY stays low
-    const auto slowest = slowest_reply(f, 3s);
-    EXPECT_LT(slowest, 50ms) << "slowest reply " << slowest.count() << " us";
-    std::fprintf(stderr, "slowest reply while data ready is held low: %lld us\n", static_cast<long long>(slowest.count()));
+    expect_replies_undelayed(reply_times(f, 3s), "while data ready is held low");
     EXPECT_EQ(f.client().get_string("State"), "device-error") << "a chip with no data for long is an error";
     EXPECT_THAT(f.client().get_string("StateDetail"), HasSubstr("no new data set for"));
     f.control("stall off");
@@ -147,9 +173,7 @@ TEST(DbusChips, TheHmcsSlowestRateDoesNotDelayRepliesWhileItsFirstDataSetIsAwait
     DaemonFixture f(on_board("sim", "[Sensor]\nSampleRate=1\nGain=1090\n"));
     f.write_config("[Sensor]\nSampleRate=1\nGain=820\n");
     f.reload();  // a new gain: configure again, wait out the stale data set
-    const auto slowest = slowest_reply(f, 3s);
-    EXPECT_LT(slowest, 50ms) << "slowest reply " << slowest.count() << " us";
-    std::fprintf(stderr, "slowest reply while the first data set is awaited: %lld us\n", static_cast<long long>(slowest.count()));
+    expect_replies_undelayed(reply_times(f, 3s), "while the first data set is awaited");
     ASSERT_TRUE(eventually([&] { return f.client().get_sample().timestamp_usec != 0; }, 5s));
 }
 
