@@ -33,7 +33,8 @@ mkdir -p "$logs"
 passed=0
 for ((i = 1; i <= runs; i++)); do
     SECONDS=0
-    if ctest --test-dir "$build" --no-tests=error -j"$jobs" --timeout 300 > "$logs/run-$i.log" 2>&1; then
+    # --output-on-failure: a flaky failure is seen once, and its output is all there is of it.
+    if ctest --test-dir "$build" --no-tests=error --output-on-failure -j"$jobs" --timeout 300 > "$logs/run-$i.log" 2>&1; then
         passed=$((passed + 1))
         echo "run $i of $runs: passed (${SECONDS} s, load $(cut -d' ' -f1 /proc/loadavg))"
     else
