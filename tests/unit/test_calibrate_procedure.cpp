@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <random>
 
 namespace magcald::cli {
@@ -98,6 +99,11 @@ std::vector<Notice> keep_turning(Procedure& procedure, Brick& brick, Face face, 
 std::vector<Notice> turn_face(Procedure& procedure, Brick& brick, Face face, double step_deg = 1.0) {
     pose_and_press_enter(procedure, brick, face, 0);
     return keep_turning(procedure, brick, face, step_deg);
+}
+
+// Turns these faces in order, each of which must be taken (ASSERT_NO_FATAL_FAILURE around it).
+void take_turns(Procedure& procedure, Brick& brick, std::initializer_list<Face> faces) {
+    for (Face face : faces) ASSERT_TRUE(has(turn_face(procedure, brick, face), Kind::Taken)) << face_name(face);
 }
 
 TEST(CalibrateProcedure, SeedAsksForTwoPositionsOnEachOfSixFaces) {
@@ -319,9 +325,8 @@ TEST(CalibrateProcedure, TheSameFaceTwiceIsCaughtInWholeTurnsToo) {
 TEST(CalibrateProcedure, AFaceMeasuredOnTheWrongStepCanBeRedoneFromTheStepItBlocks) {
     Brick brick;
     Procedure procedure(turn_options());
-    ASSERT_TRUE(has(turn_face(procedure, brick, Face::PlusZ), Kind::Taken));
-    ASSERT_TRUE(has(turn_face(procedure, brick, Face::MinusZ), Kind::Taken));
-    ASSERT_TRUE(has(turn_face(procedure, brick, Face::MinusX), Kind::Taken)) << "asked +x, -x put up";
+    ASSERT_NO_FATAL_FAILURE(take_turns(procedure, brick, {Face::PlusZ, Face::MinusZ, Face::MinusX}))
+        << "asked +x, -x put up";
     for (int attempt = 0; attempt < 2; ++attempt) {
         const auto notices = turn_face(procedure, brick, Face::MinusX);  // asked -x: right, yet refused
         ASSERT_TRUE(has(notices, Kind::SameFace));
@@ -335,8 +340,7 @@ TEST(CalibrateProcedure, AFaceMeasuredOnTheWrongStepCanBeRedoneFromTheStepItBloc
     EXPECT_EQ(back.back().message, "Back to face +x, to measure it again with +x up.");
     EXPECT_EQ(procedure.step().face, Face::PlusX);
     EXPECT_EQ(procedure.step_index(), 2u) << "the faces before +x are kept";
-    ASSERT_TRUE(has(turn_face(procedure, brick, Face::PlusX), Kind::Taken));
-    ASSERT_TRUE(has(turn_face(procedure, brick, Face::MinusX), Kind::Taken));
+    ASSERT_NO_FATAL_FAILURE(take_turns(procedure, brick, {Face::PlusX, Face::MinusX}));
     EXPECT_EQ(procedure.step().face, Face::PlusY);
 }
 
@@ -356,8 +360,7 @@ TEST(CalibrateProcedure, BackAfterTheRefusedFaceIsTakenIsThePlainStepBack) {
 TEST(CalibrateProcedure, TheWrongFaceUpIsNamedFromTheAxisThatHeldSteady) {
     Brick brick;
     Procedure procedure(turn_options());
-    ASSERT_TRUE(has(turn_face(procedure, brick, Face::PlusZ), Kind::Taken));
-    ASSERT_TRUE(has(turn_face(procedure, brick, Face::MinusZ), Kind::Taken));
+    ASSERT_NO_FATAL_FAILURE(take_turns(procedure, brick, {Face::PlusZ, Face::MinusZ}));
     const auto kept = procedure.samples().size();
     const auto notices = turn_face(procedure, brick, Face::PlusZ);  // asked +x, left on +z
     ASSERT_TRUE(has(notices, Kind::WrongFace)) << (notices.empty() ? "none" : notices.back().message);
