@@ -217,9 +217,14 @@ void Procedure::feed_turning(const RawReading& reading) {
     coverage_.add(reading.counts);
     for (auto& view : as_if_up_) view.add(reading.counts);
     measuring_.push_back({reading.counts, step().face, std::nullopt});
-    // Less than a tenth of the way after a few seconds: the brick is not being turned.
+    // Less than a tenth of the way after a few seconds, and no reading has moved: the brick is
+    // not being turned (readings that move while the turn does not fill: the wrong face is up,
+    // said once that is sure).
+    const auto moved = [this](const TurnCoverage& view) {
+        return view.normal_excursion() > counts_from_ut(options_.max_turn_tilt_ut);
+    };
     if (!told_not_turning_ && static_cast<int>(measuring_.size()) >= options_.not_turning_readings &&
-        progress() < 0.1) {
+        progress() < 0.1 && std::none_of(as_if_up_.begin(), as_if_up_.end(), moved)) {
         told_not_turning_ = true;
         notify(Notice::Kind::Nothing,
                fmt::format("Nothing is turning: turn the brick slowly about the vertical, face {} up, one whole "

@@ -384,6 +384,17 @@ TEST(CalibrateProcedure, TheWrongFaceUpOnTheFirstStepIsNamedWithBothSigns) {
     EXPECT_EQ(procedure.step_index(), 0u);
 }
 
+// Turned three times slower than the prompt asks (a minute a turn: 0.08 degrees a reading at
+// 75 Hz), the wrong face is still named, not called a tip (a 2 s watch called it one), and
+// "Nothing is turning" is not said while the readings move.
+TEST(CalibrateProcedure, AWrongFaceTurnedSlowlyIsNamedNotCalledATip) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    const auto notices = turn_face(procedure, brick, Face::PlusX, 360.0 / (60 * 75));  // asked +z
+    ASSERT_TRUE(has(notices, Kind::WrongFace)) << (notices.empty() ? "none" : notices.back().message);
+    EXPECT_NE(notices.back().message.find("±x is up, not +z."), std::string::npos) << notices.back().message;
+}
+
 // Tipped at once, before the turn has moved the other axes: some other axis is still level,
 // so the procedure watches a while for a wrong face, then says the brick tipped.
 TEST(CalibrateProcedure, ATipBeforeTheTurnHasStartedIsCalledATipWithinTheWatch) {

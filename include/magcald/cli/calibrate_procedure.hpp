@@ -48,9 +48,9 @@ struct ProcedureOptions {
     double coverage_target = 0.95;           // whole turn done at this fraction of 360
     double max_turn_tilt_ut = 3.0;           // reading along the face axis may wander this much
     // When it wanders further while another axis has not yet, that axis may be the one up (the
-    // wrong face): up to this many readings (2 s at 75 Hz) are watched for that axis's own
-    // turn before the turn is called tipped.
-    int wrong_face_readings = 150;
+    // wrong face): up to this many readings are watched for the turn about it (60 degrees)
+    // before the turn is called tipped. 5 s at 75 Hz: a turn of a minute still shows it.
+    int wrong_face_readings = 375;
     // Enter pressed for a whole turn, and nothing turns: said after this many readings (3 s at
     // the 75 Hz calibrate reads a chip at directly).
     int not_turning_readings = 225;
