@@ -62,7 +62,6 @@ void Procedure::start_step() {
     measuring_.clear();
     told_not_turning_ = false;
     const TurnCoverageOptions turn{36, counts_from_ut(4.0)};
-    coverage_ = TurnCoverage(face_axis(step().face), turn);
     for (int axis = 0; axis < 3; ++axis) as_if_up_[static_cast<std::size_t>(axis)] = TurnCoverage(axis, turn);
     off_face_since_.reset();
     phase_ = current_ >= steps_.size() ? Phase::Review : Phase::Waiting;
@@ -214,15 +213,12 @@ void Procedure::say_what_is_left() {
 
 void Procedure::feed_turning(const RawReading& reading) {
     if (reading.saturated) return reject(Notice::Kind::Saturated, "");
-    coverage_.add(reading.counts);
     for (auto& view : as_if_up_) view.add(reading.counts);
     measuring_.push_back({reading.counts, step().face, std::nullopt});
     // Less than a tenth of the way after a few seconds, and no reading has moved: the brick is
     // not being turned (readings that move while the turn does not fill: the wrong face is up,
     // said once that is sure).
-    const auto moved = [this](const TurnCoverage& view) {
-        return view.normal_excursion() > counts_from_ut(options_.max_turn_tilt_ut);
-    };
+    const auto moved = [this](const TurnCoverage& view) { return wandered(view); };
     if (!told_not_turning_ && static_cast<int>(measuring_.size()) >= options_.not_turning_readings &&
         progress() < 0.1 && std::none_of(as_if_up_.begin(), as_if_up_.end(), moved)) {
         told_not_turning_ = true;
@@ -231,13 +227,11 @@ void Procedure::feed_turning(const RawReading& reading) {
                            "turn (the bar fills as it goes).",
                            face_name(step().face)));
     }
-    if (!off_face_since_ && coverage_.normal_excursion() > counts_from_ut(options_.max_turn_tilt_ut)) {
-        off_face_since_ = measuring_.size();
-    }
+    if (!off_face_since_ && wandered(turn())) off_face_since_ = measuring_.size();
     if (off_face_since_) return check_face_axis();
     if (static_cast<int>(measuring_.size()) < options_.samples_per_position) return;
-    if (coverage_.fraction() < options_.coverage_target) return;
-    const auto centre = coverage_.centre();
+    if (turn().fraction() < options_.coverage_target) return;
+    const auto centre = turn().centre();
     if (!centre) return;
     finish_step(std::move(measuring_), *centre, centre);
 }
@@ -247,13 +241,10 @@ void Procedure::feed_turning(const RawReading& reading) {
 // that is looked for: at once if no other axis is level any more (a tip), else for up to
 // wrong_face_readings while the turn goes on (early in a turn a level axis proves nothing).
 void Procedure::check_face_axis() {
-    const double limit = counts_from_ut(options_.max_turn_tilt_ut);
     const int axis = face_axis(step().face);
     std::vector<int> level;  // the other axes that have stayed level so far
     for (int other = 0; other < 3; ++other) {
-        if (other != axis && as_if_up_[static_cast<std::size_t>(other)].normal_excursion() <= limit) {
-            level.push_back(other);
-        }
+        if (other != axis && !wandered(as_if_up_[static_cast<std::size_t>(other)])) level.push_back(other);
     }
     // One level axis, the two others moving, and the turn seen about it: that axis is up (a
     // noisy line, where only one axis moves, can fit a circle too).
@@ -275,9 +266,9 @@ void Procedure::reject_wrong_face(int up_axis) {
     const TurnCoverage& view = as_if_up_[static_cast<std::size_t>(up_axis)];
     std::string up = fmt::format("±{}", "xyz"[up_axis]);
     for (std::size_t i = 0; i < taken_.size(); ++i) {
-        const Face done = steps_[i].face;  // taken_[i] is step i's
+        const Face done = steps_[i].face;  // taken_[i] is step i's (the free rotation has no centre)
         const auto& centre = taken_[i].face_centre;
-        if (!centre || steps_[i].free_rotation || face_axis(done) != up_axis) continue;
+        if (!centre || face_axis(done) != up_axis) continue;
         if (std::abs((*centre)[up_axis] - view.mean_normal()) < counts_from_ut(options_.same_face_distance_ut)) {
             up = fmt::format("{} (it reads as face {} did)", face_name(done), face_name(done));
         }
@@ -477,7 +468,7 @@ double Procedure::progress() const {
     if (phase_ == Phase::Measuring) {
         return static_cast<double>(measuring_.size()) / options_.samples_per_position;
     }
-    if (phase_ == Phase::Turning) return std::min(1.0, coverage_.fraction() / options_.coverage_target);
+    if (phase_ == Phase::Turning) return std::min(1.0, turn().fraction() / options_.coverage_target);
     if (phase_ == Phase::Rotating) return std::min(1.0, free_coverage() / options_.free_coverage_target);
     return 0.0;
 }

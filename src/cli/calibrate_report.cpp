@@ -105,15 +105,24 @@ Verdict judge_calibration(const Calibration& cal) {
     return v;
 }
 
+namespace {
+
+// Below this a figure would round to 0.00 at two decimals.
+constexpr double kSmallestShownHeadingErrorDeg = 0.005;
+
+bool shown_as_figure(double deg) { return std::isfinite(deg) && deg >= kSmallestShownHeadingErrorDeg; }
+
+}  // namespace
+
 std::string format_heading_error(double deg) {
     if (!std::isfinite(deg)) return "unknown";
-    if (deg < 0.005) return "under 0.01";
+    if (!shown_as_figure(deg)) return "under 0.01";
     return fmt::format("{:.2f}", deg);
 }
 
 std::string about_heading_error(double deg) {
     const std::string figure = format_heading_error(deg);
-    return std::isfinite(deg) && deg >= 0.005 ? "about " + figure : figure;
+    return shown_as_figure(deg) ? "about " + figure : figure;
 }
 
 std::string format_report(const Calibration& cal, const Verdict& verdict) {

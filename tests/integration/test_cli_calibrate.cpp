@@ -123,6 +123,18 @@ protected:
         hands("spin 90");
     }
 
+    // Waits for the prompt of a six-face run's step for `face` (an index into kSeedFaces).
+    static void await_face_step(PtySession& pty, int face) {
+        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 6: face {} up", face + 1, upper(kSeedFaces[face]))))
+            << screen_text(pty.since_cursor());
+    }
+
+    // A whole turn with `face` up, which must be taken as face `taken` ("Face <taken> done.").
+    void turn_until_taken(PtySession& pty, int face, int taken) const {
+        whole_turn(pty, face);
+        ASSERT_TRUE(pty.wait_for(fmt::format("Face {} done.", kSeedFaces[taken]))) << screen_text(pty.since_cursor());
+    }
+
     void run_seed(PtySession& pty) const {
         for (int face = 0; face < 6; ++face) {
             for (int position = 0; position < 2; ++position) {
@@ -319,14 +331,8 @@ TEST_F(CalibratePty, QuitLeavesTheExistingCalibrationUntouched) {
 // sensor gone for good pauses the run with plain words, and Enter goes on once it is back.
 TEST_F(CalibratePty, ALostSensorPausesTheRunAndTheFacesDoneAreKept) {
     PtySession pty(args("six-face"), env());
-    auto step = [&](int face) {
-        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 6: face {} up", face + 1, upper(kSeedFaces[face]))))
-            << screen_text(pty.since_cursor());
-    };
-    auto turn = [&](int face) {
-        whole_turn(pty, face);
-        ASSERT_TRUE(pty.wait_for(fmt::format("Face {} done.", kSeedFaces[face]))) << screen_text(pty.since_cursor());
-    };
+    auto step = [&](int face) { await_face_step(pty, face); };
+    auto turn = [&](int face) { turn_until_taken(pty, face, face); };
     step(0);
     turn(0);
     step(1);
@@ -509,11 +515,8 @@ TEST_F(CalibratePty, AMistakeFilledRunIsLedOutOfEveryMistakeAndEndsGood) {
     auto wait = [&](const std::string& text) {
         ASSERT_TRUE(pty.wait_for(text)) << "waiting for: " << text << "\n" << screen_text(pty.since_cursor());
     };
-    auto step = [&](int face) { wait(fmt::format("Step {} of 6: face {} up", face + 1, upper(kSeedFaces[face]))); };
-    auto turn_to_done = [&](int face, int shown) {
-        whole_turn(pty, face);
-        wait(fmt::format("Face {} done.", kSeedFaces[shown]));
-    };
+    auto step = [&](int face) { await_face_step(pty, face); };
+    auto turn_to_done = [&](int face, int taken) { turn_until_taken(pty, face, taken); };
     step(0);
     hands("face +z 0");
     std::this_thread::sleep_for(300ms);

@@ -112,7 +112,7 @@ public:
 
     // 0..1: readings averaged so far, or coverage of the turn against its target.
     double progress() const;
-    double coverage() const { return coverage_.fraction(); }
+    double coverage() const { return turn().fraction(); }
     // The free rotation so far: its readings, the share of the direction sphere they cover and
     // which cells (seen through the latest trial fit, or centred on the readings' box before
     // there is one), the readings rejected (the fit's outliers and saturated ones), and the
@@ -144,6 +144,12 @@ private:
     };
 
     double counts_from_ut(double ut) const { return ut * options_.gain_lsb_per_gauss / 100.0; }
+    // The turn as the step asks for it: seen about the face's own axis.
+    const TurnCoverage& turn() const { return as_if_up_[static_cast<std::size_t>(face_axis(step().face))]; }
+    // Whether a view's axis has wandered off the level (by more than max_turn_tilt_ut).
+    bool wandered(const TurnCoverage& view) const {
+        return view.normal_excursion() > counts_from_ut(options_.max_turn_tilt_ut);
+    }
     void start_step();
     void begin_measuring();
     void feed_measuring(const RawReading& reading);
@@ -176,9 +182,8 @@ private:
     std::optional<RawReading> latest_;
     Samples measuring_;
     Eigen::Vector3d measuring_start_mean_ = Eigen::Vector3d::Zero();
-    TurnCoverage coverage_{2};
-    // The same turn seen as if each other body axis were the one up: the axis that stays level
-    // while the others circle is the face really up.
+    // The turn seen as if each body axis were the one up: the face's own is the step's turn
+    // (turn()); an other axis that stays level while the two others circle is the face really up.
     std::array<TurnCoverage, 3> as_if_up_{TurnCoverage{0}, TurnCoverage{1}, TurnCoverage{2}};
     std::optional<std::size_t> off_face_since_;  // readings when the face axis first wandered
     // After "reads the same as face X": the first step of face X, which b goes back to redo (it,
