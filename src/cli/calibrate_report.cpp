@@ -40,17 +40,41 @@ double horizontal_field_ut(const Calibration& cal) {
 
 }  // namespace
 
+namespace {
+
+// What the expected heading error is made of, when the fit that made it is at hand.
+std::string estimate_reason(const Calibration& cal) {
+    const Quality& q = cal.quality;
+    const Quality::EstimateParts& parts = q.estimate_parts;
+    const std::string total = about_heading_error(q.expected_heading_error_deg);
+    if (parts.uncertainty_deg == 0.0 && parts.distortion_deg == 0.0 && parts.faces_deg == 0.0)
+        return fmt::format("The calibration expects {} degrees of heading error (RMS over level headings).", total);
+    // The free rotation has no faces to disagree.
+    const std::string faces = cal.method == CalibrationMethod::Ellipsoid
+                                  ? std::string()
+                                  : fmt::format(", {} from the faces' circles disagreeing",
+                                                format_heading_error(parts.faces_deg));
+    std::string why = fmt::format(
+        "Expected heading error {} degrees RMS: {} from the fit's own uncertainty, {} from the corrected field "
+        "strength varying by {:.2f} %{}.",
+        total, format_heading_error(parts.uncertainty_deg), format_heading_error(parts.distortion_deg),
+        q.field_spread_percent, faces);
+    if (parts.faces_deg > std::max(parts.uncertainty_deg, parts.distortion_deg) && parts.faces_deg > kGoodHeadingDeg / 2) {
+        why += " The faces' readings do not lie on one circle: a half-turn short of 180 degrees, the brick tipped "
+               "during a turn, or steel or a magnet near the brick for some faces.";
+    }
+    return why;
+}
+
+}  // namespace
+
 Verdict judge_calibration(const Calibration& cal) {
     const Quality& q = cal.quality;
     Verdict v;
     const double field = q.mean_field_ut;
     v.horizontal_field_ut = horizontal_field_ut(cal);
-    const double spread = q.field_spread_percent / 100.0;
-    const double noise_part = field > 0.0 ? q.noise_ut / field : 0.0;
-    const double distortion = std::sqrt(std::max(spread * spread - noise_part * noise_part, 0.0));
-    v.distortion_heading_rms_deg = distortion * kRadToDeg;
-    const double uncertainty = std::isfinite(q.expected_heading_error_deg) ? q.expected_heading_error_deg : 0.0;
-    v.predicted_heading_rms_deg = std::hypot(v.distortion_heading_rms_deg, uncertainty);
+    v.distortion_heading_rms_deg = q.estimate_parts.distortion_deg;
+    v.predicted_heading_rms_deg = q.expected_heading_error_deg;
     v.jitter_deg = v.horizontal_field_ut > 0.0 ? q.noise_ut / v.horizontal_field_ut * kRadToDeg : 0.0;
 
     std::vector<std::string> problems;
@@ -73,16 +97,20 @@ Verdict judge_calibration(const Calibration& cal) {
             break;
         }
     }
+    const Quality::EstimateParts& parts = q.estimate_parts;
+    if (parts.vertical_sign == Quality::EstimateParts::VerticalSign::Mirrored) {
+        problems.push_back(fmt::format(
+            "The vertical field points {} in the corrected readings, but {} at this place: two opposite faces were "
+            "put down under each other's names (+x for -x, say), which mirrors every heading. Redo the faces, "
+            "checking each label.",
+            q.vertical_field_ut > 0.0 ? "up" : "down", q.vertical_field_ut > 0.0 ? "down" : "up"));
+    }
     if (!problems.empty()) {
         v.level = Verdict::Level::Redo;
         v.reasons = std::move(problems);
         return v;
     }
-    const std::string why = fmt::format(
-        "The corrected field strength varies by {:.2f} % over all readings ({} degrees of heading error beyond "
-        "the noise), and the fit's own uncertainty leaves {}: {} degrees RMS in all.",
-        q.field_spread_percent, format_heading_error(v.distortion_heading_rms_deg),
-        format_heading_error(uncertainty), about_heading_error(v.predicted_heading_rms_deg));
+    v.reasons.push_back(estimate_reason(cal));
     if (v.predicted_heading_rms_deg <= kGoodHeadingDeg) {
         v.level = Verdict::Level::Good;
     } else if (v.predicted_heading_rms_deg <= kAcceptableHeadingDeg) {
@@ -90,7 +118,13 @@ Verdict judge_calibration(const Calibration& cal) {
     } else {
         v.level = Verdict::Level::Redo;
     }
-    v.reasons.push_back(why);
+    if (knows_the_vertical(cal) && parts.vertical_sign == Quality::EstimateParts::VerticalSign::Unknown &&
+        q.vertical_field_ut > 0.0) {
+        v.reasons.emplace_back(
+            "The vertical field points up in the corrected readings, as it does only south of the magnetic equator. "
+            "North of it, two opposite faces were put down under each other's names, which mirrors every heading: "
+            "give the place (--latitude and --longitude, or [Location] in the configuration) to have it checked.");
+    }
     if (!knows_the_vertical(cal)) {
         v.reasons.push_back(fmt::format(
             "Without a gravity reference the ellipsoid cannot see how the sensor sits in the body: a tilt of e "
@@ -143,9 +177,13 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
         out += fmt::format("Field:         {:.2f} uT (no gravity reference: the vertical is unknown)\n", q.mean_field_ut);
     }
     if (cal.method == CalibrationMethod::Ellipsoid || cal.method == CalibrationMethod::Hybrid) {
-        out += fmt::format("Coverage:      {:.0f} % of the direction sphere, {} readings rejected, {} deg heading "
-                           "error from the fit's own uncertainty\n",
-                           q.coverage_percent, q.rejected_count, format_heading_error(q.expected_heading_error_deg));
+        // The parts are known only to the fit that made the calibration, not to its file.
+        const double uncertainty = q.estimate_parts.uncertainty_deg;
+        out += fmt::format("Coverage:      {:.0f} % of the direction sphere, {} readings rejected{}\n",
+                           q.coverage_percent, q.rejected_count,
+                           uncertainty > 0.0 ? fmt::format(", {} deg heading error from the fit's own uncertainty",
+                                                           format_heading_error(uncertainty))
+                                             : std::string());
     }
     if (cal.method == CalibrationMethod::Hybrid) {
         const auto& r = q.mount_rotation_deg;

@@ -151,6 +151,7 @@ Calibration finish(CalibrationMethod method, const Eigen::Matrix3d& c, const Eig
     cal.quality.expected_heading_error_deg = face_rows_heading_error_deg(cal, samples, centres.noise_ut);
     const Eigen::Vector3d mount = mount_rotation_deg(cal.matrix);
     cal.quality.mount_rotation_deg = {mount.x(), mount.y(), mount.z()};
+    finish_heading_error_estimate(cal, samples, options.expected_inclination_deg);
     return scale_to_expected_field(std::move(cal), options);
 }
 

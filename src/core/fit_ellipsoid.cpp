@@ -273,6 +273,7 @@ Calibration fit_ellipsoid(const Samples& samples, const FitOptions& options) {
     cal.quality.expected_heading_error_deg =
         expected_heading_error_deg(corrected, shape.sigma_ut, shape.field_ut * std::cos(inclination),
                                    -shape.field_ut * std::sin(inclination));
+    finish_heading_error_estimate(cal, inliers, options.expected_inclination_deg);
     return cal;
 }
 

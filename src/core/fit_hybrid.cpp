@@ -372,6 +372,7 @@ Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
         covariance_heading_error_deg(joint.normal, joint.sigma, cal.matrix, horizontal, vertical);
     const Eigen::Vector3d mount = mount_rotation_deg(cal.matrix);
     cal.quality.mount_rotation_deg = {mount.x(), mount.y(), mount.z()};
+    finish_heading_error_estimate(cal, inliers, options.expected_inclination_deg);
     return cal;
 }
 

@@ -1,4 +1,5 @@
 #include "magcald/cli/calibrate_report.hpp"
+#include "magcald/core/fit_quality.hpp"
 
 #include <gtest/gtest.h>
 
@@ -19,8 +20,16 @@ Calibration with_quality(double spread_percent, double vertical_ut = -45.32, dou
     return cal;
 }
 
+// As a fit leaves it: its own uncertainty, then the estimate finished over no face rows.
+Calibration fitted(double spread_percent, double uncertainty_deg = 0.0) {
+    Calibration cal = with_quality(spread_percent);
+    cal.quality.expected_heading_error_deg = uncertainty_deg;
+    finish_heading_error_estimate(cal, Samples{}, std::nullopt);
+    return cal;
+}
+
 TEST(CalibrateVerdict, ASmallFieldSpreadIsGood) {
-    const auto v = judge_calibration(with_quality(0.5));
+    const auto v = judge_calibration(fitted(0.5));
     EXPECT_EQ(v.level, Verdict::Level::Good);
     EXPECT_NEAR(v.predicted_heading_rms_deg, 0.199, 0.002);  // sqrt(0.5 %^2 - 0.36 %^2) rad in degrees
     EXPECT_NEAR(v.horizontal_field_ut, 21.13, 0.05);  // 50 uT at 65 degrees
@@ -28,25 +37,31 @@ TEST(CalibrateVerdict, ASmallFieldSpreadIsGood) {
 }
 
 TEST(CalibrateVerdict, NoiseAloneDoesNotCountAsDistortion) {
-    EXPECT_DOUBLE_EQ(judge_calibration(with_quality(0.3)).distortion_heading_rms_deg, 0.0);
+    EXPECT_DOUBLE_EQ(judge_calibration(fitted(0.3)).distortion_heading_rms_deg, 0.0);
 }
 
 // The spread cannot show every error (a fit uncertain along the vertical, say): the fit's own
 // uncertainty is added to it, as an independent error, and the verdict follows the sum.
 TEST(CalibrateVerdict, TheFitsOwnUncertaintyCountsTowardTheEstimateAndTheVerdict) {
-    Calibration cal = with_quality(0.5);  // distortion 0.199 deg
-    cal.quality.expected_heading_error_deg = 0.3;
-    auto v = judge_calibration(cal);
+    auto v = judge_calibration(fitted(0.5, 0.3));  // distortion 0.199 deg
     EXPECT_NEAR(v.predicted_heading_rms_deg, std::hypot(0.199, 0.3), 0.002);
     ASSERT_FALSE(v.reasons.empty());
     EXPECT_EQ(v.reasons.front(),
-              "The corrected field strength varies by 0.50 % over all readings (0.20 degrees of heading error beyond "
-              "the noise), and the fit's own uncertainty leaves 0.30: about 0.36 degrees RMS in all.");
-    cal.quality.expected_heading_error_deg = 2.0;  // small spread, yet the fit is unsure
-    v = judge_calibration(cal);
+              "Expected heading error about 0.36 degrees RMS: 0.30 from the fit's own uncertainty, 0.20 from the "
+              "corrected field strength varying by 0.50 %, under 0.01 from the faces' circles disagreeing.");
+    EXPECT_EQ(judge_calibration(fitted(0.5, 2.0)).level, Verdict::Level::Acceptable);  // small spread, yet unsure
+    EXPECT_EQ(judge_calibration(fitted(0.5, 3.5)).level, Verdict::Level::Redo);
+}
+
+// A calibration read back from its file has only the total: the verdict follows it and says so.
+TEST(CalibrateVerdict, ACalibrationFromItsFileIsJudgedByItsRecordedEstimate) {
+    Calibration cal = with_quality(0.5);
+    cal.quality.expected_heading_error_deg = 1.7;
+    const auto v = judge_calibration(cal);
     EXPECT_EQ(v.level, Verdict::Level::Acceptable);
-    cal.quality.expected_heading_error_deg = 3.5;
-    EXPECT_EQ(judge_calibration(cal).level, Verdict::Level::Redo);
+    EXPECT_DOUBLE_EQ(v.predicted_heading_rms_deg, 1.7);
+    ASSERT_FALSE(v.reasons.empty());
+    EXPECT_EQ(v.reasons.front(), "The calibration expects about 1.70 degrees of heading error (RMS over level headings).");
 }
 
 TEST(CalibrateVerdict, NeverAbout0_00) {
@@ -67,7 +82,7 @@ TEST(CalibrateVerdict, NeverAbout0_00) {
 
 TEST(CalibrateVerdict, TheSpreadOfAFivePercentGainMismatchIsAcceptable) {
     // 5 % X/Y mismatch: |H| varies +-2.5 %, about 1.8 % RMS, heading error about 1 degree RMS.
-    const auto v = judge_calibration(with_quality(3.0));
+    const auto v = judge_calibration(fitted(3.0));
     EXPECT_EQ(v.level, Verdict::Level::Acceptable);
     EXPECT_GT(v.reasons.size(), 1u);
 }
@@ -78,10 +93,12 @@ TEST(CalibrateVerdict, TheEllipsoidNeedsNoVerticalButNamesTheTiltItCannotSee) {
     cal.quality.coverage_percent = 91;
     cal.quality.rejected_count = 3;
     cal.quality.expected_heading_error_deg = 0.04;
+    finish_heading_error_estimate(cal, Samples{}, std::nullopt);
     const auto v = judge_calibration(cal);
     EXPECT_EQ(v.level, Verdict::Level::Good);
     EXPECT_NEAR(v.horizontal_field_ut, 25.0, 0.01) << "50 uT at the assumed 60 degrees";
     ASSERT_EQ(v.reasons.size(), 2u);
+    EXPECT_EQ(v.reasons[0].find("faces"), std::string::npos) << "no faces to disagree: " << v.reasons[0];
     EXPECT_NE(v.reasons[1].find("a tilt of e degrees costs about e tan(inclination) degrees"), std::string::npos);
     const std::string report = format_report(cal, v);
     EXPECT_NE(report.find("Field:         50.00 uT (no gravity reference: the vertical is unknown)"), std::string::npos)
@@ -104,7 +121,7 @@ TEST(CalibrateVerdict, HybridReportsTheMountingRotation) {
 }
 
 TEST(CalibrateVerdict, ALargeSpreadMeansRedo) {
-    EXPECT_EQ(judge_calibration(with_quality(8.0)).level, Verdict::Level::Redo);
+    EXPECT_EQ(judge_calibration(fitted(8.0)).level, Verdict::Level::Redo);
 }
 
 TEST(CalibrateVerdict, AWeakVerticalFieldMeansRedoAndSaysWhy) {

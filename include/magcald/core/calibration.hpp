@@ -53,9 +53,18 @@ struct Quality {
     // corrected reading: how much of the sphere the data show.
     double coverage_percent = 0.0;
     int rejected_count = 0;               // readings the fit rejected as outliers (not in sample_count)
-    // RMS heading error over level headings that the fit's own uncertainty leaves, estimated
-    // from its residuals and the readings' geometry (fit_quality.hpp); degrees.
+    // The RMS heading error over level headings this calibration is expected to leave, in
+    // degrees: its estimate from the data (finish_heading_error_estimate, fit_quality.hpp).
     double expected_heading_error_deg = 0.0;
+    // What that estimate is made of, known only to the fit that made it (not in the file).
+    struct EstimateParts {
+        double uncertainty_deg = 0.0;  // the fit's own uncertainty (residuals, noise, geometry)
+        double distortion_deg = 0.0;   // the corrected field strength's spread beyond the noise
+        double faces_deg = 0.0;        // the faces' circles disagreeing (half-turns, tips, steel)
+        // The vertical field's sign against the place's (when the place is known): a pair of
+        // faces swapped, which mirrors every heading.
+        enum class VerticalSign { Unknown, Agrees, Mirrored } vertical_sign = VerticalSign::Unknown;
+    } estimate_parts{};
     // How the sensor package is turned against the body (rotation vector, degrees); zero where
     // the method cannot see it (ellipsoid: no gravity reference).
     std::array<double, 3> mount_rotation_deg{0.0, 0.0, 0.0};
