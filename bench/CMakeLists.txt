@@ -3,6 +3,11 @@
 add_executable(magcald_accuracy_study accuracy_study.cpp)
 target_link_libraries(magcald_accuracy_study PRIVATE magcald_cli)
 
+# The estimate study: the expected heading error against the true one over sloppy simulated
+# calibration runs (a program, not a test).
+add_executable(magcald_estimate_study estimate_study.cpp)
+target_link_libraries(magcald_estimate_study PRIVATE magcald_cli)
+
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(magcald_fit_benchmark fit_benchmark.cpp)
