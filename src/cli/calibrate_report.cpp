@@ -42,6 +42,48 @@ double horizontal_field_ut(const Calibration& cal) {
 
 namespace {
 
+// Which face to redo, and why, when one face's circle is most of the faces' disagreement.
+std::string faces_finding(const Calibration& cal) {
+    const Quality::EstimateParts& parts = cal.quality.estimate_parts;
+    constexpr double kMostOfIt = 0.4;  // of the faces part's square
+    if (!parts.worst_face || parts.worst_face->share < kMostOfIt) {
+        return "The faces' readings do not lie on one circle: a half-turn short of 180 degrees, the brick tipped "
+               "during a turn, or steel or a magnet near the brick for some faces.";
+    }
+    const auto& worst = *parts.worst_face;
+    const auto axis = static_cast<std::size_t>(face_axis(worst.face));
+    const std::string face = worst.with_opposite ? fmt::format("faces {} and {}", face_name(kAllFaces[2 * axis]),
+                                                               face_name(kAllFaces[2 * axis + 1]))
+                                                 : fmt::format("face {}", face_name(worst.face));
+    const char* its = worst.with_opposite ? "their" : "its";
+    const char* circle_is = worst.with_opposite ? "circles are" : "circle is";
+    const double horizontal = horizontal_field_ut(cal);
+    // Each as the share of the horizontal field it moves a reading by.
+    const double centre = horizontal > 0.0 ? worst.centre_off_ut / horizontal : 0.0;
+    const double radius = std::abs(worst.radius_off_percent) / 100.0;
+    const double tip = worst.tip_deg / kRadToDeg;
+    if (tip >= centre && tip >= radius) {
+        return fmt::format("Most of it is {}: the brick tipped by about {:.0f} degrees during {} turn. Redo {}, keeping "
+                           "the brick flat.",
+                           face, std::max(worst.tip_deg, 1.0), its, face);
+    }
+    if (radius >= centre) {
+        return fmt::format("Most of it is {}: {} {} {:.0f} % {} than the other faces' (steel or a magnet near the "
+                           "brick while on {}?). Redo {} away from steel.",
+                           face, its, circle_is, std::max(std::abs(worst.radius_off_percent), 1.0),
+                           worst.radius_off_percent > 0.0 ? "larger" : "smaller", worst.with_opposite ? "them" : "it",
+                           face);
+    }
+    if (cal.method == CalibrationMethod::Seed) {
+        return fmt::format("Most of it is {}: {} {} {:.1f} uT off centre, as when two positions are not 180 "
+                           "degrees apart. Redo {}, turning exactly half a turn.",
+                           face, its, circle_is, worst.centre_off_ut, face);
+    }
+    return fmt::format("Most of it is {}: {} {} {:.1f} uT off centre (the brick moved, or steel or a magnet was "
+                       "near, while on {}). Redo {}.",
+                       face, its, circle_is, worst.centre_off_ut, worst.with_opposite ? "them" : "it", face);
+}
+
 // What the expected heading error is made of, when the fit that made it is at hand.
 std::string estimate_reason(const Calibration& cal) {
     const Quality& q = cal.quality;
@@ -59,10 +101,8 @@ std::string estimate_reason(const Calibration& cal) {
         "strength varying by {:.2f} %{}.",
         total, format_heading_error(parts.uncertainty_deg), format_heading_error(parts.distortion_deg),
         q.field_spread_percent, faces);
-    if (parts.faces_deg > std::max(parts.uncertainty_deg, parts.distortion_deg) && parts.faces_deg > kGoodHeadingDeg / 2) {
-        why += " The faces' readings do not lie on one circle: a half-turn short of 180 degrees, the brick tipped "
-               "during a turn, or steel or a magnet near the brick for some faces.";
-    }
+    if (parts.faces_deg > std::max(parts.uncertainty_deg, parts.distortion_deg) && parts.faces_deg > kGoodHeadingDeg / 2)
+        why += " " + faces_finding(cal);
     return why;
 }
 

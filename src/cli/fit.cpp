@@ -1,4 +1,5 @@
 // `magcald fit`: samples (CSV: face rows, free-rotation rows or both) in, a calibration file out.
+#include "magcald/cli/calibrate_report.hpp"
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/location_options.hpp"
 #include "magcald/cli/options.hpp"
@@ -12,6 +13,8 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -61,6 +64,12 @@ void print_calibration(const Calibration& cal, const std::string& input, std::FI
         fmt::print(out, "           mounting rotation {} deg (rotation vector, sensor against the body)\n",
                    format_fixed(std::hypot(q.mount_rotation_deg[0], q.mount_rotation_deg[1], q.mount_rotation_deg[2]), 3));
     }
+    // The same verdict as calibrate's: a fit from a file is no more trusted than one made live.
+    const Verdict verdict = judge_calibration(cal);
+    std::string level(level_name(verdict.level));
+    std::transform(level.begin(), level.end(), level.begin(), [](unsigned char c) { return std::toupper(c); });
+    fmt::print(out, "verdict    {}\n", level);
+    for (const std::string& reason : verdict.reasons) fmt::print(out, "           {}\n", reason);
 }
 
 // The method asked for, or for auto the one the data support best (and why, printed to `out`).

@@ -50,7 +50,8 @@ struct FaceCircle {
     Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // across the up axis
     double radius = 0.0;
     double height = 0.0;              // mean reading along the up axis, signed as the face
-    double height_scatter_sq = 0.0;   // its variance beyond the noise
+    double height_scatter_sq = 0.0;   // what of its variance beyond the noise moves the centre
+    double height_tilt_sq = 0.0;      // its variance beyond the noise
     int readings = 0;
 };
 
@@ -79,7 +80,8 @@ std::optional<FaceCircle> face_circle(const std::vector<FacePoint>& points, Face
         for (std::size_t i = 1; i < points.size(); ++i) step_sq += std::pow(points[i].ut[k] - points[i - 1].ut[k], 2);
         noise_share = n * step_sq / (2.0 * (n - 1.0));
     }
-    circle.height_scatter_sq = std::max(height_sq / n - circle.height * circle.height - noise_share / n, 0.0);
+    circle.height_tilt_sq = std::max(height_sq / n - circle.height * circle.height - noise_share / n, 0.0);
+    circle.height_scatter_sq = circle.height_tilt_sq;
     // A tip moves the circle's centre by the mean of its readings' shifts, not their RMS: for a
     // share f of the turn tipped the RMS is sqrt(f) times the tip, the mean f times it. The share
     // is the readings off the median height by more than three noise sigmas.
@@ -115,11 +117,32 @@ std::optional<FaceCircle> face_circle(const std::vector<FacePoint>& points, Face
     return circle;
 }
 
+// The face that adds most to `total` (squares per face), with its opposite when that adds at
+// least half as much.
+std::optional<Quality::EstimateParts::FaceFinding> worst_face(const std::array<double, 6>& face_sq,
+                                                              std::array<Quality::EstimateParts::FaceFinding, 6> finding,
+                                                              double total) {
+    const auto worst = static_cast<std::size_t>(std::max_element(face_sq.begin(), face_sq.end()) - face_sq.begin());
+    if (!(face_sq[worst] > 0.0) || !(total > 0.0)) return std::nullopt;
+    const std::size_t opposite = worst ^ 1U;  // kAllFaces pairs +k and -k
+    Quality::EstimateParts::FaceFinding f = finding[worst];
+    f.share = face_sq[worst] / total;
+    if (face_sq[opposite] >= 0.5 * face_sq[worst]) {
+        f.with_opposite = true;
+        f.share += face_sq[opposite] / total;
+        f.centre_off_ut = (f.centre_off_ut + finding[opposite].centre_off_ut) / 2.0;
+        f.radius_off_percent = (f.radius_off_percent + finding[opposite].radius_off_percent) / 2.0;
+        f.tip_deg = std::max(f.tip_deg, finding[opposite].tip_deg);
+    }
+    return f;
+}
+
 bool knows_the_vertical(const Calibration& cal) { return cal.method != CalibrationMethod::Ellipsoid; }
 
 }  // namespace
 
-double faces_heading_error_deg(const Calibration& cal, const Samples& samples, double noise_ut) {
+double faces_heading_error_deg(const Calibration& cal, const Samples& samples, double noise_ut,
+                               std::optional<Quality::EstimateParts::FaceFinding>* worst) {
     std::vector<std::pair<Face, FaceCircle>> circles;
     for (Face face : kAllFaces)
         if (auto circle = face_circle(face_points(cal, samples, face), face, noise_ut)) circles.emplace_back(face, *circle);
@@ -134,13 +157,23 @@ double faces_heading_error_deg(const Calibration& cal, const Samples& samples, d
     // A shift across a face's up axis (its circle off centre, or a tip: the in-plane shift is
     // V / H times the height's) errs the heading by shift / H.
     double shift_sq = 0.0;
+    std::array<double, 6> face_sq_of{};
+    std::array<Quality::EstimateParts::FaceFinding, 6> finding_of{};
     for (const auto& [face, c] : circles) {
         const double tip_shift_sq = (height / radius) * (height / radius) * c.height_scatter_sq;
         // What the noise alone puts in: about 2 sigma^2 / n on each of the centre's two
         // coordinates and sigma^2 / n on the radius (an algebraic fit over a whole turn).
         const double noise_sq = 5.0 * noise_ut * noise_ut / c.readings;
         const double radius_off_sq = (c.radius - radius) * (c.radius - radius);
-        shift_sq += std::max(c.centre.squaredNorm() + radius_off_sq + tip_shift_sq - noise_sq, 0.0) / (radius * radius) / count;
+        const double face_sq =
+            std::max(c.centre.squaredNorm() + radius_off_sq + tip_shift_sq - noise_sq, 0.0) / (radius * radius) / count;
+        shift_sq += face_sq;
+        const auto f = static_cast<std::size_t>(face);
+        face_sq_of[f] = face_sq;
+        // The tipped share's own tilt: the scatter over the share it lasted.
+        const double tipped_share = c.height_tilt_sq > 0.0 ? c.height_scatter_sq / c.height_tilt_sq : 1.0;
+        finding_of[f] = {face, false, c.centre.norm(), 100.0 * (c.radius - radius) / radius,
+                         kRadToDeg * std::sqrt(c.height_tilt_sq / tipped_share) / radius, 0.0};
     }
     // The heights of an axis's faces off the mean V by a share e are that axis's scale off by e
     // (a gain the fit left, or the field changed while on those faces); x and y scales apart by
@@ -153,6 +186,7 @@ double faces_heading_error_deg(const Calibration& cal, const Samples& samples, d
     double scale_sq = 0.0;
     if (axis_faces[0] > 0 && axis_faces[1] > 0)
         scale_sq = std::pow((axis_height[0] / axis_faces[0] - axis_height[1] / axis_faces[1]) / height, 2) / 8.0;
+    if (worst != nullptr) *worst = worst_face(face_sq_of, finding_of, shift_sq + scale_sq);
     return kRadToDeg * std::sqrt(shift_sq + scale_sq);
 }
 
@@ -165,7 +199,8 @@ void finish_heading_error_estimate(Calibration& cal, const Samples& samples, std
     const double noise_part = field > 0.0 ? q.noise_ut / field : 0.0;
     const double beyond_noise = std::sqrt(std::max(spread * spread - noise_part * noise_part, 0.0));
     parts.distortion_deg = kRadToDeg * beyond_noise;
-    parts.faces_deg = knows_the_vertical(cal) ? faces_heading_error_deg(cal, samples, q.noise_ut) : 0.0;
+    parts.worst_face.reset();
+    parts.faces_deg = knows_the_vertical(cal) ? faces_heading_error_deg(cal, samples, q.noise_ut, &parts.worst_face) : 0.0;
     parts.vertical_sign = Quality::EstimateParts::VerticalSign::Unknown;
     if (knows_the_vertical(cal) && inclination_deg && std::abs(*inclination_deg) >= kMinInclinationForSignDeg) {
         // World z up: a field dipping down (positive inclination) has a negative vertical part.

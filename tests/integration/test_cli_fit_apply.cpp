@@ -15,6 +15,7 @@ namespace {
 
 using ::testing::HasSubstr;
 using ::testing::MatchesRegex;
+using ::testing::Not;
 
 struct HeadingErrors {
     double max_deg = 0.0;
@@ -106,6 +107,49 @@ TEST_F(FitApply, FitWritesAFileThatLoadsAndPrintsASummary) {
     EXPECT_EQ(cal.quality.sample_count, 432);
     EXPECT_THAT(cal.date, MatchesRegex("20[0-9][0-9]-[01][0-9]-[0-3][0-9]T[0-2][0-9]:[0-5][0-9]:[0-6][0-9]Z"));
     EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 0.1);
+}
+
+// The swapped +-x labels: a fit that mirrors every heading must not be called GOOD.
+TEST_F(FitApply, SwappedFacesAreCalledMirroredWhereThePlaceIsGivenAndWarnedOfWhereNot) {
+    sim::SensorModel model = random_sensor_model(6);
+    Samples samples = record_six_faces(model, true);
+    for (Sample& s : samples) {
+        if (s.face == Face::PlusX) s.face = Face::MinusX;
+        else if (s.face == Face::MinusX) s.face = Face::PlusX;
+    }
+    const std::string csv = write("swapped.csv", format_sample_csv(samples));
+    // Central Europe: about 48 uT dipping 64 degrees, as the simulated 50 uT at 65.
+    const ProcessResult placed = run_magcald({"fit", "--method", "six-face", "--input", csv, "--output",
+                                              path("cal.conf"), "--latitude", "48", "--longitude", "10"});
+    ASSERT_EQ(placed.exit_code, 0) << placed.err;
+    EXPECT_THAT(placed.out, HasSubstr("verdict    REDO\n"));
+    EXPECT_THAT(placed.out, HasSubstr("The vertical field points up in the corrected readings, but down at this place"));
+    EXPECT_THAT(placed.out, HasSubstr("mirrors every heading"));
+    EXPECT_GE(io::load_calibration(path("cal.conf")).quality.expected_heading_error_deg, 100.0);
+
+    const ProcessResult unplaced =
+        run_magcald({"fit", "--method", "six-face", "--input", csv, "--output", path("cal2.conf")});
+    ASSERT_EQ(unplaced.exit_code, 0) << unplaced.err;
+    EXPECT_THAT(unplaced.out, HasSubstr("as it does only south of the magnetic equator"));
+    EXPECT_THAT(unplaced.out, HasSubstr("give the place (--latitude and --longitude"));
+}
+
+TEST_F(FitApply, TheVerdictNamesTheFaceRecordedNearSteel) {
+    sim::SensorModel model = random_sensor_model(7);
+    Samples samples = record_six_faces(model, true);
+    // The -z face recorded with a magnet near the table: 6 uT more field, turning with the world.
+    sim::SensorModel near_magnet(sim::WorldField{56.0, 65.0}, model.errors(), 1090.0, 8);
+    Samples faces_near;
+    for (const Sample& s : record_six_faces(near_magnet, true))
+        if (s.face == Face::MinusZ) faces_near.push_back(s);
+    std::erase_if(samples, [](const Sample& s) { return s.face == Face::MinusZ; });
+    samples.insert(samples.end(), faces_near.begin(), faces_near.end());
+    const ProcessResult fit = run_magcald({"fit", "--method", "six-face", "--input",
+                                           write("near.csv", format_sample_csv(samples)), "--output", path("cal.conf")});
+    ASSERT_EQ(fit.exit_code, 0) << fit.err;
+    EXPECT_THAT(fit.out, Not(HasSubstr("verdict    GOOD")));
+    EXPECT_THAT(fit.out, HasSubstr("Most of it is face -z: its circle is"));
+    EXPECT_THAT(fit.out, HasSubstr("larger than the other faces'"));
 }
 
 TEST_F(FitApply, SeedOnThePapersWorkedExampleRecoversTheOffset) {

@@ -122,7 +122,12 @@ TEST(HeadingErrorEstimate, ASeedHalfTurnMadeShortIsSeenInTheFacesAndNotCalledGoo
     expect_at_least_half_the_truth(sloppy, sensor);
     EXPECT_GT(sloppy.quality.estimate_parts.faces_deg, 1.5 * careful.quality.estimate_parts.faces_deg);
     EXPECT_GT(sloppy.quality.estimate_parts.faces_deg, sloppy.quality.estimate_parts.uncertainty_deg);
-    EXPECT_NE(cli::judge_calibration(sloppy).level, cli::Verdict::Level::Good);
+    const cli::Verdict verdict = cli::judge_calibration(sloppy);
+    EXPECT_NE(verdict.level, cli::Verdict::Level::Good);
+    ASSERT_TRUE(sloppy.quality.estimate_parts.worst_face);
+    EXPECT_EQ(sloppy.quality.estimate_parts.worst_face->face, Face::PlusY);
+    EXPECT_NE(verdict.reasons.front().find("+y and -y: their circles are"), std::string::npos) << verdict.reasons.front();
+    EXPECT_NE(verdict.reasons.front().find("as when two positions are not 180 degrees apart"), std::string::npos);
 }
 
 // A tip the turn's tilt limit lets through still moves the face's circle.
@@ -132,6 +137,11 @@ TEST(HeadingErrorEstimate, ATipDuringATurnIsSeen) {
     const Calibration tipped = fit_six_face(record_turns(sensor, {Face::PlusZ, 8.0}), at_the_place());
     expect_at_least_half_the_truth(tipped, sensor);
     EXPECT_GT(tipped.quality.estimate_parts.faces_deg, 10.0 * careful.quality.estimate_parts.faces_deg);
+    ASSERT_TRUE(tipped.quality.estimate_parts.worst_face);
+    EXPECT_EQ(tipped.quality.estimate_parts.worst_face->face, Face::PlusZ);
+    EXPECT_NEAR(tipped.quality.estimate_parts.worst_face->tip_deg, 8.0, 3.0);
+    const std::string reason = cli::judge_calibration(tipped).reasons.front();
+    EXPECT_NE(reason.find("Most of it is face +z: the brick tipped by about"), std::string::npos) << reason;
 }
 
 // The second case: GOOD at 0.30 where a brick moved near steel for the +-y faces left 2.1.
@@ -154,6 +164,11 @@ TEST(HeadingErrorEstimate, ABrickMovedNearSteelForSomeFacesIsSeen) {
         SCOPED_TRACE(std::string(method_name(method)));
         expect_at_least_half_the_truth(cal, sensor);
         EXPECT_NE(cli::judge_calibration(cal).level, cli::Verdict::Level::Good);
+        ASSERT_TRUE(cal.quality.estimate_parts.worst_face);
+        EXPECT_EQ(face_axis(cal.quality.estimate_parts.worst_face->face), 1);
+        const std::string reason = cli::judge_calibration(cal).reasons.front();
+        EXPECT_NE(reason.find("Most of it is faces +y and -y: their circles are"), std::string::npos) << reason;
+        EXPECT_NE(reason.find("larger than the other faces'"), std::string::npos) << reason;
     }
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "magcald/core/chip_model.hpp"
+#include "magcald/core/samples.hpp"
 #include "magcald/core/wmm.hpp"
 
 #include <Eigen/Core>
@@ -64,6 +65,17 @@ struct Quality {
         // The vertical field's sign against the place's (when the place is known): a pair of
         // faces swapped, which mirrors every heading.
         enum class VerticalSign { Unknown, Agrees, Mirrored } vertical_sign = VerticalSign::Unknown;
+        // The face whose circle disagrees most with the others, when one adds to the faces part;
+        // with its opposite face when that adds at least half as much (both were near steel).
+        struct FaceFinding {
+            Face face = Face::PlusZ;
+            bool with_opposite = false;
+            double centre_off_ut = 0.0;       // its circle's centre off the up axis
+            double radius_off_percent = 0.0;  // its radius against the others' mean, signed
+            double tip_deg = 0.0;             // how far the tipped readings tilted, roughly
+            double share = 0.0;               // of the faces part's square (0..1), with the opposite's
+        };
+        std::optional<FaceFinding> worst_face;
     } estimate_parts{};
     // How the sensor package is turned against the body (rotation vector, degrees); zero where
     // the method cannot see it (ellipsoid: no gravity reference).

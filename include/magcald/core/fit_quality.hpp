@@ -56,8 +56,9 @@ inline constexpr double kMinInclinationForSignDeg = 5.0;
 // scatter of the height (a tip, as the in-plane shift V / H times it) are summed in quadrature
 // less what the noise explains; the RMS over faces divided by H. What a half-turn made short,
 // a tip during a turn, or a brick moved near steel leave, which the field strength alone hides.
-// Zero without face rows.
-double faces_heading_error_deg(const Calibration& cal, const Samples& samples, double noise_ut);
+// Zero without face rows. `worst`, when given, is set to the face that adds most, if any adds.
+double faces_heading_error_deg(const Calibration& cal, const Samples& samples, double noise_ut,
+                               std::optional<Quality::EstimateParts::FaceFinding>* worst = nullptr);
 
 // Every fit's last step: the honest estimate. The fit has set expected_heading_error_deg to
 // its own uncertainty; this adds, as independent errors, the field strength's spread beyond the
