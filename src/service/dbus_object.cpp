@@ -15,6 +15,7 @@
 #include <systemd/sd-id128.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -36,7 +37,7 @@ int send_properties_changed(sd_bus* bus, const std::vector<const char*>& changed
     sd_bus_message* raw = nullptr;
     int r = sd_bus_message_new_signal(bus, &raw, kObjectPath, "org.freedesktop.DBus.Properties", "PropertiesChanged");
     MessagePtr message(raw);
-    if (r >= 0) r = sd_bus_message_append(message.get(), "s", kInterface);
+    if (r >= 0) r = sd_bus_message_append_basic(message.get(), 's', kInterface);
     if (r >= 0) r = sd_bus_message_open_container(message.get(), 'a', "{sv}");
     for (const char* name : changed) {
         if (r < 0) break;
@@ -44,7 +45,7 @@ int send_properties_changed(sd_bus* bus, const std::vector<const char*>& changed
         if (!property) continue;  // changed_properties only names the table's own
         const PropertyValue value = property->value(state);
         r = sd_bus_message_open_container(message.get(), 'e', "sv");
-        if (r >= 0) r = sd_bus_message_append(message.get(), "s", name);
+        if (r >= 0) r = sd_bus_message_append_basic(message.get(), 's', name);
         if (r >= 0) r = sd_bus_message_open_container(message.get(), 'v', dbus_signature(value));
         if (r >= 0) r = append_value(message.get(), value);
         if (r >= 0) r = sd_bus_message_close_container(message.get());
@@ -144,6 +145,17 @@ std::uint64_t DbusObject::now_usec() const {
     return now;
 }
 
+// A signal that must wait may wait for the next sample tick too: sd-event wakes at the earliest
+// of its timers' latest times, so with up to one sample period of slack the signal's wake-up
+// is the tick's and costs none of its own (measured: bench/floor.sh, syscalls per sample). No
+// more than half the signal interval, so a slow sample rate does not hold signals back.
+std::uint64_t DbusObject::signal_timer_accuracy_usec() const {
+    constexpr std::uint64_t kMinimumUsec = 1000;
+    const double rate = state_.sample_rate_hz;
+    const std::uint64_t period = rate > 0.0 ? static_cast<std::uint64_t>(1e6 / rate) : kMinimumUsec;
+    return std::clamp(period, kMinimumUsec, std::max(limiter_.interval_usec() / 2, kMinimumUsec));
+}
+
 void DbusObject::publish(const PublishedState& state) {
     state_ = state;
     if (signal_timer_) return;  // a signal is already scheduled; it will carry these values
@@ -157,7 +169,8 @@ void DbusObject::publish(const PublishedState& state) {
     changed_properties(announced_, state_, changed_);
     if (changed_.empty()) return;
     sd_event_source* source = nullptr;
-    const int r = sd_event_add_time(event_, &source, CLOCK_MONOTONIC, due, 1000, on_signal_timer, this);
+    const int r =
+        sd_event_add_time(event_, &source, CLOCK_MONOTONIC, due, signal_timer_accuracy_usec(), on_signal_timer, this);
     if (r < 0) {
         log(LogLevel::Warning, "cannot schedule PropertiesChanged: {}", std::strerror(-r));
         return;

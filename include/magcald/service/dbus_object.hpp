@@ -97,6 +97,7 @@ private:
     static int on_caller_gone(sd_bus_track* track, void* userdata);
 
     std::uint64_t now_usec() const;
+    std::uint64_t signal_timer_accuracy_usec() const;
     int check_writer(sd_bus_message* m, sd_bus_error* error) const;
     void emit_changes();
     int start_read(sd_bus_message* m, sd_bus_error* error);
