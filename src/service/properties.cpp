@@ -128,15 +128,29 @@ struct Signature {
     const char* operator()(Counts3) const { return "(nnn)"; }
 };
 
+// Straight to sd_bus_message_append_basic and the containers: sd_bus_message_append would
+// parse a signature string for every value, which was a third of a PropertiesChanged signal's
+// instructions (bench/floor.sh, callgrind over the running daemon).
+template <typename T>
+int append_struct(sd_bus_message* m, const char* contents, char type, const std::array<T, 3>& values) {
+    int r = sd_bus_message_open_container(m, 'r', contents);
+    for (const T& v : values)
+        if (r >= 0) r = sd_bus_message_append_basic(m, type, &v);
+    return r >= 0 ? sd_bus_message_close_container(m) : r;
+}
+
 struct Append {
     sd_bus_message* m;
-    int operator()(double v) const { return sd_bus_message_append(m, "d", v); }
-    int operator()(bool v) const { return sd_bus_message_append(m, "b", static_cast<int>(v)); }
-    int operator()(std::uint16_t v) const { return sd_bus_message_append(m, "q", v); }
-    int operator()(std::uint64_t v) const { return sd_bus_message_append(m, "t", v); }
-    int operator()(Text v) const { return sd_bus_message_append(m, "s", v.value); }
-    int operator()(Vector3 v) const { return sd_bus_message_append(m, "(ddd)", v.x, v.y, v.z); }
-    int operator()(Counts3 v) const { return sd_bus_message_append(m, "(nnn)", v.x, v.y, v.z); }
+    int operator()(double v) const { return sd_bus_message_append_basic(m, 'd', &v); }
+    int operator()(bool v) const {
+        const int as_int = v;  // D-Bus booleans are 32 bits
+        return sd_bus_message_append_basic(m, 'b', &as_int);
+    }
+    int operator()(std::uint16_t v) const { return sd_bus_message_append_basic(m, 'q', &v); }
+    int operator()(std::uint64_t v) const { return sd_bus_message_append_basic(m, 't', &v); }
+    int operator()(Text v) const { return sd_bus_message_append_basic(m, 's', v.value); }
+    int operator()(Vector3 v) const { return append_struct(m, "ddd", 'd', std::array{v.x, v.y, v.z}); }
+    int operator()(Counts3 v) const { return append_struct(m, "nnn", 'n', std::array{v.x, v.y, v.z}); }
 };
 
 }  // namespace
