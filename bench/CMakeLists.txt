@@ -43,3 +43,7 @@ if(benchmark_FOUND)
 endif()
 add_executable(magcald_bare_loop bare_loop.cpp)
 target_link_libraries(magcald_bare_loop PRIVATE PkgConfig::SYSTEMD)
+# The same loop with the C++ runtime a C++ daemon cannot avoid (its RSS is the stack's floor).
+add_executable(magcald_bare_loop_cxx bare_loop.cpp)
+target_compile_definitions(magcald_bare_loop_cxx PRIVATE MAGCALD_BARE_LOOP_CXX_RUNTIME)
+target_link_libraries(magcald_bare_loop_cxx PRIVATE PkgConfig::SYSTEMD)

@@ -7,6 +7,14 @@
 #include <systemd/sd-bus.h>
 #include <systemd/sd-event.h>
 
+#ifdef MAGCALD_BARE_LOOP_CXX_RUNTIME
+// magcald_bare_loop_cxx: the same loop as a C++ program that uses the standard library's streams,
+// as any program with a C++ command-line parser does (CLI11 includes <iostream>). Its memory is
+// the floor under the project's fixed stack: libstdc++ and libm mapped, the streams' locales
+// set up. The plain loop above maps neither.
+#include <iostream>
+#endif
+
 #include <algorithm>
 #include <cerrno>
 #include <csignal>
@@ -74,8 +82,13 @@ int main(int argc, char** argv) {
     if (r >= 0) r = sd_bus_start(bus);
     if (r < 0) return fail("connecting to the bus", r);
     r = sd_bus_attach_event(bus, event, SD_EVENT_PRIORITY_NORMAL);
-    if (r >= 0) r = sd_bus_request_name(bus, "org.magcald.BareLoop", 0);
-    if (r < 0) return fail("owning org.magcald.BareLoop", r);
+#ifdef MAGCALD_BARE_LOOP_CXX_RUNTIME
+    const char* name = "org.magcald.BareLoopCxx";
+#else
+    const char* name = "org.magcald.BareLoop";
+#endif
+    if (r >= 0) r = sd_bus_request_name(bus, name, 0);
+    if (r < 0) return fail("owning the bare loop's name", r);
 
     sd_event_source* timer = nullptr;
     r = sd_event_add_time(event, &timer, CLOCK_MONOTONIC, monotonic_usec(),
@@ -83,8 +96,12 @@ int main(int argc, char** argv) {
     if (r < 0) return fail("adding the timer", r);
     sd_event_source_set_priority(timer, SD_EVENT_PRIORITY_IMPORTANT);
 
+#ifdef MAGCALD_BARE_LOOP_CXX_RUNTIME
+    std::cout << "ready" << std::endl;
+#else
     std::printf("ready\n");
     std::fflush(stdout);
+#endif
     r = sd_event_loop(event);
     sd_event_source_unref(timer);
     sd_bus_flush_close_unref(bus);

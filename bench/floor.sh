@@ -15,7 +15,7 @@ top=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-20}
 rate=${RATE:-75}
 build=${2:-$top/build-release}
-targets=(magcald magcald_bare_loop magcald_sample_path_benchmark magcald_i2c_sim_preload)
+targets=(magcald magcald_bare_loop magcald_bare_loop_cxx magcald_sample_path_benchmark magcald_i2c_sim_preload)
 cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=Release -DMAGCALD_BUILD_BENCH=ON >/dev/null
 cmake --build "$build" -j"${JOBS:-$(nproc 2>/dev/null || echo 2)}" --target "${targets[@]}" >/dev/null
 bench=$build/bench
@@ -43,24 +43,29 @@ printf '[Sensor]\nSampleRate=%s\n[Service]\nCalibrationPath=%s/calibration.conf\
 start_daemon "$build/magcald" "$work/magcald.conf"
 "$bench/magcald_bare_loop" "$address" "$rate" >"$work/bare.out" 2>"$work/bare.log" &
 bare_pid=$!
-trap 'kill $bare_pid 2>/dev/null; stop_private_bus' EXIT
+"$bench/magcald_bare_loop_cxx" "$address" "$rate" >"$work/bare_cxx.out" 2>"$work/bare_cxx.log" &
+cxx_pid=$!
+trap 'kill $bare_pid $cxx_pid 2>/dev/null; stop_private_bus' EXIT
 wait_until_running
-for _ in $(seq 100); do grep -qx ready "$work/bare.out" && break; sleep 0.1; done
-grep -qx ready "$work/bare.out" || { echo "magcald_bare_loop did not start:" >&2; cat "$work/bare.log" >&2; exit 1; }
+for loop in bare bare_cxx; do
+    for _ in $(seq 100); do grep -qx ready "$work/$loop.out" && break; sleep 0.1; done
+    grep -qx ready "$work/$loop.out" || { echo "the $loop loop did not start:" >&2; cat "$work/$loop.log" >&2; exit 1; }
+done
 
 echo "== 3. CPU per sample at $rate Hz over ${seconds} s, the daemon (--device sim) beside the bare loop"
 cpu_ns() { awk '{ print $1 }' "/proc/$1/schedstat"; }  # time on a CPU, ns (exact, unlike stat's ticks)
-d0=$(cpu_ns "$daemon_pid"); b0=$(cpu_ns "$bare_pid"); w0=$(date +%s%N)
+d0=$(cpu_ns "$daemon_pid"); b0=$(cpu_ns "$bare_pid"); c0=$(cpu_ns "$cxx_pid"); w0=$(date +%s%N)
 sleep "$seconds"
-d1=$(cpu_ns "$daemon_pid"); b1=$(cpu_ns "$bare_pid"); w1=$(date +%s%N)
+d1=$(cpu_ns "$daemon_pid"); b1=$(cpu_ns "$bare_pid"); c1=$(cpu_ns "$cxx_pid"); w1=$(date +%s%N)
 hwm() { awk '/VmHWM/ { printf "%.2f MiB", $2 / 1024 }' "/proc/$1/status"; }
 awk -v d="$((d1 - d0))" -v b="$((b1 - b0))" -v wall="$((w1 - w0))" -v rate="$rate" \
-    -v drss="$(hwm "$daemon_pid")" -v brss="$(hwm "$bare_pid")" 'BEGIN {
+    -v drss="$(hwm "$daemon_pid")" -v brss="$(hwm "$bare_pid")" -v c="$((c1 - c0))" -v crss="$(hwm "$cxx_pid")" 'BEGIN {
     n = wall / 1e9 * rate
     printf "  daemon     %7.1f us per sample (%.2f %% of a core), peak RSS %s\n", d / n / 1e3, 100 * d / wall, drss
     printf "  bare loop  %7.1f us per wake-up (%.2f %% of a core), peak RSS %s\n", b / n / 1e3, 100 * b / wall, brss
-    printf "  ratio      %7.2f (target <= 1.3)\n", d / b }'
-kill "$bare_pid"; wait "$bare_pid" 2>/dev/null || true
+    printf "  ratio      %7.2f (target <= 1.3)\n", d / b
+    printf "  the bare loop as a C++ program with <iostream>: %.1f us per wake-up, peak RSS %s\n", c / n / 1e3, crss }'
+kill "$bare_pid" "$cxx_pid"; wait "$bare_pid" "$cxx_pid" 2>/dev/null || true
 kill "$daemon_pid"; wait "$daemon_pid" 2>/dev/null || true
 daemon_pid=
 
