@@ -33,19 +33,17 @@ constexpr const char* kTimeoutError = "org.magcald.Magnetometer1.Error.Timeout";
 // value, no invalidated ones: all of them are EMITS_CHANGE), built straight from the property
 // table: sd-bus's own looks each name up in the object tree and calls its getter, about 51 000
 // instructions a signal, a third of all the daemon ran at 75 Hz (bench/floor.sh).
-int send_properties_changed(sd_bus* bus, const std::vector<const char*>& changed, const PublishedState& state) {
+int send_properties_changed(sd_bus* bus, const std::vector<const Property*>& changed, const PublishedState& state) {
     sd_bus_message* raw = nullptr;
     int r = sd_bus_message_new_signal(bus, &raw, kObjectPath, "org.freedesktop.DBus.Properties", "PropertiesChanged");
     MessagePtr message(raw);
     if (r >= 0) r = sd_bus_message_append_basic(message.get(), 's', kInterface);
     if (r >= 0) r = sd_bus_message_open_container(message.get(), 'a', "{sv}");
-    for (const char* name : changed) {
+    for (const Property* property : changed) {
         if (r < 0) break;
-        const Property* property = find_property(name);
-        if (!property) continue;  // changed_properties only names the table's own
         const PropertyValue value = property->value(state);
         r = sd_bus_message_open_container(message.get(), 'e', "sv");
-        if (r >= 0) r = sd_bus_message_append_basic(message.get(), 's', name);
+        if (r >= 0) r = sd_bus_message_append_basic(message.get(), 's', property->name);
         if (r >= 0) r = sd_bus_message_open_container(message.get(), 'v', dbus_signature(value));
         if (r >= 0) r = append_value(message.get(), value);
         if (r >= 0) r = sd_bus_message_close_container(message.get());

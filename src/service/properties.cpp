@@ -169,10 +169,10 @@ int append_value(sd_bus_message* message, const PropertyValue& value) { return s
 
 bool same_value(const PropertyValue& a, const PropertyValue& b) { return std::visit(SameValue{}, a, b); }
 
-void changed_properties(const PublishedState& before, const PublishedState& after, std::vector<const char*>& out) {
+void changed_properties(const PublishedState& before, const PublishedState& after, std::vector<const Property*>& out) {
     for (const Property& property : kProperties) {
         if (property.change == Change::Announced && !same_value(property.value(before), property.value(after)))
-            out.push_back(property.name);
+            out.push_back(&property);
     }
 }
 

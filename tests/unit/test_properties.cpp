@@ -20,9 +20,11 @@ using ::testing::IsEmpty;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::vector<std::string> changes(const PublishedState& before, const PublishedState& after) {
-    std::vector<const char*> names;
-    changed_properties(before, after, names);
-    return {names.begin(), names.end()};
+    std::vector<const Property*> changed;
+    changed_properties(before, after, changed);
+    std::vector<std::string> names;
+    for (const Property* p : changed) names.emplace_back(p->name);
+    return names;
 }
 
 TEST(Properties, EveryRowHasAUniqueNameADocAndASignatureFromItsType) {

@@ -6,6 +6,7 @@
 
 #include "magcald/core/calibration.hpp"
 #include "magcald/service/dbus_arguments.hpp"
+#include "magcald/service/properties.hpp"
 #include "magcald/service/published_state.hpp"
 #include "magcald/service/raw_read_queue.hpp"
 #include "magcald/service/sd_handles.hpp"
@@ -114,7 +115,7 @@ private:
     SlotPtr slot_;
     SignalLimiter limiter_;
     EventSourcePtr signal_timer_;
-    std::vector<const char*> changed_;  // reused: no allocation per sample
+    std::vector<const Property*> changed_;  // reused: no allocation per sample
     RawReadQueue queue_{kMaxReadRawCount};
     std::vector<RawReadQueue::Id> completed_;  // reused by on_raw_sample
     std::map<RawReadQueue::Id, PendingRead> pending_;

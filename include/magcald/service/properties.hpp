@@ -41,8 +41,8 @@ int append_value(sd_bus_message* message, const PropertyValue& value);
 // Equal values; NaN equals NaN (no sample yet, and still none, is no change).
 bool same_value(const PropertyValue& a, const PropertyValue& b);
 
-// The names of the announced properties whose values differ between `before` and `after`,
-// in table order, appended to `out`. Compares values: nothing is formatted.
-void changed_properties(const PublishedState& before, const PublishedState& after, std::vector<const char*>& out);
+// The announced properties whose values differ between `before` and `after`, in table order,
+// appended to `out`. Compares values: nothing is formatted.
+void changed_properties(const PublishedState& before, const PublishedState& after, std::vector<const Property*>& out);
 
 }  // namespace magcald::service
