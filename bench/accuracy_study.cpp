@@ -1,6 +1,7 @@
 // The accuracy study: how much heading error each calibration method leaves, over a seeded
 // population of simulated HMC5883L sensors recorded the way a person would record them.
 // Usage: magcald_accuracy_study [sensor_count] [seed]
+#include "bench_support.hpp"
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
@@ -99,23 +100,6 @@ Samples record_whole_turns(const Trial& t, bool out_of_square) {
     return samples;
 }
 
-// RMS heading error over level headings 0..355 step 5; noise-free analog readings, or one noisy
-// rounded reading per heading.
-double rms_heading_error(const Calibration& cal, const sim::SensorModel& reference, bool with_noise) {
-    sim::SensorModel model = reference;
-    double sum_sq = 0.0;
-    int n = 0;
-    for (double heading = 0.0; heading < 360.0; heading += 5.0) {
-        model.set_orientation(sim::level_orientation(heading));
-        const Eigen::Vector3d counts = with_noise ? model.sample_counts() : model.ideal_counts();
-        const Eigen::Vector3d h = apply_calibration(cal, counts_to_microtesla(counts, kGain));
-        const double error = std::remainder(heading_degrees(h.x(), h.y()).value_or(heading + 180.0) - heading, 360.0);
-        sum_sq += error * error;
-        ++n;
-    }
-    return std::sqrt(sum_sq / n);
-}
-
 struct Row {
     std::string name;
     std::function<Calibration(const Trial&)> calibrate;
@@ -123,15 +107,6 @@ struct Row {
     int refused = 0;
     double fit_seconds = 0.0;
 };
-
-double percentile(std::vector<double> values, double p) {
-    if (values.empty()) return NAN;
-    std::sort(values.begin(), values.end());
-    const double pos = p * (values.size() - 1);
-    const auto lo = static_cast<std::size_t>(std::floor(pos));
-    const auto hi = std::min(lo + 1, values.size() - 1);
-    return values[lo] + (values[hi] - values[lo]) * (pos - lo);
-}
 
 }  // namespace
 
@@ -164,8 +139,8 @@ int main(int argc, char** argv) {
                 const auto fit_start = std::chrono::steady_clock::now();
                 const Calibration cal = row.calibrate(trial);
                 row.fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - fit_start).count();
-                row.calibration_error.push_back(rms_heading_error(cal, trial.model, false));
-                row.with_noise.push_back(rms_heading_error(cal, trial.model, true));
+                row.calibration_error.push_back(bench::level_heading_rms_error(cal, trial.model, false));
+                row.with_noise.push_back(bench::level_heading_rms_error(cal, trial.model, true));
             } catch (const Error& e) {
                 ++row.refused;
                 std::fprintf(stderr, "sensor %d, %s: refused: %s\n", i, row.name.c_str(), e.what());
@@ -182,8 +157,8 @@ int main(int argc, char** argv) {
     std::printf("| method | calibration error, median | 90th pct | with 2-count noise, median | 90th pct | refused |\n");
     std::printf("|---|---|---|---|---|---|\n");
     for (const Row& row : rows)
-        std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %d |\n", row.name.c_str(), percentile(row.calibration_error, 0.5),
-                    percentile(row.calibration_error, 0.9), percentile(row.with_noise, 0.5), percentile(row.with_noise, 0.9),
+        std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %d |\n", row.name.c_str(), bench::percentile(row.calibration_error, 0.5),
+                    bench::percentile(row.calibration_error, 0.9), bench::percentile(row.with_noise, 0.5), bench::percentile(row.with_noise, 0.9),
                     row.refused);
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("\nrun time %.2f s (fits incl. recording: seed %.1f ms, six-face %.1f ms per sensor)\n", total,

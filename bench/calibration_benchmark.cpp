@@ -5,6 +5,7 @@
 //
 // Usage: magcald_calibration_benchmark [sensor_count] [seed] [real_data_dir]
 // The real-data folder defaults to $MAGCALD_REAL_DATA_DIR, else /work/shared/data/real.
+#include "bench_support.hpp"
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
@@ -138,22 +139,6 @@ Recording record(const Trial& t, FaceProtocol faces, bool free_rows) {
     return rec;
 }
 
-// RMS heading error over level headings 0..355 step 5 from noise-free readings: what the
-// calibration itself leaves.
-double rms_heading_error(const Calibration& cal, const sim::SensorModel& reference) {
-    sim::SensorModel model = reference;
-    double sum_sq = 0.0;
-    int n = 0;
-    for (double heading = 0.0; heading < 360.0; heading += 5.0) {
-        model.set_orientation(sim::level_orientation(heading));
-        const Eigen::Vector3d h = apply_calibration(cal, counts_to_microtesla(model.ideal_counts(), kGain));
-        const double error = std::remainder(heading_degrees(h.x(), h.y()).value_or(heading + 180.0) - heading, 360.0);
-        sum_sq += error * error;
-        ++n;
-    }
-    return std::sqrt(sum_sq / n);
-}
-
 double noise_sigma_ut(const sim::SensorModel& model) {
     const double counts = std::sqrt(model.errors().noise_counts * model.errors().noise_counts + 1.0 / 12.0);
     return counts * 100.0 / kGain;
@@ -172,15 +157,6 @@ ResidualRotation residual_rotation(const Calibration& cal, const sim::SensorMode
     const Eigen::Vector3d z = e * Eigen::Vector3d::UnitZ();
     const Eigen::Vector3d x = e * Eigen::Vector3d::UnitX();
     return {std::acos(std::clamp(z.z(), -1.0, 1.0)) / kDegToRad, std::atan2(x.y(), x.x()) / kDegToRad};
-}
-
-double percentile(std::vector<double> values, double p) {
-    if (values.empty()) return NAN;
-    std::sort(values.begin(), values.end());
-    const double pos = p * static_cast<double>(values.size() - 1);
-    const auto lo = static_cast<std::size_t>(std::floor(pos));
-    const auto hi = std::min(lo + 1, values.size() - 1);
-    return values[lo] + (values[hi] - values[lo]) * (pos - static_cast<double>(lo));
 }
 
 struct Row {
@@ -225,7 +201,7 @@ void run_trial(Row& row, const Trial& trial, double inclination_deg) {
         const double start = thread_cpu_seconds();
         const Calibration cal = fit(row.fit_method, rec.samples, options);
         row.seconds += thread_cpu_seconds() - start;
-        row.error.push_back(rms_heading_error(cal, trial.model));
+        row.error.push_back(bench::level_heading_rms_error(cal, trial.model));
         row.expected.push_back(cal.quality.expected_heading_error_deg);
         const ResidualRotation e = residual_rotation(cal, trial.model);
         row.tilt.push_back(e.tilt_deg);
@@ -255,8 +231,8 @@ void print_simulation_table(const std::map<double, std::vector<Row>>& results, i
     for (const auto& [inclination, rows] : results)
         for (const Row& row : rows)
             std::printf("| %s | %s | %.0f | %.3f | %.3f | %.3f | %.3f | %d | %.1f |\n", row.method.c_str(),
-                        row.protocol.c_str(), inclination, percentile(row.error, 0.5), percentile(row.error, 0.95),
-                        percentile(row.bound, 0.5), percentile(row.expected, 0.5), row.refused,
+                        row.protocol.c_str(), inclination, bench::percentile(row.error, 0.5), bench::percentile(row.error, 0.95),
+                        bench::percentile(row.bound, 0.5), bench::percentile(row.expected, 0.5), row.refused,
                         row.error.empty() ? 0.0 : 1e3 * row.seconds / static_cast<double>(row.error.size()));
     std::printf("\n### The ellipsoid's blind spot: its residual rotation against the body\n\n");
     std::printf("| incl. | residual tilt e, median (deg) | tan(incl.) | RMS heading error, median | sqrt(yaw^2 + (e tan I)^2 / 2), median |\n");
@@ -264,16 +240,16 @@ void print_simulation_table(const std::map<double, std::vector<Row>>& results, i
     for (const auto& [inclination, rows] : results)
         for (const Row& row : rows)
             if (row.fit_method == CalibrationMethod::Ellipsoid)
-                std::printf("| %.0f | %.3f | %.2f | %.3f | %.3f |\n", inclination, percentile(row.tilt, 0.5),
-                            std::tan(inclination * kDegToRad), percentile(row.error, 0.5),
-                            percentile(row.predicted_by_tilt, 0.5));
+                std::printf("| %.0f | %.3f | %.2f | %.3f | %.3f |\n", inclination, bench::percentile(row.tilt, 0.5),
+                            std::tan(inclination * kDegToRad), bench::percentile(row.error, 0.5),
+                            bench::percentile(row.predicted_by_tilt, 0.5));
     std::printf("\n### Hybrid: the mounting rotation it reports against the truth (polar part of A)\n\n");
     std::printf("| protocol | incl. | error median (deg) | 95th pct |\n|---|---|---|---|\n");
     for (const auto& [inclination, rows] : results)
         for (const Row& row : rows)
             if (row.fit_method == CalibrationMethod::Hybrid)
                 std::printf("| %s | %.0f | %.3f | %.3f |\n", row.protocol.c_str(), inclination,
-                            percentile(row.mount_error, 0.5), percentile(row.mount_error, 0.95));
+                            bench::percentile(row.mount_error, 0.5), bench::percentile(row.mount_error, 0.95));
     for (const auto& [inclination, rows] : results)
         for (const Row& row : rows)
             if (row.refused > 0)
@@ -338,7 +314,7 @@ void print_fit_times(std::uint64_t seed, int repeats) {
         }
         if (ms.empty()) continue;
         std::printf("| %s | %zu | %.2f | %.2f |\n", std::string(method_name(method)).c_str(), rec->samples.size(),
-                    percentile(ms, 0.5), percentile(ms, 1.0));
+                    bench::percentile(ms, 0.5), bench::percentile(ms, 1.0));
     }
 }
 

@@ -9,6 +9,7 @@
 // true error. The estimate is useful when the median of estimate / true error is at most 3.
 //
 // Usage: magcald_estimate_study [runs_per_scenario] [seed] [inclination_deg]
+#include "bench_support.hpp"
 #include "magcald/cli/calibrate_report.hpp"
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/error.hpp"
@@ -161,30 +162,6 @@ Samples record_turns(const Session& s, bool free_rows) {
     return samples;
 }
 
-// RMS heading error over level headings 0..355 step 5, noise-free: what the calibration leaves.
-double true_heading_error(const Calibration& cal, const sim::SensorModel& reference) {
-    sim::SensorModel model = reference;
-    double sum_sq = 0.0;
-    int n = 0;
-    for (double heading = 0.0; heading < 360.0; heading += 5.0) {
-        model.set_orientation(sim::level_orientation(heading));
-        const Eigen::Vector3d h = apply_calibration(cal, counts_to_microtesla(model.ideal_counts(), kGain));
-        const double error = std::remainder(heading_degrees(h.x(), h.y()).value_or(heading + 180.0) - heading, 360.0);
-        sum_sq += error * error;
-        ++n;
-    }
-    return std::sqrt(sum_sq / n);
-}
-
-double percentile(std::vector<double> values, double p) {
-    if (values.empty()) return NAN;
-    std::sort(values.begin(), values.end());
-    const double pos = p * static_cast<double>(values.size() - 1);
-    const auto lo = static_cast<std::size_t>(std::floor(pos));
-    const auto hi = std::min(lo + 1, values.size() - 1);
-    return values[lo] + (values[hi] - values[lo]) * (pos - static_cast<double>(lo));
-}
-
 constexpr const char* kSwapped = "a pair of faces swapped";
 
 struct Scenario {
@@ -260,7 +237,7 @@ Tally run_scenario(const Scenario& scenario, int runs, std::uint64_t seed) {
         try {
             const Calibration cal = fit(scenario.method, samples, options);
             const cli::Verdict verdict = cli::judge_calibration(cal);
-            const double truth = true_heading_error(cal, s.model);
+            const double truth = bench::level_heading_rms_error(cal, s.model);
             const double estimate = verdict.predicted_heading_rms_deg;
             tally.truth.push_back(truth);
             tally.estimate.push_back(estimate);
@@ -280,9 +257,9 @@ Tally run_scenario(const Scenario& scenario, int runs, std::uint64_t seed) {
 
 void print_row(const std::string& method, const std::string& name, const Tally& t) {
     std::printf("| %s | %s | %d | %d | %.2f | %.2f | %.2f (%.2f, %.2f, %.2f) | %d | %.0f %% | %.2f |\n", method.c_str(),
-                name.c_str(), t.runs, t.refused, percentile(t.truth, 0.5), percentile(t.truth, 0.9),
-                percentile(t.estimate, 0.5), percentile(t.uncertainty, 0.5), percentile(t.distortion, 0.5),
-                percentile(t.faces, 0.5), t.redo, 100.0 * t.truthful / std::max(t.runs, 1), percentile(t.ratio, 0.5));
+                name.c_str(), t.runs, t.refused, bench::percentile(t.truth, 0.5), bench::percentile(t.truth, 0.9),
+                bench::percentile(t.estimate, 0.5), bench::percentile(t.uncertainty, 0.5), bench::percentile(t.distortion, 0.5),
+                bench::percentile(t.faces, 0.5), t.redo, 100.0 * t.truthful / std::max(t.runs, 1), bench::percentile(t.ratio, 0.5));
 }
 
 }  // namespace
@@ -307,10 +284,10 @@ int main(int argc, char** argv) {
     }
     std::printf("\nSloppy runs in all: %d; told the truth (refused, or estimate >= half the true error) in %.1f %%; "
                 "median estimate / true error %.2f\n",
-                sloppy.runs, 100.0 * sloppy.truthful / std::max(sloppy.runs, 1), percentile(sloppy.ratio, 0.5));
+                sloppy.runs, 100.0 * sloppy.truthful / std::max(sloppy.runs, 1), bench::percentile(sloppy.ratio, 0.5));
     std::printf("Without the swapped faces (whose estimate is the mirror's error): told the truth in %.1f %%; median "
                 "estimate / true error %.2f\n",
-                100.0 * unmirrored.truthful / std::max(unmirrored.runs, 1), percentile(unmirrored.ratio, 0.5));
+                100.0 * unmirrored.truthful / std::max(unmirrored.runs, 1), bench::percentile(unmirrored.ratio, 0.5));
     std::printf("run time %.1f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     return 0;
 }

@@ -15,6 +15,7 @@
 #include <fmt/core.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -276,6 +277,38 @@ TEST_F(CalibratePty, ASeedRunOnAMatchedGainSensorIsGoodToHalfADegree) {
     std::printf("seed pty run, matched gains, no soft iron: heading error %.3f deg RMS (seed floor here: %.3f)\n",
                 rms, seed_method_floor(sim_options()));
     EXPECT_LE(rms, 0.5);
+}
+
+// The case: a half-turn made 150 degrees was called GOOD at about 0.66 where the
+// heading was off by 7. The verdict now says which faces and what went wrong, and nothing is
+// saved unless asked.
+TEST_F(CalibratePty, ASeedHalfTurnMadeShortIsNamedInTheVerdict) {
+    PtySession pty(args("seed"), env());
+    for (int face = 0; face < 6; ++face) {
+        for (int position = 0; position < 2; ++position) {
+            const int step = face * 2 + position + 1;
+            ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 12: face {} up", step, upper(kSeedFaces[face]))))
+                << screen_text(pty.since_cursor());
+            const bool short_turn = face == 4 && position == 1;  // +y's second position
+            hands(std::string("face ") + kSeedFaces[face] + (position == 0 ? " 0" : short_turn ? " 150" : " 180"));
+            std::this_thread::sleep_for(500ms);
+            pty.send("\r");
+            ASSERT_TRUE(pty.wait_for(" taken.")) << screen_text(pty.since_cursor());
+        }
+    }
+    ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.output());
+    // The reasons are wrapped at the terminal's width: read them as one line.
+    std::string screen = screen_text(pty.output());
+    std::replace(screen.begin(), screen.end(), '\n', ' ');
+    for (auto pos = screen.find("  "); pos != std::string::npos; pos = screen.find("  ")) screen.erase(pos, 1);
+    EXPECT_EQ(screen.find("Verdict: GOOD"), std::string::npos) << screen;
+    EXPECT_NE(screen.find("Most of it is faces +y and -y"), std::string::npos) << screen;
+    EXPECT_NE(screen.find("as when two positions are not 180 degrees apart"), std::string::npos) << screen;
+    pty.send("q");  // at the save prompt q quits at once: nothing is saved either way
+    EXPECT_TRUE(pty.wait_for("Not saved. Nothing was written; the existing calibration is untouched."))
+        << screen_text(pty.since_cursor());
+    EXPECT_EQ(pty.wait_exit(), 2);
+    EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
 }
 
 TEST_F(CalibratePty, ASaturatedReadingIsCaughtAndTheStepIsNotTaken) {
