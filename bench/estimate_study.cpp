@@ -73,22 +73,10 @@ struct Session {
     std::uint64_t seed;
 };
 
-// The sensor on face f: the Earth's field plus any stray field near that face. The model's
-// world field always points north, so the stray field's world is turned about the vertical to
-// its own azimuth and the body with it (`world_turn`).
-struct OnFace {
-    sim::SensorModel model;
-    Eigen::Quaterniond world_turn = Eigen::Quaterniond::Identity();
-};
-
-OnFace model_on_face(const Session& s, std::size_t f) {
+// The sensor on face f: the Earth's field plus any stray field near that face.
+sim::StrayFieldSensor model_on_face(const Session& s, std::size_t f) {
     if (s.mistakes.stray_ut[f].isZero()) return {s.model};
-    const Eigen::Vector3d world = s.model.field().vector_ut() + s.mistakes.stray_ut[f];
-    const double horizontal = std::hypot(world.x(), world.y());
-    const sim::WorldField field{world.norm(), std::atan2(-world.z(), horizontal) / kDegToRad};
-    const double azimuth = std::atan2(world.y(), world.x());
-    return {sim::SensorModel(field, s.model.errors(), kGain, s.seed + f),
-            Eigen::Quaterniond(Eigen::AngleAxisd(-azimuth, Eigen::Vector3d::UnitZ()))};
+    return sim::with_stray_field(s.model, s.mistakes.stray_ut[f], s.seed + f);
 }
 
 Face label_of(const Session& s, Face face) {
@@ -97,14 +85,14 @@ Face label_of(const Session& s, Face face) {
 }
 
 // The sensor put down with `face` up, turned by `turn_deg`, perhaps tipped.
-void place(OnFace& on, Face face, double turn_deg, const Eigen::Quaterniond& tip = Eigen::Quaterniond::Identity()) {
+void place(sim::StrayFieldSensor& on, Face face, double turn_deg, const Eigen::Quaterniond& tip = Eigen::Quaterniond::Identity()) {
     on.model.set_orientation(on.world_turn * tip * sim::face_orientation(face_axis(face), face_sign(face), turn_deg));
 }
 
 Samples record_seed(const Session& s) {
     Samples samples;
     for (std::size_t f = 0; f < 6; ++f) {
-        OnFace on = model_on_face(s, f);
+        sim::StrayFieldSensor on = model_on_face(s, f);
         const Face face = kAllFaces[f];
         for (double turn : {0.0, 180.0}) {
             place(on, face, turn == 0.0 ? 0.0 : turn + s.mistakes.second_position_error_deg[f]);
@@ -121,7 +109,7 @@ Samples record_seed(const Session& s) {
 Samples record_turn(const Session& s, std::size_t f, std::mt19937_64& rng) {
     const Face face = kAllFaces[f];
     const int axis = face_axis(face);
-    OnFace on = model_on_face(s, f);
+    sim::StrayFieldSensor on = model_on_face(s, f);
     const double tip = s.mistakes.tip_deg[f];
     const double tip_start = uniform(rng, 0.0, 0.8);
     const double tip_direction = uniform(rng, 0.0, 2.0 * std::numbers::pi);

@@ -111,4 +111,11 @@ Eigen::Vector3d SensorModel::sample_counts() {
     return counts;
 }
 
+StrayFieldSensor with_stray_field(const SensorModel& sensor, const Eigen::Vector3d& stray_ut, std::uint64_t seed) {
+    const Eigen::Vector3d world = sensor.field().vector_ut() + stray_ut;
+    const WorldField field{world.norm(), std::atan2(-world.z(), std::hypot(world.x(), world.y())) / kDegToRad};
+    return {SensorModel(field, sensor.errors(), sensor.gain(), seed),
+            Eigen::Quaterniond(Eigen::AngleAxisd(-std::atan2(world.y(), world.x()), Eigen::Vector3d::UnitZ()))};
+}
+
 }  // namespace magcald::sim

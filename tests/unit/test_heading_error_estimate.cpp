@@ -37,20 +37,6 @@ FitOptions at_the_place(bool place_known = true) {
     return options;
 }
 
-// The sensor as it is on one face: the Earth's field plus `stray_ut` (world frame), kept at its
-// azimuth by turning the world (the model's field always points north).
-struct OnFace {
-    sim::SensorModel model;
-    Eigen::Quaterniond world_turn = Eigen::Quaterniond::Identity();
-};
-
-OnFace with_stray_field(const sim::SensorModel& sensor, const Eigen::Vector3d& stray_ut) {
-    const Eigen::Vector3d world = sensor.field().vector_ut() + stray_ut;
-    const sim::WorldField field{world.norm(), std::atan2(-world.z(), std::hypot(world.x(), world.y())) / kDegToRad};
-    return {sim::SensorModel(field, sensor.errors(), sensor.gain(), 99),
-            Eigen::Quaterniond(Eigen::AngleAxisd(-std::atan2(world.y(), world.x()), Eigen::Vector3d::UnitZ()))};
-}
-
 struct TurnMistakes {
     std::optional<Face> tipped_face;       // tipped by `tip_deg` over a fifth of its turn
     double tip_deg = 0.0;
@@ -63,7 +49,8 @@ Samples record_turns(const sim::SensorModel& sensor, const TurnMistakes& mistake
     const Eigen::Quaterniond tip(Eigen::AngleAxisd(mistakes.tip_deg * kDegToRad, Eigen::Vector3d(0.6, 0.8, 0.0)));
     for (Face face : kAllFaces) {
         const bool near_steel = face_axis(face) == 1;
-        OnFace on = near_steel ? with_stray_field(sensor, mistakes.y_faces_stray_ut) : OnFace{sensor};
+        sim::StrayFieldSensor on = near_steel ? sim::with_stray_field(sensor, mistakes.y_faces_stray_ut, 99)
+                                              : sim::StrayFieldSensor{sensor};
         Face label = face;
         if (mistakes.x_labels_swapped && face_axis(face) == 0) label = face == Face::PlusX ? Face::MinusX : Face::PlusX;
         for (int i = 0; i < per_face; ++i) {

@@ -11,6 +11,20 @@ namespace {
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 }
 
+// A stray field keeps its own direction: the body sees the Earth's field plus the stray one,
+// whatever the pose, though the sum's model points its field north.
+TEST(SensorModel, AStrayFieldAddsToTheEarthsInEveryPose) {
+    const SensorModel earth(WorldField{50.0, 65.0}, SensorErrors{}, 1090.0, 1);
+    const Eigen::Vector3d stray(4.0, -2.0, 3.0);
+    StrayFieldSensor near = with_stray_field(earth, stray, 2);
+    for (const Eigen::Quaterniond& pose : {level_orientation(0.0), level_orientation(123.0), face_orientation(0, -1, 40.0),
+                                           euler_orientation(20.0, -35.0, 250.0)}) {
+        near.model.set_orientation(near.world_turn * pose);
+        const Eigen::Vector3d expected = pose.inverse() * (earth.field().vector_ut() + stray);
+        EXPECT_LT((near.model.body_field_ut() - expected).norm(), 1e-9);
+    }
+}
+
 TEST(SensorModel, LevelBodyFacingEastSeesNorthOnItsLeft) {
     SensorModel model(WorldField{50.0, 60.0}, SensorErrors{}, 1090.0, 1);
     model.set_orientation(level_orientation(90.0));

@@ -90,4 +90,13 @@ private:
     std::normal_distribution<double> noise_{0.0, 1.0};
 };
 
+// The sensor where a stray field (world frame, uT: steel or a magnet near it) adds to the
+// Earth's. A model's world field always points north, so the sum's model comes with the turn
+// about the vertical that keeps the sum's azimuth: orient the body by `world_turn * pose`.
+struct StrayFieldSensor {
+    SensorModel model;
+    Eigen::Quaterniond world_turn = Eigen::Quaterniond::Identity();
+};
+StrayFieldSensor with_stray_field(const SensorModel& sensor, const Eigen::Vector3d& stray_ut, std::uint64_t seed);
+
 }  // namespace magcald::sim
