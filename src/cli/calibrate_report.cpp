@@ -1,6 +1,7 @@
 #include "magcald/cli/calibrate_report.hpp"
 
 #include "magcald/core/fit_quality.hpp"
+#include "magcald/core/text.hpp"
 #include "magcald/core/units.hpp"
 
 #include <fmt/core.h>
@@ -29,18 +30,11 @@ std::string_view level_name(Verdict::Level level) {
 
 namespace {
 
-// The ellipsoid has no gravity reference: it cannot know the vertical.
-bool knows_the_vertical(const Calibration& cal) { return cal.method != CalibrationMethod::Ellipsoid; }
-
 double horizontal_field_ut(const Calibration& cal) {
     const Quality& q = cal.quality;
     if (!knows_the_vertical(cal)) return q.mean_field_ut * std::cos(kAssumedInclinationDeg / kRadToDeg);
     return std::sqrt(std::max(q.mean_field_ut * q.mean_field_ut - q.vertical_field_ut * q.vertical_field_ut, 0.0));
 }
-
-}  // namespace
-
-namespace {
 
 // Which face to redo, and why, when one face's circle is most of the faces' disagreement.
 std::string faces_finding(const Calibration& cal) {
@@ -89,7 +83,7 @@ std::string estimate_reason(const Calibration& cal) {
     const Quality& q = cal.quality;
     const Quality::EstimateParts& parts = q.estimate_parts;
     const std::string total = about_heading_error(q.expected_heading_error_deg);
-    if (parts.uncertainty_deg == 0.0 && parts.distortion_deg == 0.0 && parts.faces_deg == 0.0)
+    if (!parts.known)
         return fmt::format("The calibration expects {} degrees of heading error (RMS over level headings).", total);
     // The free rotation has no faces to disagree.
     const std::string faces = cal.method == CalibrationMethod::Ellipsoid
@@ -218,12 +212,12 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
     }
     if (cal.method == CalibrationMethod::Ellipsoid || cal.method == CalibrationMethod::Hybrid) {
         // The parts are known only to the fit that made the calibration, not to its file.
-        const double uncertainty = q.estimate_parts.uncertainty_deg;
+        const Quality::EstimateParts& parts = q.estimate_parts;
         out += fmt::format("Coverage:      {:.0f} % of the direction sphere, {} readings rejected{}\n",
                            q.coverage_percent, q.rejected_count,
-                           uncertainty > 0.0 ? fmt::format(", {} deg heading error from the fit's own uncertainty",
-                                                           format_heading_error(uncertainty))
-                                             : std::string());
+                           parts.known ? fmt::format(", {} deg heading error from the fit's own uncertainty",
+                                                     format_heading_error(parts.uncertainty_deg))
+                                       : std::string());
     }
     if (cal.method == CalibrationMethod::Hybrid) {
         const auto& r = q.mount_rotation_deg;
@@ -236,9 +230,7 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
                        q.axis_angles_deg[2]);
     out += fmt::format("Heading:       {} deg RMS error expected, {:.2f} deg jitter per reading\n",
                        about_heading_error(verdict.predicted_heading_rms_deg), verdict.jitter_deg);
-    std::string verdict_word = std::string(level_name(verdict.level));
-    std::transform(verdict_word.begin(), verdict_word.end(), verdict_word.begin(), ::toupper);
-    out += fmt::format("Verdict:       {}\n", verdict_word);
+    out += fmt::format("Verdict:       {}\n", to_upper(level_name(verdict.level)));
     for (const auto& reason : verdict.reasons) out += "  " + reason + "\n";
     return out;
 }

@@ -1,6 +1,7 @@
 #include "magcald/cli/calibrate_terminal.hpp"
 
 #include "magcald/cli/calibrate_report.hpp"
+#include "magcald/core/text.hpp"
 
 #include <fmt/core.h>
 
@@ -18,12 +19,6 @@ namespace {
 volatile std::sig_atomic_t g_interrupted = 0;
 
 extern "C" void on_interrupt_signal(int) { g_interrupted = 1; }
-
-std::string upper(std::string_view text) {
-    std::string out(text);
-    for (char& c : out) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-    return out;
-}
 
 }  // namespace
 
@@ -99,7 +94,7 @@ std::optional<Input> poll_input(int fd, int timeout_ms) {
 }
 
 std::string brick_picture(Face up) {
-    const std::string label = upper(face_name(up));
+    const std::string label = to_upper(face_name(up));
     return fmt::format(
         "        +------------+\n"
         "       /    {:<3}     /|\n"
@@ -122,7 +117,7 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total, 
             "towards the empty ones. It ends by itself when the sphere is covered and the fit is good.\n",
             index + 1, total);
     }
-    const std::string face = upper(face_name(step.face));
+    const std::string face = to_upper(face_name(step.face));
     std::string text = fmt::format("\nStep {} of {}: face {} up", index + 1, total, face);
     if (step.whole_turn) {
         text += fmt::format(

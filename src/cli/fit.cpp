@@ -8,13 +8,12 @@
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_auto.hpp"
 #include "magcald/core/sample_csv.hpp"
+#include "magcald/core/text.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/files.hpp"
 
 #include <fmt/core.h>
 
-#include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -66,9 +65,7 @@ void print_calibration(const Calibration& cal, const std::string& input, std::FI
     }
     // The same verdict as calibrate's: a fit from a file is no more trusted than one made live.
     const Verdict verdict = judge_calibration(cal);
-    std::string level(level_name(verdict.level));
-    std::transform(level.begin(), level.end(), level.begin(), [](unsigned char c) { return std::toupper(c); });
-    fmt::print(out, "verdict    {}\n", level);
+    fmt::print(out, "verdict    {}\n", to_upper(level_name(verdict.level)));
     for (const std::string& reason : verdict.reasons) fmt::print(out, "           {}\n", reason);
 }
 

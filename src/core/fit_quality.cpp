@@ -50,8 +50,8 @@ struct FaceCircle {
     Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // across the up axis
     double radius = 0.0;
     double height = 0.0;              // mean reading along the up axis, signed as the face
-    double height_scatter_sq = 0.0;   // what of its variance beyond the noise moves the centre
     double height_tilt_sq = 0.0;      // its variance beyond the noise
+    double tipped_share = 1.0;        // of the readings, those off the level (a tip's share of the turn)
     int readings = 0;
 };
 
@@ -81,11 +81,8 @@ std::optional<FaceCircle> face_circle(const std::vector<FacePoint>& points, Face
         noise_share = n * step_sq / (2.0 * (n - 1.0));
     }
     circle.height_tilt_sq = std::max(height_sq / n - circle.height * circle.height - noise_share / n, 0.0);
-    circle.height_scatter_sq = circle.height_tilt_sq;
-    // A tip moves the circle's centre by the mean of its readings' shifts, not their RMS: for a
-    // share f of the turn tipped the RMS is sqrt(f) times the tip, the mean f times it. The share
-    // is the readings off the median height by more than three noise sigmas.
-    if (points.size() >= 10 && circle.height_scatter_sq > 0.0) {
+    // The share is the readings off the median height by more than three noise sigmas.
+    if (points.size() >= 10 && circle.height_tilt_sq > 0.0) {
         std::vector<double> heights;
         heights.reserve(points.size());
         for (const FacePoint& p : points) heights.push_back(sign * p.ut[k]);
@@ -94,7 +91,7 @@ std::optional<FaceCircle> face_circle(const std::vector<FacePoint>& points, Face
         const double limit = 3.0 * std::sqrt(noise_share / n);
         const double off = static_cast<double>(std::count_if(
             heights.begin(), heights.end(), [&](double h) { return std::abs(h - median) > limit; }));
-        circle.height_scatter_sq *= std::max(off, 1.0) / n;
+        circle.tipped_share = std::max(off, 1.0) / n;
     }
     if (points.size() == 2) {
         circle.centre = (across[0] + across[1]) / 2.0;
@@ -137,8 +134,6 @@ std::optional<Quality::EstimateParts::FaceFinding> worst_face(const std::array<d
     return f;
 }
 
-bool knows_the_vertical(const Calibration& cal) { return cal.method != CalibrationMethod::Ellipsoid; }
-
 }  // namespace
 
 double faces_heading_error_deg(const Calibration& cal, const Samples& samples, double noise_ut,
@@ -160,7 +155,9 @@ double faces_heading_error_deg(const Calibration& cal, const Samples& samples, d
     std::array<double, 6> face_sq_of{};
     std::array<Quality::EstimateParts::FaceFinding, 6> finding_of{};
     for (const auto& [face, c] : circles) {
-        const double tip_shift_sq = (height / radius) * (height / radius) * c.height_scatter_sq;
+        // A tip moves the circle's centre by the mean of its readings' shifts, not their RMS: for
+        // a share f of the turn tipped the RMS is sqrt(f) times the tip, the mean f times it.
+        const double tip_shift_sq = (height / radius) * (height / radius) * c.height_tilt_sq * c.tipped_share;
         // What the noise alone puts in: about 2 sigma^2 / n on each of the centre's two
         // coordinates and sigma^2 / n on the radius (an algebraic fit over a whole turn).
         const double noise_sq = 5.0 * noise_ut * noise_ut / c.readings;
@@ -170,10 +167,9 @@ double faces_heading_error_deg(const Calibration& cal, const Samples& samples, d
         shift_sq += face_sq;
         const auto f = static_cast<std::size_t>(face);
         face_sq_of[f] = face_sq;
-        // The tipped share's own tilt: the scatter over the share it lasted.
-        const double tipped_share = c.height_tilt_sq > 0.0 ? c.height_scatter_sq / c.height_tilt_sq : 1.0;
+        // The tipped readings' own tilt: the scatter over the share it lasted.
         finding_of[f] = {face, false, c.centre.norm(), 100.0 * (c.radius - radius) / radius,
-                         kRadToDeg * std::sqrt(c.height_tilt_sq / tipped_share) / radius, 0.0};
+                         kRadToDeg * std::sqrt(c.height_tilt_sq / c.tipped_share) / radius, 0.0};
     }
     // The heights of an axis's faces off the mean V by a share e are that axis's scale off by e
     // (a gain the fit left, or the field changed while on those faces); x and y scales apart by
@@ -193,6 +189,7 @@ double faces_heading_error_deg(const Calibration& cal, const Samples& samples, d
 void finish_heading_error_estimate(Calibration& cal, const Samples& samples, std::optional<double> inclination_deg) {
     Quality& q = cal.quality;
     Quality::EstimateParts& parts = q.estimate_parts;
+    parts.known = true;
     parts.uncertainty_deg = q.expected_heading_error_deg;
     const double field = q.mean_field_ut;
     const double spread = q.field_spread_percent / 100.0;

@@ -59,6 +59,7 @@ struct Quality {
     double expected_heading_error_deg = 0.0;
     // What that estimate is made of, known only to the fit that made it (not in the file).
     struct EstimateParts {
+        bool known = false;            // set by the fit; a calibration read from its file has only the total
         double uncertainty_deg = 0.0;  // the fit's own uncertainty (residuals, noise, geometry)
         double distortion_deg = 0.0;   // the corrected field strength's spread beyond the noise
         double faces_deg = 0.0;        // the faces' circles disagreeing (half-turns, tips, steel)

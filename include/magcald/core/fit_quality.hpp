@@ -43,6 +43,9 @@ Eigen::Vector3d mount_rotation_deg(const Eigen::Matrix3d& calibration_matrix);
 // holds what the model leaves unexplained, not only noise).
 double face_rows_heading_error_deg(const Calibration& cal, const Samples& samples, double noise_ut);
 
+// The ellipsoid has no gravity reference: it cannot know the vertical (nor which way is up).
+inline bool knows_the_vertical(const Calibration& cal) { return cal.method != CalibrationMethod::Ellipsoid; }
+
 // The RMS heading error of a mirror image (headings psi read as c - psi): the wrapped 2 psi
 // over every heading, 360 / sqrt(12) degrees.
 inline constexpr double kMirroredHeadingErrorDeg = 103.923;
@@ -52,17 +55,18 @@ inline constexpr double kMinInclinationForSignDeg = 5.0;
 // How far the faces' circles disagree, as heading error (degrees). In the corrected frame each
 // face's readings (position means for labelled turns) should lie on one circle about the up
 // axis: centred on it, at the common radius H and height V, every reading at that height. Per
-// face, the circle's centre off the axis, its radius and height off the faces' mean, and the
-// scatter of the height (a tip, as the in-plane shift V / H times it) are summed in quadrature
-// less what the noise explains; the RMS over faces divided by H. What a half-turn made short,
-// a tip during a turn, or a brick moved near steel leave, which the field strength alone hides.
+// face, the circle's centre off the axis, its radius off the faces' mean, and the scatter of
+// its height (a tip, as the in-plane shift V / H times it, counted for the share of the turn it
+// lasted) are summed in quadrature less what the noise explains and taken over H; added to that,
+// the x and y faces' heights apart, as the scale error they are. What a half-turn made short, a
+// tip during a turn, or a brick moved near steel leave, which the field strength alone hides.
 // Zero without face rows. `worst`, when given, is set to the face that adds most, if any adds.
 double faces_heading_error_deg(const Calibration& cal, const Samples& samples, double noise_ut,
                                std::optional<Quality::EstimateParts::FaceFinding>* worst = nullptr);
 
 // Every fit's last step: the honest estimate. The fit has set expected_heading_error_deg to
 // its own uncertainty; this adds, as independent errors, the field strength's spread beyond the
-// noise (as heading error: spread * F / H) and the faces' disagreement, and checks the vertical
+// noise (a share e of the field, e radians) and the faces' disagreement, and checks the vertical
 // field's sign against `inclination_deg` (the place's, positive down) when known: a mirrored
 // calibration is expected to err by kMirroredHeadingErrorDeg. Fills estimate_parts.
 void finish_heading_error_estimate(Calibration& cal, const Samples& samples, std::optional<double> inclination_deg);

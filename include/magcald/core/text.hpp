@@ -12,6 +12,7 @@ namespace magcald {
 std::string_view trim(std::string_view text);
 
 std::string to_lower(std::string_view text);
+std::string to_upper(std::string_view text);
 
 // Splits on '\n'; a trailing '\r' on each line is dropped (CRLF files), and a final newline
 // does not make an extra empty line.
