@@ -100,6 +100,20 @@ std::string estimate_reason(const Calibration& cal) {
     return why;
 }
 
+// Beyond this the fitted mounting is a half turn (a mirror, two opposite faces swapped), not a
+// tilted board: mounting errors are degrees, an upside-down board exactly 180.
+constexpr double kTurnedOverMountDeg = 150.0;
+
+// Turned over and with a vertical field that points up, where the place is not known to say
+// whether up is right: the signature of a mirrored calibration north of the magnetic equator.
+bool looks_turned_over(const Calibration& cal) {
+    const Quality& q = cal.quality;
+    const auto& r = q.mount_rotation_deg;
+    return knows_the_vertical(cal) &&
+           q.estimate_parts.vertical_sign == Quality::EstimateParts::VerticalSign::Unknown &&
+           q.vertical_field_ut > 0.0 && std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) > kTurnedOverMountDeg;
+}
+
 }  // namespace
 
 Verdict judge_calibration(const Calibration& cal) {
@@ -138,6 +152,16 @@ Verdict judge_calibration(const Calibration& cal) {
             "put down under each other's names (+x for -x, say), which mirrors every heading. Redo the faces, "
             "checking each label.",
             q.vertical_field_ut > 0.0 ? "up" : "down", q.vertical_field_ut > 0.0 ? "down" : "up"));
+    }
+    if (looks_turned_over(cal)) {
+        const auto& r = q.mount_rotation_deg;
+        problems.push_back(fmt::format(
+            "The sensor comes out turned {:.0f} degrees in the body and the vertical field points up, as it does only "
+            "south of the magnetic equator. North of it this is a mirrored calibration (two opposite faces put down "
+            "under each other's names, or faces on two axes only), wrong on every heading. Give the place "
+            "(--latitude and --longitude, or [Location] in the configuration) to have it checked; if it is right "
+            "(south of the equator, the board mounted upside down), save it anyway.",
+            std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])));
     }
     if (!problems.empty()) {
         v.level = Verdict::Level::Redo;

@@ -42,12 +42,18 @@ Rows split_rows(const Samples& samples, double to_ut) {
     return rows;
 }
 
+// The body axes the faces name (0 x, 1 y, 2 z), in order.
+std::set<int> axes_of(const std::vector<Face>& faces) {
+    std::set<int> axes;
+    for (Face face : faces) axes.insert(face_axis(face));
+    return axes;
+}
+
 // Each face that is present must have been turned (its rows must not all be one position),
 // and the turned faces must name at least two body axes, or the rotation about the one axis
 // stays free. Returns the faces used.
 std::vector<Face> turned_faces(const Rows& rows, double field_ut) {
     std::vector<Face> faces;
-    std::set<int> axes;
     for (Face face : kAllFaces) {
         if (rows.face_rows[static_cast<std::size_t>(face)] == 0) continue;
         Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
@@ -61,8 +67,8 @@ std::vector<Face> turned_faces(const Rows& rows, double field_ut) {
                                        "the field): record turn 0 and turn 180, or a whole turn",
                                        face_name(face), (hi - lo).norm(), 100.0 * kMinFaceSpread));
         faces.push_back(face);
-        axes.insert(face_axis(face));
     }
+    const std::set<int> axes = axes_of(faces);
     if (axes.size() < 2)
         throw FitError(fmt::format("hybrid: the face rows name {} body axis (need faces on at least two axes, better "
                                    "all six faces), so the rotation about it is not fixed",
@@ -72,6 +78,8 @@ std::vector<Face> turned_faces(const Rows& rows, double field_ut) {
 
 Eigen::Vector3d up_axis(Face face) { return face_sign(face) * Eigen::Vector3d::Unit(face_axis(face)); }
 
+constexpr std::array<char, 3> kAxisLetters{'x', 'y', 'z'};
+
 // Kabsch: the rotation Q maximising trace(Q^T B), B = sum b_f a_f^T.
 Eigen::Matrix3d best_rotation(const Eigen::Matrix3d& b) {
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -80,9 +88,14 @@ Eigen::Matrix3d best_rotation(const Eigen::Matrix3d& b) {
 }
 
 // The rotation Q with face centroids m_f ~ V Q u_f. V's sign is unknown (it is negative where
-// the field dips down): try both and keep the better aligned.
+// the field dips down): try both and keep the better aligned. With faces on all three axes the
+// two differ (B = V Q D with D of full rank: det B has the sign of V). With faces on two axes
+// only, D has rank 2 and the pair (Q, V) cannot be told from (Q turned 180 degrees about the
+// third axis, -V): every centroid is the same, so the scores tie exactly and either pick may
+// mirror every heading. Then only the place's dip decides; without it the fit refuses.
 Eigen::Matrix3d ellipsoid_to_body_start(const Rows& rows, const std::vector<bool>& inlier, const Eigen::Matrix3d& m,
-                                        const Eigen::Vector3d& o) {
+                                        const Eigen::Vector3d& o, const std::vector<Face>& faces,
+                                        std::optional<double> expected_inclination_deg) {
     std::array<Eigen::Vector3d, 6> sum;
     sum.fill(Eigen::Vector3d::Zero());
     std::array<int, 6> count{};
@@ -97,8 +110,25 @@ Eigen::Matrix3d ellipsoid_to_body_start(const Rows& rows, const std::vector<bool
         const auto f = static_cast<std::size_t>(face);
         if (count[f] > 0) b += (sum[f] / count[f]) * up_axis(face).transpose();
     }
-    const Eigen::Matrix3d q_plus = best_rotation(b), q_minus = best_rotation(-b);
-    return (q_plus.transpose() * b).trace() >= (q_minus.transpose() * -b).trace() ? q_plus : q_minus;
+    const Eigen::Matrix3d q_plus = best_rotation(b), q_minus = best_rotation(-b);  // V > 0, V < 0
+    const std::set<int> axes = axes_of(faces);
+    if (axes.size() == 3)
+        return (q_plus.transpose() * b).trace() >= (q_minus.transpose() * -b).trace() ? q_plus : q_minus;
+    int missing = 0;
+    while (axes.count(missing) > 0) ++missing;
+    if (!expected_inclination_deg || std::abs(*expected_inclination_deg) < kMinInclinationForSignDeg)
+        throw FitError(fmt::format(
+            "hybrid: the faces lie on the {} and {} axes only, and these cannot tell the sensor turned 180 degrees "
+            "about {} from a field dipping the other way (every heading would be mirrored if it guessed wrong): "
+            "record a face on the {} axis (+{} or -{}), or give the place (--latitude and --longitude, or "
+            "[Location] in the configuration) so that the field's dip decides{}",
+            kAxisLetters[*axes.begin()], kAxisLetters[*axes.rbegin()], kAxisLetters[missing], kAxisLetters[missing],
+            kAxisLetters[missing], kAxisLetters[missing],
+            expected_inclination_deg ? fmt::format(" (here the dip is {:.1f} degrees, too near level to decide)",
+                                                   *expected_inclination_deg)
+                                     : std::string()));
+    // World z up: a field dipping down (positive inclination) has a negative vertical part.
+    return *expected_inclination_deg > 0.0 ? q_minus : q_plus;
 }
 
 // Parameters: M row-major (9), o (3), then V_f for each face used.
@@ -333,7 +363,8 @@ Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
         throw FitError(std::string("hybrid, ellipsoid stage: ") + e.what());
     }
     const std::vector<Face> faces = turned_faces(rows, shape.field_ut);
-    const Eigen::Matrix3d q = ellipsoid_to_body_start(rows, shape.inlier, shape.matrix, shape.offset_ut);
+    const Eigen::Matrix3d q = ellipsoid_to_body_start(rows, shape.inlier, shape.matrix, shape.offset_ut, faces,
+                                                      options.expected_inclination_deg);
     const JointLayout layout = layout_for(faces);
     const Eigen::VectorXd start = joint_start(rows, shape.inlier, q.transpose() * shape.matrix, shape.offset_ut, layout);
     std::vector<PositionPair> pairs = position_pairs(samples, rows);

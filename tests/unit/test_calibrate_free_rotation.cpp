@@ -1,9 +1,12 @@
 // The free-rotation step of `magcald calibrate` (ellipsoid, hybrid, auto) and its sphere map.
 #include "magcald/cli/calibrate_procedure.hpp"
 #include "magcald/cli/calibrate_terminal.hpp"
+#include "magcald/core/fit_auto.hpp"
 #include "magcald/core/fit_ellipsoid.hpp"
+#include "magcald/core/units.hpp"
 #include "magcald/sim/sensor_model.hpp"
 
+#include "test_fit_support.hpp"
 #include "test_free_rotation_support.hpp"
 
 #include <fmt/core.h>
@@ -209,6 +212,62 @@ TEST(CalibrateFreeRotation, AHybridRunRecordsBothKindsOfRows) {
     const auto free_rows = std::count_if(samples.begin(), samples.end(), [](const Sample& s) { return !s.face; });
     EXPECT_GE(free_rows, 300);
     EXPECT_GT(static_cast<long>(samples.size()), free_rows + 6 * 100);
+}
+
+// The rotation an ellipsoid fit leaves in the sensor's distortion A: the angle of M A with M
+// the symmetric shape it finds.
+double unseen_rotation_deg(const sim::SensorModel& model) {
+    const Eigen::Matrix3d a = model.errors().distortion;
+    Eigen::Matrix3d rotation = test::symmetric_inverse_shape(a) * a;
+    rotation /= std::cbrt(rotation.determinant());
+    return Eigen::AngleAxisd(rotation).angle() / kDegToRad;
+}
+
+// Issue 26: f at any step of auto fits what was taken. After the faces of two axes only (+z -z
+// +x, or +z -z +x -x) the hybrid fit could come out upside down, every heading mirrored, under a
+// GOOD estimate. Now, at every step, the fit auto chooses keeps its own estimate (a mirror is
+// 100 degrees and more), with the place and without it; without it the two-axis steps are
+// refused by hybrid (named) and fall back to the ellipsoid.
+TEST(CalibrateFreeRotation, AutoFinishedAtAnyStepKeepsItsEstimateAndNeverMirrors) {
+    for (std::size_t faces_taken = 0; faces_taken <= kProcedureFaces.size(); ++faces_taken) {
+        Hand hand;
+        Procedure procedure(options_for(std::nullopt));
+        procedure.press(Key::Take);
+        tumble_until_done(procedure, hand);
+        for (std::size_t k = 0; k < faces_taken; ++k) {
+            const Face face = procedure.step().face;
+            for (int i = 0; i < 30; ++i) procedure.feed(hand.face(face, 0));
+            procedure.press(Key::Take);
+            const std::size_t step = procedure.step_index();
+            for (double deg = 0; deg < 720 && procedure.step_index() == step; deg += 1.0)
+                procedure.feed(hand.face(face, deg));
+            ASSERT_EQ(procedure.step_index(), step + 1) << face_name(face);
+        }
+        if (faces_taken < kProcedureFaces.size()) procedure.press(Key::Finish);
+        ASSERT_EQ(procedure.phase(), Phase::Review) << faces_taken << " faces";
+        const bool two_axes = faces_taken == 3 || faces_taken == 4;  // z, then x
+        for (bool place_known : {true, false}) {
+            FitOptions fit_options;
+            if (place_known) fit_options.expected_inclination_deg = 65.0;  // random_sensor_model's dip
+            const AutoFit result = fit_auto(procedure.samples(), fit_options);
+            const double true_deg = test::level_heading_error(result.calibration, hand.model()).rms_deg;
+            // The ellipsoid cannot see the sensor's rotation in the body (the README's "tilt
+            // limit", which its verdict states): a rotation r costs up to r (1 + tan I).
+            const double unseen_deg = result.method == CalibrationMethod::Ellipsoid
+                                          ? unseen_rotation_deg(hand.model()) * (1.0 + std::tan(65.0 * kDegToRad))
+                                          : 0.0;
+            EXPECT_LE(true_deg, 3.0 * result.calibration.quality.expected_heading_error_deg + 0.05 + unseen_deg)
+                << faces_taken << " faces, place " << (place_known ? "known" : "unknown") << ", "
+                << method_name(result.method) << ": true " << true_deg << " deg RMS";
+            if (two_axes && !place_known) {
+                EXPECT_EQ(result.method, CalibrationMethod::Ellipsoid) << faces_taken << " faces";
+                EXPECT_THAT(result.reason, HasSubstr("the faces lie on the x and z axes only")) << result.reason;
+            }
+            if (faces_taken >= 3 && (place_known || !two_axes)) {
+                EXPECT_EQ(result.method, CalibrationMethod::Hybrid) << faces_taken << " faces: " << result.reason;
+            }
+        }
+    }
 }
 
 TEST(SphereMap, RowsRunFromTheNorthPoleToTheSouthWithEveryCellOnce) {

@@ -120,6 +120,35 @@ TEST(CalibrateVerdict, HybridReportsTheMountingRotation) {
         << report;
 }
 
+// Issue 26: a fit that turns the sensor over (a half turn in the body) with the vertical field
+// up is what a mirrored calibration looks like north of the magnetic equator. Without the place
+// to check the sign it is not GOOD: the verdict says what it suspects and how to check it.
+TEST(CalibrateVerdict, TurnedOverWithTheVerticalUpAndNoPlaceIsRedoAndSaysHowToCheck) {
+    Calibration cal = fitted(0.4);
+    cal.method = CalibrationMethod::Hybrid;
+    cal.quality.vertical_field_ut = 45.32;
+    cal.quality.mount_rotation_deg = {1.0, 179.0, -0.5};
+    const Verdict v = judge_calibration(cal);
+    EXPECT_EQ(v.level, Verdict::Level::Redo);
+    ASSERT_EQ(v.reasons.size(), 1u);
+    EXPECT_NE(v.reasons[0].find("turned 179 degrees in the body and the vertical field points up"), std::string::npos)
+        << v.reasons[0];
+    EXPECT_NE(v.reasons[0].find("Give the place (--latitude and --longitude"), std::string::npos) << v.reasons[0];
+
+    Calibration down = cal;  // an upside-down board north of the equator: the field dips down
+    down.quality.vertical_field_ut = -45.32;
+    EXPECT_EQ(judge_calibration(down).level, Verdict::Level::Good);
+    Calibration tilted = cal;  // a board mounted at 30 degrees: only the up-field's own warning
+    tilted.quality.mount_rotation_deg = {30.0, 0.0, 0.0};
+    const Verdict t = judge_calibration(tilted);
+    EXPECT_EQ(t.level, Verdict::Level::Good);
+    ASSERT_EQ(t.reasons.size(), 2u);
+    EXPECT_NE(t.reasons[1].find("points up in the corrected readings"), std::string::npos) << t.reasons[1];
+    Calibration known = cal;  // with the place the sign is checked instead (here: agrees, south)
+    known.quality.estimate_parts.vertical_sign = Quality::EstimateParts::VerticalSign::Agrees;
+    EXPECT_EQ(judge_calibration(known).level, Verdict::Level::Good);
+}
+
 TEST(CalibrateVerdict, ALargeSpreadMeansRedo) {
     EXPECT_EQ(judge_calibration(fitted(8.0)).level, Verdict::Level::Redo);
 }

@@ -184,8 +184,12 @@ TEST(HeadingErrorEstimate, SwappedFacesAreWarnedOfWhereThePlaceIsNotKnown) {
     const cli::Verdict verdict = cli::judge_calibration(cal);
     bool warned = false;
     for (const std::string& reason : verdict.reasons)
-        warned = warned || reason.find("points up in the corrected readings") != std::string::npos;
+        warned = warned || reason.find("as it does only south of the magnetic equator") != std::string::npos;
     EXPECT_TRUE(warned);
+    // Issue 26: turned over by the fit (a half turn) with the vertical up is never GOOD.
+    const auto& r = cal.quality.mount_rotation_deg;
+    EXPECT_GT(std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), 150.0);
+    EXPECT_EQ(verdict.level, cli::Verdict::Level::Redo);
     // The right labels, north of the equator: no warning.
     const Calibration right = fit_six_face(record_turns(sensor, {}), at_the_place(false));
     for (const std::string& reason : cli::judge_calibration(right).reasons)
