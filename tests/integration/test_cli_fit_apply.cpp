@@ -130,8 +130,10 @@ TEST_F(FitApply, SwappedFacesAreCalledMirroredWhereThePlaceIsGivenAndWarnedOfWhe
     const ProcessResult unplaced =
         run_magcald({"fit", "--method", "six-face", "--input", csv, "--output", path("cal2.conf")});
     ASSERT_EQ(unplaced.exit_code, 0) << unplaced.err;
+    // Turned over by half a turn with the field up: REDO without the place too (issue 26).
+    EXPECT_THAT(unplaced.out, HasSubstr("verdict    REDO\n"));
     EXPECT_THAT(unplaced.out, HasSubstr("as it does only south of the magnetic equator"));
-    EXPECT_THAT(unplaced.out, HasSubstr("give the place (--latitude and --longitude"));
+    EXPECT_THAT(unplaced.out, HasSubstr("Give the place (--latitude and --longitude"));
 }
 
 TEST_F(FitApply, TheVerdictNamesTheFaceRecordedNearSteel) {
@@ -232,10 +234,12 @@ protected:
         Calibration cal;
         HeadingErrors errors;
     };
-    Result fit_auto(sim::SensorModel& model, const Samples& samples) {
+    Result fit_auto(sim::SensorModel& model, const Samples& samples, const std::vector<std::string>& extra = {}) {
         Result r;
-        r.fit = run_magcald({"fit", "--method", "auto", "--input", write("samples.csv", format_sample_csv(samples)),
-                             "--output", path("cal.conf")});
+        std::vector<std::string> args{"fit",      "--method", "auto", "--input", write("samples.csv", format_sample_csv(samples)),
+                                      "--output", path("cal.conf")};
+        args.insert(args.end(), extra.begin(), extra.end());
+        r.fit = run_magcald(args);
         EXPECT_EQ(r.fit.exit_code, 0) << r.fit.err;
         if (r.fit.exit_code != 0) return r;
         r.cal = io::load_calibration(path("cal.conf"));
@@ -346,6 +350,30 @@ TEST_F(FitApply, BadCalibrationFileIsReportedWithKeyAndLine) {
     const ProcessResult apply = run_magcald({"apply", "--calibration", cal_path, "--input", write("raw.csv", "x,y,z\n")});
     EXPECT_EQ(apply.exit_code, 1);
     EXPECT_THAT(apply.err, MatchesRegex("magcald: .*cal\\.conf:[0-9]+: duplicate key 'Offset'\n"));
+}
+
+// Issue 26: a person who stops after +z -z +x (faces on two axes). Without the place the hybrid
+// fit cannot tell a half turn about y from a field dipping the other way and refuses, naming
+// both ways out, and auto falls back to the ellipsoid; with the place the dip decides, and the
+// heading is right (it was mirrored, 104 degrees RMS, under a GOOD verdict).
+TEST_F(FitAuto, FacesOnTwoAxesNeedThePlaceAndAreNeverMirrored) {
+    sim::SensorModel model = random_sensor_model(15);
+    Samples samples = record_free_rotation(model, 600, 15);
+    Samples faces = record_six_faces(model, /*whole_turn=*/true);
+    std::erase_if(faces, [](const Sample& s) { return s.face != Face::PlusZ && s.face != Face::MinusZ && s.face != Face::PlusX; });
+    samples.insert(samples.end(), faces.begin(), faces.end());
+    const Result unplaced = fit_auto(model, samples);
+    EXPECT_THAT(unplaced.fit.out, HasSubstr("auto chose ellipsoid: "));
+    EXPECT_THAT(unplaced.fit.out, HasSubstr("hybrid refused: hybrid: the faces lie on the x and z axes only"));
+    EXPECT_THAT(unplaced.fit.out, HasSubstr("record a face on the y axis (+y or -y), or give the place"));
+    EXPECT_EQ(unplaced.cal.method, CalibrationMethod::Ellipsoid);
+    EXPECT_LT(unplaced.errors.rms_deg, 5.0);  // the ellipsoid's own tilt limit, no mirror
+
+    // Central Europe: about 48 uT dipping 64 degrees, as the simulated 50 uT at 65.
+    const Result placed = fit_auto(model, samples, {"--latitude", "48", "--longitude", "10"});
+    EXPECT_THAT(placed.fit.out, HasSubstr("auto chose hybrid: "));
+    EXPECT_EQ(placed.cal.method, CalibrationMethod::Hybrid);
+    EXPECT_LT(placed.errors.rms_deg, 0.5);
 }
 
 }  // namespace
