@@ -45,6 +45,9 @@ endfunction()
 
 magcald_layer(core SOURCES core/*.cpp
   PUBLIC Eigen3::Eigen PRIVATE fmt::fmt-header-only VIEW magcald/core)
+# Compiled in units of six files: Eigen's solvers (SVD, LDLT, the dense products) are parsed
+# and instantiated once a unit instead of once a file, which was most of the core's compile.
+set_target_properties(magcald_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
 
 magcald_layer(sys SOURCES sys/*.cpp PUBLIC magcald_core VIEW magcald/sys)
 

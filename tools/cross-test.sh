@@ -17,6 +17,8 @@ for tool in "$triplet-g++" "$qemu"; do
     command -v "$tool" >/dev/null || { echo "tools/cross-test.sh: $tool not found: run tools/cross-deps.sh $target" >&2; exit 2; }
 done
 
+# shellcheck source=tools/compiler-cache.sh
+. "$top/tools/compiler-cache.sh"
 SECONDS=0
 # As tools/test.sh's normal pass: -O2 as shipped, no debugger symbols, warnings are errors
 # (MAGCALD_CROSS_CXXFLAGS to change the level, e.g. -O0 for a quicker armhf build).
@@ -24,7 +26,7 @@ SECONDS=0
 cmake -S "$top" -B "$build" -DCMAKE_TOOLCHAIN_FILE="$top/cmake/toolchains/$triplet.cmake" \
     -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="${MAGCALD_CROSS_CXXFLAGS:--O2} -DNDEBUG" \
     -DMAGCALD_BUILD_TESTS=ON -DMAGCALD_BUILD_BENCH=OFF -DMAGCALD_WERROR=ON \
-    -DCMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE=PRE_TEST >/dev/null
+    -DCMAKE_GTEST_DISCOVER_TESTS_DISCOVERY_MODE=PRE_TEST "${compiler_cache_args[@]}" >/dev/null
 cmake --build "$build" -j"$jobs" --target magcald_unit_tests
 built=$SECONDS
 

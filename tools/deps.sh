@@ -12,7 +12,7 @@ fi
 export DEBIAN_FRONTEND=noninteractive
 apt-get update
 apt-get install -y --no-install-recommends \
-    cmake g++ make pkg-config git ca-certificates \
+    cmake g++ make pkg-config git ca-certificates ccache \
     libeigen3-dev libi2c-dev libsystemd-dev libcli11-dev libfmt-dev \
     libgtest-dev libgmock-dev libbenchmark-dev \
     dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools dpkg-dev file \

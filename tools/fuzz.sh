@@ -28,11 +28,13 @@ if ! command -v clang++-14 >/dev/null || ! compgen -G "/usr/lib/llvm-14/lib/clan
 fi
 jobs=$(nproc 2>/dev/null || echo 2)
 build=$top/build-fuzz
+# shellcheck source=tools/compiler-cache.sh
+. "$top/tools/compiler-cache.sh"
 
 echo "== building the fuzz targets (clang 14, ASan + UBSan + libFuzzer) in build-fuzz/"
 cmake -S "$top" -B "$build" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DMAGCALD_FUZZ=ON -DMAGCALD_BUILD_TESTS=OFF \
-    -DMAGCALD_BUILD_BENCH=OFF -DMAGCALD_WERROR=ON >/dev/null
+    -DMAGCALD_BUILD_BENCH=OFF -DMAGCALD_WERROR=ON "${compiler_cache_args[@]}" >/dev/null
 cmake --build "$build" -j"$jobs" --target "${targets[@]/#/magcald_fuzz_}"
 
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:allocator_may_return_null=1

@@ -7,12 +7,14 @@ top=$(cd "$(dirname "$0")/.." && pwd)
 jobs=$(nproc 2>/dev/null || echo 2)
 sanitize=1
 [ "${1:-}" = "--no-sanitize" ] && sanitize=0
+# shellcheck source=tools/compiler-cache.sh
+. "$top/tools/compiler-cache.sh"
 
 run_suite() {  # build-dir extra-cmake-args...
     local dir=$1; shift
     # The options the suite needs are forced, whatever an earlier configure (tools/demo.sh
     # configures build/ without tests) left in the cache; warnings are errors for us.
-    cmake -S "$top" -B "$dir" -DMAGCALD_BUILD_TESTS=ON -DMAGCALD_WERROR=ON "$@" >/dev/null
+    cmake -S "$top" -B "$dir" -DMAGCALD_BUILD_TESTS=ON -DMAGCALD_WERROR=ON "${compiler_cache_args[@]}" "$@" >/dev/null
     cmake --build "$dir" -j"$jobs"
     # --no-tests=error: a run that found no test is a failure, never a green one. Four tests
     # per core: most of them wait on the simulated sensor's real-time rate (one per core used

@@ -206,7 +206,7 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
     if (options.address == 0 && config.address) device.address = *config.address;
     chip::Sensor sensor = open_sensor(device);
     session.chip = sensor.model();
-    session.source = std::make_unique<DirectSource>(std::move(sensor));
+    session.source = std::make_unique<DirectSource>(std::move(sensor), io::demo_sleeper(path));
     screen.text(fmt::format("Reading {} directly.\n", session.source->description()));
     return session;
 }

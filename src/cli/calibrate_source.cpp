@@ -38,10 +38,11 @@ chip::Sensor configured(chip::Sensor sensor) {
 
 }  // namespace
 
-DirectSource::DirectSource(chip::Sensor sensor) : sensor_(configured(std::move(sensor))) {}
+DirectSource::DirectSource(chip::Sensor sensor, chip::Magnetometer::Sleeper sleeper)
+    : sensor_(configured(std::move(sensor))), sleeper_(std::move(sleeper)) {}
 
 RawReading DirectSource::next() {
-    const chip::Measurement reading = sensor_.chip().read();
+    const chip::Measurement reading = sensor_.chip().read(sleeper_);
     RawReading raw = raw_reading_from_counts(reading.raw, sensor_.model());
     raw.saturated = reading.saturated;  // the driver's word (an OVL without a rail counts too)
     return raw;

@@ -20,11 +20,6 @@ double wrap_turn(double turn_deg) {
     return t;
 }
 
-double turn_distance(double a, double b) {
-    const double d = std::abs(wrap_turn(a) - wrap_turn(b));
-    return std::min(d, 360.0 - d);
-}
-
 struct Position {
     double turn_deg = 0.0;
     std::vector<Eigen::Vector3d> readings_ut;
@@ -65,7 +60,7 @@ std::array<FaceData, 6> group_by_face(const Samples& samples, double counts_to_u
         }
         Position* match = nullptr;
         for (auto& p : face.positions)
-            if (turn_distance(p.turn_deg, *s.turn_deg) <= kPositionToleranceDeg) match = &p;
+            if (turn_distance_deg(p.turn_deg, *s.turn_deg) <= kPositionToleranceDeg) match = &p;
         if (!match) {
             face.positions.push_back(Position{wrap_turn(*s.turn_deg), {}});
             match = &face.positions.back();
@@ -81,7 +76,7 @@ std::array<FaceData, 6> group_by_face(const Samples& samples, double counts_to_u
 
 const Position* find_position(const FaceData& face, double turn_deg) {
     for (const auto& p : face.positions)
-        if (turn_distance(p.turn_deg, turn_deg) <= kPositionToleranceDeg) return &p;
+        if (turn_distance_deg(p.turn_deg, turn_deg) <= kPositionToleranceDeg) return &p;
     return nullptr;
 }
 
@@ -106,7 +101,7 @@ FaceCentre positions_centre(Face face, const FaceData& data) {
     const auto& ps = data.positions;
     for (std::size_t i = 0; i < ps.size(); ++i) {
         for (std::size_t j = i + 1; j < ps.size(); ++j) {
-            if (std::abs(turn_distance(ps[i].turn_deg, ps[j].turn_deg) - 180.0) > kPositionToleranceDeg) continue;
+            if (std::abs(turn_distance_deg(ps[i].turn_deg, ps[j].turn_deg) - 180.0) > kPositionToleranceDeg) continue;
             const FaceCentre c = pair_centre(ps[i], ps[j]);
             sum.centre_ut += c.centre_ut;
             sum.variance_factor += c.variance_factor;
@@ -155,6 +150,11 @@ double counts_to_ut(const CentreOptions& options) {
 }
 
 }  // namespace
+
+double turn_distance_deg(double a_deg, double b_deg) {
+    const double d = std::abs(wrap_turn(a_deg) - wrap_turn(b_deg));
+    return std::min(d, 360.0 - d);
+}
 
 double FaceCentres::centre_sigma_ut(Face face) const { return noise_ut * std::sqrt((*this)[face].variance_factor); }
 

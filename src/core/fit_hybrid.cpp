@@ -159,34 +159,29 @@ struct PositionPair {
     double weight = 1.0;  // row noise / midpoint uncertainty, so its residuals weigh like rows
 };
 
-struct Position {
+struct LabelledPosition {
     Face face;
     double turn_deg;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     int count = 0;
 };
 
-double turn_distance(double a, double b) {
-    const double d = std::abs(std::remainder(a - b, 360.0));
-    return d;
-}
-
 std::vector<PositionPair> position_pairs(const Samples& samples, const Rows& rows) {
-    std::vector<Position> positions;
+    std::vector<LabelledPosition> positions;
     for (std::size_t i = 0; i < samples.size(); ++i) {
         if (!samples[i].face || !samples[i].turn_deg) continue;
-        auto it = std::find_if(positions.begin(), positions.end(), [&](const Position& p) {
-            return p.face == *samples[i].face && turn_distance(p.turn_deg, *samples[i].turn_deg) <= kPositionToleranceDeg;
+        auto it = std::find_if(positions.begin(), positions.end(), [&](const LabelledPosition& p) {
+            return p.face == *samples[i].face && turn_distance_deg(p.turn_deg, *samples[i].turn_deg) <= kPositionToleranceDeg;
         });
-        if (it == positions.end()) it = positions.insert(positions.end(), Position{*samples[i].face, *samples[i].turn_deg});
+        if (it == positions.end()) it = positions.insert(positions.end(), LabelledPosition{*samples[i].face, *samples[i].turn_deg});
         it->sum += rows.points_ut[i];
         ++it->count;
     }
     std::vector<PositionPair> pairs;
     for (std::size_t a = 0; a < positions.size(); ++a)
         for (std::size_t b = a + 1; b < positions.size(); ++b) {
-            const Position &p = positions[a], &q = positions[b];
-            if (p.face != q.face || std::abs(turn_distance(p.turn_deg, q.turn_deg) - 180.0) > kPositionToleranceDeg) continue;
+            const LabelledPosition &p = positions[a], &q = positions[b];
+            if (p.face != q.face || std::abs(turn_distance_deg(p.turn_deg, q.turn_deg) - 180.0) > kPositionToleranceDeg) continue;
             pairs.push_back({p.face, (p.sum / p.count + q.sum / q.count) / 2.0, p.count + q.count, 1.0});
         }
     return pairs;

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <random>
 #include <string_view>
+#include <thread>
 
 namespace magcald::io {
 namespace {
@@ -76,7 +77,32 @@ DemoOptions demo_options_from_environment() {
         options.seed = value;
     }
     if (const char* control = std::getenv("MAGCALD_SIM_CONTROL"); control && *control) options.control_path = control;
+    if (const char* speed = std::getenv("MAGCALD_SIM_SPEED"); speed && *speed) {
+        const std::string_view text(speed);
+        double value = 0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+        if (ec != std::errc() || end != text.data() + text.size() || !(value >= 1.0 && value <= kMaxSimTimeScale))
+            throw ParseError("MAGCALD_SIM_SPEED must be a number from 1 to " + std::to_string(int(kMaxSimTimeScale)) +
+                             ", not \"" + std::string(text) + "\"");
+        options.time_scale = value;
+    }
     return options;
+}
+
+sim::SimHmc5883l::Clock scaled_steady_clock(double time_scale) {
+    if (time_scale == 1.0) return {};
+    const auto start = std::chrono::steady_clock::now();
+    return [start, time_scale] {
+        const auto elapsed = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start);
+        return start.time_since_epoch() + std::chrono::nanoseconds(static_cast<std::int64_t>(elapsed.count() * time_scale));
+    };
+}
+
+Sleeper scaled_sleeper(double time_scale) {
+    if (time_scale == 1.0) return {};
+    return [time_scale](std::chrono::microseconds wait) {
+        std::this_thread::sleep_for(std::chrono::duration<double, std::micro>(static_cast<double>(wait.count()) / time_scale));
+    };
 }
 
 namespace {
@@ -99,12 +125,16 @@ std::function<void()> control_hook(sim::SimTarget& target, const DemoOptions& op
     };
 }
 
+sim::SimHmc5883l::Clock chip_clock(const DemoOptions& options) {
+    return options.clock ? options.clock : scaled_steady_clock(options.time_scale);
+}
+
 }  // namespace
 
 std::shared_ptr<sim::SimBoard> make_demo_board(const DemoOptions& options, ChipModel chip) {
     std::mt19937_64 rng(options.seed);
     sim::SensorModel model(options.field, sim::random_sensor(options.sensor, rng), 1090.0, options.seed + 1);
-    auto board = std::make_shared<sim::SimBoard>(std::move(model), options.clock, chip,
+    auto board = std::make_shared<sim::SimBoard>(std::move(model), chip_clock(options), chip,
                                                  "sim (simulated board, seed " + std::to_string(options.seed) + ")");
     board->set_before_transaction(control_hook(*board, options));
     return board;
@@ -113,7 +143,7 @@ std::shared_ptr<sim::SimBoard> make_demo_board(const DemoOptions& options, ChipM
 std::unique_ptr<sim::SimHmc5883l> make_demo_sim(const DemoOptions& options) {
     std::mt19937_64 rng(options.seed);
     sim::SensorModel model(options.field, sim::random_sensor(options.sensor, rng), 1090.0, options.seed + 1);
-    auto sim = std::make_unique<sim::SimHmc5883l>(std::move(model), options.clock,
+    auto sim = std::make_unique<sim::SimHmc5883l>(std::move(model), chip_clock(options),
                                              "sim (simulated HMC5883L, seed " + std::to_string(options.seed) + ")");
     sim->set_before_transaction(control_hook(*sim, options));
     return sim;

@@ -23,6 +23,11 @@ std::shared_ptr<sim::SimBoard> demo_board(const std::string& name, std::optional
     return board;
 }
 
+Sleeper demo_sleeper(const std::string& name) {
+    if (!sim::simulated_chip(name)) return {};
+    return scaled_sleeper(demo_options_from_environment().time_scale);
+}
+
 std::unique_ptr<i2c::Device> open_i2c_device(const std::string& path, std::uint8_t address) {
     if (auto board = demo_board(path)) return board->open(address);
     return std::make_unique<i2c::LinuxDevice>(path, address);

@@ -27,6 +27,12 @@ namespace {
 using namespace std::chrono_literals;
 
 constexpr std::uint64_t kSimSeed = 5;
+// The simulated sensor's time runs this many times faster than the wall clock (MAGCALD_SIM_SPEED)
+// in all but the real-time runs: the same readings, a tenth of the wait.
+constexpr double kTestSimSpeed = 10.0;
+// The mistake-filled run presses Enter in the middle of a turn and waits for status lines that
+// are redrawn at most every 100 ms of wall time: a milder speed-up keeps those in step.
+constexpr double kMistakeRunSimSpeed = 4.0;
 constexpr const char* kSeedFaces[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
 
 std::string upper(std::string s) {
@@ -92,8 +98,18 @@ protected:
     }
     std::vector<std::string> env() const {
         return {"MAGCALD_SIM_CONTROL=" + control_, "MAGCALD_SIM_SEED=" + std::to_string(kSimSeed),
-                sensor_variable(sensor_), "TERM=dumb"};
+                sensor_variable(sensor_), "TERM=dumb", fmt::format("MAGCALD_SIM_SPEED={}", speed_)};
     }
+    // A run whose hands act at wall-clock moments the program's pace must not outrun (Enter in
+    // the middle of a turn, a bump while it measures, Ctrl-C during a turn) keeps the simulated
+    // chip's real rate; so does one run a path, to keep the real pacing tested.
+    void in_real_time() { speed_ = 1; }
+    void at_speed(double speed) { speed_ = speed; }
+    // The hand's pause: so long in the simulated sensor's time (a person's pause at real speed).
+    std::chrono::milliseconds in_wall_time(std::chrono::milliseconds sim_time) const {
+        return std::chrono::milliseconds(static_cast<std::int64_t>(static_cast<double>(sim_time.count()) / speed_));
+    }
+    void hand_pause(std::chrono::milliseconds sim_time) const { std::this_thread::sleep_for(in_wall_time(sim_time)); }
     // The simulator the program runs on (seed and sensor), to judge its calibration against.
     io::DemoOptions sim_options() const {
         io::DemoOptions options;
@@ -112,14 +128,14 @@ protected:
     // Places the brick as step `step` of a seed run asks, waits for the still readings, presses Enter.
     void seed_position(PtySession& pty, int face, int position) const {
         hands(std::string("face ") + kSeedFaces[face] + (position == 0 ? " 0" : " 180"));
-        std::this_thread::sleep_for(500ms);
+        hand_pause(500ms);
         pty.send("\r");
     }
 
     // Puts the brick on `face`, presses Enter and turns it one whole turn (and more) at 90 deg/s.
     void whole_turn(PtySession& pty, int face) const {
         hands(std::string("face ") + kSeedFaces[face] + " 0");
-        std::this_thread::sleep_for(300ms);
+        hand_pause(300ms);
         pty.send("\r");
         hands("spin 90");
     }
@@ -169,7 +185,7 @@ protected:
         for (const std::string& line : scripted_orientations(1500, 77)) {
             if (pty.printed("Free rotation done:")) break;
             hands(line);
-            pty.read_for(40ms);
+            pty.read_for(in_wall_time(40ms));
             ++used;
         }
         ASSERT_TRUE(pty.wait_for("Free rotation done: ")) << screen_text(pty.output());
@@ -208,6 +224,7 @@ protected:
 
     std::string control_;
     sim::RandomSensorSpec sensor_;  // the simulated sensor's error sizes (default: the demo's)
+    double speed_ = kTestSimSpeed;  // MAGCALD_SIM_SPEED
 };
 
 TEST_F(CalibratePty, ASixFaceRunSavesACalibrationGoodToHalfADegree) {
@@ -291,7 +308,7 @@ TEST_F(CalibratePty, ASeedHalfTurnMadeShortIsNamedInTheVerdict) {
                 << screen_text(pty.since_cursor());
             const bool short_turn = face == 4 && position == 1;  // +y's second position
             hands(std::string("face ") + kSeedFaces[face] + (position == 0 ? " 0" : short_turn ? " 150" : " 180"));
-            std::this_thread::sleep_for(500ms);
+            hand_pause(500ms);
             pty.send("\r");
             ASSERT_TRUE(pty.wait_for(" taken.")) << screen_text(pty.since_cursor());
         }
@@ -449,12 +466,13 @@ TEST_F(CalibratePty, TheSeedRunIsTitledAsThePapersMethod) {
 }
 
 TEST_F(CalibratePty, CtrlCRestoresTheTerminalAndWritesNothing) {
+    in_real_time();  // Ctrl-C must come in the middle of the turn
     const std::string before = "# the previous calibration\n";
     write("cal.conf", before);
     PtySession pty(args("six-face", {"--record", path("run.csv")}), env());
     ASSERT_TRUE(pty.wait_for("Step 1 of 6"));
     whole_turn(pty, 0);
-    std::this_thread::sleep_for(1s);
+    hand_pause(1s);
     const termios during = pty.terminal_settings();
     EXPECT_EQ(during.c_lflag & (ICANON | ECHO), 0u) << "keys are read one by one while it runs";
     pty.send("\x03");
@@ -498,6 +516,7 @@ TEST_F(CalibratePty, RedoAndBackGoToTheRightStep) {
 }
 
 TEST_F(CalibratePty, AMovedPositionIsCaughtAndMeasuredAgain) {
+    in_real_time();  // the bump must land while the status says it measures
     PtySession pty(args("seed", {}, 150), env());
     ASSERT_TRUE(pty.wait_for("Step 1 of 12"));
     seed_position(pty, 0, 0);
@@ -516,7 +535,7 @@ TEST_F(CalibratePty, APositionNotTurnedIsCaught) {
     seed_position(pty, 0, 0);
     ASSERT_TRUE(pty.wait_for("Step 2 of 12"));
     hands("face +z 4");  // nudged, not turned
-    std::this_thread::sleep_for(500ms);
+    hand_pause(500ms);
     pty.send("\r");
     ASSERT_TRUE(pty.wait_for("the brick was not turned")) << screen_text(pty.output());
     seed_position(pty, 0, 1);
@@ -543,6 +562,7 @@ TEST_F(CalibratePty, TheSameFaceTwiceIsCaught) {
 // sensor, q with work done. docs/calibrate-mistakes-transcript.txt is this run's screen
 // (MAGCALD_DOCS_DIR keeps it).
 TEST_F(CalibratePty, AMistakeFilledRunIsLedOutOfEveryMistakeAndEndsGood) {
+    at_speed(kMistakeRunSimSpeed);  // Enter must come in the middle of a turn, the status in time
     const auto command = args("six-face");
     PtySession pty(command, env());
     auto wait = [&](const std::string& text) {
@@ -552,7 +572,7 @@ TEST_F(CalibratePty, AMistakeFilledRunIsLedOutOfEveryMistakeAndEndsGood) {
     auto turn_to_done = [&](int face, int taken) { turn_until_taken(pty, face, taken); };
     step(0);
     hands("face +z 0");
-    std::this_thread::sleep_for(300ms);
+    hand_pause(300ms);
     pty.send("\r");
     wait("Nothing is turning: turn the brick slowly about the vertical, face +z up");
     hands("spin 90");
@@ -579,10 +599,10 @@ TEST_F(CalibratePty, AMistakeFilledRunIsLedOutOfEveryMistakeAndEndsGood) {
     turn_to_done(3, 3);
     step(4);
     hands("face +y 0");
-    std::this_thread::sleep_for(300ms);
+    hand_pause(300ms);
     pty.send("\r");
     hands("spin 45");
-    std::this_thread::sleep_for(1500ms);
+    hand_pause(1500ms);
     pty.send("\r");
     wait("% done: keep turning the brick about the vertical, face +y up, until the bar is full.");
     hands("tilt 0 15");  // tipped 15 degrees (about the other world axis a tip hardly moves the reading)
@@ -773,7 +793,7 @@ TEST_F(CalibratePty, AutoWithoutABrickFinishesAfterTheFreeRotationAndSaysWhatItC
 TEST_F(CliTest, CalibrateYesTurnsTheSimulatedSensorInEveryDirectionForTheEllipsoid) {
     const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "ellipsoid", "--output",
                                      path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
-                                    {"MAGCALD_SIM_SEED=9"}, std::chrono::seconds(90));
+                                    {"MAGCALD_SIM_SEED=9", "MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(90));
     ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
     EXPECT_NE(result.out.find("Free rotation done: "), std::string::npos) << result.out;
     EXPECT_EQ(io::load_calibration(path("cal.conf")).method, CalibrationMethod::Ellipsoid);
@@ -784,7 +804,7 @@ TEST_F(CliTest, CalibrateYesTurnsTheSimulatedSensorInEveryDirectionForTheEllipso
 TEST_F(CliTest, CalibrateWithoutAMethodDoesTheHybridSteps) {
     const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--samples", "30", "--output",
                                      path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
-                                    {"MAGCALD_SIM_SEED=4"}, std::chrono::seconds(120));
+                                    {"MAGCALD_SIM_SEED=4", "MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(120));
     ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
     EXPECT_NE(result.out.find("Step 1 of 7: free rotation"), std::string::npos) << result.out;
     EXPECT_NE(result.out.find("Step 7 of 7: face -Y up"), std::string::npos) << result.out;
@@ -822,7 +842,7 @@ TEST_F(CliTest, CalibrateYesOnTheSimulatorRunsTheWholeProcedureUnattended) {
 TEST_F(CliTest, CalibrateOnTheSimulatedQmc5883lRecordsTheChip) {
     const auto result = run_magcald({"calibrate", "--yes", "--device", "sim:qmc5883l", "--samples", "40", "--output",
                                      path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
-                                    {"MAGCALD_SIM_SEED=5"}, std::chrono::seconds(120));
+                                    {"MAGCALD_SIM_SEED=5", "MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(120));
     ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
     EXPECT_NE(result.out.find("Verdict:       GOOD"), std::string::npos) << result.out;
     const Calibration cal = io::load_calibration(path("cal.conf"));

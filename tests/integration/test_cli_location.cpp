@@ -31,6 +31,9 @@ double model_total_ut(double latitude, double longitude) {
 }
 
 const std::vector<std::string> kModelEnv = {std::string("MAGCALD_WMM_FILE=") + MAGCALD_SOURCE_WMM_FILE};
+// calibrate --yes on a simulated chip whose time runs ten times faster (MAGCALD_SIM_SPEED): the
+// same readings, a tenth of the wait (the real-time runs are in test_cli_calibrate.cpp).
+const std::vector<std::string> kFastSimModelEnv = {kModelEnv[0], "MAGCALD_SIM_SPEED=10"};
 
 class FitLocation : public CliTest {
 protected:
@@ -100,7 +103,7 @@ TEST_F(CliTest, CalibrateTakesThePlaceFromTheDaemonConfigOrTheCommandLine) {
     const auto from_config = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "seed", "--samples",
                                           "20", "--config", path("magcald.conf"), "--output", path("cal.conf"),
                                           "--bus", "unix:path=" + path("no-bus")},
-                                         kModelEnv, std::chrono::seconds(90));
+                                         kFastSimModelEnv, std::chrono::seconds(90));
     ASSERT_EQ(from_config.exit_code, 0) << from_config.out << from_config.err;
     EXPECT_THAT(from_config.out, HasSubstr("Expected:      "));
     const Calibration cal = io::load_calibration(path("cal.conf"));
@@ -112,7 +115,7 @@ TEST_F(CliTest, CalibrateTakesThePlaceFromTheDaemonConfigOrTheCommandLine) {
     const auto refused = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "seed", "--samples", "20",
                                       "--config", path("magcald.conf"), "--output", path("sp.conf"), "--latitude",
                                       "-23.55", "--longitude", "-46.63", "--bus", "unix:path=" + path("no-bus")},
-                                     kModelEnv, std::chrono::seconds(90));
+                                     kFastSimModelEnv, std::chrono::seconds(90));
     EXPECT_EQ(refused.exit_code, 1);
     EXPECT_THAT(refused.err, AllOf(HasSubstr("the field in these readings is"), HasSubstr("uT is expected at this place"),
                                    HasSubstr("latitude -23.55 deg")));
@@ -124,7 +127,7 @@ TEST_F(CliTest, CalibrateGoesOnWithoutTheConfigsPlaceWhenTheModelIsMissing) {
     const auto r = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "seed", "--samples", "20",
                                 "--config", path("magcald.conf"), "--output", path("cal.conf"), "--bus",
                                 "unix:path=" + path("no-bus")},
-                               {}, std::chrono::seconds(90));
+                               {"MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(90));
     ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
     EXPECT_THAT(r.out, HasSubstr("Warning: the daemon config's location gives no expected field"));
     EXPECT_FALSE(io::load_calibration(path("cal.conf")).expected_field_ut);

@@ -15,6 +15,19 @@ namespace {
 
 using namespace std::chrono_literals;
 
+// The daemon samples in wall time (SampleRate): these runs are the real pacing of the daemon's
+// path. The brick turns at kSpinDegPerS, about 1.2 degrees a reading at kSampleRateHz, as a
+// person's slow turn is at the HMC5883L's 75 Hz; the QMC5883L's 200 Hz is the fastest a daemon
+// samples, so a whole turn takes 1.5 s instead of 4.
+constexpr int kSampleRateHz = 200;
+constexpr int kSpinDegPerS = 240;
+
+DaemonOptions fast_qmc5883l() {
+    DaemonOptions options = sim_options(fmt::format("[Sensor]\nSampleRate={}\n", kSampleRateHz), {"heading 0"});
+    options.device = "sim:qmc5883l";
+    return options;
+}
+
 // The six faces turned whole on the simulated brick (steps first_step.. of total_steps), then
 // the result saved through the daemon.
 void turn_the_faces_and_hand_over(DaemonFixture& f, test::PtySession& pty, int first_step, int total_steps) {
@@ -23,9 +36,9 @@ void turn_the_faces_and_hand_over(DaemonFixture& f, test::PtySession& pty, int f
         ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of {}", i + first_step, total_steps)))
             << test::screen_text(pty.output());
         f.control(std::string("face ") + faces[i] + " 0");
-        std::this_thread::sleep_for(300ms);
+        std::this_thread::sleep_for(150ms);  // the hand's pause: 30 readings, the stillness window and more
         pty.send("\r");
-        f.control("spin 90");
+        f.control(fmt::format("spin {}", kSpinDegPerS));
         ASSERT_TRUE(pty.wait_for(fmt::format("Face {} done.", faces[i]), 40s)) << test::screen_text(pty.output());
     }
     ASSERT_TRUE(pty.wait_for("Save to")) << test::screen_text(pty.output());
@@ -35,7 +48,7 @@ void turn_the_faces_and_hand_over(DaemonFixture& f, test::PtySession& pty, int f
 }
 
 TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
-    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n", {"heading 0"}));
+    DaemonFixture f(fast_qmc5883l());
     ASSERT_FALSE(f.client().get_bool("Calibrated"));
     test::PtySession pty({"calibrate", "--method", "six-face", "--bus", f.address(), "--samples", "60"},
                          {"TERM=dumb"});
@@ -62,7 +75,7 @@ TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
 // The default method, hybrid, through the daemon: the free rotation scripted on the daemon's
 // simulator, then the six whole turns; the daemon takes a hybrid calibration and applies it.
 TEST(DbusCalibrate, AHybridRunThroughTheDaemonIsAppliedAtOnce) {
-    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n", {"heading 0"}));
+    DaemonFixture f(fast_qmc5883l());
     test::PtySession pty({"calibrate", "--bus", f.address(), "--samples", "60"}, {"TERM=dumb"});
     ASSERT_TRUE(pty.wait_for("readings come through its ReadRaw")) << test::screen_text(pty.output());
     ASSERT_TRUE(pty.wait_for("Step 1 of 7: free rotation")) << test::screen_text(pty.output());
@@ -71,7 +84,7 @@ TEST(DbusCalibrate, AHybridRunThroughTheDaemonIsAppliedAtOnce) {
     for (const std::string& line : test::scripted_orientations(1500, 78)) {
         if (pty.printed("Free rotation done:")) break;
         f.control(line);
-        pty.read_for(40ms);
+        pty.read_for(15ms);  // about 3 readings an orientation, as 40 ms at 75 Hz
     }
     ASSERT_TRUE(pty.wait_for("Free rotation done: ")) << test::screen_text(pty.output());
     turn_the_faces_and_hand_over(f, pty, 2, 7);

@@ -161,6 +161,40 @@ TEST(DemoSim, ABadSensorSpecNamesTheVariableAndTheKey) {
     EXPECT_EQ(message(""), "(accepted)");
 }
 
+TEST(DemoSim, TheSpeedComesFromTheEnvironmentAndIsBounded) {
+    EXPECT_EQ(demo_options_from_environment().time_scale, 1.0);
+    ::setenv("MAGCALD_SIM_SPEED", "10", 1);
+    EXPECT_EQ(demo_options_from_environment().time_scale, 10.0);
+    for (const char* bad : {"0.5", "51", "fast", "10x", "nan"}) {
+        ::setenv("MAGCALD_SIM_SPEED", bad, 1);
+        try {
+            demo_options_from_environment();
+            ADD_FAILURE() << bad << " was accepted";
+        } catch (const ParseError& error) {
+            EXPECT_THAT(error.what(), HasSubstr(std::string("MAGCALD_SIM_SPEED must be a number from 1 to 50, not \"") +
+                                                bad + "\""));
+        }
+    }
+    ::unsetenv("MAGCALD_SIM_SPEED");
+}
+
+// A faster simulator: its clock runs N times the steady clock's pace, and the driver's waits are
+// cut by N, so a reading's worth of simulated time passes in 1/N of the wall time.
+TEST(DemoSim, AScaledClockRunsFasterAndTheSleeperWaitsLess) {
+    EXPECT_FALSE(scaled_steady_clock(1.0)) << "at 1 the chips keep their own steady clock";
+    EXPECT_FALSE(scaled_sleeper(1.0)) << "at 1 the driver sleeps for real";
+    const auto clock = scaled_steady_clock(20.0);
+    const auto sleeper = scaled_sleeper(20.0);
+    const auto wall_start = std::chrono::steady_clock::now();
+    const auto sim_start = clock();
+    sleeper(std::chrono::microseconds(400'000));  // 400 ms of simulated time
+    const auto sim_elapsed = clock() - sim_start;
+    const auto wall_elapsed = std::chrono::steady_clock::now() - wall_start;
+    EXPECT_GE(sim_elapsed, 400ms);
+    EXPECT_LT(wall_elapsed, 200ms) << "20 ms asked; the wall clock must not see 400";
+    EXPECT_NEAR(static_cast<double>(sim_elapsed.count()) / static_cast<double>(wall_elapsed.count()), 20.0, 0.5);
+}
+
 TEST(OpenI2cDevice, SimGivesTheDemoBoardWhoseChipAloneAnswers) {
     auto device = open_i2c_device("sim", 0x1E);
     EXPECT_TRUE(chip::Hmc5883l::probe(*device).has_value());

@@ -32,7 +32,8 @@ class DirectSource final : public SampleSource {
 public:
     // Configures the chip found (its default gain, as fast as it goes up to 75 Hz, 8x
     // averaging on an HMC5883L): the noise the stillness test expects.
-    explicit DirectSource(chip::Sensor sensor);
+    // `sleeper` waits for the next reading (empty: a real sleep; on a faster simulator, shorter).
+    explicit DirectSource(chip::Sensor sensor, chip::Magnetometer::Sleeper sleeper = {});
     RawReading next() override;
     double gain_lsb_per_gauss() const override;
     std::string description() const override;
@@ -41,6 +42,7 @@ public:
 
 private:
     chip::Sensor sensor_;
+    chip::Magnetometer::Sleeper sleeper_;
 };
 
 // Readings through the daemon's ReadRaw, in small batches.

@@ -13,6 +13,9 @@ namespace magcald {
 // and hybrid fits both pair positions with it.
 inline constexpr double kPositionToleranceDeg = 0.5;
 
+// The angle between two turn labels, 0..180 degrees (359 and 1 are 2 apart).
+double turn_distance_deg(double a_deg, double b_deg);
+
 struct FaceCentre {
     Eigen::Vector3d centre_ut = Eigen::Vector3d::Zero();
     double variance_factor = 0.0;  // centre variance per axis = factor * noise^2

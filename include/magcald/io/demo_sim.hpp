@@ -15,13 +15,21 @@
 //                         error and leaves the others as they were.
 //   MAGCALD_SIM_CONTROL   a file or FIFO of commands, read incrementally without blocking; new
 //                         complete lines are applied before each transaction
+//   MAGCALD_SIM_SPEED     how many times faster than the wall clock the simulated chip's time
+//                         runs (1 to 50, default 1). For `calibrate` on the simulator (tests use
+//                         10): its waits for the next reading are cut by the same factor
+//                         (demo_sleeper), so it sees the same readings per simulated second,
+//                         only sooner. The daemon keeps its SampleRate in wall time: there it
+//                         would only make the simulated brick move faster between samples.
 #pragma once
 
 #include "magcald/sim/sensor_model.hpp"
 #include "magcald/sim/sim_board.hpp"
 #include "magcald/sim/sim_hmc5883l.hpp"
 
+#include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -34,12 +42,24 @@ struct DemoOptions {
     double spin_deg_per_s = 6.0;
     sim::WorldField field{50.0, 65.0};
     std::optional<std::string> control_path;
-    sim::SimHmc5883l::Clock clock;  // empty: steady_clock
+    sim::SimHmc5883l::Clock clock;  // empty: steady_clock, run time_scale times faster
+    double time_scale = 1.0;
 };
-// Seed from MAGCALD_SIM_SEED, error sizes from MAGCALD_SIM_SENSOR and the control file from
-// MAGCALD_SIM_CONTROL. A seed that is not a number, or a MAGCALD_SIM_SENSOR with an unknown key
-// or a value that is not a number >= 0, throws ParseError naming the variable and the key.
+inline constexpr double kMaxSimTimeScale = 50.0;
+// Seed from MAGCALD_SIM_SEED, error sizes from MAGCALD_SIM_SENSOR, the control file from
+// MAGCALD_SIM_CONTROL and the time scale from MAGCALD_SIM_SPEED. A seed that is not a number, a
+// MAGCALD_SIM_SENSOR with an unknown key or a value that is not a number >= 0, or a speed
+// outside 1..kMaxSimTimeScale throws ParseError naming the variable and the key.
 DemoOptions demo_options_from_environment();
+
+// A clock that runs `time_scale` times faster than steady_clock from the moment it is made
+// (monotonic, shared by whoever holds it); empty for a scale of 1 (the chips' own default).
+sim::SimHmc5883l::Clock scaled_steady_clock(double time_scale);
+
+// What a driver's wait for the chip's next reading becomes on a simulator whose time runs
+// `time_scale` times faster: the wait divided by it. Empty (the driver's own real sleep) at 1.
+using Sleeper = std::function<void(std::chrono::microseconds)>;
+Sleeper scaled_sleeper(double time_scale);
 
 // The demo: a seeded random imperfect sensor (random_sensor with options.sensor) in the given
 // field, level, turning at spin_deg_per_s; the control file (if any) applied before each

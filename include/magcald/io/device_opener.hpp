@@ -2,6 +2,7 @@
 #pragma once
 
 #include "magcald/i2c/device.hpp"
+#include "magcald/io/demo_sim.hpp"
 #include "magcald/sim/sim_board.hpp"
 
 #include <cstdint>
@@ -22,5 +23,9 @@ std::unique_ptr<i2c::Device> open_i2c_device(const std::string& path, std::uint8
 // call for a name makes the board; `spin_deg_per_s` then replaces the demo's slow turn
 // (calibrate holds it still: 0, and the hands move it).
 std::shared_ptr<sim::SimBoard> demo_board(const std::string& name, std::optional<double> spin_deg_per_s = std::nullopt);
+
+// The wait a driver's read() should use for the device `name`: on a simulated one whose time
+// runs faster (MAGCALD_SIM_SPEED) the wait cut by that factor, else empty (a real sleep).
+Sleeper demo_sleeper(const std::string& name);
 
 }  // namespace magcald::io
