@@ -1,6 +1,18 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# magcald_test_build_settings(<target>): how a test executable compiles (README, "Build time").
+#  - As unity units of eight files: gtest, gmock and Eigen are parsed, and their templates
+#    instantiated, once a unit instead of once a file, which was most of the tests' compile
+#    (the sources keep their helpers apart to allow it: shared ones live in the *_support.hpp).
+#  - At -O1 in every optimised build type: the product's layers they test keep the build type's level
+#    (-O3 as packaged); the test code's own optimisation level tests nothing, and -O3 cost a
+#    third more of its compile.
+function(magcald_test_build_settings target)
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+  target_compile_options(${target} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
+endfunction()
+
 # Unit tests: pure logic, the driver against the GoogleMock bus, the simulator.
 file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS unit/*.cpp)
 add_executable(magcald_unit_tests ${UNIT_TEST_SOURCES})
@@ -9,6 +21,7 @@ target_link_libraries(magcald_unit_tests PRIVATE magcald_cli magcald_i2c_linux G
 target_compile_definitions(magcald_unit_tests PRIVATE
   MAGCALD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(magcald_unit_tests DISCOVERY_TIMEOUT 60)
+magcald_test_build_settings(magcald_unit_tests)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)

@@ -12,6 +12,7 @@ if(CLI_TEST_SOURCES)
     MAGCALD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../data")
   add_dependencies(magcald_cli_tests magcald)
   gtest_discover_tests(magcald_cli_tests DISCOVERY_TIMEOUT 60)
+  magcald_test_build_settings(magcald_cli_tests)
 endif()
 
 # ---------------------------------------------------------------------------------------
@@ -42,4 +43,5 @@ if(DBUS_TEST_SOURCES)
     add_dependencies(magcald_dbus_tests magcald_interface_xml)
   endif()
   gtest_discover_tests(magcald_dbus_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS dbus TIMEOUT 60)
+  magcald_test_build_settings(magcald_dbus_tests)
 endif()

@@ -16,6 +16,9 @@
 
 namespace magcald::test {
 
+// The exit code of a bad command line (unknown option, missing or invalid value, no subcommand).
+inline constexpr int kUsageError = 2;
+
 struct ProcessResult {
     int exit_code = -1;  // -1: killed by a signal (or by the timeout)
     std::string out;

@@ -93,6 +93,9 @@ struct CommandResult {
 CommandResult run_command(const std::string& command_line);
 std::string shell_quote(const std::string& text);
 
+// The daemon's service, object path and interface, as busctl takes them.
+inline const std::string kObject = "org.magcald.Magnetometer1 /org/magcald/Magnetometer1 org.magcald.Magnetometer1";
+
 // An sd-bus client connection to an address.
 class Client {
 public:

@@ -13,7 +13,7 @@
 namespace magcald::testing {
 namespace {
 
-[[noreturn]] void fail(const std::string& what) { throw std::runtime_error("raw D-Bus client: " + what); }
+[[noreturn]] void fail_raw(const std::string& what) { throw std::runtime_error("raw D-Bus client: " + what); }
 
 // Little-endian D-Bus marshalling of the few types a method call header needs.
 class Writer {
@@ -87,7 +87,7 @@ sockaddr_un socket_address(const std::string& address, socklen_t& length) {
         std::memcpy(sa.sun_path + 1, name.data(), std::min(name.size(), sizeof sa.sun_path - 2));
         length = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + 1 + name.size());
     } else {
-        fail("cannot read the socket of " + address);
+        fail_raw("cannot read the socket of " + address);
     }
     return sa;
 }
@@ -96,12 +96,12 @@ sockaddr_un socket_address(const std::string& address, socklen_t& length) {
 
 RawDbusClient::RawDbusClient(const std::string& address) {
     fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (fd_ < 0) fail("socket");
+    if (fd_ < 0) fail_raw("socket");
     socklen_t length = 0;
     const sockaddr_un sa = socket_address(address, length);
-    if (::connect(fd_, reinterpret_cast<const sockaddr*>(&sa), length) != 0) fail("connect to " + address);
+    if (::connect(fd_, reinterpret_cast<const sockaddr*>(&sa), length) != 0) fail_raw("connect to " + address);
     auto send_text = [&](const std::string& text) {
-        if (::send(fd_, text.data(), text.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(text.size())) fail("send");
+        if (::send(fd_, text.data(), text.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(text.size())) fail_raw("send");
     };
     auto read_line = [&] {
         std::string line;
@@ -110,12 +110,12 @@ RawDbusClient::RawDbusClient(const std::string& address) {
             line += c;
             if (line.ends_with("\r\n")) return line;
         }
-        fail("no answer during authentication");
+        fail_raw("no answer during authentication");
     };
     send_text(std::string(1, '\0') + "AUTH EXTERNAL " + hex(std::to_string(::getuid())) + "\r\n");
-    if (!read_line().starts_with("OK ")) fail("EXTERNAL authentication refused");
+    if (!read_line().starts_with("OK ")) fail_raw("EXTERNAL authentication refused");
     send_text("NEGOTIATE_UNIX_FD\r\n");
-    if (!read_line().starts_with("AGREE_UNIX_FD")) fail("the bus does not pass descriptors");
+    if (!read_line().starts_with("AGREE_UNIX_FD")) fail_raw("the bus does not pass descriptors");
     send_text("BEGIN\r\n");
     // The Hello every connection says first; its reply (our unique name) is not needed.
     send_message(method_call("org.freedesktop.DBus", "/org/freedesktop/DBus", "org.freedesktop.DBus", "Hello", "",
@@ -167,7 +167,7 @@ std::uint32_t RawDbusClient::send_message(std::vector<std::uint8_t> message, con
         c->cmsg_len = CMSG_LEN(sizeof(int) * fds.size());
         std::memcpy(CMSG_DATA(c), fds.data(), sizeof(int) * fds.size());
     }
-    if (::sendmsg(fd_, &msg, MSG_NOSIGNAL) != static_cast<ssize_t>(message.size())) fail("sendmsg");
+    if (::sendmsg(fd_, &msg, MSG_NOSIGNAL) != static_cast<ssize_t>(message.size())) fail_raw("sendmsg");
     return serial;
 }
 
@@ -209,7 +209,7 @@ RawDbusClient::Read RawDbusClient::read_message(int timeout_ms, std::uint8_t& ty
                     } else if (sig == 'g') {
                         at += 1 + buffer_[at] + 1;
                     } else {
-                        fail("unexpected header field type");
+                        fail_raw("unexpected header field type");
                     }
                 }
                 buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(header + body));
@@ -219,7 +219,7 @@ RawDbusClient::Read RawDbusClient::read_message(int timeout_ms, std::uint8_t& ty
         pollfd p{fd_, POLLIN, 0};
         const int ready = ::poll(&p, 1, timeout_ms);
         if (ready < 0 && errno == EINTR) continue;
-        if (ready < 0) fail("poll");
+        if (ready < 0) fail_raw("poll");
         if (ready == 0) return Read::timeout;
         std::uint8_t chunk[4096];
         const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);

@@ -17,7 +17,6 @@ using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::IsEmpty;
 
-constexpr int kUsageError = 2;
 constexpr const char* kHeader = "declination,inclination,horizontal,north,east,down,total";
 
 // The one data row of field's output, as numbers (NaN for an empty field).

@@ -10,8 +10,6 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-constexpr int kUsageError = 2;
-
 TEST(CliOptions, NoSubcommandPrintsHelpAndFails) {
     const ProcessResult r = run_magcald({});
     EXPECT_EQ(r.exit_code, kUsageError);

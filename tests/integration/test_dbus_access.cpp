@@ -10,7 +10,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const std::string kObject = "org.magcald.Magnetometer1 /org/magcald/Magnetometer1 org.magcald.Magnetometer1";
 // An unprivileged caller: user nobody, group nogroup, no supplementary groups.
 const std::string kAsNobody = "setpriv --reuid=nobody --regid=nogroup --clear-groups ";
 

@@ -19,8 +19,6 @@ namespace {
 using namespace std::chrono_literals;
 using ::testing::HasSubstr;
 
-const std::string kObject = "org.magcald.Magnetometer1 /org/magcald/Magnetometer1 org.magcald.Magnetometer1";
-
 std::uint64_t realtime_usec() {
     timespec ts{};
     clock_gettime(CLOCK_REALTIME, &ts);

@@ -4,6 +4,7 @@
 #include "raw_dbus_client.hpp"
 
 #include "magcald/io/calibration_store.hpp"
+#include "magcald/service/dbus_object.hpp"
 
 #include <fcntl.h>
 #include <fmt/core.h>
@@ -24,9 +25,9 @@ namespace {
 using namespace std::chrono_literals;
 using ::testing::HasSubstr;
 
-constexpr const char* kBusName = "org.magcald.Magnetometer1";
-constexpr const char* kPath = "/org/magcald/Magnetometer1";
-constexpr const char* kInterface = "org.magcald.Magnetometer1";
+using service::kBusName;
+using service::kInterface;
+using service::kObjectPath;
 constexpr const char* kLimitsExceeded = "org.freedesktop.DBus.Error.LimitsExceeded";
 
 // Asynchronous ReadRaw calls on one connection, and the error names of their replies.
@@ -35,7 +36,7 @@ public:
     explicit PendingCalls(Client& client) : client_(client) {}
     void read_raw(std::uint32_t count) {
         sd_bus_slot* slot = nullptr;
-        const int r = sd_bus_call_method_async(client_.bus(), &slot, kBusName, kPath, kInterface, "ReadRaw",
+        const int r = sd_bus_call_method_async(client_.bus(), &slot, kBusName, kObjectPath, kInterface, "ReadRaw",
                                                &PendingCalls::on_reply, this, "u", count);
         if (r < 0) throw std::runtime_error("ReadRaw async: " + std::string(std::strerror(-r)));
         slots_.emplace_back(slot);
@@ -85,7 +86,7 @@ TEST(DbusHardening, DescriptorsAttachedToACallAreRefusedAndNeverHeld) {
     // One after another, each answered before the next: the bus's own queue limits stay out of it.
     for (int call = 0; call < 80; ++call) {
         const std::uint32_t serial =
-            attacker->call_u32_with_fds(kBusName, kPath, kInterface, "ReadRaw", 1000, fds);
+            attacker->call_u32_with_fds(kBusName, kObjectPath, kInterface, "ReadRaw", 1000, fds);
         const std::string reply = attacker->wait_reply(serial, 10'000);
         ASSERT_NE(reply, "") << "call " << call << ": a call carrying descriptors must not be taken";
         ASSERT_NE(reply, "timeout") << "call " << call << ": and must be refused at once";

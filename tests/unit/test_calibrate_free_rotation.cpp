@@ -8,6 +8,7 @@
 
 #include "test_fit_support.hpp"
 #include "test_free_rotation_support.hpp"
+#include "test_procedure_support.hpp"
 
 #include <fmt/core.h>
 
@@ -21,6 +22,7 @@ namespace magcald::cli {
 namespace {
 
 using Kind = Notice::Kind;
+using test::has;
 using ::testing::HasSubstr;
 
 ProcedureOptions options_for(std::optional<CalibrationMethod> method) {
@@ -60,10 +62,6 @@ std::vector<Notice> tumble_until_done(Procedure& procedure, Hand& hand, int max 
         for (auto& n : procedure.take_notices()) seen.push_back(n);
     }
     return seen;
-}
-
-bool has(const std::vector<Notice>& notices, Kind kind) {
-    return std::any_of(notices.begin(), notices.end(), [kind](const Notice& n) { return n.kind == kind; });
 }
 
 TEST(CalibrateFreeRotation, EachMethodHasItsSteps) {

@@ -1,5 +1,6 @@
 #include "magcald/cli/calibrate_procedure.hpp"
 #include "magcald/sim/sensor_model.hpp"
+#include "test_procedure_support.hpp"
 
 #include <fmt/core.h>
 #include <gtest/gtest.h>
@@ -12,6 +13,7 @@ namespace magcald::cli {
 namespace {
 
 using Kind = Notice::Kind;
+using test::has;
 
 // A simulated brick the tests put in poses and read from, as a user would.
 class Brick {
@@ -42,13 +44,6 @@ ProcedureOptions turn_options() {
     ProcedureOptions options;
     options.method = CalibrationMethod::SixFace;
     return options;
-}
-
-bool has(const std::vector<Notice>& notices, Kind kind) {
-    for (const auto& n : notices) {
-        if (n.kind == kind) return true;
-    }
-    return false;
 }
 
 // Feeds still readings until the step is taken or rejected (or 400 readings pass).

@@ -28,7 +28,7 @@ constexpr const char* kValid =
     "NoiseUT=0.15\n"
     "Samples=1200\n";
 
-std::string parse_error_of(const std::string& text) {
+std::string calibration_error_of(const std::string& text) {
     try {
         parse_calibration(text, "cal.conf");
     } catch (const ParseError& e) {
@@ -130,83 +130,83 @@ TEST(CalibrationFile, KeysAndSectionAreCaseInsensitiveAndCrlfIsFine) {
 }
 
 TEST(CalibrationFile, MissingRequiredKeysAreNamed) {
-    EXPECT_THAT(parse_error_of("[Calibration]\nMethod=seed\nGain=1090\n"),
+    EXPECT_THAT(calibration_error_of("[Calibration]\nMethod=seed\nGain=1090\n"),
                 HasSubstr("cal.conf: missing required keys Matrix, Offset in section [Calibration]"));
-    EXPECT_THAT(parse_error_of(""), HasSubstr("missing required keys Method, Matrix, Offset, Gain"));
+    EXPECT_THAT(calibration_error_of(""), HasSubstr("missing required keys Method, Matrix, Offset, Gain"));
 }
 
 TEST(CalibrationFile, DuplicateKeyNamesKeyAndLine) {
-    EXPECT_THAT(parse_error_of(std::string(kValid) + "Offset=1 2 3\n"), HasSubstr("cal.conf:15: duplicate key 'Offset'"));
+    EXPECT_THAT(calibration_error_of(std::string(kValid) + "Offset=1 2 3\n"), HasSubstr("cal.conf:15: duplicate key 'Offset'"));
 }
 
 TEST(CalibrationFile, UnknownKeyNamesKeyAndLine) {
-    EXPECT_THAT(parse_error_of(with_line("Chip=", "Chipp=HMC5883L")),
+    EXPECT_THAT(calibration_error_of(with_line("Chip=", "Chipp=HMC5883L")),
                 HasSubstr("cal.conf:7: unknown key 'Chipp' (known keys: Method, Matrix"));
 }
 
 TEST(CalibrationFile, KeyOutsideTheSectionIsRefused) {
-    EXPECT_THAT(parse_error_of("Method=seed\n"), HasSubstr("cal.conf:1: key 'Method' is outside any section"));
-    EXPECT_THAT(parse_error_of(std::string(kValid) + "[Other]\nMethod=seed\n"),
+    EXPECT_THAT(calibration_error_of("Method=seed\n"), HasSubstr("cal.conf:1: key 'Method' is outside any section"));
+    EXPECT_THAT(calibration_error_of(std::string(kValid) + "[Other]\nMethod=seed\n"),
                 HasSubstr("cal.conf:16: key 'Method' is in section [Other]"));
 }
 
 TEST(CalibrationFile, SyntaxErrorNamesTheLine) {
-    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain 1090")), HasSubstr("cal.conf:6: 'Gain 1090' is not a Key=value line, a [Section] header or a comment"));
+    EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain 1090")), HasSubstr("cal.conf:6: 'Gain 1090' is not a Key=value line, a [Section] header or a comment"));
 }
 
 TEST(CalibrationFile, IndentedContinuationLineIsAnErrorNotAValue) {
     // With multi-line values allowed inih would append this to Offset silently.
-    EXPECT_THAT(parse_error_of(with_line("Offset=", "Offset=1 2 3\n  4")), HasSubstr("cal.conf:6:"));
+    EXPECT_THAT(calibration_error_of(with_line("Offset=", "Offset=1 2 3\n  4")), HasSubstr("cal.conf:6:"));
 }
 
 TEST(CalibrationFile, WrongNumberCountNamesKeyAndLine) {
-    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 0 0")),
+    EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 0 0")),
                 HasSubstr("cal.conf:4: Matrix: expected 9 numbers (3x3 row-major), got 8"));
-    EXPECT_THAT(parse_error_of(with_line("Offset=", "Offset=1 2")), HasSubstr("cal.conf:5: Offset: expected 3 numbers"));
-    EXPECT_THAT(parse_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 90")),
+    EXPECT_THAT(calibration_error_of(with_line("Offset=", "Offset=1 2")), HasSubstr("cal.conf:5: Offset: expected 3 numbers"));
+    EXPECT_THAT(calibration_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 90")),
                 HasSubstr("cal.conf:11: AxisAnglesDeg: expected 3 numbers"));
 }
 
 TEST(CalibrationFile, NonNumericAndNonFiniteValuesAreRefused) {
-    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=1 0 0 0 one 0 0 0 1")),
+    EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=1 0 0 0 one 0 0 0 1")),
                 HasSubstr("cal.conf:4: Matrix: value 5 'one' is not a finite number"));
-    EXPECT_THAT(parse_error_of(with_line("Offset=", "Offset=1 nan 3")), HasSubstr("Offset: value 2 'nan'"));
-    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=inf")), HasSubstr("cal.conf:6: Gain: value 1 'inf'"));
-    EXPECT_THAT(parse_error_of(with_line("NoiseUT=", "NoiseUT=0.1x")), HasSubstr("cal.conf:13: NoiseUT"));
+    EXPECT_THAT(calibration_error_of(with_line("Offset=", "Offset=1 nan 3")), HasSubstr("Offset: value 2 'nan'"));
+    EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=inf")), HasSubstr("cal.conf:6: Gain: value 1 'inf'"));
+    EXPECT_THAT(calibration_error_of(with_line("NoiseUT=", "NoiseUT=0.1x")), HasSubstr("cal.conf:13: NoiseUT"));
 }
 
 TEST(CalibrationFile, SingularMatrixIsRefused) {
-    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 1 0 0")),
+    EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 1 0 0")),
                 HasSubstr("cal.conf:4: Matrix: the matrix is singular or nearly so"));
 }
 
 TEST(CalibrationFile, ImplausibleMatrixIsRefused) {
-    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 0 0 11")),
+    EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 0 0 11")),
                 HasSubstr("Matrix: the matrix has an entry of magnitude 11"));
-    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=5 0 0 0 5 0 0 0 0.2")),
+    EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=5 0 0 0 5 0 0 0 0.2")),
                 HasSubstr("condition number 25"));
 }
 
 TEST(CalibrationFile, ImplausibleOffsetIsRefused) {
-    EXPECT_THAT(parse_error_of(with_line("Offset=", "Offset=900 0 0")),
+    EXPECT_THAT(calibration_error_of(with_line("Offset=", "Offset=900 0 0")),
                 HasSubstr("cal.conf:5: Offset: the offset (900 0 0 uT, magnitude 900.0 uT) exceeds"));
 }
 
 TEST(CalibrationFile, BadGainMethodAndQualityAreRefused) {
-    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is not a plausible gain"));
-    EXPECT_THAT(parse_error_of(with_line("Method=", "Method=magneto")),
+    EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is not a plausible gain"));
+    EXPECT_THAT(calibration_error_of(with_line("Method=", "Method=magneto")),
                 HasSubstr("cal.conf:3: Method: unknown method 'magneto' (expected one of identity, seed, six-face, "
                           "ellipsoid, hybrid)"));
-    EXPECT_THAT(parse_error_of(with_line("Samples=", "Samples=12.5")), HasSubstr("cal.conf:14: Samples: '12.5' is not a whole number"));
-    EXPECT_THAT(parse_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is negative"));
-    EXPECT_THAT(parse_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 190 90")),
+    EXPECT_THAT(calibration_error_of(with_line("Samples=", "Samples=12.5")), HasSubstr("cal.conf:14: Samples: '12.5' is not a whole number"));
+    EXPECT_THAT(calibration_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is negative"));
+    EXPECT_THAT(calibration_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 190 90")),
                 HasSubstr("AxisAnglesDeg: angle 2 (190) is outside 0..180"));
 }
 
 TEST(CalibrationFile, FirstErrorIsReported) {
     std::string text = with_line("Method=", "Method=bogus");
     text = text.replace(text.find("Gain=1090"), 9, "Gain=zero");
-    EXPECT_THAT(parse_error_of(text), HasSubstr("cal.conf:3: Method"));
+    EXPECT_THAT(calibration_error_of(text), HasSubstr("cal.conf:3: Method"));
 }
 
 // inih (which this parser used) split a line longer than its buffer and read the rest as a
@@ -225,7 +225,7 @@ TEST(CalibrationFile, ALongCommentCannotCarryAHiddenKey) {
 
 // Calibrations that would load but give wrong headings (issue: implausible calibrations).
 TEST(CalibrationFile, AReflectionIsRefusedBecauseItMirrorsTheHeading) {
-    EXPECT_THAT(parse_error_of(with_line("Matrix=", "Matrix=-1 0 0 0 1 0 0 0 1")),
+    EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=-1 0 0 0 1 0 0 0 1")),
                 HasSubstr("cal.conf:4: Matrix: the matrix is a reflection (determinant -1 < 0): it would mirror the "
                           "heading"));
     EXPECT_THROW(validate_calibration_values(-Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()), ParseError);
@@ -233,15 +233,15 @@ TEST(CalibrationFile, AReflectionIsRefusedBecauseItMirrorsTheHeading) {
 
 TEST(CalibrationFile, IdentityMeansTheIdentityMatrixAndNoOffset) {
     const std::string identity_method = with_line("Method=", "Method=identity");
-    EXPECT_THAT(parse_error_of(identity_method), HasSubstr("cal.conf: Method is identity but the matrix or offset is not"));
+    EXPECT_THAT(calibration_error_of(identity_method), HasSubstr("cal.conf: Method is identity but the matrix or offset is not"));
     std::string clean = "[Calibration]\nMethod=identity\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=1090\n";
     EXPECT_EQ(parse_calibration(clean, "c").method, CalibrationMethod::Identity);
 }
 
 TEST(CalibrationFile, AGainFarFromAnyChipsIsRefused) {
-    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=1e-300")),
+    EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=1e-300")),
                 HasSubstr("cal.conf:6: Gain: 1e-300 is not a plausible gain in LSB per gauss (10 to 100000"));
-    EXPECT_THAT(parse_error_of(with_line("Gain=", "Gain=200000")), HasSubstr("is not a plausible gain"));
+    EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=200000")), HasSubstr("is not a plausible gain"));
     EXPECT_EQ(parse_calibration(with_line("Gain=", "Gain=12000"), "c").gain_lsb_per_gauss, 12000.0);
 }
 
@@ -297,8 +297,8 @@ TEST(CalibrationFile, ValidateValuesIsUsableOnItsOwn) {
 // calibration changed on its way through the file; and a line break, which a D-Bus string
 // can carry, wrote a key of its own into the file SetCalibration saves.
 TEST(CalibrationFile, DateIsAUtcTimeAndNothingElse) {
-    EXPECT_THAT(parse_error_of(with_line("Date=", "Date=yesterday")), HasSubstr("cal.conf:8: Date: 'yesterday' is not a UTC time"));
-    EXPECT_THAT(parse_error_of(with_line("Date=", "Date=2026-13-13T16:00:00Z")), HasSubstr("is not a UTC time"));
+    EXPECT_THAT(calibration_error_of(with_line("Date=", "Date=yesterday")), HasSubstr("cal.conf:8: Date: 'yesterday' is not a UTC time"));
+    EXPECT_THAT(calibration_error_of(with_line("Date=", "Date=2026-13-13T16:00:00Z")), HasSubstr("is not a UTC time"));
     const std::vector<double> m{1, 0, 0, 0, 1, 0, 0, 0, 1};
     const std::vector<double> o{0, 0, 0};
     const auto from_parts_error = [&](const std::string& date) {

@@ -1,20 +1,18 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/planar_ellipse.hpp"
+#include "magcald/core/units.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <numbers>
 #include <random>
 
 using namespace magcald;
 using ::testing::HasSubstr;
 
 namespace {
-
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 // Points on an ellipse with semi-axes ra, rb, rotated in its plane by `spin`, the plane
 // tilted by `tilt` (rotation), centred at `centre`, from angle start over `span` degrees.

@@ -8,20 +8,12 @@
 #include <gtest/gtest.h>
 
 using namespace magcald;
+using magcald::test::joined;
 using magcald::test::random_sensor_model;
 using magcald::test::record_free;
 using magcald::test::record_seed;
 using magcald::test::record_whole_turns;
 using ::testing::HasSubstr;
-
-namespace {
-
-Samples joined(Samples a, const Samples& b) {
-    a.insert(a.end(), b.begin(), b.end());
-    return a;
-}
-
-}  // namespace
 
 TEST(FitAuto, FaceRowsOnlyChooseSixFace) {
     sim::SensorModel recorder = random_sensor_model(1);

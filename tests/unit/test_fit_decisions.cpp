@@ -6,25 +6,25 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
 #include "magcald/core/planar_ellipse.hpp"
+#include "magcald/core/units.hpp"
+#include "test_errors_support.hpp"
 #include "test_fit_support.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
-#include <numbers>
 #include <string>
 
 using namespace magcald;
+using magcald::test::fit_error_of;
+using magcald::test::kCountsToUt;
 using magcald::test::level_heading_error;
 using ::testing::HasSubstr;
 
 namespace {
 
 constexpr double kGain = 1090.0;
-constexpr double kCountsToUt = 100.0 / kGain;
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 // Rounding to whole counts alone: 1/sqrt(12) count (the floor face_centres.cpp never goes under).
 const double kQuantisationCounts = 1.0 / std::sqrt(12.0);
 
@@ -63,15 +63,6 @@ Samples ideal_positions(sim::SensorModel& model, int per_position) {
         }
     }
     return samples;
-}
-
-std::string fit_error_of(const std::function<void()>& fit_call) {
-    try {
-        fit_call();
-    } catch (const FitError& e) {
-        return e.what();
-    }
-    return "no FitError";
 }
 
 }  // namespace

@@ -2,15 +2,16 @@
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_ellipsoid.hpp"
 #include "magcald/core/sphere_coverage.hpp"
+#include "test_errors_support.hpp"
 #include "test_free_rotation_support.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <functional>
 #include <random>
 
 using namespace magcald;
+using magcald::test::fit_error_of;
 using magcald::test::random_sensor_model;
 using magcald::test::reading_sigma_ut;
 using magcald::test::record_free;
@@ -19,16 +20,6 @@ using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 namespace {
-
-std::string fit_error_of(const std::function<void()>& fit_call) {
-    try {
-        fit_call();
-    } catch (const FitError& e) {
-        return e.what();
-    }
-    ADD_FAILURE() << "expected a FitError";
-    return {};
-}
 
 // M A / k: the identity up to a rotation when the shape is recovered; its singular values'
 // spread is what is left of gains, non-orthogonality and soft iron.

@@ -20,7 +20,7 @@ using test::level_heading_error;
 using test::record_seed;
 using test::record_whole_turns;
 
-sim::SensorModel random_model(std::uint64_t seed, double field_ut = 50.0) {
+sim::SensorModel random_model_in_field(std::uint64_t seed, double field_ut = 50.0) {
     std::mt19937_64 rng(seed);
     return sim::SensorModel(sim::WorldField{field_ut, 67.0}, sim::random_sensor(sim::RandomSensorSpec{}, rng), 1090.0,
                             seed);
@@ -33,7 +33,7 @@ FitOptions expecting(double field_ut) {
 }
 
 TEST(FitExpectedField, WithoutItTheFitsKeepTheDatasOwnScale) {
-    sim::SensorModel recorder = random_model(3);
+    sim::SensorModel recorder = random_model_in_field(3);
     const Samples samples = record_whole_turns(recorder, 72);
     const Calibration cal = fit_six_face(samples);
     EXPECT_FALSE(cal.expected_field_ut);
@@ -42,7 +42,7 @@ TEST(FitExpectedField, WithoutItTheFitsKeepTheDatasOwnScale) {
 
 TEST(FitExpectedField, SixFaceScalesTheFieldToItAndKeepsTheHeadings) {
     for (std::uint64_t seed = 1; seed <= 4; ++seed) {
-        const sim::SensorModel model = random_model(seed);
+        const sim::SensorModel model = random_model_in_field(seed);
         sim::SensorModel recorder = model;
         const Samples samples = record_whole_turns(recorder, 72);
         const Calibration own = fit_six_face(samples);
@@ -64,7 +64,7 @@ TEST(FitExpectedField, SixFaceScalesTheFieldToItAndKeepsTheHeadings) {
 }
 
 TEST(FitExpectedField, SeedScalesToo) {
-    const sim::SensorModel model = random_model(5);
+    const sim::SensorModel model = random_model_in_field(5);
     sim::SensorModel recorder = model;
     const Samples samples = record_seed(recorder, 20);
     const Calibration own = fit_seed(samples);
@@ -76,7 +76,7 @@ TEST(FitExpectedField, SeedScalesToo) {
 
 TEST(FitExpectedField, RefusesAFieldThePlaceCannotHaveNamingBothFigures) {
     // The brick next to a magnet: 50 uT recorded where the model says 23 uT (Sao Paulo).
-    sim::SensorModel recorder = random_model(6);
+    sim::SensorModel recorder = random_model_in_field(6);
     const Samples samples = record_whole_turns(recorder, 72);
     const double own = fit_six_face(samples).quality.mean_field_ut;
     EXPECT_THAT([&] { fit_six_face(samples, expecting(23.0)); },
@@ -93,7 +93,7 @@ TEST(FitExpectedField, RefusesAFieldThePlaceCannotHaveNamingBothFigures) {
 }
 
 TEST(FitExpectedField, AnImplausibleExpectedFieldIsRefused) {
-    sim::SensorModel recorder = random_model(7);
+    sim::SensorModel recorder = random_model_in_field(7);
     const Samples samples = record_whole_turns(recorder, 36);
     for (double bad : {0.0, -50.0, 5000.0, std::nan("")})
         EXPECT_THAT([&] { fit_six_face(samples, expecting(bad)); },
@@ -130,7 +130,7 @@ TEST(CalibrationFileLocation, FilesWithoutThemLoadAsBeforeAndWriteNone) {
     EXPECT_THAT(text, ::testing::Not(HasSubstr("\nLatitude=")));
 }
 
-std::string parse_error_of(const std::string& extra) {
+std::string calibration_error_with(const std::string& extra) {
     try {
         parse_calibration("[Calibration]\nMethod=seed\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=1090\n" + extra,
                           "cal.conf");
@@ -141,14 +141,14 @@ std::string parse_error_of(const std::string& extra) {
 }
 
 TEST(CalibrationFileLocation, BadOrLonelyValuesAreRefused) {
-    EXPECT_THAT(parse_error_of("Latitude=52\n"), HasSubstr("a location needs both Latitude and Longitude"));
-    EXPECT_THAT(parse_error_of("Longitude=4\n"), HasSubstr("a location needs both Latitude and Longitude"));
-    EXPECT_THAT(parse_error_of("AltitudeKm=1\n"), HasSubstr("a location needs both"));
-    EXPECT_THAT(parse_error_of("Latitude=95\nLongitude=4\n"), HasSubstr("cal.conf:6: Latitude: 95 is outside -90 to 90"));
-    EXPECT_THAT(parse_error_of("Latitude=5\nLongitude=400\n"), HasSubstr("Longitude: 400 is outside -180 to 360"));
-    EXPECT_THAT(parse_error_of("ExpectedFieldUT=0\n"), HasSubstr("ExpectedFieldUT: 0 is not a plausible field"));
-    EXPECT_THAT(parse_error_of("ExpectedFieldUT=nan\n"), HasSubstr("not a finite number"));
-    EXPECT_EQ(parse_error_of("Latitude=-33.9\nLongitude=151.2\nAltitudeKm=0.05\nExpectedFieldUT=57.1\n"), "no error");
+    EXPECT_THAT(calibration_error_with("Latitude=52\n"), HasSubstr("a location needs both Latitude and Longitude"));
+    EXPECT_THAT(calibration_error_with("Longitude=4\n"), HasSubstr("a location needs both Latitude and Longitude"));
+    EXPECT_THAT(calibration_error_with("AltitudeKm=1\n"), HasSubstr("a location needs both"));
+    EXPECT_THAT(calibration_error_with("Latitude=95\nLongitude=4\n"), HasSubstr("cal.conf:6: Latitude: 95 is outside -90 to 90"));
+    EXPECT_THAT(calibration_error_with("Latitude=5\nLongitude=400\n"), HasSubstr("Longitude: 400 is outside -180 to 360"));
+    EXPECT_THAT(calibration_error_with("ExpectedFieldUT=0\n"), HasSubstr("ExpectedFieldUT: 0 is not a plausible field"));
+    EXPECT_THAT(calibration_error_with("ExpectedFieldUT=nan\n"), HasSubstr("not a finite number"));
+    EXPECT_EQ(calibration_error_with("Latitude=-33.9\nLongitude=151.2\nAltitudeKm=0.05\nExpectedFieldUT=57.1\n"), "no error");
 }
 
 }  // namespace

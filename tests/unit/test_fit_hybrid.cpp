@@ -2,6 +2,7 @@
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_hybrid.hpp"
 #include "magcald/core/fit_quality.hpp"
+#include "test_errors_support.hpp"
 #include "test_fit_support.hpp"
 #include "test_free_rotation_support.hpp"
 
@@ -9,12 +10,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <functional>
 #include <random>
 
 using namespace magcald;
 using magcald::test::FaceTilts;
+using magcald::test::fit_error_of;
+using magcald::test::joined;
 using magcald::test::level_heading_error;
+using magcald::test::random_tilts;
 using magcald::test::random_sensor_model;
 using magcald::test::reading_sigma_ut;
 using magcald::test::record_free;
@@ -25,21 +28,6 @@ using ::testing::HasSubstr;
 
 namespace {
 
-std::string fit_error_of(const std::function<void()>& fit_call) {
-    try {
-        fit_call();
-    } catch (const FitError& e) {
-        return e.what();
-    }
-    ADD_FAILURE() << "expected a FitError";
-    return {};
-}
-
-Samples joined(Samples a, const Samples& b) {
-    a.insert(a.end(), b.begin(), b.end());
-    return a;
-}
-
 // Free rows and whole turns of `per_face` readings, noise-free or not.
 Samples free_and_turns(sim::SensorModel& recorder, int per_face, std::uint64_t seed, bool noisy = true) {
     Samples samples = record_free(recorder, 600, seed, noisy);
@@ -49,17 +37,6 @@ Samples free_and_turns(sim::SensorModel& recorder, int per_face, std::uint64_t s
             samples.push_back({noisy ? recorder.sample_counts() : recorder.ideal_counts(), face, std::nullopt});
         }
     return samples;
-}
-
-FaceTilts random_tilts(std::uint64_t seed, double degrees) {
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> angle(0.0, 2.0 * 3.141592653589793);
-    FaceTilts tilts;
-    for (auto& t : tilts) {
-        const double a = angle(rng);
-        t = Eigen::Vector3d(std::cos(a), std::sin(a), 0.0) * degrees;
-    }
-    return tilts;
 }
 
 Eigen::Vector3d reported_mount(const Calibration& cal) {

@@ -1,5 +1,6 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
+#include "test_errors_support.hpp"
 #include "test_fit_support.hpp"
 
 #include <gmock/gmock.h>
@@ -7,21 +8,16 @@
 
 #include <algorithm>
 #include <functional>
-#include <random>
 
 using namespace magcald;
+using magcald::test::fit_error_of;
+using magcald::test::random_model;
 using magcald::test::record_seed;
 using magcald::test::record_whole_turns;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 namespace {
-
-sim::SensorModel random_model(std::uint64_t seed, double inclination_deg = 72.0) {
-    std::mt19937_64 rng(seed);
-    return sim::SensorModel(sim::WorldField{50.0, inclination_deg}, sim::random_sensor(sim::RandomSensorSpec{}, rng),
-                            1090.0, seed);
-}
 
 Samples seed_samples(std::uint64_t seed = 1) {
     sim::SensorModel model = random_model(seed);
@@ -31,16 +27,6 @@ Samples seed_samples(std::uint64_t seed = 1) {
 Samples whole_turn_samples(std::uint64_t seed = 1) {
     sim::SensorModel model = random_model(seed);
     return record_whole_turns(model, 72);
-}
-
-std::string fit_error_of(const std::function<void()>& fit_call) {
-    try {
-        fit_call();
-    } catch (const FitError& e) {
-        return e.what();
-    }
-    ADD_FAILURE() << "expected a FitError";
-    return {};
 }
 
 void erase_face(Samples& samples, Face face) {

@@ -4,15 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <map>
-#include <random>
 
 using namespace magcald;
+using magcald::test::kCountsToUt;
 using magcald::test::level_heading_error;
+using magcald::test::random_model;
 using magcald::test::record_seed;
 
 namespace {
-
-constexpr double kCountsToUt = 100.0 / 1090.0;
 
 // six-face.md's worked example, all six faces: ideal sensor, offset (100, -50, 30) counts,
 // V = -500 counts, horizontal 200 counts. Face +z: P1 = (300, -50, -470), P2 = (-100, -50, -470).
@@ -75,12 +74,6 @@ PlainSeed plain_seed(const Samples& samples, double gain) {
             out.m[r][col] = (c[r1][c1] * c[r2][c2] - c[r1][c2] * c[r2][c1]) / det;
         }
     return out;
-}
-
-sim::SensorModel random_model(std::uint64_t seed, double inclination_deg = 72.0) {
-    std::mt19937_64 rng(seed);
-    return sim::SensorModel(sim::WorldField{50.0, inclination_deg}, sim::random_sensor(sim::RandomSensorSpec{}, rng),
-                            1090.0, seed);
 }
 
 }  // namespace

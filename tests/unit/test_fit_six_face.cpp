@@ -4,35 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
 using namespace magcald;
 using magcald::test::FaceTilts;
 using magcald::test::level_heading_error;
+using magcald::test::random_model;
+using magcald::test::random_tilts;
 using magcald::test::record_seed;
 using magcald::test::record_whole_turns;
-
-namespace {
-
-sim::SensorModel random_model(std::uint64_t seed, double inclination_deg = 72.0, double noise_counts = 2.0) {
-    std::mt19937_64 rng(seed);
-    sim::RandomSensorSpec spec;
-    spec.noise_counts = noise_counts;
-    return sim::SensorModel(sim::WorldField{50.0, inclination_deg}, sim::random_sensor(spec, rng), 1090.0, seed);
-}
-
-FaceTilts random_tilts(std::uint64_t seed, double degrees) {
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> angle(0.0, 2.0 * 3.141592653589793);
-    FaceTilts tilts;
-    for (auto& t : tilts) {
-        const double a = angle(rng);
-        t = Eigen::Vector3d(std::cos(a), std::sin(a), 0.0) * degrees;
-    }
-    return tilts;
-}
-
-}  // namespace
 
 TEST(FitSixFace, RemovesAllLinearErrorsFromWholeTurns) {
     for (std::uint64_t seed = 1; seed <= 5; ++seed) {

@@ -9,8 +9,22 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <random>
 
 namespace magcald::test {
+
+// uT per count at the gain the simulated sensors here use (1090 LSB/G, the HMC5883L's default).
+inline constexpr double kCountsToUt = 100.0 / kDefaultGainLsbPerGauss;
+
+// A random sensor (sim::random_sensor) at 1090 LSB/G in a 50 uT field, inclined 72 degrees
+// unless told otherwise.
+inline sim::SensorModel random_model(std::uint64_t seed, double inclination_deg = 72.0, double noise_counts = 2.0) {
+    std::mt19937_64 rng(seed);
+    sim::RandomSensorSpec spec;
+    spec.noise_counts = noise_counts;
+    return sim::SensorModel(sim::WorldField{50.0, inclination_deg}, sim::random_sensor(spec, rng), 1090.0, seed);
+}
 
 // Per-face surface tilt (rotation vector, degrees, world frame); zero by default.
 using FaceTilts = std::array<Eigen::Vector3d, 6>;
@@ -18,6 +32,24 @@ inline FaceTilts no_tilts() {
     FaceTilts t;
     t.fill(Eigen::Vector3d::Zero());
     return t;
+}
+
+// Each face tilted `degrees` about a random horizontal axis.
+inline FaceTilts random_tilts(std::uint64_t seed, double degrees) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> angle(0.0, 2.0 * 3.141592653589793);
+    FaceTilts tilts;
+    for (auto& t : tilts) {
+        const double a = angle(rng);
+        t = Eigen::Vector3d(std::cos(a), std::sin(a), 0.0) * degrees;
+    }
+    return tilts;
+}
+
+// The samples of `a`, then those of `b`.
+inline Samples joined(Samples a, const Samples& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
 }
 
 // The paper's recording: on each face `per_position` readings at turn 0 and at 180 + error.

@@ -1,16 +1,14 @@
 #include "magcald/core/heading.hpp"
 #include "magcald/core/samples.hpp"
+#include "magcald/core/units.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <numbers>
 
 using namespace magcald;
 
 namespace {
-constexpr double kDegToRad = std::numbers::pi / 180.0;
-
 double atan2_heading(double hx, double hy) {
     double h = std::atan2(hy, hx) / kDegToRad;
     return h < 0.0 ? h + 360.0 : h;

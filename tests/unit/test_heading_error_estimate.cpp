@@ -4,6 +4,7 @@
 #include "magcald/cli/calibrate_report.hpp"
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_quality.hpp"
+#include "magcald/core/units.hpp"
 #include "magcald/sim/sensor_model.hpp"
 #include "test_fit_support.hpp"
 
@@ -11,7 +12,6 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <numbers>
 
 namespace magcald {
 namespace {
@@ -20,7 +20,6 @@ using test::level_heading_error;
 using Parts = Quality::EstimateParts;
 
 constexpr double kInclinationDeg = 65.0;
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 sim::SensorModel make_sensor(std::uint64_t seed) {
     std::mt19937_64 rng(seed);

@@ -9,7 +9,8 @@
 #include <cmath>
 #include <vector>
 
-namespace magcald::chip {
+// A namespace of its own: the register names below are the HMC5883L's, not the QMC5883L's.
+namespace magcald::chip::test_hmc5883l {
 namespace {
 
 using ::testing::_;
@@ -448,4 +449,4 @@ TEST(Hmc5883lTables, GainsRatesAndLimitsFollowTheDatasheet) {
 }
 
 }  // namespace
-}  // namespace magcald::chip
+}  // namespace magcald::chip::test_hmc5883l

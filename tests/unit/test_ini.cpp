@@ -12,7 +12,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string error_of(std::string_view text, const IniOptions& options = {}) {
+std::string ini_error_of(std::string_view text, const IniOptions& options = {}) {
     try {
         parse_ini(text, "f.conf", options);
     } catch (const ParseError& e) {
@@ -47,7 +47,7 @@ TEST(Ini, InlineCommentsOnlyAfterABlankAndOnlyWhenAllowed) {
 // could carry a live key. Here a long line is refused whole, with its own number.
 TEST(Ini, ALongLineIsRefusedWithItsNumberAndNeverSplit) {
     const std::string hidden = "# " + std::string(300, 'x') + "SampleRate=75\n";
-    EXPECT_EQ(error_of("A=1\n" + hidden, IniOptions{.max_line_bytes = 200}),
+    EXPECT_EQ(ini_error_of("A=1\n" + hidden, IniOptions{.max_line_bytes = 200}),
               "f.conf:2: line is 315 bytes long; at most 200 are allowed");
     const std::string text = "A=1\n" + hidden;  // the entries point into it
     const auto entries = parse_ini(text, "f.conf");
@@ -56,21 +56,21 @@ TEST(Ini, ALongLineIsRefusedWithItsNumberAndNeverSplit) {
 }
 
 TEST(Ini, BadBytesAndBadLinesNameTheLine) {
-    EXPECT_EQ(error_of(std::string("A=1\nB=\0x\n", 8)), "f.conf:2: contains a NUL byte (column 3); not a text file");
-    EXPECT_EQ(error_of("A=1\rB=2\r"), "f.conf: lines end in CR only (old Mac style); save it with LF line ends");
-    EXPECT_EQ(error_of("A=1\nB=2\rC=3\n"), "f.conf:2: contains a CR that does not end the line");
-    EXPECT_EQ(error_of("[Open\n"), "f.conf:1: '[Open' is not a [Section] header");
-    EXPECT_EQ(error_of("[ ]\n"), "f.conf:1: empty section name []");
-    EXPECT_EQ(error_of("\n=3\n"), "f.conf:2: a value with no key before the '='");
-    EXPECT_EQ(error_of("just words\n"), "f.conf:1: 'just words' is not a Key=value line, a [Section] header or a comment");
-    EXPECT_EQ(error_of(std::string(2000, 'a'), IniOptions{.max_text_bytes = 1000}),
+    EXPECT_EQ(ini_error_of(std::string("A=1\nB=\0x\n", 8)), "f.conf:2: contains a NUL byte (column 3); not a text file");
+    EXPECT_EQ(ini_error_of("A=1\rB=2\r"), "f.conf: lines end in CR only (old Mac style); save it with LF line ends");
+    EXPECT_EQ(ini_error_of("A=1\nB=2\rC=3\n"), "f.conf:2: contains a CR that does not end the line");
+    EXPECT_EQ(ini_error_of("[Open\n"), "f.conf:1: '[Open' is not a [Section] header");
+    EXPECT_EQ(ini_error_of("[ ]\n"), "f.conf:1: empty section name []");
+    EXPECT_EQ(ini_error_of("\n=3\n"), "f.conf:2: a value with no key before the '='");
+    EXPECT_EQ(ini_error_of("just words\n"), "f.conf:1: 'just words' is not a Key=value line, a [Section] header or a comment");
+    EXPECT_EQ(ini_error_of(std::string(2000, 'a'), IniOptions{.max_text_bytes = 1000}),
               "f.conf: 2000 bytes is too large (at most 1000 bytes)");
 }
 
 TEST(Ini, MessagesShowAShortPrintableExcerpt) {
     EXPECT_EQ(quote_for_message("ab\tc"), "'ab\\x09c'");
     EXPECT_EQ(message_excerpt(std::string(100, 'z'), 5), "zzzzz...");
-    EXPECT_THAT(error_of(std::string(3000, 'q') + "\n"), HasSubstr("'" + std::string(60, 'q') + "...'"));
+    EXPECT_THAT(ini_error_of(std::string(3000, 'q') + "\n"), HasSubstr("'" + std::string(60, 'q') + "...'"));
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include "magcald/core/error.hpp"
 #include "magcald/io/files.hpp"
 #include "magcald/service/config.hpp"
+#include "test_errors_support.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -13,16 +14,8 @@
 namespace magcald::service {
 namespace {
 
+using test::config_error_of;
 using ::testing::HasSubstr;
-
-std::string parse_error(const std::string& text) {
-    try {
-        parse_config(text, "test.conf");
-    } catch (const ParseError& e) {
-        return e.what();
-    }
-    return "no error";
-}
 
 TEST(LocationConfig, NoLocationByDefault) {
     const DaemonConfig c = parse_config("", "test.conf");
@@ -79,35 +72,35 @@ TEST(LocationConfig, ThresholdsCanBeOffAndTheInclinationOneFollowsTheStrengthOne
 }
 
 TEST(LocationConfig, DeclinationAutoWithoutALocationNamesTheLine) {
-    EXPECT_EQ(parse_error("[Sensor]\nSampleRate=15\n[Compass]\nDeclination=auto\n"),
+    EXPECT_EQ(config_error_of("[Sensor]\nSampleRate=15\n[Compass]\nDeclination=auto\n"),
               "test.conf:4: [Compass] Declination=auto: auto needs a location: set Latitude= and Longitude= in "
               "[Location], or give the declination in degrees");
 }
 
 TEST(LocationConfig, KeysThatGoTogetherNameTheLoneOne) {
-    EXPECT_EQ(parse_error("[Location]\nLatitude=52\n"), "test.conf:2: [Location] Latitude=52: needs Longitude= too");
-    EXPECT_EQ(parse_error("[Location]\n\nLongitude=4\n"), "test.conf:3: [Location] Longitude=4: needs Latitude= too");
-    EXPECT_EQ(parse_error("[Location]\nAltitudeKm=1\n"),
+    EXPECT_EQ(config_error_of("[Location]\nLatitude=52\n"), "test.conf:2: [Location] Latitude=52: needs Longitude= too");
+    EXPECT_EQ(config_error_of("[Location]\n\nLongitude=4\n"), "test.conf:3: [Location] Longitude=4: needs Latitude= too");
+    EXPECT_EQ(config_error_of("[Location]\nAltitudeKm=1\n"),
               "test.conf:2: [Location] AltitudeKm=1: needs Latitude= and Longitude=");
-    EXPECT_EQ(parse_error("[Location]\nModel=/x.COF\n"),
+    EXPECT_EQ(config_error_of("[Location]\nModel=/x.COF\n"),
               "test.conf:2: [Location] Model=/x.COF: needs Latitude= and Longitude=");
 }
 
 TEST(LocationConfig, BadValuesNameTheFileLineAndKey) {
-    EXPECT_THAT(parse_error("[Location]\nLatitude=91\nLongitude=0\n"),
+    EXPECT_THAT(config_error_of("[Location]\nLatitude=91\nLongitude=0\n"),
                 HasSubstr("test.conf:2: [Location] Latitude=91: must be in [-90, 90]"));
-    EXPECT_THAT(parse_error("[Location]\nLatitude=0\nLongitude=361\n"), HasSubstr("must be in [-180, 360]"));
-    EXPECT_THAT(parse_error("[Location]\nLatitude=0\nLongitude=0\nAltitudeKm=900\n"), HasSubstr("must be in [-1, 850]"));
-    EXPECT_THAT(parse_error("[Location]\nLatitude=north\nLongitude=0\n"), HasSubstr("Latitude=north: not a number"));
-    EXPECT_THAT(parse_error("[Location]\nLatitude=0\nLongitude=0\nModel=wmm.cof\n"),
+    EXPECT_THAT(config_error_of("[Location]\nLatitude=0\nLongitude=361\n"), HasSubstr("must be in [-180, 360]"));
+    EXPECT_THAT(config_error_of("[Location]\nLatitude=0\nLongitude=0\nAltitudeKm=900\n"), HasSubstr("must be in [-1, 850]"));
+    EXPECT_THAT(config_error_of("[Location]\nLatitude=north\nLongitude=0\n"), HasSubstr("Latitude=north: not a number"));
+    EXPECT_THAT(config_error_of("[Location]\nLatitude=0\nLongitude=0\nModel=wmm.cof\n"),
                 HasSubstr("Model=wmm.cof: must be an absolute path"));
-    EXPECT_THAT(parse_error("[Location]\nCity=Leiden\n"), HasSubstr("[Location] City=Leiden: unknown key in [Location]"));
-    EXPECT_THAT(parse_error("[Compass]\nDeclination=automatic\n"), HasSubstr("Declination=automatic: not a number"));
-    EXPECT_THAT(parse_error("[Compass]\nDisturbanceThreshold=0.5\n"), HasSubstr("must be in [1, 100]"));
-    EXPECT_THAT(parse_error("[Compass]\nInclinationThreshold=0\n"), HasSubstr("must be in [0.1, 90]"));
-    EXPECT_THAT(parse_error("[Compass]\nDisturbanceHoldSec=-1\n"), HasSubstr("must be in [0, 60]"));
-    EXPECT_THAT(parse_error("[Location]\nLatitude=1\nLatitude=2\nLongitude=0\n"), HasSubstr(":3: [Location] Latitude=2: set twice"));
-    EXPECT_THAT(parse_error("[Place]\nLatitude=1\n"), HasSubstr("expected [Sensor], [Compass], [Location] or [Service]"));
+    EXPECT_THAT(config_error_of("[Location]\nCity=Leiden\n"), HasSubstr("[Location] City=Leiden: unknown key in [Location]"));
+    EXPECT_THAT(config_error_of("[Compass]\nDeclination=automatic\n"), HasSubstr("Declination=automatic: not a number"));
+    EXPECT_THAT(config_error_of("[Compass]\nDisturbanceThreshold=0.5\n"), HasSubstr("must be in [1, 100]"));
+    EXPECT_THAT(config_error_of("[Compass]\nInclinationThreshold=0\n"), HasSubstr("must be in [0.1, 90]"));
+    EXPECT_THAT(config_error_of("[Compass]\nDisturbanceHoldSec=-1\n"), HasSubstr("must be in [0, 60]"));
+    EXPECT_THAT(config_error_of("[Location]\nLatitude=1\nLatitude=2\nLongitude=0\n"), HasSubstr(":3: [Location] Latitude=2: set twice"));
+    EXPECT_THAT(config_error_of("[Place]\nLatitude=1\n"), HasSubstr("expected [Sensor], [Compass], [Location] or [Service]"));
 }
 
 TEST(LocationConfig, TheSampleConfigParsesWithAndWithoutItsLocation) {

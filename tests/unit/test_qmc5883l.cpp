@@ -12,7 +12,8 @@
 #include <cmath>
 #include <vector>
 
-namespace magcald::chip {
+// A namespace of its own: the register names below are the QMC5883L's, not the HMC5883L's.
+namespace magcald::chip::test_qmc5883l {
 namespace {
 
 using ::testing::_;
@@ -549,4 +550,4 @@ TEST_F(Qmc5883lOnSim, ForcedOverflowSaturatesEveryAxis) {
 }
 
 }  // namespace
-}  // namespace magcald::chip
+}  // namespace magcald::chip::test_qmc5883l

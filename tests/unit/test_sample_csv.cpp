@@ -14,7 +14,7 @@ namespace {
 using ::testing::HasSubstr;
 
 // Runs the parser and returns the ParseError's message (fails the test if none is thrown).
-std::string parse_error_of(const std::string& text) {
+std::string csv_error_of(const std::string& text) {
     try {
         parse_sample_csv(text, "samples.csv");
     } catch (const ParseError& e) {
@@ -106,68 +106,68 @@ TEST(SampleCsv, HeaderOnlyGivesNoSamples) {
 }
 
 TEST(SampleCsv, TruncatedRowNamesLineAndFieldCounts) {
-    const std::string message = parse_error_of("x,y,z,face\n1,2,3,+x\n1,2\n");
+    const std::string message = csv_error_of("x,y,z,face\n1,2,3,+x\n1,2\n");
     EXPECT_THAT(message, HasSubstr("samples.csv:3:"));
     EXPECT_THAT(message, HasSubstr("row has 2 fields, the header names 4"));
     EXPECT_THAT(message, HasSubstr("truncated"));
 }
 
 TEST(SampleCsv, TooManyFieldsIsAnError) {
-    EXPECT_THAT(parse_error_of("x,y,z\n1,2,3,4\n"), HasSubstr("samples.csv:2: row has 4 fields, the header names 3"));
+    EXPECT_THAT(csv_error_of("x,y,z\n1,2,3,4\n"), HasSubstr("samples.csv:2: row has 4 fields, the header names 3"));
 }
 
 TEST(SampleCsv, NonNumericValueNamesLineColumnAndValue) {
-    const std::string message = parse_error_of("# c\nx,y,z\n1,2,3\n1,abc,3\n");
+    const std::string message = csv_error_of("# c\nx,y,z\n1,2,3\n1,abc,3\n");
     EXPECT_THAT(message, HasSubstr("samples.csv:4:"));
     EXPECT_THAT(message, HasSubstr("column y"));
     EXPECT_THAT(message, HasSubstr("'abc'"));
 }
 
 TEST(SampleCsv, TrailingGarbageInANumberIsAnError) {
-    EXPECT_THAT(parse_error_of("x,y,z\n1,2,3x\n"), HasSubstr("samples.csv:2: column z: '3x' is not a finite number"));
+    EXPECT_THAT(csv_error_of("x,y,z\n1,2,3x\n"), HasSubstr("samples.csv:2: column z: '3x' is not a finite number"));
 }
 
 TEST(SampleCsv, NanAndInfinityAreRefused) {
-    EXPECT_THAT(parse_error_of("x,y,z\nnan,2,3\n"), HasSubstr("samples.csv:2: column x: 'nan'"));
-    EXPECT_THAT(parse_error_of("x,y,z\n1,-inf,3\n"), HasSubstr("column y: '-inf'"));
-    EXPECT_THAT(parse_error_of("x,y,z\n1,2,1e999\n"), HasSubstr("column z: '1e999'"));
+    EXPECT_THAT(csv_error_of("x,y,z\nnan,2,3\n"), HasSubstr("samples.csv:2: column x: 'nan'"));
+    EXPECT_THAT(csv_error_of("x,y,z\n1,-inf,3\n"), HasSubstr("column y: '-inf'"));
+    EXPECT_THAT(csv_error_of("x,y,z\n1,2,1e999\n"), HasSubstr("column z: '1e999'"));
 }
 
 TEST(SampleCsv, EmptyAxisValueIsAnError) {
-    EXPECT_THAT(parse_error_of("x,y,z\n1,,3\n"), HasSubstr("samples.csv:2: column y: empty value"));
+    EXPECT_THAT(csv_error_of("x,y,z\n1,,3\n"), HasSubstr("samples.csv:2: column y: empty value"));
 }
 
 TEST(SampleCsv, MissingAxisColumnsAreNamed) {
-    const std::string message = parse_error_of("x,face,turn\n1,+x,0\n");
+    const std::string message = csv_error_of("x,face,turn\n1,+x,0\n");
     EXPECT_THAT(message, HasSubstr("samples.csv:1:"));
     EXPECT_THAT(message, HasSubstr("no y, z columns"));
 }
 
 TEST(SampleCsv, DuplicateColumnIsNamed) {
-    EXPECT_THAT(parse_error_of("x,y,z,X\n1,2,3,4\n"),
+    EXPECT_THAT(csv_error_of("x,y,z,X\n1,2,3,4\n"),
                 HasSubstr("samples.csv:1: duplicate column 'X' in the header (columns 1 and 4)"));
 }
 
 TEST(SampleCsv, UnknownFaceNamesTheValue) {
-    EXPECT_THAT(parse_error_of("x,y,z,face\n1,2,3,+w\n"), HasSubstr("samples.csv:2: column face: unknown face '+w'"));
+    EXPECT_THAT(csv_error_of("x,y,z,face\n1,2,3,+w\n"), HasSubstr("samples.csv:2: column face: unknown face '+w'"));
 }
 
 TEST(SampleCsv, TurnWithoutFaceIsAnError) {
-    EXPECT_THAT(parse_error_of("x,y,z,face,turn\n1,2,3,,90\n"), HasSubstr("samples.csv:2: column turn"));
-    EXPECT_THAT(parse_error_of("x,y,z,turn\n1,2,3,90\n"), HasSubstr("no face"));
+    EXPECT_THAT(csv_error_of("x,y,z,face,turn\n1,2,3,,90\n"), HasSubstr("samples.csv:2: column turn"));
+    EXPECT_THAT(csv_error_of("x,y,z,turn\n1,2,3,90\n"), HasSubstr("no face"));
 }
 
 TEST(SampleCsv, NonNumericTurnIsAnError) {
-    EXPECT_THAT(parse_error_of("x,y,z,face,turn\n1,2,3,+x,half\n"), HasSubstr("column turn: 'half'"));
+    EXPECT_THAT(csv_error_of("x,y,z,face,turn\n1,2,3,+x,half\n"), HasSubstr("column turn: 'half'"));
 }
 
 TEST(SampleCsv, MalformedSaturatedRowIsStillReported) {
-    EXPECT_THAT(parse_error_of("x,y,z\n-4096,oops,3\n"), HasSubstr("samples.csv:2: column y"));
+    EXPECT_THAT(csv_error_of("x,y,z\n-4096,oops,3\n"), HasSubstr("samples.csv:2: column y"));
 }
 
 TEST(SampleCsv, EmptyFileOrOnlyCommentsHasNoHeader) {
-    EXPECT_THAT(parse_error_of(""), HasSubstr("samples.csv: no header row"));
-    EXPECT_THAT(parse_error_of("# only a comment\n\n  \n"), HasSubstr("no header row"));
+    EXPECT_THAT(csv_error_of(""), HasSubstr("samples.csv: no header row"));
+    EXPECT_THAT(csv_error_of("# only a comment\n\n  \n"), HasSubstr("no header row"));
 }
 
 TEST(SampleCsv, FormatRoundTripsExactly) {

@@ -1,15 +1,12 @@
+#include "magcald/core/units.hpp"
 #include "magcald/sim/sensor_model.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <numbers>
 
-using namespace magcald::sim;
-
+namespace magcald::sim {
 namespace {
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
-}
 
 // A stray field keeps its own direction: the body sees the Earth's field plus the stray one,
 // whatever the pose, though the sum's model points its field north.
@@ -96,3 +93,6 @@ TEST(SensorModel, DistortionOfAnErrorFreeBudgetIsIdentityAndGainErrorsScaleRows)
     EXPECT_NEAR(a(1, 1), 0.98, 1e-12);
     EXPECT_NEAR(a(2, 2), 1.0, 1e-12);
 }
+
+}  // namespace
+}  // namespace magcald::sim

@@ -1,6 +1,7 @@
 // The daemon's config parser.
 #include "magcald/core/error.hpp"
 #include "magcald/service/config.hpp"
+#include "test_errors_support.hpp"
 
 #include <Eigen/Geometry>
 #include <gmock/gmock.h>
@@ -13,16 +14,8 @@
 namespace magcald::service {
 namespace {
 
+using test::config_error_of;
 using ::testing::HasSubstr;
-
-std::string parse_error(const std::string& text) {
-    try {
-        parse_config(text, "test.conf");
-    } catch (const ParseError& e) {
-        return e.what();
-    }
-    return "no error";
-}
 
 TEST(ServiceConfig, EmptyTextGivesTheDocumentedDefaults) {
     const DaemonConfig c = parse_config("", "test.conf");
@@ -62,33 +55,33 @@ TEST(ServiceConfig, EveryKeyIsRead) {
 }
 
 TEST(ServiceConfig, BadValuesNameTheFileLineAndKey) {
-    EXPECT_EQ(parse_error("[Sensor]\nSampleRate=0\n"),
+    EXPECT_EQ(config_error_of("[Sensor]\nSampleRate=0\n"),
               "test.conf:2: [Sensor] SampleRate=0: must be at least 0.1 and at most 200 (Hz; the HMC5883L stops at 75)");
     // Chip=auto: a gain no chip has names both chips' gains.
-    EXPECT_EQ(parse_error("\n[Sensor]\nGain=1000\n"),
+    EXPECT_EQ(config_error_of("\n[Sensor]\nGain=1000\n"),
               "test.conf:3: [Sensor] Gain=1000: the HMC5883L has no gain 1000 LSB/gauss: choose one of 1370 1090 820 660 "
               "440 390 330 230; the QMC5883L has no gain 1000 LSB/gauss: choose 12000 (2 G range) or 3000 (8 G range)");
-    EXPECT_THAT(parse_error("[Sensor]\nAddress=0x80\n"), HasSubstr(":2: [Sensor] Address=0x80: must be a 7-bit"));
-    EXPECT_THAT(parse_error("[Sensor]\nAddress=zz\n"), HasSubstr("not an address"));
-    EXPECT_THAT(parse_error("[Sensor]\nAveraging=3\n"), HasSubstr(":2: [Sensor] Averaging=3: the HMC5883L cannot average 3 measurements: choose 1, 2, 4 or 8"));
-    EXPECT_THAT(parse_error("[Sensor]\nChip=QMC5883X\n"), HasSubstr("unknown chip (supported: auto, HMC5883L, QMC5883L)"));
-    EXPECT_THAT(parse_error("[Sensor]\nMountRotation=1 2\n"), HasSubstr("three angles"));
-    EXPECT_THAT(parse_error("[Sensor]\nMountRotation=1 2 3 4\n"), HasSubstr("three angles"));
-    EXPECT_THAT(parse_error("[Sensor]\nDevice=\n"), HasSubstr("needs a device path"));
-    EXPECT_THAT(parse_error("[Compass]\nDeclination=nan\n"), HasSubstr("Declination=nan: not a finite number"));
-    EXPECT_THAT(parse_error("[Compass]\nDeclination=200\n"), HasSubstr("must be in [-180, 180]"));
-    EXPECT_THAT(parse_error("[Compass]\nDeclination=1x\n"), HasSubstr("not a number"));
-    EXPECT_THAT(parse_error("[Service]\nSignalRate=0\n"), HasSubstr("must be in [0.1, 1000]"));
-    EXPECT_THAT(parse_error("[Service]\nCalibrationPath=rel.conf\n"), HasSubstr("must be an absolute path"));
+    EXPECT_THAT(config_error_of("[Sensor]\nAddress=0x80\n"), HasSubstr(":2: [Sensor] Address=0x80: must be a 7-bit"));
+    EXPECT_THAT(config_error_of("[Sensor]\nAddress=zz\n"), HasSubstr("not an address"));
+    EXPECT_THAT(config_error_of("[Sensor]\nAveraging=3\n"), HasSubstr(":2: [Sensor] Averaging=3: the HMC5883L cannot average 3 measurements: choose 1, 2, 4 or 8"));
+    EXPECT_THAT(config_error_of("[Sensor]\nChip=QMC5883X\n"), HasSubstr("unknown chip (supported: auto, HMC5883L, QMC5883L)"));
+    EXPECT_THAT(config_error_of("[Sensor]\nMountRotation=1 2\n"), HasSubstr("three angles"));
+    EXPECT_THAT(config_error_of("[Sensor]\nMountRotation=1 2 3 4\n"), HasSubstr("three angles"));
+    EXPECT_THAT(config_error_of("[Sensor]\nDevice=\n"), HasSubstr("needs a device path"));
+    EXPECT_THAT(config_error_of("[Compass]\nDeclination=nan\n"), HasSubstr("Declination=nan: not a finite number"));
+    EXPECT_THAT(config_error_of("[Compass]\nDeclination=200\n"), HasSubstr("must be in [-180, 180]"));
+    EXPECT_THAT(config_error_of("[Compass]\nDeclination=1x\n"), HasSubstr("not a number"));
+    EXPECT_THAT(config_error_of("[Service]\nSignalRate=0\n"), HasSubstr("must be in [0.1, 1000]"));
+    EXPECT_THAT(config_error_of("[Service]\nCalibrationPath=rel.conf\n"), HasSubstr("must be an absolute path"));
 }
 
 TEST(ServiceConfig, UnknownKeysSectionsDuplicatesAndJunkAreErrors) {
-    EXPECT_EQ(parse_error("[Sensor]\nRate=15\n"), "test.conf:2: [Sensor] Rate=15: unknown key in [Sensor]");
-    EXPECT_THAT(parse_error("[Daemon]\nX=1\n"), HasSubstr("test.conf:2: [Daemon] X=1: unknown section"));
-    EXPECT_THAT(parse_error("Device=/dev/i2c-1\n"), HasSubstr("test.conf:1: [] Device=/dev/i2c-1: unknown section"));
-    EXPECT_EQ(parse_error("[Compass]\nDeclination=1\n[Compass]\nDeclination=2\n"),
+    EXPECT_EQ(config_error_of("[Sensor]\nRate=15\n"), "test.conf:2: [Sensor] Rate=15: unknown key in [Sensor]");
+    EXPECT_THAT(config_error_of("[Daemon]\nX=1\n"), HasSubstr("test.conf:2: [Daemon] X=1: unknown section"));
+    EXPECT_THAT(config_error_of("Device=/dev/i2c-1\n"), HasSubstr("test.conf:1: [] Device=/dev/i2c-1: unknown section"));
+    EXPECT_EQ(config_error_of("[Compass]\nDeclination=1\n[Compass]\nDeclination=2\n"),
               "test.conf:4: [Compass] Declination=2: set twice");
-    EXPECT_THAT(parse_error("[Sensor]\njunk line\n"),
+    EXPECT_THAT(config_error_of("[Sensor]\njunk line\n"),
                 HasSubstr("test.conf:2: 'junk line' is not a Key=value line, a [Section] header or a comment"));
     // An indented line is a key of its own, never a continuation of the value above it.
     const DaemonConfig indented = parse_config("[Sensor]\nSampleRate=15\n  Averaging=2\n", "test.conf");
@@ -103,45 +96,45 @@ TEST(ServiceConfig, ALongCommentStaysAComment) {
         parse_config("[Sensor]\n# " + std::string(300, 'x') + "SampleRate=75\nAveraging=2\n", "test.conf");
     EXPECT_EQ(c.sample_rate_hz, 15.0) << "the SampleRate at the end of the comment is not live";
     EXPECT_EQ(c.averaging, 2);
-    EXPECT_THAT(parse_error("[Sensor]\n# " + std::string(5000, 'x') + "\n"),
+    EXPECT_THAT(config_error_of("[Sensor]\n# " + std::string(5000, 'x') + "\n"),
                 HasSubstr("test.conf:2: line is 5002 bytes long; at most 4096 are allowed"));
 }
 
 TEST(ServiceConfig, ANulByteOrCrOnlyLinesAreErrors) {
-    EXPECT_THAT(parse_error(std::string("[Sensor]\nDevice=/dev/i2c-1\0x\n", 29)),
+    EXPECT_THAT(config_error_of(std::string("[Sensor]\nDevice=/dev/i2c-1\0x\n", 29)),
                 HasSubstr("test.conf:2: contains a NUL byte"));
-    EXPECT_THAT(parse_error("[Sensor]\rSampleRate=10\r"), HasSubstr("lines end in CR only"));
+    EXPECT_THAT(config_error_of("[Sensor]\rSampleRate=10\r"), HasSubstr("lines end in CR only"));
 }
 
 // A tiny rate overflowed the sample period (undefined behaviour); now it is refused.
 // Each chip's own rules, naming the values that chip allows and the line at fault.
 TEST(ServiceConfig, SensorKeysAreCheckedAgainstTheChipInUse) {
-    EXPECT_EQ(parse_error("[Sensor]\nChip=qmc5883l\nGain=1090\n"),
+    EXPECT_EQ(config_error_of("[Sensor]\nChip=qmc5883l\nGain=1090\n"),
               "test.conf:3: [Sensor] Gain=1090: the QMC5883L has no gain 1090 LSB/gauss: choose 12000 (2 G range) or "
               "3000 (8 G range)");
-    EXPECT_EQ(parse_error("[Sensor]\nChip=hmc5883l\nGain=12000\n"),
+    EXPECT_EQ(config_error_of("[Sensor]\nChip=hmc5883l\nGain=12000\n"),
               "test.conf:3: [Sensor] Gain=12000: the HMC5883L has no gain 12000 LSB/gauss: choose one of 1370 1090 "
               "820 660 440 390 330 230");
-    EXPECT_THAT(parse_error("[Sensor]\nChip=qmc5883l\nAveraging=8\n"),
+    EXPECT_THAT(config_error_of("[Sensor]\nChip=qmc5883l\nAveraging=8\n"),
                 HasSubstr(":3: [Sensor] Averaging=8: the QMC5883L has no on-chip averaging (Averaging=8); its "
                           "over-sample ratio (Oversampling=) is 64, 128, 256 or 512"));
-    EXPECT_THAT(parse_error("[Sensor]\nChip=qmc5883l\nOversampling=100\n"),
+    EXPECT_THAT(config_error_of("[Sensor]\nChip=qmc5883l\nOversampling=100\n"),
                 HasSubstr(":3: [Sensor] Oversampling=100: the QMC5883L has no over-sample ratio 100: choose 64, 128, "
                           "256 or 512"));
-    EXPECT_THAT(parse_error("[Sensor]\nChip=hmc5883l\nOversampling=64\n"),
+    EXPECT_THAT(config_error_of("[Sensor]\nChip=hmc5883l\nOversampling=64\n"),
                 HasSubstr(":3: [Sensor] Oversampling=64: the HMC5883L has no over-sample ratio"));
-    EXPECT_THAT(parse_error("[Sensor]\nChip=hmc5883l\nSampleRate=100\n"),
+    EXPECT_THAT(config_error_of("[Sensor]\nChip=hmc5883l\nSampleRate=100\n"),
                 HasSubstr(":3: [Sensor] SampleRate=100: the HMC5883L measures at most 75 times a second"));
     // The QMC5883L goes to 200 Hz; with Chip=auto a rate some chip reaches waits for the chip found.
     EXPECT_EQ(parse_config("[Sensor]\nChip=qmc5883l\nSampleRate=150\nOversampling=64\nGain=3000\n", "t").oversampling, 64);
     EXPECT_EQ(parse_config("[Sensor]\nSampleRate=150\n", "t").sample_rate_hz, 150);
     // Averaging (HMC only) with Oversampling (QMC only): no chip takes both.
-    EXPECT_THAT(parse_error("[Sensor]\nAveraging=2\nOversampling=64\n"), HasSubstr("no chip takes these settings together"));
+    EXPECT_THAT(config_error_of("[Sensor]\nAveraging=2\nOversampling=64\n"), HasSubstr("no chip takes these settings together"));
     EXPECT_EQ(parse_config("[Sensor]\nChip=auto\nAddress=0x0e\n", "t").address, 0x0e);
 }
 
 TEST(ServiceConfig, ASampleRateTooSmallForAPeriodIsRefused) {
-    EXPECT_THAT(parse_error("[Sensor]\nSampleRate=1e-300\n"), HasSubstr("must be at least 0.1 and at most 200"));
+    EXPECT_THAT(config_error_of("[Sensor]\nSampleRate=1e-300\n"), HasSubstr("must be at least 0.1 and at most 200"));
     EXPECT_EQ(parse_config("[Sensor]\nSampleRate=0.1\n", "t").sample_rate_hz, 0.1);
 }
 
@@ -150,14 +143,14 @@ TEST(ServiceConfig, ASampleRateTooSmallForAPeriodIsRefused) {
 TEST(ServiceConfig, ASampleRateAboveTheChipsFastestIsRefused) {
     EXPECT_EQ(parse_config("[Sensor]\nChip=hmc5883l\nSampleRate=75\n", "t").sample_rate_hz, 75.0);
     for (const char* rate : {"75.5", "76", "100"})
-        EXPECT_EQ(parse_error(std::string("[Sensor]\nChip=hmc5883l\nSampleRate=") + rate + "\n"),
+        EXPECT_EQ(config_error_of(std::string("[Sensor]\nChip=hmc5883l\nSampleRate=") + rate + "\n"),
                   std::string("test.conf:3: [Sensor] SampleRate=") + rate +
                       ": the HMC5883L measures at most 75 times a second (output rates 0.75, 1.5, 3, 7.5, 15, "
                       "30, 75 Hz): a sample rate of " + rate + " Hz is out of reach")
             << rate;
     EXPECT_EQ(parse_config("[Sensor]\nSampleRate=200\n", "t").sample_rate_hz, 200.0);
     for (const char* rate : {"200.5", "1000"})
-        EXPECT_EQ(parse_error(std::string("[Sensor]\nSampleRate=") + rate + "\n"),
+        EXPECT_EQ(config_error_of(std::string("[Sensor]\nSampleRate=") + rate + "\n"),
                   std::string("test.conf:2: [Sensor] SampleRate=") + rate +
                       ": must be at least 0.1 and at most 200 (Hz; the HMC5883L stops at 75)")
             << rate;

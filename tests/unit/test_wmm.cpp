@@ -168,13 +168,13 @@ std::vector<std::string> cof_lines() {
     return lines;
 }
 
-std::string joined(const std::vector<std::string>& lines, std::string_view end = "\n") {
+std::string joined_lines(const std::vector<std::string>& lines, std::string_view end = "\n") {
     std::string text;
     for (const std::string& line : lines) (text += line) += end;
     return text;
 }
 
-std::string parse_error_of(const std::string& text) {
+std::string cof_error_of(const std::string& text) {
     try {
         parse_wmm_coefficients(text, "test.COF");
     } catch (const ParseError& e) {
@@ -185,67 +185,67 @@ std::string parse_error_of(const std::string& text) {
 }
 
 // The shipped file with line `line_number` (1-based) replaced.
-std::string with_line(int line_number, const std::string& replacement) {
+std::string cof_with_line(int line_number, const std::string& replacement) {
     std::vector<std::string> lines = cof_lines();
     lines.at(static_cast<std::size_t>(line_number - 1)) = replacement;
-    return joined(lines);
+    return joined_lines(lines);
 }
 
-std::string without_line(int line_number) {
+std::string cof_without_line(int line_number) {
     std::vector<std::string> lines = cof_lines();
     lines.erase(lines.begin() + (line_number - 1));
-    return joined(lines);
+    return joined_lines(lines);
 }
 
 TEST(WmmCoefficients, AcceptsCrlfAndTrailingBlankLines) {
-    const WmmModel m = parse_wmm_coefficients(joined(cof_lines(), "\r\n") + "\n  \n", "crlf.COF");
+    const WmmModel m = parse_wmm_coefficients(joined_lines(cof_lines(), "\r\n") + "\n  \n", "crlf.COF");
     EXPECT_EQ(m.terms[7][3].g, wmm2025().terms[7][3].g);
     EXPECT_EQ(m.terms[12][11].g, -1.3);
 }
 
 TEST(WmmCoefficients, RefusesABadHeader) {
-    EXPECT_THAT(parse_error_of(""), AllOf(HasSubstr("test.COF:1:"), HasSubstr("no header")));
-    EXPECT_THAT(parse_error_of(with_line(1, "2025.0 WMM-2025")),
+    EXPECT_THAT(cof_error_of(""), AllOf(HasSubstr("test.COF:1:"), HasSubstr("no header")));
+    EXPECT_THAT(cof_error_of(cof_with_line(1, "2025.0 WMM-2025")),
                 AllOf(HasSubstr("test.COF:1:"), HasSubstr("header has 2 fields"), HasSubstr("EPOCH MODEL MM/DD/YYYY")));
-    EXPECT_THAT(parse_error_of(with_line(1, "20x5.0 WMM-2025 11/13/2024")),
+    EXPECT_THAT(cof_error_of(cof_with_line(1, "20x5.0 WMM-2025 11/13/2024")),
                 AllOf(HasSubstr("test.COF:1:"), HasSubstr("epoch '20x5.0' is not a finite number")));
-    EXPECT_THAT(parse_error_of(with_line(1, "2025.0 2025 11/13/2024")),
+    EXPECT_THAT(cof_error_of(cof_with_line(1, "2025.0 2025 11/13/2024")),
                 AllOf(HasSubstr("test.COF:1:"), HasSubstr("model name '2025' is a number")));
-    EXPECT_THAT(parse_error_of(with_line(1, "2025.0 WMM-2025 2024-11-13")),
+    EXPECT_THAT(cof_error_of(cof_with_line(1, "2025.0 WMM-2025 2024-11-13")),
                 AllOf(HasSubstr("test.COF:1:"), HasSubstr("release date '2024-11-13' is not MM/DD/YYYY")));
-    EXPECT_THAT(parse_error_of(with_line(1, "2025.0 WMM-2025 02/29/2023")),
+    EXPECT_THAT(cof_error_of(cof_with_line(1, "2025.0 WMM-2025 02/29/2023")),
                 AllOf(HasSubstr("test.COF:1:"), HasSubstr("day 29 is outside 1..28"), HasSubstr("not a leap year")));
 }
 
 TEST(WmmCoefficients, RefusesABadRowNamingTheLineAndField) {
-    EXPECT_THAT(parse_error_of(with_line(3, "  1  1   -1410.8    4545.4        9.7")),
+    EXPECT_THAT(cof_error_of(cof_with_line(3, "  1  1   -1410.8    4545.4        9.7")),
                 AllOf(HasSubstr("test.COF:3:"), HasSubstr("6 fields"), HasSubstr("found 5")));
-    EXPECT_THAT(parse_error_of(with_line(2, "  1.0  0  -29351.8 0.0 12.0 0.0")),
+    EXPECT_THAT(cof_error_of(cof_with_line(2, "  1.0  0  -29351.8 0.0 12.0 0.0")),
                 AllOf(HasSubstr("test.COF:2:"), HasSubstr("n '1.0' is not a whole number")));
-    EXPECT_THAT(parse_error_of(with_line(2, "  13  0  -29351.8 0.0 12.0 0.0")),
+    EXPECT_THAT(cof_error_of(cof_with_line(2, "  13  0  -29351.8 0.0 12.0 0.0")),
                 AllOf(HasSubstr("test.COF:2:"), HasSubstr("degree n = 13 is outside 1..12")));
-    EXPECT_THAT(parse_error_of(with_line(5, "  2  3  1649.3 -815.1 -8.0 -12.1")),
+    EXPECT_THAT(cof_error_of(cof_with_line(5, "  2  3  1649.3 -815.1 -8.0 -12.1")),
                 AllOf(HasSubstr("test.COF:5:"), HasSubstr("order m = 3 is outside 0..n = 0..2")));
-    EXPECT_THAT(parse_error_of(with_line(5, "  2  -1  1649.3 -815.1 -8.0 -12.1")),
+    EXPECT_THAT(cof_error_of(cof_with_line(5, "  2  -1  1649.3 -815.1 -8.0 -12.1")),
                 AllOf(HasSubstr("test.COF:5:"), HasSubstr("order m = -1")));
-    EXPECT_THAT(parse_error_of(with_line(4, "  2  0  nan 0.0 -11.6 0.0")),
+    EXPECT_THAT(cof_error_of(cof_with_line(4, "  2  0  nan 0.0 -11.6 0.0")),
                 AllOf(HasSubstr("test.COF:4:"), HasSubstr("g 'nan' is not a finite number")));
-    EXPECT_THAT(parse_error_of(with_line(4, "  2  0  -2556.6 0.0 -11.6x 0.0")),
+    EXPECT_THAT(cof_error_of(cof_with_line(4, "  2  0  -2556.6 0.0 -11.6x 0.0")),
                 AllOf(HasSubstr("test.COF:4:"), HasSubstr("g_dot '-11.6x'")));
-    EXPECT_THAT(parse_error_of(with_line(4, "  2  0  -2556.6 3.0 -11.6 0.0")),
+    EXPECT_THAT(cof_error_of(cof_with_line(4, "  2  0  -2556.6 3.0 -11.6 0.0")),
                 AllOf(HasSubstr("test.COF:4:"), HasSubstr("h and h_dot must be 0 where m = 0")));
-    EXPECT_THAT(parse_error_of(with_line(10, "")), AllOf(HasSubstr("test.COF:10:"), HasSubstr("blank line")));
+    EXPECT_THAT(cof_error_of(cof_with_line(10, "")), AllOf(HasSubstr("test.COF:10:"), HasSubstr("blank line")));
 }
 
 TEST(WmmCoefficients, RefusesADuplicateNamingBothLines) {
     // Line 3 (n = 1, m = 1) becomes a second copy of line 2 (n = 1, m = 0).
-    EXPECT_THAT(parse_error_of(with_line(3, cof_lines()[1])),
+    EXPECT_THAT(cof_error_of(cof_with_line(3, cof_lines()[1])),
                 AllOf(HasSubstr("test.COF:3:"), HasSubstr("n = 1, m = 0 appears twice (first on line 2)")));
 }
 
 TEST(WmmCoefficients, RefusesAMissingCoefficientAtTheEndOfTheTable) {
     // Without line 91 (n = 12, m = 12) the first line of 9s moves up to line 91.
-    EXPECT_THAT(parse_error_of(without_line(91)),
+    EXPECT_THAT(cof_error_of(cof_without_line(91)),
                 AllOf(HasSubstr("test.COF:91:"), HasSubstr("1 of the 90 coefficients (n, m) missing: (12, 12)")));
 }
 
@@ -254,12 +254,12 @@ TEST(WmmCoefficients, RefusesAMissingOrIncompleteTerminatorAndTextAfterIt) {
     ASSERT_EQ(lines.size(), 93u);
     const std::string second_terminator = lines.back();
     lines.pop_back();
-    EXPECT_THAT(parse_error_of(joined(lines)),
+    EXPECT_THAT(cof_error_of(joined_lines(lines)),
                 AllOf(HasSubstr("test.COF:93:"), HasSubstr("expected the second terminating line of 9s")));
     lines.pop_back();
-    EXPECT_THAT(parse_error_of(joined(lines)),
+    EXPECT_THAT(cof_error_of(joined_lines(lines)),
                 AllOf(HasSubstr("test.COF:91:"), HasSubstr("ends without the two terminating lines of 9s")));
-    EXPECT_THAT(parse_error_of(joined(cof_lines()) + "\n 1 0 1.0 0.0 0.0 0.0\n"),
+    EXPECT_THAT(cof_error_of(joined_lines(cof_lines()) + "\n 1 0 1.0 0.0 0.0 0.0\n"),
                 AllOf(HasSubstr("test.COF:95:"), HasSubstr("text after the terminating lines")));
 }
 
