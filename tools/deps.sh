@@ -1,7 +1,17 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages magcald needs to build, test and run. Works from a root shell
 # (no sudo needed, none may be installed) and from a user who has sudo (it asks for it).
+# Usage: tools/deps.sh [--ci]
+#   --ci  also CI's own tools (.ci/run): clang 14 with libFuzzer (tools/fuzz.sh), clang-tidy and
+#         cppcheck (tools/static-analysis.sh), dpkg-dev and file (tools/package.sh). About
+#         600 MB installed that tools/test.sh does not use, so the test command leaves them out.
 set -euo pipefail
+ci=0
+case ${1:-} in
+    '') ;;
+    --ci) ci=1 ;;
+    *) echo "usage: tools/deps.sh [--ci]" >&2; exit 2 ;;
+esac
 if [ "$(id -u)" -ne 0 ]; then
     if ! command -v sudo >/dev/null 2>&1; then
         echo "tools/deps.sh: installing packages needs root: run it as root, or install sudo" >&2
@@ -10,10 +20,12 @@ if [ "$(id -u)" -ne 0 ]; then
     exec sudo -- "$0" "$@"
 fi
 export DEBIAN_FRONTEND=noninteractive
+packages=(
+    cmake g++ make pkg-config git ca-certificates ccache
+    libeigen3-dev libi2c-dev libsystemd-dev libcli11-dev libfmt-dev
+    libgtest-dev libgmock-dev libbenchmark-dev
+    dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools
+)
+[ "$ci" = 1 ] && packages+=(dpkg-dev file clang-14 libclang-rt-14-dev clang-tidy-14 cppcheck)
 apt-get update
-apt-get install -y --no-install-recommends \
-    cmake g++ make pkg-config git ca-certificates ccache \
-    libeigen3-dev libi2c-dev libsystemd-dev libcli11-dev libfmt-dev \
-    libgtest-dev libgmock-dev libbenchmark-dev \
-    dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools dpkg-dev file \
-    clang-14 libclang-rt-14-dev clang-tidy-14 cppcheck
+apt-get install -y --no-install-recommends "${packages[@]}"

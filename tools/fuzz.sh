@@ -23,7 +23,7 @@ for t in "${targets[@]}"; do
     fi
 done
 if ! command -v clang++-14 >/dev/null || ! compgen -G "/usr/lib/llvm-14/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a" >/dev/null; then
-    echo "tools/fuzz.sh: needs clang-14 and libclang-rt-14-dev (tools/deps.sh installs them)" >&2
+    echo "tools/fuzz.sh: needs clang-14 and libclang-rt-14-dev (tools/deps.sh --ci installs them)" >&2
     exit 1
 fi
 jobs=$(nproc 2>/dev/null || echo 2)

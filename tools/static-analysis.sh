@@ -15,7 +15,7 @@ build=$(realpath -m "${1:-$top/build}")
 jobs=$(nproc 2>/dev/null || echo 2)
 for tool in clang-tidy-14 cppcheck; do
     if ! command -v "$tool" >/dev/null; then
-        echo "tools/static-analysis.sh: needs $tool (tools/deps.sh installs it)" >&2
+        echo "tools/static-analysis.sh: needs $tool (tools/deps.sh --ci installs it)" >&2
         exit 1
     fi
 done
@@ -62,13 +62,32 @@ trap 'rm -rf "$logs"' EXIT
 # file leaves a mark. -Wno-unknown-warning-option: the database is g++'s.
 # The config named, not looked up: a unity file lives in the build folder, which may be
 # anywhere. A unity includes .cpp files by design, which bugprone-suspicious-include reports.
+# A clean run is remembered under its key (tools/tidy-key.py: the tool, its settings, the compile
+# command and the preprocessed file with every header it reads), outside the clone, and a file
+# whose key was clean is not analysed again: CI's fresh clone of a tree this machine has checked
+# before costs a preprocessing a file. Findings are never cached, so they always show.
+# MAGCALD_NO_TIDY_CACHE=1 analyses every file.
+tidy_cache=
+if [ "${MAGCALD_NO_TIDY_CACHE:-0}" != 1 ] && command -v python3 >/dev/null; then
+    tidy_cache=${XDG_CACHE_HOME:-$HOME/.cache}/magcald-clang-tidy
+    mkdir -p "$tidy_cache" 2>/dev/null || tidy_cache=
+fi
 printf '%s\n' "${sources[@]}" | xargs -P "$jobs" -I{} sh -c '
     log="$2/$(echo "$1" | tr / _).log"
     checks=$5
     case $1 in */Unity/*) checks="${checks:+$checks,}-bugprone-suspicious-include" ;; esac
-    clang-tidy-14 -p "$0" --config-file="$4/.clang-tidy" --checks="$checks" --quiet --header-filter="$3" \
-        --extra-arg=-Wno-unknown-warning-option "$1" >"$log" 2>&1 || touch "$log.failed"
-' "$build" {} "$logs" "$header_filter" "$top" "$extra_checks"
+    key=
+    if [ -n "$6" ]; then
+        key=$(python3 "$4/tools/tidy-key.py" "$0" "$4" "$1" "$checks" "$3") || key=
+        if [ -n "$key" ] && [ -f "$6/$key" ]; then touch "$log.cached"; exit 0; fi
+    fi
+    if clang-tidy-14 -p "$0" --config-file="$4/.clang-tidy" --checks="$checks" --quiet --header-filter="$3" \
+        --extra-arg=-Wno-unknown-warning-option "$1" >"$log" 2>&1; then
+        [ -n "$key" ] && touch "$6/$key"
+    else
+        touch "$log.failed"
+    fi
+' "$build" {} "$logs" "$header_filter" "$top" "$extra_checks" "$tidy_cache"
 tidy_failed=$(find "$logs" -name '*.failed' | wc -l)
 if [ "$tidy_failed" -gt 0 ]; then
     status=1
@@ -78,7 +97,7 @@ if [ "$tidy_failed" -gt 0 ]; then
     done
     echo "!! clang-tidy: findings in $tidy_failed file(s)" >&2
 else
-    echo "   clean (${SECONDS} s)"
+    echo "   clean (${SECONDS} s; $(find "$logs" -name '*.cached' | wc -l) of ${#sources[@]} files clean before, from $tidy_cache)"
 fi
 
 echo "== cppcheck"
