@@ -8,9 +8,17 @@ include(GoogleTest)
 #  - At -O1 in every optimised build type: the product's layers they test keep the build type's level
 #    (-O3 as packaged); the test code's own optimisation level tests nothing, and -O3 cost a
 #    third more of its compile.
+#  - Under MAGCALD_SANITIZE the test code itself is not instrumented: the layers it links and
+#    the magcald binary it runs are, and they are what the sanitizers are there to check. The
+#    instrumented gtest macros were more than half of the sanitizer pass's compile.
 function(magcald_test_build_settings target)
   set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
   target_compile_options(${target} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
+  if(MAGCALD_SANITIZE)
+    # MAGCALD_SANITIZED_BUILD: what __SANITIZE_ADDRESS__ said before (a daemon under ASan).
+    target_compile_options(${target} PRIVATE -fno-sanitize=all)
+    target_compile_definitions(${target} PRIVATE MAGCALD_SANITIZED_BUILD=1)
+  endif()
 endfunction()
 
 # Unit tests: pure logic, the driver against the GoogleMock bus, the simulator.

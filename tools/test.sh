@@ -10,16 +10,18 @@ sanitize=1
 # shellcheck source=tools/compiler-cache.sh
 . "$top/tools/compiler-cache.sh"
 
-run_suite() {  # build-dir extra-cmake-args...
+build() {  # build-dir extra-cmake-args...
     local dir=$1; shift
     # The options the suite needs are forced, whatever an earlier configure (tools/demo.sh
     # configures build/ without tests) left in the cache; warnings are errors for us.
     cmake -S "$top" -B "$dir" -DMAGCALD_BUILD_TESTS=ON -DMAGCALD_WERROR=ON "${compiler_cache_args[@]}" "$@" >/dev/null
     cmake --build "$dir" -j"$jobs"
+}
+run_tests() {  # build-dir
     # --no-tests=error: a run that found no test is a failure, never a green one. Four tests
-    # per core: most of them wait on the simulated sensor's real-time rate (one per core used
-    # about a tenth of the CPU), so this cuts the pass's time by two thirds.
-    ctest --test-dir "$dir" --output-on-failure --no-tests=error -j"$((4 * jobs))" --timeout 300
+    # per core: many of them wait on a simulated chip's rate or a daemon's replies, so this
+    # keeps the cores busy.
+    ctest --test-dir "$1" --output-on-failure --no-tests=error -j"$((4 * jobs))" --timeout 300
 }
 
 SECONDS=0
@@ -27,17 +29,39 @@ SECONDS=0
 # need and which cost a third of the compile): the warnings a user's Release build would meet
 # are ours first, and tools/package.sh can package this very build (CI does).
 echo "== normal build (Release, as packaged)"
-run_suite "$top/build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG" -DCMAKE_INSTALL_PREFIX=/usr
+build "$top/build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG" -DCMAKE_INSTALL_PREFIX=/usr
 
 if [ -x "$top/tools/check-unit-security.sh" ]; then
     echo "== systemd unit hardening"
     "$top/tools/check-unit-security.sh"
 fi
 
-if [ "$sanitize" = 1 ]; then
-    echo "== AddressSanitizer + UndefinedBehaviorSanitizer build"
-    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-        run_suite "$top/build-sanitize" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCALD_SANITIZE=ON -DMAGCALD_BUILD_BENCH=OFF \
-            -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1"  # the sanitizers' usual level; g1 keeps stack traces
+if [ "$sanitize" = 0 ]; then
+    echo "== normal pass's tests"
+    run_tests "$top/build"
+    echo "== all tests passed (${SECONDS} s)"
+    exit 0
 fi
+
+# The normal pass's tests run while the sanitizer build compiles: they spend most of their
+# time waiting (on a simulated chip's rate, a daemon's replies), the compile wants the cores.
+# Their output is printed when both are done; either failing fails the run.
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+echo "== normal pass's tests (beside the sanitizer build; output below when it is done)"
+run_tests "$top/build" >"$log" 2>&1 &
+tests_pid=$!
+echo "== AddressSanitizer + UndefinedBehaviorSanitizer build"
+build_status=0
+build "$top/build-sanitize" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCALD_SANITIZE=ON -DMAGCALD_BUILD_BENCH=OFF \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" || build_status=$?  # the sanitizers' usual level; g1 keeps stack traces
+tests_status=0
+wait "$tests_pid" || tests_status=$?
+echo "== normal pass's tests (their output)"
+cat "$log"
+[ "$tests_status" -eq 0 ] || { echo "!! tools/test.sh: the normal pass's tests failed" >&2; exit "$tests_status"; }
+[ "$build_status" -eq 0 ] || { echo "!! tools/test.sh: the sanitizer build failed" >&2; exit "$build_status"; }
+
+echo "== sanitizer pass's tests"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 run_tests "$top/build-sanitize"
 echo "== all tests passed (${SECONDS} s)"

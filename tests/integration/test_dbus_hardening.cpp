@@ -179,7 +179,7 @@ TEST(DbusHardening, AFloodOfReadRawCallsNeitherGrowsTheDaemonNorStopsSampling) {
     EXPECT_EQ(refused(), 100 * 128 - 64);
     EXPECT_TRUE(f.daemon().running());
     const long rss_after = status_kb(daemon, "VmRSS");
-#ifndef __SANITIZE_ADDRESS__
+#ifndef MAGCALD_SANITIZED_BUILD  // the daemon under test runs under AddressSanitizer
     EXPECT_LT(rss_after - rss_before, 4 * 1024) << "kB; before " << rss_before << ", after " << rss_after;
 #else
     // Under AddressSanitizer freed memory waits in its quarantine (256 MB) instead of being

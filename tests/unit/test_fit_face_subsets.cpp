@@ -53,9 +53,9 @@ Samples record_faces(sim::SensorModel& model, unsigned mask, Recording recording
         };
         if (recording == Recording::TwoPositions) {
             for (double turn : {0.0, 180.0})
-                for (int i = 0; i < 10; ++i) take(turn + 20.0, turn);
+                for (int i = 0; i < 8; ++i) take(turn + 20.0, turn);
         } else {
-            for (int i = 0; i < 48; ++i) take(3.0 + 360.0 * i / 48, std::nullopt);
+            for (int i = 0; i < 36; ++i) take(3.0 + 360.0 * i / 36, std::nullopt);
         }
     }
     return samples;
@@ -110,7 +110,7 @@ TEST_P(FitFaceSubsets, HybridNeverMirrorsAndKeepsItsEstimate) {
     for (unsigned mask = 1; mask <= kAllSubsets; ++mask) {
         const sim::SensorModel truth = random_sensor_model(100 + mask, param.inclination_deg);
         sim::SensorModel recorder = truth;
-        Samples samples = record_free(recorder, 400, 100 + mask);
+        Samples samples = record_free(recorder, 300, 100 + mask);  // calibrate's least
         const Samples faces = record_faces(recorder, mask, param.recording);
         samples.insert(samples.end(), faces.begin(), faces.end());
         check_fit(CalibrationMethod::Hybrid, samples, place_options(param.inclination_deg, true), truth, mask,
@@ -135,8 +135,6 @@ TEST_P(FitFaceSubsets, FaceMethodsAcceptOnlyAllSixAndKeepTheirEstimate) {
     for (CalibrationMethod method : methods) {
         Tally tally;
         for (unsigned mask = 1; mask <= kAllSubsets; ++mask) {
-            // The seed leaves the axis gains (the paper's own loss, which its estimate sees
-            // through the circles' heights), so its sensor has matched gains here.
             const sim::SensorModel truth = random_sensor_model(200 + mask, param.inclination_deg);
             sim::SensorModel recorder = truth;
             const Samples samples = record_faces(recorder, mask, param.recording);
