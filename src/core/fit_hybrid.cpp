@@ -87,6 +87,20 @@ Eigen::Matrix3d best_rotation(const Eigen::Matrix3d& b) {
     return svd.matrixU() * d.asDiagonal() * svd.matrixV().transpose();
 }
 
+// Faces on two axes only, and no dip to tell the two rotations apart: say so, and both ways out.
+[[noreturn]] void refuse_two_axes(const std::set<int>& axes, std::optional<double> inclination_deg) {
+    int missing = 0;
+    while (axes.count(missing) > 0) ++missing;
+    throw FitError(fmt::format(
+        "hybrid: the faces lie on the {0} and {1} axes only, and these cannot tell the sensor turned 180 degrees "
+        "about {2} from a field dipping the other way (every heading would be mirrored if it guessed wrong): record "
+        "a face on the {2} axis (+{2} or -{2}), or give the place (--latitude and --longitude, or [Location] in the "
+        "configuration) so that the field's dip decides{3}",
+        kAxisLetters[*axes.begin()], kAxisLetters[*axes.rbegin()], kAxisLetters[missing],
+        inclination_deg ? fmt::format(" (here the dip is {:.1f} degrees, too near level to decide)", *inclination_deg)
+                        : std::string()));
+}
+
 // The rotation Q with face centroids m_f ~ V Q u_f. V's sign is unknown (it is negative where
 // the field dips down): try both and keep the better aligned. With faces on all three axes the
 // two differ (B = V Q D with D of full rank: det B has the sign of V). With faces on two axes
@@ -114,19 +128,8 @@ Eigen::Matrix3d ellipsoid_to_body_start(const Rows& rows, const std::vector<bool
     const std::set<int> axes = axes_of(faces);
     if (axes.size() == 3)
         return (q_plus.transpose() * b).trace() >= (q_minus.transpose() * -b).trace() ? q_plus : q_minus;
-    int missing = 0;
-    while (axes.count(missing) > 0) ++missing;
     if (!expected_inclination_deg || std::abs(*expected_inclination_deg) < kMinInclinationForSignDeg)
-        throw FitError(fmt::format(
-            "hybrid: the faces lie on the {} and {} axes only, and these cannot tell the sensor turned 180 degrees "
-            "about {} from a field dipping the other way (every heading would be mirrored if it guessed wrong): "
-            "record a face on the {} axis (+{} or -{}), or give the place (--latitude and --longitude, or "
-            "[Location] in the configuration) so that the field's dip decides{}",
-            kAxisLetters[*axes.begin()], kAxisLetters[*axes.rbegin()], kAxisLetters[missing], kAxisLetters[missing],
-            kAxisLetters[missing], kAxisLetters[missing],
-            expected_inclination_deg ? fmt::format(" (here the dip is {:.1f} degrees, too near level to decide)",
-                                                   *expected_inclination_deg)
-                                     : std::string()));
+        refuse_two_axes(axes, expected_inclination_deg);
     // World z up: a field dipping down (positive inclination) has a negative vertical part.
     return *expected_inclination_deg > 0.0 ? q_minus : q_plus;
 }

@@ -790,6 +790,58 @@ TEST_F(CalibratePty, AutoWithoutABrickFinishesAfterTheFreeRotationAndSaysWhatItC
     EXPECT_EQ(io::load_calibration(path("cal.conf")).method, CalibrationMethod::Ellipsoid);
 }
 
+// Issue 26 as a person meets it: auto, the free rotation, the faces +z -z +x, then f. Those are
+// faces on two body axes only; the hybrid fit came out upside down (every heading mirrored)
+// under a GOOD verdict. Without the place it is refused, naming why, and auto takes the
+// ellipsoid; with the place the field's dip decides and the hybrid calibration is right.
+class CalibrateAutoStoppedEarly : public CalibratePty {
+protected:
+    void free_rotation_then_three_faces_then_f(PtySession& pty) const {
+        ASSERT_NO_FATAL_FAILURE(run_free_rotation(pty, 7));
+        for (int face = 0; face < 3; ++face) {
+            ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 7: face {} up", face + 2, upper(kSeedFaces[face]))))
+                << screen_text(pty.since_cursor());
+            ASSERT_NO_FATAL_FAILURE(turn_until_taken(pty, face, face));
+        }
+        ASSERT_TRUE(pty.wait_for("Step 5 of 7: face -X up")) << screen_text(pty.since_cursor());
+        pty.send("f");
+        ASSERT_TRUE(pty.wait_for("Finished with the steps taken so far")) << screen_text(pty.output());
+    }
+    Calibration save(PtySession& pty) const {
+        EXPECT_TRUE(pty.wait_for("Save to")) << screen_text(pty.output());
+        pty.send("y");
+        EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+        return io::load_calibration(path("cal.conf"));
+    }
+};
+
+TEST_F(CalibrateAutoStoppedEarly, WithoutThePlaceHybridIsRefusedAndNamedNotMirrored) {
+    PtySession pty(args("auto"), env());
+    ASSERT_NO_FATAL_FAILURE(free_rotation_then_three_faces_then_f(pty));
+    ASSERT_TRUE(pty.wait_for("auto chose ellipsoid: ")) << screen_text(pty.output());
+    const Calibration cal = save(pty);
+    // The reason is wrapped to the terminal's width at spaces: read it as one line.
+    std::string said = screen_text(pty.output());
+    std::replace(said.begin(), said.end(), '\n', ' ');
+    EXPECT_NE(said.find("hybrid refused: hybrid: the faces lie on the x and z axes only"), std::string::npos) << said;
+    EXPECT_NE(said.find("record a face on the y axis (+y or -y), or give the place"), std::string::npos) << said;
+    EXPECT_EQ(cal.method, CalibrationMethod::Ellipsoid);
+    // The ellipsoid's own limit (the sensor's rotation in the body it cannot see), not a mirror.
+    EXPECT_LE(demo_sim_heading_rms_error(cal, sim_options()), ellipsoid_method_floor(sim_options()) + 0.5);
+}
+
+TEST_F(CalibrateAutoStoppedEarly, WithThePlaceTheDipDecidesAndTheHybridHeadingIsRight) {
+    // Central Europe: about 48 uT dipping 64 degrees, as the simulated 50 uT at 65.
+    PtySession pty(args("auto", {"--latitude", "48", "--longitude", "10"}), env());
+    ASSERT_NO_FATAL_FAILURE(free_rotation_then_three_faces_then_f(pty));
+    ASSERT_TRUE(pty.wait_for("auto chose hybrid: ")) << screen_text(pty.output());
+    const Calibration cal = save(pty);
+    EXPECT_EQ(cal.method, CalibrationMethod::Hybrid);
+    const double rms = demo_sim_heading_rms_error(cal, sim_options());
+    std::printf("auto stopped after +z -z +x, the place given: heading error %.3f deg RMS\n", rms);
+    EXPECT_LE(rms, 0.5) << "it was 104 degrees: every heading mirrored";
+}
+
 TEST_F(CliTest, CalibrateYesTurnsTheSimulatedSensorInEveryDirectionForTheEllipsoid) {
     const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "ellipsoid", "--output",
                                      path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
