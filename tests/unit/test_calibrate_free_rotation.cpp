@@ -254,6 +254,7 @@ TEST(CalibrateFreeRotation, AutoFinishedAtAnyStepKeepsItsEstimateAndNeverMirrors
             const double unseen_deg = result.method == CalibrationMethod::Ellipsoid
                                           ? unseen_rotation_deg(hand.model()) * (1.0 + std::tan(65.0 * kDegToRad))
                                           : 0.0;
+            EXPECT_LT(true_deg, 10.0) << faces_taken << " faces: a mirrored heading (a mirror is 100 degrees and more)";
             EXPECT_LE(true_deg, 3.0 * result.calibration.quality.expected_heading_error_deg + 0.05 + unseen_deg)
                 << faces_taken << " faces, place " << (place_known ? "known" : "unknown") << ", "
                 << method_name(result.method) << ": true " << true_deg << " deg RMS";

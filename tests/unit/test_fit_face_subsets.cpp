@@ -27,6 +27,8 @@ namespace {
 constexpr double kEstimateFactor = 3.0;
 constexpr double kEstimateFloorDeg = 0.05;
 constexpr int kAllSubsets = 63;
+// Any accepted fit here is right to a degree or so; a mirrored one is off by 100 degrees or more.
+constexpr double kNoMirrorDeg = 10.0;
 
 enum class Recording { TwoPositions, WholeTurns };
 
@@ -86,6 +88,9 @@ void check_fit(CalibrationMethod method, const Samples& samples, const FitOption
     if (axes_in(mask) == 2) ++tally.accepted_on_two_axes;
     const double true_deg = level_heading_error(cal, truth).rms_deg;
     const double expected_deg = cal.quality.expected_heading_error_deg;
+    // A mirror that its own estimate owns up to (the place's dip disagreeing) still is one.
+    EXPECT_LT(true_deg, kNoMirrorDeg) << method_name(method) << " on faces mask " << mask << " ("
+                                      << axes_in(mask) << " axes): a mirrored heading, " << true_deg << " deg RMS";
     EXPECT_LE(true_deg, kEstimateFactor * expected_deg + kEstimateFloorDeg)
         << method_name(method) << " on faces mask " << mask << " (" << axes_in(mask) << " axes), place "
         << (options.expected_inclination_deg ? "known" : "unknown") << ": true " << true_deg << " deg RMS, expected "

@@ -168,6 +168,11 @@ configure_and_build() {  # targets...
 # source costs a re-archive and a link, not a compile).
 objects_of() {
     local rel=${1#src/}
+    # A source compiled inside a unity unit (the core, the CLI) has no object of its own: an
+    # object of its name is a leftover of a build from before the unity, and restoring it would
+    # leave the unit's mutant in place. Nothing then: the restore's fresh time on the source
+    # recompiles the unit.
+    if grep -rqlF "/$1\"" "$build" --include='unity_*.cxx' 2>/dev/null; then return 0; fi
     find "$build/src" -path "*.dir/$rel.o" -type f 2>/dev/null
 }
 
