@@ -1,11 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# magcald_test_build_settings(<target>): how a test executable compiles (README, "Build time").
+# magcald_test_build_settings(<target>): how a test executable compiles (README, "Build and test
+# time").
 #  - As unity units of eight files: gtest, gmock and Eigen are parsed, and their templates
 #    instantiated, once a unit instead of once a file, which was most of the tests' compile
 #    (the sources keep their helpers apart to allow it: shared ones live in the *_support.hpp).
-#  - At -O1 in every optimised build type: the product's layers they test keep the build type's level
+#  - At -O1 in every optimised build type: the layers they test keep the build type's level
 #    (-O3 as packaged); the test code's own optimisation level tests nothing, and -O3 cost a
 #    third more of its compile.
 #  - Under MAGCALD_SANITIZE the test code itself is not instrumented: the layers it links and
