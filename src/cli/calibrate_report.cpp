@@ -108,13 +108,17 @@ constexpr double kTurnedOverMountDeg = 150.0;
 // whether up is right: the signature of a mirrored calibration north of the magnetic equator.
 bool looks_turned_over(const Calibration& cal) {
     const Quality& q = cal.quality;
-    const auto& r = q.mount_rotation_deg;
     return knows_the_vertical(cal) &&
            q.estimate_parts.vertical_sign == Quality::EstimateParts::VerticalSign::Unknown &&
-           q.vertical_field_ut > 0.0 && std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) > kTurnedOverMountDeg;
+           q.vertical_field_ut > 0.0 && mount_angle_deg(q) > kTurnedOverMountDeg;
 }
 
 }  // namespace
+
+double mount_angle_deg(const Quality& quality) {
+    const auto& r = quality.mount_rotation_deg;
+    return std::hypot(r[0], r[1], r[2]);
+}
 
 Verdict judge_calibration(const Calibration& cal) {
     const Quality& q = cal.quality;
@@ -154,14 +158,13 @@ Verdict judge_calibration(const Calibration& cal) {
             q.vertical_field_ut > 0.0 ? "up" : "down", q.vertical_field_ut > 0.0 ? "down" : "up"));
     }
     if (looks_turned_over(cal)) {
-        const auto& r = q.mount_rotation_deg;
         problems.push_back(fmt::format(
             "The sensor comes out turned {:.0f} degrees in the body and the vertical field points up, as it does only "
             "south of the magnetic equator. North of it this is a mirrored calibration (two opposite faces put down "
             "under each other's names, or faces on two axes only), wrong on every heading. Give the place "
             "(--latitude and --longitude, or [Location] in the configuration) to have it checked; if it is right "
             "(south of the equator, the board mounted upside down), save it anyway.",
-            std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])));
+            mount_angle_deg(q)));
     }
     if (!problems.empty()) {
         v.level = Verdict::Level::Redo;
@@ -247,7 +250,7 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
         const auto& r = q.mount_rotation_deg;
         out += fmt::format("Mounting:      the sensor is turned {:.2f} deg in the body (rotation vector {:.2f} {:.2f} "
                            "{:.2f} deg)\n",
-                           std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), r[0], r[1], r[2]);
+                           mount_angle_deg(q), r[0], r[1], r[2]);
     }
     out += fmt::format("Field spread:  {:.2f} %   noise {:.3f} uT   axes at {:.2f} / {:.2f} / {:.2f} deg\n",
                        q.field_spread_percent, q.noise_ut, q.axis_angles_deg[0], q.axis_angles_deg[1],

@@ -14,7 +14,6 @@
 
 #include <fmt/core.h>
 
-#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -61,7 +60,7 @@ void print_calibration(const Calibration& cal, const std::string& input, std::FI
                format_fixed(q.coverage_percent, 0), q.rejected_count, format_fixed(q.expected_heading_error_deg, 3));
     if (cal.method == CalibrationMethod::Hybrid) {
         fmt::print(out, "           mounting rotation {} deg (rotation vector, sensor against the body)\n",
-                   format_fixed(std::hypot(q.mount_rotation_deg[0], q.mount_rotation_deg[1], q.mount_rotation_deg[2]), 3));
+                   format_fixed(mount_angle_deg(q), 3));
     }
     // The same verdict as calibrate's: a fit from a file is no more trusted than one made live.
     const Verdict verdict = judge_calibration(cal);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <random>
 #include <string_view>
 #include <thread>
@@ -36,13 +37,21 @@ double& sensor_field(sim::RandomSensorSpec& spec, std::string_view key) {
                      "offset_counts, noise_counts)");
 }
 
-double sensor_size(std::string_view key, std::string_view text) {
+// The whole of `text` as a finite number, or nothing.
+std::optional<double> finite_number(std::string_view text) {
     double value = 0;
     const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value) || value < 0)
+    if (text.empty() || ec != std::errc() || end != text.data() + text.size() || !std::isfinite(value))
+        return std::nullopt;
+    return value;
+}
+
+double sensor_size(std::string_view key, std::string_view text) {
+    const std::optional<double> value = finite_number(text);
+    if (!value || *value < 0)
         throw ParseError(std::string(kSensorVariable) + ": " + std::string(key) + " must be a number >= 0, not \"" +
                          std::string(text) + "\"");
-    return value;
+    return *value;
 }
 
 // "key=value,key=value": each pair overrides one of the default sizes.
@@ -78,13 +87,11 @@ DemoOptions demo_options_from_environment() {
     }
     if (const char* control = std::getenv("MAGCALD_SIM_CONTROL"); control && *control) options.control_path = control;
     if (const char* speed = std::getenv("MAGCALD_SIM_SPEED"); speed && *speed) {
-        const std::string_view text(speed);
-        double value = 0;
-        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-        if (ec != std::errc() || end != text.data() + text.size() || !(value >= 1.0 && value <= kMaxSimTimeScale))
+        const std::optional<double> value = finite_number(speed);
+        if (!value || *value < 1.0 || *value > kMaxSimTimeScale)
             throw ParseError("MAGCALD_SIM_SPEED must be a number from 1 to " + std::to_string(int(kMaxSimTimeScale)) +
-                             ", not \"" + std::string(text) + "\"");
-        options.time_scale = value;
+                             ", not \"" + std::string(speed) + "\"");
+        options.time_scale = *value;
     }
     return options;
 }

@@ -29,6 +29,10 @@ inline constexpr double kAcceptableHeadingDeg = 3.0;
 
 Verdict judge_calibration(const Calibration& cal);
 
+// How far the fit found the sensor turned in the body: the length of its mounting rotation
+// vector (Quality::mount_rotation_deg), degrees.
+double mount_angle_deg(const Quality& quality);
+
 std::string_view level_name(Verdict::Level level);  // "good" / "acceptable" / "redo"
 
 // Degrees of heading error for a message: "0.42", or "under 0.01" (never "about 0.00": no
