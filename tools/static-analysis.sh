@@ -83,7 +83,7 @@ printf '%s\n' "${sources[@]}" | xargs -P "$jobs" -I{} sh -c '
     fi
     if clang-tidy-14 -p "$0" --config-file="$4/.clang-tidy" --checks="$checks" --quiet --header-filter="$3" \
         --extra-arg=-Wno-unknown-warning-option "$1" >"$log" 2>&1; then
-        [ -n "$key" ] && touch "$6/$key"
+        if [ -n "$key" ]; then touch "$6/$key"; fi  # not "&&": an empty key must not fail the file
     else
         touch "$log.failed"
     fi
