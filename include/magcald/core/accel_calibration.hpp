@@ -1,0 +1,64 @@
+// The accelerometer's calibration and its alignment to the magnetometer, pure logic.
+//
+//   corrected_g = Matrix * (raw_g - Offset)
+//
+// raw_g is the chip's counts divided by its nominal LSB per g. Matrix takes scale, cross-axis
+// and the misalignment to the BODY frame (the magnetometer's body frame: x forward, y left,
+// z up), so a corrected reading is the specific force in the frame the heading is taken in.
+#pragma once
+
+#include "magcald/core/accel_model.hpp"
+
+#include <Eigen/Core>
+
+#include <optional>
+#include <span>
+#include <string>
+
+namespace magcald {
+
+struct AccelCalibration {
+    Eigen::Matrix3d matrix = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d offset_g = Eigen::Vector3d::Zero();
+    std::optional<AccelModel> model;        // the accelerometer it was made with
+    // What the fit expects the corrected tilt to be off by (degrees, RMS over directions);
+    // 0 when not estimated (an identity calibration).
+    double expected_tilt_error_deg = 0.0;
+    bool is_identity() const;
+};
+
+Eigen::Vector3d apply_accel_calibration(const AccelCalibration& calibration, const Eigen::Vector3d& raw_g);
+
+// The six-position calibration (PX4's, in least squares): the accelerometer's mean reading
+// (raw g, averaged while still) with each body axis up in turn. `up` is the body direction
+// that pointed up (a unit axis such as (0, 0, -1) for -z up); at least the six faces.
+struct AccelPose {
+    Eigen::Vector3d up_body = Eigen::Vector3d::UnitZ();
+    Eigen::Vector3d mean_raw_g = Eigen::Vector3d::Zero();
+};
+struct AccelFit {
+    AccelCalibration calibration;
+    double rms_residual_g = 0.0;           // |corrected - up| over the poses, RMS
+};
+// Throws FitError naming what is missing (a face, a face recorded twice) or wrong (a mean
+// far from 1 g: the body moved, or the poses' names do not fit the readings).
+AccelFit fit_six_position(std::span<const AccelPose> poses);
+
+// The rotation between the accelerometer's frame and the magnetometer's, from still poses in
+// different directions: after both calibrations the angle between gravity and the field is the
+// same in every pose (90 + inclination), with no heading needed (MAG.I.CAL; tilt.md 5.3).
+struct AlignmentFit {
+    Eigen::Matrix3d accel_to_mag = Eigen::Matrix3d::Identity();
+    double inclination_deg = 0.0;          // the field's dip the poses agree on
+    double inclination_scatter_deg = 0.0;  // RMS of each pose's dip about it: the quality
+    double angle_from_identity_deg = 0.0;  // how far the mount is from parallel axes
+    // "rotated 90 degrees about z", "turned over about x": a whole-quarter mount, in words;
+    // empty when the axes are parallel to within a few degrees.
+    std::string mount_in_words;
+};
+// field_ut: calibrated fields; specific_force_g: calibrated accelerometer readings (its own
+// frame), one per pose. Throws FitError for fewer than six poses or poses that do not span
+// enough directions.
+AlignmentFit fit_alignment(std::span<const Eigen::Vector3d> field_ut, std::span<const Eigen::Vector3d> specific_force_g);
+
+}  // namespace magcald
