@@ -1,6 +1,9 @@
 #include "magcald/core/compass.hpp"
 
 #include "magcald/core/heading.hpp"
+#include "magcald/core/tilt.hpp"
+
+#include <limits>
 
 namespace magcald {
 
@@ -22,6 +25,32 @@ CompassSample compute_sample(const RawSample& raw, const CompassSettings& settin
         sample.true_heading_deg = true_heading_degrees(*heading, settings.declination_deg);
     }
     return sample;
+}
+
+Eigen::Vector3d body_specific_force(const Eigen::Vector3d& raw_g, const CompassSettings& settings) {
+    return settings.accel_mount * apply_accel_calibration(settings.accel_calibration, raw_g);
+}
+
+std::string apply_tilt(CompassSample& sample, const std::optional<Eigen::Vector3d>& gravity_g,
+                       double declination_deg) {
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    sample.tilt_compensated = false;
+    sample.heading_deg = sample.true_heading_deg = kNaN;
+    sample.gravity_g = gravity_g.value_or(Eigen::Vector3d::Constant(kNaN));
+    sample.pitch_deg = sample.roll_deg = kNaN;
+    if (!gravity_g) return "the tilt is not known";
+    if (const std::optional<Tilt> tilt = tilt_from_specific_force(*gravity_g)) {
+        sample.pitch_deg = tilt->pitch_deg;
+        sample.roll_deg = tilt->roll_deg;
+    }
+    if (!sample.valid) return "no valid field";
+    const TiltHeading heading = tilt_compensated_heading(sample.field_ut, *gravity_g);
+    sample.inclination_deg = heading.inclination_deg;
+    if (!heading.heading_deg) return heading.why_not;
+    sample.tilt_compensated = true;
+    sample.heading_deg = *heading.heading_deg;
+    sample.true_heading_deg = true_heading_degrees(*heading.heading_deg, declination_deg);
+    return {};
 }
 
 }  // namespace magcald

@@ -124,6 +124,43 @@ void apply_compass_key(DaemonConfig& config, std::string_view key, std::string_v
     }
 }
 
+chip::AccelChoice parse_accel_chip(std::string_view text, chip::AccelChoice choice) {
+    const std::string lower = to_lower(text);
+    if (lower == "auto") {
+        choice.mode = chip::AccelChoice::Mode::Auto;
+        choice.model.reset();
+    } else if (lower == "none") {
+        choice.mode = chip::AccelChoice::Mode::None;
+        choice.model.reset();
+    } else if (const std::optional<AccelModel> model = parse_accel_name(text)) {
+        choice.mode = chip::AccelChoice::Mode::Fixed;
+        choice.model = *model;
+    } else {
+        throw ParseError(fmt::format("unknown accelerometer (supported: auto, none, {})", known_accel_names()));
+    }
+    return choice;
+}
+
+void apply_accel_key(DaemonConfig& config, std::string_view key, std::string_view value) {
+    if (key == "Chip") {
+        config.accel_choice = parse_accel_chip(value, config.accel_choice);
+    } else if (key == "Address") {
+        config.accel_choice.address = parse_address(value);
+    } else if (key == "MountRotation") {
+        config.accel_mount_rotation_deg = parse_angles(value);
+    } else if (key == "Range") {
+        const int range = parse_whole(value);
+        if (range != 2 && range != 4 && range != 8 && range != 16) throw ParseError("must be 2, 4, 8 or 16 (g)");
+        config.accel_range_g = range;
+    } else if (key == "Filter") {
+        config.accel_filter_hz = parse_in_range(value, 1, 500);
+    } else if (key == "TiltHoldSec") {
+        config.tilt_hold_sec = parse_in_range(value, 0, 60);
+    } else {
+        throw ParseError("unknown key in [Accelerometer]");
+    }
+}
+
 void apply_location_key(DaemonConfig& config, std::string_view key, std::string_view value) {
     GeodeticPosition& place = config.location ? *config.location : config.location.emplace();
     if (key == "Latitude") {
@@ -223,6 +260,8 @@ void apply_key(DaemonConfig& config, std::string_view section, std::string_view 
         apply_compass_key(config, key, value);
     } else if (section == "Location") {
         apply_location_key(config, key, value);
+    } else if (section == "Accelerometer") {
+        apply_accel_key(config, key, value);
     } else if (section == "Service") {
         if (key == "SignalRate") {
             config.signal_rate_hz = parse_in_range(value, 0.1, 1000);
@@ -233,7 +272,7 @@ void apply_key(DaemonConfig& config, std::string_view section, std::string_view 
             throw ParseError("unknown key in [Service]");
         }
     } else {
-        throw ParseError("unknown section (expected [Sensor], [Compass], [Location] or [Service])");
+        throw ParseError("unknown section (expected [Sensor], [Compass], [Location], [Accelerometer] or [Service])");
     }
 }
 
@@ -245,12 +284,24 @@ DaemonConfig defaults() {
 
 }  // namespace
 
-Eigen::Matrix3d DaemonConfig::mount_matrix() const {
-    const Eigen::Vector3d r = mount_rotation_deg * (std::numbers::pi / 180.0);
+namespace {
+
+Eigen::Matrix3d rotation_of(const Eigen::Vector3d& roll_pitch_yaw_deg) {
+    const Eigen::Vector3d r = roll_pitch_yaw_deg * (std::numbers::pi / 180.0);
     return (Eigen::AngleAxisd(r.z(), Eigen::Vector3d::UnitZ()) *
             Eigen::AngleAxisd(r.y(), Eigen::Vector3d::UnitY()) *
             Eigen::AngleAxisd(r.x(), Eigen::Vector3d::UnitX()))
         .toRotationMatrix();
+}
+
+}  // namespace
+
+Eigen::Matrix3d DaemonConfig::mount_matrix() const { return rotation_of(mount_rotation_deg); }
+
+Eigen::Matrix3d DaemonConfig::accel_mount_matrix() const { return rotation_of(accel_mount_rotation_deg); }
+
+chip::AccelSettings DaemonConfig::accel_settings() const {
+    return {.range_g = accel_range_g, .filter_hz = accel_filter_hz, .sample_rate_hz = sample_rate_hz};
 }
 
 chip::MeasurementSettings DaemonConfig::measurement_settings() const {

@@ -4,11 +4,13 @@
 #include "magcald/core/compass.hpp"
 #include "magcald/core/disturbance.hpp"
 #include "magcald/core/error.hpp"
+#include "magcald/core/tilt_monitor.hpp"
 #include "magcald/core/utc_time.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/device_opener.hpp"
 #include "magcald/io/wmm_file.hpp"
 #include "magcald/service/access.hpp"
+#include "magcald/service/accel_supervisor.hpp"
 #include "magcald/service/bus_connection.hpp"
 #include "magcald/service/callback_guard.hpp"
 #include "magcald/service/config.hpp"
@@ -119,6 +121,12 @@ private:
     static int on_disconnected(sd_bus_message* m, void* userdata, sd_bus_error* error);
     static int on_reconnect_timer(sd_event_source* source, std::uint64_t usec, void* userdata);
     void tick();
+    void tick_accelerometer(std::uint64_t now_usec);
+    void on_accel_event(std::uint64_t now_usec, const AccelEvent& event);
+    void open_bypass();
+    bool tilt_in_use() const;
+    void update_tilt_state();
+    void compute(const RawSample& raw, std::uint64_t timestamp_usec);
     void on_reading(const chip::Measurement& reading);
     void on_set_up(const SensorEvent& event);
     void apply_file_calibration();   // the file's calibration, if it is for the chip in use
@@ -142,6 +150,11 @@ private:
     EventSourcePtr timer_;
     std::vector<EventSourcePtr> signal_sources_;
     std::optional<SensorSupervisor> sensor_;
+    std::optional<AccelSupervisor> accel_;
+    TiltMonitor tilt_;
+    std::string accel_absent_;     // why there is no accelerometer (Chip=auto found none), or empty
+    std::string bypass_words_;     // the last bypass attempt's words, to log a change once
+    std::string heading_problem_;  // why the last sample has no tilt-compensated heading, or empty
     std::uint64_t last_status_usec_ = 0;
     WmmSource wmm_;
     LocationEstimate location_;
@@ -164,6 +177,12 @@ DaemonConfig Daemon::load_config_with_overrides() const {
 void Daemon::apply_config(const DaemonConfig& config) {
     config_ = config;
     compass_.mount = config_.mount_matrix();
+    compass_.accel_mount = config_.accel_mount_matrix();
+    TiltLimits limits;
+    limits.hold_usec = static_cast<std::uint64_t>(std::llround(config_.tilt_hold_sec * 1e6));
+    // An uncalibrated accelerometer reads up to about 1.1 g at rest: its reference is learnt.
+    if (compass_.accel_calibration.is_identity()) limits.reference_g.reset();
+    tilt_.set_limits(limits);
     compass_.declination_deg = config_.declination_deg;
     state_.declination_deg = config_.declination_deg;
     state_.sample_rate_hz = config_.sample_rate_hz;
@@ -293,9 +312,36 @@ void Daemon::apply_file_calibration() {
 }
 
 std::string Daemon::running_detail() const {
-    if (calibration_problem_.empty()) return location_.warning;
-    if (location_.warning.empty()) return calibration_problem_;
-    return calibration_problem_ + "; " + location_.warning;
+    std::string detail;
+    for (const std::string* part : {&heading_problem_, &calibration_problem_, &location_.warning})
+        if (!part->empty()) detail += (detail.empty() ? "" : "; ") + *part;
+    return detail;
+}
+
+bool Daemon::tilt_in_use() const { return accel_ && accel_->enabled() && accel_absent_.empty(); }
+
+void Daemon::update_tilt_state() {
+    if (!tilt_in_use()) {
+        state_.tilt_state = "none";
+        state_.tilt_detail = accel_absent_.empty() ? "[Accelerometer] Chip=none: the heading assumes a level body"
+                                                   : accel_absent_;
+        return;
+    }
+    state_.tilt_state = tilt_trust_name(tilt_.trust());
+    state_.tilt_detail = tilt_.detail();
+}
+
+// The sample from the magnetometer's counts and, with an accelerometer, the tilt it holds now.
+void Daemon::compute(const RawSample& raw, std::uint64_t timestamp_usec) {
+    state_.sample = compute_sample(raw, compass_, timestamp_usec);
+    heading_problem_.clear();
+    update_tilt_state();
+    if (!tilt_in_use() || raw.saturated) return;
+    const std::string why = apply_tilt(state_.sample, tilt_.gravity(), compass_.declination_deg);
+    if (!why.empty())
+        heading_problem_ = tilt_.trust() == TiltTrust::Unknown ? "no heading: " + tilt_.detail() : "no heading: " + why;
+    else if (tilt_.trust() == TiltTrust::Holding)
+        heading_problem_ = "the heading uses a held tilt: " + tilt_.detail();
 }
 
 void Daemon::reload_calibration() {
@@ -331,7 +377,7 @@ void Daemon::set_calibration(const Calibration& given) {
 void Daemon::reapply_settings() {
     // New settings apply at once: the last sample is shown through them, not the old ones.
     // Its counts keep the gain they were taken at.
-    if (state_.sample.valid) state_.sample = compute_sample(state_.sample.raw, compass_, state_.sample.timestamp_usec);
+    if (state_.sample.valid) compute(state_.sample.raw, state_.sample.timestamp_usec);
     publish();
 }
 
@@ -378,7 +424,7 @@ void Daemon::on_failure(const SensorEvent& event) {
 void Daemon::on_reading(const chip::Measurement& reading) {
     const RawSample raw{.counts = reading.raw, .saturated = reading.saturated,
                         .gain_lsb_per_gauss = reading.gain_lsb_per_gauss};
-    state_.sample = compute_sample(raw, compass_, sys::realtime_usec());
+    compute(raw, sys::realtime_usec());
     if (reading.saturated) {
         forget_field();
         set_state(SensorState::Saturated,
@@ -412,7 +458,56 @@ void Daemon::on_set_up(const SensorEvent& event) {
     }
 }
 
+void Daemon::open_bypass() {
+    std::string words = accel_->open_bypass();
+    if (words == bypass_words_) return;
+    if (!words.empty()) log(words.starts_with("cannot") ? LogLevel::Warning : LogLevel::Info, "{}", words);
+    bypass_words_ = std::move(words);
+}
+
+void Daemon::on_accel_event(std::uint64_t now_usec, const AccelEvent& event) {
+    if (event.set_up) {
+        accel_absent_.clear();
+        state_.accel_chip = accel_->model();
+        state_.accel_address = accel_->address();
+        log(LogLevel::Info, "found a {} accelerometer at address {:#04x}: the heading is tilt-compensated",
+            accel_name(*accel_->model()), accel_->address());
+    }
+    if (!event.reinitialised.empty())
+        log(LogLevel::Warning, "accelerometer read-back: {}; configured again", event.reinitialised);
+    switch (event.kind) {
+        case AccelEvent::Kind::Reading:
+            if (event.reading->saturated) {
+                const auto& raw = event.reading->raw;
+                tilt_.observe_unusable(now_usec, fmt::format("the accelerometer over-ranged (raw {} {} {}: shaken "
+                                                             "beyond its +-{} g range)",
+                                                             raw[0], raw[1], raw[2], config_.accel_range_g));
+            } else {
+                tilt_.observe(now_usec, body_specific_force(event.reading->g, compass_));
+            }
+            break;
+        case AccelEvent::Kind::Failed:
+            if (!event.same_problem) log(LogLevel::Warning, "accelerometer: {} (retrying)", event.detail);
+            tilt_.observe_unusable(now_usec, "the accelerometer failed: " + event.detail);
+            break;
+        case AccelEvent::Kind::Absent:
+            if (!event.same_problem) log(LogLevel::Notice, "{}", event.detail);
+            accel_absent_ = event.detail;
+            state_.accel_chip.reset();
+            state_.accel_address = 0;
+            break;
+        case AccelEvent::Kind::Waiting: break;
+    }
+}
+
+void Daemon::tick_accelerometer(std::uint64_t now_usec) {
+    if (!accel_->enabled()) return;
+    on_accel_event(now_usec, accel_->tick(now_usec));
+}
+
 void Daemon::tick() {
+    // The accelerometer first: the magnetometer's sample then takes the newest tilt.
+    tick_accelerometer(sys::monotonic_usec());
     const SensorEvent event = sensor_->tick(sys::monotonic_usec());
     if (event.set_up) on_set_up(event);
     if (!event.reinitialised.empty()) {
@@ -458,6 +553,10 @@ void Daemon::reload() {
     log(LogLevel::Info, "SIGHUP: reloading the configuration and the calibration");
     try {
         DaemonConfig fresh = load_config_with_overrides();
+        if (fresh.accel_choice != config_.accel_choice) {
+            log(LogLevel::Warning, "[Accelerometer] Chip and Address are fixed while running (restart to change them)");
+            fresh.accel_choice = config_.accel_choice;
+        }
         if (fresh.device != config_.device || fresh.address != config_.address || fresh.chip != config_.chip) {
             log(LogLevel::Warning, "Device, Address and Chip are fixed while running (restart to change them); "
                                    "keeping {} Chip={}",
@@ -469,6 +568,7 @@ void Daemon::reload() {
         apply_config(fresh);
         if (object_) object_->set_signal_rate(config_.signal_rate_hz);
         sensor_->reconfigure(config_.measurement_settings());
+        accel_->reconfigure(config_.accel_settings());
     } catch (const Error& e) {
         log(LogLevel::Error, "new configuration rejected, keeping the old one: {}", e.what());
     }
@@ -582,8 +682,13 @@ void Daemon::run() {
     apply_config(load_config_with_overrides());
     bus_address_ = options_.bus;
     state_.device = config_.device;
-    sensor_.emplace([device = config_.device](std::uint8_t address) { return io::open_i2c_device(device, address); },
-                    config_.chip_choice(), config_.measurement_settings());
+    const chip::DeviceOpener opener = [device = config_.device](std::uint8_t address) {
+        return io::open_i2c_device(device, address);
+    };
+    sensor_.emplace(opener, config_.chip_choice(), config_.measurement_settings());
+    accel_.emplace(opener, config_.accel_choice, config_.accel_settings());
+    sensor_->set_before_set_up([this] { open_bypass(); });
+    update_tilt_state();
     try {
         load_calibration_file(true);
     } catch (const Error& e) {

@@ -15,8 +15,11 @@ Vector3 vector3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 // clang-format off
 const std::array kProperties{
     Property{"Heading", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.sample.heading_deg; },
-             "Magnetic heading, degrees clockwise from magnetic north in [0, 360), atan2 of the calibrated body-frame "
-             "Hy, Hx (AN-203 formula 1.2). NaN while there is no valid sample."},
+             "Magnetic heading of the body's x axis, degrees clockwise from magnetic north in [0, 360). With an "
+             "accelerometer (TiltCompensated true) from Field projected on the plane normal to Gravity; without one, "
+             "atan2 of the calibrated body-frame Hy, Hx (AN-203 formula 1.2: a level body). NaN while there is no "
+             "valid sample, and with an accelerometer when the tilt is not known (TiltState unknown) or the pitch "
+             "is beyond 80 degrees (StateDetail says why)."},
     Property{"TrueHeading", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.sample.true_heading_deg; },
              "Heading plus Declination, wrapped into [0, 360). NaN while there is no valid sample."},
     Property{"Declination", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.declination_deg; },
@@ -96,6 +99,30 @@ const std::array kProperties{
              "The I2C device node (or sim for the simulator)."},
     Property{"Address", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.address; },
              "The 7-bit I2C address of the chip found (0x1e HMC5883L, 0x0d QMC5883L); 0 before one was found."},
+    Property{"Pitch", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.sample.pitch_deg; },
+             "Pitch of the body, degrees, nose (x) up positive, from Gravity: atan2(gx, hypot(gy, gz)). NaN without "
+             "an accelerometer or while the tilt is not known."},
+    Property{"Roll", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.sample.roll_deg; },
+             "Roll of the body, degrees, right side down (left side, y, up) positive: atan2(gy, gz). NaN without an "
+             "accelerometer or while the tilt is not known."},
+    Property{"Gravity", kAnnounced, [](const PublishedState& s) -> PropertyValue { return vector3(s.sample.gravity_g); },
+             "The specific force the tilt is taken from, body frame (x forward, y left, z up), in g: +1 on z for a "
+             "level body at rest. Smoothed over a quarter second while steady; the last steady value while holding. "
+             "NaN without an accelerometer or while the tilt is not known."},
+    Property{"TiltCompensated", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.sample.tilt_compensated; },
+             "True when Heading is tilt-compensated (an accelerometer gave the vertical of this sample)."},
+    Property{"TiltState", kAnnounced, [](const PublishedState& s) -> PropertyValue { return Text{s.tilt_state.c_str()}; },
+             "none (no accelerometer: Heading assumes a level body), steady (the accelerometer measures gravity), "
+             "holding (the body accelerates: the last steady tilt is used, for at most the config's TiltHoldSec) or "
+             "unknown (accelerating for longer, or no steady reading yet: no Heading)."},
+    Property{"TiltDetail", kAnnounced, [](const PublishedState& s) -> PropertyValue { return Text{s.tilt_detail.c_str()}; },
+             "Why TiltState is not steady, in words (no accelerometer found, how fast the body accelerates, an "
+             "accelerometer fault); empty while steady."},
+    Property{"AccelerometerChip", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue { return Text{s.accel_chip ? accel_name(*s.accel_chip).data() : ""}; },
+             "The accelerometer the daemon drives: MPU6050, MPU6500, MPU9250 or ADXL345; empty when none was found."},
+    Property{"AccelerometerAddress", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.accel_address; },
+             "The 7-bit I2C address of the accelerometer found (0x68/0x69 MPU, 0x53/0x1d ADXL345); 0 when none."},
     Property{"Reinitialisations", kAnnounced,
              [](const PublishedState& s) -> PropertyValue { return s.reinitialisations; },
              "How often the periodic read-back of the chip's configuration registers found them changed (a "

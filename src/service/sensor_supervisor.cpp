@@ -59,6 +59,7 @@ SensorEvent SensorSupervisor::guarded(std::uint64_t now_usec, const std::functio
 }
 
 SensorEvent SensorSupervisor::set_up(std::uint64_t now_usec) {
+    if (before_set_up_) before_set_up_();
     return guarded(now_usec, [&] {
         chip::Sensor sensor = chip::Sensor::find(open_device_, choice_);
         found_chip_ = sensor.model();

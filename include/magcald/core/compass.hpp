@@ -2,6 +2,7 @@
 // calibration -> mount rotation (sensor to body, applied after the calibration) -> heading.
 #pragma once
 
+#include "magcald/core/accel_calibration.hpp"
 #include "magcald/core/calibration.hpp"
 
 #include <Eigen/Core>
@@ -9,6 +10,8 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <optional>
+#include <string>
 
 namespace magcald {
 
@@ -25,6 +28,9 @@ struct CompassSettings {
     Calibration calibration;                              // identity when uncalibrated
     Eigen::Matrix3d mount = Eigen::Matrix3d::Identity();  // sensor -> body
     double declination_deg = 0.0;
+    // The accelerometer's: corrected = accel_mount * accel_calibration(raw_g), body frame.
+    AccelCalibration accel_calibration;
+    Eigen::Matrix3d accel_mount = Eigen::Matrix3d::Identity();
 };
 
 struct CompassSample {
@@ -37,9 +43,25 @@ struct CompassSample {
     // Of field_ut, assuming a level body (level_inclination_degrees): degrees, down positive.
     double inclination_deg = std::numeric_limits<double>::quiet_NaN();
     std::uint64_t timestamp_usec = 0;    // CLOCK_REALTIME of the reading
+    // With an accelerometer (apply_tilt): the specific force the tilt was taken from (g, body
+    // frame), pitch and roll (tilt.hpp's signs), and whether the heading is tilt-compensated.
+    Eigen::Vector3d gravity_g = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    double pitch_deg = std::numeric_limits<double>::quiet_NaN();
+    double roll_deg = std::numeric_limits<double>::quiet_NaN();
+    bool tilt_compensated = false;
 };
 
 // A saturated reading gives valid=false and NaN values, the raw counts kept.
 CompassSample compute_sample(const RawSample& raw, const CompassSettings& settings, std::uint64_t timestamp_usec);
+
+// An accelerometer reading (raw g) in the body frame: accel_mount * calibration.
+Eigen::Vector3d body_specific_force(const Eigen::Vector3d& raw_g, const CompassSettings& settings);
+
+// The accelerometer's verdict on a valid sample: with a trusted specific force (body frame, g)
+// the heading, true heading and inclination are taken in the plane normal to it (tilt.hpp) and
+// pitch and roll are set; without one (nullopt: the tilt is not known) the heading is NaN, never
+// the level formula's silently. Returns why there is no heading, or "" when there is one.
+std::string apply_tilt(CompassSample& sample, const std::optional<Eigen::Vector3d>& gravity_g,
+                       double declination_deg);
 
 }  // namespace magcald

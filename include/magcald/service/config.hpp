@@ -2,11 +2,13 @@
 //   [Sensor]  Device= Address= Chip= Gain= Averaging= SampleRate= MountRotation=
 //   [Compass] Declination= DisturbanceThreshold= InclinationThreshold= DisturbanceHoldSec=
 //   [Location] Latitude= Longitude= AltitudeKm= Model=
+//   [Accelerometer] Chip= Address= MountRotation= Range= Filter= TiltHoldSec=
 //   [Service] SignalRate= CalibrationPath=
 // Every key is optional; a missing key keeps its default. Unknown sections or keys,
 // duplicate keys and bad values are errors naming the file, the line and the key.
 #pragma once
 
+#include "magcald/chip/accelerometer.hpp"
 #include "magcald/chip/magnetometer.hpp"
 #include "magcald/chip/probe.hpp"
 #include "magcald/core/chip_model.hpp"
@@ -47,7 +49,18 @@ struct DaemonConfig {
     double signal_rate_hz = 10.0;        // max PropertiesChanged signals per second, [0.1, 1000]
     std::string calibration_path;        // default: default_calibration_path()
 
+    // [Accelerometer]: Chip=auto (the default: probe, run without one when nothing answers),
+    // none, or a chip (MPU6050, MPU6500, MPU9250, ADXL345); Address= narrows the probe.
+    chip::AccelChoice accel_choice;
+    // Accelerometer frame to body frame, degrees, as [Sensor] MountRotation= (roll pitch yaw).
+    Eigen::Vector3d accel_mount_rotation_deg = Eigen::Vector3d::Zero();
+    int accel_range_g = 2;                  // Range= 2 4 8 16
+    std::optional<double> accel_filter_hz;  // Filter= low-pass bandwidth, Hz; nullopt: the driver's
+    double tilt_hold_sec = 2.0;             // TiltHoldSec=: an accelerating body keeps its last steady tilt this long
+
     Eigen::Matrix3d mount_matrix() const;  // the rotation MountRotation= describes
+    Eigen::Matrix3d accel_mount_matrix() const;
+    chip::AccelSettings accel_settings() const;
     // What the chip is set to for this config (continuous, fast enough for SampleRate); each
     // driver validates them (the allowed values depend on the chip).
     chip::MeasurementSettings measurement_settings() const;

@@ -2,6 +2,7 @@
 // read, a PropertiesChanged signal) is always consistent.
 #pragma once
 
+#include "magcald/core/accel_model.hpp"
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/chip_model.hpp"
 #include "magcald/core/compass.hpp"
@@ -68,6 +69,13 @@ struct PublishedState {
     std::string device;              // const on the bus
     std::uint16_t address = 0;       // of the chip found (or configured); 0 before
     std::uint64_t reinitialisations = 0;  // configuration read-backs that found the chip reset
+    // The accelerometer (accel_supervisor.hpp): the chip found, and the tilt's state in words:
+    // "none" (no accelerometer: the heading assumes a level body), "steady", "holding", "unknown"
+    // (tilt_monitor.hpp), with why in tilt_detail.
+    std::optional<AccelModel> accel_chip;
+    std::uint16_t accel_address = 0;
+    std::string tilt_state = "none";
+    std::string tilt_detail;
 };
 
 }  // namespace magcald::service

@@ -56,6 +56,10 @@ public:
     // One tick at `now_usec` (monotonic).
     SensorEvent tick(std::uint64_t now_usec);
 
+    // Runs before every attempt to find the chip: the daemon opens an MPU's I2C bypass there
+    // (GY-86/GY-87), which a power glitch of the MPU closes again.
+    void set_before_set_up(std::function<void()> hook) { before_set_up_ = std::move(hook); }
+
     // New settings apply from the next tick on (the chip is found and set up again).
     void reconfigure(const chip::MeasurementSettings& settings);
     const chip::MeasurementSettings& settings() const { return settings_; }
@@ -88,6 +92,7 @@ private:
     std::string last_problem_;
     std::optional<ChipModel> found_chip_;
     std::uint8_t found_address_ = 0;
+    std::function<void()> before_set_up_;
 };
 
 }  // namespace magcald::service

@@ -1,0 +1,66 @@
+// The daemon config's [Accelerometer] section.
+#include "magcald/service/config.hpp"
+#include "test_errors_support.hpp"
+
+#include <gtest/gtest.h>
+
+namespace magcald::service {
+namespace {
+
+TEST(AccelConfig, TheDefaultProbesAndRunsWithoutOneWhenNothingAnswers) {
+    const DaemonConfig c = parse_config("", "test.conf");
+    EXPECT_EQ(c.accel_choice.mode, chip::AccelChoice::Mode::Auto);
+    EXPECT_EQ(c.accel_choice.model, std::nullopt);
+    EXPECT_EQ(c.accel_choice.address, std::nullopt);
+    EXPECT_EQ(c.accel_range_g, 2);
+    EXPECT_EQ(c.accel_filter_hz, std::nullopt);
+    EXPECT_EQ(c.tilt_hold_sec, 2.0);
+    EXPECT_TRUE(c.accel_mount_matrix().isIdentity(1e-12));
+    EXPECT_EQ(c.accel_settings().sample_rate_hz, c.sample_rate_hz) << "the accelerometer keeps the sample rate";
+}
+
+TEST(AccelConfig, EveryKeyIsRead) {
+    const DaemonConfig c = parse_config("[Sensor]\nSampleRate=50\n[Accelerometer]\nChip=adxl345\nAddress=0x1d\n"
+                                        "MountRotation=0 0 90\nRange=4\nFilter=25\nTiltHoldSec=0.5\n",
+                                        "test.conf");
+    EXPECT_EQ(c.accel_choice.mode, chip::AccelChoice::Mode::Fixed);
+    EXPECT_EQ(c.accel_choice.model, AccelModel::Adxl345);
+    EXPECT_EQ(c.accel_choice.address, 0x1d);
+    EXPECT_EQ(c.accel_range_g, 4);
+    EXPECT_EQ(c.accel_filter_hz, 25.0);
+    EXPECT_EQ(c.tilt_hold_sec, 0.5);
+    const chip::AccelSettings settings = c.accel_settings();
+    EXPECT_EQ(settings.range_g, 4);
+    EXPECT_EQ(settings.filter_hz, 25.0);
+    EXPECT_EQ(settings.sample_rate_hz, 50.0);
+    // Yaw 90: the accelerometer's x is the body's y (left).
+    EXPECT_TRUE((c.accel_mount_matrix() * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d::UnitY(), 1e-12));
+}
+
+TEST(AccelConfig, NoneAndTheMpuFamilyAreNamesToo) {
+    EXPECT_EQ(parse_config("[Accelerometer]\nChip=none\n", "t").accel_choice.mode, chip::AccelChoice::Mode::None);
+    const DaemonConfig mpu = parse_config("[Accelerometer]\nChip=MPU9250\n", "t");
+    EXPECT_EQ(mpu.accel_choice.model, AccelModel::Mpu9250);
+    EXPECT_EQ(parse_config("[Accelerometer]\nChip=Auto\n", "t").accel_choice.mode, chip::AccelChoice::Mode::Auto);
+}
+
+TEST(AccelConfig, BadValuesNameTheLineTheKeyAndWhatIsAllowed) {
+    using test::config_error_of;
+    EXPECT_EQ(config_error_of("[Accelerometer]\nChip=bmi160\n"),
+              "test.conf:2: [Accelerometer] Chip=bmi160: unknown accelerometer (supported: auto, none, MPU6050, "
+              "MPU6500, MPU9250, ADXL345)");
+    EXPECT_EQ(config_error_of("[Accelerometer]\nRange=3\n"),
+              "test.conf:2: [Accelerometer] Range=3: must be 2, 4, 8 or 16 (g)");
+    EXPECT_EQ(config_error_of("[Accelerometer]\nFilter=0\n"),
+              "test.conf:2: [Accelerometer] Filter=0: must be in [1, 500]");
+    EXPECT_EQ(config_error_of("[Accelerometer]\nAddress=0x80\n"),
+              "test.conf:2: [Accelerometer] Address=0x80: must be a 7-bit address in 0x08..0x77");
+    EXPECT_EQ(config_error_of("[Accelerometer]\nGyro=on\n"),
+              "test.conf:2: [Accelerometer] Gyro=on: unknown key in [Accelerometer]");
+    EXPECT_EQ(config_error_of("[Accel]\nChip=auto\n"),
+              "test.conf:2: [Accel] Chip=auto: unknown section (expected [Sensor], [Compass], [Location], "
+              "[Accelerometer] or [Service])");
+}
+
+}  // namespace
+}  // namespace magcald::service

@@ -1,0 +1,152 @@
+// The tilt monitor: when the accelerometer's vertical is trusted, held, or dropped.
+#include "magcald/core/tilt_monitor.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace magcald {
+namespace {
+
+constexpr std::uint64_t kTiltMonitorStepUsec = 10'000;  // 100 Hz
+
+// Feeds `seconds` of readings from `force` (a function of the time in seconds) plus white noise.
+template <typename Force>
+std::uint64_t tilt_monitor_feed(TiltMonitor& monitor, std::uint64_t start_usec, double seconds, Force force,
+                                double noise_g = 0.0, unsigned seed = 7) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    std::uint64_t t = start_usec;
+    const std::uint64_t end = start_usec + static_cast<std::uint64_t>(seconds * 1e6);
+    for (; t < end; t += kTiltMonitorStepUsec) {
+        const Eigen::Vector3d n(noise(rng), noise(rng), noise(rng));
+        monitor.observe(t, force(static_cast<double>(t) / 1e6) + noise_g * n);
+    }
+    return t;
+}
+
+Eigen::Vector3d tilt_monitor_pose(double pitch_deg) {
+    const double p = pitch_deg * M_PI / 180.0;
+    return {std::sin(p), 0.0, std::cos(p)};
+}
+
+TEST(TiltMonitor, NothingSeenIsUnknownWithWords) {
+    TiltMonitor monitor;
+    EXPECT_EQ(monitor.trust(), TiltTrust::Unknown);
+    EXPECT_FALSE(monitor.gravity());
+    EXPECT_NE(monitor.detail().find("no accelerometer reading"), std::string::npos);
+    EXPECT_STREQ(tilt_trust_name(TiltTrust::Holding), "holding");
+}
+
+TEST(TiltMonitor, AStillBodyIsSteadyAndItsTiltIsTheReading) {
+    TiltMonitor monitor;
+    const Eigen::Vector3d pose = tilt_monitor_pose(30);
+    tilt_monitor_feed(monitor, 0, 1.0, [&](double) { return pose; });
+    ASSERT_EQ(monitor.trust(), TiltTrust::Steady);
+    ASSERT_TRUE(monitor.gravity());
+    EXPECT_LT((*monitor.gravity() - pose).norm(), 1e-12);
+    EXPECT_TRUE(monitor.detail().empty());
+}
+
+TEST(TiltMonitor, SmoothingCutsTheNoiseOfOneReadingSeveralFold) {
+    TiltMonitor monitor;
+    const Eigen::Vector3d pose = tilt_monitor_pose(-20);
+    const double noise = 0.0033;  // an MPU6050 at 44 Hz
+    double worst = 0;
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [&](double) { return pose; }, noise, 1);
+    for (int i = 0; i < 50; ++i) {
+        t = tilt_monitor_feed(monitor, t, 0.1, [&](double) { return pose; }, noise, 100 + i);
+        ASSERT_EQ(monitor.trust(), TiltTrust::Steady) << "noise alone must not look like motion";
+        worst = std::max(worst, (*monitor.gravity() - pose).norm());
+    }
+    // One reading is off by about sqrt(3) * 3.3 mg; a quarter second of 100 Hz readings by a fifth of that.
+    EXPECT_LT(worst, 0.5 * std::sqrt(3.0) * noise);
+}
+
+TEST(TiltMonitor, AShakeHoldsTheLastSteadyTiltThenDropsItAfterTheHold) {
+    TiltLimits limits;
+    limits.hold_usec = 2'000'000;
+    TiltMonitor monitor(limits);
+    const Eigen::Vector3d level(0, 0, 1);
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [&](double) { return level; });
+    const auto shaken = [&](double s) { return Eigen::Vector3d(0.5 * std::sin(2 * M_PI * 5 * s), 0, 1); };
+    t = tilt_monitor_feed(monitor, t, 0.3, shaken);
+    ASSERT_EQ(monitor.trust(), TiltTrust::Holding);
+    // The shake's first readings pass as steady (the window's spread rises over a few) and blend into
+    // the smoothing: the tilt held is the one from before them.
+    EXPECT_LT((*monitor.gravity() - level).norm(), 1e-9) << "the held tilt is the last steady one, not the shake";
+    EXPECT_NE(monitor.detail().find("accelerates"), std::string::npos) << monitor.detail();
+    EXPECT_NE(monitor.detail().find("holding the tilt"), std::string::npos) << monitor.detail();
+    t = tilt_monitor_feed(monitor, t, 2.0, shaken);
+    EXPECT_EQ(monitor.trust(), TiltTrust::Unknown);
+    EXPECT_FALSE(monitor.gravity());
+    EXPECT_NE(monitor.detail().find("more than 2.0 s"), std::string::npos) << monitor.detail();
+}
+
+TEST(TiltMonitor, AStepOfLateralAccelerationIsCaughtByTheSpreadThoughTheMagnitudeBarelyMoves) {
+    TiltMonitor monitor;
+    const Eigen::Vector3d level(0, 0, 1);
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [&](double) { return level; });
+    // 0.1 g forward: |f| = 1.005 g, well inside the magnitude tolerance; the apparent vertical tilts 5.7 degrees.
+    const Eigen::Vector3d pushed(0.1, 0, 1);
+    bool caught = false;
+    for (int i = 0; i < 8 && !caught; ++i) {
+        monitor.observe(t, pushed);
+        t += kTiltMonitorStepUsec;
+        caught = monitor.trust() == TiltTrust::Holding;
+    }
+    EXPECT_TRUE(caught) << "spread " << monitor.spread_g();
+    EXPECT_LT((*monitor.gravity() - level).norm(), 1e-9) << "held level, not tilted by the push's 0.1 g";
+}
+
+TEST(TiltMonitor, AMagnitudeFarFromOneGIsNotSteadyAtOnce) {
+    TiltMonitor monitor;
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [](double) { return Eigen::Vector3d(0, 0, 1); });
+    monitor.observe(t, Eigen::Vector3d(0, 0, 1.3));  // a jolt upwards
+    EXPECT_EQ(monitor.trust(), TiltTrust::Holding);
+    EXPECT_NE(monitor.detail().find("1.300 g"), std::string::npos) << monitor.detail();
+}
+
+TEST(TiltMonitor, AnUncalibratedAccelerometerReadingOffOneGIsSteadyOnlyWithALearntReference) {
+    const Eigen::Vector3d off(0.02, -0.03, 1.08);  // offsets and scale of an uncalibrated MPU6050
+    TiltMonitor fixed;                             // reference 1 g
+    tilt_monitor_feed(fixed, 0, 1.0, [&](double) { return off; });
+    EXPECT_NE(fixed.trust(), TiltTrust::Steady);
+
+    TiltLimits learning;
+    learning.reference_g.reset();
+    TiltMonitor learnt(learning);
+    tilt_monitor_feed(learnt, 0, 1.0, [&](double) { return off; });
+    EXPECT_EQ(learnt.trust(), TiltTrust::Steady);
+    EXPECT_NEAR(learnt.reference_g(), off.norm(), 1e-6);
+}
+
+TEST(TiltMonitor, ANewStillPoseAfterMotionStartsFromItsOwnReadings) {
+    TiltMonitor monitor;
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [](double) { return Eigen::Vector3d(0, 0, 1); });
+    t = tilt_monitor_feed(monitor, t, 0.3, [](double s) { return Eigen::Vector3d(0.6 * std::sin(30 * s), 0, 1); });
+    ASSERT_NE(monitor.trust(), TiltTrust::Steady);
+    const Eigen::Vector3d tipped = tilt_monitor_pose(40);
+    // Trusted again a window's length (a quarter second) after the move ends.
+    t = tilt_monitor_feed(monitor, t, 0.3, [&](double) { return tipped; });
+    ASSERT_EQ(monitor.trust(), TiltTrust::Steady);
+    EXPECT_LT((*monitor.gravity() - tipped).norm(), 1e-12) << "no trace of the level pose before the motion";
+}
+
+TEST(TiltMonitor, AnUnusableReadingHoldsThenDropsTheTiltWithItsReason) {
+    TiltLimits limits;
+    limits.hold_usec = 500'000;
+    TiltMonitor monitor(limits);
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [](double) { return Eigen::Vector3d(0, 0, 1); });
+    monitor.observe_unusable(t, "the accelerometer over-ranged");
+    EXPECT_EQ(monitor.trust(), TiltTrust::Holding);
+    monitor.observe_unusable(t + 600'000, "the accelerometer over-ranged");
+    EXPECT_EQ(monitor.trust(), TiltTrust::Unknown);
+    EXPECT_NE(monitor.detail().find("over-ranged for more than 0.5 s"), std::string::npos) << monitor.detail();
+    monitor.observe(t + 700'000, Eigen::Vector3d::Constant(std::nan("")));
+    EXPECT_EQ(monitor.trust(), TiltTrust::Unknown);
+}
+
+}  // namespace
+}  // namespace magcald
