@@ -158,6 +158,7 @@ struct Session {
     std::optional<DaemonClient> daemon;
     std::optional<ChipModel> chip;  // the chip read directly (the daemon records its own)
     std::shared_ptr<sim::SimBoard> sim;  // the simulated board, when the source is a direct "sim"
+    std::optional<AccelModel> accel;     // the accelerometer read with it, when one answered
 };
 
 service::DaemonConfig load_daemon_config(const CalibrateOptions& options) {
@@ -204,10 +205,20 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
     DeviceOptions device{.path = path, .address = options.address, .chip = options.chip};
     if (!options.chip_given && config.chip) device.chip = std::string(chip_name(*config.chip));
     if (options.address == 0 && config.address) device.address = *config.address;
+    const chip::DeviceOpener opener = [path](std::uint8_t address) { return io::open_i2c_device(path, address); };
+    // GY-86/GY-87: the magnetometer answers only once the MPU's bypass is on.
+    if (const std::string bypass = chip::open_mpu_bypass(opener, config.accel_choice); !bypass.empty())
+        screen.text(bypass + ".\n");
     chip::Sensor sensor = open_sensor(device);
     session.chip = sensor.model();
-    session.source = std::make_unique<DirectSource>(std::move(sensor), io::demo_sleeper(path));
-    screen.text(fmt::format("Reading {} directly.\n", session.source->description()));
+    std::optional<chip::AccelSensor> accel = chip::AccelSensor::find(opener, config.accel_choice, nullptr);
+    if (accel) session.accel = accel->model();
+    auto direct = std::make_unique<DirectSource>(std::move(sensor), io::demo_sleeper(path), std::move(accel));
+    screen.text(fmt::format("Reading {} directly.\n", direct->description()));
+    if (session.accel)
+        screen.text(fmt::format("Accelerometer: {}, calibrated on the same faces (six positions).\n",
+                                accel_name(*session.accel)));
+    session.source = std::move(direct);
     return session;
 }
 
@@ -228,6 +239,23 @@ std::string introduction(const std::optional<CalibrationMethod>& method) {
     return fmt::format("Calibration, method {}: a free rotation, then the six faces of the brick. {}{}.\n{}",
                        method_label(method), keys, method ? "" : ", f = finish after the free rotation (no brick)",
                        faces);
+}
+
+// The accelerometer's six-position calibration from the faces' mean readings, into `cal`; the
+// words for the report. A refusal leaves the magnetometer's calibration as it is.
+std::string calibrate_accelerometer(const Procedure& procedure, AccelModel model, Calibration& cal) {
+    const std::vector<AccelPose> poses = procedure.accel_poses();
+    try {
+        AccelFit fit = fit_six_position(poses);
+        fit.calibration.model = model;
+        cal.accel = fit.calibration;
+        return fmt::format("Accelerometer: {} calibrated on the six faces: residual {:.1f} mg, expected tilt error "
+                           "{:.2f} deg.\n",
+                           accel_name(model), 1000.0 * fit.rms_residual_g, fit.calibration.expected_tilt_error_deg);
+    } catch (const FitError& e) {
+        cal.accel.reset();
+        return fmt::format("Accelerometer: not calibrated ({}); the magnetometer's calibration stands.\n", e.what());
+    }
 }
 
 enum class Outcome { Review, Quit, Interrupted };
@@ -515,6 +543,7 @@ int run_calibrate(const CalibrateOptions& options) {
             }
             cal->date = utc_timestamp_now();
             if (expected) cal->location = expected->position;
+            if (session.accel) screen.text(calibrate_accelerometer(procedure, *session.accel, *cal));
             verdict = judge_calibration(*cal);
             screen.text(std::string(faces_only(options.method) ? "\nAll faces done.\n" : "\nAll steps done.\n") + chosen +
                         format_report(*cal, *verdict));

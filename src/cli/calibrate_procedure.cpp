@@ -60,6 +60,8 @@ std::vector<Notice> Procedure::take_notices() {
 
 void Procedure::start_step() {
     measuring_.clear();
+    accel_sum_.setZero();
+    accel_count_ = 0;
     told_not_turning_ = false;
     const TurnCoverageOptions turn{36, counts_from_ut(4.0)};
     for (int axis = 0; axis < 3; ++axis) as_if_up_[static_cast<std::size_t>(axis)] = TurnCoverage(axis, turn);
@@ -144,6 +146,8 @@ void Procedure::feed(const RawReading& reading) {
 void Procedure::begin_measuring() {
     phase_ = Phase::Measuring;
     measuring_.clear();
+    accel_sum_.setZero();
+    accel_count_ = 0;
     measuring_start_mean_ = live_.spread().mean;
 }
 
@@ -169,6 +173,7 @@ void Procedure::feed_measuring(const RawReading& reading) {
                       "Hold it still and press Enter to measure it again.");
     }
     measuring_.push_back({reading.counts, step().face, step().turn_deg()});
+    add_accel(reading);
     if (static_cast<int>(measuring_.size()) < options_.samples_per_position) return;
 
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -215,6 +220,7 @@ void Procedure::feed_turning(const RawReading& reading) {
     if (reading.saturated) return reject(Notice::Kind::Saturated, "");
     for (auto& view : as_if_up_) view.add(reading.counts);
     measuring_.push_back({reading.counts, step().face, std::nullopt});
+    add_accel(reading);
     // Less than a tenth of the way after a few seconds, and no reading has moved: the brick is
     // not being turned (readings that move while the turn does not fill: the wrong face is up,
     // said once that is sure).
@@ -404,7 +410,9 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
     } else {
         message = fmt::format("Face {}, position {} taken.", face_name(done.face), done.position == 0 ? "0" : "180");
     }
-    taken_.push_back({std::move(samples), mean, face_centre});
+    std::optional<Eigen::Vector3d> accel_mean;
+    if (accel_count_ > 0 && !done.free_rotation) accel_mean = accel_sum_ / accel_count_;
+    taken_.push_back({std::move(samples), mean, face_centre, accel_mean});
     suspect_face_step_.reset();
     ++current_;
     notify(Notice::Kind::Taken, std::move(message));
@@ -471,6 +479,24 @@ double Procedure::progress() const {
     if (phase_ == Phase::Turning) return std::min(1.0, turn().fraction() / options_.coverage_target);
     if (phase_ == Phase::Rotating) return std::min(1.0, free_coverage() / options_.free_coverage_target);
     return 0.0;
+}
+
+void Procedure::add_accel(const RawReading& reading) {
+    if (!reading.accel_g || !reading.accel_g->allFinite()) return;
+    accel_sum_ += *reading.accel_g;
+    ++accel_count_;
+}
+
+std::vector<AccelPose> Procedure::accel_poses() const {
+    std::vector<AccelPose> poses;
+    for (std::size_t i = 0; i < taken_.size(); ++i) {
+        if (!taken_[i].accel_mean) continue;
+        const Face face = steps_[i].face;
+        Eigen::Vector3d up = Eigen::Vector3d::Zero();
+        up[face_axis(face)] = face_sign(face);
+        poses.push_back({up, *taken_[i].accel_mean});
+    }
+    return poses;
 }
 
 Samples Procedure::samples() const {

@@ -36,19 +36,45 @@ chip::Sensor configured(chip::Sensor sensor) {
     return sensor;
 }
 
+// As fast as the magnetometer is read, at the range and filter a still brick wants.
+void configure_accel(std::optional<chip::AccelSensor>& accel) {
+    if (accel) accel->chip().configure(chip::AccelSettings{.range_g = 2, .filter_hz = {}, .sample_rate_hz = 75});
+}
+
+std::optional<chip::AccelSensor> configured(std::optional<chip::AccelSensor> accel) {
+    configure_accel(accel);
+    return accel;
+}
+
 }  // namespace
 
-DirectSource::DirectSource(chip::Sensor sensor, chip::Magnetometer::Sleeper sleeper)
-    : sensor_(configured(std::move(sensor))), sleeper_(std::move(sleeper)) {}
+DirectSource::DirectSource(chip::Sensor sensor, chip::Magnetometer::Sleeper sleeper,
+                           std::optional<chip::AccelSensor> accel)
+    : sensor_(configured(std::move(sensor))), sleeper_(std::move(sleeper)), accel_(configured(std::move(accel))) {}
 
 RawReading DirectSource::next() {
     const chip::Measurement reading = sensor_.chip().read(sleeper_);
     RawReading raw = raw_reading_from_counts(reading.raw, sensor_.model());
     raw.saturated = reading.saturated;  // the driver's word (an OVL without a rail counts too)
+    if (accel_) {
+        if (const std::optional<chip::AccelMeasurement> a = accel_->chip().collect()) {
+            // A saturated accelerometer axis is NaN: the reading then carries none.
+            last_accel_ = a->saturated ? std::nullopt : std::optional<Eigen::Vector3d>(a->g);
+        }
+        raw.accel_g = last_accel_;
+    }
     return raw;
 }
 
-void DirectSource::recover() { configure_for_calibration(sensor_); }
+std::optional<AccelModel> DirectSource::accel_model() const {
+    if (!accel_) return std::nullopt;
+    return accel_->model();
+}
+
+void DirectSource::recover() {
+    configure_for_calibration(sensor_);
+    configure_accel(accel_);
+}
 
 double DirectSource::gain_lsb_per_gauss() const { return sensor_.chip().gain_lsb_per_gauss(); }
 

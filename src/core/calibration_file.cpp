@@ -230,13 +230,61 @@ void set_altitude(Calibration& cal, std::string_view value) {
     location(cal).altitude_km = parse_in_range(value, kWmmMinAltitudeKm, kWmmMaxAltitudeKm, "km");
 }
 
+// An accelerometer's correction is a scale near 1 (3 % off at most on an MPU6050), a few
+// percent of cross-axis and a mount rotation; its zero-g offset is under 0.1 g.
+constexpr double kMaxAccelMatrixEntry = 2.0;
+constexpr double kMinAccelSingularValue = 0.5;
+constexpr double kMaxAccelOffsetG = 0.5;
+
+AccelCalibration& accel(Calibration& cal) {
+    if (!cal.accel) cal.accel = AccelCalibration{};
+    return *cal.accel;
+}
+
+void set_accel_chip(Calibration& cal, std::string_view value) {
+    const std::optional<AccelModel> model = parse_accel_name(value);
+    if (!model)
+        throw ParseError(fmt::format("unknown accelerometer {} (known: {})", quote_for_message(value),
+                                     known_accel_names()));
+    accel(cal).model = *model;
+}
+
+void set_accel_matrix(Calibration& cal, std::string_view value) {
+    const std::vector<double> m = parse_numbers(value, 9, "3x3 row-major");
+    const Eigen::Matrix3d matrix = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(m.data());
+    if (matrix.cwiseAbs().maxCoeff() > kMaxAccelMatrixEntry)
+        throw ParseError(fmt::format("an entry beyond {} is not a plausible accelerometer correction",
+                                     kMaxAccelMatrixEntry));
+    const Eigen::Vector3d singular = Eigen::JacobiSVD<Eigen::Matrix3d>(matrix).singularValues();
+    if (singular(2) < kMinAccelSingularValue)
+        throw ParseError(fmt::format("the matrix is singular or nearly so (smallest singular value {}, minimum {})",
+                                     singular(2), kMinAccelSingularValue));
+    if (matrix.determinant() < 0)
+        throw ParseError("the matrix is a reflection (determinant < 0): it would turn the vertical upside down "
+                         "on one axis");
+    accel(cal).matrix = matrix;
+}
+
+void set_accel_offset(Calibration& cal, std::string_view value) {
+    const std::vector<double> o = parse_numbers(value, 3, "x y z in g");
+    const Eigen::Vector3d offset(o[0], o[1], o[2]);
+    if (offset.norm() > kMaxAccelOffsetG)
+        throw ParseError(fmt::format("an offset of {:.3f} g is not a plausible zero-g offset (at most {} g)",
+                                     offset.norm(), kMaxAccelOffsetG));
+    accel(cal).offset_g = offset;
+}
+
+void set_accel_tilt_error(Calibration& cal, std::string_view value) {
+    accel(cal).expected_tilt_error_deg = parse_non_negative(value);
+}
+
 struct KeySpec {
     std::string_view name;
     bool required;
     void (*apply)(Calibration&, std::string_view);
 };
 
-constexpr std::array<KeySpec, 20> kKeys{{
+constexpr std::array<KeySpec, 24> kKeys{{
     {"Method", true, set_method},
     {"Matrix", true, set_matrix},
     {"Offset", true, set_offset},
@@ -257,6 +305,10 @@ constexpr std::array<KeySpec, 20> kKeys{{
     {"Latitude", false, set_latitude},
     {"Longitude", false, set_longitude},
     {"AltitudeKm", false, set_altitude},
+    {"AccelChip", false, set_accel_chip},
+    {"AccelMatrix", false, set_accel_matrix},
+    {"AccelOffsetG", false, set_accel_offset},
+    {"AccelExpectedTiltErrorDeg", false, set_accel_tilt_error},
 }};
 
 std::string known_key_list() {
@@ -304,6 +356,16 @@ void check_location_keys(const std::set<std::string_view>& seen) {
     }
 }
 
+// An accelerometer's calibration is its chip, matrix and offset together.
+void check_accel_keys(const std::set<std::string_view>& seen) {
+    const bool chip = seen.contains("AccelChip"), matrix = seen.contains("AccelMatrix"),
+               offset = seen.contains("AccelOffsetG");
+    if ((chip || matrix || offset || seen.contains("AccelExpectedTiltErrorDeg")) && !(chip && matrix && offset))
+        throw ParseError(fmt::format("an accelerometer calibration needs AccelChip, AccelMatrix and AccelOffsetG "
+                                     "together in section [{}]",
+                                     kSection));
+}
+
 // What a calibration says as a whole, beyond each key: identity means no correction at all.
 void check_consistency(const Calibration& cal) {
     if (cal.method == CalibrationMethod::Identity &&
@@ -349,6 +411,11 @@ constexpr std::string_view kFileHeader =
 #                       corrected field was scaled to; absent when the place was not given
 #   Latitude Longitude  the place (degrees, geodetic, east positive) and its height above the
 #   AltitudeKm          WGS-84 ellipsoid (km); Latitude and Longitude come together
+#   AccelChip           the accelerometer calibrated in the same run (MPU6050, MPU6500, MPU9250,
+#                       ADXL345); with AccelMatrix and AccelOffsetG:
+#                           specific force (g, body frame) = AccelMatrix * (raw_g - AccelOffsetG)
+#                       raw_g being the chip's counts over its nominal LSB per g
+#   AccelExpectedTiltErrorDeg  the tilt error the accelerometer's fit expects to leave (degrees)
 )";
 
 }  // namespace
@@ -381,6 +448,7 @@ Calibration parse_calibration(std::string_view text, std::string_view source_nam
     }
     try {
         check_location_keys(seen);
+        check_accel_keys(seen);
         check_consistency(cal);
     } catch (const ParseError& e) {
         throw ParseError(fmt::format("{}: {}", source_name, e.what()));
@@ -420,6 +488,7 @@ Calibration calibration_from_parts(std::span<const double> matrix, std::span<con
         apply_entry(cal, seen, IniEntry{kSection, key.name, key.value, 0});
     }
     check_location_keys(seen);
+    check_accel_keys(seen);
     check_consistency(cal);
     return cal;
 }
@@ -455,6 +524,17 @@ std::string format_calibration(const Calibration& cal, std::string_view writer) 
         out += fmt::format("Latitude={}\n", cal.location->latitude_deg);
         out += fmt::format("Longitude={}\n", cal.location->longitude_deg);
         out += fmt::format("AltitudeKm={}\n", cal.location->altitude_km);
+    }
+    if (cal.accel && cal.accel->model) {
+        const Eigen::Matrix3d& m = cal.accel->matrix;
+        const std::array<double, 9> accel_matrix{m(0, 0), m(0, 1), m(0, 2), m(1, 0), m(1, 1),
+                                                 m(1, 2), m(2, 0), m(2, 1), m(2, 2)};
+        const std::array<double, 3> accel_offset{cal.accel->offset_g.x(), cal.accel->offset_g.y(),
+                                                 cal.accel->offset_g.z()};
+        out += fmt::format("AccelChip={}\n", accel_name(*cal.accel->model));
+        out += fmt::format("AccelMatrix={}\n", format_numbers(accel_matrix));
+        out += fmt::format("AccelOffsetG={}\n", format_numbers(accel_offset));
+        out += fmt::format("AccelExpectedTiltErrorDeg={}\n", cal.accel->expected_tilt_error_deg);
     }
     return out;
 }

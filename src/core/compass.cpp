@@ -28,7 +28,11 @@ CompassSample compute_sample(const RawSample& raw, const CompassSettings& settin
 }
 
 Eigen::Vector3d body_specific_force(const Eigen::Vector3d& raw_g, const CompassSettings& settings) {
-    return settings.accel_mount * apply_accel_calibration(settings.accel_calibration, raw_g);
+    // A calibration made on the brick's faces maps the accelerometer into the brick's frame,
+    // its mounting included, as the magnetometer's maps the field: the body is `mount` away
+    // from both. Uncalibrated, the configured accel_mount turns it onto the magnetometer first.
+    if (settings.accel_calibration.is_identity()) return settings.mount * settings.accel_mount * raw_g;
+    return settings.mount * apply_accel_calibration(settings.accel_calibration, raw_g);
 }
 
 std::string apply_tilt(CompassSample& sample, const std::optional<Eigen::Vector3d>& gravity_g,

@@ -98,6 +98,8 @@ private:
     void apply_config(const DaemonConfig& config);
     void load_calibration_file(bool at_startup);
     void apply_calibration(const Calibration& cal);
+    void apply_accel_calibration(const Calibration& cal);
+    void update_tilt_limits();
     void connect_bus();
     bool try_reconnect();
     void schedule_reconnect(std::uint64_t delay_usec);
@@ -155,6 +157,7 @@ private:
     std::string accel_absent_;     // why there is no accelerometer (Chip=auto found none), or empty
     std::string bypass_words_;     // the last bypass attempt's words, to log a change once
     std::string heading_problem_;  // why the last sample has no tilt-compensated heading, or empty
+    std::string accel_calibration_problem_;  // why the file's accelerometer calibration is not applied
     std::uint64_t last_status_usec_ = 0;
     WmmSource wmm_;
     LocationEstimate location_;
@@ -178,11 +181,7 @@ void Daemon::apply_config(const DaemonConfig& config) {
     config_ = config;
     compass_.mount = config_.mount_matrix();
     compass_.accel_mount = config_.accel_mount_matrix();
-    TiltLimits limits;
-    limits.hold_usec = static_cast<std::uint64_t>(std::llround(config_.tilt_hold_sec * 1e6));
-    // An uncalibrated accelerometer reads up to about 1.1 g at rest: its reference is learnt.
-    if (compass_.accel_calibration.is_identity()) limits.reference_g.reset();
-    tilt_.set_limits(limits);
+    update_tilt_limits();
     compass_.declination_deg = config_.declination_deg;
     state_.declination_deg = config_.declination_deg;
     state_.sample_rate_hz = config_.sample_rate_hz;
@@ -254,8 +253,39 @@ void Daemon::forget_field() {
     state_.disturbance_percent = kNaN;
 }
 
+void Daemon::update_tilt_limits() {
+    TiltLimits limits;
+    limits.hold_usec = static_cast<std::uint64_t>(std::llround(config_.tilt_hold_sec * 1e6));
+    // An uncalibrated accelerometer reads up to about 1.1 g at rest: its reference is learnt.
+    if (compass_.accel_calibration.is_identity()) limits.reference_g.reset();
+    tilt_.set_limits(limits);
+}
+
+// The accelerometer's part of a calibration belongs to the accelerometer family it was made
+// with: another one's is refused (its readings then used uncalibrated), saying so.
+void Daemon::apply_accel_calibration(const Calibration& cal) {
+    accel_calibration_problem_.clear();
+    AccelCalibration applied;
+    if (cal.accel) {
+        const std::optional<AccelModel> made_with = cal.accel->model;
+        if (made_with && state_.accel_chip && !same_accel_family(*made_with, *state_.accel_chip)) {
+            accel_calibration_problem_ = fmt::format(
+                "the accelerometer calibration in {} was made with a {}, but the accelerometer found is a {}: its "
+                "readings are used uncalibrated (run magcald calibrate)",
+                config_.calibration_path, accel_name(*made_with), accel_name(*state_.accel_chip));
+            log(LogLevel::Warning, "{}", accel_calibration_problem_);
+        } else {
+            applied = *cal.accel;
+        }
+    }
+    const bool changed = applied.is_identity() != compass_.accel_calibration.is_identity();
+    compass_.accel_calibration = applied;
+    if (changed) update_tilt_limits();
+}
+
 void Daemon::apply_calibration(const Calibration& cal) {
     compass_.calibration = cal;
+    apply_accel_calibration(cal);
     // Identity is the raw field: no calibration, whoever wrote the file saying so.
     const bool calibrated = cal.method != CalibrationMethod::Identity;
     state_.calibrated = calibrated;
@@ -313,7 +343,8 @@ void Daemon::apply_file_calibration() {
 
 std::string Daemon::running_detail() const {
     std::string detail;
-    for (const std::string* part : {&heading_problem_, &calibration_problem_, &location_.warning})
+    for (const std::string* part :
+         {&heading_problem_, &calibration_problem_, &accel_calibration_problem_, &location_.warning})
         if (!part->empty()) detail += (detail.empty() ? "" : "; ") + *part;
     return detail;
 }
@@ -472,6 +503,7 @@ void Daemon::on_accel_event(std::uint64_t now_usec, const AccelEvent& event) {
         state_.accel_address = accel_->address();
         log(LogLevel::Info, "found a {} accelerometer at address {:#04x}: the heading is tilt-compensated",
             accel_name(*accel_->model()), accel_->address());
+        apply_accel_calibration(compass_.calibration);
     }
     if (!event.reinitialised.empty())
         log(LogLevel::Warning, "accelerometer read-back: {}; configured again", event.reinitialised);

@@ -2,6 +2,7 @@
 // "sim" device), or through the running daemon's ReadRaw when the daemon owns the sensor.
 #pragma once
 
+#include "magcald/chip/accel_sensor.hpp"
 #include "magcald/chip/sensor.hpp"
 #include "magcald/cli/calibrate_procedure.hpp"
 #include "magcald/i2c/device.hpp"
@@ -33,16 +34,22 @@ public:
     // Configures the chip found (its default gain, as fast as it goes up to 75 Hz, 8x
     // averaging on an HMC5883L): the noise the stillness test expects.
     // `sleeper` waits for the next reading (empty: a real sleep; on a faster simulator, shorter).
-    explicit DirectSource(chip::Sensor sensor, chip::Magnetometer::Sleeper sleeper = {});
+    // With an accelerometer, each reading carries its reading too (one more transaction).
+    explicit DirectSource(chip::Sensor sensor, chip::Magnetometer::Sleeper sleeper = {},
+                          std::optional<chip::AccelSensor> accel = std::nullopt);
     RawReading next() override;
     double gain_lsb_per_gauss() const override;
     std::string description() const override;
     // Configures the chip again: one that lost power came back with its reset defaults.
     void recover() override;
 
+    std::optional<AccelModel> accel_model() const;
+
 private:
     chip::Sensor sensor_;
     chip::Magnetometer::Sleeper sleeper_;
+    std::optional<chip::AccelSensor> accel_;
+    std::optional<Eigen::Vector3d> last_accel_;  // the latest reading, for a collect with nothing new
 };
 
 // Readings through the daemon's ReadRaw, in small batches.

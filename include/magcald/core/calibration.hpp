@@ -1,6 +1,7 @@
 // A calibration: corrected = Matrix * (raw_uT - Offset), with raw_uT = counts * 100 / gain.
 #pragma once
 
+#include "magcald/core/accel_calibration.hpp"
 #include "magcald/core/chip_model.hpp"
 #include "magcald/core/samples.hpp"
 #include "magcald/core/wmm.hpp"
@@ -95,6 +96,8 @@ struct Calibration {
     // known (FitOptions::expected_field_ut), and the place it came from.
     std::optional<double> expected_field_ut;
     std::optional<GeodeticPosition> location;
+    // The accelerometer's calibration, made in the same run (its model is the chip it belongs to).
+    std::optional<AccelCalibration> accel;
 };
 
 // Applies a calibration to a raw reading in microtesla.

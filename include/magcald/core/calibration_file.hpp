@@ -7,6 +7,7 @@
 //   Chip=HMC5883L
 //   Date=2026-12-13T16:00:00Z
 //   FieldSpreadPercent=... MeanFieldUT=... AxisAnglesDeg=... VerticalFieldUT=... NoiseUT=... Samples=...
+//   AccelChip=MPU6050 AccelMatrix=... AccelOffsetG=... AccelExpectedTiltErrorDeg=...  (together, optional)
 #pragma once
 
 #include "magcald/core/calibration.hpp"

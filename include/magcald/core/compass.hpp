@@ -28,7 +28,9 @@ struct CompassSettings {
     Calibration calibration;                              // identity when uncalibrated
     Eigen::Matrix3d mount = Eigen::Matrix3d::Identity();  // sensor -> body
     double declination_deg = 0.0;
-    // The accelerometer's: corrected = accel_mount * accel_calibration(raw_g), body frame.
+    // The accelerometer's (body_specific_force): its calibration maps it into the frame the
+    // magnetometer's calibration maps the field into (the brick's); accel_mount (accelerometer
+    // to magnetometer frame) is used instead while it is uncalibrated.
     AccelCalibration accel_calibration;
     Eigen::Matrix3d accel_mount = Eigen::Matrix3d::Identity();
 };
@@ -54,7 +56,8 @@ struct CompassSample {
 // A saturated reading gives valid=false and NaN values, the raw counts kept.
 CompassSample compute_sample(const RawSample& raw, const CompassSettings& settings, std::uint64_t timestamp_usec);
 
-// An accelerometer reading (raw g) in the body frame: accel_mount * calibration.
+// An accelerometer reading (raw g) in the body frame: mount * calibration(raw_g), or
+// mount * accel_mount * raw_g while uncalibrated.
 Eigen::Vector3d body_specific_force(const Eigen::Vector3d& raw_g, const CompassSettings& settings);
 
 // The accelerometer's verdict on a valid sample: with a trusted specific force (body frame, g)

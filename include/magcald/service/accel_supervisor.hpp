@@ -11,6 +11,7 @@
 // auxiliary bus), which the daemon asks for before every magnetometer set-up.
 #pragma once
 
+#include "magcald/chip/accel_sensor.hpp"
 #include "magcald/chip/accelerometer.hpp"
 #include "magcald/chip/probe.hpp"
 #include "magcald/i2c/device.hpp"
@@ -47,7 +48,7 @@ public:
     void reconfigure(const chip::AccelSettings& settings);
 
     bool enabled() const { return choice_.mode != chip::AccelChoice::Mode::None; }
-    bool ready() const { return chip_ != nullptr; }
+    bool ready() const { return sensor_.has_value(); }
     std::optional<AccelModel> model() const { return found_model_; }
     std::uint8_t address() const { return found_address_; }
     int reinitialisations() const { return reinitialisations_; }
@@ -56,19 +57,17 @@ public:
     // Opens the bypass of an MPU that answers at the choice's MPU addresses. Returns the words
     // of what it did ("the I2C bypass of the MPU6050 at 0x68 is on") or of why it could not;
     // empty when no MPU answered (nothing to do).
-    std::string open_bypass();
+    std::string open_bypass() const { return enabled() ? chip::open_mpu_bypass(open_device_, choice_) : std::string(); }
 
 private:
     AccelEvent set_up(std::uint64_t now_usec);
     AccelEvent collect(std::uint64_t now_usec);
     AccelEvent fail(std::uint64_t now_usec, AccelEvent::Kind kind, std::string what, std::uint64_t retry_usec);
-    void drop();
 
     chip::DeviceOpener open_device_;
     chip::AccelChoice choice_;
     chip::AccelSettings settings_;
-    std::unique_ptr<i2c::Device> device_;          // declared before the driver: destroyed after it
-    std::unique_ptr<chip::Accelerometer> chip_;
+    std::optional<chip::AccelSensor> sensor_;
     std::uint64_t first_data_at_usec_ = 0;
     std::uint64_t retry_at_usec_ = 0;
     int since_check_ = 0;

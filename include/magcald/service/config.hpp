@@ -52,7 +52,8 @@ struct DaemonConfig {
     // [Accelerometer]: Chip=auto (the default: probe, run without one when nothing answers),
     // none, or a chip (MPU6050, MPU6500, MPU9250, ADXL345); Address= narrows the probe.
     chip::AccelChoice accel_choice;
-    // Accelerometer frame to body frame, degrees, as [Sensor] MountRotation= (roll pitch yaw).
+    // Accelerometer frame to magnetometer frame, degrees (roll pitch yaw, as [Sensor]
+    // MountRotation=), for an uncalibrated accelerometer: `magcald calibrate` measures it.
     Eigen::Vector3d accel_mount_rotation_deg = Eigen::Vector3d::Zero();
     int accel_range_g = 2;                  // Range= 2 4 8 16
     std::optional<double> accel_filter_hz;  // Filter= low-pass bandwidth, Hz; nullopt: the driver's

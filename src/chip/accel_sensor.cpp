@@ -1,0 +1,82 @@
+#include "magcald/chip/accel_sensor.hpp"
+
+#include "magcald/core/error.hpp"
+
+#include <fmt/format.h>
+
+#include <cerrno>
+
+namespace magcald::chip {
+namespace {
+
+bool nothing_there(int error_number) {
+    return error_number == ENXIO || error_number == EREMOTEIO || error_number == ENODEV;
+}
+
+void note(AccelSearch& search, std::uint8_t address, const std::string& what) {
+    search.tried += fmt::format("{}{:#04x}: {}", search.tried.empty() ? "" : "; ", address, what);
+}
+
+}  // namespace
+
+AccelSensor::AccelSensor(std::unique_ptr<i2c::Device> device, std::unique_ptr<Accelerometer> chip)
+    : device_(std::move(device)), chip_(std::move(chip)) {}
+
+AccelSensor::~AccelSensor() = default;
+
+std::optional<AccelSensor> AccelSensor::find(const DeviceOpener& open, const AccelChoice& choice, AccelSearch* search) {
+    AccelSearch local;
+    AccelSearch& found = search ? *search : local;
+    found = AccelSearch{};
+    for (const auto& [model, address] : accel_probe_order(choice)) {
+        try {
+            std::unique_ptr<i2c::Device> device = open(address);
+            std::string why_not;
+            if (std::unique_ptr<Accelerometer> chip = probe_accelerometer(model, *device, address, &why_not))
+                return AccelSensor(std::move(device), std::move(chip));
+            found.all_silent = false;
+            note(found, address, why_not);
+        } catch (const i2c::BusError& e) {
+            if (e.error_number() == ENOENT) throw;  // no bus at all: the same at every address
+            if (!nothing_there(e.error_number())) found.all_silent = false;
+            note(found, address, nothing_there(e.error_number()) ? std::string("nothing answered") : std::string(e.what()));
+        }
+    }
+    return std::nullopt;
+}
+
+std::string open_mpu_bypass(const DeviceOpener& open, const AccelChoice& choice) {
+    for (const auto& [model, address] : accel_probe_order(choice)) {
+        if (model == AccelModel::Adxl345) continue;
+        try {
+            std::unique_ptr<i2c::Device> device = open(address);
+            std::string why_not;
+            const std::unique_ptr<Accelerometer> chip = probe_accelerometer(model, *device, address, &why_not);
+            if (!chip) continue;
+            enable_mpu_bypass(*device);
+            return fmt::format("the I2C bypass of the {} at {:#04x} is on (on GY-86 and GY-87 boards the magnetometer "
+                               "answers only then)",
+                               accel_name(chip->model()), address);
+        } catch (const i2c::BusError& e) {
+            if (nothing_there(e.error_number()) || e.error_number() == ENOENT) continue;
+            return fmt::format("cannot open the I2C bypass of the MPU at {:#04x}: {}", address, e.what());
+        } catch (const Error& e) {
+            return fmt::format("cannot open the I2C bypass of the MPU at {:#04x}: {}", address, e.what());
+        }
+    }
+    return {};
+}
+
+std::string describe_accel_choice(const AccelChoice& choice) {
+    switch (choice.mode) {
+        case AccelChoice::Mode::None: return "none";
+        case AccelChoice::Mode::Auto:
+            return choice.address ? fmt::format("auto at {:#04x}", *choice.address) : std::string("auto");
+        case AccelChoice::Mode::Fixed: break;
+    }
+    std::string text = choice.model ? std::string(accel_name(*choice.model)) : std::string("auto");
+    if (choice.address) text += fmt::format(" at {:#04x}", *choice.address);
+    return text;
+}
+
+}  // namespace magcald::chip
