@@ -1,0 +1,194 @@
+// InvenSense MPU6050 accelerometer driver over the abstract I2C device (tilt.md section 2;
+// "RM" is the register map RM-MPU-6000A-00 rev 4.2, "PS" the product specification
+// PS-MPU-6000A-00 rev 3.4). The MPU6500 and MPU9250 share these accelerometer registers and
+// are told apart by WHO_AM_I only; the gyroscope is left as the chip has it.
+//
+// Layers, as in the magnetometer drivers:
+//   - pure functions (static, no bus): settings -> register bytes, a 6-byte data block ->
+//     counts / g / saturation, the self-test's factory trim from its 5-bit codes;
+//   - single transactions: probe() (WHO_AM_I), collect() (ONE block read 0x3B..0x40);
+//   - self_test(), the one part that waits, through an injectable Sleeper.
+//
+// The chip may be the gate to a magnetometer (GY-86/87: enable_mpu_bypass() in
+// accelerometer.hpp), so configure() never resets it and never touches USER_CTRL or
+// INT_PIN_CFG: a DEVICE_RESET would close the bypass and hide the magnetometer behind it.
+#pragma once
+
+#include "magcald/core/accel_model.hpp"
+#include "magcald/i2c/device.hpp"
+
+#include <Eigen/Core>
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+
+namespace magcald::chip {
+
+class Mpu6050 {
+public:
+    static constexpr std::uint8_t kAddressLow = 0x68;   // AD0 low (most boards)
+    static constexpr std::uint8_t kAddressHigh = 0x69;  // AD0 high
+    static constexpr std::int16_t kSaturatedLow = -32768, kSaturatedHigh = 32767;
+
+    enum class Register : std::uint8_t {
+        SelfTestX = 0x0D,  // XA_TEST[4:2] in bits 7:5, XG_TEST in 4:0 (RM 4.1)
+        SelfTestY = 0x0E,
+        SelfTestZ = 0x0F,
+        SelfTestA = 0x10,  // XA_TEST[1:0] bits 5:4, YA_TEST[1:0] 3:2, ZA_TEST[1:0] 1:0
+        SampleRateDivider = 0x19,
+        Config = 0x1A,  // EXT_SYNC_SET[5:3], DLPF_CFG[2:0]
+        GyroConfig = 0x1B,
+        AccelConfig = 0x1C,  // XA/YA/ZA_ST b7/6/5, AFS_SEL[4:3]
+        IntPinConfig = 0x37,
+        AccelXHigh = 0x3B,  // X Y Z big-endian 0x3B..0x40: one burst is one sampling instant (RM 4.17)
+        AccelXLow = 0x3C,
+        AccelYHigh = 0x3D,
+        AccelYLow = 0x3E,
+        AccelZHigh = 0x3F,
+        AccelZLow = 0x40,
+        TemperatureHigh = 0x41,
+        TemperatureLow = 0x42,
+        GyroXHigh = 0x43,  // ..0x48
+        UserControl = 0x6A,
+        PowerManagement1 = 0x6B,
+        WhoAmI = 0x75,
+    };
+    enum class PowerManagement1 : std::uint8_t {
+        ClockGyroXPll = 0x01,  // CLKSEL 1: RM recommends a gyro PLL over the 8 MHz oscillator
+        TemperatureDisable = 0x08,
+        Cycle = 0x20,
+        Sleep = 0x40,  // set at power-on: the chip starts asleep
+        DeviceReset = 0x80,
+    };
+    enum class UserControl : std::uint8_t { I2cMasterEnable = 0x20 };
+    enum class IntPinConfig : std::uint8_t { I2cBypassEnable = 0x02 };
+    enum class AccelConfig : std::uint8_t { ZSelfTest = 0x20, YSelfTest = 0x40, XSelfTest = 0x80 };
+    enum class WhoAmI : std::uint8_t { Mpu6050 = 0x68, Mpu6500 = 0x70, Mpu9250 = 0x71 };
+
+    // AFS_SEL codes.
+    enum class Range : std::uint8_t { G2 = 0, G4 = 1, G8 = 2, G16 = 3 };
+    // DLPF_CFG codes: the accelerometer's bandwidth 260 184 94 44 21 10 5 Hz (RM 4.3).
+    enum class Filter : std::uint8_t { Hz260 = 0, Hz184 = 1, Hz94 = 2, Hz44 = 3, Hz21 = 4, Hz10 = 5, Hz5 = 6 };
+
+    // A compass samples at 15 Hz or so and wants a still, quiet vertical: 21 Hz halves the
+    // noise power of 44 Hz (2.3 mg against 3.3 mg, tilt.md section 2) and lets less
+    // vibration alias into the samples; its 8.5 ms delay does not matter at that rate.
+    static constexpr Filter kDefaultFilter = Filter::Hz21;
+
+    struct Settings {
+        Range range = Range::G2;
+        Filter filter = kDefaultFilter;
+        std::uint8_t sample_rate_divider = 0;  // rate = gyro output rate / (1 + divider)
+        bool operator==(const Settings&) const = default;
+    };
+
+    struct Reading {
+        std::array<std::int16_t, 3> raw{};                  // X Y Z as read
+        Eigen::Vector3d g = Eigen::Vector3d::Zero();        // raw / lsb_per_g; NaN on a saturated axis
+        std::array<bool, 3> saturated{};                    // at -32768 or +32767
+        double lsb_per_g = 0;
+        bool any_saturated() const { return saturated[0] || saturated[1] || saturated[2]; }
+    };
+
+    struct SelfTestAxis {
+        int trim_code = 0;       // the 5-bit factory code
+        double factory_trim = 0;  // FT, counts at +-8 g (0 when the code is 0: no trim stored)
+        double off = 0, on = 0;  // mean counts at +-8 g, self-test off / on
+        double response() const { return on - off; }  // STR
+        double change() const;  // (STR - FT) / FT; NaN without a trim
+    };
+    struct SelfTestResult {
+        bool passed = false;
+        std::array<SelfTestAxis, 3> axes{};
+        std::string summary;  // one line in words
+        std::string details;  // a table, lines ending in newlines
+    };
+
+    using Sleeper = std::function<void(std::chrono::microseconds)>;
+    static Sleeper real_sleeper();
+
+    // Reads WHO_AM_I only and writes nothing; nullopt for a value that is none of 0x68 (MPU6050),
+    // 0x70 (MPU6500), 0x71 (MPU9250). A NACK propagates as i2c::BusError with the address hint.
+    static std::optional<Mpu6050> probe(i2c::Device& device, Sleeper sleeper = {});
+    // Why probe() said no, in words (reads WHO_AM_I again).
+    static std::string probe_error(i2c::Device& device);
+    static std::optional<AccelModel> model_for_who_am_i(std::uint8_t who_am_i);
+    static std::string describe_who_am_i_mismatch(const std::string& device_description, std::uint8_t who_am_i);
+
+    AccelModel model() const { return model_; }
+
+    // Wakes the chip (PWR_MGMT_1 = CLKSEL 1, nothing else: no reset, no sleep), then CONFIG,
+    // SMPLRT_DIV and ACCEL_CONFIG. Validates before any write.
+    void configure(const Settings& settings);
+    const Settings& settings() const { return settings_; }
+    bool configured() const { return configured_; }
+
+    // ONE block read of 0x3B..0x40. The data registers hold the latest sample; there is no
+    // "new data" flag in the same block, so every call returns one.
+    Reading collect();
+    // Empty when SMPLRT_DIV..ACCEL_CONFIG (one block read) and PWR_MGMT_1 hold what configure()
+    // wrote, else the words.
+    std::string check_configuration();
+    // RM 4.1 at +-8 g: the mean of kSelfTestSamples with self-test off and on, against the
+    // factory trim; passes when every axis is within +-14 %. Restores the configuration, also
+    // when something throws halfway. Needs configure() first.
+    SelfTestResult self_test();
+    static constexpr int kSelfTestSamples = 8;
+    static constexpr double kSelfTestTolerance = 0.14;
+    static constexpr std::chrono::microseconds kSelfTestSettle{100'000};  // > 5 delays of the 5 Hz filter
+
+    void set_sleeper(Sleeper sleeper);
+    i2c::Device& device() const { return *device_; }
+
+    // --- pure parts -----------------------------------------------------------------------
+    // Each throws magcald::Error naming the allowed values for a value outside its table.
+    static int range_g(Range range);
+    static double lsb_per_g(Range range);  // 16384 8192 4096 2048
+    static Range range_from_g(int g);
+    static double filter_hz(Filter filter);
+    static double filter_delay_ms(Filter filter);
+    // The table's widest bandwidth that is not above `hz` (never more bandwidth than asked);
+    // below 5 Hz or not a number: Error listing the table.
+    static Filter filter_for_hz(double hz);
+    // The rate the divider counts down: 8 kHz with the filter off (DLPF_CFG 0), else 1 kHz (RM 4.2).
+    static double gyro_rate_hz(Filter filter);
+    // The largest divider whose rate is still >= sample_rate_hz (at most 255: 3.9 Hz at 1 kHz);
+    // the accelerometer itself runs at 1 kHz, so above 1000 Hz: Error.
+    static std::uint8_t divider_for(double sample_rate_hz, Filter filter);
+    static double sample_rate_hz(const Settings& settings);
+    static void validate(const Settings& settings);
+    static std::uint8_t config_byte(const Settings& settings) { return static_cast<std::uint8_t>(settings.filter); }
+    static std::uint8_t accel_config_byte(Range range) { return static_cast<std::uint8_t>(static_cast<unsigned>(range) << 3); }
+    static constexpr std::uint8_t kAwake = static_cast<std::uint8_t>(PowerManagement1::ClockGyroXPll);
+    // A block read from 0x3B: X Y Z, most significant byte first.
+    static Reading decode(std::span<const std::uint8_t, 6> block, Range range);
+    // The 5-bit accelerometer trim codes X Y Z from registers 0x0D..0x10.
+    static std::array<int, 3> accel_trim_codes(std::span<const std::uint8_t, 4> self_test_registers);
+    // FT = 4096 * 0.34 * (0.92 / 0.34)^((code - 1) / 30), counts at +-8 g; 0 for code 0.
+    static double factory_trim(int code);
+
+    Mpu6050(const Mpu6050&) = delete;
+    Mpu6050& operator=(const Mpu6050&) = delete;
+    Mpu6050(Mpu6050&&) noexcept = default;
+    Mpu6050& operator=(Mpu6050&&) noexcept = default;
+
+private:
+    Mpu6050(i2c::Device& device, AccelModel model, Sleeper sleeper);
+
+    void write(Register reg, std::uint8_t value);
+    void write_configuration(const Settings& settings);
+    Eigen::Vector3d mean_counts();
+    SelfTestResult measure_self_test();
+
+    i2c::Device* device_;
+    AccelModel model_;
+    Sleeper sleeper_;
+    Settings settings_{};
+    bool configured_ = false;
+};
+
+}  // namespace magcald::chip

@@ -1,0 +1,328 @@
+#include "magcald/chip/mpu6050/mpu6050.hpp"
+
+#include "magcald/core/error.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+namespace magcald::chip {
+namespace {
+
+using std::chrono::microseconds;
+
+constexpr std::array<int, 4> kRangesG{2, 4, 8, 16};                          // AFS_SEL 0..3
+constexpr std::array<double, 4> kLsbPerG{16384, 8192, 4096, 2048};           // PS 6.2
+constexpr std::array<double, 7> kFilterHz{260, 184, 94, 44, 21, 10, 5};      // DLPF_CFG 0..6, RM 4.3
+constexpr std::array<double, 7> kFilterDelayMs{0, 2.0, 3.0, 4.9, 8.5, 13.8, 19.0};
+constexpr double kAccelRateHz = 1000;  // the accelerometer's own output rate (RM 4.2)
+constexpr unsigned kMaxDivider = 255;
+constexpr std::uint8_t kDlpfMask = 0x07;
+constexpr std::uint8_t kSelfTestAll = 0xE0;  // XA_ST | YA_ST | ZA_ST
+constexpr std::array<const char*, 3> kAxisNames{"X", "Y", "Z"};
+
+std::uint8_t reg(Mpu6050::Register r) { return static_cast<std::uint8_t>(r); }
+template <typename Enum>
+std::size_t code(Enum e) { return static_cast<std::size_t>(e); }
+
+std::int16_t big_endian(std::uint8_t msb, std::uint8_t lsb) {
+    return static_cast<std::int16_t>(static_cast<std::uint16_t>((msb << 8) | lsb));
+}
+
+bool no_acknowledge(int error_number) { return error_number == ENXIO || error_number == EREMOTEIO; }
+
+constexpr const char* kAddressHint =
+    "an MPU6050/6500/9250 answers at 0x68 (AD0 low) or 0x69 (AD0 high), an ADXL345 at 0x53 or 0x1d; "
+    "`i2cdetect -y <bus>` shows which address answers";
+
+std::uint8_t read_who_am_i(i2c::Device& device) {
+    std::array<std::uint8_t, 1> byte{};
+    try {
+        device.read_registers(reg(Mpu6050::Register::WhoAmI), byte);
+    } catch (const i2c::BusError& error) {
+        if (!no_acknowledge(error.error_number())) throw;
+        throw i2c::BusError(fmt::format("{}; no device acknowledged: check wiring and power; note that {}",
+                                        error.what(), kAddressHint),
+                            error.error_number());
+    }
+    return byte[0];
+}
+
+std::string describe_power(std::uint8_t value) {
+    if (value & static_cast<std::uint8_t>(Mpu6050::PowerManagement1::Sleep)) return " (asleep)";
+    return "";
+}
+
+}  // namespace
+
+double Mpu6050::SelfTestAxis::change() const {
+    if (factory_trim == 0) return std::numeric_limits<double>::quiet_NaN();
+    return (response() - factory_trim) / factory_trim;
+}
+
+Mpu6050::Sleeper Mpu6050::real_sleeper() {
+    return [](microseconds duration) { std::this_thread::sleep_for(duration); };
+}
+
+Mpu6050::Mpu6050(i2c::Device& device, AccelModel model, Sleeper sleeper) : device_(&device), model_(model) {
+    set_sleeper(std::move(sleeper));
+}
+
+void Mpu6050::set_sleeper(Sleeper sleeper) { sleeper_ = sleeper ? std::move(sleeper) : real_sleeper(); }
+
+// --- tables --------------------------------------------------------------------------------
+
+int Mpu6050::range_g(Range range) {
+    if (code(range) >= kRangesG.size())
+        throw Error(fmt::format("MPU6050 AFS_SEL code {} is not one of 0..3 (2, 4, 8, 16 g)", code(range)));
+    return kRangesG[code(range)];
+}
+
+double Mpu6050::lsb_per_g(Range range) {
+    range_g(range);  // validates
+    return kLsbPerG[code(range)];
+}
+
+Mpu6050::Range Mpu6050::range_from_g(int g) {
+    for (std::size_t i = 0; i < kRangesG.size(); ++i)
+        if (g == kRangesG[i]) return static_cast<Range>(i);
+    throw Error(fmt::format("the MPU6050 has no +-{} g range: choose 2, 4, 8 or 16 g", g));
+}
+
+double Mpu6050::filter_hz(Filter filter) {
+    if (code(filter) >= kFilterHz.size())
+        throw Error(fmt::format("MPU6050 DLPF_CFG code {} is not one of 0..6 (260, 184, 94, 44, 21, 10, 5 Hz)",
+                                code(filter)));
+    return kFilterHz[code(filter)];
+}
+
+double Mpu6050::filter_delay_ms(Filter filter) {
+    filter_hz(filter);  // validates
+    return kFilterDelayMs[code(filter)];
+}
+
+Mpu6050::Filter Mpu6050::filter_for_hz(double hz) {
+    for (std::size_t i = 0; i < kFilterHz.size(); ++i)
+        if (hz >= kFilterHz[i]) return static_cast<Filter>(i);
+    throw Error(fmt::format("the MPU6050 has no low-pass filter of {} Hz or narrower: its bandwidths are 260, 184, "
+                            "94, 44, 21, 10 and 5 Hz (a wider request gets the widest not above it)",
+                            hz));
+}
+
+double Mpu6050::gyro_rate_hz(Filter filter) { return filter == Filter::Hz260 ? 8000 : 1000; }
+
+std::uint8_t Mpu6050::divider_for(double sample_rate_hz, Filter filter) {
+    if (!(sample_rate_hz > 0) || sample_rate_hz > kAccelRateHz)
+        throw Error(fmt::format("the MPU6050's accelerometer delivers at most 1000 samples a second: a sample rate "
+                                "of {} Hz is out of reach (choose more than 0 and at most 1000 Hz)",
+                                sample_rate_hz));
+    const double steps = std::floor(gyro_rate_hz(filter) / sample_rate_hz);  // rate / steps >= sample rate
+    return static_cast<std::uint8_t>(std::clamp(steps - 1, 0.0, static_cast<double>(kMaxDivider)));
+}
+
+double Mpu6050::sample_rate_hz(const Settings& settings) {
+    return gyro_rate_hz(settings.filter) / (1.0 + settings.sample_rate_divider);
+}
+
+void Mpu6050::validate(const Settings& settings) {
+    range_g(settings.range);
+    filter_hz(settings.filter);
+}
+
+// --- decoding ------------------------------------------------------------------------------
+
+Mpu6050::Reading Mpu6050::decode(std::span<const std::uint8_t, 6> block, Range range) {
+    Reading reading;
+    reading.lsb_per_g = lsb_per_g(range);
+    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+        const std::int16_t raw = big_endian(block[2 * axis], block[2 * axis + 1]);
+        reading.raw[axis] = raw;
+        // A rail is a bound, not a value: the true acceleration is somewhere beyond it.
+        reading.saturated[axis] = raw == kSaturatedLow || raw == kSaturatedHigh;
+        reading.g[static_cast<Eigen::Index>(axis)] = reading.saturated[axis] ? nan : raw / reading.lsb_per_g;
+    }
+    return reading;
+}
+
+std::array<int, 3> Mpu6050::accel_trim_codes(std::span<const std::uint8_t, 4> r) {
+    // The three high bits sit above the gyro's 5-bit code in 0x0D..0x0F; mask them out before
+    // joining the two low bits from 0x10 (shifting 0x0D right by 3 alone keeps XG_TEST's top bits).
+    const auto high = [](std::uint8_t value) { return ((value >> 5) & 0x07) << 2; };
+    return {high(r[0]) | ((r[3] >> 4) & 0x03), high(r[1]) | ((r[3] >> 2) & 0x03), high(r[2]) | (r[3] & 0x03)};
+}
+
+double Mpu6050::factory_trim(int code) {
+    if (code == 0) return 0;
+    return 4096 * 0.34 * std::pow(0.92 / 0.34, (code - 1) / 30.0);
+}
+
+// --- probing -------------------------------------------------------------------------------
+
+std::optional<AccelModel> Mpu6050::model_for_who_am_i(std::uint8_t who_am_i) {
+    switch (static_cast<WhoAmI>(who_am_i)) {
+    case WhoAmI::Mpu6050: return AccelModel::Mpu6050;
+    case WhoAmI::Mpu6500: return AccelModel::Mpu6500;
+    case WhoAmI::Mpu9250: return AccelModel::Mpu9250;
+    }
+    return std::nullopt;
+}
+
+std::string Mpu6050::describe_who_am_i_mismatch(const std::string& device_description, std::uint8_t who_am_i) {
+    std::string text = fmt::format("no MPU6050 on {}: WHO_AM_I (0x75) reads {:#04x}, expected 0x68 (MPU6050), 0x70 "
+                                   "(MPU6500) or 0x71 (MPU9250)",
+                                   device_description, who_am_i);
+    if (model_for_who_am_i(who_am_i)) return text + " (it matches now; the chip may have answered unreliably)";
+    if (who_am_i == 0x00 || who_am_i == 0xFF)
+        return text + fmt::format("; {:#04x} is what a bus reads with nothing driving it, or another chip answers "
+                                  "there; {}",
+                                  who_am_i, kAddressHint);
+    return text + "; another chip answers at this address (some MPU clones report other values, which magcald "
+                  "does not drive)";
+}
+
+std::optional<Mpu6050> Mpu6050::probe(i2c::Device& device, Sleeper sleeper) {
+    const std::optional<AccelModel> model = model_for_who_am_i(read_who_am_i(device));
+    if (!model) return std::nullopt;
+    return Mpu6050(device, *model, std::move(sleeper));
+}
+
+std::string Mpu6050::probe_error(i2c::Device& device) {
+    return describe_who_am_i_mismatch(device.description(), read_who_am_i(device));
+}
+
+// --- configuration -------------------------------------------------------------------------
+
+void Mpu6050::write(Register r, std::uint8_t value) { device_->write_register(reg(r), value); }
+
+// PWR_MGMT_1 first: registers written while asleep keep their values, but the chip only
+// measures once awake, and 0x01 clears SLEEP without DEVICE_RESET (which would close the
+// bypass a magnetometer may depend on). CONFIG before SMPLRT_DIV: the divider counts the
+// rate DLPF_CFG selects.
+void Mpu6050::write_configuration(const Settings& settings) {
+    write(Register::PowerManagement1, kAwake);
+    write(Register::Config, config_byte(settings));
+    write(Register::SampleRateDivider, settings.sample_rate_divider);
+    write(Register::AccelConfig, accel_config_byte(settings.range));
+}
+
+void Mpu6050::configure(const Settings& settings) {
+    validate(settings);  // before any write
+    write_configuration(settings);
+    settings_ = settings;
+    configured_ = true;
+}
+
+Mpu6050::Reading Mpu6050::collect() {
+    if (!configured_)
+        throw Error(fmt::format("the {} driver on {} was asked for data before configure()", accel_name(model_),
+                                device_->description()));
+    std::array<std::uint8_t, 6> block{};
+    device_->read_registers(reg(Register::AccelXHigh), block);
+    return decode(block, settings_.range);
+}
+
+std::string Mpu6050::check_configuration() {
+    std::array<std::uint8_t, 4> block{};  // SMPLRT_DIV CONFIG GYRO_CONFIG ACCEL_CONFIG
+    device_->read_registers(reg(Register::SampleRateDivider), block);
+    std::array<std::uint8_t, 1> power{};
+    device_->read_registers(reg(Register::PowerManagement1), power);
+    std::string words;
+    const auto compare = [&words](const char* name, std::uint8_t found, std::uint8_t expected, std::string why) {
+        if (found == expected) return;
+        words += fmt::format("{}{} reads {:#04x}{}, configured {:#04x}", words.empty() ? "" : "; ", name, found,
+                             why, expected);
+    };
+    compare("PWR_MGMT_1", power[0], kAwake, describe_power(power[0]));
+    compare("SMPLRT_DIV", block[0], settings_.sample_rate_divider, "");
+    compare("CONFIG DLPF_CFG", block[1] & kDlpfMask, config_byte(settings_), "");
+    compare("ACCEL_CONFIG", block[3], accel_config_byte(settings_.range), "");
+    if (words.empty()) return {};
+    const bool reset = (power[0] & static_cast<std::uint8_t>(PowerManagement1::Sleep)) != 0;
+    return fmt::format("the {}'s configuration differs: {}{}", accel_name(model_), words,
+                       reset ? " (the power-on state: the chip was reset, by a power glitch perhaps; configure it "
+                               "again)"
+                             : "");
+}
+
+// --- self-test -----------------------------------------------------------------------------
+
+Eigen::Vector3d Mpu6050::mean_counts() {
+    const auto period = microseconds(static_cast<long long>(std::llround(1e6 / sample_rate_hz(settings_))));
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int i = 0; i < kSelfTestSamples; ++i) {
+        sleeper_(period);  // a new sample each time
+        std::array<std::uint8_t, 6> block{};
+        device_->read_registers(reg(Register::AccelXHigh), block);
+        const Reading reading = decode(block, Range::G8);
+        for (Eigen::Index axis = 0; axis < 3; ++axis) sum[axis] += reading.raw[static_cast<std::size_t>(axis)];
+    }
+    return sum / kSelfTestSamples;
+}
+
+Mpu6050::SelfTestResult Mpu6050::measure_self_test() {
+    const std::uint8_t at_8g = accel_config_byte(Range::G8);
+    write(Register::AccelConfig, at_8g);
+    sleeper_(kSelfTestSettle);
+    const Eigen::Vector3d off = mean_counts();
+    write(Register::AccelConfig, static_cast<std::uint8_t>(at_8g | kSelfTestAll));
+    sleeper_(kSelfTestSettle);
+    const Eigen::Vector3d on = mean_counts();
+    std::array<std::uint8_t, 4> trims{};
+    device_->read_registers(reg(Register::SelfTestX), trims);
+    const std::array<int, 3> codes = accel_trim_codes(trims);
+
+    SelfTestResult result;
+    result.passed = true;
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+        SelfTestAxis& a = result.axes[axis];
+        const auto i = static_cast<Eigen::Index>(axis);
+        a = {.trim_code = codes[axis], .factory_trim = factory_trim(codes[axis]), .off = off[i], .on = on[i]};
+        // No trim stored (code 0) gives nothing to compare with: NaN fails the test.
+        result.passed = result.passed && std::abs(a.change()) <= kSelfTestTolerance;
+    }
+    return result;
+}
+
+Mpu6050::SelfTestResult Mpu6050::self_test() {
+    if (!configured_)
+        throw Error(fmt::format("the {} self-test on {} needs configure() first (it restores that configuration)",
+                                accel_name(model_), device_->description()));
+    SelfTestResult result;
+    try {
+        result = measure_self_test();
+    } catch (...) {
+        // Halfway: ACCEL_CONFIG may still hold the self-test bits. Put the chip back (best
+        // effort: the bus may be what failed), then report the first failure.
+        try {
+            write_configuration(settings_);
+        } catch (const Error&) {
+        }
+        throw;
+    }
+    write_configuration(settings_);
+
+    result.details = "axis  code  factory trim  self-test off   on  response  change (limit +-14 %)\n";
+    std::string figures;
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+        const SelfTestAxis& a = result.axes[axis];
+        result.details += fmt::format("{:>4} {:>5} {:>13.0f} {:>14.0f} {:>4.0f} {:>9.0f} {:>+7.1f} %\n",
+                                      kAxisNames[axis], a.trim_code, a.factory_trim, a.off, a.on, a.response(),
+                                      100 * a.change());
+        figures += fmt::format("{}{} {:+.1f} %", axis == 0 ? "" : ", ", kAxisNames[axis], 100 * a.change());
+    }
+    result.summary = fmt::format("{} self-test {} at +-8 g: self-test response against factory trim {} (limit "
+                                 "+-14 %){}",
+                                 accel_name(model_), result.passed ? "passed" : "FAILED", figures,
+                                 std::isnan(result.axes[0].change() + result.axes[1].change() +
+                                            result.axes[2].change())
+                                     ? "; a factory trim code of 0 means no trim was stored to compare with"
+                                     : "");
+    return result;
+}
+
+}  // namespace magcald::chip

@@ -1,0 +1,97 @@
+#include "magcald/chip/mpu6050/mpu6050_accelerometer.hpp"
+
+#include "magcald/core/error.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace magcald::chip {
+namespace {
+
+using std::chrono::microseconds;
+using namespace std::chrono_literals;
+
+// PS 6.1: the gyro's start-up is 30 ms, and its PLL is the clock configure() selects.
+constexpr microseconds kWakeUp = 30ms;
+
+microseconds from_ms(double ms) { return microseconds(static_cast<long long>(std::llround(ms * 1000))); }
+
+std::uint8_t register_of(Mpu6050::Register r) { return static_cast<std::uint8_t>(r); }
+
+std::uint8_t read_one(i2c::Device& device, Mpu6050::Register r) {
+    std::array<std::uint8_t, 1> byte{};
+    device.read_registers(register_of(r), byte);
+    return byte[0];
+}
+
+}  // namespace
+
+Mpu6050::Settings Mpu6050Accelerometer::settings_for(const AccelSettings& settings) {
+    Mpu6050::Settings out;
+    out.range = Mpu6050::range_from_g(settings.range_g);
+    if (settings.filter_hz) out.filter = Mpu6050::filter_for_hz(*settings.filter_hz);
+    out.sample_rate_divider = Mpu6050::divider_for(settings.sample_rate_hz, out.filter);
+    return out;
+}
+
+Schedule Mpu6050Accelerometer::configure(const AccelSettings& settings) {
+    const Mpu6050::Settings registers = settings_for(settings);
+    driver_.configure(registers);
+    const double rate = Mpu6050::sample_rate_hz(registers);
+    const microseconds period = from_ms(1000 / rate);
+    // Awake, then the filter settles over a few of its delays before a sample is worth reading.
+    return {.first_data = kWakeUp + from_ms(4 * Mpu6050::filter_delay_ms(registers.filter)) + period,
+            .period = period};
+}
+
+std::optional<AccelMeasurement> Mpu6050Accelerometer::collect() {
+    const Mpu6050::Reading reading = driver_.collect();
+    return AccelMeasurement{
+        .raw = reading.raw, .g = reading.g, .lsb_per_g = reading.lsb_per_g, .saturated = reading.any_saturated()};
+}
+
+std::optional<SelfTestReport> Mpu6050Accelerometer::self_test() {
+    if (driver_.model() != AccelModel::Mpu6050) return std::nullopt;
+    const Mpu6050::SelfTestResult result = driver_.self_test();
+    return SelfTestReport{.passed = result.passed, .details = result.details, .summary = result.summary};
+}
+
+std::string Mpu6050Accelerometer::describe_settings() const {
+    const Mpu6050::Settings& s = driver_.settings();
+    return fmt::format("+-{} g, {} Hz low-pass, {:g} Hz", Mpu6050::range_g(s.range), Mpu6050::filter_hz(s.filter),
+                       Mpu6050::sample_rate_hz(s));
+}
+
+// Wake (no reset: the accelerometer's configuration stays), then the two bits, each by
+// read-modify-write so the other bits of USER_CTRL and INT_PIN_CFG keep what they hold.
+void enable_mpu_bypass(i2c::Device& mpu) {
+    using PM = Mpu6050::PowerManagement1;
+    const auto master_enable = static_cast<std::uint8_t>(Mpu6050::UserControl::I2cMasterEnable);
+    const auto bypass_enable = static_cast<std::uint8_t>(Mpu6050::IntPinConfig::I2cBypassEnable);
+    mpu.write_register(register_of(Mpu6050::Register::PowerManagement1), Mpu6050::kAwake);
+    const std::uint8_t user_control = read_one(mpu, Mpu6050::Register::UserControl);
+    mpu.write_register(register_of(Mpu6050::Register::UserControl),
+                       static_cast<std::uint8_t>(user_control & ~master_enable));
+    const std::uint8_t pin_config = read_one(mpu, Mpu6050::Register::IntPinConfig);
+    mpu.write_register(register_of(Mpu6050::Register::IntPinConfig),
+                       static_cast<std::uint8_t>(pin_config | bypass_enable));
+
+    const std::uint8_t power = read_one(mpu, Mpu6050::Register::PowerManagement1);
+    if (power & static_cast<std::uint8_t>(PM::Sleep))
+        throw Error(fmt::format("the MPU on {} did not wake for the bypass: PWR_MGMT_1 (0x6b) reads {:#04x} (SLEEP "
+                                "set), written {:#04x}; check its power and wiring",
+                                mpu.description(), power, Mpu6050::kAwake));
+    const std::uint8_t user_after = read_one(mpu, Mpu6050::Register::UserControl);
+    if (user_after & master_enable)
+        throw Error(fmt::format("the MPU on {} kept its I2C master on: USER_CTRL (0x6a) reads {:#04x} with I2C_MST_EN "
+                                "(bit 5) still set, so the magnetometer behind it stays hidden",
+                                mpu.description(), user_after));
+    const std::uint8_t pin_after = read_one(mpu, Mpu6050::Register::IntPinConfig);
+    if (!(pin_after & bypass_enable))
+        throw Error(fmt::format("the MPU on {} did not open its bypass: INT_PIN_CFG (0x37) reads {:#04x} with "
+                                "I2C_BYPASS_EN (bit 1) clear, so the magnetometer behind it stays hidden",
+                                mpu.description(), pin_after));
+}
+
+}  // namespace magcald::chip
