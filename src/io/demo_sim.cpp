@@ -138,11 +138,24 @@ sim::SimHmc5883l::Clock chip_clock(const DemoOptions& options) {
 
 }  // namespace
 
+sim::AccelSensorModel demo_accel_sensor(std::uint64_t seed) {
+    // A generator of its own (the magnetometer's draws from `seed` stay as they were), its
+    // seed derived from the demo's by a fixed odd constant (the golden ratio's, as splitmix64).
+    constexpr std::uint64_t kAccelStream = 0x9E3779B97F4A7C15ull;
+    std::mt19937_64 rng(seed ^ kAccelStream);
+    return sim::AccelSensorModel(sim::random_accel_errors({}, rng), (seed ^ kAccelStream) + 1);
+}
+
 std::shared_ptr<sim::SimBoard> make_demo_board(const DemoOptions& options, ChipModel chip) {
+    return make_demo_board(options, sim::BoardSpec{chip, std::nullopt, false});
+}
+
+std::shared_ptr<sim::SimBoard> make_demo_board(const DemoOptions& options, const sim::BoardSpec& spec) {
     std::mt19937_64 rng(options.seed);
     sim::SensorModel model(options.field, sim::random_sensor(options.sensor, rng), 1090.0, options.seed + 1);
-    auto board = std::make_shared<sim::SimBoard>(std::move(model), chip_clock(options), chip,
-                                                 "sim (simulated board, seed " + std::to_string(options.seed) + ")");
+    auto board = std::make_shared<sim::SimBoard>(std::move(model), chip_clock(options), spec,
+                                                 "sim (simulated board, seed " + std::to_string(options.seed) + ")",
+                                                 demo_accel_sensor(options.seed));
     board->set_before_transaction(control_hook(*board, options));
     return board;
 }

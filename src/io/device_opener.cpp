@@ -9,8 +9,8 @@
 namespace magcald::io {
 
 std::shared_ptr<sim::SimBoard> demo_board(const std::string& name, std::optional<double> spin_deg_per_s) {
-    const std::optional<ChipModel> chip = sim::simulated_chip(name);
-    if (!chip) return nullptr;
+    const std::optional<sim::BoardSpec> spec = sim::simulated_board(name);
+    if (!spec) return nullptr;
     // One board per name for the whole process: every open (each address probed, each
     // re-open after a failure) sees the same chip, pose and control file position.
     static std::map<std::string, std::shared_ptr<sim::SimBoard>> boards;
@@ -18,7 +18,7 @@ std::shared_ptr<sim::SimBoard> demo_board(const std::string& name, std::optional
     if (!board) {
         DemoOptions options = demo_options_from_environment();
         if (spin_deg_per_s) options.spin_deg_per_s = *spin_deg_per_s;
-        board = make_demo_board(options, *chip);
+        board = make_demo_board(options, *spec);
     }
     return board;
 }

@@ -29,9 +29,23 @@ private:
     i2c::Device* chip(const char* what) {
         board_->before_transaction();
         if (i2c::Device* device = board_->chip_at(address_)) return device;
-        throw i2c::BusError(description() + ": " + what + " failed: nothing acknowledged the address (the board "
-                                "carries a " + std::string(chip_name(board_->chip())) + ")",
+        throw i2c::BusError(description() + ": " + what + " failed: nothing acknowledged the address (" +
+                                why_silent() + ")",
                             EREMOTEIO);
+    }
+
+    // What the board carries, so the message says where to look instead.
+    std::string why_silent() const {
+        const std::string magnetometer(chip_name(board_->chip()));
+        const std::uint8_t magnetometer_address =
+            board_->chip() == ChipModel::Hmc5883l ? SimHmc5883l::kAddress : SimQmc5883l::kAddress;
+        if (address_ == magnetometer_address && !board_->magnetometer_reachable())
+            return "the " + magnetometer + " sits on the MPU's auxiliary bus behind its I2C bypass, which is closed: "
+                   "wake the MPU, clear USER_CTRL 0x6A bit 5 I2C_MST_EN and set INT_PIN_CFG 0x37 bit 1 I2C_BYPASS_EN";
+        const std::optional<AccelModel> accel = board_->accel();
+        if (!accel) return "the board carries a " + magnetometer;
+        return "the board carries a " + magnetometer + " and an " + std::string(accel_name(*accel)) + " at " +
+               hex_address(board_->accelerometer()->address());
     }
 
     std::shared_ptr<SimBoard> board_;
@@ -41,29 +55,84 @@ private:
 }  // namespace
 
 SimBoard::SimBoard(SensorModel model, const Clock& clock, ChipModel chip, std::string description)
-    : description_(std::move(description)),
+    : SimBoard(std::move(model), clock, BoardSpec{chip, std::nullopt, false}, std::move(description)) {}
+
+SimBoard::SimBoard(SensorModel model, const Clock& clock, const BoardSpec& spec, std::string description,
+                   AccelSensorModel accel)
+    : epoch_(clock ? clock() : SimHmc5883l::steady_clock()()),
+      description_(std::move(description)),
       hmc_(model, clock, description_ + " (HMC5883L)"),
       qmc_(std::move(model), clock, description_ + " (QMC5883L)"),
-      chip_(chip) {}
+      chip_(spec.chip),
+      mpu_(accel, clock, description_ + " (MPU6050)", AccelModel::Mpu6050, epoch_),
+      adxl_(std::move(accel), clock, description_ + " (ADXL345)", epoch_) {
+    select_accel(spec.accel);
+    behind_bypass_ = spec.magnetometer_behind_bypass && accel_ && *accel_ != AccelModel::Adxl345;
+}
 
 std::unique_ptr<i2c::Device> SimBoard::open(std::uint8_t address) {
     return std::make_unique<BoardPort>(shared_from_this(), address);
 }
 
 i2c::Device* SimBoard::chip_at(std::uint8_t address) {
+    if (SimAccelerometer* accel = accelerometer_at(address)) return accel;
+    if (!magnetometer_reachable()) return nullptr;
     if (chip_ == ChipModel::Hmc5883l && address == SimHmc5883l::kAddress) return &hmc_;
     if (chip_ == ChipModel::Qmc5883l && address == SimQmc5883l::kAddress) return &qmc_;
     return nullptr;
 }
 
+SimAccelerometer* SimBoard::accelerometer() {
+    if (!accel_) return nullptr;
+    if (*accel_ == AccelModel::Adxl345) return &adxl_;
+    return &mpu_;
+}
+
+SimAccelerometer* SimBoard::accelerometer_at(std::uint8_t address) {
+    SimAccelerometer* accel = accelerometer();
+    return accel && accel->address() == address ? accel : nullptr;
+}
+
+bool SimBoard::magnetometer_reachable() const { return !behind_bypass_ || mpu_.bypass_open(); }
+
 void SimBoard::set_orientation(const Eigen::Quaterniond& body_to_world) {
     hmc_.set_orientation(body_to_world);
     qmc_.set_orientation(body_to_world);
+    mpu_.set_orientation(body_to_world);
+    adxl_.set_orientation(body_to_world);
 }
 
 void SimBoard::set_motion(Motion motion) {
     hmc_.set_motion(motion);
-    qmc_.set_motion(std::move(motion));
+    qmc_.set_motion(motion);
+    mpu_.set_motion(motion);
+    adxl_.set_motion(std::move(motion));
+}
+
+void SimBoard::set_acceleration(Acceleration acceleration) {
+    mpu_.set_acceleration(acceleration);
+    adxl_.set_acceleration(std::move(acceleration));
+}
+
+void SimBoard::select_accel(std::optional<AccelModel> accel) {
+    accel_ = accel;
+    if (!accel) {
+        behind_bypass_ = false;  // no MPU, no bypass to hide behind
+        return;
+    }
+    if (*accel == AccelModel::Adxl345) {
+        behind_bypass_ = false;
+        adxl_.replug();
+    } else {
+        mpu_.select_variant(*accel);  // powers up
+    }
+}
+
+void SimBoard::select_board(std::optional<AccelModel> accel, bool magnetometer_behind_bypass) {
+    select_accel(accel);
+    behind_bypass_ = magnetometer_behind_bypass && accel && *accel != AccelModel::Adxl345;
+    hmc_.replug();
+    qmc_.replug();
 }
 
 void SimBoard::fail_next(int transactions, int error_number) {
@@ -73,14 +142,19 @@ void SimBoard::fail_next(int transactions, int error_number) {
         qmc_.fail_next(transactions, error_number);
 }
 
+// The whole board: both magnetometers and both accelerometers (a replug closes a GY-87's bypass).
 void SimBoard::unplug(int error_number) {
     hmc_.unplug(error_number);
     qmc_.unplug(error_number);
+    mpu_.unplug(error_number);
+    adxl_.unplug(error_number);
 }
 
 void SimBoard::replug() {
     hmc_.replug();
     qmc_.replug();
+    mpu_.replug();
+    adxl_.replug();
 }
 
 void SimBoard::set_forced_overflow(bool on) {
@@ -108,15 +182,23 @@ void SimBoard::set_field(const WorldField& field) {
     qmc_.set_field(field);
 }
 
-std::optional<ChipModel> simulated_chip(const std::string& device_name) {
-    if (device_name == "sim") return ChipModel::Hmc5883l;
+std::optional<BoardSpec> simulated_board(const std::string& device_name) {
+    if (device_name == "sim") return BoardSpec{};
     if (!device_name.starts_with("sim:")) return std::nullopt;
-    const std::string chip = device_name.substr(4);
-    const std::optional<ChipModel> model = parse_chip_name(chip);
-    if (!model)
-        throw ParseError("the simulated device \"" + device_name + "\" names an unknown chip (use sim, sim:hmc5883l or "
-                         "sim:qmc5883l)");
-    return model;
+    const std::string name = device_name.substr(4);
+    if (name == "gy271") return BoardSpec{};
+    if (name == "gy87") return BoardSpec{ChipModel::Hmc5883l, AccelModel::Mpu6050, true};
+    if (name == "gy85") return BoardSpec{ChipModel::Hmc5883l, AccelModel::Adxl345, false};
+    // The chips by name, as parse_chip_name spells them (case-insensitive).
+    if (const std::optional<ChipModel> chip = parse_chip_name(name)) return BoardSpec{*chip, std::nullopt, false};
+    throw ParseError("the simulated device \"" + device_name + "\" names an unknown chip or board (use sim, "
+                     "sim:hmc5883l, sim:qmc5883l, sim:gy271, sim:gy87 or sim:gy85)");
+}
+
+std::optional<ChipModel> simulated_chip(const std::string& device_name) {
+    const std::optional<BoardSpec> board = simulated_board(device_name);
+    if (!board) return std::nullopt;
+    return board->chip;
 }
 
 }  // namespace magcald::sim

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 
 namespace magcald::sim {
@@ -52,6 +53,18 @@ bool on_off(std::string_view line, const std::string& word) {
     bad(line, "expected on or off, not \"" + word + "\"");
 }
 
+double finite(std::string_view line, const std::string& word, const char* what) {
+    const double value = number(line, word, what);
+    if (!std::isfinite(value)) bad(line, std::string(what) + " must be a finite number, not \"" + word + "\"");
+    return value;
+}
+
+std::optional<AccelModel> accel_named(std::string_view line, const std::string& word) {
+    if (word == "none") return std::nullopt;
+    if (word == "mpu6050" || word == "mpu6500" || word == "mpu9250" || word == "adxl345") return parse_accel_name(word);
+    bad(line, "the accelerometer must be mpu6050, mpu6500, mpu9250, adxl345 or none, not \"" + word + "\"");
+}
+
 }  // namespace
 
 SimController::SimController(SimTarget& sim) : sim_(sim) { update_motion(); }
@@ -75,6 +88,19 @@ void SimController::update_motion() {
         return;
     }
     sim_.set_motion([=](double seconds) { return pose(turn + rate * (seconds - start)); });
+}
+
+void SimController::update_acceleration() {
+    const Eigen::Vector3d constant = acceleration_g_;
+    const double amplitude = shake_g_, start = shake_start_s_;
+    if (constant.isZero() && amplitude == 0.0) {
+        sim_.set_acceleration(nullptr);
+        return;
+    }
+    sim_.set_acceleration([=](double seconds) {
+        const double phase = 2 * std::numbers::pi * kShakeHz * (seconds - start);
+        return Eigen::Vector3d(constant + Eigen::Vector3d::UnitX() * (amplitude * std::sin(phase)));
+    });
 }
 
 void SimController::apply(std::string_view line) {
@@ -169,10 +195,36 @@ void SimController::apply(std::string_view line) {
         const WorldField field{number(line, words[1], "the field"), number(line, words[2], "the inclination")};
         if (field.total_ut <= 0) bad(line, "the field must be positive");
         sim_.set_field(field);
+    } else if (command == "accel") {
+        expect_count(line, words, 2, 2, "accel mpu6050|mpu6500|mpu9250|adxl345|none");
+        sim_.select_accel(accel_named(line, words[1]));
+    } else if (command == "board") {
+        expect_count(line, words, 2, 2, "board gy271|gy87|gy85");
+        if (words[1] == "gy271")
+            sim_.select_board(std::nullopt, false);
+        else if (words[1] == "gy87")
+            sim_.select_board(AccelModel::Mpu6050, true);
+        else if (words[1] == "gy85")
+            sim_.select_board(AccelModel::Adxl345, false);
+        else
+            bad(line, "the board must be gy271, gy87 or gy85, not \"" + words[1] + "\"");
+    } else if (command == "accelerate") {
+        expect_count(line, words, 4, 4, "accelerate AX AY AZ");
+        const Eigen::Vector3d acceleration(finite(line, words[1], "AX"), finite(line, words[2], "AY"),
+                                           finite(line, words[3], "AZ"));
+        acceleration_g_ = acceleration;
+        update_acceleration();
+    } else if (command == "shake") {
+        expect_count(line, words, 2, 2, "shake G");
+        const double amplitude = finite(line, words[1], "the amplitude G");
+        if (amplitude < 0) bad(line, "the amplitude must be >= 0 g, not " + words[1]);
+        shake_g_ = amplitude;
+        shake_start_s_ = now;
+        update_acceleration();
     } else {
         bad(line, "unknown command \"" + command +
                       "\" (known: heading, face, orient, tilt, spin, fault, unplug, replug, chip, stall, id, saturate, "
-                      "field)");
+                      "field, accel, board, accelerate, shake)");
     }
 }
 

@@ -5,7 +5,13 @@
 // Environment (open_i2c_device("sim", ...) and the LD_PRELOAD library read it):
 //   MAGCALD_SIM_CHIP      hmc5883l (default) or qmc5883l: the chip the LD_PRELOAD emulation's
 //                         board carries at start (`--device sim:qmc5883l` does this directly)
-//   MAGCALD_SIM_SEED      the random sensor's seed (default 1)
+//   MAGCALD_SIM_BOARD     gy271 (default: the magnetometer alone), gy87 (an MPU6050 at 0x68 with the
+//                         magnetometer behind its I2C bypass) or gy85 (an ADXL345 at 0x53 beside the
+//                         magnetometer): the board the LD_PRELOAD emulation starts with, carrying
+//                         MAGCALD_SIM_CHIP's magnetometer (`--device sim:gy87` does this directly)
+//   MAGCALD_SIM_SEED      the random sensor's seed (default 1); the accelerometer's errors are
+//                         drawn from a second generator seeded from it, so the magnetometer's
+//                         draws are the same with or without an accelerometer
 //   MAGCALD_SIM_SENSOR    the sizes of the random sensor's errors, as comma-separated KEY=VALUE
 //                         pairs overriding RandomSensorSpec's defaults, e.g. "gain_mismatch=0,
 //                         soft_iron=0" for matched axis gains and no soft iron. Keys (all >= 0):
@@ -69,5 +75,10 @@ std::unique_ptr<sim::SimHmc5883l> make_demo_sim(const DemoOptions& options);
 // The same demo on a board that carries `chip` (sim::SimBoard): the control file's `chip`
 // command swaps it while running.
 std::shared_ptr<sim::SimBoard> make_demo_board(const DemoOptions& options, ChipModel chip);
+// The same on a board as `spec` says (sim::simulated_board), its accelerometer's errors drawn
+// by sim::random_accel_errors (MPU6050-like sizes) from the seed's second generator.
+std::shared_ptr<sim::SimBoard> make_demo_board(const DemoOptions& options, const sim::BoardSpec& spec);
+// The accelerometer's sensor of the demo with `seed`: the errors, the noise's own seed.
+sim::AccelSensorModel demo_accel_sensor(std::uint64_t seed);
 
 }  // namespace magcald::io

@@ -21,6 +21,19 @@
 //   id XX YY ZZ          the ID registers read these hex bytes
 //   saturate on|off      a strong magnet nearby: every axis reads -4096
 //   field UT INCL        the world field's total (uT) and inclination (deg, positive down)
+//   accel mpu6050|mpu6500|mpu9250|adxl345|none   the board carries that accelerometer now (at 0x68,
+//                        or 0x53 for the ADXL345), powered up with its reset values; none: no
+//                        accelerometer (and no MPU bypass to hide a magnetometer behind)
+//   board gy271|gy87|gy85  a board swap, every chip powering up: a magnetometer alone; an MPU6050
+//                        with the magnetometer behind its I2C bypass (0x1e NACKs until the MPU's
+//                        bypass is open); an ADXL345 and the magnetometer on the main bus. The
+//                        magnetometer stays the chip carried (`chip` picks it)
+//   accelerate AX AY AZ  a constant linear acceleration of the body, world frame (x north, y west,
+//                        z up), in g, until changed; `accelerate 0 0 0` stops it
+//   shake G              a vibration along world x at 5 Hz of amplitude G g (on top of any
+//                        `accelerate`): `shake 3` drives a +-2 g range onto its rails; 0 stops it
+// The accelerometer's commands need a board that can carry one: a lone simulated HMC5883L
+// throws ParseError (use --device sim:gy87).
 // A bad line throws ParseError naming the line and what is wrong.
 #pragma once
 
@@ -44,8 +57,12 @@ public:
 
     double spin_deg_per_s() const { return spin_deg_per_s_; }
 
+    // The vibration of `shake`, Hz.
+    static constexpr double kShakeHz = 5.0;
+
 private:
     void update_motion();
+    void update_acceleration();
     double turn_at(double seconds) const;
 
     SimTarget& sim_;
@@ -56,6 +73,9 @@ private:
     double spin_deg_per_s_ = 0;
     double spin_start_s_ = 0;
     Eigen::Vector3d tilt_deg_ = Eigen::Vector3d::Zero();
+    Eigen::Vector3d acceleration_g_ = Eigen::Vector3d::Zero();  // `accelerate`
+    double shake_g_ = 0;
+    double shake_start_s_ = 0;
 };
 
 }  // namespace magcald::sim

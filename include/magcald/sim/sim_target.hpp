@@ -1,8 +1,12 @@
 // What the control channel steers: one simulated chip, or a board that carries one of two
-// chips (SimBoard). The simulated chips implement it with their own methods.
+// magnetometers and perhaps an accelerometer (SimBoard). The simulated chips implement it with
+// their own methods; a lone magnetometer carries no accelerometer, so the accelerometer's
+// commands throw there (the defaults below).
 #pragma once
 
+#include "magcald/core/accel_model.hpp"
 #include "magcald/core/chip_model.hpp"
+#include "magcald/core/error.hpp"
 #include "magcald/sim/sensor_model.hpp"
 
 #include <Eigen/Geometry>
@@ -10,12 +14,15 @@
 #include <cerrno>
 #include <cstdint>
 #include <functional>
+#include <optional>
 
 namespace magcald::sim {
 
 class SimTarget {
 public:
     using Motion = std::function<Eigen::Quaterniond(double seconds)>;
+    // The body's linear acceleration in the world frame (g) as a function of the sim's seconds.
+    using Acceleration = std::function<Eigen::Vector3d(double seconds)>;
     virtual ~SimTarget() = default;
 
     virtual void set_orientation(const Eigen::Quaterniond& body_to_world) = 0;
@@ -38,6 +45,19 @@ public:
     }
     // `id XX YY ZZ`: the HMC5883L's identification registers.
     virtual void set_id(const std::array<std::uint8_t, 3>& id) = 0;
+
+    // `accel mpu6050|mpu6500|mpu9250|adxl345|none`: the board carries that accelerometer now.
+    virtual void select_accel(std::optional<AccelModel>) { no_accelerometer(); }
+    // `board gy271|gy87|gy85`: a board swap; every chip powers up. The accelerometer it carries,
+    // and whether the magnetometer answers only through the MPU's bypass (GY-87).
+    virtual void select_board(std::optional<AccelModel>, bool /*magnetometer_behind_bypass*/) { no_accelerometer(); }
+    // `accelerate` / `shake`: the body's linear acceleration (empty: none).
+    virtual void set_acceleration(Acceleration) { no_accelerometer(); }
+
+protected:
+    [[noreturn]] static void no_accelerometer() {
+        throw ParseError("the simulated HMC5883L alone carries no accelerometer (use --device sim:gy87)");
+    }
 };
 
 }  // namespace magcald::sim
