@@ -205,13 +205,12 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
     DeviceOptions device{.path = path, .address = options.address, .chip = options.chip};
     if (!options.chip_given && config.chip) device.chip = std::string(chip_name(*config.chip));
     if (options.address == 0 && config.address) device.address = *config.address;
-    const chip::DeviceOpener opener = [path](std::uint8_t address) { return io::open_i2c_device(path, address); };
-    // GY-86/GY-87: the magnetometer answers only once the MPU's bypass is on.
-    if (const std::string bypass = chip::open_mpu_bypass(opener, config.accel_choice); !bypass.empty())
-        screen.text(bypass + ".\n");
+    // The daemon config's accelerometer (open_sensor opens an MPU's bypass first: GY-86/GY-87).
+    if (config.accel_choice.mode == chip::AccelChoice::Mode::None) device.accel = "none";
+    if (config.accel_choice.model) device.accel = std::string(accel_name(*config.accel_choice.model));
     chip::Sensor sensor = open_sensor(device);
     session.chip = sensor.model();
-    std::optional<chip::AccelSensor> accel = chip::AccelSensor::find(opener, config.accel_choice, nullptr);
+    std::optional<chip::AccelSensor> accel = open_accelerometer(device, 75);
     if (accel) session.accel = accel->model();
     auto direct = std::make_unique<DirectSource>(std::move(sensor), io::demo_sleeper(path), std::move(accel));
     screen.text(fmt::format("Reading {} directly.\n", direct->description()));

@@ -39,9 +39,49 @@ chip::ChipChoice chip_choice(const DeviceOptions& options) {
     return choice;
 }
 
+chip::AccelChoice accel_choice(const DeviceOptions& options) {
+    chip::AccelChoice choice;
+    const std::string name = to_lower(options.accel);
+    if (name == "none") {
+        choice.mode = chip::AccelChoice::Mode::None;
+    } else if (name != "auto") {
+        const std::optional<AccelModel> model = parse_accel_name(options.accel);
+        if (!model)
+            throw ParseError(fmt::format("--accel {}: unknown accelerometer (supported: auto, none, {})", options.accel,
+                                         known_accel_names()));
+        choice.mode = chip::AccelChoice::Mode::Fixed;
+        choice.model = *model;
+    }
+    return choice;
+}
+
+namespace {
+
+chip::DeviceOpener opener_for(const DeviceOptions& options) {
+    return [path = options.path](std::uint8_t address) { return io::open_i2c_device(path, address); };
+}
+
+}  // namespace
+
 chip::Sensor open_sensor(const DeviceOptions& options) {
-    return chip::Sensor::find([path = options.path](std::uint8_t address) { return io::open_i2c_device(path, address); },
-                              chip_choice(options));
+    const chip::AccelChoice accel = accel_choice(options);
+    if (const std::string bypass = chip::open_mpu_bypass(opener_for(options), accel); !bypass.empty())
+        fmt::print(stderr, "{}\n", bypass);
+    return chip::Sensor::find(opener_for(options), chip_choice(options));
+}
+
+std::optional<chip::AccelSensor> open_accelerometer(const DeviceOptions& options, double sample_rate_hz) {
+    const chip::AccelChoice choice = accel_choice(options);
+    chip::AccelSearch search;
+    std::optional<chip::AccelSensor> accel = chip::AccelSensor::find(opener_for(options), choice, &search);
+    if (!accel) {
+        if (choice.mode == chip::AccelChoice::Mode::Fixed)
+            throw Error(fmt::format("no {} found on {}: {}", chip::describe_accel_choice(choice), options.path,
+                                    search.tried));
+        return std::nullopt;
+    }
+    accel->chip().configure(chip::AccelSettings{.range_g = 2, .filter_hz = {}, .sample_rate_hz = sample_rate_hz});
+    return accel;
 }
 
 CLI::Option* add_gain_option(CLI::App& command, double& gain_lsb_per_gauss, const std::string& description) {
@@ -88,6 +128,10 @@ void add_device_options(CLI::App& command, DeviceOptions& options) {
     command.add_option("--chip", options.chip, "auto (probe 0x1e for an HMC5883L, then 0x0d for a QMC5883L), hmc5883l or qmc5883l")
         ->capture_default_str();
     add_address_option(command, options.address);
+    command.add_option("--accel", options.accel,
+                       "accelerometer: auto (probe an MPU6050 family at 0x68/0x69, then an ADXL345 at 0x53/0x1d), none, "
+                       "mpu6050, mpu6500, mpu9250 or adxl345")
+        ->capture_default_str();
 }
 
 std::string utc_timestamp_now() { return format_utc_timestamp(sys::realtime_usec()); }

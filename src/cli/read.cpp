@@ -1,11 +1,14 @@
 // `magcald read`: readings from the chip (raw counts, uT, and corrected field and heading
-// when given a calibration).
+// when given a calibration), with the accelerometer's reading, pitch and roll when the board
+// has one, and then the tilt-compensated heading beside the level formula's.
 #include "magcald/chip/sensor.hpp"
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/options.hpp"
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/error.hpp"
+#include "magcald/core/compass.hpp"
 #include "magcald/core/heading.hpp"
+#include "magcald/core/tilt.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/device_opener.hpp"
 
@@ -36,28 +39,56 @@ std::optional<double> chosen_gain(const ReadArguments& args, const std::optional
     return std::nullopt;
 }
 
-void print_header(bool calibrated) {
+void print_header(bool calibrated, bool accelerometer) {
     fmt::print("{:>7} {:>7} {:>7} {:>9} {:>9} {:>9}", "raw_x", "raw_y", "raw_z", "x_uT", "y_uT", "z_uT");
     if (calibrated) fmt::print(" {:>9} {:>9} {:>9} {:>8}", "cal_x_uT", "cal_y_uT", "cal_z_uT", "heading");
+    if (accelerometer) fmt::print(" {:>7} {:>7} {:>7} {:>7} {:>7}", "acc_x_g", "acc_y_g", "acc_z_g", "pitch", "roll");
+    if (calibrated && accelerometer) fmt::print(" {:>8}", "tilt_hdg");
     fmt::print("\n");
 }
 
-void print_reading(const chip::Measurement& reading, const std::optional<Calibration>& cal) {
+// The accelerometer's columns: its reading in g (body frame once calibrated), pitch and roll,
+// and with a calibration the tilt-compensated heading of the corrected field.
+void print_accel(const std::optional<chip::AccelMeasurement>& accel, const std::optional<Calibration>& cal,
+                 const std::optional<Eigen::Vector3d>& field) {
+    if (!accel || accel->saturated) {
+        // Saturated: shaken beyond the range; nothing: the chip had no new reading.
+        const char* mark = accel ? "sat" : "-";
+        fmt::print(" {:>7} {:>7} {:>7} {:>7} {:>7}", mark, mark, mark, "-", "-");
+        if (cal) fmt::print(" {:>8}", "none");
+        return;
+    }
+    CompassSettings settings;
+    if (cal && cal->accel) settings.accel_calibration = *cal->accel;
+    const Eigen::Vector3d f = body_specific_force(accel->g, settings);
+    const std::optional<Tilt> tilt = tilt_from_specific_force(f);
+    fmt::print(" {:>7} {:>7} {:>7} {:>7} {:>7}", format_fixed(f.x(), 4), format_fixed(f.y(), 4), format_fixed(f.z(), 4),
+               tilt ? format_fixed(tilt->pitch_deg, 2) : "-", tilt ? format_fixed(tilt->roll_deg, 2) : "-");
+    if (!cal) return;
+    const TiltHeading heading = field ? tilt_compensated_heading(*field, f) : TiltHeading{};
+    fmt::print(" {:>8}", heading.heading_deg ? format_heading(*heading.heading_deg, 2) : "none");
+}
+
+void print_reading(const chip::Measurement& reading, const std::optional<Calibration>& cal,
+                   const std::optional<chip::AccelMeasurement>& accel, bool has_accel) {
     const double gain = reading.gain_lsb_per_gauss;
     fmt::print("{:>7} {:>7} {:>7}", reading.raw[0], reading.raw[1], reading.raw[2]);
     if (reading.saturated) {
         fmt::print(" saturated: an axis over-ranged (field beyond the range at {} LSB/G; try a lower gain)\n", gain);
         return;
     }
+    std::optional<Eigen::Vector3d> corrected_field;
     const Eigen::Vector3d field_ut = counts_to_microtesla(reading.counts, gain);
     fmt::print(" {:>9} {:>9} {:>9}", format_fixed(field_ut.x(), 3), format_fixed(field_ut.y(), 3),
                format_fixed(field_ut.z(), 3));
     if (cal) {
         const Eigen::Vector3d corrected = apply_calibration(*cal, field_ut);
+        corrected_field = corrected;
         const std::optional<double> heading = heading_degrees(corrected.x(), corrected.y());
         fmt::print(" {:>9} {:>9} {:>9} {:>8}", format_fixed(corrected.x(), 3), format_fixed(corrected.y(), 3),
                    format_fixed(corrected.z(), 3), heading ? format_heading(*heading, 2) : "none");
     }
+    if (has_accel) print_accel(accel, cal, corrected_field);
     fmt::print("\n");
 }
 
@@ -76,11 +107,24 @@ void run_read(const ReadArguments& args) {
     settings.sample_rate_hz = 10;
     chip.configure(settings);
     fmt::print(stderr, "{} on {}: {}\n", chip_name(sensor.model()), sensor.description(), chip.describe_settings());
+    std::optional<chip::AccelSensor> accel = open_accelerometer(args.device, settings.sample_rate_hz);
+    if (accel) {
+        if (cal && cal->accel && cal->accel->model && !same_accel_family(*cal->accel->model, accel->model()))
+            throw Error(fmt::format("{} holds an accelerometer calibration made with a {}, but the accelerometer on {} is "
+                                    "a {}: calibrate this one",
+                                    args.calibration, accel_name(*cal->accel->model), args.device.path,
+                                    accel_name(accel->model())));
+        fmt::print(stderr, "{} on {}: {}{}\n", accel_name(accel->model()), accel->description(),
+                   accel->chip().describe_settings(), cal && cal->accel ? " (calibrated)" : " (uncalibrated)");
+    }
 
-    print_header(cal.has_value());
+    print_header(cal.has_value(), accel.has_value());
     for (int i = 0; args.count == 0 || i < args.count; ++i) {
         if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(args.interval_ms));
-        print_reading(chip.read(), cal);
+        const chip::Measurement reading = chip.read();
+        std::optional<chip::AccelMeasurement> accel_reading;
+        if (accel) accel_reading = accel->chip().collect();
+        print_reading(reading, cal, accel_reading, accel.has_value());
         // One line at a time when piped; a reader that went away ends an endless read.
         if (std::fflush(stdout) != 0) throw Error("cannot write to standard output");
     }

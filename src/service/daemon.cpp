@@ -270,7 +270,7 @@ void Daemon::apply_accel_calibration(const Calibration& cal) {
         const std::optional<AccelModel> made_with = cal.accel->model;
         if (made_with && state_.accel_chip && !same_accel_family(*made_with, *state_.accel_chip)) {
             accel_calibration_problem_ = fmt::format(
-                "the accelerometer calibration in {} was made with a {}, but the accelerometer found is a {}: its "
+                "the accelerometer calibration in {} was made with an {}, but the accelerometer found is an {}: its "
                 "readings are used uncalibrated (run magcald calibrate)",
                 config_.calibration_path, accel_name(*made_with), accel_name(*state_.accel_chip));
             log(LogLevel::Warning, "{}", accel_calibration_problem_);
@@ -501,7 +501,7 @@ void Daemon::on_accel_event(std::uint64_t now_usec, const AccelEvent& event) {
         accel_absent_.clear();
         state_.accel_chip = accel_->model();
         state_.accel_address = accel_->address();
-        log(LogLevel::Info, "found a {} accelerometer at address {:#04x}: the heading is tilt-compensated",
+        log(LogLevel::Info, "accelerometer {} found at address {:#04x}: the heading is tilt-compensated",
             accel_name(*accel_->model()), accel_->address());
         apply_accel_calibration(compass_.calibration);
     }

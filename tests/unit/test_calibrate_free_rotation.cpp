@@ -37,15 +37,15 @@ public:
     Hand() : model_(test::random_sensor_model(21)) {}
     RawReading tumble() {
         model_.set_orientation(test::random_orientation(rng_));
-        return {model_.sample_counts(), false};
+        return {model_.sample_counts(), false, std::nullopt};
     }
     RawReading turn_level(double heading_deg) {
         model_.set_orientation(sim::level_orientation(heading_deg));
-        return {model_.sample_counts(), false};
+        return {model_.sample_counts(), false, std::nullopt};
     }
     RawReading face(Face face, double turn_deg) {
         model_.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn_deg));
-        return {model_.sample_counts(), false};
+        return {model_.sample_counts(), false, std::nullopt};
     }
     const sim::SensorModel& model() const { return model_; }
 
@@ -147,7 +147,7 @@ TEST(CalibrateFreeRotation, SaturatedReadingsAreCountedAsRejectedNotTaken) {
     Hand hand;
     Procedure procedure(options_for(CalibrationMethod::Ellipsoid));
     procedure.press(Key::Take);
-    for (int i = 0; i < 100; ++i) procedure.feed(i % 10 == 0 ? RawReading{Eigen::Vector3d::Constant(-4096), true}
+    for (int i = 0; i < 100; ++i) procedure.feed(i % 10 == 0 ? RawReading{Eigen::Vector3d::Constant(-4096), true, std::nullopt}
                                                                : hand.tumble());
     EXPECT_EQ(procedure.free_readings(), 90u);
     EXPECT_GE(procedure.free_rejected(), 10);

@@ -23,7 +23,7 @@ public:
     void pose(Face face, double turn_deg, const Eigen::Vector3d& tilt_deg = Eigen::Vector3d::Zero()) {
         model_.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn_deg, tilt_deg));
     }
-    RawReading read() { return {model_.sample_counts(), false}; }
+    RawReading read() { return {model_.sample_counts(), false, std::nullopt}; }
 
 private:
     static sim::SensorErrors make_errors() {
@@ -268,7 +268,7 @@ TEST(CalibrateProcedure, SaturatedReadingsAreNeverTaken) {
     Procedure procedure(seed_options());
     pose_and_press_enter(procedure, brick, Face::PlusZ, 0);
     procedure.feed(brick.read());
-    procedure.feed({Eigen::Vector3d(-4096, 12, 40), true});
+    procedure.feed({Eigen::Vector3d(-4096, 12, 40), true, std::nullopt});
     const auto notices = procedure.take_notices();
     ASSERT_TRUE(has(notices, Kind::Saturated));
     EXPECT_EQ(procedure.phase(), Phase::Waiting);

@@ -35,7 +35,12 @@ TEST(Properties, EveryRowHasAUniqueNameADocAndASignatureFromItsType) {
         EXPECT_GT(std::string(p.doc).size(), 10u) << p.name;
         EXPECT_EQ(find_property(p.name), &p);
     }
-    EXPECT_EQ(names.size(), 25u);
+    EXPECT_EQ(names.size(), 33u);
+    EXPECT_STREQ(dbus_signature(find_property("Pitch")->value(state)), "d");
+    EXPECT_STREQ(dbus_signature(find_property("Gravity")->value(state)), "(ddd)");
+    EXPECT_STREQ(dbus_signature(find_property("TiltCompensated")->value(state)), "b");
+    EXPECT_STREQ(dbus_signature(find_property("TiltState")->value(state)), "s");
+    EXPECT_STREQ(dbus_signature(find_property("AccelerometerAddress")->value(state)), "q");
     EXPECT_STREQ(dbus_signature(find_property("Heading")->value(state)), "d");
     EXPECT_STREQ(dbus_signature(find_property("Field")->value(state)), "(ddd)");
     EXPECT_STREQ(dbus_signature(find_property("RawField")->value(state)), "(nnn)");

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "magcald/chip/probe.hpp"
+#include "magcald/chip/accel_sensor.hpp"
 #include "magcald/chip/sensor.hpp"
 #include "magcald/io/files.hpp"
 
@@ -24,12 +25,19 @@ struct DeviceOptions {
     std::string path;
     int address = 0;  // 0: the chip's own. int, not uint8_t: CLI11 would read a uint8_t as a character
     std::string chip = "auto";
+    std::string accel = "auto";  // --accel: auto, none, or an accelerometer's name
 };
 void add_device_options(CLI::App& command, DeviceOptions& options);
 // The chip and address the options ask for; throws ParseError for an unknown chip.
 chip::ChipChoice chip_choice(const DeviceOptions& options);
-// Finds the chip the options name on their device (chip::Sensor::find's errors).
+// The accelerometer --accel asks for; throws ParseError for an unknown one.
+chip::AccelChoice accel_choice(const DeviceOptions& options);
+// Finds the chip the options name on their device (chip::Sensor::find's errors), after opening
+// an MPU's I2C bypass where one answers (GY-86/GY-87), which it reports on stderr.
 chip::Sensor open_sensor(const DeviceOptions& options);
+// The accelerometer --accel asks for on the device, configured for `sample_rate_hz`; nullopt
+// when none answers (auto) or --accel none. A fixed chip that does not answer is an Error.
+std::optional<chip::AccelSensor> open_accelerometer(const DeviceOptions& options, double sample_rate_hz);
 
 // Now as ISO 8601 UTC, e.g. "2026-12-13T16:00:00Z": the Date of a new calibration.
 std::string utc_timestamp_now();
