@@ -2,8 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <cerrno>
+#include <charconv>
 #include <cstring>
+#include <filesystem>
+#include <string_view>
+#include <system_error>
 #include <fcntl.h>
 #include <linux/i2c-dev.h>
 #include <linux/i2c.h>
@@ -36,7 +41,68 @@ std::string open_hint(const std::string& path, int error_number) {
     return "";
 }
 
+// Kernel drivers magcald may meet on its addresses, for the words: what each one is, and the
+// Raspberry Pi overlay that creates its device where the overlay's name is known.
+struct KnownDriver {
+    std::string_view name;
+    std::string_view what;
+    std::string_view overlay;  // empty: not known
+};
+constexpr std::array<KnownDriver, 6> kKnownDrivers{{
+    {"inv-mpu6050-i2c", "the kernel's IIO driver for the MPU6050 family", "mpu6050"},
+    {"hmc5843", "the kernel's IIO driver for the HMC5843/5883/5883L magnetometers", ""},
+    {"hmc5843_i2c", "the kernel's IIO driver for the HMC5843/5883/5883L magnetometers", ""},
+    {"adxl345_i2c", "the kernel's IIO driver for the ADXL345", ""},
+    {"adxl34x", "the kernel's input-device driver for the ADXL34x", ""},
+    {"qmc5883l", "the kernel's IIO driver for the QMC5883L", ""},
+}};
+
+const KnownDriver* known_driver(std::string_view name) {
+    for (const KnownDriver& driver : kKnownDrivers)
+        if (driver.name == name) return &driver;
+    return nullptr;
+}
+
+std::string overlay_words(const KnownDriver* known) {
+    if (known && !known->overlay.empty())
+        return fmt::format("the dtoverlay={} line (with or without parameters after it)", known->overlay);
+    return "the dtoverlay= line that declares this device";
+}
+
 }  // namespace
+
+std::optional<int> bus_number_of(const std::string& path) {
+    const std::size_t at = path.rfind("i2c-");
+    if (at == std::string::npos) return std::nullopt;
+    const char* first = path.data() + at + 4;
+    const char* last = path.data() + path.size();
+    int bus = -1;
+    const auto [end, error] = std::from_chars(first, last, bus);
+    if (error != std::errc() || end != last || bus < 0) return std::nullopt;
+    return bus;
+}
+
+std::string kernel_driver_hint(const std::string& sysfs_root, int bus, std::uint8_t address) {
+    namespace fs = std::filesystem;
+    const std::string node = fmt::format("{}-{:04x}", bus, address);
+    const fs::path device = fs::path(sysfs_root) / "bus/i2c/devices" / node;
+    std::error_code error;
+    const fs::path target = fs::read_symlink(device / "driver", error);
+    if (error || target.filename().empty())
+        return fmt::format("the kernel refused the address as busy, but no driver is bound at {} itself; a driver on "
+                           "an I2C multiplexer's bus above or below this one may own it (`ls -l {}/*-{:04x}/driver` "
+                           "lists the drivers bound at this address on any bus; `i2cdetect -y {}` shows UU where one "
+                           "is)",
+                           device.string(), (fs::path(sysfs_root) / "bus/i2c/devices").string(), address, bus);
+    const std::string driver = target.filename().string();
+    const KnownDriver* known = known_driver(driver);
+    return fmt::format("a kernel driver owns address {:#04x} on bus {}: {} is bound to {}{} (`i2cdetect -y {}` shows UU "
+                       "there), and magcald does not take an address from a driver. Either remove {} from "
+                       "/boot/firmware/config.txt (or /boot/config.txt on older systems) and reboot, or unbind the "
+                       "driver until the next reboot: echo {} | sudo tee /sys/bus/i2c/drivers/{}/unbind",
+                       address, bus, device.string(), driver, known ? fmt::format(" ({})", known->what) : "", bus,
+                       overlay_words(known), node, driver);
+}
 
 LinuxDevice::LinuxDevice(std::string path, std::uint8_t address) : path_(std::move(path)), address_(address) {
     fd_.reset(::open(path_.c_str(), O_RDWR | O_CLOEXEC));
@@ -60,8 +126,14 @@ LinuxDevice::LinuxDevice(std::string path, std::uint8_t address) : path_(std::mo
                                    funcs),
                        EOPNOTSUPP);
 
-    if (::ioctl(fd_.get(), I2C_SLAVE, static_cast<unsigned long>(address_)) < 0)
-        fail("selecting the slave address", errno);
+    if (::ioctl(fd_.get(), I2C_SLAVE, static_cast<unsigned long>(address_)) < 0) {
+        const int error_number = errno;
+        const std::optional<int> bus = bus_number_of(path_);
+        if (error_number != EBUSY || !bus) fail("selecting the slave address", error_number);
+        throw BusError(fmt::format("selecting the slave address on {} failed: {}; {}", description(),
+                                   errno_words(error_number), kernel_driver_hint("/sys", *bus, address_)),
+                       error_number);
+    }
 }
 
 void LinuxDevice::write_register(std::uint8_t reg, std::uint8_t value) {

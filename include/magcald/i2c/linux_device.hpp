@@ -5,15 +5,29 @@
 #include "magcald/sys/unique_fd.hpp"
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 
 namespace magcald::i2c {
 
+// The bus number of an i2c-dev node ("/dev/i2c-1" -> 1); nullopt for a path not ending in
+// "i2c-<digits>".
+std::optional<int> bus_number_of(const std::string& path);
+
+// The words for an I2C_SLAVE that failed with EBUSY: a kernel driver owns the address. Reads
+// the link <sysfs_root>/bus/i2c/devices/<bus>-00<aa>/driver (sysfs_root is "/sys" outside the
+// tests) and names the driver it points at, that `i2cdetect -y <bus>` shows UU there, and the
+// ways out: remove the device-tree overlay and reboot, or unbind it until the next reboot.
+// Without that link it says no driver is bound at that node itself, without naming one.
+std::string kernel_driver_hint(const std::string& sysfs_root, int bus, std::uint8_t address);
+
 // One slave address on one bus. The constructor opens the bus, checks that the adapter
 // can do the two SMBus transactions the drivers use (write byte data, read I2C block
 // data) and selects the address; every failure is a BusError naming the device path,
-// the address, the step and errno in words.
+// the address, the step and errno in words. The address is never forced (no
+// I2C_SLAVE_FORCE): when a kernel driver owns it, the BusError (errno EBUSY) names that
+// driver and how to release it (kernel_driver_hint).
 class LinuxDevice : public Device {
 public:
     LinuxDevice(std::string path, std::uint8_t address);

@@ -77,21 +77,26 @@ void enable_mpu_bypass(i2c::Device& mpu) {
     mpu.write_register(register_of(Mpu6050::Register::IntPinConfig),
                        static_cast<std::uint8_t>(pin_config | bypass_enable));
 
+    // All three read back before any verdict, so the words name every register that did not take.
     const std::uint8_t power = read_one(mpu, Mpu6050::Register::PowerManagement1);
-    if (power & static_cast<std::uint8_t>(PM::Sleep))
-        throw Error(fmt::format("the MPU on {} did not wake for the bypass: PWR_MGMT_1 (0x6b) reads {:#04x} (SLEEP "
-                                "set), written {:#04x}; check its power and wiring",
-                                mpu.description(), power, Mpu6050::kAwake));
     const std::uint8_t user_after = read_one(mpu, Mpu6050::Register::UserControl);
-    if (user_after & master_enable)
-        throw Error(fmt::format("the MPU on {} kept its I2C master on: USER_CTRL (0x6a) reads {:#04x} with I2C_MST_EN "
-                                "(bit 5) still set, so the magnetometer behind it stays hidden",
-                                mpu.description(), user_after));
     const std::uint8_t pin_after = read_one(mpu, Mpu6050::Register::IntPinConfig);
+    std::string words;
+    const auto add = [&words](std::string text) { words += (words.empty() ? "" : "; ") + text; };
+    if (power & static_cast<std::uint8_t>(PM::Sleep))
+        add(fmt::format("PWR_MGMT_1 (0x6b) reads {:#04x} (SLEEP set), written {:#04x}: the chip did not wake", power,
+                        Mpu6050::kAwake));
+    if (user_after & master_enable)
+        add(fmt::format("USER_CTRL (0x6a) reads {:#04x} with I2C_MST_EN (bit 5) still set: its I2C master still owns "
+                        "the auxiliary bus",
+                        user_after));
     if (!(pin_after & bypass_enable))
-        throw Error(fmt::format("the MPU on {} did not open its bypass: INT_PIN_CFG (0x37) reads {:#04x} with "
-                                "I2C_BYPASS_EN (bit 1) clear, so the magnetometer behind it stays hidden",
-                                mpu.description(), pin_after));
+        add(fmt::format("INT_PIN_CFG (0x37) reads {:#04x} with I2C_BYPASS_EN (bit 1) clear: the bypass is shut",
+                        pin_after));
+    if (!words.empty())
+        throw Error(fmt::format("the MPU on {} did not open its bypass to the magnetometer behind it: {}; check its "
+                                "power and wiring, and that no kernel driver or other program writes to it",
+                                mpu.description(), words));
 }
 
 }  // namespace magcald::chip

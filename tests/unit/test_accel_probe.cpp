@@ -1,0 +1,104 @@
+// Which (chip, address) pairs an accelerometer choice probes, and probe_accelerometer's
+// answers: the driver for the chip found, nullptr with the words, or the bus error.
+#include "magcald/chip/accelerometer.hpp"
+#include "mocks/mock_i2c_device.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cerrno>
+#include <utility>
+#include <vector>
+
+namespace magcald::chip::test_accel_probe {
+namespace {
+
+using ::testing::AnyNumber;
+using ::testing::HasSubstr;
+using ::testing::Return;
+using ::testing::StrictMock;
+using ::testing::Throw;
+using magcald::testing::FillRegisters;
+using magcald::testing::MockI2cDevice;
+using magcald::testing::SpanOfSize;
+using AccelOrder = std::vector<std::pair<AccelModel, std::uint8_t>>;
+
+constexpr AccelModel kMpu = AccelModel::Mpu6050, kAdxl = AccelModel::Adxl345;
+
+TEST(AccelProbeOrder, AutoTriesTheMpuAddressesThenTheAdxls) {
+    EXPECT_EQ(accel_probe_order({}), (AccelOrder{{kMpu, 0x68}, {kMpu, 0x69}, {kAdxl, 0x53}, {kAdxl, 0x1D}}));
+}
+
+TEST(AccelProbeOrder, NoneProbesNothing) {
+    EXPECT_TRUE(accel_probe_order({.mode = AccelChoice::Mode::None, .model = {}, .address = {}}).empty());
+    EXPECT_TRUE(accel_probe_order({.mode = AccelChoice::Mode::None, .model = kMpu, .address = 0x68}).empty());
+}
+
+TEST(AccelProbeOrder, AFixedChipProbesOnlyItsOwnAddresses) {
+    EXPECT_EQ(accel_probe_order({.mode = AccelChoice::Mode::Fixed, .model = kAdxl, .address = {}}),
+              (AccelOrder{{kAdxl, 0x53}, {kAdxl, 0x1D}}));
+    EXPECT_EQ(accel_probe_order({.mode = AccelChoice::Mode::Fixed, .model = kMpu, .address = {}}),
+              (AccelOrder{{kMpu, 0x68}, {kMpu, 0x69}}));
+    // An MPU9250 is probed as the MPU6050 family: WHO_AM_I tells which one answers.
+    EXPECT_EQ(accel_probe_order({.mode = AccelChoice::Mode::Fixed, .model = AccelModel::Mpu9250, .address = {}}),
+              (AccelOrder{{kMpu, 0x68}, {kMpu, 0x69}}));
+}
+
+TEST(AccelProbeOrder, AGivenAddressIsTheOnlyOneTried) {
+    EXPECT_EQ(accel_probe_order({.mode = AccelChoice::Mode::Fixed, .model = kMpu, .address = 0x69}),
+              (AccelOrder{{kMpu, 0x69}}));
+    EXPECT_EQ(accel_probe_order({.mode = AccelChoice::Mode::Fixed, .model = kAdxl, .address = 0x1D}),
+              (AccelOrder{{kAdxl, 0x1D}}));
+}
+
+class AccelProbeTest : public ::testing::Test {
+protected:
+    AccelProbeTest() {
+        ON_CALL(bus, description()).WillByDefault(Return(std::string("mock bus address 0x69")));
+        EXPECT_CALL(bus, description()).Times(AnyNumber());
+    }
+    StrictMock<MockI2cDevice> bus;
+};
+
+TEST_F(AccelProbeTest, AnMpu9250AnswersTheMpuFamilyAndKeepsItsModelAndAddress) {
+    EXPECT_CALL(bus, read_registers(0x75, SpanOfSize(1))).WillOnce(FillRegisters({0x71}));
+    std::string why_not = "untouched";
+    const auto chip = probe_accelerometer(kMpu, bus, 0x69, &why_not);
+    ASSERT_NE(chip, nullptr);
+    EXPECT_EQ(chip->model(), AccelModel::Mpu9250);
+    EXPECT_EQ(chip->address(), 0x69);
+    EXPECT_EQ(&chip->device(), &bus);
+    EXPECT_FALSE(chip->configured());
+}
+
+TEST_F(AccelProbeTest, AnAdxlAnswersWithItsDriver) {
+    EXPECT_CALL(bus, read_registers(0x00, SpanOfSize(1))).WillOnce(FillRegisters({0xE5}));
+    const auto chip = probe_accelerometer(kAdxl, bus, 0x53, nullptr);
+    ASSERT_NE(chip, nullptr);
+    EXPECT_EQ(chip->model(), AccelModel::Adxl345);
+    EXPECT_EQ(chip->address(), 0x53);
+}
+
+TEST_F(AccelProbeTest, SomethingElseIsNullptrWithTheWords) {
+    EXPECT_CALL(bus, read_registers(0x00, SpanOfSize(1))).Times(2).WillRepeatedly(FillRegisters({0x00}));
+    std::string why_not;
+    EXPECT_EQ(probe_accelerometer(kAdxl, bus, 0x53, &why_not), nullptr);
+    EXPECT_THAT(why_not, HasSubstr("DEVID (0x00) reads 0x00, expected 0xe5"));
+    EXPECT_CALL(bus, read_registers(0x75, SpanOfSize(1))).Times(2).WillRepeatedly(FillRegisters({0x19}));
+    EXPECT_EQ(probe_accelerometer(kMpu, bus, 0x68, &why_not), nullptr);
+    EXPECT_THAT(why_not, HasSubstr("WHO_AM_I (0x75) reads 0x19"));
+}
+
+TEST_F(AccelProbeTest, ANackPropagatesAsABusError) {
+    EXPECT_CALL(bus, read_registers(0x75, SpanOfSize(1)))
+        .WillOnce(Throw(i2c::BusError("no ack (errno 121)", EREMOTEIO)));
+    try {
+        probe_accelerometer(kMpu, bus, 0x68, nullptr);
+        FAIL();
+    } catch (const i2c::BusError& error) {
+        EXPECT_EQ(error.error_number(), EREMOTEIO);
+    }
+}
+
+}  // namespace
+}  // namespace magcald::chip::test_accel_probe
