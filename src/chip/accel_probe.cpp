@@ -35,11 +35,13 @@ std::vector<std::pair<AccelModel, std::uint8_t>> accel_probe_order(const AccelCh
 std::unique_ptr<Accelerometer> probe_accelerometer(AccelModel family, i2c::Device& device, std::uint8_t address,
                                                    std::string* why_not) {
     if (is_mpu(family)) {
-        if (auto driver = Mpu6050::probe(device)) return std::make_unique<Mpu6050Accelerometer>(std::move(*driver), address);
+        if (auto driver = Mpu6050::probe(device))
+            return std::make_unique<Mpu6050Accelerometer>(std::move(*driver), address);
         if (why_not) *why_not = Mpu6050::probe_error(device);
         return nullptr;
     }
-    if (auto driver = Adxl345::probe(device)) return std::make_unique<Adxl345Accelerometer>(std::move(*driver), address);
+    if (auto driver = Adxl345::probe(device))
+        return std::make_unique<Adxl345Accelerometer>(std::move(*driver), address);
     if (why_not) *why_not = Adxl345::probe_error(device);
     return nullptr;
 }

@@ -47,9 +47,12 @@ struct KnownDriver {
     std::string_view name;
     std::string_view what;
     std::string_view overlay;  // empty: not known
+    std::string_view note = {};
 };
 constexpr std::array<KnownDriver, 6> kKnownDrivers{{
-    {"inv-mpu6050-i2c", "the kernel's IIO driver for the MPU6050 family", "mpu6050"},
+    {"inv-mpu6050-i2c", "the kernel's IIO driver for the MPU6050 family", "mpu6050",
+     " (That driver opens the MPU's bypass itself: a magnetometer behind it, as on a GY-86/87, stays reachable at its "
+     "own address while the driver keeps the MPU.)"},
     {"hmc5843", "the kernel's IIO driver for the HMC5843/5883/5883L magnetometers", ""},
     {"hmc5843_i2c", "the kernel's IIO driver for the HMC5843/5883/5883L magnetometers", ""},
     {"adxl345_i2c", "the kernel's IIO driver for the ADXL345", ""},
@@ -96,12 +99,12 @@ std::string kernel_driver_hint(const std::string& sysfs_root, int bus, std::uint
                            device.string(), (fs::path(sysfs_root) / "bus/i2c/devices").string(), address, bus);
     const std::string driver = target.filename().string();
     const KnownDriver* known = known_driver(driver);
-    return fmt::format("a kernel driver owns address {:#04x} on bus {}: {} is bound to {}{} (`i2cdetect -y {}` shows UU "
-                       "there), and magcald does not take an address from a driver. Either remove {} from "
+    return fmt::format("a kernel driver owns address {:#04x} on bus {}: {} is bound to {}{}; `i2cdetect -y {}` shows "
+                       "UU there. magcald does not take an address from a driver: either remove {} from "
                        "/boot/firmware/config.txt (or /boot/config.txt on older systems) and reboot, or unbind the "
-                       "driver until the next reboot: echo {} | sudo tee /sys/bus/i2c/drivers/{}/unbind",
-                       address, bus, device.string(), driver, known ? fmt::format(" ({})", known->what) : "", bus,
-                       overlay_words(known), node, driver);
+                       "driver until the next reboot: echo {} | sudo tee /sys/bus/i2c/drivers/{}/unbind{}",
+                       address, bus, device.string(), driver, known ? fmt::format(", {}", known->what) : "", bus,
+                       overlay_words(known), node, driver, known ? known->note : "");
 }
 
 LinuxDevice::LinuxDevice(std::string path, std::uint8_t address) : path_(std::move(path)), address_(address) {
@@ -129,7 +132,12 @@ LinuxDevice::LinuxDevice(std::string path, std::uint8_t address) : path_(std::mo
     if (::ioctl(fd_.get(), I2C_SLAVE, static_cast<unsigned long>(address_)) < 0) {
         const int error_number = errno;
         const std::optional<int> bus = bus_number_of(path_);
-        if (error_number != EBUSY || !bus) fail("selecting the slave address", error_number);
+        if (error_number != EBUSY) fail("selecting the slave address", error_number);
+        if (!bus)
+            throw BusError(fmt::format("selecting the slave address on {} failed: {}; a kernel driver owns the address "
+                                       "(`i2cdetect` shows UU there)",
+                                       description(), errno_words(error_number)),
+                           error_number);
         throw BusError(fmt::format("selecting the slave address on {} failed: {}; {}", description(),
                                    errno_words(error_number), kernel_driver_hint("/sys", *bus, address_)),
                        error_number);

@@ -47,12 +47,14 @@ TEST_F(KernelDriverHint, NamesTheMpuDriverItsOverlayAndTheUnbindCommand) {
     const std::string text = kernel_driver_hint(root_.string(), 1, 0x68);
     EXPECT_THAT(text, HasSubstr("a kernel driver owns address 0x68 on bus 1"));
     EXPECT_THAT(text, HasSubstr((root_ / "bus/i2c/devices/1-0068").string() + " is bound to inv-mpu6050-i2c"));
-    EXPECT_THAT(text, HasSubstr("`i2cdetect -y 1` shows UU there"));
+    EXPECT_THAT(text, HasSubstr("is bound to inv-mpu6050-i2c, the kernel's IIO driver for the MPU6050 family; "
+                                "`i2cdetect -y 1` shows UU there"));
     EXPECT_THAT(text, HasSubstr("dtoverlay=mpu6050"));
     EXPECT_THAT(text, HasSubstr("/boot/firmware/config.txt"));
     EXPECT_THAT(text, HasSubstr("/boot/config.txt"));
     EXPECT_THAT(text, HasSubstr("reboot"));
     EXPECT_THAT(text, HasSubstr("echo 1-0068 | sudo tee /sys/bus/i2c/drivers/inv-mpu6050-i2c/unbind"));
+    EXPECT_THAT(text, HasSubstr("a magnetometer behind it, as on a GY-86/87, stays reachable"));
 }
 
 TEST_F(KernelDriverHint, IsGenericOverTheDriverFoundAndTheBus) {
@@ -63,6 +65,7 @@ TEST_F(KernelDriverHint, IsGenericOverTheDriverFoundAndTheBus) {
     EXPECT_THAT(text, HasSubstr("echo 3-0053 | sudo tee /sys/bus/i2c/drivers/adxl345_i2c/unbind"));
     EXPECT_THAT(text, HasSubstr("the dtoverlay= line that declares this device"));
     EXPECT_THAT(text, Not(HasSubstr("mpu6050")));
+    EXPECT_THAT(text, Not(HasSubstr("GY-86")));
 }
 
 TEST_F(KernelDriverHint, EveryDriverMagcaldMayMeetIsNamedWithItsOwnUnbindPath) {

@@ -139,7 +139,7 @@ TEST_F(Mpu6050Test, ConfigureWakesWithoutResetThenFilterDividerAndRange) {
     EXPECT_TRUE(chip.configured());
     EXPECT_EQ(schedule.period, microseconds(66'000));
     EXPECT_EQ(schedule.first_data, microseconds(30'000 + 34'000 + 66'000));  // wake, 4 x 8.5 ms, a period
-    EXPECT_EQ(chip.describe_settings(), "+-2 g, 21 Hz low-pass, 15.1515 Hz");
+    EXPECT_EQ(chip.describe_settings(), "+-2 g, 21 Hz low-pass, 15.15 Hz");
 
     expect_configure(0x03, 9, 0x18);  // 44 Hz, 1000 / 10 = 100 Hz, +-16 g (AFS_SEL 3)
     chip.configure({.range_g = 16, .filter_hz = 44, .sample_rate_hz = 100});
@@ -247,6 +247,7 @@ TEST_F(Mpu6050Test, AfterAPowerGlitchTheChipIsAsleepAgainAndTheWordsSaySo) {
     EXPECT_THAT(text, HasSubstr("SMPLRT_DIV reads 0x00, configured 0x41"));
     EXPECT_THAT(text, HasSubstr("CONFIG DLPF_CFG reads 0x00, configured 0x04"));
     EXPECT_THAT(text, HasSubstr("the chip was reset"));
+    EXPECT_THAT(text, HasSubstr("shut the bypass to any magnetometer behind it"));
 }
 
 TEST_F(Mpu6050Test, ARangeThatChangedIsNamed) {

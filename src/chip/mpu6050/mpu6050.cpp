@@ -244,8 +244,8 @@ std::string Mpu6050::check_configuration() {
     if (words.empty()) return {};
     const bool reset = (power[0] & static_cast<std::uint8_t>(PowerManagement1::Sleep)) != 0;
     return fmt::format("the {}'s configuration differs: {}{}", accel_name(model_), words,
-                       reset ? " (the power-on state: the chip was reset, by a power glitch perhaps; configure it "
-                               "again)"
+                       reset ? " (the power-on state: the chip was reset, by a power glitch perhaps, which also shut "
+                               "the bypass to any magnetometer behind it; configure it again)"
                              : "");
 }
 

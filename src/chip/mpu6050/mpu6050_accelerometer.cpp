@@ -59,7 +59,7 @@ std::optional<SelfTestReport> Mpu6050Accelerometer::self_test() {
 
 std::string Mpu6050Accelerometer::describe_settings() const {
     const Mpu6050::Settings& s = driver_.settings();
-    return fmt::format("+-{} g, {} Hz low-pass, {:g} Hz", Mpu6050::range_g(s.range), Mpu6050::filter_hz(s.filter),
+    return fmt::format("+-{} g, {} Hz low-pass, {:.4g} Hz", Mpu6050::range_g(s.range), Mpu6050::filter_hz(s.filter),
                        Mpu6050::sample_rate_hz(s));
 }
 

@@ -162,7 +162,9 @@ public:
     static double sample_rate_hz(const Settings& settings);
     static void validate(const Settings& settings);
     static std::uint8_t config_byte(const Settings& settings) { return static_cast<std::uint8_t>(settings.filter); }
-    static std::uint8_t accel_config_byte(Range range) { return static_cast<std::uint8_t>(static_cast<unsigned>(range) << 3); }
+    static std::uint8_t accel_config_byte(Range range) {
+        return static_cast<std::uint8_t>(static_cast<unsigned>(range) << 3);  // AFS_SEL[4:3], self-test bits clear
+    }
     static constexpr std::uint8_t kAwake = static_cast<std::uint8_t>(PowerManagement1::ClockGyroXPll);
     // A block read from 0x3B: X Y Z, most significant byte first.
     static Reading decode(std::span<const std::uint8_t, 6> block, Range range);
