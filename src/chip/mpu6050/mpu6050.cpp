@@ -149,7 +149,8 @@ Mpu6050::Reading Mpu6050::decode(std::span<const std::uint8_t, 6> block, Range r
     return reading;
 }
 
-std::array<int, 3> Mpu6050::accel_trim_codes(std::span<const std::uint8_t, 4> r) {
+std::array<int, 3> Mpu6050::accel_trim_codes(std::span<const std::uint8_t, 4> self_test_registers) {
+    const auto& r = self_test_registers;
     // The three high bits sit above the gyro's 5-bit code in 0x0D..0x0F; mask them out before
     // joining the two low bits from 0x10 (shifting 0x0D right by 3 alone keeps XG_TEST's top bits).
     const auto high = [](std::uint8_t value) { return ((value >> 5) & 0x07) << 2; };
@@ -232,7 +233,7 @@ std::string Mpu6050::check_configuration() {
     std::array<std::uint8_t, 1> power{};
     device_->read_registers(reg(Register::PowerManagement1), power);
     std::string words;
-    const auto compare = [&words](const char* name, std::uint8_t found, std::uint8_t expected, std::string why) {
+    const auto compare = [&words](const char* name, std::uint8_t found, std::uint8_t expected, const std::string& why) {
         if (found == expected) return;
         words += fmt::format("{}{} reads {:#04x}{}, configured {:#04x}", words.empty() ? "" : "; ", name, found,
                              why, expected);

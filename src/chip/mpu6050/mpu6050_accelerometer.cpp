@@ -82,7 +82,7 @@ void enable_mpu_bypass(i2c::Device& mpu) {
     const std::uint8_t user_after = read_one(mpu, Mpu6050::Register::UserControl);
     const std::uint8_t pin_after = read_one(mpu, Mpu6050::Register::IntPinConfig);
     std::string words;
-    const auto add = [&words](std::string text) { words += (words.empty() ? "" : "; ") + text; };
+    const auto add = [&words](const std::string& text) { words += (words.empty() ? "" : "; ") + text; };
     if (power & static_cast<std::uint8_t>(PM::Sleep))
         add(fmt::format("PWR_MGMT_1 (0x6b) reads {:#04x} (SLEEP set), written {:#04x}: the chip did not wake", power,
                         Mpu6050::kAwake));
