@@ -27,7 +27,7 @@ using magcald::testing::MockI2cDevice;
 using magcald::testing::SpanOfSize;
 using std::chrono::microseconds;
 
-constexpr std::uint8_t kSelfTestX = 0x0D, kSmplrtDiv = 0x19, kConfig = 0x1A, kAccelConfig = 0x1C,
+constexpr std::uint8_t kSelfTestX = 0x0D, kSmplrtDiv = 0x19, kConfig = 0x1A, kAccelConfig = 0x1C, kAccelConfig2 = 0x1D,
                        kIntPinCfg = 0x37, kAccelXout = 0x3B, kUserCtrl = 0x6A, kPwrMgmt1 = 0x6B, kWhoAmI = 0x75;
 
 // X Y Z big-endian, as the chip sends them from 0x3B.
@@ -76,6 +76,7 @@ protected:
         Mpu6050Accelerometer chip = probed(who_am_i);
         InSequence order;
         expect_configure(0x04, 65, 0x00);
+        if (who_am_i != 0x68) expect_write(kAccelConfig2, 0x04);  // the MPU6500/9250's accelerometer filter
         chip.configure({});
         ::testing::Mock::VerifyAndClearExpectations(&bus);
         EXPECT_CALL(bus, description()).Times(AnyNumber());
@@ -151,6 +152,21 @@ TEST_F(Mpu6050Test, TheWidestFilterSwitchesTheDividerToTheEightKilohertzGyroRate
     InSequence order;
     expect_configure(0x00, 79, 0x08);  // DLPF_CFG 0: 8000 / 80 = 100 Hz; +-4 g
     chip.configure({.range_g = 4, .filter_hz = 1000, .sample_rate_hz = 100});
+}
+
+TEST_F(Mpu6050Test, OnAnMpu6500TheAccelerometersOwnFilterRegisterGetsTheCodeToo) {
+    Mpu6050Accelerometer chip = probed(0x70);
+    InSequence order;
+    expect_configure(0x03, 19, 0x08);  // 44 Hz, 1000 / 20 = 50 Hz, +-4 g
+    expect_write(kAccelConfig2, 0x03);  // A_DLPF_CFG 3 (44.8 Hz), ACCEL_FCHOICE_B clear
+    chip.configure({.range_g = 4, .filter_hz = 50, .sample_rate_hz = 50});
+    // The read-back covers ACCEL_CONFIG2 in the same block.
+    expect_read(kSmplrtDiv, {19, 0x03, 0x00, 0x08, 0x03});
+    expect_read(kPwrMgmt1, {0x01});
+    EXPECT_EQ(chip.check_configuration(), "");
+    expect_read(kSmplrtDiv, {19, 0x03, 0x00, 0x08, 0x08});  // FCHOICE_B set: the filter bypassed
+    expect_read(kPwrMgmt1, {0x01});
+    EXPECT_THAT(chip.check_configuration(), HasSubstr("ACCEL_CONFIG2 A_DLPF_CFG reads 0x08, configured 0x03"));
 }
 
 TEST_F(Mpu6050Test, AFilterRequestGetsTheWidestBandwidthNotAboveIt) {

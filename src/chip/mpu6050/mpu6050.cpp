@@ -21,7 +21,8 @@ constexpr std::array<double, 7> kFilterHz{260, 184, 94, 44, 21, 10, 5};      // 
 constexpr std::array<double, 7> kFilterDelayMs{0, 2.0, 3.0, 4.9, 8.5, 13.8, 19.0};
 constexpr double kAccelRateHz = 1000;  // the accelerometer's own output rate (RM 4.2)
 constexpr unsigned kMaxDivider = 255;
-constexpr std::uint8_t kDlpfMask = 0x07;
+constexpr std::uint8_t kDlpfMask = 0x07;         // CONFIG's DLPF_CFG, below EXT_SYNC_SET
+constexpr std::uint8_t kAccelFilterMask = 0x0F;  // ACCEL_CONFIG2's FCHOICE_B and A_DLPF_CFG
 constexpr std::uint8_t kSelfTestAll = 0xE0;  // XA_ST | YA_ST | ZA_ST
 constexpr std::array<const char*, 3> kAxisNames{"X", "Y", "Z"};
 
@@ -209,6 +210,7 @@ void Mpu6050::write_configuration(const Settings& settings) {
     write(Register::Config, config_byte(settings));
     write(Register::SampleRateDivider, settings.sample_rate_divider);
     write(Register::AccelConfig, accel_config_byte(settings.range));
+    if (has_accel_config2(model_)) write(Register::AccelConfig2, accel_config2_byte(settings));
 }
 
 void Mpu6050::configure(const Settings& settings) {
@@ -228,8 +230,10 @@ Mpu6050::Reading Mpu6050::collect() {
 }
 
 std::string Mpu6050::check_configuration() {
-    std::array<std::uint8_t, 4> block{};  // SMPLRT_DIV CONFIG GYRO_CONFIG ACCEL_CONFIG
-    device_->read_registers(reg(Register::SampleRateDivider), block);
+    // SMPLRT_DIV CONFIG GYRO_CONFIG ACCEL_CONFIG, and ACCEL_CONFIG2 where the chip has it.
+    std::array<std::uint8_t, 5> block{};
+    const bool config2 = has_accel_config2(model_);
+    device_->read_registers(reg(Register::SampleRateDivider), std::span(block).first(config2 ? 5 : 4));
     std::array<std::uint8_t, 1> power{};
     device_->read_registers(reg(Register::PowerManagement1), power);
     std::string words;
@@ -242,6 +246,7 @@ std::string Mpu6050::check_configuration() {
     compare("SMPLRT_DIV", block[0], settings_.sample_rate_divider, "");
     compare("CONFIG DLPF_CFG", block[1] & kDlpfMask, config_byte(settings_), "");
     compare("ACCEL_CONFIG", block[3], accel_config_byte(settings_.range), "");
+    if (config2) compare("ACCEL_CONFIG2 A_DLPF_CFG", block[4] & kAccelFilterMask, accel_config2_byte(settings_), "");
     if (words.empty()) return {};
     const bool reset = (power[0] & static_cast<std::uint8_t>(PowerManagement1::Sleep)) != 0;
     return fmt::format("the {}'s configuration differs: {}{}", accel_name(model_), words,

@@ -1,7 +1,11 @@
 // InvenSense MPU6050 accelerometer driver over the abstract I2C device (tilt.md section 2;
 // "RM" is the register map RM-MPU-6000A-00 rev 4.2, "PS" the product specification
 // PS-MPU-6000A-00 rev 3.4). The MPU6500 and MPU9250 share these accelerometer registers and
-// are told apart by WHO_AM_I only; the gyroscope is left as the chip has it.
+// are told apart by WHO_AM_I only; the gyroscope is left as the chip has it. One difference
+// matters: on the MPU6500/9250 CONFIG's DLPF_CFG filters only the gyro, and the accelerometer
+// has its own filter in ACCEL_CONFIG2 (0x1D, A_DLPF_CFG[2:0], ACCEL_FCHOICE_B bit 3), so
+// configure() writes the same code there too (its bandwidths are 218, 218, 99, 44.8, 21.2,
+// 10.2, 5.05 Hz for codes 0..6: close to the MPU6050's, whose names the settings keep).
 //
 // Layers, as in the magnetometer drivers:
 //   - pure functions (static, no bus): settings -> register bytes, a 6-byte data block ->
@@ -42,7 +46,8 @@ public:
         SampleRateDivider = 0x19,
         Config = 0x1A,  // EXT_SYNC_SET[5:3], DLPF_CFG[2:0]
         GyroConfig = 0x1B,
-        AccelConfig = 0x1C,  // XA/YA/ZA_ST b7/6/5, AFS_SEL[4:3]
+        AccelConfig = 0x1C,   // XA/YA/ZA_ST b7/6/5, AFS_SEL[4:3]
+        AccelConfig2 = 0x1D,  // MPU6500/9250 only: ACCEL_FCHOICE_B b3, A_DLPF_CFG[2:0]
         IntPinConfig = 0x37,
         AccelXHigh = 0x3B,  // X Y Z big-endian 0x3B..0x40: one burst is one sampling instant (RM 4.17)
         AccelXLow = 0x3C,
@@ -122,7 +127,8 @@ public:
     AccelModel model() const { return model_; }
 
     // Wakes the chip (PWR_MGMT_1 = CLKSEL 1, nothing else: no reset, no sleep), then CONFIG,
-    // SMPLRT_DIV and ACCEL_CONFIG. Validates before any write.
+    // SMPLRT_DIV and ACCEL_CONFIG, and on an MPU6500/9250 ACCEL_CONFIG2. Validates before any
+    // write.
     void configure(const Settings& settings);
     const Settings& settings() const { return settings_; }
     bool configured() const { return configured_; }
@@ -130,8 +136,8 @@ public:
     // ONE block read of 0x3B..0x40. The data registers hold the latest sample; there is no
     // "new data" flag in the same block, so every call returns one.
     Reading collect();
-    // Empty when SMPLRT_DIV..ACCEL_CONFIG (one block read) and PWR_MGMT_1 hold what configure()
-    // wrote, else the words.
+    // Empty when SMPLRT_DIV..ACCEL_CONFIG (one block read; ..ACCEL_CONFIG2 on an MPU6500/9250)
+    // and PWR_MGMT_1 hold what configure() wrote, else the words.
     std::string check_configuration();
     // RM 4.1 at +-8 g: the mean of kSelfTestSamples with self-test off and on, against the
     // factory trim; passes when every axis is within +-14 %. Restores the configuration, also
@@ -162,6 +168,9 @@ public:
     static double sample_rate_hz(const Settings& settings);
     static void validate(const Settings& settings);
     static std::uint8_t config_byte(const Settings& settings) { return static_cast<std::uint8_t>(settings.filter); }
+    // A_DLPF_CFG with ACCEL_FCHOICE_B clear (the filter on), for an MPU6500/9250.
+    static std::uint8_t accel_config2_byte(const Settings& settings) { return config_byte(settings); }
+    static bool has_accel_config2(AccelModel model) { return model != AccelModel::Mpu6050; }
     static std::uint8_t accel_config_byte(Range range) {
         return static_cast<std::uint8_t>(static_cast<unsigned>(range) << 3);  // AFS_SEL[4:3], self-test bits clear
     }
