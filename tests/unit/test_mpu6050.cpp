@@ -382,10 +382,56 @@ TEST_F(Mpu6050SelfTest, NeedsConfigureFirstAndTouchesNothingOtherwise) {
     }
 }
 
-TEST_F(Mpu6050SelfTest, AnMpu6500HasNoMpu6050SelfTest) {
+// The MPU6500/9250's test: +-2 g, 1 kHz, the 99 Hz filter, 8-bit codes. X code 1 gives
+// ST_OTP 2620, Z code 101 gives 2620 * 1.01^100 = 7086.6; Y has no trim (code 0): its response
+// must lie in 225..675 mg, 3686.4..11059.2 counts.
+class Mpu6500SelfTest : public Mpu6050SelfTest {
+protected:
+    void expect_mpu6500_self_test(int x_response, int y_response, int z_response) {
+        expect_write(kSmplrtDiv, 0x00);
+        expect_write(kAccelConfig2, 0x02);
+        expect_write(kAccelConfig, 0x00);
+        expect_samples(30, -40, 16384);
+        expect_write(kAccelConfig, 0xE0);
+        expect_samples(30 + x_response, -40 + y_response, 16384 + z_response);
+        expect_read(kSelfTestX, {1, 0, 101});
+        expect_configure(0x04, 65, 0x00);  // restored, ACCEL_CONFIG2 too
+        expect_write(kAccelConfig2, 0x04);
+    }
+};
+
+TEST_F(Mpu6500SelfTest, TheFactoryTrimIs2620TimesOnePercentPerCode) {
+    EXPECT_DOUBLE_EQ(Mpu6050::mpu6500_factory_trim(1), 2620);
+    EXPECT_NEAR(Mpu6050::mpu6500_factory_trim(101), 7086.6, 0.1);
+    EXPECT_EQ(Mpu6050::mpu6500_factory_trim(0), 0);
+}
+
+TEST_F(Mpu6500SelfTest, PassesWithinHalfToOneAndAHalfOfTheTrimOrTheWindowWithoutOne) {
     Mpu6050Accelerometer chip = configured(0x70);
-    EXPECT_EQ(chip.model(), AccelModel::Mpu6500);
-    EXPECT_FALSE(chip.self_test().has_value());  // and no bus traffic (StrictMock)
+    InSequence order;
+    expect_mpu6500_self_test(3668, 5000, 7087);  // 140 %, 5000 counts = 305 mg, 100 %
+    const std::optional<SelfTestReport> report = chip.self_test();
+    ASSERT_TRUE(report.has_value());
+    EXPECT_TRUE(report->passed) << report->details;
+    EXPECT_THAT(report->summary, HasSubstr("MPU6500 self-test passed at +-2 g"));
+    EXPECT_THAT(report->summary, HasSubstr("X +40.0 %, Y +305 mg (no trim), Z +0.0 %"));
+    EXPECT_THAT(report->summary, HasSubstr("limit +-50 %"));
+    EXPECT_THAT(report->summary, HasSubstr("where a factory trim code is 0 the response itself must be 225..675 mg"));
+    ASSERT_EQ(sleeps.size(), 2u + 2 * Mpu6050::kSelfTestSamples);
+    EXPECT_EQ(sleeps[1], microseconds(5'000));
+}
+
+TEST_F(Mpu6500SelfTest, ATooWeakResponseFailsWithOrWithoutATrim) {
+    Mpu6050Accelerometer chip = configured(0x70);
+    InSequence order;
+    expect_mpu6500_self_test(1179, 5000, 7087);  // X at 45 % of its trim
+    EXPECT_FALSE(chip.driver().self_test().passed);
+    expect_mpu6500_self_test(2620, 3600, 7087);  // Y untrimmed, 220 mg
+    EXPECT_FALSE(chip.driver().self_test().passed);
+    expect_mpu6500_self_test(2620, 11100, 7087);  // Y untrimmed, 678 mg
+    EXPECT_FALSE(chip.driver().self_test().passed);
+    expect_mpu6500_self_test(2620, 3700, 7087);  // Y untrimmed, 226 mg
+    EXPECT_TRUE(chip.driver().self_test().passed);
 }
 
 // --- the bypass ------------------------------------------------------------------------------

@@ -257,41 +257,80 @@ std::string Mpu6050::check_configuration() {
 
 // --- self-test -----------------------------------------------------------------------------
 
-Eigen::Vector3d Mpu6050::mean_counts() {
-    const auto period = microseconds(static_cast<long long>(std::llround(1e6 / sample_rate_hz(settings_))));
+Eigen::Vector3d Mpu6050::mean_counts(microseconds spacing) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (int i = 0; i < kSelfTestSamples; ++i) {
-        sleeper_(period);  // a new sample each time
+        sleeper_(spacing);  // a new sample each time
         std::array<std::uint8_t, 6> block{};
         device_->read_registers(reg(Register::AccelXHigh), block);
-        const Reading reading = decode(block, Range::G8);
-        for (Eigen::Index axis = 0; axis < 3; ++axis) sum[axis] += reading.raw[static_cast<std::size_t>(axis)];
+        for (std::size_t axis = 0; axis < 3; ++axis)
+            sum[static_cast<Eigen::Index>(axis)] += big_endian(block[2 * axis], block[2 * axis + 1]);
     }
     return sum / kSelfTestSamples;
 }
 
-Mpu6050::SelfTestResult Mpu6050::measure_self_test() {
-    const std::uint8_t at_8g = accel_config_byte(Range::G8);
-    write(Register::AccelConfig, at_8g);
+// Self-test off, then on, each after a settle, at the range `accel_config` selects.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> Mpu6050::self_test_means(std::uint8_t accel_config, microseconds spacing) {
+    write(Register::AccelConfig, accel_config);
     sleeper_(kSelfTestSettle);
-    const Eigen::Vector3d off = mean_counts();
-    write(Register::AccelConfig, static_cast<std::uint8_t>(at_8g | kSelfTestAll));
+    const Eigen::Vector3d off = mean_counts(spacing);
+    write(Register::AccelConfig, static_cast<std::uint8_t>(accel_config | kSelfTestAll));
     sleeper_(kSelfTestSettle);
-    const Eigen::Vector3d on = mean_counts();
+    return {off, mean_counts(spacing)};
+}
+
+// RM-MPU-6000A 4.1: at +-8 g, against FT from the 5-bit codes, within +-14 %.
+Mpu6050::SelfTestResult Mpu6050::measure_self_test_mpu6050() {
+    const microseconds period(static_cast<long long>(std::llround(1e6 / sample_rate_hz(settings_))));
+    const auto [off, on] = self_test_means(accel_config_byte(Range::G8), period);
     std::array<std::uint8_t, 4> trims{};
     device_->read_registers(reg(Register::SelfTestX), trims);
     const std::array<int, 3> codes = accel_trim_codes(trims);
 
     SelfTestResult result;
     result.passed = true;
+    result.range_g = 8;
+    result.tolerance = kSelfTestTolerance;
     for (std::size_t axis = 0; axis < 3; ++axis) {
         SelfTestAxis& a = result.axes[axis];
         const auto i = static_cast<Eigen::Index>(axis);
         a = {.trim_code = codes[axis], .factory_trim = factory_trim(codes[axis]), .off = off[i], .on = on[i]};
         // No trim stored (code 0) gives nothing to compare with: NaN fails the test.
-        result.passed = result.passed && std::abs(a.change()) <= kSelfTestTolerance;
+        result.passed = result.passed && std::abs(a.change()) <= result.tolerance;
     }
     return result;
+}
+
+// The MPU6500/9250 self-test application notes (AN-MPU-6500A-02, AN-MPU-9250A-03): at +-2 g
+// with a 1 kHz sample rate and the 99 Hz accelerometer filter, the response must be 50 %..150 %
+// of ST_OTP from the 8-bit codes in 0x0D..0x0F, or 225..675 mg where a code is 0.
+Mpu6050::SelfTestResult Mpu6050::measure_self_test_mpu6500() {
+    write(Register::SampleRateDivider, 0);
+    write(Register::AccelConfig2, kMpu6500SelfTestFilter);
+    const auto [off, on] = self_test_means(accel_config_byte(Range::G2), kMpu6500SelfTestSpacing);
+    std::array<std::uint8_t, 3> codes{};
+    device_->read_registers(reg(Register::SelfTestX), codes);
+
+    SelfTestResult result;
+    result.passed = true;
+    result.range_g = 2;
+    result.tolerance = kMpu6500SelfTestTolerance;
+    for (std::size_t axis = 0; axis < 3; ++axis) {
+        SelfTestAxis& a = result.axes[axis];
+        const auto i = static_cast<Eigen::Index>(axis);
+        a = {.trim_code = codes[axis], .factory_trim = mpu6500_factory_trim(codes[axis]), .off = off[i], .on = on[i]};
+        const bool inside = a.trim_code == 0
+                                ? std::abs(a.response()) >= kMpu6500NoTrimLowG * kLsbPerG[0] &&
+                                      std::abs(a.response()) <= kMpu6500NoTrimHighG * kLsbPerG[0]
+                                : std::abs(a.change()) < result.tolerance;
+        result.passed = result.passed && inside;
+    }
+    return result;
+}
+
+double Mpu6050::mpu6500_factory_trim(int code) {
+    if (code == 0) return 0;
+    return 2620 * std::pow(1.01, code - 1);
 }
 
 Mpu6050::SelfTestResult Mpu6050::self_test() {
@@ -300,7 +339,7 @@ Mpu6050::SelfTestResult Mpu6050::self_test() {
                                 accel_name(model_), device_->description()));
     SelfTestResult result;
     try {
-        result = measure_self_test();
+        result = has_accel_config2(model_) ? measure_self_test_mpu6500() : measure_self_test_mpu6050();
     } catch (...) {
         // Halfway: ACCEL_CONFIG may still hold the self-test bits. Put the chip back (best
         // effort: the bus may be what failed), then report the first failure.
@@ -311,24 +350,38 @@ Mpu6050::SelfTestResult Mpu6050::self_test() {
         throw;
     }
     write_configuration(settings_);
+    describe(result);
+    return result;
+}
 
-    result.details = "axis  code  factory trim  self-test off   on  response  change (limit +-14 %)\n";
+void Mpu6050::describe(SelfTestResult& result) const {
+    const double limit = 100 * result.tolerance;
+    result.details = fmt::format("axis  code  factory trim  self-test off   on  response  change (limit +-{:.0f} %, "
+                                 "counts at +-{} g)\n",
+                                 limit, result.range_g);
     std::string figures;
+    bool untrimmed = false;
     for (std::size_t axis = 0; axis < 3; ++axis) {
         const SelfTestAxis& a = result.axes[axis];
         result.details += fmt::format("{:>4} {:>5} {:>13.0f} {:>14.0f} {:>4.0f} {:>9.0f} {:>+7.1f} %\n",
                                       kAxisNames[axis], a.trim_code, a.factory_trim, a.off, a.on, a.response(),
                                       100 * a.change());
-        figures += fmt::format("{}{} {:+.1f} %", axis == 0 ? "" : ", ", kAxisNames[axis], 100 * a.change());
+        const double lsb = lsb_per_g(range_from_g(result.range_g));
+        figures += a.trim_code == 0 ? fmt::format("{}{} {:+.0f} mg (no trim)", axis == 0 ? "" : ", ", kAxisNames[axis],
+                                                  1000 * a.response() / lsb)
+                                    : fmt::format("{}{} {:+.1f} %", axis == 0 ? "" : ", ", kAxisNames[axis],
+                                                  100 * a.change());
+        untrimmed = untrimmed || a.trim_code == 0;
     }
-    result.summary = fmt::format("{} self-test {} at +-8 g: self-test response against factory trim {} (limit "
-                                 "+-14 %){}",
-                                 accel_name(model_), result.passed ? "passed" : "FAILED", figures,
-                                 std::isnan(result.axes[0].change() + result.axes[1].change() +
-                                            result.axes[2].change())
-                                     ? "; a factory trim code of 0 means no trim was stored to compare with"
-                                     : "");
-    return result;
+    std::string no_trim;
+    if (untrimmed)
+        no_trim = has_accel_config2(model_)
+                      ? "; where a factory trim code is 0 the response itself must be 225..675 mg"
+                      : "; a factory trim code of 0 means no trim was stored to compare with";
+    result.summary = fmt::format("{} self-test {} at +-{} g: self-test response against factory trim {} (limit "
+                                 "+-{:.0f} %){}",
+                                 accel_name(model_), result.passed ? "passed" : "FAILED", result.range_g, figures,
+                                 limit, no_trim);
 }
 
 }  // namespace magcald::chip

@@ -52,7 +52,6 @@ std::optional<AccelMeasurement> Mpu6050Accelerometer::collect() {
 }
 
 std::optional<SelfTestReport> Mpu6050Accelerometer::self_test() {
-    if (driver_.model() != AccelModel::Mpu6050) return std::nullopt;
     const Mpu6050::SelfTestResult result = driver_.self_test();
     return SelfTestReport{.passed = result.passed, .details = result.details, .summary = result.summary};
 }

@@ -29,6 +29,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 
 namespace magcald::chip {
 
@@ -108,6 +109,8 @@ public:
     };
     struct SelfTestResult {
         bool passed = false;
+        int range_g = 8;                          // the range the counts were taken at
+        double tolerance = 0.14;                  // |change| allowed
         std::array<SelfTestAxis, 3> axes{};
         std::string summary;  // one line in words
         std::string details;  // a table, lines ending in newlines
@@ -139,13 +142,19 @@ public:
     // Empty when SMPLRT_DIV..ACCEL_CONFIG (one block read; ..ACCEL_CONFIG2 on an MPU6500/9250)
     // and PWR_MGMT_1 hold what configure() wrote, else the words.
     std::string check_configuration();
-    // RM 4.1 at +-8 g: the mean of kSelfTestSamples with self-test off and on, against the
-    // factory trim; passes when every axis is within +-14 %. Restores the configuration, also
-    // when something throws halfway. Needs configure() first.
+    // The mean of kSelfTestSamples with self-test off and on, against the factory trim. MPU6050:
+    // RM 4.1 at +-8 g, passes when every axis is within +-14 %. MPU6500/9250 (their self-test
+    // application notes): at +-2 g, 1 kHz and the 99 Hz filter, within 50 %..150 % of ST_OTP =
+    // 2620 * 1.01^(code - 1), or 225..675 mg where the code is 0. Restores the configuration,
+    // also when something throws halfway. Needs configure() first.
     SelfTestResult self_test();
     static constexpr int kSelfTestSamples = 8;
     static constexpr double kSelfTestTolerance = 0.14;
     static constexpr std::chrono::microseconds kSelfTestSettle{100'000};  // > 5 delays of the 5 Hz filter
+    static constexpr double kMpu6500SelfTestTolerance = 0.5;
+    static constexpr std::uint8_t kMpu6500SelfTestFilter = 0x02;             // A_DLPF_CFG 2: 99 Hz
+    static constexpr std::chrono::microseconds kMpu6500SelfTestSpacing{5'000};  // ~ 1 / (2 x 99 Hz)
+    static constexpr double kMpu6500NoTrimLowG = 0.225, kMpu6500NoTrimHighG = 0.675;
 
     void set_sleeper(Sleeper sleeper);
     i2c::Device& device() const { return *device_; }
@@ -181,6 +190,8 @@ public:
     static std::array<int, 3> accel_trim_codes(std::span<const std::uint8_t, 4> self_test_registers);
     // FT = 4096 * 0.34 * (0.92 / 0.34)^((code - 1) / 30), counts at +-8 g; 0 for code 0.
     static double factory_trim(int code);
+    // MPU6500/9250: ST_OTP = 2620 * 1.01^(code - 1), counts at +-2 g; 0 for code 0.
+    static double mpu6500_factory_trim(int code);
 
     Mpu6050(const Mpu6050&) = delete;
     Mpu6050& operator=(const Mpu6050&) = delete;
@@ -192,8 +203,12 @@ private:
 
     void write(Register reg, std::uint8_t value);
     void write_configuration(const Settings& settings);
-    Eigen::Vector3d mean_counts();
-    SelfTestResult measure_self_test();
+    Eigen::Vector3d mean_counts(std::chrono::microseconds spacing);
+    std::pair<Eigen::Vector3d, Eigen::Vector3d> self_test_means(std::uint8_t accel_config,
+                                                                std::chrono::microseconds spacing);
+    SelfTestResult measure_self_test_mpu6050();
+    SelfTestResult measure_self_test_mpu6500();
+    void describe(SelfTestResult& result) const;
 
     i2c::Device* device_;
     AccelModel model_;

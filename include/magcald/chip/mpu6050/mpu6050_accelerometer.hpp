@@ -23,8 +23,7 @@ public:
     bool configured() const override { return driver_.configured(); }
     std::optional<AccelMeasurement> collect() override;
     std::string check_configuration() override { return driver_.check_configuration(); }
-    // The MPU6050's test (RM-MPU-6000A 4.1); nullopt for an MPU6500/9250, whose self-test
-    // registers and limits are another chip's (not implemented).
+    // The MPU6050's test (RM-MPU-6000A 4.1), or the MPU6500/9250's (see Mpu6050::self_test).
     std::optional<SelfTestReport> self_test() override;
     std::string describe_settings() const override;
 
