@@ -12,7 +12,8 @@ namespace {
 using std::chrono::microseconds;
 using namespace std::chrono_literals;
 
-// PS 6.1: the gyro's start-up is 30 ms, and its PLL is the clock configure() selects.
+// After SLEEP clears, the clock configure() selects is the gyro's PLL, which needs the gyro
+// running: its start-up time (PS 6.1, 30 ms) comes before the first sample worth reading.
 constexpr microseconds kWakeUp = 30ms;
 
 microseconds from_ms(double ms) { return microseconds(static_cast<long long>(std::llround(ms * 1000))); }

@@ -52,7 +52,7 @@ public:
 
     // BW_RATE codes 0x00..0x0F: 0.10 Hz * 2^code, 0x0A = 100 Hz, 0x0F = 3200 Hz; the bandwidth
     // is half the output rate. Above 0x0D (800 Hz) an I2C bus cannot keep up (DS: 400 kHz I2C
-    // carries at most 800 Hz), so magcald stops there.
+    // carries at most 800 Hz, 100 kHz, the Raspberry Pi's default, 200 Hz), so magcald stops there.
     static constexpr std::uint8_t kMaxRateCode = 0x0D;
 
     struct Settings {

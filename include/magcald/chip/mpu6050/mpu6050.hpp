@@ -50,7 +50,7 @@ public:
         AccelConfig = 0x1C,   // XA/YA/ZA_ST b7/6/5, AFS_SEL[4:3]
         AccelConfig2 = 0x1D,  // MPU6500/9250 only: ACCEL_FCHOICE_B b3, A_DLPF_CFG[2:0]
         IntPinConfig = 0x37,
-        AccelXHigh = 0x3B,  // X Y Z big-endian 0x3B..0x40: one burst is one sampling instant (RM 4.17)
+        AccelXHigh = 0x3B,  // X Y Z big-endian 0x3B..0x40: one burst is one sampling instant (RM 4.18)
         AccelXLow = 0x3C,
         AccelYHigh = 0x3D,
         AccelYLow = 0x3E,
