@@ -1,7 +1,11 @@
 // InvenSense MPU6050 accelerometer driver over the abstract I2C device (tilt.md section 2;
 // "RM" is the register map RM-MPU-6000A-00 rev 4.2, "PS" the product specification
 // PS-MPU-6000A-00 rev 3.4). The MPU6500 and MPU9250 share these accelerometer registers and
-// are told apart by WHO_AM_I only; the gyroscope is left as the chip has it.
+// are told apart by WHO_AM_I only; the gyroscope is left as the chip has it. One difference
+// matters: on the MPU6500/9250 CONFIG's DLPF_CFG filters only the gyro, and the accelerometer
+// has its own filter in ACCEL_CONFIG2 (0x1D, A_DLPF_CFG[2:0], ACCEL_FCHOICE_B bit 3), so
+// configure() writes the same code there too (its bandwidths are 218, 218, 99, 44.8, 21.2,
+// 10.2, 5.05 Hz for codes 0..6: close to the MPU6050's, whose names the settings keep).
 //
 // Layers, as in the magnetometer drivers:
 //   - pure functions (static, no bus): settings -> register bytes, a 6-byte data block ->
@@ -25,6 +29,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 
 namespace magcald::chip {
 
@@ -42,9 +47,10 @@ public:
         SampleRateDivider = 0x19,
         Config = 0x1A,  // EXT_SYNC_SET[5:3], DLPF_CFG[2:0]
         GyroConfig = 0x1B,
-        AccelConfig = 0x1C,  // XA/YA/ZA_ST b7/6/5, AFS_SEL[4:3]
+        AccelConfig = 0x1C,   // XA/YA/ZA_ST b7/6/5, AFS_SEL[4:3]
+        AccelConfig2 = 0x1D,  // MPU6500/9250 only: ACCEL_FCHOICE_B b3, A_DLPF_CFG[2:0]
         IntPinConfig = 0x37,
-        AccelXHigh = 0x3B,  // X Y Z big-endian 0x3B..0x40: one burst is one sampling instant (RM 4.17)
+        AccelXHigh = 0x3B,  // X Y Z big-endian 0x3B..0x40: one burst is one sampling instant (RM 4.18)
         AccelXLow = 0x3C,
         AccelYHigh = 0x3D,
         AccelYLow = 0x3E,
@@ -103,6 +109,8 @@ public:
     };
     struct SelfTestResult {
         bool passed = false;
+        int range_g = 8;                          // the range the counts were taken at
+        double tolerance = 0.14;                  // |change| allowed
         std::array<SelfTestAxis, 3> axes{};
         std::string summary;  // one line in words
         std::string details;  // a table, lines ending in newlines
@@ -122,7 +130,8 @@ public:
     AccelModel model() const { return model_; }
 
     // Wakes the chip (PWR_MGMT_1 = CLKSEL 1, nothing else: no reset, no sleep), then CONFIG,
-    // SMPLRT_DIV and ACCEL_CONFIG. Validates before any write.
+    // SMPLRT_DIV and ACCEL_CONFIG, and on an MPU6500/9250 ACCEL_CONFIG2. Validates before any
+    // write.
     void configure(const Settings& settings);
     const Settings& settings() const { return settings_; }
     bool configured() const { return configured_; }
@@ -130,16 +139,22 @@ public:
     // ONE block read of 0x3B..0x40. The data registers hold the latest sample; there is no
     // "new data" flag in the same block, so every call returns one.
     Reading collect();
-    // Empty when SMPLRT_DIV..ACCEL_CONFIG (one block read) and PWR_MGMT_1 hold what configure()
-    // wrote, else the words.
+    // Empty when SMPLRT_DIV..ACCEL_CONFIG (one block read; ..ACCEL_CONFIG2 on an MPU6500/9250)
+    // and PWR_MGMT_1 hold what configure() wrote, else the words.
     std::string check_configuration();
-    // RM 4.1 at +-8 g: the mean of kSelfTestSamples with self-test off and on, against the
-    // factory trim; passes when every axis is within +-14 %. Restores the configuration, also
-    // when something throws halfway. Needs configure() first.
+    // The mean of kSelfTestSamples with self-test off and on, against the factory trim. MPU6050:
+    // RM 4.1 at +-8 g, passes when every axis is within +-14 %. MPU6500/9250 (their self-test
+    // application notes): at +-2 g, 1 kHz and the 99 Hz filter, within 50 %..150 % of ST_OTP =
+    // 2620 * 1.01^(code - 1), or 225..675 mg where the code is 0. Restores the configuration,
+    // also when something throws halfway. Needs configure() first.
     SelfTestResult self_test();
     static constexpr int kSelfTestSamples = 8;
     static constexpr double kSelfTestTolerance = 0.14;
     static constexpr std::chrono::microseconds kSelfTestSettle{100'000};  // > 5 delays of the 5 Hz filter
+    static constexpr double kMpu6500SelfTestTolerance = 0.5;
+    static constexpr std::uint8_t kMpu6500SelfTestFilter = 0x02;             // A_DLPF_CFG 2: 99 Hz
+    static constexpr std::chrono::microseconds kMpu6500SelfTestSpacing{5'000};  // ~ 1 / (2 x 99 Hz)
+    static constexpr double kMpu6500NoTrimLowG = 0.225, kMpu6500NoTrimHighG = 0.675;
 
     void set_sleeper(Sleeper sleeper);
     i2c::Device& device() const { return *device_; }
@@ -162,7 +177,12 @@ public:
     static double sample_rate_hz(const Settings& settings);
     static void validate(const Settings& settings);
     static std::uint8_t config_byte(const Settings& settings) { return static_cast<std::uint8_t>(settings.filter); }
-    static std::uint8_t accel_config_byte(Range range) { return static_cast<std::uint8_t>(static_cast<unsigned>(range) << 3); }
+    // A_DLPF_CFG with ACCEL_FCHOICE_B clear (the filter on), for an MPU6500/9250.
+    static std::uint8_t accel_config2_byte(const Settings& settings) { return config_byte(settings); }
+    static bool has_accel_config2(AccelModel model) { return model != AccelModel::Mpu6050; }
+    static std::uint8_t accel_config_byte(Range range) {
+        return static_cast<std::uint8_t>(static_cast<unsigned>(range) << 3);  // AFS_SEL[4:3], self-test bits clear
+    }
     static constexpr std::uint8_t kAwake = static_cast<std::uint8_t>(PowerManagement1::ClockGyroXPll);
     // A block read from 0x3B: X Y Z, most significant byte first.
     static Reading decode(std::span<const std::uint8_t, 6> block, Range range);
@@ -170,6 +190,8 @@ public:
     static std::array<int, 3> accel_trim_codes(std::span<const std::uint8_t, 4> self_test_registers);
     // FT = 4096 * 0.34 * (0.92 / 0.34)^((code - 1) / 30), counts at +-8 g; 0 for code 0.
     static double factory_trim(int code);
+    // MPU6500/9250: ST_OTP = 2620 * 1.01^(code - 1), counts at +-2 g; 0 for code 0.
+    static double mpu6500_factory_trim(int code);
 
     Mpu6050(const Mpu6050&) = delete;
     Mpu6050& operator=(const Mpu6050&) = delete;
@@ -181,8 +203,12 @@ private:
 
     void write(Register reg, std::uint8_t value);
     void write_configuration(const Settings& settings);
-    Eigen::Vector3d mean_counts();
-    SelfTestResult measure_self_test();
+    Eigen::Vector3d mean_counts(std::chrono::microseconds spacing);
+    std::pair<Eigen::Vector3d, Eigen::Vector3d> self_test_means(std::uint8_t accel_config,
+                                                                std::chrono::microseconds spacing);
+    SelfTestResult measure_self_test_mpu6050();
+    SelfTestResult measure_self_test_mpu6500();
+    void describe(SelfTestResult& result) const;
 
     i2c::Device* device_;
     AccelModel model_;
