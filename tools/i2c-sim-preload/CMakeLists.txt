@@ -29,9 +29,15 @@ if(MAGCALD_BUILD_TESTS)
     "MAGCALD_SIM_CONTROL=${MAGCALD_PRELOAD_CONTROL}"
     "ASAN_OPTIONS=verify_asan_link_order=0:detect_leaks=0")
   add_test(NAME i2c_sim_preload.linux_device_and_driver
-           COMMAND magcald_i2c_preload_tests)
+           COMMAND magcald_i2c_preload_tests --gtest_filter=-PreloadGy87*)
   set_tests_properties(i2c_sim_preload.linux_device_and_driver PROPERTIES
     ENVIRONMENT "${MAGCALD_PRELOAD_ENV};MAGCALD_PRELOAD_TEST_BUS=${MAGCALD_PRELOAD_TEST_BUS}")
+  # The same emulation carrying a GY-87 (MAGCALD_SIM_BOARD): the MPU6050 at 0x68, the HMC5883L
+  # behind its bypass. No control file: the process's board is steered through its registers.
+  add_test(NAME i2c_sim_preload.gy87_bypass
+           COMMAND magcald_i2c_preload_tests --gtest_filter=PreloadGy87*)
+  set_tests_properties(i2c_sim_preload.gy87_bypass PROPERTIES
+    ENVIRONMENT "${MAGCALD_PRELOAD_ENV};MAGCALD_PRELOAD_TEST_BUS=${MAGCALD_PRELOAD_TEST_BUS};MAGCALD_SIM_CONTROL=;MAGCALD_SIM_BOARD=gy87")
 
   # The shipped binary, unmodified, on the emulated bus.
   if(TARGET magcald)

@@ -9,10 +9,13 @@
 // the descriptor is an honest one), ioctl (I2C_SLAVE, I2C_SLAVE_FORCE, I2C_FUNCS, I2C_SMBUS with
 // quick, byte, byte data and I2C block data; anything else fails like the kernel would), and
 // close. Every other call goes to the next definition (libc, or a sanitizer's interceptor).
-// The board carries the chip MAGCALD_SIM_CHIP names (hmc5883l, the default, or qmc5883l); only
-// that chip's address answers, every other fails with EREMOTEIO, like a NACK on a Raspberry Pi.
-// MAGCALD_SIM_SEED and MAGCALD_SIM_CONTROL work as for --device sim; the control file's `chip`
-// command swaps the chip while running.
+// The board carries the chip MAGCALD_SIM_CHIP names (hmc5883l, the default, or qmc5883l), and
+// is the board MAGCALD_SIM_BOARD names (gy271, the default: the magnetometer alone; gy87: an
+// MPU6050 at 0x68 with the magnetometer behind its I2C bypass; gy85: an ADXL345 at 0x53 beside
+// it); only the chips' addresses answer (a GY-87's magnetometer only with the MPU's bypass
+// open), every other fails with EREMOTEIO, like a NACK on a Raspberry Pi. MAGCALD_SIM_SEED and
+// MAGCALD_SIM_CONTROL work as for --device sim; the control file's `chip`, `accel` and `board`
+// commands swap chips while running.
 #include "magcald/io/demo_sim.hpp"
 
 #include <cerrno>
@@ -67,13 +70,28 @@ magcald::ChipModel initial_chip() {
     return *chip;
 }
 
+// The board MAGCALD_SIM_BOARD names, carrying MAGCALD_SIM_CHIP's magnetometer.
+magcald::sim::BoardSpec initial_board() {
+    const char* name = std::getenv("MAGCALD_SIM_BOARD");
+    magcald::sim::BoardSpec spec;
+    if (name && *name) {
+        const std::string board(name);
+        const bool known = board == "gy271" || board == "gy87" || board == "gy85";
+        if (!known)
+            throw magcald::ParseError("MAGCALD_SIM_BOARD must be gy271, gy87 or gy85, not \"" + board + "\"");
+        spec = *magcald::sim::simulated_board("sim:" + board);
+    }
+    spec.chip = initial_chip();
+    return spec;
+}
+
 int open_emulated(int flags) {
     const int fd = ::memfd_create("magcald-i2c-sim", (flags & O_CLOEXEC) ? MFD_CLOEXEC : 0);
     if (fd < 0) return -1;
     auto& e = emulation();
     std::lock_guard lock(e.mutex);
     try {
-        if (!e.board) e.board = magcald::io::make_demo_board(magcald::io::demo_options_from_environment(), initial_chip());
+        if (!e.board) e.board = magcald::io::make_demo_board(magcald::io::demo_options_from_environment(), initial_board());
     } catch (const std::exception& error) {
         ::close(fd);
         std::fprintf(stderr, "i2c-sim-preload: %s\n", error.what());
@@ -149,10 +167,13 @@ int emulated_ioctl(Handle& handle, unsigned long request, void* argument) {
         const auto& data = *static_cast<i2c_smbus_ioctl_data*>(argument);
         try {
             board.before_transaction();  // the control file, also for an address nobody answers at
-            if (board.chip() == magcald::ChipModel::Hmc5883l && handle.address == magcald::sim::SimHmc5883l::kAddress)
-                return smbus(board.hmc(), data);
-            if (board.chip() == magcald::ChipModel::Qmc5883l && handle.address == magcald::sim::SimQmc5883l::kAddress)
-                return smbus(board.qmc(), data);
+            const auto address = static_cast<std::uint8_t>(handle.address);
+            // chip_at: the chip answering now (a GY-87's magnetometer only through the MPU's bypass).
+            const magcald::i2c::Device* chip = board.chip_at(address);
+            if (!chip) return fail(EREMOTEIO);
+            if (chip == &board.hmc()) return smbus(board.hmc(), data);
+            if (chip == &board.qmc()) return smbus(board.qmc(), data);
+            if (auto* accel = board.accelerometer_at(address)) return smbus(*accel, data);
             return fail(EREMOTEIO);
         } catch (const magcald::i2c::BusError& error) {
             return fail(error.error_number());

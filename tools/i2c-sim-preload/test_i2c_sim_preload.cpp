@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <thread>
 
 #include <cerrno>
 #include <cstdlib>
@@ -117,6 +118,40 @@ TEST_F(PreloadTest, ABoardSwapMovesTheChipToItsAddress) {
     control("chip hmc5883l");
     EXPECT_TRUE(Hmc5883l::probe(hmc).has_value());
     EXPECT_THROW(chip::Qmc5883l::probe(qmc), i2c::BusError);
+}
+
+// MAGCALD_SIM_BOARD=gy87 (its own ctest): the MPU6050 answers at 0x68 and the HMC5883L at 0x1e
+// only once the MPU is awake with its bypass on and its I2C master off, all through the real
+// Linux backend's SMBus calls.
+TEST(PreloadGy87, TheMagnetometerAppearsBehindTheMpusBypass) {
+    i2c::LinuxDevice mpu(bus_path(), 0x68);
+    i2c::LinuxDevice hmc(bus_path(), Hmc5883l::kAddress);
+    std::array<std::uint8_t, 1> who{};
+    mpu.read_registers(0x75, who);
+    EXPECT_EQ(who[0], 0x68) << "WHO_AM_I";
+    try {
+        Hmc5883l::probe(hmc);
+        FAIL() << "0x1e answered with the bypass closed";
+    } catch (const i2c::BusError& error) {
+        EXPECT_EQ(error.error_number(), EREMOTEIO);
+    }
+    mpu.write_register(0x6B, 0x01);  // awake, gyro clock
+    mpu.write_register(0x6A, 0x00);  // I2C_MST_EN off
+    mpu.write_register(0x37, 0x02);  // I2C_BYPASS_EN
+    EXPECT_TRUE(Hmc5883l::probe(hmc).has_value());
+
+    // The accelerometer of a level board at rest: about +1 g up (16384 LSB/g), through the
+    // demo's random errors (offset <= 80 mg, cross-axis 2 %, scale 3 %, misalignment 2 deg).
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::array<std::uint8_t, 6> data{};
+    mpu.read_registers(0x3B, data);
+    auto g = [&](std::size_t i) { return static_cast<std::int16_t>((data[i] << 8) | data[i + 1]) / 16384.0; };
+    EXPECT_NEAR(g(0), 0.0, 0.15) << "x";
+    EXPECT_NEAR(g(2), 0.0, 0.15) << "y";
+    EXPECT_NEAR(g(4), 1.0, 0.15) << "z";
+
+    mpu.write_register(0x6B, 0x80);  // DEVICE_RESET closes the bypass again
+    EXPECT_THROW(Hmc5883l::probe(hmc), i2c::BusError);
 }
 
 }  // namespace
