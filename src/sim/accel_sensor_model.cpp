@@ -6,7 +6,8 @@
 
 namespace magcald::sim {
 
-Eigen::Vector3d specific_force_g(const Eigen::Quaterniond& body_to_world, const Eigen::Vector3d& linear_acceleration_world_g) {
+Eigen::Vector3d specific_force_g(const Eigen::Quaterniond& body_to_world,
+                                 const Eigen::Vector3d& linear_acceleration_world_g) {
     // At rest the support pushes the body up with 1 g; accelerating adds the force that does it.
     return body_to_world.conjugate() * (Eigen::Vector3d::UnitZ() + linear_acceleration_world_g);
 }
@@ -22,11 +23,13 @@ AccelErrors random_accel_errors(const RandomAccelSpec& spec, std::mt19937_64& rn
     std::normal_distribution<double> normal(0.0, 1.0);
     AccelErrors errors;
     for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) errors.scale(r, c) = r == c ? 1.0 + unit(rng) * spec.scale : unit(rng) * spec.cross_axis;
+        for (int c = 0; c < 3; ++c)
+            errors.scale(r, c) = r == c ? 1.0 + unit(rng) * spec.scale : unit(rng) * spec.cross_axis;
     Eigen::Vector3d axis(normal(rng), normal(rng), normal(rng));
     const double angle_deg = spec.misalignment_min_deg +
                              (unit(rng) + 1.0) / 2.0 * (spec.misalignment_max_deg - spec.misalignment_min_deg);
-    if (axis.norm() > 0) errors.misalignment = Eigen::AngleAxisd(angle_deg * kDegToRad, axis.normalized()).toRotationMatrix();
+    if (axis.norm() > 0)
+        errors.misalignment = Eigen::AngleAxisd(angle_deg * kDegToRad, axis.normalized()).toRotationMatrix();
     errors.offset_g = Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).cwiseProduct(spec.offset_g);
     errors.noise_g = spec.noise_g;
     return errors;

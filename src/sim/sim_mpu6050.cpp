@@ -29,7 +29,9 @@ constexpr std::array<double, 4> kLsbPerDps{131, 65.5, 32.8, 16.4};
 constexpr std::array<double, 8> kBandwidthHz{260, 184, 94, 44, 21, 10, 5, 260};  // 7 reserved
 constexpr double kSelfTestLsbPerG = 4096;  // FT is given at the 8 g range
 
-std::int16_t saturate(double value) { return static_cast<std::int16_t>(std::clamp(std::round(value), -32768.0, 32767.0)); }
+std::int16_t saturate(double value) {
+    return static_cast<std::int16_t>(std::clamp(std::round(value), -32768.0, 32767.0));
+}
 
 bool read_only(std::uint8_t reg) {
     return (reg >= at(Reg::SelfTestX) && reg <= at(Reg::SelfTestA)) || reg == at(Reg::I2cMstStatus) ||

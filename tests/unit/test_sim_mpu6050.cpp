@@ -35,7 +35,9 @@ protected:
         mpu.read_registers(r, b);
         return b[0];
     }
-    static std::int16_t mpu_be(std::uint8_t msb, std::uint8_t lsb) { return static_cast<std::int16_t>((msb << 8) | lsb); }
+    static std::int16_t mpu_be(std::uint8_t msb, std::uint8_t lsb) {
+        return static_cast<std::int16_t>((msb << 8) | lsb);
+    }
     // Three big-endian words from `first` in one burst.
     std::array<std::int16_t, 3> triple(std::uint8_t first) {
         std::array<std::uint8_t, 6> b{};
@@ -206,7 +208,9 @@ double mpu_test_factory_trim(int code) {
 TEST_F(SimMpu6050Test, SelfTestResponseMatchesTheFactoryTrimOfItsCodes) {
     std::array<std::uint8_t, 4> codes{};
     mpu.read_registers(0x0D, codes);
-    const std::array<int, 3> n{((codes[0] >> 5) << 2) | ((codes[3] >> 4) & 3), ((codes[1] >> 5) << 2) | ((codes[3] >> 2) & 3),
+    // The high three bits in 7:5 of 0x0D..0x0F, the low two of X Y Z in 5:4 3:2 1:0 of 0x10.
+    const std::array<int, 3> n{((codes[0] >> 5) << 2) | ((codes[3] >> 4) & 3),
+                               ((codes[1] >> 5) << 2) | ((codes[3] >> 2) & 3),
                                ((codes[2] >> 5) << 2) | (codes[3] & 3)};
     for (int code : n) {
         EXPECT_GT(code, 0) << "a plausible code: FT is 0 for code 0";

@@ -36,8 +36,8 @@ if(MAGCALD_BUILD_TESTS)
   # behind its bypass. No control file: the process's board is steered through its registers.
   add_test(NAME i2c_sim_preload.gy87_bypass
            COMMAND magcald_i2c_preload_tests --gtest_filter=PreloadGy87*)
-  set_tests_properties(i2c_sim_preload.gy87_bypass PROPERTIES
-    ENVIRONMENT "${MAGCALD_PRELOAD_ENV};MAGCALD_PRELOAD_TEST_BUS=${MAGCALD_PRELOAD_TEST_BUS};MAGCALD_SIM_CONTROL=;MAGCALD_SIM_BOARD=gy87")
+  set_tests_properties(i2c_sim_preload.gy87_bypass PROPERTIES ENVIRONMENT
+    "${MAGCALD_PRELOAD_ENV};MAGCALD_PRELOAD_TEST_BUS=${MAGCALD_PRELOAD_TEST_BUS};MAGCALD_SIM_CONTROL=;MAGCALD_SIM_BOARD=gy87")
 
   # The shipped binary, unmodified, on the emulated bus.
   if(TARGET magcald)

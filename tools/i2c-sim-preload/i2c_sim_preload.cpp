@@ -91,7 +91,8 @@ int open_emulated(int flags) {
     auto& e = emulation();
     std::lock_guard lock(e.mutex);
     try {
-        if (!e.board) e.board = magcald::io::make_demo_board(magcald::io::demo_options_from_environment(), initial_board());
+        if (!e.board)
+            e.board = magcald::io::make_demo_board(magcald::io::demo_options_from_environment(), initial_board());
     } catch (const std::exception& error) {
         ::close(fd);
         std::fprintf(stderr, "i2c-sim-preload: %s\n", error.what());

@@ -16,7 +16,8 @@ namespace magcald::io {
 // `address` of the demo board (see io/demo_sim.hpp: MAGCALD_SIM_SEED, MAGCALD_SIM_CONTROL;
 // sim::simulated_board) carrying those chips: it answers only at the chips' addresses (0x1e or
 // 0x0d; an MPU at 0x68, an ADXL345 at 0x53; a GY-87's 0x1e only with the MPU's bypass open),
-// other addresses fail with EREMOTEIO like an unacknowledged address. Anything else is a Linux i2c-dev path such as /dev/i2c-1.
+// other addresses fail with EREMOTEIO like an unacknowledged address. Anything else is a Linux
+// i2c-dev path such as /dev/i2c-1.
 // Throws i2c::BusError (real bus) or ParseError (a bad MAGCALD_SIM_SEED, an unknown sim: chip).
 std::unique_ptr<i2c::Device> open_i2c_device(const std::string& path, std::uint8_t address);
 

@@ -34,7 +34,7 @@ double roll_of_specific_force_deg(const Eigen::Vector3d& f);
 inline constexpr double kAccelNoiseReferenceBandwidthHz = 44.0;
 
 struct AccelErrors {
-    Eigen::Matrix3d scale = Eigen::Matrix3d::Identity();         // A: 1 + scale error on the diagonal, cross-axis off it
+    Eigen::Matrix3d scale = Eigen::Matrix3d::Identity();         // A: 1 + scale error on the diagonal, cross-axis off
     Eigen::Matrix3d misalignment = Eigen::Matrix3d::Identity();  // M: a rotation, body frame -> accelerometer frame
     Eigen::Vector3d offset_g = Eigen::Vector3d::Zero();          // zero-g offset
     double noise_g = 0.0;  // RMS per axis per sample at kAccelNoiseReferenceBandwidthHz
