@@ -37,7 +37,7 @@ double SimAdxl345::lsb_per_g(std::uint8_t data_format) {
 }
 
 int SimAdxl345::bits(std::uint8_t data_format) {
-    return data_format & kFullResolution ? 10 + (data_format & kRangeMask) : 10;
+    return (data_format & kFullResolution) ? 10 + (data_format & kRangeMask) : 10;
 }
 
 SimAdxl345::SimAdxl345(AccelSensorModel model, Clock clock, std::string description,
@@ -98,7 +98,7 @@ void SimAdxl345::land(nanoseconds at_time) {
         const int value = static_cast<int>(counts);
         // Left-justified: the value's top bit in bit 15 (a multiplication: shifting a negative
         // int is not portable).
-        data_[i] = static_cast<std::int16_t>(format & kJustify ? value * (1 << (16 - width)) : value);
+        data_[i] = static_cast<std::int16_t>((format & kJustify) ? value * (1 << (16 - width)) : value);
     }
     data_ready_ = true;
     last_sample_ = at_time;
@@ -125,9 +125,9 @@ std::uint8_t SimAdxl345::read_at(std::uint8_t reg) {
 
 void SimAdxl345::write_at(std::uint8_t reg, std::uint8_t value) {
     if (!stored(reg) || read_only(reg)) return;
-    const bool was_measuring = measuring();
+    const bool starts_or_stops = reg == at(Reg::PowerCtl) && measuring() != ((value & kMeasure) != 0);
     registers_[reg] = value;
-    if (reg == at(Reg::BwRate) || (reg == at(Reg::PowerCtl) && was_measuring != measuring())) restart_sampling();
+    if (reg == at(Reg::BwRate) || starts_or_stops) restart_sampling();
 }
 
 }  // namespace magcald::sim

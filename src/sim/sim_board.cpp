@@ -109,9 +109,9 @@ void SimBoard::set_motion(Motion motion) {
     adxl_.set_motion(std::move(motion));
 }
 
-void SimBoard::set_acceleration(Acceleration acceleration) {
+void SimBoard::set_acceleration(const Acceleration& acceleration) {
     mpu_.set_acceleration(acceleration);
-    adxl_.set_acceleration(std::move(acceleration));
+    adxl_.set_acceleration(acceleration);
 }
 
 void SimBoard::select_accel(std::optional<AccelModel> accel) {

@@ -173,9 +173,9 @@ void SimMpu6050::write_at(std::uint8_t reg, std::uint8_t value) {
             power_on_reset();
             return;
         }
-        const bool was_asleep = asleep();
+        const bool wakes_or_sleeps = asleep() != ((value & kSleep) != 0);
         registers_[reg] = value;
-        if (was_asleep != asleep()) restart_sampling();
+        if (wakes_or_sleeps) restart_sampling();
         return;
     }
     if (reg == at(Reg::UserCtrl)) value &= static_cast<std::uint8_t>(~kUserCtrlResetBits);

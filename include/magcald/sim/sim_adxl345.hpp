@@ -47,7 +47,7 @@ public:
     static constexpr double kOffsetGPerLsb = 0.0156;
     static constexpr std::array<double, 3> kSelfTestG{295.0 / 256, -295.0 / 256, 475.0 / 256};
 
-    SimAdxl345(AccelSensorModel model, Clock clock = {}, std::string description = "simulated ADXL345",
+    explicit SimAdxl345(AccelSensorModel model, Clock clock = {}, std::string description = "simulated ADXL345",
                std::optional<std::chrono::nanoseconds> epoch = std::nullopt);
 
     AccelModel chip() const override { return AccelModel::Adxl345; }

@@ -108,7 +108,7 @@ public:
     void select_accel(std::optional<AccelModel> accel) override;
     // A board swap: the magnetometer chip stays the one carried, every chip powers up.
     void select_board(std::optional<AccelModel> accel, bool magnetometer_behind_bypass) override;
-    void set_acceleration(Acceleration acceleration) override;
+    void set_acceleration(const Acceleration& acceleration) override;
 
 private:
     std::chrono::nanoseconds epoch_;  // the accelerometers' seconds count from here, as the magnetometers'

@@ -65,7 +65,7 @@ public:
     static constexpr double kTemperatureC = 25.0;
 
     // `variant`: Mpu6050, Mpu6500 or Mpu9250 (its WHO_AM_I); an Adxl345 is refused (ParseError).
-    SimMpu6050(AccelSensorModel model, Clock clock = {}, std::string description = "simulated MPU6050",
+    explicit SimMpu6050(AccelSensorModel model, Clock clock = {}, std::string description = "simulated MPU6050",
                AccelModel variant = AccelModel::Mpu6050, std::optional<std::chrono::nanoseconds> epoch = std::nullopt);
 
     AccelModel chip() const override { return variant_; }

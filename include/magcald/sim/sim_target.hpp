@@ -52,7 +52,7 @@ public:
     // and whether the magnetometer answers only through the MPU's bypass (GY-87).
     virtual void select_board(std::optional<AccelModel>, bool /*magnetometer_behind_bypass*/) { no_accelerometer(); }
     // `accelerate` / `shake`: the body's linear acceleration (empty: none).
-    virtual void set_acceleration(Acceleration) { no_accelerometer(); }
+    virtual void set_acceleration(const Acceleration&) { no_accelerometer(); }
 
 protected:
     [[noreturn]] static void no_accelerometer() {
