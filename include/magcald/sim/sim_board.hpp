@@ -95,7 +95,9 @@ public:
     void set_motion(Motion motion) override;
     double seconds() const override { return hmc_.seconds(); }
     SensorModel& model() override { return hmc_.model(); }
-    void fail_next(int transactions, int error_number) override;  // the chip carried now
+    // The magnetometer carried now (the accelerometer's own: accelerometer()->fail_next).
+    void fail_next(int transactions, int error_number) override;
+    // The whole board, accelerometers too (a replug closes a GY-87's bypass: the MPU powers up).
     void unplug(int error_number = ENXIO) override;
     void replug() override;
     void set_forced_overflow(bool on) override;
