@@ -95,7 +95,9 @@ public:
     void set_motion(Motion motion) override;
     double seconds() const override { return hmc_.seconds(); }
     SensorModel& model() override { return hmc_.model(); }
-    void fail_next(int transactions, int error_number) override;  // the chip carried now
+    // The magnetometer carried now (the accelerometer's own: accelerometer()->fail_next).
+    void fail_next(int transactions, int error_number) override;
+    // The whole board, accelerometers too (a replug closes a GY-87's bypass: the MPU powers up).
     void unplug(int error_number = ENXIO) override;
     void replug() override;
     void set_forced_overflow(bool on) override;
@@ -108,7 +110,7 @@ public:
     void select_accel(std::optional<AccelModel> accel) override;
     // A board swap: the magnetometer chip stays the one carried, every chip powers up.
     void select_board(std::optional<AccelModel> accel, bool magnetometer_behind_bypass) override;
-    void set_acceleration(Acceleration acceleration) override;
+    void set_acceleration(const Acceleration& acceleration) override;
 
 private:
     std::chrono::nanoseconds epoch_;  // the accelerometers' seconds count from here, as the magnetometers'
