@@ -46,8 +46,14 @@ std::optional<AccelSensor> AccelSensor::find(const DeviceOpener& open, const Acc
 }
 
 std::string open_mpu_bypass(const DeviceOpener& open, const AccelChoice& choice) {
-    for (const auto& [model, address] : accel_probe_order(choice)) {
-        if (model == AccelModel::Adxl345) continue;
+    // The bypass is the magnetometer's way onto the bus, whatever accelerometer is wanted: an
+    // MPU is looked for at its own addresses even with Chip=none or an ADXL345 (a GY-87 used
+    // as a plain compass), at the configured address when that names an MPU.
+    const bool mpu_address_given = choice.address && choice.mode != AccelChoice::Mode::None &&
+                                   (!choice.model || *choice.model != AccelModel::Adxl345);
+    AccelChoice mpus{.mode = AccelChoice::Mode::Fixed, .model = AccelModel::Mpu6050,
+                     .address = mpu_address_given ? choice.address : std::nullopt};
+    for (const auto& [model, address] : accel_probe_order(mpus)) {
         try {
             std::unique_ptr<i2c::Device> device = open(address);
             std::string why_not;

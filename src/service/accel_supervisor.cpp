@@ -57,7 +57,8 @@ AccelEvent AccelSupervisor::set_up(std::uint64_t now_usec) {
         return fail(now_usec, AccelEvent::Kind::Failed, fmt::format("the accelerometer: {}", e.what()),
                     backoff_usec(failures_));
     }
-    if (choice_.mode == chip::AccelChoice::Mode::Auto && search.all_silent)
+    // Once one was found, silence is a fault (a loose wire), not "this board has none".
+    if (choice_.mode == chip::AccelChoice::Mode::Auto && search.all_silent && !found_model_)
         return fail(now_usec, AccelEvent::Kind::Absent,
                     fmt::format("no accelerometer answered ({}): the heading assumes a level body. Set [Accelerometer] "
                                 "Chip=none to stop looking, or check the wiring of an MPU6050 or ADXL345",

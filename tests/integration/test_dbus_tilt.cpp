@@ -182,6 +182,14 @@ TEST(DbusTilt, ACalibrationMadeWithAnotherAccelerometerIsRefusedForTheAccelerome
     EXPECT_TRUE(f.client().get_bool("Calibrated")) << "the magnetometer's calibration still applies";
 }
 
+TEST(DbusTilt, AGy87UsedAsAPlainCompassStillOpensTheBypassForItsMagnetometer) {
+    DaemonFixture f(tilt_board("sim:gy87", "[Accelerometer]\nChip=none\n"));
+    EXPECT_EQ(f.client().get_string("Chip"), "HMC5883L");
+    EXPECT_EQ(f.client().get_string("TiltState"), "none");
+    EXPECT_THAT(f.client().get_string("TiltDetail"), HasSubstr("Chip=none"));
+    EXPECT_EQ(f.client().get_string("AccelerometerChip"), "");
+}
+
 TEST(DbusTilt, AFixedAccelerometerThatIsNotThereIsAFaultNamingWhatWasTried) {
     DaemonFixture f(tilt_board("sim:gy87", "[Accelerometer]\nChip=adxl345\n"));
     ASSERT_TRUE(eventually(

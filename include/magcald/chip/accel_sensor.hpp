@@ -43,8 +43,9 @@ private:
     std::unique_ptr<Accelerometer> chip_;
 };
 
-// Opens the I2C bypass of an MPU that answers at `choice`'s MPU addresses (none for
-// Chip=none or an ADXL345). Returns what it did ("the I2C bypass of the MPU6050 at 0x68 is on
+// Opens the I2C bypass of an MPU that answers at 0x68 or 0x69 (or at `choice`'s address when
+// it names an MPU), whatever accelerometer `choice` wants: the magnetometer behind it needs it
+// (GY-86/GY-87). Returns what it did ("the I2C bypass of the MPU6050 at 0x68 is on
 // ...") or why it could not ("cannot open the I2C bypass ..."); empty when no MPU answered.
 std::string open_mpu_bypass(const DeviceOpener& open, const AccelChoice& choice);
 

@@ -4,8 +4,8 @@
 //
 // Chip=auto probes the MPU6050 family (0x68, 0x69) then the ADXL345 (0x53, 0x1d); when nothing
 // answers the daemon runs without one (the heading then assumes a level body, and TiltDetail
-// says so) and looks again every kAccelAbsentRetryUsec. A fixed chip that does not answer is a
-// fault, retried like the magnetometer's.
+// says so) and looks again every kAccelAbsentRetryUsec. A fixed chip that does not answer, and
+// one that was found and then stops answering, are faults, retried like the magnetometer's.
 //
 // It also opens the MPU's I2C bypass (GY-86/GY-87: the magnetometer sits behind the MPU's
 // auxiliary bus), which the daemon asks for before every magnetometer set-up.
@@ -54,10 +54,10 @@ public:
     int reinitialisations() const { return reinitialisations_; }
     const chip::AccelChoice& choice() const { return choice_; }
 
-    // Opens the bypass of an MPU that answers at the choice's MPU addresses. Returns the words
+    // Opens the bypass of an MPU (chip::open_mpu_bypass), also with Chip=none. Returns the words
     // of what it did ("the I2C bypass of the MPU6050 at 0x68 is on") or of why it could not;
     // empty when no MPU answered (nothing to do).
-    std::string open_bypass() const { return enabled() ? chip::open_mpu_bypass(open_device_, choice_) : std::string(); }
+    std::string open_bypass() const { return chip::open_mpu_bypass(open_device_, choice_); }
 
 private:
     AccelEvent set_up(std::uint64_t now_usec);
