@@ -30,6 +30,12 @@ find_package(Threads REQUIRED)
 add_executable(magcald_calibration_benchmark calibration_benchmark.cpp)
 target_link_libraries(magcald_calibration_benchmark PRIVATE magcald_cli Threads::Threads)
 
+# The tilt benchmark: the tilt-compensated heading with a brick-calibrated magnetometer and a
+# six-position-calibrated accelerometer on simulated sensors, and the per-sample path's cost
+# (a program, not a test).
+add_executable(magcald_tilt_benchmark tilt_benchmark.cpp)
+target_link_libraries(magcald_tilt_benchmark PRIVATE magcald_cli Threads::Threads)
+
 # The soak's load generator (bench/soak.sh drives it; a program, not a test).
 add_executable(magcald_soak_client soak_client.cpp)
 target_link_libraries(magcald_soak_client PRIVATE magcald_service)

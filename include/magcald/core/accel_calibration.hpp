@@ -40,8 +40,11 @@ struct AccelFit {
     AccelCalibration calibration;
     double rms_residual_g = 0.0;           // |corrected - up| over the poses, RMS
 };
-// Throws FitError naming what is missing (a face, a face recorded twice) or wrong (a mean
-// far from 1 g: the body moved, or the poses' names do not fit the readings).
+// A face may be recorded more than once: every pose is one more row of the least squares
+// raw = S up + o (S 3x3, o 3: twelve unknowns, three equations a pose); Matrix = S^-1,
+// Offset = o. Throws FitError naming what is missing (a face) or wrong (an up direction far
+// from every body axis, a mean far from 1 g: the body moved, or the poses' names do not fit
+// the readings; a mirror-image fit: two faces named for each other).
 AccelFit fit_six_position(std::span<const AccelPose> poses);
 
 // The rotation between the accelerometer's frame and the magnetometer's, from still poses in

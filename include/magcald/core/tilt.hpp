@@ -32,7 +32,10 @@ std::optional<Tilt> tilt_from_specific_force(const Eigen::Vector3d& specific_for
 // Why a tilt-compensated heading could not be made, in words ("" when it could).
 struct TiltHeading {
     std::optional<double> heading_deg;   // [0, 360), clockwise from magnetic north
-    double inclination_deg = 0.0;        // of the field against the measured horizontal plane, down positive
+    // Of the field against the measured horizontal plane, down positive: asin(-m.u / |m|),
+    // with u the up direction. Set whenever both readings are usable (also when the heading
+    // is refused for the pitch or a vertical field); NaN when either is zero or not finite.
+    double inclination_deg = 0.0;
     std::string why_not;                 // set when heading_deg is empty
 };
 

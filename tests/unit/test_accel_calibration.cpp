@@ -1,0 +1,530 @@
+// The accelerometer's six-position calibration and its alignment to the magnetometer, against
+// sensors built here: raw = S up + o with a known S (scale, cross-axis, misalignment) and o,
+// and poses whose field and gravity are the world's seen through R^T.
+#include "magcald/core/accel_calibration.hpp"
+#include "magcald/core/error.hpp"
+#include "magcald/core/units.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+using namespace magcald;
+
+namespace {
+// Named apart from the other unit tests' helpers: the tests are compiled as unity units.
+namespace accel_test {
+
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+}
+
+Eigen::Vector3d random_unit(std::mt19937_64& rng) {
+    std::normal_distribution<double> normal(0.0, 1.0);
+    return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+}
+
+Eigen::Matrix3d rotation_deg(const Eigen::Vector3d& axis, double degrees) {
+    return Eigen::AngleAxisd(degrees * kDegToRad, axis.normalized()).toRotationMatrix();
+}
+
+// An MPU6050-like chip: raw_g = S f + o, S = (I + scale + cross-axis) * misalignment.
+struct TrueAccel {
+    Eigen::Matrix3d s;
+    Eigen::Vector3d o;
+    Eigen::Vector3d raw(const Eigen::Vector3d& up) const { return s * up + o; }
+};
+
+TrueAccel random_accel(std::mt19937_64& rng) {
+    Eigen::Matrix3d k = Eigen::Matrix3d::Identity();
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) k(r, c) += r == c ? uniform(rng, -0.03, 0.03) : uniform(rng, -0.02, 0.02);
+    const Eigen::Matrix3d misalignment = rotation_deg(random_unit(rng), uniform(rng, 0.0, 2.0));
+    return {k * misalignment,
+            Eigen::Vector3d(uniform(rng, -0.08, 0.08), uniform(rng, -0.08, 0.08), uniform(rng, -0.08, 0.08))};
+}
+
+const std::vector<Eigen::Vector3d>& six_ups() {
+    static const std::vector<Eigen::Vector3d> ups{Eigen::Vector3d::UnitX(), -Eigen::Vector3d::UnitX(),
+                                                  Eigen::Vector3d::UnitY(), -Eigen::Vector3d::UnitY(),
+                                                  Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+    return ups;
+}
+
+std::vector<AccelPose> six_poses(const TrueAccel& accel) {
+    std::vector<AccelPose> poses;
+    for (const auto& up : six_ups()) poses.push_back({up, accel.raw(up)});
+    return poses;
+}
+
+// The angle between the corrected reading and the true up, degrees.
+double tilt_error_deg(const AccelCalibration& cal, const TrueAccel& accel, const Eigen::Vector3d& up) {
+    const Eigen::Vector3d corrected = apply_accel_calibration(cal, accel.raw(up));
+    return std::atan2(corrected.cross(up).norm(), corrected.dot(up)) * kRadToDeg;
+}
+
+std::string fit_error(const std::vector<AccelPose>& poses) {
+    try {
+        (void)fit_six_position(poses);
+    } catch (const FitError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "expected a FitError";
+    return {};
+}
+
+// ---- alignment ----
+
+// World x north, y west, z up; a field of 50 uT dipping `inclination_deg`.
+Eigen::Vector3d world_field(double inclination_deg) {
+    return {50.0 * std::cos(inclination_deg * kDegToRad), 0.0, -50.0 * std::sin(inclination_deg * kDegToRad)};
+}
+
+struct AlignmentPoses {
+    std::vector<Eigen::Vector3d> field, force;
+};
+
+// Body (= magnetometer) orientations given as body-to-world rotations; the accelerometer's
+// frame is turned against the magnetometer's by accel_to_mag.
+AlignmentPoses observe(const std::vector<Eigen::Matrix3d>& orientations, const Eigen::Matrix3d& accel_to_mag,
+                       double inclination_deg, std::mt19937_64* rng = nullptr, double noise = 0.0) {
+    AlignmentPoses poses;
+    std::normal_distribution<double> normal(0.0, 1.0);
+    for (const auto& q : orientations) {
+        Eigen::Vector3d field = q.transpose() * world_field(inclination_deg);
+        Eigen::Vector3d force = accel_to_mag.transpose() * (q.transpose() * Eigen::Vector3d::UnitZ());
+        if (rng) {
+            field += 50.0 * noise * Eigen::Vector3d(normal(*rng), normal(*rng), normal(*rng));
+            force += noise * Eigen::Vector3d(normal(*rng), normal(*rng), normal(*rng));
+        }
+        poses.field.push_back(field);
+        poses.force.push_back(force);
+    }
+    return poses;
+}
+
+// A rotation taking body axis `up` to world up (body to world), the least turn that does.
+Eigen::Matrix3d face_up(const Eigen::Vector3d& up) {
+    return Eigen::Quaterniond::FromTwoVectors(up, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+// The body with `up` (a body direction) pointing up and `west` (across it) pointing west.
+Eigen::Matrix3d pose_with(const Eigen::Vector3d& up, const Eigen::Vector3d& west) {
+    Eigen::Matrix3d body, world;
+    body << up, west, up.cross(west);
+    world << Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), -Eigen::Vector3d::UnitX();
+    return world * body.transpose();
+}
+
+// Exactly one pose a face, put down so that the world's west falls on a different body
+// direction each time (+y, -z, +z, -x, +x, -y): a turn about any body direction changes some
+// dip (see RefusesSixFacesThatLeaveATurnFree for six poses that do not). So symmetric, they
+// can also fit a second mount exactly (MinimalPosesFitOneMountOrAreRefused); `jitter_deg`
+// turns each by up to that much about the vertical (and tips it by a fifth of it).
+std::vector<Eigen::Matrix3d> six_spread_poses(double jitter_deg, std::mt19937_64& rng) {
+    const Eigen::Vector3d x = Eigen::Vector3d::UnitX(), y = Eigen::Vector3d::UnitY(), z = Eigen::Vector3d::UnitZ();
+    std::vector<Eigen::Matrix3d> poses{pose_with(x, y),   pose_with(-x, -z), pose_with(y, z),
+                                       pose_with(-y, -x), pose_with(z, x),   pose_with(-z, -y)};
+    for (auto& q : poses)
+        q = rotation_deg(z, uniform(rng, -jitter_deg, jitter_deg)) * q *
+            rotation_deg(random_unit(rng), uniform(rng, 0.0, jitter_deg / 5.0));
+    return poses;
+}
+
+// The six faces up in turn, each at `headings` headings from a random start, on surfaces
+// tilted a little.
+std::vector<Eigen::Matrix3d> face_orientations(int headings, std::mt19937_64& rng) {
+    std::vector<Eigen::Matrix3d> list;
+    for (const auto& up : six_ups()) {
+        const Eigen::Matrix3d base = face_up(up);
+        const double start = uniform(rng, 0.0, 360.0);
+        for (int h = 0; h < headings; ++h) {
+            const Eigen::Matrix3d turn =
+                rotation_deg(Eigen::Vector3d::UnitZ(), start + 360.0 * h / headings + uniform(rng, -5.0, 5.0));
+            const Eigen::Matrix3d tilt = rotation_deg(random_unit(rng), uniform(rng, 0.0, 1.0));
+            list.push_back(tilt * turn * base);
+        }
+    }
+    return list;
+}
+
+std::vector<Eigen::Matrix3d> random_orientations(int count, std::mt19937_64& rng) {
+    std::vector<Eigen::Matrix3d> list;
+    std::normal_distribution<double> normal(0.0, 1.0);
+    for (int i = 0; i < count; ++i)
+        list.push_back(
+            Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized().toRotationMatrix());
+    return list;
+}
+
+double angle_between_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+    return Eigen::AngleAxisd(a.transpose() * b).angle() * kRadToDeg;
+}
+
+std::string alignment_error(const AlignmentPoses& poses) {
+    try {
+        (void)fit_alignment(poses.field, poses.force);
+    } catch (const FitError& e) {
+        return e.what();
+    }
+    ADD_FAILURE() << "expected a FitError";
+    return {};
+}
+
+}  // namespace accel_test
+}  // namespace
+
+using namespace accel_test;
+
+TEST(AccelCalibration, AppliesMatrixTimesRawMinusOffset) {
+    AccelCalibration cal;
+    EXPECT_TRUE(cal.is_identity());
+    EXPECT_EQ(apply_accel_calibration(cal, {0.1, -0.2, 0.98}), Eigen::Vector3d(0.1, -0.2, 0.98));
+    cal.offset_g = {0.01, 0.0, -0.05};
+    EXPECT_FALSE(cal.is_identity());
+    cal.matrix << 1.02, 0.01, 0.0, 0.0, 0.97, 0.0, 0.0, 0.0, 1.0;
+    const Eigen::Vector3d raw(0.3, 0.4, 0.9);
+    EXPECT_LT((apply_accel_calibration(cal, raw) - cal.matrix * (raw - cal.offset_g)).norm(), 1e-15);
+    AccelCalibration scaled;
+    scaled.matrix(2, 2) = 1.001;
+    EXPECT_FALSE(scaled.is_identity());
+}
+
+TEST(AccelCalibration, SixPositionRecoversAKnownSensorWithoutNoise) {
+    std::mt19937_64 rng(21);
+    for (int trial = 0; trial < 50; ++trial) {
+        const TrueAccel accel = random_accel(rng);
+        const AccelFit fit = fit_six_position(six_poses(accel));
+        EXPECT_LT((fit.calibration.matrix - accel.s.inverse()).cwiseAbs().maxCoeff(), 1e-9);
+        EXPECT_LT((fit.calibration.offset_g - accel.o).cwiseAbs().maxCoeff(), 1e-9);
+        EXPECT_LT(fit.rms_residual_g, 1e-12);
+        EXPECT_LT(fit.calibration.expected_tilt_error_deg, 1e-9);
+        EXPECT_FALSE(fit.calibration.model.has_value());
+        for (int i = 0; i < 20; ++i) EXPECT_LT(tilt_error_deg(fit.calibration, accel, random_unit(rng)), 1e-7);
+    }
+}
+
+TEST(AccelCalibration, SixPositionUsesRepeatedFacesAndUpsOffTheAxes) {
+    // Ups within a few degrees of the axes, each face recorded two or three times, in any order.
+    std::mt19937_64 rng(22);
+    const TrueAccel accel = random_accel(rng);
+    std::vector<AccelPose> poses;
+    for (int repeat = 0; repeat < 3; ++repeat)
+        for (const auto& axis : six_ups()) {
+            if (repeat == 2 && axis.x() != 0.0) continue;
+            const Eigen::Vector3d up = rotation_deg(random_unit(rng), uniform(rng, 0.0, 10.0)) * axis;
+            poses.push_back({up, accel.raw(up)});
+        }
+    std::shuffle(poses.begin(), poses.end(), rng);
+    const AccelFit fit = fit_six_position(poses);
+    EXPECT_LT((fit.calibration.matrix - accel.s.inverse()).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT((fit.calibration.offset_g - accel.o).cwiseAbs().maxCoeff(), 1e-9);
+    // An up given longer than 1 is only its direction.
+    poses[0].up_body *= 3.0;
+    EXPECT_LT((fit_six_position(poses).calibration.offset_g - accel.o).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(AccelCalibration, SixPositionWithNoiseIsWithinTheNoiseAndEstimatesIt) {
+    // Each pose a mean of 100 readings of 3.3 mg noise (0.33 mg); the expected tilt error the
+    // fit reports should match the true one over a population (RMS against RMS).
+    std::mt19937_64 rng(23);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    const double sigma = 0.0033 / std::sqrt(100.0);
+    double true_sq = 0.0, expected_sq = 0.0;
+    int true_n = 0;
+    const int trials = 400;
+    for (int trial = 0; trial < trials; ++trial) {
+        const TrueAccel accel = random_accel(rng);
+        std::vector<AccelPose> poses = six_poses(accel);
+        for (auto& pose : poses) pose.mean_raw_g += sigma * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+        const AccelFit fit = fit_six_position(poses);
+        EXPECT_LT((fit.calibration.offset_g - accel.o).norm(), 6.0 * sigma);
+        EXPECT_LT((fit.calibration.matrix * accel.s - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 8.0 * sigma);
+        EXPECT_GT(fit.rms_residual_g, 0.0);
+        EXPECT_LT(fit.rms_residual_g, 4.0 * sigma);
+        expected_sq += fit.calibration.expected_tilt_error_deg * fit.calibration.expected_tilt_error_deg;
+        for (int i = 0; i < 20; ++i) {
+            const double e = tilt_error_deg(fit.calibration, accel, random_unit(rng));
+            true_sq += e * e;
+            ++true_n;
+        }
+    }
+    const double true_rms = std::sqrt(true_sq / true_n), expected_rms = std::sqrt(expected_sq / trials);
+    // sqrt(4/3) sigma in radians for one pose a face.
+    EXPECT_NEAR(true_rms, std::sqrt(4.0 / 3.0) * sigma * kRadToDeg, 0.1 * true_rms);
+    EXPECT_NEAR(expected_rms, true_rms, 0.1 * true_rms);
+}
+
+TEST(AccelCalibration, SixPositionRefusesAMissingFaceNamingIt) {
+    std::mt19937_64 rng(24);
+    const TrueAccel accel = random_accel(rng);
+    std::vector<AccelPose> poses = six_poses(accel);
+    poses.erase(poses.begin() + 3);  // -y
+    const std::string one = fit_error(poses);
+    EXPECT_NE(one.find("no pose with -y up"), std::string::npos) << one;
+    poses.erase(poses.begin());  // +x
+    poses.pop_back();            // -z
+    const std::string three = fit_error(poses);
+    EXPECT_NE(three.find("no pose with any of +x, -y, -z up"), std::string::npos) << three;
+    // Repeating one face does not stand in for another.
+    poses = six_poses(accel);
+    poses[1] = poses[0];
+    const std::string repeated = fit_error(poses);
+    EXPECT_NE(repeated.find("no pose with -x up"), std::string::npos) << repeated;
+    EXPECT_NE(fit_error({}).find("no pose with any of +x, -x, +y, -y, +z, -z up"), std::string::npos);
+}
+
+TEST(AccelCalibration, SixPositionRefusesAMeanFarFromOneG) {
+    std::mt19937_64 rng(25);
+    const TrueAccel accel = random_accel(rng);
+    for (double g : {1.4, 0.6, 0.0}) {
+        std::vector<AccelPose> poses = six_poses(accel);
+        poses[4].mean_raw_g = poses[4].mean_raw_g.normalized() * g;
+        const std::string message = fit_error(poses);
+        EXPECT_NE(message.find("pose 5 (+z up)"), std::string::npos) << message;
+        EXPECT_NE(message.find("the body moved, or this is not an accelerometer in g"), std::string::npos) << message;
+    }
+    std::vector<AccelPose> poses = six_poses(accel);
+    poses[2].mean_raw_g.x() = std::nan("");
+    EXPECT_NE(fit_error(poses).find("not a number"), std::string::npos);
+    // Counts, not g: every pose thousands of times too long.
+    poses = six_poses(accel);
+    for (auto& pose : poses) pose.mean_raw_g *= 16384.0;
+    EXPECT_NE(fit_error(poses).find("not an accelerometer in g"), std::string::npos);
+}
+
+TEST(AccelCalibration, SixPositionRefusesAnUpFarFromEveryAxis) {
+    std::mt19937_64 rng(26);
+    std::vector<AccelPose> poses = six_poses(random_accel(rng));
+    poses[0].up_body = Eigen::Vector3d(1.0, 1.0, 0.0);
+    const std::string message = fit_error(poses);
+    EXPECT_NE(message.find("pose 1"), std::string::npos) << message;
+    EXPECT_NE(message.find("45 degrees from the nearest body axis"), std::string::npos) << message;
+    poses[0].up_body = Eigen::Vector3d::Zero();
+    EXPECT_NE(fit_error(poses).find("is not a direction"), std::string::npos);
+}
+
+TEST(AccelCalibration, SixPositionRefusesFacesNamedForEachOther) {
+    std::mt19937_64 rng(27);
+    const TrueAccel accel = random_accel(rng);
+    // +x and -x swapped: a consistent but mirrored fit.
+    std::vector<AccelPose> poses = six_poses(accel);
+    std::swap(poses[0].mean_raw_g, poses[1].mean_raw_g);
+    EXPECT_NE(fit_error(poses).find("mirror image"), std::string::npos);
+    // +x and +y swapped: mirrored too.
+    poses = six_poses(accel);
+    std::swap(poses[0].mean_raw_g, poses[2].mean_raw_g);
+    EXPECT_NE(fit_error(poses).find("mirror image"), std::string::npos);
+    // One face read twice under two names, the second really +y up: no single calibration fits.
+    poses = six_poses(accel);
+    poses.push_back({Eigen::Vector3d::UnitX(), accel.raw(Eigen::Vector3d::UnitY())});
+    const std::string message = fit_error(poses);
+    EXPECT_NE(message.find("do not fit one calibration"), std::string::npos) << message;
+    EXPECT_NE(message.find("named +x up"), std::string::npos) << message;
+}
+
+TEST(Alignment, RecoversASmallMisalignmentExactly) {
+    std::mt19937_64 rng(31);
+    for (double inclination : {10.0, 45.0, 65.0, 72.0, -60.0}) {
+        for (int trial = 0; trial < 5; ++trial) {
+            const Eigen::Matrix3d truth = rotation_deg(random_unit(rng), uniform(rng, 1.0, 2.0));
+            // Exactly six poses, then the faces at many headings, then random orientations.
+            for (int variant = 0; variant < 3; ++variant) {
+                const std::vector<Eigen::Matrix3d> orientations = variant == 0   ? six_spread_poses(20.0, rng)
+                                                                  : variant == 1 ? face_orientations(12, rng)
+                                                                                 : random_orientations(30, rng);
+                const AlignmentPoses poses = observe(orientations, truth, inclination);
+                const AlignmentFit fit = fit_alignment(poses.field, poses.force);
+                EXPECT_LT(angle_between_deg(fit.accel_to_mag, truth), 1e-7) << inclination << " variant " << variant;
+                EXPECT_NEAR(fit.inclination_deg, inclination, 1e-7);
+                EXPECT_LT(fit.inclination_scatter_deg, 1e-7);
+                EXPECT_NEAR(fit.angle_from_identity_deg, Eigen::AngleAxisd(truth).angle() * kRadToDeg, 1e-7);
+                EXPECT_EQ(fit.mount_in_words, "");
+                EXPECT_NEAR(fit.accel_to_mag.determinant(), 1.0, 1e-12);
+            }
+        }
+    }
+}
+
+TEST(Alignment, RecoversAMisalignmentWithinTheNoise) {
+    std::mt19937_64 rng(32);
+    for (int trial = 0; trial < 10; ++trial) {
+        const Eigen::Matrix3d truth = rotation_deg(random_unit(rng), uniform(rng, 1.0, 2.0));
+        // 0.2 % noise on each axis of both: about 0.1 degrees a reading.
+        const AlignmentPoses poses = observe(face_orientations(36, rng), truth, 65.0, &rng, 0.002);
+        const AlignmentFit fit = fit_alignment(poses.field, poses.force);
+        EXPECT_LT(angle_between_deg(fit.accel_to_mag, truth), 0.15);
+        EXPECT_NEAR(fit.inclination_deg, 65.0, 0.04);
+        EXPECT_GT(fit.inclination_scatter_deg, 0.05);
+        EXPECT_LT(fit.inclination_scatter_deg, 0.3);
+    }
+}
+
+TEST(Alignment, RecoversWholeQuarterMountsAndNamesThem) {
+    std::mt19937_64 rng(33);
+    const struct {
+        Eigen::Matrix3d mount;
+        const char* words;
+    } cases[] = {
+        {rotation_deg(Eigen::Vector3d::UnitZ(), 90.0),
+         "rotated 90 degrees about z (the accelerometer's x, y, z along the "
+         "magnetometer's y, -x, z)"},
+        {rotation_deg(Eigen::Vector3d::UnitZ(), -90.0), "rotated -90 degrees about z"},
+        {rotation_deg(Eigen::Vector3d::UnitZ(), 180.0), "rotated 180 degrees about z"},
+        {rotation_deg(Eigen::Vector3d::UnitX(), 180.0),
+         "turned over (180 degrees) about x (the accelerometer's x, y, z "
+         "along the magnetometer's x, -y, -z)"},
+        {rotation_deg(Eigen::Vector3d::UnitY(), 180.0), "turned over (180 degrees) about y"},
+        {rotation_deg(Eigen::Vector3d::UnitY(), 90.0), "rotated 90 degrees about y"},
+        {rotation_deg(Eigen::Vector3d(1.0, 1.0, 0.0), 180.0), "turned over (180 degrees) about the x+y diagonal"},
+        {rotation_deg(Eigen::Vector3d(1.0, 1.0, 1.0), 120.0),
+         "rotated 120 degrees about the x+y+z diagonal (the "
+         "accelerometer's x, y, z along the magnetometer's y, z, x)"},
+    };
+    for (const auto& c : cases) {
+        const Eigen::Matrix3d truth = c.mount * rotation_deg(random_unit(rng), uniform(rng, 1.0, 2.0));
+        const AlignmentPoses poses = observe(face_orientations(8, rng), truth, 65.0);
+        const AlignmentFit fit = fit_alignment(poses.field, poses.force);
+        EXPECT_LT(angle_between_deg(fit.accel_to_mag, truth), 1e-7) << c.words;
+        EXPECT_EQ(fit.mount_in_words.rfind(c.words, 0), 0u) << fit.mount_in_words << " / " << c.words;
+        EXPECT_EQ(fit.mount_in_words.find("not a whole-quarter"), std::string::npos) << fit.mount_in_words;
+    }
+}
+
+TEST(Alignment, AllTwentyFourQuarterMountsAreTold) {
+    // Every signed permutation with det +1, recovered and named, each name its own.
+    std::mt19937_64 rng(34);
+    std::vector<std::string> names;
+    std::array<int, 3> perm{0, 1, 2};
+    do {
+        for (int signs = 0; signs < 8; ++signs) {
+            Eigen::Matrix3d p = Eigen::Matrix3d::Zero();
+            for (int c = 0; c < 3; ++c) p(perm[static_cast<std::size_t>(c)], c) = (signs >> c) & 1 ? -1.0 : 1.0;
+            if (p.determinant() < 0.0) continue;
+            const AlignmentPoses poses = observe(random_orientations(24, rng), p, 50.0);
+            const AlignmentFit fit = fit_alignment(poses.field, poses.force);
+            EXPECT_LT(angle_between_deg(fit.accel_to_mag, p), 1e-7);
+            names.push_back(fit.mount_in_words);
+        }
+    } while (std::next_permutation(perm.begin(), perm.end()));
+    ASSERT_EQ(names.size(), 24u);
+    std::sort(names.begin(), names.end());
+    EXPECT_EQ(std::unique(names.begin(), names.end()), names.end());
+    EXPECT_EQ(names.front(), "");  // the identity
+}
+
+TEST(Alignment, NamesAMountThatIsNoWholeQuarter) {
+    std::mt19937_64 rng(35);
+    const Eigen::Matrix3d truth = rotation_deg(Eigen::Vector3d::UnitZ(), 20.0);
+    AlignmentPoses poses = observe(face_orientations(6, rng), truth, 60.0);
+    AlignmentFit fit = fit_alignment(poses.field, poses.force);
+    EXPECT_LT(angle_between_deg(fit.accel_to_mag, truth), 1e-7);
+    EXPECT_EQ(fit.mount_in_words, "turned 20.0 degrees from parallel axes (not a whole-quarter mount)");
+    const Eigen::Matrix3d beyond =
+        rotation_deg(Eigen::Vector3d::UnitX(), 180.0) * rotation_deg(Eigen::Vector3d::UnitX(), 10.0);
+    poses = observe(face_orientations(6, rng), beyond, 60.0);
+    fit = fit_alignment(poses.field, poses.force);
+    EXPECT_LT(angle_between_deg(fit.accel_to_mag, beyond), 1e-7);
+    EXPECT_EQ(fit.mount_in_words.rfind("turned over (180 degrees) about x", 0), 0u) << fit.mount_in_words;
+    EXPECT_NE(fit.mount_in_words.find("then 10.0 degrees more (not a whole-quarter mount)"), std::string::npos)
+        << fit.mount_in_words;
+}
+
+// The dips alone determine the rotation when gravity points along many body directions, but
+// not when every pose has the same face up: a turn of the accelerometer about that face's
+// axis moves no gravity direction off the vertical, so no dip changes.
+TEST(Alignment, DipsDetermineTheRotationOnlyWithGravityInManyDirections) {
+    std::mt19937_64 rng(36);
+    const Eigen::Matrix3d truth = rotation_deg(random_unit(rng), 1.5);
+    const auto dips_move = [&](const AlignmentPoses& poses, const Eigen::Matrix3d& turn) {
+        double worst = 0.0;
+        for (std::size_t i = 0; i < poses.field.size(); ++i) {
+            const Eigen::Vector3d m = poses.field[i].normalized(), f = poses.force[i].normalized();
+            worst = std::max(worst, std::abs((turn * truth * f).dot(m) - (truth * f).dot(m)));
+        }
+        return worst;
+    };
+    // One face up at 36 headings: a 10-degree turn about the vertical (body z) changes no dip.
+    std::vector<Eigen::Matrix3d> one_face;
+    for (int h = 0; h < 36; ++h) one_face.push_back(rotation_deg(Eigen::Vector3d::UnitZ(), 10.0 * h));
+    const AlignmentPoses level = observe(one_face, truth, 65.0);
+    EXPECT_LT(dips_move(level, rotation_deg(Eigen::Vector3d::UnitZ(), 10.0)), 1e-12);
+    EXPECT_NE(alignment_error(level).find("the poses are all about one axis; tip the body onto other sides"),
+              std::string::npos);
+    // The six faces: every small turn of the accelerometer changes some dip.
+    const AlignmentPoses faces = observe(face_orientations(6, rng), truth, 65.0);
+    for (int i = 0; i < 50; ++i) EXPECT_GT(dips_move(faces, rotation_deg(random_unit(rng), 0.5)), 1e-4);
+    EXPECT_LT(angle_between_deg(fit_alignment(faces.field, faces.force).accel_to_mag, truth), 1e-7);
+}
+
+// Gravity along six directions is not enough by itself: the dips pin a turn about body
+// direction w only if the world's west, seen in the body, moves along w from pose to pose
+// (a small turn about w changes a dip by H (w . west)). One pose a face, each put down by the
+// least turn from level (x to north, or up), keeps west in the body's y-z plane every time:
+// a turn about body x then changes no dip to first order, and the fit says so.
+TEST(Alignment, RefusesSixFacesThatLeaveATurnFree) {
+    std::vector<Eigen::Matrix3d> orientations;
+    for (const auto& up : six_ups()) orientations.push_back(face_up(up));
+    for (const auto& q : orientations) EXPECT_NEAR((q.transpose() * Eigen::Vector3d::UnitY()).x(), 0.0, 1e-12);
+    const std::string message =
+        alignment_error(observe(orientations, rotation_deg(Eigen::Vector3d(1, 2, 3), 1.5), 65.0));
+    EXPECT_NE(message.find("the poses leave a turn about the magnetometer's direction (1.000, 0.000, 0.000) free"),
+              std::string::npos)
+        << message;
+}
+
+// Six exactly symmetric poses fit, for some mounts, a second mount half a turn away as well as
+// the true one: the fit then refuses rather than pick one.
+TEST(Alignment, MinimalPosesFitOneMountOrAreRefused) {
+    std::mt19937_64 rng(39);
+    int refused = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+        const Eigen::Matrix3d truth = rotation_deg(random_unit(rng), uniform(rng, 1.0, 2.0));
+        const AlignmentPoses poses = observe(six_spread_poses(0.0, rng), truth, 65.0);
+        try {
+            const AlignmentFit fit = fit_alignment(poses.field, poses.force);
+            EXPECT_LT(angle_between_deg(fit.accel_to_mag, truth), 1e-7);
+            EXPECT_NEAR(fit.inclination_deg, 65.0, 1e-7);
+        } catch (const FitError& e) {
+            ++refused;
+            EXPECT_NE(std::string(e.what()).find("the poses fit two mounts alike, 180 degrees apart"),
+                      std::string::npos)
+                << e.what();
+        }
+    }
+    EXPECT_GT(refused, 0);
+}
+
+TEST(Alignment, RefusesPosesAboutOneAxisOnly) {
+    // The body rolled about its x axis only (x kept level, pointing north): gravity in the
+    // body's y-z plane.
+    std::mt19937_64 rng(37);
+    std::vector<Eigen::Matrix3d> rolled;
+    for (int i = 0; i < 24; ++i) rolled.push_back(rotation_deg(Eigen::Vector3d::UnitX(), 15.0 * i));
+    const std::string message = alignment_error(observe(rolled, rotation_deg(random_unit(rng), 1.0), 65.0));
+    EXPECT_NE(message.find("the poses are all about one axis; tip the body onto other sides"), std::string::npos)
+        << message;
+}
+
+TEST(Alignment, RefusesTooFewPosesAndUnusableReadings) {
+    std::mt19937_64 rng(38);
+    AlignmentPoses poses = observe(random_orientations(5, rng), Eigen::Matrix3d::Identity(), 65.0);
+    EXPECT_NE(alignment_error(poses).find("5 poses are too few"), std::string::npos);
+    poses = observe(random_orientations(8, rng), Eigen::Matrix3d::Identity(), 65.0);
+    poses.force.pop_back();
+    EXPECT_NE(alignment_error(poses).find("8 fields, 7 accelerometer readings"), std::string::npos);
+    poses = observe(random_orientations(8, rng), Eigen::Matrix3d::Identity(), 65.0);
+    poses.force[3] = Eigen::Vector3d::Zero();
+    EXPECT_NE(alignment_error(poses).find("alignment pose 4: the specific force"), std::string::npos);
+    poses.force[3] = Eigen::Vector3d::UnitZ();
+    poses.field[2].y() = std::nan("");
+    EXPECT_NE(alignment_error(poses).find("alignment pose 3: the field"), std::string::npos);
+}
