@@ -248,9 +248,13 @@ std::string calibrate_accelerometer(const Procedure& procedure, AccelModel model
         AccelFit fit = fit_six_position(poses);
         fit.calibration.model = model;
         cal.accel = fit.calibration;
-        return fmt::format("Accelerometer: {} calibrated on the six faces: residual {:.1f} mg, expected tilt error "
-                           "{:.2f} deg.\n",
-                           accel_name(model), 1000.0 * fit.rms_residual_g, fit.calibration.expected_tilt_error_deg);
+        std::string words = fmt::format("Accelerometer: {} calibrated on the six faces: residual {:.1f} mg, expected "
+                                        "tilt error {:.2f} deg.\n",
+                                        accel_name(model), 1000.0 * fit.rms_residual_g,
+                                        fit.calibration.expected_tilt_error_deg);
+        if (const std::string mount = accel_mount_in_words(fit.calibration.matrix); !mount.empty())
+            words += fmt::format("Accelerometer mount: {}; measured here, and corrected by this calibration.\n", mount);
+        return words;
     } catch (const FitError& e) {
         cal.accel.reset();
         return fmt::format("Accelerometer: not calibrated ({}); the magnetometer's calibration stands.\n", e.what());
@@ -542,10 +546,11 @@ int run_calibrate(const CalibrateOptions& options) {
             }
             cal->date = utc_timestamp_now();
             if (expected) cal->location = expected->position;
-            if (session.accel) screen.text(calibrate_accelerometer(procedure, *session.accel, *cal));
+            const std::string accel_words =
+                session.accel ? calibrate_accelerometer(procedure, *session.accel, *cal) : std::string();
             verdict = judge_calibration(*cal);
             screen.text(std::string(faces_only(options.method) ? "\nAll faces done.\n" : "\nAll steps done.\n") + chosen +
-                        format_report(*cal, *verdict));
+                        format_report(*cal, *verdict) + accel_words);
             if (expected) screen.text(fmt::format("Expected:      {}; the field is scaled to it.\n", describe(*expected)));
         } catch (const FitError& e) {
             const std::string why = expected ? fmt::format("{} (expected: {})", e.what(), describe(*expected)) : e.what();

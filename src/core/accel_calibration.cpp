@@ -225,6 +225,14 @@ Eigen::Vector3d apply_accel_calibration(const AccelCalibration& calibration, con
     return calibration.matrix * (raw_g - calibration.offset_g);
 }
 
+std::string accel_mount_in_words(const Eigen::Matrix3d& accel_to_magnetometer) {
+    // The rotation nearest the matrix (its scale and cross-axis parts set aside).
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(accel_to_magnetometer, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
+    if (r.determinant() < 0.0) return "";  // a mirror: the fit refuses those, nothing to name
+    return accel_internal::mount_words(r, accel_internal::quarter_rotations());
+}
+
 AccelFit fit_six_position(std::span<const AccelPose> poses) {
     const std::size_t n = poses.size();
     std::vector<Eigen::Vector3d> up(n);

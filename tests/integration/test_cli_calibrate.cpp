@@ -10,7 +10,9 @@
 #include "magcald/core/sample_csv.hpp"
 #include "magcald/core/text.hpp"
 #include "magcald/io/calibration_store.hpp"
+#include "magcald/io/demo_sim.hpp"
 #include "magcald/io/files.hpp"
+#include "magcald/sim/accel_sensor_model.hpp"
 
 #include <fmt/core.h>
 #include <gtest/gtest.h>
@@ -901,6 +903,37 @@ TEST_F(CliTest, CalibrateOnTheSimulatedQmc5883lRecordsTheChip) {
     EXPECT_EQ(cal.chip, ChipModel::Qmc5883l);
     EXPECT_EQ(cal.gain_lsb_per_gauss, 12000);
     EXPECT_EQ(cal.method, CalibrationMethod::Hybrid) << "calibrate's default";
+}
+
+// On a GY-87 (the HMC5883L behind the MPU6050's bypass) the same run calibrates the
+// accelerometer on the same faces: the file holds it, and it turns the demo accelerometer's
+// readings into the body's true specific force, whatever its offsets, scale and mounting.
+TEST_F(CliTest, CalibrateOnAGy87CalibratesTheAccelerometerOnTheSameFaces) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim:gy87", "--method", "six-face", "--samples",
+                                     "40", "--output", path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=1", "MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(120));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    EXPECT_NE(result.out.find("Accelerometer: MPU6050, calibrated on the same faces"), std::string::npos) << result.out;
+    EXPECT_NE(result.out.find("Accelerometer: MPU6050 calibrated on the six faces: residual"), std::string::npos)
+        << result.out;
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    ASSERT_TRUE(cal.accel.has_value()) << io::read_file(path("cal.conf"));
+    EXPECT_EQ(cal.accel->model, AccelModel::Mpu6050);
+    // The truth: the demo board's accelerometer (seed 1), without its noise.
+    const sim::AccelSensorModel truth = io::demo_accel_sensor(1);
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> angle(-60.0, 60.0), yaw(0.0, 360.0);
+    double worst_deg = 0;
+    for (int i = 0; i < 200; ++i) {
+        const Eigen::Vector3d f = sim::specific_force_g(sim::euler_orientation(angle(rng), angle(rng), yaw(rng)));
+        const Eigen::Vector3d corrected = apply_accel_calibration(*cal.accel, truth.ideal_g(f));
+        const double off = std::acos(std::clamp(corrected.normalized().dot(f), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+        worst_deg = std::max(worst_deg, off);
+    }
+    // Uncalibrated the same readings are off by degrees (50-80 mg of offset alone is 3 to 5 degrees).
+    EXPECT_LT(worst_deg, 0.1) << "the calibrated vertical against the true one";
+    EXPECT_LT(cal.accel->expected_tilt_error_deg, 0.1);
+    EXPECT_GT(cal.accel->expected_tilt_error_deg, 0.0) << "estimated, not left at zero";
 }
 
 }  // namespace

@@ -528,3 +528,18 @@ TEST(Alignment, RefusesTooFewPosesAndUnusableReadings) {
     poses.field[2].y() = std::nan("");
     EXPECT_NE(alignment_error(poses).find("alignment pose 3: the field"), std::string::npos);
 }
+
+TEST(AccelCalibration, AMountTurnedAQuarterIsNamedAndParallelAxesAreNot) {
+    // The accelerometer turned 90 degrees about z on the board: its x reads along the body's y.
+    const Eigen::Matrix3d quarter = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    // A calibration's matrix is that rotation times a few percent of scale and cross-axis.
+    Eigen::Matrix3d scale = Eigen::Matrix3d::Identity();
+    scale(0, 0) = 1.03;
+    scale(1, 0) = 0.02;
+    const std::string turned = accel_mount_in_words(quarter * scale);
+    EXPECT_NE(turned.find("rotated 90 degrees about z"), std::string::npos) << turned;
+    const Eigen::Matrix3d over = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    EXPECT_NE(accel_mount_in_words(over).find("turned over (180 degrees) about x"), std::string::npos);
+    const Eigen::Matrix3d small = Eigen::AngleAxisd(0.03, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+    EXPECT_EQ(accel_mount_in_words(small * scale), "") << "1.7 degrees is a misalignment, not a mount";
+}

@@ -47,6 +47,12 @@ struct AccelFit {
 // the readings; a mirror-image fit: two faces named for each other).
 AccelFit fit_six_position(std::span<const AccelPose> poses);
 
+// How an accelerometer whose readings `accel_to_magnetometer` turns into the magnetometer's
+// frame (a six-position calibration's matrix) is mounted, in words, when that is 5 degrees or
+// more off parallel axes ("rotated 90 degrees about z (the accelerometer's x, y, z along the
+// magnetometer's y, -x, z)"); empty when the axes are parallel.
+std::string accel_mount_in_words(const Eigen::Matrix3d& accel_to_magnetometer);
+
 // The rotation between the accelerometer's frame and the magnetometer's, from still poses in
 // different directions: after both calibrations the angle between gravity and the field is the
 // same in every pose (90 + inclination), with no heading needed (MAG.I.CAL; tilt.md 5.3).
