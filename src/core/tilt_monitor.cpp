@@ -15,6 +15,7 @@ double ema_weight(std::uint64_t dt_usec, std::uint64_t tau_usec) {
 }
 
 constexpr double kLowestReferenceG = 0.8, kHighestReferenceG = 1.2;
+constexpr int kResumInterval = 1024;
 // The learnt reference follows the steady magnitude slowly: a minute's time constant, so a long
 // gentle acceleration cannot drag it far.
 constexpr std::uint64_t kReferenceTauUsec = 60'000'000;
@@ -45,16 +46,29 @@ std::optional<Eigen::Vector3d> TiltMonitor::gravity() const {
     return trust_ == TiltTrust::Holding ? held_ : steady_;
 }
 
-// The spread: the RMS length of the readings' deviations from their mean over the window.
+// The spread: the RMS length of the readings' deviations from their mean over the window, from
+// running sums (mean |f|^2 - |mean f|^2): a constant cost per reading whatever the window holds.
+// The sums are made again from the window now and then, so that rounding cannot pile up.
 void TiltMonitor::update_spread(std::uint64_t now_usec, const Eigen::Vector3d& f) {
     window_.push_back({now_usec, f});
-    while (window_.size() > 1 && now_usec - window_.front().usec > limits_.spread_window_usec) window_.pop_front();
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (const Stamped& reading : window_) mean += reading.value;
-    mean /= static_cast<double>(window_.size());
-    double squares = 0.0;
-    for (const Stamped& reading : window_) squares += (reading.value - mean).squaredNorm();
-    spread_g_ = std::sqrt(squares / static_cast<double>(window_.size()));
+    sum_ += f;
+    sum_squares_ += f.squaredNorm();
+    while (window_.size() > 1 && now_usec - window_.front().usec > limits_.spread_window_usec) {
+        sum_ -= window_.front().value;
+        sum_squares_ -= window_.front().value.squaredNorm();
+        window_.pop_front();
+    }
+    if (++updates_since_resum_ >= kResumInterval) {
+        updates_since_resum_ = 0;
+        sum_.setZero();
+        sum_squares_ = 0.0;
+        for (const Stamped& reading : window_) {
+            sum_ += reading.value;
+            sum_squares_ += reading.value.squaredNorm();
+        }
+    }
+    const double n = static_cast<double>(window_.size());
+    spread_g_ = std::sqrt(std::max(0.0, sum_squares_ / n - (sum_ / n).squaredNorm()));
     seen_ = true;
     last_usec_ = now_usec;
 }

@@ -1,7 +1,8 @@
 # Sourced by tools/demo.sh and bench/daemon_bench.sh: a private dbus-daemon and
 # `magcald run` on it, both stopped (and the work folder removed) when the script exits.
 #   start_private_bus              sets $work (a temp folder) and $address (the bus address)
-#   start_daemon MAGCALD CONFIG    runs MAGCALD run --device sim on it, sets $daemon_pid
+#   start_daemon MAGCALD CONFIG [DEVICE]  runs MAGCALD run --device DEVICE (default sim) on it,
+#                                  sets $daemon_pid
 #   wait_until_running             waits (10 s at most) for State "running"
 # $object holds busctl's "NAME PATH INTERFACE" arguments for the daemon's object.
 
@@ -29,8 +30,8 @@ start_private_bus() {
     fi
 }
 
-start_daemon() {  # MAGCALD CONFIG
-    "$1" run --device sim --bus "$address" --config "$2" 2>"$work/magcald.log" &
+start_daemon() {  # MAGCALD CONFIG [DEVICE]
+    "$1" run --device "${3:-sim}" --bus "$address" --config "$2" 2>"$work/magcald.log" &
     daemon_pid=$!
 }
 

@@ -89,6 +89,9 @@ private:
     bool seen_ = false;
     std::uint64_t last_usec_ = 0;
     std::deque<Stamped> window_;                        // the readings of the last spread_window_usec
+    Eigen::Vector3d sum_ = Eigen::Vector3d::Zero();     // of window_'s readings
+    double sum_squares_ = 0.0;                          // of their squared lengths
+    int updates_since_resum_ = 0;
     double spread_g_ = 0.0;
     Eigen::Vector3d steady_ = Eigen::Vector3d::Zero();  // smoothed steady specific force
     std::deque<Stamped> recent_steady_;                 // steady_ over the last kHoldLookbackUsec
