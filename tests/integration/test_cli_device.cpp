@@ -12,6 +12,7 @@ namespace magcald::test {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 
 class CliDevice : public CliTest {
@@ -158,6 +159,41 @@ TEST_F(CliDevice, SelftestFailsWhenTheChipSaturates) {
     EXPECT_THAT(r.out, HasSubstr("\nFAIL: "));
     EXPECT_THAT(r.out, HasSubstr("-4096"));
     EXPECT_EQ(r.err, "");  // the verdict is printed once, on stdout
+}
+
+// A GY-87: the magnetometer behind the MPU6050's bypass, and both chips' self-tests, each
+// under its name.
+TEST_F(CliDevice, SelftestOnAGy87OpensTheBypassAndTestsBothChips) {
+    const ProcessResult r = run_magcald({"selftest", "--device", "sim:gy87"});
+    EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+    EXPECT_THAT(r.err, HasSubstr("the I2C bypass of the MPU6050 at 0x68 is on"));
+    EXPECT_THAT(r.out, HasSubstr("HMC5883L:\n"));
+    EXPECT_THAT(r.out, HasSubstr("MPU6050:\n"));
+    EXPECT_THAT(r.out, HasSubstr("PASS: MPU6050 self-test passed at +-8 g"));
+    const ProcessResult plain = run_magcald({"selftest", "--device", "sim:gy87", "--accel", "none"});
+    EXPECT_EQ(plain.exit_code, 0) << plain.err;
+    EXPECT_THAT(plain.out, Not(HasSubstr("MPU6050"))) << "--accel none: the magnetometer's test only";
+}
+
+// A GY-85: the ADXL345 read with the magnetometer, pitch and roll, and the tilt-compensated heading.
+TEST_F(CliDevice, ReadOnAGy85PrintsTheAccelerometerPitchRollAndBothHeadings) {
+    const std::string cal = write("cal.conf", "[Calibration]\nMethod=six-face\nMatrix=1 0 0 0 1 0 0 0 1\n"
+                                              "Offset=0 0 0\nGain=1090\n");
+    const ProcessResult r =
+        run_magcald({"read", "--device", "sim:gy85", "--count", "2", "--calibration", cal}, sim_env("orient 0 30 0\n"));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_THAT(r.err, HasSubstr("ADXL345 on "));
+    EXPECT_THAT(r.err, HasSubstr("(uncalibrated)"));
+    const std::vector<std::string> lines = lines_of(r.out);
+    ASSERT_EQ(lines.size(), 3u) << r.out;
+    EXPECT_THAT(lines[0], HasSubstr("acc_x_g"));
+    EXPECT_THAT(lines[0], HasSubstr("pitch"));
+    EXPECT_THAT(lines[0], HasSubstr("tilt_hdg"));
+    // Nose up 30 degrees: the uncalibrated ADXL345 reads a pitch within its errors (a few degrees).
+    const std::vector<double> n = numbers_of(lines[1]);
+    ASSERT_EQ(n.size(), 16u) << lines[1];
+    EXPECT_NEAR(n[13], 30.0, 6.0) << lines[1];
+    EXPECT_NEAR(n[14], 0.0, 6.0) << lines[1];
 }
 
 }  // namespace
