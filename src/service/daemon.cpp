@@ -278,9 +278,9 @@ void Daemon::apply_accel_calibration(const Calibration& cal) {
             applied = *cal.accel;
         }
     }
-    const bool changed = applied.is_identity() != compass_.accel_calibration.is_identity();
     compass_.accel_calibration = applied;
-    if (changed) update_tilt_limits();
+    // The monitor's window holds readings through the old calibration: it starts again.
+    update_tilt_limits();
 }
 
 void Daemon::apply_calibration(const Calibration& cal) {
