@@ -20,10 +20,12 @@ struct ColumnLayout {
     std::array<std::size_t, 3> axis{};  // x, y, z
     std::optional<std::size_t> face;
     std::optional<std::size_t> turn;
+    std::optional<std::array<std::size_t, 3>> accel;  // ax, ay, az: all three or none
     std::vector<std::string> names;     // as written, for messages
 };
 
 constexpr std::array<std::string_view, 3> kAxisColumns{"x", "y", "z"};
+constexpr std::array<std::string_view, 3> kAccelColumns{"ax", "ay", "az"};
 // Raw counts are 16-bit on every chip; a larger value is not a reading (and would overflow
 // to inf in the corrections downstream).
 constexpr double kMinCount = -32768, kMaxCount = 32767;
@@ -41,6 +43,31 @@ private:
     std::string_view source_;
     int line_;
 };
+
+// ax, ay, az: one reading in three parts, so a header with some of them is a file cut or
+// mistyped, never a reading to guess the rest of.
+std::optional<std::array<std::size_t, 3>> parse_accel_columns(const std::map<std::string, std::size_t>& seen,
+                                                              std::string_view header_line, const RowContext& where) {
+    std::array<std::size_t, 3> index{};
+    std::vector<std::string> present, missing;
+    for (std::size_t a = 0; a < 3; ++a) {
+        auto it = seen.find(std::string(kAccelColumns[a]));
+        if (it == seen.end()) {
+            missing.emplace_back(kAccelColumns[a]);
+        } else {
+            present.emplace_back(kAccelColumns[a]);
+            index[a] = it->second;
+        }
+    }
+    if (present.empty()) return std::nullopt;
+    if (!missing.empty()) {
+        where.fail(fmt::format("the header '{}' has {} but no {} column{} (the accelerometer's ax, ay and az "
+                               "come together, or not at all)",
+                               message_excerpt(trim(header_line)), fmt::join(present, ", "),
+                               fmt::join(missing, ", "), missing.size() > 1 ? "s" : ""));
+    }
+    return index;
+}
 
 ColumnLayout parse_header(std::string_view header_line, const RowContext& where) {
     ColumnLayout layout;
@@ -69,6 +96,7 @@ ColumnLayout parse_header(std::string_view header_line, const RowContext& where)
     }
     if (auto it = seen.find("face"); it != seen.end()) layout.face = it->second;
     if (auto it = seen.find("turn"); it != seen.end()) layout.turn = it->second;
+    layout.accel = parse_accel_columns(seen, header_line, where);
     return layout;
 }
 
@@ -101,6 +129,26 @@ std::optional<Face> parse_face_field(std::string_view field, const RowContext& w
     return face;
 }
 
+// A row's accelerometer reading: three numbers, or three empty cells for a row taken without one.
+std::optional<Eigen::Vector3d> parse_accel_fields(const std::vector<std::string_view>& fields,
+                                                  const std::array<std::size_t, 3>& index, const RowContext& where) {
+    std::optional<std::size_t> given, empty;  // the first of each
+    for (std::size_t a = 0; a < 3; ++a) {
+        std::optional<std::size_t>& first = trim(fields[index[a]]).empty() ? empty : given;
+        if (!first) first = a;
+    }
+    if (!given) return std::nullopt;
+    if (empty) {
+        where.fail(fmt::format("column {}: empty value while {} is given (a row's ax, ay, az are all three numbers "
+                               "or all three empty)",
+                               kAccelColumns[*empty], kAccelColumns[*given]));
+    }
+    Eigen::Vector3d accel_g;
+    for (std::size_t a = 0; a < 3; ++a)
+        accel_g[static_cast<Eigen::Index>(a)] = parse_number_field(fields[index[a]], kAccelColumns[a], where);
+    return accel_g;
+}
+
 // Returns nullopt for a saturated row; throws on anything malformed (saturated rows included,
 // so a broken file is reported even where its values would have been skipped).
 std::optional<Sample> parse_row(std::string_view line, const ColumnLayout& layout, const RowContext& where) {
@@ -120,6 +168,7 @@ std::optional<Sample> parse_row(std::string_view line, const ColumnLayout& layou
         sample.turn_deg = parse_number_field(fields[*layout.turn], "turn", where);
         if (!sample.face) where.fail("column turn: a turn is given but no face (a turn is measured on a face)");
     }
+    if (layout.accel) sample.accel_g = parse_accel_fields(fields, *layout.accel, where);
     const bool saturated = std::any_of(sample.raw.begin(), sample.raw.end(),
                                        [](double v) { return v == kSaturatedCount; });
     if (saturated) return std::nullopt;
@@ -148,6 +197,7 @@ SampleCsv parse_sample_csv(std::string_view text, std::string_view source_name) 
         const RowContext where(source_name, line_number);
         if (!layout) {
             layout = parse_header(line, where);
+            result.has_accel_columns = layout->accel.has_value();
             continue;
         }
         if (std::optional<Sample> sample = parse_row(line, *layout, where)) {
@@ -164,11 +214,18 @@ SampleCsv parse_sample_csv(std::string_view text, std::string_view source_name) 
 }
 
 std::string format_sample_csv(const Samples& samples) {
-    std::string out = "x,y,z,face,turn\n";
+    // Without an accelerometer the file is what it always was: older readers and tests see no change.
+    const bool with_accel =
+        std::any_of(samples.begin(), samples.end(), [](const Sample& s) { return s.accel_g.has_value(); });
+    std::string out = with_accel ? "x,y,z,face,turn,ax,ay,az\n" : "x,y,z,face,turn\n";
     for (const Sample& s : samples) {
-        out += fmt::format("{},{},{},{},{}\n", s.raw.x(), s.raw.y(), s.raw.z(),
+        out += fmt::format("{},{},{},{},{}", s.raw.x(), s.raw.y(), s.raw.z(),
                            s.face ? face_name(*s.face) : std::string_view{},
                            s.turn_deg ? fmt::format("{}", *s.turn_deg) : std::string{});
+        // {} is the shortest text that reads back to the same double: a refit sees the same means.
+        if (with_accel)
+            out += s.accel_g ? fmt::format(",{},{},{}", s.accel_g->x(), s.accel_g->y(), s.accel_g->z()) : ",,,";
+        out += "\n";
     }
     return out;
 }

@@ -186,6 +186,78 @@ TEST(SampleCsv, FormatRoundTripsExactly) {
     }
 }
 
+// The accelerometer's columns (issue 19): the reading of each row, raw g.
+TEST(SampleCsv, AccelColumnsAreReadAnywhereInTheHeaderAndEmptyCellsAreNoReading) {
+    const SampleCsv csv = parse_sample_csv("AZ,x,y,z,face, ax ,Ay\n"
+                                           "1.0125,1,2,3,+z,-0.0031,0.25\n"
+                                           " , 4,5,6,+z,,\n",
+                                           "s.csv");
+    EXPECT_TRUE(csv.has_accel_columns);
+    ASSERT_EQ(csv.samples.size(), 2u);
+    ASSERT_TRUE(csv.samples[0].accel_g.has_value());
+    EXPECT_EQ(*csv.samples[0].accel_g, Eigen::Vector3d(-0.0031, 0.25, 1.0125));
+    EXPECT_EQ(csv.samples[0].raw, Eigen::Vector3d(1, 2, 3));
+    EXPECT_FALSE(csv.samples[1].accel_g.has_value());
+    EXPECT_EQ(csv.samples[1].raw, Eigen::Vector3d(4, 5, 6));
+}
+
+TEST(SampleCsv, WithoutAccelColumnsNoSampleHasAReading) {
+    const SampleCsv csv = parse_sample_csv("x,y,z,face\n1,2,3,+z\n", "s.csv");
+    EXPECT_FALSE(csv.has_accel_columns);
+    ASSERT_EQ(csv.samples.size(), 1u);
+    EXPECT_FALSE(csv.samples[0].accel_g.has_value());
+}
+
+TEST(SampleCsv, APartialSetOfAccelColumnsNamesTheMissingOnes) {
+    EXPECT_THAT(csv_error_of("x,y,z,ax,az\n1,2,3,0,1\n"),
+                HasSubstr("samples.csv:1: the header 'x,y,z,ax,az' has ax, az but no ay column"));
+    EXPECT_THAT(csv_error_of("# c\nx,y,z,ay\n1,2,3,0\n"), HasSubstr("samples.csv:2: the header 'x,y,z,ay' has ay but "
+                                                                    "no ax, az columns"));
+}
+
+TEST(SampleCsv, APartlyFilledAccelReadingNamesTheEmptyCell) {
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az\n1,2,3,0,0,1\n1,2,3,0.1,,1\n"),
+                HasSubstr("samples.csv:3: column ay: empty value while ax is given"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az\n1,2,3,,,1\n"),
+                HasSubstr("samples.csv:2: column ax: empty value while az is given"));
+}
+
+TEST(SampleCsv, BadAccelValuesNameLineAndColumn) {
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az\n1,2,3,nan,0,1\n"),
+                HasSubstr("samples.csv:2: column ax: 'nan' is not a finite number"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az\n1,2,3,0,inf,1\n"), HasSubstr("samples.csv:2: column ay: 'inf'"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az\n1,2,3\n1,2,3,0,0,1g\n"),
+                HasSubstr("samples.csv:2: row has 3 fields"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az\n1,2,3,0,0,1g\n"),
+                HasSubstr("samples.csv:2: column az: '1g' is not a finite number"));
+    // A saturated row is still checked, its reading too.
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az\n-4096,2,3,0,0,-1e999\n"), HasSubstr("samples.csv:2: column az"));
+}
+
+TEST(SampleCsv, FormatWritesAccelColumnsOnlyWhenASampleHasAReading) {
+    const Samples without{{Eigen::Vector3d(1, 2, 3), Face::PlusZ, std::nullopt}};
+    EXPECT_EQ(format_sample_csv(without), "x,y,z,face,turn\n1,2,3,+z,\n");
+    Samples with = without;
+    with.push_back({Eigen::Vector3d(4, 5, 6), std::nullopt, std::nullopt, Eigen::Vector3d(0.5, -0.25, 1)});
+    EXPECT_EQ(format_sample_csv(with), "x,y,z,face,turn,ax,ay,az\n1,2,3,+z,,,,\n4,5,6,,,0.5,-0.25,1\n");
+}
+
+TEST(SampleCsv, AccelReadingsRoundTripBitForBit) {
+    // Values whose shortest decimal text has many digits: the means a refit takes must not move.
+    Samples samples{{Eigen::Vector3d(1, -2, 3), Face::PlusX, 90.0, Eigen::Vector3d(1.0 / 3.0, -2.0 / 7.0, 1e-17)},
+                    {Eigen::Vector3d(7, 8, 9), Face::MinusY, std::nullopt, std::nullopt},
+                    {Eigen::Vector3d(-4, 0, 12), std::nullopt, std::nullopt, Eigen::Vector3d(0.98765432101234, 0, -1)}};
+    const SampleCsv back = parse_sample_csv(format_sample_csv(samples), "formatted");
+    EXPECT_TRUE(back.has_accel_columns);
+    ASSERT_EQ(back.samples.size(), samples.size());
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        EXPECT_EQ(back.samples[i].raw, samples[i].raw) << i;
+        EXPECT_EQ(back.samples[i].face, samples[i].face) << i;
+        EXPECT_EQ(back.samples[i].turn_deg, samples[i].turn_deg) << i;
+        EXPECT_EQ(back.samples[i].accel_g, samples[i].accel_g) << i;
+    }
+}
+
 TEST(SampleCsv, FixtureFileParses) {
     std::ifstream file(std::string(MAGCALD_TEST_DATA_DIR) + "/six_face_seed.csv");
     ASSERT_TRUE(file) << "missing fixture";

@@ -42,6 +42,9 @@ struct Sample {
     Eigen::Vector3d raw;             // raw counts, X Y Z (sensor order, not chip register order)
     std::optional<Face> face;        // which face was up; empty for free-rotation data
     std::optional<double> turn_deg;  // degrees from the face's first position; empty = whole turn
+    // The accelerometer's reading taken with it (raw g: counts over the chip's nominal LSB per
+    // g), when there is one: a face's readings are the accelerometer's six-position data too.
+    std::optional<Eigen::Vector3d> accel_g = std::nullopt;
 };
 
 using Samples = std::vector<Sample>;
