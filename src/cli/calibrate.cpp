@@ -240,27 +240,6 @@ std::string introduction(const std::optional<CalibrationMethod>& method) {
                        faces);
 }
 
-// The accelerometer's six-position calibration from the faces' mean readings, into `cal`; the
-// words for the report. A refusal leaves the magnetometer's calibration as it is.
-std::string calibrate_accelerometer(const Procedure& procedure, AccelModel model, Calibration& cal) {
-    const std::vector<AccelPose> poses = procedure.accel_poses();
-    try {
-        AccelFit fit = fit_six_position(poses);
-        fit.calibration.model = model;
-        cal.accel = fit.calibration;
-        std::string words = fmt::format("Accelerometer: {} calibrated on the six faces: residual {:.1f} mg, expected "
-                                        "tilt error {:.2f} deg.\n",
-                                        accel_name(model), 1000.0 * fit.rms_residual_g,
-                                        fit.calibration.expected_tilt_error_deg);
-        if (const std::string mount = accel_mount_in_words(fit.calibration.matrix); !mount.empty())
-            words += fmt::format("Accelerometer mount: {}; measured here, and corrected by this calibration.\n", mount);
-        return words;
-    } catch (const FitError& e) {
-        cal.accel.reset();
-        return fmt::format("Accelerometer: not calibrated ({}); the magnetometer's calibration stands.\n", e.what());
-    }
-}
-
 enum class Outcome { Review, Quit, Interrupted };
 
 std::optional<Input> wait_for_answer() {
@@ -547,7 +526,7 @@ int run_calibrate(const CalibrateOptions& options) {
             cal->date = utc_timestamp_now();
             if (expected) cal->location = expected->position;
             const std::string accel_words =
-                session.accel ? calibrate_accelerometer(procedure, *session.accel, *cal) : std::string();
+                session.accel ? calibrate_accelerometer(procedure.accel_poses(), *session.accel, *cal) : std::string();
             verdict = judge_calibration(*cal);
             screen.text(std::string(faces_only(options.method) ? "\nAll faces done.\n" : "\nAll steps done.\n") + chosen +
                         format_report(*cal, *verdict) + accel_words);

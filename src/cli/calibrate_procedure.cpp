@@ -30,6 +30,13 @@ StillnessOptions live_stillness(const ProcedureOptions& options) {
     return live;
 }
 
+// The accelerometer's reading for the reading's sample: a non-finite one is no reading (and
+// could not be written to the --record file).
+std::optional<Eigen::Vector3d> usable_accel(const RawReading& reading) {
+    if (reading.accel_g && reading.accel_g->allFinite()) return reading.accel_g;
+    return std::nullopt;
+}
+
 }  // namespace
 
 Procedure::Procedure(const ProcedureOptions& options) : options_(options), live_(live_stillness(options)) {
@@ -60,8 +67,6 @@ std::vector<Notice> Procedure::take_notices() {
 
 void Procedure::start_step() {
     measuring_.clear();
-    accel_sum_.setZero();
-    accel_count_ = 0;
     told_not_turning_ = false;
     const TurnCoverageOptions turn{36, counts_from_ut(4.0)};
     for (int axis = 0; axis < 3; ++axis) as_if_up_[static_cast<std::size_t>(axis)] = TurnCoverage(axis, turn);
@@ -146,8 +151,6 @@ void Procedure::feed(const RawReading& reading) {
 void Procedure::begin_measuring() {
     phase_ = Phase::Measuring;
     measuring_.clear();
-    accel_sum_.setZero();
-    accel_count_ = 0;
     measuring_start_mean_ = live_.spread().mean;
 }
 
@@ -172,8 +175,7 @@ void Procedure::feed_measuring(const RawReading& reading) {
                       "The brick moved while it was being measured; that position is thrown away. "
                       "Hold it still and press Enter to measure it again.");
     }
-    measuring_.push_back({reading.counts, step().face, step().turn_deg()});
-    add_accel(reading);
+    measuring_.push_back({reading.counts, step().face, step().turn_deg(), usable_accel(reading)});
     if (static_cast<int>(measuring_.size()) < options_.samples_per_position) return;
 
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -219,8 +221,7 @@ void Procedure::say_what_is_left() {
 void Procedure::feed_turning(const RawReading& reading) {
     if (reading.saturated) return reject(Notice::Kind::Saturated, "");
     for (auto& view : as_if_up_) view.add(reading.counts);
-    measuring_.push_back({reading.counts, step().face, std::nullopt});
-    add_accel(reading);
+    measuring_.push_back({reading.counts, step().face, std::nullopt, usable_accel(reading)});
     // Less than a tenth of the way after a few seconds, and no reading has moved: the brick is
     // not being turned (readings that move while the turn does not fill: the wrong face is up,
     // said once that is sure).
@@ -292,7 +293,7 @@ void Procedure::feed_rotating(const RawReading& reading) {
         ++free_saturated_;
         return;
     }
-    free_.push_back({reading.counts, std::nullopt, std::nullopt});
+    free_.push_back({reading.counts, std::nullopt, std::nullopt, usable_accel(reading)});
     map_free_reading(free_.back());
     const std::size_t n = free_.size();
     const auto every = std::max<std::size_t>(25, static_cast<std::size_t>(options_.free_refit_fraction *
@@ -410,9 +411,7 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
     } else {
         message = fmt::format("Face {}, position {} taken.", face_name(done.face), done.position == 0 ? "0" : "180");
     }
-    std::optional<Eigen::Vector3d> accel_mean;
-    if (accel_count_ > 0 && !done.free_rotation) accel_mean = accel_sum_ / accel_count_;
-    taken_.push_back({std::move(samples), mean, face_centre, accel_mean});
+    taken_.push_back({std::move(samples), mean, face_centre});
     suspect_face_step_.reset();
     ++current_;
     notify(Notice::Kind::Taken, std::move(message));
@@ -481,23 +480,7 @@ double Procedure::progress() const {
     return 0.0;
 }
 
-void Procedure::add_accel(const RawReading& reading) {
-    if (!reading.accel_g || !reading.accel_g->allFinite()) return;
-    accel_sum_ += *reading.accel_g;
-    ++accel_count_;
-}
-
-std::vector<AccelPose> Procedure::accel_poses() const {
-    std::vector<AccelPose> poses;
-    for (std::size_t i = 0; i < taken_.size(); ++i) {
-        if (!taken_[i].accel_mean) continue;
-        const Face face = steps_[i].face;
-        Eigen::Vector3d up = Eigen::Vector3d::Zero();
-        up[face_axis(face)] = face_sign(face);
-        poses.push_back({up, *taken_[i].accel_mean});
-    }
-    return poses;
-}
+std::vector<AccelPose> Procedure::accel_poses() const { return accel_poses_of(samples()); }
 
 Samples Procedure::samples() const {
     Samples out;

@@ -1,5 +1,6 @@
 #include "magcald/cli/calibrate_report.hpp"
 
+#include "magcald/core/error.hpp"
 #include "magcald/core/fit_quality.hpp"
 #include "magcald/core/text.hpp"
 #include "magcald/core/units.hpp"
@@ -260,6 +261,24 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
     out += fmt::format("Verdict:       {}\n", to_upper(level_name(verdict.level)));
     for (const auto& reason : verdict.reasons) out += "  " + reason + "\n";
     return out;
+}
+
+std::string calibrate_accelerometer(std::span<const AccelPose> poses, AccelModel model, Calibration& cal) {
+    try {
+        AccelFit fit = fit_six_position(poses);
+        fit.calibration.model = model;
+        cal.accel = fit.calibration;
+        std::string words = fmt::format("Accelerometer: {} calibrated on the six faces: residual {:.1f} mg, expected "
+                                        "tilt error {:.2f} deg.\n",
+                                        accel_name(model), 1000.0 * fit.rms_residual_g,
+                                        fit.calibration.expected_tilt_error_deg);
+        if (const std::string mount = accel_mount_in_words(fit.calibration.matrix); !mount.empty())
+            words += fmt::format("Accelerometer mount: {}; measured here, and corrected by this calibration.\n", mount);
+        return words;
+    } catch (const FitError& e) {
+        cal.accel.reset();
+        return fmt::format("Accelerometer: not calibrated ({}); the magnetometer's calibration stands.\n", e.what());
+    }
 }
 
 }  // namespace magcald::cli

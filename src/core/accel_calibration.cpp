@@ -233,6 +233,27 @@ std::string accel_mount_in_words(const Eigen::Matrix3d& accel_to_magnetometer) {
     return accel_internal::mount_words(r, accel_internal::quarter_rotations());
 }
 
+std::vector<AccelPose> accel_poses_of(const Samples& samples) {
+    std::array<Eigen::Vector3d, 6> sum;
+    sum.fill(Eigen::Vector3d::Zero());
+    std::array<int, 6> count{};
+    for (const Sample& sample : samples) {
+        if (!sample.face || !sample.accel_g || !sample.accel_g->allFinite()) continue;
+        const auto f = static_cast<std::size_t>(std::find(kAllFaces.begin(), kAllFaces.end(), *sample.face) -
+                                                kAllFaces.begin());
+        sum[f] += *sample.accel_g;
+        ++count[f];
+    }
+    std::vector<AccelPose> poses;
+    for (std::size_t f = 0; f < kAllFaces.size(); ++f) {
+        if (count[f] == 0) continue;
+        Eigen::Vector3d up = Eigen::Vector3d::Zero();
+        up[face_axis(kAllFaces[f])] = face_sign(kAllFaces[f]);
+        poses.push_back({up, sum[f] / count[f]});
+    }
+    return poses;
+}
+
 AccelFit fit_six_position(std::span<const AccelPose> poses) {
     const std::size_t n = poses.size();
     std::vector<Eigen::Vector3d> up(n);

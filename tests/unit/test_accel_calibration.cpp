@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -329,6 +330,46 @@ TEST(AccelCalibration, SixPositionRefusesFacesNamedForEachOther) {
     const std::string message = fit_error(poses);
     EXPECT_NE(message.find("do not fit one calibration"), std::string::npos) << message;
     EXPECT_NE(message.find("named +x up"), std::string::npos) << message;
+}
+
+TEST(AccelPosesOf, OnePosePerFaceWithReadingsInFaceOrderTheirMeanAndTheFacesAxisUp) {
+    const auto sample = [](std::optional<Face> face, std::optional<Eigen::Vector3d> accel_g) {
+        return Sample{Eigen::Vector3d(1, 2, 3), face, std::nullopt, accel_g};
+    };
+    const Samples samples{
+        sample(Face::PlusZ, Eigen::Vector3d(0.02, 0.0, 0.98)),
+        sample(Face::MinusY, Eigen::Vector3d(0.0, -1.0, 0.0)),
+        sample(Face::PlusZ, Eigen::Vector3d(0.0, 0.04, 1.04)),
+        sample(Face::PlusZ, std::nullopt),                                   // no reading: not in the mean
+        sample(std::nullopt, Eigen::Vector3d(0.7, 0.7, 0.0)),                // free rotation: no face
+        sample(Face::PlusX, std::nullopt),                                   // a face with no reading at all
+        sample(Face::PlusZ, Eigen::Vector3d(std::nan(""), 0.0, 1.0)),        // not a reading
+    };
+    const std::vector<AccelPose> poses = accel_poses_of(samples);
+    ASSERT_EQ(poses.size(), 2u);
+    EXPECT_EQ(poses[0].up_body, Eigen::Vector3d(0, -1, 0));
+    EXPECT_EQ(poses[0].mean_raw_g, Eigen::Vector3d(0.0, -1.0, 0.0));
+    EXPECT_EQ(poses[1].up_body, Eigen::Vector3d(0, 0, 1));
+    EXPECT_NEAR((poses[1].mean_raw_g - Eigen::Vector3d(0.01, 0.02, 1.01)).norm(), 0.0, 1e-15);
+    EXPECT_TRUE(accel_poses_of(Samples{sample(Face::PlusZ, std::nullopt)}).empty());
+}
+
+TEST(AccelPosesOf, SixFacesOfSamplesRecoverAKnownSensor) {
+    // Each face's readings scattered about the truth (the mean is the truth): what fit and
+    // calibrate hand to fit_six_position.
+    std::mt19937_64 rng(22);
+    const TrueAccel accel = random_accel(rng);
+    Samples samples;
+    for (Face face : kAllFaces) {
+        Eigen::Vector3d up = Eigen::Vector3d::Zero();
+        up[face_axis(face)] = face_sign(face);
+        const Eigen::Vector3d scatter(0.003, -0.002, 0.001);
+        for (double sign : {1.0, -1.0})
+            samples.push_back({Eigen::Vector3d::Zero(), face, std::nullopt, accel.raw(up) + sign * scatter});
+    }
+    const AccelFit fit = fit_six_position(accel_poses_of(samples));
+    EXPECT_LT((fit.calibration.matrix - accel.s.inverse()).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT((fit.calibration.offset_g - accel.o).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 TEST(Alignment, RecoversASmallMisalignmentExactly) {

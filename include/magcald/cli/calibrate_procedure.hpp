@@ -30,8 +30,9 @@ namespace magcald::cli {
 struct RawReading {
     Eigen::Vector3d counts = Eigen::Vector3d::Zero();  // X Y Z
     bool saturated = false;                            // an axis read -4096
-    // The accelerometer's reading taken with it (raw g), when there is one. A face's readings
-    // average into the accelerometer's six-position calibration (accel_poses()).
+    // The accelerometer's reading taken with it (raw g), when there is one. It goes into the
+    // reading's sample (a non-finite one is dropped); a face's readings average into the
+    // accelerometer's six-position calibration (accel_poses()).
     std::optional<Eigen::Vector3d> accel_g;
 };
 
@@ -137,10 +138,12 @@ public:
     // Notices since the last call, oldest first.
     std::vector<Notice> take_notices();
 
-    // Every accepted sample, step by step (face and turn set), ready for the fit.
+    // Every accepted sample, step by step (face and turn set, and the accelerometer's reading
+    // where the reading had one), ready for the fit.
     Samples samples() const;
-    // The accelerometer's mean reading on each face step taken, with the body axis that was up:
-    // the six-position calibration's data (empty without an accelerometer).
+    // The accelerometer's mean reading on each face taken, with the body axis that was up:
+    // the six-position calibration's data (empty without an accelerometer). accel_poses_of
+    // the samples, so `magcald fit` finds the same in a --record file.
     std::vector<AccelPose> accel_poses() const;
 
 private:
@@ -148,9 +151,7 @@ private:
         Samples samples;
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
         std::optional<Eigen::Vector3d> face_centre;  // set on a face's last step
-        std::optional<Eigen::Vector3d> accel_mean;   // the accelerometer's mean over the step (raw g)
     };
-    void add_accel(const RawReading& reading);
 
     double counts_from_ut(double ut) const { return ut * options_.gain_lsb_per_gauss / 100.0; }
     // The turn as the step asks for it: seen about the face's own axis.
@@ -190,8 +191,6 @@ private:
     StillnessMonitor live_;
     std::optional<RawReading> latest_;
     Samples measuring_;
-    Eigen::Vector3d accel_sum_ = Eigen::Vector3d::Zero();  // over measuring_'s readings that carry one
-    int accel_count_ = 0;
     Eigen::Vector3d measuring_start_mean_ = Eigen::Vector3d::Zero();
     // The turn seen as if each body axis were the one up: the face's own is the step's turn
     // (turn()); an other axis that stays level while the two others circle is the face really up.

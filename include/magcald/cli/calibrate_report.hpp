@@ -4,6 +4,7 @@
 
 #include "magcald/core/calibration.hpp"
 
+#include <span>
 #include <string>
 #include <vector>
 
@@ -43,5 +44,11 @@ std::string about_heading_error(double deg);
 
 // The matrix, offset, quality figures and the verdict, as lines for the screen.
 std::string format_report(const Calibration& cal, const Verdict& verdict);
+
+// The accelerometer's six-position calibration from the faces' mean readings (accel_poses_of),
+// into `cal`; the words for the report (residual, expected tilt error, a mount a quarter turn
+// or more off). A refusal leaves `cal` without an accelerometer part, says why, and leaves the
+// magnetometer's calibration as it is. `calibrate` and `fit` both report through it.
+std::string calibrate_accelerometer(std::span<const AccelPose> poses, AccelModel model, Calibration& cal);
 
 }  // namespace magcald::cli

@@ -8,12 +8,14 @@
 #pragma once
 
 #include "magcald/core/accel_model.hpp"
+#include "magcald/core/samples.hpp"
 
 #include <Eigen/Core>
 
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace magcald {
 
@@ -46,6 +48,12 @@ struct AccelFit {
 // from every body axis, a mean far from 1 g: the body moved, or the poses' names do not fit
 // the readings; a mirror-image fit: two faces named for each other).
 AccelFit fit_six_position(std::span<const AccelPose> poses);
+
+// The six-position data in samples: one pose per face whose samples carry accelerometer readings,
+// the mean of those readings with that face's axis up, in the order +x -x +y -y +z -z. Samples
+// with no face (free rotation) or no (or a non-finite) reading add nothing. What `calibrate`
+// fits and what `fit` fits again from its --record file, so the two agree.
+std::vector<AccelPose> accel_poses_of(const Samples& samples);
 
 // How an accelerometer whose readings `accel_to_magnetometer` turns into the magnetometer's
 // frame (a six-position calibration's matrix) is mounted, in words, when that is 5 degrees or
