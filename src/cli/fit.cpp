@@ -3,6 +3,7 @@
 #include "magcald/cli/commands.hpp"
 #include "magcald/cli/location_options.hpp"
 #include "magcald/cli/options.hpp"
+#include "magcald/core/accel_calibration.hpp"
 #include "magcald/core/calibration_file.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
@@ -14,6 +15,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -38,7 +40,39 @@ struct FitArguments {
     double gain = kDefaultGainLsbPerGauss;
     bool keep_backup = false;
     LocationArguments location;
+    std::string accel_chip;  // empty: the accelerometer columns are not fitted
 };
+
+std::vector<std::string> accel_chip_names() {
+    std::vector<std::string> names;
+    for (AccelModel model : {AccelModel::Mpu6050, AccelModel::Mpu6500, AccelModel::Mpu9250, AccelModel::Adxl345})
+        names.emplace_back(accel_name(model));
+    return names;
+}
+
+// The accelerometer's six-position calibration from the face rows' ax, ay, az, into `cal`, as
+// calibrate makes it; the words for the report ("" when not asked for). Its model must be
+// given: a calibration names the chip it belongs to, and the daemon uses it only for that chip.
+std::string fit_accelerometer(const FitArguments& args, const Samples& samples, Calibration& cal) {
+    const bool has_readings =
+        std::any_of(samples.begin(), samples.end(), [](const Sample& s) { return s.accel_g.has_value(); });
+    if (args.accel_chip.empty()) {
+        if (has_readings) {
+            fmt::print(stderr,
+                       "magcald: {}: the accelerometer columns (ax, ay, az) are not fitted: a calibration names "
+                       "the accelerometer it belongs to; give --accel-chip ({}) to calibrate it too\n",
+                       args.input, known_accel_names());
+        }
+        return "";
+    }
+    const AccelModel model = parse_accel_name(args.accel_chip).value();  // CLI11 checked
+    if (!has_readings) {
+        return fmt::format("Accelerometer: not calibrated ({} has no accelerometer readings: columns ax, ay, az); "
+                           "the magnetometer's calibration stands.\n",
+                           args.input);
+    }
+    return calibrate_accelerometer(accel_poses_of(samples), model, cal);
+}
 
 void print_calibration(const Calibration& cal, const std::string& input, std::FILE* out) {
     const Quality& q = cal.quality;
@@ -102,16 +136,19 @@ void run_fit(const FitArguments& args) {
     // The gain says which chip took the counts: 12000 and 3000 LSB/G are the QMC5883L's ranges.
     cal.chip = args.gain == 12000 || args.gain == 3000 ? ChipModel::Qmc5883l : ChipModel::Hmc5883l;
     cal.date = utc_timestamp_now();
+    const std::string accel_words = fit_accelerometer(args, csv.samples, cal);
     if (args.output == "-") {
         // The calibration file on standard output, the report beside it on stderr.
         parse_calibration(format_calibration(cal), "the calibration");  // what is printed must load again
         print_calibration(cal, args.input, stderr);
+        fmt::print(stderr, "{}", accel_words);
         if (expected) fmt::print(stderr, "expected   {}: the corrected field is scaled to it\n", describe(*expected));
         write_output("-", format_calibration(cal));
         return;
     }
     warn_if_not_durable(io::save_calibration(args.output, cal, args.keep_backup));
     print_calibration(cal, args.input, stdout);
+    fmt::print("{}", accel_words);
     if (expected) fmt::print("expected   {}: the corrected field is scaled to it\n", describe(*expected));
     fmt::print("wrote      {}\n", args.output);
 }
@@ -121,7 +158,7 @@ void run_fit(const FitArguments& args) {
 void add_fit_command(CLI::App& app) {
     auto args = std::make_shared<FitArguments>();
     CLI::App* command = app.add_subcommand(
-        "fit", "Fit a calibration to samples (CSV: x,y,z[,face[,turn]]) and write the calibration file");
+        "fit", "Fit a calibration to samples (CSV: x,y,z[,face[,turn]][,ax,ay,az]) and write the calibration file");
     command->add_option("--method", args->method,
                         "seed (the paper's method), six-face (the faces), ellipsoid (free rotation: rows with no "
                         "face), hybrid (both kinds of rows), or auto (the best the rows support, and why)")
@@ -132,6 +169,10 @@ void add_fit_command(CLI::App& app) {
     add_gain_option(*command, args->gain, "gain the samples were recorded at, LSB per gauss");
     command->add_flag("--keep-backup", args->keep_backup, "copy an existing OUTPUT to OUTPUT.bak first");
     add_location_options(*command, args->location);
+    command->add_option("--accel-chip", args->accel_chip,
+                        "the accelerometer the samples' ax,ay,az were read from (MPU6050, MPU6500, MPU9250, "
+                        "ADXL345): calibrate it too, on the six faces' mean readings")
+        ->check(CLI::IsMember(accel_chip_names(), CLI::ignore_case));
     command->callback([args] { run_fit(*args); });
 }
 

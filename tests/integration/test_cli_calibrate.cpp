@@ -936,5 +936,35 @@ TEST_F(CliTest, CalibrateOnAGy87CalibratesTheAccelerometerOnTheSameFaces) {
     EXPECT_GT(cal.accel->expected_tilt_error_deg, 0.0) << "estimated, not left at zero";
 }
 
+// --record keeps each reading's accelerometer reading (ax, ay, az), and `magcald fit
+// --accel-chip` on that file makes the accelerometer's calibration the run made, to the bit.
+TEST_F(CliTest, CalibrateRecordsTheAccelerometerAndFitRemakesItsCalibrationFromTheRecord) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim:gy87", "--method", "six-face", "--samples",
+                                     "40", "--output", path("cal.conf"), "--record", path("run.csv"), "--bus",
+                                     "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=2", "MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(120));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    ASSERT_TRUE(cal.accel.has_value()) << result.out;
+
+    const SampleCsv recorded = parse_sample_csv(io::read_file(path("run.csv")), "run.csv");
+    EXPECT_TRUE(recorded.has_accel_columns);
+    ASSERT_FALSE(recorded.samples.empty());
+    for (const Sample& s : recorded.samples) {
+        ASSERT_TRUE(s.accel_g.has_value());
+        EXPECT_NEAR(s.accel_g->norm(), 1.0, 0.2) << "raw g, about 1 g at rest";
+    }
+
+    const ProcessResult fit = run_magcald({"fit", "--method", "six-face", "--accel-chip", "MPU6050", "--input",
+                                           path("run.csv"), "--output", path("refit.conf")});
+    ASSERT_EQ(fit.exit_code, 0) << fit.err;
+    const Calibration refit = io::load_calibration(path("refit.conf"));
+    ASSERT_TRUE(refit.accel.has_value()) << fit.out;
+    EXPECT_EQ(refit.accel->model, AccelModel::Mpu6050);
+    EXPECT_EQ(refit.accel->matrix, cal.accel->matrix);
+    EXPECT_EQ(refit.accel->offset_g, cal.accel->offset_g);
+    EXPECT_EQ(refit.accel->expected_tilt_error_deg, cal.accel->expected_tilt_error_deg);
+}
+
 }  // namespace
 }  // namespace magcald::test

@@ -7,7 +7,11 @@
 
 #include <gmock/gmock.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
+#include <iomanip>
+#include <numbers>
 #include <sstream>
 
 namespace magcald::test {
@@ -350,6 +354,246 @@ TEST_F(FitApply, BadCalibrationFileIsReportedWithKeyAndLine) {
     const ProcessResult apply = run_magcald({"apply", "--calibration", cal_path, "--input", write("raw.csv", "x,y,z\n")});
     EXPECT_EQ(apply.exit_code, 1);
     EXPECT_THAT(apply.err, MatchesRegex("magcald: .*cal\\.conf:[0-9]+: duplicate key 'Offset'\n"));
+}
+
+// ---- The accelerometer's columns ax, ay, az (issue 19) ----
+
+// A known accelerometer: raw_g = S f + o for the body's specific force f (scale and cross-axis,
+// and a 1.5-degree misalignment, in S; offsets of tens of mg, as an MPU6050 has).
+struct AccelCsvTruth {
+    Eigen::Matrix3d s;
+    Eigen::Vector3d o;
+    Eigen::Vector3d raw_g(const Eigen::Vector3d& f) const { return s * f + o; }
+};
+
+Eigen::Matrix3d accel_csv_rotation(int axis, double degrees) {
+    return Eigen::AngleAxisd(degrees * std::numbers::pi / 180.0, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+}
+
+AccelCsvTruth accel_csv_truth() {
+    Eigen::Matrix3d k;
+    k << 1.021, 0.012, -0.008, -0.006, 0.984, 0.015, 0.010, -0.011, 1.013;
+    const Eigen::Matrix3d misalignment =
+        Eigen::AngleAxisd(1.5 * std::numbers::pi / 180.0, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    return {k * misalignment, Eigen::Vector3d(0.052, -0.031, 0.078)};
+}
+
+// The six faces' rows with each row's accelerometer reading: the face axis up is the body's
+// specific force (1 g), scattered about it by +-2 mg from row to row (zero on average).
+Samples accel_csv_face_rows(sim::SensorModel& model, const AccelCsvTruth& truth) {
+    Samples samples = record_six_faces(model, /*whole_turn=*/true);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        Eigen::Vector3d up = Eigen::Vector3d::Zero();
+        up[face_axis(*samples[i].face)] = face_sign(*samples[i].face);
+        samples[i].accel_g = truth.raw_g(up) + (i % 2 == 0 ? 1.0 : -1.0) * Eigen::Vector3d(0.002, -0.001, 0.0015);
+    }
+    return samples;
+}
+
+std::vector<std::string> accel_csv_cells(const std::string& line) {
+    std::vector<std::string> cells;
+    std::stringstream in(line);
+    for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    return cells;
+}
+
+TEST_F(FitApply, FitWithAccelChipRecoversTheAccelerometerFromTheFaceRows) {
+    sim::SensorModel model = random_sensor_model(8);
+    const AccelCsvTruth truth = accel_csv_truth();
+    const Samples samples = accel_csv_face_rows(model, truth);
+    const std::string csv = write("samples.csv", format_sample_csv(samples));
+    const ProcessResult fit = run_magcald(
+        {"fit", "--method", "six-face", "--accel-chip", "mpu6050", "--input", csv, "--output", path("cal.conf")});
+    ASSERT_EQ(fit.exit_code, 0) << fit.err;
+    EXPECT_EQ(fit.err, "");
+    EXPECT_THAT(fit.out, HasSubstr("Accelerometer: MPU6050 calibrated on the six faces: residual 0.0 mg, expected "
+                                   "tilt error "));
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    ASSERT_TRUE(cal.accel.has_value());
+    EXPECT_EQ(cal.accel->model, AccelModel::Mpu6050);
+    EXPECT_LT((cal.accel->matrix - truth.s.inverse()).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT((cal.accel->offset_g - truth.o).cwiseAbs().maxCoeff(), 1e-9);
+
+    // The magnetometer's part is the fit of the same rows without the columns.
+    Samples without = samples;
+    for (Sample& s : without) s.accel_g.reset();
+    const ProcessResult plain = run_magcald({"fit", "--method", "six-face", "--input",
+                                             write("plain.csv", format_sample_csv(without)), "--output", "-"});
+    ASSERT_EQ(plain.exit_code, 0) << plain.err;
+    const Calibration plain_cal = parse_calibration(plain.out, "plain");
+    EXPECT_FALSE(plain_cal.accel.has_value());
+    EXPECT_EQ(cal.matrix, plain_cal.matrix);
+    EXPECT_EQ(cal.offset_ut, plain_cal.offset_ut);
+}
+
+TEST_F(FitApply, FitWithoutAccelChipSaysOnceTheColumnsAreNotFitted) {
+    sim::SensorModel model = random_sensor_model(8);
+    const std::string csv = write("samples.csv", format_sample_csv(accel_csv_face_rows(model, accel_csv_truth())));
+    const ProcessResult fit =
+        run_magcald({"fit", "--method", "six-face", "--input", csv, "--output", path("cal.conf")});
+    ASSERT_EQ(fit.exit_code, 0) << fit.err;
+    EXPECT_EQ(fit.err, "magcald: " + csv +
+                           ": the accelerometer columns (ax, ay, az) are not fitted: a calibration names the "
+                           "accelerometer it belongs to; give --accel-chip (MPU6050, MPU6500, MPU9250, ADXL345) to "
+                           "calibrate it too\n");
+    EXPECT_THAT(fit.out, Not(HasSubstr("Accelerometer")));
+    EXPECT_FALSE(io::load_calibration(path("cal.conf")).accel.has_value());
+}
+
+TEST_F(FitApply, FitWithAccelChipSaysWhyTheAccelerometerIsNotCalibratedAndKeepsTheMagnetometer) {
+    sim::SensorModel model = random_sensor_model(8);
+    Samples samples = accel_csv_face_rows(model, accel_csv_truth());
+    for (Sample& s : samples)
+        if (s.face == Face::MinusY) s.accel_g.reset();  // -y recorded with no accelerometer reading
+    const ProcessResult missing_face = run_magcald({"fit", "--method", "six-face", "--accel-chip", "ADXL345", "--input",
+                                                    write("samples.csv", format_sample_csv(samples)), "--output",
+                                                    path("cal.conf")});
+    ASSERT_EQ(missing_face.exit_code, 0) << missing_face.err;
+    EXPECT_THAT(missing_face.out, HasSubstr("Accelerometer: not calibrated (the six-position calibration needs each "
+                                            "face up at least once"));
+    EXPECT_THAT(missing_face.out, HasSubstr("no pose with -y up); the magnetometer's calibration stands.\n"));
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_FALSE(cal.accel.has_value());
+    EXPECT_EQ(cal.method, CalibrationMethod::SixFace);
+
+    for (Sample& s : samples) s.accel_g.reset();
+    const std::string plain = write("plain.csv", format_sample_csv(samples));
+    const ProcessResult no_columns = run_magcald(
+        {"fit", "--method", "six-face", "--accel-chip", "MPU9250", "--input", plain, "--output", path("cal2.conf")});
+    ASSERT_EQ(no_columns.exit_code, 0) << no_columns.err;
+    EXPECT_THAT(no_columns.out, HasSubstr("Accelerometer: not calibrated (" + plain +
+                                          " has no accelerometer readings: columns ax, ay, az)"));
+
+    const ProcessResult unknown = run_magcald(
+        {"fit", "--method", "six-face", "--accel-chip", "LIS3DH", "--input", plain, "--output", path("cal3.conf")});
+    EXPECT_NE(unknown.exit_code, 0);
+    EXPECT_THAT(unknown.err, HasSubstr("--accel-chip"));
+    EXPECT_FALSE(std::filesystem::exists(path("cal3.conf")));
+}
+
+// Tilted rows through a known calibration (magnetometer and accelerometer): apply's pitch, roll
+// and tilt_heading against the body's orientation, taken from rotation matrices here.
+class ApplyTilt : public FitApply {
+protected:
+    struct Pose {
+        Eigen::Matrix3d body_to_world;  // world x north, y west, z up
+        double pitch_deg, roll_deg;
+    };
+    // heading clockwise from north, then pitch nose up, then roll right side down.
+    static Pose pose(double heading_deg, double pitch_deg, double roll_deg) {
+        return {accel_csv_rotation(2, -heading_deg) * accel_csv_rotation(1, -pitch_deg) *
+                    accel_csv_rotation(0, roll_deg),
+                pitch_deg, roll_deg};
+    }
+    // The heading of the body's x axis, from its direction in the world.
+    static double true_heading_deg(const Pose& p) {
+        const Eigen::Vector3d forward = p.body_to_world.col(0);
+        const double deg = std::atan2(-forward.y(), forward.x()) * 180.0 / std::numbers::pi;
+        return deg < 0.0 ? deg + 360.0 : deg;
+    }
+
+    void SetUp() override {
+        FitApply::SetUp();
+        cal_.method = CalibrationMethod::SixFace;
+        cal_.matrix = Eigen::Vector3d(1.05, 0.95, 1.0).asDiagonal();
+        cal_.offset_ut = Eigen::Vector3d(5, -3, 2);
+        const double pitches[] = {-40, -15, 0, 20, 45};
+        const double rolls[] = {-50, -20, 10, 35};
+        // 48 uT dipping 64 degrees, as in central Europe.
+        const double dip = 64.0 * std::numbers::pi / 180.0;
+        const Eigen::Vector3d field_world = 48.0 * Eigen::Vector3d(std::cos(dip), 0.0, -std::sin(dip));
+        std::ostringstream csv;
+        csv << std::setprecision(17) << "x,y,z,ax,ay,az\n";
+        for (int i = 0; i < 24; ++i) {
+            poses_.push_back(pose(15.0 * i + 7.0, pitches[i % 5], rolls[i % 4]));
+            const Eigen::Matrix3d world_to_body = poses_.back().body_to_world.transpose();
+            // The raw field the calibration corrects back to the body's, in counts at 1090 LSB/G.
+            const Eigen::Vector3d counts =
+                (cal_.matrix.inverse() * (world_to_body * field_world) + cal_.offset_ut) * 1090.0 / 100.0;
+            const Eigen::Vector3d raw_g = truth_.raw_g(world_to_body * Eigen::Vector3d::UnitZ());
+            csv << counts.x() << ',' << counts.y() << ',' << counts.z() << ',' << raw_g.x() << ',' << raw_g.y() << ','
+                << raw_g.z() << '\n';
+        }
+        csv << "100,0,-400,,,\n";  // a row read without the accelerometer
+        rows_ = write("tilted.csv", csv.str());
+    }
+
+    // apply's output rows, checked for shape; the last (no reading) checked here too.
+    std::vector<std::vector<std::string>> apply_rows(const Calibration& cal, ProcessResult& apply) {
+        apply = run_magcald({"apply", "--calibration", write("cal.conf", format_calibration(cal)), "--input", rows_});
+        EXPECT_EQ(apply.exit_code, 0) << apply.err;
+        const std::vector<std::string> lines = lines_of(apply.out);
+        EXPECT_EQ(lines.size(), poses_.size() + 2);
+        if (lines.size() != poses_.size() + 2) return {};
+        EXPECT_EQ(lines[0], "x,y,z,magnitude,heading,pitch,roll,tilt_heading");
+        EXPECT_TRUE(lines.back().ends_with(",,,")) << lines.back();
+        EXPECT_EQ(accel_csv_cells(lines.back()).size(), 8u);
+        std::vector<std::vector<std::string>> rows;
+        for (std::size_t i = 1; i + 1 < lines.size(); ++i) rows.push_back(accel_csv_cells(lines[i]));
+        return rows;
+    }
+
+    AccelCsvTruth truth_ = accel_csv_truth();
+    Calibration cal_;
+    std::vector<Pose> poses_;
+    std::string rows_;
+};
+
+TEST_F(ApplyTilt, GivesTheTrueTiltCompensatedHeadingThroughTheAccelerometersCalibration) {
+    Calibration cal = cal_;
+    cal.accel = AccelCalibration{truth_.s.inverse(), truth_.o, AccelModel::Mpu6050, 0.01};
+    ProcessResult apply;
+    const auto rows = apply_rows(cal, apply);
+    ASSERT_EQ(rows.size(), poses_.size());
+    EXPECT_EQ(apply.err, "");
+    double worst_level_deg = 0.0;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        ASSERT_EQ(rows[i].size(), 8u) << i;
+        EXPECT_NEAR(std::stod(rows[i][5]), poses_[i].pitch_deg, 1e-3) << i;
+        EXPECT_NEAR(std::stod(rows[i][6]), poses_[i].roll_deg, 1e-3) << i;
+        ASSERT_FALSE(rows[i][7].empty()) << i;
+        EXPECT_NEAR(heading_difference(std::stod(rows[i][7]), true_heading_deg(poses_[i])), 0.0, 1e-3) << i;
+        worst_level_deg =
+            std::max(worst_level_deg, std::abs(heading_difference(std::stod(rows[i][4]), true_heading_deg(poses_[i]))));
+    }
+    // The level formula's heading column is kept, and on these tilts far off: the test sees the tilt.
+    EXPECT_GT(worst_level_deg, 20.0);
+}
+
+TEST_F(ApplyTilt, WithoutTheAccelerometersCalibrationUsesTheRawReadingAndSaysSo) {
+    ProcessResult apply;
+    const auto rows = apply_rows(cal_, apply);
+    ASSERT_EQ(rows.size(), poses_.size());
+    EXPECT_EQ(apply.err, "magcald: " + path("cal.conf") +
+                             " has no accelerometer calibration: pitch, roll and tilt_heading are from the raw ax, "
+                             "ay, az (uncalibrated)\n");
+    double worst_deg = 0.0;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        // The raw reading's own pitch: what an uncalibrated apply must show.
+        const Eigen::Vector3d raw_g = truth_.raw_g(poses_[i].body_to_world.transpose() * Eigen::Vector3d::UnitZ());
+        const double raw_pitch =
+            std::atan2(raw_g.x(), std::hypot(raw_g.y(), raw_g.z())) * 180.0 / std::numbers::pi;
+        EXPECT_NEAR(std::stod(rows[i][5]), raw_pitch, 1e-3) << i;
+        if (!rows[i][7].empty())
+            worst_deg = std::max(worst_deg,
+                                 std::abs(heading_difference(std::stod(rows[i][7]), true_heading_deg(poses_[i]))));
+    }
+    // 50-80 mg of offset tilt the vertical by degrees, and the dip turns that into more heading.
+    EXPECT_GT(worst_deg, 2.0);
+}
+
+TEST_F(FitApply, ApplyWithEmptyAccelColumnsAddsEmptyTiltCells) {
+    const std::string cal_path = write("cal.conf", format_calibration(Calibration{}));
+    const std::string input = write("raw.csv", "x,y,z,ax,ay,az\n1090,0,0,,,\n0,1090,-545,0,0,1\n");
+    const ProcessResult apply = run_magcald({"apply", "--calibration", cal_path, "--input", input});
+    ASSERT_EQ(apply.exit_code, 0) << apply.err;
+    // Level (1 g along z): pitch and roll 0, the tilt-compensated heading the level one (north on
+    // the left: facing east).
+    EXPECT_EQ(apply.out,
+              "x,y,z,magnitude,heading,pitch,roll,tilt_heading\n"
+              "100.0000,0.0000,0.0000,100.0000,0.0000,,,\n"
+              "0.0000,100.0000,-50.0000,111.8034,90.0000,0.0000,0.0000,90.0000\n");
 }
 
 // Issue 26: a person who stops after +z -z +x (faces on two axes). Without the place the hybrid
