@@ -25,9 +25,14 @@ AccelSensor::AccelSensor(std::unique_ptr<i2c::Device> device, std::unique_ptr<Ac
 AccelSensor::~AccelSensor() = default;
 
 std::optional<AccelSensor> AccelSensor::find(const DeviceOpener& open, const AccelChoice& choice, AccelSearch* search) {
-    AccelSearch local;
-    AccelSearch& found = search ? *search : local;
-    found = AccelSearch{};
+    AccelSearch found;
+    std::optional<AccelSensor> sensor = find_noting(open, choice, found);
+    if (search) *search = std::move(found);
+    return sensor;
+}
+
+std::optional<AccelSensor> AccelSensor::find_noting(const DeviceOpener& open, const AccelChoice& choice,
+                                                    AccelSearch& found) {
     for (const auto& [model, address] : accel_probe_order(choice)) {
         try {
             std::unique_ptr<i2c::Device> device = open(address);

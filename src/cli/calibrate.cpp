@@ -528,8 +528,11 @@ int run_calibrate(const CalibrateOptions& options) {
             const std::string accel_words =
                 session.accel ? calibrate_accelerometer(procedure.accel_poses(), *session.accel, *cal) : std::string();
             verdict = judge_calibration(*cal);
-            screen.text(std::string(faces_only(options.method) ? "\nAll faces done.\n" : "\nAll steps done.\n") + chosen +
-                        format_report(*cal, *verdict) + accel_words);
+            std::string report = faces_only(options.method) ? "\nAll faces done.\n" : "\nAll steps done.\n";
+            report += chosen;
+            report += format_report(*cal, *verdict);
+            report += accel_words;
+            screen.text(report);
             if (expected) screen.text(fmt::format("Expected:      {}; the field is scaled to it.\n", describe(*expected)));
         } catch (const FitError& e) {
             const std::string why = expected ? fmt::format("{} (expected: {})", e.what(), describe(*expected)) : e.what();

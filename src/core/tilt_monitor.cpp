@@ -79,7 +79,8 @@ void TiltMonitor::remember_steady(std::uint64_t now_usec) {
         recent_steady_.pop_front();
 }
 
-void TiltMonitor::observe(std::uint64_t now_usec, const Eigen::Vector3d& f) {
+void TiltMonitor::observe(std::uint64_t now_usec, const Eigen::Vector3d& specific_force_g) {
+    const Eigen::Vector3d& f = specific_force_g;
     if (!f.allFinite()) return observe_unusable(now_usec, "the accelerometer reading is not a number");
     const std::uint64_t dt = seen_ ? now_usec - last_usec_ : 0;
     update_spread(now_usec, f);

@@ -38,6 +38,8 @@ public:
 
 private:
     AccelSensor(std::unique_ptr<i2c::Device> device, std::unique_ptr<Accelerometer> chip);
+    static std::optional<AccelSensor> find_noting(const DeviceOpener& open, const AccelChoice& choice,
+                                                  AccelSearch& found);
 
     std::unique_ptr<i2c::Device> device_;  // declared first: destroyed after the driver
     std::unique_ptr<Accelerometer> chip_;
