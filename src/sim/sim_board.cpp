@@ -68,6 +68,17 @@ SimBoard::SimBoard(SensorModel model, const Clock& clock, const BoardSpec& spec,
       adxl_(std::move(accel), clock, description_ + " (ADXL345)", epoch_) {
     select_accel(spec.accel);
     behind_bypass_ = spec.magnetometer_behind_bypass && accel_ && *accel_ != AccelModel::Adxl345;
+    seeded_misalignment_ = mpu_.sensor().errors().misalignment;
+}
+
+void SimBoard::set_accel_mount(const Eigen::Matrix3d& rotation) {
+    // The misalignment maps the body frame into the accelerometer's: a chip turned by R reads
+    // R^T of the body's force, after its own small misalignment.
+    for (SimAccelerometer* chip : {static_cast<SimAccelerometer*>(&mpu_), static_cast<SimAccelerometer*>(&adxl_)}) {
+        AccelErrors errors = chip->sensor().errors();
+        errors.misalignment = seeded_misalignment_ * rotation.transpose();
+        chip->sensor().set_errors(errors);
+    }
 }
 
 std::unique_ptr<i2c::Device> SimBoard::open(std::uint8_t address) {

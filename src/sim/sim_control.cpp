@@ -214,6 +214,17 @@ void SimController::apply(std::string_view line) {
                                            finite(line, words[3], "AZ"));
         acceleration_g_ = acceleration;
         update_acceleration();
+    } else if (command == "accel-mount") {
+        expect_count(line, words, 4, 4, "accel-mount ROLL PITCH YAW");
+        // Right-handed, as [Accelerometer] MountRotation= reads them (Rz(yaw) Ry(pitch) Rx(roll)),
+        // so that the config's same three numbers undo it.
+        constexpr double kRad = 3.14159265358979323846 / 180.0;
+        const Eigen::Matrix3d turn =
+            (Eigen::AngleAxisd(finite(line, words[3], "YAW") * kRad, Eigen::Vector3d::UnitZ()) *
+             Eigen::AngleAxisd(finite(line, words[2], "PITCH") * kRad, Eigen::Vector3d::UnitY()) *
+             Eigen::AngleAxisd(finite(line, words[1], "ROLL") * kRad, Eigen::Vector3d::UnitX()))
+                .toRotationMatrix();
+        sim_.set_accel_mount(turn);
     } else if (command == "shake") {
         expect_count(line, words, 2, 2, "shake G");
         const double amplitude = finite(line, words[1], "the amplitude G");
@@ -224,7 +235,7 @@ void SimController::apply(std::string_view line) {
     } else {
         bad(line, "unknown command \"" + command +
                       "\" (known: heading, face, orient, tilt, spin, fault, unplug, replug, chip, stall, id, saturate, "
-                      "field, accel, board, accelerate, shake)");
+                      "field, accel, board, accelerate, accel-mount, shake)");
     }
 }
 

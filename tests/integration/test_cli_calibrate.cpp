@@ -966,5 +966,37 @@ TEST_F(CliTest, CalibrateRecordsTheAccelerometerAndFitRemakesItsCalibrationFromT
     EXPECT_EQ(refit.accel->expected_tilt_error_deg, cal.accel->expected_tilt_error_deg);
 }
 
+// The accelerometer turned a quarter on the board (its x along the body's y): the faces measure
+// it, the report names it, and the calibrated vertical is the true one all the same.
+TEST_F(CliTest, CalibrateOnAGy87NamesAnAccelerometerTurnedAQuarterAndCorrectsIt) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim:gy87", "--method", "six-face", "--samples",
+                                     "40", "--output", path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=1", "MAGCALD_SIM_SPEED=10",
+                                     "MAGCALD_SIM_CONTROL=" + write("control", "accel-mount 0 0 90\n")},
+                                    std::chrono::seconds(120));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    std::string said = result.out;
+    std::replace(said.begin(), said.end(), '\n', ' ');
+    EXPECT_NE(said.find("Accelerometer mount: rotated 90 degrees about z"), std::string::npos) << said;
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    ASSERT_TRUE(cal.accel.has_value());
+    sim::AccelSensorModel truth = io::demo_accel_sensor(1);
+    sim::AccelErrors turned = truth.errors();
+    // accel-mount's angles are right-handed: 90 about z, the accelerometer's x along the body's y.
+    turned.misalignment =
+        turned.misalignment * Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose();
+    truth.set_errors(turned);
+    std::mt19937_64 rng(8);
+    std::uniform_real_distribution<double> angle(-60.0, 60.0), yaw(0.0, 360.0);
+    double worst_deg = 0;
+    for (int i = 0; i < 200; ++i) {
+        const Eigen::Vector3d f = sim::specific_force_g(sim::euler_orientation(angle(rng), angle(rng), yaw(rng)));
+        const Eigen::Vector3d corrected = apply_accel_calibration(*cal.accel, truth.ideal_g(f));
+        worst_deg = std::max(worst_deg, std::acos(std::clamp(corrected.normalized().dot(f), -1.0, 1.0)) * 180.0 /
+                                            std::numbers::pi);
+    }
+    EXPECT_LT(worst_deg, 0.1);
+}
+
 }  // namespace
 }  // namespace magcald::test

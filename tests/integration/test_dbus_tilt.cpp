@@ -190,6 +190,25 @@ TEST(DbusTilt, AGy87UsedAsAPlainCompassStillOpensTheBypassForItsMagnetometer) {
     EXPECT_EQ(f.client().get_string("AccelerometerChip"), "");
 }
 
+// The accelerometer turned a quarter on the board and not calibrated: [Accelerometer]
+// MountRotation= puts it onto the magnetometer's axes; without it nose-up reads as a roll.
+TEST(DbusTilt, AnUncalibratedAccelerometerTurnedAQuarterNeedsItsMountRotation) {
+    const std::vector<std::string> turned{"accel-mount 0 0 90", "orient 0 30 0"};
+    DaemonFixture wrong(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n", turned));
+    ASSERT_TRUE(eventually([&] { return wrong.client().get_string("TiltState") == "steady"; }, 10s));
+    ASSERT_TRUE(wait_for_fresh_sample(wrong.client(), 5s));
+    EXPECT_NEAR(std::abs(wrong.client().get_double("Roll")), 30.0, 6.0) << "the nose-up read on the wrong axis";
+    EXPECT_NEAR(wrong.client().get_double("Pitch"), 0.0, 6.0);
+
+    DaemonFixture right(
+        tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n[Accelerometer]\nMountRotation=0 0 90\n", turned));
+    ASSERT_TRUE(eventually([&] { return right.client().get_string("TiltState") == "steady"; }, 10s));
+    ASSERT_TRUE(wait_for_fresh_sample(right.client(), 5s));
+    // Uncalibrated: within the MPU6050's offsets and scale (a few degrees).
+    EXPECT_NEAR(right.client().get_double("Pitch"), 30.0, 6.0);
+    EXPECT_NEAR(right.client().get_double("Roll"), 0.0, 6.0);
+}
+
 TEST(DbusTilt, AFixedAccelerometerThatIsNotThereIsAFaultNamingWhatWasTried) {
     DaemonFixture f(tilt_board("sim:gy87", "[Accelerometer]\nChip=adxl345\n"));
     ASSERT_TRUE(eventually(

@@ -207,6 +207,17 @@ TEST_F(SimAccelBoardTest, TheAccelerometerFollowsOrientWithGravityUp) {
     EXPECT_NEAR(board->accel_truth().roll_deg, 20, 1e-9);
 }
 
+TEST_F(SimAccelBoardTest, AnAccelerometerTurnedAQuarterOnTheBoardReadsTheForceInItsOwnAxes) {
+    wake_mpu();
+    // Turned 90 degrees about z: its x along the body's y (left), its y along the body's -x.
+    control->apply("accel-mount 0 0 90");
+    control->apply("orient 0 30 0");  // nose up 30: the body feels +0.5 g on x
+    EXPECT_LT((mpu_g() - Eigen::Vector3d(0, -0.5, std::sqrt(3) / 2)).norm(), 2.0 / 16384);
+    control->apply("accel-mount 0 0 0");
+    EXPECT_LT((mpu_g() - Eigen::Vector3d(0.5, 0, std::sqrt(3) / 2)).norm(), 2.0 / 16384) << "mounted straight again";
+    EXPECT_THROW(control->apply("accel-mount 0 90"), ParseError);
+}
+
 TEST_F(SimAccelBoardTest, ASpinClockwiseSeenFromAboveIsANegativeZRate) {
     wake_mpu();
     control->apply("spin 30");  // heading increasing at 30 deg/s
@@ -310,7 +321,7 @@ TEST_F(SimAccelBoardTest, BadAccelerometerCommandsSayWhatIsWrong) {
     EXPECT_THAT(message("shake -1"), HasSubstr("the amplitude must be >= 0 g"));
     EXPECT_THAT(message("shake lots"), HasSubstr("must be a number, not \"lots\""));
     EXPECT_THAT(message("shake"), HasSubstr("usage: shake G"));
-    EXPECT_THAT(message("jump 1"), HasSubstr("accel, board, accelerate, shake"));
+    EXPECT_THAT(message("jump 1"), HasSubstr("accel, board, accelerate, accel-mount, shake"));
 }
 
 TEST(SimAccelControl, ALoneHmc5883lCarriesNoAccelerometer) {

@@ -111,6 +111,7 @@ public:
     // A board swap: the magnetometer chip stays the one carried, every chip powers up.
     void select_board(std::optional<AccelModel> accel, bool magnetometer_behind_bypass) override;
     void set_acceleration(const Acceleration& acceleration) override;
+    void set_accel_mount(const Eigen::Matrix3d& rotation) override;
 
 private:
     std::chrono::nanoseconds epoch_;  // the accelerometers' seconds count from here, as the magnetometers'
@@ -120,6 +121,7 @@ private:
     ChipModel chip_;
     SimMpu6050 mpu_;
     SimAdxl345 adxl_;
+    Eigen::Matrix3d seeded_misalignment_ = Eigen::Matrix3d::Identity();  // before any accel-mount
     std::optional<AccelModel> accel_;
     bool behind_bypass_ = false;
     std::function<void()> before_transaction_;

@@ -20,6 +20,9 @@
 //   stall on|off         the chip stops delivering data sets (data ready held low) / resumes
 //   id XX YY ZZ          the ID registers read these hex bytes
 //   saturate on|off      a strong magnet nearby: every axis reads -4096
+//   accel-mount ROLL PITCH YAW  the board's accelerometer sits turned by Rz(YAW) Ry(PITCH) Rx(ROLL)
+//                        (right-handed, degrees: [Accelerometer] MountRotation='s angles, which
+//                        then undo it) against the body, on top of its seeded misalignment
 //   field UT INCL        the world field's total (uT) and inclination (deg, positive down)
 //   accel mpu6050|mpu6500|mpu9250|adxl345|none   the board carries that accelerometer now (at 0x68,
 //                        or 0x53 for the ADXL345), powered up with its reset values; none: no

@@ -53,6 +53,10 @@ public:
     virtual void select_board(std::optional<AccelModel>, bool /*magnetometer_behind_bypass*/) { no_accelerometer(); }
     // `accelerate` / `shake`: the body's linear acceleration (empty: none).
     virtual void set_acceleration(const Acceleration&) { no_accelerometer(); }
+    // `accel-mount ROLL PITCH YAW`: the accelerometer sits turned by `rotation` on the board
+    // (its x along the rotation's first column, in the body frame), on top of its small seeded
+    // misalignment: what a calibration on the faces must find and name.
+    virtual void set_accel_mount(const Eigen::Matrix3d& /*rotation*/) { no_accelerometer(); }
 
 protected:
     [[noreturn]] static void no_accelerometer() {
