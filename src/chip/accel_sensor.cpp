@@ -1,5 +1,6 @@
 #include "magcald/chip/accel_sensor.hpp"
 
+#include "magcald/chip/probe_read.hpp"
 #include "magcald/core/error.hpp"
 
 #include <fmt/format.h>
@@ -9,9 +10,8 @@
 namespace magcald::chip {
 namespace {
 
-bool nothing_there(int error_number) {
-    return error_number == ENXIO || error_number == EREMOTEIO || error_number == ENODEV;
-}
+// Nothing acknowledged, or the adapter has no device there at all.
+bool nothing_there(int error_number) { return nothing_acknowledged(error_number) || error_number == ENODEV; }
 
 void note(AccelSearch& search, std::uint8_t address, const std::string& what) {
     search.tried += fmt::format("{}{:#04x}: {}", search.tried.empty() ? "" : "; ", address, what);

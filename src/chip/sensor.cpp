@@ -1,5 +1,6 @@
 #include "magcald/chip/sensor.hpp"
 
+#include "magcald/chip/probe_read.hpp"
 #include "magcald/core/error.hpp"
 
 #include <fmt/format.h>
@@ -7,11 +8,6 @@
 #include <cerrno>
 
 namespace magcald::chip {
-namespace {
-
-bool no_acknowledge(int error_number) { return error_number == ENXIO || error_number == EREMOTEIO; }
-
-}  // namespace
 
 Sensor::Sensor(std::unique_ptr<i2c::Device> device, std::unique_ptr<Magnetometer> chip)
     : device_(std::move(device)), chip_(std::move(chip)) {}
@@ -30,7 +26,7 @@ Sensor Sensor::find(const DeviceOpener& open, const ChipChoice& choice) {
             something_answered = true;
         } catch (const i2c::BusError& e) {
             // A missing node or adapter is the same at every address: say it once, as it is.
-            if (!no_acknowledge(e.error_number())) throw;
+            if (!nothing_acknowledged(e.error_number())) throw;
             last_errno = e.error_number();
             why_not = e.what();
         }

@@ -1,10 +1,10 @@
 #include "magcald/chip/adxl345/adxl345.hpp"
 
+#include "magcald/chip/probe_read.hpp"
 #include "magcald/core/error.hpp"
 
 #include <fmt/format.h>
 
-#include <cerrno>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -31,22 +31,13 @@ std::int16_t little_endian(std::uint8_t lsb, std::uint8_t msb) {
     return static_cast<std::int16_t>(static_cast<std::uint16_t>((msb << 8) | lsb));
 }
 
-bool no_acknowledge(int error_number) { return error_number == ENXIO || error_number == EREMOTEIO; }
-
 constexpr const char* kAddressHint =
     "an ADXL345 answers at 0x53 (ALT ADDRESS low, the GY-85) or 0x1d, an MPU6050 at 0x68 or 0x69; "
     "`i2cdetect -y <bus>` shows which address answers";
 
 std::uint8_t read_device_id(i2c::Device& device) {
     std::array<std::uint8_t, 1> byte{};
-    try {
-        device.read_registers(reg(Adxl345::Register::DeviceId), byte);
-    } catch (const i2c::BusError& error) {
-        if (!no_acknowledge(error.error_number())) throw;
-        throw i2c::BusError(fmt::format("{}; no device acknowledged: check wiring and power; note that {}",
-                                        error.what(), kAddressHint),
-                            error.error_number());
-    }
+    read_probe_registers(device, reg(Adxl345::Register::DeviceId), byte, kAddressHint);
     return byte[0];
 }
 

@@ -1,9 +1,10 @@
 #include "magcald/chip/hmc5883l/hmc5883l.hpp"
 
+#include "magcald/chip/probe_read.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -48,7 +49,6 @@ constexpr const char* kQmcHint =
     "boards sold as HMC5883L (GY-271, GY-273) often carry a QST QMC5883L instead, which answers at "
     "address 0x0d and is register-incompatible; `i2cdetect -y <bus>` shows which address answers";
 
-bool no_acknowledge(int error_number) { return error_number == ENXIO || error_number == EREMOTEIO; }
 
 }  // namespace
 
@@ -116,14 +116,7 @@ double Hmc5883l::self_test_high_limit(Gain gain) { return kSelfTestHighAt390 * g
 namespace {
 std::array<std::uint8_t, 3> read_id(i2c::Device& device) {
     std::array<std::uint8_t, 3> id{};
-    try {
-        device.read_registers(static_cast<std::uint8_t>(Hmc5883l::Register::IdA), id);
-    } catch (const i2c::BusError& error) {
-        if (!no_acknowledge(error.error_number())) throw;
-        throw i2c::BusError(fmt::format("{}; no device acknowledged: check wiring and power, and note that {}",
-                                        error.what(), kQmcHint),
-                            error.error_number());
-    }
+    read_probe_registers(device, static_cast<std::uint8_t>(Hmc5883l::Register::IdA), id, kQmcHint);
     return id;
 }
 }  // namespace

@@ -1,11 +1,11 @@
 #include "magcald/chip/mpu6050/mpu6050.hpp"
 
+#include "magcald/chip/probe_read.hpp"
 #include "magcald/core/error.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -34,22 +34,13 @@ std::int16_t big_endian(std::uint8_t msb, std::uint8_t lsb) {
     return static_cast<std::int16_t>(static_cast<std::uint16_t>((msb << 8) | lsb));
 }
 
-bool no_acknowledge(int error_number) { return error_number == ENXIO || error_number == EREMOTEIO; }
-
 constexpr const char* kAddressHint =
     "an MPU6050/6500/9250 answers at 0x68 (AD0 low) or 0x69 (AD0 high), an ADXL345 at 0x53 or 0x1d; "
     "`i2cdetect -y <bus>` shows which address answers";
 
 std::uint8_t read_who_am_i(i2c::Device& device) {
     std::array<std::uint8_t, 1> byte{};
-    try {
-        device.read_registers(reg(Mpu6050::Register::WhoAmI), byte);
-    } catch (const i2c::BusError& error) {
-        if (!no_acknowledge(error.error_number())) throw;
-        throw i2c::BusError(fmt::format("{}; no device acknowledged: check wiring and power; note that {}",
-                                        error.what(), kAddressHint),
-                            error.error_number());
-    }
+    read_probe_registers(device, reg(Mpu6050::Register::WhoAmI), byte, kAddressHint);
     return byte[0];
 }
 

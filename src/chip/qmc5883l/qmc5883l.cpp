@@ -1,9 +1,10 @@
 #include "magcald/chip/qmc5883l/qmc5883l.hpp"
 
+#include "magcald/chip/probe_read.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <limits>
 #include <thread>
@@ -34,22 +35,13 @@ std::int16_t little_endian(std::uint8_t lsb, std::uint8_t msb) {
     return static_cast<std::int16_t>(static_cast<std::uint16_t>((msb << 8) | lsb));
 }
 
-bool no_acknowledge(int error_number) { return error_number == ENXIO || error_number == EREMOTEIO; }
-
 constexpr const char* kAddressHint =
     "a QMC5883L answers at address 0x0d, a Honeywell HMC5883L at 0x1e and a QMC5883P at 0x2c; "
     "`i2cdetect -y <bus>` shows which address answers";
 
 Qmc5883l::Identity read_identity(i2c::Device& device) {
     std::array<std::uint8_t, 5> bytes{};
-    try {
-        device.read_registers(static_cast<std::uint8_t>(Qmc5883l::Register::Control1), bytes);
-    } catch (const i2c::BusError& error) {
-        if (!no_acknowledge(error.error_number())) throw;
-        throw i2c::BusError(fmt::format("{}; no device acknowledged: check wiring and power; note that {}",
-                                        error.what(), kAddressHint),
-                            error.error_number());
-    }
+    read_probe_registers(device, static_cast<std::uint8_t>(Qmc5883l::Register::Control1), bytes, kAddressHint);
     return {bytes[0], bytes[1], bytes[2], bytes[3], bytes[4]};
 }
 
