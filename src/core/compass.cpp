@@ -2,6 +2,9 @@
 
 #include "magcald/core/heading.hpp"
 #include "magcald/core/tilt.hpp"
+#include "magcald/core/units.hpp"
+
+#include <Eigen/Geometry>
 
 #include <limits>
 
@@ -25,6 +28,13 @@ CompassSample compute_sample(const RawSample& raw, const CompassSettings& settin
         sample.true_heading_deg = true_heading_degrees(*heading, settings.declination_deg);
     }
     return sample;
+}
+
+Eigen::Matrix3d mount_rotation_matrix(const Eigen::Vector3d& roll_pitch_yaw_deg) {
+    const Eigen::Vector3d r = roll_pitch_yaw_deg * kDegToRad;
+    return (Eigen::AngleAxisd(r.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(r.y(), Eigen::Vector3d::UnitY()) *
+            Eigen::AngleAxisd(r.x(), Eigen::Vector3d::UnitX()))
+        .toRotationMatrix();
 }
 
 Eigen::Vector3d body_specific_force(const Eigen::Vector3d& raw_g, const CompassSettings& settings) {

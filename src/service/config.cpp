@@ -1,12 +1,12 @@
 #include "magcald/service/config.hpp"
 
+#include "magcald/core/compass.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/ini.hpp"
 #include "magcald/core/text.hpp"
 #include "magcald/i2c/device.hpp"
 #include "magcald/io/files.hpp"
 
-#include <Eigen/Geometry>
 #include <fmt/core.h>
 
 #include <array>
@@ -15,7 +15,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <numbers>
 #include <sys/stat.h>
 
 namespace magcald::service {
@@ -284,21 +283,9 @@ DaemonConfig defaults() {
 
 }  // namespace
 
-namespace {
+Eigen::Matrix3d DaemonConfig::mount_matrix() const { return mount_rotation_matrix(mount_rotation_deg); }
 
-Eigen::Matrix3d rotation_of(const Eigen::Vector3d& roll_pitch_yaw_deg) {
-    const Eigen::Vector3d r = roll_pitch_yaw_deg * (std::numbers::pi / 180.0);
-    return (Eigen::AngleAxisd(r.z(), Eigen::Vector3d::UnitZ()) *
-            Eigen::AngleAxisd(r.y(), Eigen::Vector3d::UnitY()) *
-            Eigen::AngleAxisd(r.x(), Eigen::Vector3d::UnitX()))
-        .toRotationMatrix();
-}
-
-}  // namespace
-
-Eigen::Matrix3d DaemonConfig::mount_matrix() const { return rotation_of(mount_rotation_deg); }
-
-Eigen::Matrix3d DaemonConfig::accel_mount_matrix() const { return rotation_of(accel_mount_rotation_deg); }
+Eigen::Matrix3d DaemonConfig::accel_mount_matrix() const { return mount_rotation_matrix(accel_mount_rotation_deg); }
 
 chip::AccelSettings DaemonConfig::accel_settings() const {
     return {.range_g = accel_range_g, .filter_hz = accel_filter_hz, .sample_rate_hz = sample_rate_hz};

@@ -1,5 +1,6 @@
 #include "magcald/sim/sim_control.hpp"
 
+#include "magcald/core/compass.hpp"
 #include "magcald/core/error.hpp"
 
 #include <cerrno>
@@ -216,15 +217,10 @@ void SimController::apply(std::string_view line) {
         update_acceleration();
     } else if (command == "accel-mount") {
         expect_count(line, words, 4, 4, "accel-mount ROLL PITCH YAW");
-        // Right-handed, as [Accelerometer] MountRotation= reads them (Rz(yaw) Ry(pitch) Rx(roll)),
-        // so that the config's same three numbers undo it.
-        constexpr double kRad = 3.14159265358979323846 / 180.0;
-        const Eigen::Matrix3d turn =
-            (Eigen::AngleAxisd(finite(line, words[3], "YAW") * kRad, Eigen::Vector3d::UnitZ()) *
-             Eigen::AngleAxisd(finite(line, words[2], "PITCH") * kRad, Eigen::Vector3d::UnitY()) *
-             Eigen::AngleAxisd(finite(line, words[1], "ROLL") * kRad, Eigen::Vector3d::UnitX()))
-                .toRotationMatrix();
-        sim_.set_accel_mount(turn);
+        // Read as [Accelerometer] MountRotation= reads them, so that the config's same three
+        // numbers undo it.
+        sim_.set_accel_mount(mount_rotation_matrix(Eigen::Vector3d(
+            finite(line, words[1], "ROLL"), finite(line, words[2], "PITCH"), finite(line, words[3], "YAW"))));
     } else if (command == "shake") {
         expect_count(line, words, 2, 2, "shake G");
         const double amplitude = finite(line, words[1], "the amplitude G");

@@ -56,6 +56,10 @@ struct CompassSample {
 // A saturated reading gives valid=false and NaN values, the raw counts kept.
 CompassSample compute_sample(const RawSample& raw, const CompassSettings& settings, std::uint64_t timestamp_usec);
 
+// The rotation a MountRotation= (of [Sensor] or [Accelerometer]) describes: ROLL PITCH YAW in
+// degrees, right-handed, body = Rz(yaw) Ry(pitch) Rx(roll) sensor.
+Eigen::Matrix3d mount_rotation_matrix(const Eigen::Vector3d& roll_pitch_yaw_deg);
+
 // An accelerometer reading (raw g) in the body frame: mount * calibration(raw_g), or
 // mount * accel_mount * raw_g while uncalibrated.
 Eigen::Vector3d body_specific_force(const Eigen::Vector3d& raw_g, const CompassSettings& settings);
