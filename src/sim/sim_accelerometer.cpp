@@ -87,28 +87,16 @@ Eigen::Vector3d SimAccelerometer::chip_angular_rate_dps(double seconds) const {
 
 // --- faults and transactions ---------------------------------------------------------------
 
-void SimAccelerometer::fail_next(int transactions, int error_number) {
-    failures_left_ = transactions;
-    failure_errno_ = error_number;
-}
+void SimAccelerometer::fail_next(int transactions, int error_number) { faults_.fail_next(transactions, error_number); }
 
 void SimAccelerometer::replug() {
-    unplugged_errno_ = 0;
+    faults_.replug();
     power_on_reset();
 }
 
 void SimAccelerometer::begin_transaction(const std::function<std::string()>& what) {
     if (before_transaction_) before_transaction_();
-    auto fail = [&](int error_number, const char* why) {
-        throw i2c::BusError(description_ + ": " + what() + " failed: " + std::strerror(error_number) + " (errno " +
-                                std::to_string(error_number) + ") (" + why + ")",
-                            error_number);
-    };
-    if (unplugged_errno_) fail(unplugged_errno_, "simulated unplug");
-    if (failures_left_ > 0) {
-        --failures_left_;
-        fail(failure_errno_, "injected fault");
-    }
+    faults_.check(description_, what);
     advance();
 }
 

@@ -89,15 +89,12 @@ SimHmc5883l::Truth SimHmc5883l::truth() const {
 
 // --- faults --------------------------------------------------------------------------------
 
-void SimHmc5883l::fail_next(int transactions, int error_number) {
-    failures_left_ = transactions;
-    failure_errno_ = error_number;
-}
+void SimHmc5883l::fail_next(int transactions, int error_number) { faults_.fail_next(transactions, error_number); }
 
-void SimHmc5883l::unplug(int error_number) { unplugged_errno_ = error_number; }
+void SimHmc5883l::unplug(int error_number) { faults_.unplug(error_number); }
 
 void SimHmc5883l::replug() {
-    unplugged_errno_ = 0;
+    faults_.replug();
     // A power cycle: registers back to their defaults.
     config_a_ = 0x10;
     config_b_ = 0x20;
@@ -111,16 +108,7 @@ void SimHmc5883l::replug() {
 
 void SimHmc5883l::begin_transaction(const std::function<std::string()>& what) {
     if (before_transaction_) before_transaction_();
-    auto fail = [&](int error_number, const char* why) {
-        throw i2c::BusError(description_ + ": " + what() + " failed: " + std::strerror(error_number) + " (errno " +
-                                std::to_string(error_number) + ") (" + why + ")",
-                            error_number);
-    };
-    if (unplugged_errno_) fail(unplugged_errno_, "simulated unplug");
-    if (failures_left_ > 0) {
-        --failures_left_;
-        fail(failure_errno_, "injected fault");
-    }
+    faults_.check(description_, what);
     advance();
 }
 

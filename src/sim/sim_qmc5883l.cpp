@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 
 namespace magcald::sim {
 namespace {
@@ -93,10 +92,7 @@ void SimQmc5883l::set_temperature_offset_counts(int counts) {
 
 // --- faults and power ----------------------------------------------------------------------
 
-void SimQmc5883l::fail_next(int transactions, int error_number) {
-    failures_left_ = transactions;
-    failure_errno_ = error_number;
-}
+void SimQmc5883l::fail_next(int transactions, int error_number) { faults_.fail_next(transactions, error_number); }
 
 void SimQmc5883l::set_forced_overflow(bool on) {
     advance();
@@ -112,10 +108,10 @@ void SimQmc5883l::set_id(const std::array<std::uint8_t, 3>&) {
     throw ParseError("the QMC5883L has no HMC5883L identification registers to set");
 }
 
-void SimQmc5883l::unplug(int error_number) { unplugged_errno_ = error_number; }
+void SimQmc5883l::unplug(int error_number) { faults_.unplug(error_number); }
 
 void SimQmc5883l::replug() {
-    unplugged_errno_ = 0;
+    faults_.replug();
     power_on_reset();
 }
 
@@ -132,18 +128,10 @@ void SimQmc5883l::power_on_reset() {
 
 void SimQmc5883l::begin_transaction(const std::string& what) {
     if (before_transaction_) before_transaction_();
-    auto fail = [&](int error_number, const char* why) {
-        throw i2c::BusError(description_ + ": " + what + " failed: " + std::strerror(error_number) + " (errno " +
-                                std::to_string(error_number) + ") (" + why + ")",
-                            error_number);
-    };
-    if (unplugged_errno_) fail(unplugged_errno_, "simulated unplug");
-    if (failures_left_ > 0) {
-        --failures_left_;
-        fail(failure_errno_, "injected fault");
-    }
+    faults_.check(description_, [&] { return what; });
     if (now() < ready_for_bus_at_)
-        fail(EREMOTEIO, "still powering up: the power-on reset takes up to 350 us, datasheet p.9");
+        fail_transaction(description_, what, EREMOTEIO,
+                         "still powering up: the power-on reset takes up to 350 us, datasheet p.9");
     advance();
 }
 

@@ -75,9 +75,9 @@ public:
 
     // Faults.
     void fail_next(int transactions, int error_number);
-    void unplug(int error_number = ENXIO) { unplugged_errno_ = error_number; }
+    void unplug(int error_number = ENXIO) { faults_.unplug(error_number); }
     void replug();  // a power cycle
-    bool plugged() const { return unplugged_errno_ == 0; }
+    bool plugged() const { return faults_.plugged(); }
     void set_before_transaction(std::function<void()> hook) { before_transaction_ = std::move(hook); }
 
 protected:
@@ -113,8 +113,7 @@ private:
     Eigen::Quaterniond orientation_ = Eigen::Quaterniond::Identity();
     double noise_scale_ = 1.0;
 
-    int failures_left_ = 0, failure_errno_ = 0;
-    int unplugged_errno_ = 0;
+    BusFaults faults_;
     std::function<void()> before_transaction_;
 };
 

@@ -18,6 +18,7 @@
 #pragma once
 
 #include "magcald/i2c/device.hpp"
+#include "magcald/sim/bus_faults.hpp"
 #include "magcald/sim/sensor_model.hpp"
 #include "magcald/sim/sim_target.hpp"
 
@@ -79,7 +80,7 @@ public:
     void fail_next(int transactions, int error_number) override;
     void unplug(int error_number = ENXIO) override;
     void replug() override;
-    bool plugged() const { return !unplugged_errno_; }
+    bool plugged() const { return faults_.plugged(); }
     void set_id(const std::array<std::uint8_t, 3>& id) override { id_ = id; }
     void select_chip(ChipModel chip) override { id_ = chip == ChipModel::Qmc5883l ? kQmcId : kHmcId; }
     void hold_data(bool on) override { data_held_ = on; }
@@ -125,8 +126,7 @@ private:
     long measurements_ = 0;
 
     // Faults.
-    int failures_left_ = 0, failure_errno_ = 0;
-    int unplugged_errno_ = 0;
+    BusFaults faults_;
     std::array<std::uint8_t, 3> id_ = kHmcId;
     bool forced_overflow_ = false;
     bool data_held_ = false;

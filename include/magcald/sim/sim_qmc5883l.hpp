@@ -99,7 +99,7 @@ public:
     void fail_next(int transactions, int error_number) override;
     void unplug(int error_number = ENXIO) override;
     void replug() override;  // a power cycle: registers to their power-on defaults, the POR window
-    bool plugged() const { return !unplugged_errno_; }
+    bool plugged() const { return faults_.plugged(); }
     // A strong magnet nearby: every axis saturates (toward its field's sign) and OVL is set.
     void set_forced_overflow(bool on) override;
     void hold_data(bool on) override { data_held_ = on; }
@@ -150,8 +150,7 @@ private:
     double noise_scale_ = 1.0;
 
     // Faults.
-    int failures_left_ = 0, failure_errno_ = 0;
-    int unplugged_errno_ = 0;
+    BusFaults faults_;
     bool forced_overflow_ = false;
     bool data_held_ = false;
     std::function<void()> before_transaction_;
