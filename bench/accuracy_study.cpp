@@ -35,11 +35,7 @@ constexpr double kOutOfSquareDeg = 0.5;   // faces of the brick itself, for the 
 
 using FaceRotations = std::array<Eigen::Quaterniond, 6>;
 
-Eigen::Vector3d random_horizontal(std::mt19937_64& rng, double degrees) {
-    std::uniform_real_distribution<double> angle(0.0, 2.0 * std::numbers::pi);
-    const double a = angle(rng);
-    return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0) * degrees;
-}
+using bench::random_horizontal;
 
 // One simulated sensor and the imperfections of the session it is calibrated in.
 struct Trial {

@@ -6,11 +6,40 @@
 #include "magcald/core/heading.hpp"
 #include "magcald/sim/sensor_model.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+#include <random>
 #include <vector>
 
 namespace magcald::bench {
+
+// A direction uniform over the sphere.
+inline Eigen::Vector3d random_direction(std::mt19937_64& rng) {
+    std::normal_distribution<double> normal(0.0, 1.0);
+    return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+}
+
+// A rotation vector of `degrees` about a horizontal axis in a uniform direction: a surface's tilt.
+inline Eigen::Vector3d random_horizontal(std::mt19937_64& rng, double degrees) {
+    const double a = std::uniform_real_distribution<double>(0.0, 2.0 * std::numbers::pi)(rng);
+    return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0) * degrees;
+}
+
+// The rotation a rotation vector in degrees describes.
+inline Eigen::Quaterniond small_rotation(const Eigen::Vector3d& degrees) {
+    const double angle = degrees.norm();
+    if (angle == 0.0) return Eigen::Quaterniond::Identity();
+    return Eigen::Quaterniond(Eigen::AngleAxisd(angle * std::numbers::pi / 180.0, degrees / angle));
+}
+
+// An orientation uniform over all of them (a normalised Gaussian quaternion).
+inline Eigen::Quaterniond random_orientation(std::mt19937_64& rng) {
+    std::normal_distribution<double> normal(0.0, 1.0);
+    return Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized();
+}
 
 // RMS heading error over level headings 0..355 step 5: from noise-free analog readings (what
 // the calibration itself leaves), or one noisy rounded reading per heading.

@@ -53,21 +53,9 @@ double uniform(std::mt19937_64& rng, double half_width) {
     return std::uniform_real_distribution<double>(-half_width, half_width)(rng);
 }
 
-Eigen::Vector3d random_horizontal(std::mt19937_64& rng, double degrees) {
-    const double a = std::uniform_real_distribution<double>(0.0, 2.0 * std::numbers::pi)(rng);
-    return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0) * degrees;
-}
-
-Eigen::Quaterniond small_rotation(const Eigen::Vector3d& degrees) {
-    const double angle = degrees.norm();
-    if (angle == 0.0) return Eigen::Quaterniond::Identity();
-    return Eigen::Quaterniond(Eigen::AngleAxisd(angle * kDegToRad, degrees / angle));
-}
-
-Eigen::Quaterniond random_orientation(std::mt19937_64& rng) {
-    std::normal_distribution<double> normal(0.0, 1.0);
-    return Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized();
-}
+using bench::random_horizontal;
+using bench::random_orientation;
+using bench::small_rotation;
 
 // One simulated sensor and the session it is calibrated in.
 struct Trial {

@@ -45,19 +45,13 @@ constexpr double kMaxTurnTiltUt = 3.0;    // calibrate's tilt limit (CalibrateOp
 
 double uniform(std::mt19937_64& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
 
-Eigen::Vector3d random_direction(std::mt19937_64& rng) {
-    std::normal_distribution<double> normal(0.0, 1.0);
-    return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
-}
+using bench::random_direction;
 
 Eigen::Quaterniond rotation_deg(const Eigen::Vector3d& axis, double degrees) {
     return Eigen::Quaterniond(Eigen::AngleAxisd(degrees * kDegToRad, axis.normalized()));
 }
 
-Eigen::Quaterniond random_orientation(std::mt19937_64& rng) {
-    std::normal_distribution<double> normal(0.0, 1.0);
-    return Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized();
-}
+using bench::random_orientation;
 
 // The person's mistakes, one scenario's worth.
 struct Mistakes {

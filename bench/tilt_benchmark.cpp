@@ -64,26 +64,9 @@ double uniform(std::mt19937_64& rng, double half_width) {
     return std::uniform_real_distribution<double>(-half_width, half_width)(rng);
 }
 
-Eigen::Vector3d random_unit(std::mt19937_64& rng) {
-    std::normal_distribution<double> normal(0.0, 1.0);
-    return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
-}
-
-Eigen::Vector3d random_horizontal(std::mt19937_64& rng, double degrees) {
-    const double a = std::uniform_real_distribution<double>(0.0, 2.0 * std::numbers::pi)(rng);
-    return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0) * degrees;
-}
-
-Eigen::Quaterniond small_rotation(const Eigen::Vector3d& degrees) {
-    const double angle = degrees.norm();
-    if (angle == 0.0) return Eigen::Quaterniond::Identity();
-    return Eigen::Quaterniond(Eigen::AngleAxisd(angle * kDeg, degrees / angle));
-}
-
-Eigen::Quaterniond random_orientation(std::mt19937_64& rng) {
-    std::normal_distribution<double> normal(0.0, 1.0);
-    return Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized();
-}
+using bench::random_horizontal;
+using bench::random_orientation;
+using bench::small_rotation;
 
 // The simulated accelerometer: raw_g = K C f_body + o (+ noise, quantised).
 struct Accelerometer {
@@ -111,7 +94,8 @@ Accelerometer random_accelerometer(const Eigen::Matrix3d& mag_distortion, std::m
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(mag_distortion, Eigen::ComputeFullU | Eigen::ComputeFullV);
     const Eigen::Matrix3d body_to_mag = svd.matrixU() * svd.matrixV().transpose();
     const double misalignment = 1.0 + std::uniform_real_distribution<double>(0.0, 1.0)(rng);
-    const Eigen::Matrix3d mag_to_accel = Eigen::AngleAxisd(misalignment * kDeg, random_unit(rng)).toRotationMatrix();
+    const Eigen::Matrix3d mag_to_accel =
+        Eigen::AngleAxisd(misalignment * kDeg, bench::random_direction(rng)).toRotationMatrix();
     Eigen::Matrix3d k = Eigen::Matrix3d::Identity();
     for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) k(r, c) += r == c ? uniform(rng, 0.03) : uniform(rng, 0.02);
