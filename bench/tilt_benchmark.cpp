@@ -11,6 +11,7 @@
 #include "magcald/core/compass.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/fit_gravity.hpp"
 #include "magcald/core/fit_hybrid.hpp"
 #include "magcald/core/heading.hpp"
 #include "magcald/core/tilt.hpp"
@@ -196,9 +197,19 @@ struct MethodResult {
     int refused = 0;
 };
 
+// The gravity method (no brick), in the frame it defines: the accelerometer's own.
+struct GravityResult {
+    std::array<Figure, 2> heading, pitch, roll;  // [tilt set]
+    Figure frame_yaw;     // the accelerometer frame's heading against the brick's body (what a yaw trim removes)
+    Figure expected;      // the fit's own expected heading error
+    Figure expected_tilt; // the accelerometer fit's own expected tilt error
+    int refused = 0;
+};
+
 struct InclinationResult {
     // [method][tilt set]
     std::map<std::string, std::array<MethodResult, 2>> methods;
+    GravityResult gravity;
     Figure accel_expected_tilt, accel_expected_tilt_turn;
     int accel_refused = 0;
 };
@@ -254,8 +265,115 @@ void evaluate(const Calibration& cal, const std::array<AccelCalibration, kAccelW
     out.noisy_heading.push_back(noisy.value());
 }
 
+// The gravity method's session: the same free rotation, then kGravityPoses still poses, each
+// read for kPoseReadings readings of both chips (the six sides, then corners, each turned to
+// a random heading and off its ideal direction by up to 15 degrees: a hand, not a brick).
+constexpr int kGravityPoses = 12;
+constexpr int kPoseReadings = 300;
+
+Samples record_gravity_session(Trial& t) {
+    Samples rows;
+    std::mt19937_64 rng(t.session_seed ^ 0x9e3779b97f4a7c15ULL);
+    sim::SensorModel& model = t.mag;
+    for (int i = 0; i < kFreeReadings; ++i) {
+        model.set_orientation(random_orientation(rng));
+        rows.push_back({model.sample_counts(), std::nullopt, std::nullopt});
+    }
+    for (int pose = 0; pose < kGravityPoses; ++pose) {
+        Eigen::Vector3d up_body;
+        if (pose < 6) {
+            up_body = Eigen::Vector3d::Unit(pose / 2) * (pose % 2 ? -1.0 : 1.0);
+        } else {
+            // Six of the eight corners, three above and three below.
+            static const std::array<Eigen::Vector3d, 6> kCorners{
+                Eigen::Vector3d(1, 1, 1),   Eigen::Vector3d(-1, -1, 1), Eigen::Vector3d(-1, 1, 1),
+                Eigen::Vector3d(1, -1, -1), Eigen::Vector3d(-1, 1, -1), Eigen::Vector3d(1, 1, -1)};
+            up_body = kCorners[static_cast<std::size_t>(pose - 6)].normalized();
+        }
+        const Eigen::Vector3d off = random_horizontal(rng, 15.0);
+        up_body = (Eigen::AngleAxisd(off.norm() * kDeg, bench::random_direction(rng).cross(up_body).normalized()) *
+                   up_body)
+                      .normalized();
+        const Eigen::Quaterniond to_up = Eigen::Quaterniond::FromTwoVectors(up_body, Eigen::Vector3d::UnitZ());
+        const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(uniform(rng, 180.0) * kDeg, Eigen::Vector3d::UnitZ())) * to_up;
+        model.set_orientation(q);
+        for (int i = 0; i < kPoseReadings; ++i) {
+            Sample row{model.sample_counts(), std::nullopt, std::nullopt, t.accel.sample(q)};
+            row.pose = pose + 1;
+            rows.push_back(row);
+        }
+    }
+    return rows;
+}
+
+// The accelerometer's own frame, as the gravity method defines it: x along its x axis'
+// sensitivity, y in the plane of its x and y axes (the rows of K C, orthonormalised in order).
+Eigen::Matrix3d accel_frame_of(const Accelerometer& accel) {
+    Eigen::Matrix3d g;
+    const Eigen::Matrix3d& k = accel.k_c;
+    const Eigen::Vector3d e1 = k.row(0).transpose().normalized();
+    const Eigen::Vector3d r1 = k.row(1).transpose();
+    const Eigen::Vector3d e2 = (r1 - r1.dot(e1) * e1).normalized();
+    g.row(0) = e1.transpose();
+    g.row(1) = e2.transpose();
+    g.row(2) = e1.cross(e2).transpose();
+    return g;  // body -> accelerometer frame
+}
+
+void run_gravity(Trial& t, double inclination, std::uint64_t seed, GravityResult& out) {
+    const Samples rows = record_gravity_session(t);
+    FitOptions options;
+    options.expected_inclination_deg = inclination;
+    Calibration cal;
+    try {
+        cal = fit(CalibrationMethod::Gravity, rows, options);
+    } catch (const FitError& e) {
+        if (out.refused++ == 0) std::fprintf(stderr, "gravity refused: %s\n", e.what());
+        return;
+    }
+    out.expected.push_back(cal.quality.expected_heading_error_deg);
+    out.expected_tilt.push_back(cal.accel->expected_tilt_error_deg);
+    const Eigen::Matrix3d body_to_frame = accel_frame_of(t.accel);
+    // The frame's heading against the body's, level: the constant a yaw trim takes out.
+    const Eigen::Vector3d forward = body_to_frame.transpose() * Eigen::Vector3d::UnitX();
+    out.frame_yaw.push_back(std::abs(std::atan2(forward.y(), forward.x()) / kDeg));
+    const Eigen::Vector3d world_field = t.mag.field().vector_ut();
+    for (std::size_t set = 0; set < kTiltLimits.size(); ++set) {
+        std::mt19937_64 rng(seed + set);
+        Rms heading, pitch, roll;
+        sim::SensorModel mag = t.mag;
+        for (int pair = 0; pair < kTiltPairs; ++pair) {
+            const double p = uniform(rng, kTiltLimits[set]), r = uniform(rng, kTiltLimits[set]);
+            const double yaw0 = uniform(rng, 180.0);
+            for (int h = 0; h < kHeadings; ++h) {
+                const Eigen::Quaterniond q = sim::euler_orientation(r, p, yaw0 + 360.0 * h / kHeadings);
+                mag.set_orientation(q);
+                // The truth in the accelerometer's frame: the exact field and gravity there.
+                const Eigen::Matrix3d world_to_frame = body_to_frame * q.conjugate().toRotationMatrix();
+                const Eigen::Vector3d true_field = world_to_frame * world_field;
+                const Eigen::Vector3d true_force = world_to_frame * Eigen::Vector3d::UnitZ();
+                const std::optional<double> truth = tilt_compensated_heading(true_field, true_force).heading_deg;
+                const Eigen::Vector3d field = apply_calibration(cal, counts_to_microtesla(mag.ideal_counts(), kGain));
+                const Eigen::Vector3d force = apply_accel_calibration(*cal.accel, t.accel.ideal(q));
+                heading.add(heading_error(tilt_compensated_heading(field, force).heading_deg, *truth));
+                const auto tilt = tilt_from_specific_force(force);
+                const auto true_tilt = tilt_from_specific_force(true_force);
+                pitch.add(tilt->pitch_deg - true_tilt->pitch_deg);
+                roll.add(std::remainder(tilt->roll_deg - true_tilt->roll_deg, 360.0));
+            }
+        }
+        out.heading[set].push_back(heading.value());
+        out.pitch[set].push_back(pitch.value());
+        out.roll[set].push_back(roll.value());
+    }
+}
+
 void run_sensor(int index, double inclination, std::uint64_t seed, InclinationResult& result) {
     Trial trial = make_trial(index, inclination, seed);
+    {
+        Trial gravity_trial = trial;  // the same sensors, a session of their own
+        run_gravity(gravity_trial, inclination, seed * 37 + static_cast<std::uint64_t>(index), result.gravity);
+    }
     const Session session = record_session(trial);
     std::array<AccelCalibration, kAccelWays> accel_cals;
     try {
@@ -533,6 +651,30 @@ int main(int argc, char** argv) {
         }
         std::printf(" |\n");
     }
+
+    std::printf(
+        "\n### Without a brick: the gravity method (%d free readings, %d still poses of %d readings: the six sides "
+        "and six corners, each up to 15 deg off and at a random heading)\n\n"
+        "Errors in the frame the method defines, the accelerometer's own (x along its x axis' sensitivity); "
+        "'frame yaw' is that frame's heading against the brick's body, the constant a yaw trim removes. Beside it "
+        "hybrid with the brick, (c') over the turn, in the body frame. Median / 90th pct.\n\n"
+        "| incl. | tilts up to | gravity: heading | hybrid (c'): heading | ratio of medians | gravity: pitch | "
+        "gravity: roll | gravity: expected (its own estimate) | frame yaw | refused |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n",
+        kFreeReadings, kGravityPoses, kPoseReadings);
+    for (std::size_t set = 0; set < kTiltLimits.size(); ++set)
+        for (auto& [inclination, result] : results) {
+            const GravityResult& g = result.gravity;
+            const double gravity_median = bench::percentile(g.heading[set], 0.5);
+            const double hybrid_median = bench::percentile(result.methods["hybrid"][set].heading[kTurnAccel], 0.5);
+            std::printf("| %.0f | %.0f | %s | %s | %.2f%s | %s | %s | %s | %s | %d |\n", inclination, kTiltLimits[set],
+                        cell(g.heading[set]).c_str(), cell(result.methods["hybrid"][set].heading[kTurnAccel]).c_str(),
+                        gravity_median / hybrid_median,
+                        set == 0 ? (gravity_median <= 1.5 * hybrid_median ? " (<= 1.5: met)" : " (<= 1.5: **not met**)")
+                                 : "",
+                        cell(g.pitch[set]).c_str(), cell(g.roll[set]).c_str(), cell(g.expected).c_str(),
+                        cell(g.frame_yaw).c_str(), g.refused);
+        }
 
     const Timing timing = time_sample_path(seed);
     std::printf("\n### The per-sample path (compute_sample + body_specific_force + the tilt monitor + apply_tilt)\n\n");

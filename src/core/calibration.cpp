@@ -7,17 +7,18 @@ namespace magcald {
 namespace {
 
 // The one table of method names.
-constexpr std::array<std::pair<CalibrationMethod, std::string_view>, 5> kMethodNames{{
+constexpr std::array<std::pair<CalibrationMethod, std::string_view>, 6> kMethodNames{{
     {CalibrationMethod::Identity, "identity"},
     {CalibrationMethod::Seed, "seed"},
     {CalibrationMethod::SixFace, "six-face"},
     {CalibrationMethod::Ellipsoid, "ellipsoid"},
     {CalibrationMethod::Hybrid, "hybrid"},
+    {CalibrationMethod::Gravity, "gravity"},
 }};
 
-constexpr std::array<CalibrationMethod, 5> kAllMethods{CalibrationMethod::Identity, CalibrationMethod::Seed,
+constexpr std::array<CalibrationMethod, 6> kAllMethods{CalibrationMethod::Identity, CalibrationMethod::Seed,
                                                        CalibrationMethod::SixFace, CalibrationMethod::Ellipsoid,
-                                                       CalibrationMethod::Hybrid};
+                                                       CalibrationMethod::Hybrid, CalibrationMethod::Gravity};
 
 }  // namespace
 

@@ -3,6 +3,7 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit_ellipsoid.hpp"
+#include "magcald/core/fit_gravity.hpp"
 #include "magcald/core/fit_hybrid.hpp"
 #include "magcald/core/fit_quality.hpp"
 #include "magcald/core/text.hpp"
@@ -196,6 +197,7 @@ Calibration fit(CalibrationMethod method, const Samples& samples, const FitOptio
         case CalibrationMethod::SixFace: return fit_six_face(samples, options);
         case CalibrationMethod::Ellipsoid: return fit_ellipsoid(samples, options);
         case CalibrationMethod::Hybrid: return fit_hybrid(samples, options);
+        case CalibrationMethod::Gravity: return fit_gravity(samples, options);
         case CalibrationMethod::Identity: break;
     }
     throw FitError(fmt::format("{} is not a fit method (one of {})", method_name(method), method_names(fit_methods())));

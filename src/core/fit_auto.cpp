@@ -11,9 +11,11 @@ namespace magcald {
 std::vector<MethodChoice> candidate_methods(const Samples& samples) {
     int free_rows = 0, face_rows = 0;
     std::set<Face> faces;
+    std::set<int> poses;
     for (const Sample& s : samples) {
         if (!s.face) {
             ++free_rows;
+            if (s.pose && s.accel_g) poses.insert(*s.pose);
             continue;
         }
         ++face_rows;
@@ -26,6 +28,14 @@ std::vector<MethodChoice> candidate_methods(const Samples& samples) {
                            fmt::format("{} free-rotation rows and {} face rows on {} faces: the ellipsoid gives offset "
                                        "and shape, the faces the rotation to the body",
                                        free_rows, face_rows, faces.size())});
+    // Below the brick's methods: a brick's faces name the body's own axes, the poses only the
+    // accelerometer's.
+    if (!poses.empty())
+        choices.push_back({CalibrationMethod::Gravity,
+                           fmt::format("{} free-rotation rows and {} still poses with the accelerometer: the "
+                                       "ellipsoid gives offset and shape, the poses' gravity the rotation to the "
+                                       "accelerometer's frame",
+                                       free_rows, poses.size())});
     if (face_rows > 0)
         choices.push_back({CalibrationMethod::SixFace,
                            fmt::format("{} face rows on {} faces{}: the faces give gains, axes, offset and rotation",

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <algorithm>
 #include <map>
 #include <optional>
@@ -20,6 +21,7 @@ struct ColumnLayout {
     std::array<std::size_t, 3> axis{};  // x, y, z
     std::optional<std::size_t> face;
     std::optional<std::size_t> turn;
+    std::optional<std::size_t> pose;
     std::optional<std::array<std::size_t, 3>> accel;  // ax, ay, az: all three or none
     std::vector<std::string> names;     // as written, for messages
 };
@@ -29,6 +31,7 @@ constexpr std::array<std::string_view, 3> kAccelColumns{"ax", "ay", "az"};
 // Raw counts are 16-bit on every chip; a larger value is not a reading (and would overflow
 // to inf in the corrections downstream).
 constexpr double kMinCount = -32768, kMaxCount = 32767;
+constexpr int kMaxPoseNumber = 10000;
 constexpr std::string_view kUtf8Bom = "\xEF\xBB\xBF";
 
 class RowContext {
@@ -96,6 +99,7 @@ ColumnLayout parse_header(std::string_view header_line, const RowContext& where)
     }
     if (auto it = seen.find("face"); it != seen.end()) layout.face = it->second;
     if (auto it = seen.find("turn"); it != seen.end()) layout.turn = it->second;
+    if (auto it = seen.find("pose"); it != seen.end()) layout.pose = it->second;
     layout.accel = parse_accel_columns(seen, header_line, where);
     return layout;
 }
@@ -149,6 +153,22 @@ std::optional<Eigen::Vector3d> parse_accel_fields(const std::vector<std::string_
     return accel_g;
 }
 
+// A still pose's number (1, 2, ...), or empty: only on a row with no face and an accelerometer reading.
+std::optional<int> parse_pose_field(std::string_view field, const Sample& sample, const RowContext& where) {
+    const std::string_view text = trim(field);
+    if (text.empty()) return std::nullopt;
+    const double value = parse_number_field(text, "pose", where);
+    if (value != std::floor(value) || value < 1 || value > kMaxPoseNumber)
+        where.fail(fmt::format("column pose: '{}' is not a pose number (a whole number 1..{})", message_excerpt(text),
+                               kMaxPoseNumber));
+    if (sample.face)
+        where.fail("column pose: a pose is given on a face row (a still pose is the gravity method's, taken with no "
+                   "face named)");
+    if (!sample.accel_g)
+        where.fail("column pose: a pose is given without an accelerometer reading (ax, ay, az: the pose's vertical)");
+    return static_cast<int>(value);
+}
+
 // Returns nullopt for a saturated row; throws on anything malformed (saturated rows included,
 // so a broken file is reported even where its values would have been skipped).
 std::optional<Sample> parse_row(std::string_view line, const ColumnLayout& layout, const RowContext& where) {
@@ -169,6 +189,7 @@ std::optional<Sample> parse_row(std::string_view line, const ColumnLayout& layou
         if (!sample.face) where.fail("column turn: a turn is given but no face (a turn is measured on a face)");
     }
     if (layout.accel) sample.accel_g = parse_accel_fields(fields, *layout.accel, where);
+    if (layout.pose) sample.pose = parse_pose_field(fields[*layout.pose], sample, where);
     const bool saturated = std::any_of(sample.raw.begin(), sample.raw.end(),
                                        [](double v) { return v == kSaturatedCount; });
     if (saturated) return std::nullopt;
@@ -217,7 +238,10 @@ std::string format_sample_csv(const Samples& samples) {
     // Without an accelerometer the file is what it always was: older readers and tests see no change.
     const bool with_accel =
         std::any_of(samples.begin(), samples.end(), [](const Sample& s) { return s.accel_g.has_value(); });
-    std::string out = with_accel ? "x,y,z,face,turn,ax,ay,az\n" : "x,y,z,face,turn\n";
+    const bool with_pose =
+        std::any_of(samples.begin(), samples.end(), [](const Sample& s) { return s.pose.has_value(); });
+    std::string out = with_accel ? "x,y,z,face,turn,ax,ay,az" : "x,y,z,face,turn";
+    out += with_pose ? ",pose\n" : "\n";
     for (const Sample& s : samples) {
         out += fmt::format("{},{},{},{},{}", s.raw.x(), s.raw.y(), s.raw.z(),
                            s.face ? face_name(*s.face) : std::string_view{},
@@ -225,6 +249,7 @@ std::string format_sample_csv(const Samples& samples) {
         // {} is the shortest text that reads back to the same double: a refit sees the same means.
         if (with_accel)
             out += s.accel_g ? fmt::format(",{},{},{}", s.accel_g->x(), s.accel_g->y(), s.accel_g->z()) : ",,,";
+        if (with_pose) out += s.pose ? fmt::format(",{}", *s.pose) : std::string(",");
         out += "\n";
     }
     return out;

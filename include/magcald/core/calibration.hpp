@@ -30,9 +30,10 @@ enum class CalibrationMethod {
     SixFace,   // the same geometry without the recipe's losses
     Ellipsoid, // free rotation: offset and soft iron, no reference to the body
     Hybrid,    // the ellipsoid's shape, the faces' gravity reference, one joint refinement
+    Gravity,   // the ellipsoid's shape, the accelerometer's vertical in still poses: no brick
 };
 
-// "identity", "seed", "six-face", "ellipsoid", "hybrid".
+// "identity", "seed", "six-face", "ellipsoid", "hybrid", "gravity".
 std::string_view method_name(CalibrationMethod method);
 // The inverse; nullopt for an unknown name.
 std::optional<CalibrationMethod> parse_method(std::string_view text);

@@ -5,6 +5,8 @@
 //   turn   degrees from the face's first position; empty/absent = a whole turn -- optional
 //   ax,ay,az  the accelerometer's reading with it, raw g (decimals); all three columns or none,
 //          and in a row all three cells or none (empty: no reading for that row) -- optional
+//   pose   the still pose (1, 2, ...) of the gravity method: a row with no face and an
+//          accelerometer reading, taken while the body was held still; empty: not a pose -- optional
 //   other columns are ignored. Rows with -4096 on any axis are skipped and counted.
 // Column names are case-insensitive and trimmed; values are trimmed; blank lines are skipped;
 // CRLF line ends and a leading UTF-8 byte order mark are fine (CR-only line ends are refused).
@@ -36,7 +38,7 @@ SampleCsv parse_sample_csv(std::string_view text, std::string_view source_name);
 
 // Writes samples with header "x,y,z,face,turn" (empty face/turn where absent), and
 // "x,y,z,face,turn,ax,ay,az" when some sample has an accelerometer reading (empty ax/ay/az
-// where one has none).
+// where one has none), and a last column pose when some sample has one.
 std::string format_sample_csv(const Samples& samples);
 
 }  // namespace magcald

@@ -45,6 +45,10 @@ struct Sample {
     // The accelerometer's reading taken with it (raw g: counts over the chip's nominal LSB per
     // g), when there is one: a face's readings are the accelerometer's six-position data too.
     std::optional<Eigen::Vector3d> accel_g = std::nullopt;
+    // The still pose (1, 2, ...) the reading was taken in, for the `gravity` method: the body held
+    // still with some side up, no face named, so the accelerometer's reading is the vertical.
+    // A pose's readings are averaged into one; it has no face (a face's rows are the brick's).
+    std::optional<int> pose = std::nullopt;
 };
 
 using Samples = std::vector<Sample>;
