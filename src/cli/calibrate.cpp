@@ -128,7 +128,8 @@ public:
         const Step& step = procedure.step();
         const auto key = std::make_pair(procedure.step_index(), step.position);
         if (posed_ != key) {
-            controller_.apply(fmt::format("face {} {}", face_name(step.face), step.whole_turn ? 0.0 : *step.turn_deg()));
+            if (step.pose) controller_.apply(pose_command(step.pose));
+            else controller_.apply(fmt::format("face {} {}", face_name(step.face), step.whole_turn ? 0.0 : *step.turn_deg()));
             posed_ = key;
             return;
         }
@@ -139,6 +140,24 @@ public:
     }
 
 private:
+    // A gravity pose: the six sides, then six corners (roll, pitch), each at its own heading.
+    static std::string pose_command(int pose) {
+        static constexpr std::array<std::array<double, 2>, 12> kRollPitch{{{0, 0},
+                                                                           {180, 0},
+                                                                           {0, 90},
+                                                                           {0, -90},
+                                                                           {90, 0},
+                                                                           {-90, 0},
+                                                                           {45, 35},
+                                                                           {-45, 35},
+                                                                           {135, 35},
+                                                                           {-135, 35},
+                                                                           {45, -35},
+                                                                           {135, -35}}};
+        const auto& rp = kRollPitch[static_cast<std::size_t>(pose - 1) % kRollPitch.size()];
+        return fmt::format("orient {} {} {}", rp[0], rp[1], 53.0 * pose - 180.0);
+    }
+
     // Uniform over all orientations: yaw and roll uniform, pitch with the cosine density.
     void tumble() {
         if (readings_++ % 3 != 0) return;
@@ -191,6 +210,9 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
                                      session.daemon->bus_description() + " and owns the sensor");
         const std::optional<ChipModel> chip = session.daemon->chip();
         if (!chip) throw Error("the magcald daemon has not found its chip yet (its State says why): try again when it runs");
+        if (options.method == CalibrationMethod::Gravity)
+            throw Error("--method gravity reads the accelerometer directly, and the running magcald daemon's ReadRaw "
+                        "carries no accelerometer readings: stop the daemon (systemctl stop magcald) and run again");
         const double default_gain = *chip == ChipModel::Qmc5883l ? 12000.0 : kDefaultGainLsbPerGauss;
         session.source =
             std::make_unique<DbusSource>(*session.daemon, config.gain_lsb_per_gauss.value_or(default_gain), *chip);
@@ -215,8 +237,14 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
     auto direct = std::make_unique<DirectSource>(std::move(sensor), io::demo_sleeper(path), std::move(accel));
     screen.text(fmt::format("Reading {} directly.\n", direct->description()));
     if (session.accel)
-        screen.text(fmt::format("Accelerometer: {}, calibrated on the same faces (six positions).\n",
-                                accel_name(*session.accel)));
+        screen.text(fmt::format("Accelerometer: {}, calibrated {}.\n", accel_name(*session.accel),
+                                options.method == CalibrationMethod::Gravity ? "from the still poses"
+                                                                             : "on the same faces (six positions)"));
+    else if (options.method == CalibrationMethod::Gravity)
+        throw Error(fmt::format("--method gravity needs an accelerometer (its readings are each pose's vertical), "
+                                "and none answered on {} (see [Accelerometer] Chip= in the daemon config); with a square brick "
+                                "use --method hybrid",
+                                path));
     session.source = std::move(direct);
     return session;
 }
@@ -231,6 +259,12 @@ std::string introduction(const std::optional<CalibrationMethod>& method) {
     if (faces_only(method))
         return fmt::format("Six-face calibration, method {}: one whole turn on each face. {}.\n{}",
                            method_label(method), keys, faces);
+    if (method == CalibrationMethod::Gravity)
+        return fmt::format("Calibration without a brick, method gravity: a free rotation, then still poses in "
+                           "different directions; the accelerometer gives each pose's vertical. {}.\n"
+                           "Headings are the accelerometer's x axis' (x forward, y left, z up as printed on its "
+                           "board).\n",
+                           keys);
     if (method == CalibrationMethod::Ellipsoid)
         return fmt::format("Free-rotation calibration, method ellipsoid: turn the sensor in every direction. {}.\n"
                            "It finds offset and soft iron but not how the sensor sits in the body: mount it level.\n",
@@ -492,6 +526,7 @@ int run_calibrate(const CalibrateOptions& options) {
     ProcedureOptions procedure_options;
     procedure_options.method = options.method;
     procedure_options.samples_per_position = options.samples;
+    procedure_options.readings_per_pose = 3 * options.samples;
     procedure_options.gain_lsb_per_gauss = session.source->gain_lsb_per_gauss();
     // --noise is in counts at the HMC5883L's 1090 LSB/G; the same field noise is more counts
     // at a finer gain (the QMC5883L's 12000).
@@ -583,8 +618,9 @@ void add_calibrate_command(CLI::App& app) {
         "calibrate", "Interactive calibration: guides you through the free rotation and the faces, fits, saves atomically");
     command->add_option("--method", *method,
                         "seed (the paper: two positions a face), six-face (a whole turn a face), ellipsoid (the "
-                        "sensor turned in every direction, no brick), hybrid (that, then the six whole turns) or "
-                        "auto (hybrid's steps, the faces may be skipped; the best fit the readings support); "
+                        "sensor turned in every direction, no brick), hybrid (that, then the six whole turns), "
+                        "gravity (that, then still poses in different directions: no brick, needs an "
+                        "accelerometer) or auto (hybrid's steps, the faces may be skipped; the best fit the readings support); "
                         "default " + *method)
         ->check(CLI::IsMember(calibrate_method_names()));
     command->add_option("--device", options->device,
@@ -595,7 +631,8 @@ void add_calibrate_command(CLI::App& app) {
                                                  "else auto)")
         ->each([options](const std::string&) { options->chip_given = true; });
     command->add_option("--samples", options->samples,
-                        "readings averaged at each position (seed), at least this many a turn (six-face); default 100")
+                        "readings averaged at each position (seed), at least this many a turn (six-face), three "
+                        "times this many at each still pose (gravity); default 100")
         ->check(CLI::Range(10, 100000));  // a usage error (exit 2), before anything is asked
     command->add_option("--record", options->record_path, "write every reading used to FILE.csv (magcald fit's format)");
     command->add_option("--plot", options->plot_path, "write an SVG of the readings before and after correction");

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace magcald::cli {
 
@@ -41,13 +42,17 @@ std::optional<Eigen::Vector3d> usable_accel(const RawReading& reading) {
 
 Procedure::Procedure(const ProcedureOptions& options) : options_(options), live_(live_stillness(options)) {
     const bool faces_only = options_.method == CalibrationMethod::Seed || options_.method == CalibrationMethod::SixFace;
-    if (!faces_only) steps_.push_back({Face::PlusZ, 0, false, true});
-    if (options_.method != CalibrationMethod::Ellipsoid) {
+    if (!faces_only) steps_.push_back({Face::PlusZ, 0, false, true, 0});
+    if (options_.method == CalibrationMethod::Gravity) {
+        // The six sides suggested first (they pin offset and scale), then any direction between.
+        for (int pose = 1; pose <= options_.gravity_poses; ++pose)
+            steps_.push_back({kProcedureFaces[static_cast<std::size_t>(std::min(pose, 6) - 1)], 0, false, false, pose});
+    } else if (options_.method != CalibrationMethod::Ellipsoid) {
         // Whole turns but for the paper's method: they are what six-face and hybrid do best with.
         const bool whole_turn = options_.method != CalibrationMethod::Seed;
         for (Face face : kProcedureFaces) {
-            steps_.push_back({face, 0, whole_turn, false});
-            if (!whole_turn) steps_.push_back({face, 1, false, false});
+            steps_.push_back({face, 0, whole_turn, false, 0});
+            if (!whole_turn) steps_.push_back({face, 1, false, false, 0});
         }
     }
     start_step();
@@ -157,9 +162,10 @@ void Procedure::begin_measuring() {
 void Procedure::reject(Notice::Kind kind, std::string message) {
     if (kind == Notice::Kind::Saturated) {
         message = fmt::format(
-            "A reading saturated (-4096): the field here is too strong for the sensor. Move the brick "
+            "A reading saturated (-4096): the field here is too strong for the sensor. Move the {} "
             "away from magnets, motors and steel, then press Enter to measure {} again.",
-            face_name(step().face));
+            step().pose ? "body" : "brick",
+            step().pose ? fmt::format("pose {}", step().pose) : std::string(face_name(step().face)));
     }
     notify(kind, std::move(message));
     start_step();
@@ -172,15 +178,17 @@ void Procedure::feed_measuring(const RawReading& reading) {
     const double drift = (live_.spread().mean - measuring_start_mean_).norm();
     if (live_.ratio() > 1.0 || drift > live_.allowed_drift()) {
         return reject(Notice::Kind::Moved,
-                      "The brick moved while it was being measured; that position is thrown away. "
-                      "Hold it still and press Enter to measure it again.");
+                      fmt::format("The {} moved while it was being measured; that position is thrown away. "
+                                  "Hold it still and press Enter to measure it again.",
+                                  step().pose ? "body" : "brick"));
     }
-    measuring_.push_back({reading.counts, step().face, step().turn_deg(), usable_accel(reading)});
-    if (static_cast<int>(measuring_.size()) < options_.samples_per_position) return;
+    measuring_.push_back(sample_of(reading));
+    if (static_cast<int>(measuring_.size()) < readings_to_measure()) return;
 
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
     for (const auto& s : measuring_) mean += s.raw;
     mean /= static_cast<double>(measuring_.size());
+    if (step().pose) return finish_pose(std::move(measuring_), mean);
 
     std::optional<Eigen::Vector3d> face_centre;
     if (step().position == 1) {
@@ -197,14 +205,63 @@ void Procedure::feed_measuring(const RawReading& reading) {
     finish_step(std::move(measuring_), mean, face_centre);
 }
 
+Sample Procedure::sample_of(const RawReading& reading) const {
+    if (!step().pose) return {reading.counts, step().face, step().turn_deg(), usable_accel(reading)};
+    Sample sample{reading.counts, std::nullopt, std::nullopt, usable_accel(reading)};
+    sample.pose = step().pose;
+    return sample;
+}
+
+int Procedure::readings_to_measure() const {
+    return step().pose ? options_.readings_per_pose : options_.samples_per_position;
+}
+
+GravityCoverage Procedure::gravity_coverage_so_far() const {
+    std::vector<Eigen::Vector3d> means;
+    for (const auto& taken : taken_)
+        if (taken.accel_mean) means.push_back(*taken.accel_mean);
+    return gravity_coverage(means);
+}
+
+// A pose is kept when the accelerometer read through it and its gravity points somewhere the
+// earlier poses' did not (kMinPoseSeparationDeg).
+void Procedure::finish_pose(Samples samples, const Eigen::Vector3d& mean) {
+    Eigen::Vector3d accel_sum = Eigen::Vector3d::Zero();
+    for (const Sample& s : samples) {
+        if (!s.accel_g)
+            return reject(Notice::Kind::Nothing,
+                          "The accelerometer gave no reading during this pose: the gravity method needs it in "
+                          "every pose. Press Enter to measure the pose again.");
+        accel_sum += *s.accel_g;
+    }
+    const Eigen::Vector3d accel_mean = accel_sum / static_cast<double>(samples.size());
+    for (std::size_t i = 0; i < taken_.size(); ++i) {
+        if (!taken_[i].accel_mean) continue;
+        const double apart = std::acos(std::clamp(accel_mean.normalized().dot(taken_[i].accel_mean->normalized()), -1.0, 1.0)) *
+                             180.0 / std::numbers::pi;
+        if (apart < kMinPoseSeparationDeg)
+            return reject(Notice::Kind::SameFace,
+                          fmt::format("This pose points gravity only {:.0f} degrees from pose {}'s; it adds little. "
+                                      "Put the body down on another side, edge or corner and press Enter.",
+                                      apart, steps_[i].pose));
+    }
+    finish_step(std::move(samples), mean, std::nullopt, accel_mean);
+}
+
 // Enter while a step is under way: what it is waiting for, and how much is left.
 void Procedure::say_what_is_left() {
     const std::string face = std::string(face_name(step().face));
     switch (phase_) {
         case Phase::Settling:
-            return notify(Notice::Kind::Nothing, "Waiting for the brick to rest: it is measured by itself once it "
-                                                 "is still, no need to press Enter again.");
+            return notify(Notice::Kind::Nothing,
+                          fmt::format("Waiting for the {} to rest: it is measured by itself once it is still, no need "
+                                      "to press Enter again.",
+                                      step().pose ? "body" : "brick"));
         case Phase::Measuring:
+            if (step().pose)
+                return notify(Notice::Kind::Nothing, fmt::format("Measuring: {} of {} readings taken; hold the body "
+                                                                 "still in pose {}.",
+                                                                 measuring_.size(), readings_to_measure(), step().pose));
             return notify(Notice::Kind::Nothing,
                           fmt::format("Measuring: {} of {} readings taken; hold the brick still on face {}.",
                                       measuring_.size(), options_.samples_per_position, face));
@@ -383,7 +440,8 @@ std::optional<std::size_t> Procedure::earlier_face_near(const Eigen::Vector3d& c
 }
 
 void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
-                            const std::optional<Eigen::Vector3d>& face_centre) {
+                            const std::optional<Eigen::Vector3d>& face_centre,
+                            const std::optional<Eigen::Vector3d>& accel_mean) {
     const Face face = step().face;
     if (face_centre) {
         if (const auto twin_step = earlier_face_near(*face_centre)) {
@@ -406,12 +464,20 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
     if (done.free_rotation) {
         message = fmt::format("Free rotation done: {} readings, {:.0f} % of the direction sphere covered, {} rejected.",
                               samples.size(), 100.0 * free_coverage(), free_rejected());
+    } else if (done.pose) {
+        std::vector<Eigen::Vector3d> means{*accel_mean};
+        for (const auto& taken : taken_)
+            if (taken.accel_mean) means.push_back(*taken.accel_mean);
+        const std::string missing = gravity_coverage(means).missing_words();
+        message = fmt::format("Pose {} taken. {}", done.pose,
+                              missing.empty() ? std::string("Every side and enough corners are seen.")
+                                              : fmt::format("Gravity still to see: {}.", missing));
     } else if (done.whole_turn) {
         message = fmt::format("Face {} done.", face_name(done.face));
     } else {
         message = fmt::format("Face {}, position {} taken.", face_name(done.face), done.position == 0 ? "0" : "180");
     }
-    taken_.push_back({std::move(samples), mean, face_centre});
+    taken_.push_back({std::move(samples), mean, face_centre, accel_mean});
     suspect_face_step_.reset();
     ++current_;
     notify(Notice::Kind::Taken, std::move(message));
@@ -443,7 +509,8 @@ void Procedure::redo() {
 std::size_t Procedure::first_step_of_face(std::size_t step_index) const {
     // The free rotation is a group of its own, though its unused face is +z like the first face's.
     const auto same_group = [this](std::size_t a, std::size_t b) {
-        return steps_[a].face == steps_[b].face && steps_[a].free_rotation == steps_[b].free_rotation;
+        return steps_[a].face == steps_[b].face && steps_[a].free_rotation == steps_[b].free_rotation &&
+               steps_[a].pose == steps_[b].pose;
     };
     while (step_index > 0 && same_group(step_index - 1, step_index)) --step_index;
     return step_index;
@@ -468,13 +535,12 @@ void Procedure::back() {
     }
     go_to(target);
     notify(Notice::Kind::Back, step().free_rotation ? std::string("Back to the free rotation.")
+                               : step().pose        ? fmt::format("Back to pose {}.", step().pose)
                                                     : fmt::format("Back to face {}.", face_name(step().face)));
 }
 
 double Procedure::progress() const {
-    if (phase_ == Phase::Measuring) {
-        return static_cast<double>(measuring_.size()) / options_.samples_per_position;
-    }
+    if (phase_ == Phase::Measuring) return static_cast<double>(measuring_.size()) / readings_to_measure();
     if (phase_ == Phase::Turning) return std::min(1.0, turn().fraction() / options_.coverage_target);
     if (phase_ == Phase::Rotating) return std::min(1.0, free_coverage() / options_.free_coverage_target);
     return 0.0;

@@ -87,7 +87,7 @@ std::string estimate_reason(const Calibration& cal) {
     if (!parts.known)
         return fmt::format("The calibration expects {} degrees of heading error (RMS over level headings).", total);
     // The free rotation has no faces to disagree.
-    const std::string faces = cal.method == CalibrationMethod::Ellipsoid
+    const std::string faces = cal.method == CalibrationMethod::Ellipsoid || cal.method == CalibrationMethod::Gravity
                                   ? std::string()
                                   : fmt::format(", {} from the faces' circles disagreeing",
                                                 format_heading_error(parts.faces_deg));
@@ -238,7 +238,8 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
     } else {
         out += fmt::format("Field:         {:.2f} uT (no gravity reference: the vertical is unknown)\n", q.mean_field_ut);
     }
-    if (cal.method == CalibrationMethod::Ellipsoid || cal.method == CalibrationMethod::Hybrid) {
+    if (cal.method == CalibrationMethod::Ellipsoid || cal.method == CalibrationMethod::Hybrid ||
+        cal.method == CalibrationMethod::Gravity) {
         // The parts are known only to the fit that made the calibration, not to its file.
         const Quality::EstimateParts& parts = q.estimate_parts;
         out += fmt::format("Coverage:      {:.0f} % of the direction sphere, {} readings rejected{}\n",
@@ -253,6 +254,12 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
                            "{:.2f} deg)\n",
                            mount_angle_deg(q), r[0], r[1], r[2]);
     }
+    if (cal.method == CalibrationMethod::Gravity) {
+        const auto& r = q.mount_rotation_deg;
+        out += fmt::format("Mounting:      the magnetometer is turned {:.2f} deg against the accelerometer, whose axes "
+                           "are the body's (rotation vector {:.2f} {:.2f} {:.2f} deg)\n",
+                           mount_angle_deg(q), r[0], r[1], r[2]);
+    }
     out += fmt::format("Field spread:  {:.2f} %   noise {:.3f} uT   axes at {:.2f} / {:.2f} / {:.2f} deg\n",
                        q.field_spread_percent, q.noise_ut, q.axis_angles_deg[0], q.axis_angles_deg[1],
                        q.axis_angles_deg[2]);
@@ -264,6 +271,17 @@ std::string format_report(const Calibration& cal, const Verdict& verdict) {
 }
 
 std::string calibrate_accelerometer(std::span<const AccelPose> poses, AccelModel model, Calibration& cal) {
+    if (cal.method == CalibrationMethod::Gravity && cal.accel) {
+        // The fit made it from the still poses: the body frame is the accelerometer's.
+        cal.accel->model = model;
+        std::string words = fmt::format("Accelerometer: {} calibrated from the still poses: expected tilt error "
+                                        "{:.2f} deg; its axes are the body's (x forward).\n",
+                                        accel_name(model), cal.accel->expected_tilt_error_deg);
+        // cal.matrix turns the magnetometer's readings into the accelerometer's frame.
+        if (const std::string mount = accel_mount_in_words(cal.matrix.transpose()); !mount.empty())
+            words += fmt::format("Accelerometer mount: {}; measured here, and corrected by this calibration.\n", mount);
+        return words;
+    }
     try {
         AccelFit fit = fit_six_position(poses);
         fit.calibration.model = model;

@@ -107,6 +107,19 @@ std::string brick_picture(Face up) {
         label);
 }
 
+// A gravity pose: the first six suggest a side each, the rest any direction between sides.
+std::string pose_prompt(const Step& step, std::size_t index, std::size_t total) {
+    const std::string where =
+        step.pose <= 6 ? fmt::format("with its {} side up", to_upper(face_name(step.face)))
+                       : std::string("tipped onto an edge or a corner (two or three sides up at once), a direction "
+                                     "no pose has had");
+    return fmt::format("\nStep {} of {}: still pose {}\n"
+                       "Put the body down {}, propped so it cannot move (any heading), hands off, and press Enter. "
+                       "Hold still for a few seconds while it is measured. No square brick is needed: the "
+                       "accelerometer measures which way is up.\n",
+                       index + 1, total, step.pose, where);
+}
+
 std::string step_prompt(const Step& step, std::size_t index, std::size_t total, bool can_finish) {
     if (step.free_rotation) {
         return fmt::format(
@@ -117,6 +130,7 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total, 
             "towards the empty ones. It ends by itself when the sphere is covered and the fit is good.\n",
             index + 1, total);
     }
+    if (step.pose) return pose_prompt(step, index, total);
     const std::string face = to_upper(face_name(step.face));
     std::string text = fmt::format("\nStep {} of {}: face {} up", index + 1, total, face);
     if (step.whole_turn) {

@@ -54,6 +54,14 @@ std::vector<std::string> accel_chip_names() {
 // calibrate makes it; the words for the report ("" when not asked for). Its model must be
 // given: a calibration names the chip it belongs to, and the daemon uses it only for that chip.
 std::string fit_accelerometer(const FitArguments& args, const Samples& samples, Calibration& cal) {
+    if (cal.method == CalibrationMethod::Gravity) {
+        // Its body frame is the accelerometer's: the calibration is nothing without it.
+        if (args.accel_chip.empty())
+            throw Error(fmt::format("{}: the gravity method calibrates the accelerometer too, and a calibration names "
+                                    "the accelerometer it belongs to: give --accel-chip ({})",
+                                    args.input, known_accel_names()));
+        return calibrate_accelerometer({}, parse_accel_name(args.accel_chip).value(), cal);
+    }
     const bool has_readings =
         std::any_of(samples.begin(), samples.end(), [](const Sample& s) { return s.accel_g.has_value(); });
     if (args.accel_chip.empty()) {
@@ -92,9 +100,10 @@ void print_calibration(const Calibration& cal, const std::string& input, std::FI
                format_fixed(q.noise_ut, 3));
     fmt::print(out, "           coverage {} % of the direction sphere, {} readings rejected, expected heading error {} deg\n",
                format_fixed(q.coverage_percent, 0), q.rejected_count, format_fixed(q.expected_heading_error_deg, 3));
-    if (cal.method == CalibrationMethod::Hybrid) {
-        fmt::print(out, "           mounting rotation {} deg (rotation vector, sensor against the body)\n",
-                   format_fixed(mount_angle_deg(q), 3));
+    if (cal.method == CalibrationMethod::Hybrid || cal.method == CalibrationMethod::Gravity) {
+        fmt::print(out, "           mounting rotation {} deg (rotation vector, sensor against the {})\n",
+                   format_fixed(mount_angle_deg(q), 3),
+                   cal.method == CalibrationMethod::Gravity ? "accelerometer" : "body");
     }
     // The same verdict as calibrate's: a fit from a file is no more trusted than one made live.
     const Verdict verdict = judge_calibration(cal);
@@ -158,10 +167,12 @@ void run_fit(const FitArguments& args) {
 void add_fit_command(CLI::App& app) {
     auto args = std::make_shared<FitArguments>();
     CLI::App* command = app.add_subcommand(
-        "fit", "Fit a calibration to samples (CSV: x,y,z[,face[,turn]][,ax,ay,az]) and write the calibration file");
+        "fit", "Fit a calibration to samples (CSV: x,y,z[,face[,turn]][,ax,ay,az][,pose]) and write the calibration file");
     command->add_option("--method", args->method,
                         "seed (the paper's method), six-face (the faces), ellipsoid (free rotation: rows with no "
-                        "face), hybrid (both kinds of rows), or auto (the best the rows support, and why)")
+                        "face), hybrid (both kinds of rows), gravity (free rows and still poses with accelerometer "
+                        "readings: the pose column, no brick; needs --accel-chip), or auto (the best the rows "
+                        "support, and why)")
         ->required()
         ->check(CLI::IsMember(fit_method_names()));
     command->add_option("--input", args->input, "sample CSV (raw counts, face, turn)")->required();

@@ -31,6 +31,8 @@ constexpr double kMaxAxisScale = 1.5;
 // A pose whose corrected magnitude is this far from 1 g was not still while it was read (the
 // chip's own limits leave under 5 mg: nonlinearity 0.5 %, a mean's noise well under 1 mg).
 constexpr double kMaxPoseResidualG = 0.03;
+// A pose whose leverage is above this is not judged by the others (they barely predict it).
+constexpr double kMaxJudgedLeverage = 0.95;
 // The noise of a pose's mean assumed when the poses are too few to show it (100 readings of an
 // MPU6050 at 3.3 mg each).
 constexpr double kAssumedPoseNoiseG = 0.0003;
@@ -236,21 +238,31 @@ AccelFit fit_accel_poses(std::span<const Eigen::Vector3d> mean_raw_g) {
     AccelFit result;
     result.calibration.matrix = s;
     result.calibration.offset_g = fit.parameters.head<3>();
-    double sum_sq = 0.0, worst = -1.0;
+    const LeastSquaresProblem problem = magnitude_problem(a, layout);
+    Eigen::VectorXd residuals;
+    Jacobian jacobian;
+    problem.evaluate(fit.parameters, residuals, &jacobian);
+    result.rms_residual_g = std::sqrt(residuals.squaredNorm() / n);
+    // Each pose judged by the fit of the others (its leave-one-out residual r / (1 - h), h its
+    // leverage): a pose read while the body moved pulls the fit towards itself, and its own
+    // residual alone hides it. A pose the others cannot predict (h near 1) cannot be judged.
+    const Eigen::MatrixXd covariance = fit.normal.inverse();
+    double worst = -1.0;
     int worst_pose = 0;
     for (int i = 0; i < n; ++i) {
-        const double off = std::abs(apply_accel_calibration(result.calibration, a[static_cast<std::size_t>(i)]).norm() - 1.0);
-        sum_sq += off * off;
+        const double leverage = jacobian.row(i).dot(covariance * jacobian.row(i).transpose());
+        if (!(leverage < kMaxJudgedLeverage)) continue;
+        const double off = std::abs(residuals[i]) / (1.0 - leverage);
         if (off > worst) {
             worst = off;
             worst_pose = i;
         }
     }
-    result.rms_residual_g = std::sqrt(sum_sq / n);
     if (worst > kMaxPoseResidualG)
-        throw FitError(fmt::format("accelerometer pose {} reads {:.3f} g off the others' calibration (at most {:.3f}): "
-                                   "the body moved while it was read; take it again",
+        throw FitError(fmt::format("accelerometer pose {} reads {:.3f} g off what the other poses' calibration expects "
+                                   "(at most {:.3f}): the body moved while it was read; take it again",
                                    worst_pose + 1, worst, kMaxPoseResidualG));
+    const double sum_sq = residuals.squaredNorm();
     // The noise from what the parameters leave over; with no pose over, the assumed noise.
     const int spare = n - layout.size();
     const double sigma = spare > 0 ? std::max(std::sqrt(sum_sq / spare), kAssumedPoseNoiseG) : kAssumedPoseNoiseG;

@@ -268,5 +268,36 @@ TEST(SampleCsv, FixtureFileParses) {
     EXPECT_EQ(csv.saturated_rows_skipped, 1);
 }
 
+
+// The gravity method's still poses: a pose number on rows with no face and an accelerometer
+// reading; written back only when some row has one.
+TEST(SampleCsv, PoseColumnNumbersStillPosesAndRoundTrips) {
+    const SampleCsv csv = parse_sample_csv("x,y,z,face,ax,ay,az,pose\n1,2,3,,0,0,1,1\n4,5,6,,0,0,1,\n7,8,9,,1,0,0,12\n",
+                                           "samples.csv");
+    ASSERT_EQ(csv.samples.size(), 3u);
+    EXPECT_EQ(csv.samples[0].pose, 1);
+    EXPECT_FALSE(csv.samples[1].pose.has_value());
+    EXPECT_EQ(csv.samples[2].pose, 12);
+    const std::string text = format_sample_csv(csv.samples);
+    EXPECT_THAT(text, HasSubstr("x,y,z,face,turn,ax,ay,az,pose\n1,2,3,,,0,0,1,1\n4,5,6,,,0,0,1,\n"));
+    EXPECT_EQ(parse_sample_csv(text, "again.csv").samples[2].pose, 12);
+    Samples no_pose = csv.samples;
+    for (auto& sample : no_pose) sample.pose.reset();
+    EXPECT_THAT(format_sample_csv(no_pose), ::testing::Not(HasSubstr("pose")));
+}
+
+TEST(SampleCsv, PoseColumnRefusesWhatIsNotAPose) {
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,pose\n1,2,3,0,0,1,1.5\n"),
+                HasSubstr("samples.csv:2: column pose: '1.5' is not a pose number (a whole number 1..10000)"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,pose\n1,2,3,0,0,1,0\n"), HasSubstr("'0' is not a pose number"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,pose\n1,2,3,0,0,1,two\n"), HasSubstr("column pose: 'two'"));
+    EXPECT_THAT(csv_error_of("x,y,z,face,ax,ay,az,pose\n1,2,3,+z,0,0,1,1\n"),
+                HasSubstr("column pose: a pose is given on a face row"));
+    EXPECT_THAT(csv_error_of("x,y,z,pose\n1,2,3,1\n"),
+                HasSubstr("column pose: a pose is given without an accelerometer reading"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,pose\n1,2,3,,,,1\n"),
+                HasSubstr("column pose: a pose is given without an accelerometer reading"));
+}
+
 }  // namespace
 }  // namespace magcald

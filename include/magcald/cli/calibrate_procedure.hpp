@@ -11,6 +11,7 @@
 
 #include "magcald/core/accel_calibration.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/fit_gravity.hpp"
 #include "magcald/core/samples.hpp"
 #include "magcald/core/sphere_coverage.hpp"
 #include "magcald/core/stillness.hpp"
@@ -44,6 +45,10 @@ struct ProcedureOptions {
     std::optional<CalibrationMethod> method = CalibrationMethod::SixFace;
     int samples_per_position = 100;          // readings averaged at a seed position; at least
                                              // this many in a whole turn too
+    // Readings averaged at a gravity pose: the accelerometer's noise averages down with them
+    // (bench/tilt_benchmark.cpp: 300, as many as a hybrid's whole turn, match its accuracy).
+    int readings_per_pose = 300;
+    int gravity_poses = 12;                  // kRecommendedGravityPoses
     // The window, its spread and the drift its mean may show (stillness.hpp); the drift span
     // is always a measurement's length (samples_per_position).
     StillnessOptions stillness{};
@@ -82,6 +87,10 @@ struct Step {
     int position;  // 0 or 1 (seed: 0 / 180 degrees); always 0 for a whole turn
     bool whole_turn;
     bool free_rotation;  // turned in every direction, no face down
+    // The gravity method's still pose (1, 2, ...): the body held still with any side up, its
+    // readings averaged like a seed position; 0 for every other step. `face` is then only the
+    // side the prompt suggests (the first six poses), the readings name none.
+    int pose;
     std::optional<double> turn_deg() const;  // 0 / 180, empty for a whole turn
 };
 
@@ -145,12 +154,15 @@ public:
     // the six-position calibration's data (empty without an accelerometer). accel_poses_of
     // the samples, so `magcald fit` finds the same in a --record file.
     std::vector<AccelPose> accel_poses() const;
+    // The gravity directions the poses taken so far have shown (the accelerometer's means).
+    GravityCoverage gravity_coverage_so_far() const;
 
 private:
     struct TakenStep {
         Samples samples;
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
         std::optional<Eigen::Vector3d> face_centre;  // set on a face's last step
+        std::optional<Eigen::Vector3d> accel_mean;   // a gravity pose's accelerometer mean (raw g)
     };
 
     double counts_from_ut(double ut) const { return ut * options_.gain_lsb_per_gauss / 100.0; }
@@ -163,6 +175,9 @@ private:
     void start_step();
     void begin_measuring();
     void feed_measuring(const RawReading& reading);
+    Sample sample_of(const RawReading& reading) const;
+    int readings_to_measure() const;
+    void finish_pose(Samples samples, const Eigen::Vector3d& mean);
     void feed_turning(const RawReading& reading);
     void say_what_is_left();
     void feed_rotating(const RawReading& reading);
@@ -171,7 +186,8 @@ private:
     bool free_good_enough() const;
     void finish_free(bool asked);
     void finish_step(Samples samples, const Eigen::Vector3d& mean,
-                     const std::optional<Eigen::Vector3d>& face_centre);
+                     const std::optional<Eigen::Vector3d>& face_centre,
+                     const std::optional<Eigen::Vector3d>& accel_mean = std::nullopt);
     void reject(Notice::Kind kind, std::string message);
     void check_face_axis();
     void reject_wrong_face(int up_axis);

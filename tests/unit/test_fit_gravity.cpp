@@ -1,0 +1,327 @@
+// The gravity method (no brick): the accelerometer from still poses, the magnetometer's
+// ellipsoid and the rotation between them, against simulated sensors whose truth is known:
+// the magnetometer of the calibration benchmark's error budget and an MPU6050-like
+// accelerometer raw = K f + o, turned against the magnetometer.
+#include "magcald/core/error.hpp"
+#include "magcald/core/fit.hpp"
+#include "magcald/core/fit_auto.hpp"
+#include "magcald/core/fit_gravity.hpp"
+#include "magcald/core/sample_csv.hpp"
+#include "magcald/core/tilt.hpp"
+#include "magcald/core/units.hpp"
+#include "magcald/sim/sensor_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+using namespace magcald;
+
+namespace {
+// Named apart from the other unit tests' helpers (unity units).
+namespace gravity_test {
+
+double uniform(std::mt19937_64& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
+
+Eigen::Vector3d random_unit(std::mt19937_64& rng) {
+    std::normal_distribution<double> normal(0.0, 1.0);
+    return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+}
+
+// raw_g = K f_body + o: scale and cross-axis errors, turned `misalignment` against the body.
+struct TrueAccel {
+    Eigen::Matrix3d k;
+    Eigen::Vector3d o;
+    Eigen::Vector3d raw(const Eigen::Vector3d& f_body) const { return k * f_body + o; }
+    // The frame the method defines: x along the sensitivity of the chip's x axis, y in the
+    // plane of its x and y axes (body -> that frame).
+    Eigen::Matrix3d frame() const {
+        const Eigen::Vector3d e1 = k.row(0).transpose().normalized();
+        const Eigen::Vector3d r1 = k.row(1).transpose();
+        const Eigen::Vector3d e2 = (r1 - r1.dot(e1) * e1).normalized();
+        Eigen::Matrix3d g;
+        g << e1.transpose(), e2.transpose(), e1.cross(e2).transpose();
+        return g;
+    }
+};
+
+TrueAccel random_accel(std::mt19937_64& rng, const Eigen::Matrix3d& turn = Eigen::Matrix3d::Identity()) {
+    Eigen::Matrix3d k = Eigen::Matrix3d::Identity();
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) k(r, c) += r == c ? uniform(rng, -0.03, 0.03) : uniform(rng, -0.02, 0.02);
+    const Eigen::Matrix3d misalignment(Eigen::AngleAxisd(uniform(rng, 1.0, 2.0) * kDegToRad, random_unit(rng)));
+    return {k * misalignment * turn,
+            Eigen::Vector3d(uniform(rng, -0.05, 0.05), uniform(rng, -0.05, 0.05), uniform(rng, -0.08, 0.08))};
+}
+
+// Gravity's direction in the body for the twelve poses calibrate asks for: the six sides, then
+// six corners; each tipped up to 10 degrees off.
+std::vector<Eigen::Vector3d> twelve_ups(std::mt19937_64& rng, int count = 12) {
+    const std::array<Eigen::Vector3d, 12> ideal{
+        Eigen::Vector3d::UnitX(),   -Eigen::Vector3d::UnitX(),   Eigen::Vector3d::UnitY(),
+        -Eigen::Vector3d::UnitY(),  Eigen::Vector3d::UnitZ(),    -Eigen::Vector3d::UnitZ(),
+        Eigen::Vector3d(1, 1, 1),   Eigen::Vector3d(-1, -1, 1),  Eigen::Vector3d(-1, 1, 1),
+        Eigen::Vector3d(1, -1, -1), Eigen::Vector3d(-1, 1, -1),  Eigen::Vector3d(1, 1, -1)};
+    std::vector<Eigen::Vector3d> ups;
+    for (int i = 0; i < count; ++i) {
+        const Eigen::Vector3d u = ideal[static_cast<std::size_t>(i)].normalized();
+        const Eigen::Vector3d across = random_unit(rng).cross(u).normalized();
+        ups.push_back(Eigen::AngleAxisd(uniform(rng, 0.0, 10.0) * kDegToRad, across) * u);
+    }
+    return ups;
+}
+
+// The body's orientation with `up` (body frame) pointing up and a random heading.
+Eigen::Quaterniond pose_with_up(const Eigen::Vector3d& up, std::mt19937_64& rng) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(uniform(rng, -180.0, 180.0) * kDegToRad, Eigen::Vector3d::UnitZ())) *
+           Eigen::Quaterniond::FromTwoVectors(up, Eigen::Vector3d::UnitZ());
+}
+
+Eigen::Quaterniond random_orientation(std::mt19937_64& rng) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(uniform(rng, 0.0, 2.0 * M_PI), random_unit(rng)));
+}
+
+constexpr double kGain = 1090.0;
+
+struct Rig {
+    sim::SensorModel mag;
+    TrueAccel accel;
+};
+
+Rig make_rig(std::uint64_t seed, const Eigen::Matrix3d& accel_turn = Eigen::Matrix3d::Identity()) {
+    std::mt19937_64 rng(seed);
+    sim::SensorModel mag(sim::WorldField{50.0, 65.0}, sim::random_sensor(sim::RandomSensorSpec{}, rng), kGain, rng());
+    return {std::move(mag), random_accel(rng, accel_turn)};
+}
+
+// A free rotation of 600 readings, then the poses (`readings` each, noise-free accelerometer).
+Samples record(Rig& rig, const std::vector<Eigen::Vector3d>& ups, std::mt19937_64& rng, int readings = 20) {
+    Samples rows;
+    for (int i = 0; i < 600; ++i) {
+        rig.mag.set_orientation(random_orientation(rng));
+        rows.push_back({rig.mag.sample_counts(), std::nullopt, std::nullopt});
+    }
+    for (std::size_t p = 0; p < ups.size(); ++p) {
+        const Eigen::Quaterniond q = pose_with_up(ups[p], rng);
+        rig.mag.set_orientation(q);
+        for (int i = 0; i < readings; ++i) {
+            Sample s{rig.mag.sample_counts(), std::nullopt, std::nullopt, rig.accel.raw(q.conjugate() * Eigen::Vector3d::UnitZ())};
+            s.pose = static_cast<int>(p) + 1;
+            rows.push_back(s);
+        }
+    }
+    return rows;
+}
+
+std::vector<Eigen::Vector3d> pose_means(const TrueAccel& accel, const std::vector<Eigen::Vector3d>& ups) {
+    std::vector<Eigen::Vector3d> means;
+    for (const auto& up : ups) means.push_back(accel.raw(up));
+    return means;
+}
+
+template <typename Fit>
+std::string refusal(Fit&& fit) {
+    try {
+        fit();
+    } catch (const FitError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+// RMS heading error over tilted poses (pitch and roll up to 45 degrees), in the accelerometer's
+// frame, from the exact field and gravity there as the truth.
+double tilted_heading_rms_deg(const Calibration& cal, Rig& rig, std::mt19937_64& rng) {
+    const Eigen::Matrix3d body_to_frame = rig.accel.frame();
+    const Eigen::Vector3d world_field = rig.mag.field().vector_ut();
+    double sum_sq = 0.0;
+    int n = 0;
+    for (int i = 0; i < 200; ++i) {
+        const Eigen::Quaterniond q =
+            sim::euler_orientation(uniform(rng, -45.0, 45.0), uniform(rng, -45.0, 45.0), uniform(rng, 0.0, 360.0));
+        rig.mag.set_orientation(q);
+        const Eigen::Matrix3d world_to_frame = body_to_frame * q.conjugate().toRotationMatrix();
+        const double truth =
+            *tilt_compensated_heading(world_to_frame * world_field, world_to_frame * Eigen::Vector3d::UnitZ()).heading_deg;
+        const Eigen::Vector3d field = apply_calibration(cal, counts_to_microtesla(rig.mag.ideal_counts(), kGain));
+        const Eigen::Vector3d force = apply_accel_calibration(*cal.accel, rig.accel.raw(q.conjugate() * Eigen::Vector3d::UnitZ()));
+        const double error = std::remainder(tilt_compensated_heading(field, force).heading_deg.value_or(1e9) - truth, 360.0);
+        sum_sq += error * error;
+        ++n;
+    }
+    return std::sqrt(sum_sq / n);
+}
+
+}  // namespace gravity_test
+}  // namespace
+
+using namespace gravity_test;
+
+TEST(AccelPoses, TwelvePosesRecoverTheChipInItsOwnFrameWithALowerTriangularMatrix) {
+    std::mt19937_64 rng(1);
+    for (int trial = 0; trial < 20; ++trial) {
+        const TrueAccel accel = random_accel(rng);
+        const std::vector<Eigen::Vector3d> ups = twelve_ups(rng);
+        const AccelFit fit = fit_accel_poses(pose_means(accel, ups));
+        const Eigen::Matrix3d& s = fit.calibration.matrix;
+        EXPECT_EQ(s(0, 1), 0.0);
+        EXPECT_EQ(s(0, 2), 0.0);
+        EXPECT_EQ(s(1, 2), 0.0);
+        EXPECT_LT((fit.calibration.offset_g - accel.o).norm(), 1e-6) << "trial " << trial;
+        // Every direction comes out as the truth seen in the chip's own frame.
+        for (int i = 0; i < 50; ++i) {
+            const Eigen::Vector3d f = random_unit(rng);
+            EXPECT_LT((apply_accel_calibration(fit.calibration, accel.raw(f)) - accel.frame() * f).norm(), 1e-6);
+        }
+        EXPECT_LT(fit.rms_residual_g, 1e-9);
+        EXPECT_GT(fit.calibration.expected_tilt_error_deg, 0.0) << "the assumed noise of a pose's mean";
+        EXPECT_LT(fit.calibration.expected_tilt_error_deg, 0.1);
+    }
+}
+
+TEST(AccelPoses, SixToNinePosesFitOffsetAndScaleOnly) {
+    std::mt19937_64 rng(2);
+    TrueAccel accel{Eigen::Vector3d(1.02, 0.97, 1.01).asDiagonal(), Eigen::Vector3d(0.03, -0.04, 0.07)};
+    const AccelFit fit = fit_accel_poses(pose_means(accel, twelve_ups(rng, 8)));
+    EXPECT_TRUE(fit.calibration.matrix.isDiagonal());
+    EXPECT_LT((fit.calibration.offset_g - accel.o).norm(), 1e-6);
+    EXPECT_LT((fit.calibration.matrix * accel.k - Eigen::Matrix3d::Identity()).norm(), 1e-6);
+}
+
+TEST(AccelPoses, RefusesTooFewPosesPosesOnOneSideAndAPoseThatMoved) {
+    std::mt19937_64 rng(3);
+    const TrueAccel accel = random_accel(rng);
+    const std::vector<Eigen::Vector3d> ups = twelve_ups(rng);
+    EXPECT_NE(refusal([&] { (void)fit_accel_poses(pose_means(accel, {ups.begin(), ups.begin() + 5})); })
+                  .find("5 still poses are too few for the accelerometer: at least 6"),
+              std::string::npos);
+
+    // Twelve poses, all within 30 degrees of +z up: the fit is free, and the message says which
+    // sides are missing.
+    std::vector<Eigen::Vector3d> top;
+    for (int i = 0; i < 12; ++i)
+        top.push_back(Eigen::AngleAxisd(30.0 * kDegToRad, Eigen::Vector3d(std::cos(i), std::sin(i), 0)) * Eigen::Vector3d::UnitZ());
+    const std::string one_side = refusal([&] { (void)fit_accel_poses(pose_means(accel, top)); });
+    EXPECT_NE(one_side.find("leave the accelerometer's calibration free"), std::string::npos) << one_side;
+    EXPECT_NE(one_side.find("add poses with +x up, -x up, +y up, -y up and -z up"), std::string::npos) << one_side;
+
+    // Pose 4 read while the body was pushed: 1.1 g along its up.
+    std::vector<Eigen::Vector3d> means = pose_means(accel, ups);
+    means[3] = accel.raw(1.1 * ups[3]);
+    const std::string moved = refusal([&] { (void)fit_accel_poses(means); });
+    EXPECT_NE(moved.find("accelerometer pose 4 reads"), std::string::npos) << "[" << moved << "]";
+    EXPECT_NE(moved.find("the body moved while it was read"), std::string::npos) << moved;
+
+    means = pose_means(accel, ups);
+    means[6] = Eigen::Vector3d(0.0, 0.0, 9.81);  // m/s^2, not g
+    EXPECT_NE(refusal([&] { (void)fit_accel_poses(means); }).find("accelerometer pose 7: the mean reading is 9.810 g"),
+              std::string::npos);
+}
+
+TEST(GravityCoverage, NamesTheSidesAndCornersStillMissing) {
+    std::vector<Eigen::Vector3d> seen{Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ(), Eigen::Vector3d(0.9, 0.1, 0.2)};
+    GravityCoverage coverage = gravity_coverage(seen);
+    EXPECT_FALSE(coverage.complete());
+    EXPECT_EQ(coverage.missing_words(), "-x up, +y up, -y up and 2 corners (three sides equally up)");
+    seen.push_back(-Eigen::Vector3d::UnitX());
+    seen.push_back(Eigen::Vector3d::UnitY());
+    seen.push_back(-Eigen::Vector3d::UnitY());
+    seen.push_back(Eigen::Vector3d(1, 1, 1));
+    EXPECT_EQ(gravity_coverage(seen).missing_words(), "1 corner (three sides equally up)");
+    seen.push_back(Eigen::Vector3d(-1, 1, -1.2));
+    coverage = gravity_coverage(seen);
+    EXPECT_TRUE(coverage.complete());
+    EXPECT_EQ(coverage.corners, 2);
+    EXPECT_EQ(coverage.missing_words(), "");
+}
+
+TEST(FitGravity, WithoutABrickTheTiltedHeadingIsRightInTheAccelerometersFrame) {
+    for (std::uint64_t seed : {11u, 12u, 13u}) {
+        Rig rig = make_rig(seed);
+        std::mt19937_64 rng(seed * 7);
+        const Samples rows = record(rig, twelve_ups(rng), rng);
+        const Calibration cal = fit(CalibrationMethod::Gravity, rows);
+        EXPECT_EQ(cal.method, CalibrationMethod::Gravity);
+        ASSERT_TRUE(cal.accel.has_value());
+        EXPECT_FALSE(cal.accel->model.has_value()) << "the caller names the chip";
+        const Calibration raw_accel = [&] {
+            Calibration c = cal;
+            c.accel = AccelCalibration{};  // the hobby examples: the accelerometer as it reads
+            return c;
+        }();
+        const double rms = tilted_heading_rms_deg(cal, rig, rng);
+        EXPECT_LT(rms, 0.3) << "seed " << seed;
+        EXPECT_GT(tilted_heading_rms_deg(raw_accel, rig, rng), 5.0 * rms) << "and the accelerometer's own fit matters";
+        EXPECT_GT(cal.quality.expected_heading_error_deg, 0.0);
+        EXPECT_LT(cal.quality.vertical_field_ut, -40.0) << "the field dips down at 65 degrees: V = -45 uT";
+        EXPECT_GT(cal.quality.vertical_field_ut, -50.0);
+    }
+}
+
+TEST(FitGravity, FindsAMagnetometerTurnedAQuarterAgainstTheAccelerometerAndCorrectsIt) {
+    const Eigen::Matrix3d quarter(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+    Rig rig = make_rig(21, quarter);
+    std::mt19937_64 rng(5);
+    const Calibration cal = fit(CalibrationMethod::Gravity, record(rig, twelve_ups(rng), rng));
+    EXPECT_NEAR(std::sqrt(cal.quality.mount_rotation_deg[0] * cal.quality.mount_rotation_deg[0] +
+                          cal.quality.mount_rotation_deg[1] * cal.quality.mount_rotation_deg[1] +
+                          cal.quality.mount_rotation_deg[2] * cal.quality.mount_rotation_deg[2]),
+                90.0, 5.0);
+    EXPECT_LT(tilted_heading_rms_deg(cal, rig, rng), 0.3);
+}
+
+TEST(FitGravity, SaysWhichStageRefused) {
+    Rig rig = make_rig(31);
+    std::mt19937_64 rng(6);
+    Samples rows = record(rig, {}, rng);
+    EXPECT_NE(refusal([&] { (void)fit_gravity(rows); })
+                  .find("gravity, accelerometer stage: 0 still poses are too few for the accelerometer"),
+              std::string::npos);
+    // Poses without the free rotation: too few readings for the ellipsoid.
+    rows = record(rig, twelve_ups(rng), rng, 3);
+    rows.erase(rows.begin(), rows.begin() + 600);
+    EXPECT_NE(refusal([&] { (void)fit_gravity(rows); }).find("gravity, ellipsoid stage: 36 free-rotation readings are too few"),
+              std::string::npos);
+}
+
+TEST(FitGravity, StillPosesAreTheMeansOfTheirRowsAndFaceRowsAreNotPoses) {
+    Samples rows;
+    Sample a{Eigen::Vector3d(100, 0, 0), std::nullopt, std::nullopt, Eigen::Vector3d(0, 0, 1)};
+    a.pose = 2;
+    Sample b{Eigen::Vector3d(200, 0, 0), std::nullopt, std::nullopt, Eigen::Vector3d(0, 0, 0.98)};
+    b.pose = 2;
+    Sample c{Eigen::Vector3d(0, 50, 0), std::nullopt, std::nullopt, Eigen::Vector3d(1, 0, 0)};
+    c.pose = 1;
+    Sample no_accel{Eigen::Vector3d(9, 9, 9), std::nullopt, std::nullopt};
+    no_accel.pose = 1;
+    Sample face{Eigen::Vector3d(9, 9, 9), Face::PlusZ, std::nullopt, Eigen::Vector3d(0, 0, 1)};
+    face.pose = 1;
+    rows = {a, b, c, no_accel, face, {Eigen::Vector3d(1, 2, 3), std::nullopt, std::nullopt}};
+    const std::vector<StillPose> poses = still_poses_of(rows, 100.0);
+    ASSERT_EQ(poses.size(), 2u);
+    EXPECT_EQ(poses[0].number, 2);
+    EXPECT_EQ(poses[0].readings, 2);
+    EXPECT_TRUE(poses[0].mean_raw_ut.isApprox(Eigen::Vector3d(150, 0, 0)));  // counts at 100 LSB/G are uT
+    EXPECT_TRUE(poses[0].mean_raw_g.isApprox(Eigen::Vector3d(0, 0, 0.99)));
+    EXPECT_EQ(poses[1].number, 1);
+    EXPECT_EQ(poses[1].readings, 1);
+}
+
+TEST(FitGravity, AutoChoosesItForFreeRowsAndPosesAndTheCsvKeepsThePoses) {
+    Rig rig = make_rig(41);
+    std::mt19937_64 rng(8);
+    const Samples rows = record(rig, twelve_ups(rng), rng, 5);
+    const AutoFit chosen = fit_auto(rows);
+    EXPECT_EQ(chosen.method, CalibrationMethod::Gravity) << chosen.reason;
+    EXPECT_NE(chosen.reason.find("12 still poses"), std::string::npos) << chosen.reason;
+    // The record file round trip: the same poses, so the same calibration.
+    const SampleCsv again = parse_sample_csv(format_sample_csv(rows), "run.csv");
+    EXPECT_TRUE(fit_gravity(again.samples).matrix.isApprox(chosen.calibration.matrix, 1e-12));
+}
