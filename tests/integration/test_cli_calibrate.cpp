@@ -9,6 +9,7 @@
 #include "magcald/core/fit_ellipsoid.hpp"
 #include "magcald/core/sample_csv.hpp"
 #include "magcald/core/text.hpp"
+#include "magcald/core/tilt.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/demo_sim.hpp"
 #include "magcald/io/files.hpp"
@@ -996,6 +997,92 @@ TEST_F(CliTest, CalibrateOnAGy87NamesAnAccelerometerTurnedAQuarterAndCorrectsIt)
                                             std::numbers::pi);
     }
     EXPECT_LT(worst_deg, 0.1);
+}
+
+// Without a brick (--method gravity) on a GY-87: the free rotation, then twelve still poses the
+// simulated hands hold. The calibration's frame is the accelerometer's own (x along its x
+// axis' sensitivity, y in the plane of its x and y axes); in that frame the tilted heading,
+// from the demo's true field and gravity, is what the calibrated chips give.
+TEST_F(CliTest, CalibrateWithoutABrickOnAGy87GivesTheTiltedHeadingInTheAccelerometersFrame) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim:gy87", "--method", "gravity", "--samples",
+                                     "20", "--output", path("cal.conf"), "--record", path("run.csv"), "--bus",
+                                     "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=1", "MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(120));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    std::string said = result.out;
+    std::replace(said.begin(), said.end(), '\n', ' ');
+    EXPECT_NE(said.find("Accelerometer: MPU6050, calibrated from the still poses."), std::string::npos) << said;
+    EXPECT_NE(said.find("Step 13 of 13: still pose 12"), std::string::npos) << said;
+    EXPECT_NE(said.find("Every side and enough corners are seen."), std::string::npos) << said;
+    EXPECT_NE(said.find("Method gravity"), std::string::npos) << said;
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_EQ(cal.method, CalibrationMethod::Gravity);
+    ASSERT_TRUE(cal.accel.has_value());
+    EXPECT_EQ(cal.accel->model, AccelModel::Mpu6050);
+
+    // The truth: the demo's magnetometer and accelerometer (seed 1), noise-free.
+    io::DemoOptions options;
+    options.seed = 1;
+    auto mag = io::make_demo_sim(options);
+    const sim::AccelSensorModel accel = io::demo_accel_sensor(1);
+    const Eigen::Matrix3d sensing = accel.errors().scale * accel.errors().misalignment;  // body -> raw rows
+    const Eigen::Vector3d e1 = sensing.row(0).transpose().normalized();
+    const Eigen::Vector3d r1 = sensing.row(1).transpose();
+    const Eigen::Vector3d e2 = (r1 - r1.dot(e1) * e1).normalized();
+    Eigen::Matrix3d body_to_frame;
+    body_to_frame << e1.transpose(), e2.transpose(), e1.cross(e2).transpose();
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> angle(-45.0, 45.0), yaw(0.0, 360.0);
+    double sum_sq = 0.0, raw_sum_sq = 0.0;
+    for (int i = 0; i < 200; ++i) {
+        const Eigen::Quaterniond q = sim::euler_orientation(angle(rng), angle(rng), yaw(rng));
+        mag->model().set_orientation(q);
+        const Eigen::Matrix3d world_to_frame = body_to_frame * q.conjugate().toRotationMatrix();
+        const double truth = *tilt_compensated_heading(world_to_frame * mag->model().field().vector_ut(),
+                                                       world_to_frame * Eigen::Vector3d::UnitZ())
+                                  .heading_deg;
+        const Eigen::Vector3d field =
+            apply_calibration(cal, counts_to_microtesla(mag->model().ideal_counts(), mag->model().gain()));
+        const Eigen::Vector3d raw_g = accel.ideal_g(sim::specific_force_g(q));
+        const double error = std::remainder(
+            tilt_compensated_heading(field, apply_accel_calibration(*cal.accel, raw_g)).heading_deg.value_or(1e9) - truth,
+            360.0);
+        const double raw_error =
+            std::remainder(tilt_compensated_heading(field, raw_g).heading_deg.value_or(1e9) - truth, 360.0);
+        sum_sq += error * error;
+        raw_sum_sq += raw_error * raw_error;
+    }
+    const double rms = std::sqrt(sum_sq / 200), raw_rms = std::sqrt(raw_sum_sq / 200);
+    std::printf("gravity --yes run: tilted heading error %.3f deg RMS (uncalibrated accelerometer: %.3f)\n", rms, raw_rms);
+    EXPECT_LT(rms, 0.3);
+    EXPECT_GT(raw_rms, 5.0 * rms) << "the poses calibrated the accelerometer";
+
+    // The record refits to the same calibration, and only with the accelerometer named.
+    const ProcessResult unnamed =
+        run_magcald({"fit", "--method", "gravity", "--input", path("run.csv"), "--output", path("refit.conf")});
+    EXPECT_EQ(unnamed.exit_code, 1);
+    EXPECT_NE(unnamed.err.find("the gravity method calibrates the accelerometer too"), std::string::npos) << unnamed.err;
+    EXPECT_FALSE(std::filesystem::exists(path("refit.conf")));
+    const ProcessResult refit = run_magcald({"fit", "--method", "auto", "--accel-chip", "MPU6050", "--input",
+                                             path("run.csv"), "--output", path("refit.conf")});
+    ASSERT_EQ(refit.exit_code, 0) << refit.err;
+    EXPECT_NE(refit.out.find("auto chose gravity"), std::string::npos) << refit.out;
+    const Calibration again = io::load_calibration(path("refit.conf"));
+    EXPECT_EQ(again.method, CalibrationMethod::Gravity);
+    EXPECT_TRUE(again.matrix.isApprox(cal.matrix, 1e-9));
+    ASSERT_TRUE(again.accel.has_value());
+    EXPECT_TRUE(again.accel->matrix.isApprox(cal.accel->matrix, 1e-9));
+}
+
+// No accelerometer on the board: --method gravity says what it needs before asking anything.
+TEST_F(CliTest, CalibrateWithoutABrickRefusesABoardWithoutAnAccelerometer) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "gravity", "--output",
+                                     path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=1", "MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(30));
+    EXPECT_EQ(result.exit_code, 1);
+    EXPECT_NE(result.err.find("--method gravity needs an accelerometer"), std::string::npos) << result.err;
+    EXPECT_EQ(result.out.find("Step 1"), std::string::npos) << "nothing asked";
+    EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
 }
 
 }  // namespace
