@@ -274,8 +274,8 @@ Calibration fit_gravity(const Samples& samples, const FitOptions& options) {
     check_fit_samples(samples, options.gain_lsb_per_gauss);
     const double to_ut = 100.0 / options.gain_lsb_per_gauss;
     const std::vector<StillPose> poses = still_poses_of(samples, options.gain_lsb_per_gauss);
-    std::vector<Eigen::Vector3d> pose_g;
-    for (const StillPose& pose : poses) pose_g.push_back(pose.mean_raw_g);
+    std::vector<Eigen::Vector3d> pose_g(poses.size());
+    std::transform(poses.begin(), poses.end(), pose_g.begin(), [](const StillPose& pose) { return pose.mean_raw_g; });
     AccelFit accel;
     try {
         accel = fit_accel_poses(pose_g);

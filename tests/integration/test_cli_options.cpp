@@ -67,7 +67,7 @@ TEST(CliOptions, MissingValueIsNamed) {
 TEST(CliOptions, UnknownMethodListsTheChoices) {
     const ProcessResult r = run_magcald({"fit", "--method", "magneto", "--input", "i", "--output", "o"});
     EXPECT_EQ(r.exit_code, kUsageError);
-    EXPECT_THAT(r.err, HasSubstr("--method: magneto not in {seed,six-face,ellipsoid,hybrid,auto}"));
+    EXPECT_THAT(r.err, HasSubstr("--method: magneto not in {seed,six-face,ellipsoid,hybrid,gravity,auto}"));
 }
 
 TEST(CliOptions, GainMustBeSomeChipsGain) {

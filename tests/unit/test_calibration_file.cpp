@@ -196,7 +196,7 @@ TEST(CalibrationFile, BadGainMethodAndQualityAreRefused) {
     EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is not a plausible gain"));
     EXPECT_THAT(calibration_error_of(with_line("Method=", "Method=magneto")),
                 HasSubstr("cal.conf:3: Method: unknown method 'magneto' (expected one of identity, seed, six-face, "
-                          "ellipsoid, hybrid)"));
+                          "ellipsoid, hybrid, gravity)"));
     EXPECT_THAT(calibration_error_of(with_line("Samples=", "Samples=12.5")), HasSubstr("cal.conf:14: Samples: '12.5' is not a whole number"));
     EXPECT_THAT(calibration_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is negative"));
     EXPECT_THAT(calibration_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 190 90")),

@@ -17,7 +17,7 @@ TEST(Names, MethodNamesRoundTripAndTheFitMethodsExcludeIdentity) {
     EXPECT_EQ(method_name(CalibrationMethod::SixFace), "six-face");
     EXPECT_EQ(parse_method("Six-Face"), std::nullopt) << "method names are exact";
     EXPECT_EQ(parse_method("sixface"), std::nullopt);
-    EXPECT_EQ(method_names(fit_methods()), "seed, six-face, ellipsoid, hybrid");
+    EXPECT_EQ(method_names(fit_methods()), "seed, six-face, ellipsoid, hybrid, gravity");
 }
 
 TEST(Names, ChipNamesAreCaseInsensitiveOnInput) {
