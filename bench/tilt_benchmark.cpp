@@ -200,6 +200,9 @@ struct MethodResult {
 // The gravity method (no brick), in the frame it defines: the accelerometer's own.
 struct GravityResult {
     std::array<Figure, 2> heading, pitch, roll;  // [tilt set]
+    // The hobby way on the same rows: the ellipsoid (MotionCal's and Magneto's fit) with the
+    // accelerometer as it reads.
+    std::array<Figure, 2> hobby_heading;
     Figure frame_yaw;     // the accelerometer frame's heading against the brick's body (what a yaw trim removes)
     Figure expected;      // the fit's own expected heading error
     Figure expected_tilt; // the accelerometer fit's own expected tilt error
@@ -333,6 +336,7 @@ void run_gravity(Trial& t, double inclination, std::uint64_t seed, GravityResult
     }
     out.expected.push_back(cal.quality.expected_heading_error_deg);
     out.expected_tilt.push_back(cal.accel->expected_tilt_error_deg);
+    const Calibration ellipsoid = fit(CalibrationMethod::Ellipsoid, rows, options);
     const Eigen::Matrix3d body_to_frame = accel_frame_of(t.accel);
     // The frame's heading against the body's, level: the constant a yaw trim takes out.
     const Eigen::Vector3d forward = body_to_frame.transpose() * Eigen::Vector3d::UnitX();
@@ -340,7 +344,7 @@ void run_gravity(Trial& t, double inclination, std::uint64_t seed, GravityResult
     const Eigen::Vector3d world_field = t.mag.field().vector_ut();
     for (std::size_t set = 0; set < kTiltLimits.size(); ++set) {
         std::mt19937_64 rng(seed + set);
-        Rms heading, pitch, roll;
+        Rms heading, pitch, roll, hobby;
         sim::SensorModel mag = t.mag;
         for (int pair = 0; pair < kTiltPairs; ++pair) {
             const double p = uniform(rng, kTiltLimits[set]), r = uniform(rng, kTiltLimits[set]);
@@ -356,6 +360,9 @@ void run_gravity(Trial& t, double inclination, std::uint64_t seed, GravityResult
                 const Eigen::Vector3d field = apply_calibration(cal, counts_to_microtesla(mag.ideal_counts(), kGain));
                 const Eigen::Vector3d force = apply_accel_calibration(*cal.accel, t.accel.ideal(q));
                 heading.add(heading_error(tilt_compensated_heading(field, force).heading_deg, *truth));
+                const Eigen::Vector3d hobby_field =
+                    apply_calibration(ellipsoid, counts_to_microtesla(mag.ideal_counts(), kGain));
+                hobby.add(heading_error(tilt_compensated_heading(hobby_field, t.accel.ideal(q)).heading_deg, *truth));
                 const auto tilt = tilt_from_specific_force(force);
                 const auto true_tilt = tilt_from_specific_force(true_force);
                 pitch.add(tilt->pitch_deg - true_tilt->pitch_deg);
@@ -363,6 +370,7 @@ void run_gravity(Trial& t, double inclination, std::uint64_t seed, GravityResult
             }
         }
         out.heading[set].push_back(heading.value());
+        out.hobby_heading[set].push_back(hobby.value());
         out.pitch[set].push_back(pitch.value());
         out.roll[set].push_back(roll.value());
     }
@@ -657,22 +665,24 @@ int main(int argc, char** argv) {
         "and six corners, each up to 15 deg off and at a random heading)\n\n"
         "Errors in the frame the method defines, the accelerometer's own (x along its x axis' sensitivity); "
         "'frame yaw' is that frame's heading against the brick's body, the constant a yaw trim removes. Beside it "
-        "hybrid with the brick, (c') over the turn, in the body frame. Median / 90th pct.\n\n"
-        "| incl. | tilts up to | gravity: heading | hybrid (c'): heading | ratio of medians | gravity: pitch | "
-        "gravity: roll | gravity: expected (its own estimate) | frame yaw | refused |\n"
-        "|---|---|---|---|---|---|---|---|---|---|\n",
+        "hybrid with the brick, (c') over the turn, in the body frame, and the hobby way on the gravity rows: the "
+        "ellipsoid fit (MotionCal's, Magneto's) with the accelerometer as it reads. Median / 90th pct.\n\n"
+        "| incl. | tilts up to | gravity: heading | hybrid (c'): heading | ratio of medians | ellipsoid + raw "
+        "accelerometer: heading | gravity: pitch | gravity: roll | gravity: expected (its own estimate) | frame yaw | "
+        "refused |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n",
         kFreeReadings, kGravityPoses, kPoseReadings);
     for (std::size_t set = 0; set < kTiltLimits.size(); ++set)
         for (auto& [inclination, result] : results) {
             const GravityResult& g = result.gravity;
             const double gravity_median = bench::percentile(g.heading[set], 0.5);
             const double hybrid_median = bench::percentile(result.methods["hybrid"][set].heading[kTurnAccel], 0.5);
-            std::printf("| %.0f | %.0f | %s | %s | %.2f%s | %s | %s | %s | %s | %d |\n", inclination, kTiltLimits[set],
-                        cell(g.heading[set]).c_str(), cell(result.methods["hybrid"][set].heading[kTurnAccel]).c_str(),
-                        gravity_median / hybrid_median,
+            std::printf("| %.0f | %.0f | %s | %s | %.2f%s | %s | %s | %s | %s | %s | %d |\n", inclination,
+                        kTiltLimits[set], cell(g.heading[set]).c_str(),
+                        cell(result.methods["hybrid"][set].heading[kTurnAccel]).c_str(), gravity_median / hybrid_median,
                         set == 0 ? (gravity_median <= 1.5 * hybrid_median ? " (<= 1.5: met)" : " (<= 1.5: **not met**)")
                                  : "",
-                        cell(g.pitch[set]).c_str(), cell(g.roll[set]).c_str(), cell(g.expected).c_str(),
+                        cell(g.hobby_heading[set]).c_str(), cell(g.pitch[set]).c_str(), cell(g.roll[set]).c_str(), cell(g.expected).c_str(),
                         cell(g.frame_yaw).c_str(), g.refused);
         }
 

@@ -183,16 +183,26 @@ std::string progress_bar(double fraction, int width) {
                        std::string(static_cast<std::size_t>(width - filled), '.'));
 }
 
+// The gravity poses' map: each side up seen (#) or not (.), and the corners.
+std::string gravity_map(const GravityCoverage& coverage) {
+    std::string text = "  gravity seen:";
+    for (std::size_t f = 0; f < kAllFaces.size(); ++f)
+        text += fmt::format(" {} {}", face_name(kAllFaces[f]), coverage.sides[f] ? '#' : '.');
+    return text + fmt::format("  corners {}\n", coverage.corners);
+}
+
 std::string status_line(const Procedure& procedure) {
     std::string line;
+    if (procedure.step().pose && procedure.phase() != Phase::Review)
+        line = gravity_map(procedure.gravity_coverage_so_far());
     if (const auto& r = procedure.latest()) {
         if (r->saturated) {
-            line = "  reading SATURATED (-4096)";
+            line += "  reading SATURATED (-4096)";
         } else {
-            line = fmt::format("  X {:6.0f}  Y {:6.0f}  Z {:6.0f}", r->counts.x(), r->counts.y(), r->counts.z());
+            line += fmt::format("  X {:6.0f}  Y {:6.0f}  Z {:6.0f}", r->counts.x(), r->counts.y(), r->counts.z());
         }
     } else {
-        line = "  no reading yet";
+        line += "  no reading yet";
     }
     switch (procedure.phase()) {
         case Phase::Waiting:

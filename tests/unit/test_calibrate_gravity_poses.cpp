@@ -126,6 +126,8 @@ TEST(CalibrateGravityPoses, EachPoseIsAveragedTellsWhatIsMissingAndTheSamplesFit
         if (p == 0) {
             EXPECT_THAT(notices.back().message,
                         HasSubstr("Pose 1 taken. Gravity still to see: +x up, -x up, +y up, -y up, -z up and 2 corners"));
+            EXPECT_THAT(status_line(procedure),
+                        HasSubstr("gravity seen: +x . -x . +y . -y . +z # -z .  corners 0\n  X "));
         }
     }
     EXPECT_EQ(procedure.phase(), Phase::Review);

@@ -64,5 +64,8 @@ std::string progress_bar(double fraction, int width);
 // The live state: the reading, still or moving, and the progress of the step; during the free
 // rotation the sphere map above it, and the share covered, the readings rejected and the fit.
 std::string status_line(const Procedure& procedure);
+// The gravity method's poses so far, above the status line of a pose step: each side up seen
+// (#) or not (.), and the corners seen.
+std::string gravity_map(const GravityCoverage& coverage);
 
 }  // namespace magcald::cli
