@@ -164,7 +164,7 @@ void Procedure::reject(Notice::Kind kind, std::string message) {
         message = fmt::format(
             "A reading saturated (-4096): the field here is too strong for the sensor. Move the {} "
             "away from magnets, motors and steel, then press Enter to measure {} again.",
-            step().pose ? "body" : "brick",
+            held(),
             step().pose ? fmt::format("pose {}", step().pose) : std::string(face_name(step().face)));
     }
     notify(kind, std::move(message));
@@ -180,7 +180,7 @@ void Procedure::feed_measuring(const RawReading& reading) {
         return reject(Notice::Kind::Moved,
                       fmt::format("The {} moved while it was being measured; that position is thrown away. "
                                   "Hold it still and press Enter to measure it again.",
-                                  step().pose ? "body" : "brick"));
+                                  held()));
     }
     measuring_.push_back(sample_of(reading));
     if (static_cast<int>(measuring_.size()) < readings_to_measure()) return;
@@ -211,6 +211,9 @@ Sample Procedure::sample_of(const RawReading& reading) const {
     sample.pose = step().pose;
     return sample;
 }
+
+// What the user holds still: a brick on its faces, or the body itself in a gravity pose.
+const char* Procedure::held() const { return step().pose ? "body" : "brick"; }
 
 int Procedure::readings_to_measure() const {
     return step().pose ? options_.readings_per_pose : options_.samples_per_position;
@@ -256,7 +259,7 @@ void Procedure::say_what_is_left() {
             return notify(Notice::Kind::Nothing,
                           fmt::format("Waiting for the {} to rest: it is measured by itself once it is still, no need "
                                       "to press Enter again.",
-                                      step().pose ? "body" : "brick"));
+                                      held()));
         case Phase::Measuring:
             if (step().pose)
                 return notify(Notice::Kind::Nothing, fmt::format("Measuring: {} of {} readings taken; hold the body "

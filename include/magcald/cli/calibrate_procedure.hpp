@@ -177,6 +177,7 @@ private:
     void feed_measuring(const RawReading& reading);
     Sample sample_of(const RawReading& reading) const;
     int readings_to_measure() const;
+    const char* held() const;
     void finish_pose(Samples samples, const Eigen::Vector3d& mean);
     void feed_turning(const RawReading& reading);
     void say_what_is_left();
