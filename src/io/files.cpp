@@ -98,9 +98,27 @@ private:
 
 }  // namespace
 
+std::string_view file_kind(unsigned mode) {
+    if (S_ISREG(mode)) return "a regular file";
+    if (S_ISDIR(mode)) return "a directory";
+    if (S_ISFIFO(mode)) return "a FIFO";
+    if (S_ISSOCK(mode)) return "a socket";
+    if (S_ISCHR(mode)) return "a character device";
+    if (S_ISBLK(mode)) return "a block device";
+    return "a special file";
+}
+
 std::string read_file(const std::string& path, std::size_t max_bytes) {
-    const sys::UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+    // O_NONBLOCK: opening a FIFO for reading blocks until a writer comes (and a device's open
+    // may wait too), which in the daemon would stall the event loop. Only regular files are
+    // read, so the kind is checked on the descriptor (no race with a rename) before reading.
+    const sys::UniqueFd fd(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY));
     if (!fd) fail("open", path, errno);
+    struct stat info {};
+    if (::fstat(fd.get(), &info) != 0) fail("stat", path, errno);
+    if (!S_ISREG(info.st_mode)) throw Error(fmt::format("{} is {}, not a regular file", path, file_kind(info.st_mode)));
+    const int flags = ::fcntl(fd.get(), F_GETFL);
+    if (flags < 0 || ::fcntl(fd.get(), F_SETFL, flags & ~O_NONBLOCK) != 0) fail("read", path, errno);
     std::string content;
     std::vector<char> buffer(64 * 1024);
     for (;;) {

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <pwd.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -249,6 +250,47 @@ TEST(DbusHardening, SetCalibrationKeepsTheWholeCalibrationAndTheOneTrueBackup) {
     EXPECT_EQ(f.client().get_u64("CalibrationTimeUSec"), 1'797'235'200'000'000u) << "2026-12-14T08:00:00Z";
     EXPECT_EQ(saved.quality.expected_heading_error_deg, 0.42);
     EXPECT_EQ(f.client().get_double("CalibrationExpectedErrorDeg"), 0.42) << "published as the file has it";
+}
+
+// A FIFO at the calibration path blocked the daemon in open(): at start-up before it joined the
+// bus, later inside the event loop (ReloadCalibration, SIGHUP, SetCalibration reading the old
+// file for its .bak). It is refused at once, its kind named, and the daemon keeps answering.
+TEST(DbusHardening, AFifoAtTheCalibrationPathIsRefusedWithoutBlockingTheDaemon) {
+    DaemonFixture f;
+    // Every call gives up after 5 s: a blocked daemon fails the test instead of hanging it
+    // (and start() gives up after 20 s without the bus name).
+    ASSERT_GE(sd_bus_set_method_call_timeout(f.client().bus(), 5'000'000), 0);
+    ASSERT_EQ(::mkfifo(f.calibration_path().c_str(), 0644), 0);
+
+    // In the event loop: ReloadCalibration, SetCalibration (its .bak reads the old file), SIGHUP.
+    std::string message;
+    const auto before = std::chrono::steady_clock::now();
+    EXPECT_EQ(f.client().reload_calibration(&message), "org.freedesktop.DBus.Error.Failed") << message;
+    EXPECT_THAT(message, HasSubstr(f.calibration_path() + " is a FIFO, not a regular file"));
+    EXPECT_NE(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {1, 2, 3}, "six-face", &message), "");
+    EXPECT_THAT(message, HasSubstr("is a FIFO, not a regular file"));
+    EXPECT_LT(std::chrono::steady_clock::now() - before, 4s) << "the refusals come at once";
+    const auto fifo_lines = [&] {
+        const std::string log = f.daemon_log();
+        std::size_t count = 0;
+        for (std::size_t at = log.find("is a FIFO"); at != std::string::npos; at = log.find("is a FIFO", at + 1))
+            ++count;
+        return count;
+    };
+    const std::size_t before_reload = fifo_lines();
+    f.reload();  // SIGHUP reads the file again
+    EXPECT_TRUE(eventually([&] { return fifo_lines() > before_reload; }, 5s)) << f.daemon_log();
+    EXPECT_THAT(f.daemon_log(), HasSubstr("calibration not reloaded, keeping the one in use"));
+    EXPECT_EQ(f.client().get_string("State"), "running");
+    EXPECT_TRUE(wait_for_fresh_sample(f.client(), 5s)) << "sampling goes on";
+
+    // At start-up, before the bus is joined: it joins, runs uncalibrated and says why.
+    f.stop();
+    f.start();
+    EXPECT_EQ(f.client().get_string("State"), "running");
+    EXPECT_FALSE(f.client().get_bool("Calibrated"));
+    EXPECT_THAT(f.daemon_log(), HasSubstr("calibration not applied, publishing the uncalibrated field: " +
+                                          f.calibration_path() + " is a FIFO, not a regular file"));
 }
 
 // A gain change on SIGHUP republished the last counts converted with the new gain.

@@ -6,16 +6,21 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <functional>
 #include <fstream>
+#include <future>
 
 namespace magcald::io {
 namespace {
@@ -194,9 +199,61 @@ TEST_F(FilesTest, TempFilesOfAKilledWriterAreCleanedUpByTheNextWrite) {
     EXPECT_EQ(entries(), (std::vector<std::string>{".cal.conf.XyZ789", "cal.conf"}));
 }
 
+// The error of `action`, which must come within two seconds. An open of a FIFO for reading
+// blocks until a writer comes: on a timeout the FIFO gets a writer (which lets a blocked open
+// through), so a regression fails the test instead of hanging it.
+std::string prompt_error_of(const std::string& fifo, const std::function<void()>& action) {
+    auto result = std::async(std::launch::async, [&] { return error_of(action); });
+    if (result.wait_for(std::chrono::seconds(2)) == std::future_status::ready) return result.get();
+    ADD_FAILURE() << "still blocked after 2 s (opening the FIFO " << fifo << ")";
+    const int writer = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+    if (writer >= 0) ::close(writer);
+    return result.get();
+}
+
+// A FIFO at a path magcald reads blocked the open (before the bus was joined at start-up, or
+// inside the event loop on ReloadCalibration): anything but a regular file is refused at once,
+// its kind named.
+TEST_F(FilesTest, AFifoIsRefusedAtOnceNamingItsKind) {
+    ASSERT_EQ(::mkfifo(path("cal.conf").c_str(), 0600), 0);
+    EXPECT_THAT(prompt_error_of(path("cal.conf"), [&] { read_file(path("cal.conf")); }),
+                HasSubstr(path("cal.conf") + " is a FIFO, not a regular file"));
+    EXPECT_THAT(prompt_error_of(path("cal.conf"), [&] { load_calibration(path("cal.conf")); }),
+                HasSubstr("is a FIFO, not a regular file"));
+    // The .bak copy read the old file first: a FIFO there blocked SetCalibration too.
+    EXPECT_THAT(prompt_error_of(path("cal.conf"),
+                                [&] { save_calibration(path("cal.conf"), sample_calibration(1.5), true); }),
+                HasSubstr("is a FIFO, not a regular file"));
+    EXPECT_EQ(entries(), std::vector<std::string>{"cal.conf"}) << "no .bak, no temp file";
+    EXPECT_TRUE(fs::is_fifo(path("cal.conf")));
+}
+
+TEST_F(FilesTest, ADirectoryADeviceOrASocketIsRefusedNamingItsKind) {
+    fs::create_directory(path("cal.conf"));
+    EXPECT_THAT(error_of([&] { read_file(path("cal.conf")); }),
+                HasSubstr(path("cal.conf") + " is a directory, not a regular file"));
+    EXPECT_THAT(error_of([&] { read_file("/dev/null"); }),
+                HasSubstr("/dev/null is a character device, not a regular file"));
+    const int sock = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    ASSERT_GE(sock, 0);
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    const std::string socket_path = path("sock");
+    ASSERT_LT(socket_path.size(), sizeof(address.sun_path));
+    std::copy(socket_path.begin(), socket_path.end(), address.sun_path);
+    ASSERT_EQ(::bind(sock, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0);
+    // open() of a socket fails (ENXIO) rather than blocking: still refused, with the reason.
+    EXPECT_THAT(error_of([&] { read_file(socket_path); }), HasSubstr(socket_path));
+    ::close(sock);
+}
+
 TEST_F(FilesTest, ReadsHaveASizeLimitSoAWrongPathCannotGrowTheProcess) {
+    // /dev/zero is endless: refused for what it is, before a byte is read.
     EXPECT_THAT(error_of([&] { read_file("/dev/zero", 1 << 16); }),
-                HasSubstr("/dev/zero is larger than 65536 bytes: not a file magcald reads"));
+                HasSubstr("/dev/zero is a character device, not a regular file"));
+    write_file_atomically(path("big"), std::string(1 << 17, 'x'));
+    EXPECT_THAT(error_of([&] { read_file(path("big"), 1 << 16); }),
+                HasSubstr(path("big") + " is larger than 65536 bytes: not a file magcald reads"));
     write_file_atomically(path("exact"), std::string(100, 'x'));
     EXPECT_EQ(read_file(path("exact"), 100).size(), 100u);
     EXPECT_THROW(read_file(path("exact"), 99), Error);

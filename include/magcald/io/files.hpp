@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <string>
+#include <string_view>
 
 namespace magcald::io {
 
@@ -13,8 +14,10 @@ inline constexpr std::size_t kMaxConfigBytes = 1 << 20;        // config and cal
 inline constexpr std::size_t kMaxSampleCsvBytes = 64u << 20;   // recordings
 inline constexpr std::size_t kMaxFileBytes = 16u << 20;        // anything else
 
-// Reads a whole file of at most `max_bytes`; throws magcald::Error naming the path and errno
-// on failure, or the limit when the file is larger.
+// Reads a whole regular file of at most `max_bytes`; throws magcald::Error naming the path and
+// errno on failure, or the limit when the file is larger. Anything but a regular file (a FIFO,
+// a socket, a device, a directory) is refused at once, its kind named ("PATH is a FIFO, not a
+// regular file"): the open never blocks waiting for a FIFO's writer.
 std::string read_file(const std::string& path, std::size_t max_bytes = kMaxFileBytes);
 
 // What an atomic write leaves to say: empty when the new content is in place and durable;
@@ -31,6 +34,10 @@ struct WriteResult {
 // A path that is a symbolic link or not a regular file is refused (an atomic replace would
 // turn the link or device into a plain file). Throws magcald::Error "cannot <action> <path>:
 // <strerror>" for failures up to the rename.
+// What a stat mode is, in words: "a regular file", "a FIFO", "a directory", "a socket",
+// "a character device", "a block device".
+std::string_view file_kind(unsigned mode);
+
 WriteResult write_file_atomically(const std::string& path, const std::string& content, unsigned mode = 0644);
 
 }  // namespace magcald::io
