@@ -10,7 +10,6 @@
 #include <fmt/format.h>
 
 #include <array>
-#include <climits>
 #include <cmath>
 #include <set>
 #include <span>
@@ -29,10 +28,6 @@ constexpr double kMinSingularValue = 0.05;
 constexpr double kMaxConditionNumber = 20.0;
 // The HMC5883L measures at most +-8 gauss (800 uT); an offset beyond that cannot be real.
 constexpr double kMaxOffsetNormUt = 800.0;
-// The chips' gains span 230 (HMC5883L at 8.1 G) to 12000 LSB/G (QMC5883L at 2 G); a gain
-// far outside that is a typo or a unit mix-up and would scale every reading wrongly.
-constexpr double kMinGainLsbPerGauss = 10.0;
-constexpr double kMaxGainLsbPerGauss = 100000.0;
 
 // A list of exactly `count` finite numbers separated by spaces (or tabs).
 std::vector<double> parse_numbers(std::string_view value, std::size_t count, std::string_view what) {
@@ -53,11 +48,47 @@ std::vector<double> parse_numbers(std::string_view value, std::size_t count, std
 
 double parse_one_number(std::string_view value) { return parse_numbers(value, 1, "one number")[0]; }
 
-double parse_non_negative(std::string_view value) {
+// Named apart from the other core files' helpers: the core is compiled as unity units, where
+// every file's anonymous namespace is one.
+namespace cal_ranges_internal {
+
+// The range of `key` in kCalibrationValueRanges (every numeric key has one).
+const CalibrationValueRange& range_of(std::string_view key) {
+    const CalibrationValueRange* range = calibration_value_range(key);
+    if (range == nullptr) throw Error(fmt::format("no range for calibration key {}", key));
+    return *range;
+}
+
+// Throws ParseError "[value I (]VALUE[)] is outside LOW to HIGH UNIT: not a plausible WHAT".
+void check_in_range(const CalibrationValueRange& range, double number, std::string_view which = {}) {
+    const bool zero = range.zero_means_unknown && number == 0.0;
+    if (!zero && !(number >= range.low && number <= range.high)) {
+        const std::string value = which.empty() ? fmt::format("{}", number) : fmt::format("{} ({})", which, number);
+        throw ParseError(fmt::format("{} is outside {} to {} {}{}: not a plausible {}", value, range.low, range.high,
+                                     range.unit, range.zero_means_unknown ? " (or 0: not measured)" : "",
+                                     range.what));
+    }
+    if (range.whole && number != std::floor(number))
+        throw ParseError(fmt::format("{} is not a whole number of {}", number, range.unit));
+}
+
+// One number within its key's range.
+double parse_ranged(std::string_view key, std::string_view value) {
     const double number = parse_one_number(value);
-    if (number < 0) throw ParseError(fmt::format("{} is negative; it must be >= 0", number));
+    check_in_range(range_of(key), number);
     return number;
 }
+
+// `count` numbers, each within its key's range.
+std::vector<double> parse_ranged_numbers(std::string_view key, std::string_view value, std::size_t count,
+                                         std::string_view what) {
+    std::vector<double> numbers = parse_numbers(value, count, what);
+    for (std::size_t i = 0; i < numbers.size(); ++i)
+        check_in_range(range_of(key), numbers[i], fmt::format("value {}", i + 1));
+    return numbers;
+}
+
+}  // namespace cal_ranges_internal
 
 void validate_matrix(const Eigen::Matrix3d& matrix) {
     if (!matrix.allFinite()) throw ParseError("the matrix has a non-finite entry");
@@ -121,12 +152,7 @@ void set_offset(Calibration& cal, std::string_view value) {
 }
 
 void set_gain(Calibration& cal, std::string_view value) {
-    const double gain = parse_one_number(value);
-    if (!(gain >= kMinGainLsbPerGauss && gain <= kMaxGainLsbPerGauss)) {
-        throw ParseError(fmt::format("{} is not a plausible gain in LSB per gauss ({} to {}; HMC5883L gains: 1370 "
-                                     "1090 820 660 440 390 330 230)", gain, kMinGainLsbPerGauss, kMaxGainLsbPerGauss));
-    }
-    cal.gain_lsb_per_gauss = gain;
+    cal.gain_lsb_per_gauss = cal_ranges_internal::parse_ranged("Gain", value);
 }
 
 void set_chip(Calibration& cal, std::string_view value) {
@@ -146,64 +172,51 @@ void set_date(Calibration& cal, std::string_view value) {
 }
 
 void set_field_spread(Calibration& cal, std::string_view value) {
-    cal.quality.field_spread_percent = parse_non_negative(value);
+    cal.quality.field_spread_percent = cal_ranges_internal::parse_ranged("FieldSpreadPercent", value);
 }
 
 void set_mean_field(Calibration& cal, std::string_view value) {
-    cal.quality.mean_field_ut = parse_non_negative(value);
+    cal.quality.mean_field_ut = cal_ranges_internal::parse_ranged("MeanFieldUT", value);
 }
 
 void set_axis_angles(Calibration& cal, std::string_view value) {
-    const std::vector<double> angles = parse_numbers(value, 3, "X^Y Y^Z Z^X in degrees");
-    for (std::size_t i = 0; i < 3; ++i) {
-        if (angles[i] < 0 || angles[i] > 180) {
-            throw ParseError(fmt::format("angle {} ({}) is outside 0..180 degrees", i + 1, angles[i]));
-        }
-        cal.quality.axis_angles_deg[i] = angles[i];
-    }
+    const std::vector<double> angles =
+        cal_ranges_internal::parse_ranged_numbers("AxisAnglesDeg", value, 3, "X^Y Y^Z Z^X in degrees");
+    for (std::size_t i = 0; i < 3; ++i) cal.quality.axis_angles_deg[i] = angles[i];
 }
 
 void set_vertical_field(Calibration& cal, std::string_view value) {
-    cal.quality.vertical_field_ut = parse_one_number(value);
+    cal.quality.vertical_field_ut = cal_ranges_internal::parse_ranged("VerticalFieldUT", value);
 }
 
-void set_noise(Calibration& cal, std::string_view value) { cal.quality.noise_ut = parse_non_negative(value); }
+void set_noise(Calibration& cal, std::string_view value) {
+    cal.quality.noise_ut = cal_ranges_internal::parse_ranged("NoiseUT", value);
+}
 
 void set_sample_count(Calibration& cal, std::string_view value) {
-    const double count = parse_one_number(value);
-    if (count < 0 || count > INT_MAX || count != std::floor(count)) {
-        throw ParseError(fmt::format("'{}' is not a whole number of samples", value));
-    }
-    cal.quality.sample_count = static_cast<int>(count);
+    cal.quality.sample_count = static_cast<int>(cal_ranges_internal::parse_ranged("Samples", value));
 }
 
 void set_coverage(Calibration& cal, std::string_view value) {
-    const double percent = parse_non_negative(value);
-    if (percent > 100) throw ParseError(fmt::format("coverage {} % is above 100 %", percent));
-    cal.quality.coverage_percent = percent;
+    cal.quality.coverage_percent = cal_ranges_internal::parse_ranged("CoveragePercent", value);
 }
 
 void set_rejected_count(Calibration& cal, std::string_view value) {
-    const double count = parse_one_number(value);
-    if (count < 0 || count > INT_MAX || count != std::floor(count)) {
-        throw ParseError(fmt::format("'{}' is not a whole number of samples", value));
-    }
-    cal.quality.rejected_count = static_cast<int>(count);
+    cal.quality.rejected_count = static_cast<int>(cal_ranges_internal::parse_ranged("RejectedSamples", value));
 }
 
 void set_expected_heading_error(Calibration& cal, std::string_view value) {
-    cal.quality.expected_heading_error_deg = parse_non_negative(value);
+    cal.quality.expected_heading_error_deg = cal_ranges_internal::parse_ranged("ExpectedHeadingErrorDeg", value);
 }
 
 void set_mount_rotation(Calibration& cal, std::string_view value) {
-    const std::vector<double> v = parse_numbers(value, 3, "rotation vector x y z in degrees");
+    const std::vector<double> v =
+        cal_ranges_internal::parse_ranged_numbers("MountRotationDeg", value, 3, "rotation vector x y z in degrees");
     for (std::size_t i = 0; i < 3; ++i) cal.quality.mount_rotation_deg[i] = v[i];
 }
 
 void set_expected_field(Calibration& cal, std::string_view value) {
-    const double field = parse_one_number(value);
-    if (field <= 0 || field > 1000) throw ParseError(fmt::format("{} is not a plausible field strength in uT", field));
-    cal.expected_field_ut = field;
+    cal.expected_field_ut = cal_ranges_internal::parse_ranged("ExpectedFieldUT", value);
 }
 
 GeodeticPosition& location(Calibration& cal) {
@@ -211,23 +224,16 @@ GeodeticPosition& location(Calibration& cal) {
     return *cal.location;
 }
 
-double parse_in_range(std::string_view value, double low, double high, std::string_view unit) {
-    const double number = parse_one_number(value);
-    if (number < low || number > high)
-        throw ParseError(fmt::format("{} is outside {} to {} {}", number, low, high, unit));
-    return number;
-}
-
 void set_latitude(Calibration& cal, std::string_view value) {
-    location(cal).latitude_deg = parse_in_range(value, kWmmMinLatitudeDeg, kWmmMaxLatitudeDeg, "degrees");
+    location(cal).latitude_deg = cal_ranges_internal::parse_ranged("Latitude", value);
 }
 
 void set_longitude(Calibration& cal, std::string_view value) {
-    location(cal).longitude_deg = parse_in_range(value, kWmmMinLongitudeDeg, kWmmMaxLongitudeDeg, "degrees");
+    location(cal).longitude_deg = cal_ranges_internal::parse_ranged("Longitude", value);
 }
 
 void set_altitude(Calibration& cal, std::string_view value) {
-    location(cal).altitude_km = parse_in_range(value, kWmmMinAltitudeKm, kWmmMaxAltitudeKm, "km");
+    location(cal).altitude_km = cal_ranges_internal::parse_ranged("AltitudeKm", value);
 }
 
 // An accelerometer's correction is a scale near 1 (3 % off at most on an MPU6050), a few
@@ -275,7 +281,7 @@ void set_accel_offset(Calibration& cal, std::string_view value) {
 }
 
 void set_accel_tilt_error(Calibration& cal, std::string_view value) {
-    accel(cal).expected_tilt_error_deg = parse_non_negative(value);
+    accel(cal).expected_tilt_error_deg = cal_ranges_internal::parse_ranged("AccelExpectedTiltErrorDeg", value);
 }
 
 struct KeySpec {
@@ -423,6 +429,12 @@ constexpr std::string_view kFileHeader =
 void validate_calibration_values(const Eigen::Matrix3d& matrix, const Eigen::Vector3d& offset_ut) {
     validate_matrix(matrix);
     validate_offset(offset_ut);
+}
+
+const CalibrationValueRange* calibration_value_range(std::string_view key) {
+    for (const CalibrationValueRange& range : kCalibrationValueRanges)
+        if (range.key == key) return &range;
+    return nullptr;
 }
 
 Calibration parse_calibration(std::string_view text, std::string_view source_name) {

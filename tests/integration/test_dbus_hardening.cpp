@@ -223,6 +223,35 @@ TEST(DbusHardening, ImplausibleCalibrationsAreRefusedAndIdentityIsNotACalibratio
     EXPECT_EQ(f.client().get_string("CalibrationMethod"), "identity");
 }
 
+// SetCalibration's details had no range for MeanFieldUT: 1e-300 was taken, and the daemon sat
+// in State=disturbed for good with a Disturbance of 5e303. Every numeric detail is checked
+// against its range (kCalibrationValueRanges), as a string or as a typed value.
+TEST(DbusHardening, CalibrationDetailsOutsideTheirRangesAreRefused) {
+    DaemonFixture f;
+    std::string message;
+    EXPECT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "six-face", &message,
+                                         {{"MeanFieldUT", "1e-300"}}),
+              "org.freedesktop.DBus.Error.InvalidArgs");
+    EXPECT_THAT(message, HasSubstr("MeanFieldUT: 1e-300 is outside 1 to 1000 uT"));
+    const auto typed = run_command(f.busctl() + " call " + kObject +
+                                   " SetCalibration adadsa{sv} 9 1 0 0 0 1 0 0 0 1 3 0 0 0 six-face 1 MeanFieldUT d 1e-300");
+    EXPECT_NE(typed.exit_code, 0);
+    EXPECT_THAT(typed.err, HasSubstr("MeanFieldUT: 1e-300 is outside 1 to 1000 uT"));
+    EXPECT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "six-face", &message,
+                                         {{"NoiseUT", "1e300"}}),
+              "org.freedesktop.DBus.Error.InvalidArgs");
+    EXPECT_THAT(message, HasSubstr("NoiseUT: 1e+300 is outside 0 to 100 uT"));
+    EXPECT_FALSE(exists(f.calibration_path())) << "nothing was written";
+    EXPECT_EQ(f.client().get_string("State"), "running");
+
+    // A plausible mean field is taken (and the daemon compares the field with it).
+    ASSERT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "six-face", &message,
+                                         {{"MeanFieldUT", "48.5"}}),
+              "")
+        << message;
+    EXPECT_EQ(io::load_calibration(f.calibration_path()).quality.mean_field_ut, 48.5);
+}
+
 // calibrate with a daemon running wrote the file and its .bak, then SetCalibration wrote the
 // file again: the .bak held the new calibration, and the daemon dropped the quality figures.
 TEST(DbusHardening, SetCalibrationKeepsTheWholeCalibrationAndTheOneTrueBackup) {

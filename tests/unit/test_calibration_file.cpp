@@ -1,15 +1,22 @@
 #include "magcald/core/calibration_file.hpp"
 #include "magcald/core/error.hpp"
+#include "magcald/core/ini.hpp"
+
+#include <fmt/format.h>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 
+#include <algorithm>
+#include <cmath>
 #include <string>
+#include <vector>
 
 namespace magcald {
 namespace {
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 constexpr const char* kValid =
@@ -193,14 +200,14 @@ TEST(CalibrationFile, ImplausibleOffsetIsRefused) {
 }
 
 TEST(CalibrationFile, BadGainMethodAndQualityAreRefused) {
-    EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is not a plausible gain"));
+    EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is outside 10 to 100000 LSB per gauss: not a plausible gain"));
     EXPECT_THAT(calibration_error_of(with_line("Method=", "Method=magneto")),
                 HasSubstr("cal.conf:3: Method: unknown method 'magneto' (expected one of identity, seed, six-face, "
                           "ellipsoid, hybrid, gravity)"));
-    EXPECT_THAT(calibration_error_of(with_line("Samples=", "Samples=12.5")), HasSubstr("cal.conf:14: Samples: '12.5' is not a whole number"));
-    EXPECT_THAT(calibration_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is negative"));
+    EXPECT_THAT(calibration_error_of(with_line("Samples=", "Samples=12.5")), HasSubstr("cal.conf:14: Samples: 12.5 is not a whole number of samples"));
+    EXPECT_THAT(calibration_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is outside 0 to 100 uT: not a plausible noise"));
     EXPECT_THAT(calibration_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 190 90")),
-                HasSubstr("AxisAnglesDeg: angle 2 (190) is outside 0..180"));
+                HasSubstr("AxisAnglesDeg: value 2 (190) is outside 0 to 180 degrees"));
 }
 
 TEST(CalibrationFile, FirstErrorIsReported) {
@@ -240,9 +247,72 @@ TEST(CalibrationFile, IdentityMeansTheIdentityMatrixAndNoOffset) {
 
 TEST(CalibrationFile, AGainFarFromAnyChipsIsRefused) {
     EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=1e-300")),
-                HasSubstr("cal.conf:6: Gain: 1e-300 is not a plausible gain in LSB per gauss (10 to 100000"));
-    EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=200000")), HasSubstr("is not a plausible gain"));
+                HasSubstr("cal.conf:6: Gain: 1e-300 is outside 10 to 100000 LSB per gauss: not a plausible gain"));
+    EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=200000")), HasSubstr("not a plausible gain"));
     EXPECT_EQ(parse_calibration(with_line("Gain=", "Gain=12000"), "c").gain_lsb_per_gauss, 12000.0);
+}
+
+// MeanFieldUT had no range: SetCalibration's details MeanFieldUT=1e-300 made the disturbance
+// 5e303 and the state disturbed forever. Every numeric key has a range (kCalibrationValueRanges),
+// checked in the file and in SetCalibration's details alike.
+TEST(CalibrationFile, AMeanFieldFarFromAnyEarthsIsRefused) {
+    EXPECT_THAT(calibration_error_of(with_line("MeanFieldUT=", "MeanFieldUT=1e-300")),
+                HasSubstr("cal.conf:10: MeanFieldUT: 1e-300 is outside 1 to 1000 uT (or 0: not measured): not a "
+                          "plausible mean field strength"));
+    EXPECT_THAT(calibration_error_of(with_line("MeanFieldUT=", "MeanFieldUT=5000")),
+                HasSubstr("MeanFieldUT: 5000 is outside 1 to 1000 uT"));
+    EXPECT_EQ(parse_calibration(with_line("MeanFieldUT=", "MeanFieldUT=0"), "c").quality.mean_field_ut, 0.0)
+        << "0: not measured (SetCalibration without quality figures, the identity)";
+    EXPECT_EQ(parse_calibration(with_line("MeanFieldUT=", "MeanFieldUT=22.5"), "c").quality.mean_field_ut, 22.5);
+    const std::vector<double> matrix{1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const std::vector<double> offset{0, 0, 0};
+    const std::vector<CalibrationKey> keys{{"MeanFieldUT", "1e-300"}};
+    EXPECT_THAT([&] { calibration_from_parts(matrix, offset, "six-face", keys); },
+                ::testing::ThrowsMessage<ParseError>(HasSubstr("MeanFieldUT: 1e-300 is outside 1 to 1000 uT")));
+}
+
+// Each key of the table, just outside its range, in the file and through SetCalibration's
+// parts: refused naming the key, the value and the range; its bounds themselves are taken.
+TEST(CalibrationFile, EveryNumericKeyIsCheckedAgainstItsRange) {
+    const std::vector<double> matrix{1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const std::vector<double> offset{1, 2, 3};
+    const std::string accel = "AccelChip=MPU6050\nAccelMatrix=1 0 0 0 1 0 0 0 1\nAccelOffsetG=0 0 0\n";
+    for (const CalibrationValueRange& range : kCalibrationValueRanges) {
+        SCOPED_TRACE(std::string(range.key));
+        const bool triple = range.key == "AxisAnglesDeg" || range.key == "MountRotationDeg";
+        const auto value_text = [&](double v) {
+            return triple ? fmt::format("{} {} {}", range.key == "AxisAnglesDeg" ? 90.0 : 0.0, v,
+                                        range.key == "AxisAnglesDeg" ? 90.0 : 0.0)
+                          : fmt::format("{}", v);
+        };
+        // What else the key needs beside it (a place, an accelerometer).
+        std::string companions;
+        if (range.key == "Latitude") companions = "Longitude=4\n";
+        if (range.key == "Longitude" || range.key == "AltitudeKm") companions = "Latitude=52\n";
+        if (range.key == "AltitudeKm") companions += "Longitude=4\n";
+        if (range.key == "AccelExpectedTiltErrorDeg") companions = accel;
+        const auto file_with = [&](double v) {
+            std::string text = "[Calibration]\nMethod=six-face\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=1 2 3\n" + companions;
+            if (range.key != "Gain") text += "Gain=1090\n";
+            return text + fmt::format("{}={}\n", range.key, value_text(v));
+        };
+        const double beyond = range.high + std::max(1.0, std::abs(range.high));
+        const std::string range_text = fmt::format("is outside {} to {} {}", range.low, range.high, range.unit);
+        EXPECT_THAT(calibration_error_of(file_with(beyond)),
+                    AllOf(HasSubstr(fmt::format("{}: ", range.key)), HasSubstr(fmt::format("{}", beyond)),
+                          HasSubstr(range_text)));
+        // Below the range (for a figure where 0 means "not measured": between 0 and the range).
+        const double below = range.zero_means_unknown ? range.low / 2 : range.low - std::max(1.0, std::abs(range.low));
+        EXPECT_THAT(calibration_error_of(file_with(below)), HasSubstr(range_text));
+        EXPECT_NO_THROW(parse_calibration(file_with(range.low), "c"));
+        EXPECT_NO_THROW(parse_calibration(file_with(range.high), "c"));
+        if (range.key == "Gain") continue;  // not the caller's to set
+        std::vector<CalibrationKey> keys;
+        for (const IniEntry& entry : parse_ini(companions, "companions")) keys.push_back({std::string(entry.key), std::string(entry.value)});
+        keys.push_back({std::string(range.key), value_text(beyond)});
+        EXPECT_THAT([&] { calibration_from_parts(matrix, offset, "six-face", keys); },
+                    ::testing::ThrowsMessage<ParseError>(AllOf(HasSubstr(fmt::format("{}: ", range.key)), HasSubstr(range_text))));
+    }
 }
 
 // SetCalibration builds its calibration with the file's rules, from parts and file keys.
@@ -273,7 +343,7 @@ TEST(CalibrationFile, FromPartsUsesTheFileRulesAndTakesTheDetailsBack) {
     EXPECT_THAT(error_of(matrix, offset, "magneto", {}), HasSubstr("unknown method 'magneto'"));
     EXPECT_THAT(error_of(matrix, offset, "seed", {{"Gain", "230"}}), HasSubstr("Gain is not the caller's to set"));
     EXPECT_THAT(error_of(matrix, offset, "seed", {{"Chip", "HMC5883L"}}), HasSubstr("Chip is not the caller's to set"));
-    EXPECT_THAT(error_of(matrix, offset, "seed", {{"NoiseUT", "-1"}}), HasSubstr("NoiseUT: -1 is negative"));
+    EXPECT_THAT(error_of(matrix, offset, "seed", {{"NoiseUT", "-1"}}), HasSubstr("NoiseUT: -1 is outside 0 to 100 uT"));
     EXPECT_THAT(error_of(matrix, offset, "seed", {{"Matrix", "1 0 0 0 1 0 0 0 1"}}), HasSubstr("duplicate key 'Matrix'"));
     EXPECT_THAT(error_of(matrix, offset, "seed", {{"Colour", "red"}}), HasSubstr("unknown key 'Colour'"));
     EXPECT_THAT(error_of({-1, 0, 0, 0, 1, 0, 0, 0, 1}, offset, "seed", {}), HasSubstr("reflection"));

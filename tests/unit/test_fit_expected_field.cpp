@@ -146,7 +146,7 @@ TEST(CalibrationFileLocation, BadOrLonelyValuesAreRefused) {
     EXPECT_THAT(calibration_error_with("AltitudeKm=1\n"), HasSubstr("a location needs both"));
     EXPECT_THAT(calibration_error_with("Latitude=95\nLongitude=4\n"), HasSubstr("cal.conf:6: Latitude: 95 is outside -90 to 90"));
     EXPECT_THAT(calibration_error_with("Latitude=5\nLongitude=400\n"), HasSubstr("Longitude: 400 is outside -180 to 360"));
-    EXPECT_THAT(calibration_error_with("ExpectedFieldUT=0\n"), HasSubstr("ExpectedFieldUT: 0 is not a plausible field"));
+    EXPECT_THAT(calibration_error_with("ExpectedFieldUT=0\n"), HasSubstr("ExpectedFieldUT: 0 is outside 1 to 1000 uT: not a plausible field strength"));
     EXPECT_THAT(calibration_error_with("ExpectedFieldUT=nan\n"), HasSubstr("not a finite number"));
     EXPECT_EQ(calibration_error_with("Latitude=-33.9\nLongitude=151.2\nAltitudeKm=0.05\nExpectedFieldUT=57.1\n"), "no error");
 }

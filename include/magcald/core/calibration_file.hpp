@@ -11,7 +11,9 @@
 #pragma once
 
 #include "magcald/core/calibration.hpp"
+#include "magcald/core/wmm.hpp"
 
+#include <array>
 #include <span>
 #include <string>
 #include <string_view>
@@ -23,9 +25,9 @@ namespace magcald {
 //
 // Throws ParseError "SOURCE:LINE: Key: what" for the first bad line: an unknown or duplicate
 // key, a key outside [Calibration], a line that is not Key=Value, a non-finite or non-numeric
-// number, a wrong count, a singular or implausible matrix, an implausible offset, a gain that
-// is not positive, an unknown method, a negative noise/spread, a non-whole sample count, a Date
-// that is not a UTC time "YYYY-MM-DDTHH:MM:SSZ"; and
+// number, a wrong count, a singular or implausible matrix, an implausible offset, a number
+// outside its key's range (kCalibrationValueRanges, below), an unknown method, a non-whole
+// sample count, a Date that is not a UTC time "YYYY-MM-DDTHH:MM:SSZ"; and
 // "SOURCE: missing required key(s) ..." after the last line.
 // The text is read by parse_ini (core/ini.hpp): lines over 4096 bytes, NUL bytes and texts
 // over 1 MiB are refused with the line's number; no inline comments (a value is all numbers).
@@ -50,6 +52,48 @@ Calibration calibration_from_parts(std::span<const double> matrix, std::span<con
 // The further keys of a calibration as its file would hold them (everything but Method,
 // Matrix, Offset, Gain and Chip): what calibration_from_parts takes back.
 std::vector<CalibrationKey> calibration_detail_keys(const Calibration& cal);
+
+// The plausible range of every numeric key of the calibration file, in one place: the file
+// parser and SetCalibration's details (which go through the same keys) check each value
+// against it, and refuse one outside with "KEY: VALUE is outside LOW to HIGH UNIT: not a
+// plausible WHAT". A value far outside is a typo, a unit mix-up or a hostile caller (a
+// MeanFieldUT of 1e-300 made the disturbance 5e303 and the state disturbed forever). For
+// keys of several numbers (AxisAnglesDeg, MountRotationDeg) the range is each number's.
+// Matrix, Offset and the accelerometer's matrix and offset have checks of their own
+// (validate_calibration_values).
+struct CalibrationValueRange {
+    std::string_view key;
+    double low;
+    double high;
+    std::string_view unit;
+    std::string_view what;          // "a plausible ..." in the refusal
+    bool zero_means_unknown;        // 0 is taken too: the figure was not measured
+    bool whole;                     // a count: whole numbers only
+};
+inline constexpr std::array<CalibrationValueRange, 16> kCalibrationValueRanges{{
+    // The chips' gains span 230 (HMC5883L at 8.1 G) to 12000 LSB/G (QMC5883L at 2 G).
+    {"Gain", 10.0, 100000.0, "LSB per gauss", "gain (HMC5883L: 1370 1090 820 660 440 390 330 230)", false, false},
+    {"FieldSpreadPercent", 0.0, 100.0, "%", "spread of the field strength", false, false},
+    // The Earth's field is 22 to 67 uT; the chips measure at most 800 uT.
+    {"MeanFieldUT", 1.0, 1000.0, "uT", "mean field strength", true, false},
+    {"AxisAnglesDeg", 0.0, 180.0, "degrees", "angle between two axes", false, false},
+    {"VerticalFieldUT", -1000.0, 1000.0, "uT", "vertical field", false, false},
+    {"NoiseUT", 0.0, 100.0, "uT", "noise (the chips resolve 0.1 to 1 uT)", false, false},
+    {"Samples", 0.0, 2147483647.0, "samples", "sample count", false, true},
+    {"CoveragePercent", 0.0, 100.0, "%", "coverage", false, false},
+    {"RejectedSamples", 0.0, 2147483647.0, "samples", "count of rejected samples", false, true},
+    {"ExpectedHeadingErrorDeg", 0.0, 180.0, "degrees", "heading error", false, false},
+    // A rotation vector's length is its angle, 0 to 180 degrees.
+    {"MountRotationDeg", -180.0, 180.0, "degrees", "rotation vector component", false, false},
+    {"ExpectedFieldUT", 1.0, 1000.0, "uT", "field strength", false, false},
+    {"Latitude", kWmmMinLatitudeDeg, kWmmMaxLatitudeDeg, "degrees", "latitude (the WMM's range)", false, false},
+    {"Longitude", kWmmMinLongitudeDeg, kWmmMaxLongitudeDeg, "degrees", "longitude (the WMM's range)", false, false},
+    {"AltitudeKm", kWmmMinAltitudeKm, kWmmMaxAltitudeKm, "km", "altitude (the WMM's range)", false, false},
+    {"AccelExpectedTiltErrorDeg", 0.0, 90.0, "degrees", "tilt error", false, false},
+}};
+
+// The range of a numeric key by its canonical name; nullptr for a key without one.
+const CalibrationValueRange* calibration_value_range(std::string_view key);
 
 // Validation shared by the file parser and the D-Bus SetCalibration method: throws
 // ParseError saying what is wrong with the matrix/offset. The matrix must be finite, every
