@@ -13,6 +13,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <sys/stat.h>
@@ -304,7 +305,11 @@ DisturbanceLimits DaemonConfig::disturbance_limits() const {
     return limits;
 }
 
-std::string default_config_path() { return std::string(MAGCALD_SYSCONFDIR) + "/magcald/magcald.conf"; }
+std::string default_config_path() {
+    const char* named = std::getenv(kConfigEnvironmentVariable);
+    if (named != nullptr && *named != '\0') return named;
+    return std::string(MAGCALD_SYSCONFDIR) + "/magcald/magcald.conf";
+}
 
 std::string default_calibration_path() {
     return std::string(MAGCALD_STATE_DIR) + "/calibration.conf";

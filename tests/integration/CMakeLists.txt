@@ -3,7 +3,7 @@
 # Command-line tests: the real binary on real files.
 file(GLOB CLI_TEST_SOURCES CONFIGURE_DEPENDS test_cli_*.cpp)
 if(CLI_TEST_SOURCES)
-  add_executable(magcald_cli_tests ${CLI_TEST_SOURCES})
+  add_executable(magcald_cli_tests ${CLI_TEST_SOURCES} hermetic_config.cpp)
   target_include_directories(magcald_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
   target_link_libraries(magcald_cli_tests PRIVATE magcald_cli GTest::gmock_main)
   target_compile_definitions(magcald_cli_tests PRIVATE
@@ -22,7 +22,7 @@ endif()
 # "nobody is denied" tests can switch user. ctest label: dbus.
 file(GLOB DBUS_TEST_SOURCES CONFIGURE_DEPENDS test_dbus_*.cpp)
 if(DBUS_TEST_SOURCES)
-  add_executable(magcald_dbus_tests ${DBUS_TEST_SOURCES} dbus_harness.cpp raw_dbus_client.cpp)
+  add_executable(magcald_dbus_tests ${DBUS_TEST_SOURCES} dbus_harness.cpp raw_dbus_client.cpp hermetic_config.cpp)
   target_include_directories(magcald_dbus_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(magcald_dbus_tests PRIVATE magcald_cli GTest::gmock_main)
   target_compile_definitions(magcald_dbus_tests PRIVATE

@@ -1,6 +1,8 @@
 // A temp directory per test and realistic data from the sensor model, for the CLI tests.
 #pragma once
 
+#include "hermetic_config.hpp"
+
 #include "magcald/core/sample_csv.hpp"
 #include "magcald/io/files.hpp"
 #include "magcald/sim/sensor_model.hpp"
@@ -22,8 +24,12 @@ protected:
         std::string pattern = (std::filesystem::temp_directory_path() / "magcald-cli-XXXXXX").string();
         ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
         dir_ = pattern;
+        use_default_config(path("magcald.conf"));  // the binary's default config: this test's own
     }
-    void TearDown() override { std::filesystem::remove_all(dir_); }
+    void TearDown() override {
+        use_default_config(absent_default_config());
+        std::filesystem::remove_all(dir_);
+    }
 
     std::string path(const std::string& name) const { return (dir_ / name).string(); }
     std::string write(const std::string& name, const std::string& content) const {

@@ -868,6 +868,28 @@ TEST_F(CliTest, CalibrateWithoutAMethodDoesTheHybridSteps) {
     EXPECT_LE(demo_sim_heading_rms_error(cal, 4), 0.5);
 }
 
+// Without --config, calibrate reads the daemon's config (Device=, Chip=, [Location]) from the
+// default path: the machine's own /etc/magcald/magcald.conf, which CI installs, until the
+// fixtures named their own through MAGCALD_CONFIG (hermetic_config.hpp). The fixture's file is
+// the one read: a broken one stops the run naming it, and its Device= is the device read.
+TEST_F(CliTest, CalibrateReadsTheFixturesDefaultConfigNotTheMachines) {
+    write("magcald.conf", "[Sensor]\nColour=red\n");
+    const auto broken = run_magcald({"calibrate", "--yes", "--device", "sim", "--samples", "10", "--output",
+                                     path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {}, std::chrono::seconds(20));
+    EXPECT_EQ(broken.exit_code, 1) << broken.out << broken.err;
+    EXPECT_NE(broken.err.find(path("magcald.conf") + ":2: [Sensor] Colour=red"), std::string::npos) << broken.err;
+    EXPECT_FALSE(std::filesystem::exists(path("cal.conf")));
+}
+
+TEST_F(CalibratePty, TheDeviceComesFromTheFixturesDefaultConfig) {
+    write("magcald.conf", "[Sensor]\nDevice=sim:gy87\n");
+    PtySession pty({"calibrate", "--method", "six-face", "--output", path("cal.conf"), "--bus",
+                    "unix:path=" + path("no-bus")},
+                   env());
+    EXPECT_TRUE(pty.wait_for("Accelerometer: MPU6050", 20s)) << pty.output();
+}
+
 TEST_F(CliTest, CalibrateRefusesToRunWithoutATerminal) {
     const auto result = run_magcald({"calibrate", "--device", "sim", "--output", path("cal.conf")});
     EXPECT_EQ(result.exit_code, 1);

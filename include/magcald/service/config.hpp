@@ -70,7 +70,11 @@ struct DaemonConfig {
     DisturbanceLimits disturbance_limits() const;
 };
 
-std::string default_config_path();       // <sysconfdir>/magcald/magcald.conf
+// The config read when no --config is given: the file MAGCALD_CONFIG names when it is set and
+// not empty (the tests point it at their own, so they never read the machine's config), else
+// <sysconfdir>/magcald/magcald.conf. Missing is fine there either way.
+inline constexpr const char* kConfigEnvironmentVariable = "MAGCALD_CONFIG";
+std::string default_config_path();
 std::string default_calibration_path();  // MAGCALD_STATE_DIR/calibration.conf: /var/lib/magcald, systemd's StateDirectory
 
 // Pure: text in, config out. Throws ParseError "SOURCE:LINE: [Section] Key=value: why".
