@@ -118,7 +118,7 @@ std::string read_file(const std::string& path, std::size_t max_bytes) {
     if (::fstat(fd.get(), &info) != 0) fail("stat", path, errno);
     if (!S_ISREG(info.st_mode)) throw Error(fmt::format("{} is {}, not a regular file", path, file_kind(info.st_mode)));
     const int flags = ::fcntl(fd.get(), F_GETFL);
-    if (flags < 0 || ::fcntl(fd.get(), F_SETFL, flags & ~O_NONBLOCK) != 0) fail("read", path, errno);
+    if (flags < 0 || ::fcntl(fd.get(), F_SETFL, flags & ~O_NONBLOCK) != 0) fail("clear O_NONBLOCK on", path, errno);
     std::string content;
     std::vector<char> buffer(64 * 1024);
     for (;;) {

@@ -20,6 +20,10 @@ inline constexpr std::size_t kMaxFileBytes = 16u << 20;        // anything else
 // regular file"): the open never blocks waiting for a FIFO's writer.
 std::string read_file(const std::string& path, std::size_t max_bytes = kMaxFileBytes);
 
+// What a stat mode is, in words: "a regular file", "a FIFO", "a directory", "a socket",
+// "a character device", "a block device".
+std::string_view file_kind(unsigned mode);
+
 // What an atomic write leaves to say: empty when the new content is in place and durable;
 // otherwise the words of a problem that came after the rename (the new content is in place,
 // but a crash right now might lose the rename), for the caller to warn about.
@@ -34,10 +38,6 @@ struct WriteResult {
 // A path that is a symbolic link or not a regular file is refused (an atomic replace would
 // turn the link or device into a plain file). Throws magcald::Error "cannot <action> <path>:
 // <strerror>" for failures up to the rename.
-// What a stat mode is, in words: "a regular file", "a FIFO", "a directory", "a socket",
-// "a character device", "a block device".
-std::string_view file_kind(unsigned mode);
-
 WriteResult write_file_atomically(const std::string& path, const std::string& content, unsigned mode = 0644);
 
 }  // namespace magcald::io
