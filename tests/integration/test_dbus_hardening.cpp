@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <pwd.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -222,6 +223,35 @@ TEST(DbusHardening, ImplausibleCalibrationsAreRefusedAndIdentityIsNotACalibratio
     EXPECT_EQ(f.client().get_string("CalibrationMethod"), "identity");
 }
 
+// SetCalibration's details had no range for MeanFieldUT: 1e-300 was taken, and the daemon sat
+// in State=disturbed for good with a Disturbance of 5e303. Every numeric detail is checked
+// against its range (kCalibrationValueRanges), as a string or as a typed value.
+TEST(DbusHardening, CalibrationDetailsOutsideTheirRangesAreRefused) {
+    DaemonFixture f;
+    std::string message;
+    EXPECT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "six-face", &message,
+                                         {{"MeanFieldUT", "1e-300"}}),
+              "org.freedesktop.DBus.Error.InvalidArgs");
+    EXPECT_THAT(message, HasSubstr("MeanFieldUT: 1e-300 is outside 1 to 1000 uT"));
+    const auto typed = run_command(f.busctl() + " call " + kObject +
+                                   " SetCalibration adadsa{sv} 9 1 0 0 0 1 0 0 0 1 3 0 0 0 six-face 1 MeanFieldUT d 1e-300");
+    EXPECT_NE(typed.exit_code, 0);
+    EXPECT_THAT(typed.err, HasSubstr("MeanFieldUT: 1e-300 is outside 1 to 1000 uT"));
+    EXPECT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "six-face", &message,
+                                         {{"NoiseUT", "1e300"}}),
+              "org.freedesktop.DBus.Error.InvalidArgs");
+    EXPECT_THAT(message, HasSubstr("NoiseUT: 1e+300 is outside 0 to 100 uT"));
+    EXPECT_FALSE(exists(f.calibration_path())) << "nothing was written";
+    EXPECT_EQ(f.client().get_string("State"), "running");
+
+    // A plausible mean field is taken (and the daemon compares the field with it).
+    ASSERT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}, "six-face", &message,
+                                         {{"MeanFieldUT", "48.5"}}),
+              "")
+        << message;
+    EXPECT_EQ(io::load_calibration(f.calibration_path()).quality.mean_field_ut, 48.5);
+}
+
 // calibrate with a daemon running wrote the file and its .bak, then SetCalibration wrote the
 // file again: the .bak held the new calibration, and the daemon dropped the quality figures.
 TEST(DbusHardening, SetCalibrationKeepsTheWholeCalibrationAndTheOneTrueBackup) {
@@ -249,6 +279,47 @@ TEST(DbusHardening, SetCalibrationKeepsTheWholeCalibrationAndTheOneTrueBackup) {
     EXPECT_EQ(f.client().get_u64("CalibrationTimeUSec"), 1'797'235'200'000'000u) << "2026-12-14T08:00:00Z";
     EXPECT_EQ(saved.quality.expected_heading_error_deg, 0.42);
     EXPECT_EQ(f.client().get_double("CalibrationExpectedErrorDeg"), 0.42) << "published as the file has it";
+}
+
+// A FIFO at the calibration path blocked the daemon in open(): at start-up before it joined the
+// bus, later inside the event loop (ReloadCalibration, SIGHUP, SetCalibration reading the old
+// file for its .bak). It is refused at once, its kind named, and the daemon keeps answering.
+TEST(DbusHardening, AFifoAtTheCalibrationPathIsRefusedWithoutBlockingTheDaemon) {
+    DaemonFixture f;
+    // Every call gives up after 5 s: a blocked daemon fails the test instead of hanging it
+    // (and start() gives up after 20 s without the bus name).
+    ASSERT_GE(sd_bus_set_method_call_timeout(f.client().bus(), 5'000'000), 0);
+    ASSERT_EQ(::mkfifo(f.calibration_path().c_str(), 0644), 0);
+
+    // In the event loop: ReloadCalibration, SetCalibration (its .bak reads the old file), SIGHUP.
+    std::string message;
+    const auto before = std::chrono::steady_clock::now();
+    EXPECT_EQ(f.client().reload_calibration(&message), "org.freedesktop.DBus.Error.Failed") << message;
+    EXPECT_THAT(message, HasSubstr(f.calibration_path() + " is a FIFO, not a regular file"));
+    EXPECT_NE(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {1, 2, 3}, "six-face", &message), "");
+    EXPECT_THAT(message, HasSubstr("is a FIFO, not a regular file"));
+    EXPECT_LT(std::chrono::steady_clock::now() - before, 4s) << "the refusals come at once";
+    const auto fifo_lines = [&] {
+        const std::string log = f.daemon_log();
+        std::size_t count = 0;
+        for (std::size_t at = log.find("is a FIFO"); at != std::string::npos; at = log.find("is a FIFO", at + 1))
+            ++count;
+        return count;
+    };
+    const std::size_t before_reload = fifo_lines();
+    f.reload();  // SIGHUP reads the file again
+    EXPECT_TRUE(eventually([&] { return fifo_lines() > before_reload; }, 5s)) << f.daemon_log();
+    EXPECT_THAT(f.daemon_log(), HasSubstr("calibration not reloaded, keeping the one in use"));
+    EXPECT_EQ(f.client().get_string("State"), "running");
+    EXPECT_TRUE(wait_for_fresh_sample(f.client(), 5s)) << "sampling goes on";
+
+    // At start-up, before the bus is joined: it joins, runs uncalibrated and says why.
+    f.stop();
+    f.start();
+    EXPECT_EQ(f.client().get_string("State"), "running");
+    EXPECT_FALSE(f.client().get_bool("Calibrated"));
+    EXPECT_THAT(f.daemon_log(), HasSubstr("calibration not applied, publishing the uncalibrated field: " +
+                                          f.calibration_path() + " is a FIFO, not a regular file"));
 }
 
 // A gain change on SIGHUP republished the last counts converted with the new gain.
