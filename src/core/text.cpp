@@ -126,6 +126,72 @@ void wrap_line(std::string_view line, std::size_t width, std::string& out) {
 
 }  // namespace
 
+namespace {
+namespace text_utf8 {
+
+bool in(unsigned char byte, unsigned char low, unsigned char high) { return byte >= low && byte <= high; }
+
+// The length of the well-formed sequence that starts text[at], 0 if none does (the Unicode
+// standard's table 3-7 of well-formed byte sequences).
+std::size_t sequence_length(std::string_view text, std::size_t at) {
+    const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[at + k]); };
+    const std::size_t left = text.size() - at;
+    const unsigned char lead = byte(0);
+    if (lead < 0x80) return 1;
+    std::size_t length = 0;
+    unsigned char second_low = 0x80;
+    unsigned char second_high = 0xBF;
+    if (in(lead, 0xC2, 0xDF)) {
+        length = 2;
+    } else if (in(lead, 0xE0, 0xEF)) {
+        length = 3;
+        if (lead == 0xE0) second_low = 0xA0;   // overlong below U+0800
+        if (lead == 0xED) second_high = 0x9F;  // the surrogates U+D800..U+DFFF
+    } else if (in(lead, 0xF0, 0xF4)) {
+        length = 4;
+        if (lead == 0xF0) second_low = 0x90;   // overlong below U+10000
+        if (lead == 0xF4) second_high = 0x8F;  // above U+10FFFF
+    } else {
+        return 0;  // a continuation byte, C0/C1 (always overlong) or F5..FF
+    }
+    if (left < length || !in(byte(1), second_low, second_high)) return 0;
+    for (std::size_t k = 2; k < length; ++k)
+        if (!in(byte(k), 0x80, 0xBF)) return 0;
+    return length;
+}
+
+}  // namespace text_utf8
+}  // namespace
+
+bool is_valid_utf8(std::string_view text) {
+    for (std::size_t at = 0; at < text.size();) {
+        const std::size_t length = text_utf8::sequence_length(text, at);
+        if (length == 0) return false;
+        at += length;
+    }
+    return true;
+}
+
+std::string valid_utf8_text(std::string_view text) {
+    static constexpr char kHex[] = "0123456789abcdef";
+    std::string out;
+    out.reserve(text.size());
+    for (std::size_t at = 0; at < text.size();) {
+        const std::size_t length = text_utf8::sequence_length(text, at);
+        if (length > 0) {
+            out.append(text, at, length);
+            at += length;
+            continue;
+        }
+        const auto byte = static_cast<unsigned char>(text[at]);
+        out += "\\x";
+        out += kHex[byte >> 4];
+        out += kHex[byte & 0x0F];
+        ++at;
+    }
+    return out;
+}
+
 std::string wrap_text(std::string_view text, std::size_t width) {
     if (width == 0) return std::string(text);
     std::string out;

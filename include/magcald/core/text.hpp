@@ -39,4 +39,13 @@ std::size_t text_columns(std::string_view text);
 // line's leading spaces; line breaks already in the text stay. Width 0: the text as it is.
 std::string wrap_text(std::string_view text, std::size_t width);
 
+// Whether `text` is well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates U+D800..U+DFFF,
+// nothing above U+10FFFF, no sequence cut short). D-Bus refuses any other string.
+bool is_valid_utf8(std::string_view text);
+
+// `text` as well-formed UTF-8: each byte that does not belong to a well-formed sequence is
+// written as the four characters \xNN (0xff -> "\xff"), so it stays visible; well-formed text
+// comes back unchanged. What the daemon puts on the bus goes through it.
+std::string valid_utf8_text(std::string_view text);
+
 }  // namespace magcald
