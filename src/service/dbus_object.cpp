@@ -5,6 +5,7 @@
 #include "magcald/service/callback_guard.hpp"
 #include "magcald/service/dbus_arguments.hpp"
 #include "magcald/core/ini.hpp"
+#include "magcald/core/text.hpp"
 #include "magcald/service/access.hpp"
 #include "magcald/service/log.hpp"
 #include "magcald/service/properties.hpp"
@@ -204,7 +205,7 @@ int DbusObject::get_property(sd_bus*, const char*, const char*, const char* prop
 }
 
 int DbusObject::method_get_sample(sd_bus_message* m, void* userdata, sd_bus_error* error) {
-    return guard_method(error, "GetSample", [&] {
+    return guard_call(m, error, "GetSample", [&] {
         const CompassSample& s = static_cast<DbusObject*>(userdata)->state_.sample;
         return sd_bus_reply_method_return(m, "(ddd)ddt", s.field_ut.x(), s.field_ut.y(), s.field_ut.z(),
                                           s.heading_deg, s.true_heading_deg, s.timestamp_usec);
@@ -212,7 +213,7 @@ int DbusObject::method_get_sample(sd_bus_message* m, void* userdata, sd_bus_erro
 }
 
 int DbusObject::method_read_raw(sd_bus_message* m, void* userdata, sd_bus_error* error) {
-    return guard_method(error, "ReadRaw", [&] { return static_cast<DbusObject*>(userdata)->start_read(m, error); });
+    return guard_call(m, error, "ReadRaw", [&] { return static_cast<DbusObject*>(userdata)->start_read(m, error); });
 }
 
 int DbusObject::start_read(sd_bus_message* m, sd_bus_error* error) {
@@ -323,7 +324,9 @@ int DbusObject::on_read_timeout(sd_event_source*, std::uint64_t, void* userdata)
             "got {} of {} raw samples in time; State is {}{}{}", self->queue_.received(read->id),
             self->queue_.wanted(read->id), state_name(self->state_.state),
             self->state_.state_detail.empty() ? "" : ": ", self->state_.state_detail);
-        sd_bus_reply_method_errorf(read->call.get(), kTimeoutError, "%s", message.c_str());
+        // StateDetail may carry any bytes (a device path): the reply's text is made UTF-8.
+        const int r = sd_bus_reply_method_errorf(read->call.get(), kTimeoutError, "%s", valid_utf8_text(message).c_str());
+        if (r < 0) log(LogLevel::Warning, "cannot reply to ReadRaw (timeout): {}", std::strerror(-r));
         self->drop_read(read->id);
     });
 }
@@ -348,7 +351,7 @@ int DbusObject::check_writer(sd_bus_message* m, sd_bus_error* error) const {
 }
 
 int DbusObject::method_reload_calibration(sd_bus_message* m, void* userdata, sd_bus_error* error) {
-    return guard_method(error, "ReloadCalibration", [&] {
+    return guard_call(m, error, "ReloadCalibration", [&] {
         auto* self = static_cast<DbusObject*>(userdata);
         if (int r = self->check_writer(m, error); r < 0) return r;
         try {
@@ -362,7 +365,7 @@ int DbusObject::method_reload_calibration(sd_bus_message* m, void* userdata, sd_
 }
 
 int DbusObject::method_set_calibration(sd_bus_message* m, void* userdata, sd_bus_error* error) {
-    return guard_method(error, "SetCalibration", [&] {
+    return guard_call(m, error, "SetCalibration", [&] {
         auto* self = static_cast<DbusObject*>(userdata);
         if (int r = self->check_writer(m, error); r < 0) return r;
         SetCalibrationArguments args;

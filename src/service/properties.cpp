@@ -1,8 +1,11 @@
 #include "magcald/service/properties.hpp"
 
+#include "magcald/core/text.hpp"
+
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <string>
 
 namespace magcald::service {
 namespace {
@@ -175,7 +178,14 @@ struct Append {
     }
     int operator()(std::uint16_t v) const { return sd_bus_message_append_basic(m, 'q', &v); }
     int operator()(std::uint64_t v) const { return sd_bus_message_append_basic(m, 't', &v); }
-    int operator()(Text v) const { return sd_bus_message_append_basic(m, 's', v.value); }
+    // Every string property passes here: D-Bus takes only well-formed UTF-8 (a Device= path,
+    // a chip's words may hold any bytes), and one bad string fails the whole Get, GetAll or
+    // PropertiesChanged. Checked first: the escaped copy is made only for text that needs it.
+    int operator()(Text v) const {
+        if (is_valid_utf8(v.value)) return sd_bus_message_append_basic(m, 's', v.value);
+        const std::string shown = valid_utf8_text(v.value);
+        return sd_bus_message_append_basic(m, 's', shown.c_str());
+    }
     int operator()(Vector3 v) const { return append_struct(m, "ddd", 'd', std::array{v.x, v.y, v.z}); }
     int operator()(Counts3 v) const { return append_struct(m, "nnn", 'n', std::array{v.x, v.y, v.z}); }
 };

@@ -542,8 +542,8 @@ void DaemonFixture::control(const std::string& line) const { append_text(dir_.fi
 void DaemonFixture::start(bool wait_running) {
     auto env = options_.env;
     env["MAGCALD_SIM_CONTROL"] = dir_.file("control");
-    std::vector<std::string> argv{magcald_binary(), "run", "--config", config_path(),
-                                  "--device", options_.device, "--bus", bus_->address()};
+    std::vector<std::string> argv{magcald_binary(), "run", "--config", config_path(), "--bus", bus_->address()};
+    if (!options_.device.empty()) argv.insert(argv.end(), {"--device", options_.device});
     if (options_.verbose) argv.emplace_back("--verbose");
     daemon_ = std::make_unique<Process>(argv, log_path(), env);
     if (!eventually([&] { return client_->name_has_owner(kBusName) || !daemon_->running(); }, 20s) ||

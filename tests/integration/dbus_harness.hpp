@@ -152,7 +152,7 @@ std::string magcald_binary();
 std::string dbus_test_config();
 
 struct DaemonOptions {
-    std::string device = "sim";
+    std::string device = "sim";      // --device; empty: none, the config's Device= is used
     std::string config_text;          // extra [Sensor]/[Compass]/[Service] lines; CalibrationPath is added
     std::vector<std::string> initial_control;  // control lines written before the start
     std::map<std::string, std::string> env;

@@ -10,30 +10,52 @@
 
 #include <exception>
 #include <new>
+#include <utility>
 
 namespace magcald::service {
 
 // Logs without allocating (the failure may be an exhausted heap).
 void log_callback_failure(const char* where, const char* why) noexcept;
 
+// Makes a set error's message well-formed UTF-8, each byte that is not as \xNN: D-Bus refuses
+// any other string, and sd-bus then sends no reply at all (the caller waits for its timeout).
+// Every method's and getter's error passes here (guard_method). Returns `r` (negative: a set
+// error's errno when `r` was not).
+int bus_safe_error(sd_bus_error* error, int r) noexcept;
+
+// After a method handler: when it failed (`r` < 0 or `error` set), sends the error reply itself
+// rather than leaving it to sd-bus, which drops a reply it cannot send without a word. One
+// that cannot be sent is logged and a plain Failed tried instead. Returns 1 then (handled,
+// `error` freed), `r` otherwise.
+int reply_to_failed_call(sd_bus_message* call, const char* method, int r, sd_bus_error* error) noexcept;
+
 // A method handler's body: ParseError -> InvalidArgs with its words; anything else -> Failed
-// (NoMemory for bad_alloc), logged.
+// (NoMemory for bad_alloc), logged. The error's message is made well-formed UTF-8.
 template <typename Body>
 int guard_method(sd_bus_error* error, const char* method, Body&& body) noexcept {
+    int r = 0;
     try {
-        return body();
+        r = body();
     } catch (const ParseError& e) {
-        return sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "%s", e.what());
+        r = sd_bus_error_setf(error, SD_BUS_ERROR_INVALID_ARGS, "%s", e.what());
     } catch (const std::bad_alloc&) {
         log_callback_failure(method, "out of memory");
-        return sd_bus_error_set_const(error, SD_BUS_ERROR_NO_MEMORY, "out of memory");
+        r = sd_bus_error_set_const(error, SD_BUS_ERROR_NO_MEMORY, "out of memory");
     } catch (const std::exception& e) {
         log_callback_failure(method, e.what());
-        return sd_bus_error_setf(error, SD_BUS_ERROR_FAILED, "%s", e.what());
+        r = sd_bus_error_setf(error, SD_BUS_ERROR_FAILED, "%s", e.what());
     } catch (...) {
         log_callback_failure(method, "unknown exception");
-        return sd_bus_error_set_const(error, SD_BUS_ERROR_FAILED, "internal error");
+        r = sd_bus_error_set_const(error, SD_BUS_ERROR_FAILED, "internal error");
     }
+    return bus_safe_error(error, r);
+}
+
+// A method call's handler (not a property getter): guard_method, then the error reply sent
+// and checked here (reply_to_failed_call), so every call gets an answer or a log line.
+template <typename Body>
+int guard_call(sd_bus_message* call, sd_bus_error* error, const char* method, Body&& body) noexcept {
+    return reply_to_failed_call(call, method, guard_method(error, method, std::forward<Body>(body)), error);
 }
 
 // An event callback's body (timers, signals, deferred work).
