@@ -167,6 +167,13 @@ private:
     // The calibration file as loaded, and why it is not applied (made on another chip).
     std::optional<Calibration> file_calibration_;
     std::string calibration_problem_;
+    // The chip and gain of the last reading: what SetCalibration records. None before a chip
+    // was read (Chip= names a chip, but not its gain; the HMC5883L's default is no QMC5883L's).
+    struct ReadWith {
+        ChipModel chip;
+        double gain_lsb_per_gauss;
+    };
+    std::optional<ReadWith> read_with_;
 };
 
 DaemonConfig Daemon::load_config_with_overrides() const {
@@ -384,13 +391,14 @@ void Daemon::set_calibration(const Calibration& given) {
     // The daemon is the one writer of its calibration file: it records the gain and chip its
     // readings are taken with, keeps the previous file as .bak, and keeps every figure the
     // caller measured (quality, date).
-    const std::optional<ChipModel> chip = chip_in_use();
-    if (!chip)
+    // Only what a reading came with: a configured Chip= without one would record the default
+    // gain (the HMC5883L's 1090) for whatever chip it names.
+    if (!read_with_)
         throw Error("no chip has been found yet, so the calibration cannot be recorded for one: wait until State "
                     "is running");
     Calibration cal = given;
-    if (state_.sample.raw.gain_lsb_per_gauss > 0) cal.gain_lsb_per_gauss = state_.sample.raw.gain_lsb_per_gauss;
-    cal.chip = *chip;
+    cal.gain_lsb_per_gauss = read_with_->gain_lsb_per_gauss;
+    cal.chip = read_with_->chip;
     if (cal.date.empty()) cal.date = format_utc_timestamp(sys::realtime_usec());
     // save_calibration reads the text back first (ParseError -> InvalidArgs): what is
     // written loads again after a restart.
@@ -453,6 +461,7 @@ void Daemon::on_failure(const SensorEvent& event) {
 }
 
 void Daemon::on_reading(const chip::Measurement& reading) {
+    if (sensor_->chip()) read_with_ = ReadWith{.chip = *sensor_->chip(), .gain_lsb_per_gauss = reading.gain_lsb_per_gauss};
     const RawSample raw{.counts = reading.raw, .saturated = reading.saturated,
                         .gain_lsb_per_gauss = reading.gain_lsb_per_gauss};
     compute(raw, sys::realtime_usec());
@@ -483,6 +492,7 @@ void Daemon::on_set_up(const SensorEvent& event) {
             sensor_->address(), chip_name(*state_.chip), state_.address);
     state_.chip = chip;
     state_.address = sensor_->address();
+    if (changed) read_with_.reset();  // until the new chip's first reading
     if (changed) {
         apply_file_calibration();
         publish();

@@ -1,10 +1,11 @@
 // Issue #22, round 3: what reaches the bus. D-Bus strings must be well-formed UTF-8, and sd-bus
 // drops a whole message holding any other: a reply that never comes, a property no one can
-// read, a signal lost.
+// read, a signal lost. Also: a calibration is recorded only with a gain a reading came with.
 #include "dbus_harness.hpp"
 
 #include "magcald/core/calibration_file.hpp"
 #include "magcald/core/text.hpp"
+#include "magcald/io/calibration_store.hpp"
 #include "magcald/service/dbus_object.hpp"
 
 #include <gmock/gmock.h>
@@ -18,6 +19,7 @@ namespace magcald::testing {
 namespace {
 
 using namespace std::chrono_literals;
+using ::testing::AnyOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
@@ -120,6 +122,35 @@ TEST(DbusText, ADevicePathNotInUtf8IsShownEscapedAndEveryPropertyReads) {
     EXPECT_EQ(f.client().read_raw(1, nullptr, &message, 10'000'000), "org.magcald.Magnetometer1.Error.Timeout");
     EXPECT_THAT(message, HasSubstr("\\xff"));
     EXPECT_THAT(f.daemon_log(), Not(HasSubstr("cannot emit PropertiesChanged"))) << "the State signal went out";
+}
+
+// Chip=qmc5883l fixed and no device: SetCalibration was taken and the file recorded
+// Chip=QMC5883L with Gain=1090, the HMC5883L's default (no QMC5883L has it), so `magcald
+// apply` scaled the field about 11 times too large. Refused until a reading gives the gain.
+TEST(DbusText, SetCalibrationIsRefusedUntilAChipWasReadEvenWithChipFixed) {
+    DaemonOptions options = sim_options("[Sensor]\nChip=qmc5883l\n");
+    options.device = "/dev/i2c-magcald-test-missing";
+    options.wait_running = false;
+    DaemonFixture f(options);
+    ASSERT_TRUE(f.wait_for_state("no-device", 5s)) << f.daemon_log();
+    std::string message;
+    EXPECT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {1, 2, 3}, "seed", &message),
+              "org.freedesktop.DBus.Error.Failed");
+    EXPECT_THAT(message, HasSubstr("wait until State is running"));
+    EXPECT_FALSE(exists(f.calibration_path())) << "nothing recorded";
+    EXPECT_FALSE(f.client().get_bool("Calibrated"));
+}
+
+// The same chip, found and read: the calibration is taken, with the QMC5883L's own gain.
+TEST(DbusText, SetCalibrationOnAReadQmc5883lRecordsItsOwnGain) {
+    DaemonFixture f(sim_options("[Sensor]\nChip=qmc5883l\n", {"chip qmc5883l"}));
+    ASSERT_EQ(f.client().get_string("Chip"), "QMC5883L");
+    ASSERT_TRUE(wait_for_fresh_sample(f.client(), 5s));
+    std::string message;
+    ASSERT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {1, 2, 3}, "seed", &message), "") << message;
+    const Calibration saved = io::load_calibration(f.calibration_path());
+    EXPECT_EQ(saved.chip, ChipModel::Qmc5883l);
+    EXPECT_THAT(saved.gain_lsb_per_gauss, AnyOf(12000.0, 3000.0)) << "the QMC5883L's 2 G or 8 G range";
 }
 
 }  // namespace
