@@ -13,7 +13,7 @@ seconds=${1:-20}
 case $seconds in
     '' | *[!0-9]*) echo "tools/fuzz.sh: SECONDS_PER_TARGET must be a whole number, got '$seconds'" >&2; exit 2 ;;
 esac
-all_targets=(sample_csv calibration_file config dbus_arguments wmm)
+all_targets=(sample_csv calibration_file config dbus_arguments wmm utf8_text)
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=("${all_targets[@]}")
 for t in "${targets[@]}"; do

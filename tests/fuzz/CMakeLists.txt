@@ -5,13 +5,14 @@
 #  - MAGCALD_BUILD_TESTS (any compiler): magcald_fuzz_replay_<target>, the same function fed each
 #    corpus file once by replay_main.cpp, run by ctest: the seeds and every input that once found
 #    a bug stay in the normal suite.
-set(MAGCALD_FUZZ_TARGETS sample_csv calibration_file config dbus_arguments wmm)
+set(MAGCALD_FUZZ_TARGETS sample_csv calibration_file config dbus_arguments wmm utf8_text)
 # What each target exercises (the layer it needs).
 set(MAGCALD_FUZZ_LIBS_sample_csv magcald_core)
 set(MAGCALD_FUZZ_LIBS_calibration_file magcald_core)
 set(MAGCALD_FUZZ_LIBS_config magcald_service)
 set(MAGCALD_FUZZ_LIBS_dbus_arguments magcald_service)
 set(MAGCALD_FUZZ_LIBS_wmm magcald_core)
+set(MAGCALD_FUZZ_LIBS_utf8_text magcald_core)
 
 foreach(target IN LISTS MAGCALD_FUZZ_TARGETS)
   set(source ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${target}.cpp)
