@@ -169,11 +169,8 @@ private:
     std::string calibration_problem_;
     // The chip and gain of the last reading: what SetCalibration records. None before a chip
     // was read (Chip= names a chip, but not its gain; the HMC5883L's default is no QMC5883L's).
-    struct ReadWith {
-        ChipModel chip;
-        double gain_lsb_per_gauss;
-    };
-    std::optional<ReadWith> read_with_;
+    std::optional<ChipModel> read_chip_;
+    double read_gain_lsb_per_gauss_ = 0.0;
 };
 
 DaemonConfig Daemon::load_config_with_overrides() const {
@@ -393,12 +390,12 @@ void Daemon::set_calibration(const Calibration& given) {
     // caller measured (quality, date).
     // Only what a reading came with: a configured Chip= without one would record the default
     // gain (the HMC5883L's 1090) for whatever chip it names.
-    if (!read_with_)
+    if (!read_chip_)
         throw Error("no chip has been found yet, so the calibration cannot be recorded for one: wait until State "
                     "is running");
     Calibration cal = given;
-    cal.gain_lsb_per_gauss = read_with_->gain_lsb_per_gauss;
-    cal.chip = read_with_->chip;
+    cal.gain_lsb_per_gauss = read_gain_lsb_per_gauss_;
+    cal.chip = *read_chip_;
     if (cal.date.empty()) cal.date = format_utc_timestamp(sys::realtime_usec());
     // save_calibration reads the text back first (ParseError -> InvalidArgs): what is
     // written loads again after a restart.
@@ -461,7 +458,8 @@ void Daemon::on_failure(const SensorEvent& event) {
 }
 
 void Daemon::on_reading(const chip::Measurement& reading) {
-    if (sensor_->chip()) read_with_ = ReadWith{.chip = *sensor_->chip(), .gain_lsb_per_gauss = reading.gain_lsb_per_gauss};
+    read_chip_ = sensor_->chip();
+    read_gain_lsb_per_gauss_ = reading.gain_lsb_per_gauss;
     const RawSample raw{.counts = reading.raw, .saturated = reading.saturated,
                         .gain_lsb_per_gauss = reading.gain_lsb_per_gauss};
     compute(raw, sys::realtime_usec());
@@ -492,8 +490,8 @@ void Daemon::on_set_up(const SensorEvent& event) {
             sensor_->address(), chip_name(*state_.chip), state_.address);
     state_.chip = chip;
     state_.address = sensor_->address();
-    if (changed) read_with_.reset();  // until the new chip's first reading
     if (changed) {
+        read_chip_.reset();  // until the new chip's first reading
         apply_file_calibration();
         publish();
     }
