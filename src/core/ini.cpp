@@ -43,14 +43,18 @@ std::string message_excerpt(std::string_view text, std::size_t max_chars) {
     std::string out;
     std::size_t shown = 0;
     for (char c : text) {
-        if (shown == max_chars) {
-            out += "...";
-            break;
-        }
         const auto byte = static_cast<unsigned char>(c);
+        // A UTF-8 continuation byte (10xxxxxx) belongs to the character before it: counted and
+        // cut with it, so the cut never splits a character ("°" is two bytes).
+        if ((byte & 0xC0) != 0x80) {
+            if (shown == max_chars) {
+                out += "...";
+                break;
+            }
+            ++shown;
+        }
         if (byte < 0x20 || byte == 0x7f) out += fmt::format("\\x{:02x}", byte);
         else out += c;
-        ++shown;
     }
     return out;
 }

@@ -1,6 +1,7 @@
 // The strict INI reader behind the config and the calibration file.
 #include "magcald/core/error.hpp"
 #include "magcald/core/ini.hpp"
+#include "magcald/core/text.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -71,6 +72,19 @@ TEST(Ini, MessagesShowAShortPrintableExcerpt) {
     EXPECT_EQ(quote_for_message("ab\tc"), "'ab\\x09c'");
     EXPECT_EQ(message_excerpt(std::string(100, 'z'), 5), "zzzzz...");
     EXPECT_THAT(ini_error_of(std::string(3000, 'q') + "\n"), HasSubstr("'" + std::string(60, 'q') + "...'"));
+}
+
+// The cut counted bytes: 60 of them ended inside a two-byte character, and the half character
+// left made the message ill-formed UTF-8 (which D-Bus refuses) from a well-formed file.
+TEST(Ini, AnExcerptIsCutBetweenCharactersNotInsideOne) {
+    std::string degrees;
+    for (int i = 0; i < 70; ++i) degrees += "\xC2\xB0";  // 70 times "°"
+    std::string expected;
+    for (int i = 0; i < 60; ++i) expected += "\xC2\xB0";
+    EXPECT_EQ(message_excerpt("x" + degrees), "x" + expected.substr(0, expected.size() - 2) + "...");
+    EXPECT_EQ(message_excerpt(degrees), expected + "...");
+    EXPECT_TRUE(is_valid_utf8(message_excerpt("x" + degrees)));
+    EXPECT_EQ(message_excerpt("\xC2\xB0" "C", 1), "\xC2\xB0...") << "one character is both bytes";
 }
 
 }  // namespace

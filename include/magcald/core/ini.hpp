@@ -35,7 +35,8 @@ struct IniOptions {
 std::vector<IniEntry> parse_ini(std::string_view text, std::string_view source_name, const IniOptions& options = {});
 
 // A piece of user text as an error message may show it: at most `max_chars` characters (a
-// long line is cut with "..."), control characters as \xNN, so a message stays one short line.
+// long line is cut with "...", never inside a UTF-8 character), control characters as \xNN,
+// so a message stays one short line.
 std::string message_excerpt(std::string_view text, std::size_t max_chars = 60);
 // The same in single quotes.
 std::string quote_for_message(std::string_view text, std::size_t max_chars = 60);
