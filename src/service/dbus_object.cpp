@@ -224,15 +224,15 @@ int DbusObject::start_read(sd_bus_message* m, sd_bus_error* error) {
         return sd_bus_error_set(error, SD_BUS_ERROR_INVALID_ARGS, refusal->c_str());
     const char* sender = sd_bus_message_get_sender(m);
     if (!sender) return sd_bus_error_set(error, SD_BUS_ERROR_ACCESS_DENIED, "ReadRaw needs a caller on a bus");
-    if (pending_.size() >= kMaxPendingReadRaw)
-        return sd_bus_error_setf(error, SD_BUS_ERROR_LIMITS_EXCEEDED,
-                                 "%zu ReadRaw calls are waiting already (at most %u): try again shortly",
-                                 pending_.size(), kMaxPendingReadRaw);
-    Caller& caller = caller_for(sender);
-    if (caller.pending >= kMaxPendingReadRawPerCaller)
-        return sd_bus_error_setf(error, SD_BUS_ERROR_LIMITS_EXCEEDED,
-                                 "this caller has %u ReadRaw calls waiting (at most %u); wait for their replies",
-                                 caller.pending, kMaxPendingReadRawPerCaller);
+    // The cheap bound first: a flood beyond the total is refused without a look at its user.
+    if (const auto refusal = admission_.refusal(sender, 0, true))
+        return sd_bus_error_set(error, SD_BUS_ERROR_LIMITS_EXCEEDED, refusal->c_str());
+    uid_t uid = 0;
+    if (const int r_uid = caller_uid(m, error, uid); r_uid < 0) return r_uid;
+    const bool writer = may_write(uid, group_ids_of_user(uid), privileged_gid_);
+    if (const auto refusal = admission_.refusal(sender, uid, writer))
+        return sd_bus_error_set(error, SD_BUS_ERROR_LIMITS_EXCEEDED, refusal->c_str());
+    caller_for(sender);
 
     const std::uint64_t timeout_usec = read_raw_timeout_usec(count, rate);
     const RawReadQueue::Id id = queue_.start(count);
@@ -244,11 +244,13 @@ int DbusObject::start_read(sd_bus_message* m, sd_bus_error* error) {
     sd_event_source* source = nullptr;
     r = sd_event_add_time_relative(event_, &source, CLOCK_MONOTONIC, timeout_usec, 10000, on_read_timeout, &read);
     if (r < 0) {
-        drop_read(id);
+        queue_.cancel(id);
+        pending_.erase(id);
+        if (admission_.pending_of(sender) == 0) callers_.erase(sender);
         return r;
     }
     read.timeout.reset(source);
-    ++caller.pending;
+    admission_.admit(sender, uid, writer);
     return 1;  // replied later, from on_raw_sample or on_read_timeout
 }
 
@@ -286,10 +288,13 @@ int DbusObject::on_caller_gone(sd_bus_track*, void* userdata) {
 void DbusObject::drop_read(RawReadQueue::Id id) {
     const auto read = pending_.find(id);
     if (read == pending_.end()) return;
-    if (const auto caller = callers_.find(read->second.sender); caller != callers_.end() && caller->second->pending > 0)
-        --caller->second->pending;
+    const std::string sender = read->second.sender;
+    admission_.release(sender);
     queue_.cancel(id);
     pending_.erase(read);  // also drops its timer source
+    // Tracked only while a call waits: every tracked name is a match rule on our connection,
+    // and the system bus allows 512 (one caller after another, each kept, once lost us the bus).
+    if (admission_.pending_of(sender) == 0) callers_.erase(sender);
 }
 
 void DbusObject::on_raw_sample(const std::array<std::int16_t, 3>& raw) {
@@ -328,7 +333,7 @@ int DbusObject::on_read_timeout(sd_event_source*, std::uint64_t, void* userdata)
     });
 }
 
-int DbusObject::check_writer(sd_bus_message* m, sd_bus_error* error) const {
+int DbusObject::caller_uid(sd_bus_message* m, sd_bus_error* error, uid_t& uid) const {
     sd_bus_creds* raw_creds = nullptr;
     // Only what the bus itself vouches for: the caller's user id (dbus-daemon reads it from
     // the socket). Its groups come from the user database, as the bus policy's group rules do,
@@ -338,9 +343,14 @@ int DbusObject::check_writer(sd_bus_message* m, sd_bus_error* error) const {
         return sd_bus_error_setf(error, SD_BUS_ERROR_ACCESS_DENIED, "cannot identify the caller: %s",
                                  std::strerror(-r));
     CredsPtr creds(raw_creds);
-    uid_t uid = 0;
     if (sd_bus_creds_get_euid(creds.get(), &uid) < 0 && sd_bus_creds_get_uid(creds.get(), &uid) < 0)
         return sd_bus_error_set(error, SD_BUS_ERROR_ACCESS_DENIED, "cannot tell the caller's user id");
+    return 0;
+}
+
+int DbusObject::check_writer(sd_bus_message* m, sd_bus_error* error) const {
+    uid_t uid = 0;
+    if (const int r = caller_uid(m, error, uid); r < 0) return r;
     if (may_write(uid, group_ids_of_user(uid), privileged_gid_)) return 0;
     return sd_bus_error_setf(error, SD_BUS_ERROR_ACCESS_DENIED,
                              "only root and members of group %s may change the calibration (caller uid %u)",

@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <functional>
 #include <thread>
 
 namespace magcald::testing {
@@ -132,6 +133,153 @@ TEST(DbusHardening, WaitingReadRawCallsAreBoundedPerCallerAndInTotal) {
     EXPECT_EQ(f.client().read_raw(1, nullptr, &message), kLimitsExceeded);
     EXPECT_THAT(message, HasSubstr("64 ReadRaw calls are waiting already (at most 64)"));
     EXPECT_TRUE(f.daemon().running());
+}
+
+// A child process as another user that opens connections, makes its calls and holds them
+// (and the connections) until released; what it did comes back as one line of text.
+class HeldAsUser {
+public:
+    using Setup = std::function<std::string(std::vector<std::unique_ptr<Client>>& clients,
+                                            std::vector<std::unique_ptr<PendingCalls>>& calls)>;
+    HeldAsUser(uid_t uid, const Setup& setup) {
+        int report[2], release[2];
+        if (::pipe2(report, O_CLOEXEC) != 0 || ::pipe2(release, O_CLOEXEC) != 0) throw std::runtime_error("pipe");
+        pid_ = ::fork();
+        if (pid_ < 0) throw std::runtime_error("fork");
+        if (pid_ == 0) {
+            ::close(report[0]);
+            ::close(release[1]);
+            std::string result;
+            std::vector<std::unique_ptr<Client>> clients;
+            std::vector<std::unique_ptr<PendingCalls>> calls;
+            if (::setgroups(0, nullptr) != 0 || ::setresgid(uid, uid, uid) != 0 || ::setresuid(uid, uid, uid) != 0) {
+                result = "cannot become the user";
+            } else {
+                try {
+                    result = setup(clients, calls);
+                } catch (const std::exception& e) {
+                    result = std::string("exception: ") + e.what();
+                }
+            }
+            result += "\n";
+            [[maybe_unused]] auto n = ::write(report[1], result.data(), result.size());
+            char byte = 0;
+            [[maybe_unused]] auto m = ::read(release[0], &byte, 1);  // until the parent lets go
+            ::_exit(0);
+        }
+        ::close(report[1]);
+        ::close(release[0]);
+        release_fd_ = release[1];
+        char c = 0;
+        while (::read(report[0], &c, 1) == 1 && c != '\n') result_ += c;
+        ::close(report[0]);
+    }
+    ~HeldAsUser() { release(); }
+    HeldAsUser(const HeldAsUser&) = delete;
+    HeldAsUser& operator=(const HeldAsUser&) = delete;
+    const std::string& result() const { return result_; }
+    void release() {
+        if (pid_ <= 0) return;
+        ::close(release_fd_);
+        int status = 0;
+        ::waitpid(pid_, &status, 0);
+        pid_ = -1;
+    }
+
+private:
+    pid_t pid_ = -1;
+    int release_fd_ = -1;
+    std::string result_;
+};
+
+std::string name_owner(Client& client, const char* name) {
+    sd_bus_error error = SD_BUS_ERROR_NULL;
+    sd_bus_message* reply = nullptr;
+    const int r = sd_bus_call_method(client.bus(), "org.freedesktop.DBus", "/org/freedesktop/DBus",
+                                     "org.freedesktop.DBus", "GetNameOwner", &error, &reply, "s", name);
+    std::string owner;
+    const char* text = nullptr;
+    if (r >= 0 && sd_bus_message_read(reply, "s", &text) >= 0) owner = text;
+    sd_bus_message_unref(reply);
+    sd_bus_error_free(&error);
+    return owner;
+}
+
+// Issue #22, finding 2: one unprivileged user with 16 connections held all 64 places, and then
+// root's calibration got "64 ReadRaw calls are waiting already". Now a user who is not root
+// nor in group magcald holds at most 8, such users together 48, and root gets through.
+TEST(DbusHardening, OrdinaryUsersCannotTakeTheReadRawPlacesOfACalibration) {
+    if (::geteuid() != 0) GTEST_FAIL() << "needs root to act as other users (the suite runs as root in CI)";
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=20\n"));
+    const std::string address = f.address();
+    // Eight users, each with 2 connections of 4 calls (10 s each: they stay waiting).
+    const auto hold = [address](std::vector<std::unique_ptr<Client>>& clients,
+                                std::vector<std::unique_ptr<PendingCalls>>& calls) {
+        long refused = 0;
+        for (int c = 0; c < 2; ++c) {
+            clients.push_back(std::make_unique<Client>(address));
+            calls.push_back(std::make_unique<PendingCalls>(*clients.back()));
+            for (int i = 0; i < 4; ++i) calls.back()->read_raw(200);
+            calls.back()->sync();
+            calls.back()->wait_for(4, 300ms);
+            refused += calls.back()->count(kLimitsExceeded);
+        }
+        return std::to_string(refused);
+    };
+    std::vector<std::unique_ptr<HeldAsUser>> users;
+    long refused = 0;
+    for (uid_t uid = 4001; uid <= 4008; ++uid) {
+        users.push_back(std::make_unique<HeldAsUser>(uid, hold));
+        refused += std::stol(users.back()->result());
+    }
+    EXPECT_EQ(refused, 16) << "64 asked, 48 waiting: the other 16 places are kept";
+    std::string message;
+    EXPECT_EQ(f.client().read_raw(1, nullptr, &message), "") << "root's call gets through: " << message;
+    // One user alone: 8 places over all its connections.
+    users.clear();
+    HeldAsUser one(4100, [address](std::vector<std::unique_ptr<Client>>& clients,
+                                   std::vector<std::unique_ptr<PendingCalls>>& calls) {
+        long refused_here = 0;
+        for (int c = 0; c < 3; ++c) {
+            clients.push_back(std::make_unique<Client>(address));
+            calls.push_back(std::make_unique<PendingCalls>(*clients.back()));
+            for (int i = 0; i < 4; ++i) calls.back()->read_raw(200);
+            calls.back()->sync();
+            calls.back()->wait_for(4, 300ms);
+            refused_here += calls.back()->count(kLimitsExceeded);
+        }
+        return std::to_string(refused_here);
+    });
+    EXPECT_EQ(one.result(), "4") << "12 asked over 3 connections, 8 waiting";
+    EXPECT_TRUE(f.daemon().running());
+}
+
+// Issue #22, finding 3: every ReadRaw caller was tracked (a match rule on the daemon's
+// connection) until it left the bus; the system bus allows 512 match rules a connection, and a
+// failed match closes the connection: three users with 180 connections each, each connection
+// one ReadRaw and kept open, knocked the daemon off the bus. Now a caller is tracked only
+// while a call of its waits.
+TEST(DbusHardening, HundredsOfReadRawCallersWhoStayDoNotKnockTheDaemonOffTheBus) {
+    if (::geteuid() != 0) GTEST_FAIL() << "needs root to act as other users (the suite runs as root in CI)";
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=100\n"));
+    const std::string address = f.address();
+    const std::string owner_before = name_owner(f.client(), kBusName);
+    ASSERT_FALSE(owner_before.empty());
+    const auto callers = [address](std::vector<std::unique_ptr<Client>>& clients,
+                                   std::vector<std::unique_ptr<PendingCalls>>&) {
+        int served = 0;
+        for (int c = 0; c < 180; ++c) {
+            clients.push_back(std::make_unique<Client>(address));
+            if (clients.back()->read_raw(1, nullptr, nullptr, 5'000'000) == "") ++served;
+        }
+        return std::to_string(served);
+    };
+    std::vector<std::unique_ptr<HeldAsUser>> users;
+    for (uid_t uid = 4201; uid <= 4203; ++uid) users.push_back(std::make_unique<HeldAsUser>(uid, callers));
+    for (const auto& user : users) EXPECT_EQ(user->result(), "180") << "every caller served";
+    EXPECT_EQ(name_owner(f.client(), kBusName), owner_before) << "the daemon kept its connection and its name";
+    EXPECT_EQ(f.client().read_raw(2, nullptr), "");
+    EXPECT_EQ(f.client().get_string("State"), "running");
 }
 
 // A caller that left with calls waiting used to hold them until they timed out.

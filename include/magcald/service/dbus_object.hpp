@@ -9,6 +9,7 @@
 #include "magcald/service/properties.hpp"
 #include "magcald/service/published_state.hpp"
 #include "magcald/service/raw_read_queue.hpp"
+#include "magcald/service/read_raw_admission.hpp"
 #include "magcald/service/sd_handles.hpp"
 #include "magcald/service/signal_limiter.hpp"
 
@@ -29,11 +30,8 @@ namespace magcald::service {
 inline constexpr const char* kBusName = "org.magcald.Magnetometer1";
 inline constexpr const char* kObjectPath = "/org/magcald/Magnetometer1";
 inline constexpr const char* kInterface = "org.magcald.Magnetometer1";
-// ReadRaw calls waiting at once: a caller gets its samples a few calls at a time, and all
-// callers together cannot make the daemon hold more (each waiting call keeps its message, a
-// timer and a tracked name; the samples themselves sit once in a 1000-sample ring).
-inline constexpr std::uint32_t kMaxPendingReadRawPerCaller = 4;
-inline constexpr std::uint32_t kMaxPendingReadRaw = 64;
+// ReadRaw calls waiting at once are bounded by read_raw_admission.hpp: each keeps its message
+// and a timer, and its caller a tracked name; the samples sit once in a 1000-sample ring.
 
 // What the writing methods do; the daemon implements it. ParseError means the arguments
 // are invalid (InvalidArgs, nothing changed); any other magcald::Error means it failed.
@@ -76,11 +74,11 @@ private:
         EventSourcePtr timeout;
     };
     // A caller with ReadRaw calls waiting, tracked so its calls go when it leaves the bus.
+    // A caller with a ReadRaw call waiting, tracked until it leaves the bus or its last call ends.
     struct Caller {
         DbusObject* owner = nullptr;
         std::string name;
         TrackPtr track;
-        std::uint32_t pending = 0;
     };
 
     struct Method;  // a method's vtable entry and its documentation
@@ -99,6 +97,8 @@ private:
 
     std::uint64_t now_usec() const;
     std::uint64_t signal_timer_accuracy_usec() const;
+    // The caller's user id as the bus vouches for it (0 and uid set), or an AccessDenied error.
+    int caller_uid(sd_bus_message* m, sd_bus_error* error, uid_t& uid) const;
     int check_writer(sd_bus_message* m, sd_bus_error* error) const;
     void emit_changes();
     int start_read(sd_bus_message* m, sd_bus_error* error);
@@ -120,6 +120,7 @@ private:
     std::vector<RawReadQueue::Id> completed_;  // reused by on_raw_sample
     std::map<RawReadQueue::Id, PendingRead> pending_;
     std::map<std::string, std::unique_ptr<Caller>> callers_;
+    ReadRawAdmission admission_;
 };
 
 }  // namespace magcald::service
