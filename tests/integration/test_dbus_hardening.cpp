@@ -142,13 +142,12 @@ public:
     using Setup = std::function<std::string(std::vector<std::unique_ptr<Client>>& clients,
                                             std::vector<std::unique_ptr<PendingCalls>>& calls)>;
     HeldAsUser(uid_t uid, const Setup& setup) {
-        int report[2], release[2];
-        if (::pipe2(report, O_CLOEXEC) != 0 || ::pipe2(release, O_CLOEXEC) != 0) throw std::runtime_error("pipe");
+        int report[2];
+        if (::pipe2(report, O_CLOEXEC) != 0) throw std::runtime_error("pipe");
         pid_ = ::fork();
         if (pid_ < 0) throw std::runtime_error("fork");
         if (pid_ == 0) {
             ::close(report[0]);
-            ::close(release[1]);
             std::string result;
             std::vector<std::unique_ptr<Client>> clients;
             std::vector<std::unique_ptr<PendingCalls>> calls;
@@ -163,13 +162,11 @@ public:
             }
             result += "\n";
             [[maybe_unused]] auto n = ::write(report[1], result.data(), result.size());
-            char byte = 0;
-            [[maybe_unused]] auto m = ::read(release[0], &byte, 1);  // until the parent lets go
-            ::_exit(0);
+            ::close(report[1]);
+            for (;;) ::pause();  // holding, until the parent kills it (a pipe's end would be
+                                 // inherited by the next child, and never close)
         }
         ::close(report[1]);
-        ::close(release[0]);
-        release_fd_ = release[1];
         char c = 0;
         while (::read(report[0], &c, 1) == 1 && c != '\n') result_ += c;
         ::close(report[0]);
@@ -180,7 +177,7 @@ public:
     const std::string& result() const { return result_; }
     void release() {
         if (pid_ <= 0) return;
-        ::close(release_fd_);
+        ::kill(pid_, SIGKILL);
         int status = 0;
         ::waitpid(pid_, &status, 0);
         pid_ = -1;
@@ -188,9 +185,20 @@ public:
 
 private:
     pid_t pid_ = -1;
-    int release_fd_ = -1;
     std::string result_;
 };
+
+// Users the bus knows (dbus-daemon refuses a uid the user database does not have): the base
+// system's, none of them root or in group magcald.
+std::vector<uid_t> ordinary_users(std::size_t count) {
+    std::vector<uid_t> uids;
+    for (const char* name : {"daemon", "bin", "sys", "sync", "games", "man", "lp", "mail", "news", "uucp", "proxy",
+                             "www-data", "backup", "list", "irc", "nobody"}) {
+        if (const passwd* user = ::getpwnam(name); user && user->pw_uid != 0) uids.push_back(user->pw_uid);
+        if (uids.size() == count) break;
+    }
+    return uids;
+}
 
 std::string name_owner(Client& client, const char* name) {
     sd_bus_error error = SD_BUS_ERROR_NULL;
@@ -228,16 +236,18 @@ TEST(DbusHardening, OrdinaryUsersCannotTakeTheReadRawPlacesOfACalibration) {
     };
     std::vector<std::unique_ptr<HeldAsUser>> users;
     long refused = 0;
-    for (uid_t uid = 4001; uid <= 4008; ++uid) {
-        users.push_back(std::make_unique<HeldAsUser>(uid, hold));
-        refused += std::stol(users.back()->result());
+    const std::vector<uid_t> uids = ordinary_users(9);
+    ASSERT_EQ(uids.size(), 9u) << "the base system's users";
+    for (std::size_t u = 0; u < 8; ++u) {
+        users.push_back(std::make_unique<HeldAsUser>(uids[u], hold));
+        ASSERT_NO_THROW(refused += std::stol(users.back()->result())) << users.back()->result();
     }
     EXPECT_EQ(refused, 16) << "64 asked, 48 waiting: the other 16 places are kept";
     std::string message;
     EXPECT_EQ(f.client().read_raw(1, nullptr, &message), "") << "root's call gets through: " << message;
     // One user alone: 8 places over all its connections.
     users.clear();
-    HeldAsUser one(4100, [address](std::vector<std::unique_ptr<Client>>& clients,
+    HeldAsUser one(uids[8], [address](std::vector<std::unique_ptr<Client>>& clients,
                                    std::vector<std::unique_ptr<PendingCalls>>& calls) {
         long refused_here = 0;
         for (int c = 0; c < 3; ++c) {
@@ -261,7 +271,7 @@ TEST(DbusHardening, OrdinaryUsersCannotTakeTheReadRawPlacesOfACalibration) {
 // while a call of its waits.
 TEST(DbusHardening, HundredsOfReadRawCallersWhoStayDoNotKnockTheDaemonOffTheBus) {
     if (::geteuid() != 0) GTEST_FAIL() << "needs root to act as other users (the suite runs as root in CI)";
-    DaemonFixture f(sim_options("[Sensor]\nSampleRate=100\n"));
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n"));
     const std::string address = f.address();
     const std::string owner_before = name_owner(f.client(), kBusName);
     ASSERT_FALSE(owner_before.empty());
@@ -275,7 +285,9 @@ TEST(DbusHardening, HundredsOfReadRawCallersWhoStayDoNotKnockTheDaemonOffTheBus)
         return std::to_string(served);
     };
     std::vector<std::unique_ptr<HeldAsUser>> users;
-    for (uid_t uid = 4201; uid <= 4203; ++uid) users.push_back(std::make_unique<HeldAsUser>(uid, callers));
+    const std::vector<uid_t> uids = ordinary_users(3);
+    ASSERT_EQ(uids.size(), 3u) << "the base system's users";
+    for (uid_t uid : uids) users.push_back(std::make_unique<HeldAsUser>(uid, callers));
     for (const auto& user : users) EXPECT_EQ(user->result(), "180") << "every caller served";
     EXPECT_EQ(name_owner(f.client(), kBusName), owner_before) << "the daemon kept its connection and its name";
     EXPECT_EQ(f.client().read_raw(2, nullptr), "");

@@ -79,6 +79,8 @@ private:
         DbusObject* owner = nullptr;
         std::string name;
         TrackPtr track;
+        uid_t uid = 0;
+        bool writer = false;  // root or group magcald
     };
 
     struct Method;  // a method's vtable entry and its documentation
@@ -102,7 +104,8 @@ private:
     int check_writer(sd_bus_message* m, sd_bus_error* error) const;
     void emit_changes();
     int start_read(sd_bus_message* m, sd_bus_error* error);
-    Caller& caller_for(const std::string& sender);
+    Caller* find_caller(const std::string& sender);
+    Caller& add_caller(const std::string& sender, uid_t uid, bool writer);
     void finish_read(RawReadQueue::Id id);
     void drop_read(RawReadQueue::Id id);
 
