@@ -36,10 +36,13 @@ file -b "$binary" | grep -q "$( [ "$target" = aarch64 ] && echo 'ARM aarch64' ||
 # Tests that qemu-user cannot run faithfully, excluded by name and said so (they run natively
 # in tools/test.sh; on a Pi they would pass or fail on their merits):
 #  - the fork()ed child of this one hangs in qemu-user 7.2 before its first system call;
+#  - the FIFO test's std::async thread hangs in qemu-user 7.2 as it is created (its last
+#    system call is the rt_sigprocmask before the clone: qemu -strace);
 #  - qemu-user answers the I2C_FUNCS ioctl, which it does not know, with ENOSYS where the
 #    kernel says ENOTTY, and this test checks the kernel's errno.
 emulator_limits=(
     FilesTest.FailureInUnwritableDirectoryLeavesOldFileIntact
+    FilesTest.AFifoIsRefusedAtOnceNamingItsKind
     LinuxDevice.AFileThatIsNotAnI2cDeviceFailsTheFunctionsQuery
 )
 echo "tools/cross-test.sh: not run under $qemu (emulator limits, see the script): ${emulator_limits[*]}"
