@@ -225,23 +225,11 @@ int DbusObject::start_read(sd_bus_message* m, sd_bus_error* error) {
         return sd_bus_error_set(error, SD_BUS_ERROR_INVALID_ARGS, refusal->c_str());
     const char* sender = sd_bus_message_get_sender(m);
     if (!sender) return sd_bus_error_set(error, SD_BUS_ERROR_ACCESS_DENIED, "ReadRaw needs a caller on a bus");
-    // The cheap bound first: a flood beyond the total is refused without a look at its user.
-    if (const auto refusal = admission_.refusal(sender, 0, true))
+    // The caller is not identified (a synchronous question to the bus: while it waits, a flood's
+    // messages pile up in our queue), so the bounds are per caller and in total.
+    if (const auto refusal = admission_.refusal(sender))
         return sd_bus_error_set(error, SD_BUS_ERROR_LIMITS_EXCEEDED, refusal->c_str());
-    // Who it is, asked of the bus once a caller (a synchronous call: while it waits, a flood's
-    // messages pile up in our queue), kept while the caller has calls waiting.
-    Caller* caller = find_caller(sender);
-    if (!caller) {
-        uid_t uid = 0;
-        if (const int r_uid = caller_uid(m, error, uid); r_uid < 0) return r_uid;
-        caller = &add_caller(sender, uid, may_write(uid, group_ids_of_user(uid), privileged_gid_));
-    }
-    const uid_t uid = caller->uid;
-    const bool writer = caller->writer;
-    if (const auto refusal = admission_.refusal(sender, uid, writer)) {
-        if (admission_.pending_of(sender) == 0) callers_.erase(sender);
-        return sd_bus_error_set(error, SD_BUS_ERROR_LIMITS_EXCEEDED, refusal->c_str());
-    }
+    if (!find_caller(sender)) add_caller(sender);
 
     const std::uint64_t timeout_usec = read_raw_timeout_usec(count, rate);
     const RawReadQueue::Id id = queue_.start(count);
@@ -259,7 +247,7 @@ int DbusObject::start_read(sd_bus_message* m, sd_bus_error* error) {
         return r;
     }
     read.timeout.reset(source);
-    admission_.admit(sender, uid, writer);
+    admission_.admit(sender);
     return 1;  // replied later, from on_raw_sample or on_read_timeout
 }
 
@@ -268,12 +256,10 @@ DbusObject::Caller* DbusObject::find_caller(const std::string& sender) {
     return found == callers_.end() ? nullptr : found->second.get();
 }
 
-DbusObject::Caller& DbusObject::add_caller(const std::string& sender, uid_t uid, bool writer) {
+DbusObject::Caller& DbusObject::add_caller(const std::string& sender) {
     auto caller = std::make_unique<Caller>();
     caller->owner = this;
     caller->name = sender;
-    caller->uid = uid;
-    caller->writer = writer;
     sd_bus_track* track = nullptr;
     // The track's handler runs once the caller has left the bus: its reads are dropped then,
     // not when they time out.

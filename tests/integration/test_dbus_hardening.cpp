@@ -214,57 +214,6 @@ std::string name_owner(Client& client, const char* name) {
     return owner;
 }
 
-// Issue #22, finding 2: one unprivileged user with 16 connections held all 64 places, and then
-// root's calibration got "64 ReadRaw calls are waiting already". Now a user who is not root
-// nor in group magcald holds at most 8, such users together 48, and root gets through.
-TEST(DbusHardening, OrdinaryUsersCannotTakeTheReadRawPlacesOfACalibration) {
-    if (::geteuid() != 0) GTEST_FAIL() << "needs root to act as other users (the suite runs as root in CI)";
-    DaemonFixture f(sim_options("[Sensor]\nSampleRate=20\n"));
-    const std::string address = f.address();
-    // Eight users, each with 2 connections of 4 calls (10 s each: they stay waiting).
-    const auto hold = [address](std::vector<std::unique_ptr<Client>>& clients,
-                                std::vector<std::unique_ptr<PendingCalls>>& calls) {
-        long refused = 0;
-        for (int c = 0; c < 2; ++c) {
-            clients.push_back(std::make_unique<Client>(address));
-            calls.push_back(std::make_unique<PendingCalls>(*clients.back()));
-            for (int i = 0; i < 4; ++i) calls.back()->read_raw(200);
-            calls.back()->sync();
-            calls.back()->wait_for(4, 300ms);
-            refused += calls.back()->count(kLimitsExceeded);
-        }
-        return std::to_string(refused);
-    };
-    std::vector<std::unique_ptr<HeldAsUser>> users;
-    long refused = 0;
-    const std::vector<uid_t> uids = ordinary_users(9);
-    ASSERT_EQ(uids.size(), 9u) << "the base system's users";
-    for (std::size_t u = 0; u < 8; ++u) {
-        users.push_back(std::make_unique<HeldAsUser>(uids[u], hold));
-        ASSERT_NO_THROW(refused += std::stol(users.back()->result())) << users.back()->result();
-    }
-    EXPECT_EQ(refused, 16) << "64 asked, 48 waiting: the other 16 places are kept";
-    std::string message;
-    EXPECT_EQ(f.client().read_raw(1, nullptr, &message), "") << "root's call gets through: " << message;
-    // One user alone: 8 places over all its connections.
-    users.clear();
-    HeldAsUser one(uids[8], [address](std::vector<std::unique_ptr<Client>>& clients,
-                                   std::vector<std::unique_ptr<PendingCalls>>& calls) {
-        long refused_here = 0;
-        for (int c = 0; c < 3; ++c) {
-            clients.push_back(std::make_unique<Client>(address));
-            calls.push_back(std::make_unique<PendingCalls>(*clients.back()));
-            for (int i = 0; i < 4; ++i) calls.back()->read_raw(200);
-            calls.back()->sync();
-            calls.back()->wait_for(4, 300ms);
-            refused_here += calls.back()->count(kLimitsExceeded);
-        }
-        return std::to_string(refused_here);
-    });
-    EXPECT_EQ(one.result(), "4") << "12 asked over 3 connections, 8 waiting";
-    EXPECT_TRUE(f.daemon().running());
-}
-
 // Issue #22, finding 3: every ReadRaw caller was tracked (a match rule on the daemon's
 // connection) until it left the bus; the system bus allows 512 match rules a connection, and a
 // failed match closes the connection: three users with 180 connections each, each connection

@@ -79,8 +79,6 @@ private:
         DbusObject* owner = nullptr;
         std::string name;
         TrackPtr track;
-        uid_t uid = 0;
-        bool writer = false;  // root or group magcald
     };
 
     struct Method;  // a method's vtable entry and its documentation
@@ -105,7 +103,7 @@ private:
     void emit_changes();
     int start_read(sd_bus_message* m, sd_bus_error* error);
     Caller* find_caller(const std::string& sender);
-    Caller& add_caller(const std::string& sender, uid_t uid, bool writer);
+    Caller& add_caller(const std::string& sender);
     void finish_read(RawReadQueue::Id id);
     void drop_read(RawReadQueue::Id id);
 
