@@ -241,39 +241,47 @@ EllipsoidShape fit_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points, d
     return s;
 }
 
-Calibration fit_ellipsoid(const Samples& samples, const FitOptions& options) {
-    check_fit_samples(samples, options.gain_lsb_per_gauss);
-    const double to_ut = counts_to_ut(options);
-    Samples free_rows;
-    std::vector<Eigen::Vector3d> points;
+FreeRows free_rows_of(const Samples& samples, double gain_lsb_per_gauss) {
+    FreeRows free;
     for (const Sample& s : samples) {
         if (s.face) continue;
-        free_rows.push_back(s);
-        points.push_back(s.raw * to_ut);
+        free.rows.push_back(s);
+        free.points_ut.push_back(counts_to_microtesla(s.raw, gain_lsb_per_gauss));
     }
-    const EllipsoidShape shape = fit_ellipsoid_shape(points, kQuantisationNoiseCounts * to_ut, options);
+    return free;
+}
+
+ShapeInliers set_shape_quality(Calibration& cal, const EllipsoidShape& shape, const FreeRows& free) {
+    ShapeInliers inliers;
+    for (std::size_t i = 0; i < free.rows.size(); ++i) {
+        if (!shape.inlier[i]) continue;
+        inliers.rows.push_back(free.rows[i]);
+        inliers.corrected_ut.push_back(cal.matrix * (free.points_ut[i] - cal.offset_ut));
+    }
+    cal.quality = evaluate_quality(cal, inliers.rows);
+    cal.quality.noise_ut = shape.sigma_ut;
+    cal.quality.rejected_count = shape.rejected;
+    cal.quality.coverage_percent = shape.coverage_percent;
+    return inliers;
+}
+
+Calibration fit_ellipsoid(const Samples& samples, const FitOptions& options) {
+    check_fit_samples(samples, options.gain_lsb_per_gauss);
+    const FreeRows free = free_rows_of(samples, options.gain_lsb_per_gauss);
+    const EllipsoidShape shape =
+        fit_ellipsoid_shape(free.points_ut, kQuantisationNoiseCounts * counts_to_ut(options), options);
 
     Calibration cal;
     cal.method = CalibrationMethod::Ellipsoid;
     cal.matrix = shape.matrix;
     cal.offset_ut = shape.offset_ut;
     cal.gain_lsb_per_gauss = options.gain_lsb_per_gauss;
-    Samples inliers;
-    std::vector<Eigen::Vector3d> corrected;
-    for (std::size_t i = 0; i < free_rows.size(); ++i) {
-        if (!shape.inlier[i]) continue;
-        inliers.push_back(free_rows[i]);
-        corrected.push_back(shape.matrix * (points[i] - shape.offset_ut));
-    }
-    cal.quality = evaluate_quality(cal, inliers);
-    cal.quality.noise_ut = shape.sigma_ut;
-    cal.quality.rejected_count = shape.rejected;
-    cal.quality.coverage_percent = shape.coverage_percent;
+    const ShapeInliers inliers = set_shape_quality(cal, shape, free);
     const double inclination = options.expected_inclination_deg.value_or(kAssumedInclinationDeg) * kDegToRad;
     cal.quality.expected_heading_error_deg =
-        expected_heading_error_deg(corrected, shape.sigma_ut, shape.field_ut * std::cos(inclination),
+        expected_heading_error_deg(inliers.corrected_ut, shape.sigma_ut, shape.field_ut * std::cos(inclination),
                                    -shape.field_ut * std::sin(inclination));
-    finish_heading_error_estimate(cal, inliers, options.expected_inclination_deg);
+    finish_heading_error_estimate(cal, inliers.rows, options.expected_inclination_deg);
     return cal;
 }
 

@@ -283,16 +283,10 @@ Calibration fit_gravity(const Samples& samples, const FitOptions& options) {
         throw FitError(std::string("gravity, accelerometer stage: ") + e.what());
     }
 
-    Samples free_rows;
-    std::vector<Eigen::Vector3d> points;
-    for (const Sample& s : samples) {
-        if (s.face) continue;
-        free_rows.push_back(s);
-        points.push_back(s.raw * to_ut);
-    }
+    const FreeRows free = free_rows_of(samples, options.gain_lsb_per_gauss);
     EllipsoidShape shape;
     try {
-        shape = fit_ellipsoid_shape(points, kQuantisationNoiseCounts * to_ut, options);
+        shape = fit_ellipsoid_shape(free.points_ut, kQuantisationNoiseCounts * to_ut, options);
     } catch (const FitError& e) {
         throw FitError(std::string("gravity, ellipsoid stage: ") + e.what());
     }
@@ -315,17 +309,7 @@ Calibration fit_gravity(const Samples& samples, const FitOptions& options) {
     cal.offset_ut = shape.offset_ut;
     cal.gain_lsb_per_gauss = options.gain_lsb_per_gauss;
     cal.accel = accel.calibration;
-    Samples inliers;
-    std::vector<Eigen::Vector3d> corrected;
-    for (std::size_t i = 0; i < free_rows.size(); ++i) {
-        if (!shape.inlier[i]) continue;
-        inliers.push_back(free_rows[i]);
-        corrected.push_back(cal.matrix * (points[i] - shape.offset_ut));
-    }
-    cal.quality = evaluate_quality(cal, inliers);
-    cal.quality.noise_ut = shape.sigma_ut;
-    cal.quality.rejected_count = shape.rejected;
-    cal.quality.coverage_percent = shape.coverage_percent;
+    const ShapeInliers inliers = set_shape_quality(cal, shape, free);
     double vertical = 0.0;
     for (std::size_t i = 0; i < poses.size(); ++i)
         vertical += (alignment.accel_to_mag.transpose() * fields[i]).dot(forces[i].normalized()) /
@@ -339,13 +323,13 @@ Calibration fit_gravity(const Samples& samples, const FitOptions& options) {
     // the turn about the vertical, one to one, and the two tilts, tan I each).
     const double horizontal = std::sqrt(std::max(shape.field_ut * shape.field_ut - vertical * vertical, 0.0));
     const double tan_inclination = horizontal > 0.0 ? std::abs(vertical) / horizontal : 0.0;
-    const double shape_part = expected_heading_error_deg(corrected, shape.sigma_ut, horizontal, vertical);
+    const double shape_part = expected_heading_error_deg(inliers.corrected_ut, shape.sigma_ut, horizontal, vertical);
     const double tilt_part = tan_inclination * accel.calibration.expected_tilt_error_deg;
     const double alignment_part = alignment.inclination_scatter_deg / std::sqrt(static_cast<double>(poses.size())) *
                                   std::sqrt(1.0 + tan_inclination * tan_inclination);
     cal.quality.expected_heading_error_deg =
         std::sqrt(shape_part * shape_part + tilt_part * tilt_part + alignment_part * alignment_part);
-    finish_heading_error_estimate(cal, inliers, options.expected_inclination_deg);
+    finish_heading_error_estimate(cal, inliers.rows, options.expected_inclination_deg);
     return cal;
 }
 

@@ -47,6 +47,22 @@ struct EllipsoidShape {
 EllipsoidShape fit_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points_ut, double noise_floor_ut,
                                    const FitOptions& options);
 
+// The free-rotation rows (empty face) of `samples` and their readings in uT: what the
+// ellipsoid is fitted to (the `ellipsoid` and `gravity` methods alike).
+struct FreeRows {
+    Samples rows;
+    std::vector<Eigen::Vector3d> points_ut;
+};
+FreeRows free_rows_of(const Samples& samples, double gain_lsb_per_gauss);
+
+// The shape's inliers among `free` and their readings through `cal` (corrected, uT); sets
+// cal.quality from them: evaluate_quality, then the shape's noise, rejected count and coverage.
+struct ShapeInliers {
+    Samples rows;
+    std::vector<Eigen::Vector3d> corrected_ut;
+};
+ShapeInliers set_shape_quality(Calibration& cal, const EllipsoidShape& shape, const FreeRows& free);
+
 // The `ellipsoid` method over the free-rotation rows (empty face) of `samples`; face rows are
 // ignored. Quality: spread, coverage, rejected count and expected heading error over the
 // inliers; sample_count counts the inliers; vertical field and mount rotation stay 0.
