@@ -24,13 +24,6 @@ namespace accel_internal {
 
 // A pose's up direction must be within this of a body axis to count as that face.
 constexpr double kMaxFaceOffAxisDeg = 25.0;
-// A still accelerometer reads 1 g; a mean outside this band is not a still reading in g.
-constexpr double kMinStillG = 0.7;
-constexpr double kMaxStillG = 1.3;
-// The fitted scales (singular values of S, g read per g): a healthy chip is within a few
-// percent of 1; outside this the faces' names do not fit the readings.
-constexpr double kMinAxisScale = 0.5;
-constexpr double kMaxAxisScale = 1.5;
 // Beyond this RMS residual the poses do not fit one linear calibration: a face named for the
 // wrong one, or a pose read while moving. The chip's own limits leave far less: 0.5 % of
 // nonlinearity, the noise of a mean of still readings under a milli-g, and a surface tilt of
@@ -276,12 +269,12 @@ AccelFit fit_six_position(std::span<const AccelPose> poses) {
                             i + 1, accel_internal::vector_text(up[i]), off_axis, face_name(face),
                             accel_internal::kMaxFaceOffAxisDeg));
         const double g = pose.mean_raw_g.norm();
-        if (!pose.mean_raw_g.allFinite() || g < accel_internal::kMinStillG || g > accel_internal::kMaxStillG)
+        if (!pose.mean_raw_g.allFinite() || g < kMinStillAccelG || g > kMaxStillAccelG)
             throw FitError(fmt::format(
                 "accelerometer pose {} ({} up): the mean reading is {}, not about 1 g ({:.1f}..{:.1f}): the body "
                 "moved, or this is not an accelerometer in g",
                 i + 1, face_name(face), pose.mean_raw_g.allFinite() ? fmt::format("{:.3f} g", g) : "not a number",
-                accel_internal::kMinStillG, accel_internal::kMaxStillG));
+                kMinStillAccelG, kMaxStillAccelG));
         ++per_face[static_cast<std::size_t>(2 * axis + (sign < 0 ? 1 : 0))];
     }
     std::string missing;
@@ -316,7 +309,7 @@ AccelFit fit_six_position(std::span<const AccelPose> poses) {
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(s);
     const double smallest = svd.singularValues().minCoeff();
     const double largest = svd.singularValues().maxCoeff();
-    if (smallest < accel_internal::kMinAxisScale || largest > accel_internal::kMaxAxisScale)
+    if (smallest < kMinAccelAxisScale || largest > kMaxAccelAxisScale)
         throw FitError(
             fmt::format("the accelerometer's fitted axis scales are {:.3f}..{:.3f} g per g, not about 1: the "
                         "poses' names do not fit the readings (a face named for another), or the body moved",

@@ -21,13 +21,6 @@ namespace {
 // Named apart from the other core files' helpers (the core is built as unity units).
 namespace gravity_internal {
 
-// A still accelerometer reads 1 g; a pose mean outside this band was not still (or not in g).
-constexpr double kMinStillG = 0.7;
-constexpr double kMaxStillG = 1.3;
-// The fitted scales (singular values of S^-1, g read per g): a healthy chip is within a few
-// percent of 1.
-constexpr double kMinAxisScale = 0.5;
-constexpr double kMaxAxisScale = 1.5;
 // A pose whose corrected magnitude is this far from 1 g was not still while it was read (the
 // chip's own limits leave under 5 mg: nonlinearity 0.5 %, a mean's noise well under 1 mg).
 constexpr double kMaxPoseResidualG = 0.03;
@@ -127,12 +120,12 @@ std::string side_list(const std::vector<std::string>& names) {
 void check_pose_magnitudes(std::span<const Eigen::Vector3d> mean_raw_g) {
     for (std::size_t i = 0; i < mean_raw_g.size(); ++i) {
         const double g = mean_raw_g[i].norm();
-        if (!mean_raw_g[i].allFinite() || g < kMinStillG || g > kMaxStillG)
+        if (!mean_raw_g[i].allFinite() || g < kMinStillAccelG || g > kMaxStillAccelG)
             throw FitError(fmt::format(
                 "accelerometer pose {}: the mean reading is {}, not about 1 g ({:.1f}..{:.1f}): the body moved, or "
                 "this is not an accelerometer in g",
                 i + 1, mean_raw_g[i].allFinite() ? fmt::format("{:.3f} g", g) : std::string("not a number"),
-                kMinStillG, kMaxStillG));
+                kMinStillAccelG, kMaxStillAccelG));
     }
 }
 
@@ -230,7 +223,7 @@ AccelFit fit_accel_poses(std::span<const Eigen::Vector3d> mean_raw_g) {
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(s);
     const double largest_scale = 1.0 / svd.singularValues().minCoeff();
     const double smallest_scale = 1.0 / svd.singularValues().maxCoeff();
-    if (!(s.determinant() > 0.0) || smallest_scale < kMinAxisScale || largest_scale > kMaxAxisScale)
+    if (!(s.determinant() > 0.0) || smallest_scale < kMinAccelAxisScale || largest_scale > kMaxAccelAxisScale)
         throw FitError(fmt::format("the accelerometer's fitted axis scales are {:.3f}..{:.3f} g per g, not about 1: "
                                    "the poses were not still, or this is not an accelerometer in g",
                                    smallest_scale, largest_scale));

@@ -19,6 +19,14 @@
 
 namespace magcald {
 
+// Limits both accelerometer fits (the six faces, the gravity method's poses) refuse beyond.
+// A still accelerometer reads 1 g: a pose's mean outside this band is not a still reading in g.
+inline constexpr double kMinStillAccelG = 0.7;
+inline constexpr double kMaxStillAccelG = 1.3;
+// The fitted axis scales (g read per g): a healthy chip is within a few percent of 1.
+inline constexpr double kMinAccelAxisScale = 0.5;
+inline constexpr double kMaxAccelAxisScale = 1.5;
+
 struct AccelCalibration {
     Eigen::Matrix3d matrix = Eigen::Matrix3d::Identity();
     Eigen::Vector3d offset_g = Eigen::Vector3d::Zero();
