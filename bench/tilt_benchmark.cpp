@@ -16,6 +16,7 @@
 #include "magcald/core/heading.hpp"
 #include "magcald/core/tilt.hpp"
 #include "magcald/core/tilt_monitor.hpp"
+#include "magcald/sim/accel_sensor_model.hpp"
 #include "magcald/sim/sensor_model.hpp"
 
 #include <Eigen/Dense>
@@ -309,20 +310,6 @@ Samples record_gravity_session(Trial& t) {
     return rows;
 }
 
-// The accelerometer's own frame, as the gravity method defines it: x along its x axis'
-// sensitivity, y in the plane of its x and y axes (the rows of K C, orthonormalised in order).
-Eigen::Matrix3d accel_frame_of(const Accelerometer& accel) {
-    Eigen::Matrix3d g;
-    const Eigen::Matrix3d& k = accel.k_c;
-    const Eigen::Vector3d e1 = k.row(0).transpose().normalized();
-    const Eigen::Vector3d r1 = k.row(1).transpose();
-    const Eigen::Vector3d e2 = (r1 - r1.dot(e1) * e1).normalized();
-    g.row(0) = e1.transpose();
-    g.row(1) = e2.transpose();
-    g.row(2) = e1.cross(e2).transpose();
-    return g;  // body -> accelerometer frame
-}
-
 void run_gravity(Trial& t, double inclination, std::uint64_t seed, GravityResult& out) {
     const Samples rows = record_gravity_session(t);
     FitOptions options;
@@ -337,7 +324,7 @@ void run_gravity(Trial& t, double inclination, std::uint64_t seed, GravityResult
     out.expected.push_back(cal.quality.expected_heading_error_deg);
     out.expected_tilt.push_back(cal.accel->expected_tilt_error_deg);
     const Calibration ellipsoid = fit(CalibrationMethod::Ellipsoid, rows, options);
-    const Eigen::Matrix3d body_to_frame = accel_frame_of(t.accel);
+    const Eigen::Matrix3d body_to_frame = sim::sensing_frame(t.accel.k_c);
     // The frame's heading against the body's, level: the constant a yaw trim takes out.
     const Eigen::Vector3d forward = body_to_frame.transpose() * Eigen::Vector3d::UnitX();
     out.frame_yaw.push_back(std::abs(std::atan2(forward.y(), forward.x()) / kDeg));

@@ -18,6 +18,15 @@ double pitch_of_specific_force_deg(const Eigen::Vector3d& f) {
 
 double roll_of_specific_force_deg(const Eigen::Vector3d& f) { return std::atan2(f.y(), f.z()) / kDegToRad; }
 
+Eigen::Matrix3d sensing_frame(const Eigen::Matrix3d& sensing) {
+    const Eigen::Vector3d e1 = sensing.row(0).transpose().normalized();
+    const Eigen::Vector3d r1 = sensing.row(1).transpose();
+    const Eigen::Vector3d e2 = (r1 - r1.dot(e1) * e1).normalized();
+    Eigen::Matrix3d frame;
+    frame << e1.transpose(), e2.transpose(), e1.cross(e2).transpose();
+    return frame;
+}
+
 AccelErrors random_accel_errors(const RandomAccelSpec& spec, std::mt19937_64& rng) {
     std::uniform_real_distribution<double> unit(-1.0, 1.0);
     std::normal_distribution<double> normal(0.0, 1.0);

@@ -9,6 +9,7 @@
 #include "magcald/core/sample_csv.hpp"
 #include "magcald/core/tilt.hpp"
 #include "magcald/core/units.hpp"
+#include "magcald/sim/accel_sensor_model.hpp"
 #include "magcald/sim/sensor_model.hpp"
 
 #include <gtest/gtest.h>
@@ -40,16 +41,8 @@ struct TrueAccel {
     Eigen::Matrix3d k;
     Eigen::Vector3d o;
     Eigen::Vector3d raw(const Eigen::Vector3d& f_body) const { return k * f_body + o; }
-    // The frame the method defines: x along the sensitivity of the chip's x axis, y in the
-    // plane of its x and y axes (body -> that frame).
-    Eigen::Matrix3d frame() const {
-        const Eigen::Vector3d e1 = k.row(0).transpose().normalized();
-        const Eigen::Vector3d r1 = k.row(1).transpose();
-        const Eigen::Vector3d e2 = (r1 - r1.dot(e1) * e1).normalized();
-        Eigen::Matrix3d g;
-        g << e1.transpose(), e2.transpose(), e1.cross(e2).transpose();
-        return g;
-    }
+    // The frame the method defines (body -> it).
+    Eigen::Matrix3d frame() const { return sim::sensing_frame(k); }
 };
 
 TrueAccel random_accel(std::mt19937_64& rng, const Eigen::Matrix3d& turn = Eigen::Matrix3d::Identity()) {

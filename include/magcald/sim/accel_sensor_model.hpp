@@ -29,6 +29,12 @@ Eigen::Vector3d specific_force_g(const Eigen::Quaterniond& body_to_world,
 double pitch_of_specific_force_deg(const Eigen::Vector3d& f);
 double roll_of_specific_force_deg(const Eigen::Vector3d& f);
 
+// The accelerometer's own frame, the one the gravity method (no brick) calibrates into: x along
+// the sensitivity of its x axis, y in the plane of its x and y axes (the rows of `sensing`,
+// body frame to raw readings, orthonormalised in order). Returns body -> that frame: the
+// tests' and the benchmark's truth for it.
+Eigen::Matrix3d sensing_frame(const Eigen::Matrix3d& sensing);
+
 // The noise figures below are per sample at this low-pass bandwidth; a chip scales them by
 // sqrt(its bandwidth / this) (white noise: the RMS grows with the square root of the bandwidth).
 inline constexpr double kAccelNoiseReferenceBandwidthHz = 44.0;
