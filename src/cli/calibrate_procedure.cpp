@@ -219,12 +219,14 @@ int Procedure::readings_to_measure() const {
     return step().pose ? options_.readings_per_pose : options_.samples_per_position;
 }
 
-GravityCoverage Procedure::gravity_coverage_so_far() const {
+std::vector<Eigen::Vector3d> Procedure::pose_means() const {
     std::vector<Eigen::Vector3d> means;
     for (const auto& taken : taken_)
         if (taken.accel_mean) means.push_back(*taken.accel_mean);
-    return gravity_coverage(means);
+    return means;
 }
+
+GravityCoverage Procedure::gravity_coverage_so_far() const { return gravity_coverage(pose_means()); }
 
 // A pose is kept when the accelerometer read through it and its gravity points somewhere the
 // earlier poses' did not (kMinPoseSeparationDeg).
@@ -468,9 +470,8 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
         message = fmt::format("Free rotation done: {} readings, {:.0f} % of the direction sphere covered, {} rejected.",
                               samples.size(), 100.0 * free_coverage(), free_rejected());
     } else if (done.pose) {
-        std::vector<Eigen::Vector3d> means{*accel_mean};
-        for (const auto& taken : taken_)
-            if (taken.accel_mean) means.push_back(*taken.accel_mean);
+        std::vector<Eigen::Vector3d> means = pose_means();
+        means.push_back(*accel_mean);
         const std::string missing = gravity_coverage(means).missing_words();
         message = fmt::format("Pose {} taken. {}", done.pose,
                               missing.empty() ? std::string("Every side and enough corners are seen.")

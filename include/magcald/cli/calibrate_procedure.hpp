@@ -178,6 +178,7 @@ private:
     Sample sample_of(const RawReading& reading) const;
     int readings_to_measure() const;
     const char* held() const;
+    std::vector<Eigen::Vector3d> pose_means() const;  // the accelerometer's mean of each pose taken
     void finish_pose(Samples samples, const Eigen::Vector3d& mean);
     void feed_turning(const RawReading& reading);
     void say_what_is_left();
