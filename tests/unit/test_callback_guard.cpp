@@ -105,6 +105,32 @@ struct PeerPair {
         if (r < 0) throw std::runtime_error(std::string("peer bus: ") + std::strerror(-r));
         return bus;
     }
+    // What came back to a call of x.Test.Frob on /x.
+    struct Reply {
+        bool replied = false;
+        std::string name, message;  // of its error, when it is one
+    };
+    // Calls Frob from the client and processes both ends until the reply came (or two seconds).
+    Reply call_frob() {
+        Reply reply;
+        sd_bus_slot* raw_call = nullptr;
+        const int r = sd_bus_call_method_async(
+            client.get(), &raw_call, nullptr, "/x", "x.Test", "Frob",
+            [](sd_bus_message* m, void* userdata, sd_bus_error*) -> int {
+                auto* got = static_cast<Reply*>(userdata);
+                got->replied = true;
+                if (const sd_bus_error* e = sd_bus_message_get_error(m)) {
+                    got->name = e->name ? e->name : "";
+                    got->message = e->message ? e->message : "";
+                }
+                return 0;
+            },
+            &reply, "");
+        if (r < 0) throw std::runtime_error(std::string("call Frob: ") + std::strerror(-r));
+        const SlotPtr call(raw_call);
+        pump([&] { return reply.replied; });
+        return reply;
+    }
     // Processes both ends until `done` holds or two seconds pass.
     template <typename Done>
     void pump(Done done) {
@@ -123,8 +149,6 @@ TEST(CallbackGuard, AFailedCallsErrorThatCannotBeSentIsLoggedAndAPlainFailedSent
     PeerPair peers;
     struct Seen {
         int handled = 0;
-        bool replied = false;
-        std::string name, message;
     } seen;
     sd_bus_slot* raw_filter = nullptr;
     ASSERT_GE(sd_bus_add_filter(
@@ -140,28 +164,13 @@ TEST(CallbackGuard, AFailedCallsErrorThatCannotBeSentIsLoggedAndAPlainFailedSent
                   &seen),
               0);
     const SlotPtr filter(raw_filter);
-    sd_bus_slot* raw_call = nullptr;
-    ASSERT_GE(sd_bus_call_method_async(
-                  peers.client.get(), &raw_call, nullptr, "/x", "x.Test", "Frob",
-                  [](sd_bus_message* reply, void* userdata, sd_bus_error*) -> int {
-                      auto* s = static_cast<Seen*>(userdata);
-                      s->replied = true;
-                      if (const sd_bus_error* e = sd_bus_message_get_error(reply)) {
-                          s->name = e->name ? e->name : "";
-                          s->message = e->message ? e->message : "";
-                      }
-                      return 0;
-                  },
-                  &seen, ""),
-              0);
-    const SlotPtr call(raw_call);
     ::testing::internal::CaptureStderr();
-    peers.pump([&] { return seen.replied; });
+    const PeerPair::Reply reply = peers.call_frob();
     const std::string log = ::testing::internal::GetCapturedStderr();
     EXPECT_EQ(seen.handled, 1);
-    ASSERT_TRUE(seen.replied) << "the caller got no reply";
-    EXPECT_EQ(seen.name, SD_BUS_ERROR_FAILED);
-    EXPECT_EQ(seen.message, "Frob failed, and its error reply could not be sent");
+    ASSERT_TRUE(reply.replied) << "the caller got no reply";
+    EXPECT_EQ(reply.name, SD_BUS_ERROR_FAILED);
+    EXPECT_EQ(reply.message, "Frob failed, and its error reply could not be sent");
     EXPECT_NE(log.find("Frob failed: cannot send its error reply (org.freedesktop.DBus.Error.Failed)"),
               std::string::npos)
         << log;
@@ -172,8 +181,6 @@ TEST(CallbackGuard, GuardCallRepliesWithTheEscapedError) {
     PeerPair peers;
     struct Seen {
         int handled = 0;
-        bool replied = false;
-        std::string name, message;
     } seen;
     sd_bus_slot* raw_filter = nullptr;
     ASSERT_GE(sd_bus_add_filter(
@@ -188,26 +195,11 @@ TEST(CallbackGuard, GuardCallRepliesWithTheEscapedError) {
                   &seen),
               0);
     const SlotPtr filter(raw_filter);
-    sd_bus_slot* raw_call = nullptr;
-    ASSERT_GE(sd_bus_call_method_async(
-                  peers.client.get(), &raw_call, nullptr, "/x", "x.Test", "Frob",
-                  [](sd_bus_message* reply, void* userdata, sd_bus_error*) -> int {
-                      auto* s = static_cast<Seen*>(userdata);
-                      s->replied = true;
-                      if (const sd_bus_error* e = sd_bus_message_get_error(reply)) {
-                          s->name = e->name ? e->name : "";
-                          s->message = e->message ? e->message : "";
-                      }
-                      return 0;
-                  },
-                  &seen, ""),
-              0);
-    const SlotPtr call(raw_call);
-    peers.pump([&] { return seen.replied; });
+    const PeerPair::Reply reply = peers.call_frob();
     EXPECT_EQ(seen.handled, 1);
-    ASSERT_TRUE(seen.replied);
-    EXPECT_EQ(seen.name, SD_BUS_ERROR_INVALID_ARGS);
-    EXPECT_EQ(seen.message, "Method: '\\xff' is not a method");
+    ASSERT_TRUE(reply.replied);
+    EXPECT_EQ(reply.name, SD_BUS_ERROR_INVALID_ARGS);
+    EXPECT_EQ(reply.message, "Method: '\\xff' is not a method");
 }
 
 TEST(CallbackGuard, AnEventBodyAlwaysReturnsZeroSoItsSourceStaysArmed) {
