@@ -38,6 +38,21 @@ constexpr double kTestSimSpeed = 10.0;
 constexpr double kMistakeRunSimSpeed = 4.0;
 constexpr const char* kSeedFaces[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
 
+// The largest angle (degrees) between the calibrated vertical and the true one over 200 random
+// poses tilted up to 60 degrees; `truth` is the demo's accelerometer, read without its noise.
+double worst_vertical_error_deg(const AccelCalibration& cal, const sim::AccelSensorModel& truth, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> angle(-60.0, 60.0), yaw(0.0, 360.0);
+    double worst_deg = 0;
+    for (int i = 0; i < 200; ++i) {
+        const Eigen::Vector3d f = sim::specific_force_g(sim::euler_orientation(angle(rng), angle(rng), yaw(rng)));
+        const Eigen::Vector3d corrected = apply_accel_calibration(cal, truth.ideal_g(f));
+        worst_deg = std::max(worst_deg, std::acos(std::clamp(corrected.normalized().dot(f), -1.0, 1.0)) * 180.0 /
+                                            std::numbers::pi);
+    }
+    return worst_deg;
+}
+
 std::string upper(std::string s) {
     for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     return s;
@@ -944,15 +959,7 @@ TEST_F(CliTest, CalibrateOnAGy87CalibratesTheAccelerometerOnTheSameFaces) {
     EXPECT_EQ(cal.accel->model, AccelModel::Mpu6050);
     // The truth: the demo board's accelerometer (seed 1), without its noise.
     const sim::AccelSensorModel truth = io::demo_accel_sensor(1);
-    std::mt19937_64 rng(7);
-    std::uniform_real_distribution<double> angle(-60.0, 60.0), yaw(0.0, 360.0);
-    double worst_deg = 0;
-    for (int i = 0; i < 200; ++i) {
-        const Eigen::Vector3d f = sim::specific_force_g(sim::euler_orientation(angle(rng), angle(rng), yaw(rng)));
-        const Eigen::Vector3d corrected = apply_accel_calibration(*cal.accel, truth.ideal_g(f));
-        const double off = std::acos(std::clamp(corrected.normalized().dot(f), -1.0, 1.0)) * 180.0 / std::numbers::pi;
-        worst_deg = std::max(worst_deg, off);
-    }
+    const double worst_deg = worst_vertical_error_deg(*cal.accel, truth, 7);
     // Uncalibrated the same readings are off by degrees (50-80 mg of offset alone is 3 to 5 degrees).
     EXPECT_LT(worst_deg, 0.1) << "the calibrated vertical against the true one";
     EXPECT_LT(cal.accel->expected_tilt_error_deg, 0.1);
@@ -1009,15 +1016,7 @@ TEST_F(CliTest, CalibrateOnAGy87NamesAnAccelerometerTurnedAQuarterAndCorrectsIt)
     turned.misalignment =
         turned.misalignment * Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose();
     truth.set_errors(turned);
-    std::mt19937_64 rng(8);
-    std::uniform_real_distribution<double> angle(-60.0, 60.0), yaw(0.0, 360.0);
-    double worst_deg = 0;
-    for (int i = 0; i < 200; ++i) {
-        const Eigen::Vector3d f = sim::specific_force_g(sim::euler_orientation(angle(rng), angle(rng), yaw(rng)));
-        const Eigen::Vector3d corrected = apply_accel_calibration(*cal.accel, truth.ideal_g(f));
-        worst_deg = std::max(worst_deg, std::acos(std::clamp(corrected.normalized().dot(f), -1.0, 1.0)) * 180.0 /
-                                            std::numbers::pi);
-    }
+    const double worst_deg = worst_vertical_error_deg(*cal.accel, truth, 8);
     EXPECT_LT(worst_deg, 0.1);
 }
 
@@ -1047,12 +1046,7 @@ TEST_F(CliTest, CalibrateWithoutABrickOnAGy87GivesTheTiltedHeadingInTheAccelerom
     options.seed = 1;
     auto mag = io::make_demo_sim(options);
     const sim::AccelSensorModel accel = io::demo_accel_sensor(1);
-    const Eigen::Matrix3d sensing = accel.errors().scale * accel.errors().misalignment;  // body -> raw rows
-    const Eigen::Vector3d e1 = sensing.row(0).transpose().normalized();
-    const Eigen::Vector3d r1 = sensing.row(1).transpose();
-    const Eigen::Vector3d e2 = (r1 - r1.dot(e1) * e1).normalized();
-    Eigen::Matrix3d body_to_frame;
-    body_to_frame << e1.transpose(), e2.transpose(), e1.cross(e2).transpose();
+    const Eigen::Matrix3d body_to_frame = sim::sensing_frame(accel.errors().scale * accel.errors().misalignment);
     std::mt19937_64 rng(9);
     std::uniform_real_distribution<double> angle(-45.0, 45.0), yaw(0.0, 360.0);
     double sum_sq = 0.0, raw_sum_sq = 0.0;
