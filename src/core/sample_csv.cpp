@@ -23,11 +23,14 @@ struct ColumnLayout {
     std::optional<std::size_t> turn;
     std::optional<std::size_t> pose;
     std::optional<std::array<std::size_t, 3>> accel;  // ax, ay, az: all three or none
+    std::optional<std::array<std::size_t, 3>> gyro;   // gx, gy, gz: all three or none
+    std::optional<std::size_t> time;                  // t
     std::vector<std::string> names;     // as written, for messages
 };
 
 constexpr std::array<std::string_view, 3> kAxisColumns{"x", "y", "z"};
 constexpr std::array<std::string_view, 3> kAccelColumns{"ax", "ay", "az"};
+constexpr std::array<std::string_view, 3> kGyroColumns{"gx", "gy", "gz"};
 // Raw counts are 16-bit on every chip; a larger value is not a reading (and would overflow
 // to inf in the corrections downstream).
 constexpr double kMinCount = -32768, kMaxCount = 32767;
@@ -47,27 +50,29 @@ private:
     int line_;
 };
 
-// ax, ay, az: one reading in three parts, so a header with some of them is a file cut or
-// mistyped, never a reading to guess the rest of.
-std::optional<std::array<std::size_t, 3>> parse_accel_columns(const std::map<std::string, std::size_t>& seen,
-                                                              std::string_view header_line, const RowContext& where) {
+// ax, ay, az (or gx, gy, gz): one reading in three parts, so a header with some of them is a
+// file cut or mistyped, never a reading to guess the rest of.
+std::optional<std::array<std::size_t, 3>> parse_vector_columns(const std::map<std::string, std::size_t>& seen,
+                                                               const std::array<std::string_view, 3>& columns,
+                                                               std::string_view what, std::string_view header_line,
+                                                               const RowContext& where) {
     std::array<std::size_t, 3> index{};
     std::vector<std::string> present, missing;
     for (std::size_t a = 0; a < 3; ++a) {
-        auto it = seen.find(std::string(kAccelColumns[a]));
+        auto it = seen.find(std::string(columns[a]));
         if (it == seen.end()) {
-            missing.emplace_back(kAccelColumns[a]);
+            missing.emplace_back(columns[a]);
         } else {
-            present.emplace_back(kAccelColumns[a]);
+            present.emplace_back(columns[a]);
             index[a] = it->second;
         }
     }
     if (present.empty()) return std::nullopt;
     if (!missing.empty()) {
-        where.fail(fmt::format("the header '{}' has {} but no {} column{} (the accelerometer's ax, ay and az "
-                               "come together, or not at all)",
+        where.fail(fmt::format("the header '{}' has {} but no {} column{} (the {}'s {} come together, or not at all)",
                                message_excerpt(trim(header_line)), fmt::join(present, ", "),
-                               fmt::join(missing, ", "), missing.size() > 1 ? "s" : ""));
+                               fmt::join(missing, ", "), missing.size() > 1 ? "s" : "", what,
+                               fmt::join(columns, ", ")));
     }
     return index;
 }
@@ -100,7 +105,9 @@ ColumnLayout parse_header(std::string_view header_line, const RowContext& where)
     if (auto it = seen.find("face"); it != seen.end()) layout.face = it->second;
     if (auto it = seen.find("turn"); it != seen.end()) layout.turn = it->second;
     if (auto it = seen.find("pose"); it != seen.end()) layout.pose = it->second;
-    layout.accel = parse_accel_columns(seen, header_line, where);
+    if (auto it = seen.find("t"); it != seen.end()) layout.time = it->second;
+    layout.accel = parse_vector_columns(seen, kAccelColumns, "accelerometer", header_line, where);
+    layout.gyro = parse_vector_columns(seen, kGyroColumns, "gyroscope", header_line, where);
     return layout;
 }
 
@@ -133,9 +140,12 @@ std::optional<Face> parse_face_field(std::string_view field, const RowContext& w
     return face;
 }
 
-// A row's accelerometer reading: three numbers, or three empty cells for a row taken without one.
-std::optional<Eigen::Vector3d> parse_accel_fields(const std::vector<std::string_view>& fields,
-                                                  const std::array<std::size_t, 3>& index, const RowContext& where) {
+// A row's accelerometer (gyroscope) reading: three numbers, or three empty cells for a row taken
+// without one.
+std::optional<Eigen::Vector3d> parse_vector_fields(const std::vector<std::string_view>& fields,
+                                                   const std::array<std::size_t, 3>& index,
+                                                   const std::array<std::string_view, 3>& columns,
+                                                   const RowContext& where) {
     std::optional<std::size_t> given, empty;  // the first of each
     for (std::size_t a = 0; a < 3; ++a) {
         std::optional<std::size_t>& first = trim(fields[index[a]]).empty() ? empty : given;
@@ -143,14 +153,28 @@ std::optional<Eigen::Vector3d> parse_accel_fields(const std::vector<std::string_
     }
     if (!given) return std::nullopt;
     if (empty) {
-        where.fail(fmt::format("column {}: empty value while {} is given (a row's ax, ay, az are all three numbers "
+        where.fail(fmt::format("column {}: empty value while {} is given (a row's {} are all three numbers "
                                "or all three empty)",
-                               kAccelColumns[*empty], kAccelColumns[*given]));
+                               columns[*empty], columns[*given], fmt::join(columns, ", ")));
     }
-    Eigen::Vector3d accel_g;
+    Eigen::Vector3d value;
     for (std::size_t a = 0; a < 3; ++a)
-        accel_g[static_cast<Eigen::Index>(a)] = parse_number_field(fields[index[a]], kAccelColumns[a], where);
-    return accel_g;
+        value[static_cast<Eigen::Index>(a)] = parse_number_field(fields[index[a]], columns[a], where);
+    return value;
+}
+
+// A row's time (seconds): finite, not negative, and never before the previous row's, so a replay
+// through the attitude filter has a sample period to integrate over.
+std::optional<double> parse_time_field(std::string_view field, std::optional<double>& previous,
+                                       const RowContext& where) {
+    const std::string_view text = trim(field);
+    if (text.empty()) return std::nullopt;
+    const double t = parse_number_field(text, "t", where);
+    if (t < 0) where.fail(fmt::format("column t: {} is negative (seconds since the recording began)", t));
+    if (previous && t < *previous)
+        where.fail(fmt::format("column t: {} is before the previous row's {} (rows are in time order)", t, *previous));
+    previous = t;
+    return t;
 }
 
 // A still pose's number (1, 2, ...), or empty: only on a row with no face and an accelerometer reading.
@@ -171,7 +195,8 @@ std::optional<int> parse_pose_field(std::string_view field, const Sample& sample
 
 // Returns nullopt for a saturated row; throws on anything malformed (saturated rows included,
 // so a broken file is reported even where its values would have been skipped).
-std::optional<Sample> parse_row(std::string_view line, const ColumnLayout& layout, const RowContext& where) {
+std::optional<Sample> parse_row(std::string_view line, const ColumnLayout& layout, std::optional<double>& last_time,
+                                const RowContext& where) {
     const std::vector<std::string_view> fields = split_fields(line, ',');
     if (fields.size() != layout.field_count) {
         where.fail(fmt::format("row has {} field{}, the header names {} ({}){}", fields.size(),
@@ -188,7 +213,12 @@ std::optional<Sample> parse_row(std::string_view line, const ColumnLayout& layou
         sample.turn_deg = parse_number_field(fields[*layout.turn], "turn", where);
         if (!sample.face) where.fail("column turn: a turn is given but no face (a turn is measured on a face)");
     }
-    if (layout.accel) sample.accel_g = parse_accel_fields(fields, *layout.accel, where);
+    if (layout.accel) sample.accel_g = parse_vector_fields(fields, *layout.accel, kAccelColumns, where);
+    if (layout.gyro) sample.gyro_dps = parse_vector_fields(fields, *layout.gyro, kGyroColumns, where);
+    if (sample.gyro_dps && !sample.accel_g)
+        where.fail("columns gx, gy, gz: a gyroscope reading without the accelerometer's (ax, ay, az: the two share "
+                   "one chip and one instant)");
+    if (layout.time) sample.time_s = parse_time_field(fields[*layout.time], last_time, where);
     if (layout.pose) sample.pose = parse_pose_field(fields[*layout.pose], sample, where);
     const bool saturated = std::any_of(sample.raw.begin(), sample.raw.end(),
                                        [](double v) { return v == kSaturatedCount; });
@@ -211,6 +241,7 @@ SampleCsv parse_sample_csv(std::string_view text, std::string_view source_name) 
                                      source_name));
     SampleCsv result;
     std::optional<ColumnLayout> layout;
+    std::optional<double> last_time;
     int line_number = 0;
     for (std::string_view line : split_lines(text)) {
         ++line_number;
@@ -219,9 +250,10 @@ SampleCsv parse_sample_csv(std::string_view text, std::string_view source_name) 
         if (!layout) {
             layout = parse_header(line, where);
             result.has_accel_columns = layout->accel.has_value();
+            result.has_gyro_columns = layout->gyro.has_value();
             continue;
         }
-        if (std::optional<Sample> sample = parse_row(line, *layout, where)) {
+        if (std::optional<Sample> sample = parse_row(line, *layout, last_time, where)) {
             result.samples.push_back(std::move(*sample));
         } else {
             ++result.saturated_rows_skipped;
@@ -240,9 +272,18 @@ std::string format_sample_csv(const Samples& samples) {
         std::any_of(samples.begin(), samples.end(), [](const Sample& s) { return s.accel_g.has_value(); });
     const bool with_pose =
         std::any_of(samples.begin(), samples.end(), [](const Sample& s) { return s.pose.has_value(); });
-    std::string out = with_accel ? "x,y,z,face,turn,ax,ay,az" : "x,y,z,face,turn";
-    out += with_pose ? ",pose\n" : "\n";
+    // A recording (read --record): time and the gyroscope lead and follow, so a calibration's file
+    // without them is unchanged.
+    const bool with_time =
+        std::any_of(samples.begin(), samples.end(), [](const Sample& s) { return s.time_s.has_value(); });
+    const bool with_gyro =
+        std::any_of(samples.begin(), samples.end(), [](const Sample& s) { return s.gyro_dps.has_value(); });
+    std::string out = with_time ? "t," : "";
+    out += with_accel ? "x,y,z,face,turn,ax,ay,az" : "x,y,z,face,turn";
+    if (with_pose) out += ",pose";
+    out += with_gyro ? ",gx,gy,gz\n" : "\n";
     for (const Sample& s : samples) {
+        if (with_time) out += s.time_s ? fmt::format("{},", *s.time_s) : std::string(",");
         out += fmt::format("{},{},{},{},{}", s.raw.x(), s.raw.y(), s.raw.z(),
                            s.face ? face_name(*s.face) : std::string_view{},
                            s.turn_deg ? fmt::format("{}", *s.turn_deg) : std::string{});
@@ -250,6 +291,8 @@ std::string format_sample_csv(const Samples& samples) {
         if (with_accel)
             out += s.accel_g ? fmt::format(",{},{},{}", s.accel_g->x(), s.accel_g->y(), s.accel_g->z()) : ",,,";
         if (with_pose) out += s.pose ? fmt::format(",{}", *s.pose) : std::string(",");
+        if (with_gyro)
+            out += s.gyro_dps ? fmt::format(",{},{},{}", s.gyro_dps->x(), s.gyro_dps->y(), s.gyro_dps->z()) : ",,,";
         out += "\n";
     }
     return out;

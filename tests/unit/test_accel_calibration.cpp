@@ -364,8 +364,14 @@ TEST(AccelPosesOf, SixFacesOfSamplesRecoverAKnownSensor) {
         Eigen::Vector3d up = Eigen::Vector3d::Zero();
         up[face_axis(face)] = face_sign(face);
         const Eigen::Vector3d scatter(0.003, -0.002, 0.001);
-        for (double sign : {1.0, -1.0})
-            samples.push_back({Eigen::Vector3d::Zero(), face, std::nullopt, accel.raw(up) + sign * scatter});
+        for (double sign : {1.0, -1.0}) {
+            // Member by member: g++ 12 sees the braced Sample's empty optionals as uninitialised.
+            Sample sample;
+            sample.raw = Eigen::Vector3d::Zero();
+            sample.face = face;
+            sample.accel_g = accel.raw(up) + sign * scatter;
+            samples.push_back(sample);
+        }
     }
     const AccelFit fit = fit_six_position(accel_poses_of(samples));
     EXPECT_LT((fit.calibration.matrix - accel.s.inverse()).cwiseAbs().maxCoeff(), 1e-9);

@@ -299,5 +299,49 @@ TEST(SampleCsv, PoseColumnRefusesWhatIsNotAPose) {
                 HasSubstr("column pose: a pose is given without an accelerometer reading"));
 }
 
+// A recording (read --record): a time column and the gyroscope's gx, gy, gz beside the
+// accelerometer's, for a replay through the attitude filter; written back only when present.
+TEST(SampleCsv, RecordingTimeAndGyroColumnsParseAndRoundTrip) {
+    const SampleCsv csv = parse_sample_csv("t,x,y,z,ax,ay,az,gx,gy,gz\n"
+                                           "0,1,2,3,0,0,1,0.5,-0.25,10\n"
+                                           "0.01,4,5,6,0,0,1,,,\n"
+                                           "0.01,7,8,9,,,,,,\n",
+                                           "recording.csv");
+    EXPECT_TRUE(csv.has_gyro_columns);
+    ASSERT_EQ(csv.samples.size(), 3u);
+    EXPECT_EQ(csv.samples[0].time_s, 0.0);
+    EXPECT_EQ(csv.samples[0].gyro_dps, Eigen::Vector3d(0.5, -0.25, 10));
+    EXPECT_FALSE(csv.samples[1].gyro_dps.has_value());
+    EXPECT_EQ(csv.samples[2].time_s, 0.01);
+    Samples samples = csv.samples;
+    samples[1].gyro_dps = Eigen::Vector3d(1.0 / 3.0, -2.0 / 7.0, 1e-17);  // many digits: bit for bit
+    const std::string text = format_sample_csv(samples);
+    EXPECT_THAT(text, ::testing::StartsWith("t,x,y,z,face,turn,ax,ay,az,gx,gy,gz\n0,1,2,3,,,0,0,1,0.5,-0.25,10\n"));
+    const SampleCsv back = parse_sample_csv(text, "again.csv");
+    ASSERT_EQ(back.samples.size(), 3u);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        EXPECT_EQ(back.samples[i].time_s, samples[i].time_s) << i;
+        EXPECT_EQ(back.samples[i].gyro_dps, samples[i].gyro_dps) << i;
+    }
+    EXPECT_FALSE(parse_sample_csv("x,y,z\n1,2,3\n", "plain.csv").has_gyro_columns);
+    EXPECT_THAT(format_sample_csv(parse_sample_csv("x,y,z\n1,2,3\n", "plain.csv").samples),
+                ::testing::Not(HasSubstr("gx")));
+}
+
+TEST(SampleCsv, RecordingColumnsRefuseWhatCannotBeReplayed) {
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,gx,gy\n1,2,3,0,0,1,0,0\n"),
+                HasSubstr("samples.csv:1: the header 'x,y,z,ax,ay,az,gx,gy' has gx, gy but no gz column"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,gx,gy,gz\n1,2,3,0,0,1,0,,0\n"),
+                HasSubstr("samples.csv:2: column gy: empty value while gx is given"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,gx,gy,gz\n1,2,3,,,,0,0,0\n"),
+                HasSubstr("columns gx, gy, gz: a gyroscope reading without the accelerometer's"));
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,gx,gy,gz\n1,2,3,0,0,1,0,nan,0\n"),
+                HasSubstr("column gy: 'nan' is not a finite number"));
+    EXPECT_THAT(csv_error_of("t,x,y,z\n0.5,1,2,3\n0.25,1,2,3\n"),
+                HasSubstr("samples.csv:3: column t: 0.25 is before the previous row's 0.5"));
+    EXPECT_THAT(csv_error_of("t,x,y,z\n-1,1,2,3\n"), HasSubstr("column t: -1 is negative"));
+    EXPECT_THAT(csv_error_of("t,x,y,z\ninf,1,2,3\n"), HasSubstr("column t: 'inf' is not a finite number"));
+}
+
 }  // namespace
 }  // namespace magcald

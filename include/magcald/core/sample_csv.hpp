@@ -7,6 +7,9 @@
 //          and in a row all three cells or none (empty: no reading for that row) -- optional
 //   pose   the still pose (1, 2, ...) of the gravity method: a row with no face and an
 //          accelerometer reading, taken while the body was held still; empty: not a pose -- optional
+//   t      seconds since the recording began, never decreasing (read --record) -- optional
+//   gx,gy,gz  the gyroscope's reading with the accelerometer's, raw deg/s; like ax,ay,az all three
+//          or none, and only on a row that has an accelerometer reading -- optional
 //   other columns are ignored. Rows with -4096 on any axis are skipped and counted.
 // Column names are case-insensitive and trimmed; values are trimmed; blank lines are skipped;
 // CRLF line ends and a leading UTF-8 byte order mark are fine (CR-only line ends are refused).
@@ -25,6 +28,7 @@ struct SampleCsv {
     Samples samples;
     int saturated_rows_skipped = 0;
     bool has_accel_columns = false;  // the header names ax, ay, az (whether or not a row fills them)
+    bool has_gyro_columns = false;   // the header names gx, gy, gz
 };
 
 // Throws ParseError "SOURCE:LINE: what" naming the column and value on bad input: a row with
@@ -38,7 +42,8 @@ SampleCsv parse_sample_csv(std::string_view text, std::string_view source_name);
 
 // Writes samples with header "x,y,z,face,turn" (empty face/turn where absent), and
 // "x,y,z,face,turn,ax,ay,az" when some sample has an accelerometer reading (empty ax/ay/az
-// where one has none), and a last column pose when some sample has one.
+// where one has none), and a last column pose when some sample has one; a recording's time leads
+// (t,...) and its gyroscope follows (...,gx,gy,gz) when some sample has them.
 std::string format_sample_csv(const Samples& samples);
 
 }  // namespace magcald

@@ -49,6 +49,11 @@ struct Sample {
     // still with some side up, no face named, so the accelerometer's reading is the vertical.
     // A pose's readings are averaged into one; it has no face (a face's rows are the brick's).
     std::optional<int> pose = std::nullopt;
+    // A recording's (read --record): seconds since it began, and the gyroscope's reading taken with
+    // the accelerometer's (raw deg/s, the accelerometer chip's frame: they share one die), for a
+    // replay through the attitude filter (`magcald apply`).
+    std::optional<double> time_s = std::nullopt;
+    std::optional<Eigen::Vector3d> gyro_dps = std::nullopt;
 };
 
 using Samples = std::vector<Sample>;
