@@ -116,7 +116,7 @@ LinuxDevice::LinuxDevice(std::string path, std::uint8_t address) : path_(std::mo
                        error_number);
     }
 
-    unsigned long funcs = 0;
+    unsigned long& funcs = functions_;
     if (::ioctl(fd_.get(), I2C_FUNCS, &funcs) < 0)
         fail(fmt::format("asking {} for its I2C functions (is it an i2c-dev node?)", path_), errno);
     const unsigned long needed = I2C_FUNC_SMBUS_WRITE_BYTE_DATA | I2C_FUNC_SMBUS_READ_I2C_BLOCK;
@@ -161,6 +161,34 @@ void LinuxDevice::read_registers(std::uint8_t first, std::span<std::uint8_t> out
     if (static_cast<std::size_t>(result) != out.size())
         throw BusError(fmt::format("{} on {} failed: short read, got {} of {} bytes", transaction,
                                    description(), result, out.size()),
+                       EIO);
+}
+
+void LinuxDevice::read_stream(std::uint8_t reg, std::span<std::uint8_t> out) {
+    const std::string transaction =
+        fmt::format("reading {} bytes from register {:#04x} in one I2C_RDWR transaction", out.size(), reg);
+    if (out.empty() || out.size() > kMaxStream)
+        throw BusError(fmt::format("{} on {}: a combined read moves 1..{} bytes", transaction, description(), kMaxStream),
+                       EINVAL);
+    if (!(functions_ & I2C_FUNC_I2C)) {
+        if (out.size() <= kMaxBlock) return read_registers(reg, out);  // one SMBus block read is one transaction too
+        throw BusError(fmt::format("{} on {}: the adapter does plain I2C transfers not at all (no I2C_FUNC_I2C, "
+                                   "functions {:#x}), only SMBus, whose block reads stop at {} bytes",
+                                   transaction, description(), functions_, kMaxBlock),
+                       EOPNOTSUPP);
+    }
+    std::uint8_t pointer = reg;
+    std::array<i2c_msg, 2> messages{{
+        {.addr = address_, .flags = 0, .len = 1, .buf = &pointer},
+        {.addr = address_, .flags = I2C_M_RD, .len = static_cast<std::uint16_t>(out.size()), .buf = out.data()},
+    }};
+    i2c_rdwr_ioctl_data request{.msgs = messages.data(), .nmsgs = static_cast<std::uint32_t>(messages.size())};
+    const int result = ::ioctl(fd_.get(), I2C_RDWR, &request);
+    if (result < 0) fail(transaction, errno);
+    // The kernel answers with the number of messages it moved; fewer is a transfer cut short.
+    if (static_cast<std::size_t>(result) != messages.size())
+        throw BusError(fmt::format("{} on {} failed: the adapter moved {} of its 2 messages", transaction,
+                                   description(), result),
                        EIO);
 }
 

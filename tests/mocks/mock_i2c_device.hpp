@@ -20,10 +20,11 @@ public:
     }
     MOCK_METHOD(void, write_register, (std::uint8_t reg, std::uint8_t value), (override));
     MOCK_METHOD(void, read_registers, (std::uint8_t first, std::span<std::uint8_t> out), (override));
+    MOCK_METHOD(void, read_stream, (std::uint8_t reg, std::span<std::uint8_t> out), (override));
     MOCK_METHOD(std::string, description, (), (const, override));
 };
 
-// Action for read_registers: fills the caller's buffer with `bytes` (sizes must agree).
+// Action for read_registers (or read_stream): fills the caller's buffer with `bytes` (sizes must agree).
 inline auto FillRegisters(std::vector<std::uint8_t> bytes) {
     return [bytes](std::uint8_t, std::span<std::uint8_t> out) {
         ASSERT_EQ(out.size(), bytes.size()) << "the driver read a different number of registers";

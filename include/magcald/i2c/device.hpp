@@ -33,6 +33,14 @@ public:
     // (an SMBus "read I2C block data"), relying on the chip's pointer auto-increment.
     virtual void read_registers(std::uint8_t first, std::span<std::uint8_t> out) = 0;
 
+    // A register pointer write, then an out.size()-byte read, in ONE combined I2C transaction
+    // (a repeated start between them: Linux's I2C_RDWR), with no 32-byte SMBus limit. What the
+    // bytes are is the chip's business: consecutive registers where its pointer auto-increments,
+    // or one data port read over and over (the MPU6050's FIFO_R_W pops a byte each). The default
+    // is read_registers, right for a backend whose block reads already take any size (the
+    // simulated chips).
+    virtual void read_stream(std::uint8_t reg, std::span<std::uint8_t> out) { read_registers(reg, out); }
+
     // "/dev/i2c-1 address 0x1e", for messages.
     virtual std::string description() const = 0;
 };

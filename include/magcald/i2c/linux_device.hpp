@@ -35,6 +35,14 @@ public:
     void write_register(std::uint8_t reg, std::uint8_t value) override;
     // Short reads are errors. At most 32 bytes (the SMBus block limit).
     void read_registers(std::uint8_t first, std::span<std::uint8_t> out) override;
+    // One I2C_RDWR ioctl: a 1-byte write of `reg` and an out.size()-byte read (I2C_M_RD), up to
+    // kMaxStream bytes (i2c-dev's limit per message). An adapter without plain I2C transfers
+    // (I2C_FUNC_I2C: an SMBus-only controller) still gets reads of up to 32 bytes as one SMBus
+    // block read, the same single transaction; a longer one is refused (BusError, EOPNOTSUPP)
+    // rather than split: several block reads from one register mean something else on a data
+    // port (each pops more) than on auto-incrementing registers, so no split is right for both.
+    void read_stream(std::uint8_t reg, std::span<std::uint8_t> out) override;
+    static constexpr std::size_t kMaxStream = 8192;
     std::string description() const override;
 
     const std::string& path() const { return path_; }
@@ -46,6 +54,7 @@ private:
     std::string path_;
     std::uint8_t address_;
     sys::UniqueFd fd_;
+    unsigned long functions_ = 0;  // I2C_FUNCS, asked once at open
 };
 
 }  // namespace magcald::i2c
