@@ -7,8 +7,9 @@
 // Interposed: open, open64, openat, openat64, __open_2, __open64_2 (only the path
 // /dev/i2c-N, N from MAGCALD_PRELOAD_I2C_BUS, default 1, is emulated: it gets a real memfd so
 // the descriptor is an honest one), ioctl (I2C_SLAVE, I2C_SLAVE_FORCE, I2C_FUNCS, I2C_SMBUS with
-// quick, byte, byte data and I2C block data; anything else fails like the kernel would), and
-// close. Every other call goes to the next definition (libc, or a sanitizer's interceptor).
+// quick, byte, byte data and I2C block data, I2C_RDWR with the one combined transaction magcald
+// uses: a 1-byte register write then an N-byte read from the same address; anything else fails
+// like the kernel would), and close. Every other call goes to the next definition (libc, or a sanitizer's interceptor).
 // The board carries the chip MAGCALD_SIM_CHIP names (hmc5883l, the default, or qmc5883l), and
 // is the board MAGCALD_SIM_BOARD names (gy271, the default: the magnetometer alone; gy87: an
 // MPU6050 at 0x68 with the magnetometer behind its I2C bypass; gy85: an ADXL345 at 0x53 beside
@@ -149,6 +150,52 @@ int smbus(Sim& sim, const i2c_smbus_ioctl_data& request) {
     }
 }
 
+// I2C_RDWR: the register pointer write and the read after a repeated start, served as one
+// read_registers of any length (the simulated chips take any size; a data port such as the
+// MPU6050's FIFO_R_W pops a byte each). i2c-dev's own limits: at most 42 messages of 8192 bytes.
+template <typename Sim>
+int combined(Sim& sim, const i2c_rdwr_ioctl_data& request) {
+    const i2c_msg& pointer = request.msgs[0];
+    const i2c_msg& read = request.msgs[1];
+    sim.read_registers(pointer.buf[0], std::span<std::uint8_t>(read.buf, read.len));
+    return static_cast<int>(request.nmsgs);  // the kernel answers with the messages moved
+}
+
+// The shape combined() serves; EINVAL for what i2c-dev itself refuses, EOPNOTSUPP for a
+// transaction it would carry but the emulation does not.
+int check_combined(const i2c_rdwr_ioctl_data& request) {
+    constexpr unsigned kMaxMessages = 42, kMaxLength = 8192;  // I2C_RDWR_IOCTL_MAX_MSGS, i2c-dev's 8192
+    if (!request.msgs || request.nmsgs == 0 || request.nmsgs > kMaxMessages) return EINVAL;
+    for (unsigned i = 0; i < request.nmsgs; ++i)
+        if (request.msgs[i].len > kMaxLength || (request.msgs[i].len > 0 && !request.msgs[i].buf)) return EINVAL;
+    if (request.nmsgs != 2) return EOPNOTSUPP;
+    const i2c_msg& pointer = request.msgs[0];
+    const i2c_msg& read = request.msgs[1];
+    const bool shape = !(pointer.flags & I2C_M_RD) && pointer.len == 1 && (read.flags & I2C_M_RD) && read.len > 0 &&
+                       pointer.addr == read.addr && (pointer.flags & ~I2C_M_RD) == 0 && (read.flags & ~I2C_M_RD) == 0;
+    return shape ? 0 : EOPNOTSUPP;
+}
+
+// The chip answering at `address` now, handed to `serve` (a GY-87's magnetometer only
+// through the MPU's bypass); EREMOTEIO, like a NACK, where nobody does.
+template <typename Serve>
+int with_chip(magcald::sim::SimBoard& board, unsigned address, Serve serve) {
+    try {
+        board.before_transaction();  // the control file, also for an address nobody answers at
+        const auto at = static_cast<std::uint8_t>(address);
+        const magcald::i2c::Device* chip = board.chip_at(at);
+        if (!chip) return fail(EREMOTEIO);
+        if (chip == &board.hmc()) return serve(board.hmc());
+        if (chip == &board.qmc()) return serve(board.qmc());
+        if (auto* accel = board.accelerometer_at(at)) return serve(*accel);
+        return fail(EREMOTEIO);
+    } catch (const magcald::i2c::BusError& error) {
+        return fail(error.error_number());
+    } catch (const std::exception&) {
+        return fail(EIO);
+    }
+}
+
 int emulated_ioctl(Handle& handle, unsigned long request, void* argument) {
     auto& e = emulation();
     switch (request) {
@@ -164,23 +211,14 @@ int emulated_ioctl(Handle& handle, unsigned long request, void* argument) {
                                                  I2C_FUNC_SMBUS_BYTE_DATA | I2C_FUNC_SMBUS_READ_I2C_BLOCK;
         return 0;
     case I2C_SMBUS: {
-        auto& board = *e.board;
         const auto& data = *static_cast<i2c_smbus_ioctl_data*>(argument);
-        try {
-            board.before_transaction();  // the control file, also for an address nobody answers at
-            const auto address = static_cast<std::uint8_t>(handle.address);
-            // chip_at: the chip answering now (a GY-87's magnetometer only through the MPU's bypass).
-            const magcald::i2c::Device* chip = board.chip_at(address);
-            if (!chip) return fail(EREMOTEIO);
-            if (chip == &board.hmc()) return smbus(board.hmc(), data);
-            if (chip == &board.qmc()) return smbus(board.qmc(), data);
-            if (auto* accel = board.accelerometer_at(address)) return smbus(*accel, data);
-            return fail(EREMOTEIO);
-        } catch (const magcald::i2c::BusError& error) {
-            return fail(error.error_number());
-        } catch (const std::exception&) {
-            return fail(EIO);
-        }
+        return with_chip(*e.board, handle.address, [&data](auto& chip) { return smbus(chip, data); });
+    }
+    case I2C_RDWR: {
+        const auto& data = *static_cast<i2c_rdwr_ioctl_data*>(argument);
+        if (const int refused = check_combined(data)) return fail(refused);
+        // The messages carry their own address; I2C_SLAVE's does not apply (as in the kernel).
+        return with_chip(*e.board, data.msgs[0].addr, [&data](auto& chip) { return combined(chip, data); });
     }
     default:
         return fail(ENOTTY);

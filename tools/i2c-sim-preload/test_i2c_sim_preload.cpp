@@ -88,6 +88,31 @@ TEST_F(PreloadTest, AnAddressNobodyAnswersAtIsARemoteIoErrorWithTheQmcHint) {
     }
 }
 
+// read_stream is one I2C_RDWR ioctl (a 1-byte pointer write, then the read): the emulation
+// serves it from the same simulated chip as the SMBus block read of the same registers.
+TEST_F(PreloadTest, ACombinedReadGoesThroughI2cRdwrToTheSameChip) {
+    i2c::LinuxDevice bus(bus_path(), Hmc5883l::kAddress);
+    std::array<std::uint8_t, 3> stream{};
+    bus.read_stream(0x0A, stream);  // identification A B C
+    EXPECT_EQ(stream, (std::array<std::uint8_t, 3>{'H', '4', '3'}));
+    std::array<std::uint8_t, 3> block{};
+    bus.read_registers(0x0A, block);
+    EXPECT_EQ(stream, block);
+}
+
+TEST_F(PreloadTest, ACombinedReadToAnAddressNobodyAnswersAtNamesTheTransactionAndErrno) {
+    i2c::LinuxDevice bus(bus_path(), 0x0D);
+    std::array<std::uint8_t, 4> data{};
+    try {
+        bus.read_stream(0x00, data);
+        FAIL() << "nobody answers at 0x0d";
+    } catch (const i2c::BusError& error) {
+        EXPECT_EQ(error.error_number(), EREMOTEIO);
+        EXPECT_EQ(std::string(error.what()), "reading 4 bytes from register 0x00 in one I2C_RDWR transaction on " +
+                                                 bus_path() + " address 0x0d failed: Remote I/O error (errno 121)");
+    }
+}
+
 TEST_F(PreloadTest, AWrongChipIsReportedByTheProbe) {
     i2c::LinuxDevice bus(bus_path(), Hmc5883l::kAddress);
     control("id 58 59 5a");
@@ -149,6 +174,17 @@ TEST(PreloadGy87, TheMagnetometerAppearsBehindTheMpusBypass) {
     EXPECT_NEAR(g(0), 0.0, 0.15) << "x";
     EXPECT_NEAR(g(2), 0.0, 0.15) << "y";
     EXPECT_NEAR(g(4), 1.0, 0.15) << "z";
+
+    // More than the SMBus block's 32 bytes in one combined read: the MPU's pointer runs on over
+    // SELF_TEST_X (0x0d) .. I2C_SLV4 (0x34), which keep what they hold (no data registers).
+    mpu.write_register(0x19, 0x2A);  // SMPLRT_DIV, a mark to find
+    std::array<std::uint8_t, 40> stream{};
+    mpu.read_stream(0x0D, stream);
+    EXPECT_EQ(stream[0x19 - 0x0D], 0x2A);
+    std::array<std::uint8_t, 40> blocks{};
+    mpu.read_registers(0x0D, std::span(blocks).first(20));
+    mpu.read_registers(0x0D + 20, std::span(blocks).last(20));
+    EXPECT_EQ(stream, blocks);
 
     mpu.write_register(0x6B, 0x80);  // DEVICE_RESET closes the bypass again
     EXPECT_THROW(Hmc5883l::probe(hmc), i2c::BusError);
