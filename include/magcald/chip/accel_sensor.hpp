@@ -33,6 +33,8 @@ public:
     AccelModel model() const { return chip_->model(); }
     std::uint8_t address() const { return chip_->address(); }
     Accelerometer& chip() { return *chip_; }
+    // The chip's gyroscope (an MPU); nullptr for one without (an ADXL345).
+    Imu* imu() { return chip_->imu(); }
     i2c::Device& device() const { return *device_; }
     std::string description() const { return device_->description(); }
 

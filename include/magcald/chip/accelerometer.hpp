@@ -8,6 +8,7 @@
 // that never waits.
 #pragma once
 
+#include "magcald/chip/imu.hpp"
 #include "magcald/chip/magnetometer.hpp"
 #include "magcald/core/accel_model.hpp"
 #include "magcald/i2c/device.hpp"
@@ -58,6 +59,8 @@ public:
     virtual std::optional<SelfTestReport> self_test() = 0;
     // "+-2 g, 44 Hz low-pass, 100 Hz": what configure() set, for messages.
     virtual std::string describe_settings() const = 0;
+    // The gyroscope on the same chip (imu.hpp), owned by this object; nullptr without one.
+    virtual Imu* imu() { return nullptr; }
 };
 
 // Which accelerometer to use ([Accelerometer] Chip= Address=).

@@ -202,6 +202,10 @@ void Mpu6050::write_configuration(const Settings& settings) {
     write(Register::SampleRateDivider, settings.sample_rate_divider);
     write(Register::AccelConfig, accel_config_byte(settings.range));
     if (has_accel_config2(model_)) write(Register::AccelConfig2, accel_config2_byte(settings));
+    if (settings.gyro) {
+        write(Register::GyroConfig, gyro_config_byte(*settings.gyro));
+        reset_fifo();  // the frames collected at the old rate and range would read wrong
+    }
 }
 
 void Mpu6050::configure(const Settings& settings) {
@@ -221,25 +225,35 @@ Mpu6050::Reading Mpu6050::collect() {
 }
 
 std::string Mpu6050::check_configuration() {
-    // SMPLRT_DIV CONFIG GYRO_CONFIG ACCEL_CONFIG, and ACCEL_CONFIG2 where the chip has it.
-    std::array<std::uint8_t, 5> block{};
+    // SMPLRT_DIV CONFIG GYRO_CONFIG ACCEL_CONFIG, and ACCEL_CONFIG2 where the chip has it; with the
+    // gyro on to FIFO_EN (0x23), and USER_CTRL beside PWR_MGMT_1: still two transactions.
+    constexpr std::size_t kFifoEnableAt = 0x23 - 0x19;
+    std::array<std::uint8_t, kFifoEnableAt + 1> block{};
     const bool config2 = has_accel_config2(model_);
-    device_->read_registers(reg(Register::SampleRateDivider), std::span(block).first(config2 ? 5 : 4));
-    std::array<std::uint8_t, 1> power{};
-    device_->read_registers(reg(Register::PowerManagement1), power);
+    const bool gyro = settings_.gyro.has_value();
+    const std::size_t length = gyro ? block.size() : (config2 ? 5 : 4);
+    device_->read_registers(reg(Register::SampleRateDivider), std::span(block).first(length));
+    std::array<std::uint8_t, 2> control{};  // USER_CTRL, PWR_MGMT_1
+    if (gyro) device_->read_registers(reg(Register::UserControl), control);
+    else device_->read_registers(reg(Register::PowerManagement1), std::span(control).last(1));
+    const std::uint8_t power = control[1];
     std::string words;
     const auto compare = [&words](const char* name, std::uint8_t found, std::uint8_t expected, const std::string& why) {
         if (found == expected) return;
         words += fmt::format("{}{} reads {:#04x}{}, configured {:#04x}", words.empty() ? "" : "; ", name, found,
                              why, expected);
     };
-    compare("PWR_MGMT_1", power[0], kAwake, describe_power(power[0]));
+    compare("PWR_MGMT_1", power, kAwake, describe_power(power));
     compare("SMPLRT_DIV", block[0], settings_.sample_rate_divider, "");
     compare("CONFIG DLPF_CFG", block[1] & kDlpfMask, config_byte(settings_), "");
     compare("ACCEL_CONFIG", block[3], accel_config_byte(settings_.range), "");
     if (config2) compare("ACCEL_CONFIG2 A_DLPF_CFG", block[4] & kAccelFilterMask, accel_config2_byte(settings_), "");
+    if (gyro) {
+        const std::string gyro_words = compare_gyro(block, control[0]);
+        if (!gyro_words.empty()) words += (words.empty() ? "" : "; ") + gyro_words;
+    }
     if (words.empty()) return {};
-    const bool reset = (power[0] & static_cast<std::uint8_t>(PowerManagement1::Sleep)) != 0;
+    const bool reset = (power & static_cast<std::uint8_t>(PowerManagement1::Sleep)) != 0;
     return fmt::format("the {}'s configuration differs: {}{}", accel_name(model_), words,
                        reset ? " (the power-on state: the chip was reset, by a power glitch perhaps, which also shut "
                                "the bypass to any magnetometer behind it; configure it again)"

@@ -29,21 +29,60 @@ std::uint8_t read_one(i2c::Device& device, Mpu6050::Register r) {
 }  // namespace
 
 Mpu6050::Settings Mpu6050Accelerometer::settings_for(const AccelSettings& settings) {
+    return settings_for(settings, std::nullopt);
+}
+
+Mpu6050::Settings Mpu6050Accelerometer::settings_for(const AccelSettings& accel,
+                                                     const std::optional<GyroSettings>& gyro) {
     Mpu6050::Settings out;
-    out.range = Mpu6050::range_from_g(settings.range_g);
-    if (settings.filter_hz) out.filter = Mpu6050::filter_for_hz(*settings.filter_hz);
-    out.sample_rate_divider = Mpu6050::divider_for(settings.sample_rate_hz, out.filter);
+    out.range = Mpu6050::range_from_g(accel.range_g);
+    if (!gyro) {
+        if (accel.filter_hz) out.filter = Mpu6050::filter_for_hz(*accel.filter_hz);
+        out.sample_rate_divider = Mpu6050::divider_for(accel.sample_rate_hz, out.filter);
+        return out;
+    }
+    out.gyro = Mpu6050::gyro_range_from_dps(gyro->range_dps);
+    const double rate = gyro->sample_rate_hz;
+    if (!(rate >= kMinGyroRateHz && rate <= kMaxGyroRateHz))
+        throw Error(fmt::format("a gyroscope sample rate of {} Hz is out of range: choose {} to {} Hz (the FIFO "
+                                "collects a frame per sample, {} bytes each)",
+                                rate, kMinGyroRateHz, kMaxGyroRateHz, Mpu6050::kFrameBytes));
+    if (accel.sample_rate_hz > rate)
+        throw Error(fmt::format("the accelerometer asks for {} Hz, more than the gyroscope's {} Hz: the MPU6050's "
+                                "two share one sample rate; raise the gyroscope's rate or lower the accelerometer's",
+                                accel.sample_rate_hz, rate));
+    const std::optional<double> filter = gyro->filter_hz ? gyro->filter_hz : accel.filter_hz;
+    out.filter = filter ? Mpu6050::filter_for_hz(*filter) : Mpu6050::filter_for_rate(rate);
+    out.sample_rate_divider = Mpu6050::divider_for(rate, out.filter);
     return out;
 }
 
-Schedule Mpu6050Accelerometer::configure(const AccelSettings& settings) {
-    const Mpu6050::Settings registers = settings_for(settings);
+Schedule Mpu6050Accelerometer::write(const Mpu6050::Settings& registers) {
     driver_.configure(registers);
     const double rate = Mpu6050::sample_rate_hz(registers);
     const microseconds period = from_ms(1000 / rate);
     // Awake, then the filter settles over a few of its delays before a sample is worth reading.
     return {.first_data = kWakeUp + from_ms(4 * Mpu6050::filter_delay_ms(registers.filter)) + period,
             .period = period};
+}
+
+Schedule Mpu6050Accelerometer::configure(const AccelSettings& settings) {
+    const Schedule schedule = write(settings_for(settings, gyro_));
+    accel_ = settings;
+    return schedule;
+}
+
+Schedule Mpu6050Accelerometer::configure_gyroscope(const GyroSettings& settings) {
+    const Schedule schedule = write(settings_for(accel_, settings));
+    gyro_ = settings;
+    return schedule;
+}
+
+std::string Mpu6050Accelerometer::describe_gyroscope() const {
+    const Mpu6050::Settings& s = driver_.settings();
+    if (!s.gyro) return "off";
+    return fmt::format("+-{} deg/s, {} Hz low-pass, {:.4g} Hz FIFO", Mpu6050::gyro_range_dps(*s.gyro),
+                       Mpu6050::gyro_filter_hz(s.filter, driver_.model()), Mpu6050::sample_rate_hz(s));
 }
 
 std::optional<AccelMeasurement> Mpu6050Accelerometer::collect() {
