@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
-project(magcald VERSION 0.1.0 LANGUAGES CXX)
+# C for the vendored x-io Fusion (third_party/fusion/); magcald itself is C++.
+project(magcald VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -57,6 +58,8 @@ find_package(CLI11 REQUIRED)
 find_library(I2C_LIBRARY NAMES i2c REQUIRED)
 find_path(I2C_INCLUDE_DIR NAMES i2c/smbus.h REQUIRED)
 
+# Third-party code built from source (third_party/*/README.md says where each came from).
+add_subdirectory(third_party/fusion)
 # One library per layer (src/CMakeLists.txt); their link dependencies are the allowed arrows.
 add_subdirectory(src)
 

@@ -6,7 +6,8 @@
 #  - symbols: magcald_layer_check_<layer> links all of a layer's objects (whole archive) with
 #    only its declared dependencies, so a call into a layer it may not use fails to link.
 #
-#   core       pure logic              -> Eigen (fmt compiled in, header-only: nothing linked)
+#   core       pure logic              -> Eigen, fmt (compiled in, header-only: nothing linked),
+#                                         x-io Fusion (third_party/fusion, static, C)
 #   sys        POSIX edges: fds, clocks -> core
 #   i2c        the abstract I2C device -> core
 #   i2c_linux  /dev/i2c-N via libi2c    -> i2c, sys, libi2c
@@ -44,7 +45,7 @@ function(magcald_layer layer)
 endfunction()
 
 magcald_layer(core SOURCES core/*.cpp
-  PUBLIC Eigen3::Eigen PRIVATE fmt::fmt-header-only VIEW magcald/core)
+  PUBLIC Eigen3::Eigen PRIVATE fmt::fmt-header-only magcald_third_party_fusion VIEW magcald/core)
 # Compiled in units of six files: Eigen's solvers (SVD, LDLT, the dense products) are parsed
 # and instantiated once a unit instead of once a file, which was most of the core's compile.
 set_target_properties(magcald_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
