@@ -1,0 +1,376 @@
+#include "magcald/core/attitude_filter.hpp"
+
+#include "magcald/core/error.hpp"
+#include "magcald/core/tilt.hpp"
+#include "magcald/core/units.hpp"
+
+#include "Fusion/Fusion.h"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cmath>
+#include <utility>
+
+namespace magcald {
+
+namespace {
+namespace attitude_detail {
+
+FusionVector to_fusion(const Eigen::Vector3d& v) {
+    FusionVector out{};
+    out.axis.x = static_cast<float>(v.x());
+    out.axis.y = static_cast<float>(v.y());
+    out.axis.z = static_cast<float>(v.z());
+    return out;
+}
+
+Eigen::Vector3d from_fusion(const FusionVector& v) { return {v.axis.x, v.axis.y, v.axis.z}; }
+
+// Fusion's NWU quaternion maps the sensor frame into the earth frame; our body frame has the
+// sensor's axes (x forward, y left, z up), so it is the body -> NWU attitude as it stands.
+// Normalised in double: Fusion normalises with a fast inverse square root (about 1e-3 off).
+Eigen::Quaterniond from_fusion(const FusionQuaternion& q) {
+    return Eigen::Quaterniond(q.element.w, q.element.x, q.element.y, q.element.z).normalized();
+}
+
+void require_setting(bool ok, const char* name, double value, const char* expected) {
+    if (!ok) throw Error(fmt::format("attitude filter: {} is {}, expected {}", name, value, expected));
+}
+
+void check_settings(const AttitudeFilterSettings& s) {
+    const auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+    require_setting(std::isfinite(s.sample_rate_hz) && s.sample_rate_hz > 0.0, "sample_rate_hz", s.sample_rate_hz,
+                    "a finite number > 0");
+    const std::array<std::pair<const char*, double>, 10> rest = {{
+        {"gain", s.gain},
+        {"mahony_integral_gain", s.mahony_integral_gain},
+        {"gyro_range_dps", s.gyro_range_dps},
+        {"acceleration_rejection_deg", s.acceleration_rejection_deg},
+        {"magnetic_rejection_deg", s.magnetic_rejection_deg},
+        {"rejection_timeout_s", s.rejection_timeout_s},
+        {"bias_still_threshold_dps", s.bias_still_threshold_dps},
+        {"bias_still_period_s", s.bias_still_period_s},
+        {"rate_of_turn_time_constant_s", s.rate_of_turn_time_constant_s},
+        {"field_hold_s", s.field_hold_s},
+    }};
+    for (const auto& [name, value] : rest) require_setting(non_negative(value), name, value, "a finite number >= 0");
+}
+
+FusionAhrsSettings fusion_ahrs_settings(const AttitudeFilterSettings& s) {
+    return FusionAhrsSettings{
+        .sampleRate = static_cast<float>(s.sample_rate_hz),
+        .convention = FusionConventionNwu,
+        .gain = static_cast<float>(s.gain),
+        .gyroscopeRange = static_cast<float>(s.gyro_range_dps),
+        .accelerationRejection = static_cast<float>(s.acceleration_rejection_deg),
+        .magneticRejection = static_cast<float>(s.magnetic_rejection_deg),
+        .rejectionTimeout = static_cast<float>(s.rejection_timeout_s),
+    };
+}
+
+FusionBiasSettings fusion_bias_settings(const AttitudeFilterSettings& s) {
+    return FusionBiasSettings{
+        .sampleRate = static_cast<float>(s.sample_rate_hz),
+        .stationaryThreshold = static_cast<float>(s.bias_still_threshold_dps),
+        .stationaryPeriod = static_cast<float>(s.bias_still_period_s),
+    };
+}
+
+MahonySettings mahony_settings(const AttitudeFilterSettings& s) {
+    return MahonySettings{
+        .sample_rate_hz = s.sample_rate_hz,
+        .proportional_gain = s.gain,
+        .integral_gain = s.track_gyro_bias ? s.mahony_integral_gain : 0.0,
+        .gyro_range_dps = s.gyro_range_dps,
+        .acceleration_rejection_deg = s.acceleration_rejection_deg,
+        .magnetic_rejection_deg = s.magnetic_rejection_deg,
+        .rejection_timeout_s = s.rejection_timeout_s,
+    };
+}
+
+bool usable_field(const std::optional<Eigen::Vector3d>& field) {
+    return field && field->allFinite() && !field->isZero(0.0);
+}
+
+// What one algorithm step reports to the wrapper.
+struct StepResult {
+    Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d corrected_gyro_dps = Eigen::Vector3d::Zero();
+    bool starting_up = true;
+    bool accelerometer_ignored = false;
+    bool magnetometer_ignored = false;
+};
+
+}  // namespace attitude_detail
+}  // namespace
+
+std::string_view filter_state_word(FilterState state) {
+    switch (state) {
+        case FilterState::Initialising: return "initialising";
+        case FilterState::Running: return "running";
+        case FilterState::Accelerating: return "accelerating";
+        case FilterState::MagneticallyDisturbed: return "magnetically-disturbed";
+    }
+    return "unknown";
+}
+
+std::string_view attitude_algorithm_word(AttitudeAlgorithm algorithm) {
+    switch (algorithm) {
+        case AttitudeAlgorithm::Fusion: return "fusion";
+        case AttitudeAlgorithm::Mahony: return "mahony";
+    }
+    return "unknown";
+}
+
+AttitudeFilterSettings fusion_recommended_settings(double sample_rate_hz, double gyro_range_dps) {
+    AttitudeFilterSettings settings;
+    settings.algorithm = AttitudeAlgorithm::Fusion;
+    settings.sample_rate_hz = sample_rate_hz;
+    settings.gain = 0.5;
+    settings.gyro_range_dps = gyro_range_dps;
+    settings.acceleration_rejection_deg = 10.0;
+    settings.magnetic_rejection_deg = 10.0;
+    settings.rejection_timeout_s = 5.0;
+    settings.track_gyro_bias = true;
+    // FusionBias's own defaults (fusionBiasDefaultSettings).
+    settings.bias_still_threshold_dps = 3.0;
+    settings.bias_still_period_s = 3.0;
+    return settings;
+}
+
+struct AttitudeFilter::Impl {
+    explicit Impl(const AttitudeFilterSettings& s) : settings(s), mahony(attitude_detail::mahony_settings(s)) {
+        const FusionAhrsSettings ahrs_settings = attitude_detail::fusion_ahrs_settings(s);
+        FusionAhrsInitialise(&ahrs);
+        FusionAhrsSetSettings(&ahrs, &ahrs_settings);
+        FusionAhrsRestart(&ahrs);   // the counters take the new timeout
+        const FusionBiasSettings bias_settings = attitude_detail::fusion_bias_settings(s);
+        FusionBiasInitialise(&bias);
+        FusionBiasSetSettings(&bias, &bias_settings);
+    }
+
+    void restart();
+    void restart_ramp_keeping_attitude();
+    bool starting_up() const;
+    Eigen::Vector3d gyro_bias_dps() const;
+    std::optional<Eigen::Vector3d> field_for_update(const ImuSample& sample, double dt_s, bool field_disturbed);
+    attitude_detail::StepResult step_fusion(const ImuSample& sample, const std::optional<Eigen::Vector3d>& field,
+                                            double dt_s);
+    attitude_detail::StepResult step_mahony(const ImuSample& sample, const std::optional<Eigen::Vector3d>& field,
+                                            double dt_s);
+    void follow_rate_of_turn(const attitude_detail::StepResult& step, double dt_s);
+    FilterState state_of(const attitude_detail::StepResult& step, bool field_used, bool field_disturbed) const;
+
+    AttitudeFilterSettings settings;
+    FusionAhrs ahrs{};
+    FusionBias bias{};
+    MahonyFilter mahony;
+
+    Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d held_field = Eigen::Vector3d::Zero();
+    double held_field_age_s = 0.0;
+    bool holding_field = false;
+    bool field_seen = false;
+    double rate_of_turn_dps = 0.0;
+    bool rate_of_turn_primed = false;
+    FilterState state = FilterState::Initialising;
+    long updates = 0;
+    long skipped = 0;
+};
+
+void AttitudeFilter::Impl::restart() {
+    FusionAhrsRestart(&ahrs);
+    mahony.restart();
+    attitude = Eigen::Quaterniond::Identity();
+    holding_field = false;
+    field_seen = false;
+    rate_of_turn_dps = 0.0;
+    rate_of_turn_primed = false;
+    state = FilterState::Initialising;
+}
+
+// The first field after the ramp is over (the magnetometer late, or back after a restart of
+// its own): the heading so far is the gyroscope's from wherever it started, possibly 180 deg
+// off, which the running gain (0.1: a 10 s time constant) would take most of a minute to
+// correct. Running the ramp again (Fusion's soft restart: the attitude kept) corrects it in
+// the ramp's 3 s, as at a normal start.
+void AttitudeFilter::Impl::restart_ramp_keeping_attitude() {
+    const FusionQuaternion kept = FusionAhrsGetQuaternion(&ahrs);
+    FusionAhrsRestart(&ahrs);
+    FusionAhrsSetQuaternion(&ahrs, kept);
+    mahony.restart_ramp();
+}
+
+bool AttitudeFilter::Impl::starting_up() const {
+    return settings.algorithm == AttitudeAlgorithm::Fusion ? FusionAhrsGetFlags(&ahrs).startup : mahony.starting_up();
+}
+
+Eigen::Vector3d AttitudeFilter::Impl::gyro_bias_dps() const {
+    return settings.algorithm == AttitudeAlgorithm::Fusion ? attitude_detail::from_fusion(FusionBiasGetOffset(&bias))
+                                                           : mahony.gyro_bias_dps();
+}
+
+std::optional<Eigen::Vector3d> AttitudeFilter::Impl::field_for_update(const ImuSample& sample, double dt_s,
+                                                                      bool field_disturbed) {
+    // The caller's check outranks the filter's own: a field it calls disturbed is neither used
+    // (FusionAhrsUpdate without a field, as FusionAhrsUpdateNoMagnetometer does, but without
+    // its zeroing of the heading during start-up) nor held for the next updates.
+    if (field_disturbed) {
+        holding_field = false;
+        return std::nullopt;
+    }
+    if (attitude_detail::usable_field(sample.field)) {
+        held_field = *sample.field;
+        held_field_age_s = 0.0;
+        holding_field = settings.field_hold_s > 0.0;
+        return held_field;
+    }
+    if (!holding_field) return std::nullopt;
+    held_field_age_s += dt_s;
+    if (held_field_age_s > settings.field_hold_s) {
+        holding_field = false;
+        return std::nullopt;
+    }
+    // A field fixed in the world, seen from a body that turned at the gyroscope's rate for dt:
+    // it turns the other way in the body frame. (Held in the body frame, not the world, so the
+    // filter's own corrections do not feed back into the "measurement".)
+    const Eigen::Vector3d rate_rad = (sample.gyro_dps - gyro_bias_dps()) * kDegToRad;
+    const double angle = rate_rad.norm() * dt_s;
+    if (angle > 0.0) held_field = Eigen::AngleAxisd(-angle, rate_rad.normalized()) * held_field;
+    return held_field;
+}
+
+attitude_detail::StepResult AttitudeFilter::Impl::step_fusion(const ImuSample& sample,
+                                                              const std::optional<Eigen::Vector3d>& field, double dt_s) {
+    using namespace attitude_detail;
+    FusionVector gyro = to_fusion(sample.gyro_dps);
+    // FusionBias learns only when asked to; a stored bias (set_gyro_bias_dps) is removed either way.
+    gyro = settings.track_gyro_bias ? FusionBiasUpdate(&bias, gyro) : FusionVectorSubtract(gyro, FusionBiasGetOffset(&bias));
+    FusionAhrsSetSamplePeriod(&ahrs, static_cast<float>(dt_s));
+    FusionAhrsUpdate(&ahrs, gyro, to_fusion(sample.specific_force_g), field ? to_fusion(*field) : FusionVector{});
+    const FusionAhrsInternalStates internal = FusionAhrsGetInternalStates(&ahrs);
+    return StepResult{
+        .attitude = from_fusion(FusionAhrsGetQuaternion(&ahrs)),
+        .corrected_gyro_dps = from_fusion(gyro),
+        .starting_up = FusionAhrsGetFlags(&ahrs).startup,
+        .accelerometer_ignored = internal.accelerometerIgnored,
+        .magnetometer_ignored = internal.magnetometerIgnored,
+    };
+}
+
+attitude_detail::StepResult AttitudeFilter::Impl::step_mahony(const ImuSample& sample,
+                                                              const std::optional<Eigen::Vector3d>& field, double dt_s) {
+    mahony.update(sample.gyro_dps, sample.specific_force_g, field, dt_s);
+    return attitude_detail::StepResult{
+        .attitude = mahony.attitude(),
+        .corrected_gyro_dps = mahony.corrected_gyro_dps(),
+        .starting_up = mahony.starting_up(),
+        .accelerometer_ignored = mahony.accelerometer_ignored(),
+        .magnetometer_ignored = mahony.magnetometer_ignored(),
+    };
+}
+
+// The rate about the vertical: the body rate taken into the world, its up component negated
+// (turning to starboard is clockwise seen from above, a negative turn about up). A first-order
+// low-pass of rate_of_turn_time_constant_s; it starts from the first rate after a restart.
+void AttitudeFilter::Impl::follow_rate_of_turn(const attitude_detail::StepResult& step, double dt_s) {
+    const double rate = -(step.attitude * step.corrected_gyro_dps).z();
+    const double time_constant = settings.rate_of_turn_time_constant_s;
+    if (!rate_of_turn_primed || time_constant == 0.0) {
+        rate_of_turn_dps = rate;
+        rate_of_turn_primed = true;
+        return;
+    }
+    rate_of_turn_dps += (rate - rate_of_turn_dps) * dt_s / (time_constant + dt_s);
+}
+
+FilterState AttitudeFilter::Impl::state_of(const attitude_detail::StepResult& step, bool field_used,
+                                           bool field_disturbed) const {
+    // No field yet: the heading is the gyroscope's integral from an arbitrary start.
+    if (step.starting_up || !field_seen) return FilterState::Initialising;
+    // Fusion's own rejection sets magnetometerIgnored only for an update that had a field.
+    if (field_disturbed || (field_used && step.magnetometer_ignored)) return FilterState::MagneticallyDisturbed;
+    if (step.accelerometer_ignored) return FilterState::Accelerating;
+    return FilterState::Running;
+}
+
+AttitudeFilter::AttitudeFilter(AttitudeFilterSettings settings) {
+    attitude_detail::check_settings(settings);
+    impl_ = std::make_unique<Impl>(settings);
+}
+
+AttitudeFilter::~AttitudeFilter() = default;
+AttitudeFilter::AttitudeFilter(const AttitudeFilter& other) : impl_(std::make_unique<Impl>(*other.impl_)) {}
+AttitudeFilter& AttitudeFilter::operator=(const AttitudeFilter& other) {
+    if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+    return *this;
+}
+AttitudeFilter::AttitudeFilter(AttitudeFilter&& other) noexcept = default;
+AttitudeFilter& AttitudeFilter::operator=(AttitudeFilter&& other) noexcept = default;
+
+void AttitudeFilter::update(const ImuSample& sample, double dt_s, bool field_disturbed) {
+    Impl& f = *impl_;
+    // Skipped, not restarted: one bad transfer should not cost the 3 s ramp, and a NaN fed to
+    // Fusion would stay in its quaternion for good.
+    if (!std::isfinite(dt_s) || dt_s <= 0.0 || !sample.gyro_dps.allFinite() || !sample.specific_force_g.allFinite()) {
+        ++f.skipped;
+        return;
+    }
+    const std::optional<Eigen::Vector3d> field = f.field_for_update(sample, dt_s, field_disturbed);
+    if (field && !f.field_seen) {
+        f.field_seen = true;
+        if (!f.starting_up()) f.restart_ramp_keeping_attitude();
+    }
+    const attitude_detail::StepResult step = f.settings.algorithm == AttitudeAlgorithm::Fusion
+                                                 ? f.step_fusion(sample, field, dt_s)
+                                                 : f.step_mahony(sample, field, dt_s);
+    // Finite inputs can still overflow Fusion's floats (a rate of 1e39 deg/s): start again
+    // rather than publish, or keep integrating, a NaN.
+    if (!step.attitude.coeffs().allFinite()) {
+        f.restart();
+        ++f.skipped;
+        return;
+    }
+    f.attitude = step.attitude;
+    f.follow_rate_of_turn(step, dt_s);
+    f.state = f.state_of(step, field.has_value(), field_disturbed);
+    ++f.updates;
+}
+
+void AttitudeFilter::restart() { impl_->restart(); }
+
+Eigen::Quaterniond AttitudeFilter::attitude() const { return impl_->attitude; }
+
+double AttitudeFilter::heading_deg() const {
+    const Eigen::Vector3d x = impl_->attitude * Eigen::Vector3d::UnitX();
+    const double heading = std::atan2(-x.y(), x.x()) * kRadToDeg;   // west is +y: clockwise from north
+    const double wrapped = heading < 0.0 ? heading + 360.0 : heading;
+    return wrapped >= 360.0 ? 0.0 : wrapped;
+}
+
+double AttitudeFilter::pitch_deg() const {
+    return tilt_from_specific_force(impl_->attitude.conjugate() * Eigen::Vector3d::UnitZ())->pitch_deg;
+}
+
+double AttitudeFilter::roll_deg() const {
+    return tilt_from_specific_force(impl_->attitude.conjugate() * Eigen::Vector3d::UnitZ())->roll_deg;
+}
+
+double AttitudeFilter::rate_of_turn_dps() const { return impl_->rate_of_turn_dps; }
+FilterState AttitudeFilter::state() const { return impl_->state; }
+Eigen::Vector3d AttitudeFilter::gyro_bias_dps() const { return impl_->gyro_bias_dps(); }
+
+void AttitudeFilter::set_gyro_bias_dps(const Eigen::Vector3d& bias_dps) {
+    if (!bias_dps.allFinite())
+        throw Error(fmt::format("attitude filter: the gyroscope bias ({}, {}, {}) deg/s is not finite", bias_dps.x(),
+                                bias_dps.y(), bias_dps.z()));
+    FusionBiasSetOffset(&impl_->bias, attitude_detail::to_fusion(bias_dps));
+    impl_->mahony.set_gyro_bias_dps(bias_dps);
+}
+
+long AttitudeFilter::updates() const { return impl_->updates; }
+long AttitudeFilter::skipped_samples() const { return impl_->skipped; }
+const AttitudeFilterSettings& AttitudeFilter::settings() const { return impl_->settings; }
+
+}  // namespace magcald

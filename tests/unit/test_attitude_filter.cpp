@@ -1,0 +1,426 @@
+// The attitude filter on synthetic IMU data: a known body -> world trajectory (NWU world,
+// FLU body), and from it the gyroscope (the exact rotation between two samples, plus a bias),
+// the accelerometer (R^T (up + the body's own acceleration in g)) and the field (R^T times
+// the world's field). Each behaviour is run through both algorithms where both have it.
+#include "magcald/core/attitude_filter.hpp"
+#include "magcald/core/error.hpp"
+#include "magcald/core/tilt.hpp"
+#include "magcald/core/units.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+
+using namespace magcald;
+
+namespace {
+// Named apart from the other unit tests' helpers: the tests are compiled as unity units.
+namespace attitude_test {
+
+constexpr double kRateHz = 100.0;
+constexpr double kDt = 1.0 / kRateHz;
+constexpr double kInclinationDeg = 65.0;   // the target inclination
+
+// Yaw clockwise from north (a negative turn about up), then nose up (a negative turn about
+// body y, which points left), then right side down (a positive turn about body x): body ->
+// world, as test_tilt.cpp builds it.
+Eigen::Quaterniond pose(double yaw_deg, double pitch_deg = 0.0, double roll_deg = 0.0) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(-yaw_deg * kDegToRad, Eigen::Vector3d::UnitZ()) *
+                              Eigen::AngleAxisd(-pitch_deg * kDegToRad, Eigen::Vector3d::UnitY()) *
+                              Eigen::AngleAxisd(roll_deg * kDegToRad, Eigen::Vector3d::UnitX()));
+}
+
+Eigen::Vector3d world_field(double inclination_deg = kInclinationDeg, double declination_deg = 0.0) {
+    const double i = inclination_deg * kDegToRad, d = declination_deg * kDegToRad;
+    // North, west, up: a field toward the north (turned east by d) dipping down by i, 50 uT.
+    return 50.0 * Eigen::Vector3d(std::cos(i) * std::cos(d), -std::cos(i) * std::sin(d), -std::sin(i));
+}
+
+double true_heading(const Eigen::Quaterniond& body_to_world) {
+    const Eigen::Vector3d x = body_to_world * Eigen::Vector3d::UnitX();
+    const double heading = std::atan2(-x.y(), x.x()) * kRadToDeg;
+    return heading < 0.0 ? heading + 360.0 : heading;
+}
+
+double angle_difference(double a, double b) { return std::remainder(a - b, 360.0); }
+
+// The motion and the sensors that see it; sample k is at time k * kDt.
+struct Scenario {
+    std::function<Eigen::Quaterniond(double)> body_to_world = [](double) { return pose(0.0); };
+    std::function<Eigen::Vector3d(double)> world_acceleration_g = [](double) { return Eigen::Vector3d::Zero(); };
+    std::function<Eigen::Vector3d(double)> field_in_world = [](double) { return world_field(); };
+    Eigen::Vector3d gyro_bias_dps = Eigen::Vector3d::Zero();
+    int field_every = 1;   // a new field every n-th sample (the magnetometer slower than the FIFO)
+    int field_from = 0;    // no field before this sample
+
+    Eigen::Quaterniond truth(int k) const { return body_to_world(k * kDt); }
+
+    ImuSample sample(int k) const {
+        const Eigen::Quaterniond now = truth(k);
+        const Eigen::Quaterniond before = truth(k - 1);
+        const Eigen::AngleAxisd turn(before.conjugate() * now);   // the body's rotation over dt
+        ImuSample s;
+        s.gyro_dps = turn.axis() * turn.angle() * kRadToDeg / kDt + gyro_bias_dps;
+        s.specific_force_g = now.conjugate() * (Eigen::Vector3d::UnitZ() + world_acceleration_g(k * kDt));
+        if (k >= field_from && k % field_every == 0) s.field = now.conjugate() * field_in_world(k * kDt);
+        return s;
+    }
+};
+
+// Runs samples [first, last) and calls watch(k, filter) after each.
+void run(AttitudeFilter& filter, const Scenario& scenario, int first, int last,
+         const std::function<void(int, const AttitudeFilter&)>& watch = {},
+         const std::function<bool(int)>& disturbed = {}) {
+    for (int k = first; k < last; ++k) {
+        filter.update(scenario.sample(k), kDt, disturbed && disturbed(k));
+        if (watch) watch(k, filter);
+    }
+}
+
+int samples(double seconds) { return static_cast<int>(std::lround(seconds * kRateHz)); }
+
+AttitudeFilterSettings settings_for(AttitudeAlgorithm algorithm) {
+    AttitudeFilterSettings settings;
+    settings.algorithm = algorithm;
+    settings.sample_rate_hz = kRateHz;
+    return settings;
+}
+
+double attitude_error_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+    return a.angularDistance(b) * kRadToDeg;
+}
+
+}  // namespace attitude_test
+}  // namespace
+
+using namespace attitude_test;
+
+class AttitudeFilterTest : public ::testing::TestWithParam<AttitudeAlgorithm> {
+protected:
+    AttitudeFilterSettings settings() const { return settings_for(GetParam()); }
+};
+
+INSTANTIATE_TEST_SUITE_P(Algorithms, AttitudeFilterTest,
+                         ::testing::Values(AttitudeAlgorithm::Fusion, AttitudeAlgorithm::Mahony),
+                         [](const auto& info) { return std::string(attitude_algorithm_word(info.param)); });
+
+TEST(AttitudeFilterWords, EveryStateAndAlgorithmHasItsWord) {
+    EXPECT_EQ(filter_state_word(FilterState::Initialising), "initialising");
+    EXPECT_EQ(filter_state_word(FilterState::Running), "running");
+    EXPECT_EQ(filter_state_word(FilterState::Accelerating), "accelerating");
+    EXPECT_EQ(filter_state_word(FilterState::MagneticallyDisturbed), "magnetically-disturbed");
+    EXPECT_EQ(attitude_algorithm_word(AttitudeAlgorithm::Fusion), "fusion");
+    EXPECT_EQ(attitude_algorithm_word(AttitudeAlgorithm::Mahony), "mahony");
+}
+
+TEST(AttitudeFilterSettingsTest, FusionsRecommendedSettingsAreItsReadmes) {
+    const AttitudeFilterSettings s = fusion_recommended_settings(200.0, 1000.0);
+    EXPECT_EQ(s.algorithm, AttitudeAlgorithm::Fusion);
+    EXPECT_EQ(s.sample_rate_hz, 200.0);
+    EXPECT_EQ(s.gyro_range_dps, 1000.0);
+    EXPECT_EQ(s.gain, 0.5);
+    EXPECT_EQ(s.acceleration_rejection_deg, 10.0);
+    EXPECT_EQ(s.magnetic_rejection_deg, 10.0);
+    EXPECT_EQ(s.rejection_timeout_s, 5.0);
+    EXPECT_TRUE(s.track_gyro_bias);
+}
+
+TEST(AttitudeFilterSettingsTest, AnOutOfRangeSettingIsAnErrorNamingIt) {
+    AttitudeFilterSettings s;
+    s.sample_rate_hz = 0.0;
+    try {
+        AttitudeFilter filter(s);
+        FAIL() << "a zero sample rate was accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();
+    }
+    s = AttitudeFilterSettings{};
+    s.gain = -0.1;
+    EXPECT_THROW(AttitudeFilter{s}, Error);
+    s = AttitudeFilterSettings{};
+    s.field_hold_s = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_THROW(AttitudeFilter{s}, Error);
+    AttitudeFilter filter;
+    EXPECT_THROW(filter.set_gyro_bias_dps({std::nan(""), 0.0, 0.0}), Error);
+}
+
+// The frame conventions, pose by pose, against tilt.hpp's own answer from the same readings.
+TEST_P(AttitudeFilterTest, StaticPosesGiveTheTiltCompensatedHeadingPitchAndRoll) {
+    struct Pose {
+        double yaw, pitch, roll;
+    };
+    const Pose poses[] = {{0, 0, 0}, {90, 0, 0}, {200, 0, 0}, {315, 0, 0}, {30, 20, 0},
+                          {30, -25, 0}, {120, 0, 30}, {250, 0, -35}, {75, 15, 25}, {340, -10, -20}};
+    for (const Pose& p : poses) {
+        SCOPED_TRACE(::testing::Message() << "yaw " << p.yaw << " pitch " << p.pitch << " roll " << p.roll);
+        Scenario scenario;
+        scenario.body_to_world = [p](double) { return pose(p.yaw, p.pitch, p.roll); };
+        AttitudeFilter filter(settings());
+        run(filter, scenario, 1, samples(6.0));
+        const ImuSample reading = scenario.sample(1);
+        const TiltHeading tilt_heading = tilt_compensated_heading(*reading.field, reading.specific_force_g);
+        const Tilt tilt = *tilt_from_specific_force(reading.specific_force_g);
+        ASSERT_TRUE(tilt_heading.heading_deg);
+        EXPECT_NEAR(angle_difference(filter.heading_deg(), *tilt_heading.heading_deg), 0.0, 0.2);
+        EXPECT_NEAR(angle_difference(filter.heading_deg(), p.yaw), 0.0, 0.2);
+        EXPECT_NEAR(filter.pitch_deg(), tilt.pitch_deg, 0.1);
+        EXPECT_NEAR(filter.roll_deg(), tilt.roll_deg, 0.1);
+        EXPECT_LT(attitude_error_deg(filter.attitude(), scenario.truth(1)), 0.2);
+        EXPECT_EQ(filter.state(), FilterState::Running);
+        EXPECT_NEAR(filter.rate_of_turn_dps(), 0.0, 0.01);
+    }
+}
+
+TEST_P(AttitudeFilterTest, TheSignsAreTheBodyFramesOfTiltHpp) {
+    const auto settle = [this](const Eigen::Quaterniond& q) {
+        Scenario scenario;
+        scenario.body_to_world = [q](double) { return q; };
+        AttitudeFilter filter(settings());
+        run(filter, scenario, 1, samples(5.0));
+        return filter;
+    };
+    // Level, x toward north: heading 0. x toward east (a clockwise quarter turn, a negative
+    // turn about up): heading 90.
+    EXPECT_NEAR(angle_difference(settle(Eigen::Quaterniond::Identity()).heading_deg(), 0.0), 0.0, 0.2);
+    EXPECT_NEAR(settle(Eigen::Quaterniond(Eigen::AngleAxisd(-kPi / 2, Eigen::Vector3d::UnitZ()))).heading_deg(), 90.0,
+                0.2);
+    // Nose up: x tips toward up, a negative turn about y (left). Right side down: a positive
+    // turn about x.
+    EXPECT_GT(settle(Eigen::Quaterniond(Eigen::AngleAxisd(-0.3, Eigen::Vector3d::UnitY()))).pitch_deg(), 17.0);
+    EXPECT_GT(settle(Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()))).roll_deg(), 17.0);
+}
+
+TEST_P(AttitudeFilterTest, AConstantStarboardTurnIsAPositiveRateOfTurnAndARisingHeading) {
+    Scenario scenario;
+    scenario.body_to_world = [](double t) { return pose(10.0 * t, 0.0, 5.0); };   // 10 deg/s clockwise, heeled 5
+    scenario.field_every = 4;   // a 25 Hz magnetometer beside the 100 Hz FIFO: the hold carries it
+    AttitudeFilter filter(settings());
+    run(filter, scenario, 1, samples(5.0));
+    double previous = filter.heading_deg();
+    double worst_heading_error = 0.0, worst_rate_error = 0.0;
+    run(filter, scenario, samples(5.0), samples(25.0), [&](int k, const AttitudeFilter& f) {
+        EXPECT_GT(angle_difference(f.heading_deg(), previous), 0.0) << "sample " << k;
+        previous = f.heading_deg();
+        worst_heading_error = std::max(worst_heading_error, std::abs(angle_difference(f.heading_deg(), true_heading(scenario.truth(k)))));
+        worst_rate_error = std::max(worst_rate_error, std::abs(f.rate_of_turn_dps() - 10.0));
+    });
+    EXPECT_LT(worst_heading_error, 0.5);
+    EXPECT_LT(worst_rate_error, 0.05);
+    EXPECT_EQ(filter.state(), FilterState::Running);
+}
+
+TEST_P(AttitudeFilterTest, AGyroBiasAtRestIsLearntAndTheHeadingThenHolds) {
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(40.0, 5.0, -8.0); };
+    scenario.gyro_bias_dps = {0.5, -0.5, 0.5};
+    const int end = samples(120.0);
+    AttitudeFilter tracking(settings());
+    double late_heading_error = 0.0;
+    run(tracking, scenario, 1, end, [&](int k, const AttitudeFilter& f) {
+        if (k > samples(100.0)) late_heading_error = std::max(late_heading_error, std::abs(angle_difference(f.heading_deg(), 40.0)));
+    });
+    EXPECT_LT((tracking.gyro_bias_dps() - scenario.gyro_bias_dps).cwiseAbs().maxCoeff(), 0.05)
+        << tracking.gyro_bias_dps().transpose();
+    EXPECT_LT(late_heading_error, 0.3);
+    // Without the tracking the same bias holds the heading off by about bias / gain (5 deg).
+    AttitudeFilterSettings untracked = settings();
+    untracked.track_gyro_bias = false;
+    AttitudeFilter blind(untracked);
+    run(blind, scenario, 1, end);
+    EXPECT_GT(std::abs(angle_difference(blind.heading_deg(), 40.0)), 2.0);
+    EXPECT_EQ(blind.gyro_bias_dps(), Eigen::Vector3d::Zero());
+    // A stored bias (calibrate's) does the tracking's work from the first sample.
+    AttitudeFilter seeded(untracked);
+    seeded.set_gyro_bias_dps(scenario.gyro_bias_dps);
+    EXPECT_EQ(seeded.gyro_bias_dps(), scenario.gyro_bias_dps);
+    run(seeded, scenario, 1, samples(10.0));
+    EXPECT_LT(std::abs(angle_difference(seeded.heading_deg(), 40.0)), 0.3);
+}
+
+// The field turned 30 deg (a passing car) for 3 s while at rest.
+TEST_P(AttitudeFilterTest, ADisturbedFieldIsLeftOutAndTheHeadingHolds) {
+    const int from = samples(10.0), to = samples(13.0);
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(120.0, 3.0, 4.0); };
+    scenario.field_in_world = [from, to](double t) {
+        const bool on = t >= from * kDt && t < to * kDt;
+        return world_field(kInclinationDeg, on ? 30.0 : 0.0);
+    };
+    const auto disturbed_window = [from, to](int k) { return k >= from && k < to; };
+    const auto heading_drift = [&](AttitudeFilter& filter, const std::function<bool(int)>& told,
+                                   FilterState* state_in_window) {
+        run(filter, scenario, 1, from);
+        const double before = filter.heading_deg();
+        double drift = 0.0;
+        run(filter, scenario, from, to, [&](int k, const AttitudeFilter& f) {
+            drift = std::max(drift, std::abs(angle_difference(f.heading_deg(), before)));
+            if (k == to - 1) *state_in_window = f.state();
+        }, told);
+        return drift;
+    };
+    // Told by the caller, with the filter's own magnetic rejection off so that only being told
+    // can hold it.
+    AttitudeFilterSettings open = settings();
+    open.magnetic_rejection_deg = 0.0;
+    FilterState state = FilterState::Running;
+    AttitudeFilter told(open);
+    EXPECT_LT(heading_drift(told, disturbed_window, &state), 1.0);
+    EXPECT_EQ(filter_state_word(state), "magnetically-disturbed");
+    // Not told, its own magnetic rejection (30 deg > 10 deg) leaves the field out too.
+    AttitudeFilter rejecting(settings());
+    EXPECT_LT(heading_drift(rejecting, {}, &state), 1.0);
+    EXPECT_EQ(state, FilterState::MagneticallyDisturbed);
+    // With neither, the field pulls the heading toward its error.
+    AttitudeFilter trusting(open);
+    EXPECT_GT(heading_drift(trusting, {}, &state), 4.0);
+    EXPECT_EQ(state, FilterState::Running);
+    // And back to running once the field is good again.
+    run(told, scenario, to, to + samples(1.0));
+    EXPECT_EQ(told.state(), FilterState::Running);
+}
+
+// A car's turn: 0.3 g toward the centre for 2 s while turning at 15 deg/s to starboard.
+TEST_P(AttitudeFilterTest, ALateralAccelerationInATurnIsRejectedAndTheTiltHolds) {
+    const double start = 8.0, end = 10.0;
+    Scenario scenario;
+    scenario.body_to_world = [start, end](double t) {
+        const double turning = std::clamp(t, start, end) - start;
+        return pose(30.0 + 15.0 * turning);
+    };
+    // Starboard is body -y: the centre of a starboard turn.
+    scenario.world_acceleration_g = [scenario, start, end](double t) -> Eigen::Vector3d {
+        if (t < start || t >= end) return Eigen::Vector3d::Zero();
+        return scenario.body_to_world(t) * Eigen::Vector3d(0.0, -0.3, 0.0);
+    };
+    const auto worst_tilt = [&](AttitudeFilter& filter, bool* saw_accelerating) {
+        double worst = 0.0;
+        *saw_accelerating = false;
+        run(filter, scenario, 1, samples(end + 0.5), [&](int k, const AttitudeFilter& f) {
+            if (k < samples(start)) return;
+            worst = std::max({worst, std::abs(f.roll_deg()), std::abs(f.pitch_deg())});
+            *saw_accelerating = *saw_accelerating || f.state() == FilterState::Accelerating;
+        });
+        return worst;
+    };
+    bool accelerating = false;
+    AttitudeFilter rejecting(settings());
+    EXPECT_LT(worst_tilt(rejecting, &accelerating), 0.5);
+    EXPECT_TRUE(accelerating);
+    EXPECT_NEAR(angle_difference(rejecting.heading_deg(), 60.0), 0.0, 0.5);
+    AttitudeFilterSettings open = settings();
+    open.acceleration_rejection_deg = 0.0;
+    AttitudeFilter trusting(open);
+    EXPECT_GT(worst_tilt(trusting, &accelerating), 1.5);
+    EXPECT_FALSE(accelerating);
+}
+
+TEST_P(AttitudeFilterTest, RestartReturnsToInitialisingAndSettlesAgain) {
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(250.0, -5.0, 10.0); };
+    AttitudeFilter filter(settings());
+    EXPECT_EQ(filter.state(), FilterState::Initialising);
+    run(filter, scenario, 1, samples(1.0));
+    EXPECT_EQ(filter.state(), FilterState::Initialising);   // still in the ramp
+    run(filter, scenario, samples(1.0), samples(5.0));
+    EXPECT_EQ(filter.state(), FilterState::Running);
+    const long before = filter.updates();
+    filter.restart();
+    EXPECT_EQ(filter.state(), FilterState::Initialising);
+    EXPECT_LT(attitude_error_deg(filter.attitude(), Eigen::Quaterniond::Identity()), 1e-9);
+    run(filter, scenario, samples(5.0), samples(6.0));
+    EXPECT_EQ(filter.state(), FilterState::Initialising);
+    run(filter, scenario, samples(6.0), samples(10.0));
+    EXPECT_EQ(filter.state(), FilterState::Running);
+    EXPECT_NEAR(angle_difference(filter.heading_deg(), 250.0), 0.0, 0.2);
+    EXPECT_EQ(filter.updates(), before + samples(5.0));
+}
+
+// The magnetometer starts 10 s after the FIFO: the ramp runs again for it.
+TEST_P(AttitudeFilterTest, AFirstFieldAfterTheRampStillSettlesTheHeadingQuickly) {
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(180.0, 0.0, 5.0); };
+    scenario.field_from = samples(10.0);
+    AttitudeFilter filter(settings());
+    run(filter, scenario, 1, samples(10.0));
+    EXPECT_EQ(filter.state(), FilterState::Initialising);   // no field yet
+    EXPECT_NEAR(filter.roll_deg(), 5.0, 0.1);               // the tilt is settled without it
+    run(filter, scenario, samples(10.0), samples(14.0));
+    EXPECT_EQ(filter.state(), FilterState::Running);
+    EXPECT_NEAR(angle_difference(filter.heading_deg(), 180.0), 0.0, 0.5);
+}
+
+TEST_P(AttitudeFilterTest, NonFiniteSamplesAreSkippedAndDoNotPoisonTheAttitude) {
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(10.0, 2.0, 3.0); };
+    AttitudeFilter filter(settings());
+    run(filter, scenario, 1, samples(5.0));
+    const Eigen::Quaterniond settled = filter.attitude();
+    const long used = filter.updates();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    ImuSample bad = scenario.sample(samples(5.0));
+    bad.gyro_dps.x() = nan;
+    filter.update(bad, kDt);
+    bad = scenario.sample(samples(5.0));
+    bad.specific_force_g.z() = std::numeric_limits<double>::infinity();
+    filter.update(bad, kDt);
+    filter.update(scenario.sample(samples(5.0)), nan);
+    filter.update(scenario.sample(samples(5.0)), 0.0);
+    EXPECT_EQ(filter.skipped_samples(), 4);
+    EXPECT_EQ(filter.updates(), used);
+    EXPECT_EQ(filter.attitude().coeffs(), settled.coeffs());
+    // A non-finite field is no field: the sample is used, the heading from the gyroscope.
+    bad = scenario.sample(samples(5.0));
+    bad.field = Eigen::Vector3d(nan, 1.0, 1.0);
+    filter.update(bad, kDt);
+    EXPECT_EQ(filter.updates(), used + 1);
+    EXPECT_TRUE(filter.attitude().coeffs().allFinite());
+    EXPECT_NEAR(angle_difference(filter.heading_deg(), 10.0), 0.0, 0.2);
+    // A finite rate beyond float's range: the filter starts again rather than keep a NaN.
+    bad = scenario.sample(samples(5.0));
+    bad.gyro_dps.z() = 1e300;
+    filter.update(bad, kDt);
+    EXPECT_TRUE(filter.attitude().coeffs().allFinite());
+    EXPECT_TRUE(std::isfinite(filter.heading_deg()));
+    run(filter, scenario, samples(5.0), samples(10.0));
+    EXPECT_NEAR(angle_difference(filter.heading_deg(), 10.0), 0.0, 0.2);
+}
+
+TEST_P(AttitudeFilterTest, ACopyCarriesOnExactlyAsTheOriginal) {
+    Scenario scenario;
+    scenario.body_to_world = [](double t) { return pose(5.0 * t, 0.0, 10.0 * std::sin(t)); };
+    AttitudeFilter original(settings());
+    run(original, scenario, 1, samples(4.0));
+    AttitudeFilter copy(original);
+    run(original, scenario, samples(4.0), samples(6.0));
+    run(copy, scenario, samples(4.0), samples(6.0));
+    EXPECT_EQ(copy.attitude().coeffs(), original.attitude().coeffs());
+    EXPECT_EQ(copy.updates(), original.updates());
+}
+
+// A magnetometer at a tenth of the FIFO's rate corrects the heading as fast as one at the full
+// rate, because the field is held (turned by the gyroscope) between its samples; used once
+// each, it would correct ten times slower. The field swings 20 deg at 10 s (rejection off):
+// the part of the heading error left 5 s later, e^(-0.5) at gain 0.1 for the full rate.
+TEST_P(AttitudeFilterTest, TheHeldFieldKeepsTheCorrectionRateOfASlowMagnetometer) {
+    const auto error_left_after_5_s = [this](int field_every, double hold_s) {
+        Scenario scenario;
+        scenario.field_every = field_every;
+        scenario.field_in_world = [](double t) { return world_field(kInclinationDeg, t < 10.0 ? 20.0 : 0.0); };
+        AttitudeFilterSettings s = settings();
+        s.magnetic_rejection_deg = 0.0;
+        s.field_hold_s = hold_s;
+        AttitudeFilter filter(s);
+        run(filter, scenario, 1, samples(10.0));
+        const double at_swing = std::abs(angle_difference(filter.heading_deg(), 0.0));
+        run(filter, scenario, samples(10.0), samples(15.0));
+        return std::abs(angle_difference(filter.heading_deg(), 0.0)) / at_swing;
+    };
+    const double every_sample = error_left_after_5_s(1, 0.5);
+    EXPECT_NEAR(every_sample, std::exp(-0.5), 0.05);
+    EXPECT_NEAR(error_left_after_5_s(10, 0.5), every_sample, 0.05);
+    EXPECT_GT(error_left_after_5_s(10, 0.0), every_sample + 0.2);
+}
