@@ -34,7 +34,7 @@ double rejection_bound(double threshold_deg, bool rejection_on) {
 // Fusion's Residual(): the cross product while the two directions are within 90 degrees, a
 // unit vector beyond (the full correction rate for any large error).
 Eigen::Vector3d mahony_residual(const Eigen::Vector3d& sensor, const Eigen::Vector3d& reference) {
-    const Eigen::Vector3d cross = sensor.cross(reference);
+    Eigen::Vector3d cross = sensor.cross(reference);
     if (sensor.dot(reference) > 0.0) return cross;
     const double norm = cross.norm();
     return norm == 0.0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(cross / norm);
@@ -63,7 +63,7 @@ bool accept_residual(MahonyFilter::Rejection& rejection, const Eigen::Vector3d& 
 }  // namespace mahony_detail
 }  // namespace
 
-MahonyFilter::MahonyFilter(MahonySettings settings) : settings_(settings) {
+MahonyFilter::MahonyFilter(const MahonySettings& settings) : settings_(settings) {
     using namespace mahony_detail;
     if (!(settings_.sample_rate_hz > 0.0) || !std::isfinite(settings_.sample_rate_hz))
         throw Error(fmt::format("Mahony filter: sample rate is {} Hz, expected a finite number > 0",

@@ -41,7 +41,7 @@ struct MahonySettings {
 class MahonyFilter {
 public:
     // Throws Error for a sample rate that is not positive, or a negative gain, range or angle.
-    explicit MahonyFilter(MahonySettings settings = {});
+    explicit MahonyFilter(const MahonySettings& settings = {});
 
     // Back to the identity attitude and the start-up ramp; the bias estimate is kept.
     void restart();
