@@ -81,8 +81,9 @@ Eigen::Vector3d SimAccelerometer::sample_g(double seconds, const Eigen::Vector3d
     return model_.sample_g(truth_at(seconds).specific_force_g, chip_force_g, noise * noise_scale_);
 }
 
-Eigen::Vector3d SimAccelerometer::chip_angular_rate_dps(double seconds) const {
-    return model_.errors().misalignment * truth_at(seconds).angular_rate_dps;
+Eigen::Vector3d SimAccelerometer::sample_dps(double seconds, double temperature_c, double bandwidth_hz) {
+    const double noise = gyro_noise_rms_dps(model_.gyro_errors().noise_density_dps_per_rt_hz, bandwidth_hz);
+    return model_.sample_dps(truth_at(seconds).angular_rate_dps, temperature_c, noise * noise_scale_);
 }
 
 // --- faults and transactions ---------------------------------------------------------------
@@ -102,7 +103,7 @@ void SimAccelerometer::begin_transaction(const std::function<std::string()>& wha
 
 void SimAccelerometer::write_register(std::uint8_t reg, std::uint8_t value) {
     begin_transaction([&] { return "writing " + hex(value) + " to register " + hex(reg); });
-    pointer_ = static_cast<std::uint8_t>(reg + 1);
+    pointer_ = next_register(reg);
     write_at(reg, value);
 }
 
@@ -111,7 +112,7 @@ void SimAccelerometer::read_registers(std::uint8_t first, std::span<std::uint8_t
     pointer_ = first;
     for (auto& byte : out) {
         const std::uint8_t reg = pointer_;
-        pointer_ = static_cast<std::uint8_t>(reg + 1);
+        pointer_ = next_register(reg);
         byte = read_at(reg);
     }
 }
@@ -124,7 +125,7 @@ void SimAccelerometer::set_pointer(std::uint8_t reg) {
 std::uint8_t SimAccelerometer::read_byte() {
     begin_transaction([] { return std::string("reading one byte"); });
     const std::uint8_t reg = pointer_;
-    pointer_ = static_cast<std::uint8_t>(reg + 1);
+    pointer_ = next_register(reg);
     return read_at(reg);
 }
 

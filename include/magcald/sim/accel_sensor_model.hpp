@@ -11,6 +11,16 @@
 // cross-axis (off-diagonal) errors, offset the zero-g offset, noise white per axis. `s` is a force
 // the chip adds itself, in its own frame (the self-test's electrostatic deflection): it goes
 // through A like an acceleration.
+//
+// The MPU6050's gyroscope shares the accelerometer's die, so it sees the body's angular rate
+// through the same M (fusion.md section 1 for the figures):
+//
+//   rate_dps  = G (M w_body) + bias_25 + tempco (T - 25 C) + noise
+//
+// G the gyro's scale (diagonal) and cross-axis (off-diagonal) errors, bias_25 the zero-rate
+// output (ZRO) at 25 C, tempco its drift per degree of chip temperature T, noise white per axis
+// with the RMS of its rate noise density over the low-pass bandwidth. The register's rounding
+// and rails are the chip's (SimMpu6050).
 #pragma once
 
 #include <Eigen/Core>
@@ -60,12 +70,47 @@ struct RandomAccelSpec {
 // Uniform within the sizes, random signs; the misalignment about a random axis.
 AccelErrors random_accel_errors(const RandomAccelSpec& spec, std::mt19937_64& rng);
 
+// The gyroscope's errors: all zero by default (a perfect gyro).
+struct GyroErrors {
+    Eigen::Matrix3d scale = Eigen::Matrix3d::Identity();         // G: 1 + scale error on the diagonal, cross-axis off
+    Eigen::Vector3d bias_dps = Eigen::Vector3d::Zero();          // zero-rate output at kGyroBiasReferenceC
+    Eigen::Vector3d bias_tempco_dps_per_c = Eigen::Vector3d::Zero();  // its drift per degree C
+    double noise_density_dps_per_rt_hz = 0.0;                    // white rate noise, per axis
+};
+// The temperature the bias is given at: the product specification's 25 C.
+inline constexpr double kGyroBiasReferenceC = 25.0;
+
+// The per-sample RMS (deg/s) of white noise of `density` (deg/s/sqrt(Hz)) behind a low-pass of
+// `bandwidth_hz`: its equivalent noise bandwidth taken as 1.57 x the -3 dB bandwidth, the factor
+// tilt.md section 2 uses for the accelerometer (0.005 at 98 Hz: 0.062 deg/s, against the
+// product specification's 0.05 deg/s total RMS at DLPF_CFG 2, fusion.md section 1).
+double gyro_noise_rms_dps(double density_dps_per_rt_hz, double bandwidth_hz);
+
+// The sizes of a random gyroscope's errors, by fusion.md section 1's MPU6050 figures: scale
+// +-3 % and cross-axis +-2 % (the specification's); the noise density 0.005 deg/s/sqrt(Hz). The
+// specification allows a ZRO of +-20 deg/s and +-20 deg/s more over -40..85 C (0.16 deg/s/C at
+// worst); the defaults draw a more typical part, a bias of a few deg/s and a drift of up to
+// 0.03 deg/s/C, large enough that a filter must learn it and track it while the chip warms.
+struct RandomGyroSpec {
+    Eigen::Vector3d bias_dps{3.0, 3.0, 3.0};  // max per axis
+    double bias_tempco_dps_per_c = 0.03;      // max per axis
+    double scale = 0.03;                      // max per axis, fraction
+    double cross_axis = 0.02;                 // max per element, fraction
+    double noise_density_dps_per_rt_hz = 0.005;
+};
+// Uniform within the sizes, random signs.
+GyroErrors random_gyro_errors(const RandomGyroSpec& spec, std::mt19937_64& rng);
+
 class AccelSensorModel {
 public:
-    explicit AccelSensorModel(AccelErrors errors = {}, std::uint64_t seed = 1);
+    // `seed` drives the accelerometer's noise; the gyroscope's noise has a generator of its own
+    // derived from it, so giving the part a gyro changes none of the accelerometer's readings.
+    explicit AccelSensorModel(AccelErrors errors = {}, std::uint64_t seed = 1, GyroErrors gyro = {});
 
     const AccelErrors& errors() const { return errors_; }
     void set_errors(const AccelErrors& errors) { errors_ = errors; }
+    const GyroErrors& gyro_errors() const { return gyro_; }
+    void set_gyro_errors(const GyroErrors& gyro) { gyro_ = gyro; }
 
     // A (M f + chip_force) + offset: the reading without noise, g.
     Eigen::Vector3d ideal_g(const Eigen::Vector3d& specific_force_body_g,
@@ -74,10 +119,22 @@ public:
     Eigen::Vector3d sample_g(const Eigen::Vector3d& specific_force_body_g, const Eigen::Vector3d& chip_force_g,
                              double noise_rms_g);
 
+    // G (M w_body) + bias at `temperature_c`: the gyro's reading without noise, deg/s in the
+    // chip's frame, for a body-frame angular rate (deg/s, right hand).
+    Eigen::Vector3d ideal_dps(const Eigen::Vector3d& angular_rate_body_dps, double temperature_c) const;
+    // The same plus white noise of `noise_rms_dps` per axis.
+    Eigen::Vector3d sample_dps(const Eigen::Vector3d& angular_rate_body_dps, double temperature_c,
+                               double noise_rms_dps);
+
 private:
     AccelErrors errors_;
+    GyroErrors gyro_;
     std::mt19937_64 rng_;
+    std::mt19937_64 gyro_rng_;
+    // One distribution per stream: a normal_distribution keeps the second value of each pair it
+    // draws, so sharing one would mix the streams.
     std::normal_distribution<double> noise_{0.0, 1.0};
+    std::normal_distribution<double> gyro_noise_{0.0, 1.0};
 };
 
 }  // namespace magcald::sim

@@ -70,7 +70,8 @@ public:
     Truth truth() const;  // now
     Truth truth_at(double seconds) const;
     AccelSensorModel& sensor() { return model_; }
-    // 1 = the model's noise, 0 = noiseless (exact register values for tests).
+    // 1 = the model's noise, 0 = noiseless (exact register values for tests): the
+    // accelerometer's and the gyroscope's alike.
     void set_noise_scale(double scale) { noise_scale_ = scale; }
 
     // Faults.
@@ -86,8 +87,12 @@ protected:
     // One noisy reading (g, the chip's frame) at `seconds`, with the chip's own added force and
     // the noise of its low-pass bandwidth.
     Eigen::Vector3d sample_g(double seconds, const Eigen::Vector3d& chip_force_g, double bandwidth_hz);
-    // The body's angular rate at `seconds` in the chip's frame (M applied: the gyro shares the die).
-    Eigen::Vector3d chip_angular_rate_dps(double seconds) const;
+    // One noisy gyro reading (deg/s, the chip's frame: M applied, the gyro shares the die) at
+    // `seconds` and a chip temperature, with the noise of its low-pass bandwidth.
+    Eigen::Vector3d sample_dps(double seconds, double temperature_c, double bandwidth_hz);
+    // Where the register pointer goes after an access to `reg` (auto-increment; a chip may hold
+    // it, as the MPU6050 does on its FIFO port).
+    virtual std::uint8_t next_register(std::uint8_t reg) const { return static_cast<std::uint8_t>(reg + 1); }
 
     // The chip's part: land the samples due by now, the power-on register values, a register's
     // read (with its side effects) and write.
