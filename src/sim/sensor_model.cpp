@@ -97,7 +97,7 @@ SensorModel::SensorModel(WorldField field, SensorErrors errors, double gain_lsb_
     : field_(field), errors_(std::move(errors)), gain_(gain_lsb_per_gauss), rng_(seed) {}
 
 Eigen::Vector3d SensorModel::body_field_ut() const {
-    return orientation_.conjugate() * field_.vector_ut();
+    return orientation_.conjugate() * (field_.vector_ut() + disturbance_ut_);
 }
 
 Eigen::Vector3d SensorModel::ideal_counts() const {

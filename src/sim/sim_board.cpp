@@ -193,6 +193,20 @@ void SimBoard::set_field(const WorldField& field) {
     qmc_.set_field(field);
 }
 
+void SimBoard::set_field_disturbance(FieldDisturbance disturbance) {
+    hmc_.set_field_disturbance(disturbance);
+    qmc_.set_field_disturbance(std::move(disturbance));
+}
+
+void SimBoard::set_temperature(const Temperature& temperature) { mpu_.set_temperature(temperature); }
+
+void SimBoard::force_fifo_overflow() {
+    if (!accel_ || *accel_ == AccelModel::Adxl345)
+        throw ParseError("the simulated board carries no MPU6050 / MPU6500 / MPU9250, so no FIFO to overflow "
+                         "(use --device sim:gy87 or the command accel mpu6050)");
+    mpu_.force_fifo_overflow();
+}
+
 std::optional<BoardSpec> simulated_board(const std::string& device_name) {
     if (device_name == "sim") return BoardSpec{};
     if (!device_name.starts_with("sim:")) return std::nullopt;

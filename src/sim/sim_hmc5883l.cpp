@@ -78,11 +78,21 @@ Eigen::Quaterniond SimHmc5883l::orientation_at(double seconds) const {
     return motion_ ? motion_(seconds).normalized() : orientation_;
 }
 
+void SimHmc5883l::set_field_disturbance(FieldDisturbance disturbance) {
+    advance();  // measurements due so far saw the old field
+    disturbance_ = std::move(disturbance);
+}
+
+Eigen::Vector3d SimHmc5883l::disturbance_at(double seconds) const {
+    return disturbance_ ? disturbance_(seconds) : Eigen::Vector3d::Zero();
+}
+
 SimHmc5883l::Truth SimHmc5883l::truth() const {
     Truth truth;
     truth.seconds = seconds();
     truth.orientation = orientation_at(truth.seconds);
-    truth.body_field_ut = truth.orientation.conjugate() * model_.field().vector_ut();
+    truth.body_field_ut =
+        truth.orientation.conjugate() * (model_.field().vector_ut() + disturbance_at(truth.seconds));
     truth.heading_deg = heading_of(truth.orientation);
     return truth;
 }
@@ -155,7 +165,9 @@ void SimHmc5883l::advance() {
 void SimHmc5883l::measure(nanoseconds at, int gain_code) {
     ++measurements_;
     if (lock_) return;  // LOCK freezes the data registers: this data set is lost
-    model_.set_orientation(orientation_at(std::chrono::duration<double>(at).count()));
+    const double seconds = std::chrono::duration<double>(at).count();
+    model_.set_orientation(orientation_at(seconds));
+    model_.set_field_disturbance_ut(disturbance_at(seconds));
     model_.set_gain(sim_gain_lsb_per_gauss(gain_code));
     const Eigen::Vector3d noisy = model_.sample_counts();  // X Y Z
     const int bias = config_a_ & 3;

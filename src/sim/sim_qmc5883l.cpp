@@ -71,11 +71,21 @@ Eigen::Quaterniond SimQmc5883l::orientation_at(double seconds) const {
     return motion_ ? motion_(seconds).normalized() : orientation_;
 }
 
+void SimQmc5883l::set_field_disturbance(FieldDisturbance disturbance) {
+    advance();  // measurements due so far saw the old field
+    disturbance_ = std::move(disturbance);
+}
+
+Eigen::Vector3d SimQmc5883l::disturbance_at(double seconds) const {
+    return disturbance_ ? disturbance_(seconds) : Eigen::Vector3d::Zero();
+}
+
 SimQmc5883l::Truth SimQmc5883l::truth() const {
     Truth truth;
     truth.seconds = seconds();
     truth.orientation = orientation_at(truth.seconds);
-    truth.body_field_ut = truth.orientation.conjugate() * model_.field().vector_ut();
+    truth.body_field_ut =
+        truth.orientation.conjugate() * (model_.field().vector_ut() + disturbance_at(truth.seconds));
     truth.heading_deg = heading_of(truth.orientation);
     return truth;
 }
@@ -181,7 +191,9 @@ void SimQmc5883l::land(nanoseconds at) {
         return;
     }
     if (ready_) skipped_ = true;  // the previous set was never read
-    model_.set_orientation(orientation_at(std::chrono::duration<double>(at).count()));
+    const double seconds = std::chrono::duration<double>(at).count();
+    model_.set_orientation(orientation_at(seconds));
+    model_.set_field_disturbance_ut(disturbance_at(seconds));
     Eigen::Vector3d counts = sample_counts();
     if (forced_overflow_)
         for (int i = 0; i < 3; ++i) counts[i] = model_.ideal_counts()[i] < 0 ? 2 * kMin : 2 * kMax;

@@ -73,8 +73,12 @@ public:
     const WorldField& field() const { return field_; }
     const SensorErrors& errors() const { return errors_; }
     void set_errors(const SensorErrors& errors) { errors_ = errors; }
+    // A stray field added to the world field (world frame, uT: a passing car, a motor), as it is
+    // at the measurement's instant; the chips set it from their disturbance before each one.
+    void set_field_disturbance_ut(const Eigen::Vector3d& world_ut) { disturbance_ut_ = world_ut; }
+    const Eigen::Vector3d& field_disturbance_ut() const { return disturbance_ut_; }
 
-    // True field in the body frame (uT).
+    // True field in the body frame (uT), the disturbance included.
     Eigen::Vector3d body_field_ut() const;
     // Analog reading in counts before quantisation (no noise): A h + o.
     Eigen::Vector3d ideal_counts() const;
@@ -86,6 +90,7 @@ private:
     SensorErrors errors_;
     double gain_;
     Eigen::Quaterniond orientation_ = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d disturbance_ut_ = Eigen::Vector3d::Zero();
     std::mt19937_64 rng_;
     std::normal_distribution<double> noise_{0.0, 1.0};
 };

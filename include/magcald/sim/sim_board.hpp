@@ -105,6 +105,8 @@ public:
     void select_chip(ChipModel chip) override;
     void set_id(const std::array<std::uint8_t, 3>& id) override { hmc_.set_id(id); }
     void set_field(const WorldField& field) override;
+    // Both magnetometers see it (a swap keeps it).
+    void set_field_disturbance(FieldDisturbance disturbance) override;
     // The accelerometer powers up with its reset values (also when it was carried already); the
     // bypass gate stays only for an MPU (nothing else has one).
     void select_accel(std::optional<AccelModel> accel) override;
@@ -112,6 +114,10 @@ public:
     void select_board(std::optional<AccelModel> accel, bool magnetometer_behind_bypass) override;
     void set_acceleration(const Acceleration& acceleration) override;
     void set_accel_mount(const Eigen::Matrix3d& rotation) override;
+    // The MPU's (whether carried now or not: it keeps it); an ADXL345 has no temperature register.
+    void set_temperature(const Temperature& temperature) override;
+    // The MPU carried now; ParseError without one.
+    void force_fifo_overflow() override;
 
 private:
     std::chrono::nanoseconds epoch_;  // the accelerometers' seconds count from here, as the magnetometers'

@@ -45,7 +45,7 @@ public:
     struct Truth {
         double seconds = 0;                  // on the sim's clock, since construction
         Eigen::Quaterniond orientation;      // body to world
-        Eigen::Vector3d body_field_ut;       // true field in the body frame, before any sensor error
+        Eigen::Vector3d body_field_ut;       // true field in the body frame (any disturbance included), before any sensor error
         double heading_deg = 0;              // where body x points, clockwise from north, [0, 360)
     };
 
@@ -72,6 +72,8 @@ public:
     // Motion: a fixed orientation (clears any motion), or a function of the sim's seconds.
     void set_orientation(const Eigen::Quaterniond& body_to_world) override;
     void set_motion(Motion motion) override;
+    // A world-frame stray field on top of the model's world field (empty: none).
+    void set_field_disturbance(FieldDisturbance disturbance) override;
     double seconds() const override;
     Truth truth() const;  // now
     SensorModel& model() override { return model_; }
@@ -107,6 +109,7 @@ private:
     std::uint8_t read_at_pointer();
     void write_at(std::uint8_t reg, std::uint8_t value);
     Eigen::Quaterniond orientation_at(double seconds) const;
+    Eigen::Vector3d disturbance_at(double seconds) const;
 
     SensorModel model_;
     Clock clock_;
@@ -114,6 +117,7 @@ private:
     std::string description_;
     Motion motion_;
     Eigen::Quaterniond orientation_ = Eigen::Quaterniond::Identity();
+    FieldDisturbance disturbance_;
 
     // Registers and chip state.
     std::uint8_t config_a_ = 0x10, config_b_ = 0x20, mode_ = 0x01;

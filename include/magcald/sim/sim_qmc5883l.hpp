@@ -80,6 +80,8 @@ public:
     // Motion: a fixed orientation (clears any motion), or a function of the sim's seconds.
     void set_orientation(const Eigen::Quaterniond& body_to_world) override;
     void set_motion(Motion motion) override;
+    // A world-frame stray field on top of the model's world field (empty: none).
+    void set_field_disturbance(FieldDisturbance disturbance) override;
     double seconds() const override;
     Truth truth() const;  // now
     SensorModel& model() override { return model_; }
@@ -126,6 +128,7 @@ private:
     std::uint8_t read_at_pointer();
     void write_at(std::uint8_t reg, std::uint8_t value);
     Eigen::Quaterniond orientation_at(double seconds) const;
+    Eigen::Vector3d disturbance_at(double seconds) const;
 
     SensorModel model_;
     Clock clock_;
@@ -133,6 +136,7 @@ private:
     std::string description_;
     Motion motion_;
     Eigen::Quaterniond orientation_ = Eigen::Quaterniond::Identity();
+    FieldDisturbance disturbance_;
 
     // Registers and chip state.
     std::uint8_t control1_ = 0, control2_ = 0, set_reset_period_ = 0;

@@ -23,6 +23,10 @@ public:
     using Motion = std::function<Eigen::Quaterniond(double seconds)>;
     // The body's linear acceleration in the world frame (g) as a function of the sim's seconds.
     using Acceleration = std::function<Eigen::Vector3d(double seconds)>;
+    // A stray field added to the world field (world frame, uT) as a function of the sim's seconds.
+    using FieldDisturbance = std::function<Eigen::Vector3d(double seconds)>;
+    // The chip temperature (C) as a function of the sim's seconds.
+    using Temperature = std::function<double(double seconds)>;
     virtual ~SimTarget() = default;
 
     virtual void set_orientation(const Eigen::Quaterniond& body_to_world) = 0;
@@ -45,6 +49,9 @@ public:
     }
     // `id XX YY ZZ`: the HMC5883L's identification registers.
     virtual void set_id(const std::array<std::uint8_t, 3>& id) = 0;
+    // `scenario`: a world-frame stray field on top of the world field, for every magnetometer
+    // (empty: none). Measurements due before the change see the old one.
+    virtual void set_field_disturbance(FieldDisturbance disturbance) = 0;
 
     // `accel mpu6050|mpu6500|mpu9250|adxl345|none`: the board carries that accelerometer now.
     virtual void select_accel(std::optional<AccelModel>) { no_accelerometer(); }
@@ -57,6 +64,10 @@ public:
     // (its x along the rotation's first column, in the body frame), on top of its small seeded
     // misalignment: what a calibration on the faces must find and name.
     virtual void set_accel_mount(const Eigen::Matrix3d& /*rotation*/) { no_accelerometer(); }
+    // `temperature C|warmup`: the MPU's chip temperature (empty: its default warm-up).
+    virtual void set_temperature(const Temperature&) { no_accelerometer(); }
+    // `fifo-overflow`: the MPU's FIFO fills up and overflows now (if it is being written).
+    virtual void force_fifo_overflow() { no_accelerometer(); }
 
 protected:
     [[noreturn]] static void no_accelerometer() {
