@@ -68,13 +68,30 @@ std::optional<AccelModel> accel_named(std::string_view line, const std::string& 
 
 }  // namespace
 
-SimController::SimController(SimTarget& sim) : sim_(sim) { update_motion(); }
+SimController::SimController(SimTarget& sim) : sim_(sim) { apply_motion(); }
 
 double SimController::turn_at(double seconds) const {
     return turn_deg_ + spin_deg_per_s_ * (seconds - spin_start_s_);
 }
 
 void SimController::update_motion() {
+    if (end_scenario()) apply_acceleration();  // the scenario had set it too
+    apply_motion();
+}
+
+void SimController::update_acceleration() {
+    if (end_scenario()) apply_motion();
+    apply_acceleration();
+}
+
+bool SimController::end_scenario() {
+    if (!scenario_) return false;
+    scenario_.reset();
+    sim_.set_field_disturbance(nullptr);
+    return true;
+}
+
+void SimController::apply_motion() {
     const int axis = axis_, sign = sign_;
     const double turn = turn_deg_, rate = spin_deg_per_s_, start = spin_start_s_;
     const Eigen::Vector3d tilt = tilt_deg_;
@@ -91,7 +108,7 @@ void SimController::update_motion() {
     sim_.set_motion([=](double seconds) { return pose(turn + rate * (seconds - start)); });
 }
 
-void SimController::update_acceleration() {
+void SimController::apply_acceleration() {
     const Eigen::Vector3d constant = acceleration_g_;
     const double amplitude = shake_g_, start = shake_start_s_;
     if (constant.isZero() && amplitude == 0.0) {
@@ -228,11 +245,58 @@ void SimController::apply(std::string_view line) {
         shake_g_ = amplitude;
         shake_start_s_ = now;
         update_acceleration();
+    } else if (command == "scenario") {
+        expect_count(line, words, 2, 3, "scenario boat|car|walk|boat-disturbed|none [SEED]");
+        start_scenario(line, words, now);
+    } else if (command == "temperature") {
+        expect_count(line, words, 2, 2, "temperature C|warmup");
+        set_temperature(line, words[1]);
+    } else if (command == "fifo-overflow") {
+        expect_count(line, words, 1, 1, "fifo-overflow");
+        sim_.force_fifo_overflow();
     } else {
         bad(line, "unknown command \"" + command +
                       "\" (known: heading, face, orient, tilt, spin, fault, unplug, replug, chip, stall, id, saturate, "
-                      "field, accel, board, accelerate, accel-mount, shake)");
+                      "field, accel, board, accelerate, accel-mount, shake, scenario, temperature, fifo-overflow)");
     }
+}
+
+void SimController::start_scenario(std::string_view line, const std::vector<std::string>& words, double now) {
+    if (words[1] == "none") {
+        if (words.size() == 3) bad(line, "scenario none takes no seed");
+        if (end_scenario()) {
+            apply_acceleration();
+            apply_motion();
+        }
+        return;
+    }
+    const std::optional<ScenarioKind> kind = scenario_named(words[1]);
+    if (!kind) bad(line, "the scenario must be boat, car, walk, boat-disturbed or none, not \"" + words[1] + "\"");
+    std::uint64_t seed = 1;
+    if (words.size() == 3) {
+        const std::string& w = words[2];
+        const auto [end, ec] = std::from_chars(w.data(), w.data() + w.size(), seed);
+        if (ec != std::errc() || end != w.data() + w.size())
+            bad(line, "the seed must be a whole number from 0 to 18446744073709551615, not \"" + w + "\"");
+    }
+    const MotionScenario scenario(*kind, seed, sim_.model().field().total_ut);
+    // The acceleration first: a target without an accelerometer refuses it before anything changed.
+    sim_.set_acceleration(scenario.acceleration(now));
+    sim_.set_motion(scenario.motion(now));
+    sim_.set_field_disturbance(scenario.field_disturbance(now));
+    scenario_ = *kind;
+}
+
+void SimController::set_temperature(std::string_view line, const std::string& word) {
+    if (word == "warmup") {
+        sim_.set_temperature(nullptr);
+        return;
+    }
+    const double celsius = finite(line, word, "the temperature C");
+    // The MPU6050's operating range (product specification section 6): the figures hold there.
+    if (celsius < kMinTemperatureC || celsius > kMaxTemperatureC)
+        bad(line, "the temperature must be within -40..85 C (the chip's operating range), not " + word);
+    sim_.set_temperature([celsius](double) { return celsius; });
 }
 
 }  // namespace magcald::sim

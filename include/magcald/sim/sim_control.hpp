@@ -35,11 +35,23 @@
 //                        z up), in g, until changed; `accelerate 0 0 0` stops it
 //   shake G              a vibration along world x at 5 Hz of amplitude G g (on top of any
 //                        `accelerate`): `shake 3` drives a +-2 g range onto its rails; 0 stops it
-// The accelerometer's commands need a board that can carry one: a lone simulated HMC5883L
-// throws ParseError (use --device sim:gy87).
+//   scenario boat|car|walk|boat-disturbed [SEED]  a motion scenario (motion_scenario.hpp, seed
+//                        default 1) from now: the board's pose, its linear acceleration and (for
+//                        boat-disturbed) a stray field for both magnetometers, sized by the world
+//                        field at the command. It starts at rest at its own heading. Any pose
+//                        command (heading, face, orient, tilt, spin) or acceleration command
+//                        (accelerate, shake) ends it, as `scenario none` does: back to the pose and
+//                        acceleration the other commands had set, no stray field
+//   temperature C|warmup the MPU's chip temperature fixed at C (-40..85), or back to its default
+//                        warm-up (25 C towards 35 C, 10 minutes): TEMP_OUT and the gyro's bias drift
+//   fifo-overflow        the MPU's FIFO (if it is being written) fills up and overflows now
+// The accelerometer's commands (and scenario, temperature, fifo-overflow) need a board that can
+// carry one: a lone simulated HMC5883L throws ParseError (use --device sim:gy87); fifo-overflow
+// also wants the board to carry an MPU now.
 // A bad line throws ParseError naming the line and what is wrong.
 #pragma once
 
+#include "magcald/sim/motion_scenario.hpp"
 #include "magcald/sim/sensor_model.hpp"
 #include "magcald/sim/sim_hmc5883l.hpp"
 #include "magcald/sim/sim_target.hpp"
@@ -49,6 +61,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace magcald::sim {
 
@@ -59,13 +72,24 @@ public:
     void apply(std::string_view line);
 
     double spin_deg_per_s() const { return spin_deg_per_s_; }
+    // The scenario running, if any.
+    std::optional<ScenarioKind> scenario() const { return scenario_; }
 
     // The vibration of `shake`, Hz.
     static constexpr double kShakeHz = 5.0;
+    // What `temperature` accepts: the MPU6050's operating range, C.
+    static constexpr double kMinTemperatureC = -40.0, kMaxTemperatureC = 85.0;
 
 private:
+    // The pose or the acceleration changed: a running scenario ends (both go back to the
+    // controller's own, its disturbance off), then the new one applies.
     void update_motion();
     void update_acceleration();
+    void apply_motion();
+    void apply_acceleration();
+    bool end_scenario();  // whether one was running
+    void start_scenario(std::string_view line, const std::vector<std::string>& words, double now);
+    void set_temperature(std::string_view line, const std::string& word);
     double turn_at(double seconds) const;
 
     SimTarget& sim_;
@@ -79,6 +103,7 @@ private:
     Eigen::Vector3d acceleration_g_ = Eigen::Vector3d::Zero();  // `accelerate`
     double shake_g_ = 0;
     double shake_start_s_ = 0;
+    std::optional<ScenarioKind> scenario_;
 };
 
 }  // namespace magcald::sim
