@@ -161,6 +161,23 @@ void apply_accel_key(DaemonConfig& config, std::string_view key, std::string_vie
     }
 }
 
+void apply_gyro_key(DaemonConfig& config, std::string_view key, std::string_view value) {
+    if (key == "Enabled") {
+        const std::string lower = to_lower(value);
+        if (lower != "auto" && lower != "no") throw ParseError("must be auto or no");
+        config.gyro_enabled = lower == "auto";
+    } else if (key == "Range") {
+        const int range = parse_whole(value);
+        if (range != 250 && range != 500 && range != 1000 && range != 2000)
+            throw ParseError("must be 250, 500, 1000 or 2000 (deg/s)");
+        config.gyro.range_dps = range;
+    } else if (key == "Rate") {
+        config.gyro.sample_rate_hz = parse_in_range(value, chip::kMinGyroRateHz, chip::kMaxGyroRateHz);
+    } else {
+        throw ParseError("unknown key in [Gyroscope]");
+    }
+}
+
 void apply_location_key(DaemonConfig& config, std::string_view key, std::string_view value) {
     GeodeticPosition& place = config.location ? *config.location : config.location.emplace();
     if (key == "Latitude") {
@@ -262,6 +279,8 @@ void apply_key(DaemonConfig& config, std::string_view section, std::string_view 
         apply_location_key(config, key, value);
     } else if (section == "Accelerometer") {
         apply_accel_key(config, key, value);
+    } else if (section == "Gyroscope") {
+        apply_gyro_key(config, key, value);
     } else if (section == "Service") {
         if (key == "SignalRate") {
             config.signal_rate_hz = parse_in_range(value, 0.1, 1000);
@@ -272,7 +291,7 @@ void apply_key(DaemonConfig& config, std::string_view section, std::string_view 
             throw ParseError("unknown key in [Service]");
         }
     } else {
-        throw ParseError("unknown section (expected [Sensor], [Compass], [Location], [Accelerometer] or [Service])");
+        throw ParseError("unknown section (expected [Sensor], [Compass], [Location], [Accelerometer], [Gyroscope] or [Service])");
     }
 }
 
@@ -290,6 +309,11 @@ Eigen::Matrix3d DaemonConfig::accel_mount_matrix() const { return mount_rotation
 
 chip::AccelSettings DaemonConfig::accel_settings() const {
     return {.range_g = accel_range_g, .filter_hz = accel_filter_hz, .sample_rate_hz = sample_rate_hz};
+}
+
+std::optional<chip::GyroSettings> DaemonConfig::gyro_settings() const {
+    if (!gyro_enabled) return std::nullopt;
+    return gyro;
 }
 
 chip::MeasurementSettings DaemonConfig::measurement_settings() const {

@@ -59,7 +59,30 @@ TEST(AccelConfig, BadValuesNameTheLineTheKeyAndWhatIsAllowed) {
               "test.conf:2: [Accelerometer] Gyro=on: unknown key in [Accelerometer]");
     EXPECT_EQ(config_error_of("[Accel]\nChip=auto\n"),
               "test.conf:2: [Accel] Chip=auto: unknown section (expected [Sensor], [Compass], [Location], "
-              "[Accelerometer] or [Service])");
+              "[Accelerometer], [Gyroscope] or [Service])");
+}
+
+TEST(GyroConfig, DefaultsFuseTheGyroscopeWhenThereIsOne) {
+    const DaemonConfig config = parse_config("", "test.conf");
+    ASSERT_TRUE(config.gyro_settings().has_value());
+    EXPECT_EQ(config.gyro_settings()->range_dps, 500);
+    EXPECT_EQ(config.gyro_settings()->sample_rate_hz, 100.0);
+}
+
+TEST(GyroConfig, KeysSetRangeRateAndTurnItOff) {
+    const DaemonConfig config = parse_config("[Gyroscope]\nRange=1000\nRate=200\n", "test.conf");
+    EXPECT_EQ(config.gyro_settings()->range_dps, 1000);
+    EXPECT_EQ(config.gyro_settings()->sample_rate_hz, 200.0);
+    EXPECT_FALSE(parse_config("[Gyroscope]\nEnabled=no\n", "test.conf").gyro_settings().has_value());
+    EXPECT_TRUE(parse_config("[Gyroscope]\nEnabled=AUTO\n", "test.conf").gyro_settings().has_value());
+}
+
+TEST(GyroConfig, BadValuesAreNamed) {
+    EXPECT_EQ(test::config_error_of("[Gyroscope]\nRange=300\n"),
+              "test.conf:2: [Gyroscope] Range=300: must be 250, 500, 1000 or 2000 (deg/s)");
+    EXPECT_EQ(test::config_error_of("[Gyroscope]\nRate=400\n"), "test.conf:2: [Gyroscope] Rate=400: must be in [50, 200]");
+    EXPECT_EQ(test::config_error_of("[Gyroscope]\nEnabled=yes\n"), "test.conf:2: [Gyroscope] Enabled=yes: must be auto or no");
+    EXPECT_EQ(test::config_error_of("[Gyroscope]\nBias=1\n"), "test.conf:2: [Gyroscope] Bias=1: unknown key in [Gyroscope]");
 }
 
 }  // namespace

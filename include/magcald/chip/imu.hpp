@@ -27,6 +27,11 @@ namespace magcald::chip {
 
 // Chip-independent gyroscope settings. Not in the configuration file yet: a [Gyroscope]
 // Range= Rate= section would belong to the service's config and map onto this.
+// The FIFO rates a gyroscope may be set to (the MPU6050 family's 1 kHz / (1 + SMPLRT_DIV) in the
+// range a 100 Hz filter wants: below 50 Hz a turn's rate is aliased, above 200 Hz the FIFO fills
+// faster than a slow tick drains it).
+inline constexpr double kMinGyroRateHz = 50, kMaxGyroRateHz = 200;
+
 struct GyroSettings {
     int range_dps = 500;           // full scale: 250 500 1000 2000 deg/s
     double sample_rate_hz = 100;   // the FIFO's rate, 50..200 Hz: shared with the accelerometer

@@ -9,6 +9,7 @@
 #pragma once
 
 #include "magcald/chip/accelerometer.hpp"
+#include "magcald/chip/imu.hpp"
 #include "magcald/chip/magnetometer.hpp"
 #include "magcald/chip/probe.hpp"
 #include "magcald/core/chip_model.hpp"
@@ -59,9 +60,18 @@ struct DaemonConfig {
     std::optional<double> accel_filter_hz;  // Filter= low-pass bandwidth, Hz; nullopt: the driver's
     double tilt_hold_sec = 2.0;             // TiltHoldSec=: an accelerating body keeps its last steady tilt this long
 
+    // [Gyroscope]: Enabled=auto (the default: the accelerometer's gyroscope, when it has one, is
+    // fused with it and the magnetometer) or no (the accelerometer-only tilt compensation);
+    // Range= 250 500 1000 2000 deg/s, Rate= 50..200 Hz (the chip's FIFO rate, which the
+    // accelerometer then shares).
+    bool gyro_enabled = true;
+    chip::GyroSettings gyro;
+
     Eigen::Matrix3d mount_matrix() const;  // the rotation MountRotation= describes
     Eigen::Matrix3d accel_mount_matrix() const;
     chip::AccelSettings accel_settings() const;
+    // The gyroscope's settings, nullopt with Enabled=no.
+    std::optional<chip::GyroSettings> gyro_settings() const;
     // What the chip is set to for this config (continuous, fast enough for SampleRate); each
     // driver validates them (the allowed values depend on the chip).
     chip::MeasurementSettings measurement_settings() const;

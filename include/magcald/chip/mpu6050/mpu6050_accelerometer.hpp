@@ -26,7 +26,7 @@ public:
     static Mpu6050::Settings settings_for(const AccelSettings& settings);
     // The same with the gyroscope: its range and rate (50..200 Hz, at least the accelerometer's).
     static Mpu6050::Settings settings_for(const AccelSettings& accel, const std::optional<GyroSettings>& gyro);
-    static constexpr double kMinGyroRateHz = 50, kMaxGyroRateHz = 200;
+    static constexpr double kMinGyroRateHz = chip::kMinGyroRateHz, kMaxGyroRateHz = chip::kMaxGyroRateHz;
 
     AccelModel model() const override { return driver_.model(); }
     std::uint8_t address() const override { return address_; }
