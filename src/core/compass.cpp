@@ -5,6 +5,7 @@
 #include "magcald/core/units.hpp"
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 
 #include <limits>
 
@@ -43,6 +44,16 @@ Eigen::Vector3d body_specific_force(const Eigen::Vector3d& raw_g, const CompassS
     // from both. Uncalibrated, the configured accel_mount turns it onto the magnetometer first.
     if (settings.accel_calibration.is_identity()) return settings.mount * settings.accel_mount * raw_g;
     return settings.mount * apply_accel_calibration(settings.accel_calibration, raw_g);
+}
+
+Eigen::Vector3d body_angular_rate(const Eigen::Vector3d& raw_dps, const CompassSettings& settings) {
+    if (settings.accel_calibration.is_identity()) return settings.mount * settings.accel_mount * raw_dps;
+    // The polar decomposition's rotation, U V^T of the SVD; a reflection (a mirror-image fit is
+    // refused upstream, but never turn the rate's sense) keeps the determinant +1.
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(settings.accel_calibration.matrix, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d u = svd.matrixU();
+    if ((u * svd.matrixV().transpose()).determinant() < 0) u.col(2) = -u.col(2);
+    return settings.mount * (u * svd.matrixV().transpose()) * raw_dps;
 }
 
 std::string apply_tilt(CompassSample& sample, const std::optional<Eigen::Vector3d>& gravity_g,

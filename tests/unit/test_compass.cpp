@@ -58,5 +58,23 @@ TEST(Compass, NoHorizontalFieldIsNoHeading) {
     EXPECT_TRUE(std::isnan(s.true_heading_deg));
 }
 
+// The gyroscope shares the accelerometer's die: its rate turns into the body frame by the rotation
+// the accelerometer's calibration holds, without the accelerometer's own scale errors.
+TEST(Compass, AngularRateTurnsWithTheAccelerometerCalibrationsRotationOnly) {
+    CompassSettings settings;
+    settings.accel_mount = mount_rotation_matrix(Eigen::Vector3d(0, 0, 90));  // uncalibrated: the configured mount
+    EXPECT_TRUE(body_angular_rate(Eigen::Vector3d(10, 0, 0), settings).isApprox(Eigen::Vector3d(0, 10, 0), 1e-12));
+    const Eigen::Matrix3d rotation = mount_rotation_matrix(Eigen::Vector3d(5, -3, 30));
+    settings.accel_calibration.matrix = rotation * Eigen::Vector3d(1.03, 0.97, 1.01).asDiagonal();
+    settings.accel_calibration.offset_g = Eigen::Vector3d(0.05, 0, 0);
+    const Eigen::Vector3d raw(3, -4, 12);
+    const Eigen::Vector3d body = body_angular_rate(raw, settings);
+    EXPECT_NEAR(body.norm(), raw.norm(), 1e-9);  // a rotation: no scale, no offset
+    // R times a scale: the polar decomposition's rotation is R itself.
+    EXPECT_TRUE(body.isApprox(rotation * raw, 1e-9));
+    settings.mount = mount_rotation_matrix(Eigen::Vector3d(0, 0, 180));
+    EXPECT_TRUE(body_angular_rate(raw, settings).isApprox(settings.mount * body, 1e-12));
+}
+
 }  // namespace
 }  // namespace magcald

@@ -64,6 +64,12 @@ Eigen::Matrix3d mount_rotation_matrix(const Eigen::Vector3d& roll_pitch_yaw_deg)
 // mount * accel_mount * raw_g while uncalibrated.
 Eigen::Vector3d body_specific_force(const Eigen::Vector3d& raw_g, const CompassSettings& settings);
 
+// A gyroscope reading (deg/s, the accelerometer chip's axes: the two share one die) in the body
+// frame: the rotation part of what body_specific_force applies (the nearest rotation to the
+// accelerometer calibration's matrix: its scale and cross-axis terms are the accelerometer's,
+// not the gyroscope's), then the mount.
+Eigen::Vector3d body_angular_rate(const Eigen::Vector3d& raw_dps, const CompassSettings& settings);
+
 // The accelerometer's verdict on a valid sample: with a trusted specific force (body frame, g)
 // the heading, true heading and inclination are taken in the plane normal to it (tilt.hpp) and
 // pitch and roll are set; without one (nullopt: the tilt is not known) the heading is NaN, never

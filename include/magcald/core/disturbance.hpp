@@ -71,6 +71,9 @@ public:
     void reset();
 
     bool disturbed() const { return disturbed_; }
+    // The last sample departs from the reference (beyond a limit), disturbed or not yet: what
+    // the attitude filter leaves out at once, before the hold has passed.
+    bool departing() const { return departs(departure_); }
     // The last sample's departure.
     const FieldDeparture& departure() const { return departure_; }
     // While disturbed: words for StateDetail with the figures (taken when the state was entered,
