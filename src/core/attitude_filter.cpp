@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <utility>
@@ -42,7 +43,7 @@ void check_settings(const AttitudeFilterSettings& s) {
     const auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
     require_setting(std::isfinite(s.sample_rate_hz) && s.sample_rate_hz > 0.0, "sample_rate_hz", s.sample_rate_hz,
                     "a finite number > 0");
-    const std::array<std::pair<const char*, double>, 10> rest = {{
+    const std::array<std::pair<const char*, double>, 14> rest = {{
         {"gain", s.gain},
         {"mahony_integral_gain", s.mahony_integral_gain},
         {"gyro_range_dps", s.gyro_range_dps},
@@ -53,6 +54,10 @@ void check_settings(const AttitudeFilterSettings& s) {
         {"bias_still_period_s", s.bias_still_period_s},
         {"rate_of_turn_time_constant_s", s.rate_of_turn_time_constant_s},
         {"field_hold_s", s.field_hold_s},
+        {"rest_window_s", s.rest_window_s},
+        {"rest_gyro_spread_dps", s.rest_gyro_spread_dps},
+        {"rest_accel_spread_g", s.rest_accel_spread_g},
+        {"rest_field_turn_deg", s.rest_field_turn_deg},
     }};
     for (const auto& [name, value] : rest) require_setting(non_negative(value), name, value, "a finite number >= 0");
 }
@@ -104,6 +109,56 @@ struct StepResult {
 
 }  // namespace attitude_detail
 }  // namespace
+
+// Named, not anonymous: AttitudeFilter::Impl holds one.
+namespace attitude_rest {
+
+// The rest detector's window (AttitudeFilterSettings::rest_window_s): sums for the mean and
+// spread of the gyroscope and the accelerometer, and the field's direction at the window's two
+// ends (means of its first and last tenths, so the field's own noise does not look like a turn).
+class RestWindow {
+public:
+    // Returns the window's mean rate when it just completed as rest; nullopt otherwise.
+    std::optional<Eigen::Vector3d> add(const Eigen::Vector3d& gyro, const Eigen::Vector3d& force,
+                                       const Eigen::Vector3d* field, int window_samples,
+                                       const AttitudeFilterSettings& s) {
+        gyro_sum_ += gyro;
+        gyro_squares_ += gyro.cwiseProduct(gyro);
+        force_sum_ += force;
+        force_squares_ += force.squaredNorm();
+        const int tenth = std::max(1, window_samples / 10);
+        if (field) {
+            if (count_ < tenth) first_field_ += field->normalized();
+            if (count_ >= window_samples - tenth) last_field_ += field->normalized();
+        }
+        if (++count_ < window_samples) return std::nullopt;
+        const double n = count_;
+        const Eigen::Vector3d mean = gyro_sum_ / n;
+        const double gyro_spread = (gyro_squares_ / n - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
+        const double force_spread = std::sqrt(std::max(0.0, force_squares_ / n - (force_sum_ / n).squaredNorm()));
+        const bool field_known = first_field_.norm() > 0.0 && last_field_.norm() > 0.0;
+        const double field_turn = field_known ? std::atan2(first_field_.cross(last_field_).norm(),
+                                                           first_field_.dot(last_field_)) * kRadToDeg
+                                              : 0.0;
+        *this = RestWindow{};
+        if (gyro_spread > s.rest_gyro_spread_dps || force_spread > s.rest_accel_spread_g) return std::nullopt;
+        // Without a field nothing tells a steady slow turn from a bias: not rest.
+        if (!field_known || field_turn > s.rest_field_turn_deg) return std::nullopt;
+        return mean;
+    }
+    void reset() { *this = RestWindow{}; }
+
+private:
+    Eigen::Vector3d gyro_sum_ = Eigen::Vector3d::Zero();
+    Eigen::Vector3d gyro_squares_ = Eigen::Vector3d::Zero();
+    Eigen::Vector3d force_sum_ = Eigen::Vector3d::Zero();
+    double force_squares_ = 0.0;
+    Eigen::Vector3d first_field_ = Eigen::Vector3d::Zero();
+    Eigen::Vector3d last_field_ = Eigen::Vector3d::Zero();
+    int count_ = 0;
+};
+
+}  // namespace attitude_rest
 
 std::string_view filter_state_word(FilterState state) {
     switch (state) {
@@ -166,6 +221,8 @@ struct AttitudeFilter::Impl {
     FusionAhrs ahrs{};
     FusionBias bias{};
     MahonyFilter mahony;
+    attitude_rest::RestWindow rest;
+    long rest_windows = 0;
 
     Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();
     Eigen::Vector3d held_field = Eigen::Vector3d::Zero();
@@ -245,8 +302,11 @@ attitude_detail::StepResult AttitudeFilter::Impl::step_fusion(const ImuSample& s
                                                               const std::optional<Eigen::Vector3d>& field, double dt_s) {
     using namespace attitude_detail;
     FusionVector gyro = to_fusion(sample.gyro_dps);
-    // FusionBias learns only when asked to; a stored bias (set_gyro_bias_dps) is removed either way.
-    gyro = settings.track_gyro_bias ? FusionBiasUpdate(&bias, gyro) : FusionVectorSubtract(gyro, FusionBiasGetOffset(&bias));
+    // FusionBias learns only when asked to and the rest detector is off: it takes any rate under
+    // its threshold held for its period as bias, a slow steady turn too, which the rest detector
+    // tells apart by the field. A stored or detected bias is removed either way.
+    const bool fusion_bias_learns = settings.track_gyro_bias && settings.rest_window_s == 0.0;
+    gyro = fusion_bias_learns ? FusionBiasUpdate(&bias, gyro) : FusionVectorSubtract(gyro, FusionBiasGetOffset(&bias));
     FusionAhrsSetSamplePeriod(&ahrs, static_cast<float>(dt_s));
     FusionAhrsUpdate(&ahrs, gyro, to_fusion(sample.specific_force_g), field ? to_fusion(*field) : FusionVector{});
     const FusionAhrsInternalStates internal = FusionAhrsGetInternalStates(&ahrs);
@@ -318,6 +378,23 @@ void AttitudeFilter::update(const ImuSample& sample, double dt_s, bool field_dis
         return;
     }
     const std::optional<Eigen::Vector3d> field = f.field_for_update(sample, dt_s, field_disturbed);
+    if (f.settings.rest_window_s > 0.0 && f.settings.track_gyro_bias) {
+        const int window = std::max(10, static_cast<int>(std::lround(f.settings.rest_window_s / dt_s)));
+        const Eigen::Vector3d* usable =
+            attitude_detail::usable_field(sample.field) && !field_disturbed ? &*sample.field : nullptr;
+        if (const std::optional<Eigen::Vector3d> bias =
+                f.rest.add(sample.gyro_dps, sample.specific_force_g, usable, window, f.settings)) {
+            // The attitude so far was integrated with the old bias: a large change runs the
+            // start-up ramp again (the attitude kept), as a late first field does, rather than
+            // leave the error to the running gain's 20 s.
+            const bool large_change = (*bias - f.gyro_bias_dps()).norm() > 0.5;
+            FusionBiasSetOffset(&f.bias, attitude_detail::to_fusion(*bias));
+            f.mahony.set_gyro_bias_dps(*bias);
+            ++f.rest_windows;
+            // Also during the ramp: its high gain then works with the right bias for all its 3 s.
+            if (large_change) f.restart_ramp_keeping_attitude();
+        }
+    }
     if (field && !f.field_seen) {
         f.field_seen = true;
         if (!f.starting_up()) f.restart_ramp_keeping_attitude();
@@ -371,6 +448,7 @@ void AttitudeFilter::set_gyro_bias_dps(const Eigen::Vector3d& bias_dps) {
 
 long AttitudeFilter::updates() const { return impl_->updates; }
 long AttitudeFilter::skipped_samples() const { return impl_->skipped; }
+long AttitudeFilter::rest_windows() const { return impl_->rest_windows; }
 const AttitudeFilterSettings& AttitudeFilter::settings() const { return impl_->settings; }
 
 }  // namespace magcald

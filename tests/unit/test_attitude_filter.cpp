@@ -241,6 +241,45 @@ TEST_P(AttitudeFilterTest, AGyroBiasAtRestIsLearntAndTheHeadingThenHolds) {
     EXPECT_LT(std::abs(angle_difference(seeded.heading_deg(), 40.0)), 0.3);
 }
 
+// The rest detector learns a bias of any size (FusionBias's own threshold is 3 deg/s; an
+// MPU6050's bias is up to 20 deg/s) from one window of rest.
+TEST_P(AttitudeFilterTest, TheRestDetectorLearnsALargeBiasFromOneWindowOfRest) {
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(200.0, -4.0, 6.0); };
+    scenario.gyro_bias_dps = {12.0, -7.5, 4.0};
+    AttitudeFilter filter(settings());
+    run(filter, scenario, 1, samples(2.5));
+    EXPECT_EQ(filter.rest_windows(), 1);
+    EXPECT_LT((filter.gyro_bias_dps() - scenario.gyro_bias_dps).cwiseAbs().maxCoeff(), 1e-6);
+    run(filter, scenario, samples(2.5), samples(30.0));
+    EXPECT_LT(std::abs(angle_difference(filter.heading_deg(), 200.0)), 0.3);
+    // Off, the same bias is far beyond what the gain can hold.
+    AttitudeFilterSettings off = settings();
+    off.rest_window_s = 0.0;
+    AttitudeFilter blind(off);
+    run(blind, scenario, 1, samples(30.0));
+    EXPECT_EQ(blind.rest_windows(), 0);
+    EXPECT_GT(std::abs(angle_difference(blind.heading_deg(), 200.0)), 5.0);
+}
+
+// A slow steady turn has a constant rate and a constant specific force, as rest has: the
+// field turning in the body frame is what tells it from a bias.
+TEST_P(AttitudeFilterTest, ASlowSteadyTurnIsNotTakenForABias) {
+    Scenario scenario;
+    scenario.body_to_world = [](double t) { return pose(1.0 * t); };  // 1 deg/s to starboard
+    AttitudeFilter filter(settings());
+    run(filter, scenario, 1, samples(20.0));
+    EXPECT_EQ(filter.rest_windows(), 0);
+    EXPECT_LT(filter.gyro_bias_dps().norm(), 0.05) << filter.gyro_bias_dps().transpose();
+    EXPECT_NEAR(filter.rate_of_turn_dps(), 1.0, 0.05);
+    // A roll of +-5 deg at 0.2 Hz moves the gyroscope and the accelerometer: no rest either.
+    Scenario rolling;
+    rolling.body_to_world = [](double t) { return pose(30.0, 0.0, 5.0 * std::sin(2 * M_PI * 0.2 * t)); };
+    AttitudeFilter rolled(settings());
+    run(rolled, rolling, 1, samples(20.0));
+    EXPECT_EQ(rolled.rest_windows(), 0);
+}
+
 // The field turned 30 deg (a passing car) for 3 s while at rest.
 TEST_P(AttitudeFilterTest, ADisturbedFieldIsLeftOutAndTheHeadingHolds) {
     const int from = samples(10.0), to = samples(13.0);
@@ -411,6 +450,7 @@ TEST_P(AttitudeFilterTest, TheHeldFieldKeepsTheCorrectionRateOfASlowMagnetometer
         scenario.field_every = field_every;
         scenario.field_in_world = [](double t) { return world_field(kInclinationDeg, t < 10.0 ? 20.0 : 0.0); };
         AttitudeFilterSettings s = settings();
+        s.gain = 0.1;  // a 10 s time constant: exp(-0.5) left after 5 s
         s.magnetic_rejection_deg = 0.0;
         s.field_hold_s = hold_s;
         AttitudeFilter filter(s);

@@ -56,7 +56,12 @@ enum class AttitudeAlgorithm { Fusion, Mahony };
 // "fusion" "mahony"
 std::string_view attitude_algorithm_word(AttitudeAlgorithm algorithm);
 
-// The defaults are first choices with their reasons; the benchmark (issue #20) tunes them.
+// The defaults are the fusion benchmark's choice (bench/fusion_benchmark.cpp, README "Fusion
+// accuracy (measured)"). In this wrapper (rest detector, field check, held field) at gain 0.05
+// Fusion's algorithm and the Mahony candidate came out level (within 0.03 deg RMS on every
+// scenario, each ahead on two): Mahony does not beat Fusion, so Fusion it is, as the issue's
+// rule says. Both are far ahead of Fusion at its recommended settings, whose FusionBias never
+// learns a bias above its 3 deg/s threshold (and takes a slow steady turn for one).
 struct AttitudeFilterSettings {
     AttitudeAlgorithm algorithm = AttitudeAlgorithm::Fusion;
     // The nominal rate: Fusion counts its start-up ramp, rejection timeout and bias still
@@ -68,10 +73,11 @@ struct AttitudeFilterSettings {
     // 3 m above the axis, gain 0.5 -> heading +-2.6 deg, gain 0.1 -> +-0.15 deg. The start-up
     // ramp (gain 10 falling over 3 s) still makes the start fast. The cost: a bias left in the
     // gyroscope shows as a steady heading error of about bias/gain, hence the bias tracking.
-    double gain = 0.1;
+    // Measured: 0.03 .. 0.2 tried on the candidates, 0.05 best over the four scenarios.
+    double gain = 0.05;
     // Mahony only: Ki, the integral (online bias) gain. Kp^2/4 damps the PI loop critically
-    // (natural frequency sqrt(Ki), damping Kp / (2 sqrt(Ki)) = 1): bias learnt in ~2/Kp = 20 s.
-    double mahony_integral_gain = 0.0025;
+    // (natural frequency sqrt(Ki), damping Kp / (2 sqrt(Ki)) = 1): bias learnt in ~2/Kp = 40 s.
+    double mahony_integral_gain = 0.000625;
     // The gyroscope's full scale: over 98 % of it Fusion restarts keeping the attitude (the
     // rate clipped, the integration no longer true). 500 deg/s is the driver's choice for
     // platforms that turn at tens of deg/s.
@@ -93,14 +99,27 @@ struct AttitudeFilterSettings {
     double bias_still_threshold_dps = 3.0;
     // ... for this long before the bias moves (Fusion's default; it then follows at 0.02 Hz).
     double bias_still_period_s = 3.0;
-    // The rate of turn's low-pass, seconds (0: none): 0.1 s takes the gyro noise (0.05 deg/s
-    // RMS, fusion.md section 1) down for a display while lagging a turn by only 0.1 s.
-    double rate_of_turn_time_constant_s = 0.1;
+    // The rate of turn's low-pass, seconds (0: none). None by default: the gyroscope's noise
+    // (0.05 deg/s RMS, fusion.md section 1) is already below what a display shows, and 0.1 s
+    // of lag cost 1.5 deg/s RMS in the car's turns (the benchmark).
+    double rate_of_turn_time_constant_s = 0.0;
     // The last field is carried (rotated by the gyroscope) for updates without a new one, for
     // at most this long: the magnetometer often runs slower than the gyroscope's FIFO, and
     // Fusion's heading correction acts only on updates with a field, so without the hold its
     // gain would fall by the ratio of the rates. 0: each field used once.
     double field_hold_s = 0.5;
+    // The rest detector (magcald's, beside FusionBias): over each window of rest_window_s the
+    // gyroscope's spread (RMS about its mean, every axis), the accelerometer's and the field's
+    // turn in the body frame are measured; a window in which all three are at the sensors' noise
+    // is rest, and its mean rate is the bias, whatever its size. FusionBias alone learns only a
+    // bias already under its 3 deg/s threshold, and an MPU6050's is up to 20 deg/s (fusion.md
+    // section 1): at gain 0.1 every deg/s left is about 10 deg of heading. The spread tests
+    // catch a roll, a walk or a bump; the field's turn catches a slow steady turn (constant rate,
+    // no spread). 0: off.
+    double rest_window_s = 2.0;
+    double rest_gyro_spread_dps = 0.2;    // a quiet MPU6050 is 0.05 deg/s RMS (fusion.md section 1)
+    double rest_accel_spread_g = 0.01;    // 3.3 mg of noise; a bump or a roll is tens of mg
+    double rest_field_turn_deg = 0.3;     // of the field's direction, first to last tenth of the window
 };
 
 // Fusion's recommended settings as its README gives them (gain 0.5, rejection 10 deg, 5 s
@@ -139,6 +158,7 @@ public:
     void set_gyro_bias_dps(const Eigen::Vector3d& bias_dps);  // a stored bias from calibrate
     long updates() const;                  // samples used since construction (restart() does not reset it)
     long skipped_samples() const;          // non-finite samples skipped since construction
+    long rest_windows() const;             // windows of rest that set the bias (rest_window_s)
     const AttitudeFilterSettings& settings() const;
 
 private:
