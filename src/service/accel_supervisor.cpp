@@ -14,12 +14,31 @@ std::uint64_t usec_of(std::chrono::microseconds d) { return static_cast<std::uin
 
 }  // namespace
 
-AccelSupervisor::AccelSupervisor(chip::DeviceOpener open_device, chip::AccelChoice choice, chip::AccelSettings settings)
-    : open_device_(std::move(open_device)), choice_(choice), settings_(settings) {}
+AccelSupervisor::AccelSupervisor(chip::DeviceOpener open_device, chip::AccelChoice choice, chip::AccelSettings settings,
+                                 std::optional<chip::GyroSettings> gyro)
+    : open_device_(std::move(open_device)), choice_(choice), settings_(settings), gyro_(gyro) {}
 
-void AccelSupervisor::reconfigure(const chip::AccelSettings& settings) {
-    if (settings == settings_) return;
+// The accelerometer's settings, then the gyroscope's and its FIFO when it has one: the later
+// of the two schedules is when the first data is due.
+chip::Schedule AccelSupervisor::configure_sensor() {
+    chip::Imu* imu = sensor_->imu();
+    gyro_active_ = gyro_ && imu;
+    // With the FIFO the accelerometer is sampled at the gyroscope's rate whatever SampleRate
+    // asks (the chip has one sample clock): never ask it for more.
+    chip::AccelSettings accel = settings_;
+    if (gyro_active_) accel.sample_rate_hz = std::min(accel.sample_rate_hz, gyro_->sample_rate_hz);
+    chip::Schedule schedule = sensor_->chip().configure(accel);
+    if (gyro_active_) {
+        const chip::Schedule gyro = imu->configure_gyroscope(*gyro_);
+        schedule.first_data = std::max(schedule.first_data, gyro.first_data);
+    }
+    return schedule;
+}
+
+void AccelSupervisor::reconfigure(const chip::AccelSettings& settings, const std::optional<chip::GyroSettings>& gyro) {
+    if (settings == settings_ && gyro == gyro_) return;
     settings_ = settings;
+    gyro_ = gyro;
     sensor_.reset();
     retry_at_usec_ = 0;
 }
@@ -39,10 +58,10 @@ AccelEvent AccelSupervisor::set_up(std::uint64_t now_usec) {
     try {
         std::optional<chip::AccelSensor> sensor = chip::AccelSensor::find(open_device_, choice_, &search);
         if (sensor) {
-            const chip::Schedule schedule = sensor->chip().configure(settings_);
-            found_model_ = sensor->model();
-            found_address_ = sensor->address();
             sensor_ = std::move(sensor);
+            const chip::Schedule schedule = configure_sensor();
+            found_model_ = sensor_->model();
+            found_address_ = sensor_->address();
             first_data_at_usec_ = now_usec + usec_of(schedule.first_data);
             since_check_ = 0;
             failures_ = 0;
@@ -76,11 +95,15 @@ AccelEvent AccelSupervisor::collect(std::uint64_t now_usec) {
             since_check_ = 0;
             if (std::string mismatch = sensor_->chip().check_configuration(); !mismatch.empty()) {
                 ++reinitialisations_;
-                const chip::Schedule schedule = sensor_->chip().configure(settings_);
+                const chip::Schedule schedule = configure_sensor();
                 first_data_at_usec_ = now_usec + usec_of(schedule.first_data);
                 event.reinitialised = std::move(mismatch);
                 return event;
             }
+        }
+        if (gyro_active_) {
+            collect_fifo(event);
+            return event;
         }
         std::optional<chip::AccelMeasurement> measurement = sensor_->chip().collect();
         if (!measurement) return event;
@@ -95,9 +118,40 @@ AccelEvent AccelSupervisor::collect(std::uint64_t now_usec) {
     }
 }
 
+// The frames waiting, in up to kMaxFifoBatchesPerTick reads while the chip is ahead; the
+// event's reading is the newest frame's accelerometer.
+void AccelSupervisor::collect_fifo(AccelEvent& event) {
+    frames_.clear();
+    for (int read = 0; read < kMaxFifoBatchesPerTick; ++read) {
+        const chip::FifoBatch batch = sensor_->imu()->collect_fifo();
+        event.sample_period_s = batch.sample_period_s;
+        frames_.insert(frames_.end(), batch.view().begin(), batch.view().end());
+        if (batch.emptied()) {
+            ++fifo_overflows_;
+            fifo_frames_lost_ += static_cast<std::uint64_t>(std::max(0, batch.frames_lost));
+            event.fifo_emptied = true;
+            event.fifo_problem = fmt::format("the {} FIFO {}: emptied, at least {} frames lost ({} times so far)",
+                                             accel_name(sensor_->model()),
+                                             batch.overflowed ? "overflowed" : "lost its frame alignment",
+                                             batch.frames_lost, fifo_overflows_);
+            break;
+        }
+        if (batch.frames_waiting == 0) break;
+    }
+    if (frames_.empty()) return;
+    ++since_check_;
+    const chip::ImuFrame& newest = frames_.back();
+    temperature_c_ = newest.temperature_c;
+    event.kind = AccelEvent::Kind::Reading;
+    event.reading = chip::AccelMeasurement{.raw = newest.accel_raw, .g = newest.accel_g,
+                                           .lsb_per_g = 32768.0 / settings_.range_g, .saturated = newest.accel_saturated};
+    event.frames = frames_;
+}
+
 AccelEvent AccelSupervisor::fail(std::uint64_t now_usec, AccelEvent::Kind kind, std::string what,
                                  std::uint64_t retry_usec) {
     sensor_.reset();
+    gyro_active_ = false;
     AccelEvent event;
     event.kind = kind;
     event.same_problem = what == last_problem_;

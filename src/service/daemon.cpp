@@ -1,9 +1,12 @@
 #include "magcald/service/daemon.hpp"
 
+#include "magcald/core/attitude_filter.hpp"
 #include "magcald/core/calibration_file.hpp"
 #include "magcald/core/compass.hpp"
 #include "magcald/core/disturbance.hpp"
 #include "magcald/core/error.hpp"
+#include "magcald/core/heading.hpp"
+#include "magcald/core/tilt.hpp"
 #include "magcald/core/tilt_monitor.hpp"
 #include "magcald/core/utc_time.hpp"
 #include "magcald/io/calibration_store.hpp"
@@ -128,6 +131,14 @@ private:
     void open_bypass();
     bool tilt_in_use() const;
     void update_tilt_state();
+    // The gyroscope (an MPU with [Gyroscope] Enabled=auto): its frames go through the attitude
+    // filter, whose heading, pitch and roll replace the accelerometer-only ones once it settled.
+    bool fusion_in_use() const { return accel_ && accel_->gyro_active(); }
+    void take_frames(const AccelEvent& event);
+    void restart_filter(std::string why);
+    void feed_filter(bool with_field);
+    void apply_fusion();
+    std::string filter_words() const;
     void compute(const RawSample& raw, std::uint64_t timestamp_usec);
     void on_reading(const chip::Measurement& reading);
     void on_set_up(const SensorEvent& event);
@@ -158,6 +169,10 @@ private:
     std::string bypass_words_;     // the last bypass attempt's words, to log a change once
     std::string heading_problem_;  // why the last sample has no tilt-compensated heading, or empty
     std::string accel_calibration_problem_;  // why the file's accelerometer calibration is not applied
+    AttitudeFilter filter_;
+    std::vector<ImuSample> pending_imu_;  // this tick's frames in the body frame, for the filter (capacity kept)
+    double imu_period_s_ = 0.01;
+    std::string filter_restart_why_;      // what last re-initialised the filter ("" at start-up)
     std::uint64_t last_status_usec_ = 0;
     WmmSource wmm_;
     LocationEstimate location_;
@@ -346,9 +361,12 @@ void Daemon::apply_file_calibration() {
 }
 
 std::string Daemon::running_detail() const {
+    // The filter's words only while it is in use: a board without a gyroscope is not a fault.
+    static const std::string kNothing;
+    const std::string& filter = fusion_in_use() ? state_.filter_detail : kNothing;
     std::string detail;
     for (const std::string* part :
-         {&heading_problem_, &calibration_problem_, &accel_calibration_problem_, &location_.warning})
+         {&heading_problem_, &calibration_problem_, &accel_calibration_problem_, &filter, &location_.warning})
         if (!part->empty()) detail += (detail.empty() ? "" : "; ") + *part;
     return detail;
 }
@@ -377,6 +395,102 @@ void Daemon::compute(const RawSample& raw, std::uint64_t timestamp_usec) {
         heading_problem_ = tilt_.trust() == TiltTrust::Unknown ? "no heading: " + tilt_.detail() : "no heading: " + why;
     else if (tilt_.trust() == TiltTrust::Holding)
         heading_problem_ = "the heading uses a held tilt: " + tilt_.detail();
+    apply_fusion();
+}
+
+// The gyroscope's frames of this tick, turned into the body frame, wait for the magnetometer's
+// sample of the same tick (feed_filter): the field then rides on the newest frame, the one
+// closest to it in time.
+void Daemon::take_frames(const AccelEvent& event) {
+    if (event.fifo_emptied) {
+        state_.fifo_overflows = accel_->fifo_overflows();
+        log(LogLevel::Warning, "{}; the attitude filter starts again", event.fifo_problem);
+        restart_filter(event.fifo_problem);
+    }
+    if (event.sample_period_s > 0) imu_period_s_ = event.sample_period_s;
+    for (const chip::ImuFrame& frame : event.frames) {
+        if (frame.accel_saturated || frame.gyro_saturated) {
+            // Beyond the range the integration is no longer true: start again from the next frames.
+            restart_filter(frame.gyro_saturated ? "the gyroscope over-ranged (turned faster than its Range)"
+                                                : "the accelerometer over-ranged (shaken beyond its Range)");
+            continue;
+        }
+        ImuSample sample;
+        sample.gyro_dps = body_angular_rate(frame.gyro_dps, compass_);
+        sample.specific_force_g = body_specific_force(frame.accel_g, compass_);
+        pending_imu_.push_back(sample);
+    }
+    state_.gyro_temperature_c = accel_->temperature_c();
+}
+
+void Daemon::restart_filter(std::string why) {
+    filter_.restart();
+    pending_imu_.clear();
+    filter_restart_why_ = std::move(why);
+}
+
+// The waiting frames through the filter, the field (when this tick read a valid one) on the
+// newest. The field is left out while the disturbance check sees it depart from the expected
+// one: at once for a departing sample, not only after DisturbanceHoldSec.
+void Daemon::feed_filter(bool with_field) {
+    if (!fusion_in_use() || pending_imu_.empty()) return;
+    const bool field_ok = with_field && state_.sample.valid;
+    const bool disturbed = disturbance_.disturbed() || disturbance_.departing();
+    for (std::size_t i = 0; i < pending_imu_.size(); ++i) {
+        ImuSample& sample = pending_imu_[i];
+        if (field_ok && i + 1 == pending_imu_.size()) sample.field = state_.sample.field_ut;
+        filter_.update(sample, imu_period_s_, disturbed);
+    }
+    pending_imu_.clear();
+    apply_fusion();
+}
+
+std::string Daemon::filter_words() const {
+    switch (filter_.state()) {
+        case FilterState::Initialising:
+            return filter_restart_why_.empty()
+                       ? "the attitude filter is settling (start-up): the heading is the accelerometer's meanwhile"
+                       : "the attitude filter is settling after " + filter_restart_why_ +
+                             ": the heading is the accelerometer's meanwhile";
+        case FilterState::Accelerating:
+            return "the body accelerates: the accelerometer disagrees with the gyroscope's attitude and is ignored, "
+                   "the gyroscope carries the tilt";
+        case FilterState::MagneticallyDisturbed:
+            return "the field departs from the expected one and is ignored: the gyroscope carries the heading";
+        case FilterState::Running: break;
+    }
+    return {};
+}
+
+// The filter's view published; once it has settled its heading, pitch and roll are the sample's.
+void Daemon::apply_fusion() {
+    if (!fusion_in_use()) {
+        state_.filter_state = "none";
+        state_.filter_detail = accel_ && accel_->ready() ? "the accelerometer has no gyroscope (or [Gyroscope] Enabled=no)"
+                                                         : "no gyroscope";
+        state_.attitude = {kNaN, kNaN, kNaN, kNaN};
+        state_.rate_of_turn_dps = kNaN;
+        state_.gyro_bias_dps = Eigen::Vector3d::Constant(kNaN);
+        state_.gyro_temperature_c = kNaN;
+        return;
+    }
+    const Eigen::Quaterniond q = filter_.attitude();
+    state_.filter_state = std::string(filter_state_word(filter_.state()));
+    state_.filter_detail = filter_words();
+    state_.attitude = {q.w(), q.x(), q.y(), q.z()};
+    state_.rate_of_turn_dps = filter_.rate_of_turn_dps();
+    state_.gyro_bias_dps = filter_.gyro_bias_dps();
+    CompassSample& sample = state_.sample;
+    if (filter_.state() == FilterState::Initialising || !sample.valid) return;
+    // Past the pitch limit body x has too short a horizontal part for a heading, whichever
+    // sensor gives the vertical: the tilt path's words (and NaN) stand.
+    if (std::abs(filter_.pitch_deg()) > kMaxTiltCompensatedPitchDeg) return;
+    sample.heading_deg = filter_.heading_deg();
+    sample.true_heading_deg = true_heading_degrees(sample.heading_deg, compass_.declination_deg);
+    sample.pitch_deg = filter_.pitch_deg();
+    sample.roll_deg = filter_.roll_deg();
+    sample.tilt_compensated = true;
+    heading_problem_.clear();  // the accelerometer's reasons for no heading no longer hold
 }
 
 void Daemon::reload_calibration() {
@@ -471,6 +585,7 @@ void Daemon::on_reading(const chip::Measurement& reading) {
     } else {
         judge_field();
     }
+    feed_filter(!reading.saturated);
     if (object_) object_->on_raw_sample(reading.raw);  // no object while reconnecting
     publish();
     notify_status(false);
@@ -509,12 +624,17 @@ void Daemon::on_accel_event(std::uint64_t now_usec, const AccelEvent& event) {
         accel_absent_.clear();
         state_.accel_chip = accel_->model();
         state_.accel_address = accel_->address();
-        log(LogLevel::Info, "accelerometer {} found at address {:#04x}: the heading is tilt-compensated",
-            accel_name(*accel_->model()), accel_->address());
+        log(LogLevel::Info, "accelerometer {} found at address {:#04x}: the heading is tilt-compensated{}",
+            accel_name(*accel_->model()), accel_->address(),
+            accel_->gyro_active() ? " and fused with its gyroscope" : "");
         apply_accel_calibration(compass_.calibration);
+        restart_filter(filter_restart_why_.empty() ? "" : "the accelerometer was set up again");
     }
-    if (!event.reinitialised.empty())
+    if (!event.reinitialised.empty()) {
         log(LogLevel::Warning, "accelerometer read-back: {}; configured again", event.reinitialised);
+        restart_filter("the inertial chip was found reset (" + event.reinitialised + ")");
+    }
+    take_frames(event);
     switch (event.kind) {
         case AccelEvent::Kind::Reading:
             if (event.reading->saturated) {
@@ -529,6 +649,7 @@ void Daemon::on_accel_event(std::uint64_t now_usec, const AccelEvent& event) {
         case AccelEvent::Kind::Failed:
             if (!event.same_problem) log(LogLevel::Warning, "accelerometer: {} (retrying)", event.detail);
             tilt_.observe_unusable(now_usec, "the accelerometer failed: " + event.detail);
+            restart_filter("the inertial chip failed: " + event.detail);
             break;
         case AccelEvent::Kind::Absent:
             if (!event.same_problem) log(LogLevel::Notice, "{}", event.detail);
@@ -561,6 +682,7 @@ void Daemon::tick() {
         case SensorEvent::Kind::Failed: on_failure(event); break;
         case SensorEvent::Kind::Waiting: break;
     }
+    feed_filter(false);  // no field this tick (or none valid): the gyroscope's frames still count
 }
 
 int Daemon::on_tick(sd_event_source* source, std::uint64_t usec, void* userdata) {
@@ -608,7 +730,7 @@ void Daemon::reload() {
         apply_config(fresh);
         if (object_) object_->set_signal_rate(config_.signal_rate_hz);
         sensor_->reconfigure(config_.measurement_settings());
-        accel_->reconfigure(config_.accel_settings());
+        accel_->reconfigure(config_.accel_settings(), config_.gyro_settings());
     } catch (const Error& e) {
         log(LogLevel::Error, "new configuration rejected, keeping the old one: {}", e.what());
     }
@@ -726,7 +848,8 @@ void Daemon::run() {
         return io::open_i2c_device(device, address);
     };
     sensor_.emplace(opener, config_.chip_choice(), config_.measurement_settings());
-    accel_.emplace(opener, config_.accel_choice, config_.accel_settings());
+    accel_.emplace(opener, config_.accel_choice, config_.accel_settings(), config_.gyro_settings());
+    pending_imu_.reserve(chip::kMaxFifoFrames * kMaxFifoBatchesPerTick);
     sensor_->set_before_set_up([this] { open_bypass(); });
     update_tilt_state();
     try {

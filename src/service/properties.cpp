@@ -126,6 +126,36 @@ const std::array kProperties{
              "The accelerometer the daemon drives: MPU6050, MPU6500, MPU9250 or ADXL345; empty when none was found."},
     Property{"AccelerometerAddress", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.accel_address; },
              "The 7-bit I2C address of the accelerometer found (0x68/0x69 MPU, 0x53/0x1d ADXL345); 0 when none."},
+    // The gyroscope and the attitude filter (attitude_filter.hpp).
+    Property{"Attitude", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue {
+                 const auto& q = s.attitude;
+                 return Quaternion4{q[0], q[1], q[2], q[3]};
+             },
+             "The body's attitude from the attitude filter, a unit quaternion (w, x, y, z) that turns body-frame "
+             "vectors (x forward, y left, z up) into the local level frame x magnetic north, y west, z up (NWU): "
+             "v_level = q v_body q*. Its heading is Heading, clockwise from magnetic north. NaN without a "
+             "gyroscope (FilterState none)."},
+    Property{"RateOfTurn", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.rate_of_turn_dps; },
+             "Rate of turn about the vertical, degrees per second, positive turning to starboard (clockwise seen "
+             "from above, as a marine ROT), from the gyroscope with its bias removed. NaN without a gyroscope."},
+    Property{"FilterState", kAnnounced, [](const PublishedState& s) -> PropertyValue { return Text{s.filter_state.c_str()}; },
+             "none (no gyroscope: Heading is the accelerometer's tilt compensation), initialising (the filter "
+             "settles after start-up or a FIFO overflow, a bus error or a chip reset: Heading is the "
+             "accelerometer's meanwhile), running, accelerating (the accelerometer disagrees with the gyroscope's "
+             "attitude and is ignored: the gyroscope carries the tilt) or magnetically-disturbed (the field "
+             "departs from the expected one and is ignored: the gyroscope carries the heading)."},
+    Property{"FilterDetail", kAnnounced, [](const PublishedState& s) -> PropertyValue { return Text{s.filter_detail.c_str()}; },
+             "Why FilterState is what it is, in words (no gyroscope, the last FIFO overflow, since when the "
+             "accelerometer or the field is ignored); empty while running."},
+    Property{"GyroBias", kAnnounced, [](const PublishedState& s) -> PropertyValue { return vector3(s.gyro_bias_dps); },
+             "The gyroscope's bias the filter removes, degrees per second, the chip's axes: learnt at rest (every "
+             "still period). NaN without a gyroscope."},
+    Property{"GyroTemperature", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.gyro_temperature_c; },
+             "The inertial chip's temperature, degrees C (its bias drifts with it). NaN without a gyroscope."},
+    Property{"FifoOverflows", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.fifo_overflows; },
+             "How often the gyroscope's FIFO overflowed (the daemon fell behind) or lost its frame alignment: "
+             "each time it was emptied and the filter re-initialised."},
     Property{"Reinitialisations", kAnnounced,
              [](const PublishedState& s) -> PropertyValue { return s.reinitialisations; },
              "How often the periodic read-back of the chip's configuration registers found them changed (a "
@@ -142,6 +172,9 @@ struct SameValue {
         return same_double(a.x, b.x) && same_double(a.y, b.y) && same_double(a.z, b.z);
     }
     bool operator()(Counts3 a, Counts3 b) const { return a.x == b.x && a.y == b.y && a.z == b.z; }
+    bool operator()(Quaternion4 a, Quaternion4 b) const {
+        return same_double(a.w, b.w) && same_double(a.x, b.x) && same_double(a.y, b.y) && same_double(a.z, b.z);
+    }
     template <typename T>
     bool operator()(T a, T b) const { return a == b; }
     template <typename T, typename U>
@@ -156,13 +189,14 @@ struct Signature {
     const char* operator()(Text) const { return "s"; }
     const char* operator()(Vector3) const { return "(ddd)"; }
     const char* operator()(Counts3) const { return "(nnn)"; }
+    const char* operator()(Quaternion4) const { return "(dddd)"; }
 };
 
 // Straight to sd_bus_message_append_basic and the containers: sd_bus_message_append would
 // parse a signature string for every value, which was a third of a PropertiesChanged signal's
 // instructions (bench/floor.sh, callgrind over the running daemon).
-template <typename T>
-int append_struct(sd_bus_message* m, const char* contents, char type, const std::array<T, 3>& values) {
+template <typename T, std::size_t N>
+int append_struct(sd_bus_message* m, const char* contents, char type, const std::array<T, N>& values) {
     int r = sd_bus_message_open_container(m, 'r', contents);
     for (const T& v : values)
         if (r >= 0) r = sd_bus_message_append_basic(m, type, &v);
@@ -188,6 +222,7 @@ struct Append {
     }
     int operator()(Vector3 v) const { return append_struct(m, "ddd", 'd', std::array{v.x, v.y, v.z}); }
     int operator()(Counts3 v) const { return append_struct(m, "nnn", 'n', std::array{v.x, v.y, v.z}); }
+    int operator()(Quaternion4 v) const { return append_struct(m, "dddd", 'd', std::array{v.w, v.x, v.y, v.z}); }
 };
 
 }  // namespace

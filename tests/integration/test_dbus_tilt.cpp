@@ -102,7 +102,8 @@ TEST(DbusTilt, OnAGy87TheTiltCompensatedHeadingIsTheTrueOneWhereTheLevelFormulaI
 }
 
 TEST(DbusTilt, AShakeHoldsTheLastTiltForTiltHoldSecThenTheHeadingIsNoneAndStateDetailSaysWhy) {
-    DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n[Accelerometer]\nTiltHoldSec=1\n",
+    // The accelerometer alone (the gyroscope would carry the tilt through the shake: test_dbus_fusion.cpp).
+    DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n[Accelerometer]\nTiltHoldSec=1\n[Gyroscope]\nEnabled=no\n",
                                {"orient 0 20 90"}));
     ASSERT_TRUE(eventually([&] { return f.client().get_string("TiltState") == "steady"; }, 10s));
     f.control("shake 0.5");

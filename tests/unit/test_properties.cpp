@@ -35,7 +35,11 @@ TEST(Properties, EveryRowHasAUniqueNameADocAndASignatureFromItsType) {
         EXPECT_GT(std::string(p.doc).size(), 10u) << p.name;
         EXPECT_EQ(find_property(p.name), &p);
     }
-    EXPECT_EQ(names.size(), 33u);
+    EXPECT_EQ(names.size(), 40u);
+    EXPECT_STREQ(dbus_signature(find_property("Attitude")->value(state)), "(dddd)");
+    EXPECT_STREQ(dbus_signature(find_property("RateOfTurn")->value(state)), "d");
+    EXPECT_STREQ(dbus_signature(find_property("FilterState")->value(state)), "s");
+    EXPECT_STREQ(dbus_signature(find_property("FifoOverflows")->value(state)), "t");
     EXPECT_STREQ(dbus_signature(find_property("Pitch")->value(state)), "d");
     EXPECT_STREQ(dbus_signature(find_property("Gravity")->value(state)), "(ddd)");
     EXPECT_STREQ(dbus_signature(find_property("TiltCompensated")->value(state)), "b");
@@ -68,6 +72,26 @@ TEST(Properties, ValuesComeFromTheStateAndEnumsShowTheirNames) {
     s.declination_source = DeclinationSource::Fallback;
     EXPECT_STREQ(std::get<Text>(find_property("State")->value(s)).value, "disturbed");
     EXPECT_STREQ(std::get<Text>(find_property("DeclinationSource")->value(s)).value, "fallback");
+}
+
+TEST(Properties, TheFilterRowsReadTheirMembersAndAnnounceAChange) {
+    PublishedState s;
+    EXPECT_STREQ(std::get<Text>(find_property("FilterState")->value(s)).value, "none") << "no gyroscope yet";
+    EXPECT_TRUE(std::isnan(std::get<Quaternion4>(find_property("Attitude")->value(s)).w));
+    PublishedState after = s;
+    after.attitude = {0.5, -0.5, 0.25, 0.75};
+    after.rate_of_turn_dps = -3.5;
+    after.filter_state = "accelerating";
+    const Quaternion4 q = std::get<Quaternion4>(find_property("Attitude")->value(after));
+    EXPECT_EQ(q.w, 0.5);
+    EXPECT_EQ(q.x, -0.5);
+    EXPECT_EQ(q.y, 0.25);
+    EXPECT_EQ(q.z, 0.75);
+    EXPECT_EQ(std::get<double>(find_property("RateOfTurn")->value(after)), -3.5);
+    EXPECT_THAT(changes(s, after), ElementsAre("Attitude", "RateOfTurn", "FilterState"));
+    PublishedState only_z = after;
+    only_z.attitude[3] = 0.7;
+    EXPECT_THAT(changes(after, only_z), ElementsAre("Attitude")) << "every element of the quaternion is compared";
 }
 
 TEST(Properties, TheLocationRowsReadTheirMembers) {

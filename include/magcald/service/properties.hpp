@@ -22,7 +22,8 @@ namespace magcald::service {
 struct Text { const char* value; };                     // "s" (points into the state or a literal)
 struct Vector3 { double x, y, z; };                     // "(ddd)"
 struct Counts3 { std::int16_t x, y, z; };               // "(nnn)"
-using PropertyValue = std::variant<double, bool, std::uint16_t, std::uint64_t, Text, Vector3, Counts3>;
+struct Quaternion4 { double w, x, y, z; };              // "(dddd)"
+using PropertyValue = std::variant<double, bool, std::uint16_t, std::uint64_t, Text, Vector3, Counts3, Quaternion4>;
 
 enum class Change { Announced, Constant };
 

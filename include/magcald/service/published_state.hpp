@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -76,6 +77,14 @@ struct PublishedState {
     std::uint16_t accel_address = 0;
     std::string tilt_state = "none";
     std::string tilt_detail;
+    // The gyroscope and the attitude filter: "none" without one, else attitude_filter.hpp's words.
+    std::string filter_state = "none";
+    std::string filter_detail;
+    std::array<double, 4> attitude{kNaN, kNaN, kNaN, kNaN};  // w x y z, body (FLU) -> local level (NWU)
+    double rate_of_turn_dps = kNaN;                           // + to starboard
+    Eigen::Vector3d gyro_bias_dps = Eigen::Vector3d::Constant(kNaN);
+    double gyro_temperature_c = kNaN;
+    std::uint64_t fifo_overflows = 0;
 };
 
 }  // namespace magcald::service
