@@ -8,16 +8,20 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/compass.hpp"
 #include "magcald/core/heading.hpp"
+#include "magcald/core/sample_csv.hpp"
 #include "magcald/core/tilt.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/device_opener.hpp"
 
 #include <fmt/core.h>
 
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <span>
+#include <string>
 #include <thread>
 
 namespace magcald::cli {
@@ -28,6 +32,7 @@ struct ReadArguments {
     int count = 10;
     int interval_ms = 100;
     std::string calibration;  // empty: none
+    std::string record;       // empty: no recording; else the CSV to write (t, x,y,z, ax..az, gx..gz)
     double gain = kDefaultGainLsbPerGauss;
     const CLI::Option* gain_option = nullptr;  // to tell a given --gain from the default
 };
@@ -92,6 +97,53 @@ void print_reading(const chip::Measurement& reading, const std::optional<Calibra
     fmt::print("\n");
 }
 
+// `read --record`: rows of the raw readings with their time, for `magcald apply` to replay. With
+// a gyroscope the chip's FIFO gives every sample (one row each, t from its sample clock, x, y, z
+// the newest magnetometer reading); without one a row per reading, t from the monotonic clock.
+class Recorder {
+public:
+    explicit Recorder(std::string path) : path_(std::move(path)), start_(std::chrono::steady_clock::now()) {}
+
+    void add_frames(std::span<const chip::ImuFrame> frames, double period_s, const std::array<std::int16_t, 3>& mag) {
+        for (const chip::ImuFrame& frame : frames) {
+            Sample row = mag_row(mag);
+            row.time_s = static_cast<double>(frames_++) * period_s;
+            row.accel_g = frame.accel_g;
+            row.gyro_dps = frame.gyro_dps;
+            if (frame.accel_saturated || frame.gyro_saturated) {
+                ++saturated_;
+                continue;
+            }
+            rows_.push_back(row);
+        }
+    }
+    void add_reading(const std::array<std::int16_t, 3>& mag, const std::optional<chip::AccelMeasurement>& accel) {
+        Sample row = mag_row(mag);
+        row.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        if (accel && !accel->saturated) row.accel_g = accel->g;
+        rows_.push_back(row);
+    }
+    // Atomically, once: a recording cut short by an error is not left half-written.
+    void write() const {
+        write_output(path_, format_sample_csv(rows_));
+        fmt::print(stderr, "recorded {} rows to {}{}\n", rows_.size(), path_,
+                   saturated_ > 0 ? fmt::format(" ({} over-ranged frames left out)", saturated_) : std::string{});
+    }
+
+private:
+    static Sample mag_row(const std::array<std::int16_t, 3>& mag) {
+        Sample row;
+        row.raw = Eigen::Vector3d(mag[0], mag[1], mag[2]);
+        return row;
+    }
+
+    std::string path_;
+    std::chrono::steady_clock::time_point start_;
+    Samples rows_;
+    long frames_ = 0;
+    int saturated_ = 0;
+};
+
 void run_read(const ReadArguments& args) {
     std::optional<Calibration> cal;
     if (!args.calibration.empty()) cal = io::load_calibration(args.calibration);
@@ -104,7 +156,8 @@ void run_read(const ReadArguments& args) {
     // The command line reads slowly: the chip's slowest output rate keeps its noise lowest.
     chip::MeasurementSettings settings;
     settings.gain_lsb_per_gauss = chosen_gain(args, cal);
-    settings.sample_rate_hz = 10;
+    // A recording for the attitude filter wants the field often (every chip does 50 Hz).
+    settings.sample_rate_hz = args.record.empty() ? 10 : 50;
     chip.configure(settings);
     fmt::print(stderr, "{} on {}: {}\n", chip_name(sensor.model()), sensor.description(), chip.describe_settings());
     std::optional<chip::AccelSensor> accel = open_accelerometer(args.device, settings.sample_rate_hz);
@@ -117,17 +170,43 @@ void run_read(const ReadArguments& args) {
         fmt::print(stderr, "{} on {}: {}{}\n", accel_name(accel->model()), accel->description(),
                    accel->chip().describe_settings(), cal && cal->accel ? " (calibrated)" : " (uncalibrated)");
     }
+    std::optional<Recorder> recorder;
+    chip::Imu* imu = accel && !args.record.empty() ? accel->imu() : nullptr;
+    if (!args.record.empty()) {
+        recorder.emplace(args.record);
+        if (imu) {
+            imu->configure_gyroscope(chip::GyroSettings{});
+            fmt::print(stderr, "recording the gyroscope too: {}\n", imu->describe_gyroscope());
+        }
+    }
+    std::array<std::int16_t, 3> last_mag{};
 
     print_header(cal.has_value(), accel.has_value());
     for (int i = 0; args.count == 0 || i < args.count; ++i) {
         if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(args.interval_ms));
         const chip::Measurement reading = chip.read();
+        last_mag = reading.raw;
         std::optional<chip::AccelMeasurement> accel_reading;
-        if (accel) accel_reading = accel->chip().collect();
+        if (imu) {
+            const chip::FifoBatch batch = imu->collect_fifo();
+            if (batch.emptied())
+                fmt::print(stderr, "the FIFO {}: {} frames lost (read more often: --interval-ms)\n",
+                           batch.overflowed ? "overflowed" : "lost its alignment", batch.frames_lost);
+            if (batch.count > 0) {
+                const chip::ImuFrame& newest = batch.frames[batch.count - 1];
+                accel_reading = chip::AccelMeasurement{.raw = newest.accel_raw, .g = newest.accel_g, .lsb_per_g = 16384,
+                                                       .saturated = newest.accel_saturated};
+            }
+            recorder->add_frames(batch.view(), batch.sample_period_s, last_mag);
+        } else {
+            if (accel) accel_reading = accel->chip().collect();
+            if (recorder) recorder->add_reading(last_mag, accel_reading);
+        }
         print_reading(reading, cal, accel_reading, accel.has_value());
         // One line at a time when piped; a reader that went away ends an endless read.
         if (std::fflush(stdout) != 0) throw Error("cannot write to standard output");
     }
+    if (recorder) recorder->write();
 }
 
 }  // namespace
@@ -144,9 +223,16 @@ void add_read_command(CLI::App& app) {
         ->check(CLI::Range(0, 3600 * 1000))
         ->capture_default_str();
     command->add_option("--calibration", args->calibration, "calibration file to correct the readings with");
+    command->add_option("--record", args->record,
+                        "write the raw readings with their time to this CSV (t, x,y,z, ax,ay,az and, with a "
+                        "gyroscope, every FIFO sample's gx,gy,gz) for `magcald apply` to replay; needs --count");
     args->gain_option = add_gain_option(*command, args->gain,
                                         "gain to configure, LSB per gauss (default: the calibration's, else the chip's: 1090 HMC5883L, 12000 QMC5883L)");
-    command->callback([args] { run_read(*args); });
+    command->callback([args] {
+        if (!args->record.empty() && args->count == 0)
+            throw Error("--record needs an end: give --count N (readings; the file is written when they are done)");
+        run_read(*args);
+    });
 }
 
 }  // namespace magcald::cli
