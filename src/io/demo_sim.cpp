@@ -143,7 +143,12 @@ sim::AccelSensorModel demo_accel_sensor(std::uint64_t seed) {
     // seed derived from the demo's by a fixed odd constant (the golden ratio's, as splitmix64).
     constexpr std::uint64_t kAccelStream = 0x9E3779B97F4A7C15ull;
     std::mt19937_64 rng(seed ^ kAccelStream);
-    return sim::AccelSensorModel(sim::random_accel_errors({}, rng), (seed ^ kAccelStream) + 1);
+    const sim::AccelErrors accel = sim::random_accel_errors({}, rng);
+    // The gyroscope's errors from one more stream of their own, so the accelerometer's (and every
+    // recorded demo reading) stay as they were before the gyroscope had any.
+    constexpr std::uint64_t kGyroStream = 0xBF58476D1CE4E5B9ull;
+    std::mt19937_64 gyro_rng(seed ^ kGyroStream);
+    return sim::AccelSensorModel(accel, (seed ^ kAccelStream) + 1, sim::random_gyro_errors({}, gyro_rng));
 }
 
 std::shared_ptr<sim::SimBoard> make_demo_board(const DemoOptions& options, ChipModel chip) {
