@@ -53,3 +53,9 @@ target_link_libraries(magcald_bare_loop PRIVATE PkgConfig::SYSTEMD)
 add_executable(magcald_bare_loop_cxx bare_loop.cpp)
 target_compile_definitions(magcald_bare_loop_cxx PRIVATE MAGCALD_BARE_LOOP_CXX_RUNTIME)
 target_link_libraries(magcald_bare_loop_cxx PRIVATE PkgConfig::SYSTEMD)
+
+# The fusion benchmark: accelerometer-only tilt, x-io Fusion (the vendored library, called
+# directly) and magcald's attitude filter side by side on the simulated motion scenarios (a
+# program, not a test).
+add_executable(magcald_fusion_benchmark fusion_benchmark.cpp)
+target_link_libraries(magcald_fusion_benchmark PRIVATE magcald_core magcald_sim magcald_third_party_fusion)
