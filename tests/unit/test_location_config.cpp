@@ -109,6 +109,8 @@ TEST(LocationConfig, TheSampleConfigParsesWithAndWithoutItsLocation) {
     const DaemonConfig plain = parse_config(text, path);
     EXPECT_FALSE(plain.location);
     EXPECT_EQ(plain.disturbance_percent, 10.0);
+    ASSERT_TRUE(plain.gyro_settings().has_value()) << "the sample fuses the gyroscope";
+    EXPECT_EQ(plain.gyro_settings()->range_dps, 500);
     std::string located = text;
     for (const std::string key : {"[Location]", "Latitude=", "Longitude=", "AltitudeKm=", "Model="})
         located.replace(located.find("#" + key), 1, "");
