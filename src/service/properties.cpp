@@ -18,7 +18,8 @@ Vector3 vector3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 // clang-format off
 const std::array kProperties{
     Property{"Heading", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.sample.heading_deg; },
-             "Magnetic heading of the body's x axis, degrees clockwise from magnetic north in [0, 360). With an "
+             "Magnetic heading of the body's x axis, degrees clockwise from magnetic north in [0, 360). With a "
+             "gyroscope, the attitude filter's once it has settled (FilterState past initialising). With an "
              "accelerometer (TiltCompensated true) from Field projected on the plane normal to Gravity; without one, "
              "atan2 of the calibrated body-frame Hy, Hx (AN-203 formula 1.2: a level body). NaN while there is no "
              "valid sample, and with an accelerometer when the tilt is not known (TiltState unknown) or the pitch "
