@@ -179,13 +179,12 @@ void run_read(const ReadArguments& args) {
             fmt::print(stderr, "recording the gyroscope too: {}\n", imu->describe_gyroscope());
         }
     }
-    std::array<std::int16_t, 3> last_mag{};
 
     print_header(cal.has_value(), accel.has_value());
     for (int i = 0; args.count == 0 || i < args.count; ++i) {
         if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(args.interval_ms));
         const chip::Measurement reading = chip.read();
-        last_mag = reading.raw;
+        const std::array<std::int16_t, 3>& last_mag = reading.raw;
         std::optional<chip::AccelMeasurement> accel_reading;
         if (imu) {
             const chip::FifoBatch batch = imu->collect_fifo();
