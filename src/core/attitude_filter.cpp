@@ -43,7 +43,7 @@ void check_settings(const AttitudeFilterSettings& s) {
     const auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
     require_setting(std::isfinite(s.sample_rate_hz) && s.sample_rate_hz > 0.0, "sample_rate_hz", s.sample_rate_hz,
                     "a finite number > 0");
-    const std::array<std::pair<const char*, double>, 14> rest = {{
+    const std::array<std::pair<const char*, double>, 15> rest = {{
         {"gain", s.gain},
         {"mahony_integral_gain", s.mahony_integral_gain},
         {"gyro_range_dps", s.gyro_range_dps},
@@ -58,7 +58,9 @@ void check_settings(const AttitudeFilterSettings& s) {
         {"rest_gyro_spread_dps", s.rest_gyro_spread_dps},
         {"rest_accel_spread_g", s.rest_accel_spread_g},
         {"rest_field_turn_deg", s.rest_field_turn_deg},
+        {"rest_share", s.rest_share},
     }};
+    require_setting(s.rest_share > 0.0 && s.rest_share <= 1.0, "rest_share", s.rest_share, "in (0, 1]");
     for (const auto& [name, value] : rest) require_setting(non_negative(value), name, value, "a finite number >= 0");
 }
 
@@ -114,8 +116,10 @@ struct StepResult {
 namespace attitude_rest {
 
 // The rest detector's window (AttitudeFilterSettings::rest_window_s): sums for the mean and
-// spread of the gyroscope and the accelerometer, and the field's direction at the window's two
-// ends (means of its first and last tenths, so the field's own noise does not look like a turn).
+// spread of the gyroscope and the accelerometer, and the directions of gravity and of the field
+// at the window's two ends (means of its first and last tenths, so their noise does not look
+// like a turn). The two directions together see a turn about any axis: the field one about the
+// vertical, gravity one about the field.
 class RestWindow {
 public:
     // Returns the window's mean rate when it just completed as rest; nullopt otherwise.
@@ -127,34 +131,41 @@ public:
         force_sum_ += force;
         force_squares_ += force.squaredNorm();
         const int tenth = std::max(1, window_samples / 10);
-        if (field) {
-            if (count_ < tenth) first_field_ += field->normalized();
-            if (count_ >= window_samples - tenth) last_field_ += field->normalized();
-        }
+        const bool first = count_ < tenth, last = count_ >= window_samples - tenth;
+        if (first) first_force_ += force.normalized();
+        if (last) last_force_ += force.normalized();
+        if (field && first) first_field_ += field->normalized();
+        if (field && last) last_field_ += field->normalized();
         if (++count_ < window_samples) return std::nullopt;
         const double n = count_;
         const Eigen::Vector3d mean = gyro_sum_ / n;
         const double gyro_spread = (gyro_squares_ / n - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
         const double force_spread = std::sqrt(std::max(0.0, force_squares_ / n - (force_sum_ / n).squaredNorm()));
         const bool field_known = first_field_.norm() > 0.0 && last_field_.norm() > 0.0;
-        const double field_turn = field_known ? std::atan2(first_field_.cross(last_field_).norm(),
-                                                           first_field_.dot(last_field_)) * kRadToDeg
-                                              : 0.0;
+        const double turn = std::max(angle_deg(first_field_, last_field_), angle_deg(first_force_, last_force_));
         *this = RestWindow{};
-        if (gyro_spread > s.rest_gyro_spread_dps || force_spread > s.rest_accel_spread_g) return std::nullopt;
-        // Without a field nothing tells a steady slow turn from a bias: not rest.
-        if (!field_known || field_turn > s.rest_field_turn_deg) return std::nullopt;
+        // Written so that a NaN (a finite rate past the sums' range) is never rest either.
+        if (!(gyro_spread <= s.rest_gyro_spread_dps) || !(force_spread <= s.rest_accel_spread_g)) return std::nullopt;
+        if (!mean.allFinite() || mean.cwiseAbs().maxCoeff() > s.gyro_range_dps) return std::nullopt;
+        // Without a field nothing tells a steady slow turn about the vertical from a bias: not rest.
+        if (!field_known || turn > s.rest_field_turn_deg) return std::nullopt;
         return mean;
     }
     void reset() { *this = RestWindow{}; }
 
 private:
+    static double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+        return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
+    }
+
     Eigen::Vector3d gyro_sum_ = Eigen::Vector3d::Zero();
     Eigen::Vector3d gyro_squares_ = Eigen::Vector3d::Zero();
     Eigen::Vector3d force_sum_ = Eigen::Vector3d::Zero();
     double force_squares_ = 0.0;
     Eigen::Vector3d first_field_ = Eigen::Vector3d::Zero();
     Eigen::Vector3d last_field_ = Eigen::Vector3d::Zero();
+    Eigen::Vector3d first_force_ = Eigen::Vector3d::Zero();
+    Eigen::Vector3d last_force_ = Eigen::Vector3d::Zero();
     int count_ = 0;
 };
 
@@ -223,6 +234,7 @@ struct AttitudeFilter::Impl {
     MahonyFilter mahony;
     attitude_rest::RestWindow rest;
     long rest_windows = 0;
+    bool bias_seeded = false;  // set_gyro_bias_dps gave one (calibrate's): the first window only refines it
 
     Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();
     Eigen::Vector3d held_field = Eigen::Vector3d::Zero();
@@ -382,14 +394,21 @@ void AttitudeFilter::update(const ImuSample& sample, double dt_s, bool field_dis
         const int window = std::max(10, static_cast<int>(std::lround(f.settings.rest_window_s / dt_s)));
         const Eigen::Vector3d* usable =
             attitude_detail::usable_field(sample.field) && !field_disturbed ? &*sample.field : nullptr;
-        if (const std::optional<Eigen::Vector3d> bias =
+        if (const std::optional<Eigen::Vector3d> mean =
                 f.rest.add(sample.gyro_dps, sample.specific_force_g, usable, window, f.settings)) {
+            // The first window of rest sets the bias (an unknown one may be 20 deg/s); later ones
+            // move it a share of the way: a window at the very start of a slow motion passes the
+            // tests with some of the motion in its mean, and one such window alone must not set
+            // the bias (at gain 0.05 each 0.1 deg/s wrong is 2 deg of heading); the bias's drift
+            // with temperature is still followed within a few windows.
+            const double share = f.rest_windows == 0 && !f.bias_seeded ? 1.0 : f.settings.rest_share;
+            const Eigen::Vector3d bias = f.gyro_bias_dps() + share * (*mean - f.gyro_bias_dps());
             // The attitude so far was integrated with the old bias: a large change runs the
             // start-up ramp again (the attitude kept), as a late first field does, rather than
             // leave the error to the running gain's 20 s.
-            const bool large_change = (*bias - f.gyro_bias_dps()).norm() > 0.5;
-            FusionBiasSetOffset(&f.bias, attitude_detail::to_fusion(*bias));
-            f.mahony.set_gyro_bias_dps(*bias);
+            const bool large_change = (bias - f.gyro_bias_dps()).norm() > 0.5;
+            FusionBiasSetOffset(&f.bias, attitude_detail::to_fusion(bias));
+            f.mahony.set_gyro_bias_dps(bias);
             ++f.rest_windows;
             // Also during the ramp: its high gain then works with the right bias for all its 3 s.
             if (large_change) f.restart_ramp_keeping_attitude();
@@ -444,6 +463,7 @@ void AttitudeFilter::set_gyro_bias_dps(const Eigen::Vector3d& bias_dps) {
                                 bias_dps.y(), bias_dps.z()));
     FusionBiasSetOffset(&impl_->bias, attitude_detail::to_fusion(bias_dps));
     impl_->mahony.set_gyro_bias_dps(bias_dps);
+    impl_->bias_seeded = true;
 }
 
 long AttitudeFilter::updates() const { return impl_->updates; }

@@ -280,6 +280,37 @@ TEST_P(AttitudeFilterTest, ASlowSteadyTurnIsNotTakenForABias) {
     EXPECT_EQ(rolled.rest_windows(), 0);
 }
 
+// A slow turn about the field's own direction leaves the field still in the body frame: gravity's
+// turn is what tells it from a bias.
+TEST_P(AttitudeFilterTest, ASlowTurnAboutTheFieldIsNotTakenForABiasEither) {
+    Scenario scenario;
+    const Eigen::Vector3d axis = world_field().normalized();
+    scenario.body_to_world = [axis](double t) {
+        return Eigen::Quaterniond(Eigen::AngleAxisd(1.0 * kDegToRad * t, axis)) * pose(0.0);  // gravity: 0.4 deg/s
+    };
+    AttitudeFilter filter(settings());
+    run(filter, scenario, 1, samples(20.0));
+    EXPECT_EQ(filter.rest_windows(), 0);
+}
+
+// After the first window of rest, a later one moves the bias a share (rest_share) of the way: one
+// window with some motion in its mean cannot set it alone.
+TEST_P(AttitudeFilterTest, LaterWindowsOfRestMoveTheBiasAShareOfTheWay) {
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(70.0, 2.0, -3.0); };
+    scenario.gyro_bias_dps = {1.0, 0.0, 0.0};
+    AttitudeFilter filter(settings());
+    run(filter, scenario, 1, samples(2.0) + 1);
+    ASSERT_EQ(filter.rest_windows(), 1);
+    EXPECT_NEAR(filter.gyro_bias_dps().x(), 1.0, 1e-6) << "the first window sets it";
+    scenario.gyro_bias_dps = {2.0, 0.0, 0.0};  // the chip warmed: its bias moved
+    run(filter, scenario, samples(2.0) + 1, samples(4.0) + 1);
+    ASSERT_EQ(filter.rest_windows(), 2);
+    EXPECT_NEAR(filter.gyro_bias_dps().x(), 1.0 + settings().rest_share * 1.0, 0.01);
+    run(filter, scenario, samples(4.0) + 1, samples(30.0));
+    EXPECT_NEAR(filter.gyro_bias_dps().x(), 2.0, 0.05) << "and follows a drift within a few windows";
+}
+
 // The field turned 30 deg (a passing car) for 3 s while at rest.
 TEST_P(AttitudeFilterTest, ADisturbedFieldIsLeftOutAndTheHeadingHolds) {
     const int from = samples(10.0), to = samples(13.0);

@@ -119,7 +119,10 @@ struct AttitudeFilterSettings {
     double rest_window_s = 2.0;
     double rest_gyro_spread_dps = 0.2;    // a quiet MPU6050 is 0.05 deg/s RMS (fusion.md section 1)
     double rest_accel_spread_g = 0.01;    // 3.3 mg of noise; a bump or a roll is tens of mg
-    double rest_field_turn_deg = 0.3;     // of the field's direction, first to last tenth of the window
+    double rest_field_turn_deg = 0.3;     // of gravity's and the field's directions, first to last tenth
+    // After the first window of rest, each later one moves the bias this share of the way to its
+    // mean (the first sets it, unless set_gyro_bias_dps gave one).
+    double rest_share = 0.25;
 };
 
 // Fusion's recommended settings as its README gives them (gain 0.5, rejection 10 deg, 5 s
