@@ -44,6 +44,11 @@ if(MAGCALD_FUZZ)
     message(FATAL_ERROR "MAGCALD_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: "
                         "configure with -DCMAKE_CXX_COMPILER=clang++-14, or run tools/fuzz.sh")
   endif()
+  # The vendored C (third_party/fusion) is instrumented too: its compiler must take the flags.
+  if(NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MAGCALD_FUZZ needs clang for C as well, not ${CMAKE_C_COMPILER_ID}: "
+                        "configure with -DCMAKE_C_COMPILER=clang-14, or run tools/fuzz.sh")
+  endif()
   # Every layer is instrumented for coverage (fuzzer-no-link); only the fuzz binaries link
   # libFuzzer's main (tests/fuzz/CMakeLists.txt).
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)

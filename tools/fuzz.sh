@@ -32,8 +32,8 @@ build=$top/build-fuzz
 . "$top/tools/compiler-cache.sh"
 
 echo "== building the fuzz targets (clang 14, ASan + UBSan + libFuzzer) in build-fuzz/"
-cmake -S "$top" -B "$build" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DMAGCALD_FUZZ=ON -DMAGCALD_BUILD_TESTS=OFF \
+cmake -S "$top" -B "$build" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" -DMAGCALD_FUZZ=ON -DMAGCALD_BUILD_TESTS=OFF \
     -DMAGCALD_BUILD_BENCH=OFF -DMAGCALD_WERROR=ON "${compiler_cache_args[@]}" >/dev/null
 cmake --build "$build" -j"$jobs" --target "${targets[@]/#/magcald_fuzz_}"
 
