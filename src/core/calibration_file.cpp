@@ -284,13 +284,41 @@ void set_accel_tilt_error(Calibration& cal, std::string_view value) {
     accel(cal).expected_tilt_error_deg = cal_ranges_internal::parse_ranged("AccelExpectedTiltErrorDeg", value);
 }
 
+// The gyroscope's bias belongs to a chip with a gyroscope: the MPU family (the ADXL345 has none).
+GyroBias& gyro_bias(Calibration& cal) {
+    if (!cal.gyro_bias) cal.gyro_bias = GyroBias{};
+    return *cal.gyro_bias;
+}
+
+void set_gyro_chip(Calibration& cal, std::string_view value) {
+    const std::optional<AccelModel> model = parse_accel_name(value);
+    if (!model)
+        throw ParseError(fmt::format("unknown inertial chip {} (known: {})", quote_for_message(value),
+                                     known_accel_names()));
+    if (*model == AccelModel::Adxl345)
+        throw ParseError(fmt::format("the {} has no gyroscope (a gyroscope bias belongs to an MPU6050, MPU6500 or "
+                                     "MPU9250)",
+                                     accel_name(*model)));
+    gyro_bias(cal).model = *model;
+}
+
+void set_gyro_bias(Calibration& cal, std::string_view value) {
+    const std::vector<double> b =
+        cal_ranges_internal::parse_ranged_numbers("GyroBias", value, 3, "x y z in deg/s, the chip's axes");
+    gyro_bias(cal).bias_dps = Eigen::Vector3d(b[0], b[1], b[2]);
+}
+
+void set_gyro_bias_temperature(Calibration& cal, std::string_view value) {
+    gyro_bias(cal).temperature_c = cal_ranges_internal::parse_ranged("GyroBiasTemperatureC", value);
+}
+
 struct KeySpec {
     std::string_view name;
     bool required;
     void (*apply)(Calibration&, std::string_view);
 };
 
-constexpr std::array<KeySpec, 24> kKeys{{
+constexpr std::array<KeySpec, 27> kKeys{{
     {"Method", true, set_method},
     {"Matrix", true, set_matrix},
     {"Offset", true, set_offset},
@@ -315,6 +343,9 @@ constexpr std::array<KeySpec, 24> kKeys{{
     {"AccelMatrix", false, set_accel_matrix},
     {"AccelOffsetG", false, set_accel_offset},
     {"AccelExpectedTiltErrorDeg", false, set_accel_tilt_error},
+    {"GyroChip", false, set_gyro_chip},
+    {"GyroBias", false, set_gyro_bias},
+    {"GyroBiasTemperatureC", false, set_gyro_bias_temperature},
 }};
 
 std::string known_key_list() {
@@ -372,6 +403,17 @@ void check_accel_keys(const std::set<std::string_view>& seen) {
                                      kSection));
 }
 
+// A gyroscope's bias is its chip, the bias and the temperature it was measured at together (a
+// bias without its temperature cannot be compared with the chip's later one).
+void check_gyro_keys(const std::set<std::string_view>& seen) {
+    const bool chip = seen.contains("GyroChip"), bias = seen.contains("GyroBias"),
+               temperature = seen.contains("GyroBiasTemperatureC");
+    if ((chip || bias || temperature) && !(chip && bias && temperature))
+        throw ParseError(fmt::format("a gyroscope bias needs GyroChip, GyroBias and GyroBiasTemperatureC together in "
+                                     "section [{}]",
+                                     kSection));
+}
+
 // What a calibration says as a whole, beyond each key: identity means no correction at all.
 void check_consistency(const Calibration& cal) {
     if (cal.method == CalibrationMethod::Identity &&
@@ -422,6 +464,12 @@ constexpr std::string_view kFileHeader =
 #                           specific force (g, body frame) = AccelMatrix * (raw_g - AccelOffsetG)
 #                       raw_g being the chip's counts over its nominal LSB per g
 #   AccelExpectedTiltErrorDeg  the tilt error the accelerometer's fit expects to leave (degrees)
+#   GyroChip            the inertial chip whose gyroscope bias `magcald calibrate` measured (MPU6050,
+#                       MPU6500, MPU9250); with GyroBias and GyroBiasTemperatureC:
+#   GyroBias            the gyroscope's mean reading while the board was held still, x y z in deg/s
+#                       in the chip's own raw axes, as measured (not turned into the body frame);
+#                       the daemon's attitude filter starts from it
+#   GyroBiasTemperatureC  the chip temperature it was measured at (degrees C)
 )";
 
 }  // namespace
@@ -461,6 +509,7 @@ Calibration parse_calibration(std::string_view text, std::string_view source_nam
     try {
         check_location_keys(seen);
         check_accel_keys(seen);
+        check_gyro_keys(seen);
         check_consistency(cal);
     } catch (const ParseError& e) {
         throw ParseError(fmt::format("{}: {}", source_name, e.what()));
@@ -501,6 +550,7 @@ Calibration calibration_from_parts(std::span<const double> matrix, std::span<con
     }
     check_location_keys(seen);
     check_accel_keys(seen);
+    check_gyro_keys(seen);
     check_consistency(cal);
     return cal;
 }
@@ -547,6 +597,12 @@ std::string format_calibration(const Calibration& cal, std::string_view writer) 
         out += fmt::format("AccelMatrix={}\n", format_numbers(accel_matrix));
         out += fmt::format("AccelOffsetG={}\n", format_numbers(accel_offset));
         out += fmt::format("AccelExpectedTiltErrorDeg={}\n", cal.accel->expected_tilt_error_deg);
+    }
+    if (cal.gyro_bias) {
+        const Eigen::Vector3d& b = cal.gyro_bias->bias_dps;
+        out += fmt::format("GyroChip={}\n", accel_name(cal.gyro_bias->model));
+        out += fmt::format("GyroBias={}\n", format_numbers(std::array<double, 3>{b.x(), b.y(), b.z()}));
+        out += fmt::format("GyroBiasTemperatureC={}\n", cal.gyro_bias->temperature_c);
     }
     return out;
 }

@@ -126,6 +126,8 @@ TEST(CalibrationFile, OptionalKeysMayBeLeftOut) {
     EXPECT_EQ(cal.method, CalibrationMethod::Identity);
     EXPECT_EQ(cal.chip, ChipModel::Hmc5883l);
     EXPECT_TRUE(cal.date.empty());
+    EXPECT_FALSE(cal.gyro_bias.has_value()) << "a file without the gyroscope's keys has no gyroscope bias";
+    EXPECT_FALSE(cal.accel.has_value());
 }
 
 TEST(CalibrationFile, KeysAndSectionAreCaseInsensitiveAndCrlfIsFine) {
@@ -279,7 +281,7 @@ TEST(CalibrationFile, EveryNumericKeyIsCheckedAgainstItsRange) {
     const std::string accel = "AccelChip=MPU6050\nAccelMatrix=1 0 0 0 1 0 0 0 1\nAccelOffsetG=0 0 0\n";
     for (const CalibrationValueRange& range : kCalibrationValueRanges) {
         SCOPED_TRACE(std::string(range.key));
-        const bool triple = range.key == "AxisAnglesDeg" || range.key == "MountRotationDeg";
+        const bool triple = range.key == "AxisAnglesDeg" || range.key == "MountRotationDeg" || range.key == "GyroBias";
         const auto value_text = [&](double v) {
             return triple ? fmt::format("{} {} {}", range.key == "AxisAnglesDeg" ? 90.0 : 0.0, v,
                                         range.key == "AxisAnglesDeg" ? 90.0 : 0.0)
@@ -291,6 +293,8 @@ TEST(CalibrationFile, EveryNumericKeyIsCheckedAgainstItsRange) {
         if (range.key == "Longitude" || range.key == "AltitudeKm") companions = "Latitude=52\n";
         if (range.key == "AltitudeKm") companions += "Longitude=4\n";
         if (range.key == "AccelExpectedTiltErrorDeg") companions = accel;
+        if (range.key == "GyroBias") companions = "GyroChip=MPU6050\nGyroBiasTemperatureC=25\n";
+        if (range.key == "GyroBiasTemperatureC") companions = "GyroChip=MPU6050\nGyroBias=0 0 0\n";
         const auto file_with = [&](double v) {
             std::string text = "[Calibration]\nMethod=six-face\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=1 2 3\n" + companions;
             if (range.key != "Gain") text += "Gain=1090\n";
@@ -384,6 +388,73 @@ TEST(CalibrationFile, DateIsAUtcTimeAndNothingElse) {
     EXPECT_THAT(from_parts_error("2026-12-13T16:00:00Z\nMatrix=-1 0 0 0 1 0 0 0 1"),
                 HasSubstr("'2026-12-13T16:00:00Z\\x0aMatrix=-1 0 0 0 1 0 0 0 1' is not a UTC time"));
     EXPECT_EQ(from_parts_error("2026-12-13T16:00:00Z"), "taken");
+}
+
+constexpr const char* kGyroKeys = "GyroChip=MPU6500\nGyroBias=1.25 -3.5 0.0625\nGyroBiasTemperatureC=31.5\n";
+
+TEST(CalibrationFile, TheGyroscopesBiasIsReadWithItsChipAndTemperature) {
+    const Calibration cal = parse_calibration(std::string(kValid) + kGyroKeys, "cal.conf");
+    ASSERT_TRUE(cal.gyro_bias.has_value());
+    EXPECT_EQ(cal.gyro_bias->model, AccelModel::Mpu6500);
+    EXPECT_EQ(cal.gyro_bias->bias_dps, Eigen::Vector3d(1.25, -3.5, 0.0625)) << "x y z in the chip's axes, as written";
+    EXPECT_EQ(cal.gyro_bias->temperature_c, 31.5);
+    EXPECT_FALSE(cal.accel.has_value()) << "a gyroscope bias needs no accelerometer calibration beside it";
+}
+
+TEST(CalibrationFile, TheGyroscopesBiasRoundTripsExactlyBesideTheAccelerometers) {
+    Calibration cal;
+    cal.method = CalibrationMethod::Hybrid;
+    cal.accel = AccelCalibration{};
+    cal.accel->model = AccelModel::Mpu6050;
+    cal.accel->offset_g = Eigen::Vector3d(0.01, -0.02, 0.03);
+    cal.gyro_bias = GyroBias{.model = AccelModel::Mpu9250,
+                             .bias_dps = Eigen::Vector3d(1.0 / 3.0, -19.999999999999996, 2e-9),
+                             .temperature_c = 26.123456789012344};
+    const std::string text = format_calibration(cal);
+    EXPECT_THAT(text, HasSubstr("GyroChip=MPU9250\nGyroBias=0.3333333333333333 -19.999999999999996 2e-09\n"
+                                "GyroBiasTemperatureC=26.123456789012344\n"));
+    EXPECT_THAT(text, HasSubstr("#   GyroBias            the gyroscope's mean reading while the board was held still"));
+    const Calibration back = parse_calibration(text, "formatted");
+    ASSERT_TRUE(back.gyro_bias.has_value());
+    EXPECT_EQ(back.gyro_bias->model, AccelModel::Mpu9250);
+    EXPECT_EQ(back.gyro_bias->bias_dps, cal.gyro_bias->bias_dps);  // bit-exact
+    EXPECT_EQ(back.gyro_bias->temperature_c, cal.gyro_bias->temperature_c);
+    ASSERT_TRUE(back.accel.has_value());
+    EXPECT_EQ(back.accel->offset_g, cal.accel->offset_g);
+    // SetCalibration's details carry it too, and rebuild the same calibration.
+    const std::vector<double> matrix{1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const std::vector<double> offset{0, 0, 0};
+    const Calibration rebuilt = calibration_from_parts(matrix, offset, "hybrid", calibration_detail_keys(cal));
+    ASSERT_TRUE(rebuilt.gyro_bias.has_value());
+    EXPECT_EQ(rebuilt.gyro_bias->bias_dps, cal.gyro_bias->bias_dps);
+    EXPECT_EQ(rebuilt.gyro_bias->temperature_c, cal.gyro_bias->temperature_c);
+    EXPECT_EQ(format_calibration(Calibration{}).find("GyroBias="), std::string::npos) << "none: no keys written";
+}
+
+TEST(CalibrationFile, ABadGyroscopeBiasIsRefusedNamingTheKeyAndTheValue) {
+    const auto error_with = [](const std::string& gyro_lines) {
+        return calibration_error_of(std::string(kValid) + gyro_lines);
+    };
+    EXPECT_THAT(error_with("GyroBias=1 2 3\n"),
+                HasSubstr("cal.conf: a gyroscope bias needs GyroChip, GyroBias and GyroBiasTemperatureC together"));
+    EXPECT_THAT(error_with("GyroChip=MPU6050\nGyroBias=1 2 3\n"), HasSubstr("needs GyroChip, GyroBias and "
+                                                                         "GyroBiasTemperatureC together"));
+    EXPECT_THAT(error_with("GyroChip=ADXL345\nGyroBias=1 2 3\nGyroBiasTemperatureC=25\n"),
+                HasSubstr("cal.conf:15: GyroChip: the ADXL345 has no gyroscope"));
+    EXPECT_THAT(error_with("GyroChip=L3G4200D\nGyroBias=1 2 3\nGyroBiasTemperatureC=25\n"),
+                HasSubstr("GyroChip: unknown inertial chip 'L3G4200D' (known: MPU6050, MPU6500, MPU9250, ADXL345)"));
+    EXPECT_THAT(error_with("GyroChip=MPU6050\nGyroBias=1 60 3\nGyroBiasTemperatureC=25\n"),
+                HasSubstr("cal.conf:16: GyroBias: value 2 (60) is outside -50 to 50 deg/s: not a plausible gyroscope "
+                          "bias"));
+    EXPECT_THAT(error_with("GyroChip=MPU6050\nGyroBias=1 nan 3\nGyroBiasTemperatureC=25\n"),
+                HasSubstr("GyroBias: value 2 'nan' is not a finite number"));
+    EXPECT_THAT(error_with("GyroChip=MPU6050\nGyroBias=1 2\nGyroBiasTemperatureC=25\n"),
+                HasSubstr("GyroBias: expected 3 numbers (x y z in deg/s, the chip's axes), got 2"));
+    EXPECT_THAT(error_with("GyroChip=MPU6050\nGyroBias=1 2 3\nGyroBiasTemperatureC=120\n"),
+                HasSubstr("cal.conf:17: GyroBiasTemperatureC: 120 is outside -40 to 85 C: not a plausible chip "
+                          "temperature"));
+    EXPECT_THAT(error_with("GyroChip=MPU6050\nGyroBias=1 2 3\nGyroBiasTemperatureC=inf\n"),
+                HasSubstr("GyroBiasTemperatureC: value 1 'inf' is not a finite number"));
 }
 
 }  // namespace

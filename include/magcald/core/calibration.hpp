@@ -85,6 +85,20 @@ struct Quality {
     std::array<double, 3> mount_rotation_deg{0.0, 0.0, 0.0};
 };
 
+// The gyroscope's zero-rate output as `magcald calibrate` measured it, the board held still: the
+// mean of its readings. The daemon starts its attitude filter from it (the rest detector then
+// refines it). In the chip's own raw axes, as read (chip::ImuFrame::gyro_dps: deg/s, right hand),
+// not turned into the body frame: the daemon turns it with the calibration in use
+// (body_angular_rate, core/compass.hpp), so a later accelerometer calibration or mount applies
+// to it too.
+struct GyroBias {
+    AccelModel model = AccelModel::Mpu6050;              // the inertial chip it was measured on
+    Eigen::Vector3d bias_dps = Eigen::Vector3d::Zero();  // deg/s, the chip's x y z
+    // The chip temperature it was measured at (degrees C): an MPU6050's bias drifts with it, by
+    // up to 0.16 deg/s per degree (fusion.md section 1).
+    double temperature_c = 25.0;
+};
+
 struct Calibration {
     CalibrationMethod method = CalibrationMethod::Identity;
     Eigen::Matrix3d matrix = Eigen::Matrix3d::Identity();
@@ -99,6 +113,8 @@ struct Calibration {
     std::optional<GeodeticPosition> location;
     // The accelerometer's calibration, made in the same run (its model is the chip it belongs to).
     std::optional<AccelCalibration> accel;
+    // The gyroscope's bias, measured in the same run (a chip with a gyroscope, read directly).
+    std::optional<GyroBias> gyro_bias;
 };
 
 // Applies a calibration to a raw reading in microtesla.

@@ -8,6 +8,8 @@
 //   Date=2026-12-13T16:00:00Z
 //   FieldSpreadPercent=... MeanFieldUT=... AxisAnglesDeg=... VerticalFieldUT=... NoiseUT=... Samples=...
 //   AccelChip=MPU6050 AccelMatrix=... AccelOffsetG=... AccelExpectedTiltErrorDeg=...  (together, optional)
+//   GyroChip=MPU6050 GyroBias=x y z GyroBiasTemperatureC=T   (together, optional: deg/s in the chip's
+//                                                              raw axes, as measured; degrees C)
 #pragma once
 
 #include "magcald/core/calibration.hpp"
@@ -58,7 +60,7 @@ std::vector<CalibrationKey> calibration_detail_keys(const Calibration& cal);
 // against it, and refuse one outside with "KEY: VALUE is outside LOW to HIGH UNIT: not a
 // plausible WHAT". A value far outside is a typo, a unit mix-up or a hostile caller (a
 // MeanFieldUT of 1e-300 made the disturbance 5e303 and the state disturbed forever). For
-// keys of several numbers (AxisAnglesDeg, MountRotationDeg) the range is each number's.
+// keys of several numbers (AxisAnglesDeg, MountRotationDeg, GyroBias) the range is each number's.
 // Matrix, Offset and the accelerometer's matrix and offset have checks of their own
 // (validate_calibration_values).
 struct CalibrationValueRange {
@@ -70,7 +72,7 @@ struct CalibrationValueRange {
     bool zero_means_unknown;        // 0 is taken too: the figure was not measured
     bool whole;                     // a count: whole numbers only
 };
-inline constexpr std::array<CalibrationValueRange, 16> kCalibrationValueRanges{{
+inline constexpr std::array<CalibrationValueRange, 18> kCalibrationValueRanges{{
     // The chips' gains span 230 (HMC5883L at 8.1 G) to 12000 LSB/G (QMC5883L at 2 G).
     {"Gain", 10.0, 100000.0, "LSB per gauss", "gain (HMC5883L: 1370 1090 820 660 440 390 330 230)", false, false},
     {"FieldSpreadPercent", 0.0, 100.0, "%", "spread of the field strength", false, false},
@@ -90,6 +92,13 @@ inline constexpr std::array<CalibrationValueRange, 16> kCalibrationValueRanges{{
     {"Longitude", kWmmMinLongitudeDeg, kWmmMaxLongitudeDeg, "degrees", "longitude (the WMM's range)", false, false},
     {"AltitudeKm", kWmmMinAltitudeKm, kWmmMaxAltitudeKm, "km", "altitude (the WMM's range)", false, false},
     {"AccelExpectedTiltErrorDeg", 0.0, 90.0, "degrees", "tilt error", false, false},
+    // The MPU6050's zero-rate output is within +-20 deg/s and +-20 more over -40..85 C, the
+    // MPU6500's +-5 and +-30 more (fusion.md section 1): beyond 50 is a unit mix-up or a board
+    // that turned while it was measured.
+    {"GyroBias", -50.0, 50.0, "deg/s", "gyroscope bias (an MPU6050's is within +-20 deg/s, +-20 more over its "
+                                       "temperature range)", false, false},
+    // The range the MPU6050 family's figures are given over (fusion.md section 1).
+    {"GyroBiasTemperatureC", -40.0, 85.0, "C", "chip temperature (the MPU6050 works at -40 to 85 C)", false, false},
 }};
 
 // The range of a numeric key by its canonical name; nullptr for a key without one.
