@@ -40,22 +40,49 @@ std::optional<Eigen::Vector3d> usable_accel(const RawReading& reading) {
 
 }  // namespace
 
+GyroBiasMeasurement measure_gyro_bias(const std::vector<GyroFrame>& frames, double period_s) {
+    if (frames.empty()) throw Error("measure_gyro_bias: no gyroscope frames");
+    const auto n = static_cast<double>(frames.size());
+    GyroBiasMeasurement m;
+    for (const GyroFrame& f : frames) {
+        m.bias_dps += f.rate_dps;
+        m.temperature_c += f.temperature_c;
+    }
+    m.bias_dps /= n;
+    m.temperature_c /= n;
+    Eigen::Vector3d square_sum = Eigen::Vector3d::Zero();
+    for (const GyroFrame& f : frames) square_sum += (f.rate_dps - m.bias_dps).cwiseAbs2();
+    m.spread_dps = (square_sum / n).cwiseSqrt();
+    m.frames = frames.size();
+    m.seconds = n * period_s;
+    return m;
+}
+
 Procedure::Procedure(const ProcedureOptions& options) : options_(options), live_(live_stillness(options)) {
+    // First, before the board is turned about: the gyroscope's bias at rest.
+    if (options_.gyro_bias_step) steps_.push_back({Face::PlusZ, 0, false, false, 0, true});
     const bool faces_only = options_.method == CalibrationMethod::Seed || options_.method == CalibrationMethod::SixFace;
-    if (!faces_only) steps_.push_back({Face::PlusZ, 0, false, true, 0});
+    if (!faces_only) steps_.push_back({Face::PlusZ, 0, false, true, 0, false});
     if (options_.method == CalibrationMethod::Gravity) {
         // The six sides suggested first (they pin offset and scale), then any direction between.
         for (int pose = 1; pose <= options_.gravity_poses; ++pose)
-            steps_.push_back({kProcedureFaces[static_cast<std::size_t>(std::min(pose, 6) - 1)], 0, false, false, pose});
+            steps_.push_back(
+                {kProcedureFaces[static_cast<std::size_t>(std::min(pose, 6) - 1)], 0, false, false, pose, false});
     } else if (options_.method != CalibrationMethod::Ellipsoid) {
         // Whole turns but for the paper's method: they are what six-face and hybrid do best with.
         const bool whole_turn = options_.method != CalibrationMethod::Seed;
         for (Face face : kProcedureFaces) {
-            steps_.push_back({face, 0, whole_turn, false, 0});
-            if (!whole_turn) steps_.push_back({face, 1, false, false, 0});
+            steps_.push_back({face, 0, whole_turn, false, 0, false});
+            if (!whole_turn) steps_.push_back({face, 1, false, false, 0, false});
         }
     }
     start_step();
+}
+
+std::optional<std::size_t> Procedure::free_rotation_step() const {
+    for (std::size_t i = 0; i < steps_.size(); ++i)
+        if (steps_[i].free_rotation) return i;
+    return std::nullopt;
 }
 
 const Step& Procedure::step() const { return steps_[std::min(current_, steps_.size() - 1)]; }
@@ -72,6 +99,7 @@ std::vector<Notice> Procedure::take_notices() {
 
 void Procedure::start_step() {
     measuring_.clear();
+    gyro_frames_.clear();
     told_not_turning_ = false;
     const TurnCoverageOptions turn{36, counts_from_ut(4.0)};
     for (int axis = 0; axis < 3; ++axis) as_if_up_[static_cast<std::size_t>(axis)] = TurnCoverage(axis, turn);
@@ -100,6 +128,13 @@ void Procedure::press(Key key) {
         case Key::Back:
             back();
             return;
+        case Key::Skip:
+            if (!step().gyro_still || phase_ == Phase::Review) {
+                notify(Notice::Kind::Nothing, "s skips only the gyroscope's step.");
+                return;
+            }
+            skip_gyro_step();
+            return;
         case Key::Finish:
             if (!can_finish()) {
                 notify(Notice::Kind::Nothing, options_.method ? "f finishes early only with --method auto."
@@ -108,7 +143,7 @@ void Procedure::press(Key key) {
             }
             phase_ = Phase::Review;
             notify(Notice::Kind::Finished,
-                   current_ == 1 ? "Finished after the free rotation, without the faces: auto fits what that "
+                   current_ == *free_rotation_step() + 1 ? "Finished after the free rotation, without the faces: auto fits what that "
                                    "supports (the ellipsoid, which cannot see how the sensor sits in the body)."
                                  : "Finished with the steps taken so far: auto fits what they support.");
             return;
@@ -156,6 +191,7 @@ void Procedure::feed(const RawReading& reading) {
 void Procedure::begin_measuring() {
     phase_ = Phase::Measuring;
     measuring_.clear();
+    gyro_frames_.clear();
     measuring_start_mean_ = live_.spread().mean;
 }
 
@@ -165,7 +201,9 @@ void Procedure::reject(Notice::Kind kind, std::string message) {
             "A reading saturated (-4096): the field here is too strong for the sensor. Move the {} "
             "away from magnets, motors and steel, then press Enter to measure {} again.",
             held(),
-            step().pose ? fmt::format("pose {}", step().pose) : std::string(face_name(step().face)));
+            step().gyro_still ? std::string("the gyroscope's bias")
+            : step().pose     ? fmt::format("pose {}", step().pose)
+                              : std::string(face_name(step().face)));
     }
     notify(kind, std::move(message));
     start_step();
@@ -182,6 +220,7 @@ void Procedure::feed_measuring(const RawReading& reading) {
                                   "Hold it still and press Enter to measure it again.",
                                   held()));
     }
+    if (step().gyro_still) return feed_gyro_still(reading);
     measuring_.push_back(sample_of(reading));
     if (static_cast<int>(measuring_.size()) < readings_to_measure()) return;
 
@@ -212,8 +251,59 @@ Sample Procedure::sample_of(const RawReading& reading) const {
     return sample;
 }
 
-// What the user holds still: a brick on its faces, or the body itself in a gravity pose.
-const char* Procedure::held() const { return step().pose ? "body" : "brick"; }
+// What the user holds still: a brick on its faces, the body itself in a gravity pose, the board
+// (on or off the brick) for the gyroscope.
+const char* Procedure::held() const {
+    if (step().gyro_still) return "board";
+    return step().pose ? "body" : "brick";
+}
+
+// The gyroscope step: its frames gathered while the magnetometer shows the board still, for
+// gyro_still_s; then their spread says whether it really was (the gyroscope sees a slow turn
+// or a hand's tremor the magnetometer's window may not).
+void Procedure::feed_gyro_still(const RawReading& reading) {
+    measuring_.push_back(sample_of(reading));  // counted for the progress only: no fit takes them
+    for (const GyroFrame& frame : reading.gyro) {
+        if (!frame.rate_dps.allFinite())
+            return reject(Notice::Kind::Moved, "The board turned faster than the gyroscope's range while its bias was "
+                                               "being measured; hold it still and press Enter to measure it again.");
+        gyro_frames_.push_back(frame);
+    }
+    if (reading.gyro_period_s > 0.0) gyro_period_s_ = reading.gyro_period_s;
+    if (gyro_frames_.empty() || static_cast<double>(gyro_frames_.size()) * gyro_period_s_ < options_.gyro_still_s)
+        return;
+    const GyroBiasMeasurement m = measure_gyro_bias(gyro_frames_, gyro_period_s_);
+    if (m.spread_dps.maxCoeff() > options_.gyro_max_spread_dps)
+        return reject(Notice::Kind::Moved,
+                      fmt::format("The board moved while the gyroscope's bias was being measured: its rate spread "
+                                  "{:.2f} {:.2f} {:.2f} deg/s (x y z, RMS about the mean), at most {:.2f} deg/s at rest. "
+                                  "Put it down where nothing shakes it, hands off, and press Enter to measure it "
+                                  "again (s skips it).",
+                                  m.spread_dps.x(), m.spread_dps.y(), m.spread_dps.z(), options_.gyro_max_spread_dps));
+    gyro_frames_.clear();
+    taken_.push_back({Samples{}, Eigen::Vector3d::Zero(), std::nullopt, std::nullopt, m});
+    suspect_face_step_.reset();
+    ++current_;
+    notify(Notice::Kind::Taken, fmt::format("Gyroscope measured at rest: bias {:.3f} {:.3f} {:.3f} deg/s at {:.1f} C.",
+                                            m.bias_dps.x(), m.bias_dps.y(), m.bias_dps.z(), m.temperature_c));
+    start_step();
+}
+
+// s on the gyroscope step: on without its bias (the daemon then learns it at rest itself).
+void Procedure::skip_gyro_step() {
+    taken_.push_back({Samples{}, Eigen::Vector3d::Zero(), std::nullopt, std::nullopt, std::nullopt});
+    suspect_face_step_.reset();
+    ++current_;
+    notify(Notice::Kind::Skipped, "The gyroscope's bias is skipped: the calibration will not hold one, and the "
+                                  "daemon learns it while the body rests.");
+    start_step();
+}
+
+std::optional<GyroBiasMeasurement> Procedure::gyro_bias() const {
+    for (std::size_t i = 0; i < taken_.size(); ++i)
+        if (steps_[i].gyro_still) return taken_[i].gyro;
+    return std::nullopt;
+}
 
 int Procedure::readings_to_measure() const {
     return step().pose ? options_.readings_per_pose : options_.samples_per_position;
@@ -263,6 +353,11 @@ void Procedure::say_what_is_left() {
                                       "to press Enter again.",
                                       held()));
         case Phase::Measuring:
+            if (step().gyro_still)
+                return notify(Notice::Kind::Nothing,
+                              fmt::format("Measuring the gyroscope: {:.1f} of {:.1f} s; hold the board still.",
+                                          static_cast<double>(gyro_frames_.size()) * gyro_period_s_,
+                                          options_.gyro_still_s));
             if (step().pose)
                 return notify(Notice::Kind::Nothing, fmt::format("Measuring: {} of {} readings taken; hold the body "
                                                                  "still in pose {}.",
@@ -432,7 +527,8 @@ void Procedure::finish_free(bool asked) {
 bool Procedure::can_finish() const {
     const bool collecting = phase_ == Phase::Waiting || phase_ == Phase::Settling || phase_ == Phase::Measuring ||
                             phase_ == Phase::Turning;
-    return !options_.method && current_ >= 1 && current_ < steps_.size() && collecting;
+    const std::optional<std::size_t> free = free_rotation_step();
+    return !options_.method && free && current_ > *free && current_ < steps_.size() && collecting;
 }
 
 // The step (index into taken_) of an earlier face whose centre this one repeats.
@@ -481,7 +577,7 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
     } else {
         message = fmt::format("Face {}, position {} taken.", face_name(done.face), done.position == 0 ? "0" : "180");
     }
-    taken_.push_back({std::move(samples), mean, face_centre, accel_mean});
+    taken_.push_back({std::move(samples), mean, face_centre, accel_mean, std::nullopt});
     suspect_face_step_.reset();
     ++current_;
     notify(Notice::Kind::Taken, std::move(message));
@@ -514,7 +610,7 @@ std::size_t Procedure::first_step_of_face(std::size_t step_index) const {
     // The free rotation is a group of its own, though its unused face is +z like the first face's.
     const auto same_group = [this](std::size_t a, std::size_t b) {
         return steps_[a].face == steps_[b].face && steps_[a].free_rotation == steps_[b].free_rotation &&
-               steps_[a].pose == steps_[b].pose;
+               steps_[a].pose == steps_[b].pose && steps_[a].gyro_still == steps_[b].gyro_still;
     };
     while (step_index > 0 && same_group(step_index - 1, step_index)) --step_index;
     return step_index;
@@ -539,11 +635,14 @@ void Procedure::back() {
     }
     go_to(target);
     notify(Notice::Kind::Back, step().free_rotation ? std::string("Back to the free rotation.")
+                               : step().gyro_still  ? std::string("Back to the gyroscope's step.")
                                : step().pose        ? fmt::format("Back to pose {}.", step().pose)
                                                     : fmt::format("Back to face {}.", face_name(step().face)));
 }
 
 double Procedure::progress() const {
+    if (phase_ == Phase::Measuring && step().gyro_still)
+        return std::min(1.0, static_cast<double>(gyro_frames_.size()) * gyro_period_s_ / options_.gyro_still_s);
     if (phase_ == Phase::Measuring) return static_cast<double>(measuring_.size()) / readings_to_measure();
     if (phase_ == Phase::Turning) return std::min(1.0, turn().fraction() / options_.coverage_target);
     if (phase_ == Phase::Rotating) return std::min(1.0, free_coverage() / options_.free_coverage_target);

@@ -40,6 +40,9 @@ std::optional<Input> input_from_byte(char byte) {
         case 'f':
         case 'F':
             return Input::Finish;
+        case 's':
+        case 'S':
+            return Input::Skip;
         case 'y':
         case 'Y':
             return Input::Yes;
@@ -128,6 +131,14 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total, 
             "Then turn it slowly in every direction: round and round, on its sides, nose up and down, upside "
             "down (about a minute). The map shows the directions seen so far (#) and the empty ones (.): turn "
             "towards the empty ones. It ends by itself when the sphere is covered and the fit is good.\n",
+            index + 1, total);
+    }
+    if (step.gyro_still) {
+        return fmt::format(
+            "\nStep {} of {}: hold still (the gyroscope)\n"
+            "Put the board (or the brick) down where nothing shakes it, any side up, hands off, and press Enter. "
+            "It is measured for a few seconds: the gyroscope's reading at rest is its bias, which the daemon's "
+            "attitude filter starts from. s skips this step (the daemon then learns the bias at rest, later).\n",
             index + 1, total);
     }
     if (step.pose) return pose_prompt(step, index, total);

@@ -6,7 +6,8 @@
 // still, and catches what it can see: movement while measuring, a position not turned, the
 // same face twice, saturated readings, a brick that tipped while turning. The free-rotation
 // step fits the ellipsoid as the readings come and ends by itself once they cover the
-// direction sphere and the fit is good enough.
+// direction sphere and the fit is good enough. With a gyroscope read directly, a first step
+// measures its bias: the board held still, the gyroscope's frames averaged.
 #pragma once
 
 #include "magcald/core/accel_calibration.hpp"
@@ -27,6 +28,13 @@
 
 namespace magcald::cli {
 
+// One frame of the gyroscope's FIFO: its rate (deg/s, right hand, the inertial chip's own raw
+// axes: chip::ImuFrame::gyro_dps, NaN on an axis at its rail) and the chip temperature (C).
+struct GyroFrame {
+    Eigen::Vector3d rate_dps = Eigen::Vector3d::Zero();
+    double temperature_c = 0.0;
+};
+
 // One reading as a sample source delivers it.
 struct RawReading {
     Eigen::Vector3d counts = Eigen::Vector3d::Zero();  // X Y Z
@@ -35,9 +43,27 @@ struct RawReading {
     // reading's sample (a non-finite one is dropped); a face's readings average into the
     // accelerometer's six-position calibration (accel_poses()).
     std::optional<Eigen::Vector3d> accel_g;
+    // The gyroscope's frames collected since the reading before (a chip with a gyroscope, read
+    // directly), oldest first, gyro_period_s apart: the gyroscope step averages them.
+    std::vector<GyroFrame> gyro{};
+    double gyro_period_s = 0.0;
 };
 
-enum class Key { Take, Redo, Back, Quit, Finish };  // Enter, r, b, q, f
+enum class Key { Take, Redo, Back, Quit, Finish, Skip };  // Enter, r, b, q, f, s
+
+// The gyroscope's bias as the gyroscope step measured it: the mean of its frames while the
+// board was held still (deg/s, the chip's raw axes), their spread about it (RMS per axis) and
+// the mean chip temperature (C).
+struct GyroBiasMeasurement {
+    Eigen::Vector3d bias_dps = Eigen::Vector3d::Zero();
+    Eigen::Vector3d spread_dps = Eigen::Vector3d::Zero();
+    double temperature_c = 0.0;
+    std::size_t frames = 0;
+    double seconds = 0.0;  // frames times their period
+};
+
+// The mean, spread and temperature of `frames` (at least one, all finite).
+GyroBiasMeasurement measure_gyro_bias(const std::vector<GyroFrame>& frames, double period_s);
 
 struct ProcedureOptions {
     // The method the readings are for; empty: `auto` (the hybrid's steps, and f may end the
@@ -76,6 +102,14 @@ struct ProcedureOptions {
     // For the free rotation's trial fits (gain_lsb_per_gauss above is the one used).
     std::optional<double> expected_field_ut;
     std::optional<double> expected_inclination_deg;
+    // With a gyroscope (its frames in RawReading::gyro): a first step, the board held still
+    // while the gyroscope's frames are averaged for gyro_still_s (Fusion takes 3 s of rest for
+    // its bias, fusion.md section 2), the mean its bias. A spread (RMS per axis about the mean)
+    // beyond gyro_max_spread_dps is movement: an MPU6050 at rest spreads 0.04 deg/s at its
+    // 42 Hz low-pass (0.005 deg/s/sqrt(Hz), fusion.md section 1), a hand holding it several.
+    bool gyro_bias_step = false;
+    double gyro_still_s = 3.0;
+    double gyro_max_spread_dps = 0.3;
 };
 
 // The order the faces are asked for: start the way the brick normally sits.
@@ -91,6 +125,9 @@ struct Step {
     // readings averaged like a seed position; 0 for every other step. `face` is then only the
     // side the prompt suggests (the first six poses), the readings name none.
     int pose;
+    // The gyroscope's step: the board held still (any side up) while its bias is measured; its
+    // magnetometer readings go into no fit.
+    bool gyro_still = false;
     std::optional<double> turn_deg() const;  // 0 / 180, empty for a whole turn
 };
 
@@ -105,7 +142,7 @@ enum class Phase {
 };
 
 struct Notice {
-    enum class Kind { Taken, Moved, NotTurned, SameFace, Saturated, Tilted, WrongFace, Redo, Back, Nothing, NotYet, Finished };
+    enum class Kind { Taken, Moved, NotTurned, SameFace, Saturated, Tilted, WrongFace, Redo, Back, Nothing, NotYet, Finished, Skipped };
     Kind kind;
     std::string message;
 };
@@ -156,6 +193,9 @@ public:
     std::vector<AccelPose> accel_poses() const;
     // The gravity directions the poses taken so far have shown (the accelerometer's means).
     GravityCoverage gravity_coverage_so_far() const;
+    // The gyroscope's bias the gyroscope step measured; nullopt before it, when it was skipped
+    // (s) or when there is no such step.
+    std::optional<GyroBiasMeasurement> gyro_bias() const;
 
 private:
     struct TakenStep {
@@ -163,6 +203,7 @@ private:
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
         std::optional<Eigen::Vector3d> face_centre;  // set on a face's last step
         std::optional<Eigen::Vector3d> accel_mean;   // a gravity pose's accelerometer mean (raw g)
+        std::optional<GyroBiasMeasurement> gyro;     // the gyroscope step's
     };
 
     double counts_from_ut(double ut) const { return ut * options_.gain_lsb_per_gauss / 100.0; }
@@ -180,6 +221,9 @@ private:
     const char* held() const;
     std::vector<Eigen::Vector3d> pose_means() const;  // the accelerometer's mean of each pose taken
     void finish_pose(Samples samples, const Eigen::Vector3d& mean);
+    void feed_gyro_still(const RawReading& reading);
+    void skip_gyro_step();
+    std::optional<std::size_t> free_rotation_step() const;
     void feed_turning(const RawReading& reading);
     void say_what_is_left();
     void feed_rotating(const RawReading& reading);
@@ -209,6 +253,8 @@ private:
     StillnessMonitor live_;
     std::optional<RawReading> latest_;
     Samples measuring_;
+    std::vector<GyroFrame> gyro_frames_;  // the gyroscope step's frames so far
+    double gyro_period_s_ = 0.0;
     Eigen::Vector3d measuring_start_mean_ = Eigen::Vector3d::Zero();
     // The turn seen as if each body axis were the one up: the face's own is the step's turn
     // (turn()); an other axis that stays level while the two others circle is the face really up.

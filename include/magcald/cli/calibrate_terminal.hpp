@@ -13,9 +13,9 @@
 
 namespace magcald::cli {
 
-enum class Input { Take, Redo, Back, Quit, Finish, Yes, No, Interrupt };
+enum class Input { Take, Redo, Back, Quit, Finish, Skip, Yes, No, Interrupt };
 
-// Enter -> Take, r -> Redo, b -> Back, q -> Quit, f -> Finish, y -> Yes, n -> No,
+// Enter -> Take, r -> Redo, b -> Back, q -> Quit, f -> Finish, s -> Skip, y -> Yes, n -> No,
 // Ctrl-C -> Interrupt.
 std::optional<Input> input_from_byte(char byte);
 
