@@ -120,11 +120,16 @@ public:
     explicit SimPoseFollower(sim::SimTarget& sim) : controller_(sim) {}
 
     // Poses the brick for the step once, presses Enter when it is still (or at once for a turn)
-    // and starts the turn; in the free rotation, a new random orientation every few readings.
+    // and starts the turn; in the free rotation, a new random orientation every few readings;
+    // for the gyroscope's step, Enter once the board lies still where it is.
     void act(Procedure& procedure) {
         if (procedure.phase() == Phase::Rotating) return tumble();
         if (procedure.phase() != Phase::Waiting) return;
         if (procedure.step().free_rotation) return procedure.press(Key::Take);
+        if (procedure.step().gyro_still) {  // left where it lies, as still as the simulator holds it
+            if (procedure.live_still()) procedure.press(Key::Take);
+            return;
+        }
         const Step& step = procedure.step();
         const auto key = std::make_pair(procedure.step_index(), step.position);
         if (posed_ != key) {
@@ -178,6 +183,7 @@ struct Session {
     std::optional<ChipModel> chip;  // the chip read directly (the daemon records its own)
     std::shared_ptr<sim::SimBoard> sim;  // the simulated board, when the source is a direct "sim"
     std::optional<AccelModel> accel;     // the accelerometer read with it, when one answered
+    std::optional<AccelModel> gyro;      // the inertial chip whose gyroscope's bias is measured
 };
 
 service::DaemonConfig load_daemon_config(const CalibrateOptions& options) {
@@ -218,6 +224,9 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
             std::make_unique<DbusSource>(*session.daemon, config.gain_lsb_per_gauss.value_or(default_gain), *chip);
         screen.text(fmt::format("The magcald daemon is running: readings come through its ReadRaw ({}).\n",
                                 session.daemon->bus_description()));
+        if (session.daemon->accel_chip())
+            screen.text("The gyroscope's bias is not measured: the daemon owns the inertial chip, and its filter learns "
+                        "the bias while the body rests (stop the daemon to record it in the calibration).\n");
         return session;
     }
     const std::string path = options.device.value_or(config.device);
@@ -235,7 +244,13 @@ Session open_session(const CalibrateOptions& options, const service::DaemonConfi
     std::optional<chip::AccelSensor> accel = open_accelerometer(device, 75);
     if (accel) session.accel = accel->model();
     auto direct = std::make_unique<DirectSource>(std::move(sensor), io::demo_sleeper(path), std::move(accel));
+    session.gyro = direct->gyroscope_model();
     screen.text(fmt::format("Reading {} directly.\n", direct->description()));
+    if (session.gyro)
+        screen.text(fmt::format("Gyroscope: {}, its bias measured at rest in the first step.\n", accel_name(*session.gyro)));
+    else if (!direct->gyroscope_problem().empty())
+        screen.text(fmt::format("Gyroscope: not measured ({}); the daemon learns its bias at rest.\n",
+                                direct->gyroscope_problem()));
     if (session.accel)
         screen.text(fmt::format("Accelerometer: {}, calibrated {}.\n", accel_name(*session.accel),
                                 options.method == CalibrationMethod::Gravity ? "from the still poses"
@@ -340,6 +355,7 @@ std::optional<Key> key_for(Input input) {
         case Input::Back: return Key::Back;
         case Input::Quit: return Key::Quit;
         case Input::Finish: return Key::Finish;
+        case Input::Skip: return Key::Skip;
         default: return std::nullopt;
     }
 }
@@ -348,7 +364,7 @@ std::optional<Key> key_for(Input input) {
 bool show_notices(Procedure& procedure, Screen& screen) {
     bool prompt_again = false;
     for (const auto& notice : procedure.take_notices()) {
-        const bool problem = notice.kind != Notice::Kind::Taken;
+        const bool problem = notice.kind != Notice::Kind::Taken && notice.kind != Notice::Kind::Skipped;
         screen.text(fmt::format("{}{}\n", problem ? "  ! " : "  ok ", notice.message));
         using Kind = Notice::Kind;
         // The wrong face up too: the picture shows the face that belongs up.
@@ -527,6 +543,7 @@ int run_calibrate(const CalibrateOptions& options) {
     procedure_options.method = options.method;
     procedure_options.samples_per_position = options.samples;
     procedure_options.readings_per_pose = 3 * options.samples;
+    procedure_options.gyro_bias_step = session.gyro.has_value();
     procedure_options.gain_lsb_per_gauss = session.source->gain_lsb_per_gauss();
     // --noise is in counts at the HMC5883L's 1090 LSB/G; the same field noise is more counts
     // at a finer gain (the QMC5883L's 12000).
@@ -562,11 +579,18 @@ int run_calibrate(const CalibrateOptions& options) {
             if (expected) cal->location = expected->position;
             const std::string accel_words =
                 session.accel ? calibrate_accelerometer(procedure.accel_poses(), *session.accel, *cal) : std::string();
+            std::string gyro_words;
+            if (const std::optional<GyroBiasMeasurement> measured = procedure.gyro_bias(); measured && session.gyro) {
+                cal->gyro_bias = GyroBias{.model = *session.gyro, .bias_dps = measured->bias_dps,
+                                          .temperature_c = measured->temperature_c};
+                gyro_words = describe_gyro_bias(*cal->gyro_bias, *measured);
+            }
             verdict = judge_calibration(*cal);
             std::string report = faces_only(options.method) ? "\nAll faces done.\n" : "\nAll steps done.\n";
             report += chosen;
             report += format_report(*cal, *verdict);
             report += accel_words;
+            report += gyro_words;
             screen.text(report);
             if (expected) screen.text(fmt::format("Expected:      {}; the field is scaled to it.\n", describe(*expected)));
         } catch (const FitError& e) {

@@ -78,15 +78,26 @@ std::vector<std::array<std::int16_t, 3>> DaemonClient::read_raw(std::uint32_t co
     return samples;
 }
 
-std::optional<ChipModel> DaemonClient::chip() {
+namespace {
+
+std::string string_property(sd_bus* bus, const char* property) {
     sd_bus_error error = SD_BUS_ERROR_NULL;
     char* text = nullptr;
-    const int r = sd_bus_get_property_string(bus_.get(), kBusName, kObjectPath, kInterface, "Chip", &error, &text);
+    const int r = sd_bus_get_property_string(bus, kBusName, kObjectPath, kInterface, property, &error, &text);
     sd_bus_error_free(&error);
-    if (r < 0) throw Error(fmt::format("reading the magcald daemon's Chip property failed: {}", std::strerror(-r)));
-    const std::string name = text ? text : "";
+    if (r < 0)
+        throw Error(fmt::format("reading the magcald daemon's {} property failed: {}", property, std::strerror(-r)));
+    std::string value = text ? text : "";
     std::free(text);
-    return parse_chip_name(name);
+    return value;
+}
+
+}  // namespace
+
+std::optional<ChipModel> DaemonClient::chip() { return parse_chip_name(string_property(bus_.get(), "Chip")); }
+
+std::optional<AccelModel> DaemonClient::accel_chip() {
+    return parse_accel_name(string_property(bus_.get(), "AccelerometerChip"));
 }
 
 void DaemonClient::set_calibration(const Calibration& cal) {

@@ -299,4 +299,12 @@ std::string calibrate_accelerometer(std::span<const AccelPose> poses, AccelModel
     }
 }
 
+std::string describe_gyro_bias(const GyroBias& bias, const GyroBiasMeasurement& measured) {
+    const Eigen::Vector3d& b = bias.bias_dps;
+    return fmt::format("Gyroscope bias {:.3f} {:.3f} {:.3f} deg/s at {:.1f} C ({}'s own axes; held still {:.1f} s, "
+                       "spread {:.3f} deg/s): the daemon's attitude filter starts from it.\n",
+                       b.x(), b.y(), b.z(), bias.temperature_c, accel_name(bias.model), measured.seconds,
+                       measured.spread_dps.maxCoeff());
+}
+
 }  // namespace magcald::cli

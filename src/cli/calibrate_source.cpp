@@ -1,6 +1,8 @@
 #include "magcald/cli/calibrate_source.hpp"
 
+#include "magcald/chip/imu.hpp"
 #include "magcald/cli/calibrate_dbus.hpp"
+#include "magcald/core/error.hpp"
 #include "magcald/core/samples.hpp"
 
 #include <fmt/core.h>
@@ -50,7 +52,22 @@ std::optional<chip::AccelSensor> configured(std::optional<chip::AccelSensor> acc
 
 DirectSource::DirectSource(chip::Sensor sensor, chip::Magnetometer::Sleeper sleeper,
                            std::optional<chip::AccelSensor> accel)
-    : sensor_(configured(std::move(sensor))), sleeper_(std::move(sleeper)), accel_(configured(std::move(accel))) {}
+    : sensor_(configured(std::move(sensor))), sleeper_(std::move(sleeper)), accel_(configured(std::move(accel))) {
+    if (!accel_ || accel_->imu() == nullptr) return;
+    // The daemon's defaults (+-500 deg/s, 100 Hz): the bias measured is the one it will see. The
+    // accelerometer shares the rate, and keeps its range.
+    try {
+        accel_->imu()->configure_gyroscope(chip::GyroSettings{});
+        gyro_ = accel_->imu();
+    } catch (const Error& e) {
+        gyro_problem_ = e.what();
+    }
+}
+
+std::optional<AccelModel> DirectSource::gyroscope_model() const {
+    if (gyro_ == nullptr) return std::nullopt;
+    return accel_->model();
+}
 
 RawReading DirectSource::next() {
     const chip::Measurement reading = sensor_.chip().read(sleeper_);
@@ -62,6 +79,14 @@ RawReading DirectSource::next() {
             last_accel_ = a->saturated ? std::nullopt : std::optional<Eigen::Vector3d>(a->g);
         }
         raw.accel_g = last_accel_;
+    }
+    if (gyro_ != nullptr) {
+        // Every frame since the reading before (a FIFO that overflowed is emptied and starts
+        // again: a gap, no wrong frame).
+        const chip::FifoBatch batch = gyro_->collect_fifo();
+        raw.gyro_period_s = batch.sample_period_s;
+        raw.gyro.reserve(batch.count);
+        for (const chip::ImuFrame& frame : batch.view()) raw.gyro.push_back({frame.gyro_dps, frame.temperature_c});
     }
     return raw;
 }

@@ -1033,7 +1033,7 @@ TEST_F(CliTest, CalibrateWithoutABrickOnAGy87GivesTheTiltedHeadingInTheAccelerom
     std::string said = result.out;
     std::replace(said.begin(), said.end(), '\n', ' ');
     EXPECT_NE(said.find("Accelerometer: MPU6050, calibrated from the still poses."), std::string::npos) << said;
-    EXPECT_NE(said.find("Step 13 of 13: still pose 12"), std::string::npos) << said;
+    EXPECT_NE(said.find("Step 14 of 14: still pose 12"), std::string::npos) << said << " (step 1: the gyroscope's)";
     EXPECT_NE(said.find("Every side and enough corners are seen."), std::string::npos) << said;
     EXPECT_NE(said.find("Method gravity"), std::string::npos) << said;
     const Calibration cal = io::load_calibration(path("cal.conf"));
@@ -1088,6 +1088,55 @@ TEST_F(CliTest, CalibrateWithoutABrickOnAGy87GivesTheTiltedHeadingInTheAccelerom
     EXPECT_TRUE(again.matrix.isApprox(cal.matrix, 1e-9));
     ASSERT_TRUE(again.accel.has_value());
     EXPECT_TRUE(again.accel->matrix.isApprox(cal.accel->matrix, 1e-9));
+}
+
+// The GY-87's MPU6050 has a gyroscope: the first step holds the board still and averages its
+// FIFO's frames; the file records their mean, which is the simulated chip's true bias at the
+// temperature recorded (its zero-rate output at 25 C plus its drift), in the chip's own axes.
+TEST_F(CliTest, CalibrateOnAGy87RecordsTheGyroscopesBiasAndItsTemperature) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim:gy87", "--method", "six-face", "--samples",
+                                     "40", "--output", path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=3", "MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(120));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    std::string said = result.out;
+    std::replace(said.begin(), said.end(), '\n', ' ');
+    EXPECT_NE(said.find("Gyroscope: MPU6050, its bias measured at rest in the first step."), std::string::npos) << said;
+    EXPECT_NE(said.find("Step 1 of 7: hold still (the gyroscope)"), std::string::npos) << said;
+    EXPECT_NE(said.find("Step 7 of 7: face -Y up"), std::string::npos) << said;
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    ASSERT_TRUE(cal.gyro_bias.has_value()) << io::read_file(path("cal.conf"));
+    EXPECT_EQ(cal.gyro_bias->model, AccelModel::Mpu6050);
+    ASSERT_TRUE(cal.accel.has_value()) << "the accelerometer's faces as before";
+    // The chip warms from 25 C (SimMpu6050's default): a few seconds in, barely.
+    EXPECT_GT(cal.gyro_bias->temperature_c, 24.9);
+    EXPECT_LT(cal.gyro_bias->temperature_c, 26.0);
+    const sim::GyroErrors truth = io::demo_accel_sensor(3).gyro_errors();
+    const Eigen::Vector3d expected =
+        truth.bias_dps + truth.bias_tempco_dps_per_c * (cal.gyro_bias->temperature_c - sim::kGyroBiasReferenceC);
+    EXPECT_GT(expected.cwiseAbs().maxCoeff(), 0.3) << "a bias worth measuring";
+    // 300 frames of 0.04 deg/s noise (0.005 deg/s/sqrt(Hz) at the 42 Hz low-pass) and the
+    // register's 1/65.5 deg/s steps: the mean is good to a few thousandths.
+    EXPECT_LT((cal.gyro_bias->bias_dps - expected).cwiseAbs().maxCoeff(), 0.02)
+        << cal.gyro_bias->bias_dps.transpose() << " against " << expected.transpose();
+    const std::string words = fmt::format("Gyroscope bias {:.3f} {:.3f} {:.3f} deg/s at {:.1f} C",
+                                          cal.gyro_bias->bias_dps.x(), cal.gyro_bias->bias_dps.y(),
+                                          cal.gyro_bias->bias_dps.z(), cal.gyro_bias->temperature_c);
+    EXPECT_NE(said.find(words), std::string::npos) << words << " in " << said;
+}
+
+// The GY-85's ADXL345 has no gyroscope: no step for it, and no bias in the file.
+TEST_F(CliTest, CalibrateOnAGy85WritesNoGyroscopeBias) {
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim:gy85", "--method", "six-face", "--samples",
+                                     "40", "--output", path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
+                                    {"MAGCALD_SIM_SEED=3", "MAGCALD_SIM_SPEED=10"}, std::chrono::seconds(120));
+    ASSERT_EQ(result.exit_code, 0) << result.out << result.err;
+    EXPECT_NE(result.out.find("Accelerometer: ADXL345"), std::string::npos) << result.out;
+    EXPECT_EQ(result.out.find("Gyroscope"), std::string::npos) << result.out;
+    EXPECT_NE(result.out.find("Step 1 of 6: face +Z up"), std::string::npos) << result.out;
+    const Calibration cal = io::load_calibration(path("cal.conf"));
+    EXPECT_FALSE(cal.gyro_bias.has_value());
+    EXPECT_TRUE(cal.accel.has_value());
+    EXPECT_EQ(io::read_file(path("cal.conf")).find("GyroBias="), std::string::npos);
 }
 
 // No accelerometer on the board: --method gravity says what it needs before asking anything.

@@ -98,5 +98,21 @@ TEST(DbusCalibrate, AHybridRunThroughTheDaemonIsAppliedAtOnce) {
     EXPECT_LE(rms, 0.5);
 }
 
+// On a GY-87 the daemon owns the MPU6050 as well: calibrate cannot read its gyroscope, says so,
+// and goes on with the magnetometer's steps (no gyroscope step).
+TEST(DbusCalibrate, ThroughTheDaemonTheGyroscopesBiasIsNotMeasuredAndSaid) {
+    DaemonOptions options = sim_options("[Sensor]\nSampleRate=50\n", {"heading 0"});
+    options.device = "sim:gy87";
+    DaemonFixture f(options);
+    ASSERT_TRUE(eventually([&] { return f.client().get_string("AccelerometerChip") == "MPU6050"; }, 10s));
+    test::PtySession pty({"calibrate", "--method", "six-face", "--bus", f.address(), "--samples", "60"},
+                         {"TERM=dumb"});
+    ASSERT_TRUE(pty.wait_for("The gyroscope's bias is not measured: the daemon owns the inertial chip"))
+        << test::screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 6: face +Z up")) << test::screen_text(pty.output());
+    pty.send("q");
+    EXPECT_EQ(pty.wait_exit(), 2) << test::screen_text(pty.output());
+}
+
 }  // namespace
 }  // namespace magcald::testing

@@ -31,6 +31,9 @@ public:
     void set_calibration(const Calibration& cal);
     // The Chip property: the chip the daemon found (nullopt before it found one).
     std::optional<ChipModel> chip();
+    // The AccelerometerChip property: the accelerometer the daemon reads (nullopt: none, or not
+    // found yet).
+    std::optional<AccelModel> accel_chip();
     const std::string& bus_description() const { return bus_description_; }
 
 private:

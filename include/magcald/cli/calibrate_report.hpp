@@ -2,6 +2,7 @@
 // heading, in words a maker understands (pure, no I/O).
 #pragma once
 
+#include "magcald/cli/calibrate_procedure.hpp"
 #include "magcald/core/calibration.hpp"
 
 #include <span>
@@ -50,5 +51,9 @@ std::string format_report(const Calibration& cal, const Verdict& verdict);
 // or more off). A refusal leaves `cal` without an accelerometer part, says why, and leaves the
 // magnetometer's calibration as it is. `calibrate` and `fit` both report through it.
 std::string calibrate_accelerometer(std::span<const AccelPose> poses, AccelModel model, Calibration& cal);
+
+// The gyroscope's bias recorded, for the report: "Gyroscope bias 0.512 -1.234 0.056 deg/s at
+// 25.3 C (...)", with how long it was held still and how little it moved.
+std::string describe_gyro_bias(const GyroBias& bias, const GyroBiasMeasurement& measured);
 
 }  // namespace magcald::cli

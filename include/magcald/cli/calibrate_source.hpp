@@ -34,7 +34,9 @@ public:
     // Configures the chip found (its default gain, as fast as it goes up to 75 Hz, 8x
     // averaging on an HMC5883L): the noise the stillness test expects.
     // `sleeper` waits for the next reading (empty: a real sleep; on a faster simulator, shorter).
-    // With an accelerometer, each reading carries its reading too (one more transaction).
+    // With an accelerometer, each reading carries its reading too (one more transaction); with
+    // one that has a gyroscope (Imu), its FIFO's frames since the reading before as well (two
+    // more), the gyroscope configured at chip::GyroSettings{} (the daemon's defaults).
     explicit DirectSource(chip::Sensor sensor, chip::Magnetometer::Sleeper sleeper = {},
                           std::optional<chip::AccelSensor> accel = std::nullopt);
     RawReading next() override;
@@ -44,12 +46,18 @@ public:
     void recover() override;
 
     std::optional<AccelModel> accel_model() const;
+    // The inertial chip whose gyroscope's frames the readings carry; nullopt without one (no
+    // accelerometer, an ADXL345) or when it could not be configured (gyroscope_problem()).
+    std::optional<AccelModel> gyroscope_model() const;
+    const std::string& gyroscope_problem() const { return gyro_problem_; }
 
 private:
     chip::Sensor sensor_;
     chip::Magnetometer::Sleeper sleeper_;
     std::optional<chip::AccelSensor> accel_;
     std::optional<Eigen::Vector3d> last_accel_;  // the latest reading, for a collect with nothing new
+    chip::Imu* gyro_ = nullptr;  // the accelerometer's gyroscope, once configured
+    std::string gyro_problem_;   // why there is none although the chip has one
 };
 
 // Readings through the daemon's ReadRaw, in small batches.
