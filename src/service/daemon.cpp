@@ -102,6 +102,7 @@ private:
     void load_calibration_file(bool at_startup);
     void apply_calibration(const Calibration& cal);
     void apply_accel_calibration(const Calibration& cal);
+    void seed_gyro_bias(const Calibration& cal);
     void update_tilt_limits();
     void connect_bus();
     bool try_reconnect();
@@ -173,6 +174,9 @@ private:
     std::vector<ImuSample> pending_imu_;  // this tick's frames in the body frame, for the filter (capacity kept)
     double imu_period_s_ = 0.01;
     std::string filter_restart_why_;      // what last re-initialised the filter ("" at start-up)
+    // The calibration's gyroscope bias is in the filter (or was refused, said once): the
+    // accelerometer set up again after a failure keeps what the filter has learnt since.
+    bool gyro_bias_seeded_ = false;
     std::uint64_t last_status_usec_ = 0;
     WmmSource wmm_;
     LocationEstimate location_;
@@ -300,10 +304,36 @@ void Daemon::apply_accel_calibration(const Calibration& cal) {
     compass_.accel_calibration = applied;
     // The monitor's window holds readings through the old calibration: it starts again.
     update_tilt_limits();
+    seed_gyro_bias(cal);
+}
+
+// The gyroscope's bias `calibrate` recorded (the chip's axes) starts the filter, in the body
+// frame the filter is fed (through the accelerometer calibration just applied and the mount);
+// the rest detector refines it from there. Once the accelerometer is known (its family must be
+// the bias's, as for the accelerometer's part); once per calibration applied, not per tick.
+void Daemon::seed_gyro_bias(const Calibration& cal) {
+    if (gyro_bias_seeded_ || !cal.gyro_bias || !state_.accel_chip) return;
+    gyro_bias_seeded_ = true;
+    const GyroBias& stored = *cal.gyro_bias;
+    if (!same_accel_family(stored.model, *state_.accel_chip)) {
+        log(LogLevel::Warning,
+            "the gyroscope bias in {} was measured on an {}, but the accelerometer found is an {}: not used (the "
+            "filter learns the bias at rest)",
+            config_.calibration_path, accel_name(stored.model), accel_name(*state_.accel_chip));
+        return;
+    }
+    const Eigen::Vector3d body = body_angular_rate(stored.bias_dps, compass_);
+    filter_.set_gyro_bias_dps(body);
+    log(LogLevel::Info,
+        "gyroscope bias from the calibration: {:.3f} {:.3f} {:.3f} deg/s ({} axes, measured at {:.1f} C), {:.3f} "
+        "{:.3f} {:.3f} deg/s in the body frame: the attitude filter starts from it",
+        stored.bias_dps.x(), stored.bias_dps.y(), stored.bias_dps.z(), accel_name(stored.model), stored.temperature_c,
+        body.x(), body.y(), body.z());
 }
 
 void Daemon::apply_calibration(const Calibration& cal) {
     compass_.calibration = cal;
+    gyro_bias_seeded_ = false;  // a calibration applied: its gyroscope bias (if any) goes into the filter
     apply_accel_calibration(cal);
     // Identity is the raw field: no calibration, whoever wrote the file saying so.
     const bool calibrated = cal.method != CalibrationMethod::Identity;
