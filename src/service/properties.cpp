@@ -150,8 +150,8 @@ const std::array kProperties{
              "Why FilterState is what it is, in words (no gyroscope, the last FIFO overflow, since when the "
              "accelerometer or the field is ignored); empty while running."},
     Property{"GyroBias", kAnnounced, [](const PublishedState& s) -> PropertyValue { return vector3(s.gyro_bias_dps); },
-             "The gyroscope's bias the filter removes, degrees per second, in the body frame: learnt at rest (every "
-             "still period). NaN without a gyroscope."},
+             "The gyroscope's bias the filter removes, degrees per second, in the body frame: calibrate's stored "
+             "GyroBias to begin with, then learnt at rest (every still period). NaN without a gyroscope."},
     Property{"GyroTemperature", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.gyro_temperature_c; },
              "The inertial chip's temperature, degrees C (its bias drifts with it). NaN without a gyroscope."},
     Property{"FifoOverflows", kAnnounced, [](const PublishedState& s) -> PropertyValue { return s.fifo_overflows; },
