@@ -64,6 +64,15 @@ std::string without_guid(const std::string& address) {
     return out;
 }
 
+// Whether two settings put the sensors' readings into different body frames: the field through
+// the magnetometer's calibration, the specific force and the angular rate through the
+// accelerometer's (body_specific_force, body_angular_rate).
+bool body_frames_differ(const CompassSettings& a, const CompassSettings& b) {
+    return a.calibration.matrix != b.calibration.matrix || a.calibration.offset_ut != b.calibration.offset_ut ||
+           a.accel_calibration.matrix != b.accel_calibration.matrix ||
+           a.accel_calibration.offset_g != b.accel_calibration.offset_g;
+}
+
 // The location's model is evaluated again when the UTC date changes: the timer looks at the
 // next midnight (just after), and at least hourly so that a clock set late (a Raspberry Pi
 // without a real-time clock, until NTP) or turned back is followed soon.
@@ -303,8 +312,13 @@ void Daemon::apply_accel_calibration(const Calibration& cal) {
 }
 
 void Daemon::apply_calibration(const Calibration& cal) {
+    const CompassSettings before = compass_;
     compass_.calibration = cal;
     apply_accel_calibration(cal);
+    // The filter's attitude is in the frames the old calibration defined; at its low gain it
+    // would take tens of seconds to follow the step (the field and the vertical move at once,
+    // often past its rejection angles): it starts again, as after a chip reset.
+    if (fusion_in_use() && body_frames_differ(before, compass_)) restart_filter("the calibration changed");
     // Identity is the raw field: no calibration, whoever wrote the file saying so.
     const bool calibrated = cal.method != CalibrationMethod::Identity;
     state_.calibrated = calibrated;
