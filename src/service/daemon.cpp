@@ -457,6 +457,9 @@ void Daemon::feed_filter(bool with_field) {
     }
     pending_imu_.clear();
     apply_fusion();
+    // StateDetail carries the filter's words (running_detail): this update's, published with
+    // FilterDetail, not the previous sample's (judge_field ran before the frames went in).
+    if (state_.state == SensorState::Running) set_state(SensorState::Running, running_detail());
 }
 
 std::string Daemon::filter_words() const {
