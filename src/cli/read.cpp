@@ -144,6 +144,32 @@ private:
     int saturated_ = 0;
 };
 
+// A batch is at most kMaxFifoFrames (160 ms at 100 Hz): a reading slower than that takes the
+// backlog in several, as the daemon does (AccelSupervisor::collect_fifo), or the FIFO fills
+// and overflows, losing frames, however long it holds. The MPU6050's 1024 bytes are 73 frames:
+// five batches empty it; the bound only keeps a chip that never says "empty" from holding us.
+constexpr int kMaxFifoBatchesPerReading = 8;
+
+// The FIFO's frames into the recording; the newest frame's accelerometer, when there was one.
+std::optional<chip::AccelMeasurement> record_fifo(chip::Imu& imu, Recorder& recorder,
+                                                  const std::array<std::int16_t, 3>& mag) {
+    std::optional<chip::AccelMeasurement> newest_accel;
+    for (int read = 0; read < kMaxFifoBatchesPerReading; ++read) {
+        const chip::FifoBatch batch = imu.collect_fifo();
+        if (batch.emptied())
+            fmt::print(stderr, "the FIFO {}: {} frames lost (read more often: --interval-ms)\n",
+                       batch.overflowed ? "overflowed" : "lost its alignment", batch.frames_lost);
+        if (batch.count > 0) {
+            const chip::ImuFrame& newest = batch.frames[batch.count - 1];
+            newest_accel = chip::AccelMeasurement{.raw = newest.accel_raw, .g = newest.accel_g, .lsb_per_g = 16384,
+                                                  .saturated = newest.accel_saturated};
+        }
+        recorder.add_frames(batch.view(), batch.sample_period_s, mag);
+        if (batch.emptied() || batch.frames_waiting == 0) break;
+    }
+    return newest_accel;
+}
+
 void run_read(const ReadArguments& args) {
     std::optional<Calibration> cal;
     if (!args.calibration.empty()) cal = io::load_calibration(args.calibration);
@@ -188,16 +214,7 @@ void run_read(const ReadArguments& args) {
         last_mag = reading.raw;
         std::optional<chip::AccelMeasurement> accel_reading;
         if (imu) {
-            const chip::FifoBatch batch = imu->collect_fifo();
-            if (batch.emptied())
-                fmt::print(stderr, "the FIFO {}: {} frames lost (read more often: --interval-ms)\n",
-                           batch.overflowed ? "overflowed" : "lost its alignment", batch.frames_lost);
-            if (batch.count > 0) {
-                const chip::ImuFrame& newest = batch.frames[batch.count - 1];
-                accel_reading = chip::AccelMeasurement{.raw = newest.accel_raw, .g = newest.accel_g, .lsb_per_g = 16384,
-                                                       .saturated = newest.accel_saturated};
-            }
-            recorder->add_frames(batch.view(), batch.sample_period_s, last_mag);
+            accel_reading = record_fifo(*imu, *recorder, last_mag);
         } else {
             if (accel) accel_reading = accel->chip().collect();
             if (recorder) recorder->add_reading(last_mag, accel_reading);
