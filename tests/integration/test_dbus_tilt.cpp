@@ -4,10 +4,9 @@
 // the level formula is far off, pitch and roll against the pose, a shake held then dropped, the
 // 80-degree limit, a plain board without one, an accelerometer that goes away, saturation and a
 // calibration made with another accelerometer family. Real daemon, real dbus-daemon.
-#include "dbus_harness.hpp"
+#include "dbus_tilt_support.hpp"
 
 #include "magcald/core/heading.hpp"
-#include "magcald/io/demo_sim.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -22,55 +21,14 @@ namespace {
 using namespace std::chrono_literals;
 using ::testing::HasSubstr;
 
-DaemonOptions tilt_board(const std::string& device, std::string config, std::vector<std::string> control = {}) {
-    DaemonOptions options = sim_options(std::move(config), std::move(control));
-    options.device = device;
-    return options;
-}
-
-// The exact accelerometer calibration of the demo board (seed 1): reading = A M f + offset, so
-// f = (A M)^-1 (reading - offset), in the calibration file's keys.
-std::vector<std::pair<std::string, std::string>> tilt_exact_accel_keys(const std::string& chip) {
-    const sim::AccelErrors errors = io::demo_accel_sensor(1).errors();
-    const Eigen::Matrix3d inverse = (errors.scale * errors.misalignment).inverse();
-    std::string matrix;
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) matrix += fmt::format("{}{}", matrix.empty() ? "" : " ", inverse(r, c));
-    return {{"AccelChip", chip},
-            {"AccelMatrix", matrix},
-            {"AccelOffsetG", fmt::format("{} {} {}", errors.offset_g.x(), errors.offset_g.y(), errors.offset_g.z())}};
-}
-
-void tilt_calibrate_exactly(DaemonFixture& f, const std::string& accel_chip) {
-    const auto exact = exact_demo_calibration(1);
-    std::string message;
-    ASSERT_EQ(f.client().set_calibration(exact.matrix, exact.offset, "six-face", &message,
-                                         tilt_exact_accel_keys(accel_chip)),
-              "")
-        << message;
-}
-
-// The mean of `count` fresh samples' headings (a new timestamp each).
-double tilt_mean_heading(Client& client, std::size_t count) {
-    std::vector<double> headings;
-    std::uint64_t last = 0;
-    eventually(
-        [&] {
-            const auto s = client.get_sample();
-            if (s.timestamp_usec != last && std::isfinite(s.heading)) headings.push_back(s.heading);
-            last = s.timestamp_usec;
-            return headings.size() >= count;
-        },
-        20s);
-    return mean_heading(headings);
-}
-
 struct TiltPose {
     double roll, pitch, yaw;
 };
 
 TEST(DbusTilt, OnAGy87TheTiltCompensatedHeadingIsTheTrueOneWhereTheLevelFormulaIsFarOff) {
-    DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n", {"heading 0"}));
+    // The accelerometer alone: the poses below are jumps, which a gyroscope does not see (the
+    // filter would reject the new vertical and field as a disturbance: test_dbus_fusion.cpp).
+    DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n[Gyroscope]\nEnabled=no\n", {"heading 0"}));
     EXPECT_THAT(f.daemon_log(), HasSubstr("the I2C bypass of the MPU6050 at 0x68 is on"));
     EXPECT_EQ(f.client().get_string("Chip"), "HMC5883L") << "found behind the bypass";
     EXPECT_EQ(f.client().get_string("AccelerometerChip"), "MPU6050");
