@@ -205,19 +205,16 @@ void run_read(const ReadArguments& args) {
             fmt::print(stderr, "recording the gyroscope too: {}\n", imu->describe_gyroscope());
         }
     }
-    std::array<std::int16_t, 3> last_mag{};
-
     print_header(cal.has_value(), accel.has_value());
     for (int i = 0; args.count == 0 || i < args.count; ++i) {
         if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(args.interval_ms));
         const chip::Measurement reading = chip.read();
-        last_mag = reading.raw;
         std::optional<chip::AccelMeasurement> accel_reading;
         if (imu) {
-            accel_reading = record_fifo(*imu, *recorder, last_mag);
+            accel_reading = record_fifo(*imu, *recorder, reading.raw);
         } else {
             if (accel) accel_reading = accel->chip().collect();
-            if (recorder) recorder->add_reading(last_mag, accel_reading);
+            if (recorder) recorder->add_reading(reading.raw, accel_reading);
         }
         print_reading(reading, cal, accel_reading, accel.has_value());
         // One line at a time when piped; a reader that went away ends an endless read.
