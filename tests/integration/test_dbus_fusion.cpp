@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -32,7 +33,6 @@ namespace {
 
 using namespace std::chrono_literals;
 using ::testing::HasSubstr;
-using ::testing::IsEmpty;
 using ::testing::Not;
 
 constexpr double kFusionRadToDeg = 180.0 / std::numbers::pi;
@@ -182,7 +182,9 @@ double fusion_heading_rate(const Client::Sample& first, const Client::Sample& se
 }
 
 // The heading the field itself gives a level body (formula 1.2 on the calibrated field).
-double fusion_level_heading(const Client::Sample& s) { return heading_degrees(s.field.x(), s.field.y()).value_or(NAN); }
+double fusion_level_heading(const Client::Sample& s) {
+    return heading_degrees(s.field.x(), s.field.y()).value_or(std::numeric_limits<double>::quiet_NaN());
+}
 
 TEST(DbusFusion, ATurnToStarboardIsAPositiveRateOfTurnAndTheHeadingFollowsIt) {
     DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n", {"heading 40"}));
