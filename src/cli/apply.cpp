@@ -103,7 +103,11 @@ public:
         ImuSample imu;
         imu.gyro_dps = body_angular_rate(*sample.gyro_dps, settings);
         imu.specific_force_g = body_specific_force(*sample.accel_g, settings);
-        imu.field = field;
+        // A recording repeats the newest magnetometer reading on every FIFO row until the next:
+        // only a changed x, y, z is a new field (the filter holds it in between, as the daemon's
+        // does; a repeated one would be fed as fresh at every row).
+        if (!last_raw_ || sample.raw != *last_raw_) imu.field = field;
+        last_raw_ = sample.raw;
         filter_.update(imu, dt);
         return fmt::format(",{},{},{},{},{}", format_heading(filter_.heading_deg()), format_fixed(filter_.pitch_deg()),
                            format_fixed(filter_.roll_deg()), format_fixed(filter_.rate_of_turn_dps()),
@@ -114,6 +118,7 @@ private:
     AttitudeFilter filter_;
     double period_s_;
     std::optional<double> last_time_;
+    std::optional<Eigen::Vector3d> last_raw_;
 };
 
 void run_apply(const ApplyArguments& args) {

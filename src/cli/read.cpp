@@ -239,7 +239,7 @@ void add_read_command(CLI::App& app) {
     command->add_option("--calibration", args->calibration, "calibration file to correct the readings with");
     command->add_option("--record", args->record,
                         "write the raw readings with their time to this CSV (t, x,y,z, ax,ay,az and, with a "
-                        "gyroscope, every FIFO sample's gx,gy,gz) for `magcald apply` to replay; needs --count");
+                        "gyroscope, every FIFO sample's gx,gy,gz) for `magcald apply` to replay, written when --count readings are done");
     args->gain_option = add_gain_option(*command, args->gain,
                                         "gain to configure, LSB per gauss (default: the calibration's, else the chip's: 1090 HMC5883L, 12000 QMC5883L)");
     command->callback([args] {

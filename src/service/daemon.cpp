@@ -210,6 +210,9 @@ DaemonConfig Daemon::load_config_with_overrides() const {
 
 // The settings that may change while running (everything but the device, address and chip).
 void Daemon::apply_config(const DaemonConfig& config) {
+    // A new mount turns the body frame the filter works in, as a new calibration does.
+    const bool mount_changed = config.mount_matrix() != compass_.mount || config.accel_mount_matrix() != compass_.accel_mount;
+    if (mount_changed && fusion_in_use()) restart_filter("the mount rotation changed");
     config_ = config;
     compass_.mount = config_.mount_matrix();
     compass_.accel_mount = config_.accel_mount_matrix();
