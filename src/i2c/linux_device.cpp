@@ -149,32 +149,35 @@ void LinuxDevice::write_register(std::uint8_t reg, std::uint8_t value) {
     if (result < 0) fail(fmt::format("writing {:#04x} to register {:#04x}", value, reg), -result);
 }
 
+// The words for a transaction are only formatted when it fails: on the per-sample path a
+// format per transaction was an eighth of the daemon's own instructions (bench/gyro_floor.sh).
 void LinuxDevice::read_registers(std::uint8_t first, std::span<std::uint8_t> out) {
-    const std::string transaction = fmt::format("reading {} registers from {:#04x}", out.size(), first);
+    const auto transaction = [&] { return fmt::format("reading {} registers from {:#04x}", out.size(), first); };
     if (out.empty() || out.size() > kMaxBlock)
-        throw BusError(fmt::format("{} on {}: an SMBus block read moves 1..{} bytes", transaction,
+        throw BusError(fmt::format("{} on {}: an SMBus block read moves 1..{} bytes", transaction(),
                                    description(), kMaxBlock),
                        EINVAL);
     const int result =
         i2c_smbus_read_i2c_block_data(fd_.get(), first, static_cast<std::uint8_t>(out.size()), out.data());
-    if (result < 0) fail(transaction, -result);
+    if (result < 0) fail(transaction(), -result);
     if (static_cast<std::size_t>(result) != out.size())
-        throw BusError(fmt::format("{} on {} failed: short read, got {} of {} bytes", transaction,
+        throw BusError(fmt::format("{} on {} failed: short read, got {} of {} bytes", transaction(),
                                    description(), result, out.size()),
                        EIO);
 }
 
 void LinuxDevice::read_stream(std::uint8_t reg, std::span<std::uint8_t> out) {
-    const std::string transaction =
-        fmt::format("reading {} bytes from register {:#04x} in one I2C_RDWR transaction", out.size(), reg);
+    const auto transaction = [&] {
+        return fmt::format("reading {} bytes from register {:#04x} in one I2C_RDWR transaction", out.size(), reg);
+    };
     if (out.empty() || out.size() > kMaxStream)
-        throw BusError(fmt::format("{} on {}: a combined read moves 1..{} bytes", transaction, description(), kMaxStream),
+        throw BusError(fmt::format("{} on {}: a combined read moves 1..{} bytes", transaction(), description(), kMaxStream),
                        EINVAL);
     if (!(functions_ & I2C_FUNC_I2C)) {
         if (out.size() <= kMaxBlock) return read_registers(reg, out);  // one SMBus block read is one transaction too
         throw BusError(fmt::format("{} on {}: the adapter does plain I2C transfers not at all (no I2C_FUNC_I2C, "
                                    "functions {:#x}), only SMBus, whose block reads stop at {} bytes",
-                                   transaction, description(), functions_, kMaxBlock),
+                                   transaction(), description(), functions_, kMaxBlock),
                        EOPNOTSUPP);
     }
     std::uint8_t pointer = reg;
@@ -184,10 +187,13 @@ void LinuxDevice::read_stream(std::uint8_t reg, std::span<std::uint8_t> out) {
     }};
     i2c_rdwr_ioctl_data request{.msgs = messages.data(), .nmsgs = static_cast<std::uint32_t>(messages.size())};
     const int result = ::ioctl(fd_.get(), I2C_RDWR, &request);
-    if (result < 0) fail(transaction, errno);
+    if (result < 0) {
+        const int error_number = errno;  // before the words are formatted (an allocation may touch errno)
+        fail(transaction(), error_number);
+    }
     // The kernel answers with the number of messages it moved; fewer is a transfer cut short.
     if (static_cast<std::size_t>(result) != messages.size())
-        throw BusError(fmt::format("{} on {} failed: the adapter moved {} of its 2 messages", transaction,
+        throw BusError(fmt::format("{} on {} failed: the adapter moved {} of its 2 messages", transaction(),
                                    description(), result),
                        EIO);
 }
