@@ -484,10 +484,12 @@ void Daemon::apply_fusion() {
     if (filter_.state() == FilterState::Initialising || !sample.valid) return;
     // Past the pitch limit body x has too short a horizontal part for a heading, whichever
     // sensor gives the vertical: the tilt path's words (and NaN) stand.
-    if (std::abs(filter_.pitch_deg()) > kMaxTiltCompensatedPitchDeg) return;
+    // (pitch_deg() and roll_deg() each work the angles out from the attitude: read once.)
+    const double pitch_deg = filter_.pitch_deg();
+    if (std::abs(pitch_deg) > kMaxTiltCompensatedPitchDeg) return;
     sample.heading_deg = filter_.heading_deg();
     sample.true_heading_deg = true_heading_degrees(sample.heading_deg, compass_.declination_deg);
-    sample.pitch_deg = filter_.pitch_deg();
+    sample.pitch_deg = pitch_deg;
     sample.roll_deg = filter_.roll_deg();
     sample.tilt_compensated = true;
     heading_problem_.clear();  // the accelerometer's reasons for no heading no longer hold
