@@ -59,3 +59,8 @@ target_link_libraries(magcald_bare_loop_cxx PRIVATE PkgConfig::SYSTEMD)
 # program, not a test).
 add_executable(magcald_fusion_benchmark fusion_benchmark.cpp)
 target_link_libraries(magcald_fusion_benchmark PRIVATE magcald_core magcald_sim magcald_third_party_fusion)
+
+# What the in-process simulator costs the daemon per tick on sim:gy87 (bench/gyro_floor.sh
+# reports the daemon's CPU with and without it; a program, not a test).
+add_executable(magcald_sim_tick_cost sim_tick_cost.cpp)
+target_link_libraries(magcald_sim_tick_cost PRIVATE magcald_service)
