@@ -11,6 +11,7 @@
 // Prints Markdown tables (a program, not a test).
 //
 // Usage: magcald_fusion_benchmark [runs=50] [seconds=90] [seed=1]
+//        magcald_fusion_benchmark --cost [seconds=90] [seed=1]   (the update's cost alone)
 #include "bench_support.hpp"
 #include "magcald/core/attitude_filter.hpp"
 #include "magcald/core/disturbance.hpp"
@@ -195,9 +196,14 @@ public:
         };
         FusionAhrsSetSettings(&ahrs_, &settings);
     }
+    // The library's own work for one sample (what its update costs): the offset, then the AHRS.
+    FusionVector step(const ImuSample& imu) {
+        const FusionVector gyro = FusionBiasUpdate(&bias_, to_fusion(imu.gyro_dps));
+        FusionAhrsUpdate(&ahrs_, gyro, to_fusion(imu.specific_force_g), to_fusion(*imu.field));
+        return gyro;
+    }
     Estimate update(const Frame& frame) override {
-        const FusionVector gyro = FusionBiasUpdate(&bias_, to_fusion(frame.imu.gyro_dps));
-        FusionAhrsUpdate(&ahrs_, gyro, to_fusion(frame.imu.specific_force_g), to_fusion(*frame.imu.field));
+        const FusionVector gyro = step(frame.imu);
         const Eigen::Quaterniond q = to_eigen(FusionAhrsGetQuaternion(&ahrs_));
         const Eigen::Vector3d rate_world = q * Eigen::Vector3d(gyro.axis.x, gyro.axis.y, gyro.axis.z);
         return {heading_of(q), up_of(q), -rate_world.z()};
@@ -343,26 +349,90 @@ std::string cell(double value, int decimals = 2) {
     return text;
 }
 
-// The per-update cost of magcald's filter on this machine, ns (the recording replayed many times).
-double update_cost_ns(const std::vector<Frame>& frames) {
-    AttitudeFilter filter;
-    const int passes = 20;
-    const auto start = std::chrono::steady_clock::now();
-    for (int p = 0; p < passes; ++p)
-        for (const Frame& f : frames) filter.update(f.imu, kDt, false);
-    const auto ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
-    std::printf("<!-- final heading %.3f (keeps the loop) -->\n", filter.heading_deg());
-    return ns / (passes * static_cast<double>(frames.size()));
+// The per-update cost on this machine, ns: the recording replayed kCostPasses times a repeat,
+// kCostRepeats repeats, the median and the spread printed, beside a floor measured in the same
+// run (the same loop handing each sample on, no filter) and x-io Fusion's update
+// (FusionBias then FusionAhrs, as the peer above calls it).
+constexpr int kCostPasses = 10;
+constexpr int kCostRepeats = 11;
+
+// Keeps a value alive to the optimiser (Google Benchmark's DoNotOptimize, GCC/Clang).
+template <typename T>
+void keep(const T& value) {
+    asm volatile("" : : "r,m"(value) : "memory");
+}
+
+struct CostFigures {
+    double median_ns = 0, min_ns = 0, max_ns = 0;
+};
+
+// `update` run over every frame, kCostPasses passes a repeat: ns per update.
+template <typename Update>
+CostFigures cost_ns(const std::vector<Frame>& frames, Update update) {
+    std::vector<double> per_update;
+    for (int r = 0; r < kCostRepeats; ++r) {
+        const auto start = std::chrono::steady_clock::now();
+        for (int p = 0; p < kCostPasses; ++p)
+            for (const Frame& f : frames) update(f.imu);
+        const auto ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
+        per_update.push_back(ns / (kCostPasses * static_cast<double>(frames.size())));
+    }
+    std::sort(per_update.begin(), per_update.end());
+    return {per_update[per_update.size() / 2], per_update.front(), per_update.back()};
+}
+
+std::string cost_cell(const CostFigures& c) {
+    char text[64];
+    (void)std::snprintf(text, sizeof text, "%.1f [%.1f, %.1f]", c.median_ns, c.min_ns, c.max_ns);
+    return text;
+}
+
+// The table of update costs: with the field on every sample (the daemon at SampleRate = the
+// FIFO's rate) and on none (the frames between two magnetometer samples).
+void print_update_costs(const std::vector<Frame>& with_field) {
+    std::vector<Frame> without_field = with_field;
+    for (Frame& f : without_field) f.imu.field.reset();
+    std::printf("### The update's cost (ns a sample, median [min, max] of %d repeats of %d passes over %zu samples)\n\n",
+                kCostRepeats, kCostPasses, with_field.size());
+    std::printf("| loop | field on every sample | no field |\n|---|---|---|\n");
+    const auto floor = [](const ImuSample& s) { keep(s); };
+    std::printf("| floor: the same loop, each sample handed on | %s | %s |\n",
+                cost_cell(cost_ns(with_field, floor)).c_str(), cost_cell(cost_ns(without_field, floor)).c_str());
+    const auto magcald_cost = [](const std::vector<Frame>& frames) {
+        AttitudeFilter filter;
+        const CostFigures c = cost_ns(frames, [&filter](const ImuSample& s) {
+            filter.update(s, kDt, false);
+            keep(filter);
+        });
+        keep(filter.heading_deg());
+        return c;
+    };
+    const CostFigures magcald_with = magcald_cost(with_field);
+    std::printf("| magcald AttitudeFilter::update | %s | %s |\n", cost_cell(magcald_with).c_str(),
+                cost_cell(magcald_cost(without_field)).c_str());
+    const auto fusion_cost = [](const std::vector<Frame>& frames) {
+        FusionPeer peer(true);
+        return cost_ns(frames, [&peer](const ImuSample& s) { keep(peer.step(s)); });
+    };
+    std::printf("| x-io Fusion (FusionBiasUpdate + FusionAhrsUpdate, recommended settings) | %s | - |\n\n",
+                cost_cell(fusion_cost(with_field)).c_str());
+    std::printf("magcald's filter update: %.0f ns a sample on this machine (target < 2000 ns).\n", magcald_with.median_ns);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (argc > 1 && std::string(argv[1]) == "--cost") {
+        const double seconds = argc > 2 ? std::strtod(argv[2], nullptr) : 90.0;
+        const std::uint64_t seed = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 1;
+        print_update_costs(record(sim::ScenarioKind::Boat, seed, std::max(seconds, 1.0)));
+        return 0;
+    }
     const int runs = argc > 1 ? std::atoi(argv[1]) : 50;
     const double seconds = argc > 2 ? std::atof(argv[2]) : 90.0;
     const std::uint64_t seed = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 1;
     if (runs < 1 || seconds < 30.0) {
-        std::fprintf(stderr, "usage: magcald_fusion_benchmark [runs>=1] [seconds>=30] [seed]\n");
+        (void)std::fprintf(stderr, "usage: magcald_fusion_benchmark [runs>=1] [seconds>=30] [seed] | --cost [seconds] [seed]\n");
         return 2;
     }
     const std::vector<Candidate> list = candidates();
@@ -406,7 +476,6 @@ int main(int argc, char** argv) {
         }
         std::printf("\n");
     }
-    const std::vector<Frame> frames = record(sim::ScenarioKind::Boat, seed, seconds);
-    std::printf("magcald's filter update: %.0f ns a sample on this machine (target < 2000 ns).\n", update_cost_ns(frames));
+    print_update_costs(record(sim::ScenarioKind::Boat, seed, seconds));
     return 0;
 }
