@@ -165,6 +165,8 @@ void Procedure::press(Key key) {
 
 void Procedure::feed(const RawReading& reading) {
     latest_ = reading;
+    // The gyroscope's own clock (its FIFO's frames since the start): the recording's time.
+    gyro_clock_s_ += static_cast<double>(reading.gyro.size()) * reading.gyro_period_s;
     if (!reading.saturated) live_.add(reading.counts);
     switch (phase_) {
         case Phase::Settling:
@@ -244,10 +246,28 @@ void Procedure::feed_measuring(const RawReading& reading) {
     finish_step(std::move(measuring_), mean, face_centre);
 }
 
+// The step's sample of a reading: its face and turn, or its pose (the turn's and the free
+// rotation's readings are whole turns: with_time_and_gyro alone).
 Sample Procedure::sample_of(const RawReading& reading) const {
-    if (!step().pose) return {reading.counts, step().face, step().turn_deg(), usable_accel(reading)};
     Sample sample{reading.counts, std::nullopt, std::nullopt, usable_accel(reading)};
-    sample.pose = step().pose;
+    if (step().pose) {
+        sample.pose = step().pose;
+    } else {
+        sample.face = step().face;
+        sample.turn_deg = step().turn_deg();
+    }
+    return with_time_and_gyro(std::move(sample), reading);
+}
+
+// With a gyroscope, a sample carries the recording's time and the mean rate of the frames since
+// the reading before (its integral over the interval is the turn: `apply` replays it).
+Sample Procedure::with_time_and_gyro(Sample sample, const RawReading& reading) const {
+    if (reading.gyro.empty()) return sample;
+    sample.time_s = gyro_clock_s_;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const GyroFrame& frame : reading.gyro) sum += frame.rate_dps;
+    const Eigen::Vector3d mean = sum / static_cast<double>(reading.gyro.size());
+    if (sample.accel_g && mean.allFinite()) sample.gyro_dps = mean;
     return sample;
 }
 
@@ -378,7 +398,7 @@ void Procedure::say_what_is_left() {
 void Procedure::feed_turning(const RawReading& reading) {
     if (reading.saturated) return reject(Notice::Kind::Saturated, "");
     for (auto& view : as_if_up_) view.add(reading.counts);
-    measuring_.push_back({reading.counts, step().face, std::nullopt, usable_accel(reading)});
+    measuring_.push_back(with_time_and_gyro({reading.counts, step().face, std::nullopt, usable_accel(reading)}, reading));
     // Less than a tenth of the way after a few seconds, and no reading has moved: the brick is
     // not being turned (readings that move while the turn does not fill: the wrong face is up,
     // said once that is sure).
@@ -450,7 +470,7 @@ void Procedure::feed_rotating(const RawReading& reading) {
         ++free_saturated_;
         return;
     }
-    free_.push_back({reading.counts, std::nullopt, std::nullopt, usable_accel(reading)});
+    free_.push_back(with_time_and_gyro({reading.counts, std::nullopt, std::nullopt, usable_accel(reading)}, reading));
     map_free_reading(free_.back());
     const std::size_t n = free_.size();
     const auto every = std::max<std::size_t>(25, static_cast<std::size_t>(options_.free_refit_fraction *

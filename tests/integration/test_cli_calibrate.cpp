@@ -984,6 +984,20 @@ TEST_F(CliTest, CalibrateRecordsTheAccelerometerAndFitRemakesItsCalibrationFromT
         ASSERT_TRUE(s.accel_g.has_value());
         EXPECT_NEAR(s.accel_g->norm(), 1.0, 0.2) << "raw g, about 1 g at rest";
     }
+    // The GY-87's gyroscope is recorded too, on the FIFO's clock: the turns on each face show.
+    EXPECT_TRUE(recorded.has_gyro_columns);
+    double fastest_dps = 0.0;
+    for (const Sample& s : recorded.samples) {
+        ASSERT_TRUE(s.time_s.has_value());
+        if (s.gyro_dps) fastest_dps = std::max(fastest_dps, s.gyro_dps->norm());
+    }
+    EXPECT_GT(recorded.samples.back().time_s.value_or(0), 10.0) << "seconds of the gyroscope's clock";
+    EXPECT_GT(fastest_dps, 20.0) << "the brick turned on its faces";
+    const ProcessResult replay =
+        run_magcald({"apply", "--calibration", path("cal.conf"), "--input", path("run.csv"), "--output", path("out.csv")});
+    ASSERT_EQ(replay.exit_code, 0) << replay.err;
+    EXPECT_NE(io::read_file(path("out.csv")).find("fused_heading,fused_pitch,fused_roll,rate_of_turn,filter_state"),
+              std::string::npos);
 
     const ProcessResult fit = run_magcald({"fit", "--method", "six-face", "--accel-chip", "MPU6050", "--input",
                                            path("run.csv"), "--output", path("refit.conf")});

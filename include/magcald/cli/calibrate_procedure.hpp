@@ -217,6 +217,7 @@ private:
     void begin_measuring();
     void feed_measuring(const RawReading& reading);
     Sample sample_of(const RawReading& reading) const;
+    Sample with_time_and_gyro(Sample sample, const RawReading& reading) const;
     int readings_to_measure() const;
     const char* held() const;
     std::vector<Eigen::Vector3d> pose_means() const;  // the accelerometer's mean of each pose taken
@@ -252,6 +253,7 @@ private:
 
     StillnessMonitor live_;
     std::optional<RawReading> latest_;
+    double gyro_clock_s_ = 0.0;  // the gyroscope's frames fed so far, in seconds: a recording's t
     Samples measuring_;
     std::vector<GyroFrame> gyro_frames_;  // the gyroscope step's frames so far
     double gyro_period_s_ = 0.0;
