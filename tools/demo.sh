@@ -32,8 +32,8 @@ bctl() { busctl --address="$address" "$@"; }
 echo "== busctl --address=\$ADDRESS introspect org.magcald.Magnetometer1 /org/magcald/Magnetometer1"
 bctl introspect org.magcald.Magnetometer1 /org/magcald/Magnetometer1 org.magcald.Magnetometer1
 show() {
-    echo "\$ busctl get-property $object Heading Pitch Roll TiltState State"
-    bctl get-property $object Heading Pitch Roll TiltState State
+    echo "\$ busctl get-property $object Heading Pitch Roll TiltState FilterState State"
+    bctl get-property $object Heading Pitch Roll TiltState FilterState State
 }
 echo "== the simulated board lies flat and turns at 6 degrees a second; once a second:"
 for _ in $(seq "$reads"); do
@@ -46,6 +46,12 @@ echo "   magcald calibrate --device sim:gy87 calibrates both chips on the same f
 echo "orient 20 -15 120" >>"$work/control"
 sleep 1.5
 show
+echo "== held still: after 2 s at rest the gyroscope's bias is known, and after its 3 s start-up"
+echo "   the attitude filter (the MPU6050's gyroscope fused in) gives the heading"
+sleep 7
+show
+echo "\$ busctl get-property $object Attitude RateOfTurn FilterDetail"
+bctl get-property $object Attitude RateOfTurn FilterDetail
 echo "\$ busctl call $object GetSample"
 bctl call $object GetSample
 echo "== the daemon's log"

@@ -219,6 +219,7 @@ struct AttitudeFilter::Impl {
     void restart();
     void restart_ramp_keeping_attitude();
     bool starting_up() const;
+    bool bias_known() const;
     Eigen::Vector3d gyro_bias_dps() const;
     std::optional<Eigen::Vector3d> field_for_update(const ImuSample& sample, double dt_s, bool field_disturbed);
     attitude_detail::StepResult step_fusion(const ImuSample& sample, const std::optional<Eigen::Vector3d>& field,
@@ -357,10 +358,17 @@ void AttitudeFilter::Impl::follow_rate_of_turn(const attitude_detail::StepResult
     rate_of_turn_dps += (rate - rate_of_turn_dps) * dt_s / (time_constant + dt_s);
 }
 
+bool AttitudeFilter::Impl::bias_known() const {
+    return bias_seeded || rest_windows > 0 || !settings.track_gyro_bias || settings.rest_window_s == 0.0;
+}
+
 FilterState AttitudeFilter::Impl::state_of(const attitude_detail::StepResult& step, bool field_used,
                                            bool field_disturbed) const {
-    // No field yet: the heading is the gyroscope's integral from an arbitrary start.
-    if (step.starting_up || !field_seen) return FilterState::Initialising;
+    // No field yet: the heading is the gyroscope's integral from an arbitrary start. No bias
+    // yet: every deg/s of it is about 20 deg of heading at gain 0.05 (an MPU6050's is up to
+    // 20 deg/s), so the filter's heading is not one to publish until a rest (or calibrate's
+    // stored bias) has given it.
+    if (step.starting_up || !field_seen || !bias_known()) return FilterState::Initialising;
     // Fusion's own rejection sets magnetometerIgnored only for an update that had a field.
     if (field_disturbed || (field_used && step.magnetometer_ignored)) return FilterState::MagneticallyDisturbed;
     if (step.accelerometer_ignored) return FilterState::Accelerating;
@@ -469,6 +477,7 @@ void AttitudeFilter::set_gyro_bias_dps(const Eigen::Vector3d& bias_dps) {
 long AttitudeFilter::updates() const { return impl_->updates; }
 long AttitudeFilter::skipped_samples() const { return impl_->skipped; }
 long AttitudeFilter::rest_windows() const { return impl_->rest_windows; }
+bool AttitudeFilter::bias_known() const { return impl_->bias_known(); }
 const AttitudeFilterSettings& AttitudeFilter::settings() const { return impl_->settings; }
 
 }  // namespace magcald

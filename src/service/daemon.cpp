@@ -498,6 +498,9 @@ void Daemon::feed_filter(bool with_field) {
 std::string Daemon::filter_words() const {
     switch (filter_.state()) {
         case FilterState::Initialising:
+            if (!filter_.bias_known())
+                return "the attitude filter waits for the board to rest for 2 s: the gyroscope's bias is not known yet "
+                       "(magcald calibrate measures and stores it); the heading is the accelerometer's meanwhile";
             return filter_restart_why_.empty()
                        ? "the attitude filter is settling (start-up): the heading is the accelerometer's meanwhile"
                        : "the attitude filter is settling after " + filter_restart_why_ +

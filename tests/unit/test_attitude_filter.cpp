@@ -200,6 +200,11 @@ TEST_P(AttitudeFilterTest, AConstantStarboardTurnIsAPositiveRateOfTurnAndARising
     scenario.field_every = 4;   // a 25 Hz magnetometer beside the 100 Hz FIFO: the hold carries it
     AttitudeFilter filter(settings());
     run(filter, scenario, 1, samples(5.0));
+    // Turning from the first sample, it never rested: the bias is not known, and the state says so.
+    EXPECT_FALSE(filter.bias_known());
+    EXPECT_EQ(filter.state(), FilterState::Initialising);
+    filter.set_gyro_bias_dps(Eigen::Vector3d::Zero());  // calibrate's stored bias
+    EXPECT_TRUE(filter.bias_known());
     double previous = filter.heading_deg();
     double worst_heading_error = 0.0, worst_rate_error = 0.0;
     run(filter, scenario, samples(5.0), samples(25.0), [&](int k, const AttitudeFilter& f) {

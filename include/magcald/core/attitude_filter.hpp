@@ -44,7 +44,7 @@ struct ImuSample {
 };
 
 // Initialising: the start-up ramp (after construction, restart(), a gyroscope over-range, or
-// the first field arriving), or no field yet. MagneticallyDisturbed: the field is left out
+// the first field arriving), no field yet, or no gyroscope bias yet (bias_known()). MagneticallyDisturbed: the field is left out
 // (the caller's check, or the filter's own magnetic rejection). Accelerating: the accelerometer
 // is left out (acceleration rejection). When both are out, MagneticallyDisturbed is the word:
 // it is the one that leaves the heading to the gyroscope alone.
@@ -162,6 +162,9 @@ public:
     long updates() const;                  // samples used since construction (restart() does not reset it)
     long skipped_samples() const;          // non-finite samples skipped since construction
     long rest_windows() const;             // windows of rest that set the bias (rest_window_s)
+    // The bias is known: a window of rest, a stored one (set_gyro_bias_dps), or no tracking asked
+    // for (FusionBias's own, or none). Until then the state is Initialising.
+    bool bias_known() const;
     const AttitudeFilterSettings& settings() const;
 
 private:
