@@ -90,6 +90,12 @@ class Replay {
 public:
     explicit Replay(const Samples& samples) : period_s_(nominal_period_s(samples)) {}
 
+    // The calibration's stored gyroscope bias (calibrate's), as the daemon seeds its filter:
+    // without it (or a rest in the recording) the filter does not settle.
+    void seed(const std::optional<GyroBias>& bias, const CompassSettings& settings) {
+        if (bias) filter_.set_gyro_bias_dps(body_angular_rate(bias->bias_dps, settings));
+    }
+
     std::string cells(const Eigen::Vector3d& field, const Sample& sample, const CompassSettings& settings) {
         if (!sample.gyro_dps || !sample.accel_g) return ",,,,,";
         double dt = period_s_;
@@ -141,6 +147,7 @@ void run_apply(const ApplyArguments& args) {
                                          "replayed: record with `magcald read --record`",
                                          args.input));
         replay.emplace(csv.samples);
+        replay->seed(cal.gyro_bias, *tilt);
     }
     std::string out = tilt ? "x,y,z,magnitude,heading,pitch,roll,tilt_heading" : "x,y,z,magnitude,heading";
     out += replay ? ",fused_heading,fused_pitch,fused_roll,rate_of_turn,filter_state\n" : "\n";

@@ -500,7 +500,8 @@ std::string Daemon::filter_words() const {
         case FilterState::Initialising:
             if (!filter_.bias_known())
                 return "the attitude filter waits for the board to rest for 2 s: the gyroscope's bias is not known yet "
-                       "(magcald calibrate measures and stores it); the heading is the accelerometer's meanwhile";
+                       "(magcald calibrate measures and stores it); the heading is the accelerometer's meanwhile" +
+                       (filter_restart_why_.empty() ? std::string() : " (it started again after " + filter_restart_why_ + ")");
             return filter_restart_why_.empty()
                        ? "the attitude filter is settling (start-up): the heading is the accelerometer's meanwhile"
                        : "the attitude filter is settling after " + filter_restart_why_ +

@@ -215,7 +215,17 @@ HandTurn record_hand_turn(double rate_dps, double seconds) {
 }
 
 TEST_F(CliRecord, AHandWrittenTurnReplaysWithTheMarineRateOfTurnSignAndTheHeadingFollows) {
-    const std::string cal = write("cal.conf", format_calibration(Calibration{}));
+    // The turn starts with the recording: no rest tells the bias, calibrate's stored one does.
+    Calibration with_bias;
+    with_bias.gyro_bias = GyroBias{.model = AccelModel::Mpu6050, .bias_dps = Eigen::Vector3d::Zero(), .temperature_c = 25.0};
+    const std::string cal = write("cal.conf", format_calibration(with_bias));
+    {
+        const std::string unseeded = write("plain.conf", format_calibration(Calibration{}));
+        const std::string input = write("turn.csv", record_hand_turn(10.0, 5.0).csv);
+        const ProcessResult apply = run_magcald({"apply", "--calibration", unseeded, "--input", input});
+        ASSERT_EQ(apply.exit_code, 0) << apply.err;
+        EXPECT_EQ(record_table(apply.out).back()[12], "initialising") << "never at rest, no stored bias: not settled";
+    }
     for (const double rate : {10.0, -10.0}) {
         const HandTurn turn = record_hand_turn(rate, 5.0);
         const std::string input = write("turn.csv", turn.csv);

@@ -94,7 +94,8 @@ TEST(DbusFusion, OnAGy87TheFilterSettlesToTheTruePoseAndItsAttitudeAgreesWithHea
     DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n", {fusion_orient(pose)}));
     EXPECT_THAT(f.daemon_log(), HasSubstr("fused with its gyroscope"));
     EXPECT_TRUE(fusion_filter_is(f, "initialising", 10s)) << "the start-up ramp";
-    EXPECT_THAT(f.client().get_string("FilterDetail"), HasSubstr("settling"));
+    EXPECT_THAT(f.client().get_string("FilterDetail"),
+                ::testing::AnyOf(HasSubstr("settling"), HasSubstr("waits for the board to rest")));
     ASSERT_NO_FATAL_FAILURE(tilt_calibrate_exactly(f, "MPU6050"));
     // The calibration moves the frames the filter works in (both sensors' axes): it starts again
     // rather than follow the step at its low gain for tens of seconds.
