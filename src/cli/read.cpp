@@ -154,19 +154,14 @@ constexpr int kMaxFifoBatchesPerReading = 8;
 std::optional<chip::AccelMeasurement> record_fifo(chip::Imu& imu, Recorder& recorder,
                                                   const std::array<std::int16_t, 3>& mag) {
     std::optional<chip::AccelMeasurement> newest_accel;
-    for (int read = 0; read < kMaxFifoBatchesPerReading; ++read) {
-        const chip::FifoBatch batch = imu.collect_fifo();
+    chip::drain_fifo(imu, kMaxFifoBatchesPerReading, [&](const chip::FifoBatch& batch) {
         if (batch.emptied())
             fmt::print(stderr, "the FIFO {}: {} frames lost (read more often: --interval-ms)\n",
                        batch.overflowed ? "overflowed" : "lost its alignment", batch.frames_lost);
-        if (batch.count > 0) {
-            const chip::ImuFrame& newest = batch.frames[batch.count - 1];
-            newest_accel = chip::AccelMeasurement{.raw = newest.accel_raw, .g = newest.accel_g, .lsb_per_g = 16384,
-                                                  .saturated = newest.accel_saturated};
-        }
+        // read configures the accelerometer at +-2 g (open_accelerometer): 16384 LSB/g.
+        if (batch.count > 0) newest_accel = chip::accel_measurement_of(batch.frames[batch.count - 1], 16384);
         recorder.add_frames(batch.view(), batch.sample_period_s, mag);
-        if (batch.emptied() || batch.frames_waiting == 0) break;
-    }
+    });
     return newest_accel;
 }
 

@@ -122,29 +122,24 @@ AccelEvent AccelSupervisor::collect(std::uint64_t now_usec) {
 // event's reading is the newest frame's accelerometer.
 void AccelSupervisor::collect_fifo(AccelEvent& event) {
     frames_.clear();
-    for (int read = 0; read < kMaxFifoBatchesPerTick; ++read) {
-        const chip::FifoBatch batch = sensor_->imu()->collect_fifo();
+    chip::drain_fifo(*sensor_->imu(), kMaxFifoBatchesPerTick, [&](const chip::FifoBatch& batch) {
         event.sample_period_s = batch.sample_period_s;
         frames_.insert(frames_.end(), batch.view().begin(), batch.view().end());
-        if (batch.emptied()) {
-            ++fifo_overflows_;
-            fifo_frames_lost_ += static_cast<std::uint64_t>(std::max(0, batch.frames_lost));
-            event.fifo_emptied = true;
-            event.fifo_problem = fmt::format("the {} FIFO {}: emptied, at least {} frames lost ({} times so far)",
-                                             accel_name(sensor_->model()),
-                                             batch.overflowed ? "overflowed" : "lost its frame alignment",
-                                             batch.frames_lost, fifo_overflows_);
-            break;
-        }
-        if (batch.frames_waiting == 0) break;
-    }
+        if (!batch.emptied()) return;
+        ++fifo_overflows_;
+        fifo_frames_lost_ += static_cast<std::uint64_t>(std::max(0, batch.frames_lost));
+        event.fifo_emptied = true;
+        event.fifo_problem = fmt::format("the {} FIFO {}: emptied, at least {} frames lost ({} times so far)",
+                                         accel_name(sensor_->model()),
+                                         batch.overflowed ? "overflowed" : "lost its frame alignment",
+                                         batch.frames_lost, fifo_overflows_);
+    });
     if (frames_.empty()) return;
     ++since_check_;
     const chip::ImuFrame& newest = frames_.back();
     temperature_c_ = newest.temperature_c;
     event.kind = AccelEvent::Kind::Reading;
-    event.reading = chip::AccelMeasurement{.raw = newest.accel_raw, .g = newest.accel_g,
-                                           .lsb_per_g = 32768.0 / settings_.range_g, .saturated = newest.accel_saturated};
+    event.reading = chip::accel_measurement_of(newest, 32768.0 / settings_.range_g);
     event.frames = frames_;
 }
 

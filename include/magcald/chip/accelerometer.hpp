@@ -40,6 +40,11 @@ struct AccelMeasurement {
     bool saturated = false;                                // an axis sits on the rail of its range
 };
 
+// A FIFO frame's accelerometer part as a measurement, at the scale its range gives.
+inline AccelMeasurement accel_measurement_of(const ImuFrame& frame, double lsb_per_g) {
+    return {.raw = frame.accel_raw, .g = frame.accel_g, .lsb_per_g = lsb_per_g, .saturated = frame.accel_saturated};
+}
+
 class Accelerometer {
 public:
     virtual ~Accelerometer() = default;

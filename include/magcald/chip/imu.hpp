@@ -85,4 +85,17 @@ public:
     virtual std::string describe_gyroscope() const = 0;
 };
 
+// The frames waiting, in up to `max_batches` collect_fifo() calls while the chip is ahead of the
+// caller (a batch holds at most kMaxFifoFrames): each batch goes to take(batch), oldest first;
+// it stops after a batch that emptied the FIFO or left nothing waiting. Bounded, so a caller
+// never reads for long; the FIFO's overflow is the backstop.
+template <typename Take>
+void drain_fifo(Imu& imu, int max_batches, Take&& take) {
+    for (int read = 0; read < max_batches; ++read) {
+        const FifoBatch batch = imu.collect_fifo();
+        take(batch);
+        if (batch.emptied() || batch.frames_waiting == 0) return;
+    }
+}
+
 }  // namespace magcald::chip
