@@ -66,11 +66,12 @@ std::string without_guid(const std::string& address) {
 
 // Whether two settings put the sensors' readings into different body frames: the field through
 // the magnetometer's calibration, the specific force and the angular rate through the
-// accelerometer's (body_specific_force, body_angular_rate).
+// accelerometer's (body_specific_force, body_angular_rate), all of them through the mounts.
 bool body_frames_differ(const CompassSettings& a, const CompassSettings& b) {
     return a.calibration.matrix != b.calibration.matrix || a.calibration.offset_ut != b.calibration.offset_ut ||
            a.accel_calibration.matrix != b.accel_calibration.matrix ||
-           a.accel_calibration.offset_g != b.accel_calibration.offset_g;
+           a.accel_calibration.offset_g != b.accel_calibration.offset_g || a.mount != b.mount ||
+           a.accel_mount != b.accel_mount;
 }
 
 // The location's model is evaluated again when the UTC date changes: the timer looks at the
@@ -210,12 +211,12 @@ DaemonConfig Daemon::load_config_with_overrides() const {
 
 // The settings that may change while running (everything but the device, address and chip).
 void Daemon::apply_config(const DaemonConfig& config) {
-    // A new mount turns the body frame the filter works in, as a new calibration does.
-    const bool mount_changed = config.mount_matrix() != compass_.mount || config.accel_mount_matrix() != compass_.accel_mount;
-    if (mount_changed && fusion_in_use()) restart_filter("the mount rotation changed");
+    const CompassSettings before = compass_;
     config_ = config;
     compass_.mount = config_.mount_matrix();
     compass_.accel_mount = config_.accel_mount_matrix();
+    // A new mount turns the body frame the filter works in, as a new calibration does.
+    if (fusion_in_use() && body_frames_differ(before, compass_)) restart_filter("the mount rotation changed");
     update_tilt_limits();
     compass_.declination_deg = config_.declination_deg;
     state_.declination_deg = config_.declination_deg;
@@ -442,7 +443,9 @@ void Daemon::compute(const RawSample& raw, std::uint64_t timestamp_usec) {
         heading_problem_ = tilt_.trust() == TiltTrust::Unknown ? "no heading: " + tilt_.detail() : "no heading: " + why;
     else if (tilt_.trust() == TiltTrust::Holding)
         heading_problem_ = "the heading uses a held tilt: " + tilt_.detail();
-    apply_fusion();
+    // Frames waiting for this sample's field: feed_filter applies the filter's view once they
+    // went in (once a tick, not again here).
+    if (pending_imu_.empty()) apply_fusion();
 }
 
 // The gyroscope's frames of this tick, turned into the body frame, wait for the magnetometer's
