@@ -42,12 +42,12 @@ std::string tilt_cells(const Eigen::Vector3d& field, const Sample& sample, const
                        heading ? format_heading(*heading) : std::string{});
 }
 
-// One output row: corrected x, y, z (uT), |corrected|, heading (the level formula; empty where
-// there is none), and with the accelerometer's columns (`tilt`) pitch, roll and tilt_heading.
-std::string corrected_row(const Calibration& cal, const Sample& sample, const CompassSettings* tilt) {
-    const Eigen::Vector3d field = apply_calibration(cal, counts_to_microtesla(sample.raw, cal.gain_lsb_per_gauss));
+// A row's cells, the line end left to the caller: the calibrated field `field` x, y, z (uT),
+// |field|, heading (the level formula; empty where there is none), and with the accelerometer's
+// columns (`tilt`) pitch, roll and tilt_heading.
+std::string corrected_cells(const Eigen::Vector3d& field, const Sample& sample, const CompassSettings* tilt) {
     const std::optional<double> heading = heading_degrees(field.x(), field.y());
-    return fmt::format("{},{},{},{},{}{}\n", format_fixed(field.x()), format_fixed(field.y()),
+    return fmt::format("{},{},{},{},{}{}", format_fixed(field.x()), format_fixed(field.y()),
                        format_fixed(field.z()), format_fixed(field.norm()),
                        heading ? format_heading(*heading) : std::string{},
                        tilt ? tilt_cells(field, sample, *tilt) : std::string{});
@@ -152,14 +152,10 @@ void run_apply(const ApplyArguments& args) {
     std::string out = tilt ? "x,y,z,magnitude,heading,pitch,roll,tilt_heading" : "x,y,z,magnitude,heading";
     out += replay ? ",fused_heading,fused_pitch,fused_roll,rate_of_turn,filter_state\n" : "\n";
     for (const Sample& sample : csv.samples) {
-        std::string row = corrected_row(cal, sample, tilt ? &*tilt : nullptr);
-        if (replay) {
-            row.pop_back();  // the newline
-            const Eigen::Vector3d field =
-                apply_calibration(cal, counts_to_microtesla(sample.raw, cal.gain_lsb_per_gauss));
-            row += replay->cells(field, sample, *tilt) + "\n";
-        }
-        out += row;
+        const Eigen::Vector3d field = apply_calibration(cal, counts_to_microtesla(sample.raw, cal.gain_lsb_per_gauss));
+        out += corrected_cells(field, sample, tilt ? &*tilt : nullptr);
+        if (replay) out += replay->cells(field, sample, *tilt);
+        out += '\n';
     }
     write_output(args.output.empty() ? "-" : args.output, out);
 }
