@@ -115,10 +115,43 @@ struct StepResult {
 // Named, not anonymous: AttitudeFilter::Impl holds one.
 namespace attitude_rest {
 
+// A direction's trend over a window: the least-squares line through its unit vectors against
+// the sample index, from running sums; its slope times the window is the turn. Every sample
+// counts, not just the ends: a magnetometer at 8 Hz leaves one or two readings in a window's
+// first tenth, and at the HMC5883L's 2 mG (0.2 deg of direction a reading) two such ends
+// differed by more than rest_field_turn_deg in half the windows of a board lying still, and
+// hid a 1 deg/s turn in 1.5 % of them (the unit test's 2000 windows; the line: 31 % and 0.1 %).
+class DirectionTrend {
+public:
+    void add(double index, const Eigen::Vector3d& direction) {
+        const Eigen::Vector3d u = direction.normalized();
+        if (!u.allFinite()) return;
+        ++n_;
+        index_sum_ += index;
+        index_squares_ += index * index;
+        sum_ += u;
+        index_weighted_ += index * u;
+    }
+    // Three points at least: a slope from two readings is all noise.
+    bool known() const { return n_ >= 3 && index_spread() > 0.0; }
+    // Degrees over `samples` indices (the window's length).
+    double turn_deg(double samples) const { return slope().norm() * samples * kRadToDeg; }
+
+private:
+    double index_spread() const { return index_squares_ - index_sum_ * index_sum_ / n_; }
+    Eigen::Vector3d index_covariance() const { return index_weighted_ - index_sum_ * sum_ / n_; }
+    Eigen::Vector3d slope() const { return index_covariance() / index_spread(); }
+
+    int n_ = 0;
+    double index_sum_ = 0.0;
+    double index_squares_ = 0.0;
+    Eigen::Vector3d sum_ = Eigen::Vector3d::Zero();
+    Eigen::Vector3d index_weighted_ = Eigen::Vector3d::Zero();
+};
+
 // The rest detector's window (AttitudeFilterSettings::rest_window_s): sums for the mean and
-// spread of the gyroscope and the accelerometer, and the directions of gravity and of the field
-// at the window's two ends (means of its first and last tenths, so their noise does not look
-// like a turn). The two directions together see a turn about any axis: the field one about the
+// spread of the gyroscope and the accelerometer, and the trends of gravity's and the field's
+// directions. The two directions together see a turn about any axis: the field one about the
 // vertical, gravity one about the field.
 class RestWindow {
 public:
@@ -130,42 +163,37 @@ public:
         gyro_squares_ += gyro.cwiseProduct(gyro);
         force_sum_ += force;
         force_squares_ += force.squaredNorm();
-        const int tenth = std::max(1, window_samples / 10);
-        const bool first = count_ < tenth, last = count_ >= window_samples - tenth;
-        if (first) first_force_ += force.normalized();
-        if (last) last_force_ += force.normalized();
-        if (field && first) first_field_ += field->normalized();
-        if (field && last) last_field_ += field->normalized();
+        gravity_.add(count_, force);
+        if (field) field_.add(count_, *field);
         if (++count_ < window_samples) return std::nullopt;
         const double n = count_;
         const Eigen::Vector3d mean = gyro_sum_ / n;
         const double gyro_spread = (gyro_squares_ / n - mean.cwiseProduct(mean)).cwiseMax(0.0).cwiseSqrt().maxCoeff();
         const double force_spread = std::sqrt(std::max(0.0, force_squares_ / n - (force_sum_ / n).squaredNorm()));
-        const bool field_known = first_field_.norm() > 0.0 && last_field_.norm() > 0.0;
-        const double turn = std::max(angle_deg(first_field_, last_field_), angle_deg(first_force_, last_force_));
+        const bool turned = turned_past(gravity_, n, s) || turned_past(field_, n, s);
+        const bool field_known = field_.known();
         *this = RestWindow{};
         // Written so that a NaN (a finite rate past the sums' range) is never rest either.
         if (!(gyro_spread <= s.rest_gyro_spread_dps) || !(force_spread <= s.rest_accel_spread_g)) return std::nullopt;
         if (!mean.allFinite() || mean.cwiseAbs().maxCoeff() > s.gyro_range_dps) return std::nullopt;
         // Without a field nothing tells a steady slow turn about the vertical from a bias: not rest.
-        if (!field_known || turn > s.rest_field_turn_deg) return std::nullopt;
+        if (!field_known || turned) return std::nullopt;
         return mean;
     }
     void reset() { *this = RestWindow{}; }
 
 private:
-    static double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-        return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
+    // Written so that a NaN turns.
+    static bool turned_past(const DirectionTrend& trend, double samples, const AttitudeFilterSettings& s) {
+        return trend.known() && !(trend.turn_deg(samples) <= s.rest_field_turn_deg);
     }
 
     Eigen::Vector3d gyro_sum_ = Eigen::Vector3d::Zero();
     Eigen::Vector3d gyro_squares_ = Eigen::Vector3d::Zero();
     Eigen::Vector3d force_sum_ = Eigen::Vector3d::Zero();
     double force_squares_ = 0.0;
-    Eigen::Vector3d first_field_ = Eigen::Vector3d::Zero();
-    Eigen::Vector3d last_field_ = Eigen::Vector3d::Zero();
-    Eigen::Vector3d first_force_ = Eigen::Vector3d::Zero();
-    Eigen::Vector3d last_force_ = Eigen::Vector3d::Zero();
+    DirectionTrend gravity_;
+    DirectionTrend field_;
     int count_ = 0;
 };
 

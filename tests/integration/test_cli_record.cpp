@@ -141,11 +141,13 @@ TEST_F(CliRecord, RecordWithoutAnEndIsRefusedAndWritesNothing) {
 TEST_F(CliRecord, ApplyReplaysARecordingOfAStillBoardToItsTruePose) {
     const double roll = 10, pitch = -20, yaw = 130;
     const std::string recording = path("rec.csv");
-    // 70 reads 50 ms apart on a clock twice as fast: about 8 s of frames in 4 s, a magnetometer
-    // reading every 12 or so frames (as at the default --interval-ms 100 in real time): the
-    // filter's ramp (3 s), the rest detector's bias (a 2 s window) and the ramp run again.
+    // 140 reads 25 ms apart on a clock twice as fast: about 8 s of frames in 4 s, a magnetometer
+    // reading every 6 or so frames (as at --interval-ms 50 in real time): the filter's ramp
+    // (3 s), the rest detector's bias (a 2 s window) and the ramp run again. The rest detector
+    // finds about 90 % of the windows at this rate (69 % with the reading every 12 frames, when
+    // a loaded machine missed all four in one CI run).
     const ProcessResult read = run_magcald(
-        {"read", "--device", "sim:gy87", "--record", recording, "--count", "70", "--interval-ms", "50"},
+        {"read", "--device", "sim:gy87", "--record", recording, "--count", "140", "--interval-ms", "25"},
         gy87_env(fmt::format("orient {} {} {}\n", roll, pitch, yaw), 2));
     ASSERT_EQ(read.exit_code, 0) << read.err;
     const std::size_t recorded = record_table(io::read_file(recording, io::kMaxSampleCsvBytes)).size() - 1;

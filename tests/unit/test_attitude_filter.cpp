@@ -14,6 +14,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <random>
 
 using namespace magcald;
 
@@ -296,6 +297,54 @@ TEST_P(AttitudeFilterTest, ASlowTurnAboutTheFieldIsNotTakenForABiasEither) {
     AttitudeFilter filter(settings());
     run(filter, scenario, 1, samples(20.0));
     EXPECT_EQ(filter.rest_windows(), 0);
+}
+
+// The sensors' own noise: the HMC5883L's 2 mG a reading (0.2 deg of the field's direction) with
+// a field every 12th sample, as the magnetometer at 8 Hz beside a 100 Hz FIFO gives, and the
+// MPU6050's 0.05 deg/s and 3.3 mg. A board lying still finds rest within a few windows, and a
+// slow turn under the same noise is still not taken for it.
+ImuSample noisy(const ImuSample& clean, std::mt19937& rng) {
+    std::normal_distribution<double> unit;
+    const auto noise = [&](double sigma) -> Eigen::Vector3d {
+        Eigen::Vector3d v;
+        for (int i = 0; i < 3; ++i) v[i] = sigma * unit(rng);   // in order: the same draws on every compiler
+        return v;
+    };
+    ImuSample s = clean;
+    s.gyro_dps += noise(0.05);
+    s.specific_force_g += noise(0.0033);
+    if (s.field) *s.field += noise(50.0 * 0.002 / 0.5);
+    return s;
+}
+
+TEST_P(AttitudeFilterTest, ANoisyBoardLyingStillFindsRestAndASlowTurnUnderTheSameNoiseDoesNot) {
+    Scenario still;
+    still.body_to_world = [](double) { return pose(130.0, -20.0, 10.0); };
+    still.gyro_bias_dps = {1.5, -0.7, 2.0};
+    still.field_every = 12;
+    Scenario turning = still;   // 1 deg/s about the vertical: the field turns 0.85 deg a window
+    turning.body_to_world = [](double t) { return pose(130.0 + 1.0 * t, -20.0, 10.0); };
+    long rest = 0, windows = 0, turns_taken = 0;
+    for (unsigned seed = 1; seed <= 20; ++seed) {
+        std::mt19937 rng(seed);
+        AttitudeFilter filter(settings()), turned(settings());
+        double first_rest_s = -1.0;
+        for (int k = 1; k <= samples(40.0); ++k) {
+            filter.update(noisy(still.sample(k), rng), kDt);
+            turned.update(noisy(turning.sample(k), rng), kDt);
+            if (first_rest_s < 0.0 && filter.rest_windows() > 0) first_rest_s = k * kDt;
+        }
+        rest += filter.rest_windows();
+        windows += 20;
+        EXPECT_GT(first_rest_s, 0.0) << "seed " << seed;
+        EXPECT_LE(first_rest_s, 8.0) << "seed " << seed << ": four windows";
+        EXPECT_LT((filter.gyro_bias_dps() - still.gyro_bias_dps).norm(), 0.03) << filter.gyro_bias_dps().transpose();
+        turns_taken += turned.rest_windows();
+    }
+    // The tenths at either end of a window passed half the still windows and 1.5 % of the
+    // turning ones (6 of these 400); the line through all of them 69 % and 0.1 %.
+    EXPECT_GE(static_cast<double>(rest) / static_cast<double>(windows), 0.6) << rest << " of " << windows;
+    EXPECT_LE(turns_taken, 1) << "of " << windows << " windows of a turn";
 }
 
 // After the first window of rest, a later one moves the bias a share (rest_share) of the way: one

@@ -119,7 +119,7 @@ struct AttitudeFilterSettings {
     double rest_window_s = 2.0;
     double rest_gyro_spread_dps = 0.2;    // a quiet MPU6050 is 0.05 deg/s RMS (fusion.md section 1)
     double rest_accel_spread_g = 0.01;    // 3.3 mg of noise; a bump or a roll is tens of mg
-    double rest_field_turn_deg = 0.3;     // of gravity's and the field's directions, first to last tenth
+    double rest_field_turn_deg = 0.3;     // of gravity's and the field's directions, a line through the window
     // After the first window of rest, each later one moves the bias this share of the way to its
     // mean (the first sets it, unless set_gyro_bias_dps gave one).
     double rest_share = 0.25;
