@@ -218,36 +218,117 @@ int DbusObject::method_read_raw(sd_bus_message* m, void* userdata, sd_bus_error*
 
 int DbusObject::start_read(sd_bus_message* m, sd_bus_error* error) {
     std::uint32_t count = 0;
-    int r = sd_bus_message_read(m, "u", &count);
+    const int r = sd_bus_message_read(m, "u", &count);
     if (r < 0) return r;
-    const double rate = state_.sample_rate_hz;
-    if (const auto refusal = read_raw_count_refusal(count, rate))
+    if (const auto refusal = read_raw_count_refusal(count, state_.sample_rate_hz))
         return sd_bus_error_set(error, SD_BUS_ERROR_INVALID_ARGS, refusal->c_str());
     const char* sender = sd_bus_message_get_sender(m);
     if (!sender) return sd_bus_error_set(error, SD_BUS_ERROR_ACCESS_DENIED, "ReadRaw needs a caller on a bus");
-    // The caller is not identified (a synchronous question to the bus: while it waits, a flood's
-    // messages pile up in our queue), so the bounds are per caller and in total.
-    if (const auto refusal = admission_.refusal(sender))
+    // Past the bounds that need no identity the call costs no question to the bus.
+    if (const auto refusal = admission_.refusal_by_name(sender))
         return sd_bus_error_set(error, SD_BUS_ERROR_LIMITS_EXCEEDED, refusal->c_str());
-    if (!find_caller(sender)) add_caller(sender);
+    if (const auto known = identities_.find(sender); known != identities_.end())
+        return begin_read(m, count, ReadRawCaller{sender, known->second.uid, known->second.writer}, error);
+    return ask_identity(m, count, sender, error);
+}
 
-    const std::uint64_t timeout_usec = read_raw_timeout_usec(count, rate);
+// Who calls: its uid is a question to the bus (GetConnectionUnixUser), asked asynchronously
+// with the call held until the answer (a synchronous question let a flood's calls pile up in
+// our queue while it waited: 7 MB for 100 connections of 128 calls), and its groups a look in
+// the user database. Both are kept per unique name, which is one connection of one user for
+// its whole life and never given again: each connection is asked once. The questions in flight
+// are bounded as the waiting calls are (4 a caller, 64 in all), and so is the cache (when full
+// it starts again).
+int DbusObject::ask_identity(sd_bus_message* m, std::uint32_t count, const std::string& sender,
+                             sd_bus_error* error) {
+    std::uint32_t of_sender = 0;
+    for (const auto& [key, asked] : identifying_) of_sender += asked.sender == sender ? 1 : 0;
+    if (identifying_.size() >= kMaxPendingReadRaw || of_sender >= kMaxPendingReadRawPerCaller)
+        return sd_bus_error_setf(error, SD_BUS_ERROR_LIMITS_EXCEEDED,
+                                 "%zu ReadRaw callers are being identified already (at most %u, %u a caller): "
+                                 "try again shortly",
+                                 identifying_.size(), kMaxPendingReadRaw, kMaxPendingReadRawPerCaller);
+    const std::uint64_t key = next_identifying_++;
+    Identifying& asked = identifying_[key];
+    asked.owner = this;
+    asked.key = key;
+    asked.call = ref_message(m);
+    asked.sender = sender;
+    asked.count = count;
+    sd_bus_slot* slot = nullptr;
+    const int r = sd_bus_call_method_async(bus_, &slot, "org.freedesktop.DBus", "/org/freedesktop/DBus",
+                                           "org.freedesktop.DBus", "GetConnectionUnixUser", on_identified, &asked,
+                                           "s", sender.c_str());
+    if (r < 0) {
+        identifying_.erase(key);
+        return sd_bus_error_setf(error, SD_BUS_ERROR_ACCESS_DENIED, "cannot identify the caller: %s",
+                                 std::strerror(-r));
+    }
+    asked.slot.reset(slot);
+    return 1;  // replied later, from on_identified
+}
+
+int DbusObject::on_identified(sd_bus_message* reply, void* userdata, sd_bus_error*) {
+    return guard_event("identifying a ReadRaw caller", [&] {
+        auto* asked = static_cast<Identifying*>(userdata);
+        DbusObject* self = asked->owner;
+        // Out of the table first (its slot is this callback's, kept alive by sd-bus meanwhile).
+        const MessagePtr call = std::move(asked->call);
+        const std::string sender = asked->sender;
+        const std::uint32_t count = asked->count;
+        self->identifying_.erase(asked->key);
+        sd_bus_error error = SD_BUS_ERROR_NULL;
+        std::uint32_t uid = 0;
+        int r = 0;
+        if (const sd_bus_error* failed = sd_bus_message_get_error(reply))
+            r = sd_bus_error_setf(&error, SD_BUS_ERROR_ACCESS_DENIED, "cannot identify the caller: %s",
+                                  failed->message ? failed->message : failed->name);
+        else if (sd_bus_message_read(reply, "u", &uid) < 0)
+            r = sd_bus_error_set(&error, SD_BUS_ERROR_ACCESS_DENIED, "cannot tell the caller's user id");
+        else
+            r = self->begin_read(call.get(), count, self->remember(sender, static_cast<uid_t>(uid)), &error);
+        if (r < 0) {
+            if (sd_bus_error_is_set(&error))
+                sd_bus_reply_method_error(call.get(), &error);
+            else
+                sd_bus_reply_method_errno(call.get(), r, nullptr);
+        }
+        sd_bus_error_free(&error);
+    });
+}
+
+ReadRawCaller DbusObject::remember(const std::string& sender, uid_t uid) {
+    ReadRawCaller caller{sender, uid, may_write(uid, group_ids_of_user(uid), privileged_gid_)};
+    if (identities_.size() >= kMaxKnownCallers) identities_.clear();
+    identities_.insert_or_assign(sender, Identity{caller.uid, caller.writer});
+    return caller;
+}
+
+// An identified caller's call: admitted (its read waits for the samples) or refused.
+int DbusObject::begin_read(sd_bus_message* m, std::uint32_t count, const ReadRawCaller& caller,
+                           sd_bus_error* error) {
+    if (const auto refusal = admission_.refusal(caller))
+        return sd_bus_error_set(error, SD_BUS_ERROR_LIMITS_EXCEEDED, refusal->c_str());
+    if (!find_caller(caller.name)) add_caller(caller.name);
+
+    const std::uint64_t timeout_usec = read_raw_timeout_usec(count, state_.sample_rate_hz);
     const RawReadQueue::Id id = queue_.start(count);
     PendingRead& read = pending_[id];
     read.owner = this;
     read.id = id;
     read.call = ref_message(m);
-    read.sender = sender;
+    read.sender = caller.name;
     sd_event_source* source = nullptr;
-    r = sd_event_add_time_relative(event_, &source, CLOCK_MONOTONIC, timeout_usec, 10000, on_read_timeout, &read);
+    const int r =
+        sd_event_add_time_relative(event_, &source, CLOCK_MONOTONIC, timeout_usec, 10000, on_read_timeout, &read);
     if (r < 0) {
         queue_.cancel(id);
         pending_.erase(id);
-        if (admission_.pending_of(sender) == 0) callers_.erase(sender);
+        if (admission_.pending_of(caller.name) == 0) callers_.erase(caller.name);
         return r;
     }
     read.timeout.reset(source);
-    admission_.admit(sender);
+    admission_.admit(caller);
     return 1;  // replied later, from on_raw_sample or on_read_timeout
 }
 

@@ -244,6 +244,57 @@ TEST(DbusHardening, HundredsOfReadRawCallersWhoStayDoNotKnockTheDaemonOffTheBus)
     EXPECT_EQ(f.client().get_string("State"), "running");
 }
 
+// Issue #22, finding 2: one ordinary user with 16 connections of 4 calls each held all 64
+// places, and root's ReadRaw (`magcald calibrate` through the daemon) was refused. Now a user
+// holds 16 on all its connections, ordinary users 48 together, and the last 16 are root's and
+// group magcald's.
+TEST(DbusHardening, NoOrdinaryUserCanTakeTheReadRawPlacesOfRoot) {
+    if (::geteuid() != 0) GTEST_FAIL() << "needs root to act as other users (the suite runs as root in CI)";
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=20\n"));
+    const std::string address = f.address();
+    // Each connection sends 4 calls of 10 s (they stay waiting); the line says how many were
+    // refused, and the first refusal's words.
+    const auto holder = [address](int connections) {
+        return [address, connections](std::vector<std::unique_ptr<Client>>& clients,
+                                      std::vector<std::unique_ptr<PendingCalls>>& calls) {
+            for (int c = 0; c < connections; ++c) {
+                clients.push_back(std::make_unique<Client>(address));
+                calls.push_back(std::make_unique<PendingCalls>(*clients.back()));
+                for (int i = 0; i < 4; ++i) calls.back()->read_raw(200);
+                calls.back()->sync();
+            }
+            long refused = 0;
+            for (auto& call : calls) {
+                call->wait_for(4, 200ms);  // the refusals came before sync()'s reply; the others wait
+                refused += call->count(kLimitsExceeded);
+            }
+            std::string message;
+            clients.push_back(std::make_unique<Client>(address));   // a connection with nothing waiting
+            const std::string one_more = clients.back()->read_raw(1, nullptr, &message, 2'000'000);
+            return fmt::format("{} refused; one more: {} {}", refused, one_more, message);
+        };
+    };
+    const std::vector<uid_t> uids = ordinary_users(4);
+    ASSERT_EQ(uids.size(), 4u) << "the base system's users";
+    // The first user tries all 64: it keeps 16.
+    HeldAsUser greedy(uids[0], holder(16));
+    EXPECT_THAT(greedy.result(), HasSubstr("48 refused; one more: org.freedesktop.DBus.Error.LimitsExceeded"));
+    EXPECT_THAT(greedy.result(), HasSubstr(fmt::format("user {} has 16 ReadRaw calls waiting on all its connections",
+                                                       static_cast<unsigned>(uids[0]))));
+    std::vector<std::unique_ptr<HeldAsUser>> others;
+    for (int u = 1; u <= 2; ++u) others.push_back(std::make_unique<HeldAsUser>(uids[u], holder(4)));
+    for (const auto& other : others) EXPECT_THAT(other->result(), HasSubstr("0 refused")) << "16 each";
+    // 48 ordinary calls wait: a fourth user gets none, root still gets its.
+    HeldAsUser late(uids[3], holder(1));
+    EXPECT_THAT(late.result(), HasSubstr("4 refused"));
+    EXPECT_THAT(late.result(), HasSubstr("48 ReadRaw calls of ordinary users are waiting already (at most 48; the "
+                                         "other 16 are kept for root and group magcald)"));
+    std::vector<std::array<std::int16_t, 3>> samples;
+    EXPECT_EQ(f.client().read_raw(3, &samples), "") << "root is served past 48 ordinary callers";
+    EXPECT_EQ(samples.size(), 3u);
+    EXPECT_TRUE(f.daemon().running());
+}
+
 // A caller that left with calls waiting used to hold them until they timed out.
 TEST(DbusHardening, TheCallsOfADepartedCallerAreDroppedAtOnce) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=20\n"));
@@ -263,40 +314,70 @@ TEST(DbusHardening, TheCallsOfADepartedCallerAreDroppedAtOnce) {
         << "the departed callers' calls were dropped long before their 22 s timeout";
 }
 
-// 12,800 waiting ReadRaw(1000) calls took the daemon from 7 MB to 100 MB and stalled sampling.
-TEST(DbusHardening, AFloodOfReadRawCallsNeitherGrowsTheDaemonNorStopsSampling) {
-    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n"));
-    const pid_t daemon = f.daemon().pid();
-    const long rss_before = status_kb(daemon, "VmRSS");
-    const std::uint64_t stamp_before = f.client().get_u64("TimestampUSec");
+// 100 connections with 128 ReadRaw(1000) calls each, flushed at once; returns how many were
+// refused once every refusal came (or 30 s passed).
+long flood_of_read_raw(const std::string& address, long admitted) {
     std::vector<std::unique_ptr<Client>> clients;
     std::vector<std::unique_ptr<PendingCalls>> calls;
     for (int c = 0; c < 100; ++c) {
-        clients.push_back(std::make_unique<Client>(f.address()));
+        clients.push_back(std::make_unique<Client>(address));
         calls.push_back(std::make_unique<PendingCalls>(*clients.back()));
         for (int i = 0; i < 128; ++i) calls.back()->read_raw(1000);
         sd_bus_flush(clients.back()->bus());
     }
-    // Every call past the 64 the daemon holds is refused at once.
     auto refused = [&] {
         long n = 0;
         for (auto& c : calls) n += c->count(kLimitsExceeded);
         return n;
     };
     const auto deadline = std::chrono::steady_clock::now() + 30s;
-    while (refused() < 100 * 128 - 64 && std::chrono::steady_clock::now() < deadline)
+    while (refused() < 100 * 128 - admitted && std::chrono::steady_clock::now() < deadline)
         for (auto& c : calls) c->wait_for(c->replies().size() + 1, 10ms);
-    EXPECT_EQ(refused(), 100 * 128 - 64);
-    EXPECT_TRUE(f.daemon().running());
-    const long rss_after = status_kb(daemon, "VmRSS");
+    return refused();
+}
+
+void expect_rss_bounded(long before_kb, long after_kb) {
 #ifndef MAGCALD_SANITIZED_BUILD  // the daemon under test runs under AddressSanitizer
-    EXPECT_LT(rss_after - rss_before, 4 * 1024) << "kB; before " << rss_before << ", after " << rss_after;
+    EXPECT_LT(after_kb - before_kb, 4 * 1024) << "kB; before " << before_kb << ", after " << after_kb;
 #else
     // Under AddressSanitizer freed memory waits in its quarantine (256 MB) instead of being
     // reused, so RSS measures the sanitizer, not the daemon: the bound is the normal pass's.
-    std::printf("AddressSanitizer build: RSS %ld -> %ld kB not judged (quarantine)\n", rss_before, rss_after);
+    std::printf("AddressSanitizer build: RSS %ld -> %ld kB not judged (quarantine)\n", before_kb, after_kb);
 #endif
+}
+
+// 12,800 waiting ReadRaw(1000) calls took the daemon from 7 MB to 100 MB and stalled sampling.
+TEST(DbusHardening, AFloodOfReadRawCallsNeitherGrowsTheDaemonNorStopsSampling) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n"));
+    const pid_t daemon = f.daemon().pid();
+    const long rss_before = status_kb(daemon, "VmRSS");
+    const std::uint64_t stamp_before = f.client().get_u64("TimestampUSec");
+    // Every call past the 64 the daemon holds is refused at once.
+    EXPECT_EQ(flood_of_read_raw(f.address(), 64), 100 * 128 - 64);
+    EXPECT_TRUE(f.daemon().running());
+    expect_rss_bounded(rss_before, status_kb(daemon, "VmRSS"));
     EXPECT_GT(f.client().get_u64("TimestampUSec"), stamp_before) << "sampling went on";
+}
+
+// The same flood from an ordinary user: each of its connections is identified (a question to
+// the bus), and it may hold 16 calls. Asked synchronously, the question let the flood pile up
+// in the daemon's queue meanwhile (7 MB more); asked asynchronously, it does not.
+TEST(DbusHardening, AnOrdinaryUsersFloodIsIdentifiedWithoutGrowingTheDaemon) {
+    if (::geteuid() != 0) GTEST_FAIL() << "needs root to act as other users (the suite runs as root in CI)";
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n"));
+    const pid_t daemon = f.daemon().pid();
+    const long rss_before = status_kb(daemon, "VmRSS");
+    const std::string address = f.address();
+    const std::vector<uid_t> uids = ordinary_users(1);
+    ASSERT_EQ(uids.size(), 1u);
+    HeldAsUser flood(uids[0], [address](std::vector<std::unique_ptr<Client>>&, std::vector<std::unique_ptr<PendingCalls>>&) {
+        return std::to_string(flood_of_read_raw(address, 16));
+    });
+    EXPECT_EQ(flood.result(), std::to_string(100 * 128 - 16));
+    EXPECT_TRUE(f.daemon().running());
+    expect_rss_bounded(rss_before, status_kb(daemon, "VmRSS"));
+    std::vector<std::array<std::int16_t, 3>> samples;
+    EXPECT_EQ(f.client().read_raw(2, &samples), "") << "root is still served";
 }
 
 // The daemon used to exit when its bus connection dropped (dbus-daemon restarted).

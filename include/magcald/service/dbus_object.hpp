@@ -18,11 +18,12 @@
 
 #include <array>
 #include <cstdint>
-#include <memory>
 #include <map>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace magcald::service {
@@ -102,6 +103,10 @@ private:
     int check_writer(sd_bus_message* m, sd_bus_error* error) const;
     void emit_changes();
     int start_read(sd_bus_message* m, sd_bus_error* error);
+    int ask_identity(sd_bus_message* m, std::uint32_t count, const std::string& sender, sd_bus_error* error);
+    static int on_identified(sd_bus_message* reply, void* userdata, sd_bus_error* error);
+    ReadRawCaller remember(const std::string& sender, uid_t uid);
+    int begin_read(sd_bus_message* m, std::uint32_t count, const ReadRawCaller& caller, sd_bus_error* error);
     Caller* find_caller(const std::string& sender);
     Caller& add_caller(const std::string& sender);
     void finish_read(RawReadQueue::Id id);
@@ -122,6 +127,23 @@ private:
     std::map<RawReadQueue::Id, PendingRead> pending_;
     std::map<std::string, std::unique_ptr<Caller>> callers_;
     ReadRawAdmission admission_;
+    struct Identity {
+        uid_t uid = 0;
+        bool writer = false;
+    };
+    static constexpr std::size_t kMaxKnownCallers = 1024;
+    std::unordered_map<std::string, Identity> identities_;  // by unique name (ask_identity)
+    // A ReadRaw call held while the bus is asked who made it.
+    struct Identifying {
+        DbusObject* owner = nullptr;
+        std::uint64_t key = 0;
+        MessagePtr call;
+        std::string sender;
+        std::uint32_t count = 0;
+        SlotPtr slot;   // the question in flight; dropped with the object, so no answer comes late
+    };
+    std::map<std::uint64_t, Identifying> identifying_;
+    std::uint64_t next_identifying_ = 0;
 };
 
 }  // namespace magcald::service
