@@ -57,6 +57,8 @@ using bench::random_orientation;
 struct Mistakes {
     std::array<double, 6> second_position_error_deg{};  // seed: the half-turn made 180 + this
     std::array<double, 6> tip_deg{};                     // a tip during part of each face's turn
+    double rock_deg = 0.0;     // every reading of a turn tipped at random, up to this, about a random level axis
+    double wobble_deg = 0.0;   // a hand's slow wobble through each turn: this amplitude at 0.5-1.5 Hz
     std::array<Eigen::Vector3d, 6> stray_ut{};           // a world-frame field added while on a face
     std::optional<int> swapped_axis;                     // that axis's two faces recorded under each other's label
 };
@@ -109,21 +111,37 @@ Samples record_turn(const Session& s, std::size_t f, std::mt19937_64& rng) {
     const double tip_direction = uniform(rng, 0.0, 2.0 * std::numbers::pi);
     const Eigen::Vector3d tip_axis(std::cos(tip_direction), std::sin(tip_direction), 0.0);
     const double start = uniform(rng, 0.0, 360.0);
+    const double wobble_hz = uniform(rng, 0.5, 1.5), wobble_phase = uniform(rng, 0.0, 2.0 * std::numbers::pi);
+    const double wobble_direction = uniform(rng, 0.0, 2.0 * std::numbers::pi);
     Samples turn;
     double level_reading = NAN;
     bool wandered = false;
     for (int i = 0; i < kTurnReadings; ++i) {
         const double share = static_cast<double>(i) / kTurnReadings;
         const bool tipped = tip > 0.0 && share >= tip_start && share < tip_start + 0.2;
-        place(on, face, start + 360.0 * share, tipped ? rotation_deg(tip_axis, tip) : Eigen::Quaterniond::Identity());
+        Eigen::Quaterniond tilt = tipped ? rotation_deg(tip_axis, tip) : Eigen::Quaterniond::Identity();
+        if (s.mistakes.rock_deg > 0.0) {
+            const double direction = uniform(rng, 0.0, 2.0 * std::numbers::pi);
+            tilt = rotation_deg({std::cos(direction), std::sin(direction), 0.0}, uniform(rng, 0.0, s.mistakes.rock_deg)) * tilt;
+        }
+        if (s.mistakes.wobble_deg > 0.0) {
+            // 300 readings are about 4 s at 75 Hz
+            const double t = share * 4.0;
+            const double angle = s.mistakes.wobble_deg * std::sin(2.0 * std::numbers::pi * wobble_hz * t + wobble_phase);
+            tilt = rotation_deg({std::cos(wobble_direction), std::sin(wobble_direction), 0.0}, angle) * tilt;
+        }
+        place(on, face, start + 360.0 * share, tilt);
         const double along = on.model.body_field_ut()[axis];
         if (std::isnan(level_reading)) level_reading = along;
         wandered = wandered || std::abs(along - level_reading) > kMaxTurnTiltUt;
         turn.push_back({on.model.sample_counts(), label_of(s, face), std::nullopt});
     }
     if (!wandered) return turn;
+    // The person turns that face again, more carefully: without the tip, with half the rocking.
     Session again = s;
     again.mistakes.tip_deg[f] = 0.0;
+    again.mistakes.rock_deg /= 2.0;
+    again.mistakes.wobble_deg /= 2.0;
     return record_turn(again, f, rng);
 }
 
@@ -176,6 +194,8 @@ std::vector<Scenario> scenarios() {
     const auto tips = [](Mistakes& m, std::mt19937_64& rng) {
         for (double& t : m.tip_deg) t = uniform(rng, 0.0, 15.0);
     };
+    const auto rocking = [](Mistakes& m, std::mt19937_64& rng) { m.rock_deg = uniform(rng, 2.0, 6.0); };
+    const auto wobble = [](Mistakes& m, std::mt19937_64& rng) { m.wobble_deg = uniform(rng, 1.0, 5.0); };
     const auto steel = [](Mistakes& m, std::mt19937_64& rng) {
         const Eigen::Vector3d stray = random_direction(rng) * uniform(rng, 0.02, 0.15) * kFieldUt;
         m.stray_ut[2] = m.stray_ut[3] = stray;  // the +y and -y faces
@@ -196,6 +216,8 @@ std::vector<Scenario> scenarios() {
     for (CalibrationMethod method : {CalibrationMethod::SixFace, CalibrationMethod::Hybrid}) {
         list.push_back({"careful", method, careful});
         list.push_back({"tips up to 15 deg", method, tips});
+        list.push_back({"rocking: every reading tipped up to 2-6 deg", method, rocking});
+        list.push_back({"a hand's wobble of 1-5 deg at 0.5-1.5 Hz", method, wobble});
         list.push_back({"brick near steel for +-y (2-15 %)", method, steel});
         list.push_back({"magnet near one face (2-20 %)", method, magnet});
         list.push_back({kSwapped, method, swapped});

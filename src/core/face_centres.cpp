@@ -40,6 +40,8 @@ struct FaceData {
 struct NoiseTally {
     double sum_sq = 0.0;
     double dof = 0.0;
+    double in_plane_sq = 0.0;    // the whole turns' distances from their ellipses, in the plane
+    double in_plane_dof = 0.0;
     void add_position(const Position& p) {
         const Eigen::Vector3d m = p.mean();
         for (const auto& r : p.readings_ut) sum_sq += (r - m).squaredNorm();
@@ -131,6 +133,8 @@ FaceCentre ellipse_centre(Face face, const FaceData& data, const CentreOptions& 
     c.variance_factor = 2.0 / e.point_count;
     tally.sum_sq += e.point_count * (e.rms_in_plane * e.rms_in_plane + e.rms_out_of_plane * e.rms_out_of_plane);
     tally.dof += 2.0 * e.point_count - 8.0;  // two residual directions, plane (3) + conic (5) unknowns
+    tally.in_plane_sq += e.point_count * e.rms_in_plane * e.rms_in_plane;
+    tally.in_plane_dof += e.point_count - 5.0;
     return c;
 }
 
@@ -140,6 +144,9 @@ void finish_noise(FaceCentres& centres, const NoiseTally& tally, const CentreOpt
     centres.noise_measured = tally.dof > 0.0;
     const double measured = centres.noise_measured ? std::sqrt(tally.sum_sq / tally.dof) : 0.0;
     centres.noise_ut = centres.noise_measured ? std::max(measured, floor_ut) : options.assumed_noise_counts * counts_to_ut;
+    centres.centre_noise_ut = centres.noise_ut;
+    if (tally.in_plane_dof > 0.0)
+        centres.centre_noise_ut = std::max(centres.noise_ut, std::sqrt(tally.in_plane_sq / tally.in_plane_dof));
     for (const auto& f : centres.faces) centres.samples_used += f.samples_used;
 }
 

@@ -149,7 +149,7 @@ Calibration finish(CalibrationMethod method, const Eigen::Matrix3d& c, const Eig
     cal.quality.vertical_field_ut = vertical_field(d);
     cal.quality.noise_ut = centres.noise_ut;
     cal.quality.sample_count = centres.samples_used;
-    cal.quality.expected_heading_error_deg = face_rows_heading_error_deg(cal, samples, centres.noise_ut);
+    cal.quality.expected_heading_error_deg = face_rows_heading_error_deg(cal, samples, centres.centre_noise_ut);
     const Eigen::Vector3d mount = mount_rotation_deg(cal.matrix);
     cal.quality.mount_rotation_deg = {mount.x(), mount.y(), mount.z()};
     finish_heading_error_estimate(cal, samples, options.expected_inclination_deg);

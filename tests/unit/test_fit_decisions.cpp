@@ -4,6 +4,7 @@
 // the ellipse centre on uneven turns, the plane refusal and the wrapped coverage gap. Each test
 // was written against a mutation that survived the rest of the suite (tools/mutants/).
 #include "magcald/core/error.hpp"
+#include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit.hpp"
 #include "magcald/core/planar_ellipse.hpp"
 #include "magcald/core/units.hpp"
@@ -13,8 +14,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <string>
+#include <vector>
 
 using namespace magcald;
 using magcald::test::fit_error_of;
@@ -262,4 +266,42 @@ TEST(FitDecisions, CoverageCountsTheGapAcrossMinus180) {
     for (const auto& p : points) mirrored.push_back(2.0 * centre - p);
     EXPECT_NEAR(fit_planar_ellipse(points, "part turn").coverage_deg, expected, 1e-6);
     EXPECT_NEAR(fit_planar_ellipse(mirrored, "mirrored part turn").coverage_deg, expected, 1e-6);
+}
+
+// A brick rocking through its turns (issue #22, finding 7): every reading tipped by 4 degrees
+// about a random level axis. A tip moves a reading V / H times further across the face's up
+// axis than along it, so the centres scatter by the readings' in-plane distance from their
+// ellipses, not by the noise pooled with the out-of-plane part (a third less at 65 degrees of
+// inclination): the expected error said less than the true one, and below half of it in a
+// quarter of the estimate study's runs (the issue's example: 0.62 deg said, 1.45 true).
+TEST(FitDecisions, ARockingBricksExpectedErrorCountsTheScatterInTheFacesPlanes) {
+    std::vector<double> ratios;
+    const int runs = 20;
+    for (int run = 0; run < runs; ++run) {
+        sim::SensorModel model = magcald::test::random_model(100 + static_cast<std::uint64_t>(run), 65.0);
+        std::mt19937_64 rng(static_cast<std::uint64_t>(run));
+        std::uniform_real_distribution<double> direction(0.0, 2.0 * M_PI);
+        Samples rocking, still;
+        for (Face face : kAllFaces) {
+            for (int i = 0; i < 300; ++i) {
+                const double a = direction(rng), turn = 360.0 * i / 300.0;
+                model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn,
+                                                            4.0 * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0)));
+                rocking.push_back({model.sample_counts(), face, std::nullopt});
+                model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn));
+                still.push_back({model.sample_counts(), face, std::nullopt});
+            }
+        }
+        const FaceCentres rocked = six_face_centres(rocking, CentreOptions{});
+        EXPECT_GT(rocked.centre_noise_ut, 1.2 * rocked.noise_ut) << "run " << run;
+        const FaceCentres calm = six_face_centres(still, CentreOptions{});
+        EXPECT_LT(calm.centre_noise_ut, 1.1 * calm.noise_ut) << "run " << run << ": the noise alone is the same";
+        const Calibration cal = fit_six_face(rocking);
+        const double truth = level_heading_error(cal, model).rms_deg;
+        ratios.push_back(cal.quality.expected_heading_error_deg / truth);
+    }
+    std::sort(ratios.begin(), ratios.end());
+    // Before: median 0.75, the 20th percentile 0.44 (a fifth of the runs told under half).
+    EXPECT_GE(ratios[runs / 2], 0.8) << "the median of expected / true error";
+    EXPECT_GE(ratios[runs / 5], 0.5) << "the 20th percentile: four in five runs told at least half the true error";
 }

@@ -27,6 +27,12 @@ struct FaceCentres {
     std::array<FaceCentre, 6> faces;  // in kAllFaces order
     double noise_ut = 0.0;            // per-axis noise of one reading used for the checks
     bool noise_measured = false;      // false: no repeats or residuals, noise_ut was assumed
+    // The scatter that moves a whole turn's centre: its readings' distance from the ellipse in
+    // the plane, at least noise_ut. A brick rocking through its turns tips each reading, and a
+    // tip moves it V / H times further in the plane than along the up axis (2.1 times at 65
+    // degrees of inclination): pooled with the out-of-plane part, as noise_ut is, it said a
+    // third less than the centres really scatter.
+    double centre_noise_ut = 0.0;
     int samples_used = 0;
 
     const FaceCentre& operator[](Face face) const { return faces[static_cast<std::size_t>(face)]; }
