@@ -8,6 +8,10 @@
 #   gyro-100   SampleRate=100, [Gyroscope] Rate=100: one FIFO frame a tick, per IMU sample at 100 Hz
 #   gyro-15    SampleRate=15 (the default), Rate=100: ~6.7 frames batched a tick
 #   nogyro-100 SampleRate=100, [Gyroscope] Enabled=no: the accelerometer-only tilt path at 100 Hz
+#   fused-100  as gyro-100, with a calibration that carries a gyroscope bias: the simulated board
+#              turns slowly (the demo's turn), so without one the rest detector never finds rest
+#              and the filter stays "initialising" (its view not published); with one it runs
+#              (FilterState "running" after its 3 s ramp: the whole fused path every tick)
 # The board is the simulated GY-87 (`--device sim:gy87`'s) carrying a QMC5883L behind the MPU's
 # bypass, as many GY-87 clones do (the HMC5883L stops at 75 Hz). It is reached through the
 # LD_PRELOAD emulation of /dev/i2c-N (MAGCALD_SIM_BOARD=gy87 MAGCALD_SIM_CHIP=qmc5883l), so the
@@ -34,14 +38,17 @@ i2c_bus=77
 
 . "$top/tools/lib/private-bus.sh"
 start_private_bus
-cases=(gyro-100 gyro-15 nogyro-100)
+cases=(gyro-100 gyro-15 nogyro-100 fused-100)
 config_of() {  # CASE: the config file's text
-    local sample_rate=100 enabled=auto
+    local sample_rate=100 enabled=auto calibration=calibration.conf
     [ "$1" = gyro-15 ] && sample_rate=15
     [ "$1" = nogyro-100 ] && enabled=no
-    printf '[Sensor]\nDevice=/dev/i2c-%s\nChip=qmc5883l\nSampleRate=%s\n[Gyroscope]\nEnabled=%s\nRate=%s\n[Service]\nCalibrationPath=%s/calibration.conf\n' \
-        "$i2c_bus" "$sample_rate" "$enabled" "$rate" "$work"
+    [ "$1" = fused-100 ] && calibration=gyro-calibration.conf
+    printf '[Sensor]\nDevice=/dev/i2c-%s\nChip=qmc5883l\nSampleRate=%s\n[Gyroscope]\nEnabled=%s\nRate=%s\n[Service]\nCalibrationPath=%s/%s\n' \
+        "$i2c_bus" "$sample_rate" "$enabled" "$rate" "$work" "$calibration"
 }
+printf '[Calibration]\nMethod=six-face\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=12000\nChip=QMC5883L\nGyroChip=MPU6050\nGyroBias=0 0 0\nGyroBiasTemperatureC=25\n' \
+    >"$work/gyro-calibration.conf"
 ticks_of() { [ "$1" = gyro-15 ] && echo 15 || echo "$rate"; }  # the daemon's ticks a second
 for c in "${cases[@]}"; do config_of "$c" >"$work/$c.conf"; done
 unset MAGCALD_SIM_CONTROL
@@ -64,6 +71,8 @@ for round in $(seq "$repeats"); do
         daemon_pid=$!
         wait_until_running
         sleep "$warmup"
+        # The filter's ramp and its first field checks: running before the window opens.
+        [ "$c" = fused-100 ] && for _ in $(seq 100); do [ "$(filter_state)" = '"running"' ] && break; sleep 0.2; done
         d0=$(cpu_ns "$daemon_pid"); b0=$(cpu_ns "$bare_pid"); w0=$(date +%s%N)
         sleep "$seconds"
         d1=$(cpu_ns "$daemon_pid"); b1=$(cpu_ns "$bare_pid"); w1=$(date +%s%N)
