@@ -3,7 +3,7 @@
 # daemon on a simulated GY-87 with the gyroscope fused (the MPU6050's FIFO at 100 Hz) beside the
 # bare sd-event timer loop (bench/bare_loop.cpp) at 100 Hz on the same private bus, measured over
 # the same windows: CPU time from /proc/PID/schedstat (ns, not clock ticks), per tick and per IMU
-# sample, and the ratio daemon / bare loop per window. Three daemons, one after the other in
+# sample, and the ratio daemon / bare loop per window. Four daemons, one after the other in
 # each round (so the machine's drift spreads over all three):
 #   gyro-100   SampleRate=100, [Gyroscope] Rate=100: one FIFO frame a tick, per IMU sample at 100 Hz
 #   gyro-15    SampleRate=15 (the default), Rate=100: ~6.7 frames batched a tick
