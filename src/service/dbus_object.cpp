@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <exception>
 #include <map>
 #include <set>
 #include <string_view>
@@ -280,13 +281,20 @@ int DbusObject::on_identified(sd_bus_message* reply, void* userdata, sd_bus_erro
         sd_bus_error error = SD_BUS_ERROR_NULL;
         std::uint32_t uid = 0;
         int r = 0;
-        if (const sd_bus_error* failed = sd_bus_message_get_error(reply))
+        if (const sd_bus_error* failed = sd_bus_message_get_error(reply)) {
             r = sd_bus_error_setf(&error, SD_BUS_ERROR_ACCESS_DENIED, "cannot identify the caller: %s",
                                   failed->message ? failed->message : failed->name);
-        else if (sd_bus_message_read(reply, "u", &uid) < 0)
+        } else if (sd_bus_message_read(reply, "u", &uid) < 0) {
             r = sd_bus_error_set(&error, SD_BUS_ERROR_ACCESS_DENIED, "cannot tell the caller's user id");
-        else
-            r = self->begin_read(call.get(), count, self->remember(sender, static_cast<uid_t>(uid)), &error);
+        } else {
+            // Caught here, not only by guard_event: the held call must still get its reply.
+            try {
+                r = self->begin_read(call.get(), count, self->remember(sender, static_cast<uid_t>(uid)), &error);
+            } catch (const std::exception& e) {
+                sd_bus_error_free(&error);
+                r = sd_bus_error_setf(&error, SD_BUS_ERROR_FAILED, "ReadRaw failed: %s", e.what());
+            }
+        }
         if (r < 0) {
             if (sd_bus_error_is_set(&error))
                 sd_bus_reply_method_error(call.get(), &error);
