@@ -158,8 +158,7 @@ std::optional<chip::AccelMeasurement> record_fifo(chip::Imu& imu, Recorder& reco
         if (batch.emptied())
             fmt::print(stderr, "the FIFO {}: {} frames lost (read more often: --interval-ms)\n",
                        batch.overflowed ? "overflowed" : "lost its alignment", batch.frames_lost);
-        // read configures the accelerometer at +-2 g (open_accelerometer): 16384 LSB/g.
-        if (batch.count > 0) newest_accel = chip::accel_measurement_of(batch.frames[batch.count - 1], 16384);
+        if (auto accel = chip::newest_accel_of(batch)) newest_accel = accel;
         recorder.add_frames(batch.view(), batch.sample_period_s, mag);
     });
     return newest_accel;

@@ -125,6 +125,7 @@ void AccelSupervisor::collect_fifo(AccelEvent& event) {
     chip::drain_fifo(*sensor_->imu(), kMaxFifoBatchesPerTick, [&](const chip::FifoBatch& batch) {
         event.sample_period_s = batch.sample_period_s;
         frames_.insert(frames_.end(), batch.view().begin(), batch.view().end());
+        if (auto accel = chip::newest_accel_of(batch)) event.reading = accel;
         if (!batch.emptied()) return;
         ++fifo_overflows_;
         fifo_frames_lost_ += static_cast<std::uint64_t>(std::max(0, batch.frames_lost));
@@ -136,10 +137,8 @@ void AccelSupervisor::collect_fifo(AccelEvent& event) {
     });
     if (frames_.empty()) return;
     ++since_check_;
-    const chip::ImuFrame& newest = frames_.back();
-    temperature_c_ = newest.temperature_c;
+    temperature_c_ = frames_.back().temperature_c;
     event.kind = AccelEvent::Kind::Reading;
-    event.reading = chip::accel_measurement_of(newest, 32768.0 / settings_.range_g);
     event.frames = frames_;
 }
 

@@ -317,6 +317,7 @@ TEST_F(Mpu6050GyroTest, CollectReadsTheCountThenWholeFramesInOneStreamAtFifoRw) 
     EXPECT_EQ(batch.frames_lost, 0);
     EXPECT_EQ(batch.frames_waiting, 0);
     EXPECT_DOUBLE_EQ(batch.sample_period_s, 0.01);
+    EXPECT_DOUBLE_EQ(batch.accel_lsb_per_g, 16384) << "+-2 g";
     for (int k = 0; k < 3; ++k) {
         const ImuFrame& f = batch.view()[static_cast<std::size_t>(k)];
         EXPECT_DOUBLE_EQ(f.accel_g.x(), 100.0 * k / 16384) << "oldest first";

@@ -40,9 +40,13 @@ struct AccelMeasurement {
     bool saturated = false;                                // an axis sits on the rail of its range
 };
 
-// A FIFO frame's accelerometer part as a measurement, at the scale its range gives.
-inline AccelMeasurement accel_measurement_of(const ImuFrame& frame, double lsb_per_g) {
-    return {.raw = frame.accel_raw, .g = frame.accel_g, .lsb_per_g = lsb_per_g, .saturated = frame.accel_saturated};
+// A FIFO batch's newest frame's accelerometer part as a measurement, at the batch's scale;
+// nullopt for an empty batch.
+inline std::optional<AccelMeasurement> newest_accel_of(const FifoBatch& batch) {
+    if (batch.count == 0) return std::nullopt;
+    const ImuFrame& frame = batch.frames[batch.count - 1];
+    return AccelMeasurement{
+        .raw = frame.accel_raw, .g = frame.accel_g, .lsb_per_g = batch.accel_lsb_per_g, .saturated = frame.accel_saturated};
 }
 
 class Accelerometer {

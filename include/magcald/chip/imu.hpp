@@ -63,6 +63,7 @@ struct FifoBatch {
     int frames_lost = 0;          // whole frames the emptying threw away: at least what was lost
     int frames_waiting = 0;       // whole frames left in the FIFO after this batch (the caller is behind)
     double sample_period_s = 0;   // the chip's sample period
+    double accel_lsb_per_g = 0;   // the accelerometer's nominal scale at its configured range
     std::span<const ImuFrame> view() const { return {frames.data(), count}; }
     bool emptied() const { return overflowed || misaligned; }
 };

@@ -155,6 +155,7 @@ FifoBatch Mpu6050::collect_fifo() {
 
     FifoBatch batch;
     batch.sample_period_s = 1 / sample_rate_hz(settings_);
+    batch.accel_lsb_per_g = lsb_per_g(settings_.range);
     batch.overflowed = plan.overflowed;
     batch.misaligned = plan.misaligned;
     batch.frames_lost = plan.frames_lost;
