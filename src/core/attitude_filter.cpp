@@ -180,7 +180,6 @@ public:
         if (!field_known || turned) return std::nullopt;
         return mean;
     }
-    void reset() { *this = RestWindow{}; }
 
 private:
     // Written so that a NaN turns.
@@ -249,6 +248,8 @@ struct AttitudeFilter::Impl {
     bool starting_up() const;
     bool bias_known() const;
     Eigen::Vector3d gyro_bias_dps() const;
+    void use_gyro_bias(const Eigen::Vector3d& bias_dps);
+    void learn_bias_at_rest(const ImuSample& sample, double dt_s, bool field_disturbed);
     std::optional<Eigen::Vector3d> field_for_update(const ImuSample& sample, double dt_s, bool field_disturbed);
     attitude_detail::StepResult step_fusion(const ImuSample& sample, const std::optional<Eigen::Vector3d>& field,
                                             double dt_s);
@@ -417,6 +418,36 @@ AttitudeFilter& AttitudeFilter::operator=(const AttitudeFilter& other) {
 AttitudeFilter::AttitudeFilter(AttitudeFilter&& other) noexcept = default;
 AttitudeFilter& AttitudeFilter::operator=(AttitudeFilter&& other) noexcept = default;
 
+// Both algorithms remove the same bias: whichever runs, the other is ready to take over.
+void AttitudeFilter::Impl::use_gyro_bias(const Eigen::Vector3d& bias_dps) {
+    FusionBiasSetOffset(&bias, attitude_detail::to_fusion(bias_dps));
+    mahony.set_gyro_bias_dps(bias_dps);
+}
+
+void AttitudeFilter::Impl::learn_bias_at_rest(const ImuSample& sample, double dt_s, bool field_disturbed) {
+    if (settings.rest_window_s <= 0.0 || !settings.track_gyro_bias) return;
+    const int window = std::max(10, static_cast<int>(std::lround(settings.rest_window_s / dt_s)));
+    const Eigen::Vector3d* usable =
+        attitude_detail::usable_field(sample.field) && !field_disturbed ? &*sample.field : nullptr;
+    const std::optional<Eigen::Vector3d> mean = rest.add(sample.gyro_dps, sample.specific_force_g, usable, window, settings);
+    if (!mean) return;
+    // The first window of rest sets the bias (an unknown one may be 20 deg/s); later ones move it
+    // a share of the way: a window at the very start of a slow motion passes the tests with some
+    // of the motion in its mean, and one such window alone must not set the bias (at gain 0.05
+    // each 0.1 deg/s wrong is 2 deg of heading); the bias's drift with temperature is still
+    // followed within a few windows.
+    const double share = rest_windows == 0 && !bias_seeded ? 1.0 : settings.rest_share;
+    const Eigen::Vector3d old_bias = gyro_bias_dps();
+    const Eigen::Vector3d new_bias = old_bias + share * (*mean - old_bias);
+    use_gyro_bias(new_bias);
+    ++rest_windows;
+    // The attitude so far was integrated with the old bias: a large change runs the start-up
+    // ramp again (the attitude kept), as a late first field does, rather than leave the error to
+    // the running gain's 20 s. Also during the ramp: its high gain then works with the right bias
+    // for all its 3 s.
+    if ((new_bias - old_bias).norm() > 0.5) restart_ramp_keeping_attitude();
+}
+
 void AttitudeFilter::update(const ImuSample& sample, double dt_s, bool field_disturbed) {
     Impl& f = *impl_;
     // Skipped, not restarted: one bad transfer should not cost the 3 s ramp, and a NaN fed to
@@ -426,30 +457,7 @@ void AttitudeFilter::update(const ImuSample& sample, double dt_s, bool field_dis
         return;
     }
     const std::optional<Eigen::Vector3d> field = f.field_for_update(sample, dt_s, field_disturbed);
-    if (f.settings.rest_window_s > 0.0 && f.settings.track_gyro_bias) {
-        const int window = std::max(10, static_cast<int>(std::lround(f.settings.rest_window_s / dt_s)));
-        const Eigen::Vector3d* usable =
-            attitude_detail::usable_field(sample.field) && !field_disturbed ? &*sample.field : nullptr;
-        if (const std::optional<Eigen::Vector3d> mean =
-                f.rest.add(sample.gyro_dps, sample.specific_force_g, usable, window, f.settings)) {
-            // The first window of rest sets the bias (an unknown one may be 20 deg/s); later ones
-            // move it a share of the way: a window at the very start of a slow motion passes the
-            // tests with some of the motion in its mean, and one such window alone must not set
-            // the bias (at gain 0.05 each 0.1 deg/s wrong is 2 deg of heading); the bias's drift
-            // with temperature is still followed within a few windows.
-            const double share = f.rest_windows == 0 && !f.bias_seeded ? 1.0 : f.settings.rest_share;
-            const Eigen::Vector3d bias = f.gyro_bias_dps() + share * (*mean - f.gyro_bias_dps());
-            // The attitude so far was integrated with the old bias: a large change runs the
-            // start-up ramp again (the attitude kept), as a late first field does, rather than
-            // leave the error to the running gain's 20 s.
-            const bool large_change = (bias - f.gyro_bias_dps()).norm() > 0.5;
-            FusionBiasSetOffset(&f.bias, attitude_detail::to_fusion(bias));
-            f.mahony.set_gyro_bias_dps(bias);
-            ++f.rest_windows;
-            // Also during the ramp: its high gain then works with the right bias for all its 3 s.
-            if (large_change) f.restart_ramp_keeping_attitude();
-        }
-    }
+    f.learn_bias_at_rest(sample, dt_s, field_disturbed);
     if (field && !f.field_seen) {
         f.field_seen = true;
         if (!f.starting_up()) f.restart_ramp_keeping_attitude();
@@ -497,8 +505,7 @@ void AttitudeFilter::set_gyro_bias_dps(const Eigen::Vector3d& bias_dps) {
     if (!bias_dps.allFinite())
         throw Error(fmt::format("attitude filter: the gyroscope bias ({}, {}, {}) deg/s is not finite", bias_dps.x(),
                                 bias_dps.y(), bias_dps.z()));
-    FusionBiasSetOffset(&impl_->bias, attitude_detail::to_fusion(bias_dps));
-    impl_->mahony.set_gyro_bias_dps(bias_dps);
+    impl_->use_gyro_bias(bias_dps);
     impl_->bias_seeded = true;
 }
 
