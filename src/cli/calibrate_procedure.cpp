@@ -60,20 +60,19 @@ GyroBiasMeasurement measure_gyro_bias(const std::vector<GyroFrame>& frames, doub
 
 Procedure::Procedure(const ProcedureOptions& options) : options_(options), live_(live_stillness(options)) {
     // First, before the board is turned about: the gyroscope's bias at rest.
-    if (options_.gyro_bias_step) steps_.push_back({Face::PlusZ, 0, false, false, 0, true});
+    if (options_.gyro_bias_step) steps_.push_back({Face::PlusZ, 0, false, false, 0, /*gyro_still=*/true});
     const bool faces_only = options_.method == CalibrationMethod::Seed || options_.method == CalibrationMethod::SixFace;
-    if (!faces_only) steps_.push_back({Face::PlusZ, 0, false, true, 0, false});
+    if (!faces_only) steps_.push_back({Face::PlusZ, 0, false, true, 0});
     if (options_.method == CalibrationMethod::Gravity) {
         // The six sides suggested first (they pin offset and scale), then any direction between.
         for (int pose = 1; pose <= options_.gravity_poses; ++pose)
-            steps_.push_back(
-                {kProcedureFaces[static_cast<std::size_t>(std::min(pose, 6) - 1)], 0, false, false, pose, false});
+            steps_.push_back({kProcedureFaces[static_cast<std::size_t>(std::min(pose, 6) - 1)], 0, false, false, pose});
     } else if (options_.method != CalibrationMethod::Ellipsoid) {
         // Whole turns but for the paper's method: they are what six-face and hybrid do best with.
         const bool whole_turn = options_.method != CalibrationMethod::Seed;
         for (Face face : kProcedureFaces) {
-            steps_.push_back({face, 0, whole_turn, false, 0, false});
-            if (!whole_turn) steps_.push_back({face, 1, false, false, 0, false});
+            steps_.push_back({face, 0, whole_turn, false, 0});
+            if (!whole_turn) steps_.push_back({face, 1, false, false, 0});
         }
     }
     start_step();
@@ -301,22 +300,16 @@ void Procedure::feed_gyro_still(const RawReading& reading) {
                                   "again (s skips it).",
                                   m.spread_dps.x(), m.spread_dps.y(), m.spread_dps.z(), options_.gyro_max_spread_dps));
     gyro_frames_.clear();
-    taken_.push_back({Samples{}, Eigen::Vector3d::Zero(), std::nullopt, std::nullopt, m});
-    suspect_face_step_.reset();
-    ++current_;
-    notify(Notice::Kind::Taken, fmt::format("Gyroscope measured at rest: bias {:.3f} {:.3f} {:.3f} deg/s at {:.1f} C.",
-                                            m.bias_dps.x(), m.bias_dps.y(), m.bias_dps.z(), m.temperature_c));
-    start_step();
+    take_step({.gyro = m}, Notice::Kind::Taken,
+              fmt::format("Gyroscope measured at rest: bias {:.3f} {:.3f} {:.3f} deg/s at {:.1f} C.", m.bias_dps.x(),
+                          m.bias_dps.y(), m.bias_dps.z(), m.temperature_c));
 }
 
 // s on the gyroscope step: on without its bias (the daemon then learns it at rest itself).
 void Procedure::skip_gyro_step() {
-    taken_.push_back({Samples{}, Eigen::Vector3d::Zero(), std::nullopt, std::nullopt, std::nullopt});
-    suspect_face_step_.reset();
-    ++current_;
-    notify(Notice::Kind::Skipped, "The gyroscope's bias is skipped: the calibration will not hold one, and the "
-                                  "daemon learns it while the body rests.");
-    start_step();
+    take_step({}, Notice::Kind::Skipped,
+              "The gyroscope's bias is skipped: the calibration will not hold one, and the daemon learns it while "
+              "the body rests.");
 }
 
 std::optional<GyroBiasMeasurement> Procedure::gyro_bias() const {
@@ -597,10 +590,16 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
     } else {
         message = fmt::format("Face {}, position {} taken.", face_name(done.face), done.position == 0 ? "0" : "180");
     }
-    taken_.push_back({std::move(samples), mean, face_centre, accel_mean, std::nullopt});
+    take_step({.samples = std::move(samples), .mean = mean, .face_centre = face_centre, .accel_mean = accel_mean},
+              Notice::Kind::Taken, std::move(message));
+}
+
+// The current step done with what it took: on to the next, saying so.
+void Procedure::take_step(TakenStep taken, Notice::Kind kind, std::string message) {
+    taken_.push_back(std::move(taken));
     suspect_face_step_.reset();
     ++current_;
-    notify(Notice::Kind::Taken, std::move(message));
+    notify(kind, std::move(message));
     start_step();
 }
 

@@ -199,11 +199,11 @@ public:
 
 private:
     struct TakenStep {
-        Samples samples;
+        Samples samples{};
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        std::optional<Eigen::Vector3d> face_centre;  // set on a face's last step
-        std::optional<Eigen::Vector3d> accel_mean;   // a gravity pose's accelerometer mean (raw g)
-        std::optional<GyroBiasMeasurement> gyro;     // the gyroscope step's
+        std::optional<Eigen::Vector3d> face_centre{};  // set on a face's last step
+        std::optional<Eigen::Vector3d> accel_mean{};   // a gravity pose's accelerometer mean (raw g)
+        std::optional<GyroBiasMeasurement> gyro{};     // the gyroscope step's
     };
 
     double counts_from_ut(double ut) const { return ut * options_.gain_lsb_per_gauss / 100.0; }
@@ -224,6 +224,7 @@ private:
     void finish_pose(Samples samples, const Eigen::Vector3d& mean);
     void feed_gyro_still(const RawReading& reading);
     void skip_gyro_step();
+    void take_step(TakenStep taken, Notice::Kind kind, std::string message);
     std::optional<std::size_t> free_rotation_step() const;
     void feed_turning(const RawReading& reading);
     void say_what_is_left();
