@@ -9,6 +9,7 @@
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <set>
@@ -393,25 +394,27 @@ void check_location_keys(const std::set<std::string_view>& seen) {
     }
 }
 
+// Three keys that make one thing only together (`companion`, optional, needs them too), else
+// an error naming them.
+void require_together(const std::set<std::string_view>& seen, std::string_view thing,
+                      const std::array<std::string_view, 3>& keys, std::string_view companion = {}) {
+    const auto given = [&seen](std::string_view key) { return seen.contains(key); };
+    const bool any = std::any_of(keys.begin(), keys.end(), given) || (!companion.empty() && given(companion));
+    if (any && !std::all_of(keys.begin(), keys.end(), given))
+        throw ParseError(fmt::format("{} needs {}, {} and {} together in section [{}]", thing, keys[0], keys[1],
+                                     keys[2], kSection));
+}
+
 // An accelerometer's calibration is its chip, matrix and offset together.
 void check_accel_keys(const std::set<std::string_view>& seen) {
-    const bool chip = seen.contains("AccelChip"), matrix = seen.contains("AccelMatrix"),
-               offset = seen.contains("AccelOffsetG");
-    if ((chip || matrix || offset || seen.contains("AccelExpectedTiltErrorDeg")) && !(chip && matrix && offset))
-        throw ParseError(fmt::format("an accelerometer calibration needs AccelChip, AccelMatrix and AccelOffsetG "
-                                     "together in section [{}]",
-                                     kSection));
+    require_together(seen, "an accelerometer calibration", {"AccelChip", "AccelMatrix", "AccelOffsetG"},
+                     "AccelExpectedTiltErrorDeg");
 }
 
 // A gyroscope's bias is its chip, the bias and the temperature it was measured at together (a
 // bias without its temperature cannot be compared with the chip's later one).
 void check_gyro_keys(const std::set<std::string_view>& seen) {
-    const bool chip = seen.contains("GyroChip"), bias = seen.contains("GyroBias"),
-               temperature = seen.contains("GyroBiasTemperatureC");
-    if ((chip || bias || temperature) && !(chip && bias && temperature))
-        throw ParseError(fmt::format("a gyroscope bias needs GyroChip, GyroBias and GyroBiasTemperatureC together in "
-                                     "section [{}]",
-                                     kSection));
+    require_together(seen, "a gyroscope bias", {"GyroChip", "GyroBias", "GyroBiasTemperatureC"});
 }
 
 // What a calibration says as a whole, beyond each key: identity means no correction at all.
