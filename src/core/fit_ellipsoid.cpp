@@ -140,12 +140,23 @@ void check_not_planar(const std::vector<Eigen::Vector3d>& points) {
                                    thickness, kMinThicknessPercent));
 }
 
-void check_shape(const EllipsoidShape& s, double spread_percent) {
-    if (s.coverage_percent < kMinCoveragePercent)
-        throw FitError(fmt::format("the readings cover only {:.0f} % of the direction sphere (need at least {:.0f} %): "
-                                   "part of the sphere holds no readings, so the ellipsoid is not pinned there; turn "
-                                   "the sensor through all directions, upside down too",
-                                   s.coverage_percent, kMinCoveragePercent));
+double spread_percent_of(const EllipsoidShape& s, const std::vector<Eigen::Vector3d>& points) {
+    double sum = 0.0, sum_sq = 0.0;
+    int n = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        if (!s.inlier[i]) continue;
+        const double f = (s.matrix * (points[i] - s.offset_ut)).norm();
+        sum += f;
+        sum_sq += f * f;
+        ++n;
+    }
+    const double mean = sum / n;
+    return 100.0 * std::sqrt(std::max(sum_sq / n - mean * mean, 0.0)) / mean;
+}
+
+// The limits that say whether the readings pin the ellipsoid's shape (its conditioning, and
+// how well the readings lie on it), whatever part of the sphere they cover.
+void check_shape_pinned(const EllipsoidShape& s, double spread_percent) {
     const Eigen::Vector3d axes = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(s.matrix).eigenvalues();
     const double shape_condition = axes[2] / axes[0];
     if (!(shape_condition <= kMaxShapeCondition) || !(s.condition <= kMaxEllipsoidCondition))
@@ -160,19 +171,14 @@ void check_shape(const EllipsoidShape& s, double spread_percent) {
                                    spread_percent, kMaxEllipsoidSpreadPercent));
 }
 
-double spread_percent_of(const EllipsoidShape& s, const std::vector<Eigen::Vector3d>& points) {
-    double sum = 0.0, sum_sq = 0.0;
-    int n = 0;
-    for (std::size_t i = 0; i < points.size(); ++i) {
-        if (!s.inlier[i]) continue;
-        const double f = (s.matrix * (points[i] - s.offset_ut)).norm();
-        sum += f;
-        sum_sq += f * f;
-        ++n;
-    }
-    const double mean = sum / n;
-    return 100.0 * std::sqrt(std::max(sum_sq / n - mean * mean, 0.0)) / mean;
+void check_coverage(const EllipsoidShape& s) {
+    if (s.coverage_percent < kMinCoveragePercent)
+        throw FitError(fmt::format("the readings cover only {:.0f} % of the direction sphere (need at least {:.0f} %): "
+                                   "part of the sphere holds no readings, so the ellipsoid is not pinned there; turn "
+                                   "the sensor through all directions, upside down too",
+                                   s.coverage_percent, kMinCoveragePercent));
 }
+
 
 double counts_to_ut(const FitOptions& options) {
     if (!(options.gain_lsb_per_gauss > 0.0) || !std::isfinite(options.gain_lsb_per_gauss))
@@ -199,8 +205,8 @@ double target_field(const EllipsoidShape& s, const std::vector<Eigen::Vector3d>&
 
 }  // namespace
 
-EllipsoidShape fit_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points, double noise_floor_ut,
-                                   const FitOptions& options) {
+EllipsoidShape estimate_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points, double noise_floor_ut,
+                                        const FitOptions& options) {
     if (static_cast<int>(points.size()) < kMinEllipsoidReadings)
         throw FitError(fmt::format("{} free-rotation readings are too few for an ellipsoid fit (need at least {}, "
                                    "better several hundred over all directions)",
@@ -237,8 +243,24 @@ EllipsoidShape fit_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points, d
     for (std::size_t i = 0; i < points.size(); ++i)
         if (s.inlier[i]) directions.push_back(s.matrix * (points[i] - s.offset_ut));
     s.coverage_percent = 100.0 * sphere_coverage(directions);
-    check_shape(s, spread_percent_of(s, points));
+    s.spread_percent = spread_percent_of(s, points);
     return s;
+}
+
+void check_ellipsoid_shape(const EllipsoidShape& shape) {
+    check_ellipsoid_coverage(shape);
+    check_ellipsoid_shape_pinned(shape);
+}
+
+void check_ellipsoid_shape_pinned(const EllipsoidShape& shape) { check_shape_pinned(shape, shape.spread_percent); }
+
+void check_ellipsoid_coverage(const EllipsoidShape& shape) { check_coverage(shape); }
+
+EllipsoidShape fit_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points, double noise_floor_ut,
+                                   const FitOptions& options) {
+    EllipsoidShape shape = estimate_ellipsoid_shape(points, noise_floor_ut, options);
+    check_ellipsoid_shape(shape);
+    return shape;
 }
 
 FreeRows free_rows_of(const Samples& samples, double gain_lsb_per_gauss) {
@@ -265,12 +287,16 @@ ShapeInliers set_shape_quality(Calibration& cal, const EllipsoidShape& shape, co
     return inliers;
 }
 
+double ellipsoid_noise_floor_ut(const FitOptions& options) { return kQuantisationNoiseCounts * counts_to_ut(options); }
+
 Calibration fit_ellipsoid(const Samples& samples, const FitOptions& options) {
     check_fit_samples(samples, options.gain_lsb_per_gauss);
     const FreeRows free = free_rows_of(samples, options.gain_lsb_per_gauss);
-    const EllipsoidShape shape =
-        fit_ellipsoid_shape(free.points_ut, kQuantisationNoiseCounts * counts_to_ut(options), options);
+    return ellipsoid_calibration(fit_ellipsoid_shape(free.points_ut, ellipsoid_noise_floor_ut(options), options), free,
+                                 options);
+}
 
+Calibration ellipsoid_calibration(const EllipsoidShape& shape, const FreeRows& free, const FitOptions& options) {
     Calibration cal;
     cal.method = CalibrationMethod::Ellipsoid;
     cal.matrix = shape.matrix;

@@ -96,3 +96,35 @@ double sphere_coverage(std::span<const Eigen::Vector3d> directions) {
 }
 
 }  // namespace magcald
+
+namespace magcald {
+
+std::optional<EmptyRegion> largest_empty_region(const std::array<bool, kSphereCellCount>& covered,
+                                               std::span<const Eigen::Vector3d> passed_over) {
+    // The 26 directions a person can name: the six sides, the twelve edges, the eight corners.
+    std::optional<EmptyRegion> best;
+    const double within = std::cos(kEmptyRegionRadiusDeg * kDegToRad);
+    for (int x = -1; x <= 1; ++x) {
+        for (int y = -1; y <= 1; ++y) {
+            for (int z = -1; z <= 1; ++z) {
+                if (x == 0 && y == 0 && z == 0) continue;
+                const Eigen::Vector3d direction = Eigen::Vector3d(x, y, z).normalized();
+                if (std::any_of(passed_over.begin(), passed_over.end(),
+                                [&direction](const Eigen::Vector3d& d) { return d.dot(direction) > 0.999; }))
+                    continue;
+                int empty = 0;
+                for (int cell = 0; cell < kSphereCellCount; ++cell)
+                    if (!covered[static_cast<std::size_t>(cell)] && sphere_cell_centre(cell).dot(direction) >= within)
+                        ++empty;
+                // On a tie the simpler words: a side before an edge before a corner.
+                const int simplicity = std::abs(x) + std::abs(y) + std::abs(z);
+                if (empty > 0 && (!best || empty > best->empty_cells ||
+                                  (empty == best->empty_cells && simplicity < best->named_axes)))
+                    best = EmptyRegion{direction, empty, simplicity};
+            }
+        }
+    }
+    return best;
+}
+
+}  // namespace magcald

@@ -37,6 +37,7 @@ struct EllipsoidShape {
     int rejected = 0;
     double sigma_ut = 0.0;           // robust scale of the field-strength residuals, corrected units
     double coverage_percent = 0.0;   // of the corrected inliers' directions
+    double spread_percent = 0.0;     // of the corrected inliers' field strength
     double condition = 0.0;          // scaled normal-matrix condition number at the solution
 };
 
@@ -46,6 +47,22 @@ struct EllipsoidShape {
 // when the limits above say the points cannot support the fit.
 EllipsoidShape fit_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points_ut, double noise_floor_ut,
                                    const FitOptions& options);
+
+// The same fit without the limits on coverage, conditioning and spread: what a live view
+// needs while the readings are still coming (calibrate's map shows the directions as this
+// shape sees them, so its coverage is the figure a refusal names). Throws FitError only where
+// no shape can be had at all: too few readings, readings in one plane, no convergence.
+EllipsoidShape estimate_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points_ut, double noise_floor_ut,
+                                        const FitOptions& options);
+// The limits fit_ellipsoid_shape applies to an estimate: throws FitError naming the first
+// one it fails (coverage first).
+void check_ellipsoid_shape(const EllipsoidShape& shape);
+// Its two halves. Pinned: the conditioning and the spread, every limit but coverage; a shape
+// that passes gives the readings' own directions even before it has seen the whole sphere.
+void check_ellipsoid_shape_pinned(const EllipsoidShape& shape);
+void check_ellipsoid_coverage(const EllipsoidShape& shape);
+// The smallest noise the ellipsoid believes (rounding to counts), uT.
+double ellipsoid_noise_floor_ut(const FitOptions& options);
 
 // The free-rotation rows (empty face) of `samples` and their readings in uT: what the
 // ellipsoid is fitted to (the `ellipsoid` and `gravity` methods alike).
@@ -62,6 +79,10 @@ struct ShapeInliers {
     std::vector<Eigen::Vector3d> corrected_ut;
 };
 ShapeInliers set_shape_quality(Calibration& cal, const EllipsoidShape& shape, const FreeRows& free);
+
+// The `ellipsoid` calibration of a shape fitted to `free`'s readings (checked or not):
+// matrix, offset and its quality (set_shape_quality and the expected heading error).
+Calibration ellipsoid_calibration(const EllipsoidShape& shape, const FreeRows& free, const FitOptions& options);
 
 // The `ellipsoid` method over the free-rotation rows (empty face) of `samples`; face rows are
 // ignored. Quality: spread, coverage, rejected count and expected heading error over the

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <optional>
 #include <span>
 
 namespace magcald {
@@ -23,5 +25,20 @@ Eigen::Vector3d sphere_cell_centre(int cell);
 
 // Share (0..1) of the cells holding at least one of the directions; zero vectors are ignored.
 double sphere_coverage(std::span<const Eigen::Vector3d> directions);
+
+// The largest part of the sphere that holds no reading, as a direction a person can be told to
+// turn to: of the six sides, twelve edges and eight corners of a box (unit vectors), the one
+// with the most empty cells within kEmptyRegionRadiusDeg of it (on a tie, the one of fewer
+// axes: a side before an edge before a corner), leaving out the directions `passed_over`
+// (named before, and their empty cells found out of reach). Empty when no empty cell is left
+// near a direction not passed over.
+inline constexpr double kEmptyRegionRadiusDeg = 40.0;
+struct EmptyRegion {
+    Eigen::Vector3d direction;
+    int empty_cells = 0;  // within kEmptyRegionRadiusDeg
+    int named_axes = 1;   // 1 a side, 2 an edge, 3 a corner
+};
+std::optional<EmptyRegion> largest_empty_region(const std::array<bool, kSphereCellCount>& covered,
+                                               std::span<const Eigen::Vector3d> passed_over = {});
 
 }  // namespace magcald
