@@ -64,3 +64,8 @@ target_link_libraries(magcald_fusion_benchmark PRIVATE magcald_core magcald_sim 
 # reports the daemon's CPU with and without it; a program, not a test).
 add_executable(magcald_sim_tick_cost sim_tick_cost.cpp)
 target_link_libraries(magcald_sim_tick_cost PRIVATE magcald_service)
+
+# How long a person's free rotation takes with and without the map's named turn (a program,
+# not a test: README "Calibrating").
+add_executable(magcald_free_rotation_guidance free_rotation_guidance.cpp)
+target_link_libraries(magcald_free_rotation_guidance PRIVATE magcald_cli)

@@ -1,6 +1,7 @@
 #include "magcald/cli/calibrate_procedure.hpp"
 
 #include "magcald/core/error.hpp"
+#include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit_ellipsoid.hpp"
 
 #include <fmt/core.h>
@@ -17,6 +18,27 @@ std::optional<double> Step::turn_deg() const {
 }
 
 namespace {
+
+// The free rotation's map waits until the readings spread beyond this share of the field and
+// this many times the noise (Procedure::free_spread_needed_ut).
+constexpr double kWeakestEarthFieldUt = 22.0;
+constexpr double kMinFreeSpreadFieldShare = 0.25;
+constexpr double kMinFreeSpreadNoises = 20.0;
+// Half a second at calibrate's 75 Hz: the start of the free rotation, the sensor still level.
+constexpr std::size_t kLevelStartReadings = 37;
+// A named turn that has filled no cell in 10 s (at 75 Hz) gives way to the next.
+constexpr std::size_t kStaleTurnReadings = 750;
+
+// RMS distance of the points from their mean.
+double rms_spread(const std::vector<Eigen::Vector3d>& points) {
+    if (points.empty()) return 0.0;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& p : points) mean += p;
+    mean /= static_cast<double>(points.size());
+    double sum_sq = 0.0;
+    for (const auto& p : points) sum_sq += (p - mean).squaredNorm();
+    return std::sqrt(sum_sq / static_cast<double>(points.size()));
+}
 
 // A level axis is taken for the one up once the other two have circled 60 degrees about it:
 // no tip is that large, and two axes that circle rule out any other axis being up.
@@ -110,7 +132,14 @@ void Procedure::start_step() {
         free_fitted_at_ = 0;
         free_fit_.reset();
         free_refusal_.clear();
-        free_centre_.setZero();
+        free_shape_.reset();
+        free_next_.reset();
+        free_named_.reset();
+        free_passed_over_.clear();
+        free_named_covered_ = 0;
+        free_named_at_ = 0;
+        free_dip_deg_ = 0.0;
+        free_spread_ut_ = 0.0;
         free_cells_.fill(false);
     }
 }
@@ -473,42 +502,135 @@ void Procedure::feed_rotating(const RawReading& reading) {
     if (free_good_enough()) finish_free(false);
 }
 
-// The trial fit, and the map seen through it; before the ellipsoid can be fitted, through the
-// centre of the readings' bounding box (the hard-iron offset's first guess).
+// The trial fit, and the map seen through it. The map counts a reading's direction only
+// through an ellipsoid whose shape the readings pin: before that (too few readings, readings
+// that have not spread beyond the noise, a shape not yet pinned) it is empty, so it never
+// shows cells the readings do not reach (a sensor held still once filled it through the
+// noise). Its coverage at each trial fit is the figure the fit's own limit would name.
 void Procedure::refit_free() {
     free_fitted_at_ = free_.size();
     free_fit_.reset();
+    free_shape_.reset();
+    free_next_.reset();
+    free_cells_.fill(false);
+    std::vector<Eigen::Vector3d> points_ut;
+    points_ut.reserve(free_.size());
+    for (const Sample& s : free_) points_ut.push_back(counts_to_microtesla(s.raw, options_.gain_lsb_per_gauss));
+    free_spread_ut_ = rms_spread(points_ut);
     if (static_cast<int>(free_.size()) < kMinEllipsoidReadings) {
         free_refusal_ = fmt::format("{} readings so far, the fit needs {}", free_.size(), kMinEllipsoidReadings);
-    } else {
-        FitOptions fit_options;
-        fit_options.gain_lsb_per_gauss = options_.gain_lsb_per_gauss;
-        fit_options.expected_field_ut = options_.expected_field_ut;
-        fit_options.expected_inclination_deg = options_.expected_inclination_deg;
-        try {
-            free_fit_ = fit(CalibrationMethod::Ellipsoid, free_, fit_options);
-            free_refusal_.clear();
-        } catch (const FitError& e) {
-            free_refusal_ = e.what();
-        }
+        return;
     }
-    free_cells_.fill(false);
-    if (free_.empty()) return;  // Enter pressed before the first reading
-    Eigen::Vector3d low = free_.front().raw, high = low;
-    for (const Sample& s : free_) {
-        low = low.cwiseMin(s.raw);
-        high = high.cwiseMax(s.raw);
+    if (free_spread_ut_ < free_spread_needed_ut()) {
+        free_refusal_ = fmt::format("the readings have hardly moved (they spread {:.1f} uT; turned in every direction "
+                                    "they spread about {:.0f} uT): turn the sensor",
+                                    free_spread_ut_, free_field_guess_ut());
+        return;
     }
-    free_centre_ = (low + high) / 2.0;
-    for (const Sample& s : free_) map_free_reading(s);
+    const FitOptions fit_options = free_fit_options();
+    try {
+        check_fit_samples(free_, fit_options.gain_lsb_per_gauss);
+        EllipsoidShape shape = estimate_ellipsoid_shape(points_ut, ellipsoid_noise_floor_ut(fit_options), fit_options);
+        check_ellipsoid_shape_pinned(shape);
+        for (std::size_t i = 0; i < points_ut.size(); ++i)
+            if (shape.inlier[i]) mark_cell(shape.matrix * (points_ut[i] - shape.offset_ut));
+        free_shape_ = shape;
+        free_dip_deg_ = dip_seen(shape);
+        choose_next_turn();
+        check_ellipsoid_coverage(shape);
+        free_fit_ = ellipsoid_calibration(shape, FreeRows{free_, std::move(points_ut)}, fit_options);
+        free_refusal_.clear();
+    } catch (const FitError& e) {
+        free_refusal_ = e.what();
+    }
 }
 
+FitOptions Procedure::free_fit_options() const {
+    FitOptions fit_options;
+    fit_options.gain_lsb_per_gauss = options_.gain_lsb_per_gauss;
+    fit_options.expected_field_ut = options_.expected_field_ut;
+    fit_options.expected_inclination_deg = options_.expected_inclination_deg;
+    return fit_options;
+}
+
+// The field's strength the readings would outline: the place's, or the weakest on Earth's
+// surface (22 uT) when it is not known, so a weak field is never taken for a still sensor.
+double Procedure::free_field_guess_ut() const { return options_.expected_field_ut.value_or(kWeakestEarthFieldUt); }
+
+// Readings turned through a quarter of the sphere already spread a third of the field; a
+// sensor held still spreads only its noise (0.2 uT for the HMC5883L's 2 counts).
+double Procedure::free_spread_needed_ut() const {
+    const double noise_ut = options_.stillness.noise_counts * 100.0 / options_.gain_lsb_per_gauss;
+    return std::max(kMinFreeSpreadFieldShare * free_field_guess_ut(), kMinFreeSpreadNoises * noise_ut);
+}
+
+// The field's inclination, for the words of the turn to make: the place's; else what the
+// accelerometer shows against the readings through `shape` (the field's angle below the
+// horizontal); else the same against the body's own horizontal in the first readings, the
+// sensor held level as the prompt asks.
+double Procedure::dip_seen(const EllipsoidShape& shape) const {
+    if (options_.expected_inclination_deg) return *options_.expected_inclination_deg;
+    const auto corrected = [&](const Sample& s) -> Eigen::Vector3d {
+        return shape.matrix * (counts_to_microtesla(s.raw, options_.gain_lsb_per_gauss) - shape.offset_ut);
+    };
+    double sine_sum = 0.0;
+    int with_accel = 0;
+    for (const Sample& s : free_) {
+        if (!s.accel_g || !(s.accel_g->norm() > 0.5)) continue;
+        sine_sum -= corrected(s).normalized().dot(s.accel_g->normalized());  // the accelerometer reads up
+        ++with_accel;
+    }
+    if (with_accel == 0) {
+        // The first half second, the sensor held level as the prompt asks: the field's angle
+        // below the body's horizontal there is the inclination.
+        Eigen::Vector3d start = Eigen::Vector3d::Zero();
+        for (std::size_t i = 0; i < std::min<std::size_t>(free_.size(), kLevelStartReadings); ++i)
+            start += corrected(free_[i]).normalized();
+        sine_sum = -start.normalized().z();
+        with_accel = 1;
+    }
+    return std::asin(std::clamp(sine_sum / with_accel, -1.0, 1.0)) * 180.0 / std::numbers::pi;
+}
+
+// The turn the screen names next: the largest empty region, but not one named for
+// kStaleTurnReadings without a new cell filled (its cells out of the reach the words give, say
+// the middle of a ring the field sweeps round the side pointed down): then the next largest.
+void Procedure::choose_next_turn() {
+    free_next_.reset();
+    if (!free_shape_) return;
+    const auto covered = static_cast<int>(std::count(free_cells_.begin(), free_cells_.end(), true));
+    if (covered > free_named_covered_) {
+        free_passed_over_.clear();
+        free_named_covered_ = covered;
+        free_named_at_ = free_.size();
+    } else if (free_named_ && free_.size() - free_named_at_ >= kStaleTurnReadings) {
+        free_passed_over_.push_back(*free_named_);
+        free_named_at_ = free_.size();
+    }
+    free_next_ = largest_empty_region(free_cells_, free_passed_over_);
+    if (!free_next_ && !free_passed_over_.empty()) {  // every region passed over: start the round again
+        free_passed_over_.clear();
+        free_next_ = largest_empty_region(free_cells_);
+    }
+    if (free_next_) {
+        if (!free_named_ || free_named_->dot(free_next_->direction) < 0.999) free_named_at_ = free_.size();
+        free_named_ = free_next_->direction;
+    }
+}
+
+// Between trial fits, through the latest pinned shape; a new cell names the next turn anew.
 void Procedure::map_free_reading(const Sample& sample) {
-    const Eigen::Vector3d direction =
-        free_fit_ ? apply_calibration(*free_fit_, counts_to_microtesla(sample.raw, options_.gain_lsb_per_gauss))
-                  : Eigen::Vector3d(sample.raw - free_centre_);
+    if (!free_shape_) return;
+    if (mark_cell(free_shape_->matrix * (counts_to_microtesla(sample.raw, options_.gain_lsb_per_gauss) -
+                                         free_shape_->offset_ut)))
+        choose_next_turn();
+}
+
+bool Procedure::mark_cell(const Eigen::Vector3d& direction) {
     const int cell = sphere_cell_of(direction);
-    if (cell >= 0) free_cells_[static_cast<std::size_t>(cell)] = true;
+    if (cell < 0 || free_cells_[static_cast<std::size_t>(cell)]) return false;
+    free_cells_[static_cast<std::size_t>(cell)] = true;
+    return true;
 }
 
 double Procedure::free_coverage() const {

@@ -3,7 +3,7 @@
 #include "magcald/cli/calibrate_report.hpp"
 #include "magcald/core/text.hpp"
 
-#include <fmt/core.h>
+#include <fmt/format.h>
 
 #include <poll.h>
 #include <unistd.h>
@@ -127,10 +127,12 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total, 
     if (step.free_rotation) {
         return fmt::format(
             "\nStep {} of {}: free rotation\n"
-            "Hold the sensor (or the brick) in your hand, away from steel, magnets and cables, and press Enter. "
-            "Then turn it slowly in every direction: round and round, on its sides, nose up and down, upside "
-            "down (about a minute). The map shows the directions seen so far (#) and the empty ones (.): turn "
-            "towards the empty ones. It ends by itself when the sphere is covered and the fit is good.\n",
+            "Hold the sensor (or the brick) level in your hand, the right way up, away from steel, magnets and "
+            "cables, and press Enter. Then turn it slowly in every direction: on its sides, nose up and down, "
+            "upside down. Once the readings spread, a map shows the field's directions seen so far (#) and the "
+            "empty ones (.), and the line under it names the pose to turn to next (\"next: turn it nose down "
+            "(+X down), and round about the vertical\"). It ends by itself when the sphere is covered and the fit "
+            "is good: about a minute.\n",
             index + 1, total);
     }
     if (step.gyro_still) {
@@ -161,7 +163,64 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total, 
     return text;
 }
 
-std::string sphere_map(const std::array<bool, kSphereCellCount>& covered) {
+namespace {
+
+// The body's sides, by axis and sign: what a person holding it calls them (x forward, y left,
+// z up, as the brick is marked).
+const char* side_name(int axis, bool positive) {
+    static constexpr const char* kNames[3][2] = {{"tail", "nose"}, {"right side", "left side"}, {"bottom", "top"}};
+    return kNames[axis][positive ? 1 : 0];
+}
+
+std::string axis_label(int axis, bool positive) { return fmt::format("{}{}", positive ? '+' : '-', "XYZ"[axis]); }
+
+// A side alone put down, in a person's words.
+std::string one_side_down(int axis, bool positive) {
+    static constexpr const char* kPoses[3][2] = {{"nose up", "nose down"},
+                                                 {"on its right side", "on its left side"},
+                                                 {"level, the right way up", "upside down"}};
+    return fmt::format("{} ({} down)", kPoses[axis][positive ? 1 : 0], axis_label(axis, positive));
+}
+
+// How steep the field is where a side pointed down (or up) puts the field along it; below it,
+// the field is nearer the horizontal and the side is pointed north instead.
+constexpr double kSteepFieldDeg = 45.0;
+
+}  // namespace
+
+sim::HandAim turn_aim(const Eigen::Vector3d& field_direction, double dip_deg) {
+    // The body shows the field along `d` when d points along the field: down where the field
+    // dips (north of the magnetic equator), up where it rises (the opposite side down), north
+    // near the equator.
+    const Eigen::Vector3d d = field_direction.normalized();
+    if (std::abs(dip_deg) < kSteepFieldDeg) return {d, Eigen::Vector3d::UnitX()};
+    return {dip_deg < 0.0 ? Eigen::Vector3d(-d) : d, -Eigen::Vector3d::UnitZ()};
+}
+
+std::string turn_words(const Eigen::Vector3d& field_direction, double dip_deg) {
+    const bool steep = std::abs(dip_deg) >= kSteepFieldDeg;
+    const Eigen::Vector3d d = turn_aim(field_direction, dip_deg).body_axis;
+    std::vector<int> axes;  // the axes d leans along, largest first
+    for (int axis = 0; axis < 3; ++axis)
+        if (std::abs(d[axis]) > 0.35 * d.norm()) axes.push_back(axis);
+    std::stable_sort(axes.begin(), axes.end(), [&d](int a, int b) { return std::abs(d[a]) > std::abs(d[b]); });
+    std::vector<std::string> sides, labels;
+    for (int axis : axes) {
+        sides.emplace_back(side_name(axis, d[axis] > 0.0));
+        labels.push_back(axis_label(axis, d[axis] > 0.0));
+    }
+    if (axes.size() == 1 && steep) return one_side_down(axes.front(), d[axes.front()] > 0.0) + ", and round about the vertical";
+    const std::string named = sides.size() == 1   ? sides[0]
+                              : sides.size() == 2 ? sides[0] + " and " + sides[1]
+                                                  : sides[0] + ", " + sides[1] + " and " + sides[2];
+    if (!steep)
+        return fmt::format("so that its {} ({}) point{} to magnetic north, and round about that line", named,
+                           fmt::join(labels, " "), sides.size() == 1 ? "s" : "");
+    return fmt::format("on {}: its {} {} down ({}), and round about the vertical", sides.size() == 2 ? "an edge" : "a corner",
+                       named, sides.size() == 2 ? "both" : "all", fmt::join(labels, " "));
+}
+
+std::string sphere_map(const std::array<bool, kSphereCellCount>& covered, double dip_deg) {
     // Consecutive cells with the same centre height form one collar (a row of the map).
     std::vector<std::string> rows;
     double row_z = 2.0;
@@ -179,10 +238,17 @@ std::string sphere_map(const std::array<bool, kSphereCellCount>& covered) {
     std::reverse(rows.begin() + static_cast<std::ptrdiff_t>(half), rows.end());
     std::size_t width = 0;
     for (const auto& row : rows) width = std::max(width, row.size());
+    // The rows run from the field along +Z to the field along -Z: labelled with the pose that
+    // shows each (the top row upside down where the field dips, the bottom row level).
+    const bool dips = dip_deg >= 0.0;
+    const bool steep = std::abs(dip_deg) >= kSteepFieldDeg;
+    const std::string top = steep ? (dips ? "upside down" : "level") : "+Z to north";
+    const std::string bottom = steep ? (dips ? "level" : "upside down") : "-Z to north";
+    const std::string middle = steep ? "on a side" : "level";
     std::string out;
     for (std::size_t i = 0; i < rows.size(); ++i) {
-        const char* label = i == 0 ? "  up   " : i + 1 == rows.size() ? "  down " : "       ";
-        out += label + std::string((width - rows[i].size()) / 2, ' ') + rows[i] + "\n";
+        const std::string& label = i == 0 ? top : i + 1 == rows.size() ? bottom : i == rows.size() / 2 ? middle : "";
+        out += fmt::format("  {:<12} {}{}\n", label, std::string((width - rows[i].size()) / 2, ' '), rows[i]);
     }
     return out;
 }
@@ -201,6 +267,30 @@ std::string gravity_map(const GravityCoverage& coverage) {
         text += fmt::format(" {} {}", face_name(kAllFaces[f]), coverage.sides[f] ? '#' : '.');
     return text + fmt::format("  corners {}\n", coverage.corners);
 }
+
+namespace {
+
+// The free rotation: the map once it holds directions (or why it does not yet), the reading,
+// the share covered with what to turn to next, and the trial fit.
+std::string free_rotation_status(const Procedure& procedure, const std::string& reading) {
+    const auto& fit = procedure.free_fit();
+    const std::string fit_words =
+        fit ? fmt::format("fit: {} deg", about_heading_error(fit->quality.expected_heading_error_deg)) : "fit: not yet";
+    const std::string counts = fmt::format("{} readings, {} rejected", procedure.free_readings(), procedure.free_rejected());
+    if (!procedure.free_map_ready()) {
+        const std::string why = procedure.free_refusal().empty() ? std::string("turn the sensor") : procedure.free_refusal();
+        return fmt::format("  map: not yet ({})\n{}\n  sphere covered {} {:3.0f} %  {}  {}", why, reading,
+                           progress_bar(0.0, 20), 0.0, counts, fit_words);
+    }
+    std::string next;
+    if (const auto region = procedure.free_next_turn())
+        next = fmt::format("\n  next: turn it {}", turn_words(region->direction, procedure.free_dip_deg()));
+    return sphere_map(procedure.free_cells(), procedure.free_dip_deg()) + reading +
+           fmt::format("\n  sphere covered {} {:3.0f} %  {}  {}{}", progress_bar(procedure.free_coverage(), 20),
+                       100.0 * procedure.free_coverage(), counts, fit_words, next);
+}
+
+}  // namespace
 
 std::string status_line(const Procedure& procedure) {
     std::string line;
@@ -230,15 +320,8 @@ std::string status_line(const Procedure& procedure) {
             line += fmt::format("  turn covered {} {:3.0f} %", progress_bar(procedure.coverage(), 20),
                                 100.0 * procedure.coverage());
             break;
-        case Phase::Rotating: {
-            const auto& fit = procedure.free_fit();
-            return sphere_map(procedure.free_cells()) + line +
-                   fmt::format("\n  sphere covered {} {:3.0f} %  {} readings, {} rejected  {}",
-                               progress_bar(procedure.free_coverage(), 20), 100.0 * procedure.free_coverage(),
-                               procedure.free_readings(), procedure.free_rejected(),
-                               fit ? fmt::format("fit: {} deg", about_heading_error(fit->quality.expected_heading_error_deg))
-                                   : "fit: not yet");
-        }
+        case Phase::Rotating:
+            return free_rotation_status(procedure, line);
         default:
             break;
     }

@@ -733,8 +733,10 @@ TEST_F(CalibratePty, AnEllipsoidRunTurnedThroughScriptedOrientationsEndsByItself
     pty.send("y");
     ASSERT_TRUE(pty.wait_for("Saved to"));
     EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
-    // The live map was shown, with empty cells marked while the sphere filled.
-    EXPECT_NE(pty.output().find("  up   "), std::string::npos);
+    // The live map was shown, with empty cells marked while the sphere filled, its rows named by
+    // the pose that shows them and the turn to make next under it.
+    EXPECT_NE(pty.output().find("  level  "), std::string::npos);
+    EXPECT_NE(pty.output().find("  next: turn it "), std::string::npos);
     EXPECT_NE(pty.output().find(" . "), std::string::npos);
 
     const Calibration cal = io::load_calibration(path("cal.conf"));

@@ -278,13 +278,13 @@ TEST(SphereMap, RowsRunFromTheNorthPoleToTheSouthWithEveryCellOnce) {
     const std::string north = sphere_map(cells);
     const auto first_line = north.substr(0, north.find('\n'));
     EXPECT_THAT(first_line, HasSubstr("#")) << north;
-    EXPECT_THAT(first_line, HasSubstr("up"));
+    EXPECT_THAT(first_line, HasSubstr("upside down")) << "the field along +z: the top down, north of the equator";
     cells.fill(false);
     cells[static_cast<std::size_t>(sphere_cell_of(-Eigen::Vector3d::UnitZ()))] = true;
     const std::string south = sphere_map(cells);
     const auto last_line = south.substr(south.rfind('\n', south.size() - 2) + 1);
     EXPECT_THAT(last_line, HasSubstr("#")) << south;
-    EXPECT_THAT(last_line, HasSubstr("down"));
+    EXPECT_THAT(last_line, HasSubstr("level"));
     // The upper half of the sphere is the upper half of the map.
     cells.fill(false);
     for (int c = 0; c < kSphereCellCount; ++c) cells[static_cast<std::size_t>(c)] = sphere_cell_centre(c).z() > 0;
@@ -300,7 +300,8 @@ TEST(SphereMap, TheLiveStatusShowsTheMapCoverageRejectedAndTheFit) {
     procedure.press(Key::Take);
     for (int i = 0; i < 200; ++i) procedure.feed(hand.tumble());
     const std::string status = status_line(procedure);
-    EXPECT_THAT(status, HasSubstr(sphere_map(procedure.free_cells())));
+    EXPECT_THAT(status, HasSubstr(sphere_map(procedure.free_cells(), procedure.free_dip_deg())));
+    EXPECT_THAT(status, HasSubstr("\n  next: turn it "));
     EXPECT_THAT(status, HasSubstr(fmt::format("sphere covered {}", progress_bar(procedure.free_coverage(), 20))));
     EXPECT_THAT(status, HasSubstr("200 readings, "));
     EXPECT_THAT(status, HasSubstr(" rejected  fit: about "));

@@ -12,6 +12,7 @@
 
 #include "magcald/core/accel_calibration.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/fit_ellipsoid.hpp"
 #include "magcald/core/fit_gravity.hpp"
 #include "magcald/core/samples.hpp"
 #include "magcald/core/sphere_coverage.hpp"
@@ -165,15 +166,24 @@ public:
     double progress() const;
     double coverage() const { return turn().fraction(); }
     // The free rotation so far: its readings, the share of the direction sphere they cover and
-    // which cells (seen through the latest trial fit, or centred on the readings' box before
-    // there is one), the readings rejected (the fit's outliers and saturated ones), and the
-    // latest trial fit or why it refused.
+    // which cells (seen through the latest trial ellipsoid whose shape the readings pin; none
+    // before there is one), the readings rejected (the fit's outliers and saturated ones), and
+    // the latest trial fit or why it refused.
     std::size_t free_readings() const { return free_.size(); }
     double free_coverage() const;
     const std::array<bool, kSphereCellCount>& free_cells() const { return free_cells_; }
     int free_rejected() const;
     const std::optional<Calibration>& free_fit() const { return free_fit_; }
     const std::string& free_refusal() const { return free_refusal_; }
+    // Whether the map holds directions yet (an ellipsoid the readings pin), and the readings'
+    // spread (uT, RMS about their mean) at the latest trial fit.
+    bool free_map_ready() const { return free_shape_.has_value(); }
+    double free_spread_ut() const { return free_spread_ut_; }
+    // Once the map holds directions: the largest empty part of it (the field's direction in the
+    // body that no reading has shown yet), and the field's inclination the turn's words need
+    // (degrees, positive down: free_dip_deg is the place's, or seen, or a guess: dip_seen).
+    const std::optional<EmptyRegion>& free_next_turn() const { return free_next_; }
+    double free_dip_deg() const { return free_dip_deg_; }
     // Whether Finish (f) ends the run here: auto, after the free rotation.
     bool can_finish() const;
     // Live view for the screen.
@@ -230,7 +240,13 @@ private:
     void say_what_is_left();
     void feed_rotating(const RawReading& reading);
     void refit_free();
+    FitOptions free_fit_options() const;
+    double free_field_guess_ut() const;
+    double free_spread_needed_ut() const;
+    double dip_seen(const EllipsoidShape& shape) const;
+    void choose_next_turn();
     void map_free_reading(const Sample& sample);
+    bool mark_cell(const Eigen::Vector3d& direction);  // true: a cell newly covered
     bool free_good_enough() const;
     void finish_free(bool asked);
     void finish_step(Samples samples, const Eigen::Vector3d& mean,
@@ -273,7 +289,17 @@ private:
     std::size_t free_fitted_at_ = 0;  // readings when the latest trial fit ran
     std::optional<Calibration> free_fit_;
     std::string free_refusal_;
-    Eigen::Vector3d free_centre_ = Eigen::Vector3d::Zero();  // counts, before a fit
+    // The latest trial fit's ellipsoid, once the readings pin its shape: the map's directions.
+    std::optional<EllipsoidShape> free_shape_;
+    double free_spread_ut_ = 0.0;  // the readings' RMS distance from their mean at the latest trial fit
+    double free_dip_deg_ = 0.0;    // dip_seen at the latest trial fit with a pinned shape
+    // The turn named (choose_next_turn): now, as named since free_named_at_ readings with
+    // free_named_covered_ cells covered, and the directions passed over since a cell was last filled.
+    std::optional<EmptyRegion> free_next_;
+    std::optional<Eigen::Vector3d> free_named_;
+    std::size_t free_named_at_ = 0;
+    int free_named_covered_ = 0;
+    std::vector<Eigen::Vector3d> free_passed_over_;
     std::array<bool, kSphereCellCount> free_cells_{};
     std::deque<Notice> notices_;
 };

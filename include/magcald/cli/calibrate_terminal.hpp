@@ -4,6 +4,7 @@
 #pragma once
 
 #include "magcald/cli/calibrate_procedure.hpp"
+#include "magcald/sim/guided_hand.hpp"
 
 #include <termios.h>
 
@@ -57,8 +58,20 @@ std::string brick_picture(Face up);
 // that f ends the run here (auto, after the free rotation).
 std::string step_prompt(const Step& step, std::size_t index, std::size_t total, bool can_finish = false);
 // The direction sphere's cells (sphere_coverage.hpp) as rows of text from the north pole
-// (+z up) to the south: '#' a cell holding a reading, '.' an empty one, each row centred.
-std::string sphere_map(const std::array<bool, kSphereCellCount>& covered);
+// (+z up) to the south: '#' a cell holding a reading, '.' an empty one, each row centred. The
+// cells are the field's directions in the body; the rows are labelled with the pose that
+// shows them at the field's inclination `dip_deg` (positive down): "upside down" at the top
+// and "level" at the bottom north of the magnetic equator.
+std::string sphere_map(const std::array<bool, kSphereCellCount>& covered, double dip_deg = 60.0);
+// The pose that shows the field along `field_direction` (body axes), as a person is told it:
+// the side (or edge, or corner) to point down ("nose down (+X down), and round about the
+// vertical"), up south of the magnetic equator, or to magnetic north where the field is
+// within 45 degrees of the horizontal.
+std::string turn_words(const Eigen::Vector3d& field_direction, double dip_deg);
+// The same as a hand takes it (sim::GuidedHand): the body direction the words name (a side,
+// an edge, a corner: `field_direction` turned over where the field rises) and where it points
+// (down, or north).
+sim::HandAim turn_aim(const Eigen::Vector3d& field_direction, double dip_deg);
 // "[#########...........]"
 std::string progress_bar(double fraction, int width);
 // The live state: the reading, still or moving, and the progress of the step; during the free
