@@ -278,7 +278,12 @@ std::string free_rotation_status(const Procedure& procedure, const std::string& 
         fit ? fmt::format("fit: {} deg", about_heading_error(fit->quality.expected_heading_error_deg)) : "fit: not yet";
     const std::string counts = fmt::format("{} readings, {} rejected", procedure.free_readings(), procedure.free_rejected());
     if (!procedure.free_map_ready()) {
-        const std::string why = procedure.free_refusal().empty() ? std::string("turn the sensor") : procedure.free_refusal();
+        // Plain words here; Enter gives the fit's own reason.
+        const bool still = procedure.free_readings() >= static_cast<std::size_t>(kMinEllipsoidReadings) &&
+                           procedure.free_spread_ut() < procedure.free_spread_needed_ut();
+        const std::string why = !still ? "keep turning it, on its sides and upside down too: the readings do not yet show "
+                                      "the field's shape"
+                                    : "turn it: the readings have hardly moved";
         return fmt::format("  map: not yet ({})\n{}\n  sphere covered {} {:3.0f} %  {}  {}", why, reading,
                            progress_bar(0.0, 20), 0.0, counts, fit_words);
     }

@@ -14,15 +14,20 @@
 #include "magcald/io/demo_sim.hpp"
 #include "magcald/io/files.hpp"
 #include "magcald/sim/accel_sensor_model.hpp"
+#include "magcald/sim/guided_hand.hpp"
 
 #include <fmt/core.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <regex>
+#include <set>
+#include <sstream>
 
 namespace magcald::test {
 namespace {
@@ -757,6 +762,89 @@ TEST_F(CalibratePty, AnEllipsoidRunTurnedThroughScriptedOrientationsEndsByItself
     const Calibration again = io::load_calibration(path("refit.conf"));
     EXPECT_LT((again.matrix - cal.matrix).cwiseAbs().maxCoeff(), 1e-5);
     EXPECT_LT((again.offset_ut - cal.offset_ut).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// The status block the screen shows last: what follows the last redraw's clearing codes.
+std::string last_status_block(const std::string& raw) {
+    const std::size_t clear = std::max(raw.rfind("\r\x1b[K"), raw.rfind("\x1b[A\x1b[K"));
+    if (clear == std::string::npos) return {};
+    std::string block = raw.substr(clear);
+    for (const char* code : {"\r", "\x1b[A", "\x1b[K"})
+        for (auto at = block.find(code); at != std::string::npos; at = block.find(code)) block.erase(at, std::strlen(code));
+    return block;
+}
+
+// What a person takes from the screen's "next: turn it ..." line: the sides in its brackets
+// ("(+X down)", "(+X -Y)", "(-Y) points to magnetic north") pointed down, or north.
+std::optional<sim::HandAim> aim_from_screen(const std::string& block) {
+    static const std::regex kNext(R"(next: turn it [^(\n]*\(([^)]*)\)([^\n]*))");
+    std::smatch match;
+    if (!std::regex_search(block, match, kNext)) return std::nullopt;
+    Eigen::Vector3d side = Eigen::Vector3d::Zero();
+    std::istringstream words(match[1].str());
+    for (std::string word; words >> word;) {
+        if (word.size() != 2 || (word[0] != '+' && word[0] != '-')) continue;
+        const int axis = word[1] - 'X';
+        if (axis >= 0 && axis < 3) side[axis] = word[0] == '+' ? 1.0 : -1.0;
+    }
+    if (side.isZero()) return std::nullopt;
+    const bool north = match[2].str().find("magnetic north") != std::string::npos;
+    return sim::HandAim{side.normalized(), north ? Eigen::Vector3d(1, 0, 0) : Eigen::Vector3d(0, 0, -1)};
+}
+
+// A person who reads only the screen: after Enter they turn the sensor about (no map yet),
+// then, every 1.5 s, do what the line under the map says, smoothly, at a hand's 60 deg/s, until
+// the free rotation ends by itself. docs/calibrate-guided-transcript.txt is this run: the screen
+// each time the named turn changed (MAGCALD_DOCS_DIR keeps it).
+TEST_F(CalibratePty, AFreeRotationGuidedByTheNamedTurnsAloneReachesTheEnd) {
+    const auto command = args("ellipsoid");
+    PtySession pty(command, env(), 100);
+    ASSERT_TRUE(pty.wait_for("Step 1 of 1: free rotation")) << screen_text(pty.output());
+    hands("orient 0 0 0");  // held level, the right way up, as the prompt asks
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("sphere covered")) << screen_text(pty.since_cursor());
+    constexpr double kHandHz = 25.0;  // the hand's poses a second of the sensor's time
+    sim::GuidedHandOptions hand_options;
+    hand_options.sample_rate_hz = kHandHz;
+    sim::GuidedHand hand(hand_options, 31);
+    std::string transcript = "$ magcald" + shown_command(command) + "\n" + without_dir(screen_text(pty.output()));
+    std::string named;  // the turn last read
+    std::set<std::string> distinct;
+    const int limit = static_cast<int>(120 * kHandHz);  // two minutes of the sensor's time
+    int tick = 0;
+    for (; tick < limit && !pty.printed("Free rotation done:"); ++tick) {
+        if (tick % static_cast<int>(1.5 * kHandHz) == 0) {
+            const std::string block = last_status_block(pty.output());
+            const std::optional<sim::HandAim> aim = aim_from_screen(block);
+            hand.aim(aim);
+            const std::size_t at = block.find("next: turn it ");
+            const std::string line = at == std::string::npos ? std::string() : block.substr(at, block.find('\n', at) - at);
+            if (line != named && block.find("sphere covered") != std::string::npos) {
+                named = line;
+                if (aim) distinct.insert(line);
+                transcript += fmt::format("\n[the screen {:.1f} s into the turn; the hand {}]\n{}\n", tick / kHandHz,
+                                          aim ? "does what \"next:\" says" : "turns the sensor about", block);
+            }
+        }
+        const Eigen::Vector3d angles = sim::euler_angles_of(hand.next());
+        hands(fmt::format("orient {:.2f} {:.2f} {:.2f}", angles.x(), angles.y(), angles.z()));
+        pty.read_for(in_wall_time(std::chrono::milliseconds(static_cast<int>(1000 / kHandHz))));
+    }
+    ASSERT_TRUE(pty.wait_for("Free rotation done: ")) << screen_text(pty.output());
+    const std::string done = pty.since_cursor().substr(0, pty.since_cursor().find('\n'));
+    std::printf("guided free rotation: done after %.1f s of the sensor's time, %zu named turns followed\n",
+                tick / kHandHz, distinct.size());
+    EXPECT_GE(distinct.size(), 3u) << "the hand followed the named turns, not luck";
+    std::smatch covered;
+    ASSERT_TRUE(std::regex_search(done, covered, std::regex("([0-9]+) % of the direction sphere"))) << done;
+    EXPECT_GE(std::stoi(covered[1]), 85);
+    ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.output());
+    pty.send("n");
+    EXPECT_EQ(pty.wait_exit(), 2) << "n: not saved";
+    if (const char* docs = std::getenv("MAGCALD_DOCS_DIR")) {
+        transcript += fmt::format("\n[{:.1f} s into the turn]\n  ok {}\n", tick / kHandHz, done);
+        io::write_file_atomically(std::string(docs) + "/calibrate-guided-transcript.txt", transcript);
+    }
 }
 
 // With no rotation of the sensor in the body (no mount error, square axes), nothing is left that

@@ -51,7 +51,7 @@ TEST(FreeRotationMap, ASensorHeldStillFillsNoCellAndSaysWhy) {
     EXPECT_FALSE(procedure.free_map_ready());
     EXPECT_LT(procedure.free_spread_ut(), 1.0);
     const std::string status = status_line(procedure);
-    EXPECT_THAT(status, HasSubstr("map: not yet (the readings have hardly moved"));
+    EXPECT_THAT(status, HasSubstr("map: not yet (turn it: the readings have hardly moved)"));
     EXPECT_THAT(status, HasSubstr("sphere covered [....................]   0 %"));
     EXPECT_THAT(status, Not(HasSubstr("#")));
     procedure.press(Key::Take);

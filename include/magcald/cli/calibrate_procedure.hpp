@@ -179,6 +179,7 @@ public:
     // spread (uT, RMS about their mean) at the latest trial fit.
     bool free_map_ready() const { return free_shape_.has_value(); }
     double free_spread_ut() const { return free_spread_ut_; }
+    double free_spread_needed_ut() const;  // below it, the readings have hardly moved
     // Once the map holds directions: the largest empty part of it (the field's direction in the
     // body that no reading has shown yet), and the field's inclination the turn's words need
     // (degrees, positive down: free_dip_deg is the place's, or seen, or a guess: dip_seen).
@@ -242,7 +243,6 @@ private:
     void refit_free();
     FitOptions free_fit_options() const;
     double free_field_guess_ut() const;
-    double free_spread_needed_ut() const;
     double dip_seen(const EllipsoidShape& shape) const;
     void choose_next_turn();
     void map_free_reading(const Sample& sample);
