@@ -418,6 +418,36 @@ Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, Si
     }
 }
 
+bool has_faces(const Procedure& procedure) {
+    return std::any_of(procedure.steps().begin(), procedure.steps().end(),
+                       [](const Step& s) { return !s.free_rotation && !s.pose && !s.gyro_still; });
+}
+
+// The keys that redo chosen faces at the end, the rest kept: the verdict's (v), any (p).
+std::string face_redo_keys(const Procedure& procedure, const std::vector<Face>& named) {
+    if (!has_faces(procedure)) return {};
+    std::vector<std::string> names;
+    for (Face face : named) names.emplace_back(face_name(face));
+    const std::string verdicts =
+        named.empty() ? std::string()
+                      : fmt::format("v = redo face{} {} (as the verdict says), ", named.size() == 1 ? "" : "s",
+                                    fmt::join(names, " and "));
+    return fmt::format("{}p = pick a face to redo; the other faces are kept\n", verdicts);
+}
+
+// p at the end: which face, by its number; nullopt when another key is pressed.
+std::optional<std::vector<Face>> pick_face(Screen& screen) {
+    screen.text("Redo which face? 1 = +x, 2 = -x, 3 = +y, 4 = -y, 5 = +z, 6 = -z (another key: back to the "
+                "question)\n");
+    while (!InterruptGuard::interrupted()) {
+        const std::optional<char> key = poll_byte(STDIN_FILENO, 100);
+        if (!key) continue;
+        if (*key >= '1' && *key <= '6') return std::vector<Face>{kAllFaces[static_cast<std::size_t>(*key - '1')]};
+        return std::nullopt;
+    }
+    return std::nullopt;
+}
+
 // Returns the paths written.
 std::vector<std::string> write_side_files(const CalibrateOptions& options, const Samples& samples,
                                           const Calibration* cal, Screen& screen) {
@@ -610,14 +640,28 @@ int run_calibrate(const CalibrateOptions& options) {
         // The keys the prompt names are the keys that work: Enter saves only a result worth saving.
         const bool enter_saves = cal && verdict->level != Verdict::Level::Redo;
         const std::string where = session.daemon ? "the running daemon" : options.output_path;
-        screen.text(!cal ? "r = redo the last step, b = back a face, q = quit\n"
-                    : enter_saves
-                        ? fmt::format("Save to {}? y or Enter = save, r = redo the last step, b = back a face, "
-                                      "q = quit without saving\n", where)
-                        : fmt::format("Save to {} anyway? y = save, r = redo the last step, b = back a face, "
-                                      "q = quit without saving\n", where));
+        const std::vector<Face> named = verdict ? verdict->faces_to_redo : std::vector<Face>{};
+        const std::string question =
+            (!cal ? "r = redo the last step, b = back a face, q = quit\n"
+             : enter_saves
+                 ? fmt::format("Save to {}? y or Enter = save, r = redo the last step, b = back a face, "
+                               "q = quit without saving\n", where)
+                 : fmt::format("Save to {} anyway? y = save, r = redo the last step, b = back a face, "
+                               "q = quit without saving\n", where)) +
+            face_redo_keys(procedure, named);
+        screen.text(question);
         while (true) {
             const auto answer = wait_for_answer();
+            if (*answer == Input::RedoNamed || *answer == Input::PickFace) {
+                const std::optional<std::vector<Face>> faces =
+                    *answer == Input::RedoNamed ? std::optional(named) : pick_face(screen);
+                if (faces && !faces->empty() && procedure.redo_faces(*faces)) {
+                    show_notices(procedure, screen);
+                    break;
+                }
+                screen.text(question);
+                continue;
+            }
             if (*answer == Input::Interrupt) return leave_untouched(screen, kExitInterrupted, "Interrupted.", written);
             if (*answer == Input::Quit || *answer == Input::No)
                 return leave_untouched(screen, kExitQuit, "Not saved.", written);

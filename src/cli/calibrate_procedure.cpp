@@ -4,7 +4,7 @@
 #include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit_ellipsoid.hpp"
 
-#include <fmt/core.h>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
@@ -261,7 +261,7 @@ void Procedure::feed_measuring(const RawReading& reading) {
 
     std::optional<Eigen::Vector3d> face_centre;
     if (step().position == 1) {
-        const Eigen::Vector3d first = taken_.back().mean;
+        const Eigen::Vector3d first = taken_[current_ - 1].mean;  // this face's position 0, just taken
         if ((mean - first).norm() < counts_from_ut(options_.min_turn_change_ut)) {
             return reject(Notice::Kind::NotTurned,
                           fmt::format("This reading is almost the same as the first position of face {}: "
@@ -270,8 +270,65 @@ void Procedure::feed_measuring(const RawReading& reading) {
                                       face_name(step().face), face_name(step().face)));
         }
         face_centre = (mean + first) / 2.0;
+        const std::string warning = half_turn_warning(*face_centre);
+        const std::size_t step_taken = current_;
+        finish_step(std::move(measuring_), mean, face_centre);
+        const bool taken = taken_.size() > step_taken && taken_[step_taken].face_centre == face_centre;
+        if (!warning.empty() && taken) notify(Notice::Kind::ShortTurn, warning);
+        return;
     }
     finish_step(std::move(measuring_), mean, face_centre);
+}
+
+// Where a face's circle centre should sit across its axis, from the opposite pairs taken so
+// far: each pair's mean is the sensor's offset (the field along the face axis flips sign
+// between the two, so what the sensor's skew and soft iron add to one centre the other takes
+// away), and its half difference V A e_j is column j of the sensor's distortion A, whose
+// element along this face's axis stands for the one this face sees (A is nearly symmetric:
+// soft iron is, skew adds a degree or two); unknown_crosstalk counts the coordinates across
+// the axis no pair covers yet. Empty before a whole pair.
+std::optional<Procedure::ExpectedCentre> Procedure::expected_centre(Face face) const {
+    std::array<std::optional<Eigen::Vector3d>, 6> centres;  // kAllFaces order
+    for (std::size_t i = 0; i < taken_.size(); ++i) {
+        if (!taken_[i].face_centre || steps_[i].free_rotation) continue;
+        const auto f = static_cast<std::size_t>(std::find(kAllFaces.begin(), kAllFaces.end(), steps_[i].face) -
+                                                kAllFaces.begin());
+        centres[f] = taken_[i].face_centre;
+    }
+    const int axis = face_axis(face);
+    Eigen::Vector3d offset_sum = Eigen::Vector3d::Zero(), crosstalk = Eigen::Vector3d::Zero();
+    int pairs = 0, unknown_crosstalk = 2;
+    for (int j = 0; j < 3; ++j) {
+        const auto& plus = centres[static_cast<std::size_t>(2 * j)];
+        const auto& minus = centres[static_cast<std::size_t>(2 * j + 1)];
+        if (!plus || !minus) continue;
+        offset_sum += (*plus + *minus) / 2.0;
+        if (j != axis) {
+            crosstalk[j] = face_sign(face) * ((*plus - *minus) / 2.0)[axis];
+            --unknown_crosstalk;
+        }
+        ++pairs;
+    }
+    if (pairs == 0) return std::nullopt;
+    return ExpectedCentre{offset_sum / pairs + crosstalk, unknown_crosstalk};
+}
+
+// A seed face's two positions less than half a turn apart put their midpoint off the circle's
+// centre, across the face axis: by H sin(d/2) for a turn d short of 180 degrees (5 uT at 150
+// degrees and 20 uT of horizontal field).
+std::string Procedure::half_turn_warning(const Eigen::Vector3d& centre) const {
+    const std::optional<ExpectedCentre> expected = expected_centre(step().face);
+    if (!expected) return {};
+    Eigen::Vector3d off = centre - expected->centre;
+    off[face_axis(step().face)] = 0.0;  // along the axis the centre sits at the vertical field
+    const double off_ut = off.norm() * 100.0 / options_.gain_lsb_per_gauss;
+    // A coordinate whose skew no pair shows yet may be off by that skew: a wider allowance.
+    const double allowed_ut = options_.max_half_turn_centre_off_ut * (1 + expected->unknown_crosstalk);
+    if (off_ut <= allowed_ut) return {};
+    return fmt::format("The two positions of face {} look less than half a turn apart: their midpoint is {:.1f} uT "
+                       "off the centre the other faces show (at most {:.1f} expected). Press r to take the second "
+                       "position again (turn exactly 180 degrees), or go on.",
+                       face_name(step().face), off_ut, allowed_ut);
 }
 
 // The step's sample of a reading: its face and turn, or its pose (the turn's and the free
@@ -718,21 +775,60 @@ void Procedure::finish_step(Samples samples, const Eigen::Vector3d& mean,
 
 // The current step done with what it took: on to the next, saying so.
 void Procedure::take_step(TakenStep taken, Notice::Kind kind, std::string message) {
-    taken_.push_back(std::move(taken));
     suspect_face_step_.reset();
-    ++current_;
+    if (redoing_.empty()) {
+        taken_.push_back(std::move(taken));
+        ++current_;
+    } else {  // redoing chosen faces: this step's place, then the next chosen step or the end
+        taken_[current_] = std::move(taken);
+        redoing_.erase(redoing_.begin());
+        current_ = redoing_.empty() ? steps_.size() : redoing_.front();
+    }
     notify(kind, std::move(message));
     start_step();
 }
 
+bool Procedure::redo_faces(const std::vector<Face>& faces) {
+    if (phase_ != Phase::Review || faces.empty()) return false;
+    std::vector<std::size_t> chosen;
+    for (std::size_t i = 0; i < steps_.size(); ++i) {
+        const Step& s = steps_[i];
+        const bool a_face = !s.free_rotation && !s.pose && !s.gyro_still;
+        if (a_face && std::find(faces.begin(), faces.end(), s.face) != faces.end()) chosen.push_back(i);
+    }
+    if (chosen.empty() || taken_.size() != steps_.size()) return false;
+    for (std::size_t i : chosen) taken_[i] = TakenStep{};  // its readings and centre gone: no "same face"
+    redoing_ = chosen;
+    current_ = chosen.front();
+    start_step();
+    std::vector<std::string> names;
+    for (Face face : faces) names.emplace_back(face_name(face));
+    notify(Notice::Kind::Redo, fmt::format("Redoing face{} {}; the other faces are kept.", names.size() == 1 ? "" : "s",
+                                           fmt::join(names, " and ")));
+    return true;
+}
+
 void Procedure::go_to(std::size_t step_index) {
     suspect_face_step_.reset();
+    if (!redoing_.empty()) {  // back only over chosen steps this redo took: the rest stay taken
+        for (std::size_t i = current_; i-- > step_index;) {
+            taken_[i] = TakenStep{};
+            redoing_.insert(redoing_.begin(), i);
+        }
+        current_ = step_index;
+        start_step();
+        return;
+    }
     taken_.resize(std::min(step_index, taken_.size()));
     current_ = taken_.size();
     start_step();
 }
 
 void Procedure::redo() {
+    if (!redoing_.empty() && phase_ == Phase::Waiting) {
+        notify(Notice::Kind::Nothing, "Redoing the chosen faces: the steps before are kept. Press Enter to take this one.");
+        return;
+    }
     if (phase_ == Phase::Settling || phase_ == Phase::Measuring || phase_ == Phase::Turning ||
         phase_ == Phase::Rotating) {
         start_step();
@@ -758,6 +854,11 @@ std::size_t Procedure::first_step_of_face(std::size_t step_index) const {
 }
 
 void Procedure::back() {
+    if (!redoing_.empty()) {
+        notify(Notice::Kind::Nothing, "Redoing the chosen faces: b is off (the other faces are kept); r starts this "
+                                      "step again.");
+        return;
+    }
     // From Review: back to the last face. Otherwise to the start of the previous face (on the
     // first face: to its start).
     if (suspect_face_step_ && phase_ != Phase::Review) {

@@ -37,15 +37,30 @@ double horizontal_field_ut(const Calibration& cal) {
     return std::sqrt(std::max(q.mean_field_ut * q.mean_field_ut - q.vertical_field_ut * q.vertical_field_ut, 0.0));
 }
 
+constexpr double kMostOfIt = 0.4;  // of the faces part's square
+
+// The face (with its opposite, when both were off) whose circle is most of the faces'
+// disagreement, if one is.
+std::optional<Quality::EstimateParts::FaceFinding> face_to_blame(const Calibration& cal) {
+    const Quality::EstimateParts& parts = cal.quality.estimate_parts;
+    if (!parts.worst_face || parts.worst_face->share < kMostOfIt) return std::nullopt;
+    return parts.worst_face;
+}
+
+// Whether the faces' disagreement is what the estimate's words are about (estimate_reason).
+bool faces_dominate(const Calibration& cal) {
+    const Quality::EstimateParts& parts = cal.quality.estimate_parts;
+    return parts.known && parts.faces_deg > std::max(parts.uncertainty_deg, parts.distortion_deg) &&
+           parts.faces_deg > kGoodHeadingDeg / 2;
+}
+
 // Which face to redo, and why, when one face's circle is most of the faces' disagreement.
 std::string faces_finding(const Calibration& cal) {
-    const Quality::EstimateParts& parts = cal.quality.estimate_parts;
-    constexpr double kMostOfIt = 0.4;  // of the faces part's square
-    if (!parts.worst_face || parts.worst_face->share < kMostOfIt) {
+    if (!face_to_blame(cal)) {
         return "The faces' readings do not lie on one circle: a half-turn short of 180 degrees, the brick tipped "
                "during a turn, or steel or a magnet near the brick for some faces.";
     }
-    const auto& worst = *parts.worst_face;
+    const auto worst = *face_to_blame(cal);
     const auto axis = static_cast<std::size_t>(face_axis(worst.face));
     const std::string face = worst.with_opposite ? fmt::format("faces {} and {}", face_name(kAllFaces[2 * axis]),
                                                                face_name(kAllFaces[2 * axis + 1]))
@@ -96,8 +111,7 @@ std::string estimate_reason(const Calibration& cal) {
         "strength varying by {:.2f} %{}.",
         total, format_heading_error(parts.uncertainty_deg), format_heading_error(parts.distortion_deg),
         q.field_spread_percent, faces);
-    if (parts.faces_deg > std::max(parts.uncertainty_deg, parts.distortion_deg) && parts.faces_deg > kGoodHeadingDeg / 2)
-        why += " " + faces_finding(cal);
+    if (faces_dominate(cal)) why += " " + faces_finding(cal);
     return why;
 }
 
@@ -173,6 +187,11 @@ Verdict judge_calibration(const Calibration& cal) {
         return v;
     }
     v.reasons.push_back(estimate_reason(cal));
+    if (const auto worst = face_to_blame(cal); worst && faces_dominate(cal)) {
+        const auto axis = static_cast<std::size_t>(face_axis(worst->face));
+        if (worst->with_opposite) v.faces_to_redo = {kAllFaces[2 * axis], kAllFaces[2 * axis + 1]};
+        else v.faces_to_redo = {worst->face};
+    }
     if (v.predicted_heading_rms_deg <= kGoodHeadingDeg) {
         v.level = Verdict::Level::Good;
     } else if (v.predicted_heading_rms_deg <= kAcceptableHeadingDeg) {

@@ -49,6 +49,12 @@ std::optional<Input> input_from_byte(char byte) {
         case 'n':
         case 'N':
             return Input::No;
+        case 'v':
+        case 'V':
+            return Input::RedoNamed;
+        case 'p':
+        case 'P':
+            return Input::PickFace;
         case 0x03:
             return Input::Interrupt;
         default:
@@ -88,12 +94,18 @@ InterruptGuard::~InterruptGuard() {
 
 bool InterruptGuard::interrupted() { return g_interrupted != 0; }
 
-std::optional<Input> poll_input(int fd, int timeout_ms) {
+std::optional<char> poll_byte(int fd, int timeout_ms) {
     pollfd p{fd, POLLIN, 0};
     if (::poll(&p, 1, timeout_ms) <= 0 || !(p.revents & (POLLIN | POLLHUP))) return std::nullopt;
     char byte = 0;
-    if (::read(fd, &byte, 1) != 1) return Input::Quit;  // end of input: nobody is there to answer
-    return input_from_byte(byte);
+    if (::read(fd, &byte, 1) != 1) return 'q';  // end of input: nobody is there to answer
+    return byte;
+}
+
+std::optional<Input> poll_input(int fd, int timeout_ms) {
+    const std::optional<char> byte = poll_byte(fd, timeout_ms);
+    if (!byte) return std::nullopt;
+    return input_from_byte(*byte);
 }
 
 std::string brick_picture(Face up) {

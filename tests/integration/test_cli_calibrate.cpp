@@ -319,6 +319,79 @@ TEST_F(CalibratePty, ASeedRunOnAMatchedGainSensorIsGoodToHalfADegree) {
     EXPECT_LE(rms, 0.5);
 }
 
+// #24: the short half turn is warned at its step; left as it is, the verdict names +y and -y,
+// and v redoes just those two faces (four positions, not ten), keeping the rest, then saves.
+TEST_F(CalibratePty, AShortHalfTurnIsWarnedAtItsStepAndTheNamedFacesAloneAreRedone) {
+    PtySession pty(args("seed"), env());
+    const auto position = [&](int face, int pos, double turn) {
+        hands(fmt::format("face {} {}", kSeedFaces[face], turn));
+        hand_pause(500ms);
+        pty.send("\r");
+        ASSERT_TRUE(pty.wait_for(" taken.")) << screen_text(pty.since_cursor());
+        (void)pos;
+    };
+    for (int face = 0; face < 6; ++face) {
+        for (int pos = 0; pos < 2; ++pos) {
+            ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 12: face {} up", face * 2 + pos + 1, upper(kSeedFaces[face]))))
+                << screen_text(pty.since_cursor());
+            const bool short_turn = face == 4 && pos == 1;
+            ASSERT_NO_FATAL_FAILURE(position(face, pos, pos == 0 ? 0.0 : short_turn ? 150.0 : 180.0));
+            if (short_turn) {
+                ASSERT_TRUE(pty.wait_for("The two positions of face +y look less than half a turn apart"))
+                    << screen_text(pty.since_cursor());
+                ASSERT_TRUE(pty.wait_for("Press r to take the second position again"));
+            }
+        }
+    }
+    ASSERT_TRUE(pty.wait_for("v = redo faces +y and -y (as the verdict says)")) << screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("p = pick a face to redo; the other faces are kept"));
+    pty.send("v");
+    ASSERT_TRUE(pty.wait_for("Redoing faces +y and -y; the other faces are kept.")) << screen_text(pty.since_cursor());
+    for (int face = 4; face < 6; ++face) {
+        for (int pos = 0; pos < 2; ++pos) {
+            ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 12: face {} up", face * 2 + pos + 1, upper(kSeedFaces[face]))))
+                << screen_text(pty.since_cursor());
+            ASSERT_NO_FATAL_FAILURE(position(face, pos, pos == 0 ? 0.0 : 180.0));
+        }
+    }
+    ASSERT_TRUE(pty.wait_for("Verdict:       ")) << screen_text(pty.since_cursor());
+    EXPECT_FALSE(pty.printed("REDO")) << screen_text(pty.since_cursor());
+    ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.since_cursor());
+    EXPECT_FALSE(pty.printed("Step 1 of 12")) << "the kept faces were not asked for again";
+    EXPECT_FALSE(pty.printed("v = redo")) << "the faces redone are no longer named";
+    pty.send("y");
+    ASSERT_TRUE(pty.wait_for("Saved to")) << screen_text(pty.since_cursor());
+    EXPECT_EQ(pty.wait_exit(), 0);
+    const double rms = demo_sim_heading_rms_error(io::load_calibration(path("cal.conf")), sim_options());
+    EXPECT_LE(std::abs(rms - seed_method_floor(sim_options())), 0.1) << "as good as a run without the short turn";
+}
+
+// p picks any face, by its number; another key goes back to the question.
+TEST_F(CalibratePty, AnyFacePickedAtTheEndIsRedoneAlone) {
+    PtySession pty(args("seed"), env());
+    ASSERT_NO_FATAL_FAILURE(run_seed(pty));
+    ASSERT_TRUE(pty.wait_for("p = pick a face to redo")) << screen_text(pty.output());
+    EXPECT_FALSE(pty.printed("v = redo")) << "a good run names no face";
+    pty.send("p");
+    ASSERT_TRUE(pty.wait_for("Redo which face? 1 = +x, 2 = -x, 3 = +y, 4 = -y, 5 = +z, 6 = -z"));
+    pty.send("x");  // not a number: back to the question
+    ASSERT_TRUE(pty.wait_for("p = pick a face to redo"));
+    pty.send("p");
+    ASSERT_TRUE(pty.wait_for("Redo which face?"));
+    pty.send("2");
+    ASSERT_TRUE(pty.wait_for("Redoing face -x; the other faces are kept.")) << screen_text(pty.since_cursor());
+    for (int pos = 0; pos < 2; ++pos) {
+        ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of 12: face -X up", 6 + pos + 1))) << screen_text(pty.since_cursor());
+        hands(fmt::format("face -x {}", pos == 0 ? 0 : 180));
+        hand_pause(500ms);
+        pty.send("\r");
+        ASSERT_TRUE(pty.wait_for(" taken.")) << screen_text(pty.since_cursor());
+    }
+    ASSERT_TRUE(pty.wait_for("Save to")) << screen_text(pty.since_cursor());
+    pty.send("q");
+    EXPECT_EQ(pty.wait_exit(), 2);
+}
+
 // The case: a half-turn made 150 degrees was called GOOD at about 0.66 where the
 // heading was off by 7. The verdict now says which faces and what went wrong, and nothing is
 // saved unless asked.

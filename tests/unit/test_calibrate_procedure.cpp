@@ -3,6 +3,7 @@
 #include "test_procedure_support.hpp"
 
 #include <fmt/core.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -464,6 +465,113 @@ TEST(CalibrateProcedure, QuitStopsEverything) {
     procedure.press(Key::Take);
     procedure.feed(brick.read());
     EXPECT_EQ(procedure.phase(), Phase::Quit);
+}
+
+// The faces of `samples` in order of appearance, with how many readings each has.
+std::vector<std::pair<Face, std::size_t>> face_counts(const Samples& samples) {
+    std::vector<std::pair<Face, std::size_t>> out;
+    for (const Sample& s : samples) {
+        if (!s.face) continue;
+        if (out.empty() || out.back().first != *s.face) out.emplace_back(*s.face, 0);
+        ++out.back().second;
+    }
+    return out;
+}
+
+TEST(CalibrateProcedure, AtTheEndOnlyTheChosenFacesAreMeasuredAgainAndTheRestKept) {
+    Brick brick;
+    Procedure procedure(turn_options());
+    ASSERT_NO_FATAL_FAILURE(take_turns(procedure, brick, {Face::PlusZ, Face::MinusZ, Face::PlusX, Face::MinusX,
+                                                          Face::PlusY, Face::MinusY}));
+    ASSERT_EQ(procedure.phase(), Phase::Review);
+    const Samples before = procedure.samples();
+    EXPECT_FALSE(procedure.redo_faces({})) << "no face named: nothing changes";
+
+    ASSERT_TRUE(procedure.redo_faces({Face::PlusZ, Face::MinusZ}));
+    EXPECT_TRUE(procedure.redoing_faces());
+    EXPECT_EQ(procedure.step().face, Face::PlusZ);
+    EXPECT_EQ(procedure.phase(), Phase::Waiting);
+    const auto told = procedure.take_notices();
+    ASSERT_EQ(told.size(), 1u);
+    EXPECT_EQ(told[0].message, "Redoing faces +z and -z; the other faces are kept.");
+    procedure.press(Key::Back);  // b would throw the kept faces away: it is off
+    ASSERT_EQ(procedure.take_notices().size(), 1u);
+    EXPECT_EQ(procedure.step().face, Face::PlusZ);
+
+    // Measured again, +z is not "the same face as +z": its old centre is gone.
+    ASSERT_NO_FATAL_FAILURE(take_turns(procedure, brick, {Face::PlusZ}));
+    EXPECT_EQ(procedure.step().face, Face::MinusZ) << "the next chosen face, not +x";
+    ASSERT_NO_FATAL_FAILURE(take_turns(procedure, brick, {Face::MinusZ}));
+    EXPECT_EQ(procedure.phase(), Phase::Review);
+    EXPECT_FALSE(procedure.redoing_faces());
+
+    const Samples after = procedure.samples();
+    const auto faces_before = face_counts(before), faces_after = face_counts(after);
+    ASSERT_EQ(faces_after.size(), 6u);
+    for (std::size_t i = 0; i < 6; ++i) EXPECT_EQ(faces_after[i].first, kProcedureFaces[i]) << "in the steps' order";
+    // The four kept faces are the very readings taken before.
+    std::size_t kept_before = 0, kept_after = 0;
+    for (std::size_t i = 0; i < before.size(); ++i)
+        if (before[i].face != Face::PlusZ && before[i].face != Face::MinusZ) ++kept_before;
+    for (const Sample& s : after)
+        if (s.face != Face::PlusZ && s.face != Face::MinusZ) ++kept_after;
+    EXPECT_EQ(kept_before, kept_after);
+    EXPECT_EQ(after.back().raw, before.back().raw) << "-y's last reading, untouched";
+    EXPECT_NE(after.front().raw, before.front().raw) << "+z measured anew";
+}
+
+TEST(CalibrateProcedure, ASeedFaceRedoneAtTheEndTakesBothItsPositionsAgain) {
+    Brick brick;
+    Procedure procedure(seed_options());
+    for (const auto& step : std::vector<Step>(procedure.steps()))
+        ASSERT_TRUE(has(take_position(procedure, brick, step.face, *step.turn_deg()), Kind::Taken));
+    ASSERT_TRUE(procedure.redo_faces({Face::MinusX}));
+    (void)procedure.take_notices();
+    EXPECT_EQ(procedure.step().face, Face::MinusX);
+    EXPECT_EQ(procedure.step().position, 0);
+    // The second position is checked against this face's new first one, not the run's last.
+    ASSERT_TRUE(has(take_position(procedure, brick, Face::MinusX, 0.0), Kind::Taken));
+    const auto not_turned = take_position(procedure, brick, Face::MinusX, 0.0);
+    EXPECT_TRUE(has(not_turned, Kind::NotTurned));
+    ASSERT_TRUE(has(take_position(procedure, brick, Face::MinusX, 180.0), Kind::Taken));
+    EXPECT_EQ(procedure.phase(), Phase::Review);
+    EXPECT_EQ(procedure.samples().size(), 12u * 50u);
+}
+
+// The case: +y's second position turned 150 degrees, not 180. It is taken (the person
+// may go on), with a warning that names the face and offers r; a true half turn is not warned.
+TEST(CalibrateProcedure, ASeedPositionTurnedShortOfHalfATurnIsWarnedAtTheStep) {
+    for (const double second_turn : {180.0, 150.0}) {
+        Brick brick;
+        Procedure procedure(seed_options());
+        std::vector<Notice> warned;
+        for (const auto& step : std::vector<Step>(procedure.steps())) {
+            const bool short_turn = step.face == Face::PlusY && step.position == 1;
+            const auto notices = take_position(procedure, brick, step.face, short_turn ? second_turn : *step.turn_deg());
+            ASSERT_TRUE(has(notices, Kind::Taken)) << face_name(step.face);
+            for (const Notice& n : notices)
+                if (n.kind == Kind::ShortTurn) warned.push_back(n);
+            for (const Notice& n : procedure.take_notices())
+                if (n.kind == Kind::ShortTurn) warned.push_back(n);
+            if (short_turn && second_turn != 180.0) {
+                ASSERT_EQ(warned.size(), 1u) << "warned at the step itself";
+                EXPECT_THAT(warned[0].message, ::testing::HasSubstr("The two positions of face +y look less than half "
+                                                                    "a turn apart"));
+                EXPECT_THAT(warned[0].message, ::testing::HasSubstr("Press r to take the second position again"));
+                // r takes it again: the step before is dropped, and a true half turn is not warned.
+                procedure.press(Key::Redo);
+                (void)procedure.take_notices();
+                EXPECT_EQ(procedure.step().face, Face::PlusY);
+                EXPECT_EQ(procedure.step().position, 1);
+                const auto again = take_position(procedure, brick, Face::PlusY, 180.0);
+                ASSERT_TRUE(has(again, Kind::Taken));
+                EXPECT_FALSE(has(again, Kind::ShortTurn));
+                warned.clear();
+            }
+        }
+        EXPECT_TRUE(warned.empty()) << second_turn << ": " << (warned.empty() ? "" : warned[0].message);
+        EXPECT_EQ(procedure.phase(), Phase::Review);
+    }
 }
 
 }  // namespace

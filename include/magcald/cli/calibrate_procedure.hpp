@@ -82,6 +82,11 @@ struct ProcedureOptions {
     double gain_lsb_per_gauss = kDefaultGainLsbPerGauss;
     double same_face_distance_ut = 10.0;     // face centres closer than this: the same face
     double min_turn_change_ut = 10.0;        // seed: 180 degrees moves the reading by 2H
+    // Seed: the two positions' midpoint this far across the face axis from the centre the
+    // other faces' pairs show is a turn short of half (what skew and soft iron leave moves it
+    // by a uT or so; 150 degrees at 20 uT of horizontal field, by 5). Twice or three times this
+    // while one or both coordinates' skew is not yet known from a pair.
+    double max_half_turn_centre_off_ut = 4.0;
     double coverage_target = 0.95;           // whole turn done at this fraction of 360
     double max_turn_tilt_ut = 3.0;           // reading along the face axis may wander this much
     // When it wanders further while another axis has not yet, that axis may be the one up (the
@@ -143,7 +148,8 @@ enum class Phase {
 };
 
 struct Notice {
-    enum class Kind { Taken, Moved, NotTurned, SameFace, Saturated, Tilted, WrongFace, Redo, Back, Nothing, NotYet, Finished, Skipped };
+    // ShortTurn: a seed face's second position taken, but it looks less than half a turn from the first.
+    enum class Kind { Taken, Moved, NotTurned, ShortTurn, SameFace, Saturated, Tilted, WrongFace, Redo, Back, Nothing, NotYet, Finished, Skipped };
     Kind kind;
     std::string message;
 };
@@ -153,6 +159,11 @@ public:
     explicit Procedure(const ProcedureOptions& options);
 
     void press(Key key);
+    // In Review: measure only the steps of `faces` again (both positions of a seed face), the
+    // other steps kept, then back to Review. False (nothing changes) when not in Review or
+    // when no step is of those faces. Meanwhile b is off and r restarts only the step at hand.
+    bool redo_faces(const std::vector<Face>& faces);
+    bool redoing_faces() const { return !redoing_.empty(); }
     void feed(const RawReading& reading);
 
     const ProcedureOptions& options() const { return options_; }
@@ -228,6 +239,12 @@ private:
     void begin_measuring();
     void feed_measuring(const RawReading& reading);
     Sample sample_of(const RawReading& reading) const;
+    struct ExpectedCentre {
+        Eigen::Vector3d centre;
+        int unknown_crosstalk = 0;
+    };
+    std::optional<ExpectedCentre> expected_centre(Face face) const;
+    std::string half_turn_warning(const Eigen::Vector3d& centre) const;
     Sample with_time_and_gyro(Sample sample, const RawReading& reading) const;
     int readings_to_measure() const;
     const char* held() const;
@@ -302,6 +319,7 @@ private:
     std::vector<Eigen::Vector3d> free_passed_over_;
     std::array<bool, kSphereCellCount> free_cells_{};
     std::deque<Notice> notices_;
+    std::vector<std::size_t> redoing_;  // redo_faces: the chosen steps still to take, in order
 };
 
 }  // namespace magcald::cli

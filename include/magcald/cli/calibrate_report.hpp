@@ -24,6 +24,9 @@ struct Verdict {
     double jitter_deg = 0.0;
     double horizontal_field_ut = 0.0;
     std::vector<std::string> reasons;  // why, one sentence each
+    // The faces the reasons name to redo (one, or one and its opposite); empty when none is to
+    // blame more than the others.
+    std::vector<Face> faces_to_redo;
 };
 
 inline constexpr double kGoodHeadingDeg = 1.0;

@@ -14,10 +14,10 @@
 
 namespace magcald::cli {
 
-enum class Input { Take, Redo, Back, Quit, Finish, Skip, Yes, No, Interrupt };
+enum class Input { Take, Redo, Back, Quit, Finish, Skip, Yes, No, RedoNamed, PickFace, Interrupt };
 
 // Enter -> Take, r -> Redo, b -> Back, q -> Quit, f -> Finish, s -> Skip, y -> Yes, n -> No,
-// Ctrl-C -> Interrupt.
+// v -> RedoNamed (the faces the verdict names), p -> PickFace, Ctrl-C -> Interrupt.
 std::optional<Input> input_from_byte(char byte);
 
 // No line buffering and no echo on `fd` while alive; the previous settings come back in the
@@ -49,8 +49,10 @@ private:
     struct sigaction saved_int_{}, saved_term_{}, saved_hup_{};
 };
 
-// Waits up to timeout_ms for one key on fd; nullopt when none came (or on a signal).
+// Waits up to timeout_ms for one key on fd; nullopt when none came (or on a signal). The end
+// of input reads as q: nobody is there to answer.
 std::optional<Input> poll_input(int fd, int timeout_ms);
+std::optional<char> poll_byte(int fd, int timeout_ms);  // the same, the byte itself
 
 // The brick with the face that must point up marked on its top.
 std::string brick_picture(Face up);
