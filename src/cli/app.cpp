@@ -34,14 +34,16 @@ int run_app(int argc, char** argv) {
         return kUsageExitCode;
     }
     // CLI11 would only say "A subcommand is required" for a misspelt one: name it.
+    std::string command;  // the subcommand the arguments are for, once known
     if (const std::string first = argv[1]; !first.starts_with('-')) {
         std::vector<std::string> names;
-        for (const CLI::App* command : app.get_subcommands({})) names.push_back(command->get_name());
+        for (const CLI::App* sub : app.get_subcommands({})) names.push_back(sub->get_name());
         if (std::find(names.begin(), names.end(), first) == names.end()) {
             fmt::print(stderr, "unknown subcommand '{}' (one of {})\nRun with --help for more information.\n", first,
                        fmt::join(names, ", "));
             return kUsageExitCode;
         }
+        command = first;
         // CLI11 would report a misspelt option as "not expected", or as a missing required one.
         const std::vector<std::string> args(argv + 2, argv + argc);
         if (const auto message = unknown_option_message(*app.get_subcommand(first), args)) {
@@ -53,9 +55,14 @@ int run_app(int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         // --help / --version (0), a failed verdict already printed (RuntimeError, its own code),
-        // or a usage error: CLI11 prints it naming the option; the exit code is kUsageExitCode.
+        // or a usage error: named with its subcommand, as a misspelt option is; the exit code
+        // is kUsageExitCode.
+        const bool usage_error = e.get_exit_code() != 0 && e.get_name() != "RuntimeError";
+        if (usage_error && !command.empty()) {
+            fmt::print(stderr, "{}\n", usage_error_message(command, plain_parse_error(e)));
+            return kUsageExitCode;
+        }
         const int code = app.exit(e);
-        const bool usage_error = code != 0 && e.get_name() != "RuntimeError";
         return usage_error ? kUsageExitCode : code;
     } catch (const Error& e) {
         fmt::print(stderr, "magcald: {}\n", e.what());

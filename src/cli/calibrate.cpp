@@ -657,7 +657,7 @@ void add_calibrate_command(CLI::App& app) {
     command->add_option("--samples", options->samples,
                         "readings averaged at each position (seed), at least this many a turn (six-face), three "
                         "times this many at each still pose (gravity); default 100")
-        ->check(CLI::Range(10, 100000));  // a usage error (exit 2), before anything is asked
+        ->check(whole_number_in_range(10, 100000));  // a usage error (exit 2), before anything is asked
     command->add_option("--record", options->record_path, "write every reading used to FILE.csv (magcald fit's format)");
     command->add_option("--plot", options->plot_path, "write an SVG of the readings before and after correction");
     command->add_option("--output", options->output_path, "calibration file to write (default: the daemon's, " +
@@ -666,7 +666,7 @@ void add_calibrate_command(CLI::App& app) {
                                                "address");
     command->add_option("--noise", options->noise_counts, "sensor noise in counts the stillness test allows for "
                                                           "(default 2)")
-        ->check(CLI::Range(0.5, 50.0));
+        ->check(number_in_range(0.5, 50.0, "counts"));
     add_location_options(*command, options->location);
     command->add_option("--config", options->config_path,
                         "the daemon's config, for Device= and [Location] (default " + service::default_config_path() +

@@ -88,7 +88,9 @@ CLI::Option* add_gain_option(CLI::App& command, double& gain_lsb_per_gauss, cons
     const CLI::Validator gain_check(
         [](std::string& text) -> std::string {
             double gain = 0;
-            if (!CLI::detail::lexical_cast(text, gain)) return fmt::format("'{}' is not a number", text);
+            if (!CLI::detail::lexical_cast(text, gain))
+                return fmt::format("{} is not a number (a chip's gain in LSB/gauss: HMC5883L {}; QMC5883L 12000 3000)",
+                                   text, chip::Hmc5883l::gain_choices());
             try {
                 check_gain(gain);
             } catch (const ParseError& e) {
@@ -103,14 +105,33 @@ CLI::Option* add_gain_option(CLI::App& command, double& gain_lsb_per_gauss, cons
 }
 
 CLI::Validator number_in_range(double low, double high, const std::string& unit) {
+    const std::string allowed = fmt::format("a number from {} to {} {}", format_number(low), format_number(high), unit);
     return CLI::Validator(
         [=](std::string& text) -> std::string {
             double value = 0.0;
-            if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value)) {
-                return fmt::format("'{}' is not a number", text);
-            }
-            if (value < low || value > high) return fmt::format("{} is outside {} to {} {}", text, low, high, unit);
+            if (!CLI::detail::lexical_cast(text, value) || !std::isfinite(value))
+                return fmt::format("{} is not a number ({})", text, allowed);
+            if (value < low || value > high) return fmt::format("{} is out of range ({})", text, allowed);
             return {};
+        },
+        fmt::format("{}..{}", low, high));
+}
+
+CLI::Validator whole_number_in_range(long long low, long long high, const std::string& allowed_words) {
+    const std::string allowed =
+        allowed_words.empty() ? fmt::format("a whole number from {} to {}", low, high) : allowed_words;
+    return CLI::Validator(
+        [=](std::string& text) -> std::string {
+            long long value = 0;
+            // CLI11's own reading: "0x1e" is hexadecimal, as the option's conversion takes it.
+            if (CLI::detail::lexical_cast(text, value)) {
+                if (value < low || value > high) return fmt::format("{} is out of range ({})", text, allowed);
+                return {};
+            }
+            double number = 0.0;
+            if (CLI::detail::lexical_cast(text, number) && std::isfinite(number))
+                return fmt::format("{} is not a whole number ({})", text, allowed);
+            return fmt::format("{} is not a number ({})", text, allowed);
         },
         fmt::format("{}..{}", low, high));
 }
@@ -118,7 +139,9 @@ CLI::Validator number_in_range(double low, double high, const std::string& unit)
 CLI::Option* add_address_option(CLI::App& command, int& address) {
     // CLI11 reads "0x1e" as hexadecimal.
     return command.add_option("--address", address, "7-bit I2C address of the chip (default: the chip's own, 0x1e or 0x0d)")
-        ->check(CLI::Range(static_cast<int>(i2c::kFirstAddress), static_cast<int>(i2c::kLastAddress)));
+        ->check(whole_number_in_range(i2c::kFirstAddress, i2c::kLastAddress,
+                                      fmt::format("a 7-bit address from {:#04x} to {:#04x}", i2c::kFirstAddress,
+                                                  i2c::kLastAddress)));
 }
 
 void add_device_options(CLI::App& command, DeviceOptions& options) {

@@ -79,11 +79,25 @@ std::optional<std::string> unknown_option_message(const CLI::App& command, const
         if (!arg.starts_with("--") || arg.size() == 2) continue;
         const std::string name = arg.substr(0, arg.find('='));
         if (std::find(names.begin(), names.end(), name) != names.end()) continue;
-        std::string message = fmt::format("magcald {}: there is no option {}", command.get_name(), name);
+        std::string message = fmt::format("there is no option {}", name);
         if (const auto meant = closest_option(name, names)) message += fmt::format("; did you mean {}?", *meant);
-        return message + fmt::format("\nRun 'magcald {} --help' for its options.", command.get_name());
+        return usage_error_message(command.get_name(), message);
     }
     return std::nullopt;
+}
+
+std::string usage_error_message(const std::string& command, const std::string& what) {
+    return fmt::format("magcald {}: {}\nRun 'magcald {} --help' for its options.", command, what, command);
+}
+
+std::string plain_parse_error(const CLI::ParseError& error) {
+    const std::string what = error.what();
+    // CLI11's "--samples: 1 required INT:10..100000 missing" (the value left off) names a type.
+    if (error.get_name() == "ArgumentMismatch" && what.ends_with(" missing")) {
+        if (const std::size_t colon = what.find(": "); colon != std::string::npos)
+            return what.substr(0, colon) + " needs a value";
+    }
+    return what;
 }
 
 }  // namespace magcald::cli

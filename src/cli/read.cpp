@@ -18,6 +18,7 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
@@ -225,10 +226,10 @@ void add_read_command(CLI::App& app) {
                                                    "--calibration the corrected field and heading");
     add_device_options(*command, args->device);
     command->add_option("--count", args->count, "number of readings; 0 = until interrupted")
-        ->check(CLI::NonNegativeNumber)
+        ->check(whole_number_in_range(0, std::numeric_limits<int>::max(), "a whole number, 0 or more"))
         ->capture_default_str();
     command->add_option("--interval-ms", args->interval_ms, "pause between readings (ms)")
-        ->check(CLI::Range(0, 3600 * 1000))
+        ->check(whole_number_in_range(0, 3600 * 1000))
         ->capture_default_str();
     command->add_option("--calibration", args->calibration, "calibration file to correct the readings with");
     command->add_option("--record", args->record,

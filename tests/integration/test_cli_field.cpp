@@ -119,11 +119,11 @@ TEST(CliField, RefusesADateOutsideTheModelNamingTheRangeAndTheOverride) {
 
 TEST(CliField, BadOptionValuesAreUsageErrorsNamingTheOptionAndRange) {
     const std::vector<std::pair<std::vector<std::string>, std::vector<std::string>>> cases{
-        {{"--latitude", "91", "--longitude", "0"}, {"--latitude", "91 is outside -90 to 90 deg"}},
-        {{"--latitude", "north", "--longitude", "0"}, {"--latitude", "'north' is not a number"}},
-        {{"--latitude", "nan", "--longitude", "0"}, {"--latitude", "'nan' is not a number"}},
-        {{"--latitude", "0", "--longitude", "-181"}, {"--longitude", "-181 is outside -180 to 360 deg"}},
-        {{"--latitude", "0", "--longitude", "0", "--altitude-km", "900"}, {"--altitude-km", "900 is outside -1 to 850 km"}},
+        {{"--latitude", "91", "--longitude", "0"}, {"--latitude", "91 is out of range (a number from -90 to 90 deg)"}},
+        {{"--latitude", "north", "--longitude", "0"}, {"--latitude", "north is not a number (a number from -90 to 90 deg)"}},
+        {{"--latitude", "nan", "--longitude", "0"}, {"--latitude", "nan is not a number"}},
+        {{"--latitude", "0", "--longitude", "-181"}, {"--longitude", "-181 is out of range (a number from -180 to 360 deg)"}},
+        {{"--latitude", "0", "--longitude", "0", "--altitude-km", "900"}, {"--altitude-km", "900 is out of range (a number from -1 to 850 km)"}},
         {{"--latitude", "0", "--longitude", "0", "--date", "2026-13-01"}, {"--date", "month 13 is outside 1..12"}},
         {{"--latitude", "0", "--longitude", "0", "--date", "soon"}, {"--date", "YYYY-MM-DD"}},
         {{"--longitude", "0"}, {"--latitude is required"}},

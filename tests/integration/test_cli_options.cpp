@@ -74,7 +74,7 @@ TEST(CliOptions, GainMustBeSomeChipsGain) {
     const ProcessResult r = run_magcald({"fit", "--method", "seed", "--input", "i", "--output", "o", "--gain", "1000"});
     EXPECT_EQ(r.exit_code, kUsageError);
     EXPECT_THAT(r.err, HasSubstr("--gain: 1000 LSB/gauss is no chip's gain (HMC5883L: 1370 1090 820 660 440 390 330 230; QMC5883L: 12000 3000)"));
-    EXPECT_THAT(run_magcald({"read", "--device", "sim", "--gain", "lots"}).err, HasSubstr("--gain: 'lots' is not a number"));
+    EXPECT_THAT(run_magcald({"read", "--device", "sim", "--gain", "lots"}).err, HasSubstr("--gain: lots is not a number"));
 }
 
 TEST(CliOptions, AddressAndCountAreChecked) {

@@ -45,8 +45,13 @@ std::string utc_timestamp_now();
 // --address: the I2C address option, checked against the one valid range.
 CLI::Option* add_address_option(CLI::App& command, int& address);
 
-// A CLI11 check that the number is finite and in [low, high]; CLI11 prefixes the option name.
+// CLI11 checks of a number option; CLI11 prefixes the option's name. A finite number in
+// [low, high]: "north is not a number (a number from -90 to 90 deg)", "91 is out of range (...)".
 CLI::Validator number_in_range(double low, double high, const std::string& unit);
+// A whole number in [low, high] (hexadecimal "0x1e" too): "abc is not a number", "1.5 is not a
+// whole number", "5 is out of range", each with what is allowed: `allowed_words`, or "a whole
+// number from LOW to HIGH".
+CLI::Validator whole_number_in_range(long long low, long long high, const std::string& allowed_words = {});
 
 // Fixed four decimals, with "-0.0000" shown as "0.0000".
 std::string format_fixed(double value, int decimals = 4);

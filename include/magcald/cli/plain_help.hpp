@@ -28,4 +28,12 @@ std::size_t edit_distance(const std::string& a, const std::string& b);
 // naming it and, when one is close (a typo or a prefix), the option that was probably meant.
 std::optional<std::string> unknown_option_message(const CLI::App& command, const std::vector<std::string>& args);
 
+// A usage error of a subcommand as every one is told: "magcald calibrate: WHAT" and, on the next
+// line, where its options are ("Run 'magcald calibrate --help' for its options.").
+std::string usage_error_message(const std::string& command, const std::string& what);
+
+// CLI11's words for a command-line error, in plain words where they name types ("--samples: 1
+// required INT:... missing" -> "--samples needs a value"); the rest as CLI11 says them.
+std::string plain_parse_error(const CLI::ParseError& error);
+
 }  // namespace magcald::cli
