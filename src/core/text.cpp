@@ -93,32 +93,88 @@ std::size_t text_columns(std::string_view text) {
 
 namespace {
 
+bool is_blank(char c) { return c == ' ' || c == '\t'; }
+
+// A word of a line and the blanks before it (a kept line keeps its runs of spaces: the
+// columns of "Field:         48.50 uT" stay aligned).
+struct Word {
+    std::string_view gap;
+    std::string_view text;
+};
+
+// A word wider than `width`, cut after each of its commas (a list: "fused_heading,fused_pitch")
+// into pieces joined without a gap, so a line may end after any of them; a word without
+// commas (a path) stays whole.
+void add_word(std::vector<Word>& words, std::string_view gap, std::string_view text, std::size_t width) {
+    if (text_columns(text) <= width) {
+        words.push_back({gap, text});
+        return;
+    }
+    for (std::size_t start = 0; start < text.size();) {
+        const std::size_t comma = text.find(',', start);
+        const std::size_t end = comma == std::string_view::npos || comma + 1 == text.size() ? text.size() : comma + 1;
+        words.push_back({start == 0 ? gap : std::string_view(), text.substr(start, end - start)});
+        start = end;
+    }
+}
+
+std::vector<Word> words_of(std::string_view line, std::size_t width) {
+    std::vector<Word> words;
+    std::size_t i = 0;
+    while (i < line.size()) {
+        const std::size_t gap_start = i;
+        while (i < line.size() && is_blank(line[i])) ++i;
+        const std::size_t start = i;
+        while (i < line.size() && !is_blank(line[i])) ++i;
+        if (i > start) add_word(words, line.substr(gap_start, start - gap_start), line.substr(start, i - start), width);
+    }
+    return words;
+}
+
+// Where the continuation lines of a wrapped line start: under the value of a label line (a
+// label ending in ':' set off by two or more spaces, "Field spread:  0.66 %"), else at the
+// line's own indent; either only while it leaves at least half the width, else at the margin.
+std::size_t continuation_margin(const std::vector<Word>& words, std::size_t width) {
+    const std::size_t indent = words.empty() ? 0 : words[0].gap.size();
+    std::size_t column = indent;
+    for (std::size_t i = 1; i < words.size(); ++i) {
+        column += text_columns(words[i - 1].text);
+        if (words[i].gap.size() >= 2) {
+            const bool after_a_label = words[i - 1].text.ends_with(':');
+            const std::size_t value_column = column + words[i].gap.size();
+            if (after_a_label && value_column <= width / 2) return value_column;
+            break;
+        }
+        column += words[i].gap.size();
+    }
+    return indent < width / 2 ? indent : 0;
+}
+
 void wrap_line(std::string_view line, std::size_t width, std::string& out) {
     if (text_columns(line) <= width) {
         out += line;
         return;
     }
-    const std::size_t indent = line.find_first_not_of(' ');
-    // An indent that leaves less than half the width is not kept for the continuation lines.
-    const std::string margin(indent != std::string_view::npos && indent < width / 2 ? indent : 0, ' ');
-    std::string current(line.substr(0, indent == std::string_view::npos ? 0 : indent));
-    std::size_t columns = current.size();
+    const std::vector<Word> words = words_of(line, width);
+    const std::string margin(continuation_margin(words, width), ' ');
+    std::string current;
+    std::size_t columns = 0;
     bool empty = true;  // no word on the current line yet
-    for (std::string_view word : split_whitespace(line)) {
-        const std::size_t word_columns = text_columns(word);
-        if (!empty && columns + 1 + word_columns > width) {
+    for (std::size_t i = 0; i < words.size(); ++i) {
+        const Word& word = words[i];
+        const std::size_t word_columns = text_columns(word.text);
+        if (!empty && columns + word.gap.size() + word_columns > width) {
             out += current;
             out += '\n';
             current = margin;
             columns = margin.size();
             empty = true;
         }
-        if (!empty) {
-            current += ' ';
-            ++columns;
-        }
-        current += word;
-        columns += word_columns;
+        // The first word keeps the line's indent; a word that starts a continuation line, none.
+        const std::string_view gap = !empty || i == 0 ? word.gap : std::string_view();
+        current += gap;
+        current += word.text;
+        columns += gap.size() + word_columns;
         empty = false;
     }
     out += current;

@@ -33,6 +33,23 @@ TEST(WrapText, ContinuationLinesKeepTheIndent) {
     EXPECT_EQ(wrap_text("          aa bb cc", 16), "          aa bb\ncc");
 }
 
+// A label line's aligned value ("Field:         48.50 uT") stays apart from its label, and its
+// continuation lines start under the value.
+TEST(WrapText, ALabelLineKeepsItsColumnsAndContinuesUnderTheValue) {
+    EXPECT_EQ(wrap_text("Field:     48.50 uT, vertical 20.10 uT", 30),
+              "Field:     48.50 uT, vertical\n           20.10 uT");
+    EXPECT_EQ(wrap_text("Field spread:  0.66 %   noise 0.187 uT", 30), "Field spread:  0.66 %   noise\n               0.187 uT");
+    EXPECT_EQ(wrap_text("  X    123  Y    456  Z   -789", 20), "  X    123  Y    456\n  Z   -789")
+        << "runs of spaces inside a line are kept; no label, so the indent";
+    // A value column past half the width would leave too little room: the line's indent instead.
+    EXPECT_EQ(wrap_text("Label:         aa bb cc", 20), "Label:         aa bb\ncc");
+}
+
+TEST(WrapText, AWordWiderThanTheLineBreaksOnlyAfterItsCommas) {
+    EXPECT_EQ(wrap_text("columns: heading,pitch,roll,rate", 16), "columns:\nheading,pitch,\nroll,rate");
+    EXPECT_EQ(wrap_text("saved to /var/lib/magcald/x.conf", 16), "saved to\n/var/lib/magcald/x.conf");
+}
+
 TEST(WrapText, CountsColumnsNotBytes) {
     // 20 columns, 21 bytes: fits in 20.
     EXPECT_EQ(wrap_text("±z is up, not +x now", 20), "±z is up, not +x now");

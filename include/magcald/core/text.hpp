@@ -35,8 +35,10 @@ std::string format_number(double value);
 std::size_t text_columns(std::string_view text);
 
 // Each line of `text` broken at spaces so that none is wider than `width` columns (a word
-// wider than that stands alone, unbroken: a path is never cut). Continuation lines keep the
-// line's leading spaces; line breaks already in the text stay. Width 0: the text as it is.
+// wider than that is broken only after its commas, a list; else it stands alone, unbroken: a
+// path is never cut). A wrapped line keeps its runs of spaces; its continuation lines start at
+// its leading spaces, or under the value of a label line ("Field:         48.50 uT"), while
+// that leaves half the width. Line breaks already in the text stay. Width 0: the text as it is.
 std::string wrap_text(std::string_view text, std::size_t width);
 
 // Whether `text` is well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates U+D800..U+DFFF,
