@@ -1,6 +1,11 @@
 #include "magcald/cli/plain_help.hpp"
 
+#include "magcald/core/text.hpp"
+
 #include <fmt/format.h>
+
+#include <sys/ioctl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <numeric>
@@ -28,6 +33,77 @@ std::string PlainFormatter::make_option_opts(const CLI::Option* option) const {
     for (const CLI::Option* needed : option->get_needs()) out << " (needs " << needed->get_name() << ")";
     for (const CLI::Option* excluded : option->get_excludes()) out << " (not with " << excluded->get_name() << ")";
     return out.str();
+}
+
+namespace {
+
+// Help goes to standard output (--help) or standard error (bare `magcald`): the width of
+// whichever is a terminal, asked each time; read elsewhere (a pager, a file), the 80 columns
+// help is conventionally written for.
+std::size_t help_width() {
+    constexpr std::size_t kOffTerminalColumns = 80;
+    for (const int fd : {STDOUT_FILENO, STDERR_FILENO}) {
+        winsize size{};
+        if (::ioctl(fd, TIOCGWINSZ, &size) == 0 && size.ws_col > 0) return size.ws_col;
+    }
+    return kOffTerminalColumns;
+}
+
+// The widest piece of `text` a line cannot break: a word, or an item of a list ("x,y,z" breaks
+// after each comma, as wrap_text breaks a word too wide for the line).
+std::size_t widest_unbreakable(const std::string& text) {
+    std::size_t widest = 0;
+    for (std::string_view word : split_whitespace(text)) {
+        for (std::string_view item : split_fields(word, ',')) widest = std::max(widest, text_columns(item) + 1);
+    }
+    return widest;
+}
+
+// Every line but the first indented by `margin` columns.
+std::string indent_continuations(const std::string& text, std::size_t margin) {
+    std::string out;
+    for (const char c : text) {
+        out += c;
+        if (c == '\n') out.append(margin, ' ');
+    }
+    return out;
+}
+
+}  // namespace
+
+std::string help_entry(const std::string& name, const std::string& description, std::size_t column,
+                       std::size_t width) {
+    constexpr std::size_t kBelowNameMargin = 6;
+    std::string out = wrap_text("  " + name, width);
+    if (description.empty()) return out + "\n";
+    // Beside the name in the column while the column leaves room for the longest word (a path);
+    // else below the name, indented.
+    std::size_t margin = std::min(column, width / 2);
+    const bool below = widest_unbreakable(description) > width - margin;
+    if (below) margin = std::min(kBelowNameMargin, width / 2);
+    const std::size_t name_end = text_columns(out.substr(out.rfind('\n') + 1));
+    if (below || name_end + 1 > margin || out.find('\n') != std::string::npos) {
+        out += "\n" + std::string(margin, ' ');
+    } else {
+        out.append(margin - name_end, ' ');
+    }
+    return out + indent_continuations(wrap_text(description, width - margin), margin) + "\n";
+}
+
+std::string PlainFormatter::make_help(const CLI::App* app, std::string name, CLI::AppFormatMode mode) const {
+    width_ = help_width();
+    // The entries come wrapped from make_option and make_subcommand; the rest (the command's
+    // description, the usage line) is wrapped here.
+    return wrap_text(CLI::Formatter::make_help(app, std::move(name), mode), width_);
+}
+
+std::string PlainFormatter::make_option(const CLI::Option* option, bool is_positional) const {
+    return help_entry(make_option_name(option, is_positional) + make_option_opts(option), make_option_desc(option),
+                      get_column_width(), width_);
+}
+
+std::string PlainFormatter::make_subcommand(const CLI::App* sub) const {
+    return help_entry(sub->get_display_name(true), sub->get_description(), get_column_width(), width_);
 }
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {

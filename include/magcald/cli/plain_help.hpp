@@ -11,12 +11,25 @@
 namespace magcald::cli {
 
 // Shows an option's value as a plain placeholder (N, NUMBER, NAME, TEXT), its default as
-// "(default X)", and "(required)" / "(needs --x)" in words. Set it on the top-level app before
-// the subcommands are added: they copy the parent's formatter when created.
+// "(default X)", and "(required)" / "(needs --x)" in words; wraps the help to the terminal's
+// width (80 columns off a terminal) at spaces, each description in its column. Set it on the
+// top-level app before the subcommands are added: they copy the parent's formatter when created.
 class PlainFormatter : public CLI::Formatter {
 public:
+    std::string make_help(const CLI::App* app, std::string name, CLI::AppFormatMode mode) const override;
+    std::string make_option(const CLI::Option* option, bool is_positional) const override;
+    std::string make_subcommand(const CLI::App* sub) const override;
     std::string make_option_opts(const CLI::Option* option) const override;
+
+private:
+    mutable std::size_t width_ = 80;  // of the help being made (make_help asks the terminal)
 };
+
+// One entry of a help list, wrapped to `width`: "  NAME" and the description beside it from
+// `column` on (continuation lines there too), or below the name, indented, when the column is
+// too narrow for the description's longest word (a path is never cut).
+std::string help_entry(const std::string& name, const std::string& description, std::size_t column,
+                       std::size_t width);
 
 // The placeholder shown for a CLI11 type name: "ENUM:value in {a->0}" -> "NAME", "INT" -> "N".
 std::string plain_value_label(const std::string& type_name);
