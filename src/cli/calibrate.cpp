@@ -26,6 +26,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -57,6 +58,50 @@ bool faces_only(const std::optional<CalibrationMethod>& method) {
     return method == CalibrationMethod::Seed || method == CalibrationMethod::SixFace;
 }
 
+// A space the status's wrapping may not break at (between a number and its unit); drawn as a
+// space. One column, as the space it stands for.
+constexpr char kNoBreakSpace = '\x1f';
+
+// Whether `status` has a unit word ("%", "deg", "uT") at `at`, ending there or before a space.
+bool unit_at(const std::string& status, std::size_t at) {
+    for (const std::string_view unit : {"%", "deg", "uT"}) {
+        if (status.compare(at, unit.size(), unit) != 0) continue;
+        const std::size_t end = at + unit.size();
+        if (end == status.size() || status[end] == ' ' || status[end] == ',' || status[end] == '\n') return true;
+    }
+    return false;
+}
+
+// The first `columns` columns of a line (UTF-8: a character is never cut in two).
+std::string first_columns(const std::string& line, std::size_t columns) {
+    std::size_t end = 0;
+    for (std::size_t seen = 0; end < line.size(); ++end) {
+        const bool starts_a_character = (static_cast<unsigned char>(line[end]) & 0xC0) != 0x80;
+        if (starts_a_character && seen++ == columns) break;
+    }
+    return line.substr(0, end);
+}
+
+// The status as the rows it takes on a terminal `width` columns wide (0: not a terminal, a row
+// a line): wrapped at spaces, a number kept with its unit ("92 %"), and never into the last
+// column, where a terminal without xterm's deferred wrap moves the cursor to the next row at
+// once and the rows counted for the redraw would be wrong; a word wider than that is cut.
+std::vector<std::string> status_rows(std::string status, std::size_t width) {
+    for (std::size_t i = 1; i + 1 < status.size(); ++i)
+        if (status[i] == ' ' && std::isdigit(static_cast<unsigned char>(status[i - 1])) && unit_at(status, i + 1))
+            status[i] = kNoBreakSpace;
+    const std::size_t usable = width > 1 ? width - 1 : width;
+    const std::string wrapped = wrap_text(status, usable);
+    std::vector<std::string> rows;
+    for (std::string_view row : split_lines(wrapped)) {
+        std::string shown(row);
+        std::replace(shown.begin(), shown.end(), kNoBreakSpace, ' ');
+        rows.push_back(usable > 0 && text_columns(shown) > usable ? first_columns(shown, usable) : shown);
+    }
+    if (rows.empty()) rows.emplace_back();
+    return rows;
+}
+
 // What the person at the keyboard sees. Live: the status (a line, or the sphere map and a
 // line) is redrawn in place.
 class Screen {
@@ -72,19 +117,15 @@ public:
         if (now - last_status_ < std::chrono::milliseconds(100)) return;
         last_status_ = now;
         clear_status();
-        // Wrapped here, not by the terminal, so the lines to clear next time are known.
-        const std::string block = wrap_text(unwrapped, terminal_width());
+        // Wrapped here, not by the terminal, so the rows to clear next time are known.
+        const std::vector<std::string> rows = status_rows(unwrapped, terminal_width());
         std::string out;
-        std::size_t start = 0;
-        while (true) {  // each line cleared before it is drawn, the cursor left on the last
-            const std::size_t end = block.find('\n', start);
-            out += "\x1b[K" + block.substr(start, end == std::string::npos ? end : end - start);
-            if (end == std::string::npos) break;
-            out += "\n";
-            start = end + 1;
+        for (std::size_t i = 0; i < rows.size(); ++i) {  // each row cleared before it is drawn, the cursor left on the last
+            if (i > 0) out += "\n";
+            out += "\x1b[K" + rows[i];
         }
         show(out);
-        status_lines_ = static_cast<int>(std::count(block.begin(), block.end(), '\n')) + 1;
+        status_lines_ = static_cast<int>(rows.size());
     }
     void clear_status() {
         if (status_lines_ == 0) return;
