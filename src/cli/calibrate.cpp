@@ -339,10 +339,17 @@ std::optional<Input> wait_for_answer() {
     return Input::Interrupt;
 }
 
-// "The 1 step" / "The 5 steps", for messages about the work done.
+// The steps done, as a sentence's subject: "The step done" / "The 5 steps done" (at least one).
 std::string steps_done(const Procedure& procedure) {
     const std::size_t done = procedure.step_index();
-    return fmt::format("The {} step{}", done, done == 1 ? "" : "s");
+    return done == 1 ? std::string("The step done") : fmt::format("The {} steps done", done);
+}
+
+// What a pause keeps: "No step is done yet." / "The step done so far is kept." / "The 3 steps
+// done so far are kept."
+std::string steps_kept(const Procedure& procedure) {
+    if (procedure.step_index() == 0) return "No step is done yet.";
+    return fmt::format("{} so far {} kept.", steps_done(procedure), procedure.step_index() == 1 ? "is" : "are");
 }
 
 // Failed reads in a row that count as a passing glitch (a bit error on the wire), retried at
@@ -354,8 +361,8 @@ constexpr int kTransientReadFailures = 3;
 std::optional<Outcome> pause_for_the_sensor(const Error& e, const Procedure& procedure, SampleSource& source,
                                             Screen& screen) {
     screen.text(fmt::format("  ! The sensor stopped answering ({}).\n    Check the wiring and the board's power. "
-                            "Enter tries again; q quits. {} done so far {} kept.\n",
-                            e.what(), steps_done(procedure), procedure.step_index() == 1 ? "is" : "are"));
+                            "Enter tries again; q quits. {}\n",
+                            e.what(), steps_kept(procedure)));
     while (true) {
         const auto input = wait_for_answer();
         if (*input == Input::Interrupt) return Outcome::Interrupted;
@@ -381,8 +388,7 @@ std::optional<Outcome> pause_for_the_sensor(const Error& e, const Procedure& pro
 // q with steps done asks first: the work would be lost. True when the person confirmed.
 bool confirm_quit(const Procedure& procedure, Screen& screen) {
     if (procedure.step_index() == 0) return true;
-    screen.text(fmt::format("  Quit? {} done would be lost. q again quits; Enter goes on.\n",
-                            steps_done(procedure)));
+    screen.text(fmt::format("  Quit? {} would be lost. q again quits; Enter goes on.\n", steps_done(procedure)));
     const auto input = wait_for_answer();
     if (*input == Input::Quit || *input == Input::Interrupt) return true;
     screen.text("  Going on.\n");

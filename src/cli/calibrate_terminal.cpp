@@ -117,8 +117,8 @@ std::string pose_prompt(const Step& step, std::size_t index, std::size_t total) 
                        : std::string("tipped onto an edge or a corner (two or three sides up at once), a direction "
                                      "no pose has had");
     return fmt::format("\nStep {} of {}: still pose {}\n"
-                       "Put the body down {}, propped so it cannot move (any heading), hands off, and press Enter. "
-                       "Hold still for a few seconds while it is measured. No square brick is needed: the "
+                       "Put the body down {}, propped so it cannot move (any heading), let go of it, and press "
+                       "Enter; leave it untouched for the few seconds it is measured. No square brick is needed: the "
                        "accelerometer measures which way is up.\n",
                        index + 1, total, step.pose, where);
 }
@@ -146,9 +146,10 @@ std::string step_prompt(const Step& step, std::size_t index, std::size_t total, 
     std::string text = fmt::format("\nStep {} of {}: face {} up", index + 1, total, face);
     if (step.whole_turn) {
         text += fmt::format(
-            "\n{}Put the brick flat with {} up, hands off, and press Enter. Then turn it slowly, flat on the "
-            "table, one whole turn (about 20 seconds); it ends by itself when the turn is covered.\n",
-            brick_picture(step.face), face);
+            "\n{}Put the brick flat with {} up and press Enter. Then turn it slowly by hand, one whole turn, "
+            "keeping it flat on the table with {} up (about 20 seconds); it ends by itself when the turn is "
+            "covered.\n",
+            brick_picture(step.face), face, face);
     } else if (step.position == 0) {
         text += fmt::format("\n{}Put the brick flat with {} up, let go, and press Enter.\n", brick_picture(step.face),
                             face);

@@ -381,7 +381,7 @@ TEST_F(CalibratePty, QuitLeavesTheExistingCalibrationUntouched) {
     ASSERT_TRUE(pty.wait_for(" taken."));
     // q with work done asks first (it once quit at once after five faces); another key goes on.
     pty.send("q");
-    ASSERT_TRUE(pty.wait_for("Quit? The 1 step done would be lost. q again quits; Enter goes on."))
+    ASSERT_TRUE(pty.wait_for("Quit? The step done would be lost. q again quits; Enter goes on."))
         << screen_text(pty.output());
     pty.send("\r");
     ASSERT_TRUE(pty.wait_for("Going on.")) << screen_text(pty.output());
@@ -673,8 +673,9 @@ TEST_F(CalibratePty, TextWrapsToTheTerminalsWidthBetweenWords) {
         joined += line.substr(std::min(line.find_first_not_of(' '), line.size())) + " ";
         start = end + 1;
     }
-    EXPECT_NE(joined.find("Put the brick flat with +Z up, hands off, and press Enter. Then turn it slowly, flat on "
-                          "the table, one whole turn (about 20 seconds); it ends by itself when the turn is covered."),
+    EXPECT_NE(joined.find("Put the brick flat with +Z up and press Enter. Then turn it slowly by hand, one whole "
+                          "turn, keeping it flat on the table with +Z up (about 20 seconds); it ends by itself when "
+                          "the turn is covered."),
               std::string::npos)
         << screen;
     EXPECT_NE(joined.find("±x is up, not +z. Put the brick down with +z up and press Enter to turn again."),

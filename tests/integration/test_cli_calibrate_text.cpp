@@ -6,11 +6,15 @@
 #include "cli_fixture.hpp"
 #include "cli_process.hpp"
 
-#include <fmt/core.h>
+#include "magcald/core/text.hpp"
+
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <fstream>
 #include <regex>
-#include <set>
+#include <string_view>
 
 // The tests are compiled as unity units: the helpers keep to a namespace of their own.
 namespace magcald::test::calibrate_text {
@@ -51,6 +55,316 @@ void expect_usage_error(const ProcessResult& r, const std::string& command, cons
     ASSERT_EQ(lines.size(), 2u) << r.err;
     EXPECT_TRUE(lines[0].starts_with(first_line_start)) << "wanted: " << first_line_start << "...\ngot: " << lines[0];
     EXPECT_EQ(lines[1], "Run 'magcald " + command + " --help' for its options.");
+}
+
+// How a terminal wraps a line that fills its last column: xterm's way (the cursor waits there
+// until the next character comes), or at once (terminals without xterm's "xenl").
+enum class LineWrap { Deferred, Immediate };
+
+// A terminal of `columns` columns, as far as magcald draws on one: text with the terminal's own
+// line wrap, carriage return, line feed, erase to the end of the line (ESC [ K) and cursor up
+// (ESC [ A). Its rows are what a person sees, scrollback included.
+class TerminalModel {
+public:
+    TerminalModel(std::size_t columns, LineWrap wrap) : columns_(columns), wrap_(wrap) {}
+
+    void feed(std::string_view raw) {
+        for (std::size_t i = 0; i < raw.size(); ++i) {
+            const char c = raw[i];
+            if (c == '\x1b' && i + 1 < raw.size() && raw[i + 1] == '[') {
+                std::size_t end = i + 2;
+                while (end < raw.size() && !std::isalpha(static_cast<unsigned char>(raw[end]))) ++end;
+                if (end == raw.size()) return;
+                control(raw[end], raw.substr(i + 2, end - i - 2));
+                i = end;
+            } else if (c == '\r') {
+                column_ = 0;
+                wrap_pending_ = false;
+            } else if (c == '\n') {
+                ++row_;
+                wrap_pending_ = false;
+            } else if ((static_cast<unsigned char>(c) & 0xC0) == 0x80) {
+                if (!last_cell_.empty()) cell(last_row_, last_column_) += c;  // the rest of a UTF-8 character
+            } else if (static_cast<unsigned char>(c) >= 0x20) {
+                put(c);
+            }
+        }
+    }
+
+    std::vector<std::string> rows() const {
+        std::vector<std::string> out;
+        for (const auto& cells : cells_) {
+            std::string row;
+            for (const std::string& one : cells) row += one.empty() ? " " : one;
+            out.push_back(row.substr(0, row.find_last_not_of(' ') + 1));
+        }
+        return out;
+    }
+
+private:
+    void control(char final, std::string_view parameters) {
+        wrap_pending_ = false;
+        if (final == 'K') {
+            auto& cells = line(row_);
+            if (cells.size() > column_) cells.resize(column_);
+        } else if (final == 'A') {
+            const std::size_t up = parameters.empty() ? 1 : std::stoul(std::string(parameters));
+            row_ -= std::min(row_, up);
+        }
+    }
+    void put(char c) {
+        if (wrap_pending_) {
+            ++row_;
+            column_ = 0;
+            wrap_pending_ = false;
+        }
+        cell(row_, column_) = std::string(1, c);
+        last_row_ = row_;
+        last_column_ = column_;
+        last_cell_ = "set";
+        if (column_ + 1 < columns_) {
+            ++column_;
+        } else if (wrap_ == LineWrap::Deferred) {
+            wrap_pending_ = true;
+        } else {
+            ++row_;
+            column_ = 0;
+        }
+    }
+    std::vector<std::string>& line(std::size_t row) {
+        if (cells_.size() <= row) cells_.resize(row + 1);
+        return cells_[row];
+    }
+    std::string& cell(std::size_t row, std::size_t column) {
+        auto& cells = line(row);
+        if (cells.size() <= column) cells.resize(column + 1);
+        return cells[column];
+    }
+
+    std::size_t columns_;
+    LineWrap wrap_;
+    std::vector<std::vector<std::string>> cells_;
+    std::size_t row_ = 0, column_ = 0;
+    bool wrap_pending_ = false;
+    std::size_t last_row_ = 0, last_column_ = 0;
+    std::string last_cell_;
+};
+
+// Whether a row shows a piece of the live status: a reading's "X  1234", still / moving, a bar
+// and its share, the free rotation's sphere map and its counts.
+bool shows_status(const std::string& row) {
+    static const std::regex kStatusPiece(
+        R"((^|\s)[XYZ] +-?\d+(\s|$)|turn covered|sphere covered|- press Enter|no reading yet|\[[#.]{3,}|)"
+        R"(readings, \d+ rejected|fit: |^\s*(up|down)?\s*[#.]( [#.])*\s*$|^\s*(moving|still|-?\d+ %|%)\s*$)");
+    return std::regex_search(row, kStatusPiece);
+}
+
+// The raw output cut after each clearing of the status ("\r ESC[K", then "ESC[A ESC[K" for each
+// line above): the places where no piece of the status may be left on the screen.
+std::vector<std::size_t> ends_of_status_clears(const std::string& raw) {
+    static const std::string kClear = "\r\x1b[K", kLineUp = "\x1b[A\x1b[K";
+    std::vector<std::size_t> ends;
+    for (std::size_t at = raw.find(kClear); at != std::string::npos; at = raw.find(kClear, at)) {
+        at += kClear.size();
+        while (raw.compare(at, kLineUp.size(), kLineUp) == 0) at += kLineUp.size();
+        ends.push_back(at);
+    }
+    return ends;
+}
+
+// The lines the program drew after an erase (ESC[K), up to the next line end: each a line it
+// wrapped itself.
+std::vector<std::string> lines_drawn_after_erases(const std::string& raw) {
+    std::vector<std::string> lines;
+    for (std::size_t at = raw.find("\x1b[K"); at != std::string::npos; at = raw.find("\x1b[K", at)) {
+        at += 3;
+        lines.push_back(raw.substr(at, raw.find_first_of("\r\n\x1b", at) - at));
+    }
+    return lines;
+}
+
+// Each redraw of the status cleared every line it drew before, on either kind of terminal, and
+// drew no line the terminal would wrap itself (none reaches the last column) nor a share cut
+// from its number.
+void expect_every_redraw_cleared(const std::string& raw, std::size_t columns) {
+    const std::vector<std::size_t> clears = ends_of_status_clears(raw);
+    ASSERT_GE(clears.size(), 5u);
+    for (const LineWrap wrap : {LineWrap::Deferred, LineWrap::Immediate}) {
+        for (const std::size_t end : clears) {
+            TerminalModel terminal(columns, wrap);
+            terminal.feed(std::string_view(raw).substr(0, end));
+            for (const std::string& row : terminal.rows())
+                ASSERT_FALSE(shows_status(row))
+                    << (wrap == LineWrap::Deferred ? "xterm" : "immediate wrap") << ": left on the screen after a "
+                    << "redraw: '" << row << "'\n" << fmt::format("{}", fmt::join(terminal.rows(), "\n"));
+        }
+    }
+    for (const std::string& line : lines_drawn_after_erases(raw)) {
+        EXPECT_LT(text_columns(line), columns) << "the terminal would wrap it itself: '" << line << "'";
+        const std::size_t first = line.find_first_not_of(' ');
+        EXPECT_FALSE(first != std::string::npos && line[first] == '%') << "a share cut from its number: '" << line << "'";
+    }
+}
+
+class CalibrateTextPty : public CliTest {
+protected:
+    void SetUp() override {
+        CliTest::SetUp();
+        control_ = path("control");
+        std::ofstream(control_).close();
+    }
+    // No daemon is looked for on the system bus: the tests must not meet a real one.
+    std::vector<std::string> args(const std::string& method, std::vector<std::string> extra = {},
+                                  int samples = 30) const {
+        std::vector<std::string> a{"calibrate", "--method", method, "--device", "sim", "--output", path("cal.conf"),
+                                   "--bus", "unix:path=" + path("no-bus"), "--samples", std::to_string(samples)};
+        a.insert(a.end(), extra.begin(), extra.end());
+        return a;
+    }
+    std::vector<std::string> env() const {
+        return {"MAGCALD_SIM_CONTROL=" + control_, "MAGCALD_SIM_SEED=5", "TERM=dumb", "MAGCALD_SIM_SPEED=10"};
+    }
+    void hands(const std::string& line) const { sim_command(control_, line); }
+
+    std::string control_;
+};
+
+// Item 7: at 60 columns the live status line wrapped ("92 / %") and a redraw left a stale half
+// line. Every redraw now clears all it drew, and no share is cut from its "%".
+TEST_F(CalibrateTextPty, AtSixtyColumnsEachStatusRedrawClearsAllItDrew) {
+    constexpr std::size_t kColumns = 60;
+    PtySession pty(args("six-face"), env(), kColumns);
+    ASSERT_TRUE(pty.wait_for("Step 1 of 6")) << screen_text(pty.output());
+    hands("face +z 0");
+    ASSERT_TRUE(pty.wait_for("- press Enter")) << screen_text(pty.output());
+    pty.send("\r");
+    hands("spin 30");
+    for (int redraw = 0; redraw < 5; ++redraw)
+        ASSERT_TRUE(pty.wait_for("turn covered")) << screen_text(pty.output());
+    pty.send("q");  // no step done yet: q quits at once
+    ASSERT_TRUE(pty.wait_for("Nothing was written")) << screen_text(pty.output());
+    EXPECT_EQ(pty.wait_exit(), 2);
+
+    expect_every_redraw_cleared(pty.output(), kColumns);
+}
+
+// The free rotation's status: the sphere map above the line, redrawn as a block.
+TEST_F(CalibrateTextPty, AtSixtyColumnsEachSphereMapRedrawClearsAllItDrew) {
+    constexpr std::size_t kColumns = 60;
+    PtySession pty(args("ellipsoid"), env(), kColumns);
+    ASSERT_TRUE(pty.wait_for("free rotation")) << screen_text(pty.output());
+    pty.send("\r");
+    for (const std::string& line : scripted_orientations(5, 24)) {
+        hands(line);
+        ASSERT_TRUE(pty.wait_for("sphere covered")) << screen_text(pty.output());
+    }
+    pty.send("q");
+    ASSERT_TRUE(pty.wait_for("Nothing was written")) << screen_text(pty.output());
+    EXPECT_EQ(pty.wait_exit(), 2);
+    expect_every_redraw_cleared(pty.output(), kColumns);
+}
+// The words of a text whatever its line breaks, a list's items apart ("a,b" -> "a," "b"): where
+// a line may end. A word cut anywhere else ("hyb" / "rid") makes other words.
+std::vector<std::string> words_of_lines(const std::string& text) {
+    std::string joined = text;
+    std::replace(joined.begin(), joined.end(), '\n', ' ');
+    std::vector<std::string> words;
+    for (std::string_view word : split_whitespace(joined)) {
+        for (std::size_t start = 0; start < word.size();) {
+            const std::size_t end = std::min(word.find(',', start), word.size() - 1) + 1;
+            words.emplace_back(word.substr(start, end - start));
+            start = end;
+        }
+    }
+    return words;
+}
+
+// What `magcald ARGS` shows on a terminal `columns` wide, as its lines.
+std::string shown_on_a_terminal(const std::vector<std::string>& args, unsigned short columns) {
+    PtySession pty(args, {}, columns);
+    EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+    return screen_text(pty.output());
+}
+
+// Item 7: the help pages ran past 100 columns and the terminal broke their words ("default hyb"
+// / "rid"). Every page is wrapped to the terminal at spaces: no line wider, no word cut.
+TEST(CalibrateTextHelp, EveryHelpPageFitsTheTerminalAndKeepsItsWordsWhole) {
+    std::vector<std::vector<std::string>> pages{{"--help"}};
+    for (const std::string& command : subcommands()) pages.push_back({command, "--help"});
+    ASSERT_GE(pages.size(), 8u);
+    for (const auto& page : pages) {
+        const std::vector<std::string> words = words_of_lines(run_magcald(page).out);
+        ASSERT_GT(words.size(), 10u) << page[0];
+        for (const unsigned short columns : {60, 100}) {
+            SCOPED_TRACE(fmt::format("magcald {} at {} columns", fmt::join(page, " "), columns));
+            const std::string shown = shown_on_a_terminal(page, columns);
+            for (const std::string& line : lines_of(shown))
+                EXPECT_LE(text_columns(line), columns) << "wider than the terminal: '" << line << "'";
+            EXPECT_EQ(words_of_lines(shown), words) << shown;
+        }
+    }
+    // The descriptions keep to their column: "--samples N" and its words beside it, wrapped under them.
+    const std::vector<std::string> lines = lines_of(shown_on_a_terminal({"calibrate", "--help"}, 60));
+    const auto samples = std::find_if(lines.begin(), lines.end(), [](const std::string& l) { return l.starts_with("  --samples N "); });
+    ASSERT_NE(samples, lines.end());
+    EXPECT_EQ(samples->find("readings averaged"), 30u) << *samples;
+    EXPECT_EQ((samples + 1)->find_first_not_of(' '), 30u) << *(samples + 1);
+}
+
+// Item 7: at 60 columns the verdict's aligned labels collapsed ("Field: 48.50 uT"). A label keeps
+// its values' column, and what does not fit goes on under the value.
+TEST_F(CalibrateTextPty, AtSixtyColumnsTheVerdictKeepsItsLabelsAndValuesApart) {
+    constexpr std::size_t kColumns = 60;
+    PtySession pty(args("seed", {"--yes"}, /*samples=*/10), env(), kColumns);
+    ASSERT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
+    const std::vector<std::string> lines = lines_of(screen_text(pty.output()));
+    for (const std::string& line : lines) EXPECT_LE(text_columns(line), kColumns) << "'" << line << "'";
+    constexpr std::size_t kValueColumn = 15;  // "Field spread:  "
+    int labels = 0;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+        for (const std::string label : {"Offset (uT):", "Field:", "Field spread:", "Heading:", "Verdict:"}) {
+            if (!lines[i].starts_with(label + " ")) continue;
+            ++labels;
+            EXPECT_EQ(lines[i].find_first_not_of(' ', label.size()), kValueColumn) << "'" << lines[i] << "'";
+            // Its continuation lines (indented further than a reason's two spaces) start under the value.
+            for (std::size_t next = i + 1; next < lines.size() && lines[next].starts_with("   "); ++next)
+                EXPECT_EQ(lines[next].find_first_not_of(' '), kValueColumn) << "'" << lines[next] << "'";
+        }
+    }
+    EXPECT_EQ(labels, 5) << screen_text(pty.output());
+}
+
+// Item 7: "The 0 steps done so far are kept." The lost sensor's pause says what is kept as a
+// person would; the whole turn's prompt says to press Enter and then turn the brick by hand.
+TEST_F(CalibrateTextPty, ThePauseSaysWhatIsKeptInWords) {
+    PtySession pty(args("seed"), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 12")) << screen_text(pty.output());
+    hands("unplug");
+    ASSERT_TRUE(pty.wait_for("Enter tries again; q quits. No step is done yet.\r\n")) << screen_text(pty.output());
+    hands("replug");
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("The sensor answers again")) << screen_text(pty.output());
+    hands("face +z 0");
+    ASSERT_TRUE(pty.wait_for("- press Enter")) << screen_text(pty.output());
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("Face +z, position 0 taken.")) << screen_text(pty.output());
+    hands("unplug");
+    ASSERT_TRUE(pty.wait_for("Enter tries again; q quits. The step done so far is kept.\r\n"))
+        << screen_text(pty.output());
+    pty.send("q");
+    EXPECT_EQ(pty.wait_exit(), 2) << screen_text(pty.output());
+    EXPECT_EQ(pty.output().find("0 steps"), std::string::npos);
+}
+
+TEST_F(CalibrateTextPty, TheWholeTurnsPromptSaysToPressEnterThenTurnTheBrickByHand) {
+    PtySession pty(args("six-face"), env());
+    ASSERT_TRUE(pty.wait_for("Put the brick flat with +Z up and press Enter. Then turn it slowly by hand, one whole "
+                             "turn, keeping it flat on the table with +Z up (about 20 seconds); it ends by itself "
+                             "when the turn is covered."))
+        << screen_text(pty.output());
+    EXPECT_EQ(pty.output().find("hands off"), std::string::npos);
+    pty.send("q");
+    EXPECT_EQ(pty.wait_exit(), 2) << screen_text(pty.output());
 }
 
 // Item 8: "--samples abc" said "Value abc not in range 10 to 100000" without the subcommand.
