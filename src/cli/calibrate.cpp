@@ -31,6 +31,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <numbers>
 #include <random>
@@ -503,32 +504,70 @@ std::string writer_of(const Calibration& cal) {
 }
 
 // A calibration that could not be saved where asked, written to the current directory (or
-// /tmp) under a new name; returns the path.
+// /tmp) under a new name; returns its path, absolute and clean ("/home/me/magcald-...", not
+// "/home/me/./magcald-...").
 std::string keep_unsaved_result(const Calibration& cal) {
     const std::string name = fmt::format("magcald-calibration-{}.conf", ::getpid());
     for (const char* dir : {".", "/tmp"}) {
+        const std::filesystem::path kept = std::filesystem::path(dir) / name;
         try {
-            io::save_calibration(std::string(dir) + "/" + name, cal, false, writer_of(cal));
-            return std::filesystem::absolute(std::string(dir) + "/" + name).string();
+            io::save_calibration(kept.string(), cal, false, writer_of(cal));
+            return std::filesystem::weakly_canonical(std::filesystem::absolute(kept)).string();
         } catch (const Error&) {
         }
     }
     throw Error("could not save the calibration anywhere (the current directory and /tmp refused it)");
 }
 
-// Found at the start, not after six faces: the result could not be saved where asked.
-void check_output_is_writable(const std::string& path) {
+std::filesystem::path folder_of(const std::string& path) {
     const std::filesystem::path file(path);
-    const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
+    return file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
+}
+
+// A refusal root would not meet: this user lacks the permission, in an ordinary folder (in
+// /proc or /sys root is refused too).
+bool refused_for_permission(int error_number, const std::filesystem::path& folder) {
     std::error_code ec;
-    if (!std::filesystem::is_directory(dir, ec))
-        throw Error(fmt::format("cannot save to {}: the folder {} does not exist; choose another --output",
-                                path, dir.string()));
-    if (::access(dir.c_str(), W_OK) != 0)
-        throw Error(fmt::format("cannot save to {}: no permission to write in {} (run as root, or choose another "
-                                "--output)", path, dir.string()));
-    if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec))
-        throw Error(fmt::format("cannot save to {}: it is not a regular file; choose another --output", path));
+    return (error_number == EACCES || error_number == EPERM) && ::geteuid() != 0 &&
+           std::filesystem::is_directory(folder, ec) && io::holds_ordinary_files(folder.string());
+}
+
+// Found at the start, not after six faces: a file the run writes (the calibration, --record,
+// --plot) could not be written where asked. `option` names it in the advice.
+void check_can_write(const std::string& path, std::string_view option) {
+    const std::string_view verb = option == "--output" ? "save to" : "write to";
+    const std::filesystem::path folder = folder_of(path);
+    std::error_code ec;
+    if (!std::filesystem::is_directory(folder, ec))
+        throw Error(fmt::format("cannot {} {}: the folder {} does not exist; choose another {}", verb, path,
+                                folder.string(), option));
+    const std::filesystem::file_status status = std::filesystem::symlink_status(path, ec);
+    if (std::filesystem::is_symlink(status))
+        throw Error(fmt::format("cannot {} {}: it is a symbolic link; name the file it points to, or choose another {}",
+                                verb, path, option));
+    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+        throw Error(fmt::format("cannot {} {}: it is not a regular file; choose another {}", verb, path, option));
+    try {
+        io::check_can_create_file_in(folder.string());
+    } catch (const Error& e) {
+        if (refused_for_permission(e.error_number(), folder))
+            throw Error(fmt::format("cannot {} {}: no permission to create a file in {} (run as root, or choose "
+                                    "another {})",
+                                    verb, path, folder.string(), option));
+        throw Error(fmt::format("cannot {} {}: the folder {} cannot hold a new file ({}); choose another {}", verb, path,
+                                folder.string(), std::strerror(e.error_number()), option));
+    }
+}
+
+// What to do with the kept calibration: copy it as root where only a permission stood in the
+// way; anything else (a folder gone, a file system that holds no files) no copy would mend.
+std::string how_to_install(const std::string& kept, const std::string& output_path, int error_number) {
+    if (refused_for_permission(error_number, folder_of(output_path)))
+        return fmt::format("install it with: sudo cp {} {}", kept,
+                           std::filesystem::weakly_canonical(std::filesystem::absolute(output_path)).string());
+    return fmt::format("{} cannot hold the file: choose another --output (the daemon reads the file its "
+                       "[Service] CalibrationPath= names)",
+                       output_path);
 }
 
 void save(const CalibrateOptions& options, const Calibration& cal, Session& session, Screen& screen) {
@@ -548,9 +587,8 @@ void save(const CalibrateOptions& options, const Calibration& cal, Session& sess
     } catch (const Error& e) {
         // The run is not lost: the result goes where this user can write, with the way home.
         const std::string kept = keep_unsaved_result(recorded);
-        throw Error(fmt::format("could not save to {}: {}. The new calibration is kept in {}; install it with: "
-                                "sudo cp {} {}",
-                                options.output_path, e.what(), kept, kept, options.output_path));
+        throw Error(fmt::format("could not save to {}: {}. The new calibration is kept in {}; {}", options.output_path,
+                                e.what(), kept, how_to_install(kept, options.output_path, e.error_number())));
     }
     screen.text(had_previous ? fmt::format("Saved to {}; the previous calibration is kept as {}.bak.\n",
                                            options.output_path, options.output_path)
@@ -578,8 +616,11 @@ int run_calibrate(const CalibrateOptions& options) {
     const service::DaemonConfig config = load_daemon_config(options);
     const std::optional<ExpectedField> expected = place_field(options, config, screen);
     Session session = open_session(options, config, screen);
-    // A running daemon saves it itself (this user may not write its folder).
-    if (!session.daemon) check_output_is_writable(options.output_path);
+    // A running daemon saves it itself (this user may not write its folder); --record and --plot
+    // this process writes ("-": standard output).
+    if (!session.daemon) check_can_write(options.output_path, "--output");
+    if (options.record_path && *options.record_path != "-") check_can_write(*options.record_path, "--record");
+    if (options.plot_path && *options.plot_path != "-") check_can_write(*options.plot_path, "--plot");
     std::optional<SimPoseFollower> follower;
     if (options.yes) {
         if (!session.sim) throw Error("--yes: the device is not a simulated board (sim, sim:hmc5883l, sim:qmc5883l)");

@@ -7,7 +7,9 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <linux/magic.h>
 #include <sys/stat.h>
+#include <sys/statfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -19,8 +21,9 @@
 namespace magcald::io {
 namespace {
 
+// The errno rides along: a caller tells a permission problem from a place that holds no file.
 [[noreturn]] void fail(std::string_view action, const std::string& path, int error_number) {
-    throw Error(fmt::format("cannot {} {}: {}", action, path, std::strerror(error_number)));
+    throw Error(fmt::format("cannot {} {}: {}", action, path, std::strerror(error_number)), error_number);
 }
 
 std::string directory_of(const std::string& path) {
@@ -149,7 +152,9 @@ WriteResult write_file_atomically(const std::string& path, const std::string& co
     if (::fsync(fd.get()) != 0) fail("fsync", temp_path, errno);
     if (fd.close_checked() != 0) fail("close", temp_path, errno);
     if (::rename(temp_path.c_str(), path.c_str()) != 0) {
-        throw Error(fmt::format("cannot replace {} (rename from {}): {}", path, temp_path, std::strerror(errno)));
+        const int error_number = errno;
+        throw Error(fmt::format("cannot replace {} (rename from {}): {}", path, temp_path, std::strerror(error_number)),
+                    error_number);
     }
     guard.release();
     // The new content is in place from here on: a failure now is a warning, not an error
@@ -160,6 +165,35 @@ WriteResult write_file_atomically(const std::string& path, const std::string& co
         return {fmt::format("{} was replaced, but it may not survive a crash right now: {}", path, e.what())};
     }
     return {};
+}
+
+void check_can_create_file_in(const std::string& directory) {
+    // mkostemp creates with O_CREAT|O_EXCL under a name of its own: nothing there is touched.
+    std::string probe = fmt::format("{}/.magcald-write-test.XXXXXX", directory);
+    const sys::UniqueFd fd(::mkostemp(probe.data(), O_CLOEXEC));
+    if (!fd) fail("create a file in", directory, errno);
+    ::unlink(probe.c_str());
+}
+
+bool holds_ordinary_files(const std::string& directory) {
+    struct statfs info {};
+    if (::statfs(directory.c_str(), &info) != 0) return false;
+    // The kernel's views (processes, devices, control groups, tracing): never a place for a file.
+    switch (info.f_type) {
+        case PROC_SUPER_MAGIC:
+        case SYSFS_MAGIC:
+        case CGROUP_SUPER_MAGIC:
+        case CGROUP2_SUPER_MAGIC:
+        case DEBUGFS_MAGIC:
+        case TRACEFS_MAGIC:
+        case SECURITYFS_MAGIC:
+        case DEVPTS_SUPER_MAGIC:
+        case BPF_FS_MAGIC:
+        case PSTOREFS_MAGIC:
+            return false;
+        default:
+            return true;
+    }
 }
 
 }  // namespace magcald::io

@@ -7,11 +7,19 @@
 #include "cli_process.hpp"
 
 #include "magcald/core/text.hpp"
+#include "magcald/io/calibration_store.hpp"
+#include "magcald/io/files.hpp"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <grp.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <regex>
 #include <string_view>
@@ -284,6 +292,154 @@ std::string shown_on_a_terminal(const std::vector<std::string>& args, unsigned s
     PtySession pty(args, {}, columns);
     EXPECT_EQ(pty.wait_exit(), 0) << screen_text(pty.output());
     return screen_text(pty.output());
+}
+
+// The test process's working directory for a while: a program started meanwhile inherits it.
+class WorkingDirectory {
+public:
+    explicit WorkingDirectory(const std::filesystem::path& dir) : saved_(std::filesystem::current_path()) {
+        std::filesystem::current_path(dir);
+    }
+    ~WorkingDirectory() { std::filesystem::current_path(saved_); }
+    WorkingDirectory(const WorkingDirectory&) = delete;
+    WorkingDirectory& operator=(const WorkingDirectory&) = delete;
+
+private:
+    std::filesystem::path saved_;
+};
+
+// The calibration a failed save kept, as the message names it ("... is kept in PATH; ...").
+std::string kept_path_in(const std::string& message) {
+    std::smatch match;
+    return std::regex_search(message, match, std::regex(R"(The new calibration is kept in (\S+);)")) ? match[1].str()
+                                                                                                      : std::string();
+}
+
+// Runs `magcald ARGS` as the user nobody, in `dir` (which nobody may write), and returns what it
+// printed (stdout and stderr together) and its exit code. A run that hangs ends after a minute.
+ProcessResult run_as_nobody(const std::vector<std::string>& args, const std::filesystem::path& dir) {
+    constexpr uid_t kNobody = 65534;
+    const std::string log = (dir / "output.txt").string();
+    std::vector<std::string> argv_strings{MAGCALD_BINARY};
+    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& arg : argv_strings) argv.push_back(arg.data());
+    argv.push_back(nullptr);
+    const pid_t child = ::fork();
+    if (child == 0) {
+        const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        const int in = ::open("/dev/null", O_RDONLY);
+        if (out < 0 || in < 0 || ::dup2(out, 1) < 0 || ::dup2(out, 2) < 0 || ::dup2(in, 0) < 0) ::_exit(126);
+        if (::chdir(dir.c_str()) != 0 || ::setgroups(0, nullptr) != 0 || ::setgid(kNobody) != 0 ||
+            ::setuid(kNobody) != 0)
+            ::_exit(126);
+        ::alarm(60);
+        ::setenv("MAGCALD_SIM_SPEED", "10", 1);
+        ::execv(argv[0], argv.data());
+        ::_exit(127);
+    }
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    ProcessResult result;
+    result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    result.err = io::read_file(log);
+    return result;
+}
+
+// Item 5: --output /proc/x was not refused up front (a missing folder was): it failed after the
+// whole run. A folder that cannot take a new file is found before the first step, for --record
+// and --plot too, with advice that can work (no sudo: root cannot write there either).
+TEST_F(CalibrateTextPty, AnOutputRecordOrPlotWhereNoFileCanBeMadeIsRefusedBeforeTheFirstStep) {
+    const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
+        {{"--output", "/proc/magcald-test.conf"},
+         "cannot save to /proc/magcald-test.conf: the folder /proc cannot hold a new file (No such file or "
+         "directory); choose another --output"},
+        {{"--record", "/proc/magcald-test.csv"},
+         "cannot write to /proc/magcald-test.csv: the folder /proc cannot hold a new file (No such file or "
+         "directory); choose another --record"},
+        {{"--plot", "/proc/magcald-test.svg"},
+         "cannot write to /proc/magcald-test.svg: the folder /proc cannot hold a new file (No such file or "
+         "directory); choose another --plot"},
+        {{"--plot", path("no-such-folder/run.svg")},
+         "cannot write to " + path("no-such-folder/run.svg") + ": the folder " + path("no-such-folder") +
+             " does not exist; choose another --plot"},
+    };
+    for (const auto& [extra, message] : cases) {
+        SCOPED_TRACE(extra[0] + " " + extra[1]);
+        std::vector<std::string> command = args("six-face");
+        if (extra[0] == "--output") {
+            *(std::find(command.begin(), command.end(), "--output") + 1) = extra[1];
+        } else {
+            command.insert(command.end(), extra.begin(), extra.end());
+        }
+        PtySession pty(command, env());
+        EXPECT_EQ(pty.wait_exit(), 1) << screen_text(pty.output());
+        EXPECT_NE(screen_text(pty.output()).find("magcald: " + message + "\n"), std::string::npos)
+            << screen_text(pty.output());
+        EXPECT_EQ(pty.output().find("Step 1"), std::string::npos) << "refused before any work";
+        EXPECT_EQ(pty.output().find("sudo"), std::string::npos);
+    }
+}
+
+// Item 5: a save that fails after the run keeps the calibration, named by a clean absolute path
+// (it was "/tmp/ux/./magcald-..."), with no sudo cp that could not work: the folder is gone.
+TEST_F(CalibrateTextPty, AResultThatCannotBeSavedIsKeptUnderACleanPathWithAdviceThatCanWork) {
+    std::filesystem::create_directory(path("out"));
+    std::filesystem::create_directory(path("here"));
+    std::vector<std::string> command = args("seed", {"--yes"}, /*samples=*/20);
+    *(std::find(command.begin(), command.end(), "--output") + 1) = path("out/cal.conf");
+    const WorkingDirectory here(path("here"));
+    PtySession pty(command, env());
+    ASSERT_TRUE(pty.wait_for("Face calibration, the paper's method")) << screen_text(pty.output());
+    std::filesystem::remove_all(path("out"));  // after the check before the first step
+    EXPECT_EQ(pty.wait_exit(), 1) << screen_text(pty.output());
+    const std::string screen = screen_text(pty.output());
+    EXPECT_NE(screen.find("magcald: could not save to " + path("out/cal.conf") + ": "), std::string::npos) << screen;
+    const std::string kept = kept_path_in(screen);
+    ASSERT_FALSE(kept.empty()) << screen;
+    EXPECT_EQ(std::filesystem::path(kept).parent_path(), std::filesystem::weakly_canonical(path("here")));
+    EXPECT_EQ(kept.find("/./"), std::string::npos) << kept;
+    EXPECT_EQ(io::load_calibration(kept).method, CalibrationMethod::Seed);
+    EXPECT_NE(screen.find("; " + path("out/cal.conf") + " cannot hold the file: choose another --output"),
+              std::string::npos)
+        << screen;
+    EXPECT_EQ(screen.find("sudo"), std::string::npos) << screen;
+}
+
+// Item 5: where only a permission stands in the way, the advice is root's: refused up front,
+// and a save refused at the end (the folder's sticky bit keeps root's file) says sudo cp.
+TEST_F(CalibrateTextPty, AsAUserWithoutPermissionTheAdviceIsToRunAsRootOrSudoCp) {
+    if (::geteuid() != 0) GTEST_SKIP() << "needs root, to run magcald as nobody";
+    std::filesystem::permissions(dir_, std::filesystem::perms(0755));
+    const std::filesystem::path here = path("here");
+    std::filesystem::create_directory(here);
+    std::filesystem::permissions(here, std::filesystem::perms(0777));
+    const auto command = [&](const std::string& output) {
+        return std::vector<std::string>{"calibrate", "--yes", "--device", "sim", "--method", "seed", "--samples",
+                                        "10", "--output", output, "--bus", "unix:path=" + path("no-bus")};
+    };
+    std::filesystem::create_directory(path("locked"));  // root's, 0755
+    const ProcessResult refused = run_as_nobody(command(path("locked/cal.conf")), here);
+    EXPECT_EQ(refused.exit_code, 1) << refused.err;
+    EXPECT_NE(refused.err.find("magcald: cannot save to " + path("locked/cal.conf") + ": no permission to create a "
+                               "file in " + path("locked") + " (run as root, or choose another --output)"),
+              std::string::npos)
+        << refused.err;
+    EXPECT_EQ(refused.err.find("Step 1"), std::string::npos) << refused.err;
+
+    // Anyone may add a file to a sticky folder, but only root may replace root's file there.
+    std::filesystem::create_directory(path("shared"));
+    std::filesystem::permissions(path("shared"), std::filesystem::perms(01777));
+    write("shared/cal.conf", "# root's calibration\n");
+    const ProcessResult kept = run_as_nobody(command(path("shared/cal.conf")), here);
+    EXPECT_EQ(kept.exit_code, 1) << kept.err;
+    const std::string kept_path = kept_path_in(kept.err);
+    ASSERT_FALSE(kept_path.empty()) << kept.err;
+    EXPECT_EQ(std::filesystem::path(kept_path).parent_path(), std::filesystem::weakly_canonical(here));
+    EXPECT_NE(kept.err.find("; install it with: sudo cp " + kept_path + " " + path("shared/cal.conf") + "\n"),
+              std::string::npos)
+        << kept.err;
+    EXPECT_EQ(io::read_file(path("shared/cal.conf")), "# root's calibration\n");
 }
 
 // Item 7: the help pages ran past 100 columns and the terminal broke their words ("default hyb"

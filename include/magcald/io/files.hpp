@@ -40,4 +40,13 @@ struct WriteResult {
 // <strerror>" for failures up to the rename.
 WriteResult write_file_atomically(const std::string& path, const std::string& content, unsigned mode = 0644);
 
+// Whether a new file can be made in `directory`: creates one of a unique name there (O_CREAT |
+// O_EXCL) and removes it at once. Throws magcald::Error "cannot create a file in DIR:
+// <strerror>" carrying the errno when it cannot.
+void check_can_create_file_in(const std::string& directory);
+
+// Whether `directory` is on a file system that holds files (not one of the kernel's views:
+// /proc, /sys, control groups, debugfs and the like, where even root creates none).
+bool holds_ordinary_files(const std::string& directory);
+
 }  // namespace magcald::io
