@@ -570,13 +570,42 @@ std::string how_to_install(const std::string& kept, const std::string& output_pa
                        output_path);
 }
 
+// What the daemon did with its file, said after SetCalibration: where it saved the calibration,
+// and whether it kept a previous file as PATH.bak (it does when a file was there).
+class DaemonSaveReport {
+public:
+    // Read before SetCalibration.
+    explicit DaemonSaveReport(DaemonClient& daemon) : path_(daemon.calibration_path()), calibrated_(daemon.calibrated()) {
+        std::error_code ec;
+        if (path_ && std::filesystem::exists(*path_, ec)) file_there_ = true;
+        else if (path_ && !ec) file_there_ = false;  // else this user may not look: unknown
+    }
+    std::string words() const {
+        const std::string took = "The running daemon took the new calibration (SetCalibration) and applies it now";
+        if (!path_) return took + (calibrated_ ? "; it saved it, keeping the previous file as .bak.\n"
+                                               : "; it saved it (it had no calibration applied before).\n");
+        if (file_there_ == true)
+            return fmt::format("{}; it saved it to {}, keeping the previous file as {}.bak.\n", took, *path_, *path_);
+        if (file_there_ == false)
+            return fmt::format("{}; it saved it to {} (there was no calibration file before).\n", took, *path_);
+        return calibrated_ ? fmt::format("{}; it saved it to {}, keeping the calibration it had as {}.bak.\n", took,
+                                         *path_, *path_)
+                           : fmt::format("{}; it saved it to {} (it had no calibration applied before).\n", took, *path_);
+    }
+
+private:
+    std::optional<std::string> path_;  // nullopt: a daemon from before its CalibrationPath property
+    bool calibrated_;
+    std::optional<bool> file_there_;   // nullopt: not known (the folder is not this user's to look in)
+};
+
 void save(const CalibrateOptions& options, const Calibration& cal, Session& session, Screen& screen) {
     if (session.daemon) {
-        // The running daemon is the one writer of its file: it keeps the previous one as .bak.
-        // This process needs no write access to the file (a member of group magcald may calibrate).
+        // The running daemon is the one writer of its file. This process needs no write access to
+        // it (a member of group magcald may calibrate).
+        const DaemonSaveReport report(*session.daemon);
         session.daemon->set_calibration(cal);
-        screen.text("The running daemon took the new calibration (SetCalibration): it saved it, keeping the "
-                    "previous one as .bak, and applies it now.\n");
+        screen.text(report.words());
         return;
     }
     Calibration recorded = cal;

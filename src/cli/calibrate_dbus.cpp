@@ -80,6 +80,10 @@ std::vector<std::array<std::int16_t, 3>> DaemonClient::read_raw(std::uint32_t co
 
 namespace {
 
+bool unknown_property(const sd_bus_error& error) {
+    return sd_bus_error_has_name(&error, SD_BUS_ERROR_UNKNOWN_PROPERTY) != 0;
+}
+
 std::string string_property(sd_bus* bus, const char* property) {
     sd_bus_error error = SD_BUS_ERROR_NULL;
     char* text = nullptr;
@@ -98,6 +102,33 @@ std::optional<ChipModel> DaemonClient::chip() { return parse_chip_name(string_pr
 
 std::optional<AccelModel> DaemonClient::accel_chip() {
     return parse_accel_name(string_property(bus_.get(), "AccelerometerChip"));
+}
+
+std::optional<std::string> DaemonClient::calibration_path() {
+    sd_bus_error error = SD_BUS_ERROR_NULL;
+    char* text = nullptr;
+    const int r = sd_bus_get_property_string(bus_.get(), kBusName, kObjectPath, kInterface, "CalibrationPath", &error,
+                                             &text);
+    const bool unknown = unknown_property(error);
+    sd_bus_error_free(&error);
+    if (r < 0) {
+        if (unknown) return std::nullopt;  // a daemon older than the property
+        throw Error(fmt::format("reading the magcald daemon's CalibrationPath property failed: {}", std::strerror(-r)));
+    }
+    std::string value = text ? text : "";
+    std::free(text);
+    return value;
+}
+
+bool DaemonClient::calibrated() {
+    sd_bus_error error = SD_BUS_ERROR_NULL;
+    int value = 0;
+    const int r =
+        sd_bus_get_property_trivial(bus_.get(), kBusName, kObjectPath, kInterface, "Calibrated", &error, 'b', &value);
+    sd_bus_error_free(&error);
+    if (r < 0)
+        throw Error(fmt::format("reading the magcald daemon's Calibrated property failed: {}", std::strerror(-r)));
+    return value != 0;
 }
 
 void DaemonClient::set_calibration(const Calibration& cal) {

@@ -221,6 +221,7 @@ void Daemon::apply_config(const DaemonConfig& config) {
     compass_.declination_deg = config_.declination_deg;
     state_.declination_deg = config_.declination_deg;
     state_.sample_rate_hz = config_.sample_rate_hz;
+    state_.calibration_path = config_.calibration_path;
     configure_location();
 }
 

@@ -61,6 +61,12 @@ const std::array kProperties{
     Property{"CalibrationTimeUSec", kAnnounced,
              [](const PublishedState& s) -> PropertyValue { return s.calibration_time_usec; },
              "When the applied calibration was made, microseconds since the epoch; 0 if unknown."},
+    Property{"CalibrationPath", kAnnounced,
+             [](const PublishedState& s) -> PropertyValue { return Text{s.calibration_path.c_str()}; },
+             "The calibration file the daemon reads at start and on ReloadCalibration, and SetCalibration writes "
+             "(keeping the file it replaces as PATH.bak): the config's [Service] CalibrationPath=, by default "
+             "calibration.conf in the daemon's state directory (/var/lib/magcald). Calibrated says whether one "
+             "is applied."},
     Property{"CalibrationExpectedErrorDeg", kAnnounced,
              [](const PublishedState& s) -> PropertyValue { return s.calibration_expected_error_deg; },
              "RMS heading error over level headings the applied calibration is expected to leave (its "

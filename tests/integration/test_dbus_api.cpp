@@ -59,6 +59,8 @@ TEST(DbusApi, EveryPropertyReadsWithBusctl) {
         EXPECT_EQ(r.out, value + "\n") << property;
     }
     EXPECT_TRUE(std::isnan(f.client().get_double("CalibrationExpectedErrorDeg"))) << "uncalibrated: unknown, not 0";
+    EXPECT_EQ(busctl_get(f, "CalibrationPath").out, "s \"" + f.calibration_path() + "\"\n")
+        << "the file it reads and SetCalibration writes";
     for (const std::string property : {"Heading", "TrueHeading", "FieldStrength"}) {
         const auto r = busctl_get(f, property);
         ASSERT_EQ(r.exit_code, 0) << property << ": " << r.err;
@@ -88,7 +90,7 @@ TEST(DbusApi, IntrospectionShowsTheInstalledInterface) {
           "SampleRate", "State", "Calibrated", "CalibrationMethod", "CalibrationTimeUSec", "Chip", "Device",
           "Address", "GetSample", "ReadRaw", "ReloadCalibration", "SetCalibration", "DeclinationSource", "Location",
           "LocationDetail", "ExpectedFieldStrength", "ExpectedInclination", "Inclination", "Disturbance",
-          "CalibrationExpectedErrorDeg", "Reinitialisations"}) {
+          "CalibrationExpectedErrorDeg", "CalibrationPath", "Reinitialisations"}) {
         EXPECT_THAT(r.out, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("name=\"" + member + "\"")) << member;
         EXPECT_THAT(xml, HasSubstr("<!-- " + member + ": ")) << member << " is documented";

@@ -29,8 +29,9 @@ DaemonOptions fast_qmc5883l() {
 }
 
 // The six faces turned whole on the simulated brick (steps first_step.. of total_steps), then
-// the result saved through the daemon.
-void turn_the_faces_and_hand_over(DaemonFixture& f, test::PtySession& pty, int first_step, int total_steps) {
+// the result saved through the daemon; `handed_over` is what calibrate says the daemon did.
+void turn_the_faces_and_hand_over(DaemonFixture& f, test::PtySession& pty, int first_step, int total_steps,
+                                  const std::string& handed_over) {
     const char* faces[] = {"+z", "-z", "+x", "-x", "+y", "-y"};
     for (int i = 0; i < 6; ++i) {
         ASSERT_TRUE(pty.wait_for(fmt::format("Step {} of {}", i + first_step, total_steps)))
@@ -43,7 +44,9 @@ void turn_the_faces_and_hand_over(DaemonFixture& f, test::PtySession& pty, int f
     }
     ASSERT_TRUE(pty.wait_for("Save to")) << test::screen_text(pty.output());
     pty.send("y");
-    ASSERT_TRUE(pty.wait_for("The running daemon took the new calibration")) << test::screen_text(pty.output());
+    ASSERT_TRUE(pty.wait_for("The running daemon took the new calibration (SetCalibration) and applies it now; " +
+                             handed_over + "\r\n"))
+        << test::screen_text(pty.output());
     EXPECT_EQ(pty.wait_exit(), 0);
 }
 
@@ -53,7 +56,9 @@ TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
     test::PtySession pty({"calibrate", "--method", "six-face", "--bus", f.address(), "--samples", "60"},
                          {"TERM=dumb"});
     ASSERT_TRUE(pty.wait_for("readings come through its ReadRaw")) << test::screen_text(pty.output());
-    turn_the_faces_and_hand_over(f, pty, 1, 6);
+    // It said "keeping the previous one as .bak" with no previous one, and not where it saved.
+    turn_the_faces_and_hand_over(f, pty, 1, 6,
+                                 "it saved it to " + f.calibration_path() + " (there was no calibration file before).");
     if (HasFatalFailure()) return;
 
     EXPECT_TRUE(f.client().get_bool("Calibrated"));
@@ -74,8 +79,12 @@ TEST(DbusCalibrate, ASixFaceRunThroughTheDaemonIsAppliedAtOnce) {
 
 // The default method, hybrid, through the daemon: the free rotation scripted on the daemon's
 // simulator, then the six whole turns; the daemon takes a hybrid calibration and applies it.
+// It replaces a calibration the daemon had, which the daemon keeps as .bak, and calibrate says so.
 TEST(DbusCalibrate, AHybridRunThroughTheDaemonIsAppliedAtOnce) {
     DaemonFixture f(fast_qmc5883l());
+    std::string refused;
+    ASSERT_EQ(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {1, 2, 3}, "six-face", &refused), "") << refused;
+    const std::string previous = read_text(f.calibration_path());
     test::PtySession pty({"calibrate", "--bus", f.address(), "--samples", "60"}, {"TERM=dumb"});
     ASSERT_TRUE(pty.wait_for("readings come through its ReadRaw")) << test::screen_text(pty.output());
     ASSERT_TRUE(pty.wait_for("Step 1 of 7: free rotation")) << test::screen_text(pty.output());
@@ -87,9 +96,12 @@ TEST(DbusCalibrate, AHybridRunThroughTheDaemonIsAppliedAtOnce) {
         pty.read_for(15ms);  // about 3 readings an orientation, as 40 ms at 75 Hz
     }
     ASSERT_TRUE(pty.wait_for("Free rotation done: ")) << test::screen_text(pty.output());
-    turn_the_faces_and_hand_over(f, pty, 2, 7);
+    turn_the_faces_and_hand_over(f, pty, 2, 7,
+                                 fmt::format("it saved it to {}, keeping the previous file as {}.bak.",
+                                             f.calibration_path(), f.calibration_path()));
     if (HasFatalFailure()) return;
 
+    EXPECT_EQ(read_text(f.calibration_path() + ".bak"), previous);
     EXPECT_EQ(f.client().get_string("CalibrationMethod"), "hybrid");
     const Calibration stored = io::load_calibration(f.calibration_path());
     EXPECT_EQ(stored.method, CalibrationMethod::Hybrid);

@@ -35,7 +35,7 @@ TEST(Properties, EveryRowHasAUniqueNameADocAndASignatureFromItsType) {
         EXPECT_GT(std::string(p.doc).size(), 10u) << p.name;
         EXPECT_EQ(find_property(p.name), &p);
     }
-    EXPECT_EQ(names.size(), 40u);
+    EXPECT_EQ(names.size(), 41u);
     EXPECT_STREQ(dbus_signature(find_property("Attitude")->value(state)), "(dddd)");
     EXPECT_STREQ(dbus_signature(find_property("RateOfTurn")->value(state)), "d");
     EXPECT_STREQ(dbus_signature(find_property("FilterState")->value(state)), "s");
@@ -52,6 +52,7 @@ TEST(Properties, EveryRowHasAUniqueNameADocAndASignatureFromItsType) {
     EXPECT_STREQ(dbus_signature(find_property("State")->value(state)), "s");
     EXPECT_STREQ(dbus_signature(find_property("Calibrated")->value(state)), "b");
     EXPECT_STREQ(dbus_signature(find_property("Address")->value(state)), "q");
+    EXPECT_STREQ(dbus_signature(find_property("CalibrationPath")->value(state)), "s");
     EXPECT_EQ(find_property("Nope"), nullptr);
 }
 
@@ -67,6 +68,8 @@ TEST(Properties, ValuesComeFromTheStateAndEnumsShowTheirNames) {
     s.chip = ChipModel::Hmc5883l;
     EXPECT_STREQ(std::get<Text>(find_property("Chip")->value(s)).value, "HMC5883L");
     EXPECT_STREQ(std::get<Text>(find_property("Device")->value(s)).value, "/dev/i2c-3");
+    s.calibration_path = "/var/lib/magcald/calibration.conf";
+    EXPECT_STREQ(std::get<Text>(find_property("CalibrationPath")->value(s)).value, "/var/lib/magcald/calibration.conf");
     EXPECT_EQ(std::get<std::uint16_t>(find_property("Address")->value(s)), 0x1E);
     s.state = SensorState::Disturbed;
     s.declination_source = DeclinationSource::Fallback;

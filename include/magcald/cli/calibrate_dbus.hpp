@@ -34,6 +34,11 @@ public:
     // The AccelerometerChip property: the accelerometer the daemon reads (nullopt: none, or not
     // found yet).
     std::optional<AccelModel> accel_chip();
+    // The CalibrationPath property: the file the daemon reads and SetCalibration writes
+    // (nullopt: a daemon from before the property).
+    std::optional<std::string> calibration_path();
+    // The Calibrated property: whether the daemon applies a calibration.
+    bool calibrated();
     const std::string& bus_description() const { return bus_description_; }
 
 private:

@@ -66,6 +66,7 @@ struct PublishedState {
     std::uint64_t calibration_time_usec = 0;
     // The applied calibration's ExpectedHeadingErrorDeg; NaN when uncalibrated or not estimated.
     double calibration_expected_error_deg = kNaN;
+    std::string calibration_path;    // the config's CalibrationPath=: read, and written by SetCalibration
     std::optional<ChipModel> chip;   // the chip found (Chip=auto: none before the first probe)
     std::string device;              // const on the bus
     std::uint16_t address = 0;       // of the chip found (or configured); 0 before
