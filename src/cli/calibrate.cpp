@@ -120,8 +120,8 @@ public:
         clear_status();
         // Wrapped here, not by the terminal, so the rows to clear next time are known.
         const std::vector<std::string> rows = status_rows(unwrapped, terminal_width());
-        std::string out;
-        for (std::size_t i = 0; i < rows.size(); ++i) {  // each row cleared before it is drawn, the cursor left on the last
+        std::string out;  // each row cleared before it is drawn, the cursor left on the last
+        for (std::size_t i = 0; i < rows.size(); ++i) {
             if (i > 0) out += "\n";
             out += "\x1b[K" + rows[i];
         }
