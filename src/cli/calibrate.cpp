@@ -26,10 +26,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <numbers>
 #include <random>
@@ -57,6 +59,50 @@ bool faces_only(const std::optional<CalibrationMethod>& method) {
     return method == CalibrationMethod::Seed || method == CalibrationMethod::SixFace;
 }
 
+// A space the status's wrapping may not break at (between a number and its unit); drawn as a
+// space. One column, as the space it stands for.
+constexpr char kNoBreakSpace = '\x1f';
+
+// Whether `status` has a unit word ("%", "deg", "uT") at `at`, ending there or before a space.
+bool unit_at(const std::string& status, std::size_t at) {
+    for (const std::string_view unit : {"%", "deg", "uT"}) {
+        if (status.compare(at, unit.size(), unit) != 0) continue;
+        const std::size_t end = at + unit.size();
+        if (end == status.size() || status[end] == ' ' || status[end] == ',' || status[end] == '\n') return true;
+    }
+    return false;
+}
+
+// The first `columns` columns of a line (UTF-8: a character is never cut in two).
+std::string first_columns(const std::string& line, std::size_t columns) {
+    std::size_t end = 0;
+    for (std::size_t seen = 0; end < line.size(); ++end) {
+        const bool starts_a_character = (static_cast<unsigned char>(line[end]) & 0xC0) != 0x80;
+        if (starts_a_character && seen++ == columns) break;
+    }
+    return line.substr(0, end);
+}
+
+// The status as the rows it takes on a terminal `width` columns wide (0: not a terminal, a row
+// a line): wrapped at spaces, a number kept with its unit ("92 %"), and never into the last
+// column, where a terminal without xterm's deferred wrap moves the cursor to the next row at
+// once and the rows counted for the redraw would be wrong; a word wider than that is cut.
+std::vector<std::string> status_rows(std::string status, std::size_t width) {
+    for (std::size_t i = 1; i + 1 < status.size(); ++i)
+        if (status[i] == ' ' && std::isdigit(static_cast<unsigned char>(status[i - 1])) && unit_at(status, i + 1))
+            status[i] = kNoBreakSpace;
+    const std::size_t usable = width > 1 ? width - 1 : width;
+    const std::string wrapped = wrap_text(status, usable);
+    std::vector<std::string> rows;
+    for (std::string_view row : split_lines(wrapped)) {
+        std::string shown(row);
+        std::replace(shown.begin(), shown.end(), kNoBreakSpace, ' ');
+        rows.push_back(usable > 0 && text_columns(shown) > usable ? first_columns(shown, usable) : shown);
+    }
+    if (rows.empty()) rows.emplace_back();
+    return rows;
+}
+
 // What the person at the keyboard sees. Live: the status (a line, or the sphere map and a
 // line) is redrawn in place.
 class Screen {
@@ -72,19 +118,15 @@ public:
         if (now - last_status_ < std::chrono::milliseconds(100)) return;
         last_status_ = now;
         clear_status();
-        // Wrapped here, not by the terminal, so the lines to clear next time are known.
-        const std::string block = wrap_text(unwrapped, terminal_width());
-        std::string out;
-        std::size_t start = 0;
-        while (true) {  // each line cleared before it is drawn, the cursor left on the last
-            const std::size_t end = block.find('\n', start);
-            out += "\x1b[K" + block.substr(start, end == std::string::npos ? end : end - start);
-            if (end == std::string::npos) break;
-            out += "\n";
-            start = end + 1;
+        // Wrapped here, not by the terminal, so the rows to clear next time are known.
+        const std::vector<std::string> rows = status_rows(unwrapped, terminal_width());
+        std::string out;  // each row cleared before it is drawn, the cursor left on the last
+        for (std::size_t i = 0; i < rows.size(); ++i) {
+            if (i > 0) out += "\n";
+            out += "\x1b[K" + rows[i];
         }
         show(out);
-        status_lines_ = static_cast<int>(std::count(block.begin(), block.end(), '\n')) + 1;
+        status_lines_ = static_cast<int>(rows.size());
     }
     void clear_status() {
         if (status_lines_ == 0) return;
@@ -298,10 +340,17 @@ std::optional<Input> wait_for_answer() {
     return Input::Interrupt;
 }
 
-// "The 1 step" / "The 5 steps", for messages about the work done.
+// The steps done, as a sentence's subject: "The step done" / "The 5 steps done" (at least one).
 std::string steps_done(const Procedure& procedure) {
     const std::size_t done = procedure.step_index();
-    return fmt::format("The {} step{}", done, done == 1 ? "" : "s");
+    return done == 1 ? std::string("The step done") : fmt::format("The {} steps done", done);
+}
+
+// What a pause keeps: "No step is done yet." / "The step done so far is kept." / "The 3 steps
+// done so far are kept."
+std::string steps_kept(const Procedure& procedure) {
+    if (procedure.step_index() == 0) return "No step is done yet.";
+    return fmt::format("{} so far {} kept.", steps_done(procedure), procedure.step_index() == 1 ? "is" : "are");
 }
 
 // Failed reads in a row that count as a passing glitch (a bit error on the wire), retried at
@@ -313,8 +362,8 @@ constexpr int kTransientReadFailures = 3;
 std::optional<Outcome> pause_for_the_sensor(const Error& e, const Procedure& procedure, SampleSource& source,
                                             Screen& screen) {
     screen.text(fmt::format("  ! The sensor stopped answering ({}).\n    Check the wiring and the board's power. "
-                            "Enter tries again; q quits. {} done so far {} kept.\n",
-                            e.what(), steps_done(procedure), procedure.step_index() == 1 ? "is" : "are"));
+                            "Enter tries again; q quits. {}\n",
+                            e.what(), steps_kept(procedure)));
     while (true) {
         const auto input = wait_for_answer();
         if (*input == Input::Interrupt) return Outcome::Interrupted;
@@ -340,8 +389,7 @@ std::optional<Outcome> pause_for_the_sensor(const Error& e, const Procedure& pro
 // q with steps done asks first: the work would be lost. True when the person confirmed.
 bool confirm_quit(const Procedure& procedure, Screen& screen) {
     if (procedure.step_index() == 0) return true;
-    screen.text(fmt::format("  Quit? {} done would be lost. q again quits; Enter goes on.\n",
-                            steps_done(procedure)));
+    screen.text(fmt::format("  Quit? {} would be lost. q again quits; Enter goes on.\n", steps_done(procedure)));
     const auto input = wait_for_answer();
     if (*input == Input::Quit || *input == Input::Interrupt) return true;
     screen.text("  Going on.\n");
@@ -486,41 +534,108 @@ std::string writer_of(const Calibration& cal) {
 }
 
 // A calibration that could not be saved where asked, written to the current directory (or
-// /tmp) under a new name; returns the path.
+// /tmp) under a new name; returns its path, absolute and clean ("/home/me/magcald-...", not
+// "/home/me/./magcald-...").
 std::string keep_unsaved_result(const Calibration& cal) {
     const std::string name = fmt::format("magcald-calibration-{}.conf", ::getpid());
     for (const char* dir : {".", "/tmp"}) {
+        const std::filesystem::path kept = std::filesystem::path(dir) / name;
         try {
-            io::save_calibration(std::string(dir) + "/" + name, cal, false, writer_of(cal));
-            return std::filesystem::absolute(std::string(dir) + "/" + name).string();
+            io::save_calibration(kept.string(), cal, false, writer_of(cal));
+            return std::filesystem::weakly_canonical(std::filesystem::absolute(kept)).string();
         } catch (const Error&) {
         }
     }
     throw Error("could not save the calibration anywhere (the current directory and /tmp refused it)");
 }
 
-// Found at the start, not after six faces: the result could not be saved where asked.
-void check_output_is_writable(const std::string& path) {
+std::filesystem::path folder_of(const std::string& path) {
     const std::filesystem::path file(path);
-    const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
-    std::error_code ec;
-    if (!std::filesystem::is_directory(dir, ec))
-        throw Error(fmt::format("cannot save to {}: the folder {} does not exist; choose another --output",
-                                path, dir.string()));
-    if (::access(dir.c_str(), W_OK) != 0)
-        throw Error(fmt::format("cannot save to {}: no permission to write in {} (run as root, or choose another "
-                                "--output)", path, dir.string()));
-    if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec))
-        throw Error(fmt::format("cannot save to {}: it is not a regular file; choose another --output", path));
+    return file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
 }
+
+// A refusal root would not meet: this user lacks the permission, in an ordinary folder (in
+// /proc or /sys root is refused too).
+bool refused_for_permission(int error_number, const std::filesystem::path& folder) {
+    std::error_code ec;
+    return (error_number == EACCES || error_number == EPERM) && ::geteuid() != 0 &&
+           std::filesystem::is_directory(folder, ec) && io::holds_ordinary_files(folder.string());
+}
+
+// Found at the start, not after six faces: a file the run writes (the calibration, --record,
+// --plot) could not be written where asked. `option` names it in the advice.
+void check_can_write(const std::string& path, std::string_view option) {
+    const std::string_view verb = option == "--output" ? "save to" : "write to";
+    const std::filesystem::path folder = folder_of(path);
+    std::error_code ec;
+    if (!std::filesystem::is_directory(folder, ec))
+        throw Error(fmt::format("cannot {} {}: the folder {} does not exist; choose another {}", verb, path,
+                                folder.string(), option));
+    const std::filesystem::file_status status = std::filesystem::symlink_status(path, ec);
+    if (std::filesystem::is_symlink(status))
+        throw Error(fmt::format("cannot {} {}: it is a symbolic link; name the file it points to, or choose another {}",
+                                verb, path, option));
+    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+        throw Error(fmt::format("cannot {} {}: it is not a regular file; choose another {}", verb, path, option));
+    try {
+        io::check_can_create_file_in(folder.string());
+    } catch (const Error& e) {
+        if (refused_for_permission(e.error_number(), folder))
+            throw Error(fmt::format("cannot {} {}: no permission to create a file in {} (run as root, or choose "
+                                    "another {})",
+                                    verb, path, folder.string(), option));
+        throw Error(fmt::format("cannot {} {}: the folder {} cannot hold a new file ({}); choose another {}", verb, path,
+                                folder.string(), std::strerror(e.error_number()), option));
+    }
+}
+
+// What to do with the kept calibration: copy it as root where only a permission stood in the
+// way; anything else (a folder gone, a file system that holds no files) no copy would mend.
+std::string how_to_install(const std::string& kept, const std::string& output_path, int error_number) {
+    if (refused_for_permission(error_number, folder_of(output_path)))
+        return fmt::format("install it with: sudo cp {} {}", kept,
+                           std::filesystem::weakly_canonical(std::filesystem::absolute(output_path)).string());
+    return fmt::format("{} cannot hold the file: choose another --output (the daemon reads the file its "
+                       "[Service] CalibrationPath= names)",
+                       output_path);
+}
+
+// What the daemon did with its file, said after SetCalibration: where it saved the calibration,
+// and whether it kept a previous file as PATH.bak (it does when a file was there).
+class DaemonSaveReport {
+public:
+    // Read before SetCalibration.
+    explicit DaemonSaveReport(DaemonClient& daemon) : path_(daemon.calibration_path()), calibrated_(daemon.calibrated()) {
+        std::error_code ec;
+        if (path_ && std::filesystem::exists(*path_, ec)) file_there_ = true;
+        else if (path_ && !ec) file_there_ = false;  // else this user may not look: unknown
+    }
+    std::string words() const {
+        const std::string took = "The running daemon took the new calibration (SetCalibration) and applies it now";
+        if (!path_) return took + (calibrated_ ? "; it saved it, keeping the previous file as .bak.\n"
+                                               : "; it saved it (it had no calibration applied before).\n");
+        if (file_there_ == true)
+            return fmt::format("{}; it saved it to {}, keeping the previous file as {}.bak.\n", took, *path_, *path_);
+        if (file_there_ == false)
+            return fmt::format("{}; it saved it to {} (there was no calibration file before).\n", took, *path_);
+        return calibrated_ ? fmt::format("{}; it saved it to {}, keeping the calibration it had as {}.bak.\n", took,
+                                         *path_, *path_)
+                           : fmt::format("{}; it saved it to {} (it had no calibration applied before).\n", took, *path_);
+    }
+
+private:
+    std::optional<std::string> path_;  // nullopt: a daemon from before its CalibrationPath property
+    bool calibrated_;
+    std::optional<bool> file_there_;   // nullopt: not known (the folder is not this user's to look in)
+};
 
 void save(const CalibrateOptions& options, const Calibration& cal, Session& session, Screen& screen) {
     if (session.daemon) {
-        // The running daemon is the one writer of its file: it keeps the previous one as .bak.
-        // This process needs no write access to the file (a member of group magcald may calibrate).
+        // The running daemon is the one writer of its file. This process needs no write access to
+        // it (a member of group magcald may calibrate).
+        const DaemonSaveReport report(*session.daemon);
         session.daemon->set_calibration(cal);
-        screen.text("The running daemon took the new calibration (SetCalibration): it saved it, keeping the "
-                    "previous one as .bak, and applies it now.\n");
+        screen.text(report.words());
         return;
     }
     Calibration recorded = cal;
@@ -531,9 +646,8 @@ void save(const CalibrateOptions& options, const Calibration& cal, Session& sess
     } catch (const Error& e) {
         // The run is not lost: the result goes where this user can write, with the way home.
         const std::string kept = keep_unsaved_result(recorded);
-        throw Error(fmt::format("could not save to {}: {}. The new calibration is kept in {}; install it with: "
-                                "sudo cp {} {}",
-                                options.output_path, e.what(), kept, kept, options.output_path));
+        throw Error(fmt::format("could not save to {}: {}. The new calibration is kept in {}; {}", options.output_path,
+                                e.what(), kept, how_to_install(kept, options.output_path, e.error_number())));
     }
     screen.text(had_previous ? fmt::format("Saved to {}; the previous calibration is kept as {}.bak.\n",
                                            options.output_path, options.output_path)
@@ -561,8 +675,11 @@ int run_calibrate(const CalibrateOptions& options) {
     const service::DaemonConfig config = load_daemon_config(options);
     const std::optional<ExpectedField> expected = place_field(options, config, screen);
     Session session = open_session(options, config, screen);
-    // A running daemon saves it itself (this user may not write its folder).
-    if (!session.daemon) check_output_is_writable(options.output_path);
+    // A running daemon saves it itself (this user may not write its folder); --record and --plot
+    // this process writes ("-": standard output).
+    if (!session.daemon) check_can_write(options.output_path, "--output");
+    if (options.record_path && *options.record_path != "-") check_can_write(*options.record_path, "--record");
+    if (options.plot_path && *options.plot_path != "-") check_can_write(*options.plot_path, "--plot");
     std::optional<SimPoseFollower> follower;
     if (options.yes) {
         if (!session.sim) throw Error("--yes: the device is not a simulated board (sim, sim:hmc5883l, sim:qmc5883l)");
@@ -701,7 +818,7 @@ void add_calibrate_command(CLI::App& app) {
     command->add_option("--samples", options->samples,
                         "readings averaged at each position (seed), at least this many a turn (six-face), three "
                         "times this many at each still pose (gravity); default 100")
-        ->check(CLI::Range(10, 100000));  // a usage error (exit 2), before anything is asked
+        ->check(whole_number_in_range(10, 100000));  // a usage error (exit 2), before anything is asked
     command->add_option("--record", options->record_path, "write every reading used to FILE.csv (magcald fit's format)");
     command->add_option("--plot", options->plot_path, "write an SVG of the readings before and after correction");
     command->add_option("--output", options->output_path, "calibration file to write (default: the daemon's, " +
@@ -710,7 +827,7 @@ void add_calibrate_command(CLI::App& app) {
                                                "address");
     command->add_option("--noise", options->noise_counts, "sensor noise in counts the stillness test allows for "
                                                           "(default 2)")
-        ->check(CLI::Range(0.5, 50.0));
+        ->check(number_in_range(0.5, 50.0, "counts"));
     add_location_options(*command, options->location);
     command->add_option("--config", options->config_path,
                         "the daemon's config, for Device= and [Location] (default " + service::default_config_path() +
