@@ -848,6 +848,33 @@ std::string last_status_block(const std::string& raw) {
     return block;
 }
 
+// #24 item 1: the sensor held completely still through the free rotation once filled the map
+// to 100 % through the noise, and Enter then said 3 %. Now the map waits, and the screen, the
+// figure and Enter's answer agree.
+TEST_F(CalibratePty, AFreeRotationHeldStillShowsNoMapAndEnterSaysTheReadingsHardlyMoved) {
+    PtySession pty(args("ellipsoid"), env());
+    ASSERT_TRUE(pty.wait_for("Step 1 of 1: free rotation")) << screen_text(pty.output());
+    hands("orient 0 0 0");
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("sphere covered")) << screen_text(pty.since_cursor());
+    // 17 s of the sensor's time, as the issue held it: 1200 readings or more on the status line.
+    std::string block;
+    const std::regex readings("([0-9]+) readings");
+    for (int waited = 0; waited < 600; ++waited) {
+        pty.read_for(100ms);
+        block = last_status_block(pty.output());
+        std::smatch count;
+        if (std::regex_search(block, count, readings) && std::stoi(count[1]) >= 1200) break;
+    }
+    EXPECT_NE(block.find("map: not yet (turn it: the readings have hardly moved)"), std::string::npos) << block;
+    EXPECT_NE(block.find("sphere covered [....................]   0 %"), std::string::npos) << block;
+    EXPECT_EQ(block.find('#'), std::string::npos) << block;
+    pty.send("\r");
+    ASSERT_TRUE(pty.wait_for("Not yet: the readings have hardly moved")) << screen_text(pty.since_cursor());
+    pty.send("q");  // no step done yet: q quits at once
+    EXPECT_EQ(pty.wait_exit(), 2);
+}
+
 // What a person takes from the screen's "next: turn it ..." line: the sides in its brackets
 // ("(+X down)", "(+X -Y)", "(-Y) points to magnetic north") pointed down, or north.
 std::optional<sim::HandAim> aim_from_screen(const std::string& block) {
