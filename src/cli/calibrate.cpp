@@ -571,32 +571,38 @@ std::string how_to_install(const std::string& kept, const std::string& output_pa
 }
 
 // What the daemon did with its file, said after SetCalibration: where it saved the calibration,
-// and whether it kept a previous file as PATH.bak (it does when a file was there).
+// and whether it kept a previous file as PATH.bak (it does when a file was there). Read before
+// the call; what cannot be read is left unsaid rather than keep the calibration from the daemon.
 class DaemonSaveReport {
 public:
-    // Read before SetCalibration.
-    explicit DaemonSaveReport(DaemonClient& daemon) : path_(daemon.calibration_path()), calibrated_(daemon.calibrated()) {
+    explicit DaemonSaveReport(DaemonClient& daemon) {
+        try {
+            path_ = daemon.calibration_path();
+            calibrated_ = daemon.calibrated();
+        } catch (const Error&) {
+        }
+        if (!path_) return;
         std::error_code ec;
-        if (path_ && std::filesystem::exists(*path_, ec)) file_there_ = true;
-        else if (path_ && !ec) file_there_ = false;  // else this user may not look: unknown
+        const bool there = std::filesystem::exists(*path_, ec);
+        if (!ec) file_there_ = there;  // else this user may not look in its folder: not known
     }
     std::string words() const {
-        const std::string took = "The running daemon took the new calibration (SetCalibration) and applies it now";
-        if (!path_) return took + (calibrated_ ? "; it saved it, keeping the previous file as .bak.\n"
-                                               : "; it saved it (it had no calibration applied before).\n");
-        if (file_there_ == true)
-            return fmt::format("{}; it saved it to {}, keeping the previous file as {}.bak.\n", took, *path_, *path_);
-        if (file_there_ == false)
-            return fmt::format("{}; it saved it to {} (there was no calibration file before).\n", took, *path_);
-        return calibrated_ ? fmt::format("{}; it saved it to {}, keeping the calibration it had as {}.bak.\n", took,
-                                         *path_, *path_)
-                           : fmt::format("{}; it saved it to {} (it had no calibration applied before).\n", took, *path_);
+        const std::string where = path_ ? " to " + *path_ : std::string();
+        const std::string backup = path_ ? *path_ + ".bak" : std::string("its .bak");
+        std::string what = "it saved it" + where;
+        if (file_there_) {
+            what += *file_there_ ? ", keeping the previous file as " + backup : " (there was no calibration file before)";
+        } else if (calibrated_) {
+            what += *calibrated_ ? ", keeping the calibration it had as " + backup
+                                 : " (it had no calibration applied before)";
+        }
+        return "The running daemon took the new calibration (SetCalibration) and applies it now; " + what + ".\n";
     }
 
 private:
-    std::optional<std::string> path_;  // nullopt: a daemon from before its CalibrationPath property
-    bool calibrated_;
-    std::optional<bool> file_there_;   // nullopt: not known (the folder is not this user's to look in)
+    std::optional<std::string> path_;  // nullopt: not known (a daemon from before its CalibrationPath)
+    std::optional<bool> calibrated_;
+    std::optional<bool> file_there_;   // nullopt: not known
 };
 
 void save(const CalibrateOptions& options, const Calibration& cal, Session& session, Screen& screen) {

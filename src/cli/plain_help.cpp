@@ -167,7 +167,7 @@ std::string usage_error_message(const std::string& command, const std::string& w
 }
 
 std::string plain_parse_error(const CLI::ParseError& error) {
-    const std::string what = error.what();
+    std::string what = error.what();
     // CLI11's "--samples: 1 required INT:10..100000 missing" (the value left off) names a type.
     if (error.get_name() == "ArgumentMismatch" && what.ends_with(" missing")) {
         if (const std::size_t colon = what.find(": "); colon != std::string::npos)

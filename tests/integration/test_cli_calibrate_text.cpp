@@ -208,6 +208,7 @@ void expect_every_redraw_cleared(const std::string& raw, std::size_t columns) {
         }
     }
     for (const std::string& line : lines_drawn_after_erases(raw)) {
+        if (!shows_status(line)) continue;  // a message after the status: wrapped as text is
         EXPECT_LT(text_columns(line), columns) << "the terminal would wrap it itself: '" << line << "'";
         const std::size_t first = line.find_first_not_of(' ');
         EXPECT_FALSE(first != std::string::npos && line[first] == '%') << "a share cut from its number: '" << line << "'";
