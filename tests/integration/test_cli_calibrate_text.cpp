@@ -410,7 +410,7 @@ TEST_F(CalibrateTextPty, AResultThatCannotBeSavedIsKeptUnderACleanPathWithAdvice
 // Item 5: where only a permission stands in the way, the advice is root's: refused up front,
 // and a save refused at the end (the folder's sticky bit keeps root's file) says sudo cp.
 TEST_F(CalibrateTextPty, AsAUserWithoutPermissionTheAdviceIsToRunAsRootOrSudoCp) {
-    if (::geteuid() != 0) GTEST_SKIP() << "needs root, to run magcald as nobody";
+    if (::geteuid() != 0) GTEST_FAIL() << "needs root to run magcald as nobody (the suite runs as root in CI)";
     std::filesystem::permissions(dir_, std::filesystem::perms(0755));
     const std::filesystem::path here = path("here");
     std::filesystem::create_directory(here);
