@@ -149,18 +149,27 @@ ReplyTimes reply_times(DaemonFixture& f, std::chrono::milliseconds during) {
     return r;
 }
 
-void expect_replies_undelayed(const ReplyTimes& r, const char* while_what) {
-    std::fprintf(stderr, "replies %s: %zu, slowest %lld us, %.1f %% of the time in replies over 20 ms\n", while_what,
-                 r.count, static_cast<long long>(r.slowest.count()), 100.0 * r.slow_share);
+// `baseline`: the same calls to the same daemon just before, its chip delivering: the share of
+// slow replies the machine's load alone gives (a sanitizer build beside three other jobs on two
+// cores gave 30 %), which the wait being tested may not add much to.
+void expect_replies_undelayed(const ReplyTimes& r, const ReplyTimes& baseline, const char* while_what) {
+    std::fprintf(stderr,
+                 "replies %s: %zu, slowest %lld us, %.1f %% of the time in replies over 20 ms (%.1f %% before)\n",
+                 while_what, r.count, static_cast<long long>(r.slowest.count()), 100.0 * r.slow_share,
+                 100.0 * baseline.slow_share);
     ASSERT_GE(r.count, 30u) << "too few replies to judge";
     EXPECT_LT(r.slowest, 500ms) << "a reply waited for the chip";
-    EXPECT_LT(r.slow_share, 0.25) << "the loop keeps waiting: " << 100.0 * r.slow_share << " % of the time";
+    EXPECT_LT(r.slow_share, baseline.slow_share + 0.25)
+        << "the loop keeps waiting: " << 100.0 * r.slow_share << " % of the time against " << 100.0 * baseline.slow_share
+        << " % before";
 }
 
 TEST(DbusChips, DataReadyHeldLowForSecondsNeverDelaysAReply) {
     DaemonFixture f(on_board("sim:qmc5883l", "[Sensor]\nSampleRate=10\n"));
+    ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
+    const ReplyTimes before = reply_times(f, 1500ms);
     f.control("stall on");  // the chip stops: DRDY stays low
-    expect_replies_undelayed(reply_times(f, 3s), "while data ready is held low");
+    expect_replies_undelayed(reply_times(f, 3s), before, "while data ready is held low");
     EXPECT_EQ(f.client().get_string("State"), "device-error") << "a chip with no data for long is an error";
     EXPECT_THAT(f.client().get_string("StateDetail"), HasSubstr("no new data set for"));
     f.control("stall off");
@@ -171,9 +180,11 @@ TEST(DbusChips, TheHmcsSlowestRateDoesNotDelayRepliesWhileItsFirstDataSetIsAwait
     // 1 Hz: the chip's 1.5 Hz output; after each (re)configure the first data set worth reading
     // comes about 2 s later. The old driver slept through that inside the event loop.
     DaemonFixture f(on_board("sim", "[Sensor]\nSampleRate=1\nGain=1090\n"));
+    ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
+    const ReplyTimes before = reply_times(f, 1500ms);
     f.write_config("[Sensor]\nSampleRate=1\nGain=820\n");
     f.reload();  // a new gain: configure again, wait out the stale data set
-    expect_replies_undelayed(reply_times(f, 3s), "while the first data set is awaited");
+    expect_replies_undelayed(reply_times(f, 3s), before, "while the first data set is awaited");
     ASSERT_TRUE(eventually([&] { return f.client().get_sample().timestamp_usec != 0; }, 5s));
 }
 

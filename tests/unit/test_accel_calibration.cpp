@@ -311,6 +311,11 @@ TEST(AccelCalibration, SixPositionRefusesAnUpFarFromEveryAxis) {
     EXPECT_NE(message.find("45 degrees from the nearest body axis"), std::string::npos) << message;
     poses[0].up_body = Eigen::Vector3d::Zero();
     EXPECT_NE(fit_error(poses).find("is not a direction"), std::string::npos);
+    // The direction as the message prints it: three decimals, a member under half a unit of the
+    // last one written 0.000 (never -0.000), one of exactly half a unit rounded as printf does.
+    poses[0].up_body = Eigen::Vector3d(std::nan(""), -5e-4, -4.9e-4);
+    EXPECT_NE(fit_error(poses).find("its up direction (nan, -0.001, 0.000) is not a direction"), std::string::npos)
+        << fit_error(poses);
 }
 
 TEST(AccelCalibration, SixPositionRefusesFacesNamedForEachOther) {
