@@ -345,3 +345,14 @@ TEST(SampleCsv, RecordingColumnsRefuseWhatCannotBeReplayed) {
 
 }  // namespace
 }  // namespace magcald
+
+namespace magcald {
+namespace {
+
+TEST(SampleCsvHeader, NamesEachMissingAxisColumnInTheSingularOrThePlural) {
+    EXPECT_THAT(csv_error_of("x,y,face\n1,2,+z\n"), HasSubstr("has no z column (x, y and z are required)"));
+    EXPECT_THAT(csv_error_of("x,face\n1,+z\n"), HasSubstr("has no y, z columns (x, y and z are required)"));
+}
+
+}  // namespace
+}  // namespace magcald

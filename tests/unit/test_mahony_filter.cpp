@@ -1,0 +1,59 @@
+// The Mahony candidate filter's own rules (its headings are compared with Fusion's in
+// test_attitude_filter.cpp): settings it refuses, and Fusion's rejection and recovery timing.
+#include "magcald/core/error.hpp"
+#include "magcald/core/mahony_filter.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace magcald {
+namespace {
+
+std::string refusal_of(const MahonySettings& settings) {
+    try {
+        MahonyFilter filter(settings);
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return {};
+}
+
+TEST(MahonySettings, ANegativeOrNonFiniteSettingIsRefusedByName) {
+    MahonySettings negative;
+    negative.proportional_gain = -0.1;
+    EXPECT_THAT(refusal_of(negative), ::testing::HasSubstr("proportional gain is -0.1, expected a finite number >= 0"));
+    MahonySettings infinite;
+    infinite.rejection_timeout_s = std::numeric_limits<double>::infinity();
+    EXPECT_THAT(refusal_of(infinite), ::testing::HasSubstr("rejection timeout is inf"));
+    MahonySettings not_a_number;
+    not_a_number.integral_gain = std::nan("");
+    EXPECT_THAT(refusal_of(not_a_number), ::testing::HasSubstr("integral gain is nan"));
+    EXPECT_EQ(refusal_of(MahonySettings{}), "") << "the defaults are taken";
+}
+
+// Fusion's recovery: each rejected update adds one to the counter, and once it exceeds the
+// timeout (in updates) the accelerometer is used again: ignored for exactly `timeout` updates.
+TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
+    MahonySettings settings;
+    settings.sample_rate_hz = 100.0;
+    settings.rejection_timeout_s = 0.05;  // 5 updates
+    MahonyFilter filter(settings);
+    const Eigen::Vector3d still = Eigen::Vector3d::Zero(), level(0.0, 0.0, 1.0);
+    for (int i = 0; i < 400 && filter.starting_up(); ++i) filter.update(still, level, std::nullopt, 0.01);
+    ASSERT_FALSE(filter.starting_up());
+    const Eigen::Vector3d pushed = Eigen::Vector3d(0.0, std::sin(0.8), std::cos(0.8));  // 46 degrees off
+    int ignored = 0;
+    for (int i = 0; i < 20; ++i) {
+        filter.update(still, pushed, std::nullopt, 0.01);
+        if (!filter.accelerometer_ignored()) break;
+        ++ignored;
+    }
+    EXPECT_EQ(ignored, 5);
+}
+
+}  // namespace
+}  // namespace magcald
