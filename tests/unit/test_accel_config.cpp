@@ -2,6 +2,8 @@
 #include "magcald/service/config.hpp"
 #include "test_errors_support.hpp"
 
+#include <fmt/core.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 namespace magcald::service {
@@ -75,6 +77,21 @@ TEST(GyroConfig, KeysSetRangeRateAndTurnItOff) {
     EXPECT_EQ(config.gyro_settings()->sample_rate_hz, 200.0);
     EXPECT_FALSE(parse_config("[Gyroscope]\nEnabled=no\n", "test.conf").gyro_settings().has_value());
     EXPECT_TRUE(parse_config("[Gyroscope]\nEnabled=AUTO\n", "test.conf").gyro_settings().has_value());
+}
+
+TEST(AccelConfig, EveryRangeTheChipsHaveIsTakenAndNoOther) {
+    for (int range : {2, 4, 8, 16})
+        EXPECT_EQ(parse_config(fmt::format("[Accelerometer]\nRange={}\n", range), "t").accel_range_g, range);
+    for (int range : {0, 1, 3, 6, 12, 32})
+        EXPECT_THAT(test::config_error_of(fmt::format("[Accelerometer]\nRange={}\n", range)),
+                    ::testing::HasSubstr("must be 2, 4, 8 or 16 (g)"))
+            << range;
+}
+
+TEST(GyroConfig, EveryRangeTheGyroscopeHasIsTakenAndNoOther) {
+    for (int range : {250, 500, 1000, 2000})
+        EXPECT_EQ(parse_config(fmt::format("[Gyroscope]\nRange={}\n", range), "t").gyro_settings()->range_dps, range);
+    EXPECT_THAT(test::config_error_of("[Gyroscope]\nRange=4000\n"), ::testing::HasSubstr("must be 250, 500, 1000 or 2000"));
 }
 
 TEST(GyroConfig, BadValuesAreNamed) {

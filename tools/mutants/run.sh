@@ -1,16 +1,22 @@
 #!/usr/bin/env bash
 # Mutation testing of our own (Debian packages none for C++). Each mutation in
-# tools/mutants/mutations.txt is one exact text replacement in one source file; this script
-# applies it in a scratch copy of the tree, rebuilds what the change touches, runs the tests
-# the rule names, and says whether they noticed:
-#   KILLED    the tests failed (named), as they should;
-#   SURVIVED  every test passed with the code broken: a hole in the suite;
-#   INVALID   the mutant does not compile (not counted as killed).
-# The last line is "mutation score: K of N killed" (N counts every mutation run, invalid ones
-# included, so a broken rule can never raise the score). Exit 0 only when every mutation was
-# killed.
+# tools/mutants/mutations.txt (the curated regression set) or in a generated list
+# (tools/mutants/generate.py, --rules FILE) is one exact text replacement in one source file;
+# this script applies it in a scratch copy of the tree, rebuilds what the change touches, runs
+# the WHOLE suites of the layer the file belongs to (unit for core, chip, sim, io, i2c and sys;
+# unit then dbus for service; unit then cli for cli; --named runs only the tests the rule
+# names, the quick check of the rule itself), and says whether they noticed:
+#   KILLED      a test failed (named), as it should;
+#   SURVIVED    every test passed with the code broken: a hole in the suite;
+#   EQUIVALENT  it survived, and tools/mutants/equivalent.txt says why no test can tell it from
+#               the code (same file, find and replace);
+#   INVALID     the mutant does not compile (not counted as killed).
+# The last lines are "killed K, survived S, equivalent E, invalid I" and "mutation score: K of N
+# killed" (N counts every mutation run, invalid and equivalent ones included, so a broken rule
+# can never raise the score), then the share of the valid, non-equivalent ones killed. Exit 0
+# only when every mutation was killed or is equivalent.
 #
-# Usage: tools/mutants/run.sh [--list] [NAME...]      (no NAME: all of them)
+# Usage: tools/mutants/run.sh [--rules FILE] [--named] [--list] [NAME...]   (no NAME: all of them)
 # Environment: MUTANTS_DIR   scratch directory (default <top>/build-mutants): tree/ is a copy
 #                            of the sources, build/ a build reused between runs, so only the
 #                            mutated object recompiles
@@ -26,6 +32,16 @@ set -euo pipefail
 {  # parsed whole before it runs: editing this file during a run cannot derail the run
 top=$(cd "$(dirname "$0")/../.." && pwd)
 rules=$top/tools/mutants/mutations.txt
+equivalents=$top/tools/mutants/equivalent.txt
+named_only=
+while [ $# -gt 0 ]; do
+    case $1 in
+        --rules) [ $# -ge 2 ] || { echo "tools/mutants/run.sh: --rules needs a file" >&2; exit 2; }
+                 rules=$(cd "$(dirname "$2")" && pwd)/$(basename "$2"); shift 2 ;;
+        --named) named_only=1; shift ;;
+        *) break ;;
+    esac
+done
 scratch=${MUTANTS_DIR:-$top/build-mutants}
 jobs=${MUTANTS_JOBS:-$(nproc 2>/dev/null || echo 2)}
 test_timeout=${MUTANTS_TEST_TIMEOUT:-600}
@@ -70,6 +86,31 @@ load_rules() {
     return 0
 }
 
+# The suites that judge a mutation of a file: the whole unit suite, and the integration
+# suite of the layer above that the file is reached through (run after the unit suite, and
+# only if it passed: most mutants die in the unit suite's seconds).
+layer_specs() {  # file
+    case $1 in
+        src/service/*|include/magcald/service/*) echo "unit:* dbus:*" ;;
+        src/cli/*|include/magcald/cli/*) echo "unit:* cli:*" ;;
+        *) echo "unit:*" ;;
+    esac
+}
+specs_of() {  # rule index
+    if [ -n "$named_only" ]; then echo "${tests[$1]}"; else layer_specs "${files[$1]}"; fi
+}
+
+# Whether the rule is in equivalent.txt (same file, find and replace): the reason, or nothing.
+equivalent_reason() {  # rule index
+    [ -f "$equivalents" ] || return 0
+    awk -v f="${files[$1]}" -v find="${finds[$1]}" -v repl="${replaces[$1]}" '
+        /^file: /    { file = substr($0, 7) }
+        /^find: /    { fi = substr($0, 7) }
+        /^replace: / { re = substr($0, 10) }
+        /^why: /     { if (file == f && fi == find && re == repl) { print substr($0, 6); exit } }
+    ' "$equivalents"
+}
+
 # A test spec is KIND:GTEST_FILTER; the kind names the binary (and its CMake target).
 target_of() {
     case $1 in
@@ -97,11 +138,14 @@ occurrences() {
     echo "$count"
 }
 
-# Writes $1 with its one occurrence of $2 replaced by $3.
+# Writes $1 with its one occurrence of $2 replaced by $3. The scratch build may carry the
+# seed build's -Werror: a mutant that only warns (a parameter it leaves unused) is still a
+# mutant to judge, so the file first turns -Wall and -Wextra back into warnings.
 apply_mutation() {
     local content
     IFS= read -r -d '' content < "$1" || true
-    printf '%s' "${content/"$2"/"$3"}" > "$1.mutant"
+    printf '#pragma GCC diagnostic warning "-Wall"\n#pragma GCC diagnostic warning "-Wextra"\n%s' \
+        "${content/"$2"/"$3"}" > "$1.mutant"
     mv "$1.mutant" "$1"
     touch "$1"
 }
@@ -181,7 +225,11 @@ run_spec() {  # spec log
     local kind=${1%%:*} filter=${1#*:} status=0
     local bin
     bin=$(binary_of "$kind")
-    (cd "$build" && timeout "$test_timeout" "$bin" --gtest_filter="$filter" --gtest_color=no) > "$2" 2>&1 || status=$?
+    if [ "$filter" = "*" ]; then
+        run_sharded "$bin" "$2" || status=$?
+    else
+        (cd "$build" && timeout "$test_timeout" "$bin" --gtest_filter="$filter" --gtest_color=no) > "$2" 2>&1 || status=$?
+    fi
     if [ "$status" -ne 0 ]; then
         if [ "$status" -eq 124 ]; then echo "timeout after ${test_timeout} s"
         elif grep -q '^\[  FAILED  \] [^ ]*\.' "$2"; then
@@ -190,8 +238,28 @@ run_spec() {  # spec log
         else echo "exit status $status"; fi
         return 1
     fi
-    if grep -q '^\[==========\] 0 tests from 0 test suites ran' "$2"; then echo "the filter matches no test"; return 1; fi
+    if ! grep -q '^\[==========\] [1-9][0-9]* tests\? from' "$2"; then echo "the filter matches no test"; return 1; fi
     return 0
+}
+
+# A whole suite in shards run side by side (gtest's own sharding: every case runs once), two
+# a core as ctest does, most of them wait on a simulated chip or a daemon. The logs are
+# joined; the status is the first failing shard's.
+run_sharded() {  # binary log
+    local shards=$((2 * jobs)) i status=0 pids=()
+    for ((i = 0; i < shards; i++)); do
+        (cd "$build" && GTEST_TOTAL_SHARDS=$shards GTEST_SHARD_INDEX=$i timeout "$test_timeout" "$1" --gtest_color=no) \
+            > "$2.shard$i" 2>&1 &
+        pids+=($!)
+    done
+    for i in "${!pids[@]}"; do
+        local s=0
+        wait "${pids[i]}" || s=$?
+        [ "$status" -ne 0 ] || status=$s
+    done
+    cat "$2".shard* > "$2"
+    rm -f "$2".shard*
+    return "$status"
 }
 
 # --- main -----------------------------------------------------------------------------------
@@ -245,7 +313,7 @@ if [ -z "$in_namespace" ]; then
     if [ -f "$scratch/view" ]; then
         # The build names another tree's paths: see the copies there, in a namespace of our own.
         export MUTANTS_DIR=$scratch
-        exec unshare --mount --propagation private -- "$0" --in-namespace "$@"
+        exec unshare --mount --propagation private -- "$0" --rules "$rules" ${named_only:+--named} --in-namespace "$@"
     fi
     tree=$scratch/tree build=$scratch/build
 else
@@ -267,7 +335,7 @@ fi
 SECONDS=0
 declare -A kinds=() specs=()
 for i in "${selected[@]}"; do
-    for spec in ${tests[i]}; do
+    for spec in $(specs_of "$i"); do
         [[ "$spec" == *:* ]] || die "mutation '${names[i]}': test spec '$spec' is not KIND:FILTER"
         kinds[${spec%%:*}]=1
         specs[$spec]=1
@@ -288,7 +356,7 @@ for spec in "${!specs[@]}"; do
     fi
 done
 
-killed=0 survived=0 invalid=0
+killed=0 survived=0 invalid=0 equivalent=0
 survivors=()
 saved_objects=()
 restore() {  # relative path of the mutated source
@@ -312,22 +380,25 @@ for i in "${selected[@]}"; do
     apply_mutation "$tree/$rel" "${finds[i]}" "${replaces[i]}"
 
     mutation_targets=()
-    for spec in ${tests[i]}; do mutation_targets+=("$(target_of "${spec%%:*}")"); done
+    for spec in $(specs_of "$i"); do mutation_targets+=("$(target_of "${spec%%:*}")"); done
     log=$scratch/log-${names[i]}
     if ! configure_and_build "${mutation_targets[@]}" > "$log.build" 2>&1; then
         error=$(grep -m1 'error:' "$log.build" | sed 's/^.*error: //' | cut -c1-100 || true)
-        printf 'INVALID   %-34s does not compile: %s\n' "${names[i]}" "$error"
+        printf 'INVALID     %-34s does not compile: %s\n' "${names[i]}" "$error"
         invalid=$((invalid + 1))
     else
         verdict=
-        for spec in ${tests[i]}; do
+        for spec in $(specs_of "$i"); do
             if ! why=$(run_spec "$spec" "$log.test"); then verdict="by ${spec%%:*}: $why"; break; fi
         done
         if [ -n "$verdict" ]; then
-            printf 'KILLED    %-34s %s\n' "${names[i]}" "$verdict"
+            printf 'KILLED      %-34s %s\n' "${names[i]}" "$verdict"
             killed=$((killed + 1))
+        elif reason=$(equivalent_reason "$i") && [ -n "$reason" ]; then
+            printf 'EQUIVALENT  %-34s %s\n' "${names[i]}" "$reason"
+            equivalent=$((equivalent + 1))
         else
-            printf 'SURVIVED  %-34s %s (%s)\n' "${names[i]}" "${whys[i]}" "${tests[i]}"
+            printf 'SURVIVED    %-34s %s (%s)\n' "${names[i]}" "${whys[i]}" "$(specs_of "$i")"
             survived=$((survived + 1))
             survivors+=("${names[i]}")
         fi
@@ -338,9 +409,15 @@ done
 # Leave the scratch build matching the tree, so the next run starts from an unmutated build.
 configure_and_build "${targets[@]}" > "$scratch/build.log" 2>&1 || true
 
-total=$((killed + survived + invalid))
-echo "${SECONDS} s; killed $killed, survived $survived${survivors[*]:+ (${survivors[*]})}, invalid $invalid"
+total=$((killed + survived + invalid + equivalent))
+echo "${SECONDS} s; killed $killed, survived $survived${survivors[*]:+ (${survivors[*]})}, equivalent $equivalent, invalid $invalid"
 echo "mutation score: $killed of $total killed"
-[ "$killed" -eq "$total" ]
+judged=$((killed + survived))
+[ "$judged" -eq 0 ] || echo "of the $judged that compile and are not equivalent: $((100 * killed / judged)) % killed"
+# A curated rule that does not compile is a broken rule; a generated one is the generator's
+# guess (a matrix divided by a matrix), counted apart.
+allowed_invalid=0
+[ "$rules" = "$top/tools/mutants/mutations.txt" ] || allowed_invalid=$invalid
+[ "$survived" -eq 0 ] && [ "$invalid" -le "$allowed_invalid" ]
 exit
 }
