@@ -102,3 +102,21 @@ TEST_F(AccelProbeTest, ANackPropagatesAsABusError) {
 
 }  // namespace
 }  // namespace magcald::chip::test_accel_probe
+
+#include "magcald/chip/accel_sensor.hpp"
+
+namespace magcald::chip {
+namespace {
+
+TEST(AccelChoiceWords, NameTheChipAndTheAddressOnlyWhenOneIsGiven) {
+    const AccelChoice fixed{AccelChoice::Mode::Fixed, AccelModel::Mpu6050, std::nullopt};
+    EXPECT_EQ(describe_accel_choice(fixed), "MPU6050");
+    AccelChoice at = fixed;
+    at.address = 0x69;
+    EXPECT_EQ(describe_accel_choice(at), "MPU6050 at 0x69");
+    EXPECT_EQ(describe_accel_choice(AccelChoice{AccelChoice::Mode::Auto, std::nullopt, 0x53}), "auto at 0x53");
+    EXPECT_EQ(describe_accel_choice(AccelChoice{AccelChoice::Mode::None, std::nullopt, std::nullopt}), "none");
+}
+
+}  // namespace
+}  // namespace magcald::chip

@@ -375,6 +375,17 @@ TEST_F(Hmc5883lSelfTest, SaturationAtGain5RetriesAtGain6) {
     EXPECT_NEAR(result.high_limit, 486.5, 0.1);
 }
 
+TEST_F(Hmc5883lSelfTest, AnAxisSaturatedAtEveryGainIsSaidSo) {
+    Hmc5883l chip = configured_and_primed();
+    InSequence order;
+    for (std::uint8_t gn = 5; gn <= 7; ++gn) expect_attempt(gn, {-4096, 450, 421}, {-452, -455, -420});
+    expect_restore_defaults();
+    const auto result = chip.self_test();
+    EXPECT_FALSE(result.passed);
+    EXPECT_TRUE(result.saturated);
+    EXPECT_THAT(result.summary, HasSubstr("an axis saturated (-4096) even at the lowest gain"));
+}
+
 TEST_F(Hmc5883lSelfTest, FailsAfterGain7AndStillRestoresTheSettings) {
     Hmc5883l chip = configured_and_primed();
     InSequence order;

@@ -34,6 +34,15 @@ protected:
     StrictMock<MockI2cDevice> bus;
 };
 
+TEST_F(ChipTraffic, TheHmcDescribesItsSettingsAsConfigured) {
+    EXPECT_CALL(bus, read_registers(0x0A, SpanOfSize(3))).WillOnce(FillRegisters({'H', '4', '3'}));
+    std::unique_ptr<Magnetometer> chip = probe_chip(ChipModel::Hmc5883l, bus, 0x1e, nullptr);
+    ASSERT_NE(chip, nullptr);
+    EXPECT_CALL(bus, write_register(_, _)).Times(3);
+    chip->configure(MeasurementSettings{});
+    EXPECT_EQ(chip->describe_settings(), "gain 1090 LSB/G, 8x averaging, output rate 15 Hz");
+}
+
 TEST_F(ChipTraffic, HmcConfigureThenOneSixByteReadPerSample) {
     EXPECT_CALL(bus, read_registers(0x0A, SpanOfSize(3))).WillOnce(FillRegisters({'H', '4', '3'}));
     std::unique_ptr<Magnetometer> chip = probe_chip(ChipModel::Hmc5883l, bus, 0x1e, nullptr);

@@ -103,11 +103,13 @@ specs_of() {  # rule index
 # Whether the rule is in equivalent.txt (same file, find and replace): the reason, or nothing.
 equivalent_reason() {  # rule index
     [ -f "$equivalents" ] || return 0
-    awk -v f="${files[$1]}" -v find="${finds[$1]}" -v repl="${replaces[$1]}" '
+    # Through the environment, not awk -v, which would read backslashes in the code as escapes.
+    MUT_FILE=${files[$1]} MUT_FIND=${finds[$1]} MUT_REPLACE=${replaces[$1]} awk '
         /^file: /    { file = substr($0, 7) }
         /^find: /    { fi = substr($0, 7) }
         /^replace: / { re = substr($0, 10) }
-        /^why: /     { if (file == f && fi == find && re == repl) { print substr($0, 6); exit } }
+        /^why: /     { if (file == ENVIRON["MUT_FILE"] && fi == ENVIRON["MUT_FIND"] && re == ENVIRON["MUT_REPLACE"]) {
+                           print substr($0, 6); exit } }
     ' "$equivalents"
 }
 
