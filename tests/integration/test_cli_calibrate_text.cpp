@@ -525,23 +525,34 @@ TEST_F(CalibrateTextPty, TheWholeTurnsPromptSaysToPressEnterThenTurnTheBrickByHa
 }
 
 // Item 8: "--samples abc" said "Value abc not in range 10 to 100000" without the subcommand.
-TEST(CalibrateTextOptions, EveryNumericOptionOfEverySubcommandSaysWhatIsWrongWithItsValue) {
-    const std::vector<std::string> commands = subcommands();
-    ASSERT_GE(commands.size(), 7u);
-    int checked = 0;
-    for (const std::string& command : commands) {
-        for (const std::string& option : numeric_options(command)) {
-            SCOPED_TRACE(command + " " + option);
-            const std::string named = "magcald " + command + ": " + option;
-            expect_usage_error(run_magcald({command, option, "abc"}), command, named + ": abc is not a number");
-            const ProcessResult far = run_magcald({command, option, "-99999999"});
-            expect_usage_error(far, command, named + ": -99999999 ");
-            EXPECT_EQ(far.err.find("not a number"), std::string::npos) << far.err;
-            expect_usage_error(run_magcald({command, option}), command, named + " needs a value");
-            ++checked;
-        }
+// One case a subcommand, so ctest runs them side by side (each runs the binary three times an
+// option); the list is the binary's own, checked below.
+const std::vector<std::string> kSubcommands{"fit", "apply", "read", "selftest", "run", "introspect", "calibrate", "field"};
+
+TEST(CalibrateTextOptions, TheSubcommandsCheckedAreTheBinarysOwn) { EXPECT_EQ(subcommands(), kSubcommands); }
+
+class NumericOptions : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(NumericOptions, EachSaysWhatIsWrongWithItsValue) {
+    const std::string& command = GetParam();
+    for (const std::string& option : numeric_options(command)) {
+        SCOPED_TRACE(command + " " + option);
+        const std::string named = "magcald " + command + ": " + option;
+        expect_usage_error(run_magcald({command, option, "abc"}), command, named + ": abc is not a number");
+        const ProcessResult far = run_magcald({command, option, "-99999999"});
+        expect_usage_error(far, command, named + ": -99999999 ");
+        EXPECT_EQ(far.err.find("not a number"), std::string::npos) << far.err;
+        expect_usage_error(run_magcald({command, option}), command, named + " needs a value");
     }
-    EXPECT_GE(checked, 10) << "calibrate, read, fit, field and selftest have numbers to give";
+}
+
+INSTANTIATE_TEST_SUITE_P(EverySubcommand, NumericOptions, ::testing::ValuesIn(kSubcommands),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+
+TEST(CalibrateTextOptions, TheSubcommandsWithNumbersHaveTenNumericOptionsBetweenThem) {
+    std::size_t options = 0;
+    for (const std::string& command : kSubcommands) options += numeric_options(command).size();
+    EXPECT_GE(options, 10u) << "calibrate, read, fit, field and selftest have numbers to give";
 }
 
 TEST(CalibrateTextOptions, TheSampleCountIsANumberInItsRangeAndTheMethodOneOfTheMethods) {

@@ -106,6 +106,23 @@ TEST(Disturbance, EntersOnlyAfterTheDepartureLastsTheHoldTime) {
     EXPECT_THAT(m.detail(), HasSubstr("(limits 10.0 % and 5.7 deg)"));
 }
 
+// The second counts from the last description, not from the clock's zero: disturbed at 1.0 s
+// (TheDetailIsRefreshedAtMostOnceASecond starts at 0, where the two cannot be told apart).
+TEST(Disturbance, TheDetailsSecondCountsFromItsLastDescription) {
+    DisturbanceMonitor m(limits(1000 * kMs));
+    m.set_reference(model_reference());
+    const std::uint64_t t = feed(m, 0, 1200 * kMs, 56.0, 65.0);  // disturbed at 1.0 s, described
+    ASSERT_TRUE(m.disturbed());
+    EXPECT_FALSE(m.observe(t, 60.0, 65.0));
+    EXPECT_THAT(m.detail(), HasSubstr("the field is 56.0 uT")) << "0.2 s after the description";
+    EXPECT_FALSE(m.observe(1900 * kMs, 61.0, 65.0));
+    EXPECT_THAT(m.detail(), HasSubstr("the field is 56.0 uT")) << "0.9 s after";
+    EXPECT_FALSE(m.observe(2000 * kMs, 62.0, 65.0));
+    EXPECT_THAT(m.detail(), HasSubstr("the field is 62.0 uT")) << "a second after";
+    EXPECT_FALSE(m.observe(2500 * kMs, 63.0, 65.0));
+    EXPECT_THAT(m.detail(), HasSubstr("the field is 62.0 uT")) << "and again not before the next second";
+}
+
 TEST(Disturbance, ABriefReturnRestartsTheHold) {
     DisturbanceMonitor m(limits(1000 * kMs));
     m.set_reference(model_reference());

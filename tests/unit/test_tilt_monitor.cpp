@@ -64,6 +64,23 @@ TEST(TiltMonitor, SmoothingCutsTheNoiseOfOneReadingSeveralFold) {
     EXPECT_LT(worst, 0.5 * std::sqrt(3.0) * noise);
 }
 
+// New limits (the daemon's TiltHoldSec reloaded) take effect, and start the monitor afresh.
+TEST(TiltMonitor, NewLimitsApplyAndStartAfresh) {
+    TiltMonitor monitor;
+    const Eigen::Vector3d level(0, 0, 1);
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [&](double) { return level; });
+    ASSERT_EQ(monitor.trust(), TiltTrust::Steady);
+    TiltLimits limits;
+    limits.hold_usec = 500'000;
+    monitor.set_limits(limits);
+    EXPECT_EQ(monitor.trust(), TiltTrust::Unknown) << "started afresh";
+    t = tilt_monitor_feed(monitor, t, 1.0, [&](double) { return level; });
+    const auto shaken = [&](double s) { return Eigen::Vector3d(0.5 * std::sin(2 * M_PI * 5 * s), 0, 1); };
+    t = tilt_monitor_feed(monitor, t, 0.8, shaken);
+    EXPECT_EQ(monitor.trust(), TiltTrust::Unknown) << "the new 0.5 s hold is over (the default is 2 s)";
+    EXPECT_NE(monitor.detail().find("more than 0.5 s"), std::string::npos) << monitor.detail();
+}
+
 TEST(TiltMonitor, AShakeHoldsTheLastSteadyTiltThenDropsItAfterTheHold) {
     TiltLimits limits;
     limits.hold_usec = 2'000'000;
