@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Line and branch coverage of the unit suite, per layer (gcovr, from Debian's gcovr package).
-# Builds build-coverage/ with gcc --coverage, runs the unit tests (not the integration tests:
-# the figure is what the unit tests alone prove), and prints one row per layer; the HTML
-# report is build-coverage/coverage/index.html.
-# Usage: tools/coverage.sh
+# Line and branch coverage per layer (gcovr, from Debian's gcovr package). Builds
+# build-coverage/ with gcc --coverage and runs the unit tests (the figure is what the unit
+# tests alone prove), or with --all every test ctest knows (the CLI, pty and D-Bus tests run
+# the real magcald binary, whose coverage counts too: the service and cli layers are reached
+# only that way); prints one row per layer. The HTML report is build-coverage/coverage/index.html.
+# Usage: tools/coverage.sh [--all]
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 build=$top/build-coverage
@@ -15,9 +16,17 @@ if ! command -v gcovr >/dev/null; then
 fi
 cmake -S "$top" -B "$build" -DCMAKE_BUILD_TYPE=Debug -DMAGCALD_BUILD_BENCH=OFF -DMAGCALD_BUILD_TESTS=ON \
     -DCMAKE_CXX_FLAGS="--coverage -O0" -DCMAKE_EXE_LINKER_FLAGS="--coverage" >/dev/null
-cmake --build "$build" -j"$jobs" --target magcald_unit_tests
+all=0
+[ "${1:-}" = "--all" ] && all=1
+if [ "$all" = 1 ]; then cmake --build "$build" -j"$jobs"; else cmake --build "$build" -j"$jobs" --target magcald_unit_tests; fi
 find "$build" -name '*.gcda' -delete
-(cd "$build" && ./tests/magcald_unit_tests --gtest_brief=1 >/dev/null)
+if [ "$all" = 1 ]; then
+    # The D-Bus tests start their own private bus; a failing test still leaves its coverage.
+    ctest --test-dir "$build" -j"$((2 * jobs))" --timeout 600 >"$build/ctest.log" 2>&1 ||
+        echo "== some tests failed under the coverage build (see $build/ctest.log)"
+else
+    (cd "$build" && ./tests/magcald_unit_tests --gtest_brief=1 >/dev/null)
+fi
 mkdir -p "$build/coverage"
 # Each layer's table goes to a file of its own: gcovr replaces its output file, and as root
 # "--txt /dev/null" turned /dev/null into a regular file for the whole machine.

@@ -268,6 +268,21 @@ TEST_P(AttitudeFilterTest, TheRestDetectorLearnsALargeBiasFromOneWindowOfRest) {
     EXPECT_GT(std::abs(angle_difference(blind.heading_deg(), 200.0)), 5.0);
 }
 
+// With a time constant the rate of turn is low-passed: a turn that starts at 10 deg/s shows
+// about a tenth of it 0.1 s later with 1 s of time constant, and the whole of it after 5 s.
+TEST_P(AttitudeFilterTest, TheRateOfTurnFollowsThroughItsLowPass) {
+    Scenario scenario;
+    scenario.body_to_world = [](double t) { return pose(t < 2.0 ? 0.0 : 10.0 * (t - 2.0)); };
+    AttitudeFilterSettings smoothed = settings();
+    smoothed.rate_of_turn_time_constant_s = 1.0;
+    AttitudeFilter filter(smoothed);
+    run(filter, scenario, 1, samples(2.1));
+    EXPECT_GT(filter.rate_of_turn_dps(), 0.3);
+    EXPECT_LT(filter.rate_of_turn_dps(), 2.0) << "0.1 s into the turn: 10 (1 - exp(-0.1)) = 0.95";
+    run(filter, scenario, samples(2.1), samples(7.0));
+    EXPECT_NEAR(filter.rate_of_turn_dps(), 10.0, 0.2);
+}
+
 // A slow steady turn has a constant rate and a constant specific force, as rest has: the
 // field turning in the body frame is what tells it from a bias.
 TEST_P(AttitudeFilterTest, ASlowSteadyTurnIsNotTakenForABias) {
