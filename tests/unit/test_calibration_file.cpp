@@ -459,3 +459,23 @@ TEST(CalibrationFile, ABadGyroscopeBiasIsRefusedNamingTheKeyAndTheValue) {
 
 }  // namespace
 }  // namespace magcald
+
+namespace magcald {
+namespace {
+
+// The accelerometer's offset may reach 0.5 g and no further (its own limit, not in the range
+// table: it is a vector's length).
+TEST(CalibrationFileAccel, AnOffsetOfExactlyHalfAGIsTakenAndMoreIsRefused) {
+    const auto file_with_offset = [](const std::string& offset) {
+        return "[Calibration]\nMethod=six-face\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=1 2 3\nGain=1090\n"
+               "AccelChip=MPU6050\nAccelMatrix=1 0 0 0 1 0 0 0 1\nAccelOffsetG=" + offset + "\n";
+    };
+    const Calibration at = parse_calibration(file_with_offset("0.3 0.4 0"), "cal.conf");
+    ASSERT_TRUE(at.accel);
+    EXPECT_NEAR(at.accel->offset_g.norm(), 0.5, 1e-12);
+    EXPECT_THAT(calibration_error_of(file_with_offset("0.3 0.4 0.01")),
+                HasSubstr("an offset of 0.500 g is not a plausible zero-g offset (at most 0.5 g)"));
+}
+
+}  // namespace
+}  // namespace magcald
