@@ -139,7 +139,12 @@ TEST(FitDecisions, TurnLabelsHalfADegreeApartAreOnePositionThreeDegreesApartAreN
     EXPECT_LT((same.matrix - reference.matrix).cwiseAbs().maxCoeff(), 1e-12);
 
     for (Sample& s : relabelled)
-        if (s.turn_deg && *s.turn_deg == 179.6) s.turn_deg = 179.4;
+        if (s.turn_deg && *s.turn_deg == 179.6) s.turn_deg = 179.5;  // the tolerance itself
+    const Calibration at_tolerance = fit_seed(relabelled);
+    EXPECT_LT((at_tolerance.matrix - reference.matrix).cwiseAbs().maxCoeff(), 1e-12) << "0.5 degrees off is still 180";
+
+    for (Sample& s : relabelled)
+        if (s.turn_deg && *s.turn_deg == 179.5) s.turn_deg = 179.4;
     EXPECT_THAT(fit_error_of([&] { fit_seed(relabelled); }), HasSubstr("face +z has no sample at turn 180"));
 }
 

@@ -120,6 +120,19 @@ TEST(FitEllipsoid, ExpectedHeadingErrorFollowsNoiseAndReadingCount) {
     EXPECT_NEAR(expected(4.0, 200) / base, 2.0, 0.3);
 }
 
+TEST(FitEllipsoid, ExpectedHeadingErrorFallsWithTheHorizontalField) {
+    // A heading is the angle of the horizontal field: its noise-driven error goes as
+    // sigma / (F cos I). The same readings judged at the place's 0 and 60 degrees of dip.
+    sim::SensorModel model = random_sensor_model(22, 65.0, 2.0);
+    const Samples samples = record_free(model, 400, 22);
+    const auto uncertainty = [&](double dip) {
+        FitOptions options;
+        options.expected_inclination_deg = dip;
+        return fit_ellipsoid(samples, options).quality.estimate_parts.uncertainty_deg;
+    };
+    EXPECT_NEAR(uncertainty(60.0) / uncertainty(0.0), 2.0, 0.3) << "1 / cos 60";
+}
+
 TEST(FitEllipsoid, IgnoresFaceRows) {
     const sim::SensorModel model = random_sensor_model(31);
     sim::SensorModel recorder = model;
