@@ -27,7 +27,8 @@
 #                            namespace (unshare -m, needs root) where the copies are seen at
 #                            those paths: no path changes, no full rebuild.
 #              MUTANTS_JOBS  parallel compile jobs (default: the number of cores)
-#              MUTANTS_TEST_TIMEOUT  seconds per test binary run (default 600)
+#              MUTANTS_TEST_TIMEOUT  seconds per test binary run or shard (default 300: a mutant
+#                            that loops forever is killed by it)
 set -euo pipefail
 {  # parsed whole before it runs: editing this file during a run cannot derail the run
 top=$(cd "$(dirname "$0")/../.." && pwd)
@@ -44,7 +45,7 @@ while [ $# -gt 0 ]; do
 done
 scratch=${MUTANTS_DIR:-$top/build-mutants}
 jobs=${MUTANTS_JOBS:-$(nproc 2>/dev/null || echo 2)}
-test_timeout=${MUTANTS_TEST_TIMEOUT:-600}
+test_timeout=${MUTANTS_TEST_TIMEOUT:-300}
 
 die() { echo "tools/mutants/run.sh: $*" >&2; exit 2; }
 
