@@ -30,6 +30,12 @@ TEST(UtcTime, OnlyTheExactFormWithARealDateIsRead) {
     EXPECT_EQ(parse_utc_timestamp("1969-12-31T23:59:59Z"), std::nullopt);
     EXPECT_EQ(parse_utc_timestamp("2026-01-02T03:04:05+"), std::nullopt);
     EXPECT_EQ(parse_utc_timestamp("2026-0a-02T03:04:05Z"), std::nullopt);
+    // Each field must be digits on its own (a bad one beside good ones too).
+    EXPECT_EQ(parse_utc_timestamp("2026-01-02T03:0x:05Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-01-02T03:04:x5Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-01-02Tx3:04:05Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("2026-01-x2T03:04:05Z"), std::nullopt);
+    EXPECT_EQ(parse_utc_timestamp("x026-01-02T03:04:05Z"), std::nullopt);
     EXPECT_EQ(parse_utc_timestamp("+026-01-02T03:04:05Z"), std::nullopt);
     EXPECT_EQ(parse_utc_timestamp(""), std::nullopt);
 }
