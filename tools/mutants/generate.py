@@ -106,7 +106,11 @@ def sites(line, code):
     at = code.find("if (")
     if at >= 0:
         close = matching_paren(code, at + 3)
-        if close > 0:
+        cond_code = code[at + 4: close] if close > 0 else ""
+        # A declaration in the condition (if (const auto x = ...)) or an init-statement cannot
+        # be negated as it stands.
+        declares = re.match(r"\s*(const\s|auto\s|std::|[A-Za-z_][\w:<>]*\s+[A-Za-z_]\w*\s*=)", cond_code) or ";" in cond_code
+        if close > 0 and not declares:
             cond = line[at + 4: close]
             mutated = line[: at + 4] + "!(" + cond + ")" + line[close:]
             out.append(("neg", mutated, "condition negated"))
