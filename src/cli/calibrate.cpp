@@ -474,12 +474,10 @@ bool has_faces(const Procedure& procedure) {
 // The keys that redo chosen faces at the end, the rest kept: the verdict's (v), any (p).
 std::string face_redo_keys(const Procedure& procedure, const std::vector<Face>& named) {
     if (!has_faces(procedure)) return {};
-    std::vector<std::string> names;
-    for (Face face : named) names.emplace_back(face_name(face));
     const std::string verdicts =
         named.empty() ? std::string()
                       : fmt::format("v = redo face{} {} (as the verdict says), ", named.size() == 1 ? "" : "s",
-                                    fmt::join(names, " and "));
+                                    faces_in_words(named));
     return fmt::format("{}p = pick a face to redo; the other faces are kept\n", verdicts);
 }
 

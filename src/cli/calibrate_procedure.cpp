@@ -788,6 +788,13 @@ void Procedure::take_step(TakenStep taken, Notice::Kind kind, std::string messag
     start_step();
 }
 
+std::string faces_in_words(const std::vector<Face>& faces) {
+    std::vector<std::string> names;
+    names.reserve(faces.size());
+    for (Face face : faces) names.emplace_back(face_name(face));
+    return fmt::format("{}", fmt::join(names, " and "));
+}
+
 bool Procedure::redo_faces(const std::vector<Face>& faces) {
     if (phase_ != Phase::Review || faces.empty()) return false;
     std::vector<std::size_t> chosen;
@@ -801,10 +808,8 @@ bool Procedure::redo_faces(const std::vector<Face>& faces) {
     redoing_ = chosen;
     current_ = chosen.front();
     start_step();
-    std::vector<std::string> names;
-    for (Face face : faces) names.emplace_back(face_name(face));
-    notify(Notice::Kind::Redo, fmt::format("Redoing face{} {}; the other faces are kept.", names.size() == 1 ? "" : "s",
-                                           fmt::join(names, " and ")));
+    notify(Notice::Kind::Redo, fmt::format("Redoing face{} {}; the other faces are kept.", faces.size() == 1 ? "" : "s",
+                                           faces_in_words(faces)));
     return true;
 }
 

@@ -301,7 +301,7 @@ std::string free_rotation_status(const Procedure& procedure, const std::string& 
                            progress_bar(0.0, 20), 0.0, counts, fit_words);
     }
     std::string next;
-    if (const auto region = procedure.free_next_turn())
+    if (const auto& region = procedure.free_next_turn())
         next = fmt::format("\n  next: turn it {}", turn_words(region->direction, procedure.free_dip_deg()));
     return sphere_map(procedure.free_cells(), procedure.free_dip_deg()) + reading +
            fmt::format("\n  sphere covered {} {:3.0f} %  {}  {}{}", progress_bar(procedure.free_coverage(), 20),

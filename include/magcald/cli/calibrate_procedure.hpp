@@ -118,6 +118,9 @@ struct ProcedureOptions {
     double gyro_max_spread_dps = 0.3;
 };
 
+// "+y and -y": the faces as a message names them.
+std::string faces_in_words(const std::vector<Face>& faces);
+
 // The order the faces are asked for: start the way the brick normally sits.
 inline constexpr std::array<Face, 6> kProcedureFaces{Face::PlusZ, Face::MinusZ, Face::PlusX,
                                                      Face::MinusX, Face::PlusY, Face::MinusY};
