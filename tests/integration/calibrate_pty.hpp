@@ -3,6 +3,8 @@
 // commands to the simulator's control file (MAGCALD_SIM_CONTROL).
 #pragma once
 
+#include "cli_fixture.hpp"
+
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/heading.hpp"
 #include "magcald/io/demo_sim.hpp"
@@ -139,6 +141,34 @@ inline void sim_command(const std::string& control_path, const std::string& line
     std::ofstream out(control_path, std::ios::app);
     out << line << "\n";
 }
+
+// A `magcald calibrate` run on the simulator in a temporary folder: the control file the
+// hands write to, and the command line. No daemon is looked for on the system bus: the tests
+// must not meet a real one.
+class CalibrateOnSimTest : public CliTest {
+protected:
+    explicit CalibrateOnSimTest(int default_samples) : default_samples_(default_samples) {}
+    void SetUp() override {
+        CliTest::SetUp();
+        control_ = path("control");
+        std::ofstream(control_).close();
+    }
+    // --samples defaults to the fixture's (0: its default).
+    std::vector<std::string> args(const std::string& method, std::vector<std::string> extra = {},
+                                  int samples = 0) const {
+        std::vector<std::string> a{"calibrate", "--method", method, "--device", "sim", "--output", path("cal.conf"),
+                                   "--bus", "unix:path=" + path("no-bus"), "--samples",
+                                   std::to_string(samples > 0 ? samples : default_samples_)};
+        a.insert(a.end(), extra.begin(), extra.end());
+        return a;
+    }
+    void hands(const std::string& line) const { sim_command(control_, line); }
+
+    std::string control_;
+
+private:
+    int default_samples_;
+};
 
 // The user's hands in the free rotation: `count` orientations, uniform over all of them (yaw and
 // roll uniform, pitch with the cosine density), as the simulator's orient commands.

@@ -103,22 +103,9 @@ std::string sensor_variable(const sim::RandomSensorSpec& spec) {
         spec.noise_counts);
 }
 
-class CalibratePty : public CliTest {
+class CalibratePty : public CalibrateOnSimTest {
 protected:
-    void SetUp() override {
-        CliTest::SetUp();
-        control_ = path("control");
-        std::ofstream(control_).close();
-    }
-
-    // No daemon is looked for on the system bus: the tests must not meet a real one.
-    std::vector<std::string> args(const std::string& method, std::vector<std::string> extra = {},
-                                  int samples = 60) const {
-        std::vector<std::string> a{"calibrate", "--method", method, "--device", "sim", "--output", path("cal.conf"),
-                                   "--bus", "unix:path=" + path("no-bus"), "--samples", std::to_string(samples)};
-        a.insert(a.end(), extra.begin(), extra.end());
-        return a;
-    }
+    CalibratePty() : CalibrateOnSimTest(60) {}
     std::vector<std::string> env() const {
         return {"MAGCALD_SIM_CONTROL=" + control_, "MAGCALD_SIM_SEED=" + std::to_string(kSimSeed),
                 sensor_variable(sensor_), "TERM=dumb", fmt::format("MAGCALD_SIM_SPEED={}", speed_)};
@@ -140,7 +127,6 @@ protected:
         options.sensor = sensor_;
         return options;
     }
-    void hands(const std::string& line) const { sim_command(control_, line); }
     // q, and q again when the program asks (it does once a step is done: the work would be lost).
     static void quit(PtySession& pty) {
         pty.send("q");
@@ -245,7 +231,6 @@ protected:
         return text;
     }
 
-    std::string control_;
     sim::RandomSensorSpec sensor_;  // the simulated sensor's error sizes (default: the demo's)
     double speed_ = kTestSimSpeed;  // MAGCALD_SIM_SPEED
 };

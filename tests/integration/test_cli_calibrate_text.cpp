@@ -215,27 +215,12 @@ void expect_every_redraw_cleared(const std::string& raw, std::size_t columns) {
     }
 }
 
-class CalibrateTextPty : public CliTest {
+class CalibrateTextPty : public CalibrateOnSimTest {
 protected:
-    void SetUp() override {
-        CliTest::SetUp();
-        control_ = path("control");
-        std::ofstream(control_).close();
-    }
-    // No daemon is looked for on the system bus: the tests must not meet a real one.
-    std::vector<std::string> args(const std::string& method, std::vector<std::string> extra = {},
-                                  int samples = 30) const {
-        std::vector<std::string> a{"calibrate", "--method", method, "--device", "sim", "--output", path("cal.conf"),
-                                   "--bus", "unix:path=" + path("no-bus"), "--samples", std::to_string(samples)};
-        a.insert(a.end(), extra.begin(), extra.end());
-        return a;
-    }
+    CalibrateTextPty() : CalibrateOnSimTest(30) {}
     std::vector<std::string> env() const {
         return {"MAGCALD_SIM_CONTROL=" + control_, "MAGCALD_SIM_SEED=5", "TERM=dumb", "MAGCALD_SIM_SPEED=10"};
     }
-    void hands(const std::string& line) const { sim_command(control_, line); }
-
-    std::string control_;
 };
 
 // Item 7: at 60 columns the live status line wrapped ("92 / %") and a redraw left a stale half
