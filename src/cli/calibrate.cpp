@@ -468,7 +468,7 @@ Outcome run_steps(Procedure& procedure, SampleSource& source, Screen& screen, Si
 
 bool has_faces(const Procedure& procedure) {
     return std::any_of(procedure.steps().begin(), procedure.steps().end(),
-                       [](const Step& s) { return !s.free_rotation && !s.pose && !s.gyro_still; });
+                       [](const Step& s) { return s.on_a_face(); });
 }
 
 // The keys that redo chosen faces at the end, the rest kept: the verdict's (v), any (p).

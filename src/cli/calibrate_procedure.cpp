@@ -800,8 +800,7 @@ bool Procedure::redo_faces(const std::vector<Face>& faces) {
     std::vector<std::size_t> chosen;
     for (std::size_t i = 0; i < steps_.size(); ++i) {
         const Step& s = steps_[i];
-        const bool a_face = !s.free_rotation && !s.pose && !s.gyro_still;
-        if (a_face && std::find(faces.begin(), faces.end(), s.face) != faces.end()) chosen.push_back(i);
+        if (s.on_a_face() && std::find(faces.begin(), faces.end(), s.face) != faces.end()) chosen.push_back(i);
     }
     if (chosen.empty() || taken_.size() != steps_.size()) return false;
     for (std::size_t i : chosen) taken_[i] = TakenStep{};  // its readings and centre gone: no "same face"

@@ -138,6 +138,8 @@ struct Step {
     // magnetometer readings go into no fit.
     bool gyro_still = false;
     std::optional<double> turn_deg() const;  // 0 / 180, empty for a whole turn
+    // A step on a face of the brick (a seed position or a whole turn).
+    bool on_a_face() const { return !free_rotation && pose == 0 && !gyro_still; }
 };
 
 enum class Phase {
