@@ -9,6 +9,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <charconv>
@@ -16,6 +17,8 @@
 #include <cstdlib>
 #include <limits>
 #include <map>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sys/stat.h>
 
 namespace magcald::service {
@@ -111,6 +114,7 @@ double parse_limit(std::string_view value, double low, double high) {
 void apply_compass_key(DaemonConfig& config, std::string_view key, std::string_view value) {
     if (key == "Declination") {
         config.declination_auto = value == "auto";
+        config.declination_given = true;
         if (!config.declination_auto) config.declination_deg = parse_in_range(value, -180, 180);
     } else if (key == "DisturbanceThreshold") {
         if (value.ends_with('%')) value.remove_suffix(1);
@@ -194,6 +198,77 @@ void apply_location_key(DaemonConfig& config, std::string_view key, std::string_
     }
 }
 
+// "ADDRESS:PORT", "[IPV6]:PORT", "ADDRESS" (the NMEA port) or, where `bare_port_address` is
+// given, "PORT" alone on that address.
+IpEndpoint parse_endpoint(std::string_view text, std::string_view bare_port_address) {
+    IpEndpoint endpoint{.address = {}, .port = kNmeaPort};
+    std::string_view address = text, port;
+    if (text.starts_with('[')) {
+        const auto close = text.find(']');
+        if (close == std::string_view::npos) throw ParseError("an IPv6 address in brackets needs its ]");
+        address = text.substr(1, close - 1);
+        const std::string_view rest = text.substr(close + 1);
+        if (!rest.empty() && !rest.starts_with(':')) throw ParseError("expected :PORT after the ]");
+        if (!rest.empty()) port = rest.substr(1);
+    } else if (const auto colon = text.rfind(':'); colon != std::string_view::npos && text.find(':') == colon) {
+        address = text.substr(0, colon);
+        port = text.substr(colon + 1);
+    } else if (!bare_port_address.empty() && !text.empty() &&
+               text.find_first_not_of("0123456789") == std::string_view::npos) {
+        address = bare_port_address;
+        port = text;
+    }
+    if (address.empty()) throw ParseError("needs an address (like 127.0.0.1:10110)");
+    const std::string numeric(address);
+    in6_addr scratch{};
+    if (::inet_pton(AF_INET, numeric.c_str(), &scratch) != 1 && ::inet_pton(AF_INET6, numeric.c_str(), &scratch) != 1)
+        throw ParseError("not a numeric IPv4 or IPv6 address (host names are not looked up: a daemon must not wait on DNS)");
+    endpoint.address = numeric;
+    if (!port.empty()) {
+        const int n = parse_whole(port);
+        if (n < 1 || n > 65535) throw ParseError("the port must be in [1, 65535]");
+        endpoint.port = static_cast<std::uint16_t>(n);
+    }
+    return endpoint;
+}
+
+std::vector<NmeaSentence> parse_sentences(std::string_view text) {
+    std::vector<NmeaSentence> sentences;
+    std::string words(text);
+    for (char& c : words)
+        if (c == ',') c = ' ';
+    for (const std::string_view word : split_whitespace(words)) {
+        const std::optional<NmeaSentence> sentence = parse_nmea_sentence(word);
+        if (!sentence) throw ParseError(fmt::format("unknown sentence {} (supported: HDG HDM HDT ROT XDR)", message_excerpt(word)));
+        if (std::find(sentences.begin(), sentences.end(), *sentence) != sentences.end())
+            throw ParseError(fmt::format("{} is named twice", nmea_sentence_name(*sentence)));
+        sentences.push_back(*sentence);
+    }
+    if (sentences.empty()) throw ParseError("needs at least one of HDG HDM HDT ROT XDR");
+    return sentences;
+}
+
+void apply_nmea_key(NmeaConfig& nmea, std::string_view key, std::string_view value) {
+    if (key == "Sentences") {
+        nmea.sentences = parse_sentences(value);
+    } else if (key == "Talker") {
+        if (const std::string why = nmea_talker_problem(value); !why.empty()) throw ParseError(why);
+        nmea.talker = value;
+    } else if (key == "Rate") {
+        nmea.rate_hz = parse_in_range(value, 0.1, 50);
+    } else if (key == "Udp") {
+        nmea.udp = parse_endpoint(value, "");
+    } else if (key == "Tcp") {
+        nmea.tcp = parse_endpoint(value, "127.0.0.1");
+    } else if (key == "MaxClients") {
+        const int n = parse_whole(value);
+        if (n < 1 || n > kMaxNmeaClientsLimit) throw ParseError(fmt::format("must be in [1, {}]", kMaxNmeaClientsLimit));
+        nmea.max_clients = n;
+    } else {
+        throw ParseError("unknown key in [Nmea]");
+    }
+}
+
 // Where each "Section.Key" was set (its line and value), for the checks across keys.
 struct KeyAt {
     int line = 0;
@@ -228,6 +303,15 @@ void check_location(DaemonConfig& config, const KeyLines& lines, std::string_vie
     } else if (line_of("Compass.Declination") == 0) {
         config.declination_auto = true;  // the default when a location is set
     }
+}
+
+// [Nmea] keys without Udp= or Tcp= would configure an output that never sends: say so.
+void check_nmea(const NmeaConfig& nmea, const KeyLines& lines, std::string_view source_name) {
+    if (nmea.enabled()) return;
+    for (const auto& [key, at] : lines)
+        if (key.starts_with("Nmea."))
+            throw ParseError(fmt::format("{}:{}: [Nmea] {}={}: the NMEA output needs Udp= or Tcp= (where to send)",
+                                         source_name, at.line, key.substr(5), message_excerpt(at.value)));
 }
 
 // The words of every chip in question refusing `settings`; empty when one of them takes them.
@@ -290,8 +374,12 @@ void apply_key(DaemonConfig& config, std::string_view section, std::string_view 
         } else {
             throw ParseError("unknown key in [Service]");
         }
+    } else if (section == "Nmea") {
+        apply_nmea_key(config.nmea, key, value);
     } else {
-        throw ParseError("unknown section (expected [Sensor], [Compass], [Location], [Accelerometer], [Gyroscope] or [Service])");
+        throw ParseError(
+            "unknown section (expected [Sensor], [Compass], [Location], [Accelerometer], [Gyroscope], [Service] or "
+            "[Nmea])");
     }
 }
 
@@ -356,6 +444,7 @@ DaemonConfig parse_config(std::string_view text, std::string_view source_name) {
     }
     check_location(config, seen, source_name);
     check_sensor(config, seen, source_name);
+    check_nmea(config.nmea, seen, source_name);
     return config;
 }
 

@@ -20,6 +20,7 @@
 #include "magcald/service/dbus_object.hpp"
 #include "magcald/service/location.hpp"
 #include "magcald/service/log.hpp"
+#include "magcald/service/nmea_output.hpp"
 #include "magcald/service/sd_handles.hpp"
 #include "magcald/service/sensor_supervisor.hpp"
 #include "magcald/sys/clock.hpp"
@@ -119,6 +120,9 @@ private:
     void schedule_reconnect(std::uint64_t delay_usec);
     void add_signal(int signal_number);
     void start_timer();
+    // The [Nmea] output (nmea_output.hpp), when configured; a failure to open it is logged and
+    // the compass runs on without it.
+    void start_nmea();
     void publish();           // the state as it is
     void reapply_settings();  // the last sample again through new settings, then publish
     void notify_status(bool force);
@@ -172,6 +176,7 @@ private:
     std::uint64_t reconnect_delay_usec_ = kFirstReconnectUsec;
     std::string bus_address_;  // --bus, without its guid once the bus was lost
     EventSourcePtr timer_;
+    std::unique_ptr<NmeaOutput> nmea_;
     std::vector<EventSourcePtr> signal_sources_;
     std::optional<SensorSupervisor> sensor_;
     std::optional<AccelSupervisor> accel_;
@@ -771,6 +776,17 @@ void Daemon::start_timer() {
     sd_event_source_set_priority(source, SD_EVENT_PRIORITY_IMPORTANT);
 }
 
+void Daemon::start_nmea() {
+    nmea_.reset();  // its sockets closed first: a new one may bind the same port
+    if (!config_.nmea.enabled()) return;
+    try {
+        nmea_ = std::make_unique<NmeaOutput>(event_.get(), config_.nmea,
+                                             [this] { return nmea_reading_of(state_, config_.declination_given); });
+    } catch (const Error& e) {
+        log(LogLevel::Error, "no NMEA output: {}", e.what());
+    }
+}
+
 void Daemon::reload() {
     log(LogLevel::Info, "SIGHUP: reloading the configuration and the calibration");
     try {
@@ -787,8 +803,10 @@ void Daemon::reload() {
             fresh.address = config_.address;
             fresh.chip = config_.chip;
         }
+        const bool nmea_changed = fresh.nmea != config_.nmea;
         apply_config(fresh);
         if (object_) object_->set_signal_rate(config_.signal_rate_hz);
+        if (nmea_changed) start_nmea();
         sensor_->reconfigure(config_.measurement_settings());
         accel_->reconfigure(config_.accel_settings(), config_.gyro_settings());
     } catch (const Error& e) {
@@ -927,6 +945,7 @@ void Daemon::run() {
     sd_event_set_watchdog(event_.get(), 1);  // WATCHDOG=1 from the loop when WatchdogSec= is set
     connect_bus();
     start_timer();
+    start_nmea();
     start_location_timer();
 
     log(LogLevel::Info, "serving {} on the {} bus: {} Chip={}, {} Hz", kBusName, options_.bus, config_.device,

@@ -4,6 +4,7 @@
 //   [Location] Latitude= Longitude= AltitudeKm= Model=
 //   [Accelerometer] Chip= Address= MountRotation= Range= Filter= TiltHoldSec=
 //   [Service] SignalRate= CalibrationPath=
+//   [Nmea] Sentences= Talker= Rate= Udp= Tcp= MaxClients=
 // Every key is optional; a missing key keeps its default. Unknown sections or keys,
 // duplicate keys and bad values are errors naming the file, the line and the key.
 #pragma once
@@ -14,6 +15,7 @@
 #include "magcald/chip/probe.hpp"
 #include "magcald/core/chip_model.hpp"
 #include "magcald/core/disturbance.hpp"
+#include "magcald/core/nmea.hpp"
 #include "magcald/core/wmm.hpp"
 
 #include <Eigen/Core>
@@ -22,8 +24,33 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace magcald::service {
+
+// A numeric IP address and a port, as [Nmea] Udp= and Tcp= give them ("192.168.1.255:10110",
+// "[::1]:10110"). Resolved by nobody: a name would make the daemon wait on DNS.
+struct IpEndpoint {
+    std::string address;  // numeric IPv4 or IPv6, without brackets
+    std::uint16_t port = 0;
+    bool operator==(const IpEndpoint&) const = default;
+};
+
+inline constexpr std::uint16_t kNmeaPort = 10110;  // the port NMEA over IP uses (ShipModul, OpenCPN, Signal K)
+inline constexpr int kMaxNmeaClientsLimit = 64;
+
+// [Nmea]: NMEA 0183 heading sentences over UDP and TCP (nmea_output.hpp), off until Udp= or
+// Tcp= names where they go.
+struct NmeaConfig {
+    std::vector<NmeaSentence> sentences{NmeaSentence::Hdg, NmeaSentence::Hdt, NmeaSentence::Rot, NmeaSentence::Xdr};
+    std::string talker = "HC";                // the heading compass; gpsd 3.22 drops HE, AP and HN
+    double rate_hz = 10.0;                    // sentence sets a second, [0.1, 50]
+    std::optional<IpEndpoint> udp;            // datagrams to (unicast or broadcast)
+    std::optional<IpEndpoint> tcp;            // a server listening on (127.0.0.1 unless an address is given)
+    int max_clients = 8;                      // TCP clients at once, [1, kMaxNmeaClientsLimit]
+    bool enabled() const { return udp.has_value() || tcp.has_value(); }
+    bool operator==(const NmeaConfig&) const = default;
+};
 
 struct DaemonConfig {
     std::string device = "/dev/i2c-1";   // i2c-dev node, or "sim" / "sim:hmc5883l" / "sim:qmc5883l"
@@ -48,6 +75,10 @@ struct DaemonConfig {
     std::optional<double> inclination_limit_deg;
     double disturbance_hold_sec = 1.0;
     double signal_rate_hz = 10.0;        // max PropertiesChanged signals per second, [0.1, 1000]
+    // Declination= gave a number (a declination the user knows), or auto: the true heading is
+    // then known, and the NMEA output sends HDT and the variation in HDG.
+    bool declination_given = false;
+    NmeaConfig nmea;
     std::string calibration_path;        // default: default_calibration_path()
 
     // [Accelerometer]: Chip=auto (the default: probe, run without one when nothing answers),
