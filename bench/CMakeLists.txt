@@ -66,6 +66,6 @@ add_executable(magcald_sim_tick_cost sim_tick_cost.cpp)
 target_link_libraries(magcald_sim_tick_cost PRIVATE magcald_service)
 
 # How long a person's free rotation takes with and without the map's named turn (a program,
-# not a test: README "Calibrating").
+# not a test: docs/calibration.md, "Calibrating").
 add_executable(magcald_free_rotation_guidance free_rotation_guidance.cpp)
 target_link_libraries(magcald_free_rotation_guidance PRIVATE magcald_cli)

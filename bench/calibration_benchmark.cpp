@@ -1,7 +1,7 @@
 // The calibration benchmark: every fit method on every recording protocol over a seeded
 // population of simulated HMC5883L sensors at three inclinations, then every method the data
 // support on the real recordings (read at run time, never copied into the repository).
-// Prints Markdown tables for the README.
+// Prints Markdown tables for docs/calibration.md.
 //
 // Usage: magcald_calibration_benchmark [sensor_count] [seed] [real_data_dir]
 // The real-data folder defaults to $MAGCALD_REAL_DATA_DIR, else /work/shared/data/real.

@@ -4,7 +4,7 @@
 // 75 readings a second, until the free rotation ends by itself (85 % of the sphere and a good
 // fit). "Wandering" is the same hand turning towards poses of its own choosing, as a person
 // does who is told only "turn it in every direction". A program, not a test: the figures go to
-// README ("Calibrating", the free rotation's time).
+// docs/calibration.md ("Calibrating", the free rotation's time).
 // Usage: magcald_free_rotation_guidance [people per case, default 40]
 #include "magcald/cli/calibrate_procedure.hpp"
 #include "magcald/cli/calibrate_terminal.hpp"

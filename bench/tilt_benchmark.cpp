@@ -47,7 +47,7 @@ double kTurnErrorDeg = 3.0;    // uniform +-, each whole-turn reading
 double kSurfaceTiltDeg = 0.5;  // the surface under each face, random direction
 double kWobbleDeg = 0.3;       // rms tilt of the brick per whole-turn reading
 constexpr int kFreeReadings = 600;
-constexpr int kTurnReadings = 300;  // a face: the README's most accurate protocol (hybrid, turns of 300)
+constexpr int kTurnReadings = 300;  // a face: the most accurate protocol (docs/calibration.md)
 
 // The accelerometer: an MPU6050 at +-2 g (tilt.md section 2, the product specification's
 // limits drawn uniformly): zero-g offset +-50 mg on x and y, +-80 mg on z; scale +-3 %;

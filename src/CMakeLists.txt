@@ -1,5 +1,5 @@
 # The layers, one static library each. A layer's link dependencies are exactly the arrows
-# README's "Layout" shows; the build enforces them twice:
+# docs/development.md's "Layout" shows; the build enforces them twice:
 #  - includes: a layer's public include directory is a "view" (build/layers/<layer>/) holding
 #    only its own headers, so a layer sees the headers of itself and of what it links, and an
 #    #include of any other layer's header fails to compile;

@@ -1,8 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# magcald_test_build_settings(<target>): how a test executable compiles (README, "Build and test
-# time").
+# magcald_test_build_settings(<target>): how a test executable compiles (docs/development.md,
+# "Build and test time").
 #  - As unity units of eight files: gtest, gmock and Eigen are parsed, and their templates
 #    instantiated, once a unit instead of once a file, which was most of the tests' compile
 #    (the sources keep their helpers apart to allow it: shared ones live in the *_support.hpp).

@@ -251,7 +251,7 @@ TEST_F(CalibratePty, ASixFaceRunSavesACalibrationGoodToHalfADegree) {
     std::printf("six-face pty run: heading error %.3f deg RMS\n", rms);
     EXPECT_LE(rms, 0.5);
     EXPECT_NE(io::read_file(path("run.svg")).find("</svg>"), std::string::npos);
-    // The README's transcript and plot come from this run: set MAGCALD_DOCS_DIR to keep them.
+    // docs/calibration.md's transcript and plot come from this run (MAGCALD_DOCS_DIR keeps them).
     if (const char* docs = std::getenv("MAGCALD_DOCS_DIR")) {
         io::write_file_atomically(std::string(docs) + "/calibrate-transcript.txt",
                                   "$ magcald" + shown_command(command) + "\n" + docs_screen(pty));
@@ -1045,8 +1045,8 @@ TEST_F(CliTest, CalibrateYesTurnsTheSimulatedSensorInEveryDirectionForTheEllipso
     EXPECT_EQ(io::load_calibration(path("cal.conf")).method, CalibrationMethod::Ellipsoid);
 }
 
-// The default (README, "Calibration accuracy": the most accurate for a user with a brick) is
-// hybrid: the free rotation, then the six whole turns.
+// The default (docs/calibration.md, "Calibration accuracy": the most accurate for a user with a
+// brick) is hybrid: the free rotation, then the six whole turns.
 TEST_F(CliTest, CalibrateWithoutAMethodDoesTheHybridSteps) {
     const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--samples", "30", "--output",
                                      path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},

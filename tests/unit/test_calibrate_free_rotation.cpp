@@ -249,8 +249,8 @@ TEST(CalibrateFreeRotation, AutoFinishedAtAnyStepKeepsItsEstimateAndNeverMirrors
             if (place_known) fit_options.expected_inclination_deg = 65.0;  // random_sensor_model's dip
             const AutoFit result = fit_auto(procedure.samples(), fit_options);
             const double true_deg = test::level_heading_error(result.calibration, hand.model()).rms_deg;
-            // The ellipsoid cannot see the sensor's rotation in the body (the README's "tilt
-            // limit", which its verdict states): a rotation r costs up to r (1 + tan I).
+            // The ellipsoid cannot see the sensor's rotation in the body (its "tilt limit" in
+            // docs/calibration.md, stated by its verdict): a rotation r costs up to r (1 + tan I).
             const double unseen_deg = result.method == CalibrationMethod::Ellipsoid
                                           ? unseen_rotation_deg(hand.model()) * (1.0 + std::tan(65.0 * kDegToRad))
                                           : 0.0;
