@@ -17,7 +17,7 @@ inline constexpr int kExitInterrupted = 130; // Ctrl-C / SIGINT / SIGTERM: nothi
 
 struct CalibrateOptions {
     // The fit; empty: auto (hybrid's steps, the faces may be skipped, the best fit the readings support).
-    std::optional<CalibrationMethod> method = CalibrationMethod::Hybrid;  // the most accurate (README)
+    std::optional<CalibrationMethod> method = CalibrationMethod::Hybrid;  // most accurate (docs/calibration.md)
     std::optional<std::string> device;   // --device; default: the daemon config's Device=
     int address = 0;                     // --address; 0: the config's Address=, else the chip's own
     std::string chip = "auto";           // --chip

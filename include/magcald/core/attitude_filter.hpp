@@ -56,8 +56,8 @@ enum class AttitudeAlgorithm { Fusion, Mahony };
 // "fusion" "mahony"
 std::string_view attitude_algorithm_word(AttitudeAlgorithm algorithm);
 
-// The defaults are the fusion benchmark's choice (bench/fusion_benchmark.cpp, README "Fusion
-// accuracy (measured)"). In this wrapper (rest detector, field check, held field) at gain 0.05
+// The defaults are the fusion benchmark's choice (bench/fusion_benchmark.cpp, "Fusion accuracy" in
+// docs/tilt-and-fusion.md). In this wrapper (rest detector, field check, held field) at gain 0.05
 // Fusion's algorithm was ahead of the Mahony candidate on every scenario (by 0.01-0.08 deg RMS):
 // Mahony does not beat Fusion, so Fusion it is, as the issue's rule says. Both are far ahead of
 // Fusion at its recommended settings, whose FusionBias never learns a bias above its 3 deg/s

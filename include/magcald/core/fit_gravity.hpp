@@ -13,7 +13,7 @@
 // The calibration is corrected = R^T M_e (raw - o), the field in the accelerometer's frame, and
 // the accelerometer's own calibration goes with it. A heading is then the accelerometer's x
 // axis' heading: an accelerometer soldered askew on its board turns every heading by the same
-// angle (a yaw trim, [Magnetometer] MountRotation, removes it; the brick's methods measure it).
+// angle (a yaw trim, [Sensor] MountRotation, removes it; the brick's methods measure it).
 #pragma once
 
 #include "magcald/core/accel_calibration.hpp"
