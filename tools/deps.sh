@@ -26,6 +26,10 @@ packages=(
     libgtest-dev libgmock-dev libbenchmark-dev
     dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools
 )
+# The NMEA output's consumer in the tests (tests/integration/test_dbus_nmea.cpp): Debian's own
+# gpsd, started on a port of the test's, and gpspipe. (On a machine with systemd the package
+# also enables its gpsd.socket on localhost:2947; the tests never use it.)
+packages+=(gpsd gpsd-clients)
 [ "$ci" = 1 ] && packages+=(dpkg-dev file clang-14 libclang-rt-14-dev clang-tidy-14 cppcheck)
 apt-get update
 apt-get install -y --no-install-recommends "${packages[@]}"

@@ -199,8 +199,9 @@ void apply_location_key(DaemonConfig& config, std::string_view key, std::string_
 }
 
 // "ADDRESS:PORT", "[IPV6]:PORT", "ADDRESS" (the NMEA port) or, where `bare_port_address` is
-// given, "PORT" alone on that address.
-IpEndpoint parse_endpoint(std::string_view text, std::string_view bare_port_address) {
+// given, "PORT" alone on that address. A listening socket may take port 0: the kernel picks
+// one, and the log says which.
+IpEndpoint parse_endpoint(std::string_view text, std::string_view bare_port_address, bool listening) {
     IpEndpoint endpoint{.address = {}, .port = kNmeaPort};
     std::string_view address = text, port;
     if (text.starts_with('[')) {
@@ -226,7 +227,8 @@ IpEndpoint parse_endpoint(std::string_view text, std::string_view bare_port_addr
     endpoint.address = numeric;
     if (!port.empty()) {
         const int n = parse_whole(port);
-        if (n < 1 || n > 65535) throw ParseError("the port must be in [1, 65535]");
+        const int lowest = listening ? 0 : 1;
+        if (n < lowest || n > 65535) throw ParseError(fmt::format("the port must be in [{}, 65535]", lowest));
         endpoint.port = static_cast<std::uint16_t>(n);
     }
     return endpoint;
@@ -257,9 +259,9 @@ void apply_nmea_key(NmeaConfig& nmea, std::string_view key, std::string_view val
     } else if (key == "Rate") {
         nmea.rate_hz = parse_in_range(value, 0.1, 50);
     } else if (key == "Udp") {
-        nmea.udp = parse_endpoint(value, "");
+        nmea.udp = parse_endpoint(value, "", false);
     } else if (key == "Tcp") {
-        nmea.tcp = parse_endpoint(value, "127.0.0.1");
+        nmea.tcp = parse_endpoint(value, "127.0.0.1", true);
     } else if (key == "MaxClients") {
         const int n = parse_whole(value);
         if (n < 1 || n > kMaxNmeaClientsLimit) throw ParseError(fmt::format("must be in [1, {}]", kMaxNmeaClientsLimit));

@@ -41,6 +41,8 @@ TEST(NmeaConfig, EveryKeyIsRead) {
 TEST(NmeaConfig, TcpListensOnLocalhostUnlessAnAddressIsGiven) {
     EXPECT_EQ(parse_config("[Nmea]\nTcp=10110\n", "t").nmea.tcp, (IpEndpoint{"127.0.0.1", 10110}));
     EXPECT_EQ(parse_config("[Nmea]\nTcp=[::1]:2001\n", "t").nmea.tcp, (IpEndpoint{"::1", 2001}));
+    EXPECT_EQ(parse_config("[Nmea]\nTcp=127.0.0.1:0\n", "t").nmea.tcp, (IpEndpoint{"127.0.0.1", 0}))
+        << "the kernel picks the port";
     EXPECT_EQ(parse_config("[Nmea]\nUdp=10.0.0.7\n", "t").nmea.udp, (IpEndpoint{"10.0.0.7", kNmeaPort}));
     EXPECT_EQ(parse_config("[Nmea]\nUdp=::1\n", "t").nmea.udp, (IpEndpoint{"::1", kNmeaPort}));
 }
@@ -54,6 +56,8 @@ TEST(NmeaConfig, BadValuesNameTheLineAndWhy) {
     EXPECT_THAT(config_error_of("[Nmea]\nRate=100\n"), HasSubstr("Rate=100: must be in [0.1, 50]"));
     EXPECT_THAT(config_error_of("[Nmea]\nUdp=boat.local:10110\n"), HasSubstr("not a numeric IPv4 or IPv6 address"));
     EXPECT_THAT(config_error_of("[Nmea]\nUdp=127.0.0.1:70000\n"), HasSubstr("the port must be in [1, 65535]"));
+    EXPECT_THAT(config_error_of("[Nmea]\nUdp=127.0.0.1:0\n"), HasSubstr("the port must be in [1, 65535]"));
+    EXPECT_THAT(config_error_of("[Nmea]\nTcp=127.0.0.1:65536\n"), HasSubstr("the port must be in [0, 65535]"));
     EXPECT_THAT(config_error_of("[Nmea]\nUdp=10110\n"), HasSubstr("not a numeric"))
         << "a bare port is a TCP listening shorthand only: a datagram needs an address";
     EXPECT_THAT(config_error_of("[Nmea]\nTcp=[::1\n"), HasSubstr("needs its ]"));
