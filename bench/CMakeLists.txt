@@ -69,3 +69,9 @@ target_link_libraries(magcald_sim_tick_cost PRIVATE magcald_service)
 # not a test: docs/calibration.md, "Calibrating").
 add_executable(magcald_free_rotation_guidance free_rotation_guidance.cpp)
 target_link_libraries(magcald_free_rotation_guidance PRIVATE magcald_cli)
+
+# The NMEA output's CPU a sentence against a bare sendto() (a program, not a test; docs/integrations.md).
+if(benchmark_FOUND)
+  add_executable(magcald_nmea_benchmark nmea_benchmark.cpp)
+  target_link_libraries(magcald_nmea_benchmark PRIVATE magcald_service benchmark::benchmark)
+endif()
