@@ -30,3 +30,5 @@ install(FILES magcald.sysusers DESTINATION ${MAGCALD_SYSUSERS_DIR} RENAME magcal
 install(FILES org.magcald.Magnetometer1.conf DESTINATION ${MAGCALD_DBUS_DIR}/system.d)
 install(FILES ${MAGCALD_INTERFACE_XML} DESTINATION ${MAGCALD_DBUS_DIR}/interfaces)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/../conf/magcald.conf DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/magcald)
+# The drop-in that gives the [Nmea] output the network back, for the user to copy (never on by default).
+install(FILES magcald-nmea.conf DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
