@@ -61,7 +61,7 @@ TEST(AccelConfig, BadValuesNameTheLineTheKeyAndWhatIsAllowed) {
               "test.conf:2: [Accelerometer] Gyro=on: unknown key in [Accelerometer]");
     EXPECT_EQ(config_error_of("[Accel]\nChip=auto\n"),
               "test.conf:2: [Accel] Chip=auto: unknown section (expected [Sensor], [Compass], [Location], "
-              "[Accelerometer], [Gyroscope] or [Service])");
+              "[Accelerometer], [Gyroscope], [Service] or [Nmea])");
 }
 
 TEST(GyroConfig, DefaultsFuseTheGyroscopeWhenThereIsOne) {
