@@ -270,6 +270,14 @@ void check_sensor(const DaemonConfig& config, const KeyLines& lines, std::string
         fail_at(lines.contains("Sensor.Chip") ? "Sensor.Chip" : "Sensor.Averaging", "no chip takes these settings together: " + why);
 }
 
+// [Compat]: interfaces of other programs magcald can stand in for.
+void apply_compat_key(DaemonConfig& config, std::string_view key, std::string_view value) {
+    if (key != "SensorProxy") throw ParseError("unknown key in [Compat]");
+    const std::string lower = to_lower(value);
+    if (lower != "yes" && lower != "no") throw ParseError("must be yes or no");
+    config.sensor_proxy = lower == "yes";
+}
+
 void apply_key(DaemonConfig& config, std::string_view section, std::string_view key, std::string_view value) {
     if (section == "Sensor") {
         apply_sensor_key(config, key, value);
@@ -290,8 +298,11 @@ void apply_key(DaemonConfig& config, std::string_view section, std::string_view 
         } else {
             throw ParseError("unknown key in [Service]");
         }
+    } else if (section == "Compat") {
+        apply_compat_key(config, key, value);
     } else {
-        throw ParseError("unknown section (expected [Sensor], [Compass], [Location], [Accelerometer], [Gyroscope] or [Service])");
+        throw ParseError("unknown section (expected [Sensor], [Compass], [Location], [Accelerometer], [Gyroscope], "
+                         "[Service] or [Compat])");
     }
 }
 

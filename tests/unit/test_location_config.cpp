@@ -100,7 +100,7 @@ TEST(LocationConfig, BadValuesNameTheFileLineAndKey) {
     EXPECT_THAT(config_error_of("[Compass]\nInclinationThreshold=0\n"), HasSubstr("must be in [0.1, 90]"));
     EXPECT_THAT(config_error_of("[Compass]\nDisturbanceHoldSec=-1\n"), HasSubstr("must be in [0, 60]"));
     EXPECT_THAT(config_error_of("[Location]\nLatitude=1\nLatitude=2\nLongitude=0\n"), HasSubstr(":3: [Location] Latitude=2: set twice"));
-    EXPECT_THAT(config_error_of("[Place]\nLatitude=1\n"), HasSubstr("expected [Sensor], [Compass], [Location], [Accelerometer], [Gyroscope] or [Service]"));
+    EXPECT_THAT(config_error_of("[Place]\nLatitude=1\n"), HasSubstr("expected [Sensor], [Compass], [Location], [Accelerometer], [Gyroscope], [Service] or [Compat]"));
 }
 
 TEST(LocationConfig, TheSampleConfigParsesWithAndWithoutItsLocation) {

@@ -156,6 +156,16 @@ TEST(ServiceConfig, ASampleRateAboveTheChipsFastestIsRefused) {
             << rate;
 }
 
+// The iio-sensor-proxy compass interface is off unless asked for.
+TEST(ServiceConfig, CompatSensorProxyIsOffByDefaultAndTakesYesOrNo) {
+    EXPECT_FALSE(parse_config("", "test.conf").sensor_proxy);
+    EXPECT_TRUE(parse_config("[Compat]\nSensorProxy=yes\n", "test.conf").sensor_proxy);
+    EXPECT_TRUE(parse_config("[Compat]\nSensorProxy=Yes\n", "test.conf").sensor_proxy);
+    EXPECT_FALSE(parse_config("[Compat]\nSensorProxy=no\n", "test.conf").sensor_proxy);
+    EXPECT_EQ(config_error_of("[Compat]\nSensorProxy=1\n"), "test.conf:2: [Compat] SensorProxy=1: must be yes or no");
+    EXPECT_EQ(config_error_of("[Compat]\nGpsd=yes\n"), "test.conf:2: [Compat] Gpsd=yes: unknown key in [Compat]");
+}
+
 TEST(ServiceConfig, LoadConfigMissingFileIsDefaultsOnlyWhenAllowed) {
     EXPECT_EQ(load_config("/nonexistent/magcald.conf", true).sample_rate_hz, 15.0);
     EXPECT_THROW(load_config("/nonexistent/magcald.conf", false), Error);

@@ -4,6 +4,7 @@
 //   [Location] Latitude= Longitude= AltitudeKm= Model=
 //   [Accelerometer] Chip= Address= MountRotation= Range= Filter= TiltHoldSec=
 //   [Service] SignalRate= CalibrationPath=
+//   [Compat] SensorProxy=
 // Every key is optional; a missing key keeps its default. Unknown sections or keys,
 // duplicate keys and bad values are errors naming the file, the line and the key.
 #pragma once
@@ -49,6 +50,8 @@ struct DaemonConfig {
     double disturbance_hold_sec = 1.0;
     double signal_rate_hz = 10.0;        // max PropertiesChanged signals per second, [0.1, 1000]
     std::string calibration_path;        // default: default_calibration_path()
+    // [Compat] SensorProxy=yes: serve iio-sensor-proxy's compass interface too (sensor_proxy.hpp).
+    bool sensor_proxy = false;
 
     // [Accelerometer]: Chip=auto (the default: probe, run without one when nothing answers),
     // none, or a chip (MPU6050, MPU6500, MPU9250, ADXL345); Address= narrows the probe.
