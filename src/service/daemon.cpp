@@ -21,6 +21,7 @@
 #include "magcald/service/location.hpp"
 #include "magcald/service/log.hpp"
 #include "magcald/service/sd_handles.hpp"
+#include "magcald/service/sensor_proxy.hpp"
 #include "magcald/service/sensor_supervisor.hpp"
 #include "magcald/sys/clock.hpp"
 
@@ -115,6 +116,7 @@ private:
     void seed_gyro_bias(const Calibration& cal);
     void update_tilt_limits();
     void connect_bus();
+    void start_sensor_proxy();  // [Compat] SensorProxy=yes: net.hadess.SensorProxy too (or not, saying why)
     bool try_reconnect();
     void schedule_reconnect(std::uint64_t delay_usec);
     void add_signal(int signal_number);
@@ -168,6 +170,7 @@ private:
     BusPtr bus_;
     SlotPtr disconnect_slot_;
     std::unique_ptr<DbusObject> object_;
+    std::unique_ptr<SensorProxy> sensor_proxy_;  // null when off, or refused (sensor_proxy.hpp)
     EventSourcePtr reconnect_timer_;
     std::uint64_t reconnect_delay_usec_ = kFirstReconnectUsec;
     std::string bus_address_;  // --bus, without its guid once the bus was lost
@@ -593,6 +596,7 @@ void Daemon::reapply_settings() {
 
 void Daemon::publish() {
     if (object_) object_->publish(state_);
+    if (sensor_proxy_) sensor_proxy_->publish(state_);
 }
 
 void Daemon::notify_status(bool force) {
@@ -789,6 +793,9 @@ void Daemon::reload() {
         }
         apply_config(fresh);
         if (object_) object_->set_signal_rate(config_.signal_rate_hz);
+        if (sensor_proxy_) sensor_proxy_->set_signal_rate(config_.signal_rate_hz);
+        // Turned on or off, or on but refused before (another program had the name): again now.
+        if (bus_ && config_.sensor_proxy != (sensor_proxy_ != nullptr)) start_sensor_proxy();
         sensor_->reconfigure(config_.measurement_settings());
         accel_->reconfigure(config_.accel_settings(), config_.gyro_settings());
     } catch (const Error& e) {
@@ -839,6 +846,12 @@ void Daemon::connect_bus() {
     bus_ = std::move(bus);
     disconnect_slot_ = std::move(disconnect_slot);
     object_ = std::move(object);
+    start_sensor_proxy();
+}
+
+void Daemon::start_sensor_proxy() {
+    sensor_proxy_.reset();
+    if (config_.sensor_proxy) sensor_proxy_ = SensorProxy::start(bus_.get(), event_.get(), state_, config_.signal_rate_hz);
 }
 
 int Daemon::on_disconnected(sd_bus_message*, void* userdata, sd_bus_error*) {
@@ -876,6 +889,7 @@ int Daemon::on_reconnect_timer(sd_event_source*, std::uint64_t, void* userdata) 
 // True when connected again (or when it is pointless to go on: then the loop exits).
 bool Daemon::try_reconnect() {
     object_.reset();  // its pending ReadRaw callers were on the old connection
+    sensor_proxy_.reset();
     disconnect_slot_.reset();
     bus_.reset();
     // A restarted bus has a new guid: one fixed in the address would refuse it.
