@@ -25,6 +25,8 @@ packages=(
     libeigen3-dev libi2c-dev libsystemd-dev libcli11-dev libfmt-dev
     libgtest-dev libgmock-dev libbenchmark-dev
     dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools
+    # tests/integration/test_dbus_sensorproxy.cpp: the real monitor-sensor, run as user geoclue
+    iio-sensor-proxy geoclue-2.0
 )
 [ "$ci" = 1 ] && packages+=(dpkg-dev file clang-14 libclang-rt-14-dev clang-tidy-14 cppcheck)
 apt-get update
