@@ -38,6 +38,7 @@ expected=(
     /usr/lib/systemd/system/magcald.service
     /usr/lib/sysusers.d/magcald.conf
     /usr/share/dbus-1/system.d/org.magcald.Magnetometer1.conf
+    /usr/share/dbus-1/system.d/magcald-sensorproxy.conf
     /usr/share/dbus-1/interfaces/org.magcald.Magnetometer1.xml
     /usr/share/magcald/WMM2025.COF
     /etc/magcald/magcald.conf
@@ -57,7 +58,8 @@ done
 grep -q 'interface name="org.magcald.Magnetometer1"' /usr/share/dbus-1/interfaces/org.magcald.Magnetometer1.xml ||
     fail "the interface XML does not describe org.magcald.Magnetometer1"
 xmllint_ok=1; command -v xmllint >/dev/null || xmllint_ok=0
-[ $xmllint_ok = 0 ] || xmllint --noout /usr/share/dbus-1/system.d/org.magcald.Magnetometer1.conf
+[ $xmllint_ok = 0 ] || xmllint --noout /usr/share/dbus-1/system.d/org.magcald.Magnetometer1.conf \
+    /usr/share/dbus-1/system.d/magcald-sensorproxy.conf
 
 echo "== the user (sysusers) and the enabled service (deb-systemd-helper)"
 id magcald >/dev/null 2>&1 || fail "the magcald user was not created"
