@@ -292,6 +292,23 @@ TEST(SensorProxy, AReloadTurnsItOnAndOff) {
     EXPECT_EQ(f.client().get_string("State"), "running");
 }
 
+// The bus restarted (every client reconnects): magcald serves the compass again on the new one.
+TEST(SensorProxy, ALostBusConnectionServesTheCompassAgain) {
+    DaemonOptions options = proxy_options();
+    options.fixed_bus_address = true;
+    DaemonFixture f(options);
+    wait_for_proxy(f);
+    f.bus().restart();
+    const std::string magcald = "org.magcald.Magnetometer1";
+    Client again(f.address());
+    ASSERT_TRUE(eventually([&] { return again.name_has_owner(kName) && again.name_has_owner(magcald); }, 15s))
+        << f.daemon_log();
+    EXPECT_EQ(name_owner(again, kName), name_owner(again, magcald.c_str())) << "one connection owns both";
+    CompassClient fresh(f.address());
+    EXPECT_TRUE(eventually([&] { return fresh.has_compass(); }, 10s));
+    EXPECT_EQ(fresh.call("ClaimCompass"), "");
+}
+
 // The policy mirrors iio-sensor-proxy's: the compass for geoclue and root, the main interface
 // for everyone.
 TEST(SensorProxy, OnlyGeoclueAndRootMayClaimOrReadTheCompass) {
