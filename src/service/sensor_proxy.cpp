@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <string_view>
 
 namespace magcald::service {
@@ -28,15 +29,30 @@ struct CallError {
     ~CallError() { sd_bus_error_free(&error); }
 };
 
-// One question to the bus about a connection: its reply's single value of type `type`.
-template <typename T>
-bool ask_bus(sd_bus* bus, const char* method, const char* type, const std::string& name, T& out) {
+// One question to the bus about a name: its reply (null when it failed).
+MessagePtr ask_bus(sd_bus* bus, const char* method, const std::string& name) {
     CallError error;
     sd_bus_message* raw = nullptr;
     const int r = sd_bus_call_method(bus, "org.freedesktop.DBus", "/org/freedesktop/DBus", "org.freedesktop.DBus",
                                      method, &error.error, &raw, "s", name.c_str());
-    const MessagePtr reply(raw);
-    return r >= 0 && sd_bus_message_read(reply.get(), type, &out) > 0;
+    MessagePtr reply(raw);
+    if (r < 0) reply.reset();
+    return reply;
+}
+
+std::optional<std::uint32_t> ask_bus_number(sd_bus* bus, const char* method, const std::string& name) {
+    const MessagePtr reply = ask_bus(bus, method, name);
+    std::uint32_t value = 0;
+    if (!reply || sd_bus_message_read(reply.get(), "u", &value) <= 0) return std::nullopt;
+    return value;
+}
+
+// Copied out before the reply goes (the text is the message's).
+std::string ask_bus_text(sd_bus* bus, const char* method, const std::string& name) {
+    const MessagePtr reply = ask_bus(bus, method, name);
+    const char* text = nullptr;
+    if (!reply || sd_bus_message_read(reply.get(), "s", &text) <= 0 || !text) return {};
+    return text;
 }
 
 // The program's name when this process may see it (under the unit's ProtectProc=invisible
@@ -67,7 +83,6 @@ int send_compass_changed(sd_bus* bus, const char* path, const char* interface, c
     if (r >= 0) r = sd_bus_send(bus, message.get(), nullptr);
     return r;
 }
-
 
 }  // namespace
 
@@ -177,18 +192,14 @@ std::string SensorProxy::request_name() {
 }
 
 std::string SensorProxy::describe_owner() {
-    const char* owner = nullptr;
-    if (!ask_bus(bus_, "GetNameOwner", "s", kSensorProxyBusName, owner) || !owner)
-        return "(it left before it could be named)";
-    const std::string unique = owner;
-    std::uint32_t pid = 0, uid = 0;
-    const bool has_pid = ask_bus(bus_, "GetConnectionUnixProcessID", "u", unique, pid);
-    const bool has_uid = ask_bus(bus_, "GetConnectionUnixUser", "u", unique, uid);
-    const std::string program = has_pid ? program_of(pid) : std::string();
-    std::string words = program.empty() ? "a process" : program;
-    if (has_pid) words += fmt::format(" (pid {}", pid);
-    words += has_pid ? ", " : " (";
-    if (has_uid) words += fmt::format("user {}, ", user_name(uid));
+    const std::string unique = ask_bus_text(bus_, "GetNameOwner", kSensorProxyBusName);
+    if (unique.empty()) return "(it left before it could be named)";
+    const std::optional<std::uint32_t> pid = ask_bus_number(bus_, "GetConnectionUnixProcessID", unique);
+    const std::optional<std::uint32_t> uid = ask_bus_number(bus_, "GetConnectionUnixUser", unique);
+    const std::string program = pid ? program_of(*pid) : std::string();
+    std::string words = (program.empty() ? std::string("a process") : program) + " (";
+    if (pid) words += fmt::format("pid {}, ", *pid);
+    if (uid) words += fmt::format("user {}, ", user_name(*uid));
     words += fmt::format("connection {})", unique);
     return words;
 }
