@@ -25,6 +25,8 @@ packages=(
     libeigen3-dev libi2c-dev libsystemd-dev libcli11-dev libfmt-dev
     libgtest-dev libgmock-dev libbenchmark-dev
     dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools
+    # tests/integration/test_dbus_sensorproxy.cpp: the real monitor-sensor, run as user geoclue
+    iio-sensor-proxy geoclue-2.0
 )
 # The NMEA output's consumer in the tests (tests/integration/test_dbus_nmea.cpp): Debian's own
 # gpsd, started on a port of the test's, and gpspipe. (On a machine with systemd the package

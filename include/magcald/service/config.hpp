@@ -5,6 +5,7 @@
 //   [Accelerometer] Chip= Address= MountRotation= Range= Filter= TiltHoldSec=
 //   [Service] SignalRate= CalibrationPath=
 //   [Nmea] Sentences= Talker= Rate= Udp= Tcp= MaxClients=
+//   [Compat] SensorProxy=
 // Every key is optional; a missing key keeps its default. Unknown sections or keys,
 // duplicate keys and bad values are errors naming the file, the line and the key.
 #pragma once
@@ -80,6 +81,8 @@ struct DaemonConfig {
     bool declination_given = false;
     NmeaConfig nmea;
     std::string calibration_path;        // default: default_calibration_path()
+    // [Compat] SensorProxy=yes: serve iio-sensor-proxy's compass interface too (sensor_proxy.hpp).
+    bool sensor_proxy = false;
 
     // [Accelerometer]: Chip=auto (the default: probe, run without one when nothing answers),
     // none, or a chip (MPU6050, MPU6500, MPU9250, ADXL345); Address= narrows the probe.
