@@ -28,7 +28,7 @@ add_custom_target(magcald_interface_xml ALL DEPENDS ${MAGCALD_INTERFACE_XML})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/magcald.service DESTINATION ${MAGCALD_UNIT_DIR})
 install(FILES magcald.sysusers DESTINATION ${MAGCALD_SYSUSERS_DIR} RENAME magcald.conf)
 install(FILES org.magcald.Magnetometer1.conf DESTINATION ${MAGCALD_DBUS_DIR}/system.d)
-# net.hadess.SensorProxy for [Compat] SensorProxy=yes (docs/sensorproxy.md): not named like
+# net.hadess.SensorProxy for [Compat] SensorProxy=yes (docs/integrations.md): not named like
 # the iio-sensor-proxy package's own net.hadess.SensorProxy.conf, which may be installed too.
 install(FILES magcald-sensorproxy.conf DESTINATION ${MAGCALD_DBUS_DIR}/system.d)
 install(FILES ${MAGCALD_INTERFACE_XML} DESTINATION ${MAGCALD_DBUS_DIR}/interfaces)

@@ -12,7 +12,7 @@
 // the changes of both properties are announced whether or not a client claims: magcald samples
 // anyway, and geoclue claims once, so after a restart of magcald (which forgets the claims) it
 // would otherwise hear of no change again. The claims are kept for compatibility (and bounded).
-// docs/sensorproxy.md has the whole story (the policy, geoclue, a real iio-sensor-proxy owning
+// docs/integrations.md has the whole story (the policy, geoclue, a real iio-sensor-proxy owning
 // the name).
 #pragma once
 
