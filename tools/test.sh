@@ -17,11 +17,27 @@ build() {  # build-dir extra-cmake-args...
     cmake -S "$top" -B "$dir" -DMAGCALD_BUILD_TESTS=ON -DMAGCALD_WERROR=ON "${compiler_cache_args[@]}" "$@" >/dev/null
     cmake --build "$dir" -j"$jobs"
 }
-run_tests() {  # build-dir
+# Some cases act as other users (nobody; geoclue for the real monitor-sensor), which only root
+# can. From a user the builds stay the user's and only ctest runs through sudo (tools/deps.sh
+# needed it already), its credentials kept fresh for the whole run so no prompt comes halfway.
+as_root=()
+if [ "$(id -u)" -ne 0 ]; then
+    if ! command -v sudo >/dev/null 2>&1; then
+        echo "tools/test.sh: some tests act as other users and need root: run it as root, or install sudo" >&2
+        exit 1
+    fi
+    sudo -v
+    ( while sudo -n -v 2>/dev/null; do sleep 60; done ) &
+    keep_sudo_pid=$!
+    trap 'kill "$keep_sudo_pid" 2>/dev/null || true' EXIT
+    as_root=(sudo --)
+fi
+run_tests() {  # build-dir [NAME=VALUE...]: the environment of the tests
+    local dir=$1; shift
     # --no-tests=error: a run that found no test is a failure, never a green one. Four tests
     # per core: many of them wait on a simulated chip's rate or a daemon's replies, so this
     # keeps the cores busy.
-    ctest --test-dir "$1" --output-on-failure --no-tests=error -j"$((4 * jobs))" --timeout 300
+    "${as_root[@]}" env "$@" ctest --test-dir "$dir" --output-on-failure --no-tests=error -j"$((4 * jobs))" --timeout 300
 }
 
 SECONDS=0
@@ -47,7 +63,7 @@ fi
 # time waiting (on a simulated chip's rate, a daemon's replies), the compile wants the cores.
 # Their output is printed when both are done; either failing fails the run.
 log=$(mktemp)
-trap 'rm -f "$log"' EXIT
+trap 'rm -f "$log"; [ -z "${keep_sudo_pid:-}" ] || kill "$keep_sudo_pid" 2>/dev/null || true' EXIT
 echo "== normal pass's tests (beside the sanitizer build; output below when it is done)"
 run_tests "$top/build" >"$log" 2>&1 &
 tests_pid=$!
@@ -63,5 +79,5 @@ cat "$log"
 [ "$build_status" -eq 0 ] || { echo "!! tools/test.sh: the sanitizer build failed" >&2; exit "$build_status"; }
 
 echo "== sanitizer pass's tests"
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 run_tests "$top/build-sanitize"
+run_tests "$top/build-sanitize" ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 echo "== all tests passed (${SECONDS} s)"
