@@ -247,6 +247,46 @@ TEST(DbusNmea, RealGpsdReportsEachHdtAsTheAttitudeHeadingOfTheSentenceSent) {
     EXPECT_LT(std::abs(heading_difference(gpsd.att_headings(1, 5s).back(), now)), 15.0);
 }
 
+// The numeric fields of an XDR "$HCXDR,A,p,D,PTCH,A,r,D,ROLL*hh": pitch and roll.
+std::optional<std::pair<double, double>> pitch_and_roll(const std::string& sentence) {
+    static const std::regex xdr(R"(^\$HCXDR,A,(-?[0-9.]+),D,PTCH,A,(-?[0-9.]+),D,ROLL\*)");
+    std::smatch m;
+    if (!std::regex_search(sentence, m, xdr)) return std::nullopt;
+    return std::pair{std::stod(m[1]), std::stod(m[2])};
+}
+
+TEST(DbusNmea, OnAGy87RotAndXdrCarryTheRateOfTurnPitchAndRollTheDaemonPublishes) {
+    // The simulated GY-87 (MPU6050 beside the HMC5883L) tilted and turning at 12 deg/s.
+    DaemonOptions options = sim_options("[Compass]\nDeclination=0\n[Nmea]\nTcp=127.0.0.1:0\nSentences=ROT XDR\n",
+                                        {"tilt 8 -5", "spin 12"});
+    options.device = "sim:gy87";
+    DaemonFixture daemon(options);
+    NmeaClient client(tcp_port_from_log(daemon));
+    // The filter settles on the attitude first: wait for its rate of turn to reach the spin.
+    ASSERT_TRUE(eventually([&] { return std::abs(daemon.client().get_double("RateOfTurn") - 12.0) < 1.0; }, 15s))
+        << "RateOfTurn " << daemon.client().get_double("RateOfTurn");
+    int rot = 0, xdr = 0;
+    for (int i = 0; i < 20; ++i) {
+        const auto line = client.line(3s);
+        ASSERT_TRUE(line) << "the output stopped";
+        EXPECT_EQ(frame_problem(*line), "");
+        if (const auto rate = first_field(*line, "ROT")) {
+            ++rot;
+            EXPECT_NEAR(*rate, daemon.client().get_double("RateOfTurn") * 60.0, 60.0) << "degrees a minute: " << *line;
+            EXPECT_THAT(*line, ::testing::EndsWith(",A*" + line->substr(line->size() - 2)));
+        }
+        if (const auto angles = pitch_and_roll(*line)) {
+            ++xdr;
+            EXPECT_NEAR(angles->first, daemon.client().get_double("Pitch"), 1.0) << *line;
+            EXPECT_NEAR(angles->second, daemon.client().get_double("Roll"), 1.0) << *line;
+        }
+    }
+    EXPECT_GE(rot, 8);
+    EXPECT_GE(xdr, 8);
+    EXPECT_GT(std::abs(daemon.client().get_double("Pitch")) + std::abs(daemon.client().get_double("Roll")), 5.0)
+        << "the board is tilted: the values compared are not zeros";
+}
+
 TEST(DbusNmea, AClientThatStopsReadingIsDroppedWhileTheSamplesKeepTheirRate) {
     DaemonFixture daemon(sim_options("[Sensor]\nSampleRate=30\n[Compass]\nDeclination=1\n[Nmea]\nTcp=127.0.0.1:0\nRate=50\n"
                                      "Sentences=HDG HDM HDT\n"));
