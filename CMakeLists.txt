@@ -78,6 +78,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/systemd/CMakeLists.txt)
   add_subdirectory(systemd)
 endif()
 
+# The man pages (scdoc) and the bash completion.
+add_subdirectory(docs/man)
+add_subdirectory(packaging/completion)
+
 include(cmake/packaging.cmake)
 
 if(MAGCALD_BUILD_TESTS)
