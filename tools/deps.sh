@@ -3,7 +3,8 @@
 # (no sudo needed, none may be installed) and from a user who has sudo (it asks for it).
 # Usage: tools/deps.sh [--ci]
 #   --ci  also CI's own tools (.ci/run): clang 14 with libFuzzer (tools/fuzz.sh), clang-tidy and
-#         cppcheck (tools/static-analysis.sh), dpkg-dev and file (tools/package.sh). About
+#         cppcheck (tools/static-analysis.sh), dpkg-dev and file (tools/package.sh), lintian
+#         (tools/ci-packaging.sh). About
 #         600 MB installed that tools/test.sh does not use, so the test command leaves them out.
 set -euo pipefail
 ci=0
@@ -25,7 +26,8 @@ packages=(
     libeigen3-dev libi2c-dev libsystemd-dev libcli11-dev libfmt-dev
     libgtest-dev libgmock-dev libbenchmark-dev
     dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools
+    scdoc gzip bash-completion
 )
-[ "$ci" = 1 ] && packages+=(dpkg-dev file clang-14 libclang-rt-14-dev clang-tidy-14 cppcheck)
+[ "$ci" = 1 ] && packages+=(dpkg-dev file lintian clang-14 libclang-rt-14-dev clang-tidy-14 cppcheck)
 apt-get update
 apt-get install -y --no-install-recommends "${packages[@]}"
