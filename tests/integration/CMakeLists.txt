@@ -45,3 +45,16 @@ if(DBUS_TEST_SOURCES)
   gtest_discover_tests(magcald_dbus_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS dbus TIMEOUT 60)
   magcald_test_build_settings(magcald_dbus_tests)
 endif()
+
+# ---------------------------------------------------------------------------------------
+# The man pages and the bash completion against the real binary (shell, a few seconds):
+# every subcommand, option and config key the binary accepts is in docs/man/*.scd (and the
+# config keys in conf/magcald.conf); the completion offers exactly the options and values
+# the binary takes.
+add_test(NAME docs.man_pages_mention_every_option_and_config_key
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-man-pages.sh $<TARGET_FILE:magcald> ${PROJECT_SOURCE_DIR})
+add_test(NAME packaging.bash_completion_offers_what_the_binary_takes
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check-bash-completion.sh $<TARGET_FILE:magcald>
+                 ${PROJECT_SOURCE_DIR}/packaging/completion/magcald)
+set_tests_properties(docs.man_pages_mention_every_option_and_config_key
+                     packaging.bash_completion_offers_what_the_binary_takes PROPERTIES TIMEOUT 120)
