@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 cmake_minimum_required(VERSION 3.25)
 # C for the vendored x-io Fusion (third_party/fusion/); magcald itself is C++.
 project(magcald VERSION 0.1.0 LANGUAGES C CXX)
@@ -81,6 +82,8 @@ endif()
 # The man pages (scdoc) and the bash completion.
 add_subdirectory(docs/man)
 add_subdirectory(packaging/completion)
+# /usr/share/doc/magcald (copyright, changelog) and the lintian overrides.
+add_subdirectory(packaging/debian)
 
 include(cmake/packaging.cmake)
 

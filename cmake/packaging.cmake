@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # The Debian package (CPack DEB): `cpack -G DEB` in a build configured with
 # -DCMAKE_INSTALL_PREFIX=/usr (tools/package.sh does both). The package holds what
 # `cmake --install` installs (binary, unit, sysusers entry, bus policy, interface XML, sample

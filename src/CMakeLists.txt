@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # The layers, one static library each. A layer's link dependencies are exactly the arrows
 # README's "Layout" shows; the build enforces them twice:
 #  - includes: a layer's public include directory is a "view" (build/layers/<layer>/) holding

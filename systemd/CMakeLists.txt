@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Installed system integration: the unit, the sysusers entry, the D-Bus policy, the
 # introspection XML (generated from the daemon's vtable at build time) and the sample config.
 

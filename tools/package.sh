@@ -21,7 +21,7 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 # shellcheck disable=SC2086  # MAGCALD_CMAKE_ARGS is a list of words
 cmake -S "$top" -B "$build" "${toolchain[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=/usr \
     -DMAGCALD_BUILD_TESTS=OFF -DMAGCALD_BUILD_BENCH=OFF -DMAGCALD_WERROR=ON -DMAGCALD_REQUIRE_MAN_PAGES=ON -DCMAKE_SKIP_INSTALL_ALL_DEPENDENCY=ON ${MAGCALD_CMAKE_ARGS:-} >/dev/null
-cmake --build "$build" -j"$jobs" --target magcald magcald_interface_xml magcald_man_pages
+cmake --build "$build" -j"$jobs" --target magcald magcald_interface_xml magcald_man_pages magcald_changelog
 rm -f "$build"/magcald_*.deb
 (cd "$build" && cpack -G DEB >/dev/null)
 deb=$(ls "$build"/magcald_*.deb)
