@@ -56,6 +56,24 @@ if(MAGCALD_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Debian's hardening (what dpkg-buildflags gives a package, and lintian's hardening-* checks
+# look for) for the shipped code: the layers under src/ and the magcald binary, not the test
+# programs. Off under the sanitizers and the fuzzers (they bring their own checks, and
+# _FORTIFY_SOURCE's wrappers hide accesses from ASan).
+option(MAGCALD_HARDENING "Build the daemon with stack protector, _FORTIFY_SOURCE=2, RELRO and BIND_NOW" ON)
+set(MAGCALD_HARDENING_COMPILE_OPTIONS)
+set(MAGCALD_HARDENING_LINK_OPTIONS)
+if(MAGCALD_HARDENING AND NOT MAGCALD_SANITIZE AND NOT MAGCALD_FUZZ)
+  set(MAGCALD_HARDENING_COMPILE_OPTIONS -fstack-protector-strong -fstack-clash-protection
+      # Only where the code is optimised (glibc's checks need it); -U first, for a compiler
+      # that defines it already.
+      $<$<NOT:$<CONFIG:Debug>>:-U_FORTIFY_SOURCE> $<$<NOT:$<CONFIG:Debug>>:-D_FORTIFY_SOURCE=2>)
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|i.86)$")
+    list(APPEND MAGCALD_HARDENING_COMPILE_OPTIONS -fcf-protection)
+  endif()
+  set(MAGCALD_HARDENING_LINK_OPTIONS -Wl,-z,relro -Wl,-z,now)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
@@ -71,6 +89,8 @@ add_subdirectory(src)
 
 add_executable(magcald src/cli/main.cpp)
 target_link_libraries(magcald PRIVATE magcald_cli)
+target_compile_options(magcald PRIVATE ${MAGCALD_HARDENING_COMPILE_OPTIONS})
+target_link_options(magcald PRIVATE ${MAGCALD_HARDENING_LINK_OPTIONS})
 install(TARGETS magcald RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The World Magnetic Model coefficients that `magcald field` reads (NOAA, public domain).
 install(FILES data/wmm/WMM2025.COF DESTINATION ${CMAKE_INSTALL_DATADIR}/magcald)

@@ -18,6 +18,10 @@
 #   service    the daemon              -> core, sys, chip, io, libsystemd
 #   cli        the front ends          -> everything above, CLI11
 
+# The shipped code is hardened (MAGCALD_HARDENING, the top CMakeLists.txt): every layer
+# below and third_party/fusion's user; the test programs are not.
+add_compile_options(${MAGCALD_HARDENING_COMPILE_OPTIONS})
+
 set(MAGCALD_LAYER_VIEWS ${PROJECT_BINARY_DIR}/layers)
 
 # magcald_view(<layer> <header>...): the include view of a layer; headers are paths under
