@@ -41,6 +41,12 @@ expected=(
     /usr/share/dbus-1/interfaces/org.magcald.Magnetometer1.xml
     /usr/share/magcald/WMM2025.COF
     /etc/magcald/magcald.conf
+    /usr/share/man/man8/magcald.8.gz
+    /usr/share/man/man5/magcald.conf.5.gz
+    /usr/share/bash-completion/completions/magcald
+    /usr/share/doc/magcald/copyright
+    /usr/share/doc/magcald/changelog.gz
+    /usr/share/lintian/overrides/magcald
 )
 listed=$(dpkg -L magcald)
 for path in "${expected[@]}"; do
@@ -73,6 +79,22 @@ echo "$got"
 field=$(env -u MAGCALD_WMM_FILE magcald field --latitude 52 --longitude 0 --date 2026-01-01) ||
     fail "magcald field does not find the installed WMM file"
 echo "magcald field at 52N 0E, 2026-01-01: $field"
+
+echo "== man pages and completion"
+if command -v man >/dev/null; then
+    [ "$(man -w magcald)" = /usr/share/man/man8/magcald.8.gz ] || fail "man -w magcald: $(man -w magcald 2>&1)"
+    [ "$(man -w magcald.conf)" = /usr/share/man/man5/magcald.conf.5.gz ] || fail "man -w magcald.conf: $(man -w magcald.conf 2>&1)"
+    MANWIDTH=80 man magcald.conf 2>/dev/null | grep -q 'SampleRate=' || fail "man magcald.conf does not show SampleRate="
+    echo "man magcald, man magcald.conf: found and rendered"
+else
+    echo "man is not installed here: the pages' presence only"
+fi
+# bash-completion loads it on demand, by the command's name, from its completionsdir.
+if [ -r /usr/share/bash-completion/bash_completion ]; then
+    bash -c '. /usr/share/bash-completion/bash_completion; __load_completion magcald && complete -p magcald' |
+        grep -q -- '-F _magcald' || fail "bash-completion does not load the magcald completion"
+    echo "bash-completion loads _magcald for magcald"
+fi
 
 echo "== systemd-analyze verify"
 systemd-analyze verify /usr/lib/systemd/system/magcald.service
