@@ -12,7 +12,8 @@
 # unknown section or key is refused with those words, before the daemon does anything else
 # (a last, unknown section stops every probe at parsing). The candidates are every capitalised
 # word in quotes in the source files that hold the parser (those that say "unknown key in"),
-# and every key the pages and the sample document, so a key the pages miss is found as long
+# and every key the pages and the sample document (and for sections, those the binary lists
+# when it refuses one), so a key the pages miss is found as long
 # as its name is a literal in the source, and a documented key the parser refuses fails too.
 # Both ways; a documented section or subcommand named in the page's
 # "magcald-doc-check: pending-..." line may be missing from the binary (documented ahead of
@@ -132,11 +133,19 @@ need_at_least "parser source files" "${#parser_files[@]}" 1
 candidates=$( { grep -ohE '"[A-Z][A-Za-z0-9]+"' "${parser_files[@]}" | tr -d '"'
                 awk '$2 != "HEADING" { print $2 }' <<<"$documented5"
                 awk '{ print $2 }' <<<"$in_sample"; } | sort -u)
+# The sections the binary names when it refuses one ("expected [Sensor], [Compass], ..."), too.
+"$magcald" run --config "$work/probe.conf" --bus unix:path=/nonexistent >"$work/probe.out" 2>&1 || true
+named_sections=$(sed -nE 's/.*unknown section \(expected (.*)\).*/\1/p' "$work/probe.out" | grep -oE '\[[A-Za-z0-9]+\]' | tr -d '[]')
 sections=()
 while read -r section; do
     probe "$section" ZzzNoSuchKey
     [ "$result" = unknown-key ] && sections+=("$section")
-done < <( { echo "$candidates"; awk '$2 == "HEADING" { print $1 }' <<<"$documented5"; } | sort -u)
+done < <( { echo "$candidates"; echo "$named_sections"; awk '$2 == "HEADING" { print $1 }' <<<"$documented5"; } | sort -u)
+while read -r section; do
+    [ -z "$section" ] || contains "$section" "${sections[@]}" ||
+        fail "the binary names the section [$section] when refusing one, but does not accept it"
+done <<<"$named_sections"
+[ -n "$named_sections" ] || fail "the binary's refusal of an unknown section names no section: $(cat "$work/probe.out")"
 need_at_least "config sections the parser accepts" "${#sections[@]}" 6
 accepted=()
 for section in "${sections[@]}"; do
