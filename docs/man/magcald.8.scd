@@ -407,6 +407,10 @@ _/usr/share/dbus-1/system.d/org.magcald.Magnetometer1.conf_
 _/usr/share/dbus-1/interfaces/org.magcald.Magnetometer1.xml_
 	The interface's introspection XML.
 
+_/usr/share/doc/magcald/examples/magcald-nmea.conf_
+	A systemd drop-in giving the service the network, for the NMEA output
+	(*magcald.conf*(5), *[Nmea]*).
+
 # EXAMPLES
 
 Try it without hardware, on the session bus:

@@ -7,7 +7,7 @@ magcald.conf(5)
 ; Sections listed on the next line are documented ahead of the code (another branch adds them);
 ; the check tolerates them only while the parser refuses them: remove them from the line when
 ; they are merged.
-; magcald-doc-check: pending-sections Nmea Compat
+; magcald-doc-check: pending-sections Compat
 
 # NAME
 
@@ -191,31 +191,42 @@ The D-Bus service.
 
 ## [Nmea]
 
-*Planned (issue #21, being added on another branch; the details may change when it is
-merged).* NMEA 0183 heading sentences sent over the network, off by default. Listening on
-the network is a security decision: the TCP server binds to localhost unless configured.
+NMEA 0183 heading sentences for boats' instruments, gpsd, OpenCPN and Signal K, over UDP and
+TCP. Off until *Udp=* or *Tcp=* names where they go (the other keys alone are an error). Under
+systemd the service has no network (*PrivateNetwork=yes*) until the drop-in
+_/usr/share/doc/magcald/examples/magcald-nmea.conf_ is installed as
+_/etc/systemd/system/magcald.service.d/nmea.conf_. Nothing is sent while there is no valid
+heading (never a sentence with empty fields). Listening on the network is a security
+decision: the TCP server binds to 127.0.0.1 unless an address is given.
 
 *Sentences=*_LIST_
-	The sentences to send: HDG (with the declination as variation), HDM, HDT (when a true
-	heading is known), ROT (when a gyroscope gives a rate of turn), XDR (pitch and roll, when
-	an accelerometer gives them). Default: none (off).
+	The sentences, separated by blanks or commas, each at most once, sent in the order HDG
+	HDM HDT ROT XDR. *HDG*: the magnetic heading, with the declination as variation when it
+	is known; *HDM*: the magnetic heading alone; *HDT*: the true heading, only when the
+	declination is known (*Declination=* a number, or the model's); *ROT*: the rate of turn,
+	with a gyroscope; *XDR*: pitch (PTCH) and roll (ROLL), with an accelerometer.
+	Default: *HDG HDT ROT XDR*.
 
 *Talker=*_ID_
-	The two-character talker ID (for example HC, heading/compass; gpsd 3.22 drops HE, AP
-	and HN).
+	The talker ID, two upper-case letters or digits. gpsd 3.22 silently drops *HE*, *AP* and
+	*HN*. Default: *HC* (heading compass).
 
 *Rate=*_HZ_
-	Sentences a second. Default: *10*.
+	Sentence sets a second, 0.1 to 50. Default: *10*.
 
-*Udp=*_ADDRESS:PORT_
-	Send each sentence as a UDP datagram to this address (unicast or broadcast); the usual
-	port is 10110.
+*Udp=*_ADDRESS[:PORT]_
+	Send each sentence set as a datagram to this numeric address (host names are not looked
+	up), unicast or broadcast (*192.168.1.255:10110*), IPv6 as *[::1]:10110*; the port 1 to
+	65535, default 10110. No default: no UDP output.
 
-*Tcp=*_ADDRESS:PORT_
-	Serve the sentences to TCP clients on this address; a slow or stuck client is dropped.
+*Tcp=*_[ADDRESS:]PORT_
+	A TCP server on this port (0: the kernel picks one, and the log says which), on
+	127.0.0.1 unless an address is given (*0.0.0.0* for every network: anyone there may then
+	read the heading). No default: no TCP server.
 
 *MaxClients=*_N_
-	At most this many TCP clients at once.
+	TCP clients at once, 1 to 64; one that stops reading is dropped once 8 KiB wait for it or
+	it has read nothing for 3 s. Default: *8*.
 
 ## [Compat]
 
@@ -253,6 +264,9 @@ _/var/lib/magcald/calibration.conf_
 
 _/usr/share/magcald/WMM2025.COF_
 	The World Magnetic Model coefficients (*[Location] Model=*).
+
+_/usr/share/doc/magcald/examples/magcald-nmea.conf_
+	The systemd drop-in that gives the service the network for *[Nmea]*.
 
 # SEE ALSO
 

@@ -146,7 +146,7 @@ while read -r section; do
         fail "the binary names the section [$section] when refusing one, but does not accept it"
 done <<<"$named_sections"
 [ -n "$named_sections" ] || fail "the binary's refusal of an unknown section names no section: $(cat "$work/probe.out")"
-need_at_least "config sections the parser accepts" "${#sections[@]}" 6
+need_at_least "config sections the parser accepts" "${#sections[@]}" 7
 accepted=()
 for section in "${sections[@]}"; do
     while read -r key; do
@@ -158,7 +158,7 @@ for section in "${sections[@]}"; do
         esac
     done <<<"$candidates"
 done
-need_at_least "config keys the parser accepts" "${#accepted[@]}" 25
+need_at_least "config keys the parser accepts" "${#accepted[@]}" 30
 for pair in "${accepted[@]}"; do
     read -r section key <<<"$pair"
     grep -qxF "$pair" <<<"$documented5" ||
