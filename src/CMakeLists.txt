@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # The layers, one static library each. A layer's link dependencies are exactly the arrows
 # docs/development.md's "Layout" shows; the build enforces them twice:
 #  - includes: a layer's public include directory is a "view" (build/layers/<layer>/) holding
@@ -16,6 +17,10 @@
 #   io         files, device opening   -> core, sys, sim, i2c_linux
 #   service    the daemon              -> core, sys, chip, io, libsystemd
 #   cli        the front ends          -> everything above, CLI11
+
+# The shipped code is hardened (MAGCALD_HARDENING, the top CMakeLists.txt): every layer
+# below and third_party/fusion's user; the test programs are not.
+add_compile_options(${MAGCALD_HARDENING_COMPILE_OPTIONS})
 
 set(MAGCALD_LAYER_VIEWS ${PROJECT_BINARY_DIR}/layers)
 
