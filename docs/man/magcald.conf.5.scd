@@ -4,10 +4,6 @@ magcald.conf(5)
 ; The source of magcald.conf(5): scdoc turns it into the man page at build time (CMake).
 ; tests/integration/check-man-pages.sh fails when the parser accepts a [Section] Key= that is
 ; not a "*Key=*" item under its "## [Section]" heading here (and when a key here is refused).
-; Sections listed on the next line are documented ahead of the code (another branch adds them);
-; the check tolerates them only while the parser refuses them: remove them from the line when
-; they are merged.
-; magcald-doc-check: pending-sections Compat
 
 # NAME
 
@@ -230,13 +226,14 @@ decision: the TCP server binds to 127.0.0.1 unless an address is given.
 
 ## [Compat]
 
-*Planned (issue #21, being added on another branch; the details may change when it is
-merged).*
-
 *SensorProxy=*_yes|no_
 	Also serve the iio-sensor-proxy compass interface (name *net.hadess.SensorProxy*, object
-	_/net/hadess/SensorProxy/Compass_), for desktop programs such as geoclue. Refused when
-	another program owns the name. Default: *no*.
+	_/net/hadess/SensorProxy/Compass_, interface *net.hadess.SensorProxy.Compass*), for
+	desktop programs such as geoclue: *CompassHeading* is the magnetic heading, -1 while there
+	is none. Needs the bus policy _magcald-sensorproxy.conf_ (installed); only user *geoclue*
+	(and root) may claim the compass. Refused, with an error naming the owner, while another
+	program (a real iio-sensor-proxy) owns the name; magcald's own interface is served either
+	way. A reload turns it on or off, or tries the name again. Default: *no*.
 
 # EXAMPLE
 
