@@ -27,6 +27,8 @@ int run_app(int argc, char** argv) {
     add_run_command(app);
     add_calibrate_command(app);
     add_field_command(app);
+    add_status_command(app);
+    add_watch_command(app);
 
     // Bare `magcald`: the overview of subcommands, but as a failure (nothing was done).
     if (argc <= 1) {

@@ -22,5 +22,7 @@ void add_selftest_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_field_command(CLI::App& app);
+void add_status_command(CLI::App& app);
+void add_watch_command(CLI::App& app);
 
 }  // namespace magcald::cli
