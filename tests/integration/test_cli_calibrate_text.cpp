@@ -512,7 +512,8 @@ TEST_F(CalibrateTextPty, TheWholeTurnsPromptSaysToPressEnterThenTurnTheBrickByHa
 // Item 8: "--samples abc" said "Value abc not in range 10 to 100000" without the subcommand.
 // One case a subcommand, so ctest runs them side by side (each runs the binary three times an
 // option); the list is the binary's own, checked below.
-const std::vector<std::string> kSubcommands{"fit", "apply", "read", "selftest", "run", "introspect", "calibrate", "field"};
+const std::vector<std::string> kSubcommands{"fit",       "apply", "read",   "selftest", "run",
+                                            "introspect", "calibrate", "field", "status", "watch"};
 
 TEST(CalibrateTextOptions, TheSubcommandsCheckedAreTheBinarysOwn) { EXPECT_EQ(subcommands(), kSubcommands); }
 

@@ -95,9 +95,10 @@ TEST(CliOptions, UsageErrorsDoNotPrintAMagcaldErrorLine) {
 // Help is for people: no CLI11 type jargon, and every subcommand listed.
 TEST(CliOptions, HelpIsInPlainWords) {
     const ProcessResult top = run_magcald({"--help"});
-    for (const char* command : {"fit", "apply", "read", "selftest", "run", "calibrate", "field", "introspect"})
+    for (const char* command : {"fit", "apply", "read", "selftest", "run", "calibrate", "field", "introspect", "status",
+                                "watch"})
         EXPECT_THAT(top.out, HasSubstr(std::string("\n  ") + command + " ")) << command;
-    for (const char* command : {"fit", "apply", "read", "selftest", "run", "calibrate", "field"}) {
+    for (const char* command : {"fit", "apply", "read", "selftest", "run", "calibrate", "field", "status", "watch"}) {
         const ProcessResult r = run_magcald({command, "--help"});
         for (const char* jargon : {"ENUM", "FLOAT", "INT:", "->", "OR {", "LSB_PER_GAUSS", "REQUIRED", "Needs:"})
             EXPECT_THAT(r.out, Not(HasSubstr(jargon))) << command << " --help shows " << jargon;
