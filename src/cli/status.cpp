@@ -207,8 +207,7 @@ void run_watch(const std::string& bus, bool json, bool once) {
 
 CLI::Option* add_bus_option(CLI::App& command, std::string& bus) {
     return command.add_option("--bus", bus, "D-Bus the daemon is on: system (default), session, or an address like "
-                                            "unix:path=/run/x")
-        ->capture_default_str();
+                                            "unix:path=/run/x");
 }
 
 }  // namespace
