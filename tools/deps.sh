@@ -30,6 +30,8 @@ packages=(
     scdoc gzip bash-completion
     # tests/integration/test_dbus_sensorproxy.cpp: the real monitor-sensor, run as user geoclue
     iio-sensor-proxy geoclue-2.0
+    # magcald watch --json parsed in the tests, and the examples (examples/): Python with Gio, jq
+    python3 python3-gi jq
 )
 # The NMEA output's consumer in the tests (tests/integration/test_dbus_nmea.cpp): Debian's own
 # gpsd, started on a port of the test's, and gpspipe. (On a machine with systemd the package

@@ -28,7 +28,8 @@ if(DBUS_TEST_SOURCES)
   target_compile_definitions(magcald_dbus_tests PRIVATE
     MAGCALD_BINARY="$<TARGET_FILE:magcald>"
     MAGCALD_DBUS_TEST_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/dbus-test.conf"
-    MAGCALD_INTERFACE_XML="${PROJECT_BINARY_DIR}/systemd/org.magcald.Magnetometer1.xml")
+    MAGCALD_INTERFACE_XML="${PROJECT_BINARY_DIR}/systemd/org.magcald.Magnetometer1.xml"
+    MAGCALD_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
   add_dependencies(magcald_dbus_tests magcald)
   # The LD_PRELOAD i2c-dev emulation (tools/i2c-sim-preload), when the build has it: the
   # shipped binary on /dev/i2c-N. Known only at generate time (it may be added after us).
