@@ -45,7 +45,7 @@ std::string signed_degrees(double value) {
 
 std::string declination_source_words(const std::string& source) {
     if (source == "model") return "the World Magnetic Model at the location";
-    if (source == "config") return "the config's Declination=";
+    if (source == "config") return "the config's Declination=, 0 when unset";
     if (source == "fallback") return "a fallback: the model is unavailable";
     return source.empty() ? "unknown source" : source;
 }

@@ -91,7 +91,7 @@ TEST(StatusReport, SaysWhyThereIsNoHeadingAndWhatIsMissing) {
     EXPECT_THAT(screen, HasSubstr("State:         no-device\n               no HMC5883L answers at 0x1e on /dev/i2c-1\n"));
     EXPECT_THAT(screen, HasSubstr("Heading:       none (no valid sample: see State)\n"));
     EXPECT_THAT(screen, Not(HasSubstr("True heading"))) << "NaN is not shown as a number";
-    EXPECT_THAT(screen, HasSubstr("Declination:   0.0° (from the config's Declination=)\n"));
+    EXPECT_THAT(screen, HasSubstr("Declination:   0.0° (from the config's Declination=, 0 when unset)\n"));
     EXPECT_THAT(screen, HasSubstr("Tilt:          not measured (no accelerometer"));
     EXPECT_THAT(screen, Not(HasSubstr("Gyroscope:"))) << "no gyroscope, no filter line";
     EXPECT_THAT(screen, HasSubstr("Calibration:   none: the raw field is used (run magcald calibrate)\n"));
