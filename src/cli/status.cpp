@@ -54,7 +54,7 @@ void print_line(const std::string& line) {
 
 void notice(const std::string& text) {
     fmt::print(stderr, "magcald watch: {}\n", text);
-    std::fflush(stderr);
+    (void)std::fflush(stderr);
 }
 
 std::string format_change(bool json, const BusProperties& properties) {
@@ -147,7 +147,7 @@ private:
     }
 
     static int on_properties_changed(sd_bus_message* m, void* userdata, sd_bus_error*) {
-        return guarded(userdata, [m](Watcher& self) {
+        return guarded(userdata, [m](const Watcher& self) {
             // The match names the owner; checked again, so nothing else is ever printed.
             const char* sender = sd_bus_message_get_sender(m);
             if (!sender || self.owner_ != sender) return;
