@@ -76,6 +76,23 @@ TEST(StatusWatch, StatusOnAGy87ShowsPitchRollAndTheFilter) {
     EXPECT_THAT(r.out, HasSubstr("\nAccelerometer: MPU6050 at 0x68\n"));
 }
 
+// The installed bus policy (mirrored by dbus-test.conf) lets anyone GetAll and receive the
+// signals: status and watch work for a user with no privilege at all.
+TEST(StatusWatch, AnUnprivilegedUserReadsStatusAndWatch) {
+    DaemonFixture f(still_board("45"));
+    const std::string as_nobody = "setpriv --reuid=nobody --regid=nogroup --clear-groups ";
+    const std::string bus = " --bus " + shell_quote(f.address());
+    const CommandResult status = run_command(as_nobody + shell_quote(magcald_binary()) + " status" + bus);
+    ASSERT_EQ(status.exit_code, 0) << status.err;
+    EXPECT_THAT(status.out, ::testing::ContainsRegex("\nHeading: +[0-9.]+° magnetic\n"));
+    // The whole state, then two changes (the daemon's samples): head ends it after three lines.
+    const CommandResult watch =
+        run_command(as_nobody + "timeout 20 " + shell_quote(magcald_binary()) + " watch" + bus + " | head -n 3");
+    EXPECT_EQ(std::count(watch.out.begin(), watch.out.end(), '\n'), 3) << watch.out << watch.err;
+    EXPECT_THAT(watch.out, HasSubstr(" Chip=\"HMC5883L\" "));
+    EXPECT_THAT(watch.out, HasSubstr(" TimestampUSec="));
+}
+
 TEST(StatusWatch, WithoutTheDaemonBothSayItIsNotRunningAndFail) {
     TempDir dir;
     PrivateBus bus(dbus_test_config(), dir.file("dbus.log"));
