@@ -6,7 +6,7 @@ magcald(8)
 ; is not a "*--option*" item under the "## magcald SUB" heading here, or a subcommand with no
 ; heading. Subcommands on the next line are documented ahead of the code (another branch adds
 ; them); the check tolerates them only while the binary lacks them: remove them when merged.
-; magcald-doc-check: pending-commands status watch
+; magcald-doc-check: pending-commands
 
 # NAME
 
@@ -28,7 +28,9 @@ magcald - calibrated magnetometer compass daemon on D-Bus, and its tools
 
 *magcald* *introspect*
 
-*magcald* *status*|*watch* [_OPTIONS_] (planned)
+*magcald* *status* [*--bus* _BUS_]
+
+*magcald* *watch* [*--json*] [*--once*] [*--bus* _BUS_]
 
 *magcald* [*-h*|*--help*|*--version*]
 
@@ -312,26 +314,37 @@ its real vtable (the build installs this output). No options but *--help*.
 
 ## magcald status
 
-*Planned (issue #21, being added on another branch; the details may change when it is
-merged).* One screen for a human: the state and why, the heading, true heading and where
-the declination comes from, pitch and roll when present, the calibration with its method,
-age and expected error, the chip, device and address, the location. Says plainly when the
-daemon is not running.
+One screen for a person, from one *GetAll* of the daemon's properties (sent to the unique
+name that owns *org.magcald.Magnetometer1*): the state and why (*State*, *StateDetail*), the
+heading and true heading, the declination and its source, pitch and roll and the tilt state
+when an accelerometer is there, the attitude filter when a gyroscope is, the calibration with
+its method, age ("made 3 days ago"), expected error and file, the chip, device, address and
+sample rate, the accelerometer, the location and the field. Wrapped to the terminal's width
+on a terminal, whole lines otherwise. When nobody owns the name it says "magcald is not
+running on the system bus (no owner of org.magcald.Magnetometer1): start it with systemctl
+start magcald" and exits 1.
 
 *--bus* _BUS_
 	The D-Bus to read: *system* (default), *session*, or an address.
 
 ## magcald watch
 
-*Planned (issue #21, being added on another branch; the details may change when it is
-merged).* Follow the daemon's *PropertiesChanged* signals (from the name's current owner
-only), one line per change.
+Follow the daemon's *PropertiesChanged* signals: first its whole state (one *GetAll*), then
+one line per signal with the properties that changed: the time received (UTC, milliseconds),
+then _NAME=VALUE_ pairs (numbers to four decimals, *nan* for NaN, strings quoted and escaped,
+structs as _(x,y,z)_). Only signals from the unique name that owns
+*org.magcald.Magnetometer1* are printed (a signal another connection sends on the same path
+and interface is not); when the daemon leaves the bus, and when it comes back (a restart, a
+new owner: its whole state is printed again), a notice says so on standard error. Runs until
+stopped; exits 1 when the daemon is not running at the start or the bus connection is lost.
 
 *--json*
-	Print one JSON object per line, for *jq*(1) and scripts.
+	Print one JSON object per line, for *jq*(1) and scripts: *"time"* and the changed
+	properties with their JSON types (every digit of a number; NaN as *null*; structs as
+	arrays).
 
 *--once*
-	Print the current values once and exit.
+	Print the current state (one line, or one object with *--json*) and exit.
 
 *--bus* _BUS_
 	The D-Bus to read: *system* (default), *session*, or an address.
@@ -427,6 +440,13 @@ Calibrate the sensor the installed daemon uses, then read the heading:
 sudo magcald calibrate
 busctl get-property org.magcald.Magnetometer1 /org/magcald/Magnetometer1 \\
     org.magcald.Magnetometer1 Heading
+```
+
+The running daemon at a glance, then its heading as it changes, for a script:
+
+```
+magcald status
+magcald watch --json | jq --unbuffered 'select(.Heading != null) | .Heading'
 ```
 
 Check a board's chip, then print five calibrated readings:
