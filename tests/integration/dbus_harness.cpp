@@ -499,6 +499,18 @@ long status_kb(pid_t pid, const std::string& field) {
 std::string magcald_binary() { return MAGCALD_BINARY; }
 std::string dbus_test_config() { return MAGCALD_DBUS_TEST_CONFIG; }
 
+std::string name_owner(Client& client, const std::string& name) {
+    sd_bus_error error = SD_BUS_ERROR_NULL;
+    sd_bus_message* raw = nullptr;
+    const int r = sd_bus_call_method(client.bus(), "org.freedesktop.DBus", "/org/freedesktop/DBus",
+                                     "org.freedesktop.DBus", "GetNameOwner", &error, &raw, "s", name.c_str());
+    sd_bus_error_free(&error);
+    service::MessagePtr reply(raw);
+    const char* owner = nullptr;
+    if (r < 0 || sd_bus_message_read(reply.get(), "s", &owner) < 0 || !owner) return "";
+    return owner;
+}
+
 bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     for (;;) {

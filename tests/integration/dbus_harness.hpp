@@ -143,6 +143,9 @@ private:
     service::BusPtr bus_;
 };
 
+// The unique name owning `name` on the client's bus; "" when nobody does (or the bus fails).
+std::string name_owner(Client& client, const std::string& name);
+
 // Runs `body` in a child process as user nobody, group nogroup, no supplementary groups
 // (it must open its own bus connection) and returns what body returned.
 std::string as_nobody(const std::function<std::string()>& body);

@@ -201,19 +201,6 @@ std::vector<uid_t> ordinary_users(std::size_t count) {
     return uids;
 }
 
-std::string name_owner(Client& client, const char* name) {
-    sd_bus_error error = SD_BUS_ERROR_NULL;
-    sd_bus_message* reply = nullptr;
-    const int r = sd_bus_call_method(client.bus(), "org.freedesktop.DBus", "/org/freedesktop/DBus",
-                                     "org.freedesktop.DBus", "GetNameOwner", &error, &reply, "s", name);
-    std::string owner;
-    const char* text = nullptr;
-    if (r >= 0 && sd_bus_message_read(reply, "s", &text) >= 0) owner = text;
-    sd_bus_message_unref(reply);
-    sd_bus_error_free(&error);
-    return owner;
-}
-
 // Issue #22, finding 3: every ReadRaw caller was tracked (a match rule on the daemon's
 // connection) until it left the bus; the system bus allows 512 match rules a connection, and a
 // failed match closes the connection: three users with 180 connections each, each connection

@@ -41,18 +41,6 @@ void wait_for_proxy(DaemonFixture& f) {
     ASSERT_TRUE(eventually([&] { return f.client().name_has_owner(kName); }, 10s)) << f.daemon_log();
 }
 
-std::string name_owner(Client& client, const char* name) {
-    sd_bus_error error = SD_BUS_ERROR_NULL;
-    sd_bus_message* raw = nullptr;
-    const int r = sd_bus_call_method(client.bus(), "org.freedesktop.DBus", "/org/freedesktop/DBus",
-                                     "org.freedesktop.DBus", "GetNameOwner", &error, &raw, "s", name);
-    sd_bus_error_free(&error);
-    service::MessagePtr reply(raw);
-    const char* owner = nullptr;
-    if (r < 0 || sd_bus_message_read(reply.get(), "s", &owner) < 0 || !owner) return "";
-    return owner;
-}
-
 // A client of the compass object: its calls, its properties, and the PropertiesChanged it receives.
 class CompassClient {
 public:
