@@ -27,7 +27,7 @@ if [ "$(id -u)" -ne 0 ]; then
         exit 1
     fi
     sudo -v
-    ( while sudo -n -v 2>/dev/null; do sleep 60; done ) &
+    ( while sudo -n -v 2>/dev/null; do sleep 60; done ) </dev/null >/dev/null 2>&1 &  # no pipe of the caller held open
     keep_sudo_pid=$!
     trap 'kill "$keep_sudo_pid" 2>/dev/null || true' EXIT
     as_root=(sudo --)
