@@ -76,40 +76,6 @@ std::string json_number(double value) {
     return fmt::format("{}", value);
 }
 
-std::string json_value(const BusValue& value) {
-    return std::visit(
-        [](const auto& v) -> std::string {
-            using T = std::decay_t<decltype(v)>;
-            if constexpr (std::is_same_v<T, bool>)
-                return v ? "true" : "false";
-            else if constexpr (std::is_same_v<T, double>)
-                return json_number(v);
-            else if constexpr (std::is_same_v<T, std::string>)
-                return json_string(v);
-            else if constexpr (std::is_same_v<T, std::vector<double>>) {
-                std::string out = "[";
-                for (std::size_t i = 0; i < v.size(); ++i) {
-                    if (i > 0) out += ',';
-                    out += json_number(v[i]);
-                }
-                return out + "]";
-            } else
-                return fmt::format("{}", v);
-        },
-        value);
-}
-
-std::string json_object(std::string_view time, const BusProperties& properties) {
-    std::string out = "{\"time\":" + json_string(time);
-    for (const NamedBusValue& property : properties) {
-        out += ',';
-        out += json_string(property.name);
-        out += ':';
-        out += json_value(property.value);
-    }
-    return out + "}";
-}
-
 namespace {
 
 std::string plain_number(double value) {
@@ -122,30 +88,47 @@ std::string plain_number(double value) {
     return text;
 }
 
-}  // namespace
-
-std::string plain_value(const BusValue& value) {
+// One value in either form: they differ only in how a number is written and what brackets a
+// vector (JSON's [a,b,c]; busctl-like (a,b,c) in the plain form).
+std::string format_value(const BusValue& value, std::string (*number)(double), char open, char close) {
     return std::visit(
-        [](const auto& v) -> std::string {
+        [&](const auto& v) -> std::string {
             using T = std::decay_t<decltype(v)>;
             if constexpr (std::is_same_v<T, bool>)
                 return v ? "true" : "false";
             else if constexpr (std::is_same_v<T, double>)
-                return plain_number(v);
+                return number(v);
             else if constexpr (std::is_same_v<T, std::string>)
                 return json_string(v);
             else if constexpr (std::is_same_v<T, std::vector<double>>) {
-                std::string out = "(";
+                std::string out(1, open);
                 for (std::size_t i = 0; i < v.size(); ++i) {
                     if (i > 0) out += ',';
-                    out += plain_number(v[i]);
+                    out += number(v[i]);
                 }
-                return out + ")";
+                return out + close;
             } else
                 return fmt::format("{}", v);
         },
         value);
 }
+
+}  // namespace
+
+std::string json_value(const BusValue& value) { return format_value(value, json_number, '[', ']'); }
+
+std::string json_object(std::string_view time, const BusProperties& properties) {
+    std::string out = "{\"time\":" + json_string(time);
+    for (const NamedBusValue& property : properties) {
+        out += ',';
+        out += json_string(property.name);
+        out += ':';
+        out += json_value(property.value);
+    }
+    return out + "}";
+}
+
+std::string plain_value(const BusValue& value) { return format_value(value, plain_number, '(', ')'); }
 
 std::string plain_line(std::string_view time, const BusProperties& properties) {
     std::string out(time);
