@@ -34,6 +34,12 @@ TEST(NmeaFrame, ASentenceOverEightyTwoCharactersIsRefused) {
     const std::string body76(76, 'A');  // "$" + 76 + "*HH" + CR LF = 82
     EXPECT_EQ(nmea_frame(body76).size(), kNmeaMaxSentenceLength);
     EXPECT_THROW(nmea_frame(body76 + "A"), Error);
+    // The refusal names the length, the limit and the sentence's first 20 characters.
+    try {
+        nmea_frame(body76 + "A");
+    } catch (const Error& e) {
+        EXPECT_STREQ(e.what(), ("an NMEA sentence of 83 characters is over the limit of 82: $" + std::string(19, 'A')).c_str());
+    }
 }
 
 TEST(NmeaSentences, HdgCarriesTheDeclinationAsVariationEastOrWest) {
