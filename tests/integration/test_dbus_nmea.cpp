@@ -53,6 +53,10 @@ public:
             throw std::runtime_error(fmt::format("cannot connect to 127.0.0.1:{}", port));
     }
     ~NmeaClient() { ::close(fd_); }
+    void send_text(const std::string& text) const {
+        if (::send(fd_, text.data(), text.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(text.size()))
+            throw std::runtime_error("cannot send to the NMEA server");
+    }
     NmeaClient(const NmeaClient&) = delete;
     NmeaClient& operator=(const NmeaClient&) = delete;
 
@@ -328,6 +332,19 @@ TEST(DbusNmea, MoreClientsThanMaxClientsAreClosedAtOnceAndTheOthersKeepReceiving
         EXPECT_TRUE(first.line(3s));
         EXPECT_TRUE(second.line(3s));
     }
+}
+
+TEST(DbusNmea, AClientThatSendsSentencesItselfIsReadAndKeepsReceiving) {
+    // OpenCPN and multiplexers may write their own sentences to a TCP source: not for us, but
+    // no reason to drop them.
+    DaemonFixture daemon(sim_options("[Compass]\nDeclination=1\n[Nmea]\nTcp=127.0.0.1:0\n"));
+    NmeaClient client(tcp_port_from_log(daemon));
+    ASSERT_TRUE(client.line(3s));
+    for (int i = 0; i < 5; ++i) {
+        client.send_text("$IIHDT,123.4,T*1F\r\n$IIMWV,214.8,R,0.1,K,A*28\r\n");
+        ASSERT_TRUE(client.line(3s)) << "dropped after it wrote; the log:\n" << daemon.daemon_log();
+    }
+    EXPECT_THAT(daemon.daemon_log(), ::testing::Not(HasSubstr("dropped")));
 }
 
 TEST(DbusNmea, APortAlreadyTakenIsLoggedAndTheCompassRunsOnWithoutNmea) {

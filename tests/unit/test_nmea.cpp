@@ -116,6 +116,8 @@ TEST(NmeaNames, SentenceNamesAndTalkerIds) {
     EXPECT_EQ(parse_nmea_sentence("XDR"), NmeaSentence::Xdr);
     EXPECT_EQ(parse_nmea_sentence("GGA"), std::nullopt);
     EXPECT_EQ(parse_nmea_sentence("HDTX"), std::nullopt);
+    EXPECT_EQ(parse_nmea_sentence("MDT"), std::nullopt) << "every letter counts, the first too";
+    EXPECT_EQ(parse_nmea_sentence("HDx"), std::nullopt);
     for (const NmeaSentence s : kAll) EXPECT_EQ(parse_nmea_sentence(nmea_sentence_name(s)), s);
     EXPECT_EQ(nmea_talker_problem("HC"), "");
     EXPECT_EQ(nmea_talker_problem("P1"), "");
