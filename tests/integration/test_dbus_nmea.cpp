@@ -327,7 +327,9 @@ TEST(DbusNmea, MoreClientsThanMaxClientsAreClosedAtOnceAndTheOthersKeepReceiving
     ASSERT_TRUE(second.line(3s));
     NmeaClient third(port);
     EXPECT_TRUE(third.closed_by_server(3s)) << "a third client is closed at once";
-    EXPECT_THAT(daemon.daemon_log(), HasSubstr("refused: 2 clients already (MaxClients=)"));
+    EXPECT_TRUE(std::regex_search(daemon.daemon_log(),
+                                  std::regex(R"(NMEA: TCP client 127\.0\.0\.1:\d+ refused: 2 clients already \(MaxClients=\))")))
+        << "the refused client named by its address and port; the log:\n" << daemon.daemon_log();
     for (int i = 0; i < 5; ++i) {
         EXPECT_TRUE(first.line(3s));
         EXPECT_TRUE(second.line(3s));
@@ -357,9 +359,10 @@ TEST(DbusNmea, APortAlreadyTakenIsLoggedAndTheCompassRunsOnWithoutNmea) {
     ASSERT_EQ(::bind(holder, reinterpret_cast<sockaddr*>(&address), sizeof address), 0);
     ASSERT_EQ(::listen(holder, 1), 0);
     DaemonFixture daemon(sim_options(fmt::format("[Nmea]\nTcp=127.0.0.1:{}\n", port)));
-    EXPECT_THAT(daemon.daemon_log(),
-                HasSubstr(fmt::format("no NMEA output: [Nmea] Tcp=: cannot listen on 127.0.0.1:{}: Address already in use",
-                                      port)));
+    const std::string log = daemon.daemon_log();
+    const std::string words =
+        fmt::format("no NMEA output: [Nmea] Tcp=: cannot listen on 127.0.0.1:{}: Address already in use\n", port);
+    EXPECT_THAT(log, HasSubstr(words)) << "the cause alone: the systemd drop-in's hint is for a forbidden network";
     EXPECT_TRUE(std::isfinite(daemon.client().get_double("Heading"))) << "the compass itself runs";
     ::close(holder);
 }
