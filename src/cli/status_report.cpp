@@ -1,5 +1,6 @@
 #include "magcald/cli/status_report.hpp"
 
+#include "magcald/core/heading.hpp"
 #include "magcald/core/utc_time.hpp"
 
 #include <fmt/format.h>
@@ -31,12 +32,7 @@ std::string degrees(double value, int decimals = 1) {
     return text + "°";
 }
 
-// A heading in [0, 360) to one decimal: 359.96 shows as 0.0, not 360.0.
-std::string heading_degrees(double value) {
-    double rounded = std::round(value * 10.0) / 10.0;
-    if (rounded >= 360.0) rounded -= 360.0;
-    return degrees(rounded);
-}
+std::string heading_text(double value) { return degrees(heading_to_tenth(value)); }
 
 std::string signed_degrees(double value) {
     const std::string text = degrees(value);
@@ -64,14 +60,14 @@ std::string heading_rows(const BusProperties& p) {
     const std::optional<double> declination = bus_number(p, "Declination");
     std::string out;
     if (known(heading)) {
-        out += row("Heading", heading_degrees(*heading) + " magnetic");
+        out += row("Heading", heading_text(*heading) + " magnetic");
     } else {
         // The daemon publishes NaN rather than a wrong heading; State/StateDetail or the tilt say why.
         const std::string tilt_detail = text_or(p, "TiltState") == "unknown" ? text_or(p, "TiltDetail") : "";
         out += row("Heading", tilt_detail.empty() ? "none (no valid sample: see State)" : "none: " + tilt_detail);
     }
     const std::string source = declination_source_words(text_or(p, "DeclinationSource"));
-    if (known(true_heading)) out += row("True heading", heading_degrees(*true_heading));
+    if (known(true_heading)) out += row("True heading", heading_text(*true_heading));
     if (known(declination)) out += row("Declination", fmt::format("{} (from {})", signed_degrees(*declination), source));
     return out;
 }

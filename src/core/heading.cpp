@@ -37,4 +37,9 @@ double true_heading_degrees(double magnetic_heading_deg, double declination_deg)
     return wrap_degrees(magnetic_heading_deg + declination_deg);
 }
 
+double heading_to_tenth(double heading_deg) {
+    // Rounded first, so that 359.96 wraps to 0.0; "+ 0.0" makes a -0.0 (from -0.04) 0.0.
+    return wrap_degrees(std::round(heading_deg * 10.0) / 10.0) + 0.0;
+}
+
 }  // namespace magcald

@@ -1,6 +1,7 @@
 #include "magcald/core/nmea.hpp"
 
 #include "magcald/core/error.hpp"
+#include "magcald/core/heading.hpp"
 
 #include <fmt/format.h>
 
@@ -20,15 +21,6 @@ constexpr std::array<std::pair<NmeaSentence, std::string_view>, 5> kNames{{
     {NmeaSentence::Xdr, "XDR"},
 }};
 
-// A heading with one decimal in [0, 360): 359.96 is "0.0", never "360.0".
-double heading_tenths(double heading_deg) {
-    double rounded = std::round(heading_deg * 10.0) / 10.0;
-    rounded = std::fmod(rounded, 360.0);
-    if (rounded < 0) rounded += 360.0;
-    if (rounded >= 359.95) rounded = 0.0;  // fmod's own rounding
-    return rounded;
-}
-
 // One decimal, and never "-0.0" (a listener may parse the sign as a direction).
 std::string tenths(double value) {
     const double rounded = std::round(value * 10.0) / 10.0;
@@ -36,7 +28,7 @@ std::string tenths(double value) {
 }
 
 std::string body_of(NmeaSentence sentence, const NmeaReading& r, std::string_view talker) {
-    const std::string heading = fmt::format("{:.1f}", heading_tenths(r.magnetic_heading_deg));
+    const std::string heading = fmt::format("{:.1f}", heading_to_tenth(r.magnetic_heading_deg));
     switch (sentence) {
         case NmeaSentence::Hdg: {
             // The calibration has already removed the deviation: its fields stay empty
@@ -49,7 +41,7 @@ std::string body_of(NmeaSentence sentence, const NmeaReading& r, std::string_vie
         case NmeaSentence::Hdt: {
             if (!r.variation_deg) return {};
             const double true_heading = r.magnetic_heading_deg + *r.variation_deg;
-            return fmt::format("{}HDT,{:.1f},T", talker, heading_tenths(true_heading));
+            return fmt::format("{}HDT,{:.1f},T", talker, heading_to_tenth(true_heading));
         }
         case NmeaSentence::Rot:
             if (!std::isfinite(r.rate_of_turn_deg_per_s)) return {};

@@ -24,6 +24,7 @@
 #include "magcald/service/sd_handles.hpp"
 #include "magcald/service/sensor_proxy.hpp"
 #include "magcald/service/sensor_supervisor.hpp"
+#include "magcald/service/timer_period.hpp"
 #include "magcald/sys/clock.hpp"
 
 #include <fmt/core.h>
@@ -50,8 +51,6 @@ bool file_exists(const std::string& path) {
     struct stat info {};
     return ::stat(path.c_str(), &info) == 0;
 }
-
-std::uint64_t period_usec(double sample_rate_hz) { return static_cast<std::uint64_t>(1e6 / sample_rate_hz); }
 
 // "unix:path=/run/x,guid=0123" -> "unix:path=/run/x" (a guid pins one instance of a bus).
 std::string without_guid(const std::string& address) {

@@ -3,6 +3,7 @@
 #include "magcald/core/error.hpp"
 #include "magcald/service/callback_guard.hpp"
 #include "magcald/service/log.hpp"
+#include "magcald/service/timer_period.hpp"
 #include "magcald/sys/clock.hpp"
 
 #include <fmt/core.h>
@@ -73,8 +74,6 @@ std::string sentence_names(const std::vector<NmeaSentence>& sentences) {
     }
     return names;
 }
-
-std::uint64_t period_usec(double rate_hz) { return static_cast<std::uint64_t>(std::llround(1e6 / rate_hz)); }
 
 // A valid heading: the states in which the daemon publishes one it stands behind.
 bool heading_trusted(const PublishedState& state) {

@@ -72,6 +72,22 @@ TEST(TrueHeading, AddsDeclinationAndWraps) {
     EXPECT_LT(tiny, 360.0);
 }
 
+// The one-decimal heading every display uses (NMEA, `magcald status`): rounded, then wrapped.
+TEST(HeadingToTenth, RoundsToATenthAndStaysInZeroTo360) {
+    EXPECT_DOUBLE_EQ(heading_to_tenth(123.44), 123.4);
+    EXPECT_DOUBLE_EQ(heading_to_tenth(123.46), 123.5);
+    EXPECT_DOUBLE_EQ(heading_to_tenth(359.94), 359.9);
+    EXPECT_EQ(heading_to_tenth(359.96), 0.0);  // never 360.0
+    EXPECT_NEAR(heading_to_tenth(360.04), 0.0, 1e-9);
+    EXPECT_NEAR(heading_to_tenth(361.26), 1.3, 1e-9);  // wrapped after rounding: 1.3 to the last bits
+    EXPECT_DOUBLE_EQ(heading_to_tenth(-0.1), 359.9);
+    EXPECT_NEAR(heading_to_tenth(-360.2), 359.8, 1e-9);
+    const double minus_zero = heading_to_tenth(-0.04);  // rounds to -0.0: shown as 0.0, unsigned
+    EXPECT_EQ(minus_zero, 0.0);
+    EXPECT_FALSE(std::signbit(minus_zero));
+    EXPECT_TRUE(std::isnan(heading_to_tenth(std::nan(""))));
+}
+
 TEST(Samples, FaceNamesRoundTrip) {
     for (Face face : kAllFaces) {
         const auto parsed = parse_face(face_name(face));

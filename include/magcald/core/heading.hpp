@@ -20,4 +20,8 @@ double level_inclination_degrees(double hx, double hy, double hz);
 // Adds a declination (degrees, east positive) and wraps into [0, 360).
 double true_heading_degrees(double magnetic_heading_deg, double declination_deg);
 
+// A heading rounded to a tenth of a degree, in [0, 360): 359.96 is 0.0, never 360.0, and never
+// -0.0. What every one-decimal display of a heading needs (an NMEA sentence, `magcald status`).
+double heading_to_tenth(double heading_deg);
+
 }  // namespace magcald
