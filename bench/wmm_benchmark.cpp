@@ -2,6 +2,7 @@
 // (Google Benchmark).
 #include "magcald/core/wmm.hpp"
 #include "magcald/io/files.hpp"
+#include "magcald/io/wmm_file.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -10,7 +11,7 @@ using namespace magcald;
 namespace {
 
 const std::string& cof_text() {
-    static const std::string text = io::read_file(MAGCALD_SOURCE_WMM_FILE);
+    static const std::string text = io::read_file(magcald::io::source_tree_wmm_file());
     return text;
 }
 

@@ -73,11 +73,11 @@ magcald_layer(sim SOURCES sim/*.cpp PUBLIC magcald_core magcald_i2c VIEW magcald
 
 magcald_layer(io SOURCES io/*.cpp
   PUBLIC magcald_core magcald_sys magcald_sim PRIVATE magcald_i2c_linux fmt::fmt VIEW magcald/io)
-# Where the World Magnetic Model file is installed, and the source tree's copy (used when
-# running from a build tree).
-target_compile_definitions(magcald_io PUBLIC
-  MAGCALD_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}"
-  MAGCALD_SOURCE_WMM_FILE="${PROJECT_SOURCE_DIR}/data/wmm/WMM2025.COF")
+# Where the World Magnetic Model file is installed (a flag: the same in every clone), and the
+# source tree's copy for a binary run from its build tree (a generated file: why, in its .in).
+target_compile_definitions(magcald_io PUBLIC MAGCALD_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}")
+configure_file(io/source_tree_paths.cpp.in ${PROJECT_BINARY_DIR}/generated/source_tree_paths.cpp @ONLY)
+target_sources(magcald_io PRIVATE ${PROJECT_BINARY_DIR}/generated/source_tree_paths.cpp)
 
 # The unit's StateDirectory=magcald is /var/lib/magcald whatever the install prefix, so the
 # daemon's calibration lives there by default (a /usr/local build too: CLI and daemon agree).

@@ -22,13 +22,19 @@ function(magcald_test_build_settings target)
   endif()
 endfunction()
 
+# The source and build tree's paths the tests need, in one generated file the three test
+# programs link (why not -D flags: test_paths.hpp). The magcald target may be defined after
+# this file is read: file(GENERATE) resolves it when the build system is written.
+configure_file(test_paths.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp.genex @ONLY)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp INPUT ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp.genex)
+add_library(magcald_test_paths STATIC ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp)
+target_include_directories(magcald_test_paths PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
 # Unit tests: pure logic, the driver against the GoogleMock bus, the simulator.
 file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS unit/*.cpp)
 add_executable(magcald_unit_tests ${UNIT_TEST_SOURCES})
 target_include_directories(magcald_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(magcald_unit_tests PRIVATE magcald_cli magcald_i2c_linux GTest::gmock_main)
-target_compile_definitions(magcald_unit_tests PRIVATE
-  MAGCALD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_link_libraries(magcald_unit_tests PRIVATE magcald_cli magcald_i2c_linux magcald_test_paths GTest::gmock_main)
 gtest_discover_tests(magcald_unit_tests DISCOVERY_TIMEOUT 60)
 magcald_test_build_settings(magcald_unit_tests)
 

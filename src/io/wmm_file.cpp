@@ -15,7 +15,7 @@ std::vector<WmmFileCandidate> wmm_file_candidates(const std::string& explicit_pa
     if (!explicit_path.empty()) return {{explicit_path, std::string(explicit_origin)}};
     if (environment_value != nullptr && *environment_value != '\0') return {{environment_value, "MAGCALD_WMM_FILE"}};
     return {{std::string(MAGCALD_DATADIR) + "/magcald/WMM2025.COF", "installed"},
-            {MAGCALD_SOURCE_WMM_FILE, "source tree"}};
+            {source_tree_wmm_file(), "source tree"}};
 }
 
 std::string locate_wmm_file(const std::vector<WmmFileCandidate>& candidates, std::string_view how_to_name) {

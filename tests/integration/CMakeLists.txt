@@ -5,11 +5,8 @@ file(GLOB CLI_TEST_SOURCES CONFIGURE_DEPENDS test_cli_*.cpp)
 if(CLI_TEST_SOURCES)
   add_executable(magcald_cli_tests ${CLI_TEST_SOURCES} hermetic_config.cpp)
   target_include_directories(magcald_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
-  target_link_libraries(magcald_cli_tests PRIVATE magcald_cli GTest::gmock_main)
-  target_compile_definitions(magcald_cli_tests PRIVATE
-    MAGCALD_BINARY="$<TARGET_FILE:magcald>"
-    MAGCALD_VERSION="${PROJECT_VERSION}"
-    MAGCALD_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../data")
+  target_link_libraries(magcald_cli_tests PRIVATE magcald_cli magcald_test_paths GTest::gmock_main)
+  target_compile_definitions(magcald_cli_tests PRIVATE MAGCALD_VERSION="${PROJECT_VERSION}")
   add_dependencies(magcald_cli_tests magcald)
   gtest_discover_tests(magcald_cli_tests DISCOVERY_TIMEOUT 60)
   magcald_test_build_settings(magcald_cli_tests)
@@ -24,18 +21,13 @@ file(GLOB DBUS_TEST_SOURCES CONFIGURE_DEPENDS test_dbus_*.cpp)
 if(DBUS_TEST_SOURCES)
   add_executable(magcald_dbus_tests ${DBUS_TEST_SOURCES} dbus_harness.cpp raw_dbus_client.cpp hermetic_config.cpp)
   target_include_directories(magcald_dbus_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(magcald_dbus_tests PRIVATE magcald_cli GTest::gmock_main)
-  target_compile_definitions(magcald_dbus_tests PRIVATE
-    MAGCALD_BINARY="$<TARGET_FILE:magcald>"
-    MAGCALD_DBUS_TEST_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/dbus-test.conf"
-    MAGCALD_INTERFACE_XML="${PROJECT_BINARY_DIR}/systemd/org.magcald.Magnetometer1.xml"
-    MAGCALD_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+  target_link_libraries(magcald_dbus_tests PRIVATE magcald_cli magcald_test_paths GTest::gmock_main)
   add_dependencies(magcald_dbus_tests magcald)
   # The LD_PRELOAD i2c-dev emulation (tools/i2c-sim-preload), when the build has it: the
-  # shipped binary on /dev/i2c-N. Known only at generate time (it may be added after us).
+  # shipped binary on /dev/i2c-N. Known only at generate time (it may be added after us); its
+  # path is test_paths::i2c_sim_preload().
   target_compile_definitions(magcald_dbus_tests PRIVATE
-    MAGCALD_HAVE_I2C_SIM_PRELOAD=$<TARGET_EXISTS:magcald_i2c_sim_preload>
-    "MAGCALD_I2C_SIM_PRELOAD=\"$<$<TARGET_EXISTS:magcald_i2c_sim_preload>:$<TARGET_FILE:magcald_i2c_sim_preload>>\"")
+    MAGCALD_HAVE_I2C_SIM_PRELOAD=$<TARGET_EXISTS:magcald_i2c_sim_preload>)
   if(TARGET magcald_i2c_sim_preload)
     add_dependencies(magcald_dbus_tests magcald_i2c_sim_preload)
   endif()

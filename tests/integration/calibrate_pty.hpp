@@ -8,6 +8,7 @@
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/heading.hpp"
 #include "magcald/io/demo_sim.hpp"
+#include "test_paths.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -36,7 +37,7 @@ public:
     // test can wait for a whole message (with a temporary path in it) on one line.
     PtySession(const std::vector<std::string>& args, const std::vector<std::string>& env,
                unsigned short columns = 250) {
-        std::vector<std::string> argv_strings{MAGCALD_BINARY};
+        std::vector<std::string> argv_strings{magcald::test_paths::magcald_binary()};
         argv_strings.insert(argv_strings.end(), args.begin(), args.end());
         std::vector<char*> argv;
         for (std::string& s : argv_strings) argv.push_back(s.data());

@@ -1,6 +1,7 @@
 // Runs the real magcald binary and captures what it says: the CLI tests' one tool.
 #pragma once
 
+#include "test_paths.hpp"
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -25,7 +26,7 @@ struct ProcessResult {
     std::string err;
 };
 
-// Runs MAGCALD_BINARY with `args` (and extra "NAME=value" environment entries), waits at most
+// Runs the built magcald with `args` (and extra "NAME=value" environment entries), waits at most
 // `timeout` and returns its exit code, standard output and standard error.
 inline ProcessResult run_magcald(const std::vector<std::string>& args, const std::vector<std::string>& env = {},
                                  std::chrono::seconds timeout = std::chrono::seconds(60)) {
@@ -33,7 +34,7 @@ inline ProcessResult run_magcald(const std::vector<std::string>& args, const std
     if (::pipe2(out_pipe.data(), O_CLOEXEC) != 0 || ::pipe2(err_pipe.data(), O_CLOEXEC) != 0) {
         throw std::runtime_error("pipe failed");
     }
-    std::vector<std::string> argv_strings{MAGCALD_BINARY};
+    std::vector<std::string> argv_strings{magcald::test_paths::magcald_binary()};
     argv_strings.insert(argv_strings.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (std::string& s : argv_strings) argv.push_back(s.data());

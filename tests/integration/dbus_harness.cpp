@@ -2,6 +2,7 @@
 
 #include "magcald/service/dbus_object.hpp"
 #include "magcald/io/demo_sim.hpp"
+#include "test_paths.hpp"
 
 #include <Eigen/Dense>
 #include <fcntl.h>
@@ -496,8 +497,8 @@ long status_kb(pid_t pid, const std::string& field) {
     return -1;
 }
 
-std::string magcald_binary() { return MAGCALD_BINARY; }
-std::string dbus_test_config() { return MAGCALD_DBUS_TEST_CONFIG; }
+std::string magcald_binary() { return magcald::test_paths::magcald_binary(); }
+std::string dbus_test_config() { return magcald::test_paths::dbus_test_config(); }
 
 std::string name_owner(Client& client, const std::string& name) {
     sd_bus_error error = SD_BUS_ERROR_NULL;

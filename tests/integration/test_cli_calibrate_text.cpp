@@ -9,6 +9,7 @@
 #include "magcald/core/text.hpp"
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/io/files.hpp"
+#include "test_paths.hpp"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -306,7 +307,7 @@ std::string kept_path_in(const std::string& message) {
 ProcessResult run_as_nobody(const std::vector<std::string>& args, const std::filesystem::path& dir) {
     constexpr uid_t kNobody = 65534;
     const std::string log = (dir / "output.txt").string();
-    std::vector<std::string> argv_strings{MAGCALD_BINARY};
+    std::vector<std::string> argv_strings{magcald::test_paths::magcald_binary()};
     argv_strings.insert(argv_strings.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (std::string& arg : argv_strings) argv.push_back(arg.data());

@@ -4,6 +4,7 @@
 #include "cli_process.hpp"
 
 #include "magcald/io/files.hpp"
+#include "magcald/io/wmm_file.hpp"
 
 #include <gmock/gmock.h>
 
@@ -151,7 +152,7 @@ protected:
     // The shipped coefficients with the dipole term g(1,0) halved: a model that gives a
     // visibly different field, to tell which file was read.
     std::string altered_model() {
-        std::string text = io::read_file(MAGCALD_SOURCE_WMM_FILE);
+        std::string text = io::read_file(magcald::io::source_tree_wmm_file());
         const std::string dipole = "-29351.8";
         text.replace(text.find(dipole), dipole.size(), "-14675.9");
         return write("altered.COF", text);
@@ -170,7 +171,7 @@ TEST_F(CliFieldModelFile, ModelOptionComesFirstThenTheEnvironmentThenTheDefault)
     const std::string from_env = with_model({}, {"MAGCALD_WMM_FILE=" + altered}).out;
     const std::string from_option = with_model({"--model", altered}).out;
     const std::string option_over_env =
-        with_model({"--model", MAGCALD_SOURCE_WMM_FILE}, {"MAGCALD_WMM_FILE=" + altered}).out;
+        with_model({"--model", magcald::io::source_tree_wmm_file()}, {"MAGCALD_WMM_FILE=" + altered}).out;
     EXPECT_NE(shipped, from_env);
     EXPECT_EQ(from_env, from_option);
     EXPECT_EQ(option_over_env, shipped);

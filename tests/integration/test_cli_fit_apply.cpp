@@ -4,6 +4,7 @@
 
 #include "magcald/core/calibration_file.hpp"
 #include "magcald/io/calibration_store.hpp"
+#include "test_paths.hpp"
 
 #include <gmock/gmock.h>
 
@@ -160,7 +161,7 @@ TEST_F(FitApply, TheVerdictNamesTheFaceRecordedNearSteel) {
 
 TEST_F(FitApply, SeedOnThePapersWorkedExampleRecoversTheOffset) {
     const ProcessResult fit = run_magcald({"fit", "--method", "seed", "--input",
-                                           std::string(MAGCALD_TEST_DATA_DIR) + "/six_face_seed.csv", "--output",
+                                           std::string(magcald::test_paths::data_dir()) + "/six_face_seed.csv", "--output",
                                            path("cal.conf")});
     ASSERT_EQ(fit.exit_code, 0) << fit.err;
     EXPECT_THAT(fit.err, HasSubstr("skipped 1 rows with -4096 (saturated)"));
@@ -171,7 +172,7 @@ TEST_F(FitApply, SeedOnThePapersWorkedExampleRecoversTheOffset) {
 
 TEST_F(FitApply, GainIsUsedForTheConversionAndRecorded) {
     const ProcessResult fit = run_magcald({"fit", "--method", "seed", "--gain", "390", "--input",
-                                           std::string(MAGCALD_TEST_DATA_DIR) + "/six_face_seed.csv", "--output",
+                                           std::string(magcald::test_paths::data_dir()) + "/six_face_seed.csv", "--output",
                                            path("cal.conf")});
     ASSERT_EQ(fit.exit_code, 0) << fit.err;
     const Calibration cal = io::load_calibration(path("cal.conf"));
@@ -210,7 +211,7 @@ TEST_F(FitApply, KeepBackupKeepsThePreviousCalibration) {
     const std::string old_text = format_calibration(Calibration{});
     write("cal.conf", old_text);
     const ProcessResult fit = run_magcald({"fit", "--method", "seed", "--keep-backup", "--input",
-                                           std::string(MAGCALD_TEST_DATA_DIR) + "/six_face_seed.csv", "--output",
+                                           std::string(magcald::test_paths::data_dir()) + "/six_face_seed.csv", "--output",
                                            path("cal.conf")});
     ASSERT_EQ(fit.exit_code, 0) << fit.err;
     EXPECT_EQ(io::read_file(path("cal.conf.bak")), old_text);

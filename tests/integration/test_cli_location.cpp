@@ -22,7 +22,7 @@ using ::testing::HasSubstr;
 
 // The model's total field today (UTC) at a place, uT: what the tools expect there.
 double model_total_ut(double latitude, double longitude) {
-    const WmmModel model = io::load_wmm_model(MAGCALD_SOURCE_WMM_FILE);
+    const WmmModel model = io::load_wmm_model(magcald::io::source_tree_wmm_file());
     const UtcDate today = utc_date(static_cast<std::uint64_t>(std::time(nullptr)) * 1'000'000u);
     return evaluate(model, GeodeticPosition{latitude, longitude, 0.0},
                     decimal_year_of_date(today.year, static_cast<int>(today.month), static_cast<int>(today.day)))
@@ -30,7 +30,7 @@ double model_total_ut(double latitude, double longitude) {
            1000.0;
 }
 
-const std::vector<std::string> kModelEnv = {std::string("MAGCALD_WMM_FILE=") + MAGCALD_SOURCE_WMM_FILE};
+const std::vector<std::string> kModelEnv = {std::string("MAGCALD_WMM_FILE=") + magcald::io::source_tree_wmm_file()};
 // calibrate --yes on a simulated chip whose time runs ten times faster (MAGCALD_SIM_SPEED): the
 // same readings, a tenth of the wait (the real-time runs are in test_cli_calibrate.cpp).
 const std::vector<std::string> kFastSimModelEnv = {kModelEnv[0], "MAGCALD_SIM_SPEED=10"};

@@ -4,6 +4,7 @@
 
 #include "magcald/core/calibration_file.hpp"
 #include "magcald/service/dbus_object.hpp"
+#include "test_paths.hpp"
 
 #include <fmt/core.h>
 #include <gmock/gmock.h>
@@ -83,8 +84,8 @@ TEST(DbusApi, IntrospectionShowsTheInstalledInterface) {
     DaemonFixture f;
     const auto r = run_command(f.busctl() + " introspect --xml-interface org.magcald.Magnetometer1 /org/magcald/Magnetometer1");
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const std::string xml = read_text(MAGCALD_INTERFACE_XML);
-    ASSERT_FALSE(xml.empty()) << "the build generates " << MAGCALD_INTERFACE_XML;
+    const std::string xml = read_text(magcald::test_paths::interface_xml());
+    ASSERT_FALSE(xml.empty()) << "the build generates " << magcald::test_paths::interface_xml();
     for (const std::string member :
          {"Heading", "TrueHeading", "Declination", "Field", "FieldStrength", "RawField", "TimestampUSec",
           "SampleRate", "State", "Calibrated", "CalibrationMethod", "CalibrationTimeUSec", "Chip", "Device",

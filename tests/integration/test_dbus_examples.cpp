@@ -2,6 +2,7 @@
 // user would against the real daemon on a simulated chip on a private bus (MAGCALD_BUS): each
 // prints the daemon's heading, and the turned board's new heading.
 #include "status_watch_support.hpp"
+#include "test_paths.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -13,7 +14,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::string example(const std::string& name) { return std::string(MAGCALD_EXAMPLES_DIR) + "/" + name; }
+std::string example(const std::string& name) { return std::string(magcald::test_paths::examples_dir()) + "/" + name; }
 
 // An exactly calibrated, noise-free simulated board held still at `heading`: the daemon's
 // Heading is the board's and the same from sample to sample.

@@ -255,7 +255,7 @@ TEST(DbusLocation, AMissingModelFileDoesNotStopTheDaemon) {
     EXPECT_NEAR(heading_difference(s.true_heading, s.heading), 0.0, 1e-9);
 
     // The file named correctly and SIGHUP: the model's declination.
-    f.write_config(location_config(leiden, fmt::format("Model={}\n", MAGCALD_SOURCE_WMM_FILE)));
+    f.write_config(location_config(leiden, fmt::format("Model={}\n", magcald::io::source_tree_wmm_file())));
     f.reload();
     ASSERT_TRUE(eventually([&] { return f.client().get_string("DeclinationSource") == "model"; }, 10s)) << f.daemon_log();
     EXPECT_NE(f.client().get_double("Declination"), 0.0);

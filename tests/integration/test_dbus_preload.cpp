@@ -1,6 +1,7 @@
 // The shipped binary, unmodified, on the real Linux I2C backend (/dev/i2c-N through libi2c
 // and ioctl), served by the LD_PRELOAD emulation of the i2c-dev ABI (tools/i2c-sim-preload).
 #include "dbus_harness.hpp"
+#include "test_paths.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -19,7 +20,7 @@ using namespace std::chrono_literals;
 DaemonOptions on_emulated_bus() {
     DaemonOptions options = sim_options("[Sensor]\nSampleRate=75\n", {"heading 75"});
     options.device = "/dev/i2c-78";
-    options.env = {{"LD_PRELOAD", MAGCALD_I2C_SIM_PRELOAD},
+    options.env = {{"LD_PRELOAD", magcald::test_paths::i2c_sim_preload()},
                    {"MAGCALD_PRELOAD_I2C_BUS", "78"},
                    {"MAGCALD_SIM_SEED", "1"},
                    // Under ASan the runtime is not the first library loaded; let it start anyway.

@@ -17,7 +17,7 @@ const UtcDate kDay{2026, 3, 2};
 
 WmmSource source_tree_model() {
     WmmSource source;
-    source.path = MAGCALD_SOURCE_WMM_FILE;
+    source.path = magcald::io::source_tree_wmm_file();
     source.model = io::load_wmm_model(source.path);
     return source;
 }

@@ -5,6 +5,7 @@
 #include "magcald/io/files.hpp"
 #include "magcald/service/config.hpp"
 #include "test_errors_support.hpp"
+#include "test_paths.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -104,7 +105,7 @@ TEST(LocationConfig, BadValuesNameTheFileLineAndKey) {
 }
 
 TEST(LocationConfig, TheSampleConfigParsesWithAndWithoutItsLocation) {
-    const std::string path = std::string(MAGCALD_TEST_DATA_DIR) + "/../../conf/magcald.conf";
+    const std::string path = std::string(magcald::test_paths::data_dir()) + "/../../conf/magcald.conf";
     const std::string text = io::read_file(path);
     const DaemonConfig plain = parse_config(text, path);
     EXPECT_FALSE(plain.location);

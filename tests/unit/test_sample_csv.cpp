@@ -1,5 +1,6 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/sample_csv.hpp"
+#include "test_paths.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -259,7 +260,7 @@ TEST(SampleCsv, AccelReadingsRoundTripBitForBit) {
 }
 
 TEST(SampleCsv, FixtureFileParses) {
-    std::ifstream file(std::string(MAGCALD_TEST_DATA_DIR) + "/six_face_seed.csv");
+    std::ifstream file(std::string(magcald::test_paths::data_dir()) + "/six_face_seed.csv");
     ASSERT_TRUE(file) << "missing fixture";
     std::stringstream text;
     text << file.rdbuf();

@@ -2,6 +2,7 @@
 #include "magcald/core/error.hpp"
 #include "magcald/service/config.hpp"
 #include "test_errors_support.hpp"
+#include "test_paths.hpp"
 
 #include <Eigen/Geometry>
 #include <gmock/gmock.h>
@@ -181,7 +182,7 @@ namespace {
 // install prefix; calibrate and the daemon default to the same file there (a /usr/local build
 // once defaulted to /usr/local/var/lib/..., which the daemon could not write).
 TEST(ServiceConfigPaths, TheDefaultCalibrationIsInTheUnitsStateDirectory) {
-    std::ifstream unit(std::string(MAGCALD_TEST_DATA_DIR) + "/../../systemd/magcald.service");
+    std::ifstream unit(std::string(magcald::test_paths::data_dir()) + "/../../systemd/magcald.service");
     ASSERT_TRUE(unit) << "systemd/magcald.service";
     std::string line;
     std::string state_directory;

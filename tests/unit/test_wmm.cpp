@@ -4,6 +4,8 @@
 #include "magcald/core/text.hpp"
 #include "magcald/core/wmm.hpp"
 #include "magcald/io/files.hpp"
+#include "test_paths.hpp"
+#include "magcald/io/wmm_file.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -22,8 +24,8 @@ namespace {
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-const std::string kCofPath = MAGCALD_SOURCE_WMM_FILE;
-const std::string kTestValuesPath = std::string(MAGCALD_TEST_DATA_DIR) + "/wmm/WMM2025_TestValues.txt";
+const std::string kCofPath = magcald::io::source_tree_wmm_file();
+const std::string kTestValuesPath = std::string(magcald::test_paths::data_dir()) + "/wmm/WMM2025_TestValues.txt";
 
 const WmmModel& wmm2025() {
     static const WmmModel model = parse_wmm_coefficients(io::read_file(kCofPath), "WMM2025.COF");

@@ -24,14 +24,14 @@ TEST(WmmFileLookup, AnExplicitFileIsTheOnlyCandidate) {
 
 TEST(WmmFileLookup, OtherwiseTheInstalledFileThenTheSourceTree) {
     const auto installed = candidate(std::string(MAGCALD_DATADIR) + "/magcald/WMM2025.COF", "installed");
-    const auto source = candidate(MAGCALD_SOURCE_WMM_FILE, "source tree");
+    const auto source = candidate(magcald::io::source_tree_wmm_file(), "source tree");
     EXPECT_THAT(wmm_file_candidates("", nullptr), ElementsAre(installed, source));
     EXPECT_THAT(wmm_file_candidates("", ""), ElementsAre(installed, source));  // set but empty
 }
 
 TEST(WmmFileLookup, TakesTheFirstExistingFile) {
-    EXPECT_EQ(locate_wmm_file({{"/nonexistent/a.COF", "installed"}, {MAGCALD_SOURCE_WMM_FILE, "source tree"}}),
-              MAGCALD_SOURCE_WMM_FILE);
+    EXPECT_EQ(locate_wmm_file({{"/nonexistent/a.COF", "installed"}, {magcald::io::source_tree_wmm_file(), "source tree"}}),
+              magcald::io::source_tree_wmm_file());
 }
 
 TEST(WmmFileLookup, NoFileNamesEveryPathTried) {
@@ -49,7 +49,7 @@ TEST(WmmFileLookup, TheDaemonNamesItsOwnOriginAndHint) {
 }
 
 TEST(WmmFileLookup, LoadsTheSourceTreeModel) {
-    const WmmModel model = load_wmm_model(MAGCALD_SOURCE_WMM_FILE);
+    const WmmModel model = load_wmm_model(magcald::io::source_tree_wmm_file());
     EXPECT_EQ(model.name, "WMM-2025");
     EXPECT_EQ(model.epoch, 2025.0);
     EXPECT_THROW(load_wmm_model("/nonexistent/x.COF"), Error);

@@ -36,4 +36,7 @@ std::string locate_wmm_file(const std::vector<WmmFileCandidate>& candidates,
 // ParseError (it is not a valid COF file), naming the path.
 WmmModel load_wmm_model(const std::string& path);
 
+// The source tree's data/wmm/WMM2025.COF (the build's generated source_tree_paths.cpp).
+const char* source_tree_wmm_file();
+
 }  // namespace magcald::io
