@@ -71,9 +71,9 @@ std::string open_mpu_bypass(const DeviceOpener& open, const AccelChoice& choice)
         } catch (const i2c::BusError& e) {
             if (nothing_there(e.error_number()) || e.error_number() == ENOENT) continue;
             return fmt::format("cannot open the I2C bypass of the MPU at {:#04x}: {}", address, e.what());
-        } catch (const Error& e) {
-            return fmt::format("cannot open the I2C bypass of the MPU at {:#04x}: {}", address, e.what());
         }
+        // Any other error (a simulated device's name that names no board) is the device's, not
+        // the bypass's: the magnetometer's open would fail the same way, so it is told once, there.
     }
     return {};
 }

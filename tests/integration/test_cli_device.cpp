@@ -121,6 +121,16 @@ TEST_F(CliDevice, MissingDeviceNamesThePathAndExit1) {
     EXPECT_EQ(run_magcald({"selftest", "--device", path("i2c-77")}).exit_code, 1);
 }
 
+// A simulated device name that names no board: one error, the device's, once (it was also
+// printed before as a failure to open "the I2C bypass of the MPU", which there is none of).
+TEST_F(CliDevice, AnUnknownSimulatedBoardIsOneErrorNamingIt) {
+    const ProcessResult r = run_magcald({"read", "--device", "sim:bogus", "--count", "1"});
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_EQ(r.err, "magcald: the simulated device \"sim:bogus\" names an unknown chip or board (use sim, "
+                     "sim:hmc5883l, sim:qmc5883l, sim:gy271, sim:gy87 or sim:gy85)\n");
+    EXPECT_EQ(r.out, "");
+}
+
 TEST_F(CliDevice, NothingAtTheAddressIsAClearError) {
     const ProcessResult r = run_magcald({"selftest", "--device", "sim", "--address", "0x0d"});
     EXPECT_EQ(r.exit_code, 1);

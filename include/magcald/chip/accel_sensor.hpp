@@ -50,7 +50,8 @@ private:
 // Opens the I2C bypass of an MPU that answers at 0x68 or 0x69 (or at `choice`'s address when
 // it names an MPU), whatever accelerometer `choice` wants: the magnetometer behind it needs it
 // (GY-86/GY-87). Returns what it did ("the I2C bypass of the MPU6050 at 0x68 is on
-// ...") or why it could not ("cannot open the I2C bypass ..."); empty when no MPU answered.
+// ...") or why a bus error kept it shut ("cannot open the I2C bypass ..."); empty when no MPU
+// answered. An error that is not the bus's (the device cannot be opened at all) propagates.
 std::string open_mpu_bypass(const DeviceOpener& open, const AccelChoice& choice);
 
 // "auto", "none", "MPU6050", "ADXL345 at 0x1d": an accelerometer choice in words.
