@@ -24,6 +24,50 @@
 namespace magcald::service {
 namespace {
 
+// The sections and keys the parser takes, in the order its refusals list them: a mistyped key
+// or section is answered with what it could have been. A unit test
+// (ServiceConfigKeys.TheRefusalsListExactlyTheSectionsAndKeysTheParserTakes) tries every quoted
+// word of this file as a key of every section, so this table cannot drift from the apply_*_key
+// functions; the man-page check (tests/integration/check-man-pages.sh) reads it from the refusals.
+struct SectionKeys {
+    std::string_view section;
+    std::string_view keys;  // separated by spaces
+};
+constexpr std::array<SectionKeys, 8> kSections{{
+    {"Sensor", "Device Address Chip Gain Averaging Oversampling SampleRate MountRotation"},
+    {"Compass", "Declination DisturbanceThreshold InclinationThreshold DisturbanceHoldSec"},
+    {"Location", "Latitude Longitude AltitudeKm Model"},
+    {"Accelerometer", "Chip Address MountRotation Range Filter TiltHoldSec"},
+    {"Gyroscope", "Enabled Range Rate"},
+    {"Service", "SignalRate CalibrationPath"},
+    {"Nmea", "Sentences Talker Rate Udp Tcp MaxClients"},
+    {"Compat", "SensorProxy"},
+}};
+
+// "A, B or C".
+std::string in_words(const std::vector<std::string>& items) {
+    std::string text;
+    for (std::size_t i = 0; i < items.size(); ++i) {
+        if (i > 0) text += i + 1 == items.size() ? " or " : ", ";
+        text += items[i];
+    }
+    return text;
+}
+
+std::string unknown_key_in(std::string_view section) {
+    const auto it = std::find_if(kSections.begin(), kSections.end(),
+                                 [&](const SectionKeys& s) { return s.section == section; });
+    std::vector<std::string> keys;
+    for (const std::string_view key : split_whitespace(it->keys)) keys.emplace_back(key);
+    return fmt::format("unknown key in [{}] (expected {})", section, in_words(keys));
+}
+
+std::string unknown_section() {
+    std::vector<std::string> sections;
+    for (const SectionKeys& s : kSections) sections.push_back(fmt::format("[{}]", s.section));
+    return fmt::format("unknown section (expected {})", in_words(sections));
+}
+
 double parse_number(std::string_view text) {
     double value = 0;
     const char* end = text.data() + text.size();
@@ -99,7 +143,7 @@ void apply_sensor_key(DaemonConfig& config, std::string_view key, std::string_vi
     } else if (key == "MountRotation") {
         config.mount_rotation_deg = parse_angles(value);
     } else {
-        throw ParseError("unknown key in [Sensor]");
+        throw ParseError(unknown_key_in("Sensor"));
     }
 }
 
@@ -124,7 +168,7 @@ void apply_compass_key(DaemonConfig& config, std::string_view key, std::string_v
     } else if (key == "DisturbanceHoldSec") {
         config.disturbance_hold_sec = parse_in_range(value, 0, 60);
     } else {
-        throw ParseError("unknown key in [Compass]");
+        throw ParseError(unknown_key_in("Compass"));
     }
 }
 
@@ -161,7 +205,7 @@ void apply_accel_key(DaemonConfig& config, std::string_view key, std::string_vie
     } else if (key == "TiltHoldSec") {
         config.tilt_hold_sec = parse_in_range(value, 0, 60);
     } else {
-        throw ParseError("unknown key in [Accelerometer]");
+        throw ParseError(unknown_key_in("Accelerometer"));
     }
 }
 
@@ -178,7 +222,7 @@ void apply_gyro_key(DaemonConfig& config, std::string_view key, std::string_view
     } else if (key == "Rate") {
         config.gyro.sample_rate_hz = parse_in_range(value, chip::kMinGyroRateHz, chip::kMaxGyroRateHz);
     } else {
-        throw ParseError("unknown key in [Gyroscope]");
+        throw ParseError(unknown_key_in("Gyroscope"));
     }
 }
 
@@ -194,7 +238,7 @@ void apply_location_key(DaemonConfig& config, std::string_view key, std::string_
         if (!value.starts_with('/')) throw ParseError("must be an absolute path");
         config.wmm_model_path = value;
     } else {
-        throw ParseError("unknown key in [Location]");
+        throw ParseError(unknown_key_in("Location"));
     }
 }
 
@@ -267,7 +311,7 @@ void apply_nmea_key(NmeaConfig& nmea, std::string_view key, std::string_view val
         if (n < 1 || n > kMaxNmeaClientsLimit) throw ParseError(fmt::format("must be in [1, {}]", kMaxNmeaClientsLimit));
         nmea.max_clients = n;
     } else {
-        throw ParseError("unknown key in [Nmea]");
+        throw ParseError(unknown_key_in("Nmea"));
     }
 }
 
@@ -358,7 +402,7 @@ void check_sensor(const DaemonConfig& config, const KeyLines& lines, std::string
 
 // [Compat]: interfaces of other programs magcald can stand in for.
 void apply_compat_key(DaemonConfig& config, std::string_view key, std::string_view value) {
-    if (key != "SensorProxy") throw ParseError("unknown key in [Compat]");
+    if (key != "SensorProxy") throw ParseError(unknown_key_in("Compat"));
     const std::string lower = to_lower(value);
     if (lower != "yes" && lower != "no") throw ParseError("must be yes or no");
     config.sensor_proxy = lower == "yes";
@@ -382,16 +426,14 @@ void apply_key(DaemonConfig& config, std::string_view section, std::string_view 
             if (!value.starts_with('/')) throw ParseError("must be an absolute path");
             config.calibration_path = value;
         } else {
-            throw ParseError("unknown key in [Service]");
+            throw ParseError(unknown_key_in("Service"));
         }
     } else if (section == "Nmea") {
         apply_nmea_key(config.nmea, key, value);
     } else if (section == "Compat") {
         apply_compat_key(config, key, value);
     } else {
-        throw ParseError(
-            "unknown section (expected [Sensor], [Compass], [Location], [Accelerometer], [Gyroscope], [Service], "
-            "[Nmea] or [Compat])");
+        throw ParseError(unknown_section());
     }
 }
 

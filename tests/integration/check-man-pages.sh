@@ -7,14 +7,10 @@
 #  - magcald.conf(5): every [Section] Key= the config parser accepts is a "*Key=*" item under
 #    "## [Section]" in docs/man/magcald.conf.5.scd, and in the sample config conf/magcald.conf
 #    under its [Section] (commented or not).
-# The accepted keys come from the binary too: `magcald run --config FILE` on a probe file per
-# candidate, where a known key's value is refused (or taken) but never "unknown key"; an
-# unknown section or key is refused with those words, before the daemon does anything else
-# (a last, unknown section stops every probe at parsing). The candidates are every capitalised
-# word in quotes in the source files that hold the parser (those that say "unknown key in"),
-# and every key the pages and the sample document (and for sections, those the binary lists
-# when it refuses one), so a key the pages miss is found as long
-# as its name is a literal in the source, and a documented key the parser refuses fails too.
+# The accepted sections and keys come from the binary too: its refusal of an unknown section
+# lists the sections, and its refusal of an unknown key in a section lists that section's keys
+# (the unit test ServiceConfigKeys.TheRefusalsListExactlyTheSectionsAndKeysTheParserTakes keeps
+# those lists equal to what the parser takes). A documented key the parser refuses fails too.
 # Both ways; a documented section or subcommand named in the page's
 # "magcald-doc-check: pending-..." line may be missing from the binary (documented ahead of
 # its branch), and must be removed from that line once it is there.
@@ -96,7 +92,7 @@ echo "magcald(8): ${#commands[@]} subcommands, $options_checked options checked 
 # ---- magcald.conf(5) -----------------------------------------------------------------------
 # One probe: [SECTION] KEY=VALUE, then an unknown section that stops the parse there. Sets
 # result to "unknown-section", "unknown-key" or "known" (the key's own line did not say
-# "unknown"). No subshell: this runs some 250 times.
+# "unknown"). No subshell.
 result=""
 probe() {  # SECTION KEY
     printf '[%s]\n%s=%s\n[ZzzNoSuchSection]\nZzz=1\n' "$1" "$2" "magcald-probe" >"$work/probe.conf"
@@ -127,36 +123,35 @@ in_sample=$(awk '
     /^#?\[[A-Za-z0-9]+\]/ { section = $0; sub(/^#?\[/, "", section); sub(/\].*/, "", section); next }
     section != "" && match($0, /^#?[A-Za-z0-9]+=/) { key = substr($0, 1, RLENGTH - 1); sub(/^#/, "", key); print section " " key }' "$sample")
 pending_sections=$(sed -n 's/^; magcald-doc-check: pending-sections //p' "$page5")
-# The candidates: quoted capitalised words in the parser's sources, and the documented keys.
-mapfile -t parser_files < <(grep -rl --include='*.cpp' 'unknown key in' "$top/src")
-need_at_least "parser source files" "${#parser_files[@]}" 1
-candidates=$( { grep -ohE '"[A-Z][A-Za-z0-9]+"' "${parser_files[@]}" | tr -d '"'
-                awk '$2 != "HEADING" { print $2 }' <<<"$documented5"
-                awk '{ print $2 }' <<<"$in_sample"; } | sort -u)
-# The sections the binary names when it refuses one ("expected [Sensor], [Compass], ..."), too.
+# The sections, as the binary names them when it refuses one ("expected [Sensor], [Compass],
+# ... or [Compat]"), and each section's keys, as it names them when it refuses a key there
+# ("unknown key in [Sensor] (expected Device, Address, ... or MountRotation)"). That these lists
+# are exactly what the parser takes is the unit test
+# ServiceConfigKeys.TheRefusalsListExactlyTheSectionsAndKeysTheParserTakes (every quoted word of
+# the parser's source, tried in-process in every section): here each is asked of the binary.
+listed() {  # the "A, B or C" inside the last "(expected ...)" of the probe's output, one a line
+    sed -nE 's/.*\(expected (.*)\)$/\1/p' "$work/probe.out" | sed -E 's/, | or /\n/g'
+}
 "$magcald" run --config "$work/probe.conf" --bus unix:path=/nonexistent >"$work/probe.out" 2>&1 || true
-named_sections=$(sed -nE 's/.*unknown section \(expected (.*)\).*/\1/p' "$work/probe.out" | grep -oE '\[[A-Za-z0-9]+\]' | tr -d '[]')
+named_sections=$(listed | tr -d '[]')
 sections=()
 while read -r section; do
+    [ -n "$section" ] || continue
     probe "$section" ZzzNoSuchKey
-    [ "$result" = unknown-key ] && sections+=("$section")
-done < <( { echo "$candidates"; echo "$named_sections"; awk '$2 == "HEADING" { print $1 }' <<<"$documented5"; } | sort -u)
-while read -r section; do
-    [ -z "$section" ] || contains "$section" "${sections[@]}" ||
-        fail "the binary names the section [$section] when refusing one, but does not accept it"
+    if [ "$result" = unknown-key ]; then
+        sections+=("$section")
+    else
+        fail "the binary names the section [$section] when refusing one, but does not accept it: $result"
+    fi
 done <<<"$named_sections"
 [ -n "$named_sections" ] || fail "the binary's refusal of an unknown section names no section: $(cat "$work/probe.out")"
 need_at_least "config sections the parser accepts" "${#sections[@]}" 7
 accepted=()
 for section in "${sections[@]}"; do
-    while read -r key; do
-        probe "$section" "$key"
-        case $result in
-            known) accepted+=("$section $key") ;;
-            unknown-key) ;;
-            *) fail "probing [$section] $key=: $result" ;;
-        esac
-    done <<<"$candidates"
+    probe "$section" ZzzNoSuchKey
+    mapfile -t keys < <(listed)
+    [ "${#keys[@]}" -gt 0 ] || fail "the refusal of an unknown key in [$section] lists no key: $(cat "$work/probe.out")"
+    for key in "${keys[@]}"; do accepted+=("$section $key"); done
 done
 need_at_least "config keys the parser accepts" "${#accepted[@]}" 30
 for pair in "${accepted[@]}"; do

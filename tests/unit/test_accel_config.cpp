@@ -58,7 +58,8 @@ TEST(AccelConfig, BadValuesNameTheLineTheKeyAndWhatIsAllowed) {
     EXPECT_EQ(config_error_of("[Accelerometer]\nAddress=0x80\n"),
               "test.conf:2: [Accelerometer] Address=0x80: must be a 7-bit address in 0x08..0x77");
     EXPECT_EQ(config_error_of("[Accelerometer]\nGyro=on\n"),
-              "test.conf:2: [Accelerometer] Gyro=on: unknown key in [Accelerometer]");
+              "test.conf:2: [Accelerometer] Gyro=on: unknown key in [Accelerometer] (expected Chip, Address, "
+              "MountRotation, Range, Filter or TiltHoldSec)");
     EXPECT_EQ(config_error_of("[Accel]\nChip=auto\n"),
               "test.conf:2: [Accel] Chip=auto: unknown section (expected [Sensor], [Compass], [Location], "
               "[Accelerometer], [Gyroscope], [Service], [Nmea] or [Compat])");
@@ -99,7 +100,7 @@ TEST(GyroConfig, BadValuesAreNamed) {
               "test.conf:2: [Gyroscope] Range=300: must be 250, 500, 1000 or 2000 (deg/s)");
     EXPECT_EQ(test::config_error_of("[Gyroscope]\nRate=400\n"), "test.conf:2: [Gyroscope] Rate=400: must be in [50, 200]");
     EXPECT_EQ(test::config_error_of("[Gyroscope]\nEnabled=yes\n"), "test.conf:2: [Gyroscope] Enabled=yes: must be auto or no");
-    EXPECT_EQ(test::config_error_of("[Gyroscope]\nBias=1\n"), "test.conf:2: [Gyroscope] Bias=1: unknown key in [Gyroscope]");
+    EXPECT_EQ(test::config_error_of("[Gyroscope]\nBias=1\n"), "test.conf:2: [Gyroscope] Bias=1: unknown key in [Gyroscope] (expected Enabled, Range or Rate)");
 }
 
 }  // namespace

@@ -8,7 +8,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/core.h>
+
+#include <algorithm>
 #include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
 
 #include <cmath>
 
@@ -77,7 +83,8 @@ TEST(ServiceConfig, BadValuesNameTheFileLineAndKey) {
 }
 
 TEST(ServiceConfig, UnknownKeysSectionsDuplicatesAndJunkAreErrors) {
-    EXPECT_EQ(config_error_of("[Sensor]\nRate=15\n"), "test.conf:2: [Sensor] Rate=15: unknown key in [Sensor]");
+    EXPECT_EQ(config_error_of("[Sensor]\nRate=15\n"), "test.conf:2: [Sensor] Rate=15: unknown key in [Sensor] (expected Device, Address, Chip, "
+              "Gain, Averaging, Oversampling, SampleRate or MountRotation)");
     EXPECT_THAT(config_error_of("[Daemon]\nX=1\n"), HasSubstr("test.conf:2: [Daemon] X=1: unknown section"));
     EXPECT_THAT(config_error_of("Device=/dev/i2c-1\n"), HasSubstr("test.conf:1: [] Device=/dev/i2c-1: unknown section"));
     EXPECT_EQ(config_error_of("[Compass]\nDeclination=1\n[Compass]\nDeclination=2\n"),
@@ -164,8 +171,70 @@ TEST(ServiceConfig, CompatSensorProxyIsOffByDefaultAndTakesYesOrNo) {
     EXPECT_TRUE(parse_config("[Compat]\nSensorProxy=Yes\n", "test.conf").sensor_proxy);
     EXPECT_FALSE(parse_config("[Compat]\nSensorProxy=no\n", "test.conf").sensor_proxy);
     EXPECT_EQ(config_error_of("[Compat]\nSensorProxy=1\n"), "test.conf:2: [Compat] SensorProxy=1: must be yes or no");
-    EXPECT_EQ(config_error_of("[Compat]\nGpsd=yes\n"), "test.conf:2: [Compat] Gpsd=yes: unknown key in [Compat]");
+    EXPECT_EQ(config_error_of("[Compat]\nGpsd=yes\n"), "test.conf:2: [Compat] Gpsd=yes: unknown key in [Compat] (expected SensorProxy)");
 }
+// The refusals of an unknown key or section list what the parser takes (a mistyped key is
+// answered with what it could have been; the man-page check reads its lists from them). Every
+// quoted capitalised word in config.cpp, where every key and section name is a literal, is
+// tried as a key of every section and as a section: the parser takes it exactly where the
+// refusal lists it, so the lists cannot drift from the parser.
+std::vector<std::string> listed_in_refusal(const std::string& error) {
+    const auto open = error.rfind("(expected ");
+    if (open == std::string::npos || !error.ends_with(')')) return {};
+    std::string list = error.substr(open + 10, error.size() - open - 11);
+    for (const std::string separator : {", ", " or "})
+        for (auto at = list.find(separator); at != std::string::npos; at = list.find(separator))
+            list.replace(at, separator.size(), " ");
+    std::vector<std::string> items;
+    std::istringstream words(list);
+    for (std::string word; words >> word;) items.push_back(word);
+    return items;
+}
+
+// What parsing "[section]\nkey=magcald-probe" says: "" when taken, else the refusal.
+std::string probe(const std::string& section, const std::string& key) {
+    try {
+        parse_config(fmt::format("[{}]\n{}=magcald-probe\n", section, key), "probe.conf");
+        return "";
+    } catch (const ParseError& e) {
+        return e.what();
+    }
+}
+
+TEST(ServiceConfigKeys, TheRefusalsListExactlyTheSectionsAndKeysTheParserTakes) {
+    std::ifstream source(std::string(magcald::test_paths::data_dir()) + "/../../src/service/config.cpp");
+    ASSERT_TRUE(source) << "src/service/config.cpp";
+    const std::string text((std::istreambuf_iterator<char>(source)), std::istreambuf_iterator<char>());
+    std::set<std::string> words{"ZzzNoSuchName"};
+    const std::regex quoted(R"re("([A-Z][A-Za-z0-9]+)")re");
+    for (auto it = std::sregex_iterator(text.begin(), text.end(), quoted); it != std::sregex_iterator(); ++it)
+        words.insert((*it)[1]);
+    ASSERT_GT(words.size(), 30U);
+
+    std::vector<std::string> sections;
+    for (const std::string& item : listed_in_refusal(probe("ZzzNoSuchName", "Device")))
+        sections.push_back(item.substr(1, item.size() - 2));  // "[Sensor]" -> "Sensor"
+    EXPECT_EQ(sections, (std::vector<std::string>{"Sensor", "Compass", "Location", "Accelerometer", "Gyroscope",
+                                                  "Service", "Nmea", "Compat"}));
+    for (const std::string& word : words) {
+        const bool listed = std::find(sections.begin(), sections.end(), word) != sections.end();
+        EXPECT_EQ(probe(word, "ZzzNoSuchName").find("unknown section") == std::string::npos, listed) << "[" << word << "]";
+    }
+    std::size_t keys = 0;
+    for (const std::string& section : sections) {
+        const std::vector<std::string> listed = listed_in_refusal(probe(section, "ZzzNoSuchName"));
+        EXPECT_FALSE(listed.empty()) << "[" << section << "]";
+        keys += listed.size();
+        for (const std::string& word : words) {
+            const bool is_listed = std::find(listed.begin(), listed.end(), word) != listed.end();
+            const std::string said = probe(section, word);
+            EXPECT_EQ(said.find("unknown key") == std::string::npos, is_listed)
+                << "[" << section << "] " << word << "=: " << said;
+        }
+    }
+    EXPECT_GE(keys, 30U);  // 34 today: the test cannot pass having tried nothing
+}
+
 
 TEST(ServiceConfig, LoadConfigMissingFileIsDefaultsOnlyWhenAllowed) {
     EXPECT_EQ(load_config("/nonexistent/magcald.conf", true).sample_rate_hz, 15.0);
