@@ -148,6 +148,24 @@ TEST(FitDecisions, TurnLabelsHalfADegreeApartAreOnePositionThreeDegreesApartAreN
     EXPECT_THAT(fit_error_of([&] { fit_seed(relabelled); }), HasSubstr("face +z has no sample at turn 180"));
 }
 
+// Turn labels are compared the shorter way round: 359.7 is 0.3 degrees from 0 (someone who
+// turned the brick a hair past a full turn), the position at 0, not one 359.7 degrees away.
+TEST(FitDecisions, ATurnLabelJustShortOfAFullTurnIsThePositionAtZero) {
+    EXPECT_NEAR(turn_distance_deg(359.7, 0.0), 0.3, 1e-9);
+    EXPECT_NEAR(turn_distance_deg(10.0, 350.0), 20.0, 1e-9);
+    EXPECT_NEAR(turn_distance_deg(-10.0, 10.0), 20.0, 1e-9);
+    EXPECT_NEAR(turn_distance_deg(90.0, 270.0), 180.0, 1e-9);
+    EXPECT_NEAR(turn_distance_deg(0.0, 181.0), 179.0, 1e-9);
+
+    sim::SensorModel model = gain_mismatched_model();
+    const Samples plain = ideal_positions(model, 4);
+    Samples across_north = plain;
+    for (Sample& s : across_north)
+        if (s.turn_deg && *s.turn_deg == 0.0 && s.face == Face::MinusY) s.turn_deg = 359.7;
+    const Calibration same = fit_seed(across_north);
+    EXPECT_LT((same.matrix - fit_seed(plain).matrix).cwiseAbs().maxCoeff(), 1e-12) << "359.7 is the position at 0";
+}
+
 // The floor is on the vertical field |V| = |d_k| / 2, not on the axis vector: with V = 1.5 uT
 // (|d| = 3 uT, far above the noise of noise-free data) the fit refuses, with 2.5 uT it works.
 TEST(FitDecisions, TheVerticalFieldFloorIsOnHalfTheAxisVector) {
