@@ -120,6 +120,10 @@ endif()
 if(MAGCALD_BUILD_TESTS OR MAGCALD_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+# The benchmarks and studies are programs a person runs, not tests, and not part of "all": a
+# build for the tests or for an install (on a Raspberry Pi, say) does not wait for them.
+# `cmake --build build --target magcald_benchmarks` builds them all (CI does, with -Werror);
+# bench/*.sh build the ones they run.
 if(MAGCALD_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
-  add_subdirectory(bench)
+  add_subdirectory(bench EXCLUDE_FROM_ALL)
 endif()

@@ -75,3 +75,9 @@ if(benchmark_FOUND)
   add_executable(magcald_nmea_benchmark nmea_benchmark.cpp)
   target_link_libraries(magcald_nmea_benchmark PRIVATE magcald_service benchmark::benchmark)
 endif()
+
+# Every program above, for `cmake --build build --target magcald_benchmarks` (this folder is
+# left out of "all": the top CMakeLists.txt says why).
+get_property(magcald_bench_targets DIRECTORY PROPERTY BUILDSYSTEM_TARGETS)
+add_custom_target(magcald_benchmarks)
+add_dependencies(magcald_benchmarks ${magcald_bench_targets})

@@ -11,7 +11,7 @@ seconds=${1:-60}
 build=${2:-${MAGCALD_BUILD_DIR:-$top/build}}
 client=$build/bench/magcald_soak_client
 for program in "$build/magcald" "$client"; do
-    [ -x "$program" ] || { echo "soak: $program is missing (build the bench targets)" >&2; exit 2; }
+    [ -x "$program" ] || { echo "soak: $program is missing (build the bench targets: cmake --build build --target magcald_benchmarks)" >&2; exit 2; }
 done
 
 . "$top/tools/lib/private-bus.sh"
