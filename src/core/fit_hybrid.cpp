@@ -190,15 +190,8 @@ std::vector<PositionPair> position_pairs(const Samples& samples, const Rows& row
     return pairs;
 }
 
-// The midpoint's uncertainty across the axis: noise sigma^2 (1/n1 + 1/n2) / 4 (taken as
-// 4 sigma^2 / n for n readings in both), and H t / 2 for a turn t off 180 degrees.
 void weigh_pairs(std::vector<PositionPair>& pairs, double sigma, double horizontal) {
-    const double turn_rad = kAssumedTurnImprecisionDeg * std::numbers::pi / 180.0;
-    for (PositionPair& pair : pairs) {
-        const double noise_sq = sigma * sigma / pair.readings;
-        const double turn = horizontal * turn_rad / 2.0;
-        pair.weight = sigma / std::sqrt(noise_sq + turn * turn);
-    }
+    for (PositionPair& pair : pairs) pair.weight = hybrid_detail::pair_weight(sigma, pair.readings, horizontal);
 }
 
 // Residuals, each with the noise of one reading along one direction (c = M (r - o)):
@@ -346,6 +339,15 @@ void check_rows(const Rows& rows) {
 }
 
 }  // namespace
+
+// The midpoint's uncertainty across the axis: noise sigma^2 (1/n1 + 1/n2) / 4 (taken as
+// sigma^2 / n for n readings in both), and H t / 2 for a turn t off 180 degrees.
+double hybrid_detail::pair_weight(double sigma_ut, int readings, double horizontal_ut) {
+    const double turn_rad = kAssumedTurnImprecisionDeg * std::numbers::pi / 180.0;
+    const double noise_sq = sigma_ut * sigma_ut / readings;
+    const double turn = horizontal_ut * turn_rad / 2.0;
+    return sigma_ut / std::sqrt(noise_sq + turn * turn);
+}
 
 Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
     check_fit_samples(samples, options.gain_lsb_per_gauss);

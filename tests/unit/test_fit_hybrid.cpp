@@ -45,6 +45,20 @@ Eigen::Vector3d reported_mount(const Calibration& cal) {
 
 }  // namespace
 
+// A position pair's midpoint weighs as a reading would: one reading's noise over the midpoint's
+// uncertainty across the axis (the figures worked by hand).
+TEST(FitHybridPairWeight, IsTheReadingsNoiseOverTheMidpointsUncertainty) {
+    using hybrid_detail::pair_weight;
+    // No horizontal field, so no turn error: the mean of n readings, a weight of sqrt(n)
+    // whatever the noise.
+    EXPECT_NEAR(pair_weight(0.2, 16, 0.0), 4.0, 1e-12);
+    EXPECT_NEAR(pair_weight(3.0, 16, 0.0), 4.0, 1e-12);
+    // sigma 0.2 uT over 20 readings, H = 20 uT and a 2 degree miss: 0.2 / sqrt(0.002 + 0.3491^2).
+    EXPECT_NEAR(pair_weight(0.2, 20, 20.0), 0.568312628, 1e-8);
+    // The turn's share dominates in a strong horizontal field: the weight falls as 1/H.
+    EXPECT_NEAR(pair_weight(0.2, 20, 40.0) / pair_weight(0.2, 20, 20.0), 0.5, 0.01);
+}
+
 TEST(FitHybrid, NoiseFreeRowsGiveTheFullCalibrationExactly) {
     const sim::SensorModel model = random_sensor_model(1, 65.0);
     sim::SensorModel recorder = model;

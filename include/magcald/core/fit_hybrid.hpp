@@ -35,4 +35,14 @@ inline constexpr double kAssumedTurnImprecisionDeg = 2.0;
 // vertical_field_ut (mean V_f) and mount_rotation_deg.
 Calibration fit_hybrid(const Samples& samples, const FitOptions& options = {});
 
+namespace hybrid_detail {
+
+// The weight of a position pair's midpoint rows: one reading's noise sigma over the midpoint's
+// uncertainty across the axis, sqrt(sigma^2 / n + (H t / 2)^2), for n readings in both
+// positions, the horizontal field H and a turn that misses 180 degrees by
+// t = kAssumedTurnImprecisionDeg. So its residuals weigh like a reading's.
+double pair_weight(double sigma_ut, int readings, double horizontal_ut);
+
+}  // namespace hybrid_detail
+
 }  // namespace magcald
