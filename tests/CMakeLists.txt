@@ -35,7 +35,23 @@ file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS unit/*.cpp)
 add_executable(magcald_unit_tests ${UNIT_TEST_SOURCES})
 target_include_directories(magcald_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(magcald_unit_tests PRIVATE magcald_cli magcald_i2c_linux magcald_test_paths GTest::gmock_main)
-gtest_discover_tests(magcald_unit_tests DISCOVERY_TIMEOUT 60)
+if(MAGCALD_SANITIZE)
+  # Under ASan a process takes some 170 ms to start (its shadow memory: 80 MB) where the whole
+  # unit suite runs in 24 s: one process a case, as in the normal pass, spent 150 s of the
+  # sanitizer pass's CPU starting 880 processes. So this pass runs them in shards, with
+  # gtest's own sharding (GTEST_TOTAL_SHARDS / GTEST_SHARD_INDEX: each case runs in exactly
+  # one shard), and a failing shard's output names the case.
+  set(MAGCALD_UNIT_SHARDS 24)
+  math(EXPR last_shard "${MAGCALD_UNIT_SHARDS} - 1")
+  foreach(shard RANGE ${last_shard})
+    set(name magcald_unit_tests.shard_${shard}_of_${MAGCALD_UNIT_SHARDS})
+    add_test(NAME ${name} COMMAND magcald_unit_tests)
+    set_tests_properties(${name} PROPERTIES TIMEOUT 300
+      ENVIRONMENT "GTEST_TOTAL_SHARDS=${MAGCALD_UNIT_SHARDS};GTEST_SHARD_INDEX=${shard}")
+  endforeach()
+else()
+  gtest_discover_tests(magcald_unit_tests DISCOVERY_TIMEOUT 60)
+endif()
 magcald_test_build_settings(magcald_unit_tests)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)

@@ -1096,7 +1096,9 @@ TEST_F(CliTest, CalibrateYesNeedsTheSimulatedBrick) {
 
 TEST_F(CliTest, CalibrateYesOnTheSimulatorRunsTheWholeProcedureUnattended) {
     write("cal.conf", "# old\n");
-    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "seed", "--samples", "30",
+    // At the simulated chip's real rate (no MAGCALD_SIM_SPEED): the one calibrate case of this
+    // file whose pacing is the chip's own; 20 readings a position keep it some 10 s.
+    const auto result = run_magcald({"calibrate", "--yes", "--device", "sim", "--method", "seed", "--samples", "20",
                                      "--output", path("cal.conf"), "--bus", "unix:path=" + path("no-bus")},
                                     {"MAGCALD_SIM_SEED=9"}, std::chrono::seconds(90));
     ASSERT_EQ(result.exit_code, 0) << result.out << result.err;

@@ -430,22 +430,28 @@ TEST_F(CalibrateTextPty, AsAUserWithoutPermissionTheAdviceIsToRunAsRootOrSudoCp)
 }
 
 // Item 7: the help pages ran past 100 columns and the terminal broke their words ("default hyb"
-// / "rid"). Every page is wrapped to the terminal at spaces: no line wider, no word cut.
-TEST(CalibrateTextHelp, EveryHelpPageFitsTheTerminalAndKeepsItsWordsWhole) {
+// / "rid"). Every page is wrapped to the terminal at spaces: no line wider, no word cut (the
+// same words as unwrapped).
+void expect_every_help_page_fits(unsigned short columns) {
     std::vector<std::vector<std::string>> pages{{"--help"}};
     for (const std::string& command : subcommands()) pages.push_back({command, "--help"});
     ASSERT_GE(pages.size(), 8u);
     for (const auto& page : pages) {
         const std::vector<std::string> words = words_of_lines(run_magcald(page).out);
         ASSERT_GT(words.size(), 10u) << page[0];
-        for (const unsigned short columns : {60, 100}) {
-            SCOPED_TRACE(fmt::format("magcald {} at {} columns", fmt::join(page, " "), columns));
-            const std::string shown = shown_on_a_terminal(page, columns);
-            for (const std::string& line : lines_of(shown))
-                EXPECT_LE(text_columns(line), columns) << "wider than the terminal: '" << line << "'";
-            EXPECT_EQ(words_of_lines(shown), words) << shown;
-        }
+        SCOPED_TRACE(fmt::format("magcald {} at {} columns", fmt::join(page, " "), columns));
+        const std::string shown = shown_on_a_terminal(page, columns);
+        for (const std::string& line : lines_of(shown))
+            EXPECT_LE(text_columns(line), columns) << "wider than the terminal: '" << line << "'";
+        EXPECT_EQ(words_of_lines(shown), words) << shown;
     }
+}
+
+// Two cases, one a width: each runs the binary on every page twice (plain and on a pty).
+TEST(CalibrateTextHelp, EveryHelpPageFitsAHundredColumnsAndKeepsItsWordsWhole) { expect_every_help_page_fits(100); }
+
+TEST(CalibrateTextHelp, EveryHelpPageFitsTheTerminalAndKeepsItsWordsWhole) {
+    expect_every_help_page_fits(60);
     // The descriptions keep to their column: "--samples N" and its words beside it, wrapped under them.
     const std::vector<std::string> lines = lines_of(shown_on_a_terminal({"calibrate", "--help"}, 60));
     const auto samples = std::find_if(lines.begin(), lines.end(), [](const std::string& l) { return l.starts_with("  --samples N "); });
