@@ -55,15 +55,17 @@ std::string in_words(const std::vector<std::string>& items) {
 }
 
 std::string unknown_key_in(std::string_view section) {
-    const auto it = std::find_if(kSections.begin(), kSections.end(),
-                                 [&](const SectionKeys& s) { return s.section == section; });
     std::vector<std::string> keys;
-    for (const std::string_view key : split_whitespace(it->keys)) keys.emplace_back(key);
+    for (const SectionKeys& s : kSections) {
+        if (s.section != section) continue;
+        for (const std::string_view key : split_whitespace(s.keys)) keys.emplace_back(key);
+    }
     return fmt::format("unknown key in [{}] (expected {})", section, in_words(keys));
 }
 
 std::string unknown_section() {
     std::vector<std::string> sections;
+    sections.reserve(kSections.size());
     for (const SectionKeys& s : kSections) sections.push_back(fmt::format("[{}]", s.section));
     return fmt::format("unknown section (expected {})", in_words(sections));
 }
