@@ -6,6 +6,7 @@
 
 namespace magcald::test_paths {
 
+const char* source_dir();        // the top of the source tree (conf/, systemd/, src/)
 const char* data_dir();          // tests/data
 const char* magcald_binary();    // the built magcald
 const char* dbus_test_config();  // tests/integration/dbus-test.conf

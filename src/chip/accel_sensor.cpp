@@ -1,7 +1,6 @@
 #include "magcald/chip/accel_sensor.hpp"
 
 #include "magcald/chip/probe_read.hpp"
-#include "magcald/core/error.hpp"
 
 #include <fmt/format.h>
 

@@ -105,7 +105,7 @@ TEST(LocationConfig, BadValuesNameTheFileLineAndKey) {
 }
 
 TEST(LocationConfig, TheSampleConfigParsesWithAndWithoutItsLocation) {
-    const std::string path = std::string(magcald::test_paths::data_dir()) + "/../../conf/magcald.conf";
+    const std::string path = std::string(magcald::test_paths::source_dir()) + "/conf/magcald.conf";
     const std::string text = io::read_file(path);
     const DaemonConfig plain = parse_config(text, path);
     EXPECT_FALSE(plain.location);

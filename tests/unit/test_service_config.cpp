@@ -1,5 +1,6 @@
 // The daemon's config parser.
 #include "magcald/core/error.hpp"
+#include "magcald/io/files.hpp"
 #include "magcald/service/config.hpp"
 #include "test_errors_support.hpp"
 #include "test_paths.hpp"
@@ -202,9 +203,7 @@ std::string probe(const std::string& section, const std::string& key) {
 }
 
 TEST(ServiceConfigKeys, TheRefusalsListExactlyTheSectionsAndKeysTheParserTakes) {
-    std::ifstream source(std::string(magcald::test_paths::data_dir()) + "/../../src/service/config.cpp");
-    ASSERT_TRUE(source) << "src/service/config.cpp";
-    const std::string text((std::istreambuf_iterator<char>(source)), std::istreambuf_iterator<char>());
+    const std::string text = io::read_file(std::string(magcald::test_paths::source_dir()) + "/src/service/config.cpp");
     std::set<std::string> words{"ZzzNoSuchName"};
     const std::regex quoted(R"re("([A-Z][A-Za-z0-9]+)")re");
     for (auto it = std::sregex_iterator(text.begin(), text.end(), quoted); it != std::sregex_iterator(); ++it)
@@ -251,7 +250,7 @@ namespace {
 // install prefix; calibrate and the daemon default to the same file there (a /usr/local build
 // once defaulted to /usr/local/var/lib/..., which the daemon could not write).
 TEST(ServiceConfigPaths, TheDefaultCalibrationIsInTheUnitsStateDirectory) {
-    std::ifstream unit(std::string(magcald::test_paths::data_dir()) + "/../../systemd/magcald.service");
+    std::ifstream unit(std::string(magcald::test_paths::source_dir()) + "/systemd/magcald.service");
     ASSERT_TRUE(unit) << "systemd/magcald.service";
     std::string line;
     std::string state_directory;
