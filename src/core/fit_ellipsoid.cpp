@@ -15,10 +15,7 @@
 namespace magcald {
 namespace {
 
-struct Quadric {
-    Eigen::Vector3d centre;
-    Eigen::Matrix3d shape;  // (x - centre)^T shape (x - centre) = 1
-};
+using ellipsoid_detail::Quadric;
 
 Eigen::Matrix3d symmetric_power(const Eigen::Matrix3d& s, double power) {
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(s);
@@ -63,7 +60,7 @@ Quadric algebraic_sphere(const Normalised& n) {
 // The general quadric v(q).p = 0 with v = (x^2, y^2, z^2, 2xy, 2xz, 2yz, 2x, 2y, 2z, 1) and
 // |p| = 1, p the smallest eigenvector of sum v v^T; centre -Q^-1 g, shape Q / (c^T Q c - d).
 // Falls back to a sphere when the quadric is not an ellipsoid (too little of it seen).
-Quadric algebraic_start(const Normalised& n) {
+Quadric algebraic_start_normalised(const Normalised& n) {
     Eigen::Matrix<double, 10, 10> scatter = Eigen::Matrix<double, 10, 10>::Zero();
     for (const auto& q : n.points) {
         Eigen::Matrix<double, 10, 1> v;
@@ -205,6 +202,12 @@ double target_field(const EllipsoidShape& s, const std::vector<Eigen::Vector3d>&
 
 }  // namespace
 
+ellipsoid_detail::Quadric ellipsoid_detail::algebraic_start(const std::vector<Eigen::Vector3d>& points) {
+    const Normalised n = normalise(points);
+    const Quadric start = algebraic_start_normalised(n);
+    return {n.mean + n.scale * start.centre, start.shape / (n.scale * n.scale)};  // back to the readings' units
+}
+
 EllipsoidShape estimate_ellipsoid_shape(const std::vector<Eigen::Vector3d>& points, double noise_floor_ut,
                                         const FitOptions& options) {
     if (static_cast<int>(points.size()) < kMinEllipsoidReadings)
@@ -212,16 +215,14 @@ EllipsoidShape estimate_ellipsoid_shape(const std::vector<Eigen::Vector3d>& poin
                                    "better several hundred over all directions)",
                                    points.size(), kMinEllipsoidReadings));
     check_not_planar(points);
-    const Normalised n = normalise(points);
-    const Quadric start = algebraic_start(n);
-    // Back to uT; det M = 1 keeps |M d| near the readings' own radius R.
-    const Eigen::Matrix3d shape = start.shape / (n.scale * n.scale);
-    const double radius = std::pow(shape.determinant(), -1.0 / 6.0);
-    const Eigen::Matrix3d m0 = symmetric_power(shape, 0.5) * radius;
+    const Quadric start = ellipsoid_detail::algebraic_start(points);
+    // det M = 1 keeps |M d| near the readings' own radius R.
+    const double radius = std::pow(start.shape.determinant(), -1.0 / 6.0);
+    const Eigen::Matrix3d m0 = symmetric_power(start.shape, 0.5) * radius;
     const LeastSquaresProblem problem = field_strength_problem(points, radius);
     RobustFitOptions robust;
     robust.sigma_floor = std::max(noise_floor_ut, 1e-9 * radius);
-    const RobustFitResult fit = robust_fit(problem, parameters_from(n.mean + n.scale * start.centre, m0), robust);
+    const RobustFitResult fit = robust_fit(problem, parameters_from(start.centre, m0), robust);
 
     EllipsoidShape s;
     s.offset_ut = fit.parameters.head<3>();

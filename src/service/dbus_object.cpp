@@ -145,17 +145,6 @@ std::uint64_t DbusObject::now_usec() const {
     return now;
 }
 
-// A signal that must wait may wait for the next sample tick too: sd-event wakes at the earliest
-// of its timers' latest times, so with up to one sample period of slack the signal's wake-up
-// is the tick's and costs none of its own (measured: bench/floor.sh, syscalls per sample). No
-// more than half the signal interval, so a slow sample rate does not hold signals back.
-std::uint64_t DbusObject::signal_timer_accuracy_usec() const {
-    constexpr std::uint64_t kMinimumUsec = 1000;
-    const double rate = state_.sample_rate_hz;
-    const std::uint64_t period = rate > 0.0 ? static_cast<std::uint64_t>(1e6 / rate) : kMinimumUsec;
-    return std::clamp(period, kMinimumUsec, std::max(limiter_.interval_usec() / 2, kMinimumUsec));
-}
-
 void DbusObject::publish(const PublishedState& state) {
     state_ = state;
     if (signal_timer_) return;  // a signal is already scheduled; it will carry these values
@@ -169,8 +158,9 @@ void DbusObject::publish(const PublishedState& state) {
     changed_properties(announced_, state_, changed_);
     if (changed_.empty()) return;
     sd_event_source* source = nullptr;
-    const int r =
-        sd_event_add_time(event_, &source, CLOCK_MONOTONIC, due, signal_timer_accuracy_usec(), on_signal_timer, this);
+    // Late by up to a sample period: the wake-up is the next sample tick's (timer_slack_usec).
+    const int r = sd_event_add_time(event_, &source, CLOCK_MONOTONIC, due, limiter_.timer_slack_usec(state_.sample_rate_hz),
+                                    on_signal_timer, this);
     if (r < 0) {
         log(LogLevel::Warning, "cannot schedule PropertiesChanged: {}", std::strerror(-r));
         return;

@@ -305,13 +305,10 @@ void SensorProxy::schedule() {
         return;
     }
     // Late by up to a sample period (or half the interval): the wake-up is then the sample
-    // tick's (as dbus_object.cpp's signals).
-    constexpr std::uint64_t kMinimumUsec = 1000;
-    const std::uint64_t period =
-        sample_rate_hz_ > 0.0 ? static_cast<std::uint64_t>(1e6 / sample_rate_hz_) : kMinimumUsec;
-    const std::uint64_t accuracy = std::clamp(period, kMinimumUsec, std::max(limiter_.interval_usec() / 2, kMinimumUsec));
+    // tick's, as for the main object's signals.
     sd_event_source* source = nullptr;
-    const int r = sd_event_add_time(event_, &source, CLOCK_MONOTONIC, due, accuracy, on_signal_timer, this);
+    const int r = sd_event_add_time(event_, &source, CLOCK_MONOTONIC, due, limiter_.timer_slack_usec(sample_rate_hz_),
+                                    on_signal_timer, this);
     if (r < 0) {
         log(LogLevel::Warning, "cannot schedule the compass's PropertiesChanged: {}", std::strerror(-r));
         return;

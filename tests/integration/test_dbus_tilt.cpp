@@ -149,6 +149,24 @@ TEST(DbusTilt, AGy87UsedAsAPlainCompassStillOpensTheBypassForItsMagnetometer) {
     EXPECT_EQ(f.client().get_string("AccelerometerChip"), "");
 }
 
+// The bypass is opened again before every search for the magnetometer (a chip that failed
+// is searched for afresh); the log tells a change in it, not every opening.
+TEST(DbusTilt, TheBypassOpenedAgainAfterABusErrorIsNotSaidAgain) {
+    DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n[Accelerometer]\nChip=none\n"));
+    const std::string opened = "the I2C bypass of the MPU6050 at 0x68 is on";
+    const auto times_said = [&](const std::string& words) {
+        const std::string log = f.daemon_log();
+        int n = 0;
+        for (std::size_t at = log.find(words); at != std::string::npos; at = log.find(words, at + 1)) ++n;
+        return n;
+    };
+    ASSERT_EQ(times_said(opened), 1) << f.daemon_log();
+    f.control("fault eio 1");  // one failed transfer: the magnetometer is searched for again
+    ASSERT_TRUE(eventually([&] { return times_said("is back after") == 1; }, 10s)) << f.daemon_log();
+    EXPECT_EQ(times_said("cannot open the I2C bypass"), 0) << f.daemon_log();
+    EXPECT_EQ(times_said(opened), 1) << "opened again, unchanged: " << f.daemon_log();
+}
+
 // The accelerometer turned a quarter on the board and not calibrated: [Accelerometer]
 // MountRotation= puts it onto the magnetometer's axes; without it nose-up reads as a roll.
 TEST(DbusTilt, AnUncalibratedAccelerometerTurnedAQuarterNeedsItsMountRotation) {

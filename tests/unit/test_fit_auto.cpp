@@ -82,3 +82,19 @@ TEST(FitDispatch, NewMethodNamesRoundTrip) {
     EXPECT_EQ(method_name(CalibrationMethod::Hybrid), "hybrid");
     EXPECT_EQ(parse_method("auto"), std::nullopt) << "auto is a choice among the methods, not a method";
 }
+
+// Limits at their edge: one face row is already a brick's data, which six-face is offered
+// (and refuses, saying why) rather than left out of the tale without a word.
+TEST(FitAuto, ASingleFaceRowIsOfferedToSixFaceWhichSaysWhyItRefuses) {
+    sim::SensorModel recorder = random_sensor_model(7);
+    const Samples one_row{record_seed(recorder, 1).front()};
+    const auto choices = candidate_methods(joined(record_free(recorder, 10, 7), one_row));
+    ASSERT_EQ(choices.size(), 3u);
+    EXPECT_EQ(choices[1].method, CalibrationMethod::SixFace);
+    try {
+        fit_auto(one_row);
+        ADD_FAILURE() << "expected a FitError";
+    } catch (const FitError& e) {
+        EXPECT_THAT(e.what(), HasSubstr("six-face refused: "));
+    }
+}

@@ -44,6 +44,26 @@ TEST(FitEllipsoid, NoiseFreeReadingsGiveTheTruthExactly) {
     EXPECT_EQ(cal.quality.sample_count, 300);
 }
 
+// The start alone, on points exactly on a known ellipsoid: the refinement forgives a poor
+// start, so the fit's own tests cannot say the start is the quadric through the points.
+TEST(FitEllipsoidStart, TheAlgebraicQuadricOfPointsOnAnEllipsoidIsThatEllipsoid) {
+    const Eigen::Vector3d centre(12.0, -30.0, 45.0);
+    Eigen::Matrix3d m;  // symmetric positive definite, every coupling nonzero
+    m << 1.10, 0.08, -0.05, 0.08, 0.92, 0.11, -0.05, 0.11, 1.03;
+    m /= 48.0;  // readings some 48 uT from the centre
+    std::vector<Eigen::Vector3d> points;
+    const int count = 200;
+    for (int i = 0; i < count; ++i) {  // a Fibonacci sphere of directions
+        const double z = 1.0 - (2.0 * i + 1.0) / count;
+        const double azimuth = i * 2.399963229728653;
+        const Eigen::Vector3d u(std::sqrt(1.0 - z * z) * std::cos(azimuth), std::sqrt(1.0 - z * z) * std::sin(azimuth), z);
+        points.push_back(centre + m.inverse() * u);
+    }
+    const ellipsoid_detail::Quadric start = ellipsoid_detail::algebraic_start(points);
+    EXPECT_LT((start.centre - centre).norm(), 1e-9);
+    EXPECT_LT((start.shape - m * m).norm() / (m * m).norm(), 1e-9) << start.shape;
+}
+
 TEST(FitEllipsoid, RecoversOffsetAndShapeWithinTheNoise) {
     // 600 readings, sigma = 0.185 uT per axis: the offset's per-axis standard error is about
     // sigma sqrt(3 / N) = 0.013 uT; allow 5 of them on the norm (0.065 uT). The axes' relative

@@ -52,5 +52,20 @@ TEST(SignalLimiter, ANewRateAppliesToTheNextSignal) {
     EXPECT_EQ(limiter.earliest_signal(1), 1'000u);
 }
 
+// A waiting signal's timer slack, at both of its limits: a sample period, at most half the
+// interval, never under 1 ms.
+TEST(SignalLimiter, ATimersSlackIsASamplePeriodWithinAMillisecondAndHalfTheInterval) {
+    SignalLimiter limiter(10.0);  // 100 ms: half is 50 ms
+    EXPECT_EQ(limiter.timer_slack_usec(75.0), 13'333u) << "one sample period";
+    EXPECT_EQ(limiter.timer_slack_usec(1000.0), 1'000u) << "exactly the floor";
+    EXPECT_EQ(limiter.timer_slack_usec(4000.0), 1'000u) << "a 250 us period is held at the 1 ms floor";
+    EXPECT_EQ(limiter.timer_slack_usec(0.0), 1'000u) << "no rate known yet";
+    EXPECT_EQ(limiter.timer_slack_usec(20.0), 50'000u) << "exactly half the interval";
+    EXPECT_EQ(limiter.timer_slack_usec(0.75), 50'000u) << "a slow rate does not hold signals back";
+    limiter.set_rate(1000.0);  // 1 ms: half is 0.5 ms, under the floor
+    EXPECT_EQ(limiter.timer_slack_usec(75.0), 1'000u);
+    EXPECT_EQ(limiter.timer_slack_usec(0.0), 1'000u);
+}
+
 }  // namespace
 }  // namespace magcald::service

@@ -64,6 +64,22 @@ void check_ellipsoid_coverage(const EllipsoidShape& shape);
 // The smallest noise the ellipsoid believes (rounding to counts), uT.
 double ellipsoid_noise_floor_ut(const FitOptions& options);
 
+namespace ellipsoid_detail {
+
+// An ellipsoid as a quadric: (r - centre)^T shape (r - centre) = 1.
+struct Quadric {
+    Eigen::Vector3d centre;
+    Eigen::Matrix3d shape;
+};
+
+// The fit's start, in the readings' own units: the general quadric through the points (the
+// smallest eigenvector of its scatter), exact for readings on an ellipsoid; a sphere where the
+// quadric is no ellipsoid (too little of it seen). The refinement then corrects a poor start,
+// so only this states that the start is right.
+Quadric algebraic_start(const std::vector<Eigen::Vector3d>& points);
+
+}  // namespace ellipsoid_detail
+
 // The free-rotation rows (empty face) of `samples` and their readings in uT: what the
 // ellipsoid is fitted to (the `ellipsoid` and `gravity` methods alike).
 struct FreeRows {

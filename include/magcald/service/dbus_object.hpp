@@ -97,7 +97,6 @@ private:
     static int on_caller_gone(sd_bus_track* track, void* userdata);
 
     std::uint64_t now_usec() const;
-    std::uint64_t signal_timer_accuracy_usec() const;
     // The caller's user id as the bus vouches for it (0 and uid set), or an AccessDenied error.
     int caller_uid(sd_bus_message* m, sd_bus_error* error, uid_t& uid) const;
     int check_writer(sd_bus_message* m, sd_bus_error* error) const;

@@ -18,6 +18,12 @@ public:
     // A signal went out at `now_usec`.
     void signalled(std::uint64_t now_usec) { last_usec_ = now_usec; }
     std::uint64_t interval_usec() const { return interval_usec_; }
+    // The slack a waiting signal's timer may take (sd_event_add_time's accuracy): one sample
+    // period, so its wake-up is the next sample tick's and costs none of its own (sd-event
+    // wakes at the earliest of its timers' latest times; measured: bench/floor.sh, syscalls
+    // per sample); at most half the signal interval, so a slow sample rate does not hold
+    // signals back; never under 1 ms. A rate of 0 (not known yet) gives the 1 ms.
+    std::uint64_t timer_slack_usec(double sample_rate_hz) const;
 
 private:
     std::uint64_t interval_usec_ = 100'000;
