@@ -35,8 +35,16 @@ endif()
 if(CMAKE_SIZEOF_VOID_P EQUAL 4)
   add_compile_definitions(_FILE_OFFSET_BITS=64 _TIME_BITS=64)
 endif()
+# Under the sanitizers the product's code (the layers under src/, third_party/fusion, the
+# magcald binary, the LD_PRELOAD emulation: MAGCALD_PRODUCT_COMPILE_OPTIONS below) is
+# instrumented, at the sanitizers' usual level (-O1, line tables for the stack traces,
+# assertions on: Eigen's catch a size mismatch) whatever the build type. The test programs are
+# not: their compile commands are then the normal build's own, so ccache compiles the test code
+# once for both passes of tools/test.sh (docs/development.md, "Build and test time").
+set(MAGCALD_SANITIZER_COMPILE_OPTIONS)
 if(MAGCALD_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  set(MAGCALD_SANITIZER_COMPILE_OPTIONS -fsanitize=address,undefined -fno-omit-frame-pointer
+      -fno-sanitize-recover=all $<$<NOT:$<CONFIG:Debug>>:-O1> -g1 -UNDEBUG)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -73,6 +81,8 @@ if(MAGCALD_HARDENING AND NOT MAGCALD_SANITIZE AND NOT MAGCALD_FUZZ)
   endif()
   set(MAGCALD_HARDENING_LINK_OPTIONS -Wl,-z,relro -Wl,-z,now)
 endif()
+# What the shipped code compiles with beyond the project's flags: hardened, or instrumented.
+set(MAGCALD_PRODUCT_COMPILE_OPTIONS ${MAGCALD_HARDENING_COMPILE_OPTIONS} ${MAGCALD_SANITIZER_COMPILE_OPTIONS})
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
@@ -89,7 +99,7 @@ add_subdirectory(src)
 
 add_executable(magcald src/cli/main.cpp)
 target_link_libraries(magcald PRIVATE magcald_cli)
-target_compile_options(magcald PRIVATE ${MAGCALD_HARDENING_COMPILE_OPTIONS})
+target_compile_options(magcald PRIVATE ${MAGCALD_PRODUCT_COMPILE_OPTIONS})
 target_link_options(magcald PRIVATE ${MAGCALD_HARDENING_LINK_OPTIONS})
 install(TARGETS magcald RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The World Magnetic Model coefficients that `magcald field` reads (NOAA, public domain).

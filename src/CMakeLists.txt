@@ -7,7 +7,7 @@
 #  - symbols: magcald_layer_check_<layer> links all of a layer's objects (whole archive) with
 #    only its declared dependencies, so a call into a layer it may not use fails to link.
 #
-#   core       pure logic              -> Eigen, fmt (compiled in, header-only: nothing linked),
+#   core       pure logic              -> Eigen, fmt (libfmt, as every layer above),
 #                                         x-io Fusion (third_party/fusion, static, C)
 #   sys        POSIX edges: fds, clocks -> core
 #   i2c        the abstract I2C device -> core
@@ -18,9 +18,9 @@
 #   service    the daemon              -> core, sys, chip, io, libsystemd
 #   cli        the front ends          -> everything above, CLI11
 
-# The shipped code is hardened (MAGCALD_HARDENING, the top CMakeLists.txt): every layer
-# below and third_party/fusion's user; the test programs are not.
-add_compile_options(${MAGCALD_HARDENING_COMPILE_OPTIONS})
+# The shipped code is hardened (MAGCALD_HARDENING, the top CMakeLists.txt), or instrumented
+# under MAGCALD_SANITIZE: every layer below; the test programs are neither.
+add_compile_options(${MAGCALD_PRODUCT_COMPILE_OPTIONS})
 
 set(MAGCALD_LAYER_VIEWS ${PROJECT_BINARY_DIR}/layers)
 
@@ -50,7 +50,10 @@ function(magcald_layer layer)
 endfunction()
 
 magcald_layer(core SOURCES core/*.cpp
-  PUBLIC Eigen3::Eigen PRIVATE fmt::fmt-header-only magcald_third_party_fusion VIEW magcald/core)
+  PUBLIC Eigen3::Eigen PRIVATE fmt::fmt magcald_third_party_fusion VIEW magcald/core)
+# libfmt, not fmt's header-only form: compiled in, fmt's formatter (float to text, the
+# replacement-field parser) was compiled again in every unit of the core, a fifth of the
+# biggest unit's compile under the sanitizers (64 s against 50.5 s).
 # Compiled in units of six files: Eigen's solvers (SVD, LDLT, the dense products) are parsed
 # and instantiated once a unit instead of once a file, which was most of the core's compile.
 set_target_properties(magcald_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)

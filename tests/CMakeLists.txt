@@ -10,21 +10,24 @@ include(GoogleTest)
 #    (-O3 as packaged); the test code's own optimisation level tests nothing, and -O3 cost a
 #    third more of its compile.
 #  - Under MAGCALD_SANITIZE the test code itself is not instrumented: the layers it links and
-#    the magcald binary it runs are, and they are what the sanitizers are there to check. The
-#    instrumented gtest macros were more than half of the sanitizer pass's compile.
+#    the magcald binary it runs are (MAGCALD_PRODUCT_COMPILE_OPTIONS), and they are what the
+#    sanitizers are there to check. The instrumented gtest macros were more than half of the
+#    sanitizer pass's compile. The test code's compile commands are the normal build's, so
+#    tools/test.sh's two builds share its objects through ccache; what a test must know of
+#    the build is asked at run time (test_paths::daemon_is_sanitized()).
 function(magcald_test_build_settings target)
   set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
   target_compile_options(${target} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
-  if(MAGCALD_SANITIZE)
-    # MAGCALD_SANITIZED_BUILD: what __SANITIZE_ADDRESS__ said before (a daemon under ASan).
-    target_compile_options(${target} PRIVATE -fno-sanitize=all)
-    target_compile_definitions(${target} PRIVATE MAGCALD_SANITIZED_BUILD=1)
-  endif()
 endfunction()
 
 # The source and build tree's paths the tests need, in one generated file the three test
 # programs link (why not -D flags: test_paths.hpp). The magcald target may be defined after
 # this file is read: file(GENERATE) resolves it when the build system is written.
+if(MAGCALD_SANITIZE)
+  set(MAGCALD_SANITIZE_CXX true)
+else()
+  set(MAGCALD_SANITIZE_CXX false)
+endif()
 configure_file(test_paths.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp.genex @ONLY)
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp INPUT ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp.genex)
 add_library(magcald_test_paths STATIC ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp)

@@ -13,5 +13,6 @@ const char* dbus_test_config();  // tests/integration/dbus-test.conf
 const char* interface_xml();     // the build's generated org.magcald.Magnetometer1.xml
 const char* examples_dir();      // examples/
 const char* i2c_sim_preload();   // the LD_PRELOAD i2c-dev emulation; "" when the build has none
+bool daemon_is_sanitized();       // the build's magcald and layers run under ASan and UBSan
 
 }  // namespace magcald::test_paths

@@ -2,7 +2,7 @@
 # The layering as the linker sees it: each magcald_layer_check_<layer> program (built from the
 # layer's whole archive and its declared dependencies only, see src/CMakeLists.txt) may need
 # no shared library beyond the ones its arrows allow. The pure core links nothing but the C
-# and C++ runtimes: not libsystemd, libi2c or fmt.
+# and C++ runtimes and libfmt (text formatting, no I/O): not libsystemd or libi2c.
 # And the layering as the compiler sees it: with only the core's include view, a core header
 # compiles and a service header is not found.
 # Usage: tools/check-layers.sh BUILD_DIR [CXX]
@@ -26,9 +26,9 @@ check() {  # layer allowed-extra-libraries...
     done
     echo "check-layers: $layer needs: $(echo $needed | tr '\n' ' ')"
 }
-check core
-check sys
-check sim
+check core libfmt
+check sys libfmt
+check sim libfmt
 check chip libfmt
 check i2c_linux libfmt libi2c
 check io libfmt libi2c

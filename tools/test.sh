@@ -45,7 +45,8 @@ SECONDS=0
 # need and which cost a third of the compile): the warnings a user's Release build would meet
 # are ours first, and tools/package.sh can package this very build (CI does).
 echo "== normal build (Release, as packaged)"
-build "$top/build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG" -DCMAKE_INSTALL_PREFIX=/usr
+normal_build_args=(-DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O3 -DNDEBUG" -DCMAKE_INSTALL_PREFIX=/usr)
+build "$top/build" "${normal_build_args[@]}"
 
 if [ -x "$top/tools/check-unit-security.sh" ]; then
     echo "== systemd unit hardening"
@@ -69,8 +70,10 @@ run_tests "$top/build" >"$log" 2>&1 &
 tests_pid=$!
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer build"
 build_status=0
-build "$top/build-sanitize" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMAGCALD_SANITIZE=ON -DMAGCALD_BUILD_BENCH=OFF \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" || build_status=$?  # the sanitizers' usual level; g1 keeps stack traces
+# Configured as the normal build is: the instrumented code takes its own level (-O1 -g1,
+# assertions on; the top CMakeLists.txt), and the test code's compile commands stay the normal
+# build's, so ccache hands back the objects the normal build just made.
+build "$top/build-sanitize" -DMAGCALD_SANITIZE=ON -DMAGCALD_BUILD_BENCH=OFF "${normal_build_args[@]}" || build_status=$?
 tests_status=0
 wait "$tests_pid" || tests_status=$?
 echo "== normal pass's tests (their output)"

@@ -2,6 +2,7 @@
 // real binary over a real private bus: none of it may stop the compass or make it hold more.
 #include "dbus_harness.hpp"
 #include "raw_dbus_client.hpp"
+#include "test_paths.hpp"
 
 #include "magcald/io/calibration_store.hpp"
 #include "magcald/service/dbus_object.hpp"
@@ -324,13 +325,13 @@ long flood_of_read_raw(const std::string& address, long admitted) {
 }
 
 void expect_rss_bounded(long before_kb, long after_kb) {
-#ifndef MAGCALD_SANITIZED_BUILD  // the daemon under test runs under AddressSanitizer
-    EXPECT_LT(after_kb - before_kb, 4 * 1024) << "kB; before " << before_kb << ", after " << after_kb;
-#else
+    if (!magcald::test_paths::daemon_is_sanitized()) {
+        EXPECT_LT(after_kb - before_kb, 4 * 1024) << "kB; before " << before_kb << ", after " << after_kb;
+        return;
+    }
     // Under AddressSanitizer freed memory waits in its quarantine (256 MB) instead of being
     // reused, so RSS measures the sanitizer, not the daemon: the bound is the normal pass's.
     std::printf("AddressSanitizer build: RSS %ld -> %ld kB not judged (quarantine)\n", before_kb, after_kb);
-#endif
 }
 
 // 12,800 waiting ReadRaw(1000) calls took the daemon from 7 MB to 100 MB and stalled sampling.

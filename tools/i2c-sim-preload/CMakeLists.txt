@@ -3,10 +3,11 @@
 #
 # It links the io layer (the demo simulator and its control file) and, through it, the
 # simulator; the layers are position-independent static libraries built with the project's
-# flags, so under MAGCALD_SANITIZE=ON it is instrumented like everything else. The layers'
+# flags, so under MAGCALD_SANITIZE=ON it is instrumented like the shipped code. The layers'
 # symbols are not exported (--exclude-libs): only the interposed C functions are, so the C++
 # inside never interposes on the same code linked into the program it is loaded into.
 add_library(magcald_i2c_sim_preload SHARED i2c_sim_preload.cpp)
+target_compile_options(magcald_i2c_sim_preload PRIVATE ${MAGCALD_SANITIZER_COMPILE_OPTIONS})
 target_link_libraries(magcald_i2c_sim_preload PRIVATE magcald_io ${CMAKE_DL_LIBS} -Wl,--exclude-libs,ALL)
 
 if(MAGCALD_BUILD_TESTS)
