@@ -80,18 +80,24 @@ Quadric algebraic_start_normalised(const Normalised& n) {
     return {centre, shape};
 }
 
-// Parameters: offset (3), then the symmetric matrix m00 m11 m22 m01 m02 m12.
-Eigen::Matrix3d symmetric_from(const Eigen::VectorXd& p) {
+}  // namespace
+
+Eigen::Matrix3d ellipsoid_detail::symmetric_from(const Eigen::VectorXd& p) {
     Eigen::Matrix3d m;
     m << p[3], p[6], p[7], p[6], p[4], p[8], p[7], p[8], p[5];
     return m;
 }
 
-Eigen::VectorXd parameters_from(const Eigen::Vector3d& offset, const Eigen::Matrix3d& m) {
+Eigen::VectorXd ellipsoid_detail::parameters_from(const Eigen::Vector3d& offset, const Eigen::Matrix3d& m) {
     Eigen::VectorXd p(9);
     p << offset, m(0, 0), m(1, 1), m(2, 2), m(0, 1), m(0, 2), m(1, 2);
     return p;
 }
+
+namespace {
+
+using ellipsoid_detail::parameters_from;
+using ellipsoid_detail::symmetric_from;
 
 // e_i = |M d_i| - R with d_i = r_i - o; with u = M d / |M d|: de/do = -M u (M symmetric),
 // de/dm_jj = u_j d_j, de/dm_jk = u_j d_k + u_k d_j.

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -203,9 +204,9 @@ AccelFit fit_accel_poses(std::span<const Eigen::Vector3d> mean_raw_g) {
     for (const auto& v : a) mean_g += v.norm() / n;
     for (std::size_t k = 0; k < layout.entries().size(); ++k)
         if (layout.entries()[k].first == layout.entries()[k].second) start[3 + static_cast<Eigen::Index>(k)] = 1.0 / mean_g;
-    RobustFitOptions plain;  // a bad pose is named below, not quietly dropped
-    plain.huber_sigmas = 1e9;
-    plain.reject_sigmas = 1e9;
+    RobustFitOptions plain;  // a bad pose is named below, not quietly dropped: no Huber weight, no rejection
+    plain.huber_sigmas = std::numeric_limits<double>::infinity();
+    plain.reject_sigmas = std::numeric_limits<double>::infinity();
     plain.max_rounds = 1;
     plain.sigma_floor = kAssumedPoseNoiseG;
     const RobustFitResult fit = robust_fit(magnitude_problem(a, layout), start, plain);

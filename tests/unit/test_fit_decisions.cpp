@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -212,6 +213,14 @@ TEST(FitDecisions, AnAxisVectorMustStandAHundredTimesAboveItsNoise) {
     EXPECT_THAT(refusal, HasSubstr("the vertical field is too weak"));
     EXPECT_THAT(refusal, HasSubstr("times its noise of"));
     EXPECT_THAT(refusal, HasSubstr("(need 100 times"));
+    // The figures it quotes agree: the ratio is the length over the noise (not 0 for a noise
+    // under 1 uT).
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(refusal, m, std::regex(R"(is ([0-9.]+) uT long .* uT\), ([0-9.]+) times its noise of ([0-9.]+) uT)")))
+        << refusal;
+    const double length = std::stod(m[1]), ratio = std::stod(m[2]), noise = std::stod(m[3]);
+    EXPECT_LT(noise, 1.0);
+    EXPECT_NEAR(ratio, length / noise, 0.02 * ratio) << refusal;
     EXPECT_NO_THROW(fit_seed(with_noise(0.025)));
 }
 

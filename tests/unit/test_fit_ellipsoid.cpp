@@ -1,6 +1,7 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_ellipsoid.hpp"
+#include "magcald/core/fit_quality.hpp"
 #include "magcald/core/sphere_coverage.hpp"
 #include "test_errors_support.hpp"
 #include "test_free_rotation_support.hpp"
@@ -8,6 +9,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 using namespace magcald;
@@ -64,6 +66,20 @@ TEST(FitEllipsoidStart, TheAlgebraicQuadricOfPointsOnAnEllipsoidIsThatEllipsoid)
     EXPECT_LT((start.shape - m * m).norm() / (m * m).norm(), 1e-9) << start.shape;
 }
 
+// The start's parameters are its matrix: a wrong packing only slowed the refinement down.
+TEST(FitEllipsoidStart, TheParametersHoldTheOffsetAndEverySymmetricEntryOnce) {
+    Eigen::Matrix3d m;
+    m << 1.1, 0.2, 0.3, 0.2, 0.9, 0.4, 0.3, 0.4, 1.2;
+    const Eigen::Vector3d offset(-7.0, 3.5, 12.0);
+    const Eigen::VectorXd p = ellipsoid_detail::parameters_from(offset, m);
+    ASSERT_EQ(p.size(), 9);
+    EXPECT_EQ(Eigen::Vector3d(p.head<3>()), offset);
+    EXPECT_EQ(ellipsoid_detail::symmetric_from(p), m);
+    Eigen::VectorXd expected(9);
+    expected << -7.0, 3.5, 12.0, 1.1, 0.9, 1.2, 0.2, 0.3, 0.4;
+    EXPECT_EQ(p, expected);
+}
+
 TEST(FitEllipsoid, RecoversOffsetAndShapeWithinTheNoise) {
     // 600 readings, sigma = 0.185 uT per axis: the offset's per-axis standard error is about
     // sigma sqrt(3 / N) = 0.013 uT; allow 5 of them on the norm (0.065 uT). The axes' relative
@@ -78,7 +94,26 @@ TEST(FitEllipsoid, RecoversOffsetAndShapeWithinTheNoise) {
         EXPECT_NEAR(cal.quality.noise_ut, sigma, 0.15 * sigma);  // the field-strength residual is one axis of noise
         EXPECT_LT(cal.quality.field_spread_percent, 100.0 * 1.5 * sigma / 50.0);
         EXPECT_GT(cal.quality.coverage_percent, 95.0);
+        EXPECT_LE(cal.quality.coverage_percent, 100.0);
     }
+}
+
+// The figure a verdict quotes: the share of the direction sphere the corrected readings show,
+// in percent: all of it for directions everywhere, half for one hemisphere.
+TEST(FitEllipsoid, TheCorrectedCoverageIsTheShareOfTheSphereInPercent) {
+    Samples everywhere, upper_half;
+    const int count = 2000;
+    for (int i = 0; i < count; ++i) {  // a Fibonacci sphere of directions, 400 counts long
+        const double z = 1.0 - (2.0 * i + 1.0) / count;
+        const double azimuth = i * 2.399963229728653;
+        const Eigen::Vector3d raw =
+            400.0 * Eigen::Vector3d(std::sqrt(1.0 - z * z) * std::cos(azimuth), std::sqrt(1.0 - z * z) * std::sin(azimuth), z);
+        everywhere.push_back({raw, std::nullopt, std::nullopt});
+        if (z > 0.0) upper_half.push_back({raw, std::nullopt, std::nullopt});
+    }
+    const Calibration identity;
+    EXPECT_NEAR(corrected_coverage_percent(identity, everywhere), 100.0, 1e-9);
+    EXPECT_NEAR(corrected_coverage_percent(identity, upper_half), 50.0, 5.0);
 }
 
 TEST(FitEllipsoid, ScalesToTheExpectedFieldOrElseTheDataMean) {
@@ -178,6 +213,16 @@ TEST(FitEllipsoidRefusals, RotationAboutOneAxisOnly) {
         samples.push_back({model.sample_counts(), std::nullopt, std::nullopt});
     }
     EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(samples); }), AllOf(HasSubstr("one plane"), HasSubstr("one axis")));
+}
+
+TEST(FitEllipsoidRefusals, AGainThatIsNoPositiveNumberIsNamed) {
+    sim::SensorModel model = random_sensor_model(44);
+    const Samples samples = record_free(model, 300, 44);
+    for (const double gain : {0.0, -1090.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
+        FitOptions options;
+        options.gain_lsb_per_gauss = gain;
+        EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(samples, options); }), HasSubstr("is not a positive number")) << gain;
+    }
 }
 
 TEST(FitEllipsoidRefusals, HalfTheSphereEmpty) {

@@ -12,6 +12,7 @@
 #include "magcald/sim/accel_sensor_model.hpp"
 #include "magcald/sim/sensor_model.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -24,6 +25,8 @@
 #include <vector>
 
 using namespace magcald;
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 namespace {
 // Named apart from the other unit tests' helpers (unity units).
@@ -216,6 +219,21 @@ TEST(AccelPoses, RefusesTooFewPosesPosesOnOneSideAndAPoseThatMoved) {
     means[6] = Eigen::Vector3d(0.0, 0.0, 9.81);  // m/s^2, not g
     EXPECT_NE(refusal([&] { (void)fit_accel_poses(means); }).find("accelerometer pose 7: the mean reading is 9.810 g"),
               std::string::npos);
+}
+
+// Both sides of the 35 degrees: the boundary itself is outside ("within" is strict). The
+// pose at exactly 35 degrees is exact in doubles: its components' squares sum to 1, so the
+// normalisation leaves its x, cos 35 degrees, to the last bit.
+TEST(GravityCoverage, ASideIsSeenOnlyStrictlyWithinThirtyFiveDegreesOfItsAxis) {
+    const auto pose_at = [](double degrees) {
+        return Eigen::Vector3d(std::cos(degrees * kDegToRad), std::sin(degrees * kDegToRad), 0.0);
+    };
+    const double boundary_cos = std::cos(35.0 * kDegToRad);
+    const Eigen::Vector3d boundary(boundary_cos, std::sqrt(1.0 - boundary_cos * boundary_cos), 0.0);
+    ASSERT_EQ(boundary.normalized().x(), boundary_cos);
+    EXPECT_THAT(gravity_coverage(std::vector{pose_at(34.99)}).missing_words(), Not(HasSubstr("+x up")));
+    EXPECT_THAT(gravity_coverage(std::vector{boundary}).missing_words(), HasSubstr("+x up"));
+    EXPECT_THAT(gravity_coverage(std::vector{pose_at(35.01)}).missing_words(), HasSubstr("+x up"));
 }
 
 TEST(GravityCoverage, NamesTheSidesAndCornersStillMissing) {

@@ -1,6 +1,7 @@
 // Tilt compensation against an oracle built from rotation matrices: a body turned by yaw,
 // pitch and roll sees the world's field and gravity through R^T, and its heading is the
 // compass direction of its x axis in the world.
+#include "magcald/core/compass.hpp"
 #include "magcald/core/heading.hpp"
 #include "magcald/core/tilt.hpp"
 #include "magcald/core/units.hpp"
@@ -12,6 +13,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 
 using namespace magcald;
@@ -98,6 +100,37 @@ TEST(TiltHeading, IsTheTrueHeadingOfBodyXAtAnyTiltUpTo75Degrees) {
         EXPECT_LT(*got.heading_deg, 360.0);
         EXPECT_NEAR(got.inclination_deg, inclination, 1e-9);
     }
+}
+
+// The compass step's use of it: every figure of a tilted sample set from the one specific
+// force, and none (NaN, with the reason) where the tilt or the field is missing.
+TEST(ApplyTilt, GivesATiltedSampleItsHeadingTrueHeadingPitchRollAndInclination) {
+    const Eigen::Matrix3d r = tilt_test::body_to_world(-20.0, 30.0, 200.0);
+    const Eigen::Vector3d force = r.transpose() * Eigen::Vector3d::UnitZ();
+    CompassSample tilted;
+    tilted.valid = true;
+    tilted.field_ut = r.transpose() * tilt_test::world_field(50.0, 65.0);
+    EXPECT_EQ(apply_tilt(tilted, force, 7.5), "");
+    EXPECT_TRUE(tilted.tilt_compensated);
+    EXPECT_NEAR(tilt_test::angle_difference(tilted.heading_deg, 200.0), 0.0, 1e-9);
+    EXPECT_NEAR(tilt_test::angle_difference(tilted.true_heading_deg, 207.5), 0.0, 1e-9);
+    EXPECT_NEAR(tilted.pitch_deg, 30.0, 1e-9);
+    EXPECT_NEAR(tilted.roll_deg, -20.0, 1e-9);
+    EXPECT_NEAR(tilted.inclination_deg, 65.0, 1e-9);
+    EXPECT_EQ(tilted.gravity_g, force);
+
+    CompassSample unknown = tilted;
+    EXPECT_EQ(apply_tilt(unknown, std::nullopt, 7.5), "the tilt is not known");
+    EXPECT_FALSE(unknown.tilt_compensated);
+    EXPECT_TRUE(std::isnan(unknown.heading_deg) && std::isnan(unknown.true_heading_deg));
+    EXPECT_TRUE(std::isnan(unknown.pitch_deg) && std::isnan(unknown.roll_deg) && std::isnan(unknown.gravity_g.x()));
+
+    CompassSample saturated = tilted;
+    saturated.valid = false;
+    EXPECT_EQ(apply_tilt(saturated, force, 7.5), "no valid field");
+    EXPECT_FALSE(saturated.tilt_compensated);
+    EXPECT_TRUE(std::isnan(saturated.heading_deg) && std::isnan(saturated.true_heading_deg));
+    EXPECT_NEAR(saturated.pitch_deg, 30.0, 1e-9) << "the tilt is known without the field";
 }
 
 TEST(TiltHeading, EqualsTheLevelFormulaForALevelBody) {

@@ -78,6 +78,11 @@ struct Quadric {
 // so only this states that the start is right.
 Quadric algebraic_start(const std::vector<Eigen::Vector3d>& points);
 
+// The refinement's nine parameters: the offset, then the symmetric matrix's m00 m11 m22 m01
+// m02 m12; each is the other's inverse on a symmetric matrix.
+Eigen::VectorXd parameters_from(const Eigen::Vector3d& offset, const Eigen::Matrix3d& m);
+Eigen::Matrix3d symmetric_from(const Eigen::VectorXd& parameters);
+
 }  // namespace ellipsoid_detail
 
 // The free-rotation rows (empty face) of `samples` and their readings in uT: what the
