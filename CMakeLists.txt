@@ -85,6 +85,12 @@ endif()
 set(MAGCALD_PRODUCT_COMPILE_OPTIONS ${MAGCALD_HARDENING_COMPILE_OPTIONS} ${MAGCALD_SANITIZER_COMPILE_OPTIONS})
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# One heap allocator for Eigen's dynamic matrices in every file: Eigen takes malloc as aligned
+# except under AddressSanitizer, where it aligns by hand (a header before each block). The
+# sanitizer build instruments the product's code and not the tests', so a VectorXd made in
+# the core and freed in a test went to free() 16 bytes off. The hand-aligned form everywhere
+# costs a few bytes a dynamic matrix.
+set_property(TARGET Eigen3::Eigen APPEND PROPERTY INTERFACE_COMPILE_DEFINITIONS EIGEN_MALLOC_ALREADY_ALIGNED=0)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 find_package(fmt REQUIRED)
