@@ -92,6 +92,12 @@ bool exists(const std::string& path) {
     return ::stat(path.c_str(), &info) == 0;
 }
 
+int occurrences(const std::string& text, const std::string& words) {
+    int n = 0;
+    for (std::size_t at = text.find(words); at != std::string::npos; at = text.find(words, at + 1)) ++n;
+    return n;
+}
+
 Process::Process(std::vector<std::string> argv, const std::string& log_path,
                  const std::map<std::string, std::string>& env, int extra_fd_to_3) {
     pid_ = ::fork();

@@ -36,6 +36,8 @@ void write_text(const std::string& path, const std::string& text);
 void append_text(const std::string& path, const std::string& text);
 std::string read_text(const std::string& path);
 bool exists(const std::string& path);
+// How many times `words` occur in `text` (a log: how often a line was said).
+int occurrences(const std::string& text, const std::string& words);
 
 // A child process; SIGTERM then SIGKILL when it goes out of scope.
 class Process {

@@ -477,14 +477,8 @@ TEST(DbusHardening, AFifoAtTheCalibrationPathIsRefusedWithoutBlockingTheDaemon) 
     EXPECT_NE(f.client().set_calibration({1, 0, 0, 0, 1, 0, 0, 0, 1}, {1, 2, 3}, "six-face", &message), "");
     EXPECT_THAT(message, HasSubstr("is a FIFO, not a regular file"));
     EXPECT_LT(std::chrono::steady_clock::now() - before, 4s) << "the refusals come at once";
-    const auto fifo_lines = [&] {
-        const std::string log = f.daemon_log();
-        std::size_t count = 0;
-        for (std::size_t at = log.find("is a FIFO"); at != std::string::npos; at = log.find("is a FIFO", at + 1))
-            ++count;
-        return count;
-    };
-    const std::size_t before_reload = fifo_lines();
+    const auto fifo_lines = [&] { return occurrences(f.daemon_log(), "is a FIFO"); };
+    const int before_reload = fifo_lines();
     f.reload();  // SIGHUP reads the file again
     EXPECT_TRUE(eventually([&] { return fifo_lines() > before_reload; }, 5s)) << f.daemon_log();
     EXPECT_THAT(f.daemon_log(), HasSubstr("calibration not reloaded, keeping the one in use"));

@@ -154,12 +154,7 @@ TEST(DbusTilt, AGy87UsedAsAPlainCompassStillOpensTheBypassForItsMagnetometer) {
 TEST(DbusTilt, TheBypassOpenedAgainAfterABusErrorIsNotSaidAgain) {
     DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n[Accelerometer]\nChip=none\n"));
     const std::string opened = "the I2C bypass of the MPU6050 at 0x68 is on";
-    const auto times_said = [&](const std::string& words) {
-        const std::string log = f.daemon_log();
-        int n = 0;
-        for (std::size_t at = log.find(words); at != std::string::npos; at = log.find(words, at + 1)) ++n;
-        return n;
-    };
+    const auto times_said = [&](const std::string& words) { return occurrences(f.daemon_log(), words); };
     ASSERT_EQ(times_said(opened), 1) << f.daemon_log();
     f.control("fault eio 1");  // one failed transfer: the magnetometer is searched for again
     ASSERT_TRUE(eventually([&] { return times_said("is back after") == 1; }, 10s)) << f.daemon_log();

@@ -13,6 +13,7 @@
 #include <random>
 
 using namespace magcald;
+using magcald::test::fibonacci_sphere;
 using magcald::test::fit_error_of;
 using magcald::test::random_sensor_model;
 using magcald::test::reading_sigma_ut;
@@ -54,13 +55,7 @@ TEST(FitEllipsoidStart, TheAlgebraicQuadricOfPointsOnAnEllipsoidIsThatEllipsoid)
     m << 1.10, 0.08, -0.05, 0.08, 0.92, 0.11, -0.05, 0.11, 1.03;
     m /= 48.0;  // readings some 48 uT from the centre
     std::vector<Eigen::Vector3d> points;
-    const int count = 200;
-    for (int i = 0; i < count; ++i) {  // a Fibonacci sphere of directions
-        const double z = 1.0 - (2.0 * i + 1.0) / count;
-        const double azimuth = i * 2.399963229728653;
-        const Eigen::Vector3d u(std::sqrt(1.0 - z * z) * std::cos(azimuth), std::sqrt(1.0 - z * z) * std::sin(azimuth), z);
-        points.push_back(centre + m.inverse() * u);
-    }
+    for (const Eigen::Vector3d& u : fibonacci_sphere(200)) points.push_back(centre + m.inverse() * u);
     const ellipsoid_detail::Quadric start = ellipsoid_detail::algebraic_start(points);
     EXPECT_LT((start.centre - centre).norm(), 1e-9);
     EXPECT_LT((start.shape - m * m).norm() / (m * m).norm(), 1e-9) << start.shape;
@@ -102,14 +97,10 @@ TEST(FitEllipsoid, RecoversOffsetAndShapeWithinTheNoise) {
 // in percent: all of it for directions everywhere, half for one hemisphere.
 TEST(FitEllipsoid, TheCorrectedCoverageIsTheShareOfTheSphereInPercent) {
     Samples everywhere, upper_half;
-    const int count = 2000;
-    for (int i = 0; i < count; ++i) {  // a Fibonacci sphere of directions, 400 counts long
-        const double z = 1.0 - (2.0 * i + 1.0) / count;
-        const double azimuth = i * 2.399963229728653;
-        const Eigen::Vector3d raw =
-            400.0 * Eigen::Vector3d(std::sqrt(1.0 - z * z) * std::cos(azimuth), std::sqrt(1.0 - z * z) * std::sin(azimuth), z);
+    for (const Eigen::Vector3d& direction : fibonacci_sphere(2000)) {  // readings 400 counts long
+        const Eigen::Vector3d raw = 400.0 * direction;
         everywhere.push_back({raw, std::nullopt, std::nullopt});
-        if (z > 0.0) upper_half.push_back({raw, std::nullopt, std::nullopt});
+        if (direction.z() > 0.0) upper_half.push_back({raw, std::nullopt, std::nullopt});
     }
     const Calibration identity;
     EXPECT_NEAR(corrected_coverage_percent(identity, everywhere), 100.0, 1e-9);

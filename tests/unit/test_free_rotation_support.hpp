@@ -6,10 +6,25 @@
 #include "magcald/sim/sensor_model.hpp"
 
 #include <Eigen/Dense>
+#include <cmath>
 #include <functional>
+#include <numbers>
 #include <random>
+#include <vector>
 
 namespace magcald::test {
+
+// Nearly uniform unit vectors on the sphere (Fibonacci lattice): every cell of equal area gets
+// nearly the same number.
+inline std::vector<Eigen::Vector3d> fibonacci_sphere(int n) {
+    std::vector<Eigen::Vector3d> v;
+    const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+    for (int i = 0; i < n; ++i) {
+        const double z = 1.0 - 2.0 * (i + 0.5) / n, r = std::sqrt(1.0 - z * z);
+        v.emplace_back(r * std::cos(golden * i), r * std::sin(golden * i), z);
+    }
+    return v;
+}
 
 inline Eigen::Quaterniond random_orientation(std::mt19937_64& rng) {
     std::normal_distribution<double> normal(0.0, 1.0);

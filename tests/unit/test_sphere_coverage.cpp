@@ -1,4 +1,5 @@
 #include "magcald/core/sphere_coverage.hpp"
+#include "test_free_rotation_support.hpp"
 
 #include <gtest/gtest.h>
 
@@ -7,24 +8,13 @@
 #include <vector>
 
 using namespace magcald;
+using magcald::test::fibonacci_sphere;
 
 namespace {
 
 std::vector<Eigen::Vector3d> cell_centres(int first, int count) {
     std::vector<Eigen::Vector3d> v;
     for (int c = first; c < first + count; ++c) v.push_back(sphere_cell_centre(c));
-    return v;
-}
-
-// Nearly uniform points on the sphere (Fibonacci lattice): every cell of equal area gets
-// nearly the same number.
-std::vector<Eigen::Vector3d> fibonacci_sphere(int n) {
-    std::vector<Eigen::Vector3d> v;
-    const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
-    for (int i = 0; i < n; ++i) {
-        const double z = 1.0 - 2.0 * (i + 0.5) / n, r = std::sqrt(1.0 - z * z);
-        v.emplace_back(r * std::cos(golden * i), r * std::sin(golden * i), z);
-    }
     return v;
 }
 
