@@ -1,5 +1,6 @@
 #include "magcald/core/accel_calibration.hpp"
 
+#include "magcald/core/dense_solvers.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/samples.hpp"
 #include "magcald/core/units.hpp"
@@ -298,7 +299,7 @@ AccelFit fit_six_position(std::span<const AccelPose> poses) {
         a.row(row) << up[i].transpose(), 1.0;
         b.row(row) = poses[i].mean_raw_g.transpose();
     }
-    const Eigen::MatrixXd x = a.colPivHouseholderQr().solve(b);
+    const Eigen::MatrixXd x = dense::least_squares(a, b);
     const Eigen::Matrix3d s = x.topRows<3>().transpose();
     const Eigen::Vector3d o = x.row(3).transpose();
 
@@ -374,7 +375,7 @@ AlignmentFit fit_alignment(std::span<const Eigen::Vector3d> field_ut,
                         "with the body on different sides",
                         n));
     std::vector<Eigen::Vector3d> f(n), m(n);
-    Eigen::MatrixXd stacked(n, 3);
+    Eigen::Matrix3d gravity_scatter = Eigen::Matrix3d::Zero();
     for (std::size_t i = 0; i < n; ++i) {
         const double field = field_ut[i].norm(), force = specific_force_g[i].norm();
         if (!field_ut[i].allFinite() || field == 0.0)
@@ -385,10 +386,13 @@ AlignmentFit fit_alignment(std::span<const Eigen::Vector3d> field_ut,
                                        accel_internal::vector_text(specific_force_g[i])));
         m[i] = field_ut[i] / field;
         f[i] = specific_force_g[i] / force;
-        stacked.row(static_cast<Eigen::Index>(i)) = f[i].transpose();
+        gravity_scatter += f[i] * f[i].transpose();
     }
-    const double spread =
-        Eigen::JacobiSVD<Eigen::MatrixXd>(stacked).singularValues().minCoeff() / std::sqrt(static_cast<double>(n));
+    // The smallest singular value of the directions stacked as rows, over sqrt(n): the RMS of
+    // their components along the axis they lean on least.
+    const double least_eigenvalue =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(gravity_scatter, Eigen::EigenvaluesOnly).eigenvalues()[0];
+    const double spread = std::sqrt(std::max(least_eigenvalue, 0.0) / static_cast<double>(n));
     if (spread < accel_internal::kMinGravitySpread)
         throw FitError(fmt::format(
             "the poses are all about one axis; tip the body onto other sides (their gravity "

@@ -1,5 +1,6 @@
 #include "magcald/core/fit_ellipsoid.hpp"
 
+#include "magcald/core/dense_solvers.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit_quality.hpp"
@@ -68,8 +69,7 @@ Quadric algebraic_start_normalised(const Normalised& n) {
             2 * q.x(), 2 * q.y(), 2 * q.z(), 1.0;
         scatter.noalias() += v * v.transpose();
     }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 10, 10>> eigen(scatter);
-    const Eigen::Matrix<double, 10, 1> p = eigen.eigenvectors().col(0);
+    const Eigen::Matrix<double, 10, 1> p = dense::symmetric_eigen(scatter).vectors.col(0);
     Eigen::Matrix3d q;
     q << p[0], p[3], p[4], p[3], p[1], p[5], p[4], p[5], p[2];
     const Eigen::Vector3d centre = -q.ldlt().solve(p.segment<3>(6));

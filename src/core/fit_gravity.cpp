@@ -1,5 +1,6 @@
 #include "magcald/core/fit_gravity.hpp"
 
+#include "magcald/core/dense_solvers.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit_ellipsoid.hpp"
@@ -88,7 +89,7 @@ LeastSquaresProblem magnitude_problem(const std::vector<Eigen::Vector3d>& a, con
 // across u under the parameters' covariance sigma^2 (J^T J)^-1.
 double expected_tilt_error_deg(const Eigen::VectorXd& p, const AccelLayout& layout, const Eigen::MatrixXd& normal,
                                double sigma) {
-    const Eigen::MatrixXd covariance = sigma * sigma * normal.inverse();
+    const Eigen::MatrixXd covariance = sigma * sigma * dense::inverse(normal);
     const Eigen::Matrix3d s = matrix_of(p, layout);
     const Eigen::Matrix3d s_inverse = s.inverse();
     const auto entries = layout.entries();
@@ -240,7 +241,7 @@ AccelFit fit_accel_poses(std::span<const Eigen::Vector3d> mean_raw_g) {
     // Each pose judged by the fit of the others (its leave-one-out residual r / (1 - h), h its
     // leverage): a pose read while the body moved pulls the fit towards itself, and its own
     // residual alone hides it. A pose the others cannot predict (h near 1) cannot be judged.
-    const Eigen::MatrixXd covariance = fit.normal.inverse();
+    const Eigen::MatrixXd covariance = dense::inverse(fit.normal);
     double worst = -1.0;
     int worst_pose = 0;
     for (int i = 0; i < n; ++i) {

@@ -1,5 +1,6 @@
 #include "magcald/core/fit_hybrid.hpp"
 
+#include "magcald/core/dense_solvers.hpp"
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit_ellipsoid.hpp"
@@ -312,8 +313,7 @@ Eigen::VectorXd joint_start(const Rows& rows, const std::vector<bool>& inlier, c
 double covariance_heading_error_deg(const Eigen::MatrixXd& normal, double sigma, const Eigen::Matrix3d& m,
                                     double horizontal, double vertical) {
     if (!(horizontal > 0.0)) return std::numeric_limits<double>::infinity();
-    const Eigen::MatrixXd covariance =
-        sigma * sigma * normal.ldlt().solve(Eigen::MatrixXd::Identity(normal.rows(), normal.cols()));
+    const Eigen::MatrixXd covariance = sigma * sigma * dense::symmetric_inverse(normal);
     const Eigen::Matrix3d m_inverse = m.inverse();
     const double h_sq = horizontal * horizontal;
     double sum = 0.0;

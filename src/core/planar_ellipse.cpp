@@ -1,5 +1,6 @@
 #include "magcald/core/planar_ellipse.hpp"
 
+#include "magcald/core/dense_solvers.hpp"
 #include "magcald/core/error.hpp"
 
 #include <Eigen/Dense>
@@ -72,7 +73,7 @@ PlanarEllipse fit_planar_ellipse(const std::vector<Eigen::Vector3d>& points, std
         design.row(i) << u * u - v * v, u * v, u, v, 1.0;
         rhs[i] = -v * v;
     }
-    const Eigen::VectorXd x = design.colPivHouseholderQr().solve(rhs);
+    const Eigen::VectorXd x = dense::least_squares(design, rhs);
     const double a = x[0], b = x[1], c = 1.0 - x[0], d = x[2], e = x[3], f = x[4];
     if (!(4.0 * a * c - b * b > 0.0))
         throw FitError(what + ": the samples do not trace an ellipse (the fitted conic is a hyperbola or parabola); "

@@ -1,5 +1,7 @@
 #include "magcald/core/robust_least_squares.hpp"
 
+#include "magcald/core/dense_solvers.hpp"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -68,7 +70,7 @@ LmOutcome levenberg_marquardt(const LeastSquaresProblem& problem, Eigen::VectorX
         while (lambda < 1e12) {
             Eigen::MatrixXd damped = normal;
             damped.diagonal() += lambda * diagonal;
-            const Eigen::VectorXd delta = -damped.ldlt().solve(gradient);
+            const Eigen::VectorXd delta = -dense::symmetric_solve(damped, gradient);
             // At the minimum no step can gain more than rounding: stop instead of damping on.
             const double predicted_gain = -gradient.dot(delta) - 0.5 * delta.dot(normal * delta);
             if (!(predicted_gain > 1e-10 * cost)) return {p, true};
@@ -163,8 +165,8 @@ double scaled_condition_number(const Eigen::MatrixXd& normal) {
     if (!((d.array() > 0.0).all()) || !normal.allFinite()) return std::numeric_limits<double>::infinity();
     const Eigen::VectorXd s = d.cwiseSqrt().cwiseInverse();
     const Eigen::MatrixXd scaled = s.asDiagonal() * normal * s.asDiagonal();
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(scaled, Eigen::EigenvaluesOnly);
-    const double smallest = eigen.eigenvalues()[0], largest = eigen.eigenvalues()[eigen.eigenvalues().size() - 1];
+    const Eigen::VectorXd values = dense::symmetric_eigenvalues(scaled);
+    const double smallest = values[0], largest = values[values.size() - 1];
     return smallest > 0.0 ? largest / smallest : std::numeric_limits<double>::infinity();
 }
 
