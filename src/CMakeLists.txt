@@ -95,6 +95,19 @@ magcald_layer(cli SOURCES cli/*.cpp
   PUBLIC magcald_service magcald_io magcald_chip magcald_sim magcald_core magcald_sys CLI11::CLI11 fmt::fmt
   VIEW magcald/cli)
 target_compile_definitions(magcald_cli PRIVATE MAGCALD_VERSION="${PROJECT_VERSION}")
-# Compiled as two units, not sixteen: CLI11 is header-only and costs about 7 s of compile in
-# every file that includes it (g++ and clang-tidy alike); one unit per core of a 2-core machine.
-set_target_properties(magcald_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+# Compiled as two units: CLI11 is header-only and costs about 5 s of compile in every unit that
+# includes it (10 s under the sanitizers: its validators are objects each unit builds). So the
+# files that define the command line (they include CLI11) are one unit, and the calibration
+# procedure's files, which never see CLI11, the other: one unit per core of a 2-core machine.
+set(MAGCALD_CLI_WITHOUT_CLI11 calibrate_dbus calibrate_procedure calibrate_report calibrate_source
+    calibrate_terminal daemon_properties status_report)
+get_target_property(cli_sources magcald_cli SOURCES)
+foreach(source IN LISTS cli_sources)
+  get_filename_component(name ${source} NAME_WE)
+  if(name IN_LIST MAGCALD_CLI_WITHOUT_CLI11)
+    set_source_files_properties(${source} PROPERTIES UNITY_GROUP procedure)
+  else()
+    set_source_files_properties(${source} PROPERTIES UNITY_GROUP command_line)
+  endif()
+endforeach()
+set_target_properties(magcald_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)

@@ -41,16 +41,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr const char* kAutoMethod = "auto";
-
-// What --method may name: every fit method, and auto.
-std::vector<std::string> calibrate_method_names() {
-    std::vector<std::string> names;
-    for (CalibrationMethod method : fit_methods()) names.emplace_back(method_name(method));
-    names.emplace_back(kAutoMethod);
-    return names;
-}
-
 std::string method_label(const std::optional<CalibrationMethod>& method) {
     return method ? std::string(method_name(*method)) : kAutoMethod;
 }
@@ -811,7 +801,7 @@ void add_calibrate_command(CLI::App& app) {
                         "gravity (that, then still poses in different directions: no brick, needs an "
                         "accelerometer) or auto (hybrid's steps, the faces may be skipped; the best fit the readings support); "
                         "default " + *method)
-        ->check(CLI::IsMember(calibrate_method_names()));
+        ->check(CLI::IsMember(method_names_and_auto()));
     command->add_option("--device", options->device,
                         "I2C bus device (e.g. /dev/i2c-1) or 'sim'; default: Device= of the daemon's config. "
                         "Ignored when the daemon is running (readings then come through it)");

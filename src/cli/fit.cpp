@@ -23,16 +23,6 @@
 namespace magcald::cli {
 namespace {
 
-// `auto` is not a method a calibration can have: it picks one of the others (fit_auto.hpp).
-constexpr const char* kAutoMethod = "auto";
-
-std::vector<std::string> fit_method_names() {
-    std::vector<std::string> names;
-    for (CalibrationMethod method : fit_methods()) names.emplace_back(method_name(method));
-    names.emplace_back(kAutoMethod);
-    return names;
-}
-
 struct FitArguments {
     std::string method;
     std::string input;
@@ -174,7 +164,7 @@ void add_fit_command(CLI::App& app) {
                         "readings: the pose column, no brick; needs --accel-chip), or auto (the best the rows "
                         "support, and why)")
         ->required()
-        ->check(CLI::IsMember(fit_method_names()));
+        ->check(CLI::IsMember(method_names_and_auto()));
     command->add_option("--input", args->input, "sample CSV (raw counts, face, turn)")->required();
     command->add_option("--output", args->output, "calibration file to write (atomically), or - for standard output")->required();
     add_gain_option(*command, args->gain, "gain the samples were recorded at, LSB per gauss");

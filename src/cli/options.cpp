@@ -1,6 +1,7 @@
 #include "magcald/cli/options.hpp"
 
 #include "magcald/chip/hmc5883l/hmc5883l.hpp"
+#include "magcald/core/calibration.hpp"
 #include "magcald/core/text.hpp"
 #include "magcald/io/device_opener.hpp"
 #include "magcald/core/error.hpp"
@@ -155,6 +156,13 @@ void add_device_options(CLI::App& command, DeviceOptions& options) {
                        "accelerometer: auto (probe an MPU6050 family at 0x68/0x69, then an ADXL345 at 0x53/0x1d), none, "
                        "mpu6050, mpu6500, mpu9250 or adxl345")
         ->capture_default_str();
+}
+
+std::vector<std::string> method_names_and_auto() {
+    std::vector<std::string> names;
+    for (CalibrationMethod method : fit_methods()) names.emplace_back(method_name(method));
+    names.emplace_back(kAutoMethod);
+    return names;
 }
 
 std::string utc_timestamp_now() { return format_utc_timestamp(sys::realtime_usec()); }

@@ -5,6 +5,7 @@
 #include "magcald/service/config.hpp"
 #include "magcald/service/dbus_object.hpp"
 
+#include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
 #include <cstdio>

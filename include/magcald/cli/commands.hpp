@@ -1,7 +1,12 @@
 // The command-line front end: one file per subcommand under src/cli/, dispatched by app.cpp.
 #pragma once
 
-#include <CLI/CLI.hpp>
+// Declared, not included: main.cpp needs only run_app, and CLI11's header alone takes 10 s to
+// compile under the sanitizers (its validators are objects every unit that includes it
+// builds). The files that add a subcommand include <CLI/CLI.hpp> themselves.
+namespace CLI {
+class App;
+}  // namespace CLI
 
 namespace magcald::cli {
 

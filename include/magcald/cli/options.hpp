@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace magcald::cli {
 
@@ -38,6 +39,11 @@ chip::Sensor open_sensor(const DeviceOptions& options);
 // The accelerometer --accel asks for on the device, configured for `sample_rate_hz`; nullopt
 // when none answers (auto) or --accel none. A fixed chip that does not answer is an Error.
 std::optional<chip::AccelSensor> open_accelerometer(const DeviceOptions& options, double sample_rate_hz);
+
+// --method of fit and calibrate: every fit method's name, and `auto`, which is no method a
+// calibration can have: it picks one of the others (fit_auto.hpp).
+inline constexpr const char* kAutoMethod = "auto";
+std::vector<std::string> method_names_and_auto();
 
 // Now as ISO 8601 UTC, e.g. "2026-12-13T16:00:00Z": the Date of a new calibration.
 std::string utc_timestamp_now();
