@@ -17,8 +17,8 @@ for tool in "$triplet-g++" "$qemu"; do
     command -v "$tool" >/dev/null || { echo "tools/cross-test.sh: $tool not found: run tools/cross-deps.sh $target" >&2; exit 2; }
 done
 
-# shellcheck source=tools/compiler-cache.sh
-. "$top/tools/compiler-cache.sh"
+# shellcheck source=tools/build-env.sh
+. "$top/tools/build-env.sh"
 SECONDS=0
 # As tools/test.sh's normal pass: -O2 as shipped, no debugger symbols, warnings are errors
 # (MAGCALD_CROSS_CXXFLAGS to change the level, e.g. -O0 for a quicker armhf build).

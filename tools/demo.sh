@@ -16,7 +16,9 @@ build=${MAGCALD_BUILD_DIR:-$top/build}
 magcald=$build/magcald
 if [ ! -x "$magcald" ]; then
     echo "== building $magcald"
-    cmake -S "$top" -B "$build" -DMAGCALD_BUILD_TESTS=OFF -DMAGCALD_BUILD_BENCH=OFF >/dev/null
+    # shellcheck source=tools/build-env.sh
+    . "$top/tools/build-env.sh"
+    cmake -S "$top" -B "$build" -DMAGCALD_BUILD_TESTS=OFF -DMAGCALD_BUILD_BENCH=OFF "${compiler_cache_args[@]}" >/dev/null
     cmake --build "$build" -j"$(nproc 2>/dev/null || echo 2)" --target magcald
 fi
 

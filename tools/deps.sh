@@ -22,7 +22,7 @@ if [ "$(id -u)" -ne 0 ]; then
 fi
 export DEBIAN_FRONTEND=noninteractive
 packages=(
-    cmake g++ make pkg-config git ca-certificates ccache
+    cmake ninja-build g++ make pkg-config git ca-certificates ccache
     libeigen3-dev libi2c-dev libsystemd-dev libcli11-dev libfmt-dev
     libgtest-dev libgmock-dev libbenchmark-dev
     dbus dbus-daemon dbus-bin systemd util-linux procps tmux i2c-tools

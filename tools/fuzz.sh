@@ -28,8 +28,8 @@ if ! command -v clang++-14 >/dev/null || ! compgen -G "/usr/lib/llvm-14/lib/clan
 fi
 jobs=$(nproc 2>/dev/null || echo 2)
 build=$top/build-fuzz
-# shellcheck source=tools/compiler-cache.sh
-. "$top/tools/compiler-cache.sh"
+# shellcheck source=tools/build-env.sh
+. "$top/tools/build-env.sh"
 
 echo "== building the fuzz targets (clang 14, ASan + UBSan + libFuzzer) in build-fuzz/"
 cmake -S "$top" -B "$build" -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14 -DCMAKE_BUILD_TYPE=RelWithDebInfo \

@@ -7,8 +7,8 @@ top=$(cd "$(dirname "$0")/.." && pwd)
 jobs=$(nproc 2>/dev/null || echo 2)
 sanitize=1
 [ "${1:-}" = "--no-sanitize" ] && sanitize=0
-# shellcheck source=tools/compiler-cache.sh
-. "$top/tools/compiler-cache.sh"
+# shellcheck source=tools/build-env.sh
+. "$top/tools/build-env.sh"
 
 build() {  # build-dir extra-cmake-args...
     local dir=$1; shift
