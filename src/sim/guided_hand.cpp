@@ -1,5 +1,7 @@
 #include "magcald/sim/guided_hand.hpp"
 
+#include "magcald/core/rotation.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -46,7 +48,7 @@ const Eigen::Quaterniond& GuidedHand::next() {
     }
     wander_target_.reset();
     const Eigen::Vector3d pointing = orientation_ * aim_->body_axis;
-    const Eigen::Quaterniond to_aim = Eigen::Quaterniond::FromTwoVectors(pointing, aim_->world_direction);
+    const Eigen::Quaterniond to_aim = rotation_between(pointing, aim_->world_direction);
     const Eigen::Quaterniond target = (to_aim * orientation_).normalized();
     if (angle_deg(orientation_, target) > options_.arrived_deg) {
         turn_towards(target);

@@ -3,6 +3,7 @@
 // and poses whose field and gravity are the world's seen through R^T.
 #include "magcald/core/accel_calibration.hpp"
 #include "magcald/core/error.hpp"
+#include "magcald/core/rotation.hpp"
 #include "magcald/core/units.hpp"
 
 #include <gtest/gtest.h>
@@ -112,9 +113,11 @@ AlignmentPoses observe(const std::vector<Eigen::Matrix3d>& orientations, const E
     return poses;
 }
 
-// A rotation taking body axis `up` to world up (body to world), the least turn that does.
+// A rotation taking body axis `up` to world up (body to world), the least turn that does; upside
+// down (-z up), where every half turn about a level axis is one, the turn about x (x stays north).
 Eigen::Matrix3d face_up(const Eigen::Vector3d& up) {
-    return Eigen::Quaterniond::FromTwoVectors(up, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    if (up.normalized().z() == -1.0) return Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    return rotation_between(up, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 }
 
 // The body with `up` (a body direction) pointing up and `west` (across it) pointing west.

@@ -2,6 +2,7 @@
 // (its figure is the one Enter's refusal names), and it says which way to turn next.
 #include "magcald/cli/calibrate_procedure.hpp"
 #include "magcald/cli/calibrate_terminal.hpp"
+#include "magcald/core/rotation.hpp"
 #include "magcald/core/sphere_coverage.hpp"
 #include "magcald/core/units.hpp"
 #include "magcald/sim/guided_hand.hpp"
@@ -138,7 +139,7 @@ TEST(TurnWords, TheAimIsWhatTheWordsSay) {
         for (double dip : {65.0, -65.0}) {
             field.inclination_deg = dip;
             const sim::HandAim aim = turn_aim(asked, dip);
-            const Eigen::Quaterniond pose = Eigen::Quaterniond::FromTwoVectors(aim.body_axis, aim.world_direction);
+            const Eigen::Quaterniond pose = rotation_between(aim.body_axis, aim.world_direction);
             const Eigen::Vector3d body_field = pose.conjugate() * field.vector_ut().normalized();
             EXPECT_GT(body_field.dot(asked), std::cos(26.0 * kDegToRad)) << "dip " << dip << " asked " << asked.transpose();
         }

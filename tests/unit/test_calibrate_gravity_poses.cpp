@@ -4,6 +4,7 @@
 #include "magcald/cli/calibrate_terminal.hpp"
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_gravity.hpp"
+#include "magcald/core/rotation.hpp"
 #include "magcald/sim/sensor_model.hpp"
 
 #include "test_fit_support.hpp"
@@ -38,7 +39,7 @@ public:
     // Held still with `up` (body frame) pointing up.
     RawReading still(const Eigen::Vector3d& up, double heading_deg = 0.0) {
         orientation_ = Eigen::Quaterniond(Eigen::AngleAxisd(heading_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ())) *
-                       Eigen::Quaterniond::FromTwoVectors(up.normalized(), Eigen::Vector3d::UnitZ());
+                       rotation_between(up.normalized(), Eigen::Vector3d::UnitZ());
         return reading();
     }
     bool with_accelerometer = true;

@@ -6,6 +6,7 @@
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_auto.hpp"
 #include "magcald/core/fit_gravity.hpp"
+#include "magcald/core/rotation.hpp"
 #include "magcald/core/sample_csv.hpp"
 #include "magcald/core/tilt.hpp"
 #include "magcald/core/units.hpp"
@@ -77,7 +78,7 @@ std::vector<Eigen::Vector3d> twelve_ups(std::mt19937_64& rng, int count = 12) {
 // The body's orientation with `up` (body frame) pointing up and a random heading.
 Eigen::Quaterniond pose_with_up(const Eigen::Vector3d& up, std::mt19937_64& rng) {
     return Eigen::Quaterniond(Eigen::AngleAxisd(uniform(rng, -180.0, 180.0) * kDegToRad, Eigen::Vector3d::UnitZ())) *
-           Eigen::Quaterniond::FromTwoVectors(up, Eigen::Vector3d::UnitZ());
+           rotation_between(up, Eigen::Vector3d::UnitZ());
 }
 
 Eigen::Quaterniond random_orientation(std::mt19937_64& rng) {
