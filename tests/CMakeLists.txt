@@ -3,9 +3,11 @@ include(GoogleTest)
 
 # magcald_test_build_settings(<target>): how a test executable compiles (docs/development.md,
 # "Build and test time").
-#  - As unity units of eight files: gtest, gmock and Eigen are parsed, and their templates
+#  - As unity units of sixteen files: gtest, gmock and Eigen are parsed, and their templates
 #    instantiated, once a unit instead of once a file, which was most of the tests' compile
-#    (the sources keep their helpers apart to allow it: shared ones live in the *_support.hpp).
+#    (the sources keep their helpers apart to allow it: shared ones live in the *_support.hpp
+#    and the harness headers). Sixteen, not eight: the three test programs' compile went from
+#    164 to 117 s of CPU (the unit tests from 10 units to 6).
 #  - At -O1 in every optimised build type: the layers they test keep the build type's level
 #    (-O3 as packaged); the test code's own optimisation level tests nothing, and -O3 cost a
 #    third more of its compile.
@@ -16,7 +18,7 @@ include(GoogleTest)
 #    tools/test.sh's two builds share its objects through ccache; what a test must know of
 #    the build is asked at run time (test_paths::daemon_is_sanitized()).
 function(magcald_test_build_settings target)
-  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 16)
   target_compile_options(${target} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
 endfunction()
 

@@ -97,6 +97,8 @@ std::string shell_quote(const std::string& text);
 
 // The daemon's service, object path and interface, as busctl takes them.
 inline const std::string kObject = "org.magcald.Magnetometer1 /org/magcald/Magnetometer1 org.magcald.Magnetometer1";
+// A command prefix for an unprivileged caller: user nobody, group nogroup, no supplementary groups.
+inline const std::string kAsNobody = "setpriv --reuid=nobody --regid=nogroup --clear-groups ";
 
 // An sd-bus client connection to an address.
 class Client {

@@ -10,9 +10,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// An unprivileged caller: user nobody, group nogroup, no supplementary groups.
-const std::string kAsNobody = "setpriv --reuid=nobody --regid=nogroup --clear-groups ";
-
 const std::string kSetIdentity = " call " + kObject + " SetCalibration adadsa{sv} 9 1 0 0 0 1 0 0 0 1 3 0 0 0 six-face 0";
 
 TEST(DbusAccess, NobodyMayReadEverything) {

@@ -29,7 +29,6 @@ constexpr const char* kCompassPath = "/net/hadess/SensorProxy/Compass";
 constexpr const char* kCompassInterface = "net.hadess.SensorProxy.Compass";
 const std::string kCompass = std::string(kName) + " " + kCompassPath + " " + kCompassInterface;
 const std::string kMain = "net.hadess.SensorProxy /net/hadess/SensorProxy net.hadess.SensorProxy";
-const std::string kAsNobody = "setpriv --reuid=nobody --regid=nogroup --clear-groups ";
 const std::string kAsGeoclue = "setpriv --reuid=geoclue --regid=geoclue --clear-groups ";
 
 DaemonOptions proxy_options(const std::string& extra = "", std::vector<std::string> control = {}) {
