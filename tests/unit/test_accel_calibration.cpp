@@ -338,6 +338,13 @@ TEST(AccelCalibration, SixPositionRefusesFacesNamedForEachOther) {
     const std::string message = fit_error(poses);
     EXPECT_NE(message.find("do not fit one calibration"), std::string::npos) << message;
     EXPECT_NE(message.find("named +x up"), std::string::npos) << message;
+    // The pose named is the one furthest off, not the first: with +x read right twice (poses 1
+    // and 7), the wrong eighth is off by two thirds of its error and the others by a third.
+    poses = six_poses(accel);
+    poses.push_back({Eigen::Vector3d::UnitX(), accel.raw(Eigen::Vector3d::UnitX())});
+    poses.push_back({Eigen::Vector3d::UnitX(), accel.raw(Eigen::Vector3d::UnitY())});
+    const std::string eighth = fit_error(poses);
+    EXPECT_NE(eighth.find("pose 8, named +x up"), std::string::npos) << eighth;
 }
 
 TEST(AccelPosesOf, OnePosePerFaceWithReadingsInFaceOrderTheirMeanAndTheFacesAxisUp) {

@@ -263,6 +263,9 @@ TEST_P(AttitudeFilterTest, TheRestDetectorLearnsALargeBiasFromOneWindowOfRest) {
     AttitudeFilterSettings off = settings();
     off.rest_window_s = 0.0;
     AttitudeFilter blind(off);
+    // With no rest detector there is no rest to wait for (FusionBias learns instead): the bias
+    // counts as known from the start.
+    EXPECT_TRUE(blind.bias_known());
     run(blind, scenario, 1, samples(30.0));
     EXPECT_EQ(blind.rest_windows(), 0);
     EXPECT_GT(std::abs(angle_difference(blind.heading_deg(), 200.0)), 5.0);

@@ -210,6 +210,17 @@ TEST(CalibrationFile, BadGainMethodAndQualityAreRefused) {
     EXPECT_THAT(calibration_error_of(with_line("NoiseUT=", "NoiseUT=-0.1")), HasSubstr("NoiseUT: -0.1 is outside 0 to 100 uT: not a plausible noise"));
     EXPECT_THAT(calibration_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 190 90")),
                 HasSubstr("AxisAnglesDeg: value 2 (190) is outside 0 to 180 degrees"));
+    // Every one of the three is checked, the first and the last too.
+    EXPECT_THAT(calibration_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=-1 90 90")),
+                HasSubstr("AxisAnglesDeg: value 1 (-1) is outside 0 to 180 degrees"));
+    EXPECT_THAT(calibration_error_of(with_line("AxisAnglesDeg=", "AxisAnglesDeg=90 90 181")),
+                HasSubstr("AxisAnglesDeg: value 3 (181) is outside 0 to 180 degrees"));
+}
+
+// The chip is read, not left at the default (the HMC5883L, which kValid names).
+TEST(CalibrationFile, TheChipNamedIsTheChipRead) {
+    EXPECT_EQ(parse_calibration(with_line("Chip=", "Chip=QMC5883L"), "cal.conf").chip, ChipModel::Qmc5883l);
+    EXPECT_EQ(parse_calibration(with_line("Chip=", "Chip=qmc5883l"), "cal.conf").chip, ChipModel::Qmc5883l);
 }
 
 TEST(CalibrationFile, FirstErrorIsReported) {

@@ -89,6 +89,15 @@ TEST(Disturbance, NoReferenceJudgesNothing) {
     EXPECT_TRUE(std::isnan(m.departure().inclination_change_deg));
 }
 
+// A reference strength of 0 is no reference: no percentage is made of it (a division by zero).
+TEST(Disturbance, AZeroReferenceStrengthIsNotJudged) {
+    DisturbanceMonitor m(limits());
+    m.set_reference({0.0, std::nullopt, "the calibration"});
+    feed(m, 0, 5000 * kMs, 50.0, 0.0);
+    EXPECT_TRUE(std::isnan(m.departure().strength_percent));
+    EXPECT_FALSE(m.disturbed());
+}
+
 TEST(Disturbance, EntersOnlyAfterTheDepartureLastsTheHoldTime) {
     DisturbanceMonitor m(limits(1000 * kMs));
     m.set_reference(model_reference());

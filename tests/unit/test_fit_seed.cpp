@@ -1,3 +1,4 @@
+#include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit.hpp"
 #include "test_fit_support.hpp"
 
@@ -74,6 +75,23 @@ PlainSeed plain_seed(const Samples& samples, double gain) {
             out.m[r][col] = (c[r1][c1] * c[r2][c2] - c[r1][c2] * c[r2][c1]) / det;
         }
     return out;
+}
+
+// A face's centre is the mean of its two positions' means, so its variance per axis is a
+// quarter of theirs: (1/n1 + 1/n2) / 4 noise^2, here with 2 readings at turn 0 and 6 at 180.
+TEST(SeedCentres, APairsCentreVarianceIsAQuarterOfItsTwoMeansVariances) {
+    Samples samples;
+    for (Face face : kAllFaces) {
+        const double s = face_sign(face);
+        const Eigen::Vector3d up = s * Eigen::Vector3d::Unit(face_axis(face));
+        for (int i = 0; i < 2; ++i) samples.push_back({100.0 * up + Eigen::Vector3d(40, i, 0), face, 0.0});
+        for (int i = 0; i < 6; ++i) samples.push_back({100.0 * up + Eigen::Vector3d(-40, 0, i), face, 180.0});
+    }
+    const FaceCentres centres = seed_face_centres(samples, CentreOptions{});
+    for (const FaceCentre& c : centres.faces) {
+        EXPECT_DOUBLE_EQ(c.variance_factor, (1.0 / 2.0 + 1.0 / 6.0) / 4.0);
+        EXPECT_EQ(c.samples_used, 8);
+    }
 }
 
 }  // namespace

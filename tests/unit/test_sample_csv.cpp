@@ -291,6 +291,10 @@ TEST(SampleCsv, PoseColumnRefusesWhatIsNotAPose) {
     EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,pose\n1,2,3,0,0,1,1.5\n"),
                 HasSubstr("samples.csv:2: column pose: '1.5' is not a pose number (a whole number 1..10000)"));
     EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,pose\n1,2,3,0,0,1,0\n"), HasSubstr("'0' is not a pose number"));
+    // Both ends of 1..10000 are poses; one past the last is not.
+    EXPECT_EQ(parse_sample_csv("x,y,z,ax,ay,az,pose\n1,2,3,0,0,1,1\n", "s.csv").samples.at(0).pose, 1);
+    EXPECT_EQ(parse_sample_csv("x,y,z,ax,ay,az,pose\n1,2,3,0,0,1,10000\n", "s.csv").samples.at(0).pose, 10000);
+    EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,pose\n1,2,3,0,0,1,10001\n"), HasSubstr("'10001' is not a pose number"));
     EXPECT_THAT(csv_error_of("x,y,z,ax,ay,az,pose\n1,2,3,0,0,1,two\n"), HasSubstr("column pose: 'two'"));
     EXPECT_THAT(csv_error_of("x,y,z,face,ax,ay,az,pose\n1,2,3,+z,0,0,1,1\n"),
                 HasSubstr("column pose: a pose is given on a face row"));

@@ -1,0 +1,106 @@
+// The solver the ellipsoid, hybrid and gravity fits share (robust_least_squares.hpp), on a
+// straight line whose answer is known exactly (Levenberg-Marquardt stops within about 1e-8 of it).
+#include "magcald/core/robust_least_squares.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+using namespace magcald;
+
+namespace {
+
+struct Point {
+    double x, y;
+};
+
+// y = 2 + x / 2, each point off by +-0.1 in the pattern + - - + over every four: that pattern
+// is orthogonal to 1 and to x, so least squares gives the line exactly and every |r| is 0.1.
+std::vector<Point> line_points(int count, double off = 0.1) {
+    static constexpr double kPattern[4] = {1.0, -1.0, -1.0, 1.0};
+    std::vector<Point> points;
+    for (int i = 0; i < count; ++i) points.push_back({double(i), 2.0 + 0.5 * i + off * kPattern[i % 4]});
+    return points;
+}
+
+// r = p0 + p1 x - y, one residual a reading.
+LeastSquaresProblem line_problem(const std::vector<Point>& points) {
+    LeastSquaresProblem problem;
+    problem.parameter_count = 2;
+    problem.reading_count = static_cast<int>(points.size());
+    for (int i = 0; i < problem.reading_count; ++i) problem.reading_of_residual.push_back(i);
+    problem.evaluate = [points](const Eigen::VectorXd& p, Eigen::VectorXd& r, Jacobian* j) {
+        const auto n = static_cast<Eigen::Index>(points.size());
+        r.resize(n);
+        if (j) j->resize(n, 2);
+        for (Eigen::Index i = 0; i < n; ++i) {
+            const Point& q = points[static_cast<std::size_t>(i)];
+            r[i] = p[0] + p[1] * q.x - q.y;
+            if (j) (*j)(i, 0) = 1.0, (*j)(i, 1) = q.x;
+        }
+    };
+    return problem;
+}
+
+Eigen::VectorXd start_at(double a, double b) { return Eigen::Vector2d(a, b); }
+
+TEST(RobustFit, FindsTheLineAndItsResidualScale) {
+    const RobustFitResult fit = robust_fit(line_problem(line_points(20)), start_at(0.0, 0.0), {});
+    ASSERT_TRUE(fit.converged);
+    EXPECT_NEAR(fit.parameters[0], 2.0, 1e-6);
+    EXPECT_NEAR(fit.parameters[1], 0.5, 1e-6);
+    EXPECT_EQ(fit.rejected, 0);
+    EXPECT_NEAR(fit.sigma, 1.4826 * 0.1, 1e-7);  // 1.4826 times the median |r|
+    EXPECT_NEAR(fit.rms, 0.1, 1e-7);
+    // J^T J of the rows (1, x) for x = 0..19.
+    ASSERT_EQ(fit.normal.rows(), 2);
+    EXPECT_DOUBLE_EQ(fit.normal(0, 0), 20.0);
+    EXPECT_DOUBLE_EQ(fit.normal(0, 1), 190.0);
+    EXPECT_DOUBLE_EQ(fit.normal(1, 0), 190.0);
+    EXPECT_DOUBLE_EQ(fit.normal(1, 1), 2470.0);
+}
+
+TEST(RobustFit, AnOutlierIsRejectedAndLeavesTheLineAndTheNormalMatrix) {
+    std::vector<Point> points = line_points(20);
+    points.push_back({5.0, 2.0 + 0.5 * 5.0 + 10.0});  // reading 21: 10 off, 5 sigma is 0.74
+    const RobustFitResult fit = robust_fit(line_problem(points), start_at(0.0, 0.0), {});
+    EXPECT_EQ(fit.rejected, 1);
+    ASSERT_EQ(fit.inlier.size(), 21u);
+    EXPECT_FALSE(fit.inlier[20]);
+    for (std::size_t i = 0; i < 20; ++i) EXPECT_TRUE(fit.inlier[i]) << "reading " << i + 1;
+    EXPECT_NEAR(fit.parameters[0], 2.0, 1e-6);
+    EXPECT_NEAR(fit.parameters[1], 0.5, 1e-6);
+    EXPECT_NEAR(fit.rms, 0.1, 1e-7);
+    EXPECT_DOUBLE_EQ(fit.normal(0, 0), 20.0);  // the rejected row left out
+}
+
+TEST(RobustFit, TheResidualScaleIsNeverBelowItsFloor) {
+    RobustFitOptions options;
+    options.sigma_floor = 0.25;
+    const RobustFitResult exact = robust_fit(line_problem(line_points(12, 0.0)), start_at(1.0, 1.0), options);
+    EXPECT_NEAR(exact.parameters[0], 2.0, 1e-6);
+    EXPECT_EQ(exact.sigma, 0.25);
+    // No reading at all: nothing to take a median of, the floor alone, the start kept.
+    const RobustFitResult empty = robust_fit(line_problem({}), start_at(3.0, -1.0), options);
+    EXPECT_EQ(empty.sigma, 0.25);
+    EXPECT_EQ(empty.rms, 0.0);
+    EXPECT_EQ(empty.rejected, 0);
+    EXPECT_EQ(empty.parameters, start_at(3.0, -1.0));
+}
+
+TEST(ScaledConditionNumber, IsTheEigenvalueRatioOnceTheDiagonalIsOne) {
+    Eigen::MatrixXd diagonal = Eigen::Vector2d(400.0, 1.0).asDiagonal();
+    EXPECT_NEAR(scaled_condition_number(diagonal), 1.0, 1e-12);  // units alone are no conditioning
+    Eigen::MatrixXd coupled(2, 2);
+    coupled << 4.0, 1.0, 1.0, 1.0;  // scaled: [1 0.5; 0.5 1], eigenvalues 1.5 and 0.5
+    EXPECT_NEAR(scaled_condition_number(coupled), 3.0, 1e-12);
+    Eigen::MatrixXd singular(2, 2);
+    singular << 1.0, 1.0, 1.0, 1.0;
+    EXPECT_EQ(scaled_condition_number(singular), std::numeric_limits<double>::infinity());
+    Eigen::MatrixXd no_diagonal = Eigen::MatrixXd::Zero(2, 2);
+    EXPECT_EQ(scaled_condition_number(no_diagonal), std::numeric_limits<double>::infinity());
+}
+
+}  // namespace
