@@ -287,10 +287,10 @@ ShapeInliers set_shape_quality(Calibration& cal, const EllipsoidShape& shape, co
         inliers.rows.push_back(free.rows[i]);
         inliers.corrected_ut.push_back(cal.matrix * (free.points_ut[i] - cal.offset_ut));
     }
+    // Its coverage is the shape's: the same inlier rows corrected by the same matrix and offset.
     cal.quality = evaluate_quality(cal, inliers.rows);
     cal.quality.noise_ut = shape.sigma_ut;
     cal.quality.rejected_count = shape.rejected;
-    cal.quality.coverage_percent = shape.coverage_percent;
     return inliers;
 }
 
