@@ -131,9 +131,18 @@ DbusObject::DbusObject(sd_bus* bus, sd_event* event, CalibrationSink& sink, Publ
     : bus_(bus), event_(event), sink_(sink), state_(std::move(initial)), announced_(state_),
       privileged_gid_(privileged_gid), limiter_(signal_rate_hz) {
     sd_bus_slot* slot = nullptr;
-    const int r = sd_bus_add_object_vtable(bus_, &slot, kObjectPath, kInterface, vtable(), this);
+    int r = sd_bus_add_object_vtable(bus_, &slot, kObjectPath, kInterface, vtable(), this);
     if (r < 0) throw Error(fmt::format("cannot register {} on the bus: {}", kObjectPath, std::strerror(-r)));
     slot_.reset(slot);
+    // One match for every caller that leaves, installed before any call can come (the bus sends
+    // a caller's NameOwnerChanged after forwarding its calls, so none is missed). A track per
+    // caller (sd_bus_track_add_name) asked the bus synchronously whether the name still existed:
+    // a round trip for each new caller that held up the loop while a flood piled into our read
+    // queue (2,900 messages, 3 MB), and a match rule each against the bus's limit.
+    r = sd_bus_match_signal(bus_, &slot, "org.freedesktop.DBus", "/org/freedesktop/DBus", "org.freedesktop.DBus",
+                            "NameOwnerChanged", on_name_owner_changed, this);
+    if (r < 0) throw Error(fmt::format("cannot watch ReadRaw callers leaving the bus: {}", std::strerror(-r)));
+    departures_.reset(slot);
 }
 
 DbusObject::~DbusObject() = default;
@@ -307,7 +316,6 @@ int DbusObject::begin_read(sd_bus_message* m, std::uint32_t count, const ReadRaw
                            sd_bus_error* error) {
     if (const auto refusal = admission_.refusal(caller))
         return sd_bus_error_set(error, SD_BUS_ERROR_LIMITS_EXCEEDED, refusal->c_str());
-    if (!find_caller(caller.name)) add_caller(caller.name);
 
     const std::uint64_t timeout_usec = read_raw_timeout_usec(count, state_.sample_rate_hz);
     const RawReadQueue::Id id = queue_.start(count);
@@ -322,7 +330,6 @@ int DbusObject::begin_read(sd_bus_message* m, std::uint32_t count, const ReadRaw
     if (r < 0) {
         queue_.cancel(id);
         pending_.erase(id);
-        if (admission_.pending_of(caller.name) == 0) callers_.erase(caller.name);
         return r;
     }
     read.timeout.reset(source);
@@ -330,37 +337,18 @@ int DbusObject::begin_read(sd_bus_message* m, std::uint32_t count, const ReadRaw
     return 1;  // replied later, from on_raw_sample or on_read_timeout
 }
 
-DbusObject::Caller* DbusObject::find_caller(const std::string& sender) {
-    const auto found = callers_.find(sender);
-    return found == callers_.end() ? nullptr : found->second.get();
-}
-
-DbusObject::Caller& DbusObject::add_caller(const std::string& sender) {
-    auto caller = std::make_unique<Caller>();
-    caller->owner = this;
-    caller->name = sender;
-    sd_bus_track* track = nullptr;
-    // The track's handler runs once the caller has left the bus: its reads are dropped then,
-    // not when they time out.
-    int r = sd_bus_track_new(bus_, &track, on_caller_gone, caller.get());
-    if (r >= 0) {
-        caller->track.reset(track);
-        r = sd_bus_track_add_name(track, sender.c_str());
-    }
-    if (r < 0) throw Error(fmt::format("cannot track the caller {}: {}", sender, std::strerror(-r)));
-    return *callers_.emplace(sender, std::move(caller)).first->second;
-}
-
-int DbusObject::on_caller_gone(sd_bus_track*, void* userdata) {
+int DbusObject::on_name_owner_changed(sd_bus_message* m, void* userdata, sd_bus_error*) {
     return guard_event("dropping a departed caller's ReadRaw calls", [&] {
-        auto* caller = static_cast<Caller*>(userdata);
-        DbusObject* self = caller->owner;
-        const std::string name = caller->name;
+        auto* self = static_cast<DbusObject*>(userdata);
+        const char* name = nullptr;
+        const char* old_owner = nullptr;
+        const char* new_owner = nullptr;
+        if (sd_bus_message_read(m, "sss", &name, &old_owner, &new_owner) < 0 || !name || !new_owner) return;
+        if (*new_owner != '\0') return;  // a name changed hands; its connection is still here
         std::vector<RawReadQueue::Id> ids;
         for (const auto& [id, read] : self->pending_)
             if (read.sender == name) ids.push_back(id);
         for (RawReadQueue::Id id : ids) self->drop_read(id);
-        self->callers_.erase(name);  // `caller` is gone from here on
     });
 }
 
@@ -371,9 +359,6 @@ void DbusObject::drop_read(RawReadQueue::Id id) {
     admission_.release(sender);
     queue_.cancel(id);
     pending_.erase(read);  // also drops its timer source
-    // Tracked only while a call waits: every tracked name is a match rule on our connection,
-    // and the system bus allows 512 (one caller after another, each kept, once lost us the bus).
-    if (admission_.pending_of(sender) == 0) callers_.erase(sender);
 }
 
 void DbusObject::on_raw_sample(const std::array<std::int16_t, 3>& raw) {

@@ -205,8 +205,8 @@ std::vector<uid_t> ordinary_users(std::size_t count) {
 // Issue #22, finding 3: every ReadRaw caller was tracked (a match rule on the daemon's
 // connection) until it left the bus; the system bus allows 512 match rules a connection, and a
 // failed match closes the connection: three users with 180 connections each, each connection
-// one ReadRaw and kept open, knocked the daemon off the bus. Now a caller is tracked only
-// while a call of its waits.
+// one ReadRaw and kept open, knocked the daemon off the bus. Now one match rule serves all
+// callers.
 TEST(DbusHardening, HundredsOfReadRawCallersWhoStayDoNotKnockTheDaemonOffTheBus) {
     if (::geteuid() != 0) GTEST_FAIL() << "needs root to act as other users (the suite runs as root in CI)";
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n"));
@@ -325,16 +325,19 @@ long flood_of_read_raw(const std::string& address, long admitted) {
 }
 
 void expect_rss_bounded(long before_kb, long after_kb) {
+    std::printf("daemon RSS %ld -> %ld kB\n", before_kb, after_kb);
     if (!magcald::test_paths::daemon_is_sanitized()) {
-        EXPECT_LT(after_kb - before_kb, 4 * 1024) << "kB; before " << before_kb << ", after " << after_kb;
+        EXPECT_LT(after_kb - before_kb, 2 * 1024) << "kB; before " << before_kb << ", after " << after_kb;
         return;
     }
     // Under AddressSanitizer freed memory waits in its quarantine (256 MB) instead of being
     // reused, so RSS measures the sanitizer, not the daemon: the bound is the normal pass's.
-    std::printf("AddressSanitizer build: RSS %ld -> %ld kB not judged (quarantine)\n", before_kb, after_kb);
+    std::printf("AddressSanitizer build: not judged (quarantine)\n");
 }
 
 // 12,800 waiting ReadRaw(1000) calls took the daemon from 7 MB to 100 MB and stalled sampling.
+// Later a synchronous question per new caller (sd_bus_track_add_name) let 2,900 of them pile
+// into the read queue meanwhile: 2.5 to 4.6 MB more; with one match for departures, 0.4 MB.
 TEST(DbusHardening, AFloodOfReadRawCallsNeitherGrowsTheDaemonNorStopsSampling) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=75\n"));
     const pid_t daemon = f.daemon().pid();

@@ -32,7 +32,7 @@ inline constexpr const char* kBusName = "org.magcald.Magnetometer1";
 inline constexpr const char* kObjectPath = "/org/magcald/Magnetometer1";
 inline constexpr const char* kInterface = "org.magcald.Magnetometer1";
 // ReadRaw calls waiting at once are bounded by read_raw_admission.hpp: each keeps its message
-// and a timer, and its caller a tracked name; the samples sit once in a 1000-sample ring.
+// and a timer; the samples sit once in a 1000-sample ring.
 
 // What the writing methods do; the daemon implements it. ParseError means the arguments
 // are invalid (InvalidArgs, nothing changed); any other magcald::Error means it failed.
@@ -74,14 +74,6 @@ private:
         std::string sender;  // unique bus name
         EventSourcePtr timeout;
     };
-    // A caller with ReadRaw calls waiting, tracked so its calls go when it leaves the bus.
-    // A caller with a ReadRaw call waiting, tracked until it leaves the bus or its last call ends.
-    struct Caller {
-        DbusObject* owner = nullptr;
-        std::string name;
-        TrackPtr track;
-    };
-
     struct Method;  // a method's vtable entry and its documentation
     static std::span<const Method> methods();
     static const sd_bus_vtable* vtable();
@@ -94,7 +86,8 @@ private:
     static int method_set_calibration(sd_bus_message* m, void* userdata, sd_bus_error* error);
     static int on_signal_timer(sd_event_source* source, std::uint64_t usec, void* userdata);
     static int on_read_timeout(sd_event_source* source, std::uint64_t usec, void* userdata);
-    static int on_caller_gone(sd_bus_track* track, void* userdata);
+    // A caller that left the bus: its waiting ReadRaw calls are dropped at once.
+    static int on_name_owner_changed(sd_bus_message* m, void* userdata, sd_bus_error* error);
 
     std::uint64_t now_usec() const;
     // The caller's user id as the bus vouches for it (0 and uid set), or an AccessDenied error.
@@ -106,8 +99,6 @@ private:
     static int on_identified(sd_bus_message* reply, void* userdata, sd_bus_error* error);
     ReadRawCaller remember(const std::string& sender, uid_t uid);
     int begin_read(sd_bus_message* m, std::uint32_t count, const ReadRawCaller& caller, sd_bus_error* error);
-    Caller* find_caller(const std::string& sender);
-    Caller& add_caller(const std::string& sender);
     void finish_read(RawReadQueue::Id id);
     void drop_read(RawReadQueue::Id id);
 
@@ -118,13 +109,13 @@ private:
     PublishedState announced_;  // the values as last announced
     std::optional<gid_t> privileged_gid_;
     SlotPtr slot_;
+    SlotPtr departures_;  // the NameOwnerChanged match
     SignalLimiter limiter_;
     EventSourcePtr signal_timer_;
     std::vector<const Property*> changed_;  // reused: no allocation per sample
     RawReadQueue queue_{kMaxReadRawCount};
     std::vector<RawReadQueue::Id> completed_;  // reused by on_raw_sample
     std::map<RawReadQueue::Id, PendingRead> pending_;
-    std::map<std::string, std::unique_ptr<Caller>> callers_;
     ReadRawAdmission admission_;
     struct Identity {
         uid_t uid = 0;

@@ -7,9 +7,8 @@
 // finding 2). An ordinary user now holds at most 16; ordinary users together at most 48; the
 // last 16 are root's and group magcald's (the writers': access.hpp's may_write).
 //
-// The bus's own limits bound the rest: each caller with a waiting call is tracked (one match
-// rule on the daemon's connection), and the system bus allows 512 match rules a connection.
-// A caller is tracked only while it has a call waiting, so at most kMaxPendingReadRaw are.
+// Callers leaving are seen by one match rule for all of them (dbus_object.cpp), not a rule per
+// caller: the system bus allows 512 match rules a connection.
 #pragma once
 
 #include <sys/types.h>

@@ -31,11 +31,6 @@ struct CredsUnref {
     void operator()(sd_bus_creds* creds) const { sd_bus_creds_unref(creds); }
 };
 
-struct TrackUnref {
-    void operator()(sd_bus_track* track) const { sd_bus_track_unref(track); }
-};
-
-using TrackPtr = std::unique_ptr<sd_bus_track, TrackUnref>;
 using BusPtr = std::unique_ptr<sd_bus, BusUnref>;
 using EventPtr = std::unique_ptr<sd_event, EventUnref>;
 using EventSourcePtr = std::unique_ptr<sd_event_source, EventSourceUnref>;
