@@ -17,6 +17,7 @@ endif()
 option(MAGCALD_WERROR "Treat compiler warnings as errors (on in CI and tools/test.sh; a user's compiler may differ)" OFF)
 option(MAGCALD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MAGCALD_BUILD_TESTS "Build the test suite" ON)
+option(MAGCALD_UNITY_BUILD "Compile the core and the CLI in unity units (off: a file at a time, as the mutation runs' own build does)" ON)
 option(MAGCALD_BUILD_BENCH "Build benchmarks and the accuracy study" ON)
 option(MAGCALD_FUZZ "Build the libFuzzer targets (tests/fuzz/; clang only, with ASan and UBSan; tools/fuzz.sh)" OFF)
 

@@ -56,7 +56,7 @@ magcald_layer(core SOURCES core/*.cpp
 # biggest unit's compile under the sanitizers (64 s against 50.5 s).
 # Compiled in units of six files: Eigen's solvers (SVD, LDLT, the dense products) are parsed
 # and instantiated once a unit instead of once a file, which was most of the core's compile.
-set_target_properties(magcald_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+set_target_properties(magcald_core PROPERTIES UNITY_BUILD ${MAGCALD_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 6)
 
 magcald_layer(sys SOURCES sys/*.cpp PUBLIC magcald_core VIEW magcald/sys)
 
@@ -110,4 +110,4 @@ foreach(source IN LISTS cli_sources)
     set_source_files_properties(${source} PROPERTIES UNITY_GROUP command_line)
   endif()
 endforeach()
-set_target_properties(magcald_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+set_target_properties(magcald_cli PROPERTIES UNITY_BUILD ${MAGCALD_UNITY_BUILD} UNITY_BUILD_MODE GROUP)

@@ -203,9 +203,11 @@ seed_build() {  # seed-build-dir
 configure_and_build() {  # targets...
     if [ ! -f "$build/CMakeCache.txt" ]; then
         # No -g (the tests need no debugger) and no -Werror (a mutant that only warns is still
-        # a mutant to kill): the quickest build that runs the suite as CI does.
+        # a mutant to kill): the quickest build that runs the suite as CI does. No unity units:
+        # a mutant recompiles its own file at -O1 (3 to 6 s), not six of the core's at once.
         cmake -S "$tree" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 \
-            -DMAGCALD_BUILD_TESTS=ON -DMAGCALD_WERROR=OFF -DMAGCALD_BUILD_BENCH=OFF > "$scratch/configure.log" 2>&1 ||
+            -DMAGCALD_BUILD_TESTS=ON -DMAGCALD_WERROR=OFF -DMAGCALD_BUILD_BENCH=OFF -DMAGCALD_UNITY_BUILD=OFF \
+            > "$scratch/configure.log" 2>&1 ||
             { cat "$scratch/configure.log" >&2; die "configuring $build failed"; }
     fi
     cmake --build "$build" -j"$jobs" --target "$@"
