@@ -183,7 +183,7 @@ void set_mean_field(Calibration& cal, std::string_view value) {
 void set_axis_angles(Calibration& cal, std::string_view value) {
     const std::vector<double> angles =
         cal_ranges_internal::parse_ranged_numbers("AxisAnglesDeg", value, 3, "X^Y Y^Z Z^X in degrees");
-    for (std::size_t i = 0; i < 3; ++i) cal.quality.axis_angles_deg[i] = angles[i];
+    std::copy(angles.begin(), angles.end(), cal.quality.axis_angles_deg.begin());  // three: checked above
 }
 
 void set_vertical_field(Calibration& cal, std::string_view value) {
