@@ -128,6 +128,8 @@ TEST(AttitudeFilterSettingsTest, FusionsRecommendedSettingsAreItsReadmes) {
     EXPECT_EQ(s.magnetic_rejection_deg, 10.0);
     EXPECT_EQ(s.rejection_timeout_s, 5.0);
     EXPECT_TRUE(s.track_gyro_bias);
+    EXPECT_EQ(s.bias_still_threshold_dps, 3.0);   // fusionBiasDefaultSettings
+    EXPECT_EQ(s.bias_still_period_s, 3.0);
 }
 
 TEST(AttitudeFilterSettingsTest, AnOutOfRangeSettingIsAnErrorNamingIt) {
@@ -284,6 +286,25 @@ TEST_P(AttitudeFilterTest, TheRateOfTurnFollowsThroughItsLowPass) {
     EXPECT_LT(filter.rate_of_turn_dps(), 2.0) << "0.1 s into the turn: 10 (1 - exp(-0.1)) = 0.95";
     run(filter, scenario, samples(2.1), samples(7.0));
     EXPECT_NEAR(filter.rate_of_turn_dps(), 10.0, 0.2);
+    // A restart starts the low-pass again from the first rate after it, not from zero.
+    filter.restart();
+    run(filter, scenario, samples(7.0), samples(7.0) + 1);
+    EXPECT_NEAR(filter.rate_of_turn_dps(), 10.0, 0.2);
+}
+
+// The low-pass is the first-order one of its time constant: n samples into a step of 10 deg/s,
+// 10 (1 - (T / (T + dt))^n).
+TEST_P(AttitudeFilterTest, TheRateOfTurnLowPassHasItsTimeConstant) {
+    Scenario scenario;
+    scenario.body_to_world = [](double t) { return pose(t < 2.0 ? 0.0 : 10.0 * (t - 2.0)); };
+    AttitudeFilterSettings smoothed = settings();
+    smoothed.rate_of_turn_time_constant_s = 0.5;
+    AttitudeFilter filter(smoothed);
+    run(filter, scenario, 1, samples(2.0) + 1);   // still: the rate 0
+    EXPECT_NEAR(filter.rate_of_turn_dps(), 0.0, 0.01);
+    run(filter, scenario, samples(2.0) + 1, samples(2.5) + 1);   // 50 samples of 10 deg/s
+    const double expected = 10.0 * (1.0 - std::pow(0.5 / (0.5 + kDt), 50));
+    EXPECT_NEAR(filter.rate_of_turn_dps(), expected, 0.05) << "about 6.3";
 }
 
 // A slow steady turn has a constant rate and a constant specific force, as rest has: the
@@ -537,33 +558,97 @@ TEST_P(AttitudeFilterTest, ACopyCarriesOnExactlyAsTheOriginal) {
     AttitudeFilter original(settings());
     run(original, scenario, 1, samples(4.0));
     AttitudeFilter copy(original);
+    AttitudeFilter assigned(settings());
+    assigned = original;
     run(original, scenario, samples(4.0), samples(6.0));
     run(copy, scenario, samples(4.0), samples(6.0));
+    run(assigned, scenario, samples(4.0), samples(6.0));
     EXPECT_EQ(copy.attitude().coeffs(), original.attitude().coeffs());
     EXPECT_EQ(copy.updates(), original.updates());
+    EXPECT_EQ(assigned.attitude().coeffs(), original.attitude().coeffs());
+    EXPECT_EQ(assigned.updates(), original.updates());
 }
 
-// A magnetometer at a tenth of the FIFO's rate corrects the heading as fast as one at the full
-// rate, because the field is held (turned by the gyroscope) between its samples; used once
-// each, it would correct ten times slower. The field swings 20 deg at 10 s (rejection off):
-// the part of the heading error left 5 s later, e^(-0.5) at gain 0.1 for the full rate.
-TEST_P(AttitudeFilterTest, TheHeldFieldKeepsTheCorrectionRateOfASlowMagnetometer) {
-    const auto error_left_after_5_s = [this](int field_every, double hold_s) {
+// Only the field's direction is used: one given in gauss (every component under 1) gives the
+// heading one in microtesla does.
+TEST_P(AttitudeFilterTest, AFieldOfAnyScaleGivesTheSameHeading) {
+    const auto heading_with_field_scaled = [this](double scale) {
         Scenario scenario;
-        scenario.field_every = field_every;
-        scenario.field_in_world = [](double t) { return world_field(kInclinationDeg, t < 10.0 ? 20.0 : 0.0); };
-        AttitudeFilterSettings s = settings();
-        s.gain = 0.1;  // a 10 s time constant: exp(-0.5) left after 5 s
-        s.magnetic_rejection_deg = 0.0;
-        s.field_hold_s = hold_s;
-        AttitudeFilter filter(s);
-        run(filter, scenario, 1, samples(10.0));
-        const double at_swing = std::abs(angle_difference(filter.heading_deg(), 0.0));
-        run(filter, scenario, samples(10.0), samples(15.0));
-        return std::abs(angle_difference(filter.heading_deg(), 0.0)) / at_swing;
+        scenario.body_to_world = [](double) { return pose(130.0, 3.0, -4.0); };
+        scenario.field_in_world = [scale](double) -> Eigen::Vector3d { return scale * world_field(); };
+        AttitudeFilter filter(settings());
+        run(filter, scenario, 1, samples(6.0));
+        EXPECT_EQ(filter.state(), FilterState::Running) << "scale " << scale;
+        return filter.heading_deg();
     };
-    const double every_sample = error_left_after_5_s(1, 0.5);
-    EXPECT_NEAR(every_sample, std::exp(-0.5), 0.05);
-    EXPECT_NEAR(error_left_after_5_s(10, 0.5), every_sample, 0.05);
-    EXPECT_GT(error_left_after_5_s(10, 0.0), every_sample + 0.2);
+    const double in_gauss = heading_with_field_scaled(0.01);
+    EXPECT_NEAR(angle_difference(in_gauss, 130.0), 0.0, 0.2);
+    EXPECT_NEAR(angle_difference(in_gauss, heading_with_field_scaled(1.0)), 0.0, 1e-6);
+}
+
+// A first window's bias change of more than 0.5 deg/s runs the start-up ramp again; one of
+// exactly 0.5 does not. The samples are exact in doubles (a still, level board facing north:
+// the gyroscope reads the bias alone), so the window's mean is the bias to the last bit.
+TEST_P(AttitudeFilterTest, ABiasChangeOverHalfADegreeASecondRunsTheRampAgain) {
+    const auto state_at_4_s = [this](double bias_dps) {
+        ImuSample still;
+        still.gyro_dps = Eigen::Vector3d(bias_dps, 0.0, 0.0);
+        still.specific_force_g = Eigen::Vector3d::UnitZ();
+        still.field = Eigen::Vector3d(20.0, 0.0, -40.0);
+        AttitudeFilter filter(settings());
+        for (int k = 1; k < samples(4.0); ++k) filter.update(still, kDt);
+        EXPECT_EQ(filter.rest_windows(), 1) << bias_dps;
+        EXPECT_NEAR(filter.gyro_bias_dps().x(), bias_dps, 1e-4);  // Mahony's integral has moved it since
+        return filter.state();
+    };
+    EXPECT_EQ(state_at_4_s(0.5), FilterState::Running);
+    EXPECT_EQ(state_at_4_s(0.5 + 1e-6), FilterState::Initialising) << "the ramp ran again at the window's end";
+}
+
+// Mahony's integral term is its bias estimate: with the rest detector off it is the bias the
+// filter reports (Fusion's own bias estimator, which Mahony does not run, stays at zero).
+TEST(AttitudeFilterMahony, ItsIntegralTermIsTheBiasItReports) {
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(40.0, 2.0, -3.0); };
+    scenario.gyro_bias_dps = Eigen::Vector3d(0.2, -0.3, 0.5);
+    AttitudeFilterSettings s = settings_for(AttitudeAlgorithm::Mahony);
+    s.rest_window_s = 0.0;
+    s.mahony_integral_gain = 0.05;
+    AttitudeFilter filter(s);
+    run(filter, scenario, 1, samples(300.0));
+    EXPECT_EQ(filter.rest_windows(), 0);
+    EXPECT_LT((filter.gyro_bias_dps() - scenario.gyro_bias_dps).norm(), 0.02) << filter.gyro_bias_dps().transpose();
+}
+
+// A sample with no specific force (free fall, or an accelerometer that read zero) has no
+// gravity to correct the tilt with: the accelerometer is ignored for it.
+TEST_P(AttitudeFilterTest, ASampleWithoutSpecificForceIgnoresTheAccelerometer) {
+    Scenario scenario;
+    AttitudeFilter filter(settings());
+    run(filter, scenario, 1, samples(6.0));
+    ASSERT_EQ(filter.state(), FilterState::Running);
+    ImuSample falling = scenario.sample(samples(6.0));
+    falling.specific_force_g = Eigen::Vector3d::Zero();
+    filter.update(falling, kDt);
+    EXPECT_EQ(filter.state(), FilterState::Accelerating);
+    run(filter, scenario, samples(6.0) + 1, samples(6.0) + 2);
+    EXPECT_EQ(filter.state(), FilterState::Running);
+}
+
+// Brief jolts now and then (one sample in ten, half a g sideways) are rejected each time, for
+// a minute: the accepted samples between them keep the recovery counter down, so the filter
+// never falls back to trusting a jolt (after the 5 s rejection timeout it would).
+TEST_P(AttitudeFilterTest, OccasionalJoltsAreRejectedForAsLongAsTheyCome) {
+    Scenario scenario;
+    scenario.world_acceleration_g = [](double t) {
+        const int k = static_cast<int>(std::lround(t * kRateHz));
+        return k > samples(6.0) && k % 10 == 0 ? Eigen::Vector3d(0.0, 0.5, 0.0) : Eigen::Vector3d::Zero();
+    };
+    AttitudeFilter filter(settings());
+    int jolts_used = 0;
+    run(filter, scenario, 1, samples(66.0), [&](int k, const AttitudeFilter& f) {
+        if (k > samples(6.0) && k % 10 == 0 && f.state() != FilterState::Accelerating) ++jolts_used;
+    });
+    EXPECT_EQ(jolts_used, 0);
+    EXPECT_LT(std::abs(filter.roll_deg()), 0.5);
 }

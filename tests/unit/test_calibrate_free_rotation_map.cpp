@@ -159,6 +159,26 @@ TEST(LargestEmptyRegion, NamesTheSideWhoseCapIsEmpty) {
     EXPECT_GT(region->empty_cells, 0);
 }
 
+// One empty cell, 20 degrees from +x toward +y: within 40 degrees of the side +x and of the
+// edge +x+y alike. On the tie the side is named (fewer axes to turn to), whichever comes later.
+TEST(LargestEmptyRegion, OnATieTheSideIsNamedBeforeAnEdge) {
+    std::array<bool, kSphereCellCount> cells{};
+    cells.fill(true);
+    const Eigen::Vector3d aim(std::cos(20.0 * kDegToRad), std::sin(20.0 * kDegToRad), 0.0);
+    int nearest = 0;
+    for (int cell = 1; cell < kSphereCellCount; ++cell)
+        if (sphere_cell_centre(cell).dot(aim) > sphere_cell_centre(nearest).dot(aim)) nearest = cell;
+    cells[static_cast<std::size_t>(nearest)] = false;
+    const Eigen::Vector3d edge = Eigen::Vector3d(1.0, 1.0, 0.0).normalized();
+    ASSERT_GT(sphere_cell_centre(nearest).dot(edge), std::cos(kEmptyRegionRadiusDeg * kDegToRad));
+    ASSERT_GT(sphere_cell_centre(nearest).x(), std::cos(kEmptyRegionRadiusDeg * kDegToRad));
+    const auto region = largest_empty_region(cells);
+    ASSERT_TRUE(region);
+    EXPECT_EQ(region->empty_cells, 1);
+    EXPECT_EQ(region->named_axes, 1);
+    EXPECT_NEAR(region->direction.x(), 1.0, 1e-12);
+}
+
 // Readings (75 a second) until a person who does what the map's "next:" says, re-reading it
 // every 1.5 s, has the free rotation end by itself; -1 if it has not after `limit`.
 int readings_until_done(std::uint64_t seed, double dip_deg, int limit) {

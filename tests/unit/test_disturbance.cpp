@@ -41,6 +41,8 @@ TEST(LevelInclination, ZUpMeansAFieldDippingDownHasANegativeZ) {
     EXPECT_NEAR(level_inclination_degrees(0.0, 0.0, -1.0), 90.0, 1e-12);
     EXPECT_TRUE(std::isnan(level_inclination_degrees(0.0, 0.0, 0.0)));
     EXPECT_TRUE(std::isnan(level_inclination_degrees(NAN, 0.0, 1.0)));
+    EXPECT_TRUE(std::isnan(level_inclination_degrees(kInf, 0.0, 1.0))) << "not 0: an overflowed horizontal";
+    EXPECT_TRUE(std::isnan(level_inclination_degrees(1.0, 0.0, -kInf))) << "not 90";
 }
 
 TEST(LevelInclination, ComputeSampleCarriesIt) {
@@ -113,6 +115,16 @@ TEST(Disturbance, EntersOnlyAfterTheDepartureLastsTheHoldTime) {
                                       "Magnetic Model"));
     EXPECT_THAT(m.detail(), HasSubstr("its inclination is 65.0 deg, 0.0 deg off the expected 65.0 deg"));
     EXPECT_THAT(m.detail(), HasSubstr("(limits 10.0 % and 5.7 deg)"));
+}
+
+// Only the inclination departs: the strength's part still says where it stands (none off).
+TEST(Disturbance, AnInclinationAloneDepartingIsDescribedWithTheStrengthOnTarget) {
+    DisturbanceMonitor m(limits(1000 * kMs));
+    m.set_reference(model_reference());
+    feed(m, 0, 1200 * kMs, 50.0, 75.0);
+    ASSERT_TRUE(m.disturbed());
+    EXPECT_THAT(m.detail(), HasSubstr("the field is 50.0 uT, 0.0 % above the 50.0 uT expected from the World "
+                                      "Magnetic Model; its inclination is 75.0 deg, 10.0 deg off the expected 65.0 deg"));
 }
 
 // The second counts from the last description, not from the clock's zero: disturbed at 1.0 s

@@ -61,6 +61,27 @@ TEST(FitEllipsoidStart, TheAlgebraicQuadricOfPointsOnAnEllipsoidIsThatEllipsoid)
     EXPECT_LT((start.shape - m * m).norm() / (m * m).norm(), 1e-9) << start.shape;
 }
 
+// Points on no ellipsoid (half of a hyperboloid of one sheet, off centre): the start is their
+// least-squares (Kasa) sphere, whose radius squared is the points' mean squared distance from
+// its centre.
+TEST(FitEllipsoidStart, PointsOnNoEllipsoidStartFromTheirLeastSquaresSphere) {
+    const Eigen::Vector3d centre(30.0, -20.0, 10.0);
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < 12; ++i) {
+        for (int j = 0; j < 5; ++j) {
+            const double z = 2.0 * j, r = std::sqrt(100.0 + z * z / 4.0), a = i * M_PI / 6.0;
+            points.push_back(centre + Eigen::Vector3d(r * std::cos(a), r * std::sin(a), z));
+        }
+    }
+    const ellipsoid_detail::Quadric start = ellipsoid_detail::algebraic_start(points);
+    const double k = start.shape(0, 0);
+    EXPECT_LT((start.shape - k * Eigen::Matrix3d::Identity()).norm(), 1e-12 * k) << start.shape;
+    double mean_sq = 0.0;
+    for (const auto& p : points) mean_sq += (p - start.centre).squaredNorm() / points.size();
+    EXPECT_NEAR(1.0 / k, mean_sq, 1e-9 * mean_sq);
+    EXPECT_GT(start.centre.z() - centre.z(), 1.0) << "drawn toward the points, all above the waist";
+}
+
 // The start's parameters are its matrix: a wrong packing only slowed the refinement down.
 TEST(FitEllipsoidStart, TheParametersHoldTheOffsetAndEverySymmetricEntryOnce) {
     Eigen::Matrix3d m;

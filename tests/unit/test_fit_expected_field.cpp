@@ -95,9 +95,15 @@ TEST(FitExpectedField, RefusesAFieldThePlaceCannotHaveNamingBothFigures) {
 TEST(FitExpectedField, AnImplausibleExpectedFieldIsRefused) {
     sim::SensorModel recorder = random_model_in_field(7);
     const Samples samples = record_whole_turns(recorder, 36);
-    for (double bad : {0.0, -50.0, 5000.0, std::nan("")})
+    for (double bad : {0.0, -50.0, 5000.0, 1000.001, std::nan("")})
         EXPECT_THAT([&] { fit_six_face(samples, expecting(bad)); },
                     ::testing::ThrowsMessage<FitError>(HasSubstr("not a plausible field strength")));
+    // Any strength above 0 up to 1000 uT is one (a lab's shielded room, a test coil's field).
+    for (double field : {0.001, 0.5, 1000.0}) {
+        Calibration cal;
+        cal.quality.mean_field_ut = field;
+        EXPECT_EQ(scale_to_expected_field(cal, expecting(field)).expected_field_ut, field);
+    }
 }
 
 // --- the calibration file records the place ------------------------------------------------

@@ -237,6 +237,24 @@ TEST(GravityCoverage, ASideIsSeenOnlyStrictlyWithinThirtyFiveDegreesOfItsAxis) {
     EXPECT_THAT(gravity_coverage(std::vector{pose_at(35.01)}).missing_words(), HasSubstr("+x up"));
 }
 
+// A corner (three sides equally up) is seen within 30 degrees of its diagonal, whichever way
+// off it the pose leans, for each of the eight.
+TEST(GravityCoverage, ACornerIsSeenWithinThirtyDegreesOfItsDiagonal) {
+    for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d diagonal =
+            Eigen::Vector3d(c & 1 ? -1.0 : 1.0, c & 2 ? -1.0 : 1.0, c & 4 ? -1.0 : 1.0).normalized();
+        const Eigen::Vector3d p = diagonal.unitOrthogonal(), q = diagonal.cross(p);
+        for (const Eigen::Vector3d& lean : {p, Eigen::Vector3d(-p), q, Eigen::Vector3d(-q)}) {
+            const auto leaning = [&](double degrees) {
+                return std::vector{Eigen::Vector3d(std::cos(degrees * kDegToRad) * diagonal +
+                                                   std::sin(degrees * kDegToRad) * lean)};
+            };
+            EXPECT_EQ(gravity_coverage(leaning(29.0)).corners, 1) << "corner " << c;
+            EXPECT_EQ(gravity_coverage(leaning(31.0)).corners, 0) << "corner " << c;
+        }
+    }
+}
+
 TEST(GravityCoverage, NamesTheSidesAndCornersStillMissing) {
     std::vector<Eigen::Vector3d> seen{Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ(), Eigen::Vector3d(0.9, 0.1, 0.2)};
     GravityCoverage coverage = gravity_coverage(seen);
@@ -336,4 +354,18 @@ TEST(FitGravity, AutoChoosesItForFreeRowsAndPosesAndTheCsvKeepsThePoses) {
     // The record file round trip: the same poses, so the same calibration.
     const SampleCsv again = parse_sample_csv(format_sample_csv(rows), "run.csv");
     EXPECT_TRUE(fit_gravity(again.samples).matrix.isApprox(chosen.calibration.matrix, 1e-12));
+}
+
+// The estimate it reports is of the error it leaves: within a factor of two of the tilted
+// heading error measured over the rig's own poses, seed after seed (a horizontal field taken
+// as sqrt(F^2 + V^2) instead of sqrt(F^2 - V^2) at 65 degrees of dip made it a third).
+TEST(FitGravity, ItsExpectedHeadingErrorIsTheErrorItLeaves) {
+    for (std::uint64_t seed : {11u, 12u, 13u, 14u, 15u, 16u}) {
+        Rig rig = make_rig(seed);
+        std::mt19937_64 rng(seed * 7);
+        const Calibration cal = fit(CalibrationMethod::Gravity, record(rig, twelve_ups(rng), rng));
+        const double truth = tilted_heading_rms_deg(cal, rig, rng);   // 0.05 to 0.12 degrees
+        EXPECT_GT(cal.quality.expected_heading_error_deg, 0.5 * truth) << "seed " << seed;
+        EXPECT_LT(cal.quality.expected_heading_error_deg, 2.0 * truth) << "seed " << seed;
+    }
 }

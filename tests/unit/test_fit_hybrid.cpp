@@ -6,10 +6,12 @@
 #include "test_fit_support.hpp"
 #include "test_free_rotation_support.hpp"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <random>
 
 using namespace magcald;
@@ -194,6 +196,22 @@ TEST(FitHybridRefusals, FacesOnOneAxisOnly) {
     Samples samples = free_and_turns(recorder, 36, 10);
     std::erase_if(samples, [](const Sample& s) { return s.face && face_axis(*s.face) != 2; });
     EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }), AllOf(HasSubstr("1 body axis"), HasSubstr("at least two axes")));
+}
+
+// Faces on two axes and no place given: the refusal names the two axes and the missing third,
+// for each of the three pairs.
+TEST(FitHybridRefusals, FacesOnTwoAxesOnlyNameTheMissingAxis) {
+    const std::array<const char*, 3> letters{"x", "y", "z"};
+    for (int missing = 0; missing < 3; ++missing) {
+        sim::SensorModel recorder = random_sensor_model(13);
+        Samples samples = free_and_turns(recorder, 36, 13);
+        std::erase_if(samples, [&](const Sample& s) { return s.face && face_axis(*s.face) == missing; });
+        const int first = missing == 0 ? 1 : 0, second = missing == 2 ? 1 : 2;
+        EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }),
+                    AllOf(HasSubstr(fmt::format("the faces lie on the {} and {} axes only", letters[first],
+                                                letters[second])),
+                          HasSubstr(fmt::format("record a face on the {0} axis (+{0} or -{0})", letters[missing]))));
+    }
 }
 
 TEST(FitHybridRefusals, AFaceThatWasNotTurned) {

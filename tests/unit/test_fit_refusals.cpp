@@ -60,7 +60,11 @@ TEST(FitRefusals, SixFacePositionsWithoutOppositeAreNamed) {
     for (Sample& s : samples)
         if (s.face == Face::MinusX && *s.turn_deg == 180.0) s.turn_deg = 90.0;
     EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }),
-                AllOf(HasSubstr("face -x"), HasSubstr("180 degrees apart"), HasSubstr("0, 90")));
+                AllOf(HasSubstr("face -x"), HasSubstr("180 degrees apart"), HasSubstr("(turns: 0, 90)")));
+    // Turns are named within [0, 360): -90 is 270, and 0 stays 0.
+    for (Sample& s : samples)
+        if (s.face == Face::MinusX && *s.turn_deg == 90.0) s.turn_deg = -90.0;
+    EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }), HasSubstr("(turns: 0, 270)"));
 }
 
 TEST(FitRefusals, SaturatedSampleIsNamed) {

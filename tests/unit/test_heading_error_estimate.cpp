@@ -12,6 +12,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <random>
+#include <vector>
 
 namespace magcald {
 namespace {
@@ -34,6 +36,84 @@ FitOptions at_the_place(bool place_known = true) {
         options.expected_inclination_deg = kInclinationDeg;
     }
     return options;
+}
+
+// The linear model's figure on field vectors with a known answer: the six axis directions of
+// a field F give X^T X = diag(2 F^2 I, 6) (in units of F), so every level reading has
+// q = 1/2 + 1/6 and the estimate is (sigma / H) sqrt(2/3) radians.
+TEST(ExpectedHeadingError, SixAxisDirectionsGiveTheLinearModelsExactFigure) {
+    const double field = 50.0, inclination = 65.0 * kDegToRad, sigma = 0.3;
+    const double horizontal = field * std::cos(inclination), vertical = -field * std::sin(inclination);
+    std::vector<Eigen::Vector3d> axes;
+    for (int k = 0; k < 3; ++k)
+        for (double sign : {1.0, -1.0}) axes.push_back(sign * field * Eigen::Vector3d::Unit(k));
+    EXPECT_NEAR(expected_heading_error_deg(axes, sigma, horizontal, vertical),
+                kRadToDeg * sigma / horizontal * std::sqrt(2.0 / 3.0), 1e-12);
+}
+
+// Field vectors that do not span the model (a level turn: every reading's vertical the same,
+// so the model cannot tell the z offset from the z scale) give no estimate, not a figure.
+TEST(ExpectedHeadingError, FieldVectorsThatDoNotSpanTheModelGiveInfinity) {
+    const double horizontal = 21.0, vertical = -45.0;
+    std::vector<Eigen::Vector3d> level_turn;
+    for (int step = 0; step < 36; ++step) {
+        const double psi = step * 10.0 * kDegToRad;
+        level_turn.emplace_back(horizontal * std::cos(psi), horizontal * std::sin(psi), vertical);
+    }
+    EXPECT_TRUE(std::isinf(expected_heading_error_deg(level_turn, 0.3, horizontal, vertical)));
+    level_turn.emplace_back(horizontal, 0.0, -vertical);   // one reading upside down spans it
+    EXPECT_TRUE(std::isfinite(expected_heading_error_deg(level_turn, 0.3, horizontal, vertical)));
+}
+
+// Six level whole turns of a field exactly (F, dipping V), in counts of an identity
+// calibration, each reading off by `sigma` uT of white noise per axis.
+Samples exact_face_turns(double horizontal, double vertical, double sigma, std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> noise(0.0, sigma);
+    Samples samples;
+    for (Face face : kAllFaces) {
+        const int k = face_axis(face);
+        for (int step = 0; step < 90; ++step) {
+            const double psi = step * 4.0 * kDegToRad;
+            Eigen::Vector3d b;
+            b[k] = face_sign(face) * vertical;
+            b[(k + 1) % 3] = horizontal * std::cos(psi);
+            b[(k + 2) % 3] = horizontal * std::sin(psi);
+            if (sigma > 0.0) b += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+            samples.push_back({b * 1090.0 / 100.0, face, std::nullopt});
+        }
+    }
+    return samples;
+}
+
+Calibration identity_six_face() {
+    Calibration cal;
+    cal.method = CalibrationMethod::SixFace;
+    cal.gain_lsb_per_gauss = 1090.0;
+    return cal;
+}
+
+// Face rows on the field's own sphere, exactly: the figure is the linear model's for those
+// vectors at the noise given, the field-strength residual (zero) adding nothing.
+TEST(ExpectedHeadingError, ExactFaceRowsGiveTheLinearModelsFigureAtTheNoiseGiven) {
+    const double horizontal = 21.0, vertical = -45.0;
+    const Samples samples = exact_face_turns(horizontal, vertical, 0.0, 1);
+    std::vector<Eigen::Vector3d> vectors;
+    for (const Sample& s : samples) vectors.push_back(s.raw * 100.0 / 1090.0);
+    const Calibration cal = identity_six_face();
+    EXPECT_NEAR(face_rows_heading_error_deg(cal, samples, 0.3),
+                expected_heading_error_deg(vectors, 0.3, horizontal, vertical), 1e-9);
+    EXPECT_LT(face_rows_heading_error_deg(cal, samples, 0.0), 1e-5) << "no noise, no residual: no error";
+}
+
+// Whole turns read one reading at a time: the height's noise is taken from the steps between
+// neighbours, so level, untipped turns under an exact calibration are not taken for tipped ones
+// even when the noise given is a sixth of the readings' (a tip that size would be 1.4 degrees).
+TEST(ExpectedHeadingError, AWholeTurnsNoiseComesFromItsOwnStepsNotTheFigureGiven) {
+    for (std::uint64_t seed = 2; seed <= 5; ++seed) {
+        const Samples samples = exact_face_turns(21.0, -45.0, 0.3, seed);
+        EXPECT_LT(faces_heading_error_deg(identity_six_face(), samples, 0.05), 0.5) << "seed " << seed;
+    }
 }
 
 struct TurnMistakes {
@@ -152,6 +232,19 @@ TEST(HeadingErrorEstimate, ABrickMovedNearSteelForSomeFacesIsSeen) {
         EXPECT_NE(cli::judge_calibration(cal).level, cli::Verdict::Level::Good);
         ASSERT_TRUE(cal.quality.estimate_parts.worst_face);
         EXPECT_EQ(face_axis(cal.quality.estimate_parts.worst_face->face), 1);
+        // The figure is the two faces' own: their corrected readings' mean distance from the up
+        // axis against all six faces' (11 % more here).
+        double across_y = 0.0, across_others = 0.0;
+        int n_y = 0, n_others = 0;
+        for (const Sample& s : samples) {
+            if (!s.face) continue;
+            const Eigen::Vector3d c = apply_calibration(cal, counts_to_microtesla(s.raw, cal.gain_lsb_per_gauss));
+            const double across = std::hypot(c[(face_axis(*s.face) + 1) % 3], c[(face_axis(*s.face) + 2) % 3]);
+            (face_axis(*s.face) == 1 ? across_y : across_others) += across;
+            ++(face_axis(*s.face) == 1 ? n_y : n_others);
+        }
+        EXPECT_NEAR(cal.quality.estimate_parts.worst_face->radius_off_percent,
+                    100.0 * (across_y / n_y / ((across_y + across_others) / (n_y + n_others)) - 1.0), 0.5);
         const std::string reason = cli::judge_calibration(cal).reasons.front();
         EXPECT_NE(reason.find("Most of it is faces +y and -y: their circles are"), std::string::npos) << reason;
         EXPECT_NE(reason.find("larger than the other faces'"), std::string::npos) << reason;
@@ -171,6 +264,22 @@ TEST(HeadingErrorEstimate, SwappedFacesAreCalledMirroredWhereThePlaceIsKnown) {
     EXPECT_EQ(verdict.level, cli::Verdict::Level::Redo);
     ASSERT_FALSE(verdict.reasons.empty());
     EXPECT_NE(verdict.reasons.back().find("mirrors every heading"), std::string::npos) << verdict.reasons.back();
+}
+
+// The place's dip decides the vertical's sign from 5 degrees either way, the limit included.
+TEST(HeadingErrorEstimate, TheDipDecidesTheVerticalsSignFromFiveDegreesOn) {
+    const sim::SensorModel sensor = make_sensor(8);
+    const Samples samples = record_turns(sensor, TurnMistakes{});
+    const auto sign_with_dip = [&](double inclination_deg) {
+        Calibration cal = fit_six_face(samples);
+        EXPECT_LT(cal.quality.vertical_field_ut, 0.0) << "the sensor's field dips down";
+        finish_heading_error_estimate(cal, samples, inclination_deg);
+        return cal.quality.estimate_parts.vertical_sign;
+    };
+    EXPECT_EQ(sign_with_dip(kMinInclinationForSignDeg), Parts::VerticalSign::Agrees);
+    EXPECT_EQ(sign_with_dip(-kMinInclinationForSignDeg), Parts::VerticalSign::Mirrored);
+    EXPECT_EQ(sign_with_dip(std::nextafter(kMinInclinationForSignDeg, 0.0)), Parts::VerticalSign::Unknown);
+    EXPECT_EQ(sign_with_dip(-std::nextafter(kMinInclinationForSignDeg, 0.0)), Parts::VerticalSign::Unknown);
 }
 
 TEST(HeadingErrorEstimate, SwappedFacesAreWarnedOfWhereThePlaceIsNotKnown) {

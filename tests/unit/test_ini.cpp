@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <memory>
 #include <string>
 
 namespace magcald {
@@ -42,6 +44,18 @@ TEST(Ini, InlineCommentsOnlyAfterABlankAndOnlyWhenAllowed) {
     EXPECT_EQ(parse_ini("A=1\t# one\n", "f")[0].value, "1");
     EXPECT_EQ(parse_ini("A=x;y#z\n", "f")[0].value, "x;y#z");
     EXPECT_EQ(parse_ini("A=1 ; one\n", "f", IniOptions{.inline_comments = false})[0].value, "1 ; one");
+}
+
+// A text that ends without a newline, held in a buffer of exactly its size (as a file's bytes
+// or a fuzzer's are): nothing past its last byte is read (the sanitizer pass's to see).
+TEST(Ini, ALastLineWithoutANewlineIsReadWithinTheText) {
+    const std::string_view text = "[Sensor]\nA=1 ; one\nB=2";
+    const auto buffer = std::make_unique<char[]>(text.size());
+    std::copy(text.begin(), text.end(), buffer.get());
+    const auto entries = parse_ini(std::string_view(buffer.get(), text.size()), "f.conf");
+    ASSERT_EQ(entries.size(), 2u);
+    EXPECT_EQ(entries[0].value, "1");
+    EXPECT_EQ(entries[1].value, "2");
 }
 
 // inih split a line longer than its buffer and read the rest as a new line: a long comment

@@ -76,6 +76,29 @@ TEST(RobustFit, AnOutlierIsRejectedAndLeavesTheLineAndTheNormalMatrix) {
     EXPECT_DOUBLE_EQ(fit.normal(0, 0), 20.0);  // the rejected row left out
 }
 
+// A reading beyond the Huber threshold but within the rejection limit (0.4 off: over 1.5 sigma,
+// under 5) is weighed down by the robust rounds; the finishing pass is plain least squares over
+// the inliers, so the answer is the normal equations' own (and without it, it is not).
+TEST(RobustFit, TheFinishingPassIsPlainLeastSquaresOverTheInliers) {
+    std::vector<Point> points = line_points(20);
+    points.push_back({5.0, 2.0 + 0.5 * 5.0 + 0.4});
+    Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    for (const Point& q : points) {
+        const Eigen::Vector2d row(1.0, q.x);
+        normal += row * row.transpose();
+        rhs += row * q.y;
+    }
+    const Eigen::Vector2d least_squares = normal.ldlt().solve(rhs);
+    const RobustFitResult fit = robust_fit(line_problem(points), start_at(0.0, 0.0), {});
+    EXPECT_EQ(fit.rejected, 0);
+    EXPECT_LT((fit.parameters - least_squares).norm(), 1e-6) << fit.parameters.transpose();
+    RobustFitOptions huber_only;
+    huber_only.finish_with_least_squares = false;
+    const RobustFitResult robust = robust_fit(line_problem(points), start_at(0.0, 0.0), huber_only);
+    EXPECT_GT((robust.parameters - least_squares).norm(), 1e-3) << "the Huber answer weighs the 0.4 down";
+}
+
 TEST(RobustFit, TheResidualScaleIsNeverBelowItsFloor) {
     RobustFitOptions options;
     options.sigma_floor = 0.25;

@@ -72,6 +72,14 @@ TEST(StillnessMonitor, ASlowTurnPassesTheWindowButNotTheDriftOverAMeasurement) {
     EXPECT_FALSE(with_drift.still());
 }
 
+// The shortest drift span, one reading: the window's mean against the reading before it.
+TEST(StillnessMonitor, ADriftSpanOfOneComparesTheWindowWithTheReadingBeforeIt) {
+    StillnessMonitor monitor({4, 2.0, 3.0, 1, 3.0});
+    for (int i = 0; i < 5; ++i) monitor.add(Eigen::Vector3d(i, 0.0, 0.0));
+    EXPECT_TRUE(monitor.full());
+    EXPECT_DOUBLE_EQ(monitor.drift(), 2.5) << "mean of 1..4 against 0";
+}
+
 TEST(StillnessMonitor, WithADriftSpanAStillBrickIsStillOnceTheSpanIsSeen) {
     std::mt19937_64 rng(3);
     std::normal_distribution<double> noise(0.0, 2.0);
@@ -98,6 +106,16 @@ TEST(FitCircle2d, RecoversCentreAndRadiusFromAnArc) {
     EXPECT_NEAR(circle->centre.x(), 100, 1e-6);
     EXPECT_NEAR(circle->centre.y(), -50, 1e-6);
     EXPECT_NEAR(circle->radius, 200, 1e-6);
+}
+
+// Three points fix a circle: the fewest it takes.
+TEST(FitCircle2d, ThreePointsAreEnoughAndTwoAreNot) {
+    const std::vector<Eigen::Vector2d> three{{3.0, 0.0}, {-3.0, 0.0}, {0.0, 3.0}};
+    const auto circle = fit_circle_2d(three);
+    ASSERT_TRUE(circle);
+    EXPECT_NEAR(circle->centre.norm(), 0.0, 1e-12);
+    EXPECT_NEAR(circle->radius, 3.0, 1e-12);
+    EXPECT_FALSE(fit_circle_2d(std::vector<Eigen::Vector2d>{{3.0, 0.0}, {-3.0, 0.0}}));
 }
 
 TEST(FitCircle2d, RefusesPointsOnALine) {
@@ -152,6 +170,13 @@ TEST(TurnCoverage, TracksHowFarReadingsLeaveThePlane) {
     coverage.add({30, 0, 0});
     EXPECT_DOUBLE_EQ(coverage.mean_normal(), 20.0);
     EXPECT_DOUBLE_EQ(coverage.normal_excursion(), 10.0);
+    TurnCoverage flat(0);   // readings in one plane: no excursion at all
+    for (double x : {10.0, 10.0, 10.0}) flat.add({x, 0, 0});
+    EXPECT_EQ(flat.normal_excursion(), 0.0);
+    TurnCoverage slight(0);
+    slight.add({10.0, 0, 0});
+    slight.add({10.5, 0, 0});
+    EXPECT_DOUBLE_EQ(slight.normal_excursion(), 0.25);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 namespace magcald {
 namespace {
@@ -117,6 +119,112 @@ TEST(SvgPlot, TheCorrectedCentreOfFacePlusZLiesOnTheZAxis) {
     // panel it sits exactly on the panel's middle (60 + 150, 60 + 330 + 150).
     const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
     EXPECT_NE(svg.find("M206.0 536.0l8 8"), std::string::npos);
+}
+
+// Every reading of every panel is drawn inside its panel: the frame is the readings' own
+// range (and the axis arrows'), mapped about its middle.
+TEST(SvgPlot, EveryReadingIsDrawnInsideItsPanel) {
+    const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+    const std::string panel_mark = "fill=\"#fafafa\"";
+    std::size_t panels = 0, dots = 0;
+    for (std::size_t at = svg.find(panel_mark); at != std::string::npos; ++panels) {
+        const std::size_t rect = svg.rfind("<rect x=\"", at);
+        const double x0 = std::stod(svg.substr(rect + 9));
+        const double y0 = std::stod(svg.substr(svg.find(" y=\"", rect) + 4));
+        const std::size_t next = svg.find(panel_mark, at + 1);
+        const std::string section = svg.substr(at, next == std::string::npos ? std::string::npos : next - at);
+        for (std::size_t m = section.find('M'); m != std::string::npos; m = section.find('M', m + 1)) {
+            const std::size_t space = section.find(' ', m);
+            const std::size_t h = section.find("h0", m);
+            if (space == std::string::npos || h == std::string::npos || h > section.find('M', m + 1)) continue;
+            const double x = std::stod(section.substr(m + 1)), y = std::stod(section.substr(space + 1));
+            ++dots;
+            EXPECT_GE(x, x0) << "panel " << panels;
+            EXPECT_LE(x, x0 + 300.0) << "panel " << panels;
+            EXPECT_GE(y, y0) << "panel " << panels;
+            EXPECT_LE(y, y0 + 300.0) << "panel " << panels;
+        }
+        at = next;
+    }
+    EXPECT_EQ(panels, 6u);
+    EXPECT_GT(dots, 6u * 100u);
+}
+
+// The axis arrows are the field's length: where that reaches past the readings (a field
+// stated larger than they show) the frame still holds every arrow's tip.
+TEST(SvgPlot, ArrowsLongerThanTheReadingsStayInsideTheirPanels) {
+    Calibration cal = worked_example_calibration();
+    cal.quality.mean_field_ut *= 2.0;
+    const std::string svg = render_calibration_svg(worked_example_turns(), cal);
+    std::size_t arrows = 0;
+    for (std::size_t at = svg.find("marker-end=\"url(#arrow"); at != std::string::npos;
+         at = svg.find("marker-end=\"url(#arrow", at + 1), ++arrows) {
+        const std::size_t line = svg.rfind("<line ", at);
+        const std::size_t rect = svg.rfind("<rect x=\"", line);
+        const double x0 = std::stod(svg.substr(rect + 9));
+        const double y0 = std::stod(svg.substr(svg.find(" y=\"", rect) + 4));
+        const double x2 = std::stod(svg.substr(svg.find("x2=\"", line) + 4));
+        const double y2 = std::stod(svg.substr(svg.find("y2=\"", line) + 4));
+        EXPECT_TRUE(x2 >= x0 && x2 <= x0 + 300.0 && y2 >= y0 && y2 <= y0 + 300.0)
+            << "arrow " << arrows << " ends at " << x2 << ", " << y2;
+    }
+    EXPECT_EQ(arrows, 3u * 6u);
+}
+
+// The centres are found at the calibration's own gain: the same field read by a chip of
+// another gain (counts scaled) plots the same centres.
+TEST(SvgPlot, TheCentresAreFoundAtTheCalibrationsGain) {
+    const auto centre_marks = [](const std::string& svg) {
+        std::vector<std::string> marks;
+        for (std::size_t at = svg.find("l8 8m0"); at != std::string::npos; at = svg.find("l8 8m0", at + 1))
+            marks.push_back(svg.substr(svg.rfind('M', at), at - svg.rfind('M', at)));
+        return marks;
+    };
+    Samples samples = worked_example_turns();
+    for (Sample& s : samples) s.raw *= 3000.0 / 1090.0;
+    Calibration cal = worked_example_calibration();
+    cal.gain_lsb_per_gauss = 3000.0;
+    const std::vector<std::string> at_3000 = centre_marks(render_calibration_svg(samples, cal));
+    EXPECT_EQ(at_3000.size(), 6u * 6u + 1u);
+    EXPECT_EQ(at_3000, centre_marks(render_calibration_svg(worked_example_turns(), worked_example_calibration())));
+}
+
+// Each panel's title is centred over it; the legend's axis lines are 12 px long.
+TEST(SvgPlot, TitlesAreCentredOverTheirPanelsAndTheLegendsLinesHaveLength) {
+    const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+    EXPECT_NE(svg.find("<text x=\"210\" y=\"54\" font-size=\"13\" text-anchor=\"middle\">raw XY (uT)</text>"),
+              std::string::npos);
+    for (const char* axis : {">X axis</text>", ">Y axis</text>", ">Z axis</text>"}) {
+        const std::size_t label = svg.find(axis);
+        ASSERT_NE(label, std::string::npos) << axis;
+        const std::size_t line = svg.rfind("<line x1=\"", label);
+        ASSERT_NE(line, std::string::npos);
+        const double x1 = std::stod(svg.substr(line + 10));
+        const double x2 = std::stod(svg.substr(svg.find("x2=\"", line) + 4));
+        EXPECT_EQ(x2 - x1, 12.0) << axis;
+    }
+}
+
+// The direction map's height lines are at z = 0.5, 0 and -0.5: a quarter of its height apart
+// from the top, each band a quarter of the sphere.
+TEST(SvgPlot, TheDirectionMapsHeightLinesQuarterIt) {
+    Samples samples = worked_example_turns();
+    const Calibration cal = worked_example_calibration();
+    for (int i = 0; i < 10; ++i)
+        samples.push_back({Eigen::Vector3d(100, -50, 30) + 500.0 * Eigen::Vector3d(std::cos(i), std::sin(i), 0.3).normalized(),
+                           std::nullopt, std::nullopt});
+    const std::string svg = render_calibration_svg(samples, cal);
+    const std::size_t map = svg.find("fill=\"#f4f4f8\"");
+    ASSERT_NE(map, std::string::npos);
+    const std::size_t rect_at = svg.rfind("<rect ", map);
+    const double top = std::stod(svg.substr(svg.find(" y=\"", rect_at) + 4));
+    std::size_t at = map;
+    for (double expected : {top + 120.0, top + 80.0, top + 40.0}) {  // z = -0.5, 0, 0.5
+        at = svg.find("<line x1=", at + 1);
+        ASSERT_NE(at, std::string::npos);
+        EXPECT_EQ(std::stod(svg.substr(svg.find("y1=\"", at) + 4)), expected);
+        EXPECT_EQ(std::stod(svg.substr(svg.find("y2=\"", at) + 4)), expected);
+    }
 }
 
 }  // namespace

@@ -50,6 +50,12 @@ TEST(WrapText, AWordWiderThanTheLineBreaksOnlyAfterItsCommas) {
     EXPECT_EQ(wrap_text("saved to /var/lib/magcald/x.conf", 16), "saved to\n/var/lib/magcald/x.conf");
 }
 
+// A list exactly as wide as the line fits it: it moves to a line of its own, whole.
+TEST(WrapText, AListAsWideAsTheLineIsNotCut) {
+    EXPECT_EQ(wrap_text("x heading,roll", 12), "x\nheading,roll");
+    EXPECT_EQ(wrap_text("x heading,rolls", 12), "x heading,\nrolls") << "one wider is cut after its comma";
+}
+
 TEST(WrapText, CountsColumnsNotBytes) {
     // 20 columns, 21 bytes: fits in 20.
     EXPECT_EQ(wrap_text("±z is up, not +x now", 20), "±z is up, not +x now");

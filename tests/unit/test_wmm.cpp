@@ -297,6 +297,9 @@ TEST(WmmDates, RefusesDatesThatDoNotExist) {
     EXPECT_THAT(date_error_of(2026, 4, 31), HasSubstr("day 31 is outside 1..30"));
     EXPECT_THAT(date_error_of(2026, 1, 0), HasSubstr("day 0 is outside 1..31"));
     EXPECT_THAT(date_error_of(0, 1, 1), HasSubstr("year 0 is outside 1..9999"));
+    EXPECT_THAT(date_error_of(10000, 1, 1), HasSubstr("year 10000 is outside 1..9999"));
+    EXPECT_NO_THROW(decimal_year_of_date(9999, 12, 31)) << "both ends of the range are dates";
+    EXPECT_NO_THROW(decimal_year_of_date(1, 1, 1));
 }
 
 TEST(WmmDates, ParsesIsoDatesAndDecimalYears) {
