@@ -304,32 +304,6 @@ Eigen::VectorXd joint_start(const Rows& rows, const std::vector<bool>& inlier, c
     return p;
 }
 
-// The RMS heading error over level headings that the fit's covariance sigma^2 N^-1 implies.
-// A level reading of body field b = (H cos psi, H sin psi, V) is r - o = M^-1 b; errors dM, do
-// move the corrected field by dh = dM (r - o) - M do, and the heading by
-// (b_x dh_y - b_y dh_x) / H^2, a linear form g in the parameters: variance g^T C g. Unlike the
-// linear-model estimate this sees how weakly the face rows pin the rotation (two positions a
-// face lean on their midpoints, weighted by the assumed turn imprecision).
-double covariance_heading_error_deg(const Eigen::MatrixXd& normal, double sigma, const Eigen::Matrix3d& m,
-                                    double horizontal, double vertical) {
-    if (!(horizontal > 0.0)) return std::numeric_limits<double>::infinity();
-    const Eigen::MatrixXd covariance = sigma * sigma * dense::symmetric_inverse(normal);
-    const Eigen::Matrix3d m_inverse = m.inverse();
-    const double h_sq = horizontal * horizontal;
-    double sum = 0.0;
-    for (int step = 0; step < 72; ++step) {
-        const double psi = step * 5.0 * std::numbers::pi / 180.0;
-        const Eigen::Vector3d b(horizontal * std::cos(psi), horizontal * std::sin(psi), vertical);
-        const Eigen::Vector3d d = m_inverse * b;
-        Eigen::VectorXd g = Eigen::VectorXd::Zero(normal.rows());
-        g.segment<3>(3) = b.x() * d / h_sq;   // row y of M
-        g.segment<3>(0) = -b.y() * d / h_sq;  // row x of M
-        g.segment<3>(9) = -(b.x() * m.row(1) - b.y() * m.row(0)).transpose() / h_sq;
-        sum += g.dot(covariance * g);
-    }
-    return std::sqrt(sum / 72.0) * 180.0 / std::numbers::pi;
-}
-
 void check_rows(const Rows& rows) {
     const int face_total = static_cast<int>(rows.points_ut.size()) - rows.free_rows;
     if (rows.free_rows == 0 || face_total == 0)
@@ -347,6 +321,26 @@ double hybrid_detail::pair_weight(double sigma_ut, int readings, double horizont
     const double noise_sq = sigma_ut * sigma_ut / readings;
     const double turn = horizontal_ut * turn_rad / 2.0;
     return sigma_ut / std::sqrt(noise_sq + turn * turn);
+}
+
+double hybrid_detail::covariance_heading_error_deg(const Eigen::MatrixXd& normal, double sigma,
+                                                  const Eigen::Matrix3d& m, double horizontal, double vertical) {
+    if (!(horizontal > 0.0)) return std::numeric_limits<double>::infinity();
+    const Eigen::MatrixXd covariance = sigma * sigma * dense::symmetric_inverse(normal);
+    const Eigen::Matrix3d m_inverse = m.inverse();
+    const double h_sq = horizontal * horizontal;
+    double sum = 0.0;
+    for (int step = 0; step < 72; ++step) {
+        const double psi = step * 5.0 * std::numbers::pi / 180.0;
+        const Eigen::Vector3d b(horizontal * std::cos(psi), horizontal * std::sin(psi), vertical);
+        const Eigen::Vector3d d = m_inverse * b;
+        Eigen::VectorXd g = Eigen::VectorXd::Zero(normal.rows());
+        g.segment<3>(3) = b.x() * d / h_sq;   // row y of M
+        g.segment<3>(0) = -b.y() * d / h_sq;  // row x of M
+        g.segment<3>(9) = -(b.x() * m.row(1) - b.y() * m.row(0)).transpose() / h_sq;
+        sum += g.dot(covariance * g);
+    }
+    return std::sqrt(sum / 72.0) * 180.0 / std::numbers::pi;
 }
 
 Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
@@ -400,7 +394,7 @@ Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
         static_cast<int>(std::count(joint.inlier.begin(), joint.inlier.begin() + static_cast<std::ptrdiff_t>(samples.size()), false));
     const double horizontal = std::sqrt(std::max(shape.field_ut * shape.field_ut - vertical * vertical, 0.0));
     cal.quality.expected_heading_error_deg =
-        covariance_heading_error_deg(joint.normal, joint.sigma, cal.matrix, horizontal, vertical);
+        hybrid_detail::covariance_heading_error_deg(joint.normal, joint.sigma, cal.matrix, horizontal, vertical);
     const Eigen::Vector3d mount = mount_rotation_deg(cal.matrix);
     cal.quality.mount_rotation_deg = {mount.x(), mount.y(), mount.z()};
     finish_heading_error_estimate(cal, inliers, options.expected_inclination_deg);

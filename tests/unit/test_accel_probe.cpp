@@ -118,5 +118,19 @@ TEST(AccelChoiceWords, NameTheChipAndTheAddressOnlyWhenOneIsGiven) {
     EXPECT_EQ(describe_accel_choice(AccelChoice{AccelChoice::Mode::None, std::nullopt, std::nullopt}), "none");
 }
 
+// Nothing at any address: no sensor, and the search says what each address did (the words a
+// user reads when no accelerometer is found); without a search to fill, the same answer.
+TEST(AccelSensorFind, ABusWithNoAccelerometerSaysWhatEachAddressDid) {
+    const DeviceOpener nothing = [](std::uint8_t) -> std::unique_ptr<i2c::Device> {
+        throw i2c::BusError("no ack (errno 121)", EREMOTEIO);
+    };
+    AccelSearch search;
+    EXPECT_FALSE(AccelSensor::find(nothing, AccelChoice{}, &search));
+    EXPECT_EQ(search.tried, "0x68: nothing answered; 0x69: nothing answered; 0x53: nothing answered; "
+                            "0x1d: nothing answered");
+    EXPECT_TRUE(search.all_silent);
+    EXPECT_FALSE(AccelSensor::find(nothing, AccelChoice{}, nullptr));
+}
+
 }  // namespace
 }  // namespace magcald::chip

@@ -652,3 +652,28 @@ TEST_P(AttitudeFilterTest, OccasionalJoltsAreRejectedForAsLongAsTheyCome) {
     EXPECT_EQ(jolts_used, 0);
     EXPECT_LT(std::abs(filter.roll_deg()), 0.5);
 }
+
+// A field is held (and keeps correcting the heading) up to and including field_hold_s after
+// the last one: with samples 0.25 s apart (exact in doubles) and a hold of 0.5 s, the second
+// sample without a field still uses it, as a longer hold does; a shorter one does not.
+TEST_P(AttitudeFilterTest, AFieldIsHeldUpToAndIncludingItsHoldTime) {
+    const auto heading_after_two_fieldless_samples = [this](double hold_s) {
+        Scenario scenario;
+        AttitudeFilterSettings s = settings();
+        s.magnetic_rejection_deg = 0.0;
+        s.field_hold_s = hold_s;
+        AttitudeFilter filter(s);
+        run(filter, scenario, 1, samples(6.0));
+        ImuSample swung = scenario.sample(samples(6.0));
+        swung.field = world_field(kInclinationDeg, 20.0);   // the last field, 20 degrees away
+        filter.update(swung, kDt);
+        ImuSample none = scenario.sample(samples(6.0));
+        none.field.reset();
+        filter.update(none, 0.25);
+        filter.update(none, 0.25);
+        return filter.heading_deg();
+    };
+    const double held = heading_after_two_fieldless_samples(0.5);
+    EXPECT_EQ(held, heading_after_two_fieldless_samples(0.6));
+    EXPECT_NE(held, heading_after_two_fieldless_samples(0.4));
+}

@@ -189,6 +189,14 @@ TEST(CalibrationFile, SingularMatrixIsRefused) {
                 HasSubstr("cal.conf:4: Matrix: the matrix is singular or nearly so"));
 }
 
+// The accelerometer's matrix is refused when nearly singular, naming its smallest singular value.
+TEST(CalibrationFile, ANearlySingularAccelerometerMatrixNamesItsSmallestSingularValue) {
+    const std::string text = "[Calibration]\nMethod=six-face\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=1090\n"
+                             "AccelChip=MPU6050\nAccelMatrix=1 0 0 0 0.25 0 0 0 2\nAccelOffsetG=0 0 0\n";
+    EXPECT_THAT(calibration_error_of(text), HasSubstr("AccelMatrix: the matrix is singular or nearly so (smallest "
+                                                       "singular value 0.25, minimum 0.5)"));
+}
+
 TEST(CalibrationFile, ImplausibleMatrixIsRefused) {
     EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 0 0 11")),
                 HasSubstr("Matrix: the matrix has an entry of magnitude 11"));

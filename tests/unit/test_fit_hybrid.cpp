@@ -2,6 +2,7 @@
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_hybrid.hpp"
 #include "magcald/core/fit_quality.hpp"
+#include "magcald/core/units.hpp"
 #include "test_errors_support.hpp"
 #include "test_fit_support.hpp"
 #include "test_free_rotation_support.hpp"
@@ -59,6 +60,25 @@ TEST(FitHybridPairWeight, IsTheReadingsNoiseOverTheMidpointsUncertainty) {
     EXPECT_NEAR(pair_weight(0.2, 20, 20.0), 0.568312628, 1e-8);
     // The turn's share dominates in a strong horizontal field: the weight falls as 1/H.
     EXPECT_NEAR(pair_weight(0.2, 20, 40.0) / pair_weight(0.2, 20, 20.0), 0.5, 0.01);
+}
+
+// The covariance form on a covariance whose answer is known (M = I, so d = b): row y of M four
+// times as uncertain as row x, and M's z entry of row x correlated (0.5) with the x offset.
+// Then g^T C g = (b_y^2 F^2 + 4 b_x^2 F^2 + H^2 - 2 rho b_y^2 V) / H^4, whose mean over the level
+// headings is (2.5 F^2 + 1 - rho V) / H^2.
+TEST(FitHybridCovariance, IsTheHeadingsLinearFormOverTheCovariance) {
+    const double horizontal = 21.0, vertical = -45.0, sigma = 0.02, rho = 0.5;
+    Eigen::MatrixXd covariance = Eigen::MatrixXd::Identity(12, 12);
+    for (int i = 3; i < 6; ++i) covariance(i, i) = 4.0;
+    covariance(2, 9) = covariance(9, 2) = rho;
+    const double field_sq = horizontal * horizontal + vertical * vertical;
+    const double expected =
+        kRadToDeg * sigma * std::sqrt((2.5 * field_sq + 1.0 - rho * vertical) / (horizontal * horizontal));
+    EXPECT_NEAR(hybrid_detail::covariance_heading_error_deg(covariance.inverse(), sigma, Eigen::Matrix3d::Identity(),
+                                                            horizontal, vertical),
+                expected, 1e-9 * expected);
+    EXPECT_TRUE(std::isinf(hybrid_detail::covariance_heading_error_deg(covariance.inverse(), sigma,
+                                                                       Eigen::Matrix3d::Identity(), 0.0, vertical)));
 }
 
 TEST(FitHybrid, NoiseFreeRowsGiveTheFullCalibrationExactly) {

@@ -124,6 +124,19 @@ TEST(FitDispatch, MethodNamesRoundTrip) {
     EXPECT_EQ(fit(CalibrationMethod::SixFace, samples).method, CalibrationMethod::SixFace);
 }
 
+// The spread is the field strength's standard deviation over its mean, whatever the unit: a
+// field read in gauss-sized numbers (0.45 and 0.55 uT here) spreads by its 10 %.
+TEST(EvaluateQuality, TheSpreadIsRelativeWhateverTheFieldsSize) {
+    Calibration cal;
+    cal.gain_lsb_per_gauss = 1000.0;  // 10 counts per uT
+    Samples samples;
+    for (double field_ut : {0.45, 0.55, 0.45, 0.55})
+        samples.push_back({Eigen::Vector3d(0.0, 0.0, 10.0 * field_ut), Face::PlusZ, std::nullopt});
+    const Quality q = evaluate_quality(cal, samples);
+    EXPECT_NEAR(q.mean_field_ut, 0.5, 1e-12);
+    EXPECT_NEAR(q.field_spread_percent, 10.0, 1e-9);
+}
+
 TEST(EvaluateQuality, IdentityOnAPerfectFieldHasNoSpread) {
     Calibration cal;
     cal.gain_lsb_per_gauss = 1000.0;  // 10 counts per uT

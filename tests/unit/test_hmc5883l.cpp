@@ -261,6 +261,23 @@ TEST_F(Hmc5883lTest, AGainChangeDropsOneReadingAndTheSameGainDoesNot) {
     EXPECT_FALSE(chip.read().discarded_stale);
 }
 
+// collect()'s caller has waited the old gain's data set out (its schedule is the chip's): the
+// drop a gain change asks for is then done, and the next read() takes its data set.
+TEST_F(Hmc5883lTest, ACollectAfterAGainChangeTakesTheDropsPlace) {
+    Hmc5883l chip = configured_and_primed();
+    InSequence order;
+    Hmc5883l::Settings lower;
+    lower.gain = Hmc5883l::Gain::Ga2_5;
+    expect_configure(0x78, 0x60, 0x00);
+    chip.configure(lower);
+    EXPECT_CALL(bus, read_registers(kData, SpanOfSize(6))).WillOnce(FillRegisters({0x02, 0x94, 0x02, 0x94, 0x02, 0x94}));
+    EXPECT_EQ(chip.collect().counts, Eigen::Vector3d(660, 660, 660));
+    expect_ready_data(661, 661, 661);
+    const auto reading = chip.read();
+    EXPECT_FALSE(reading.discarded_stale);
+    EXPECT_EQ(reading.counts, Eigen::Vector3d(661, 661, 661));
+}
+
 TEST_F(Hmc5883lTest, SingleModeTriggersAMeasurementAndWaitsSixMilliseconds) {
     Hmc5883l chip = probed();
     InSequence order;

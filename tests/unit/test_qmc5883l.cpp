@@ -168,6 +168,19 @@ TEST_F(Qmc5883lTest, SoftResetWritesSoftRstWaitsThenChecksStandby) {
     EXPECT_FALSE(chip.configured());
 }
 
+// A reset puts the chip in standby with its defaults: a configured driver is no longer, and
+// asks for configure() again before it reads.
+TEST_F(Qmc5883lTest, ASoftResetUnconfiguresAConfiguredDriver) {
+    Qmc5883l chip = configured();
+    ASSERT_TRUE(chip.configured());
+    InSequence order;
+    expect_write(kControl2, 0x80);
+    expect_identity({0x00, 0x00, 0x00, 0x01, 0xFF});
+    chip.soft_reset();
+    EXPECT_FALSE(chip.configured());
+    EXPECT_THROW(chip.collect(), Error);
+}
+
 TEST_F(Qmc5883lTest, ASoftResetThatDidNotTakeSaysWhatTheRegistersHold) {
     Qmc5883l chip = probed();
     InSequence order;

@@ -1,5 +1,6 @@
 #include "magcald/core/svg_plot.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -203,6 +204,22 @@ TEST(SvgPlot, TitlesAreCentredOverTheirPanelsAndTheLegendsLinesHaveLength) {
         const double x2 = std::stod(svg.substr(svg.find("x2=\"", line) + 4));
         EXPECT_EQ(x2 - x1, 12.0) << axis;
     }
+}
+
+// The direction map sits right under the two rows of panels (each row 300 px and its 30 px of
+// gap and title), and the picture ends 30 px under the map.
+TEST(SvgPlot, TheDirectionMapSitsUnderThePanels) {
+    Samples samples = worked_example_turns();
+    for (int i = 0; i < 10; ++i)
+        samples.push_back({Eigen::Vector3d(100, -50, 30) + 500.0 * Eigen::Vector3d(std::cos(i), std::sin(i), 0.3).normalized(),
+                           std::nullopt, std::nullopt});
+    const std::string svg = render_calibration_svg(samples, worked_example_calibration());
+    const std::size_t map = svg.find("fill=\"#f4f4f8\"");
+    ASSERT_NE(map, std::string::npos);
+    const std::size_t rect_at = svg.rfind("<rect ", map);
+    const double top = std::stod(svg.substr(svg.find(" y=\"", rect_at) + 4));
+    EXPECT_EQ(top, 60.0 + 2 * (300 + 20 + 10) + 10);
+    EXPECT_NE(svg.find(fmt::format("height=\"{}\"", 60 + 2 * (300 + 20 + 10) + 10 + 160 + 30)), std::string::npos);
 }
 
 // The direction map's height lines are at z = 0.5, 0 and -0.5: a quarter of its height apart

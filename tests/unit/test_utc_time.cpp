@@ -44,6 +44,12 @@ TEST(UtcTime, DaysFromCivilAndDaysInMonth) {
     EXPECT_EQ(days_from_civil(1970, 1, 1), 0);
     EXPECT_EQ(days_from_civil(2000, 3, 1), 11'017);
     EXPECT_EQ(days_from_civil(1969, 12, 31), -1);
+    // The proleptic calendar before year 1 (its eras of 400 years count down too): 0000-03-01
+    // is day -719468, year 0 a leap year, year -1 not.
+    EXPECT_EQ(days_from_civil(0, 3, 1), -719'468);
+    EXPECT_EQ(days_from_civil(0, 1, 1), -719'468 - 60);
+    EXPECT_EQ(days_from_civil(-1, 1, 1), -719'468 - 60 - 365);
+    EXPECT_EQ(days_from_civil(-400, 3, 1), -719'468 - 146'097);
     EXPECT_EQ(days_in_month(2024, 2), 29u);
     EXPECT_EQ(days_in_month(2100, 2), 28u);
     EXPECT_EQ(days_in_month(2000, 2), 29u);

@@ -146,6 +146,16 @@ TEST(WmmNoaaTestValues, AllHundredPointsMatchThePrintedValues) {
 // ---------------------------------------------------------------------------------------------
 // The COF parser
 
+// A number is the view's characters only: a view of "12" inside "123" is 12, and a view that
+// stops inside a number's exponent is no number.
+TEST(ParseFiniteDouble, ReadsTheViewAndNothingPastIt) {
+    const std::string text = "123 4e5";
+    EXPECT_EQ(parse_finite_double(std::string_view(text).substr(0, 2)), 12.0);
+    EXPECT_EQ(parse_finite_double(std::string_view(text).substr(0, 3)), 123.0);
+    EXPECT_FALSE(parse_finite_double(std::string_view(text).substr(4, 2)));
+    EXPECT_EQ(parse_finite_double(std::string_view(text).substr(4, 3)), 4e5);
+}
+
 TEST(WmmCoefficients, ParsesTheShippedFile) {
     const WmmModel& m = wmm2025();
     EXPECT_EQ(m.name, "WMM-2025");

@@ -43,6 +43,16 @@ namespace hybrid_detail {
 // t = kAssumedTurnImprecisionDeg. So its residuals weigh like a reading's.
 double pair_weight(double sigma_ut, int readings, double horizontal_ut);
 
+// The RMS heading error over level headings (every 5 degrees) that the fit's covariance
+// sigma^2 N^-1 implies, in degrees. A level reading of body field b = (H cos psi, H sin psi, V)
+// is r - o = M^-1 b; errors dM, do move the corrected field by dh = dM (r - o) - M do, and the
+// heading by (b_x dh_y - b_y dh_x) / H^2, a linear form g in the twelve parameters (M's rows,
+// then o): variance g^T C g. Unlike the linear-model estimate this sees how weakly the face
+// rows pin the rotation (two positions a face lean on their midpoints, weighted by the assumed
+// turn imprecision). Infinite without a horizontal field.
+double covariance_heading_error_deg(const Eigen::MatrixXd& normal, double sigma, const Eigen::Matrix3d& m,
+                                    double horizontal, double vertical);
+
 }  // namespace hybrid_detail
 
 }  // namespace magcald
