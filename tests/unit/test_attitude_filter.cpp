@@ -91,6 +91,18 @@ AttitudeFilterSettings settings_for(AttitudeAlgorithm algorithm) {
     return settings;
 }
 
+// Still for 2 s, then turning to starboard at 10 deg/s.
+Scenario still_then_turning_after_2_s() {
+    Scenario scenario;
+    scenario.body_to_world = [](double t) { return pose(t < 2.0 ? 0.0 : 10.0 * (t - 2.0)); };
+    return scenario;
+}
+
+AttitudeFilterSettings with_rate_of_turn_time_constant(AttitudeFilterSettings settings, double seconds) {
+    settings.rate_of_turn_time_constant_s = seconds;
+    return settings;
+}
+
 double attitude_error_deg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
     return a.angularDistance(b) * kRadToDeg;
 }
@@ -276,11 +288,8 @@ TEST_P(AttitudeFilterTest, TheRestDetectorLearnsALargeBiasFromOneWindowOfRest) {
 // With a time constant the rate of turn is low-passed: a turn that starts at 10 deg/s shows
 // about a tenth of it 0.1 s later with 1 s of time constant, and the whole of it after 5 s.
 TEST_P(AttitudeFilterTest, TheRateOfTurnFollowsThroughItsLowPass) {
-    Scenario scenario;
-    scenario.body_to_world = [](double t) { return pose(t < 2.0 ? 0.0 : 10.0 * (t - 2.0)); };
-    AttitudeFilterSettings smoothed = settings();
-    smoothed.rate_of_turn_time_constant_s = 1.0;
-    AttitudeFilter filter(smoothed);
+    const Scenario scenario = still_then_turning_after_2_s();
+    AttitudeFilter filter(with_rate_of_turn_time_constant(settings(), 1.0));
     run(filter, scenario, 1, samples(2.1));
     EXPECT_GT(filter.rate_of_turn_dps(), 0.3);
     EXPECT_LT(filter.rate_of_turn_dps(), 2.0) << "0.1 s into the turn: 10 (1 - exp(-0.1)) = 0.95";
@@ -295,11 +304,8 @@ TEST_P(AttitudeFilterTest, TheRateOfTurnFollowsThroughItsLowPass) {
 // The low-pass is the first-order one of its time constant: n samples into a step of 10 deg/s,
 // 10 (1 - (T / (T + dt))^n).
 TEST_P(AttitudeFilterTest, TheRateOfTurnLowPassHasItsTimeConstant) {
-    Scenario scenario;
-    scenario.body_to_world = [](double t) { return pose(t < 2.0 ? 0.0 : 10.0 * (t - 2.0)); };
-    AttitudeFilterSettings smoothed = settings();
-    smoothed.rate_of_turn_time_constant_s = 0.5;
-    AttitudeFilter filter(smoothed);
+    const Scenario scenario = still_then_turning_after_2_s();
+    AttitudeFilter filter(with_rate_of_turn_time_constant(settings(), 0.5));
     run(filter, scenario, 1, samples(2.0) + 1);   // still: the rate 0
     EXPECT_NEAR(filter.rate_of_turn_dps(), 0.0, 0.01);
     run(filter, scenario, samples(2.0) + 1, samples(2.5) + 1);   // 50 samples of 10 deg/s
