@@ -99,7 +99,7 @@ TEST(ExpectedHeadingError, ExactFaceRowsGiveTheLinearModelsFigureAtTheNoiseGiven
     const double horizontal = 21.0, vertical = -45.0;
     const Samples samples = exact_face_turns(horizontal, vertical, 0.0, 1);
     std::vector<Eigen::Vector3d> vectors;
-    for (const Sample& s : samples) vectors.push_back(s.raw * 100.0 / 1090.0);
+    for (const Sample& s : samples) vectors.push_back(counts_to_microtesla(s.raw, 1090.0));
     const Calibration cal = identity_six_face();
     EXPECT_NEAR(face_rows_heading_error_deg(cal, samples, 0.3),
                 expected_heading_error_deg(vectors, 0.3, horizontal, vertical), 1e-9);

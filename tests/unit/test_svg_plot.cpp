@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace magcald {
@@ -43,6 +44,27 @@ std::size_t count(const std::string& text, const std::string& what) {
     std::size_t n = 0;
     for (auto pos = text.find(what); pos != std::string::npos; pos = text.find(what, pos + 1)) ++n;
     return n;
+}
+
+// The number in the first ` name="..."` of `svg` at or after `from`.
+double attribute_after(const std::string& svg, std::size_t from, const std::string& name) {
+    const std::size_t at = svg.find(" " + name + "=\"", from);
+    EXPECT_NE(at, std::string::npos) << name;
+    return std::stod(svg.substr(at + name.size() + 3));
+}
+
+// The top-left corner of the last <rect> that starts before `at`: the panel or map holding it.
+std::pair<double, double> rect_corner_before(const std::string& svg, std::size_t at) {
+    const std::size_t rect = svg.rfind("<rect ", at);
+    return {attribute_after(svg, rect, "x"), attribute_after(svg, rect, "y")};
+}
+
+// Ten free-rotation rows added: the plot then has its direction map.
+Samples with_free_rows(Samples samples) {
+    for (int i = 0; i < 10; ++i)
+        samples.push_back({Eigen::Vector3d(100, -50, 30) + 500.0 * Eigen::Vector3d(std::cos(i), std::sin(i), 0.3).normalized(),
+                           std::nullopt, std::nullopt});
+    return samples;
 }
 
 TEST(SvgPlot, IsOneSvgDocumentWithSixPanels) {
@@ -129,9 +151,7 @@ TEST(SvgPlot, EveryReadingIsDrawnInsideItsPanel) {
     const std::string panel_mark = "fill=\"#fafafa\"";
     std::size_t panels = 0, dots = 0;
     for (std::size_t at = svg.find(panel_mark); at != std::string::npos; ++panels) {
-        const std::size_t rect = svg.rfind("<rect x=\"", at);
-        const double x0 = std::stod(svg.substr(rect + 9));
-        const double y0 = std::stod(svg.substr(svg.find(" y=\"", rect) + 4));
+        const auto [x0, y0] = rect_corner_before(svg, at);
         const std::size_t next = svg.find(panel_mark, at + 1);
         const std::string section = svg.substr(at, next == std::string::npos ? std::string::npos : next - at);
         for (std::size_t m = section.find('M'); m != std::string::npos; m = section.find('M', m + 1)) {
@@ -161,11 +181,8 @@ TEST(SvgPlot, ArrowsLongerThanTheReadingsStayInsideTheirPanels) {
     for (std::size_t at = svg.find("marker-end=\"url(#arrow"); at != std::string::npos;
          at = svg.find("marker-end=\"url(#arrow", at + 1), ++arrows) {
         const std::size_t line = svg.rfind("<line ", at);
-        const std::size_t rect = svg.rfind("<rect x=\"", line);
-        const double x0 = std::stod(svg.substr(rect + 9));
-        const double y0 = std::stod(svg.substr(svg.find(" y=\"", rect) + 4));
-        const double x2 = std::stod(svg.substr(svg.find("x2=\"", line) + 4));
-        const double y2 = std::stod(svg.substr(svg.find("y2=\"", line) + 4));
+        const auto [x0, y0] = rect_corner_before(svg, line);
+        const double x2 = attribute_after(svg, line, "x2"), y2 = attribute_after(svg, line, "y2");
         EXPECT_TRUE(x2 >= x0 && x2 <= x0 + 300.0 && y2 >= y0 && y2 <= y0 + 300.0)
             << "arrow " << arrows << " ends at " << x2 << ", " << y2;
     }
@@ -198,49 +215,35 @@ TEST(SvgPlot, TitlesAreCentredOverTheirPanelsAndTheLegendsLinesHaveLength) {
     for (const char* axis : {">X axis</text>", ">Y axis</text>", ">Z axis</text>"}) {
         const std::size_t label = svg.find(axis);
         ASSERT_NE(label, std::string::npos) << axis;
-        const std::size_t line = svg.rfind("<line x1=\"", label);
+        const std::size_t line = svg.rfind("<line ", label);
         ASSERT_NE(line, std::string::npos);
-        const double x1 = std::stod(svg.substr(line + 10));
-        const double x2 = std::stod(svg.substr(svg.find("x2=\"", line) + 4));
-        EXPECT_EQ(x2 - x1, 12.0) << axis;
+        EXPECT_EQ(attribute_after(svg, line, "x2") - attribute_after(svg, line, "x1"), 12.0) << axis;
     }
 }
 
 // The direction map sits right under the two rows of panels (each row 300 px and its 30 px of
 // gap and title), and the picture ends 30 px under the map.
 TEST(SvgPlot, TheDirectionMapSitsUnderThePanels) {
-    Samples samples = worked_example_turns();
-    for (int i = 0; i < 10; ++i)
-        samples.push_back({Eigen::Vector3d(100, -50, 30) + 500.0 * Eigen::Vector3d(std::cos(i), std::sin(i), 0.3).normalized(),
-                           std::nullopt, std::nullopt});
-    const std::string svg = render_calibration_svg(samples, worked_example_calibration());
+    const std::string svg = render_calibration_svg(with_free_rows(worked_example_turns()), worked_example_calibration());
     const std::size_t map = svg.find("fill=\"#f4f4f8\"");
     ASSERT_NE(map, std::string::npos);
-    const std::size_t rect_at = svg.rfind("<rect ", map);
-    const double top = std::stod(svg.substr(svg.find(" y=\"", rect_at) + 4));
-    EXPECT_EQ(top, 60.0 + 2 * (300 + 20 + 10) + 10);
+    EXPECT_EQ(rect_corner_before(svg, map).second, 60.0 + 2 * (300 + 20 + 10) + 10);
     EXPECT_NE(svg.find(fmt::format("height=\"{}\"", 60 + 2 * (300 + 20 + 10) + 10 + 160 + 30)), std::string::npos);
 }
 
 // The direction map's height lines are at z = 0.5, 0 and -0.5: a quarter of its height apart
 // from the top, each band a quarter of the sphere.
 TEST(SvgPlot, TheDirectionMapsHeightLinesQuarterIt) {
-    Samples samples = worked_example_turns();
-    const Calibration cal = worked_example_calibration();
-    for (int i = 0; i < 10; ++i)
-        samples.push_back({Eigen::Vector3d(100, -50, 30) + 500.0 * Eigen::Vector3d(std::cos(i), std::sin(i), 0.3).normalized(),
-                           std::nullopt, std::nullopt});
-    const std::string svg = render_calibration_svg(samples, cal);
+    const std::string svg = render_calibration_svg(with_free_rows(worked_example_turns()), worked_example_calibration());
     const std::size_t map = svg.find("fill=\"#f4f4f8\"");
     ASSERT_NE(map, std::string::npos);
-    const std::size_t rect_at = svg.rfind("<rect ", map);
-    const double top = std::stod(svg.substr(svg.find(" y=\"", rect_at) + 4));
+    const double top = rect_corner_before(svg, map).second;
     std::size_t at = map;
     for (double expected : {top + 120.0, top + 80.0, top + 40.0}) {  // z = -0.5, 0, 0.5
         at = svg.find("<line x1=", at + 1);
         ASSERT_NE(at, std::string::npos);
-        EXPECT_EQ(std::stod(svg.substr(svg.find("y1=\"", at) + 4)), expected);
-        EXPECT_EQ(std::stod(svg.substr(svg.find("y2=\"", at) + 4)), expected);
+        EXPECT_EQ(attribute_after(svg, at, "y1"), expected);
+        EXPECT_EQ(attribute_after(svg, at, "y2"), expected);
     }
 }
 
