@@ -10,8 +10,8 @@
 #   SURVIVED    every test passed with the code broken: a hole in the suite;
 #   EQUIVALENT  it survived, and tools/mutants/equivalent.txt says why no test can tell it from
 #               the code (same file, find and replace);
-#   INVALID     the mutant does not compile (not counted as killed); one that compiles but
-#               makes a build step that runs the binary fail (magcald introspect) is KILLED.
+#   INVALID     the mutant does not build (not counted as killed); one that compiles but
+#               makes the build's own run of the binary fail (magcald introspect) is KILLED.
 # The last lines are "killed K, survived S, equivalent E, invalid I" and "mutation score: K of N
 # killed" (N counts every mutation run, invalid and equivalent ones included, so a broken rule
 # can never raise the score), then the share of the valid, non-equivalent ones killed. Exit 0
@@ -390,15 +390,18 @@ for i in "${selected[@]}"; do
     log=$scratch/log-${names[i]}
     if ! configure_and_build "${mutation_targets[@]}" > "$log.build" 2>&1; then
         error=$(grep -m1 'error:' "$log.build" | sed 's/^.*error: //' | cut -c1-100 || true)
-        if [ -n "$error" ]; then
+        if [ -z "$error" ] && grep -q '/magcald introspect' "$log.build"; then
+            # It compiled and linked; the build's own run of the real binary (the D-Bus
+            # introspection XML is `magcald introspect`) failed on it.
+            printf 'KILLED      %-34s by the build: magcald introspect failed\n' "${names[i]}"
+            killed=$((killed + 1))
+        elif [ -n "$error" ]; then
             printf 'INVALID     %-34s does not compile: %s\n' "${names[i]}" "$error"
             invalid=$((invalid + 1))
         else
-            # It compiled and linked; a build step that runs the real binary (the D-Bus
-            # introspection XML is `magcald introspect`) failed on it.
-            step=$(grep -m1 '^FAILED: ' "$log.build" | cut -c9-80 || true)
-            printf 'KILLED      %-34s by the build: a step running magcald failed (%s)\n' "${names[i]}" "$step"
-            killed=$((killed + 1))
+            printf 'INVALID     %-34s does not build: %s\n' "${names[i]}" \
+                "$(grep -m1 '^FAILED: ' "$log.build" | cut -c9-100 || true)"
+            invalid=$((invalid + 1))
         fi
     else
         verdict=
