@@ -31,13 +31,14 @@ std::vector<gid_t> group_ids_of_user(uid_t uid) {
     return groups;
 }
 
-std::optional<gid_t> privileged_group_id() {
+std::optional<gid_t> group_id_named(const char* name) {
     group entry{};
     group* result = nullptr;
     std::vector<char> buffer(4096);
-    if (::getgrnam_r(kPrivilegedGroup, &entry, buffer.data(), buffer.size(), &result) != 0 || !result)
-        return std::nullopt;
+    if (::getgrnam_r(name, &entry, buffer.data(), buffer.size(), &result) != 0 || !result) return std::nullopt;
     return result->gr_gid;
 }
+
+std::optional<gid_t> privileged_group_id() { return group_id_named(kPrivilegedGroup); }
 
 }  // namespace magcald::service

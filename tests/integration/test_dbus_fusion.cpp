@@ -136,6 +136,20 @@ TEST(DbusFusion, OnAGy87TheFilterSettlesToTheTruePoseAndItsAttitudeAgreesWithHea
     EXPECT_EQ(f.client().get_string("State"), "running");
 }
 
+// A board that turns from the start never gives the rest detector a window of rest (the
+// field turns through it), and no bias is stored: the filter waits, and says it waits for rest,
+// not that it is settling, however long the start-up ramp has been over.
+TEST(DbusFusion, ABoardThatNeverRestsKeepsTheFilterWaitingForRestAndSaysSo) {
+    DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n", {"spin 30"}));
+    ASSERT_TRUE(fusion_filter_is(f, "initialising", 10s));
+    std::this_thread::sleep_for(4s);  // beyond the 3 s ramp and two rest windows
+    EXPECT_EQ(f.client().get_string("FilterState"), "initialising");
+    const std::string detail = f.client().get_string("FilterDetail");
+    EXPECT_THAT(detail, HasSubstr("waits for the board to rest"));
+    EXPECT_THAT(detail, Not(HasSubstr("settling")));
+    EXPECT_THAT(f.client().get_string("StateDetail"), HasSubstr("waits for the board to rest"));
+}
+
 TEST(DbusFusion, TheGyroscopeCarriesTheHeadingThroughAShakeThatDropsTheAccelerometersTilt) {
     const FusionPose pose{0, 20, 90};
     DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n[Accelerometer]\nTiltHoldSec=1\n",

@@ -28,5 +28,14 @@ TEST(Access, GroupsOfAUserComeFromTheUserDatabase) {
     EXPECT_TRUE(group_ids_of_user(4'000'000'000u).empty()) << "an unknown user has no groups";
 }
 
+// The privileged group is looked up by name in the group database: every system has a group
+// root with gid 0, and none has this name (magcald's own group is absent on test machines, so
+// the lookup is tested through a name that is there and one that is not).
+TEST(Access, AGroupIsFoundByItsNameAndAMissingOneIsNone) {
+    EXPECT_EQ(group_id_named("root"), std::optional<gid_t>(0));
+    EXPECT_EQ(group_id_named("magcald-test-no-such-group"), std::nullopt);
+    EXPECT_EQ(privileged_group_id(), group_id_named(kPrivilegedGroup)) << "the same lookup, for magcald";
+}
+
 }  // namespace
 }  // namespace magcald::service

@@ -20,6 +20,9 @@ bool may_write(uid_t uid, std::span<const gid_t> group_ids, std::optional<gid_t>
 // user is unknown.
 std::vector<gid_t> group_ids_of_user(uid_t uid);
 
+// The gid of the group called `name` in the group database, nullopt when there is none.
+std::optional<gid_t> group_id_named(const char* name);
+
 // The gid of kPrivilegedGroup, nullopt when the group does not exist on this system.
 std::optional<gid_t> privileged_group_id();
 
