@@ -132,5 +132,49 @@ TEST(AccelSensorFind, ABusWithNoAccelerometerSaysWhatEachAddressDid) {
     EXPECT_FALSE(AccelSensor::find(nothing, AccelChoice{}, nullptr));
 }
 
+// A device that answers, but not as an accelerometer: the bus is not silent (the daemon then
+// says so rather than "no accelerometer on the bus"), and the words name what it read.
+TEST(AccelSensorFind, SomethingAnsweringThatIsNoAccelerometerMeansTheBusIsNotSilent) {
+    const DeviceOpener one_stranger = [](std::uint8_t address) -> std::unique_ptr<i2c::Device> {
+        if (address != 0x69) throw i2c::BusError("no ack (errno 121)", EREMOTEIO);
+        auto device = std::make_unique<::testing::NiceMock<magcald::testing::MockI2cDevice>>();
+        ON_CALL(*device, read_registers(::testing::_, ::testing::_))
+            .WillByDefault(magcald::testing::FillRegisters({0x19}));
+        return device;
+    };
+    AccelSearch search;
+    EXPECT_FALSE(AccelSensor::find(one_stranger, AccelChoice{}, &search));
+    EXPECT_FALSE(search.all_silent);
+    EXPECT_THAT(search.tried, ::testing::StartsWith("0x68: nothing answered; 0x69: "));
+    EXPECT_THAT(search.tried, ::testing::HasSubstr("WHO_AM_I (0x75) reads 0x19"));
+}
+
+// A bus error other than silence (here EIO) is told as it is and is not silence either.
+TEST(AccelSensorFind, ABusErrorThatIsNotSilenceIsToldAsItIs) {
+    const DeviceOpener failing = [](std::uint8_t address) -> std::unique_ptr<i2c::Device> {
+        if (address == 0x53) throw i2c::BusError("bus stuck (errno 5)", EIO);
+        throw i2c::BusError("no ack (errno 121)", EREMOTEIO);
+    };
+    AccelSearch search;
+    EXPECT_FALSE(AccelSensor::find(failing, AccelChoice{}, &search));
+    EXPECT_FALSE(search.all_silent);
+    EXPECT_THAT(search.tried, ::testing::HasSubstr("0x53: bus stuck (errno 5); 0x1d: nothing answered"));
+}
+
+// The MPU's bypass: nothing at its addresses (no acknowledgement, no device) is no bypass and
+// no complaint; another bus error keeps it shut and says so, naming the address.
+TEST(MpuBypassSearch, NoMpuIsNoBypassAndABusErrorIsSaid) {
+    for (const int silence : {EREMOTEIO, ENXIO, ENODEV, ENOENT}) {
+        const DeviceOpener nothing = [silence](std::uint8_t) -> std::unique_ptr<i2c::Device> {
+            throw i2c::BusError("nothing", silence);
+        };
+        EXPECT_EQ(open_mpu_bypass(nothing, AccelChoice{}), "") << "errno " << silence;
+    }
+    const DeviceOpener stuck = [](std::uint8_t) -> std::unique_ptr<i2c::Device> {
+        throw i2c::BusError("bus stuck (errno 5)", EIO);
+    };
+    EXPECT_EQ(open_mpu_bypass(stuck, AccelChoice{}), "cannot open the I2C bypass of the MPU at 0x68: bus stuck (errno 5)");
+}
+
 }  // namespace
 }  // namespace magcald::chip

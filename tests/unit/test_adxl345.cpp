@@ -183,6 +183,18 @@ TEST_F(Adxl345Test, BadRangeRateAndFilterAreRefusedWithTheAllowedValuesAndNoBusT
     EXPECT_FALSE(chip.configured());
 }
 
+// The tables' last entries are real (16 g, 3200 Hz); one past them is an error in words, never
+// a read past the table.
+TEST(Adxl345Tables, TheLastRangeAndRateAreTheDatasheetsAndOnePastThemIsRefused) {
+    EXPECT_EQ(Adxl345::range_g(Adxl345::Range::G16), 16);
+    EXPECT_THAT([] { Adxl345::range_g(static_cast<Adxl345::Range>(4)); },
+                ::testing::ThrowsMessage<Error>(HasSubstr("range code 4 is not one of 0..3")));
+    EXPECT_EQ(Adxl345::rate_hz(0x0F), 3200.0);
+    EXPECT_EQ(Adxl345::rate_hz(0x00), 0.09765625) << "3200 Hz halved fifteen times";
+    EXPECT_THAT([] { Adxl345::rate_hz(0x10); },
+                ::testing::ThrowsMessage<Error>(HasSubstr("rate code 0x10 is not one of 0x00..0x0f")));
+}
+
 // --- collect and decode ----------------------------------------------------------------------
 
 TEST_F(Adxl345Test, CollectIsOneEightByteBlockReadFromIntSource) {

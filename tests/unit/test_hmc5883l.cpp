@@ -118,6 +118,13 @@ TEST_F(Hmc5883lTest, AnIdStartingWithHIsCalledAnotherHoneywellPartNotAQmc) {
     EXPECT_THAT(text, ::testing::Not(HasSubstr("QMC5883L")));
 }
 
+// Only printable ASCII (0x20..0x7e) is shown as itself: a space is, DEL (0x7f) and the bytes
+// below 0x20 or above 0x7e are dots, so a terminal never receives a control character.
+TEST_F(Hmc5883lTest, TheIdsTextShowsPrintableAsciiAndDotsForTheRest) {
+    EXPECT_THAT(Hmc5883l::describe_id_mismatch("bus", {0x20, 0x7e, 0x7f}), HasSubstr("read 20 7e 7f (\" ~.\")"));
+    EXPECT_THAT(Hmc5883l::describe_id_mismatch("bus", {0x1f, 0x80, 0xff}), HasSubstr("read 1f 80 ff (\"...\")"));
+}
+
 TEST_F(Hmc5883lTest, OpenThrowsTheMismatchInWords) {
     expect_id({'Q', 'M', 'C'});
     try {
@@ -191,7 +198,9 @@ TEST_F(Hmc5883lTest, FirstReadAfterConfigureDropsTheStaleDataSetAndPollsReady) {
     EXPECT_TRUE(reading.discarded_stale);
     EXPECT_EQ(reading.counts, Eigen::Vector3d(100, -200, 300));
     ASSERT_EQ(sleeps.size(), 1u);
-    EXPECT_GT(sleeps[0].count(), 0);
+    // It polls an eighth of the 75 Hz period (13333 us) apart: often enough to lose little of
+    // a data set's time, seldom enough to leave the bus alone.
+    EXPECT_EQ(sleeps[0], microseconds(1666));
 }
 
 TEST_F(Hmc5883lTest, ReadDecodesChipOrderXZYBigEndianIntoSensorOrder) {
@@ -311,7 +320,8 @@ TEST_F(Hmc5883lTest, ReadGivesUpWhenReadyNeverComesAndSaysSo) {
         chip.read();
         FAIL();
     } catch (const Error& error) {
-        EXPECT_THAT(error.what(), HasSubstr("no new data"));
+        // It waited 37 polls of 1666 us (36 fall short of three periods and the slack, 59999 us).
+        EXPECT_THAT(error.what(), HasSubstr("no new data after 61 ms")) << "the time it waited";
         EXPECT_THAT(error.what(), HasSubstr("mock bus address 0x1e"));
         EXPECT_THAT(error.what(), HasSubstr("status register 0x02"));
     }
@@ -470,6 +480,9 @@ TEST(Hmc5883lTables, GainsRatesAndLimitsFollowTheDatasheet) {
     EXPECT_EQ(Hmc5883l::gain_choices(), "1370 1090 820 660 440 390 330 230");
     EXPECT_EQ(Hmc5883l::rate_hz(Hmc5883l::OutputRate::Hz0_75), 0.75);
     EXPECT_EQ(Hmc5883l::rate_hz(Hmc5883l::OutputRate::Hz75), 75);
+    // Code 7 is "not used" (datasheet table 5): refused in words, never read past the table.
+    EXPECT_THAT([] { Hmc5883l::rate_hz(static_cast<Hmc5883l::OutputRate>(7)); },
+                ::testing::ThrowsMessage<Error>(HasSubstr("output rate code 7 is out of range 0..6")));
     EXPECT_NEAR(Hmc5883l::self_test_low_limit(Hmc5883l::Gain::Ga8_1), 143.3, 0.1);
     EXPECT_NEAR(Hmc5883l::self_test_high_limit(Hmc5883l::Gain::Ga8_1), 339.1, 0.1);
     EXPECT_EQ(Hmc5883l::config_a(Hmc5883l::Averaging::X8, Hmc5883l::OutputRate::Hz15, Hmc5883l::Bias::Positive),

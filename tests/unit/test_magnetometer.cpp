@@ -72,6 +72,45 @@ TEST_F(ChipTraffic, HmcConfigureThenOneSixByteReadPerSample) {
     EXPECT_EQ(chip->read_temperature(), std::nullopt) << "the HMC5883L has no temperature sensor";
 }
 
+// read() sleeps until the first data set worth reading after each configure (the old gain's is
+// waited out), a period between readings after that.
+TEST_F(ChipTraffic, ReadWaitsOutTheFirstDataSetAfterEveryConfigureAndAPeriodBetween) {
+    EXPECT_CALL(bus, read_registers(0x0A, SpanOfSize(3))).WillOnce(FillRegisters({'H', '4', '3'}));
+    std::unique_ptr<Magnetometer> chip = probe_chip(ChipModel::Hmc5883l, bus, 0x1e, nullptr);
+    ASSERT_NE(chip, nullptr);
+    EXPECT_CALL(bus, write_register(_, _)).Times(6);
+    EXPECT_CALL(bus, read_registers(0x03, SpanOfSize(6))).Times(3).WillRepeatedly(FillRegisters({0, 1, 0, 2, 0, 3}));
+    std::vector<std::chrono::microseconds> sleeps;
+    const Magnetometer::Sleeper record = [&](std::chrono::microseconds d) { sleeps.push_back(d); };
+    const Schedule schedule = chip->configure(MeasurementSettings{});
+    ASSERT_GT(schedule.first_data, schedule.period);
+    chip->read(record);
+    chip->read(record);
+    chip->configure(MeasurementSettings{});
+    chip->read(record);
+    EXPECT_EQ(sleeps, (std::vector<std::chrono::microseconds>{schedule.first_data, schedule.period, schedule.first_data}));
+}
+
+// A chip that keeps saying "nothing new" (the QMC5883L's DRDY clear) gets twelve more quarter
+// periods, then an error that says how long it waited in all.
+TEST_F(ChipTraffic, AChipWithNothingNewAfterTwelveQuarterPeriodsIsAnErrorNamingTheWait) {
+    EXPECT_CALL(bus, read_registers(0x09, SpanOfSize(5))).WillOnce(FillRegisters({0x00, 0x00, 0x00, 0x01, 0xff}));
+    std::unique_ptr<Magnetometer> chip = probe_chip(ChipModel::Qmc5883l, bus, 0x0d, nullptr);
+    ASSERT_NE(chip, nullptr);
+    EXPECT_CALL(bus, write_register(_, _)).Times(3);
+    EXPECT_CALL(bus, read_registers(0x00, SpanOfSize(7)));
+    EXPECT_CALL(bus, read_registers(0x06, SpanOfSize(7))).Times(12).WillRepeatedly(FillRegisters({0, 0, 0, 0, 0, 0, 0}));
+    const Schedule schedule = chip->configure(MeasurementSettings{});
+    ASSERT_EQ(schedule.period, 20'000us);
+    std::vector<std::chrono::microseconds> sleeps;
+    EXPECT_THAT([&] { chip->read([&](std::chrono::microseconds d) { sleeps.push_back(d); }); },
+                ::testing::ThrowsMessage<Error>(HasSubstr("had no new data after 80 ms")))
+        << "a period and twelve quarter periods of 20 ms";
+    ASSERT_EQ(sleeps.size(), 13u);
+    EXPECT_EQ(sleeps.front(), schedule.first_data);
+    EXPECT_EQ(sleeps.back(), 5'000us);
+}
+
 TEST_F(ChipTraffic, HmcReadBackIsOneThreeByteRead) {
     EXPECT_CALL(bus, read_registers(0x0A, SpanOfSize(3))).WillOnce(FillRegisters({'H', '4', '3'}));
     auto chip = probe_chip(ChipModel::Hmc5883l, bus, 0x1e, nullptr);

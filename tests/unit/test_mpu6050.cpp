@@ -341,6 +341,30 @@ TEST_F(Mpu6050SelfTest, AResponseFifteenPercentOffFails) {
     EXPECT_THAT(result.summary, HasSubstr("FAILED"));
 }
 
+// The tables' last entries are the datasheet's (16 g at 2048 LSB/g, the 5 Hz filter's 19 ms);
+// one code past them is refused in words, never read past the table.
+TEST(Mpu6050Tables, TheLastRangeAndFilterAreTheDatasheetsAndOnePastThemIsRefused) {
+    EXPECT_EQ(Mpu6050::range_g(Mpu6050::Range::G16), 16);
+    EXPECT_EQ(Mpu6050::lsb_per_g(Mpu6050::Range::G16), 2048);
+    EXPECT_THAT([] { Mpu6050::range_g(static_cast<Mpu6050::Range>(4)); },
+                ::testing::ThrowsMessage<Error>(HasSubstr("AFS_SEL code 4 is not one of 0..3")));
+    EXPECT_THAT([] { Mpu6050::lsb_per_g(static_cast<Mpu6050::Range>(4)); }, ::testing::Throws<Error>());
+    EXPECT_EQ(Mpu6050::filter_hz(Mpu6050::Filter::Hz5), 5);
+    EXPECT_EQ(Mpu6050::filter_delay_ms(Mpu6050::Filter::Hz5), 19.0);
+    EXPECT_THAT([] { Mpu6050::filter_hz(static_cast<Mpu6050::Filter>(7)); },
+                ::testing::ThrowsMessage<Error>(HasSubstr("DLPF_CFG code 7 is not one of 0..6")));
+    EXPECT_THAT([] { Mpu6050::filter_delay_ms(static_cast<Mpu6050::Filter>(7)); }, ::testing::Throws<Error>());
+}
+
+// The change from the factory trim is relative to it, whatever its size (a trim of one count
+// too); a trim of zero is no trim at all, and no change can be computed.
+TEST(Mpu6050SelfTestAxis, TheChangeIsRelativeToAnyTrimAndNoneWithoutOne) {
+    EXPECT_DOUBLE_EQ((Mpu6050::SelfTestAxis{.trim_code = 1, .factory_trim = 1, .off = 2, .on = 3.5}).change(), 0.5);
+    EXPECT_DOUBLE_EQ((Mpu6050::SelfTestAxis{.trim_code = 9, .factory_trim = 2000, .off = 100, .on = 1900}).change(),
+                     -0.1);
+    EXPECT_TRUE(std::isnan((Mpu6050::SelfTestAxis{.trim_code = 0, .factory_trim = 0, .off = 0, .on = 900}).change()));
+}
+
 TEST_F(Mpu6050SelfTest, NoFactoryTrimIsAFailNotAPass) {
     Mpu6050Accelerometer chip = configured();
     InSequence order;
