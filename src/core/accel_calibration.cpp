@@ -53,21 +53,6 @@ std::string vector_text(const Eigen::Vector3d& v) {
 
 Face face_of(int axis, int sign) { return kAllFaces[static_cast<std::size_t>(2 * axis + (sign < 0 ? 1 : 0))]; }
 
-// The 24 proper rotations that map the axes onto the axes (signed permutations, det +1).
-std::vector<Eigen::Matrix3d> quarter_rotations() {
-    std::vector<Eigen::Matrix3d> rotations;
-    std::array<int, 3> perm{0, 1, 2};
-    do {
-        for (int signs = 0; signs < 8; ++signs) {
-            Eigen::Matrix3d p = Eigen::Matrix3d::Zero();
-            for (int column = 0; column < 3; ++column)
-                p(perm[static_cast<std::size_t>(column)], column) = (signs >> column) & 1 ? -1.0 : 1.0;
-            if (p.determinant() > 0.0) rotations.push_back(p);
-        }
-    } while (std::next_permutation(perm.begin(), perm.end()));
-    return rotations;
-}
-
 double rotation_angle_deg(const Eigen::Matrix3d& r) { return Eigen::AngleAxisd(r).angle() * kRadToDeg; }
 
 // "x", "-y", "x+y", "x-y+z": an axis (a unit axis or a diagonal of them) by its signs.
@@ -211,6 +196,20 @@ AlignmentState refine_alignment(const Eigen::Matrix3d& start, const std::vector<
 }  // namespace accel_internal
 }  // namespace
 
+std::vector<Eigen::Matrix3d> accel_detail::quarter_rotations() {
+    std::vector<Eigen::Matrix3d> rotations;
+    std::array<int, 3> perm{0, 1, 2};
+    do {
+        for (int signs = 0; signs < 8; ++signs) {  // a sign per column: bit c set flips column c
+            Eigen::Matrix3d p = Eigen::Matrix3d::Zero();
+            for (int column = 0; column < 3; ++column)
+                p(perm[static_cast<std::size_t>(column)], column) = (signs >> column) & 1 ? -1.0 : 1.0;
+            if (p.determinant() > 0.0) rotations.push_back(p);
+        }
+    } while (std::next_permutation(perm.begin(), perm.end()));
+    return rotations;
+}
+
 bool AccelCalibration::is_identity() const {
     return matrix == Eigen::Matrix3d::Identity() && offset_g == Eigen::Vector3d::Zero();
 }
@@ -224,7 +223,7 @@ std::string accel_mount_in_words(const Eigen::Matrix3d& accel_to_magnetometer) {
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(accel_to_magnetometer, Eigen::ComputeFullU | Eigen::ComputeFullV);
     Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
     if (r.determinant() < 0.0) return "";  // a mirror: the fit refuses those, nothing to name
-    return accel_internal::mount_words(r, accel_internal::quarter_rotations());
+    return accel_internal::mount_words(r, accel_detail::quarter_rotations());
 }
 
 std::vector<AccelPose> accel_poses_of(const Samples& samples) {
@@ -403,7 +402,7 @@ AlignmentFit fit_alignment(std::span<const Eigen::Vector3d> field_ut,
     // u . m over the poses); (b) the best few refined by Levenberg-Marquardt, the lowest cost
     // kept. More than the best one: a mount halfway between two quarters ranks them alike, and
     // noise may swap them.
-    const std::vector<Eigen::Matrix3d> quarters = accel_internal::quarter_rotations();
+    const std::vector<Eigen::Matrix3d> quarters = accel_detail::quarter_rotations();
     std::vector<std::pair<double, std::size_t>> ranked;
     for (std::size_t c = 0; c < quarters.size(); ++c) {
         double sum = 0.0, sum_sq = 0.0;

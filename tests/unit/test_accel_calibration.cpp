@@ -605,3 +605,17 @@ TEST(AccelCalibration, AMountTurnedAQuarterIsNamedAndParallelAxesAreNot) {
     const Eigen::Matrix3d small = Eigen::AngleAxisd(0.03, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
     EXPECT_EQ(accel_mount_in_words(small * scale), "") << "1.7 degrees is a misalignment, not a mount";
 }
+
+// The mounts the alignment search starts from: each of the 24 axis-to-axis rotations once (a
+// duplicate would take the place of another candidate among the few refined).
+TEST(AccelMount, TheQuarterRotationsAreTheTwentyFourProperSignedPermutationsEachOnce) {
+    const std::vector<Eigen::Matrix3d> quarters = accel_detail::quarter_rotations();
+    ASSERT_EQ(quarters.size(), 24u);
+    for (std::size_t i = 0; i < quarters.size(); ++i) {
+        const Eigen::Matrix3d& q = quarters[i];
+        EXPECT_TRUE((q * q.transpose()).isApprox(Eigen::Matrix3d::Identity())) << i;
+        EXPECT_DOUBLE_EQ(q.determinant(), 1.0) << i;
+        EXPECT_EQ(q.cwiseAbs().sum(), 3.0) << i << ": one +-1 in each row and column";
+        for (std::size_t j = 0; j < i; ++j) EXPECT_FALSE(q.isApprox(quarters[j])) << i << " repeats " << j;
+    }
+}

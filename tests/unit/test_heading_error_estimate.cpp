@@ -304,6 +304,31 @@ TEST(HeadingErrorEstimate, SwappedFacesAreWarnedOfWhereThePlaceIsNotKnown) {
         EXPECT_EQ(reason.find("points up"), std::string::npos) << reason;
 }
 
+// A face of four positions (the seed's kind: fewer than ten points, no time order to tell a tip's
+// share by) whose heights scatter by 1 uT: the whole scatter is taken as a tip lasting the whole
+// turn, its in-plane shift (V/H) times that, over the two faces: sqrt(2^2 * 1 / 20^2 / 2) rad;
+// the face's own tip is the scatter over the radius, sqrt(1) / 20 rad.
+TEST(HeadingErrorEstimate, AFewPositionsHeightScatterIsATipOverTheWholeTurn) {
+    constexpr double kRadius = 20.0, kHeight = 40.0;
+    Samples samples;
+    const auto add = [&](Face face, double turn_deg, double z_ut) {
+        const double psi = turn_deg * kDegToRad;
+        const Eigen::Vector3d ut(kRadius * std::cos(psi), kRadius * std::sin(psi), z_ut);
+        samples.push_back({.raw = ut * 10.9, .face = face, .turn_deg = turn_deg});  // 1090 LSB/G: 10.9 counts/uT
+    };
+    for (int position = 0; position < 4; ++position) {
+        add(Face::PlusZ, 90.0 * position, kHeight + (position % 2 == 0 ? 1.0 : -1.0));
+        add(Face::MinusZ, 90.0 * position, -kHeight);
+    }
+    std::optional<Parts::FaceFinding> worst;
+    EXPECT_NEAR(faces_heading_error_deg(identity_six_face(), samples, 0.0, &worst),
+                kRadToDeg * std::sqrt(std::pow(kHeight / kRadius, 2) * 1.0 / (kRadius * kRadius) / 2.0), 1e-9);
+    ASSERT_TRUE(worst);
+    EXPECT_EQ(worst->face, Face::PlusZ);
+    EXPECT_NEAR(worst->tip_deg, kRadToDeg * 1.0 / kRadius, 1e-9);
+    EXPECT_NEAR(worst->share, 1.0, 1e-12) << "the level face adds nothing";
+}
+
 TEST(HeadingErrorEstimate, NoFacesNoFacesPart) {
     Calibration cal;
     cal.method = CalibrationMethod::SixFace;

@@ -86,4 +86,12 @@ struct AlignmentFit {
 // enough directions.
 AlignmentFit fit_alignment(std::span<const Eigen::Vector3d> field_ut, std::span<const Eigen::Vector3d> specific_force_g);
 
+namespace accel_detail {
+
+// The 24 proper rotations that map the axes onto the axes (signed permutations of determinant
+// +1), each once: the whole-quarter mounts the alignment search starts from and names.
+std::vector<Eigen::Matrix3d> quarter_rotations();
+
+}  // namespace accel_detail
+
 }  // namespace magcald
