@@ -11,6 +11,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cerrno>
 
 namespace magcald::chip {
@@ -109,6 +112,26 @@ TEST_F(ChipTraffic, AChipWithNothingNewAfterTwelveQuarterPeriodsIsAnErrorNamingT
     ASSERT_EQ(sleeps.size(), 13u);
     EXPECT_EQ(sleeps.front(), schedule.first_data);
     EXPECT_EQ(sleeps.back(), 5'000us);
+}
+
+// The same for the QMC5883L: after each configure the first read waits out the old settings'
+// data set, later ones a period.
+TEST_F(ChipTraffic, TheQmcTooWaitsOutTheFirstDataSetAfterEveryConfigure) {
+    EXPECT_CALL(bus, read_registers(0x09, SpanOfSize(5))).WillOnce(FillRegisters({0x00, 0x00, 0x00, 0x01, 0xff}));
+    std::unique_ptr<Magnetometer> chip = probe_chip(ChipModel::Qmc5883l, bus, 0x0d, nullptr);
+    ASSERT_NE(chip, nullptr);
+    EXPECT_CALL(bus, write_register(_, _)).Times(6);
+    EXPECT_CALL(bus, read_registers(0x00, SpanOfSize(7))).Times(2);
+    EXPECT_CALL(bus, read_registers(0x06, SpanOfSize(7))).Times(3).WillRepeatedly(FillRegisters({0x01, 1, 0, 2, 0, 3, 0}));
+    std::vector<std::chrono::microseconds> sleeps;
+    const Magnetometer::Sleeper record = [&](std::chrono::microseconds d) { sleeps.push_back(d); };
+    const Schedule schedule = chip->configure(MeasurementSettings{});
+    ASSERT_NE(schedule.first_data, schedule.period);
+    chip->read(record);
+    chip->read(record);
+    chip->configure(MeasurementSettings{});
+    chip->read(record);
+    EXPECT_EQ(sleeps, (std::vector<std::chrono::microseconds>{schedule.first_data, schedule.period, schedule.first_data}));
 }
 
 TEST_F(ChipTraffic, HmcReadBackIsOneThreeByteRead) {
@@ -237,6 +260,46 @@ TEST(ChipSelfTest, AFailureHalfwayRestoresThePreviousConfiguration) {
     EXPECT_THAT(report->details, HasSubstr("axis  positive  negative"));
     EXPECT_EQ((std::array<std::uint8_t, 3>{board->hmc().peek(0x00), board->hmc().peek(0x01), board->hmc().peek(0x02)}),
               before);
+}
+
+// Nothing acknowledging at either chip's address: a bus error (its errno kept) that says what
+// each address did, in the order tried.
+TEST(SensorFind, NothingAcknowledgingIsABusErrorSayingWhatEachAddressDid) {
+    const DeviceOpener silent = [](std::uint8_t address) -> std::unique_ptr<i2c::Device> {
+        throw i2c::BusError(fmt::format("no ack at {:#04x}", address), EREMOTEIO);
+    };
+    try {
+        Sensor::find(silent, {});
+        FAIL() << "found a sensor on a silent bus";
+    } catch (const i2c::BusError& error) {
+        EXPECT_EQ(error.error_number(), EREMOTEIO);
+        EXPECT_STREQ(error.what(), "no supported magnetometer found (Chip=auto); tried HMC5883L at 0x1e: no ack at "
+                                   "0x1e; QMC5883L at 0x0d: no ack at 0x0d");
+    }
+}
+
+// Something answers at both addresses but is neither chip: not a bus error, and the words say
+// what each read instead of its identity.
+TEST(SensorFind, ChipsThatAnswerWronglyAreAnErrorNamingWhatEachRead) {
+    const DeviceOpener zeros = [](std::uint8_t) -> std::unique_ptr<i2c::Device> {
+        auto device = std::make_unique<::testing::NiceMock<MockI2cDevice>>();
+        ON_CALL(*device, read_registers(_, _)).WillByDefault([](std::uint8_t, std::span<std::uint8_t> out) {
+            std::fill(out.begin(), out.end(), std::uint8_t{0});
+        });
+        return device;
+    };
+    try {
+        Sensor::find(zeros, {});
+        FAIL() << "took zeros for a magnetometer";
+    } catch (const i2c::BusError& error) {
+        FAIL() << "a bus error for chips that answered: " << error.what();
+    } catch (const Error& error) {
+        EXPECT_THAT(error.what(), HasSubstr("tried HMC5883L at 0x1e: no HMC5883L on mock bus address 0x1e: "
+                                            "identification registers 0x0a..0x0c read 00 00 00"));
+        EXPECT_THAT(error.what(), HasSubstr("; QMC5883L at 0x0d: "));
+        EXPECT_THAT(std::string(error.what()), ::testing::Not(::testing::EndsWith("at 0x0d: ")))
+            << "the QMC's words are there too";
+    }
 }
 
 TEST(ChipSelfTest, TheQmcHasNone) {

@@ -265,6 +265,11 @@ TEST(Qmc5883lSettings, TheScalePerRangeFollowsTheDatasheet) {
     EXPECT_DOUBLE_EQ(Qmc5883l::microtesla_per_lsb(Qmc5883l::Range::Gauss2), 100.0 / 12000);
     EXPECT_DOUBLE_EQ(Qmc5883l::microtesla_per_lsb(Qmc5883l::Range::Gauss8), 100.0 / 3000);
     EXPECT_EQ(Qmc5883l::rate_hz(Qmc5883l::OutputRate::Hz10), 10);
+    EXPECT_EQ(Qmc5883l::rate_hz(Qmc5883l::OutputRate::Hz200), 200);
+    EXPECT_EQ(Qmc5883l::rate_from_hz(10), Qmc5883l::OutputRate::Hz10) << "the table's first entry";
+    EXPECT_THAT([] { Qmc5883l::rate_hz(static_cast<Qmc5883l::OutputRate>(4)); },
+                ::testing::ThrowsMessage<Error>(HasSubstr("output rate code 4 is not one of 0..3")))
+        << "one past the table";
     EXPECT_EQ(Qmc5883l::oversampling_ratio(Qmc5883l::Oversampling::X256), 256);
 }
 
