@@ -173,22 +173,26 @@ void SensorProxy::register_objects() {
     owner_watch_.reset(slot);
 }
 
+std::string name_refusal_words(int r, const std::function<std::string()>& owner, const std::string& user) {
+    constexpr const char* kOnly = "magcald serves org.magcald.Magnetometer1 only, not the iio-sensor-proxy compass interface";
+    if (r == -EEXIST)
+        return fmt::format("{} is owned by another program: {}. {}: stop that program (the real iio-sensor-proxy: "
+                           "systemctl disable --now iio-sensor-proxy) and reload magcald to serve it",
+                           kSensorProxyBusName, owner(), kOnly);
+    if (r == -EACCES || r == -EPERM)
+        return fmt::format("the bus policy does not let user {} own {} (is magcald-sensorproxy.conf installed in "
+                           "/usr/share/dbus-1/system.d?). {}",
+                           user, kSensorProxyBusName, kOnly);
+    return fmt::format("cannot own {}: {}. {}", kSensorProxyBusName, std::strerror(-r), kOnly);
+}
+
 std::string SensorProxy::request_name() {
     const int r = sd_bus_request_name(bus_, kSensorProxyBusName, 0);  // not queued: refused when owned
     if (r >= 0 || r == -EALREADY) {
         owns_name_ = true;
         return {};
     }
-    constexpr const char* kOnly = "magcald serves org.magcald.Magnetometer1 only, not the iio-sensor-proxy compass interface";
-    if (r == -EEXIST)
-        return fmt::format("{} is owned by another program: {}. {}: stop that program (the real iio-sensor-proxy: "
-                           "systemctl disable --now iio-sensor-proxy) and reload magcald to serve it",
-                           kSensorProxyBusName, describe_owner(), kOnly);
-    if (r == -EACCES || r == -EPERM)
-        return fmt::format("the bus policy does not let user {} own {} (is magcald-sensorproxy.conf installed in "
-                           "/usr/share/dbus-1/system.d?). {}",
-                           user_name(static_cast<std::uint32_t>(::geteuid())), kSensorProxyBusName, kOnly);
-    return fmt::format("cannot own {}: {}. {}", kSensorProxyBusName, std::strerror(-r), kOnly);
+    return name_refusal_words(r, [this] { return describe_owner(); }, user_name(static_cast<std::uint32_t>(::geteuid())));
 }
 
 std::string SensorProxy::describe_owner() {

@@ -22,6 +22,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <set>
 #include <string>
@@ -44,6 +45,12 @@ struct CompassView {
     bool operator==(const CompassView&) const = default;
 };
 CompassView compass_view(const PublishedState& state);
+
+// Why RequestName for kSensorProxyBusName failed, in words, for sd-bus's error r (a negative
+// errno): owned by another program (`owner` names it, and is asked only then), refused by the
+// bus policy (EACCES or EPERM: `user` is the one magcald runs as), or anything else as
+// strerror gives it; each saying that magcald's own interface is served regardless (pure).
+std::string name_refusal_words(int r, const std::function<std::string()>& owner, const std::string& user);
 
 class SensorProxy {
 public:
