@@ -75,23 +75,27 @@ TEST_F(ChipTraffic, HmcConfigureThenOneSixByteReadPerSample) {
     EXPECT_EQ(chip->read_temperature(), std::nullopt) << "the HMC5883L has no temperature sensor";
 }
 
-// read() sleeps until the first data set worth reading after each configure (the old gain's is
-// waited out), a period between readings after that.
+// Configure, read twice, configure again, read: read() sleeps until the first data set worth
+// reading after each configure (the old settings' is waited out), a period between readings.
+void expect_first_data_waited_out_after_each_configure(Magnetometer& chip) {
+    std::vector<std::chrono::microseconds> sleeps;
+    const Magnetometer::Sleeper record = [&](std::chrono::microseconds d) { sleeps.push_back(d); };
+    const Schedule schedule = chip.configure(MeasurementSettings{});
+    ASSERT_NE(schedule.first_data, schedule.period) << "else the test could not tell them apart";
+    chip.read(record);
+    chip.read(record);
+    chip.configure(MeasurementSettings{});
+    chip.read(record);
+    EXPECT_EQ(sleeps, (std::vector<std::chrono::microseconds>{schedule.first_data, schedule.period, schedule.first_data}));
+}
+
 TEST_F(ChipTraffic, ReadWaitsOutTheFirstDataSetAfterEveryConfigureAndAPeriodBetween) {
     EXPECT_CALL(bus, read_registers(0x0A, SpanOfSize(3))).WillOnce(FillRegisters({'H', '4', '3'}));
     std::unique_ptr<Magnetometer> chip = probe_chip(ChipModel::Hmc5883l, bus, 0x1e, nullptr);
     ASSERT_NE(chip, nullptr);
     EXPECT_CALL(bus, write_register(_, _)).Times(6);
     EXPECT_CALL(bus, read_registers(0x03, SpanOfSize(6))).Times(3).WillRepeatedly(FillRegisters({0, 1, 0, 2, 0, 3}));
-    std::vector<std::chrono::microseconds> sleeps;
-    const Magnetometer::Sleeper record = [&](std::chrono::microseconds d) { sleeps.push_back(d); };
-    const Schedule schedule = chip->configure(MeasurementSettings{});
-    ASSERT_GT(schedule.first_data, schedule.period);
-    chip->read(record);
-    chip->read(record);
-    chip->configure(MeasurementSettings{});
-    chip->read(record);
-    EXPECT_EQ(sleeps, (std::vector<std::chrono::microseconds>{schedule.first_data, schedule.period, schedule.first_data}));
+    expect_first_data_waited_out_after_each_configure(*chip);
 }
 
 // A chip that keeps saying "nothing new" (the QMC5883L's DRDY clear) gets twelve more quarter
@@ -114,8 +118,7 @@ TEST_F(ChipTraffic, AChipWithNothingNewAfterTwelveQuarterPeriodsIsAnErrorNamingT
     EXPECT_EQ(sleeps.back(), 5'000us);
 }
 
-// The same for the QMC5883L: after each configure the first read waits out the old settings'
-// data set, later ones a period.
+// The same for the QMC5883L.
 TEST_F(ChipTraffic, TheQmcTooWaitsOutTheFirstDataSetAfterEveryConfigure) {
     EXPECT_CALL(bus, read_registers(0x09, SpanOfSize(5))).WillOnce(FillRegisters({0x00, 0x00, 0x00, 0x01, 0xff}));
     std::unique_ptr<Magnetometer> chip = probe_chip(ChipModel::Qmc5883l, bus, 0x0d, nullptr);
@@ -123,15 +126,7 @@ TEST_F(ChipTraffic, TheQmcTooWaitsOutTheFirstDataSetAfterEveryConfigure) {
     EXPECT_CALL(bus, write_register(_, _)).Times(6);
     EXPECT_CALL(bus, read_registers(0x00, SpanOfSize(7))).Times(2);
     EXPECT_CALL(bus, read_registers(0x06, SpanOfSize(7))).Times(3).WillRepeatedly(FillRegisters({0x01, 1, 0, 2, 0, 3, 0}));
-    std::vector<std::chrono::microseconds> sleeps;
-    const Magnetometer::Sleeper record = [&](std::chrono::microseconds d) { sleeps.push_back(d); };
-    const Schedule schedule = chip->configure(MeasurementSettings{});
-    ASSERT_NE(schedule.first_data, schedule.period);
-    chip->read(record);
-    chip->read(record);
-    chip->configure(MeasurementSettings{});
-    chip->read(record);
-    EXPECT_EQ(sleeps, (std::vector<std::chrono::microseconds>{schedule.first_data, schedule.period, schedule.first_data}));
+    expect_first_data_waited_out_after_each_configure(*chip);
 }
 
 TEST_F(ChipTraffic, HmcReadBackIsOneThreeByteRead) {
