@@ -160,11 +160,12 @@ PrivateBus::PrivateBus(const std::string& config_file, const std::string& log_pa
     start();
 }
 
-void PrivateBus::restart() {
+void PrivateBus::restart(std::chrono::milliseconds down) {
     if (listen_.empty()) fail("only a bus with a fixed address can be restarted");
     process_->signal(SIGKILL);
     process_->wait(5s);
     process_.reset();
+    std::this_thread::sleep_for(down);
     start();
 }
 

@@ -68,9 +68,9 @@ public:
     // stopped and started again where clients reconnect.
     PrivateBus(const std::string& config_file, const std::string& log_path, const std::string& listen = "");
     const std::string& address() const { return address_; }
-    // Kills the dbus-daemon (every connection drops) and starts it again on the same address;
-    // only for a bus with a fixed `listen` address.
-    void restart();
+    // Kills the dbus-daemon (every connection drops) and starts it again on the same address,
+    // `down` later; only for a bus with a fixed `listen` address.
+    void restart(std::chrono::milliseconds down = std::chrono::milliseconds(0));
 
 private:
     void start();

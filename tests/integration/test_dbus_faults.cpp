@@ -50,6 +50,18 @@ TEST(DbusFaults, UnpluggedDeviceIsNoDeviceUntilReplugged) {
     EXPECT_TRUE(f.daemon().running());
 }
 
+// A power glitch (the chip back at its reset defaults, no error seen): the configuration
+// read-back finds it, the chip is configured again, and Reinitialisations and the log count it.
+TEST(DbusFaults, AChipResetInPlaceIsConfiguredAgainAndCounted) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=30\n"));
+    EXPECT_EQ(f.client().get_u64("Reinitialisations"), 0u);
+    f.control("replug");  // without an unplug: the registers reset, the bus never failed
+    ASSERT_TRUE(eventually([&] { return f.client().get_u64("Reinitialisations") == 1; }, 10s)) << f.daemon_log();
+    EXPECT_THAT(f.daemon_log(), HasSubstr("the chip was configured again (1 times so far)"));
+    ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
+    EXPECT_TRUE(wait_for_fresh_sample(f.client(), 5s)) << "sampling again";
+}
+
 DaemonOptions not_waiting(DaemonOptions options) {
     options.wait_running = false;
     return options;
@@ -161,6 +173,23 @@ TEST(DbusFaults, NotifiesReadyStatusAndWatchdog) {
     f.control("unplug");
     ASSERT_TRUE(f.wait_for_state("no-device", 5s));
     EXPECT_THAT(notify.receive_for(300ms), HasSubstr("STATUS=no-device: "));
+}
+
+// STATUS= goes out at once on a change of state, and otherwise at most once a second (with the
+// heading): not once a sample, which would make systemd's journal of the unit's status churn.
+TEST(DbusFaults, StatusIsSentAtMostOnceASecondWhileNothingChanges) {
+    TempDir dir;
+    NotifySocket notify(dir.file("notify"));
+    DaemonOptions options = sim_options("[Sensor]\nSampleRate=30\n");
+    options.env = {{"NOTIFY_SOCKET", dir.file("notify")}};
+    DaemonFixture f(options);
+    notify.receive_for(500ms);  // start-up's
+    const std::string steady = notify.receive_for(3000ms);
+    std::size_t statuses = 0;
+    for (std::size_t at = steady.find("STATUS="); at != std::string::npos; at = steady.find("STATUS=", at + 1))
+        ++statuses;
+    EXPECT_GE(statuses, 2u) << steady;
+    EXPECT_LE(statuses, 4u) << "90 samples in 3 s; " << steady;
 }
 
 }  // namespace

@@ -386,6 +386,26 @@ TEST(DbusHardening, ALostBusConnectionIsAReconnectNotAnExit) {
     EXPECT_THAT(f.daemon_log(), HasSubstr("reconnected"));
 }
 
+// While the bus is away the daemon tries again after a doubling delay (at once, then 200, 400,
+// 800, 1600 ms ...; at most 5 s): four attempts in 2.5 s, not a busy loop, each failure saying
+// when the next comes.
+TEST(DbusHardening, WhileTheBusIsAwayTheReconnectsBackOff) {
+    DaemonOptions options = sim_options("");
+    options.fixed_bus_address = true;
+    options.verbose = true;  // a failed attempt is a debug line
+    DaemonFixture f(options);
+    f.bus().restart(2500ms);
+    Client fresh(f.address());
+    ASSERT_TRUE(eventually([&] { return fresh.name_has_owner(kBusName); }, 15s)) << f.daemon_log();
+    const std::string log = f.daemon_log();
+    std::size_t failures = 0;
+    for (std::size_t at = log.find("reconnect failed"); at != std::string::npos; at = log.find("reconnect failed", at + 1))
+        ++failures;
+    EXPECT_GE(failures, 3u) << log;
+    EXPECT_LE(failures, 6u) << log;
+    for (const char* next : {"next in 200 ms", "next in 400 ms", "next in 800 ms"}) EXPECT_THAT(log, HasSubstr(next));
+}
+
 TEST(DbusHardening, ImplausibleCalibrationsAreRefusedAndIdentityIsNotACalibration) {
     DaemonFixture f;
     std::string message;

@@ -63,6 +63,10 @@ TEST(NmeaConfig, BadValuesNameTheLineAndWhy) {
     EXPECT_THAT(config_error_of("[Nmea]\nTcp=[::1\n"), HasSubstr("needs its ]"));
     EXPECT_THAT(config_error_of("[Nmea]\nTcp=:10110\n"), HasSubstr("needs an address"));
     EXPECT_THAT(config_error_of("[Nmea]\nMaxClients=0\n"), HasSubstr("must be in [1, 64]"));
+    EXPECT_THAT(config_error_of("[Nmea]\nTcp=10110\nMaxClients=65\n"), HasSubstr("must be in [1, 64]"));
+    // Both ends of the range are taken: one client (a single chart plotter), or 64.
+    EXPECT_EQ(parse_config("[Nmea]\nTcp=10110\nMaxClients=1\n", "t").nmea.max_clients, 1);
+    EXPECT_EQ(parse_config("[Nmea]\nTcp=10110\nMaxClients=64\n", "t").nmea.max_clients, 64);
     EXPECT_THAT(config_error_of("[Nmea]\nPort=1\n"), HasSubstr("unknown key in [Nmea]"));
 }
 
