@@ -59,6 +59,9 @@ TEST(RawReadQueue, ACancelledReadNeverCompletesAndUnknownIdsAreIgnored) {
     queue.push(sample(1), done);
     EXPECT_THAT(done, ElementsAre(kept));
     EXPECT_THAT(queue.samples(gone), IsEmpty());
+    EXPECT_EQ(queue.received(gone), 0u) << "a sample arrived, but not for a cancelled read";
+    EXPECT_EQ(queue.received(12345), 0u);
+    EXPECT_EQ(queue.received(kept), 1u);
     EXPECT_EQ(queue.wanted(gone), 0u);
     EXPECT_EQ(queue.wanted(kept), 1u);
 }

@@ -273,6 +273,28 @@ TEST_F(SupervisorTest, TheReadBackOfAHealthyChipChangesNothing) {
     EXPECT_EQ(supervisor.reinitialisations(), 0);
 }
 
+// The read-back interval counts the data sets since the last set-up: a chip set up again (new
+// settings here; a recovery alike) has its first read-back after a whole interval, not after
+// what was left of the old one. A read-back is the tick of two transactions (the 3-byte
+// read-back, then the data set).
+TEST_F(SupervisorTest, TheReadBackIntervalStartsAgainAtEachSetUp) {
+    tick_at(0);
+    ASSERT_EQ(first_reading().kind, Kind::Reading);
+    for (int i = 0; i < 200; ++i) ASSERT_EQ(tick_at(usec() + 66'667).kind, Kind::Reading);
+    chip::MeasurementSettings lower = supervisor.settings();
+    lower.gain_lsb_per_gauss = 440;
+    supervisor.reconfigure(lower);
+    ASSERT_TRUE(tick_at(usec() + 66'667).set_up);
+    ASSERT_EQ(first_reading().kind, Kind::Reading);
+    int readings = 1;
+    for (; readings < 2 * kConfigurationCheckInterval; ++readings) {
+        const int before = transactions;
+        ASSERT_EQ(tick_at(usec() + 66'667).kind, Kind::Reading);
+        if (transactions - before == 2) break;
+    }
+    EXPECT_EQ(readings, kConfigurationCheckInterval) << "data sets since the set-up before its first read-back";
+}
+
 TEST_F(SupervisorTest, NewSettingsSetTheChipUpAgain) {
     tick_at(0);
     ASSERT_EQ(first_reading().kind, Kind::Reading);
