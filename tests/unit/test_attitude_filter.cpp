@@ -7,7 +7,10 @@
 #include "magcald/core/tilt.hpp"
 #include "magcald/core/units.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <fmt/format.h>
 
 #include <Eigen/Geometry>
 
@@ -161,6 +164,22 @@ TEST(AttitudeFilterSettingsTest, AnOutOfRangeSettingIsAnErrorNamingIt) {
     EXPECT_THROW(AttitudeFilter{s}, Error);
     AttitudeFilter filter;
     EXPECT_THROW(filter.set_gyro_bias_dps({std::nan(""), 0.0, 0.0}), Error);
+}
+
+// The rest detector's share moves the bias part of the way: in (0, 1], both ends checked.
+TEST(AttitudeFilterSettingsTest, TheRestShareIsAboveZeroAndAtMostOne) {
+    for (const double bad : {0.0, -0.25, 1.5}) {
+        AttitudeFilterSettings s;
+        s.rest_share = bad;
+        EXPECT_THAT([&] { AttitudeFilter filter(s); },
+                    ::testing::ThrowsMessage<Error>(::testing::HasSubstr("rest_share is " + fmt::format("{}", bad) +
+                                                                         ", expected in (0, 1]")));
+    }
+    for (const double good : {1.0, 0.25, 1e-6}) {
+        AttitudeFilterSettings s;
+        s.rest_share = good;
+        EXPECT_NO_THROW(AttitudeFilter{s}) << good;
+    }
 }
 
 // The frame conventions, pose by pose, against tilt.hpp's own answer from the same readings.

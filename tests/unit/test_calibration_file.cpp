@@ -259,6 +259,14 @@ TEST(CalibrationFile, AReflectionIsRefusedBecauseItMirrorsTheHeading) {
     EXPECT_THROW(validate_calibration_values(-Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()), ParseError);
 }
 
+// An entry of 10 is the most a plausible matrix holds (a tenth of the field's size read); more
+// is refused naming the entry.
+TEST(CalibrationFile, MatrixEntriesUpToTenAreTakenBeyondAreRefused) {
+    EXPECT_NO_THROW(validate_calibration_values(10.0 * Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()));
+    EXPECT_THAT([] { validate_calibration_values(10.001 * Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()); },
+                ::testing::ThrowsMessage<ParseError>(HasSubstr("an entry of magnitude 10.001; entries beyond 10")));
+}
+
 TEST(CalibrationFile, IdentityMeansTheIdentityMatrixAndNoOffset) {
     const std::string identity_method = with_line("Method=", "Method=identity");
     EXPECT_THAT(calibration_error_of(identity_method), HasSubstr("cal.conf: Method is identity but the matrix or offset is not"));

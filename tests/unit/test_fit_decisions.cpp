@@ -306,6 +306,39 @@ TEST(FitDecisions, CoverageCountsTheGapAcrossMinus180) {
 // ellipses, not by the noise pooled with the out-of-plane part (a third less at 65 degrees of
 // inclination): the expected error said less than the true one, and below half of it in a
 // quarter of the estimate study's runs (the example: 0.62 deg said, 1.45 true).
+// The two noise figures on one rocked recording, from each whole turn's ellipse: the noise pools
+// all the turns' residuals over 2N - 8 degrees of freedom a turn (the plane's three unknowns and
+// the conic's five), the centre noise their in-plane distances over N - 5 (the conic's five).
+TEST(FitDecisions, TheCentreNoisePoolsTheTurnsInPlaneResidualsOverNMinusFive) {
+    sim::SensorModel model = magcald::test::random_model(100, 65.0);
+    std::mt19937_64 rng(0);
+    std::uniform_real_distribution<double> direction(0.0, 2.0 * M_PI);
+    Samples rocking;
+    std::array<std::vector<Eigen::Vector3d>, 6> readings_ut;
+    for (Face face : kAllFaces) {
+        for (int i = 0; i < 300; ++i) {
+            const double a = direction(rng);
+            model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 360.0 * i / 300.0,
+                                                        4.0 * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0)));
+            rocking.push_back({model.sample_counts(), face, std::nullopt});
+            readings_ut[static_cast<std::size_t>(face)].push_back(rocking.back().raw * 100.0 / 1090.0);
+        }
+    }
+    double all_sq = 0.0, all_dof = 0.0, in_plane_sq = 0.0, in_plane_dof = 0.0;
+    for (const auto& points : readings_ut) {
+        const PlanarEllipse e = fit_planar_ellipse(points, "a rocked turn");
+        all_sq += e.point_count * (e.rms_in_plane * e.rms_in_plane + e.rms_out_of_plane * e.rms_out_of_plane);
+        all_dof += 2.0 * e.point_count - 8.0;
+        in_plane_sq += e.point_count * e.rms_in_plane * e.rms_in_plane;
+        in_plane_dof += e.point_count - 5.0;
+    }
+    const FaceCentres centres = six_face_centres(rocking, CentreOptions{});
+    const double noise = std::sqrt(all_sq / all_dof), centre_noise = std::sqrt(in_plane_sq / in_plane_dof);
+    ASSERT_GT(centre_noise, noise) << "the rocking's in-plane part decides";
+    EXPECT_NEAR(centres.noise_ut, noise, 1e-9 * noise);
+    EXPECT_NEAR(centres.centre_noise_ut, centre_noise, 1e-9 * centre_noise);
+}
+
 TEST(FitDecisions, ARockingBricksExpectedErrorCountsTheScatterInTheFacesPlanes) {
     std::vector<double> ratios;
     const int runs = 20;

@@ -1,4 +1,5 @@
 #include "magcald/core/fit.hpp"
+#include "magcald/core/units.hpp"
 #include "test_fit_support.hpp"
 
 #include <gtest/gtest.h>
@@ -169,4 +170,43 @@ TEST(FitSixFace, ColumnScaleRefinementRemovesTiltedSurfaceGainErrors) {
         EXPECT_LT(refined.quality.field_spread_percent, fit_six_face(samples, plain).quality.field_spread_percent);
     }
     EXPECT_LT(refined_sum, 0.5 * plain_sum) << "refined " << refined_sum / 10 << " plain " << plain_sum / 10;
+}
+
+// Twelve face readings (the paper's recording, one a position) are the fewest the column scales
+// are refined from (three unknowns and the field's constant strength): on tilted faces the
+// refined fit's field strength spreads less than the plain one's, as with whole turns.
+TEST(FitSixFace, TwelveFaceReadingsAreEnoughToRefineTheColumnScales) {
+    FitOptions plain;
+    plain.refine_axis_scales = false;
+    for (std::uint64_t seed = 60; seed < 65; ++seed) {
+        sim::SensorModel model = random_model(seed, 72.0, 0.0);
+        const Samples samples = record_seed(model, 1, 0.0, random_tilts(seed, 3.0));
+        ASSERT_EQ(samples.size(), 12u);
+        EXPECT_LT(fit_six_face(samples).quality.field_spread_percent,
+                  0.8 * fit_six_face(samples, plain).quality.field_spread_percent)
+            << "seed " << seed;
+    }
+}
+
+// The figures a fit records: sample_count is the readings the centres used (the seed's
+// positions 0 and 180, not the readings at 90 degrees it leaves out); the axis angles are those
+// between the corrected axes, cal.matrix^-1's columns, here 80 degrees between x and y.
+TEST(FitSixFace, TheSampleCountIsTheReadingsUsedAndTheAxisAnglesAreTheMatrixs) {
+    sim::SensorModel model = random_model(61, 72.0, 0.0);
+    Samples samples = record_seed(model, 3);
+    for (Face face : kAllFaces) {
+        model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 90.0));
+        samples.push_back({model.sample_counts(), face, 90.0});
+    }
+    const Calibration seed = fit_seed(samples);
+    EXPECT_EQ(seed.quality.sample_count, 36) << "six faces, two positions, three readings each";
+
+    Calibration sheared;
+    Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
+    axes.col(1) = Eigen::Vector3d(std::cos(80.0 * kDegToRad), std::sin(80.0 * kDegToRad), 0.0);
+    sheared.matrix = axes.inverse();
+    const Quality q = evaluate_quality(sheared, samples);
+    EXPECT_NEAR(q.axis_angles_deg[0], 80.0, 1e-9) << "x and y";
+    EXPECT_NEAR(q.axis_angles_deg[1], 90.0, 1e-9) << "y and z";
+    EXPECT_NEAR(q.axis_angles_deg[2], 90.0, 1e-9) << "z and x";
 }

@@ -55,5 +55,29 @@ TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
     EXPECT_EQ(ignored, 5);
 }
 
+// The field's counter starts from zero at every start of the ramp, also when no field came
+// during it: a field far off the heading right after the ramp is ignored for exactly the
+// timeout, the first time and after a restart alike.
+TEST(MahonyRejection, AFieldFarOffTheHeadingAfterTheRampIsIgnoredForExactlyTheTimeout) {
+    MahonySettings settings;
+    settings.sample_rate_hz = 100.0;
+    settings.rejection_timeout_s = 0.05;  // 5 updates
+    MahonyFilter filter(settings);
+    const Eigen::Vector3d still = Eigen::Vector3d::Zero(), level(0.0, 0.0, 1.0);
+    const Eigen::Vector3d east(0.0, -0.4, -0.9);  // 90 degrees off the start's north (NWU: east is -y)
+    for (int round = 0; round < 2; ++round) {
+        if (round == 1) filter.restart_ramp();
+        for (int i = 0; i < 400 && filter.starting_up(); ++i) filter.update(still, level, std::nullopt, 0.01);
+        ASSERT_FALSE(filter.starting_up());
+        int ignored = 0;
+        for (int i = 0; i < 20; ++i) {
+            filter.update(still, level, east, 0.01);
+            if (!filter.magnetometer_ignored()) break;
+            ++ignored;
+        }
+        EXPECT_EQ(ignored, 5) << "round " << round;
+    }
+}
+
 }  // namespace
 }  // namespace magcald

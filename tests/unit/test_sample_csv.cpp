@@ -211,7 +211,8 @@ TEST(SampleCsv, WithoutAccelColumnsNoSampleHasAReading) {
 
 TEST(SampleCsv, APartialSetOfAccelColumnsNamesTheMissingOnes) {
     EXPECT_THAT(csv_error_of("x,y,z,ax,az\n1,2,3,0,1\n"),
-                HasSubstr("samples.csv:1: the header 'x,y,z,ax,az' has ax, az but no ay column"));
+                HasSubstr("samples.csv:1: the header 'x,y,z,ax,az' has ax, az but no ay column ("))
+        << "one column missing: 'column', not 'columns'";
     EXPECT_THAT(csv_error_of("# c\nx,y,z,ay\n1,2,3,0\n"), HasSubstr("samples.csv:2: the header 'x,y,z,ay' has ay but "
                                                                     "no ax, az columns"));
 }
