@@ -404,6 +404,15 @@ TEST(DbusHardening, WhileTheBusIsAwayTheReconnectsBackOff) {
     EXPECT_GE(failures, 3u) << log;
     EXPECT_LE(failures, 6u) << log;
     for (const char* next : {"next in 200 ms", "next in 400 ms", "next in 800 ms"}) EXPECT_THAT(log, HasSubstr(next));
+    // A later loss starts from the first delay again, not from where the last one left off.
+    f.bus().restart(500ms);
+    Client again(f.address());
+    ASSERT_TRUE(eventually([&] { return again.name_has_owner(kBusName); }, 15s)) << f.daemon_log();
+    const std::string both = f.daemon_log();
+    std::size_t first_delays = 0;
+    for (std::size_t at = both.find("next in 200 ms"); at != std::string::npos; at = both.find("next in 200 ms", at + 1))
+        ++first_delays;
+    EXPECT_EQ(first_delays, 2u) << both;
 }
 
 TEST(DbusHardening, ImplausibleCalibrationsAreRefusedAndIdentityIsNotACalibration) {
