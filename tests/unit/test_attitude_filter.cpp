@@ -314,8 +314,10 @@ TEST_P(AttitudeFilterTest, TheRateOfTurnFollowsThroughItsLowPass) {
     EXPECT_LT(filter.rate_of_turn_dps(), 2.0) << "0.1 s into the turn: 10 (1 - exp(-0.1)) = 0.95";
     run(filter, scenario, samples(2.1), samples(7.0));
     EXPECT_NEAR(filter.rate_of_turn_dps(), 10.0, 0.2);
-    // A restart starts the low-pass again from the first rate after it, not from zero.
+    // A restart starts the low-pass again from the first rate after it, not from zero; until
+    // that first update the rate is none (0), not the turn's from before the restart.
     filter.restart();
+    EXPECT_EQ(filter.rate_of_turn_dps(), 0.0);
     run(filter, scenario, samples(7.0), samples(7.0) + 1);
     EXPECT_NEAR(filter.rate_of_turn_dps(), 10.0, 0.2);
 }
@@ -511,6 +513,7 @@ TEST_P(AttitudeFilterTest, RestartReturnsToInitialisingAndSettlesAgain) {
     scenario.body_to_world = [](double) { return pose(250.0, -5.0, 10.0); };
     AttitudeFilter filter(settings());
     EXPECT_EQ(filter.state(), FilterState::Initialising);
+    EXPECT_EQ(filter.updates(), 0) << "none made yet";
     run(filter, scenario, 1, samples(1.0));
     EXPECT_EQ(filter.state(), FilterState::Initialising);   // still in the ramp
     run(filter, scenario, samples(1.0), samples(5.0));

@@ -197,6 +197,18 @@ TEST(CalibrationFile, ANearlySingularAccelerometerMatrixNamesItsSmallestSingular
                                                        "singular value 0.25, minimum 0.5)"));
 }
 
+// Only a reflection (a negative determinant) is refused as one: a matrix that shrinks the
+// readings (determinant 0.75 here) within the singular-value and entry limits is a correction.
+TEST(CalibrationFile, AnAccelerometerMatrixThatShrinksIsTakenAndAReflectionIsNot) {
+    const std::string base = "[Calibration]\nMethod=six-face\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=1090\n"
+                             "AccelChip=MPU6050\nAccelOffsetG=0 0 0\n";
+    const Calibration shrinking = parse_calibration(base + "AccelMatrix=1 0 0 0 0.5 0 0 0 1.5\n", "c");
+    ASSERT_TRUE(shrinking.accel.has_value());
+    EXPECT_DOUBLE_EQ(shrinking.accel->matrix.determinant(), 0.75);
+    EXPECT_THAT(calibration_error_of(base + "AccelMatrix=1 0 0 0 1 0 0 0 -1\n"),
+                HasSubstr("AccelMatrix: the matrix is a reflection (determinant < 0)"));
+}
+
 TEST(CalibrationFile, ImplausibleMatrixIsRefused) {
     EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=1 0 0 0 1 0 0 0 11")),
                 HasSubstr("Matrix: the matrix has an entry of magnitude 11"));

@@ -236,6 +236,21 @@ TEST(Disturbance, ResetForgetsAndANewReferenceKeepsTheTimers) {
     EXPECT_FALSE(m.disturbed());
 }
 
+// A new reference (the model's next day) keeps a disturbance the field still shows; no
+// reference at all ends it, as nothing can be judged.
+TEST(Disturbance, ANewReferenceKeepsADisturbanceAndNoReferenceEndsIt) {
+    DisturbanceMonitor m(limits(1000 * kMs));
+    m.set_reference(model_reference());
+    feed(m, 0, 1200 * kMs, 60.0, 65.0);
+    ASSERT_TRUE(m.disturbed());
+    m.set_reference({50.5, 65.0, "the World Magnetic Model"});
+    EXPECT_TRUE(m.disturbed()) << "60 uT is still 19 % off";
+    EXPECT_FALSE(m.detail().empty());
+    m.set_reference({});
+    EXPECT_FALSE(m.disturbed());
+    EXPECT_TRUE(std::isnan(m.departure().strength_percent));
+}
+
 TEST(Disturbance, TheDetailIsRefreshedAtMostOnceASecond) {
     DisturbanceMonitor m(limits(0));
     m.set_reference(model_reference());

@@ -99,6 +99,20 @@ TEST(FitRefusals, NonFiniteSampleIsNamed) {
     EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }), AllOf(HasSubstr("sample 3"), HasSubstr("non-finite z")));
 }
 
+// Every axis is checked, the first (x) too.
+TEST(FitRefusals, EachAxisOfASampleIsChecked) {
+    for (int axis = 0; axis < 3; ++axis) {
+        const std::string name(1, "xyz"[axis]);
+        Samples samples = seed_samples();
+        samples[4].raw[axis] = std::numeric_limits<double>::infinity();
+        EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }), HasSubstr("sample 5 (")) << name;
+        EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }), HasSubstr("has a non-finite " + name + " value"));
+        samples = seed_samples();
+        samples[4].raw[axis] = -4096;
+        EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }), HasSubstr("saturated (-4096 on " + name + ")"));
+    }
+}
+
 TEST(FitRefusals, WeakVerticalFieldNearTheMagneticEquator) {
     for (double inclination : {0.0, 0.5, 2.0}) {
         sim::SensorModel model = random_model(3, inclination);
