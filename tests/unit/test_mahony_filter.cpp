@@ -77,6 +77,10 @@ TEST(MahonyRejection, AFieldFarOffTheHeadingAfterTheRampIsIgnoredForExactlyTheTi
         }
         EXPECT_EQ(ignored, 5) << "round " << round;
     }
+    // An update without a field uses none: the magnetometer counts as ignored for it.
+    ASSERT_FALSE(filter.magnetometer_ignored());
+    filter.update(still, level, std::nullopt, 0.01);
+    EXPECT_TRUE(filter.magnetometer_ignored());
 }
 
 }  // namespace

@@ -19,6 +19,15 @@ TEST(WindowSpread, MeanAndSampleStdDevPerAxis) {
     EXPECT_DOUBLE_EQ(spread.std_dev.y(), 0.0);
 }
 
+// Two readings are the fewest with a spread (one degree of freedom); one has none.
+TEST(WindowSpread, TwoReadingsHaveASpreadOneHasNone) {
+    const std::vector<Eigen::Vector3d> two{{0, 0, 0}, {2, 0, 0}};
+    EXPECT_DOUBLE_EQ(window_spread(two).std_dev.x(), std::sqrt(2.0));
+    const std::vector<Eigen::Vector3d> one{{2, 0, 0}};
+    EXPECT_EQ(window_spread(one).std_dev, Eigen::Vector3d::Zero());
+    EXPECT_EQ(window_spread(one).mean, Eigen::Vector3d(2, 0, 0));
+}
+
 TEST(StillnessMonitor, NoiseOfTheExpectedSizeIsStill) {
     std::mt19937_64 rng(1);
     std::normal_distribution<double> noise(0.0, 2.0);

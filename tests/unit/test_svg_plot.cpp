@@ -228,6 +228,8 @@ TEST(SvgPlot, TheDirectionMapSitsUnderThePanels) {
     const std::size_t map = svg.find("fill=\"#f4f4f8\"");
     ASSERT_NE(map, std::string::npos);
     EXPECT_EQ(rect_corner_before(svg, map).second, 60.0 + 2 * (300 + 20 + 10) + 10);
+    EXPECT_EQ(attribute_after(svg, svg.rfind("<rect", map), "width"), 3 * 300 + 2 * 20)
+        << "as wide as the three panels and their two gaps";
     EXPECT_NE(svg.find(fmt::format("height=\"{}\"", 60 + 2 * (300 + 20 + 10) + 10 + 160 + 30)), std::string::npos);
 }
 
