@@ -21,6 +21,10 @@ TEST(UtcTime, TimestampsRoundTrip) {
 
 TEST(UtcTime, OnlyTheExactFormWithARealDateIsRead) {
     EXPECT_EQ(parse_utc_timestamp("2026-01-02 03:04:05"), std::nullopt);
+    // Each separator in its place, each checked alone: one wrong is enough to refuse.
+    for (const char* one_wrong : {"2026x01-02T03:04:05Z", "2026-01x02T03:04:05Z", "2026-01-02x03:04:05Z",
+                                  "2026-01-02T03x04:05Z", "2026-01-02T03:04x05Z", "2026-01-02T03:04:05x"})
+        EXPECT_EQ(parse_utc_timestamp(one_wrong), std::nullopt) << one_wrong;
     EXPECT_EQ(parse_utc_timestamp("2026-13-02T03:04:05Z"), std::nullopt);
     EXPECT_EQ(parse_utc_timestamp("2026-02-29T00:00:00Z"), std::nullopt) << "2026 is no leap year";
     EXPECT_NE(parse_utc_timestamp("2028-02-29T00:00:00Z"), std::nullopt);
