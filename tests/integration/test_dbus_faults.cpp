@@ -185,11 +185,9 @@ TEST(DbusFaults, StatusIsSentAtMostOnceASecondWhileNothingChanges) {
     DaemonFixture f(options);
     notify.receive_for(500ms);  // start-up's
     const std::string steady = notify.receive_for(3000ms);
-    std::size_t statuses = 0;
-    for (std::size_t at = steady.find("STATUS="); at != std::string::npos; at = steady.find("STATUS=", at + 1))
-        ++statuses;
-    EXPECT_GE(statuses, 2u) << steady;
-    EXPECT_LE(statuses, 4u) << "90 samples in 3 s; " << steady;
+    const int statuses = occurrences(steady, "STATUS=");
+    EXPECT_GE(statuses, 2) << steady;
+    EXPECT_LE(statuses, 4) << "90 samples in 3 s; " << steady;
 }
 
 }  // namespace

@@ -394,25 +394,22 @@ TEST(DbusHardening, WhileTheBusIsAwayTheReconnectsBackOff) {
     options.fixed_bus_address = true;
     options.verbose = true;  // a failed attempt is a debug line
     DaemonFixture f(options);
-    f.bus().restart(2500ms);
-    Client fresh(f.address());
-    ASSERT_TRUE(eventually([&] { return fresh.name_has_owner(kBusName); }, 15s)) << f.daemon_log();
+    // The bus away for `down`, then back: true once the daemon owns its name on it again.
+    const auto bus_away_for = [&](std::chrono::milliseconds down) {
+        f.bus().restart(down);
+        Client fresh(f.address());
+        return eventually([&] { return fresh.name_has_owner(kBusName); }, 15s);
+    };
+    ASSERT_TRUE(bus_away_for(2500ms)) << f.daemon_log();
     const std::string log = f.daemon_log();
-    std::size_t failures = 0;
-    for (std::size_t at = log.find("reconnect failed"); at != std::string::npos; at = log.find("reconnect failed", at + 1))
-        ++failures;
-    EXPECT_GE(failures, 3u) << log;
-    EXPECT_LE(failures, 6u) << log;
+    const int failures = occurrences(log, "reconnect failed");
+    EXPECT_GE(failures, 3) << log;
+    EXPECT_LE(failures, 6) << log;
     for (const char* next : {"next in 200 ms", "next in 400 ms", "next in 800 ms"}) EXPECT_THAT(log, HasSubstr(next));
     // A later loss starts from the first delay again, not from where the last one left off.
-    f.bus().restart(500ms);
-    Client again(f.address());
-    ASSERT_TRUE(eventually([&] { return again.name_has_owner(kBusName); }, 15s)) << f.daemon_log();
+    ASSERT_TRUE(bus_away_for(500ms)) << f.daemon_log();
     const std::string both = f.daemon_log();
-    std::size_t first_delays = 0;
-    for (std::size_t at = both.find("next in 200 ms"); at != std::string::npos; at = both.find("next in 200 ms", at + 1))
-        ++first_delays;
-    EXPECT_EQ(first_delays, 2u) << both;
+    EXPECT_EQ(occurrences(both, "next in 200 ms"), 2) << both;
 }
 
 TEST(DbusHardening, ImplausibleCalibrationsAreRefusedAndIdentityIsNotACalibration) {

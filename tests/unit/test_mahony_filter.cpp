@@ -35,15 +35,26 @@ TEST(MahonySettings, ANegativeOrNonFiniteSettingIsRefusedByName) {
     EXPECT_EQ(refusal_of(MahonySettings{}), "") << "the defaults are taken";
 }
 
+// A filter at 100 Hz whose rejections time out after 5 updates (0.05 s).
+MahonyFilter five_update_timeout_filter() {
+    MahonySettings settings;
+    settings.sample_rate_hz = 100.0;
+    settings.rejection_timeout_s = 0.05;
+    return MahonyFilter(settings);
+}
+
+// Level and still, without a field, until the start-up ramp is over.
+void ramp_level_and_still(MahonyFilter& filter) {
+    for (int i = 0; i < 400 && filter.starting_up(); ++i)
+        filter.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, 1.0), std::nullopt, 0.01);
+}
+
 // Fusion's recovery: each rejected update adds one to the counter, and once it exceeds the
 // timeout (in updates) the accelerometer is used again: ignored for exactly `timeout` updates.
 TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
-    MahonySettings settings;
-    settings.sample_rate_hz = 100.0;
-    settings.rejection_timeout_s = 0.05;  // 5 updates
-    MahonyFilter filter(settings);
-    const Eigen::Vector3d still = Eigen::Vector3d::Zero(), level(0.0, 0.0, 1.0);
-    for (int i = 0; i < 400 && filter.starting_up(); ++i) filter.update(still, level, std::nullopt, 0.01);
+    MahonyFilter filter = five_update_timeout_filter();
+    const Eigen::Vector3d still = Eigen::Vector3d::Zero();
+    ramp_level_and_still(filter);
     ASSERT_FALSE(filter.starting_up());
     const Eigen::Vector3d pushed = Eigen::Vector3d(0.0, std::sin(0.8), std::cos(0.8));  // 46 degrees off
     int ignored = 0;
@@ -59,15 +70,12 @@ TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
 // during it: a field far off the heading right after the ramp is ignored for exactly the
 // timeout, the first time and after a restart alike.
 TEST(MahonyRejection, AFieldFarOffTheHeadingAfterTheRampIsIgnoredForExactlyTheTimeout) {
-    MahonySettings settings;
-    settings.sample_rate_hz = 100.0;
-    settings.rejection_timeout_s = 0.05;  // 5 updates
-    MahonyFilter filter(settings);
+    MahonyFilter filter = five_update_timeout_filter();
     const Eigen::Vector3d still = Eigen::Vector3d::Zero(), level(0.0, 0.0, 1.0);
     const Eigen::Vector3d east(0.0, -0.4, -0.9);  // 90 degrees off the start's north (NWU: east is -y)
     for (int round = 0; round < 2; ++round) {
         if (round == 1) filter.restart_ramp();
-        for (int i = 0; i < 400 && filter.starting_up(); ++i) filter.update(still, level, std::nullopt, 0.01);
+        ramp_level_and_still(filter);
         ASSERT_FALSE(filter.starting_up());
         int ignored = 0;
         for (int i = 0; i < 20; ++i) {

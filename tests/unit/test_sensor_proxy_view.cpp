@@ -40,7 +40,7 @@ TEST(CompassView, AChipThatAnswersIsACompassAndOnlyAValidHeadingInRangeIsShown) 
         EXPECT_EQ(compass_view(proxy_state_with_heading(SensorState::Running, outside)), (CompassView{true, -1.0})) << outside;
 }
 
-TEST(SensorProxyNameRefusal, OwnedPolicyAndOtherErrorsEachSayWhatToDo) {
+TEST(SensorProxyNameRefusal, OwnedPolicyAndOtherErrorsEachNameTheRemedy) {
     int owner_asked = 0;
     const auto owner = [&] {
         ++owner_asked;
