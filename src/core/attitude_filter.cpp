@@ -1,6 +1,7 @@
 #include "magcald/core/attitude_filter.hpp"
 
 #include "magcald/core/error.hpp"
+#include "magcald/core/heading.hpp"
 #include "magcald/core/tilt.hpp"
 #include "magcald/core/units.hpp"
 
@@ -484,9 +485,7 @@ Eigen::Quaterniond AttitudeFilter::attitude() const { return impl_->attitude; }
 
 double AttitudeFilter::heading_deg() const {
     const Eigen::Vector3d x = impl_->attitude * Eigen::Vector3d::UnitX();
-    const double heading = std::atan2(-x.y(), x.x()) * kRadToDeg;   // west is +y: clockwise from north
-    const double wrapped = heading < 0.0 ? heading + 360.0 : heading;
-    return wrapped >= 360.0 ? 0.0 : wrapped;
+    return wrap_degrees(std::atan2(-x.y(), x.x()) * kRadToDeg);  // west is +y: clockwise from north
 }
 
 double AttitudeFilter::pitch_deg() const {

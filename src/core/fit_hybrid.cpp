@@ -153,16 +153,6 @@ Eigen::Matrix3d matrix_of(const Eigen::VectorXd& p) {
     return m;
 }
 
-// Two labelled positions 180 degrees apart on one face. With the ellipsoid's offset their
-// midpoint lies on the face's axis, off it only by H sin(t/2) for a turn t off 180: the one
-// thing that pins the rotation about the chord between them (the rows alone allow any turn).
-struct PositionPair {
-    Face face = Face::PlusZ;
-    Eigen::Vector3d midpoint_ut = Eigen::Vector3d::Zero();  // raw space
-    int readings = 0;                                        // in both positions
-    double weight = 1.0;  // row noise / midpoint uncertainty, so its residuals weigh like rows
-};
-
 struct LabelledPosition {
     Face face;
     double turn_deg;
@@ -170,7 +160,7 @@ struct LabelledPosition {
     int count = 0;
 };
 
-std::vector<PositionPair> position_pairs(const Samples& samples, const Rows& rows) {
+std::vector<hybrid_detail::PositionPair> position_pairs(const Samples& samples, const Rows& rows) {
     std::vector<LabelledPosition> positions;
     for (std::size_t i = 0; i < samples.size(); ++i) {
         if (!samples[i].face || !samples[i].turn_deg) continue;
@@ -181,7 +171,7 @@ std::vector<PositionPair> position_pairs(const Samples& samples, const Rows& row
         it->sum += rows.points_ut[i];
         ++it->count;
     }
-    std::vector<PositionPair> pairs;
+    std::vector<hybrid_detail::PositionPair> pairs;
     for (std::size_t a = 0; a < positions.size(); ++a)
         for (std::size_t b = a + 1; b < positions.size(); ++b) {
             const LabelledPosition &p = positions[a], &q = positions[b];
@@ -191,8 +181,8 @@ std::vector<PositionPair> position_pairs(const Samples& samples, const Rows& row
     return pairs;
 }
 
-void weigh_pairs(std::vector<PositionPair>& pairs, double sigma, double horizontal) {
-    for (PositionPair& pair : pairs) pair.weight = hybrid_detail::pair_weight(sigma, pair.readings, horizontal);
+void weigh_pairs(std::vector<hybrid_detail::PositionPair>& pairs, double sigma, double horizontal) {
+    for (hybrid_detail::PositionPair& pair : pairs) pair.weight = hybrid_detail::pair_weight(sigma, pair.readings, horizontal);
 }
 
 // Residuals, each with the noise of one reading along one direction (c = M (r - o)):
@@ -203,7 +193,7 @@ void weigh_pairs(std::vector<PositionPair>& pairs, double sigma, double horizont
 // Only the turn angle of a row and the orientation of a free row are left free, as they are.
 struct JointProblemData {
     const Rows* rows;
-    const std::vector<PositionPair>* pairs;
+    const std::vector<hybrid_detail::PositionPair>* pairs;
     JointLayout layout;
     double field_ut;
 };
@@ -249,22 +239,6 @@ void add_row_residuals(const JointProblemData& data, std::size_t i, const Eigen:
     ++k;
 }
 
-void add_pair_residuals(const PositionPair& pair, const Eigen::Matrix3d& m, const Eigen::Vector3d& o,
-                        Eigen::VectorXd& r, Jacobian* j, Eigen::Index& k) {
-    const Eigen::Vector3d d = pair.midpoint_ut - o;
-    const Eigen::Vector3d c = m * d;
-    const int axis = face_axis(pair.face);
-    for (int row = 0; row < 3; ++row) {
-        if (row == axis) continue;
-        r[k] = pair.weight * c[row];
-        if (j) {
-            j->block<1, 3>(k, 3 * row) = pair.weight * d.transpose();
-            j->block<1, 3>(k, 9) = -pair.weight * m.row(row);
-        }
-        ++k;
-    }
-}
-
 LeastSquaresProblem joint_problem(const JointProblemData& data) {
     const Rows& rows = *data.rows;
     LeastSquaresProblem problem;
@@ -282,7 +256,7 @@ LeastSquaresProblem joint_problem(const JointProblemData& data) {
         if (j) j->setZero(total, data.layout.count);
         Eigen::Index k = 0;
         for (std::size_t i = 0; i < data.rows->points_ut.size(); ++i) add_row_residuals(data, i, m, o, p, r, j, k);
-        for (const PositionPair& pair : *data.pairs) add_pair_residuals(pair, m, o, r, j, k);
+        for (const hybrid_detail::PositionPair& pair : *data.pairs) hybrid_detail::add_pair_residuals(pair, m, o, r, j, k);
     };
     return problem;
 }
@@ -316,6 +290,22 @@ void check_rows(const Rows& rows) {
 
 // The midpoint's uncertainty across the axis: noise sigma^2 (1/n1 + 1/n2) / 4 (taken as
 // sigma^2 / n for n readings in both), and H t / 2 for a turn t off 180 degrees.
+void hybrid_detail::add_pair_residuals(const PositionPair& pair, const Eigen::Matrix3d& m, const Eigen::Vector3d& o,
+                        Eigen::VectorXd& r, Jacobian* j, Eigen::Index& k) {
+    const Eigen::Vector3d d = pair.midpoint_ut - o;
+    const Eigen::Vector3d c = m * d;
+    const int axis = face_axis(pair.face);
+    for (int row = 0; row < 3; ++row) {
+        if (row == axis) continue;
+        r[k] = pair.weight * c[row];
+        if (j) {
+            j->block<1, 3>(k, 3 * row) = pair.weight * d.transpose();
+            j->block<1, 3>(k, 9) = -pair.weight * m.row(row);
+        }
+        ++k;
+    }
+}
+
 double hybrid_detail::pair_weight(double sigma_ut, int readings, double horizontal_ut) {
     const double turn_rad = kAssumedTurnImprecisionDeg * std::numbers::pi / 180.0;
     const double noise_sq = sigma_ut * sigma_ut / readings;
@@ -361,7 +351,7 @@ Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
                                                       options.expected_inclination_deg);
     const JointLayout layout = layout_for(faces);
     const Eigen::VectorXd start = joint_start(rows, shape.inlier, q.transpose() * shape.matrix, shape.offset_ut, layout);
-    std::vector<PositionPair> pairs = position_pairs(samples, rows);
+    std::vector<hybrid_detail::PositionPair> pairs = position_pairs(samples, rows);
     double start_vertical = 0.0;
     for (Face face : faces) start_vertical += start[layout.v_index[static_cast<std::size_t>(face)]] / faces.size();
     weigh_pairs(pairs, shape.sigma_ut,

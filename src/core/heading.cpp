@@ -4,18 +4,15 @@
 #include <cmath>
 
 namespace magcald {
-namespace {
 
-// Wraps any angle into [0, 360); fmod keeps the sign of its argument, hence the fix-up,
-// and a tiny negative value would otherwise round up to exactly 360.
+// fmod keeps the sign of its argument, hence the fix-up, and a tiny negative value would
+// otherwise round up to exactly 360.
 double wrap_degrees(double degrees) {
     double wrapped = std::fmod(degrees, 360.0);
     if (wrapped < 0.0) wrapped += 360.0;
     if (wrapped >= 360.0) wrapped = 0.0;
     return wrapped;
 }
-
-}  // namespace
 
 std::optional<double> heading_degrees(double hx, double hy) {
     // The paper's formula (1.2), AN-203's piecewise form, kept literally so that the code

@@ -47,12 +47,6 @@ std::optional<int> parse_fixed_digits(std::string_view text, std::size_t digits)
     return value;
 }
 
-struct CalendarDate {
-    int year = 0;
-    int month = 0;
-    int day = 0;
-};
-
 // Splits "AAAA<sep>BB<sep>CC"-like text into its three digit groups of the given widths.
 std::optional<std::array<int, 3>> split_date_digits(std::string_view text, char separator,
                                                      const std::array<std::size_t, 3>& widths) {

@@ -47,6 +47,21 @@ TEST(FitEllipsoid, NoiseFreeReadingsGiveTheTruthExactly) {
     EXPECT_EQ(cal.quality.sample_count, 300);
 }
 
+// The fit holds det M at 1, so |M (r - o)| keeps the readings' own radius and its residuals
+// are in uT from the start: on noise-free readings the noise it states is the floor it was
+// given, neither scaled up nor down.
+TEST(FitEllipsoid, NoiseFreeReadingsStateTheNoiseFloorInMicrotesla) {
+    const Eigen::Vector3d centre(12.0, -30.0, 45.0);
+    for (const double radius : {20.0, 48.0}) {
+        std::vector<Eigen::Vector3d> points;
+        for (const Eigen::Vector3d& u : fibonacci_sphere(300)) points.push_back(centre + radius * u);
+        const EllipsoidShape shape = estimate_ellipsoid_shape(points, 0.05, FitOptions{});
+        EXPECT_NEAR(shape.sigma_ut, 0.05, 1e-9) << "radius " << radius;
+        EXPECT_NEAR(shape.field_ut, radius, 1e-9);
+        EXPECT_LT((shape.offset_ut - centre).norm(), 1e-9);
+    }
+}
+
 // The start alone, on points exactly on a known ellipsoid: the refinement forgives a poor
 // start, so the fit's own tests cannot say the start is the quadric through the points.
 TEST(FitEllipsoidStart, TheAlgebraicQuadricOfPointsOnAnEllipsoidIsThatEllipsoid) {

@@ -62,6 +62,37 @@ TEST(FitHybridPairWeight, IsTheReadingsNoiseOverTheMidpointsUncertainty) {
     EXPECT_NEAR(pair_weight(0.2, 20, 40.0) / pair_weight(0.2, 20, 20.0), 0.5, 0.01);
 }
 
+// A pair's residuals are its weighted midpoint across the face's up axis, both axes in order,
+// and their Jacobian rows are d = midpoint - o under the row of M they come from and -M's row
+// under the offset.
+TEST(FitHybridPairResiduals, AreTheWeightedMidpointAcrossTheUpAxis) {
+    Eigen::Matrix3d m;
+    m << 1.0, 0.1, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 3.0;
+    const Eigen::Vector3d o(0.5, 0.5, 0.5), midpoint(1.5, 2.5, 3.5);  // d = (1, 2, 3)
+    const std::array<std::pair<Face, std::array<int, 2>>, 3> faces{
+        {{Face::PlusX, {1, 2}}, {Face::MinusY, {0, 2}}, {Face::PlusZ, {0, 1}}}};
+    for (const auto& [face, across] : faces) {
+        const hybrid_detail::PositionPair pair{face, midpoint, 10, 2.0};
+        Eigen::VectorXd r = Eigen::VectorXd::Constant(4, -99.0);
+        Jacobian j = Jacobian::Zero(4, 12);
+        Eigen::Index k = 1;
+        hybrid_detail::add_pair_residuals(pair, m, o, r, &j, k);
+        EXPECT_EQ(k, 3) << face_name(face);
+        const Eigen::Vector3d c = m * Eigen::Vector3d(1, 2, 3);
+        EXPECT_EQ(r[0], -99.0);
+        EXPECT_NEAR(r[1], 2.0 * c[across[0]], 1e-12) << face_name(face);
+        EXPECT_NEAR(r[2], 2.0 * c[across[1]], 1e-12) << face_name(face);
+        EXPECT_EQ(r[3], -99.0);
+        for (int n = 0; n < 2; ++n) {
+            const int row = across[static_cast<std::size_t>(n)];
+            Eigen::Matrix<double, 1, 12> expected = Eigen::Matrix<double, 1, 12>::Zero();
+            expected.segment<3>(3 * row) = 2.0 * Eigen::RowVector3d(1, 2, 3);
+            expected.tail<3>() = -2.0 * m.row(row);
+            EXPECT_LT((j.row(1 + n) - expected).norm(), 1e-12) << face_name(face) << " residual " << n;
+        }
+    }
+}
+
 // The covariance form on a covariance whose answer is known (M = I, so d = b): row y of M four
 // times as uncertain as row x, and M's z entry of row x correlated (0.5) with the x offset.
 // Then g^T C g = (b_y^2 F^2 + 4 b_x^2 F^2 + H^2 - 2 rho b_y^2 V) / H^4, whose mean over the level
@@ -94,6 +125,30 @@ TEST(FitHybrid, NoiseFreeRowsGiveTheFullCalibrationExactly) {
     const Eigen::Vector3d truth = mount_rotation_deg(model.errors().distortion.inverse());
     EXPECT_LT((reported_mount(cal) - truth).norm(), 1e-6);
     EXPECT_NEAR(cal.quality.vertical_field_ut, model.field().vertical_ut(), 1e-6 * 50.0 + 0.03 * 50.0);
+}
+
+// The seed's two positions a face, `per_position` noise-free readings at each, 180 degrees apart.
+Samples ideal_two_positions(sim::SensorModel& recorder, int per_position) {
+    Samples samples;
+    for (Face face : kAllFaces)
+        for (double turn : {40.0, 220.0}) {
+            recorder.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn));
+            for (int i = 0; i < per_position; ++i) samples.push_back({recorder.ideal_counts(), face, turn});
+        }
+    return samples;
+}
+
+// Two positions a face instead of whole turns: each pair's midpoint (the mean of each position's
+// readings) lies on the face's axis, so noise-free rows still give the truth to rounding.
+TEST(FitHybrid, NoiseFreeTwoPositionsAFaceGiveTheFullCalibrationExactly) {
+    const sim::SensorModel model = random_sensor_model(2, 65.0);
+    sim::SensorModel recorder = model;
+    const Samples free_rows = record_free(recorder, 600, 2, false);
+    const Calibration cal = fit_hybrid(joined(free_rows, ideal_two_positions(recorder, 5)));
+    EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 1e-6);
+    const Eigen::Matrix3d ma = cal.matrix * model.errors().distortion;
+    EXPECT_LT((ma / ma(0, 0) - Eigen::Matrix3d::Identity()).norm(), 1e-8);
+    EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-5);
 }
 
 TEST(FitHybrid, WholeTurnsOnTiltedSurfacesStayWithinTheNoiseBound) {

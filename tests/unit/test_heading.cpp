@@ -72,6 +72,16 @@ TEST(TrueHeading, AddsDeclinationAndWraps) {
     EXPECT_LT(tiny, 360.0);
 }
 
+// The wrap every heading goes through, the filter's too: a hair below north is north itself,
+// since adding 360 to -1e-15 gives exactly 360.
+TEST(WrapDegrees, WrapsIntoZeroTo360WithAHairBelowNorthAtZero) {
+    EXPECT_EQ(wrap_degrees(-1e-15), 0.0);
+    EXPECT_EQ(wrap_degrees(360.0), 0.0);
+    EXPECT_EQ(wrap_degrees(-90.0), 270.0);
+    EXPECT_EQ(wrap_degrees(725.5), 5.5);
+    EXPECT_EQ(wrap_degrees(359.5), 359.5);
+}
+
 // The one-decimal heading every display uses (NMEA, `magcald status`): rounded, then wrapped.
 TEST(HeadingToTenth, RoundsToATenthAndStaysInZeroTo360) {
     EXPECT_DOUBLE_EQ(heading_to_tenth(123.44), 123.4);

@@ -329,6 +329,31 @@ TEST(HeadingErrorEstimate, AFewPositionsHeightScatterIsATipOverTheWholeTurn) {
     EXPECT_NEAR(worst->share, 1.0, 1e-12) << "the level face adds nothing";
 }
 
+// The same face of four positions, each now the mean of three readings of noise sigma: the
+// noise a position's mean still carries, sigma^2 / 3, comes off the scatter before it counts as
+// a tip, and the noise of the face's twelve readings, 5 sigma^2 / 12, off the face's square.
+TEST(HeadingErrorEstimate, APositionsNoiseIsTheNoiseOfItsMean) {
+    constexpr double kRadius = 20.0, kHeight = 40.0, kSigma = 0.5;
+    Samples samples;
+    const auto add = [&](Face face, double turn_deg, double z_ut) {
+        const double psi = turn_deg * kDegToRad;
+        const Eigen::Vector3d ut(kRadius * std::cos(psi), kRadius * std::sin(psi), z_ut);
+        for (int reading = 0; reading < 3; ++reading)
+            samples.push_back({.raw = ut * 10.9, .face = face, .turn_deg = turn_deg});
+    };
+    for (int position = 0; position < 4; ++position) {
+        add(Face::PlusZ, 90.0 * position, kHeight + (position % 2 == 0 ? 1.0 : -1.0));
+        add(Face::MinusZ, 90.0 * position, -kHeight);
+    }
+    const double tip_sq = 1.0 - kSigma * kSigma / 3.0;
+    const double face_sq = std::pow(kHeight / kRadius, 2) * tip_sq - 5.0 * kSigma * kSigma / 12.0;
+    std::optional<Parts::FaceFinding> worst;
+    EXPECT_NEAR(faces_heading_error_deg(identity_six_face(), samples, kSigma, &worst),
+                kRadToDeg * std::sqrt(face_sq / (kRadius * kRadius) / 2.0), 1e-9);
+    ASSERT_TRUE(worst);
+    EXPECT_NEAR(worst->tip_deg, kRadToDeg * std::sqrt(tip_sq) / kRadius, 1e-9);
+}
+
 TEST(HeadingErrorEstimate, NoFacesNoFacesPart) {
     Calibration cal;
     cal.method = CalibrationMethod::SixFace;

@@ -66,6 +66,37 @@ TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
     EXPECT_EQ(ignored, 5);
 }
 
+// The bound is the threshold's sine and a residual on it is used: at 90 degrees the bound is 1,
+// which every residual meets (at and beyond 90 degrees the residual is a unit vector), so a
+// 90-degree threshold rejects nothing.
+TEST(MahonyRejection, ANinetyDegreeThresholdRejectsNothing) {
+    MahonySettings settings;
+    settings.sample_rate_hz = 100.0;
+    settings.acceleration_rejection_deg = 90.0;
+    for (const Eigen::Vector3d& force : {Eigen::Vector3d(1.0, 0.0, 0.0), Eigen::Vector3d(0.0, 1.0, -1.0)}) {
+        MahonyFilter filter(settings);
+        ramp_level_and_still(filter);
+        ASSERT_FALSE(filter.starting_up());
+        filter.update(Eigen::Vector3d::Zero(), force, std::nullopt, 0.01);
+        EXPECT_FALSE(filter.accelerometer_ignored()) << force.transpose();
+    }
+}
+
+// Only the specific force's direction corrects the attitude: the same tip read at 0.8 g and
+// at 1.2 g (a scale error, or a steady vertical acceleration) turns the filter alike.
+TEST(MahonyCorrection, TheSpecificForcesDirectionAloneCorrectsTheAttitude) {
+    const auto after_tip = [](double magnitude_g) {
+        MahonyFilter filter(MahonySettings{});
+        const Eigen::Vector3d tipped(0.0, std::sin(0.2), std::cos(0.2));  // 11.5 degrees of roll
+        for (int i = 0; i < 300; ++i) filter.update(Eigen::Vector3d::Zero(), magnitude_g * tipped, std::nullopt, 0.01);
+        return filter.attitude();
+    };
+    const Eigen::Quaterniond at_one_g = after_tip(1.0);
+    EXPECT_GT(at_one_g.angularDistance(Eigen::Quaterniond::Identity()), 0.1) << "it did turn";
+    EXPECT_LT(after_tip(0.8).angularDistance(at_one_g), 1e-12);
+    EXPECT_LT(after_tip(1.2).angularDistance(at_one_g), 1e-12);
+}
+
 // The field's counter starts from zero at every start of the ramp, also when no field came
 // during it: a field far off the heading right after the ramp is ignored for exactly the
 // timeout, the first time and after a restart alike.

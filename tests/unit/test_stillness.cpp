@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <utility>
 #include <vector>
 
 namespace magcald {
@@ -171,6 +172,20 @@ TEST(TurnCoverage, AnArcSpanningLessThanItsRadiusCoversNothing) {
     TurnCoverage longer_arc(2);
     for (int deg = 0; deg < 70; ++deg) longer_arc.add(on_turn(deg));
     EXPECT_NEAR(longer_arc.fraction(), 7.0 / 36.0, 1.01 / 36.0);
+}
+
+// Only readings within half a radius of the circle count, both ends included. Four readings
+// 150 counts out on the axes and five at the centre fit a circle of radius exactly 100 (the mean
+// squared distance, 4 * 150^2 / 9): the four lie on 1.5 radii and cover their four bins, the
+// five at the centre none.
+TEST(TurnCoverage, AReadingExactlyOneAndAHalfRadiiOutStillCounts) {
+    TurnCoverage coverage(2);
+    for (int i = 0; i < 5; ++i) coverage.add(Eigen::Vector3d(0.0, 0.0, -500.0));
+    for (const auto& [x, y] : {std::pair{150.0, 0.0}, {0.0, 150.0}, {-150.0, 0.0}, {0.0, -150.0}})
+        coverage.add(Eigen::Vector3d(x, y, -500.0));
+    ASSERT_TRUE(coverage.circle());
+    ASSERT_EQ(coverage.circle()->radius, 100.0);
+    EXPECT_DOUBLE_EQ(coverage.fraction(), 4.0 / 36.0);
 }
 
 TEST(TurnCoverage, TracksHowFarReadingsLeaveThePlane) {

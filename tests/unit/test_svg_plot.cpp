@@ -144,13 +144,15 @@ TEST(SvgPlot, TheCorrectedCentreOfFacePlusZLiesOnTheZAxis) {
     EXPECT_NE(svg.find("M206.0 536.0l8 8"), std::string::npos);
 }
 
-// Every reading of every panel is drawn inside its panel: the frame is the readings' own
-// range (and the axis arrows'), mapped about its middle.
-TEST(SvgPlot, EveryReadingIsDrawnInsideItsPanel) {
-    const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+// The dots of the six panels: how many, and how many lie outside their panel.
+struct PanelDots {
+    std::size_t panels = 0, dots = 0, outside = 0;
+};
+
+PanelDots panel_dots(const std::string& svg) {
     const std::string panel_mark = "fill=\"#fafafa\"";
-    std::size_t panels = 0, dots = 0;
-    for (std::size_t at = svg.find(panel_mark); at != std::string::npos; ++panels) {
+    PanelDots result;
+    for (std::size_t at = svg.find(panel_mark); at != std::string::npos; ++result.panels) {
         const auto [x0, y0] = rect_corner_before(svg, at);
         const std::size_t next = svg.find(panel_mark, at + 1);
         const std::string section = svg.substr(at, next == std::string::npos ? std::string::npos : next - at);
@@ -159,16 +161,53 @@ TEST(SvgPlot, EveryReadingIsDrawnInsideItsPanel) {
             const std::size_t h = section.find("h0", m);
             if (space == std::string::npos || h == std::string::npos || h > section.find('M', m + 1)) continue;
             const double x = std::stod(section.substr(m + 1)), y = std::stod(section.substr(space + 1));
-            ++dots;
-            EXPECT_GE(x, x0) << "panel " << panels;
-            EXPECT_LE(x, x0 + 300.0) << "panel " << panels;
-            EXPECT_GE(y, y0) << "panel " << panels;
-            EXPECT_LE(y, y0 + 300.0) << "panel " << panels;
+            ++result.dots;
+            if (x < x0 || x > x0 + 300.0 || y < y0 || y > y0 + 300.0) ++result.outside;
         }
         at = next;
     }
-    EXPECT_EQ(panels, 6u);
-    EXPECT_GT(dots, 6u * 100u);
+    return result;
+}
+
+// Every reading of every panel is drawn inside its panel: the frame is the readings' own
+// range (and the axis arrows'), mapped about its middle.
+TEST(SvgPlot, EveryReadingIsDrawnInsideItsPanel) {
+    const PanelDots dots = panel_dots(render_calibration_svg(worked_example_turns(), worked_example_calibration()));
+    EXPECT_EQ(dots.panels, 6u);
+    EXPECT_GT(dots.dots, 6u * 100u);
+    EXPECT_EQ(dots.outside, 0u);
+}
+
+// Readings that reach past the axis arrows (a field stated smaller than they show) set the
+// frame themselves, on every side.
+TEST(SvgPlot, ReadingsLongerThanTheArrowsStayInsideTheirPanels) {
+    Calibration cal = worked_example_calibration();
+    cal.quality.mean_field_ut *= 0.5;
+    const PanelDots dots = panel_dots(render_calibration_svg(worked_example_turns(), cal));
+    EXPECT_GT(dots.dots, 6u * 100u);
+    EXPECT_EQ(dots.outside, 0u);
+}
+
+// A field under 1 uT is drawn at its own scale like any other (only 0, "not measured", falls
+// back to 50 uT): the worked example shrunk 60-fold, gain and all, gives the same picture.
+TEST(SvgPlot, AFieldUnderOneMicroteslaIsDrawnAtItsOwnScale) {
+    Samples shrunk = worked_example_turns();
+    for (Sample& s : shrunk) s.raw /= 60.0;
+    Calibration cal = worked_example_calibration();
+    cal.offset_ut /= 60.0;
+    cal.quality.mean_field_ut /= 60.0;
+    ASSERT_LT(cal.quality.mean_field_ut, 1.0);
+    const auto dot_paths = [](const std::string& svg) {
+        std::vector<std::string> paths;
+        for (std::size_t at = svg.find("<path d=\"M"); at != std::string::npos; at = svg.find("<path d=\"M", at + 1))
+            if (svg.find("stroke-linecap", at) < svg.find('>', at)) paths.push_back(svg.substr(at, svg.find('"', at + 9) - at));
+        return paths;
+    };
+    const std::string small = render_calibration_svg(shrunk, cal);
+    const std::string usual = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+    EXPECT_EQ(dot_paths(small).size(), 6u * 6u) << "six faces in six panels";
+    EXPECT_EQ(dot_paths(small), dot_paths(usual));
+    EXPECT_EQ(panel_dots(small).outside, 0u);
 }
 
 // The axis arrows are the field's length: where that reaches past the readings (a field

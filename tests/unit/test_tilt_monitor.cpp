@@ -125,6 +125,16 @@ TEST(TiltMonitor, AMagnitudeFarFromOneGIsNotSteadyAtOnce) {
     EXPECT_NE(monitor.detail().find("1.300 g"), std::string::npos) << monitor.detail();
 }
 
+// The words of a held tilt say how old it is: the last steady reading was 10 ms before the
+// jolt, so after half a second of jolting the tilt held is 0.5 s old.
+TEST(TiltMonitor, AHeldTiltSaysHowManySecondsAgoItWasSteady) {
+    TiltMonitor monitor;
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [](double) { return Eigen::Vector3d(0, 0, 1); });
+    t = tilt_monitor_feed(monitor, t, 0.49, [](double) { return Eigen::Vector3d(0, 0, 1.3); });
+    ASSERT_EQ(monitor.trust(), TiltTrust::Holding);
+    EXPECT_NE(monitor.detail().find("holding the tilt of 0.5 s ago"), std::string::npos) << monitor.detail();
+}
+
 TEST(TiltMonitor, AnUncalibratedAccelerometerReadingOffOneGIsSteadyOnlyWithALearntReference) {
     const Eigen::Vector3d off(0.02, -0.03, 1.08);  // offsets and scale of an uncalibrated MPU6050
     TiltMonitor fixed;                             // reference 1 g
@@ -137,6 +147,22 @@ TEST(TiltMonitor, AnUncalibratedAccelerometerReadingOffOneGIsSteadyOnlyWithALear
     tilt_monitor_feed(learnt, 0, 1.0, [&](double) { return off; });
     EXPECT_EQ(learnt.trust(), TiltTrust::Steady);
     EXPECT_NEAR(learnt.reference_g(), off.norm(), 1e-6);
+}
+
+// The reference is learnt at the first steady reading and then only follows slowly (a minute's
+// time constant): a magnitude creeping from 1.08 g to 1.16 g over four seconds, too slow for
+// the spread to see, is caught by the magnitude against the reference learnt before it.
+TEST(TiltMonitor, ALearntReferenceIsNotDraggedAlongByASlowCreep) {
+    TiltLimits learning;
+    learning.reference_g.reset();
+    TiltMonitor monitor(learning);
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [](double) { return Eigen::Vector3d(0, 0, 1.08); });
+    ASSERT_EQ(monitor.trust(), TiltTrust::Steady);
+    const double start_s = static_cast<double>(t) / 1e6;
+    tilt_monitor_feed(monitor, t, 4.0, [&](double s) { return Eigen::Vector3d(0, 0, 1.08 + 0.02 * (s - start_s)); });
+    EXPECT_NE(monitor.trust(), TiltTrust::Steady) << "spread " << monitor.spread_g();
+    EXPECT_LT(monitor.spread_g(), 0.01) << "the creep is too slow for the spread";
+    EXPECT_NEAR(monitor.reference_g(), 1.08, 0.01);
 }
 
 TEST(TiltMonitor, ANewStillPoseAfterMotionStartsFromItsOwnReadings) {

@@ -20,6 +20,7 @@
 
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/robust_least_squares.hpp"
 #include "magcald/core/samples.hpp"
 
 namespace magcald {
@@ -36,6 +37,22 @@ inline constexpr double kAssumedTurnImprecisionDeg = 2.0;
 Calibration fit_hybrid(const Samples& samples, const FitOptions& options = {});
 
 namespace hybrid_detail {
+
+// Two labelled positions 180 degrees apart on one face. With the ellipsoid's offset their
+// midpoint lies on the face's axis, off it only by H sin(t/2) for a turn t off 180: the one
+// thing that pins the rotation about the chord between them (the rows alone allow any turn).
+struct PositionPair {
+    Face face = Face::PlusZ;
+    Eigen::Vector3d midpoint_ut = Eigen::Vector3d::Zero();  // raw space
+    int readings = 0;                                        // in both positions
+    double weight = 1.0;  // row noise / midpoint uncertainty, so its residuals weigh like rows
+};
+
+// A pair's two residuals, from r[k] on (k moves past them): weight * (M (midpoint - o))_j for
+// the two axes j across the face's up axis, in order; and, given a Jacobian, their rows over
+// the joint parameters (M's rows 0..8, then o 9..11).
+void add_pair_residuals(const PositionPair& pair, const Eigen::Matrix3d& m, const Eigen::Vector3d& o,
+                        Eigen::VectorXd& r, Jacobian* j, Eigen::Index& k);
 
 // The weight of a position pair's midpoint rows: one reading's noise sigma over the midpoint's
 // uncertainty across the axis, sqrt(sigma^2 / n + (H t / 2)^2), for n readings in both

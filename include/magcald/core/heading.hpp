@@ -17,6 +17,10 @@ std::optional<double> heading_degrees(double hx, double hy);
 // of the body changes it by up to the tilt angle.
 double level_inclination_degrees(double hx, double hy, double hz);
 
+// Any angle in degrees wrapped into [0, 360): a tiny negative angle is 0, not the 360 that
+// adding 360 would round it to.
+double wrap_degrees(double degrees);
+
 // Adds a declination (degrees, east positive) and wraps into [0, 360).
 double true_heading_degrees(double magnetic_heading_deg, double declination_deg);
 
