@@ -156,6 +156,8 @@ TEST(AttitudeFilterSettingsTest, AnOutOfRangeSettingIsAnErrorNamingIt) {
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("sample_rate_hz"), std::string::npos) << e.what();
     }
+    s.sample_rate_hz = 0.5;  // any positive rate, under 1 Hz too
+    EXPECT_NO_THROW(AttitudeFilter{s});
     s = AttitudeFilterSettings{};
     s.gain = -0.1;
     EXPECT_THROW(AttitudeFilter{s}, Error);
@@ -528,6 +530,24 @@ TEST_P(AttitudeFilterTest, RestartReturnsToInitialisingAndSettlesAgain) {
     EXPECT_EQ(filter.state(), FilterState::Running);
     EXPECT_NEAR(angle_difference(filter.heading_deg(), 250.0), 0.0, 0.2);
     EXPECT_EQ(filter.updates(), before + samples(5.0));
+}
+
+// A restart forgets the field too: without one since, the filter stays initialising past the
+// ramp, and the first field after it runs the ramp again, so the heading settles quickly.
+TEST_P(AttitudeFilterTest, ARestartWaitsForAFieldAgain) {
+    Scenario with_field;
+    with_field.body_to_world = [](double) { return pose(250.0, -5.0, 10.0); };
+    Scenario without_field = with_field;
+    without_field.field_from = std::numeric_limits<int>::max();
+    AttitudeFilter filter(settings());
+    run(filter, with_field, 1, samples(5.0));
+    ASSERT_EQ(filter.state(), FilterState::Running);
+    filter.restart();
+    run(filter, without_field, samples(5.0), samples(11.0));
+    EXPECT_EQ(filter.state(), FilterState::Initialising) << "no field since the restart";
+    run(filter, with_field, samples(11.0), samples(15.0));
+    EXPECT_EQ(filter.state(), FilterState::Running);
+    EXPECT_NEAR(angle_difference(filter.heading_deg(), 250.0), 0.0, 0.5);
 }
 
 // The magnetometer starts 10 s after the FIFO: the ramp runs again for it.

@@ -23,6 +23,19 @@ TEST(FitAuto, FaceRowsOnlyChooseSixFace) {
     EXPECT_THAT(a.reason, HasSubstr("216 face rows on 6 faces and no free-rotation rows"));
 }
 
+// A single row of either kind counts: with one free row beside the faces no reason says there
+// are none.
+TEST(FitAutoCandidates, OneFreeRowIsCountedInEveryReason) {
+    sim::SensorModel recorder = random_sensor_model(1);
+    const std::vector<MethodChoice> choices = candidate_methods(joined(record_whole_turns(recorder, 36), record_free(recorder, 1, 1)));
+    ASSERT_EQ(choices.size(), 3u);
+    EXPECT_EQ(choices[0].method, CalibrationMethod::Hybrid);
+    EXPECT_EQ(choices[1].method, CalibrationMethod::SixFace);
+    EXPECT_THAT(choices[1].reason, HasSubstr("216 face rows on 6 faces: the faces give"));
+    EXPECT_EQ(choices[2].method, CalibrationMethod::Ellipsoid);
+    EXPECT_THAT(choices[2].reason, HasSubstr("1 free-rotation rows: offset"));
+}
+
 TEST(FitAuto, FreeRowsOnlyChooseEllipsoidAndSayWhatItCannotSee) {
     sim::SensorModel recorder = random_sensor_model(2);
     const AutoFit a = fit_auto(record_free(recorder, 300, 2));

@@ -150,6 +150,8 @@ TEST(FitEllipsoid, ScalesToTheExpectedFieldOrElseTheDataMean) {
     FitOptions options;
     options.expected_field_ut = 47.0;
     EXPECT_NEAR(fit_ellipsoid(samples, options).quality.mean_field_ut, 47.0, 1e-9);
+    options.expected_field_ut = 0.5;  // any positive field is a scale, under 1 uT too
+    EXPECT_NEAR(fit_ellipsoid(samples, options).quality.mean_field_ut, 0.5, 1e-9);
     const Calibration own = fit_ellipsoid(samples);
     double raw_mean = 0.0;
     for (const Sample& s : samples) raw_mean += (s.raw * 100.0 / 1090.0 - own.offset_ut).norm() / samples.size();

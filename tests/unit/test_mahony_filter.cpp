@@ -82,6 +82,23 @@ TEST(MahonyRejection, ANinetyDegreeThresholdRejectsNothing) {
     }
 }
 
+// As in Fusion, rejection needs both a gain and a timeout: with either at 0 a large acceleration
+// is used at once, never ignored.
+TEST(MahonyRejection, AZeroGainOrAZeroTimeoutTurnsRejectionOff) {
+    MahonySettings no_gain;
+    no_gain.proportional_gain = 0.0;
+    MahonySettings no_timeout;
+    no_timeout.rejection_timeout_s = 0.0;
+    for (const MahonySettings& settings : {no_gain, no_timeout}) {
+        MahonyFilter filter(settings);
+        ramp_level_and_still(filter);
+        ASSERT_FALSE(filter.starting_up());
+        filter.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, std::sin(0.8), std::cos(0.8)), std::nullopt, 0.01);
+        EXPECT_FALSE(filter.accelerometer_ignored())
+            << "gain " << settings.proportional_gain << ", timeout " << settings.rejection_timeout_s;
+    }
+}
+
 // Only the specific force's direction corrects the attitude: the same tip read at 0.8 g and
 // at 1.2 g (a scale error, or a steady vertical acceleration) turns the filter alike.
 TEST(MahonyCorrection, TheSpecificForcesDirectionAloneCorrectsTheAttitude) {

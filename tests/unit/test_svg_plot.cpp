@@ -210,12 +210,8 @@ TEST(SvgPlot, AFieldUnderOneMicroteslaIsDrawnAtItsOwnScale) {
     EXPECT_EQ(panel_dots(small).outside, 0u);
 }
 
-// The axis arrows are the field's length: where that reaches past the readings (a field
-// stated larger than they show) the frame still holds every arrow's tip.
-TEST(SvgPlot, ArrowsLongerThanTheReadingsStayInsideTheirPanels) {
-    Calibration cal = worked_example_calibration();
-    cal.quality.mean_field_ut *= 2.0;
-    const std::string svg = render_calibration_svg(worked_example_turns(), cal);
+// Each of the six panels' three axis arrows ends inside the panel it is drawn in.
+void expect_every_arrow_inside_its_panel(const std::string& svg) {
     std::size_t arrows = 0;
     for (std::size_t at = svg.find("marker-end=\"url(#arrow"); at != std::string::npos;
          at = svg.find("marker-end=\"url(#arrow", at + 1), ++arrows) {
@@ -226,6 +222,21 @@ TEST(SvgPlot, ArrowsLongerThanTheReadingsStayInsideTheirPanels) {
             << "arrow " << arrows << " ends at " << x2 << ", " << y2;
     }
     EXPECT_EQ(arrows, 3u * 6u);
+}
+
+// The axis arrows are the field's length: where that reaches past the readings (a field
+// stated larger than they show) the frame still holds every arrow's tip, also where they point
+// down an axis (a sensor mounted turned half round about z: its raw x and y arrows point to -x
+// and -y).
+TEST(SvgPlot, ArrowsLongerThanTheReadingsStayInsideTheirPanels) {
+    for (const Eigen::Matrix3d& matrix :
+         {Eigen::Matrix3d(Eigen::Matrix3d::Identity()), Eigen::Matrix3d(Eigen::Vector3d(-1, -1, 1).asDiagonal())}) {
+        Calibration cal = worked_example_calibration();
+        cal.matrix = matrix;
+        cal.quality.mean_field_ut *= 2.0;
+        SCOPED_TRACE(::testing::Message() << "matrix diagonal " << matrix.diagonal().transpose());
+        expect_every_arrow_inside_its_panel(render_calibration_svg(worked_example_turns(), cal));
+    }
 }
 
 // The centres are found at the calibration's own gain: the same field read by a chip of
@@ -258,6 +269,19 @@ TEST(SvgPlot, TitlesAreCentredOverTheirPanelsAndTheLegendsLinesHaveLength) {
         ASSERT_NE(line, std::string::npos);
         EXPECT_EQ(attribute_after(svg, line, "x2") - attribute_after(svg, line, "x1"), 12.0) << axis;
     }
+}
+
+// The legend's symbols share one column: the centre mark's cross is centred on the face
+// colours' dots, 8 px wide.
+TEST(SvgPlot, TheLegendsCentreMarkIsCentredOnItsColumn) {
+    const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+    const std::size_t label = svg.find(">circle centre</text>");
+    ASSERT_NE(label, std::string::npos);
+    const std::size_t mark = svg.rfind("<path d=\"M", label);
+    const double left = std::stod(svg.substr(mark + 10));
+    const double dot_x = attribute_after(svg, svg.rfind("<circle cx=", svg.find(">face +x up</text>")), "cx");
+    EXPECT_EQ(left + 4.0, dot_x);
+    EXPECT_EQ(svg.substr(svg.find('l', mark), 12), "l8 8m0 -8l-8");
 }
 
 // The direction map sits right under the two rows of panels (each row 300 px and its 30 px of

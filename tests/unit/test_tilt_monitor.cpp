@@ -125,6 +125,20 @@ TEST(TiltMonitor, AMagnitudeFarFromOneGIsNotSteadyAtOnce) {
     EXPECT_NE(monitor.detail().find("1.300 g"), std::string::npos) << monitor.detail();
 }
 
+// The hold includes its last microsecond: an unusable reading exactly hold_usec after the last
+// steady one still holds the tilt, one a microsecond later drops it.
+TEST(TiltMonitor, TheHoldIncludesItsLastMicrosecond) {
+    TiltLimits limits;
+    limits.hold_usec = 500'000;
+    for (const std::uint64_t after : {limits.hold_usec, limits.hold_usec + 1}) {
+        TiltMonitor monitor(limits);
+        const std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [](double) { return Eigen::Vector3d(0, 0, 1); });
+        const std::uint64_t last_steady = t - kTiltMonitorStepUsec;
+        monitor.observe_unusable(last_steady + after, "the accelerometer over-ranged");
+        EXPECT_EQ(monitor.trust(), after == limits.hold_usec ? TiltTrust::Holding : TiltTrust::Unknown) << after;
+    }
+}
+
 // The words of a held tilt say how old it is: the last steady reading was 10 ms before the
 // jolt, so after half a second of jolting the tilt held is 0.5 s old.
 TEST(TiltMonitor, AHeldTiltSaysHowManySecondsAgoItWasSteady) {
