@@ -94,22 +94,16 @@ Eigen::VectorXd ellipsoid_detail::parameters_from(const Eigen::Vector3d& offset,
     return p;
 }
 
-namespace {
-
-using ellipsoid_detail::parameters_from;
-using ellipsoid_detail::symmetric_from;
-
 // e_i = |M d_i| - R with d_i = r_i - o; with u = M d / |M d|: de/do = -M u (M symmetric),
 // de/dm_jj = u_j d_j, de/dm_jk = u_j d_k + u_k d_j.
-LeastSquaresProblem field_strength_problem(const std::vector<Eigen::Vector3d>& points, double radius) {
+LeastSquaresProblem ellipsoid_detail::field_strength_problem(const std::vector<Eigen::Vector3d>& points, double radius) {
     LeastSquaresProblem problem;
-    problem.parameter_count = 9;
     problem.reading_count = static_cast<int>(points.size());
     problem.reading_of_residual.resize(points.size());
     for (std::size_t i = 0; i < points.size(); ++i) problem.reading_of_residual[i] = static_cast<int>(i);
     problem.evaluate = [&points, radius](const Eigen::VectorXd& p, Eigen::VectorXd& r, Jacobian* j) {
         const Eigen::Vector3d o = p.head<3>();
-        const Eigen::Matrix3d m = symmetric_from(p);
+        const Eigen::Matrix3d m = ellipsoid_detail::symmetric_from(p);
         const auto n = static_cast<Eigen::Index>(points.size());
         r.resize(n);
         if (j) j->resize(n, 9);
@@ -127,6 +121,11 @@ LeastSquaresProblem field_strength_problem(const std::vector<Eigen::Vector3d>& p
     };
     return problem;
 }
+
+namespace {
+
+using ellipsoid_detail::parameters_from;
+using ellipsoid_detail::symmetric_from;
 
 // Thickness: the raw readings' thinnest spread against their widest. Readings from a turn
 // about one axis lie in a plane (a circle through A), whatever the sensor's errors.
@@ -225,7 +224,7 @@ EllipsoidShape estimate_ellipsoid_shape(const std::vector<Eigen::Vector3d>& poin
     // det M = 1 keeps |M d| near the readings' own radius R.
     const double radius = std::pow(start.shape.determinant(), -1.0 / 6.0);
     const Eigen::Matrix3d m0 = symmetric_power(start.shape, 0.5) * radius;
-    const LeastSquaresProblem problem = field_strength_problem(points, radius);
+    const LeastSquaresProblem problem = ellipsoid_detail::field_strength_problem(points, radius);
     RobustFitOptions robust;
     robust.sigma_floor = std::max(noise_floor_ut, 1e-9 * radius);
     const RobustFitResult fit = robust_fit(problem, parameters_from(start.centre, m0), robust);

@@ -59,7 +59,6 @@ Eigen::Matrix3d matrix_of(const Eigen::VectorXd& p, const AccelLayout& layout) {
 
 LeastSquaresProblem magnitude_problem(const std::vector<Eigen::Vector3d>& a, const AccelLayout& layout) {
     LeastSquaresProblem problem;
-    problem.parameter_count = layout.size();
     problem.reading_count = static_cast<int>(a.size());
     for (int i = 0; i < problem.reading_count; ++i) problem.reading_of_residual.push_back(i);
     const auto entries = layout.entries();

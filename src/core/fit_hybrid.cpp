@@ -242,7 +242,6 @@ void add_row_residuals(const JointProblemData& data, std::size_t i, const Eigen:
 LeastSquaresProblem joint_problem(const JointProblemData& data) {
     const Rows& rows = *data.rows;
     LeastSquaresProblem problem;
-    problem.parameter_count = data.layout.count;
     problem.reading_count = static_cast<int>(rows.points_ut.size() + data.pairs->size());
     for (std::size_t i = 0; i < rows.points_ut.size(); ++i)
         for (int n = rows.face[i] ? 2 : 1; n > 0; --n) problem.reading_of_residual.push_back(static_cast<int>(i));

@@ -345,6 +345,10 @@ TEST(AccelCalibration, SixPositionRefusesFacesNamedForEachOther) {
     poses.push_back({Eigen::Vector3d::UnitX(), accel.raw(Eigen::Vector3d::UnitY())});
     const std::string eighth = fit_error(poses);
     EXPECT_NE(eighth.find("pose 8, named +x up"), std::string::npos) << eighth;
+    // Nor the last: the same two read the other way round, the wrong one seventh.
+    std::swap(poses[6], poses[7]);
+    const std::string seventh = fit_error(poses);
+    EXPECT_NE(seventh.find("pose 7, named +x up"), std::string::npos) << seventh;
 }
 
 TEST(AccelPosesOf, OnePosePerFaceWithReadingsInFaceOrderTheirMeanAndTheFacesAxisUp) {

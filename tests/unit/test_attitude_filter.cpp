@@ -294,6 +294,13 @@ TEST_P(AttitudeFilterTest, TheRestDetectorLearnsALargeBiasFromOneWindowOfRest) {
     EXPECT_LT((filter.gyro_bias_dps() - scenario.gyro_bias_dps).cwiseAbs().maxCoeff(), 1e-6);
     run(filter, scenario, samples(2.5), samples(30.0));
     EXPECT_LT(std::abs(angle_difference(filter.heading_deg(), 200.0)), 0.3);
+    // A window under a second is a window too: half a second of rest, within the first second.
+    AttitudeFilterSettings short_window = settings();
+    short_window.rest_window_s = 0.5;
+    AttitudeFilter quick(short_window);
+    run(quick, scenario, 1, samples(1.0));
+    EXPECT_GE(quick.rest_windows(), 1);
+    EXPECT_LT((quick.gyro_bias_dps() - scenario.gyro_bias_dps).cwiseAbs().maxCoeff(), 1e-6);
     // Off, the same bias is far beyond what the gain can hold.
     AttitudeFilterSettings off = settings();
     off.rest_window_s = 0.0;

@@ -76,7 +76,8 @@ TEST(CalibrationFile, RoundTripsExactly) {
     cal.method = CalibrationMethod::Seed;
     cal.matrix << 1.0 / 3.0, 0.1, -2e-7, 0.25, 0.9999999999999999, 0.3, -0.1, 0.2, 1.1;
     cal.offset_ut = Eigen::Vector3d(1.0 / 7.0, -123.456789012345, 0.0);
-    cal.gain_lsb_per_gauss = 390;
+    cal.gain_lsb_per_gauss = 3000;
+    cal.chip = ChipModel::Qmc5883l;  // not the default HMC5883L: the file must say it
     cal.date = "2026-01-02T03:04:05Z";
     cal.quality = Quality{0.123456789, 50.5, {90.0001, 89.5, 91.25}, -44.4, 0.0917, 37};
     const std::string text = format_calibration(cal);

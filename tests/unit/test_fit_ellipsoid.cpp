@@ -5,6 +5,7 @@
 #include "magcald/core/sphere_coverage.hpp"
 #include "test_errors_support.hpp"
 #include "test_free_rotation_support.hpp"
+#include "test_least_squares_support.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -15,6 +16,7 @@
 using namespace magcald;
 using magcald::test::fibonacci_sphere;
 using magcald::test::fit_error_of;
+using magcald::test::jacobian_error_against_differences;
 using magcald::test::random_sensor_model;
 using magcald::test::reading_sigma_ut;
 using magcald::test::record_free;
@@ -60,6 +62,22 @@ TEST(FitEllipsoid, NoiseFreeReadingsStateTheNoiseFloorInMicrotesla) {
         EXPECT_NEAR(shape.field_ut, radius, 1e-9);
         EXPECT_LT((shape.offset_ut - centre).norm(), 1e-9);
     }
+}
+
+// The refinement's Jacobian is its residuals' derivative, every entry of it: checked against
+// central differences away from the solution (readings on an ellipsoid, a start off in every
+// parameter), where no residual is zero.
+TEST(FitEllipsoidProblem, ItsJacobianIsTheResidualsDerivative) {
+    Eigen::Matrix3d m;
+    m << 1.10, 0.08, -0.05, 0.08, 0.92, 0.11, -0.05, 0.11, 1.03;
+    const Eigen::Vector3d centre(12.0, -30.0, 45.0);
+    std::vector<Eigen::Vector3d> points;
+    for (const Eigen::Vector3d& u : fibonacci_sphere(60)) points.push_back(centre + 48.0 * m.inverse() * u);
+    const LeastSquaresProblem problem = ellipsoid_detail::field_strength_problem(points, 48.0);
+    Eigen::Matrix3d start_m;
+    start_m << 1.0, 0.03, 0.02, 0.03, 1.1, -0.04, 0.02, -0.04, 0.95;
+    const Eigen::VectorXd start = ellipsoid_detail::parameters_from(centre + Eigen::Vector3d(3.0, -2.0, 1.5), start_m);
+    EXPECT_LT(jacobian_error_against_differences(problem, start), 1e-7);
 }
 
 // The start alone, on points exactly on a known ellipsoid: the refinement forgives a poor

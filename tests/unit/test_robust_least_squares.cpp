@@ -28,7 +28,6 @@ std::vector<Point> line_points(int count, double off = 0.1) {
 // r = p0 + p1 x - y, one residual a reading.
 LeastSquaresProblem line_problem(const std::vector<Point>& points) {
     LeastSquaresProblem problem;
-    problem.parameter_count = 2;
     problem.reading_count = static_cast<int>(points.size());
     for (int i = 0; i < problem.reading_count; ++i) problem.reading_of_residual.push_back(i);
     problem.evaluate = [points](const Eigen::VectorXd& p, Eigen::VectorXd& r, Jacobian* j) {

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 using namespace magcald;
@@ -49,6 +50,29 @@ TEST(SphereCoverage, CellsHaveEqualArea) {
     std::vector<int> counts(kSphereCellCount, 0);
     for (const auto& p : fibonacci_sphere(100000)) ++counts[static_cast<std::size_t>(sphere_cell_of(p))];
     for (int cell = 0; cell < kSphereCellCount; ++cell) EXPECT_NEAR(counts[static_cast<std::size_t>(cell)], 1000, 15) << cell;
+}
+
+// Leopardi's cells are about square: the northern half is a cap and four collars (100 cells:
+// each about 0.35 rad a side), and in each collar a cell's width along the collar, 2 pi sin t / k
+// for k cells at colatitude t, is within a factor of two of its height, the collar's equal-area
+// z extent 2 k / N over sin t.
+TEST(SphereCoverage, TheNorthernHalfIsACapAndFourCollarsOfAboutSquareCells) {
+    std::vector<std::pair<double, int>> collars;  // centre z, cells
+    for (int cell = 0; cell < kSphereCellCount / 2; ++cell) {
+        const double z = sphere_cell_centre(cell).z();
+        if (collars.empty() || std::abs(collars.back().first - z) > 1e-12) collars.emplace_back(z, 0);
+        ++collars.back().second;
+    }
+    ASSERT_EQ(collars.size(), 5u);
+    EXPECT_EQ(collars.front().second, 1) << "the cap";
+    for (std::size_t i = 1; i < collars.size(); ++i) {
+        const auto [z, cells] = collars[i];
+        const double sin_t = std::sqrt(1.0 - z * z);
+        const double width = 2.0 * std::numbers::pi * sin_t / cells;
+        const double height = 2.0 * cells / kSphereCellCount / sin_t;
+        EXPECT_GT(width / height, 0.5) << "collar " << i << ": " << cells << " cells at z " << z;
+        EXPECT_LT(width / height, 2.0) << "collar " << i << ": " << cells << " cells at z " << z;
+    }
 }
 
 TEST(SphereCoverage, OneGreatCircleCoversLittle) {

@@ -271,6 +271,23 @@ TEST(SvgPlot, TitlesAreCentredOverTheirPanelsAndTheLegendsLinesHaveLength) {
     }
 }
 
+// The corrected row's dashed circle is the field's strength at the panel's scale: the panel's
+// half-width (150 px) is the field plus 15 %, so the circle's radius is 150 / 1.15 px, about
+// the panel's middle.
+TEST(SvgPlot, TheReferenceCircleIsTheFieldAtThePanelsScale) {
+    const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+    std::size_t circles = 0;
+    for (std::size_t at = svg.find("stroke-dasharray"); at != std::string::npos; at = svg.find("stroke-dasharray", at + 1)) {
+        const std::size_t circle = svg.rfind("<circle ", at);
+        const auto [x0, y0] = rect_corner_before(svg, circle);
+        EXPECT_NEAR(attribute_after(svg, circle, "r"), 150.0 / 1.15, 0.05);
+        EXPECT_NEAR(attribute_after(svg, circle, "cx"), x0 + 150.0, 0.05);
+        EXPECT_NEAR(attribute_after(svg, circle, "cy"), y0 + 150.0, 0.05);
+        ++circles;
+    }
+    EXPECT_EQ(circles, 3u);
+}
+
 // The legend's symbols share one column: the centre mark's cross is centred on the face
 // colours' dots, 8 px wide.
 TEST(SvgPlot, TheLegendsCentreMarkIsCentredOnItsColumn) {

@@ -10,6 +10,7 @@
 
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/robust_least_squares.hpp"
 #include "magcald/core/samples.hpp"
 
 #include <Eigen/Core>
@@ -82,6 +83,10 @@ Quadric algebraic_start(const std::vector<Eigen::Vector3d>& points);
 // m02 m12; each is the other's inverse on a symmetric matrix.
 Eigen::VectorXd parameters_from(const Eigen::Vector3d& offset, const Eigen::Matrix3d& m);
 Eigen::Matrix3d symmetric_from(const Eigen::VectorXd& parameters);
+
+// The refinement's residuals over those parameters: |M (r_i - o)| - radius for each point, and
+// their analytic Jacobian. The problem refers to `points`, which must outlive it.
+LeastSquaresProblem field_strength_problem(const std::vector<Eigen::Vector3d>& points, double radius);
 
 }  // namespace ellipsoid_detail
 

@@ -13,9 +13,8 @@ using Jacobian = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 
 // A least-squares problem whose residuals belong to readings (a reading may give several:
 // the hybrid's face rows give a field-strength and a vertical-component residual). A reading
-// is rejected or kept as a whole.
+// is rejected or kept as a whole. The parameters are as many as the start given to robust_fit.
 struct LeastSquaresProblem {
-    int parameter_count = 0;
     int reading_count = 0;
     std::vector<int> reading_of_residual;
     // Fills the residuals (size reading_of_residual.size()) at `parameters`, and the Jacobian
