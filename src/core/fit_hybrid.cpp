@@ -13,6 +13,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -303,6 +304,20 @@ void hybrid_detail::add_pair_residuals(const PositionPair& pair, const Eigen::Ma
         }
         ++k;
     }
+}
+
+LeastSquaresProblem hybrid_detail::joint_problem_of(const Samples& samples, double gain_lsb_per_gauss, double field_ut,
+                                                    double pair_weight) {
+    const auto rows = std::make_shared<const Rows>(split_rows(samples, 100.0 / gain_lsb_per_gauss));
+    auto pairs = std::make_shared<std::vector<PositionPair>>(position_pairs(samples, *rows));
+    for (PositionPair& pair : *pairs) pair.weight = pair_weight;
+    std::vector<Face> faces;
+    for (Face face : kAllFaces)
+        if (rows->face_rows[static_cast<std::size_t>(face)] > 0) faces.push_back(face);
+    LeastSquaresProblem problem = joint_problem({rows.get(), pairs.get(), layout_for(faces), field_ut});
+    problem.evaluate = [inner = std::move(problem.evaluate), rows, pairs](const Eigen::VectorXd& p, Eigen::VectorXd& r,
+                                                                          Jacobian* j) { inner(p, r, j); };
+    return problem;
 }
 
 double hybrid_detail::pair_weight(double sigma_ut, int readings, double horizontal_ut) {

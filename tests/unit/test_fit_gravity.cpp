@@ -12,6 +12,7 @@
 #include "magcald/core/units.hpp"
 #include "magcald/sim/accel_sensor_model.hpp"
 #include "magcald/sim/sensor_model.hpp"
+#include "test_least_squares_support.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -180,6 +181,24 @@ TEST(AccelPoses, TwelvePosesRecoverTheChipInItsOwnFrameWithALowerTriangularMatri
         EXPECT_LT(fit.rms_residual_g, 1e-9);
         EXPECT_GT(fit.calibration.expected_tilt_error_deg, 0.0) << "the assumed noise of a pose's mean";
         EXPECT_LT(fit.calibration.expected_tilt_error_deg, 0.1);
+    }
+}
+
+// The pose fit's Jacobian, with the cross axis and without, against central differences away
+// from the solution (a start off in every parameter).
+TEST(AccelPoses, TheFitsJacobianIsItsResidualsDerivative) {
+    std::mt19937_64 rng(4);
+    const TrueAccel accel = random_accel(rng);
+    const std::vector<Eigen::Vector3d> means = pose_means(accel, twelve_ups(rng));
+    for (const bool cross_axis : {true, false}) {
+        Eigen::VectorXd start(cross_axis ? 9 : 6);
+        if (cross_axis)
+            start << 0.02, -0.03, 0.05, 0.98, 0.01, 1.03, -0.02, 0.015, 0.97;
+        else
+            start << 0.02, -0.03, 0.05, 0.98, 1.03, 0.97;
+        EXPECT_LT(test::jacobian_error_against_differences(gravity_detail::pose_magnitude_problem(means, cross_axis), start),
+                  1e-7)
+            << (cross_axis ? "with" : "without") << " the cross axis";
     }
 }
 

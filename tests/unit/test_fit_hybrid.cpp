@@ -6,6 +6,7 @@
 #include "test_errors_support.hpp"
 #include "test_fit_support.hpp"
 #include "test_free_rotation_support.hpp"
+#include "test_least_squares_support.hpp"
 
 #include <fmt/format.h>
 #include <gmock/gmock.h>
@@ -18,6 +19,7 @@
 using namespace magcald;
 using magcald::test::FaceTilts;
 using magcald::test::fit_error_of;
+using magcald::test::jacobian_error_against_differences;
 using magcald::test::joined;
 using magcald::test::level_heading_error;
 using magcald::test::random_tilts;
@@ -91,6 +93,29 @@ TEST(FitHybridPairResiduals, AreTheWeightedMidpointAcrossTheUpAxis) {
             EXPECT_LT((j.row(1 + n) - expected).norm(), 1e-12) << face_name(face) << " residual " << n;
         }
     }
+}
+
+// The joint problem's Jacobian over free rows, face rows of whole turns on three faces and the
+// labelled positions of three more (so pairs too), against central differences at a start off
+// the truth in every parameter.
+TEST(FitHybridProblem, ItsJacobianIsItsResidualsDerivative) {
+    sim::SensorModel recorder = random_sensor_model(3, 65.0);
+    Samples samples = record_free(recorder, 40, 3);
+    const Samples turns = record_whole_turns(recorder, 12);
+    const Samples positions = record_seed(recorder, 2);
+    for (const Sample& s : turns)
+        if (s.face && face_axis(*s.face) != 2) samples.push_back(s);
+    for (const Sample& s : positions)
+        if (s.face && face_axis(*s.face) == 2) samples.push_back(s);
+    const LeastSquaresProblem problem = hybrid_detail::joint_problem_of(samples, 1090.0, 50.0, 1.7);
+    Eigen::VectorXd start(18);
+    start << 1.02, 0.03, -0.01, 0.02, 0.97, 0.04, -0.03, 0.01, 1.05,  // M
+        4.0, -6.0, 9.0,                                                 // o
+        -40.0, 42.0, -44.0, 41.0, -43.0, 45.0;                          // V per face
+    EXPECT_LT(jacobian_error_against_differences(problem, start), 1e-7);
+    Eigen::VectorXd residuals;
+    problem.evaluate(start, residuals, nullptr);
+    EXPECT_EQ(residuals.size(), 40 + 2 * (4 * 12 + 2 * 4) + 2 * 2) << "a free row one, a face row two, a pair two";
 }
 
 // The covariance form on a covariance whose answer is known (M = I, so d = b): row y of M four

@@ -19,6 +19,7 @@
 #include "magcald/core/accel_calibration.hpp"
 #include "magcald/core/calibration.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/robust_least_squares.hpp"
 #include "magcald/core/samples.hpp"
 
 #include <Eigen/Core>
@@ -68,6 +69,12 @@ GravityCoverage gravity_coverage(std::span<const Eigen::Vector3d> raw_g);
 // from 1 g (the body moved), directions that leave the fit free (naming the sides still
 // missing), scales far from 1, a residual too large for a still body.
 AccelFit fit_accel_poses(std::span<const Eigen::Vector3d> mean_raw_g);
+
+namespace gravity_detail {
+// That fit's problem: | S (a_i - o) | - 1 for each pose mean a_i, over the offset o then S's
+// entries (lower triangular with the cross axis, else its diagonal), with its Jacobian.
+LeastSquaresProblem pose_magnitude_problem(std::span<const Eigen::Vector3d> mean_raw_g, bool cross_axis);
+}  // namespace gravity_detail
 
 // The whole method. Face rows are ignored (they are the brick's). Quality: as for the ellipsoid
 // over the free rows, plus vertical_field_ut (the mean of the poses' field along their
