@@ -711,6 +711,25 @@ TEST_P(AttitudeFilterTest, OccasionalJoltsAreRejectedForAsLongAsTheyCome) {
 // A field is held (and keeps correcting the heading) up to and including field_hold_s after
 // the last one: with samples 0.25 s apart (exact in doubles) and a hold of 0.5 s, the second
 // sample without a field still uses it, as a longer hold does; a shorter one does not.
+// A held field is turned with the body by the gyroscope's rate: half a second of a 90 deg/s turn
+// with no new field ends at 45 degrees, the last field not pulling the heading back toward 0.
+TEST_P(AttitudeFilterTest, AHeldFieldTurnsWithTheBody) {
+    Scenario scenario;
+    scenario.body_to_world = [](double t) { return pose(t < 6.0 ? 0.0 : 90.0 * (t - 6.0)); };
+    AttitudeFilterSettings s = settings();
+    s.magnetic_rejection_deg = 0.0;  // so that a stale field would be used, not rejected
+    s.field_hold_s = 1.0;
+    AttitudeFilter filter(s);
+    run(filter, scenario, 1, samples(6.0) + 1);
+    ASSERT_EQ(filter.state(), FilterState::Running);
+    for (int k = samples(6.0) + 1; k <= samples(6.5); ++k) {
+        ImuSample turning = scenario.sample(k);
+        turning.field.reset();
+        filter.update(turning, kDt);
+    }
+    EXPECT_NEAR(angle_difference(filter.heading_deg(), 45.0), 0.0, 0.3);
+}
+
 TEST_P(AttitudeFilterTest, AFieldIsHeldUpToAndIncludingItsHoldTime) {
     const auto heading_after_two_fieldless_samples = [this](double hold_s) {
         Scenario scenario;

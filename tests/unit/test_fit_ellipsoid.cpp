@@ -170,6 +170,8 @@ TEST(FitEllipsoid, ScalesToTheExpectedFieldOrElseTheDataMean) {
     EXPECT_NEAR(fit_ellipsoid(samples, options).quality.mean_field_ut, 47.0, 1e-9);
     options.expected_field_ut = 0.5;  // any positive field is a scale, under 1 uT too
     EXPECT_NEAR(fit_ellipsoid(samples, options).quality.mean_field_ut, 0.5, 1e-9);
+    options.gain_lsb_per_gauss = 3000.0;  // the counts read as a QMC5883L's: recorded with the fit
+    EXPECT_EQ(fit_ellipsoid(samples, options).gain_lsb_per_gauss, 3000.0);
     const Calibration own = fit_ellipsoid(samples);
     double raw_mean = 0.0;
     for (const Sample& s : samples) raw_mean += (s.raw * 100.0 / 1090.0 - own.offset_ut).norm() / samples.size();

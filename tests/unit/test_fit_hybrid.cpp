@@ -118,6 +118,19 @@ TEST(FitHybridProblem, ItsJacobianIsItsResidualsDerivative) {
     EXPECT_EQ(residuals.size(), 40 + 2 * (4 * 12 + 2 * 4) + 2 * 2) << "a free row one, a face row two, a pair two";
 }
 
+// Only rows with a face and a turn label are positions: the rows of a whole turn pair with
+// nothing, though each face also has a labelled position at 180 (an unlabelled row is not a
+// position at 0).
+TEST(FitHybridProblem, RowsWithoutATurnLabelMakeNoPair) {
+    sim::SensorModel recorder = random_sensor_model(3, 65.0);
+    Samples samples = joined(record_free(recorder, 40, 3), record_whole_turns(recorder, 12));
+    for (const Sample& s : record_seed(recorder, 2))
+        if (s.turn_deg == 180.0) samples.push_back(s);
+    Eigen::VectorXd residuals;
+    hybrid_detail::joint_problem_of(samples, 1090.0, 50.0, 1.0).evaluate(Eigen::VectorXd::Zero(18), residuals, nullptr);
+    EXPECT_EQ(residuals.size(), 40 + 2 * (6 * 12 + 6 * 2)) << "free rows one residual, face rows two, no pairs";
+}
+
 // The covariance form on a covariance whose answer is known (M = I, so d = b): row y of M four
 // times as uncertain as row x, and M's z entry of row x correlated (0.5) with the x offset.
 // Then g^T C g = (b_y^2 F^2 + 4 b_x^2 F^2 + H^2 - 2 rho b_y^2 V) / H^4, whose mean over the level
@@ -321,6 +334,10 @@ TEST(FitHybridRefusals, AFaceThatWasNotTurned) {
     recorder.set_orientation(sim::face_orientation(1, -1, 0.0));
     for (int i = 0; i < 10; ++i) samples.push_back({recorder.sample_counts(), Face::MinusY, std::nullopt});
     EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }), AllOf(HasSubstr("face -y was not turned"), HasSubstr("uT")));
+    // The span it names is the readings' own: ten identical readings span nothing.
+    std::erase_if(samples, [](const Sample& s) { return s.face == Face::MinusY; });
+    for (int i = 0; i < 10; ++i) samples.push_back({recorder.ideal_counts(), Face::MinusY, std::nullopt});
+    EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }), HasSubstr("face -y was not turned (its readings span 0 uT"));
 }
 
 TEST(FitHybridRefusals, EllipsoidStageNamesItself) {

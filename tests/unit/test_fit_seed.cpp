@@ -1,9 +1,11 @@
 #include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/units.hpp"
 #include "test_fit_support.hpp"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 
 using namespace magcald;
@@ -92,6 +94,36 @@ TEST(SeedCentres, APairsCentreVarianceIsAQuarterOfItsTwoMeansVariances) {
         EXPECT_DOUBLE_EQ(c.variance_factor, (1.0 / 2.0 + 1.0 / 6.0) / 4.0);
         EXPECT_EQ(c.samples_used, 8);
     }
+}
+
+// Four positions a quarter apart are two pairs: the face's centre is their centres' mean, of a
+// quarter of their summed variances, (1/3 + 1/3) / 4 each for three readings a position.
+TEST(SixFaceCentres, FourPositionsAreTwoPairsAndTheirMeansVarianceIsAQuarterOfTheirSum) {
+    Samples samples;
+    for (Face face : kAllFaces) {
+        const int axis = face_axis(face), u = (axis + 1) % 3, v = (axis + 2) % 3;
+        for (const double turn : {0.0, 90.0, 180.0, 270.0})
+            for (int i = 0; i < 3; ++i) {
+                Eigen::Vector3d r = -500.0 * face_sign(face) * Eigen::Vector3d::Unit(axis);
+                r[u] += 200.0 * std::cos(turn * kDegToRad) + 0.1 * i;
+                r[v] += 200.0 * std::sin(turn * kDegToRad);
+                samples.push_back({r, face, turn});
+            }
+    }
+    const FaceCentres centres = six_face_centres(samples, CentreOptions{});
+    for (const FaceCentre& c : centres.faces) {
+        EXPECT_DOUBLE_EQ(c.variance_factor, 2.0 * ((1.0 / 3.0 + 1.0 / 3.0) / 4.0) / 4.0);
+        EXPECT_EQ(c.samples_used, 12) << "every reading, each in one pair";
+    }
+}
+
+// Turns are compared on the circle: any labels a whole number of turns apart are one position.
+TEST(TurnDistance, IsTheShorterWayRoundWhateverTheLabelsTurns) {
+    EXPECT_EQ(turn_distance_deg(350.0, 10.0), 20.0);
+    EXPECT_EQ(turn_distance_deg(10.0, 370.0), 0.0);
+    EXPECT_EQ(turn_distance_deg(0.0, 540.0), 180.0);
+    EXPECT_EQ(turn_distance_deg(-90.0, 270.0), 0.0);
+    EXPECT_EQ(turn_distance_deg(-180.0, 0.0), 180.0);
 }
 
 }  // namespace

@@ -99,6 +99,20 @@ TEST(MahonyRejection, AZeroGainOrAZeroTimeoutTurnsRejectionOff) {
     }
 }
 
+// Fusion's over-range restart: a rate beyond the gyroscope's range (any range, under 1 deg/s too)
+// runs the start-up ramp again; a range of 0 is none.
+TEST(MahonyOverrange, ARateBeyondTheRangeRestartsTheRamp) {
+    for (const double range : {0.8, 0.0}) {
+        MahonySettings settings;
+        settings.gyro_range_dps = range;
+        MahonyFilter filter(settings);
+        ramp_level_and_still(filter);
+        ASSERT_FALSE(filter.starting_up());
+        filter.update(Eigen::Vector3d(0.0, 0.0, 1.0), Eigen::Vector3d(0.0, 0.0, 1.0), std::nullopt, 0.01);
+        EXPECT_EQ(filter.starting_up(), range > 0.0) << "range " << range;
+    }
+}
+
 // Only the specific force's direction corrects the attitude: the same tip read at 0.8 g and
 // at 1.2 g (a scale error, or a steady vertical acceleration) turns the filter alike.
 TEST(MahonyCorrection, TheSpecificForcesDirectionAloneCorrectsTheAttitude) {

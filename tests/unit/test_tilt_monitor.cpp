@@ -139,6 +139,15 @@ TEST(TiltMonitor, TheHoldIncludesItsLastMicrosecond) {
     }
 }
 
+// The window's sums are made again from its readings every 1024 updates (so rounding cannot
+// build up): fifteen seconds still, past that, keep a spread of nothing and the body steady.
+TEST(TiltMonitor, TheSpreadStaysRightPastTheWindowsResum) {
+    TiltMonitor monitor;
+    tilt_monitor_feed(monitor, 0, 15.0, [](double) { return tilt_monitor_pose(25); });
+    EXPECT_EQ(monitor.trust(), TiltTrust::Steady);
+    EXPECT_LT(monitor.spread_g(), 1e-6);
+}
+
 // The words of a held tilt say how old it is: the last steady reading was 10 ms before the
 // jolt, so after half a second of jolting the tilt held is 0.5 s old.
 TEST(TiltMonitor, AHeldTiltSaysHowManySecondsAgoItWasSteady) {
