@@ -49,6 +49,12 @@ TEST(PlanarEllipse, RecoversCentreOfExactEllipse) {
     EXPECT_EQ(e.point_count, 36);
 }
 
+// On a circle the mean radius is the circle's, exactly.
+TEST(PlanarEllipse, TheMeanRadiusOfACircleIsItsRadius) {
+    const auto points = ellipse_points(Eigen::Vector3d(12.0, -3.5, 40.0), some_tilt(), 18.0, 18.0, 360.0, 36, 0.0, 1);
+    EXPECT_NEAR(fit_planar_ellipse(points, "face +z").mean_radius, 18.0, 1e-9);
+}
+
 TEST(PlanarEllipse, CentreWithNoiseIsWithinStatisticalError) {
     // 72 points, noise 0.2 per axis: centre error about 0.2 * sqrt(2 / 72) = 0.033 per axis.
     const Eigen::Vector3d centre(-5.0, 7.0, -44.0);

@@ -100,7 +100,7 @@ TEST(FitHybridPairResiduals, AreTheWeightedMidpointAcrossTheUpAxis) {
 // the truth in every parameter.
 TEST(FitHybridProblem, ItsJacobianIsItsResidualsDerivative) {
     sim::SensorModel recorder = random_sensor_model(3, 65.0);
-    Samples samples = record_free(recorder, 40, 3);
+    Samples samples = record_free(recorder, 300, 3);
     const Samples turns = record_whole_turns(recorder, 12);
     const Samples positions = record_seed(recorder, 2);
     for (const Sample& s : turns)
@@ -113,9 +113,17 @@ TEST(FitHybridProblem, ItsJacobianIsItsResidualsDerivative) {
         4.0, -6.0, 9.0,                                                 // o
         -40.0, 42.0, -44.0, 41.0, -43.0, 45.0;                          // V per face
     EXPECT_LT(jacobian_error_against_differences(problem, start), 1e-7);
+    // At the fit's own calibration the free rows' residuals are the readings' noise, in uT.
+    const Calibration cal = fit_hybrid(samples);
+    Eigen::VectorXd at_fit = start;
+    for (int row = 0; row < 3; ++row) at_fit.segment<3>(3 * row) = cal.matrix.row(row).transpose();
+    at_fit.segment<3>(9) = cal.offset_ut;
+    Eigen::VectorXd fitted;
+    hybrid_detail::joint_problem_of(samples, 1090.0, cal.quality.mean_field_ut, 1.7).evaluate(at_fit, fitted, nullptr);
+    EXPECT_LT(fitted.head(300).cwiseAbs().maxCoeff(), 1.0);
     Eigen::VectorXd residuals;
     problem.evaluate(start, residuals, nullptr);
-    EXPECT_EQ(residuals.size(), 40 + 2 * (4 * 12 + 2 * 4) + 2 * 2) << "a free row one, a face row two, a pair two";
+    EXPECT_EQ(residuals.size(), 300 + 2 * (4 * 12 + 2 * 4) + 2 * 2) << "a free row one, a face row two, a pair two";
 }
 
 // Only rows with a face and a turn label are positions: the rows of a whole turn pair with
@@ -325,6 +333,19 @@ TEST(FitHybridRefusals, FacesOnTwoAxesOnlyNameTheMissingAxis) {
                                                 letters[second])),
                           HasSubstr(fmt::format("record a face on the {0} axis (+{0} or -{0})", letters[missing]))));
     }
+}
+
+// With faces on two axes only the place's dip decides the vertical's sign, from 5 degrees on:
+// at exactly 5 the fit is made, at 4.9 it refuses.
+TEST(FitHybridRefusals, FacesOnTwoAxesAreDecidedByADipOfFiveDegreesOrMore) {
+    sim::SensorModel recorder = random_sensor_model(13);
+    Samples samples = free_and_turns(recorder, 36, 13);
+    std::erase_if(samples, [](const Sample& s) { return s.face && face_axis(*s.face) == 2; });
+    FitOptions options;
+    options.expected_inclination_deg = 5.0;
+    EXPECT_EQ(fit_hybrid(samples, options).method, CalibrationMethod::Hybrid);
+    options.expected_inclination_deg = 4.9;
+    EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples, options); }), HasSubstr("the faces lie on the x and y axes only"));
 }
 
 TEST(FitHybridRefusals, AFaceThatWasNotTurned) {

@@ -114,6 +114,25 @@ TEST(SixFaceCentres, FourPositionsAreTwoPairsAndTheirMeansVarianceIsAQuarterOfTh
     for (const FaceCentre& c : centres.faces) {
         EXPECT_DOUBLE_EQ(c.variance_factor, 2.0 * ((1.0 / 3.0 + 1.0 / 3.0) / 4.0) / 4.0);
         EXPECT_EQ(c.samples_used, 12) << "every reading, each in one pair";
+        EXPECT_FALSE(c.from_ellipse) << "positions, not a whole turn";
+    }
+}
+
+// A face's readings without turn labels are a whole turn, centred by an ellipse fit, and say so.
+TEST(SixFaceCentres, AWholeTurnIsCentredByAnEllipseAndSaysSo) {
+    Samples samples;
+    for (Face face : kAllFaces) {
+        const int axis = face_axis(face), u = (axis + 1) % 3, v = (axis + 2) % 3;
+        for (int deg = 0; deg < 360; deg += 10) {
+            Eigen::Vector3d r = -500.0 * face_sign(face) * Eigen::Vector3d::Unit(axis);
+            r[u] += 200.0 * std::cos(deg * kDegToRad);
+            r[v] += 200.0 * std::sin(deg * kDegToRad);
+            samples.push_back({r, face, std::nullopt});
+        }
+    }
+    for (const FaceCentre& c : six_face_centres(samples, CentreOptions{}).faces) {
+        EXPECT_TRUE(c.from_ellipse);
+        EXPECT_EQ(c.samples_used, 36);
     }
 }
 

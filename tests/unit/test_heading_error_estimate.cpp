@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
+#include <utility>
 #include <vector>
 
 namespace magcald {
@@ -178,6 +179,21 @@ TEST(HeadingErrorEstimate, TheTotalIsItsPartsAddedAsIndependentErrors) {
     EXPECT_GT(p.uncertainty_deg, 0.0);
     EXPECT_NEAR(cal.quality.expected_heading_error_deg, std::hypot(p.uncertainty_deg, p.distortion_deg, p.faces_deg),
                 1e-12);
+}
+
+// The distortion part is the field's spread beyond what the noise explains, both relative to
+// the field, whatever its size: a spread of 1 % that is all noise (0.005 uT in 0.5 uT) is no
+// distortion, and 2 % with that noise is sqrt(3) % of it.
+TEST(HeadingErrorEstimate, TheDistortionIsTheSpreadBeyondTheNoiseAtAnyFieldStrength) {
+    for (const auto& [spread, distortion] : {std::pair{1.0, 0.0}, std::pair{2.0, std::sqrt(3.0) / 100.0}}) {
+        Calibration cal;
+        cal.method = CalibrationMethod::Ellipsoid;
+        cal.quality.mean_field_ut = 0.5;
+        cal.quality.noise_ut = 0.005;
+        cal.quality.field_spread_percent = spread;
+        finish_heading_error_estimate(cal, Samples{}, std::nullopt);
+        EXPECT_NEAR(cal.quality.estimate_parts.distortion_deg, kRadToDeg * distortion, 1e-9) << spread << " %";
+    }
 }
 
 // The first case: GOOD at about 0.66 where one half-turn made 150 degrees left 7.
@@ -352,6 +368,26 @@ TEST(HeadingErrorEstimate, APositionsNoiseIsTheNoiseOfItsMean) {
                 kRadToDeg * std::sqrt(face_sq / (kRadius * kRadius) / 2.0), 1e-9);
     ASSERT_TRUE(worst);
     EXPECT_NEAR(worst->tip_deg, kRadToDeg * std::sqrt(tip_sq) / kRadius, 1e-9);
+}
+
+// A saturated reading says nothing of where the face's circle is: one at a position of the face
+// above leaves the faces' figure as it was.
+TEST(HeadingErrorEstimate, ASaturatedReadingOnAFaceIsLeftOut) {
+    constexpr double kRadius = 20.0, kHeight = 40.0;
+    Samples samples;
+    for (int position = 0; position < 4; ++position) {
+        const double psi = 90.0 * position * kDegToRad;
+        for (Face face : {Face::PlusZ, Face::MinusZ}) {
+            const double z = face == Face::PlusZ ? kHeight + (position % 2 == 0 ? 1.0 : -1.0) : -kHeight;
+            samples.push_back({.raw = Eigen::Vector3d(kRadius * std::cos(psi), kRadius * std::sin(psi), z) * 10.9,
+                               .face = face, .turn_deg = 90.0 * position});
+        }
+    }
+    const double clean = faces_heading_error_deg(identity_six_face(), samples, 0.0, nullptr);
+    Samples with_saturated = samples;
+    with_saturated.push_back({.raw = Eigen::Vector3d(kRadius * 10.9, 0.0, static_cast<double>(kSaturatedCount)),
+                              .face = Face::PlusZ, .turn_deg = 0.0});
+    EXPECT_EQ(faces_heading_error_deg(identity_six_face(), with_saturated, 0.0, nullptr), clean);
 }
 
 TEST(HeadingErrorEstimate, NoFacesNoFacesPart) {

@@ -113,6 +113,19 @@ TEST(MahonyOverrange, ARateBeyondTheRangeRestartsTheRamp) {
     }
 }
 
+// A restart of the ramp clears what the last update ignored: nothing is ignored until the next.
+TEST(MahonyRejection, ARestartOfTheRampClearsTheIgnoredFlags) {
+    MahonyFilter filter = five_update_timeout_filter();
+    ramp_level_and_still(filter);
+    filter.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, std::sin(0.8), std::cos(0.8)),
+                  Eigen::Vector3d(0.0, -0.4, -0.9), 0.01);
+    ASSERT_TRUE(filter.accelerometer_ignored());
+    ASSERT_TRUE(filter.magnetometer_ignored());
+    filter.restart_ramp();
+    EXPECT_FALSE(filter.accelerometer_ignored());
+    EXPECT_FALSE(filter.magnetometer_ignored());
+}
+
 // Only the specific force's direction corrects the attitude: the same tip read at 0.8 g and
 // at 1.2 g (a scale error, or a steady vertical acceleration) turns the filter alike.
 TEST(MahonyCorrection, TheSpecificForcesDirectionAloneCorrectsTheAttitude) {

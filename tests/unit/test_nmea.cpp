@@ -48,6 +48,8 @@ TEST(NmeaSentences, HdgCarriesTheDeclinationAsVariationEastOrWest) {
     EXPECT_THAT(nmea_sentences(r, {NmeaSentence::Hdg}, "HC"), ElementsAre("$HCHDG,98.3,,,1.5,W*0D\r\n"));
     r.variation_deg = 2.5;
     EXPECT_THAT(nmea_sentences(r, {NmeaSentence::Hdg}, "II"), ElementsAre(nmea_frame("IIHDG,98.3,,,2.5,E")));
+    r.variation_deg = 0.0;  // none, and known: east by convention
+    EXPECT_THAT(nmea_sentences(r, {NmeaSentence::Hdg}, "HC"), ElementsAre(nmea_frame("HCHDG,98.3,,,0.0,E")));
     r.variation_deg.reset();  // not known: the variation fields are empty, as the standard allows
     EXPECT_THAT(nmea_sentences(r, {NmeaSentence::Hdg}, "HC"), ElementsAre(nmea_frame("HCHDG,98.3,,,,")));
 }

@@ -262,6 +262,11 @@ TEST(SvgPlot, TitlesAreCentredOverTheirPanelsAndTheLegendsLinesHaveLength) {
     const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
     EXPECT_NE(svg.find("<text x=\"210\" y=\"54\" font-size=\"13\" text-anchor=\"middle\">raw XY (uT)</text>"),
               std::string::npos);
+    // Side by side: each panel 300 px wide and 20 px from the next.
+    EXPECT_NE(svg.find("<text x=\"530\" y=\"54\" font-size=\"13\" text-anchor=\"middle\">raw YZ (uT)</text>"),
+              std::string::npos);
+    EXPECT_NE(svg.find("<text x=\"850\" y=\"54\" font-size=\"13\" text-anchor=\"middle\">raw ZX (uT)</text>"),
+              std::string::npos);
     for (const char* axis : {">X axis</text>", ">Y axis</text>", ">Z axis</text>"}) {
         const std::size_t label = svg.find(axis);
         ASSERT_NE(label, std::string::npos) << axis;
