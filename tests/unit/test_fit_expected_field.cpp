@@ -106,6 +106,20 @@ TEST(FitExpectedField, AnImplausibleExpectedFieldIsRefused) {
     }
 }
 
+// The departure allowed includes its limit: a field exactly 25 % over (62.5 uT for 50) or under
+// (37.5) is taken, a hair more is refused.
+TEST(FitExpectedField, ADepartureOfExactlyAQuarterIsTaken) {
+    for (const double measured : {62.5, 37.5}) {
+        Calibration cal;
+        cal.quality.mean_field_ut = measured;
+        EXPECT_EQ(scale_to_expected_field(cal, expecting(50.0)).expected_field_ut, 50.0) << measured;
+    }
+    Calibration over;
+    over.quality.mean_field_ut = 62.51;
+    EXPECT_THAT([&] { scale_to_expected_field(over, expecting(50.0)); },
+                ::testing::ThrowsMessage<FitError>(HasSubstr("62.5 uT, but 50.0 uT is expected")));
+}
+
 // --- the calibration file records the place ------------------------------------------------
 
 TEST(CalibrationFileLocation, ExpectedFieldAndPlaceRoundTripExactly) {

@@ -208,6 +208,8 @@ TEST(AccelPoses, SixToNinePosesFitOffsetAndScaleOnly) {
     const AccelFit fit = fit_accel_poses(pose_means(accel, twelve_ups(rng, 8)));
     EXPECT_TRUE(fit.calibration.matrix.isDiagonal());
     EXPECT_LT((fit.calibration.offset_g - accel.o).norm(), 1e-6);
+    std::mt19937_64 six_rng(2);
+    EXPECT_NO_THROW(fit_accel_poses(pose_means(accel, twelve_ups(six_rng, 6)))) << "six, the fewest, are enough";
     EXPECT_LT((fit.calibration.matrix * accel.k - Eigen::Matrix3d::Identity()).norm(), 1e-6);
 }
 

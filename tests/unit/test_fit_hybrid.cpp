@@ -348,6 +348,16 @@ TEST(FitHybridRefusals, FacesOnTwoAxesAreDecidedByADipOfFiveDegreesOrMore) {
     EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples, options); }), HasSubstr("the faces lie on the x and y axes only"));
 }
 
+// A face's spread counts every one of its rows, the very first of the samples too: two
+// positions of one reading each, given before the free rows, are a turned face.
+TEST(FitHybrid, TwoPositionsOfOneReadingEachGivenFirstAreATurnedFace) {
+    const sim::SensorModel model = random_sensor_model(2, 65.0);
+    sim::SensorModel recorder = model;
+    const Samples positions = ideal_two_positions(recorder, 1);
+    const Calibration cal = fit_hybrid(joined(positions, record_free(recorder, 600, 2, false)));
+    EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-5);
+}
+
 TEST(FitHybridRefusals, AFaceThatWasNotTurned) {
     sim::SensorModel recorder = random_sensor_model(11);
     Samples samples = free_and_turns(recorder, 36, 11);

@@ -111,6 +111,8 @@ TEST(SixFaceCentres, FourPositionsAreTwoPairsAndTheirMeansVarianceIsAQuarterOfTh
             }
     }
     const FaceCentres centres = six_face_centres(samples, CentreOptions{});
+    EXPECT_TRUE(centres.noise_measured) << "three readings a position";
+    EXPECT_EQ(centres.centre_noise_ut, centres.noise_ut) << "positions have no in-plane residuals to add";
     for (const FaceCentre& c : centres.faces) {
         EXPECT_DOUBLE_EQ(c.variance_factor, 2.0 * ((1.0 / 3.0 + 1.0 / 3.0) / 4.0) / 4.0);
         EXPECT_EQ(c.samples_used, 12) << "every reading, each in one pair";

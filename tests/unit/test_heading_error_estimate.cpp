@@ -105,6 +105,10 @@ TEST(ExpectedHeadingError, ExactFaceRowsGiveTheLinearModelsFigureAtTheNoiseGiven
     EXPECT_NEAR(face_rows_heading_error_deg(cal, samples, 0.3),
                 expected_heading_error_deg(vectors, 0.3, horizontal, vertical), 1e-9);
     EXPECT_LT(face_rows_heading_error_deg(cal, samples, 0.0), 1e-5) << "no noise, no residual: no error";
+    // Only face rows count: free rows among them change nothing.
+    Samples with_free = samples;
+    for (int i = 0; i < 10; ++i) with_free.push_back({Eigen::Vector3d(300.0 + i, -200.0, 100.0), std::nullopt, std::nullopt});
+    EXPECT_EQ(face_rows_heading_error_deg(cal, with_free, 0.3), face_rows_heading_error_deg(cal, samples, 0.3));
 }
 
 // Whole turns read one reading at a time: the height's noise is taken from the steps between

@@ -111,12 +111,15 @@ TEST(SvgPlot, FreeRotationRowsGetTheirLegendAndADirectionMapWithTheGapsLeftEmpty
         return std::stod(rect.substr(at + name.size() + 3));
     };
     const double top = attribute("y"), middle = top + attribute("height") / 2;
+    const double left = attribute("x"), right = left + attribute("width");
     std::size_t dots_seen = 0;
     for (std::size_t at = dots.find('M'); at != std::string::npos; at = dots.find('M', at + 1)) {
         const std::size_t space = dots.find(' ', at);
         ASSERT_NE(space, std::string::npos) << dots.substr(at, 20);
-        const double y = std::stod(dots.substr(space + 1));
+        const double x = std::stod(dots.substr(at + 1)), y = std::stod(dots.substr(space + 1));
         ++dots_seen;
+        EXPECT_GE(x, left) << "longitude -180 degrees is the map's left edge";
+        EXPECT_LE(x, right);
         EXPECT_GT(y, top);
         EXPECT_LT(y, middle);
     }

@@ -23,6 +23,7 @@ namespace {
 
 using ::testing::AllOf;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 const std::string kCofPath = magcald::io::source_tree_wmm_file();
 const std::string kTestValuesPath = std::string(magcald::test_paths::data_dir()) + "/wmm/WMM2025_TestValues.txt";
@@ -259,6 +260,8 @@ TEST(WmmCoefficients, RefusesAMissingCoefficientAtTheEndOfTheTable) {
     // Without line 91 (n = 12, m = 12) the first line of 9s moves up to line 91.
     EXPECT_THAT(cof_error_of(cof_without_line(91)),
                 AllOf(HasSubstr("test.COF:91:"), HasSubstr("1 of the 90 coefficients (n, m) missing: (12, 12)")));
+    EXPECT_THAT(cof_error_of(cof_without_line(91)), Not(HasSubstr("...")))
+        << "every coefficient missing is named: nothing is left to elide";
 }
 
 TEST(WmmCoefficients, RefusesAMissingOrIncompleteTerminatorAndTextAfterIt) {
