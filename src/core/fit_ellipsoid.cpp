@@ -96,7 +96,8 @@ Eigen::VectorXd ellipsoid_detail::parameters_from(const Eigen::Vector3d& offset,
 
 // e_i = |M d_i| - R with d_i = r_i - o; with u = M d / |M d|: de/do = -M u (M symmetric),
 // de/dm_jj = u_j d_j, de/dm_jk = u_j d_k + u_k d_j.
-LeastSquaresProblem ellipsoid_detail::field_strength_problem(const std::vector<Eigen::Vector3d>& points, double radius) {
+LeastSquaresProblem ellipsoid_detail::field_strength_problem(const std::vector<Eigen::Vector3d>& points,
+                                                             double radius) {
     LeastSquaresProblem problem;
     problem.reading_count = static_cast<int>(points.size());
     problem.reading_of_residual.resize(points.size());

@@ -189,8 +189,10 @@ GravityCoverage gravity_coverage(std::span<const Eigen::Vector3d> raw_g) {
     return coverage;
 }
 
-LeastSquaresProblem gravity_detail::pose_magnitude_problem(std::span<const Eigen::Vector3d> mean_raw_g, bool cross_axis) {
-    return gravity_internal::magnitude_problem({mean_raw_g.begin(), mean_raw_g.end()}, gravity_internal::AccelLayout{cross_axis});
+LeastSquaresProblem gravity_detail::pose_magnitude_problem(std::span<const Eigen::Vector3d> mean_raw_g,
+                                                           bool cross_axis) {
+    return gravity_internal::magnitude_problem({mean_raw_g.begin(), mean_raw_g.end()},
+                                               gravity_internal::AccelLayout{cross_axis});
 }
 
 AccelFit fit_accel_poses(std::span<const Eigen::Vector3d> mean_raw_g) {

@@ -23,6 +23,8 @@
 namespace magcald {
 namespace {
 
+using hybrid_detail::PositionPair;
+
 // A face counts as turned when its readings spread over at least this share of the field.
 constexpr double kMinFaceSpread = 0.2;
 
@@ -161,7 +163,7 @@ struct LabelledPosition {
     int count = 0;
 };
 
-std::vector<hybrid_detail::PositionPair> position_pairs(const Samples& samples, const Rows& rows) {
+std::vector<PositionPair> position_pairs(const Samples& samples, const Rows& rows) {
     std::vector<LabelledPosition> positions;
     for (std::size_t i = 0; i < samples.size(); ++i) {
         if (!samples[i].face || !samples[i].turn_deg) continue;
@@ -172,7 +174,7 @@ std::vector<hybrid_detail::PositionPair> position_pairs(const Samples& samples, 
         it->sum += rows.points_ut[i];
         ++it->count;
     }
-    std::vector<hybrid_detail::PositionPair> pairs;
+    std::vector<PositionPair> pairs;
     for (std::size_t a = 0; a < positions.size(); ++a)
         for (std::size_t b = a + 1; b < positions.size(); ++b) {
             const LabelledPosition &p = positions[a], &q = positions[b];
@@ -182,8 +184,8 @@ std::vector<hybrid_detail::PositionPair> position_pairs(const Samples& samples, 
     return pairs;
 }
 
-void weigh_pairs(std::vector<hybrid_detail::PositionPair>& pairs, double sigma, double horizontal) {
-    for (hybrid_detail::PositionPair& pair : pairs) pair.weight = hybrid_detail::pair_weight(sigma, pair.readings, horizontal);
+void weigh_pairs(std::vector<PositionPair>& pairs, double sigma, double horizontal) {
+    for (PositionPair& pair : pairs) pair.weight = hybrid_detail::pair_weight(sigma, pair.readings, horizontal);
 }
 
 // Residuals, each with the noise of one reading along one direction (c = M (r - o)):
@@ -194,7 +196,7 @@ void weigh_pairs(std::vector<hybrid_detail::PositionPair>& pairs, double sigma, 
 // Only the turn angle of a row and the orientation of a free row are left free, as they are.
 struct JointProblemData {
     const Rows* rows;
-    const std::vector<hybrid_detail::PositionPair>* pairs;
+    const std::vector<PositionPair>* pairs;
     JointLayout layout;
     double field_ut;
 };
@@ -256,7 +258,7 @@ LeastSquaresProblem joint_problem(const JointProblemData& data) {
         if (j) j->setZero(total, data.layout.count);
         Eigen::Index k = 0;
         for (std::size_t i = 0; i < data.rows->points_ut.size(); ++i) add_row_residuals(data, i, m, o, p, r, j, k);
-        for (const hybrid_detail::PositionPair& pair : *data.pairs) hybrid_detail::add_pair_residuals(pair, m, o, r, j, k);
+        for (const PositionPair& pair : *data.pairs) hybrid_detail::add_pair_residuals(pair, m, o, r, j, k);
     };
     return problem;
 }
@@ -288,10 +290,8 @@ void check_rows(const Rows& rows) {
 
 }  // namespace
 
-// The midpoint's uncertainty across the axis: noise sigma^2 (1/n1 + 1/n2) / 4 (taken as
-// sigma^2 / n for n readings in both), and H t / 2 for a turn t off 180 degrees.
 void hybrid_detail::add_pair_residuals(const PositionPair& pair, const Eigen::Matrix3d& m, const Eigen::Vector3d& o,
-                        Eigen::VectorXd& r, Jacobian* j, Eigen::Index& k) {
+                                       Eigen::VectorXd& r, Jacobian* j, Eigen::Index& k) {
     const Eigen::Vector3d d = pair.midpoint_ut - o;
     const Eigen::Vector3d c = m * d;
     const int axis = face_axis(pair.face);
@@ -320,6 +320,8 @@ LeastSquaresProblem hybrid_detail::joint_problem_of(const Samples& samples, doub
     return problem;
 }
 
+// The midpoint's uncertainty across the axis: noise sigma^2 (1/n1 + 1/n2) / 4 (taken as
+// sigma^2 / n for n readings in both), and H t / 2 for a turn t off 180 degrees.
 double hybrid_detail::pair_weight(double sigma_ut, int readings, double horizontal_ut) {
     const double turn_rad = kAssumedTurnImprecisionDeg * std::numbers::pi / 180.0;
     const double noise_sq = sigma_ut * sigma_ut / readings;
@@ -365,7 +367,7 @@ Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
                                                       options.expected_inclination_deg);
     const JointLayout layout = layout_for(faces);
     const Eigen::VectorXd start = joint_start(rows, shape.inlier, q.transpose() * shape.matrix, shape.offset_ut, layout);
-    std::vector<hybrid_detail::PositionPair> pairs = position_pairs(samples, rows);
+    std::vector<PositionPair> pairs = position_pairs(samples, rows);
     double start_vertical = 0.0;
     for (Face face : faces) start_vertical += start[layout.v_index[static_cast<std::size_t>(face)]] / faces.size();
     weigh_pairs(pairs, shape.sigma_ut,

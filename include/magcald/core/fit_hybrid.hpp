@@ -54,6 +54,13 @@ struct PositionPair {
 void add_pair_residuals(const PositionPair& pair, const Eigen::Matrix3d& m, const Eigen::Vector3d& o,
                         Eigen::VectorXd& r, Jacobian* j, Eigen::Index& k);
 
+// The joint fit's problem over `samples` (counts at `gain_lsb_per_gauss`) for a field of
+// `field_ut`: the residuals above for every row and every labelled position pair (each pair of
+// weight `pair_weight`), with their Jacobian. Its parameters are M row-major (9), o (3), then
+// one V per face that has rows, in kAllFaces order. The problem owns what it refers to.
+LeastSquaresProblem joint_problem_of(const Samples& samples, double gain_lsb_per_gauss, double field_ut,
+                                     double pair_weight);
+
 // The weight of a position pair's midpoint rows: one reading's noise sigma over the midpoint's
 // uncertainty across the axis, sqrt(sigma^2 / n + (H t / 2)^2), for n readings in both
 // positions, the horizontal field H and a turn that misses 180 degrees by
@@ -67,13 +74,6 @@ double pair_weight(double sigma_ut, int readings, double horizontal_ut);
 // then o): variance g^T C g. Unlike the linear-model estimate this sees how weakly the face
 // rows pin the rotation (two positions a face lean on their midpoints, weighted by the assumed
 // turn imprecision). Infinite without a horizontal field.
-// The joint fit's problem over `samples` (counts at `gain_lsb_per_gauss`) for a field of
-// `field_ut`: the residuals above for every row and every labelled position pair (each pair of
-// weight `pair_weight`), with their Jacobian. Its parameters are M row-major (9), o (3), then
-// one V per face that has rows, in kAllFaces order. The problem owns what it refers to.
-LeastSquaresProblem joint_problem_of(const Samples& samples, double gain_lsb_per_gauss, double field_ut,
-                                     double pair_weight);
-
 double covariance_heading_error_deg(const Eigen::MatrixXd& normal, double sigma, const Eigen::Matrix3d& m,
                                     double horizontal, double vertical);
 
