@@ -121,6 +121,13 @@ TEST(FitHybridProblem, ItsJacobianIsItsResidualsDerivative) {
     Eigen::VectorXd fitted;
     hybrid_detail::joint_problem_of(samples, 1090.0, cal.quality.mean_field_ut, 1.7).evaluate(at_fit, fitted, nullptr);
     EXPECT_LT(fitted.head(300).cwiseAbs().maxCoeff(), 1.0);
+    // A V only for the faces that have rows: without the -z face's, 17 parameters.
+    Samples five_faces = samples;
+    std::erase_if(five_faces, [](const Sample& s) { return s.face == Face::MinusZ; });
+    Jacobian five;
+    Eigen::VectorXd five_residuals;
+    hybrid_detail::joint_problem_of(five_faces, 1090.0, 50.0, 1.7).evaluate(start.head(17), five_residuals, &five);
+    EXPECT_EQ(five.cols(), 17);
     Eigen::VectorXd residuals;
     problem.evaluate(start, residuals, nullptr);
     EXPECT_EQ(residuals.size(), 300 + 2 * (4 * 12 + 2 * 4) + 2 * 2) << "a free row one, a face row two, a pair two";

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <utility>
@@ -73,6 +74,25 @@ TEST(SphereCoverage, TheNorthernHalfIsACapAndFourCollarsOfAboutSquareCells) {
         EXPECT_GT(width / height, 0.5) << "collar " << i << ": " << cells << " cells at z " << z;
         EXPECT_LT(width / height, 2.0) << "collar " << i << ": " << cells << " cells at z " << z;
     }
+}
+
+// The region named is always one of the 26 a person can name (a side, an edge, a corner), even
+// where the empty cells gather about a direction between them.
+TEST(SphereCoverage, TheEmptyRegionNamedIsASideAnEdgeOrACorner) {
+    const Eigen::Vector3d between = Eigen::Vector3d(-2.0, 1.0, 0.0).normalized();
+    std::array<bool, kSphereCellCount> covered{};
+    for (int cell = 0; cell < kSphereCellCount; ++cell)
+        covered[static_cast<std::size_t>(cell)] = sphere_cell_centre(cell).dot(between) < std::cos(40.0 * std::numbers::pi / 180.0);
+    const auto region = largest_empty_region(covered);
+    ASSERT_TRUE(region);
+    const Eigen::Vector3d signs = region->direction * std::sqrt(static_cast<double>(region->named_axes));
+    int nonzero = 0;
+    for (int k = 0; k < 3; ++k) {
+        EXPECT_NEAR(std::abs(signs[k]), std::round(std::abs(signs[k])), 1e-12) << region->direction.transpose();
+        EXPECT_LE(std::abs(signs[k]), 1.0 + 1e-12);
+        nonzero += std::abs(signs[k]) > 0.5 ? 1 : 0;
+    }
+    EXPECT_EQ(nonzero, region->named_axes);
 }
 
 TEST(SphereCoverage, OneGreatCircleCoversLittle) {
