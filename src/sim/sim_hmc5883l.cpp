@@ -1,5 +1,7 @@
 #include "magcald/sim/sim_hmc5883l.hpp"
 
+#include "magcald/core/heading.hpp"
+
 #include <cmath>
 #include <cstring>
 #include <numbers>
@@ -44,9 +46,7 @@ double sim_rate_hz(int rate_code) { return kRates.at(static_cast<std::size_t>(ra
 double heading_of(const Eigen::Quaterniond& body_to_world) {
     const Eigen::Vector3d forward = body_to_world * Eigen::Vector3d::UnitX();
     // World x north, y west: clockwise from north is toward -y.
-    double deg = std::atan2(-forward.y(), forward.x()) * 180.0 / std::numbers::pi;
-    if (deg < 0) deg += 360.0;
-    return deg >= 360.0 ? deg - 360.0 : deg;
+    return wrap_degrees(std::atan2(-forward.y(), forward.x()) * 180.0 / std::numbers::pi);
 }
 
 SimHmc5883l::Clock SimHmc5883l::steady_clock() {

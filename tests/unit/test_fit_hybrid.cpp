@@ -180,24 +180,13 @@ TEST(FitHybrid, NoiseFreeRowsGiveTheFullCalibrationExactly) {
     EXPECT_NEAR(cal.quality.vertical_field_ut, model.field().vertical_ut(), 1e-6 * 50.0 + 0.03 * 50.0);
 }
 
-// The seed's two positions a face, `per_position` noise-free readings at each, 180 degrees apart.
-Samples ideal_two_positions(sim::SensorModel& recorder, int per_position) {
-    Samples samples;
-    for (Face face : kAllFaces)
-        for (double turn : {40.0, 220.0}) {
-            recorder.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn));
-            for (int i = 0; i < per_position; ++i) samples.push_back({recorder.ideal_counts(), face, turn});
-        }
-    return samples;
-}
-
 // Two positions a face instead of whole turns: each pair's midpoint (the mean of each position's
 // readings) lies on the face's axis, so noise-free rows still give the truth to rounding.
 TEST(FitHybrid, NoiseFreeTwoPositionsAFaceGiveTheFullCalibrationExactly) {
     const sim::SensorModel model = random_sensor_model(2, 65.0);
     sim::SensorModel recorder = model;
     const Samples free_rows = record_free(recorder, 600, 2, false);
-    const Calibration cal = fit_hybrid(joined(free_rows, ideal_two_positions(recorder, 5)));
+    const Calibration cal = fit_hybrid(joined(free_rows, record_seed(recorder, 5, 0.0, test::no_tilts(), false)));
     EXPECT_LT((cal.offset_ut - model.errors().offset_ut).norm(), 1e-6);
     const Eigen::Matrix3d ma = cal.matrix * model.errors().distortion;
     EXPECT_LT((ma / ma(0, 0) - Eigen::Matrix3d::Identity()).norm(), 1e-8);
@@ -360,7 +349,7 @@ TEST(FitHybridRefusals, FacesOnTwoAxesAreDecidedByADipOfFiveDegreesOrMore) {
 TEST(FitHybrid, TwoPositionsOfOneReadingEachGivenFirstAreATurnedFace) {
     const sim::SensorModel model = random_sensor_model(2, 65.0);
     sim::SensorModel recorder = model;
-    const Samples positions = ideal_two_positions(recorder, 1);
+    const Samples positions = record_seed(recorder, 1, 0.0, test::no_tilts(), false);
     const Calibration cal = fit_hybrid(joined(positions, record_free(recorder, 600, 2, false)));
     EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-5);
 }

@@ -96,20 +96,27 @@ TEST(SeedCentres, APairsCentreVarianceIsAQuarterOfItsTwoMeansVariances) {
     }
 }
 
+// A reading (counts) on `face` turned `turn_deg`: the field 500 counts along the face's down
+// axis and 200 across it, ideal axes, no offset.
+Eigen::Vector3d on_face_turned(Face face, double turn_deg) {
+    const int axis = face_axis(face), u = (axis + 1) % 3, v = (axis + 2) % 3;
+    Eigen::Vector3d r = -500.0 * face_sign(face) * Eigen::Vector3d::Unit(axis);
+    r[u] += 200.0 * std::cos(turn_deg * kDegToRad);
+    r[v] += 200.0 * std::sin(turn_deg * kDegToRad);
+    return r;
+}
+
 // Four positions a quarter apart are two pairs: the face's centre is their centres' mean, of a
 // quarter of their summed variances, (1/3 + 1/3) / 4 each for three readings a position.
 TEST(SixFaceCentres, FourPositionsAreTwoPairsAndTheirMeansVarianceIsAQuarterOfTheirSum) {
     Samples samples;
-    for (Face face : kAllFaces) {
-        const int axis = face_axis(face), u = (axis + 1) % 3, v = (axis + 2) % 3;
+    for (Face face : kAllFaces)
         for (const double turn : {0.0, 90.0, 180.0, 270.0})
             for (int i = 0; i < 3; ++i) {
-                Eigen::Vector3d r = -500.0 * face_sign(face) * Eigen::Vector3d::Unit(axis);
-                r[u] += 200.0 * std::cos(turn * kDegToRad) + 0.1 * i;
-                r[v] += 200.0 * std::sin(turn * kDegToRad);
+                Eigen::Vector3d r = on_face_turned(face, turn);
+                r[(face_axis(face) + 1) % 3] += 0.1 * i;  // three readings apart
                 samples.push_back({r, face, turn});
             }
-    }
     const FaceCentres centres = six_face_centres(samples, CentreOptions{});
     EXPECT_TRUE(centres.noise_measured) << "three readings a position";
     EXPECT_EQ(centres.centre_noise_ut, centres.noise_ut) << "positions have no in-plane residuals to add";
@@ -123,15 +130,8 @@ TEST(SixFaceCentres, FourPositionsAreTwoPairsAndTheirMeansVarianceIsAQuarterOfTh
 // A face's readings without turn labels are a whole turn, centred by an ellipse fit, and say so.
 TEST(SixFaceCentres, AWholeTurnIsCentredByAnEllipseAndSaysSo) {
     Samples samples;
-    for (Face face : kAllFaces) {
-        const int axis = face_axis(face), u = (axis + 1) % 3, v = (axis + 2) % 3;
-        for (int deg = 0; deg < 360; deg += 10) {
-            Eigen::Vector3d r = -500.0 * face_sign(face) * Eigen::Vector3d::Unit(axis);
-            r[u] += 200.0 * std::cos(deg * kDegToRad);
-            r[v] += 200.0 * std::sin(deg * kDegToRad);
-            samples.push_back({r, face, std::nullopt});
-        }
-    }
+    for (Face face : kAllFaces)
+        for (int deg = 0; deg < 360; deg += 10) samples.push_back({on_face_turned(face, deg), face, std::nullopt});
     for (const FaceCentre& c : six_face_centres(samples, CentreOptions{}).faces) {
         EXPECT_TRUE(c.from_ellipse);
         EXPECT_EQ(c.samples_used, 36);

@@ -52,16 +52,18 @@ inline Samples joined(Samples a, const Samples& b) {
     return a;
 }
 
-// The paper's recording: on each face `per_position` readings at turn 0 and at 180 + error.
+// The paper's recording: on each face `per_position` readings at turn 0 and at 180 + error,
+// noisy (sample_counts) or noise-free (ideal_counts).
 inline Samples record_seed(sim::SensorModel& model, int per_position, double second_turn_error_deg = 0.0,
-                           const FaceTilts& tilts = no_tilts()) {
+                           const FaceTilts& tilts = no_tilts(), bool noisy = true) {
     Samples samples;
     for (Face face : kAllFaces) {
         for (double turn : {0.0, 180.0}) {
             const double actual = turn == 0.0 ? 0.0 : turn + second_turn_error_deg;
             model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), actual,
                                                         tilts[static_cast<std::size_t>(face)]));
-            for (int i = 0; i < per_position; ++i) samples.push_back({model.sample_counts(), face, turn});
+            for (int i = 0; i < per_position; ++i)
+                samples.push_back({noisy ? model.sample_counts() : model.ideal_counts(), face, turn});
         }
     }
     return samples;

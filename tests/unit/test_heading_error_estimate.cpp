@@ -324,22 +324,33 @@ TEST(HeadingErrorEstimate, SwappedFacesAreWarnedOfWhereThePlaceIsNotKnown) {
         EXPECT_EQ(reason.find("points up"), std::string::npos) << reason;
 }
 
+// Faces +z and -z at four positions a quarter turn apart on a circle of 20 uT, `readings` alike
+// at each (1090 LSB/G: 10.9 counts a uT): -z level at 40 uT down, +z at 40 uT up but 1 uT higher
+// at the even positions and 1 uT lower at the odd ones.
+constexpr double kFewPositionsRadius = 20.0, kFewPositionsHeight = 40.0;
+
+Samples four_positions_with_scatter_on_plus_z(int readings) {
+    Samples samples;
+    for (int position = 0; position < 4; ++position) {
+        const double turn_deg = 90.0 * position, psi = turn_deg * kDegToRad;
+        for (Face face : {Face::PlusZ, Face::MinusZ}) {
+            const double z = face == Face::PlusZ ? kFewPositionsHeight + (position % 2 == 0 ? 1.0 : -1.0)
+                                                 : -kFewPositionsHeight;
+            const Eigen::Vector3d ut(kFewPositionsRadius * std::cos(psi), kFewPositionsRadius * std::sin(psi), z);
+            for (int reading = 0; reading < readings; ++reading)
+                samples.push_back({.raw = ut * 10.9, .face = face, .turn_deg = turn_deg});
+        }
+    }
+    return samples;
+}
+
 // A face of four positions (the seed's kind: fewer than ten points, no time order to tell a tip's
 // share by) whose heights scatter by 1 uT: the whole scatter is taken as a tip lasting the whole
 // turn, its in-plane shift (V/H) times that, over the two faces: sqrt(2^2 * 1 / 20^2 / 2) rad;
 // the face's own tip is the scatter over the radius, sqrt(1) / 20 rad.
 TEST(HeadingErrorEstimate, AFewPositionsHeightScatterIsATipOverTheWholeTurn) {
-    constexpr double kRadius = 20.0, kHeight = 40.0;
-    Samples samples;
-    const auto add = [&](Face face, double turn_deg, double z_ut) {
-        const double psi = turn_deg * kDegToRad;
-        const Eigen::Vector3d ut(kRadius * std::cos(psi), kRadius * std::sin(psi), z_ut);
-        samples.push_back({.raw = ut * 10.9, .face = face, .turn_deg = turn_deg});  // 1090 LSB/G: 10.9 counts/uT
-    };
-    for (int position = 0; position < 4; ++position) {
-        add(Face::PlusZ, 90.0 * position, kHeight + (position % 2 == 0 ? 1.0 : -1.0));
-        add(Face::MinusZ, 90.0 * position, -kHeight);
-    }
+    constexpr double kRadius = kFewPositionsRadius, kHeight = kFewPositionsHeight;
+    const Samples samples = four_positions_with_scatter_on_plus_z(1);
     std::optional<Parts::FaceFinding> worst;
     EXPECT_NEAR(faces_heading_error_deg(identity_six_face(), samples, 0.0, &worst),
                 kRadToDeg * std::sqrt(std::pow(kHeight / kRadius, 2) * 1.0 / (kRadius * kRadius) / 2.0), 1e-9);
@@ -349,22 +360,12 @@ TEST(HeadingErrorEstimate, AFewPositionsHeightScatterIsATipOverTheWholeTurn) {
     EXPECT_NEAR(worst->share, 1.0, 1e-12) << "the level face adds nothing";
 }
 
-// The same face of four positions, each now the mean of three readings of noise sigma: the
-// noise a position's mean still carries, sigma^2 / 3, comes off the scatter before it counts as
-// a tip, and the noise of the face's twelve readings, 5 sigma^2 / 12, off the face's square.
+// The same faces, each position now the mean of three readings of noise sigma: the noise a
+// position's mean still carries, sigma^2 / 3, comes off the scatter before it counts as a tip,
+// and the noise of the face's twelve readings, 5 sigma^2 / 12, off the face's square.
 TEST(HeadingErrorEstimate, APositionsNoiseIsTheNoiseOfItsMean) {
-    constexpr double kRadius = 20.0, kHeight = 40.0, kSigma = 0.5;
-    Samples samples;
-    const auto add = [&](Face face, double turn_deg, double z_ut) {
-        const double psi = turn_deg * kDegToRad;
-        const Eigen::Vector3d ut(kRadius * std::cos(psi), kRadius * std::sin(psi), z_ut);
-        for (int reading = 0; reading < 3; ++reading)
-            samples.push_back({.raw = ut * 10.9, .face = face, .turn_deg = turn_deg});
-    };
-    for (int position = 0; position < 4; ++position) {
-        add(Face::PlusZ, 90.0 * position, kHeight + (position % 2 == 0 ? 1.0 : -1.0));
-        add(Face::MinusZ, 90.0 * position, -kHeight);
-    }
+    constexpr double kRadius = kFewPositionsRadius, kHeight = kFewPositionsHeight, kSigma = 0.5;
+    const Samples samples = four_positions_with_scatter_on_plus_z(3);
     const double tip_sq = 1.0 - kSigma * kSigma / 3.0;
     const double face_sq = std::pow(kHeight / kRadius, 2) * tip_sq - 5.0 * kSigma * kSigma / 12.0;
     std::optional<Parts::FaceFinding> worst;
@@ -374,22 +375,13 @@ TEST(HeadingErrorEstimate, APositionsNoiseIsTheNoiseOfItsMean) {
     EXPECT_NEAR(worst->tip_deg, kRadToDeg * std::sqrt(tip_sq) / kRadius, 1e-9);
 }
 
-// A saturated reading says nothing of where the face's circle is: one at a position of the face
+// A saturated reading says nothing of where the face's circle is: one at a position of the faces
 // above leaves the faces' figure as it was.
 TEST(HeadingErrorEstimate, ASaturatedReadingOnAFaceIsLeftOut) {
-    constexpr double kRadius = 20.0, kHeight = 40.0;
-    Samples samples;
-    for (int position = 0; position < 4; ++position) {
-        const double psi = 90.0 * position * kDegToRad;
-        for (Face face : {Face::PlusZ, Face::MinusZ}) {
-            const double z = face == Face::PlusZ ? kHeight + (position % 2 == 0 ? 1.0 : -1.0) : -kHeight;
-            samples.push_back({.raw = Eigen::Vector3d(kRadius * std::cos(psi), kRadius * std::sin(psi), z) * 10.9,
-                               .face = face, .turn_deg = 90.0 * position});
-        }
-    }
+    const Samples samples = four_positions_with_scatter_on_plus_z(1);
     const double clean = faces_heading_error_deg(identity_six_face(), samples, 0.0, nullptr);
     Samples with_saturated = samples;
-    with_saturated.push_back({.raw = Eigen::Vector3d(kRadius * 10.9, 0.0, static_cast<double>(kSaturatedCount)),
+    with_saturated.push_back({.raw = Eigen::Vector3d(kFewPositionsRadius * 10.9, 0.0, static_cast<double>(kSaturatedCount)),
                               .face = Face::PlusZ, .turn_deg = 0.0});
     EXPECT_EQ(faces_heading_error_deg(identity_six_face(), with_saturated, 0.0, nullptr), clean);
 }
