@@ -76,6 +76,18 @@ TEST(SphereCoverage, TheNorthernHalfIsACapAndFourCollarsOfAboutSquareCells) {
     }
 }
 
+// A collar's edge z = 1 - 2 S / N (S cells above it) belongs to the cells above it: a direction
+// exactly on the cap's edge is the cap's, one a hair below it the first collar's first cell.
+TEST(SphereCoverage, ADirectionOnTheCapsEdgeIsInTheCap) {
+    const double edge = 1.0 - 2.0 / kSphereCellCount;
+    const Eigen::Vector3d on_edge(std::sqrt(1.0 - edge * edge), 0.0, edge);
+    ASSERT_EQ(on_edge.norm(), 1.0) << "unit length exactly, so its z stays on the edge";
+    EXPECT_EQ(sphere_cell_of(on_edge), 0);
+    EXPECT_EQ(sphere_cell_of(Eigen::Vector3d(on_edge.x(), 0.0, -edge)), kSphereCellCount / 2) << "the southern cap";
+    const double below = std::nextafter(edge, 0.0);
+    EXPECT_EQ(sphere_cell_of(Eigen::Vector3d(std::sqrt(1.0 - below * below), 0.0, below)), 1);
+}
+
 // The region named is always one of the 26 a person can name (a side, an edge, a corner), even
 // where the empty cells gather about a direction between them.
 TEST(SphereCoverage, TheEmptyRegionNamedIsASideAnEdgeOrACorner) {
