@@ -195,6 +195,11 @@ LeastSquaresProblem gravity_detail::pose_magnitude_problem(std::span<const Eigen
                                                gravity_internal::AccelLayout{cross_axis});
 }
 
+double gravity_detail::expected_tilt_error_deg(const Eigen::VectorXd& p, bool cross_axis, const Eigen::MatrixXd& normal,
+                                               double sigma) {
+    return gravity_internal::expected_tilt_error_deg(p, gravity_internal::AccelLayout{cross_axis}, normal, sigma);
+}
+
 AccelFit fit_accel_poses(std::span<const Eigen::Vector3d> mean_raw_g) {
     using namespace gravity_internal;
     const int n = static_cast<int>(mean_raw_g.size());

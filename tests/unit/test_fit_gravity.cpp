@@ -202,6 +202,31 @@ TEST(AccelPoses, TheFitsJacobianIsItsResidualsDerivative) {
     }
 }
 
+// The expected tilt error on a covariance with a known answer: a perfect S and one parameter
+// uncertain (variance sigma^2, the rest pinned). An offset error e along one axis tilts a
+// reading at u by the part of e across u: over the 26 cube directions its mean square is 2/3
+// sigma^2 whichever axis (as over the whole sphere). A scale error on s00 moves u by
+// sigma u_x along x: across u, sigma^2 u_x^2 (1 - u_x^2), which only the eight x edges (1/4)
+// and the eight corners (2/9) have: (8/4 + 8 * 2/9) / 26 sigma^2.
+TEST(AccelPoses, TheExpectedTiltErrorIsTheCovariancesMeanAcrossTheDirections) {
+    Eigen::VectorXd perfect(6);
+    perfect << 0.0, 0.0, 0.0, 1.0, 1.0, 1.0;
+    const double sigma = 0.002;
+    const auto one_uncertain = [](int parameter) {
+        Eigen::MatrixXd normal = 1e30 * Eigen::MatrixXd::Identity(6, 6);
+        normal(parameter, parameter) = 1.0;
+        return normal;
+    };
+    const double offset_deg = std::atan(std::sqrt(2.0 / 3.0) * sigma) * kRadToDeg;
+    for (int axis = 0; axis < 3; ++axis)
+        EXPECT_NEAR(gravity_detail::expected_tilt_error_deg(perfect, false, one_uncertain(axis), sigma), offset_deg,
+                    1e-9 * offset_deg)
+            << "offset " << axis;
+    const double scale_deg = std::atan(std::sqrt((8.0 / 4.0 + 8.0 * 2.0 / 9.0) / 26.0) * sigma) * kRadToDeg;
+    EXPECT_NEAR(gravity_detail::expected_tilt_error_deg(perfect, false, one_uncertain(3), sigma), scale_deg,
+                1e-9 * scale_deg);
+}
+
 TEST(AccelPoses, SixToNinePosesFitOffsetAndScaleOnly) {
     std::mt19937_64 rng(2);
     TrueAccel accel{Eigen::Vector3d(1.02, 0.97, 1.01).asDiagonal(), Eigen::Vector3d(0.03, -0.04, 0.07)};

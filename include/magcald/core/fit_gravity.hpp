@@ -74,6 +74,9 @@ namespace gravity_detail {
 // That fit's problem: | S (a_i - o) | - 1 for each pose mean a_i, over the offset o then S's
 // entries (lower triangular with the cross axis, else its diagonal), with its Jacobian.
 LeastSquaresProblem pose_magnitude_problem(std::span<const Eigen::Vector3d> mean_raw_g, bool cross_axis);
+// The tilt error (degrees, RMS over the cube's 26 side, edge and corner directions) that the
+// fit's parameters p leave with covariance sigma^2 normal^-1: the fit's expected_tilt_error_deg.
+double expected_tilt_error_deg(const Eigen::VectorXd& p, bool cross_axis, const Eigen::MatrixXd& normal, double sigma);
 }  // namespace gravity_detail
 
 // The whole method. Face rows are ignored (they are the brick's). Quality: as for the ellipsoid
