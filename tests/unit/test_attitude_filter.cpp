@@ -313,6 +313,31 @@ TEST_P(AttitudeFilterTest, TheRestDetectorLearnsALargeBiasFromOneWindowOfRest) {
     EXPECT_GT(std::abs(angle_difference(blind.heading_deg(), 200.0)), 5.0);
 }
 
+// The rest limits hold at their value: a window whose spread is exactly the limit is rest, one a
+// hair under it is not. Ten samples (0.1 s at 100 Hz) of a still direction and field whose
+// gyroscope x alternates 0.25 / 0.75 deg/s (spread 0.25 exactly) and whose force alternates
+// 1.5 / 0.5 g along z (spread 0.5 g exactly): binary fractions, so the sums are exact.
+TEST_P(AttitudeFilterTest, AWindowWhoseSpreadIsExactlyTheLimitIsRest) {
+    const auto windows_of_rest = [this](double gyro_limit_dps, double force_limit_g) {
+        AttitudeFilterSettings s = settings();
+        s.rest_window_s = 0.1;
+        s.rest_gyro_spread_dps = gyro_limit_dps;
+        s.rest_accel_spread_g = force_limit_g;
+        AttitudeFilter filter(s);
+        for (int k = 0; k < 10; ++k) {
+            ImuSample sample;
+            sample.gyro_dps = {k % 2 == 0 ? 0.25 : 0.75, 0.0, 0.0};
+            sample.specific_force_g = {0.0, 0.0, k % 2 == 0 ? 1.5 : 0.5};
+            sample.field = Eigen::Vector3d(20.0, 0.0, -40.0);
+            filter.update(sample, 0.01);
+        }
+        return filter.rest_windows();
+    };
+    EXPECT_EQ(windows_of_rest(0.25, 0.5), 1);
+    EXPECT_EQ(windows_of_rest(std::nextafter(0.25, 0.0), 0.5), 0) << "the gyroscope's spread a hair over its limit";
+    EXPECT_EQ(windows_of_rest(0.25, std::nextafter(0.5, 0.0)), 0) << "the force's spread a hair over its limit";
+}
+
 // With a time constant the rate of turn is low-passed: a turn that starts at 10 deg/s shows
 // about a tenth of it 0.1 s later with 1 s of time constant, and the whole of it after 5 s.
 TEST_P(AttitudeFilterTest, TheRateOfTurnFollowsThroughItsLowPass) {
