@@ -450,7 +450,11 @@ TEST(Alignment, RecoversWholeQuarterMountsAndNamesThem) {
          "along the magnetometer's x, -y, -z)"},
         {rotation_deg(Eigen::Vector3d::UnitY(), 180.0), "turned over (180 degrees) about y"},
         {rotation_deg(Eigen::Vector3d::UnitY(), 90.0), "rotated 90 degrees about y"},
+        {rotation_deg(Eigen::Vector3d::UnitX(), -90.0), "rotated -90 degrees about x"},
+        {rotation_deg(Eigen::Vector3d::UnitX(), 90.0), "rotated 90 degrees about x"},
         {rotation_deg(Eigen::Vector3d(1.0, 1.0, 0.0), 180.0), "turned over (180 degrees) about the x+y diagonal"},
+        // About a diagonal whose x is negative: written with x positive, the angle turned.
+        {rotation_deg(Eigen::Vector3d(-1.0, 1.0, 1.0), 120.0), "rotated -120 degrees about the x-y-z diagonal"},
         {rotation_deg(Eigen::Vector3d(1.0, 1.0, 1.0), 120.0),
          "rotated 120 degrees about the x+y+z diagonal (the "
          "accelerometer's x, y, z along the magnetometer's y, z, x)"},
