@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <map>
+#include <random>
 
 using namespace magcald;
 using magcald::test::kCountsToUt;
@@ -136,6 +137,31 @@ TEST(SixFaceCentres, AWholeTurnIsCentredByAnEllipseAndSaysSo) {
         EXPECT_TRUE(c.from_ellipse);
         EXPECT_EQ(c.samples_used, 36);
     }
+}
+
+// A whole turn's centre from N evenly spread readings of per-axis noise sigma varies by
+// 2 sigma^2 / N along each in-plane axis (a reading's radial error moves the centre along its
+// direction; the directions' squared cosines sum to N / 2): over many noisy turns the centres
+// scatter as centre_sigma_ut says.
+TEST(SixFaceCentres, AWholeTurnsCentreScattersAsItsSigmaSays) {
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> noise(0.0, 2.0);  // counts
+    double scatter_sq = 0.0, sigma_sq = 0.0;
+    const int trials = 400;
+    for (int trial = 0; trial < trials; ++trial) {
+        Samples samples;
+        for (Face face : kAllFaces)
+            for (int deg = 0; deg < 360; deg += 10)
+                samples.push_back({on_face_turned(face, deg) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)), face,
+                                   std::nullopt});
+        const FaceCentres centres = six_face_centres(samples, CentreOptions{});
+        const double off_ut = centres[Face::PlusZ].centre_ut.x();  // the true centre is 0 across the turn
+        scatter_sq += off_ut * off_ut;
+        sigma_sq += std::pow(centres.centre_sigma_ut(Face::PlusZ), 2);
+    }
+    const double scatter = std::sqrt(scatter_sq / trials), sigma = std::sqrt(sigma_sq / trials);
+    EXPECT_NEAR(sigma, 2.0 * kCountsToUt * std::sqrt(2.0 / 36.0), 0.05 * sigma) << "the noise is estimated well";
+    EXPECT_NEAR(scatter, sigma, 0.1 * sigma);
 }
 
 // Turns are compared on the circle: any labels a whole number of turns apart are one position.
