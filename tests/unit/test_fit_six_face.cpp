@@ -210,3 +210,21 @@ TEST(FitSixFace, TheSampleCountIsTheReadingsUsedAndTheAxisAnglesAreTheMatrixs) {
     EXPECT_NEAR(q.axis_angles_deg[1], 90.0, 1e-9) << "y and z";
     EXPECT_NEAR(q.axis_angles_deg[2], 90.0, 1e-9) << "z and x";
 }
+
+// The gain is what turns the counts into microtesla: every face fit records the one it read the
+// counts with (a QMC5883L's 3000 LSB/G here), and the same counts read at that gain give the same
+// axes and the offset in the ratio of the gains.
+TEST(FitSixFace, TheFaceFitsRecordTheGainTheCountsWereReadWith) {
+    sim::SensorModel recorder = random_model(8);
+    const Samples samples = record_seed(recorder, 5);
+    FitOptions qmc;
+    qmc.gain_lsb_per_gauss = 3000.0;
+    for (const CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace}) {
+        const Calibration hmc = fit(method, samples);
+        const Calibration read_as_qmc = fit(method, samples, qmc);
+        EXPECT_EQ(read_as_qmc.gain_lsb_per_gauss, 3000.0) << method_name(method);
+        EXPECT_LT((read_as_qmc.offset_ut - hmc.offset_ut * 1090.0 / 3000.0).norm(), 1e-9 * hmc.offset_ut.norm())
+            << method_name(method);
+        EXPECT_LT((read_as_qmc.matrix - hmc.matrix).cwiseAbs().maxCoeff(), 1e-9) << method_name(method);
+    }
+}
