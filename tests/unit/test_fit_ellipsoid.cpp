@@ -51,7 +51,7 @@ TEST(FitEllipsoid, NoiseFreeReadingsGiveTheTruthExactly) {
 
 // The fit holds det M at 1, so |M (r - o)| keeps the readings' own radius and its residuals
 // are in uT from the start: on noise-free readings the noise it states is the floor it was
-// given, neither scaled up nor down.
+// given, neither scaled up nor down (and scaled with the readings when they are scaled to a field).
 TEST(FitEllipsoid, NoiseFreeReadingsStateTheNoiseFloorInMicrotesla) {
     const Eigen::Vector3d centre(12.0, -30.0, 45.0);
     for (const double radius : {20.0, 48.0}) {
@@ -61,6 +61,13 @@ TEST(FitEllipsoid, NoiseFreeReadingsStateTheNoiseFloorInMicrotesla) {
         EXPECT_NEAR(shape.sigma_ut, 0.05, 1e-9) << "radius " << radius;
         EXPECT_NEAR(shape.field_ut, radius, 1e-9);
         EXPECT_LT((shape.offset_ut - centre).norm(), 1e-9);
+        // Scaled to a field twice the readings' radius, the readings' noise is twice as many uT
+        // of the corrected field.
+        FitOptions twice;
+        twice.expected_field_ut = 2.0 * radius;
+        const EllipsoidShape scaled = estimate_ellipsoid_shape(points, 0.05, twice);
+        EXPECT_NEAR(scaled.field_ut, 2.0 * radius, 1e-9);
+        EXPECT_NEAR(scaled.sigma_ut, 0.1, 1e-9) << "radius " << radius;
     }
 }
 
