@@ -106,6 +106,18 @@ TEST(FitExpectedField, AnImplausibleExpectedFieldIsRefused) {
     }
 }
 
+// Readings of no field strength (zero, negative or not a number: a fit gone wrong) have nothing
+// to scale: told so, not as a departure from the expected field.
+TEST(FitExpectedField, ReadingsOfNoFieldStrengthAreRefusedAsSuch) {
+    for (const double measured : {0.0, -1.0, std::nan("")}) {
+        Calibration cal;
+        cal.quality.mean_field_ut = measured;
+        EXPECT_THAT([&] { scale_to_expected_field(cal, expecting(50.0)); },
+                    ::testing::ThrowsMessage<FitError>(HasSubstr("the readings have no field strength")))
+            << measured;
+    }
+}
+
 // The departure allowed includes its limit: a field exactly 25 % over (62.5 uT for 50) or under
 // (37.5) is taken, a hair more is refused.
 TEST(FitExpectedField, ADepartureOfExactlyAQuarterIsTaken) {
