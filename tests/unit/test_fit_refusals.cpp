@@ -5,9 +5,11 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <functional>
+#include <limits>
 
 using namespace magcald;
 using magcald::test::fit_error_of;
@@ -172,4 +174,13 @@ TEST(FitRefusals, BadGainIsNamed) {
     options.gain_lsb_per_gauss = 0.0;
     const Samples samples = seed_samples();
     EXPECT_THAT(fit_error_of([&] { fit_seed(samples, options); }), HasSubstr("gain 0"));
+    // Every method refuses a gain that is not a positive number, infinity too, before it reads a sample.
+    for (const CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace,
+                                           CalibrationMethod::Ellipsoid, CalibrationMethod::Hybrid})
+        for (const double bad : {0.0, -1090.0, std::numeric_limits<double>::infinity(), std::nan("")}) {
+            options.gain_lsb_per_gauss = bad;
+            EXPECT_THAT(fit_error_of([&] { fit(method, samples, options); }),
+                        HasSubstr(fmt::format("gain {} LSB/gauss is not a positive number", bad)))
+                << method_name(method) << " " << bad;
+        }
 }
