@@ -52,6 +52,29 @@ TEST(ExpectedHeadingError, SixAxisDirectionsGiveTheLinearModelsExactFigure) {
                 kRadToDeg * sigma / horizontal * std::sqrt(2.0 / 3.0), 1e-12);
 }
 
+// The figure is the mean over the whole level turn, not over the headings the readings favour:
+// readings crowded about one heading (the six axes, then twenty more near +x) give the same
+// figure turned about the vertical by any multiple of the 5 degree step it averages over.
+TEST(ExpectedHeadingError, IsTheMeanOverTheWholeTurnWhereverTheReadingsCrowd) {
+    const double field = 50.0, inclination = 65.0 * kDegToRad, sigma = 0.3;
+    const double horizontal = field * std::cos(inclination), vertical = -field * std::sin(inclination);
+    std::vector<Eigen::Vector3d> crowded;
+    for (int k = 0; k < 3; ++k)
+        for (double sign : {1.0, -1.0}) crowded.push_back(sign * field * Eigen::Vector3d::Unit(k));
+    for (int i = 0; i < 20; ++i) {
+        const double psi = (i - 10) * 2.0 * kDegToRad;
+        crowded.emplace_back(horizontal * std::cos(psi), horizontal * std::sin(psi), vertical);
+    }
+    const double figure = expected_heading_error_deg(crowded, sigma, horizontal, vertical);
+    for (const double turn_deg : {90.0, 135.0, 250.0}) {
+        const Eigen::Matrix3d turn = Eigen::AngleAxisd(turn_deg * kDegToRad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        std::vector<Eigen::Vector3d> turned;
+        for (const Eigen::Vector3d& b : crowded) turned.push_back(turn * b);
+        EXPECT_NEAR(expected_heading_error_deg(turned, sigma, horizontal, vertical), figure, 1e-9 * figure)
+            << turn_deg;
+    }
+}
+
 // Field vectors that do not span the model (a level turn: every reading's vertical the same,
 // so the model cannot tell the z offset from the z scale) give no estimate, not a figure.
 TEST(ExpectedHeadingError, FieldVectorsThatDoNotSpanTheModelGiveInfinity) {
