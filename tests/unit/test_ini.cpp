@@ -68,6 +68,11 @@ TEST(Ini, ALongLineIsRefusedWithItsNumberAndNeverSplit) {
     const auto entries = parse_ini(text, "f.conf");
     ASSERT_EQ(entries.size(), 1u) << "under the default limit the comment stays a comment";
     EXPECT_EQ(entries[0].key, "A");
+    // The limit is a length allowed: a line of exactly 200 bytes is read, one of 201 is not.
+    const std::string at_limit = "A=" + std::string(198, 'v') + "\n";
+    EXPECT_EQ(ini_error_of(at_limit, IniOptions{.max_line_bytes = 200}), "(accepted)");
+    EXPECT_EQ(ini_error_of("A=" + std::string(199, 'v') + "\n", IniOptions{.max_line_bytes = 200}),
+              "f.conf:1: line is 201 bytes long; at most 200 are allowed");
 }
 
 TEST(Ini, BadBytesAndBadLinesNameTheLine) {
