@@ -64,6 +64,17 @@ TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
         ++ignored;
     }
     EXPECT_EQ(ignored, 5);
+    // Used from then on, the push becomes the attitude and the counter runs down; the recovery
+    // is over, so going back to level is a new disturbance, ignored for the timeout again.
+    for (int i = 0; i < 3000; ++i) filter.update(still, pushed, std::nullopt, 0.01);  // 30 s at gain 0.1
+    ASSERT_FALSE(filter.accelerometer_ignored());
+    ignored = 0;
+    for (int i = 0; i < 20; ++i) {
+        filter.update(still, Eigen::Vector3d(0.0, 0.0, 1.0), std::nullopt, 0.01);
+        if (!filter.accelerometer_ignored()) break;
+        ++ignored;
+    }
+    EXPECT_EQ(ignored, 5) << "the second disturbance, after a recovery";
 }
 
 // The bound is the threshold's sine and a residual on it is used: at 90 degrees the bound is 1,
