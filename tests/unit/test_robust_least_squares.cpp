@@ -61,6 +61,32 @@ TEST(RobustFit, FindsTheLineAndItsResidualScale) {
     EXPECT_DOUBLE_EQ(fit.normal(1, 1), 2470.0);
 }
 
+// The fit does not depend on the data's unit: the same line in units a million times smaller
+// (its parameters 2e-6 and 5e-7) is fitted to the same relative precision, step for step, as
+// the stopping tests are relative to the parameters' size and the cost.
+TEST(RobustFit, TinyParametersAreFittedAsPreciselyAsLargeOnes) {
+    std::vector<Point> tiny = line_points(20);
+    for (Point& q : tiny) q.y *= 1e-6;
+    const RobustFitResult large = robust_fit(line_problem(line_points(20)), start_at(0.0, 0.0), {});
+    const RobustFitResult small = robust_fit(line_problem(tiny), start_at(0.0, 0.0), {});
+    ASSERT_TRUE(small.converged);
+    for (int i = 0; i < 2; ++i)
+        EXPECT_NEAR(small.parameters[i] / 1e-6, large.parameters[i], 1e-9 * std::abs(large.parameters[i])) << i;
+    EXPECT_NEAR(small.sigma / 1e-6, large.sigma, 1e-9 * large.sigma);
+}
+
+// max_iterations counts the steps taken: one step on a line, damped a little, lands next to
+// the answer, far from the start.
+TEST(RobustFit, OneIterationIsOneStep) {
+    RobustFitOptions one;
+    one.max_iterations = 1;
+    one.max_rounds = 1;
+    one.finish_with_least_squares = false;
+    const RobustFitResult fit = robust_fit(line_problem(line_points(20)), start_at(0.0, 0.0), one);
+    EXPECT_NEAR(fit.parameters[0], 2.0, 0.05);  // a few percent short: the damping
+    EXPECT_NEAR(fit.parameters[1], 0.5, 0.0125);
+}
+
 TEST(RobustFit, AnOutlierIsRejectedAndLeavesTheLineAndTheNormalMatrix) {
     std::vector<Point> points = line_points(20);
     points.push_back({5.0, 2.0 + 0.5 * 5.0 + 10.0});  // reading 21: 10 off, 5 sigma is 0.74
