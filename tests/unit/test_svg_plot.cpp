@@ -138,6 +138,14 @@ TEST(SvgPlot, ThinsTheReadingsToTheRequestedNumberPerFace) {
     options.points_per_face = 45;  // 180 readings a face -> every 4th
     const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration(), options);
     EXPECT_EQ(count(svg, "h0"), 45u * 6u * 6u);
+    // The free rows are thinned as one more face: 90 of them to 45 in each panel; the direction
+    // map below shows all 90 (its gaps are what it is for).
+    Samples with_free = worked_example_turns();
+    for (int i = 0; i < 90; ++i)
+        with_free.push_back({Eigen::Vector3d(100, -50, 30) + 500.0 * Eigen::Vector3d(std::cos(i), std::sin(i), 0.3).normalized(),
+                             std::nullopt, std::nullopt});
+    const std::string free_svg = render_calibration_svg(with_free, worked_example_calibration(), options);
+    EXPECT_EQ(count(free_svg, "h0"), 45u * 6u * 6u + 45u * 6u + 90u);
 }
 
 TEST(SvgPlot, TheCorrectedCentreOfFacePlusZLiesOnTheZAxis) {
@@ -318,6 +326,9 @@ TEST(SvgPlot, TheDirectionMapSitsUnderThePanels) {
     EXPECT_EQ(rect_corner_before(svg, map).second, 60.0 + 2 * (300 + 20 + 10) + 10);
     EXPECT_EQ(attribute_after(svg, svg.rfind("<rect", map), "width"), 3 * 300 + 2 * 20)
         << "as wide as the three panels and their two gaps";
+    const std::size_t title = svg.rfind("<text ", svg.find("free rotation: directions of the corrected readings"));
+    EXPECT_EQ(attribute_after(svg, title, "x"), rect_corner_before(svg, map).first + (3 * 300 + 2 * 20) / 2.0)
+        << "its title centred over it";
     EXPECT_NE(svg.find(fmt::format("height=\"{}\"", 60 + 2 * (300 + 20 + 10) + 10 + 160 + 30)), std::string::npos);
 }
 
