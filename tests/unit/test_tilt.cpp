@@ -239,6 +239,16 @@ TEST(TiltHeading, RefusesAFieldAlongTheVertical) {
         EXPECT_EQ(got.why_not.rfind("the field is along the vertical", 0), 0u) << got.why_not;
         EXPECT_NEAR(got.inclination_deg, inclination, 1e-6);
     }
+    // Straight down (up) the vertical in any direction of the body, the dip is 90 (-90) degrees,
+    // never NaN: the two unit vectors' dot product may round a hair past -1 (1).
+    std::mt19937_64 rng(75);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    for (int i = 0; i < 2000; ++i) {
+        const Eigen::Vector3d up(normal(rng), normal(rng), normal(rng));
+        const TiltHeading down = tilt_compensated_heading(-37.0 * up, up);
+        EXPECT_NEAR(down.inclination_deg, 90.0, 1e-5) << up.transpose();  // asin is steep at 1: an ulp is 1e-6 deg
+        EXPECT_NEAR(tilt_compensated_heading(37.0 * up, up).inclination_deg, -90.0, 1e-5) << up.transpose();
+    }
     // 89 degrees of dip still has a horizontal part to give a heading.
     const Eigen::Matrix3d r = tilt_test::body_to_world(15.0, -25.0, 300.0);
     const TiltHeading got = tilt_compensated_heading(r.transpose() * tilt_test::world_field(55.0, 89.0),
