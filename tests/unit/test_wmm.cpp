@@ -262,6 +262,8 @@ TEST(WmmCoefficients, RefusesAMissingCoefficientAtTheEndOfTheTable) {
                 AllOf(HasSubstr("test.COF:91:"), HasSubstr("1 of the 90 coefficients (n, m) missing: (12, 12)")));
     EXPECT_THAT(cof_error_of(cof_without_line(91)), Not(HasSubstr("...")))
         << "every coefficient missing is named: nothing is left to elide";
+    // A zonal term (m = 0) is a coefficient like any other: without line 4 (n = 2, m = 0).
+    EXPECT_THAT(cof_error_of(cof_without_line(4)), HasSubstr("1 of the 90 coefficients (n, m) missing: (2, 0)"));
 }
 
 TEST(WmmCoefficients, RefusesAMissingOrIncompleteTerminatorAndTextAfterIt) {
