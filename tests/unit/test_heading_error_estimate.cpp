@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <random>
 #include <utility>
@@ -288,6 +289,16 @@ TEST(HeadingErrorEstimate, ABrickMovedNearSteelForSomeFacesIsSeen) {
         }
         EXPECT_NEAR(cal.quality.estimate_parts.worst_face->radius_off_percent,
                     100.0 * (across_y / n_y / ((across_y + across_others) / (n_y + n_others)) - 1.0), 0.5);
+        // So is the centre's: the mean of the two faces' circle centres' distances from their up
+        // axis (a whole turn read evenly is centred on its readings' mean across the axis).
+        std::array<Eigen::Vector2d, 2> centre_of{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+        for (const Sample& s : samples) {
+            if (s.face != Face::PlusY && s.face != Face::MinusY) continue;
+            const Eigen::Vector3d c = apply_calibration(cal, counts_to_microtesla(s.raw, cal.gain_lsb_per_gauss));
+            centre_of[s.face == Face::PlusY ? 0 : 1] += Eigen::Vector2d(c.z(), c.x()) / n_y * 2.0;
+        }
+        const double centre_off_ut = (centre_of[0].norm() + centre_of[1].norm()) / 2.0;
+        EXPECT_NEAR(cal.quality.estimate_parts.worst_face->centre_off_ut, centre_off_ut, 0.25 * centre_off_ut);
         const std::string reason = cli::judge_calibration(cal).reasons.front();
         EXPECT_NE(reason.find("Most of it is faces +y and -y: their circles are"), std::string::npos) << reason;
         EXPECT_NE(reason.find("larger than the other faces'"), std::string::npos) << reason;
