@@ -252,6 +252,16 @@ TEST(HeadingErrorEstimate, ATipDuringATurnIsSeen) {
     EXPECT_NEAR(tipped.quality.estimate_parts.worst_face->tip_deg, 8.0, 3.0);
     const std::string reason = cli::judge_calibration(tipped).reasons.front();
     EXPECT_NE(reason.find("Most of it is face +z: the brick tipped by about"), std::string::npos) << reason;
+    // Ten readings a face are the fewest whose tipped share is counted: two of them tipped by a
+    // height step d. The noise is taken from the steps between neighbours, and the tip's own two
+    // steps count there (10 * 2 d^2 / 18 / 10 = 0.11 d^2 of the 0.16 d^2 of height scatter), so
+    // the tip told is about sqrt(0.05 / 0.16), half of 8 degrees; its RMS over the whole turn,
+    // were the share of two in ten not counted, would be sqrt(0.2) of that, under 2 degrees.
+    const Calibration few = fit_six_face(record_turns(sensor, {Face::PlusZ, 8.0}, 10), at_the_place());
+    ASSERT_TRUE(few.quality.estimate_parts.worst_face);
+    EXPECT_EQ(few.quality.estimate_parts.worst_face->face, Face::PlusZ);
+    EXPECT_GT(few.quality.estimate_parts.worst_face->tip_deg, 0.35 * 8.0);
+    EXPECT_LT(few.quality.estimate_parts.worst_face->tip_deg, 8.0);
 }
 
 // The second case: GOOD at 0.30 where a brick moved near steel for the +-y faces left 2.1.
