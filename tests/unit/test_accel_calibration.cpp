@@ -551,6 +551,44 @@ TEST(Alignment, RefusesSixFacesThatLeaveATurnFree) {
         << message;
 }
 
+// The limit is on the RMS of the cross products about their mean (u x m, how a small turn moves
+// each dip) along their least-visited direction: the six faces above, the four with body x
+// level turned 4.5 or 12 degrees about the vertical (alternately left and right), give the turn
+// about x a spread of 0.01-0.016 or over 0.03, under and over the 0.02 needed. (Their sum, not
+// their mean square, would be sqrt(6) times as large: over the limit for both.)
+TEST(Alignment, ATurnIsFreeWhileItsDipSpreadIsUnderTheLimit) {
+    const Eigen::Matrix3d truth = rotation_deg(Eigen::Vector3d(1, 2, 3), 1.5);
+    const auto poses_turned = [&](double a_deg) {
+        std::vector<Eigen::Matrix3d> orientations;
+        double sign = 1.0;
+        for (const auto& up : six_ups()) {
+            const bool x_level = up.x() == 0.0;
+            orientations.push_back(rotation_deg(Eigen::Vector3d::UnitZ(), x_level ? sign * a_deg : 0.0) * face_up(up));
+            if (x_level) sign = -sign;
+        }
+        return observe(orientations, truth, 65.0);
+    };
+    const auto least_spread = [&](const AlignmentPoses& poses) {
+        const auto n = static_cast<double>(poses.field.size());
+        std::vector<Eigen::Vector3d> crosses;
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (std::size_t i = 0; i < poses.field.size(); ++i) {
+            crosses.push_back((truth * poses.force[i].normalized()).cross(poses.field[i].normalized()));
+            mean += crosses.back() / n;
+        }
+        Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+        for (const auto& c : crosses) scatter += (c - mean) * (c - mean).transpose() / n;
+        return std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvalues()[0]);
+    };
+    const AlignmentPoses under = poses_turned(4.5), over = poses_turned(12.0);
+    ASSERT_GT(least_spread(under), 0.01);
+    ASSERT_LT(least_spread(under), 0.016);
+    ASSERT_GT(least_spread(over), 0.03);
+    EXPECT_NE(alignment_error(under).find("the poses leave a turn about the magnetometer's direction"), std::string::npos)
+        << least_spread(under);
+    EXPECT_LT(angle_between_deg(fit_alignment(over.field, over.force).accel_to_mag, truth), 1e-7) << least_spread(over);
+}
+
 // Six exactly symmetric poses fit, for some mounts, a second mount half a turn away as well as
 // the true one: the fit then refuses rather than pick one.
 TEST(Alignment, MinimalPosesFitOneMountOrAreRefused) {
