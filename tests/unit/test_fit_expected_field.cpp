@@ -82,6 +82,7 @@ TEST(FitExpectedField, RefusesAFieldThePlaceCannotHaveNamingBothFigures) {
     EXPECT_THAT([&] { fit_six_face(samples, expecting(23.0)); },
                 ::testing::ThrowsMessage<FitError>(AllOf(
                     HasSubstr(fmt::format("the field in these readings is {:.1f} uT, but 23.0 uT is expected", own)),
+                    HasSubstr(fmt::format("({:.0f} % more;", 100.0 * (own / 23.0 - 1.0))),
                     HasSubstr("more than 25 % is not the Earth's field there"), HasSubstr("a magnet"))));
     EXPECT_THAT([&] { fit_seed(record_seed(recorder, 5), expecting(80.0)); },
                 ::testing::ThrowsMessage<FitError>(HasSubstr("% less;")));

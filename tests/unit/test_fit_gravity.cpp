@@ -227,6 +227,22 @@ TEST(AccelPoses, TheExpectedTiltErrorIsTheCovariancesMeanAcrossTheDirections) {
                 1e-9 * scale_deg);
 }
 
+// The residual a pose fit reports is the RMS of its poses' corrected magnitudes off 1 g: noisy
+// poses (3 mg a pose) checked against the calibration the fit returns.
+TEST(AccelPoses, TheResidualIsTheRmsOfTheCorrectedMagnitudesOffOneG) {
+    std::mt19937_64 rng(6);
+    std::normal_distribution<double> normal(0.0, 0.003);
+    const TrueAccel accel = random_accel(rng);
+    std::vector<Eigen::Vector3d> means = pose_means(accel, twelve_ups(rng));
+    for (Eigen::Vector3d& a : means) a += Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    const AccelFit fit = fit_accel_poses(means);
+    double sum_sq = 0.0;
+    for (const Eigen::Vector3d& a : means) sum_sq += std::pow(apply_accel_calibration(fit.calibration, a).norm() - 1.0, 2);
+    const double rms = std::sqrt(sum_sq / static_cast<double>(means.size()));
+    EXPECT_GT(rms, 1e-4) << "noise the fit cannot absorb";
+    EXPECT_NEAR(fit.rms_residual_g, rms, 1e-9);
+}
+
 TEST(AccelPoses, SixToNinePosesFitOffsetAndScaleOnly) {
     std::mt19937_64 rng(2);
     TrueAccel accel{Eigen::Vector3d(1.02, 0.97, 1.01).asDiagonal(), Eigen::Vector3d(0.03, -0.04, 0.07)};

@@ -138,6 +138,17 @@ TEST(EvaluateQuality, TheSpreadIsRelativeWhateverTheFieldsSize) {
     EXPECT_NEAR(q.field_spread_percent, 10.0, 1e-9);
 }
 
+// One reading is a field strength too: its own, with no spread, in one cell of the sphere.
+TEST(EvaluateQuality, OneReadingIsItsOwnStrength) {
+    Calibration cal;
+    cal.gain_lsb_per_gauss = 1000.0;  // 10 counts per uT
+    const Quality q = evaluate_quality(cal, {{Eigen::Vector3d(300.0, 0.0, -400.0), Face::PlusZ, std::nullopt}});
+    EXPECT_EQ(q.sample_count, 1);
+    EXPECT_NEAR(q.mean_field_ut, 50.0, 1e-12);
+    EXPECT_EQ(q.field_spread_percent, 0.0);
+    EXPECT_EQ(q.coverage_percent, 1.0) << "one cell of the sphere's 100";
+}
+
 TEST(EvaluateQuality, IdentityOnAPerfectFieldHasNoSpread) {
     Calibration cal;
     cal.gain_lsb_per_gauss = 1000.0;  // 10 counts per uT
