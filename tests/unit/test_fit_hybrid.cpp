@@ -163,6 +163,14 @@ TEST(FitHybridCovariance, IsTheHeadingsLinearFormOverTheCovariance) {
                 expected, 1e-9 * expected);
     EXPECT_TRUE(std::isinf(hybrid_detail::covariance_heading_error_deg(covariance.inverse(), sigma,
                                                                        Eigen::Matrix3d::Identity(), 0.0, vertical)));
+    // Any horizontal field above zero has its figure, under 1 uT too (a field a hundred times
+    // weaker, the same formula).
+    const double weak_h = horizontal / 100.0, weak_v = vertical / 100.0;
+    const double weak_expected = kRadToDeg * sigma *
+                                 std::sqrt((2.5 * (weak_h * weak_h + weak_v * weak_v) + 1.0 - rho * weak_v) / (weak_h * weak_h));
+    EXPECT_NEAR(hybrid_detail::covariance_heading_error_deg(covariance.inverse(), sigma, Eigen::Matrix3d::Identity(),
+                                                            weak_h, weak_v),
+                weak_expected, 1e-9 * weak_expected);
 }
 
 TEST(FitHybrid, NoiseFreeRowsGiveTheFullCalibrationExactly) {
