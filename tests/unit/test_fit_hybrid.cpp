@@ -1,4 +1,5 @@
 #include "magcald/core/error.hpp"
+#include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit.hpp"
 #include "magcald/core/fit_hybrid.hpp"
 #include "magcald/core/fit_quality.hpp"
@@ -144,6 +145,22 @@ TEST(FitHybridProblem, RowsWithoutATurnLabelMakeNoPair) {
     Eigen::VectorXd residuals;
     hybrid_detail::joint_problem_of(samples, 1090.0, 50.0, 1.0).evaluate(Eigen::VectorXd::Zero(18), residuals, nullptr);
     EXPECT_EQ(residuals.size(), 40 + 2 * (6 * 12 + 6 * 2)) << "free rows one residual, face rows two, no pairs";
+}
+
+// Labels exactly the tolerance apart (0 and 0.5 degrees) are one position: each face's labels
+// 0, 0.5 and 180 make one pair (two residuals), not two pairs.
+TEST(FitHybridProblem, LabelsTheToleranceApartAreOnePosition) {
+    sim::SensorModel recorder = random_sensor_model(3, 65.0);
+    Samples samples = joined(record_free(recorder, 40, 3), record_seed(recorder, 2));
+    std::array<bool, 6> moved{};
+    for (Sample& s : samples)
+        if (s.face && s.turn_deg == 0.0 && !moved[static_cast<std::size_t>(*s.face)]) {
+            s.turn_deg = kPositionToleranceDeg;
+            moved[static_cast<std::size_t>(*s.face)] = true;
+        }
+    Eigen::VectorXd residuals;
+    hybrid_detail::joint_problem_of(samples, 1090.0, 50.0, 1.0).evaluate(Eigen::VectorXd::Zero(18), residuals, nullptr);
+    EXPECT_EQ(residuals.size(), 40 + 2 * (6 * 2 * 2) + 6 * 2) << "free rows one residual, face rows two, a pair two";
 }
 
 // The covariance form on a covariance whose answer is known (M = I, so d = b): row y of M four
