@@ -133,6 +133,20 @@ TEST(ExpectedHeadingError, ExactFaceRowsGiveTheLinearModelsFigureAtTheNoiseGiven
     Samples with_free = samples;
     for (int i = 0; i < 10; ++i) with_free.push_back({Eigen::Vector3d(300.0 + i, -200.0, 100.0), std::nullopt, std::nullopt});
     EXPECT_EQ(face_rows_heading_error_deg(cal, with_free, 0.3), face_rows_heading_error_deg(cal, samples, 0.3));
+    // Rows whose strength scatters more than the noise given (0.5 uT of noise, 0.01 said): the
+    // figure is the one at the scatter, the RMS of the strengths about their mean.
+    const Samples noisy = exact_face_turns(horizontal, vertical, 0.5, 2);
+    double sum = 0.0, sum_sq = 0.0;
+    for (const Sample& s : noisy) {
+        const double strength = counts_to_microtesla(s.raw, 1090.0).norm();
+        sum += strength;
+        sum_sq += strength * strength;
+    }
+    const auto n = static_cast<double>(noisy.size());
+    const double scatter = std::sqrt(sum_sq / n - (sum / n) * (sum / n));
+    ASSERT_GT(scatter, 0.3);
+    EXPECT_NEAR(face_rows_heading_error_deg(cal, noisy, 0.01), face_rows_heading_error_deg(cal, noisy, scatter),
+                1e-9 * face_rows_heading_error_deg(cal, noisy, scatter));
 }
 
 // Whole turns read one reading at a time: the height's noise is taken from the steps between
