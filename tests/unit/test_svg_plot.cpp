@@ -304,6 +304,30 @@ TEST(SvgPlot, TheReferenceCircleIsTheFieldAtThePanelsScale) {
     EXPECT_EQ(circles, 3u);
 }
 
+// In each corrected panel the two body axes in its plane are arrows the field's length (the
+// dashed circle's radius, 150 / 1.15 px) and the third, seen end on, has none.
+TEST(SvgPlot, EachCorrectedPanelShowsItsTwoAxesAtTheFieldsLength) {
+    const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+    std::vector<double> lengths;
+    for (std::size_t at = svg.find("marker-end=\"url(#arrow"); at != std::string::npos;
+         at = svg.find("marker-end=\"url(#arrow", at + 1)) {
+        const std::size_t line = svg.rfind("<line ", at);
+        lengths.push_back(std::hypot(attribute_after(svg, line, "x2") - attribute_after(svg, line, "x1"),
+                                     attribute_after(svg, line, "y2") - attribute_after(svg, line, "y1")));
+    }
+    ASSERT_EQ(lengths.size(), 18u) << "three arrows in each of six panels, raw first";
+    for (std::size_t panel = 3; panel < 6; ++panel) {
+        int full = 0, none = 0;
+        for (std::size_t k = 0; k < 3; ++k) {
+            const double length = lengths[3 * panel + k];
+            if (std::abs(length - 150.0 / 1.15) < 0.2) ++full;
+            if (length < 0.2) ++none;
+        }
+        EXPECT_EQ(full, 2) << "panel " << panel;
+        EXPECT_EQ(none, 1) << "panel " << panel;
+    }
+}
+
 // The legend's symbols share one column: the centre mark's cross is centred on the face
 // colours' dots, 8 px wide.
 TEST(SvgPlot, TheLegendsCentreMarkIsCentredOnItsColumn) {
