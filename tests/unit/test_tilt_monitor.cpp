@@ -143,9 +143,18 @@ TEST(TiltMonitor, TheHoldIncludesItsLastMicrosecond) {
 // build up): fifteen seconds still, past that, keep a spread of nothing and the body steady.
 TEST(TiltMonitor, TheSpreadStaysRightPastTheWindowsResum) {
     TiltMonitor monitor;
-    tilt_monitor_feed(monitor, 0, 15.0, [](double) { return tilt_monitor_pose(25); });
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 15.0, [](double) { return tilt_monitor_pose(25); });
     EXPECT_EQ(monitor.trust(), TiltTrust::Steady);
     EXPECT_LT(monitor.spread_g(), 1e-6);
+    // And a push past the resum is seen as at the start: 0.1 g forward spreads the window.
+    const Eigen::Vector3d pushed = tilt_monitor_pose(25) + Eigen::Vector3d(0.1, 0.0, 0.0);
+    bool caught = false;
+    for (int i = 0; i < 8 && !caught; ++i) {
+        monitor.observe(t, pushed);
+        t += kTiltMonitorStepUsec;
+        caught = monitor.trust() == TiltTrust::Holding;
+    }
+    EXPECT_TRUE(caught) << "spread " << monitor.spread_g();
 }
 
 // The words of a held tilt say how old it is: the last steady reading was 10 ms before the
