@@ -164,11 +164,14 @@ struct TurnMistakes {
     double tip_deg = 0.0;
     Eigen::Vector3d y_faces_stray_ut = Eigen::Vector3d::Zero();  // the brick near steel for +y and -y
     bool x_labels_swapped = false;
+    std::optional<Face> also_tipped_face = std::nullopt;  // tipped by `also_tip_deg` over a tenth of its turn
+    double also_tip_deg = 0.0;
 };
 
 Samples record_turns(const sim::SensorModel& sensor, const TurnMistakes& mistakes, int per_face = 300) {
     Samples samples;
     const Eigen::Quaterniond tip(Eigen::AngleAxisd(mistakes.tip_deg * kDegToRad, Eigen::Vector3d(0.6, 0.8, 0.0)));
+    const Eigen::Quaterniond also_tip(Eigen::AngleAxisd(mistakes.also_tip_deg * kDegToRad, Eigen::Vector3d(0.6, 0.8, 0.0)));
     for (Face face : kAllFaces) {
         const bool near_steel = face_axis(face) == 1;
         sim::StrayFieldSensor on = near_steel ? sim::with_stray_field(sensor, mistakes.y_faces_stray_ut, 99)
@@ -178,7 +181,9 @@ Samples record_turns(const sim::SensorModel& sensor, const TurnMistakes& mistake
         for (int i = 0; i < per_face; ++i) {
             const double share = static_cast<double>(i) / per_face;
             const bool tipped = mistakes.tipped_face == face && share >= 0.4 && share < 0.6;
-            on.model.set_orientation(on.world_turn * (tipped ? tip : Eigen::Quaterniond::Identity()) *
+            const bool also_tipped = mistakes.also_tipped_face == face && share >= 0.45 && share < 0.55;
+            const Eigen::Quaterniond tilt = tipped ? tip : also_tipped ? also_tip : Eigen::Quaterniond::Identity();
+            on.model.set_orientation(on.world_turn * tilt *
                                      sim::face_orientation(face_axis(face), face_sign(face), 11.0 + 360.0 * share));
             samples.push_back({on.model.sample_counts(), label, std::nullopt});
         }
@@ -327,6 +332,24 @@ TEST(HeadingErrorEstimate, ABrickMovedNearSteelForSomeFacesIsSeen) {
         EXPECT_NE(reason.find("Most of it is faces +y and -y: their circles are"), std::string::npos) << reason;
         EXPECT_NE(reason.find("larger than the other faces'"), std::string::npos) << reason;
     }
+}
+
+// A worst face told with its opposite tells the larger tip of the two: +y tipped 8 degrees over
+// a fifth of its turn, -y 12 degrees over a tenth. A tip moves a circle by its mean shift, so
+// +y's (8^2 x 0.2^2) is the worse and -y's (12^2 x 0.1^2) over half of it: the two are told
+// together, with -y's 12 degrees.
+TEST(HeadingErrorEstimate, TwoFacesToldTogetherTellTheLargerTip) {
+    const sim::SensorModel sensor = make_sensor(4);
+    TurnMistakes both;
+    both.tipped_face = Face::PlusY;
+    both.tip_deg = 8.0;
+    both.also_tipped_face = Face::MinusY;
+    both.also_tip_deg = 12.0;
+    const Calibration cal = fit_six_face(record_turns(sensor, both), at_the_place());
+    ASSERT_TRUE(cal.quality.estimate_parts.worst_face);
+    EXPECT_EQ(cal.quality.estimate_parts.worst_face->face, Face::PlusY);
+    EXPECT_TRUE(cal.quality.estimate_parts.worst_face->with_opposite);
+    EXPECT_NEAR(cal.quality.estimate_parts.worst_face->tip_deg, 12.0, 2.5) << "the opposite face's tip";
 }
 
 // The last case: GOOD with the +-x labels swapped, a mirrored heading.
