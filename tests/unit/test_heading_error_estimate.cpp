@@ -357,8 +357,13 @@ TEST(HeadingErrorEstimate, SwappedFacesAreCalledMirroredWhereThePlaceIsKnown) {
     const sim::SensorModel sensor = make_sensor(7);
     TurnMistakes swapped;
     swapped.x_labels_swapped = true;
-    const Calibration cal = fit_six_face(record_turns(sensor, swapped), at_the_place());
+    const Samples samples = record_turns(sensor, swapped);
+    const Calibration cal = fit_six_face(samples, at_the_place());
     EXPECT_GT(level_heading_error(cal, sensor).rms_deg, 90.0);  // the mirror
+    // Estimated again where the place is not known, the sign is unknown: the old verdict goes.
+    Calibration again = cal;
+    finish_heading_error_estimate(again, samples, std::nullopt);
+    EXPECT_EQ(again.quality.estimate_parts.vertical_sign, Parts::VerticalSign::Unknown);
     EXPECT_EQ(cal.quality.estimate_parts.vertical_sign, Parts::VerticalSign::Mirrored);
     EXPECT_GE(cal.quality.expected_heading_error_deg, kMirroredHeadingErrorDeg);
     const cli::Verdict verdict = cli::judge_calibration(cal);

@@ -338,6 +338,10 @@ TEST(SvgPlot, TheLegendsCentreMarkIsCentredOnItsColumn) {
     const double left = std::stod(svg.substr(mark + 10));
     const double dot_x = attribute_after(svg, svg.rfind("<circle cx=", svg.find(">face +x up</text>")), "cx");
     EXPECT_EQ(left + 4.0, dot_x);
+    // The column is 15 px right of the third panel of a row.
+    const std::size_t third_panel = svg.rfind("<rect ", svg.find(">raw ZX (uT)</text>"));
+    ASSERT_NE(third_panel, std::string::npos);
+    EXPECT_EQ(dot_x, attribute_after(svg, third_panel, "x") + attribute_after(svg, third_panel, "width") + 15.0);
     EXPECT_EQ(svg.substr(svg.find('l', mark), 12), "l8 8m0 -8l-8");
 }
 
