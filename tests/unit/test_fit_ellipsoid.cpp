@@ -168,6 +168,23 @@ TEST(FitEllipsoid, TheCorrectedCoverageIsTheShareOfTheSphereInPercent) {
     EXPECT_NEAR(corrected_coverage_percent(identity, upper_half), 50.0, 5.0);
 }
 
+// The scale is taken over the readings kept: with outliers rejected, the kept readings'
+// corrected strengths still average the expected field exactly.
+TEST(FitEllipsoid, TheKeptReadingsAverageTheExpectedFieldWhenSomeAreRejected) {
+    const Eigen::Vector3d centre(12.0, -30.0, 45.0);
+    std::vector<Eigen::Vector3d> points;
+    for (const Eigen::Vector3d& u : fibonacci_sphere(300)) points.push_back(centre + 48.0 * u);
+    for (int i = 0; i < 6; ++i) points.push_back(centre + 48.0 * (1.5 + 0.1 * i) * Eigen::Vector3d::Unit(i % 3));
+    FitOptions options;
+    options.expected_field_ut = 50.0;
+    const EllipsoidShape shape = estimate_ellipsoid_shape(points, 0.05, options);
+    ASSERT_EQ(shape.rejected, 6);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < points.size(); ++i)
+        if (shape.inlier[i]) sum += (shape.matrix * (points[i] - shape.offset_ut)).norm();
+    EXPECT_NEAR(sum / 300.0, 50.0, 1e-9);
+}
+
 TEST(FitEllipsoid, ScalesToTheExpectedFieldOrElseTheDataMean) {
     const sim::SensorModel model = random_sensor_model(7);
     sim::SensorModel recorder = model;
