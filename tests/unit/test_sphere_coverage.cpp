@@ -76,6 +76,35 @@ TEST(SphereCoverage, TheNorthernHalfIsACapAndFourCollarsOfAboutSquareCells) {
     }
 }
 
+// Leopardi's collars: below a cap of one cell's area, equal steps of colatitude about a cell's
+// side each, and in each the whole number of cells its area holds, rounded with the rounding
+// carried on: so the cells down to any collar are within half a cell of the area down to it.
+TEST(SphereCoverage, EachCollarHoldsItsAreasCellsWithTheRoundingCarried) {
+    const double n = kSphereCellCount, cell_area = 4.0 * std::numbers::pi / n;
+    const double cap = 2.0 * std::asin(std::sqrt(1.0 / n));
+    const int steps = static_cast<int>(std::lround((std::numbers::pi / 2.0 - cap) / std::sqrt(cell_area)));
+    const double step = (std::numbers::pi / 2.0 - cap) / steps;
+    std::vector<int> cells;  // per collar, the cap first
+    double last_z = 2.0;
+    for (int cell = 0; cell < kSphereCellCount / 2; ++cell) {
+        const double z = sphere_cell_centre(cell).z();
+        if (std::abs(z - last_z) > 1e-12) cells.push_back(0);
+        ++cells.back();
+        last_z = z;
+    }
+    ASSERT_EQ(cells.size(), static_cast<std::size_t>(steps) + 1);
+    EXPECT_EQ(cells.front(), 1);
+    double ideal = 0.0;
+    int counted = 0;
+    for (int i = 0; i < steps; ++i) {
+        const double top = cap + i * step;
+        ideal += 2.0 * std::numbers::pi * (std::cos(top) - std::cos(top + step)) / cell_area;
+        counted += cells[static_cast<std::size_t>(i) + 1];
+        EXPECT_LE(std::abs(counted - ideal), 0.5) << "down to collar " << i + 1;
+    }
+    EXPECT_EQ(counted, kSphereCellCount / 2 - 1);
+}
+
 // A collar's edge z = 1 - 2 S / N (S cells above it) belongs to the cells above it: a direction
 // exactly on the cap's edge is the cap's, one a hair below it the first collar's first cell.
 TEST(SphereCoverage, ADirectionOnTheCapsEdgeIsInTheCap) {
