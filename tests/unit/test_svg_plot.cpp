@@ -94,6 +94,10 @@ TEST(SvgPlot, FreeRotationRowsGetTheirLegendAndADirectionMapWithTheGapsLeftEmpty
     const std::string svg = render_calibration_svg(samples, cal);
     EXPECT_EQ(faces_only.find("free rotation"), std::string::npos);
     EXPECT_NE(svg.find(">free rotation</text>"), std::string::npos) << "the legend names the grey dots";
+    Samples one_free = worked_example_turns();
+    one_free.push_back(samples.back());
+    EXPECT_NE(render_calibration_svg(one_free, cal).find(">free rotation</text>"), std::string::npos)
+        << "one free row is named too";
     EXPECT_NE(svg.find("free rotation: directions of the corrected readings"), std::string::npos);
     // The map's dots: one per free row, all in its upper half (z > 0 is above the middle line).
     const std::size_t map = svg.find("fill=\"#f4f4f8\"");
