@@ -47,10 +47,10 @@ TEST(ValidUtf8Text, InvalidBytesAreEscapedVisibly) {
     EXPECT_FALSE(is_valid_utf8("\xff"));
     EXPECT_FALSE(is_valid_utf8("\xfe"));
     // A view that ends inside a character is cut short, whatever bytes follow it in memory.
-    const std::string e_acute = "\xC3\xA9", euro = "\xE2\x82\xAC";
-    EXPECT_FALSE(is_valid_utf8(std::string_view(e_acute.data(), 1)));
-    EXPECT_FALSE(is_valid_utf8(std::string_view(euro.data(), 2)));
-    EXPECT_EQ(valid_utf8_text(std::string_view(euro.data(), 2)), "\\xe2\\x82");
+    const std::string e_acute = "a\xC3\xA9", euro = "ab\xE2\x82\xAC";
+    EXPECT_FALSE(is_valid_utf8(std::string_view(e_acute.data(), 2)));
+    EXPECT_FALSE(is_valid_utf8(std::string_view(euro.data(), 4)));
+    EXPECT_EQ(valid_utf8_text(std::string_view(euro.data(), 4)), "ab\\xe2\\x82");
 }
 
 TEST(ValidUtf8Text, OverlongFormsAreEscaped) {
