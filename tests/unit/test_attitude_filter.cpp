@@ -316,26 +316,29 @@ TEST_P(AttitudeFilterTest, TheRestDetectorLearnsALargeBiasFromOneWindowOfRest) {
 // The rest limits hold at their value: a window whose spread is exactly the limit is rest, one a
 // hair under it is not. Ten samples (0.1 s at 100 Hz) of a still direction and field whose
 // gyroscope x alternates 0.25 / 0.75 deg/s (spread 0.25 exactly) and whose force alternates
-// 1.5 / 0.5 g along z (spread 0.5 g exactly): binary fractions, so the sums are exact.
+// 1.5 / 0.5 g along z (spread 0.5 g exactly): binary fractions, so the sums are exact. The
+// directions (z up, the field along x) do not turn at all: a turn limit of 0 is met exactly.
 TEST_P(AttitudeFilterTest, AWindowWhoseSpreadIsExactlyTheLimitIsRest) {
-    const auto windows_of_rest = [this](double gyro_limit_dps, double force_limit_g) {
+    const auto windows_of_rest = [this](double gyro_limit_dps, double force_limit_g, double turn_limit_deg) {
         AttitudeFilterSettings s = settings();
         s.rest_window_s = 0.1;
         s.rest_gyro_spread_dps = gyro_limit_dps;
         s.rest_accel_spread_g = force_limit_g;
+        s.rest_field_turn_deg = turn_limit_deg;
         AttitudeFilter filter(s);
         for (int k = 0; k < 10; ++k) {
             ImuSample sample;
             sample.gyro_dps = {k % 2 == 0 ? 0.25 : 0.75, 0.0, 0.0};
             sample.specific_force_g = {0.0, 0.0, k % 2 == 0 ? 1.5 : 0.5};
-            sample.field = Eigen::Vector3d(20.0, 0.0, -40.0);
+            sample.field = Eigen::Vector3d(32.0, 0.0, 0.0);
             filter.update(sample, 0.01);
         }
         return filter.rest_windows();
     };
-    EXPECT_EQ(windows_of_rest(0.25, 0.5), 1);
-    EXPECT_EQ(windows_of_rest(std::nextafter(0.25, 0.0), 0.5), 0) << "the gyroscope's spread a hair over its limit";
-    EXPECT_EQ(windows_of_rest(0.25, std::nextafter(0.5, 0.0)), 0) << "the force's spread a hair over its limit";
+    EXPECT_EQ(windows_of_rest(0.25, 0.5, 0.3), 1);
+    EXPECT_EQ(windows_of_rest(std::nextafter(0.25, 0.0), 0.5, 0.3), 0) << "the gyroscope's spread a hair over its limit";
+    EXPECT_EQ(windows_of_rest(0.25, std::nextafter(0.5, 0.0), 0.3), 0) << "the force's spread a hair over its limit";
+    EXPECT_EQ(windows_of_rest(0.25, 0.5, 0.0), 1) << "no turn at all, a limit of none";
 }
 
 // With a time constant the rate of turn is low-passed: a turn that starts at 10 deg/s shows
