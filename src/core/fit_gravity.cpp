@@ -297,6 +297,8 @@ Calibration fit_gravity(const Samples& samples, const FitOptions& options) {
     }
 
     std::vector<Eigen::Vector3d> fields, forces;
+    fields.reserve(poses.size());  // exactly: a read past the last pose is past the allocation (ASan's)
+    forces.reserve(poses.size());
     for (const StillPose& pose : poses) {
         fields.push_back(shape.matrix * (pose.mean_raw_ut - shape.offset_ut));
         forces.push_back(apply_accel_calibration(accel.calibration, pose.mean_raw_g));
