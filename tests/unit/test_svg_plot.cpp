@@ -362,6 +362,13 @@ TEST(SvgPlot, TheDirectionMapSitsUnderThePanels) {
     EXPECT_EQ(attribute_after(svg, title, "x"), rect_corner_before(svg, map).first + (3 * 300 + 2 * 20) / 2.0)
         << "its title centred over it";
     EXPECT_NE(svg.find(fmt::format("height=\"{}\"", 60 + 2 * (300 + 20 + 10) + 10 + 160 + 30)), std::string::npos);
+    // Without free rows there is no map: the picture ends 50 px under the second row's panels.
+    const std::string faces_only = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+    const std::size_t last_panel = faces_only.rfind("fill=\"#fafafa\"");
+    ASSERT_NE(last_panel, std::string::npos);
+    const std::size_t rect = faces_only.rfind("<rect ", last_panel);
+    EXPECT_EQ(attribute_after(faces_only, 0, "height"),
+              attribute_after(faces_only, rect, "y") + attribute_after(faces_only, rect, "height") + 50.0);
 }
 
 // The direction map's height lines are at z = 0.5, 0 and -0.5: a quarter of its height apart

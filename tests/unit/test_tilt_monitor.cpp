@@ -179,6 +179,14 @@ TEST(TiltMonitor, AnUncalibratedAccelerometerReadingOffOneGIsSteadyOnlyWithALear
     tilt_monitor_feed(learnt, 0, 1.0, [&](double) { return off; });
     EXPECT_EQ(learnt.trust(), TiltTrust::Steady);
     EXPECT_NEAR(learnt.reference_g(), off.norm(), 1e-6);
+
+    // A reference given is the one used: the same readings against 1.08 g are steady.
+    TiltLimits given;
+    given.reference_g = 1.08;
+    TiltMonitor told(given);
+    tilt_monitor_feed(told, 0, 1.0, [&](double) { return off; });
+    EXPECT_EQ(told.trust(), TiltTrust::Steady);
+    EXPECT_EQ(told.reference_g(), 1.08);
 }
 
 // The reference is learnt at the first steady reading and then only follows slowly (a minute's
