@@ -40,16 +40,21 @@ FitOptions at_the_place(bool place_known = true) {
     return options;
 }
 
+// The field F along each of the six axis directions.
+std::vector<Eigen::Vector3d> six_axes(double field) {
+    std::vector<Eigen::Vector3d> axes;
+    for (int k = 0; k < 3; ++k)
+        for (double sign : {1.0, -1.0}) axes.push_back(sign * field * Eigen::Vector3d::Unit(k));
+    return axes;
+}
+
 // The linear model's figure on field vectors with a known answer: the six axis directions of
 // a field F give X^T X = diag(2 F^2 I, 6) (in units of F), so every level reading has
 // q = 1/2 + 1/6 and the estimate is (sigma / H) sqrt(2/3) radians.
 TEST(ExpectedHeadingError, SixAxisDirectionsGiveTheLinearModelsExactFigure) {
     const double field = 50.0, inclination = 65.0 * kDegToRad, sigma = 0.3;
     const double horizontal = field * std::cos(inclination), vertical = -field * std::sin(inclination);
-    std::vector<Eigen::Vector3d> axes;
-    for (int k = 0; k < 3; ++k)
-        for (double sign : {1.0, -1.0}) axes.push_back(sign * field * Eigen::Vector3d::Unit(k));
-    EXPECT_NEAR(expected_heading_error_deg(axes, sigma, horizontal, vertical),
+    EXPECT_NEAR(expected_heading_error_deg(six_axes(field), sigma, horizontal, vertical),
                 kRadToDeg * sigma / horizontal * std::sqrt(2.0 / 3.0), 1e-12);
 }
 
@@ -59,9 +64,7 @@ TEST(ExpectedHeadingError, SixAxisDirectionsGiveTheLinearModelsExactFigure) {
 TEST(ExpectedHeadingError, IsTheMeanOverTheWholeTurnWhereverTheReadingsCrowd) {
     const double field = 50.0, inclination = 65.0 * kDegToRad, sigma = 0.3;
     const double horizontal = field * std::cos(inclination), vertical = -field * std::sin(inclination);
-    std::vector<Eigen::Vector3d> crowded;
-    for (int k = 0; k < 3; ++k)
-        for (double sign : {1.0, -1.0}) crowded.push_back(sign * field * Eigen::Vector3d::Unit(k));
+    std::vector<Eigen::Vector3d> crowded = six_axes(field);
     for (int i = 0; i < 20; ++i) {
         const double psi = (i - 10) * 2.0 * kDegToRad;
         crowded.emplace_back(horizontal * std::cos(psi), horizontal * std::sin(psi), vertical);

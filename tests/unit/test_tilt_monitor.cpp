@@ -26,6 +26,15 @@ std::uint64_t tilt_monitor_feed(TiltMonitor& monitor, std::uint64_t start_usec, 
     return t;
 }
 
+// Feeds `pushed` from `t` on, up to 8 readings, until the monitor holds its tilt; whether it did.
+bool holds_within_8_readings(TiltMonitor& monitor, std::uint64_t t, const Eigen::Vector3d& pushed) {
+    for (int i = 0; i < 8; ++i, t += kTiltMonitorStepUsec) {
+        monitor.observe(t, pushed);
+        if (monitor.trust() == TiltTrust::Holding) return true;
+    }
+    return false;
+}
+
 Eigen::Vector3d tilt_monitor_pose(double pitch_deg) {
     const double p = pitch_deg * M_PI / 180.0;
     return {std::sin(p), 0.0, std::cos(p)};
@@ -104,16 +113,10 @@ TEST(TiltMonitor, AShakeHoldsTheLastSteadyTiltThenDropsItAfterTheHold) {
 TEST(TiltMonitor, AStepOfLateralAccelerationIsCaughtByTheSpreadThoughTheMagnitudeBarelyMoves) {
     TiltMonitor monitor;
     const Eigen::Vector3d level(0, 0, 1);
-    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [&](double) { return level; });
+    const std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [&](double) { return level; });
     // 0.1 g forward: |f| = 1.005 g, well inside the magnitude tolerance; the apparent vertical tilts 5.7 degrees.
     const Eigen::Vector3d pushed(0.1, 0, 1);
-    bool caught = false;
-    for (int i = 0; i < 8 && !caught; ++i) {
-        monitor.observe(t, pushed);
-        t += kTiltMonitorStepUsec;
-        caught = monitor.trust() == TiltTrust::Holding;
-    }
-    EXPECT_TRUE(caught) << "spread " << monitor.spread_g();
+    EXPECT_TRUE(holds_within_8_readings(monitor, t, pushed)) << "spread " << monitor.spread_g();
     EXPECT_LT((*monitor.gravity() - level).norm(), 1e-9) << "held level, not tilted by the push's 0.1 g";
 }
 
@@ -143,18 +146,12 @@ TEST(TiltMonitor, TheHoldIncludesItsLastMicrosecond) {
 // build up): fifteen seconds still, past that, keep a spread of nothing and the body steady.
 TEST(TiltMonitor, TheSpreadStaysRightPastTheWindowsResum) {
     TiltMonitor monitor;
-    std::uint64_t t = tilt_monitor_feed(monitor, 0, 15.0, [](double) { return tilt_monitor_pose(25); });
+    const std::uint64_t t = tilt_monitor_feed(monitor, 0, 15.0, [](double) { return tilt_monitor_pose(25); });
     EXPECT_EQ(monitor.trust(), TiltTrust::Steady);
     EXPECT_LT(monitor.spread_g(), 1e-6);
     // And a push past the resum is seen as at the start: 0.1 g forward spreads the window.
     const Eigen::Vector3d pushed = tilt_monitor_pose(25) + Eigen::Vector3d(0.1, 0.0, 0.0);
-    bool caught = false;
-    for (int i = 0; i < 8 && !caught; ++i) {
-        monitor.observe(t, pushed);
-        t += kTiltMonitorStepUsec;
-        caught = monitor.trust() == TiltTrust::Holding;
-    }
-    EXPECT_TRUE(caught) << "spread " << monitor.spread_g();
+    EXPECT_TRUE(holds_within_8_readings(monitor, t, pushed)) << "spread " << monitor.spread_g();
 }
 
 // The words of a held tilt say how old it is: the last steady reading was 10 ms before the
