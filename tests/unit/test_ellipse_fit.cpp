@@ -97,3 +97,26 @@ TEST(PlanarEllipse, RefusesPointsOnALine) {
         EXPECT_THAT(e.what(), HasSubstr("plane"));
     }
 }
+
+// Points on a hyperbola (arcs of 1.25 p^2 - 0.25 q^2 = 1, q from 0.3 to 1.6 on one branch and
+// its mirror through the centre on the other, so the points spread along its diagonal, not its
+// axes) in a tilted plane, turned in it to any angle, are no ellipse: refused whatever the fit's
+// own axes in the plane (there the conic's a and c are both about 1/2).
+TEST(PlanarEllipse, RefusesAHyperbolaAtAnyTurnInItsPlane) {
+    const Eigen::Matrix3d tilt = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 0).normalized()).toRotationMatrix();
+    for (int step = 0; step < 12; ++step) {
+        const double turn = step * 15.0 * kDegToRad;
+        std::vector<Eigen::Vector3d> points;
+        for (int i = 0; i < 20; ++i) {
+            const double q = 0.3 + 1.3 * i / 19.0, p = std::sqrt((1.0 + 0.25 * q * q) / 1.25);
+            for (const double branch : {1.0, -1.0}) {
+                const double x = branch * (p * std::cos(turn) - q * std::sin(turn));
+                const double y = branch * (p * std::sin(turn) + q * std::cos(turn));
+                points.push_back(Eigen::Vector3d(10.0, -20.0, 30.0) + tilt * Eigen::Vector3d(x, y, 0.0));
+            }
+        }
+        EXPECT_THAT([&] { fit_planar_ellipse(points, "face +z"); },
+                    ::testing::ThrowsMessage<FitError>(HasSubstr("face +z: the samples do not trace an ellipse")))
+            << "turned " << step * 15 << " degrees";
+    }
+}
