@@ -262,6 +262,12 @@ TEST(WmmCoefficients, RefusesAMissingCoefficientAtTheEndOfTheTable) {
                 AllOf(HasSubstr("test.COF:91:"), HasSubstr("1 of the 90 coefficients (n, m) missing: (12, 12)")));
     EXPECT_THAT(cof_error_of(cof_without_line(91)), Not(HasSubstr("...")))
         << "every coefficient missing is named: nothing is left to elide";
+    // More than five missing: the first five are named, then an ellipsis (lines 86 to 91 gone,
+    // n = 12 and m = 7 to 12).
+    std::vector<std::string> lines = cof_lines();
+    lines.erase(lines.begin() + 85, lines.begin() + 91);
+    EXPECT_THAT(cof_error_of(joined_lines(lines)),
+                HasSubstr("6 of the 90 coefficients (n, m) missing: (12, 7) (12, 8) (12, 9) (12, 10) (12, 11) ..."));
     // A zonal term (m = 0) is a coefficient like any other: without line 4 (n = 2, m = 0).
     EXPECT_THAT(cof_error_of(cof_without_line(4)), HasSubstr("1 of the 90 coefficients (n, m) missing: (2, 0)"));
 }
