@@ -103,7 +103,7 @@ TEST(PlanarEllipse, RefusesPointsOnALine) {
 // axes) in a tilted plane, turned in it to any angle, are no ellipse: refused whatever the fit's
 // own axes in the plane (there the conic's a and c are both about 1/2).
 TEST(PlanarEllipse, RefusesAHyperbolaAtAnyTurnInItsPlane) {
-    const Eigen::Matrix3d tilt = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 0).normalized()).toRotationMatrix();
+    const Eigen::Matrix3d tilt = some_tilt();
     for (int step = 0; step < 12; ++step) {
         const double turn = step * 15.0 * kDegToRad;
         std::vector<Eigen::Vector3d> points;

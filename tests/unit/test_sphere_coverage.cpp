@@ -20,6 +20,18 @@ std::vector<Eigen::Vector3d> cell_centres(int first, int count) {
     return v;
 }
 
+// The northern half's cap and collars, top down, read from the cells' centres: each one's
+// centre z and its number of cells.
+std::vector<std::pair<double, int>> northern_collars() {
+    std::vector<std::pair<double, int>> collars;
+    for (int cell = 0; cell < kSphereCellCount / 2; ++cell) {
+        const double z = sphere_cell_centre(cell).z();
+        if (collars.empty() || std::abs(collars.back().first - z) > 1e-12) collars.emplace_back(z, 0);
+        ++collars.back().second;
+    }
+    return collars;
+}
+
 }  // namespace
 
 TEST(SphereCoverage, EveryCellCentreFallsInItsOwnCell) {
@@ -58,12 +70,7 @@ TEST(SphereCoverage, CellsHaveEqualArea) {
 // for k cells at colatitude t, is within a factor of two of its height, the collar's equal-area
 // z extent 2 k / N over sin t.
 TEST(SphereCoverage, TheNorthernHalfIsACapAndFourCollarsOfAboutSquareCells) {
-    std::vector<std::pair<double, int>> collars;  // centre z, cells
-    for (int cell = 0; cell < kSphereCellCount / 2; ++cell) {
-        const double z = sphere_cell_centre(cell).z();
-        if (collars.empty() || std::abs(collars.back().first - z) > 1e-12) collars.emplace_back(z, 0);
-        ++collars.back().second;
-    }
+    const std::vector<std::pair<double, int>> collars = northern_collars();
     ASSERT_EQ(collars.size(), 5u);
     EXPECT_EQ(collars.front().second, 1) << "the cap";
     for (std::size_t i = 1; i < collars.size(); ++i) {
@@ -84,22 +91,15 @@ TEST(SphereCoverage, EachCollarHoldsItsAreasCellsWithTheRoundingCarried) {
     const double cap = 2.0 * std::asin(std::sqrt(1.0 / n));
     const int steps = static_cast<int>(std::lround((std::numbers::pi / 2.0 - cap) / std::sqrt(cell_area)));
     const double step = (std::numbers::pi / 2.0 - cap) / steps;
-    std::vector<int> cells;  // per collar, the cap first
-    double last_z = 2.0;
-    for (int cell = 0; cell < kSphereCellCount / 2; ++cell) {
-        const double z = sphere_cell_centre(cell).z();
-        if (std::abs(z - last_z) > 1e-12) cells.push_back(0);
-        ++cells.back();
-        last_z = z;
-    }
-    ASSERT_EQ(cells.size(), static_cast<std::size_t>(steps) + 1);
-    EXPECT_EQ(cells.front(), 1);
+    const std::vector<std::pair<double, int>> collars = northern_collars();
+    ASSERT_EQ(collars.size(), static_cast<std::size_t>(steps) + 1);
+    EXPECT_EQ(collars.front().second, 1);
     double ideal = 0.0;
     int counted = 0;
     for (int i = 0; i < steps; ++i) {
         const double top = cap + i * step;
         ideal += 2.0 * std::numbers::pi * (std::cos(top) - std::cos(top + step)) / cell_area;
-        counted += cells[static_cast<std::size_t>(i) + 1];
+        counted += collars[static_cast<std::size_t>(i) + 1].second;
         EXPECT_LE(std::abs(counted - ideal), 0.5) << "down to collar " << i + 1;
     }
     EXPECT_EQ(counted, kSphereCellCount / 2 - 1);

@@ -59,9 +59,9 @@ std::pair<double, double> rect_corner_before(const std::string& svg, std::size_t
     return {attribute_after(svg, rect, "x"), attribute_after(svg, rect, "y")};
 }
 
-// Ten free-rotation rows added: the plot then has its direction map.
-Samples with_free_rows(Samples samples) {
-    for (int i = 0; i < 10; ++i)
+// `count` free-rotation rows added (ten unless told): the plot then has its direction map.
+Samples with_free_rows(Samples samples, int count = 10) {
+    for (int i = 0; i < count; ++i)
         samples.push_back({Eigen::Vector3d(100, -50, 30) + 500.0 * Eigen::Vector3d(std::cos(i), std::sin(i), 0.3).normalized(),
                            std::nullopt, std::nullopt});
     return samples;
@@ -144,11 +144,8 @@ TEST(SvgPlot, ThinsTheReadingsToTheRequestedNumberPerFace) {
     EXPECT_EQ(count(svg, "h0"), 45u * 6u * 6u);
     // The free rows are thinned as one more face: 90 of them to 45 in each panel; the direction
     // map below shows all 90 (its gaps are what it is for).
-    Samples with_free = worked_example_turns();
-    for (int i = 0; i < 90; ++i)
-        with_free.push_back({Eigen::Vector3d(100, -50, 30) + 500.0 * Eigen::Vector3d(std::cos(i), std::sin(i), 0.3).normalized(),
-                             std::nullopt, std::nullopt});
-    const std::string free_svg = render_calibration_svg(with_free, worked_example_calibration(), options);
+    const std::string free_svg =
+        render_calibration_svg(with_free_rows(worked_example_turns(), 90), worked_example_calibration(), options);
     EXPECT_EQ(count(free_svg, "h0"), 45u * 6u * 6u + 45u * 6u + 90u);
 }
 
