@@ -37,6 +37,7 @@ std::vector<double> parse_numbers(std::string_view value, std::size_t count, std
         throw ParseError(fmt::format("expected {} numbers ({}), got {}", count, what, fields.size()));
     }
     std::vector<double> numbers;
+    numbers.reserve(count);  // exactly: a read past the last number is past the allocation
     for (std::size_t i = 0; i < fields.size(); ++i) {
         const std::optional<double> number = parse_finite_double(fields[i]);
         if (!number) {

@@ -703,6 +703,26 @@ TEST(AttitudeFilterMahony, ItsIntegralTermIsTheBiasItReports) {
     EXPECT_LT((filter.gyro_bias_dps() - scenario.gyro_bias_dps).norm(), 0.02) << filter.gyro_bias_dps().transpose();
 }
 
+// With the rest detector off and the tracking on, Fusion's own bias estimator learns: a bias
+// under its 3 deg/s threshold, held still for two minutes, is the bias the filter reports (its
+// 0.02 Hz low-pass has long settled). With the tracking off nothing learns it.
+TEST(AttitudeFilterFusion, WithoutTheRestDetectorFusionBiasLearnsASmallBias) {
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(40.0, 5.0, -8.0); };
+    scenario.gyro_bias_dps = {0.5, -0.5, 0.5};
+    AttitudeFilterSettings s = settings_for(AttitudeAlgorithm::Fusion);
+    s.rest_window_s = 0.0;
+    AttitudeFilter learning(s);
+    run(learning, scenario, 1, samples(120.0));
+    EXPECT_EQ(learning.rest_windows(), 0);
+    EXPECT_LT((learning.gyro_bias_dps() - scenario.gyro_bias_dps).cwiseAbs().maxCoeff(), 0.05)
+        << learning.gyro_bias_dps().transpose();
+    s.track_gyro_bias = false;
+    AttitudeFilter blind(s);
+    run(blind, scenario, 1, samples(120.0));
+    EXPECT_EQ(blind.gyro_bias_dps(), Eigen::Vector3d::Zero());
+}
+
 // A sample with no specific force (free fall, or an accelerometer that read zero) has no
 // gravity to correct the tilt with: the accelerometer is ignored for it.
 TEST_P(AttitudeFilterTest, ASampleWithoutSpecificForceIgnoresTheAccelerometer) {

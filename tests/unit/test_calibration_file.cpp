@@ -143,6 +143,9 @@ TEST(CalibrationFile, MissingRequiredKeysAreNamed) {
     EXPECT_THAT(calibration_error_of("[Calibration]\nMethod=seed\nGain=1090\n"),
                 HasSubstr("cal.conf: missing required keys Matrix, Offset in section [Calibration]"));
     EXPECT_THAT(calibration_error_of(""), HasSubstr("missing required keys Method, Matrix, Offset, Gain"));
+    // One key missing is one key.
+    EXPECT_THAT(calibration_error_of("[Calibration]\nMethod=seed\nMatrix=1 0 0 0 1 0 0 0 1\nGain=1090\n"),
+                HasSubstr("cal.conf: missing required key Offset in section [Calibration]"));
 }
 
 TEST(CalibrationFile, DuplicateKeyNamesKeyAndLine) {
@@ -222,6 +225,21 @@ TEST(CalibrationFile, ImplausibleOffsetIsRefused) {
                 HasSubstr("cal.conf:5: Offset: the offset (900 0 0 uT, magnitude 900.0 uT) exceeds"));
 }
 
+// Each limit holds at its value: a matrix whose condition number is exactly 20 (singular values
+// 5, 5 and 0.25, binary fractions, so the ratio is exact), an entry of exactly 10 and an offset
+// of exactly 800 uT are taken; a hair beyond each is refused.
+TEST(CalibrationFile, TheMatrixAndOffsetLimitsHoldAtTheirValue) {
+    EXPECT_DOUBLE_EQ(parse_calibration(with_line("Matrix=", "Matrix=5 0 0 0 5 0 0 0 0.25"), "c").matrix(2, 2), 0.25);
+    EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=5.0001 0 0 0 5 0 0 0 0.25")),
+                HasSubstr("condition number 20"));
+    EXPECT_DOUBLE_EQ(parse_calibration(with_line("Matrix=", "Matrix=10 0 0 0 10 0 0 0 1"), "c").matrix(0, 0), 10.0);
+    EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=10.001 0 0 0 10 0 0 0 1")),
+                HasSubstr("an entry of magnitude 10.001"));
+    EXPECT_DOUBLE_EQ(parse_calibration(with_line("Offset=", "Offset=0 -800 0"), "c").offset_ut.y(), -800.0);
+    EXPECT_THAT(calibration_error_of(with_line("Offset=", "Offset=0 -800.01 0")),
+                HasSubstr("magnitude 800.0 uT) exceeds"));
+}
+
 TEST(CalibrationFile, BadGainMethodAndQualityAreRefused) {
     EXPECT_THAT(calibration_error_of(with_line("Gain=", "Gain=-1090")), HasSubstr("cal.conf:6: Gain: -1090 is outside 10 to 100000 LSB per gauss: not a plausible gain"));
     EXPECT_THAT(calibration_error_of(with_line("Method=", "Method=magneto")),
@@ -285,6 +303,11 @@ TEST(CalibrationFile, IdentityMeansTheIdentityMatrixAndNoOffset) {
     EXPECT_THAT(calibration_error_of(identity_method), HasSubstr("cal.conf: Method is identity but the matrix or offset is not"));
     std::string clean = "[Calibration]\nMethod=identity\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 0\nGain=1090\n";
     EXPECT_EQ(parse_calibration(clean, "c").method, CalibrationMethod::Identity);
+    // Either alone is enough to refuse it: an offset with the identity matrix, a matrix with no offset.
+    const std::string offset_only = "[Calibration]\nMethod=identity\nMatrix=1 0 0 0 1 0 0 0 1\nOffset=0 0 5\nGain=1090\n";
+    EXPECT_THAT(calibration_error_of(offset_only), HasSubstr("Method is identity but the matrix or offset is not"));
+    const std::string matrix_only = "[Calibration]\nMethod=identity\nMatrix=1 0 0 0 1.5 0 0 0 1\nOffset=0 0 0\nGain=1090\n";
+    EXPECT_THAT(calibration_error_of(matrix_only), HasSubstr("Method is identity but the matrix or offset is not"));
 }
 
 TEST(CalibrationFile, AGainFarFromAnyChipsIsRefused) {

@@ -76,5 +76,22 @@ TEST(Compass, AngularRateTurnsWithTheAccelerometerCalibrationsRotationOnly) {
     EXPECT_TRUE(body_angular_rate(raw, settings).isApprox(settings.mount * body, 1e-12));
 }
 
+// The accelerometer uncalibrated turns by the configured accel_mount onto the magnetometer, then
+// by the mount into the body; calibrated on the brick's faces its calibration already holds that
+// turn, so the configured accel_mount is not applied again: mount * M * (raw - offset).
+TEST(Compass, SpecificForceTakesTheCalibrationInsteadOfTheConfiguredAccelMount) {
+    CompassSettings settings;
+    settings.accel_mount = mount_rotation_matrix(Eigen::Vector3d(0, 0, 90));
+    settings.mount = mount_rotation_matrix(Eigen::Vector3d(180, 0, 0));
+    const Eigen::Vector3d raw(0.25, -0.5, 0.75);
+    EXPECT_TRUE(body_specific_force(raw, settings).isApprox(settings.mount * settings.accel_mount * raw, 1e-12));
+    settings.accel_calibration.matrix = Eigen::Vector3d(1.02, 0.98, 1.01).asDiagonal();
+    settings.accel_calibration.offset_g = Eigen::Vector3d(0.05, -0.02, 0.01);
+    const Eigen::Vector3d calibrated =
+        settings.accel_calibration.matrix * (raw - settings.accel_calibration.offset_g);
+    EXPECT_TRUE(body_specific_force(raw, settings).isApprox(settings.mount * calibrated, 1e-12))
+        << body_specific_force(raw, settings).transpose();
+}
+
 }  // namespace
 }  // namespace magcald

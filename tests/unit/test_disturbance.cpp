@@ -15,6 +15,7 @@ namespace magcald {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 constexpr std::uint64_t kMs = 1000;
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -187,6 +188,21 @@ TEST(Disturbance, AFieldAtTheLimitDoesNotFlap) {
     for (std::uint64_t i = 0; i < 1000; ++i) changes += m.observe(t + i * 50 * kMs, noisy(i), 65.0) ? 1 : 0;
     EXPECT_TRUE(m.disturbed());
     EXPECT_EQ(changes, 0);
+}
+
+// A part is described only when both the reference and the sample have it: with the strength
+// expected but no strength measured (NaN), only the inclination is told.
+TEST(Disturbance, TheDescriptionTellsOnlyWhatBothTheReferenceAndTheSampleHave) {
+    FieldReference reference;
+    reference.strength_ut = 50.0;
+    reference.inclination_deg = 65.0;
+    FieldDeparture departure;
+    departure.inclination_deg = 72.0;
+    departure.inclination_change_deg = 7.0;
+    const std::string text = describe_disturbance(departure, reference, DisturbanceLimits{});
+    EXPECT_THAT(text, HasSubstr("its inclination is 72.0 deg, 7.0 deg off the expected 65.0 deg"));
+    EXPECT_THAT(text, Not(HasSubstr("the field is"))) << text;
+    EXPECT_THAT(text, Not(HasSubstr("nan"))) << text;
 }
 
 TEST(Disturbance, InclinationAloneDisturbsAndIsJudgedOnlyWithAReference) {

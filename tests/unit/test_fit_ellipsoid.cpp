@@ -101,6 +101,24 @@ TEST(FitEllipsoidStart, TheAlgebraicQuadricOfPointsOnAnEllipsoidIsThatEllipsoid)
     EXPECT_LT((start.shape - m * m).norm() / (m * m).norm(), 1e-9) << start.shape;
 }
 
+// The start does not depend on the readings' unit: the points are centred and scaled to unit
+// spread before the quadric is solved, so the same ellipsoid a thousand times smaller or larger
+// (readings in mT or nT) gives the same start to the same relative precision.
+TEST(FitEllipsoidStart, IsExactInAnyUnit) {
+    const Eigen::Vector3d centre(12.0, -30.0, 45.0);
+    Eigen::Matrix3d m;
+    m << 1.1, 0.05, -0.02, 0.05, 0.95, 0.03, -0.02, 0.03, 1.0;
+    m /= 48.0;
+    for (const double unit : {1e-3, 1e3}) {
+        std::vector<Eigen::Vector3d> points;
+        for (const Eigen::Vector3d& u : fibonacci_sphere(200)) points.push_back(unit * (centre + m.inverse() * u));
+        const ellipsoid_detail::Quadric start = ellipsoid_detail::algebraic_start(points);
+        EXPECT_LT((start.centre - unit * centre).norm(), 1e-9 * unit * centre.norm()) << "unit " << unit;
+        const Eigen::Matrix3d shape = m * m / (unit * unit);
+        EXPECT_LT((start.shape - shape).norm() / shape.norm(), 1e-9) << "unit " << unit;
+    }
+}
+
 // Points on no ellipsoid (half of a hyperboloid of one sheet, off centre): the start is their
 // least-squares (Kasa) sphere, whose radius squared is the points' mean squared distance from
 // its centre.
@@ -183,6 +201,26 @@ TEST(FitEllipsoid, TheKeptReadingsAverageTheExpectedFieldWhenSomeAreRejected) {
     for (std::size_t i = 0; i < points.size(); ++i)
         if (shape.inlier[i]) sum += (shape.matrix * (points[i] - shape.offset_ut)).norm();
     EXPECT_NEAR(sum / 300.0, 50.0, 1e-9);
+}
+
+// The spread the shape states is its inliers' corrected strengths' standard deviation in
+// percent of their mean: here strengths alternating 2 % either side of 48 uT, about 2 %.
+TEST(FitEllipsoid, TheSpreadIsTheCorrectedStrengthsDeviationInPercentOfTheirMean) {
+    const Eigen::Vector3d centre(12.0, -30.0, 45.0);
+    std::vector<Eigen::Vector3d> points;
+    int i = 0;
+    for (const Eigen::Vector3d& u : fibonacci_sphere(300)) points.push_back(centre + 48.0 * (i++ % 2 ? 1.02 : 0.98) * u);
+    const EllipsoidShape shape = estimate_ellipsoid_shape(points, 0.05, FitOptions{});
+    ASSERT_EQ(shape.rejected, 0);
+    double sum = 0.0, sum_sq = 0.0;
+    for (const Eigen::Vector3d& p : points) {
+        const double f = (shape.matrix * (p - shape.offset_ut)).norm();
+        sum += f;
+        sum_sq += f * f;
+    }
+    const double mean = sum / 300.0;
+    EXPECT_NEAR(shape.spread_percent, 100.0 * std::sqrt(sum_sq / 300.0 - mean * mean) / mean, 1e-9);
+    EXPECT_NEAR(shape.spread_percent, 2.0, 0.1);
 }
 
 TEST(FitEllipsoid, ScalesToTheExpectedFieldOrElseTheDataMean) {
@@ -286,6 +324,19 @@ TEST(FitEllipsoidRefusals, RotationAboutOneAxisOnly) {
         samples.push_back({model.sample_counts(), std::nullopt, std::nullopt});
     }
     EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(samples); }), AllOf(HasSubstr("one plane"), HasSubstr("one axis")));
+}
+
+// The thickness is the thinnest spread against the widest, in percent: a circle of radius 50
+// with its readings alternately 5 above and below its plane spreads 50 / sqrt(2) across and 5
+// through, 100 * 5 * sqrt(2) / 50 = 14.1 %, under the 15 % asked.
+TEST(FitEllipsoidRefusals, TheThicknessNamedIsTheThinnestSpreadAgainstTheWidest) {
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < 120; ++i) {
+        const double a = 2.0 * M_PI * i / 120.0;
+        points.push_back(Eigen::Vector3d(10.0 + 50.0 * std::cos(a), -20.0 + 50.0 * std::sin(a), 30.0 + (i % 2 ? 5.0 : -5.0)));
+    }
+    EXPECT_THAT(fit_error_of([&] { estimate_ellipsoid_shape(points, 0.05, FitOptions{}); }),
+                HasSubstr("the readings lie in one plane (thickness 14.1 % of their width, need at least 15 %)"));
 }
 
 TEST(FitEllipsoidRefusals, AGainThatIsNoPositiveNumberIsNamed) {

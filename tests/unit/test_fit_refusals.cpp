@@ -146,6 +146,22 @@ TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
                     AllOf(HasSubstr("ill-conditioned"), HasSubstr("condition number"), HasSubstr("labelled")));
 }
 
+// The angles the refusal names are real angles even for axes exactly parallel: the y faces here
+// are the x faces read at twice the gain, so the y axis is the x one to the last bit or two,
+// where rounding can put the cosine of their angle a hair over 1.
+TEST(FitRefusals, ParallelAxesAreNamedAtZeroDegrees) {
+    Samples samples = seed_samples();
+    erase_face(samples, Face::PlusY);
+    erase_face(samples, Face::MinusY);
+    const Samples copy = samples;
+    for (const Sample& s : copy) {
+        if (s.face == Face::PlusX) samples.push_back({s.raw * 2.0, Face::PlusY, s.turn_deg});
+        if (s.face == Face::MinusX) samples.push_back({s.raw * 2.0, Face::MinusY, s.turn_deg});
+    }
+    for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace})
+        EXPECT_THAT(fit_error_of([&] { fit(method, samples); }), HasSubstr("angles x^y 0, y^z 90.82"));
+}
+
 TEST(FitRefusals, SeedRefusesAMirrorImageMatrix) {
     // Sensor turned by 90 degrees in the brick: one column's largest member is negative.
     sim::ErrorBudget budget;

@@ -124,6 +124,58 @@ TEST(RobustFit, TheFinishingPassIsPlainLeastSquaresOverTheInliers) {
     EXPECT_GT((robust.parameters - least_squares).norm(), 1e-3) << "the Huber answer weighs the 0.4 down";
 }
 
+// The rounds stop once the selection repeats: with no reading to reject, round 1 selects what
+// round 0 did and the loop ends there, so allowing more rounds changes nothing, bit for bit.
+// (Another Huber round would move the answer: each round's threshold comes from the sigma of
+// the round before, and the 0.4 reading lies beyond it.)
+TEST(RobustFit, TheRoundsStopOnceTheSelectionRepeats) {
+    std::vector<Point> points = line_points(20);
+    points.push_back({5.0, 2.0 + 0.5 * 5.0 + 0.4});
+    RobustFitOptions two_rounds;
+    two_rounds.finish_with_least_squares = false;
+    two_rounds.max_rounds = 2;
+    RobustFitOptions many_rounds = two_rounds;
+    many_rounds.max_rounds = 6;
+    const RobustFitResult two = robust_fit(line_problem(points), start_at(0.0, 0.0), two_rounds);
+    const RobustFitResult many = robust_fit(line_problem(points), start_at(0.0, 0.0), many_rounds);
+    EXPECT_EQ(two.rejected, 0);
+    EXPECT_EQ(two.parameters, many.parameters);
+    EXPECT_EQ(two.sigma, many.sigma);
+}
+
+// The rejection limit holds at its value: a reading whose residual is exactly reject_sigmas
+// sigma is kept, one a hair beyond is rejected. Twelve points on the line (residual 0, so sigma
+// is the floor, 0.25, and the limit 5 x 0.25 = 1.25) and one reading whose residual no
+// parameter moves (a constant row), at 1.25 or just beyond.
+TEST(RobustFit, AResidualExactlyAtTheRejectionLimitIsKept) {
+    const auto fit_with_constant_row = [](double constant) {
+        const std::vector<Point> points = line_points(12, 0.0);
+        LeastSquaresProblem problem = line_problem(points);
+        problem.reading_count += 1;
+        problem.reading_of_residual.push_back(12);
+        const auto line = problem.evaluate;
+        problem.evaluate = [line, constant](const Eigen::VectorXd& p, Eigen::VectorXd& r, Jacobian* j) {
+            line(p, r, j);
+            r.conservativeResize(r.size() + 1);
+            r[r.size() - 1] = constant;
+            if (j) {
+                j->conservativeResize(j->rows() + 1, Eigen::NoChange);
+                j->row(j->rows() - 1).setZero();
+            }
+        };
+        RobustFitOptions options;
+        options.sigma_floor = 0.25;
+        return robust_fit(problem, start_at(0.0, 0.0), options);
+    };
+    const RobustFitResult at_limit = fit_with_constant_row(1.25);
+    EXPECT_EQ(at_limit.sigma, 0.25);
+    EXPECT_EQ(at_limit.rejected, 0);
+    EXPECT_TRUE(at_limit.inlier[12]);
+    const RobustFitResult beyond = fit_with_constant_row(std::nextafter(1.25, 2.0));
+    EXPECT_EQ(beyond.rejected, 1);
+    EXPECT_FALSE(beyond.inlier[12]);
+}
+
 TEST(RobustFit, TheResidualScaleIsNeverBelowItsFloor) {
     RobustFitOptions options;
     options.sigma_floor = 0.25;

@@ -1,6 +1,7 @@
 #include "magcald/core/sphere_coverage.hpp"
 #include "test_free_rotation_support.hpp"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <array>
@@ -134,6 +135,29 @@ TEST(SphereCoverage, TheEmptyRegionNamedIsASideAnEdgeOrACorner) {
         nonzero += std::abs(signs[k]) > 0.5 ? 1 : 0;
     }
     EXPECT_EQ(nonzero, region->named_axes);
+}
+
+// A direction passed over is not named again, nor one within about 2.5 degrees of it (a
+// direction given back after a round trip through other units); once all 26 are passed over
+// nothing is left to name.
+TEST(SphereCoverage, ADirectionPassedOverIsNotNamedAgain) {
+    const std::array<bool, kSphereCellCount> empty{};
+    const auto first = largest_empty_region(empty);
+    ASSERT_TRUE(first);
+    const Eigen::Vector3d nearby =
+        Eigen::AngleAxisd(2.0 * std::numbers::pi / 180.0, first->direction.unitOrthogonal()) * first->direction;
+    for (const Eigen::Vector3d& passed : {first->direction, nearby}) {
+        const std::vector<Eigen::Vector3d> passed_over{passed};
+        const auto next = largest_empty_region(empty, passed_over);
+        ASSERT_TRUE(next);
+        EXPECT_LT(next->direction.dot(first->direction), 0.9) << next->direction.transpose();
+    }
+    std::vector<Eigen::Vector3d> all;
+    for (int x = -1; x <= 1; ++x)
+        for (int y = -1; y <= 1; ++y)
+            for (int z = -1; z <= 1; ++z)
+                if (x || y || z) all.push_back(Eigen::Vector3d(x, y, z).normalized());
+    EXPECT_FALSE(largest_empty_region(empty, all));
 }
 
 TEST(SphereCoverage, OneGreatCircleCoversLittle) {

@@ -82,6 +82,14 @@ TEST(StillnessMonitor, ASlowTurnPassesTheWindowButNotTheDriftOverAMeasurement) {
     EXPECT_FALSE(with_drift.still());
 }
 
+// The drift allowed is drift_factor times the noise, the noise taken as at least one count
+// (a quieter chip still rounds to counts).
+TEST(StillnessMonitor, TheAllowedDriftTakesTheNoiseAsAtLeastOneCount) {
+    EXPECT_DOUBLE_EQ(StillnessMonitor({20, 0.5, 3.0, 100, 3.0}).allowed_drift(), 3.0);
+    EXPECT_DOUBLE_EQ(StillnessMonitor({20, 1.5, 3.0, 100, 3.0}).allowed_drift(), 4.5);
+    EXPECT_DOUBLE_EQ(StillnessMonitor({20, 0.5, 3.0, 100, 2.0}).allowed_drift(), 2.0);
+}
+
 // The shortest drift span, one reading: the window's mean against the reading before it.
 TEST(StillnessMonitor, ADriftSpanOfOneComparesTheWindowWithTheReadingBeforeIt) {
     StillnessMonitor monitor({4, 2.0, 3.0, 1, 3.0});

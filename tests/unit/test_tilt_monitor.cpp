@@ -110,6 +110,33 @@ TEST(TiltMonitor, AShakeHoldsTheLastSteadyTiltThenDropsItAfterTheHold) {
     EXPECT_NE(monitor.detail().find("more than 2.0 s"), std::string::npos) << monitor.detail();
 }
 
+// An accelerometer read more slowly than the lookback (5 Hz, readings 200 ms apart): the tilt
+// held at a shake is the last steady one, the only one within the lookback when it was taken,
+// not the one before it.
+TEST(TiltMonitor, ReadingsFurtherApartThanTheLookbackHoldTheLastSteadyTilt) {
+    TiltMonitor monitor;
+    std::uint64_t t = 0;
+    for (; t <= 2'000'000; t += 200'000) monitor.observe(t, Eigen::Vector3d(0, 0, 1));
+    monitor.observe(t, tilt_monitor_pose(1.0));  // within the spread allowed: steady, blended in
+    ASSERT_EQ(monitor.trust(), TiltTrust::Steady);
+    const Eigen::Vector3d last_steady = *monitor.gravity();
+    ASSERT_GT((last_steady - Eigen::Vector3d(0, 0, 1)).norm(), 1e-3);
+    monitor.observe(t + 200'000, Eigen::Vector3d(0, 0, 1.5));
+    ASSERT_EQ(monitor.trust(), TiltTrust::Holding);
+    EXPECT_EQ(*monitor.gravity(), last_steady);
+}
+
+// A reading stamped before the one before it (a replayed or restarted clock) starts the spread's
+// window afresh from that reading: the spread is its own, zero, never the mean of no readings.
+TEST(TiltMonitor, AReadingStampedEarlierStartsTheSpreadAfresh) {
+    TiltMonitor monitor;
+    const std::uint64_t t = tilt_monitor_feed(monitor, 1'000'000, 1.0, [](double) { return Eigen::Vector3d(0, 0, 1); });
+    ASSERT_GT(t, 500'000u);
+    monitor.observe(500'000, Eigen::Vector3d(0, 0, 1));
+    EXPECT_EQ(monitor.spread_g(), 0.0);
+    EXPECT_EQ(monitor.trust(), TiltTrust::Steady);
+}
+
 TEST(TiltMonitor, AStepOfLateralAccelerationIsCaughtByTheSpreadThoughTheMagnitudeBarelyMoves) {
     TiltMonitor monitor;
     const Eigen::Vector3d level(0, 0, 1);
