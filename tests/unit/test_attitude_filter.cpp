@@ -703,6 +703,13 @@ TEST(AttitudeFilterMahony, ItsIntegralTermIsTheBiasItReports) {
     EXPECT_LT((filter.gyro_bias_dps() - scenario.gyro_bias_dps).norm(), 0.02) << filter.gyro_bias_dps().transpose();
 }
 
+// Before its first sample a filter has seen no turn: its rate of turn is 0 (as after a
+// restart), not a turn it never saw.
+TEST(AttitudeFilterFusion, ANewFilterHasNoRateOfTurn) {
+    for (const AttitudeAlgorithm algorithm : {AttitudeAlgorithm::Fusion, AttitudeAlgorithm::Mahony})
+        EXPECT_EQ(AttitudeFilter(settings_for(algorithm)).rate_of_turn_dps(), 0.0);
+}
+
 // With the rest detector off and the tracking on, Fusion's own bias estimator learns: a bias
 // under its 3 deg/s threshold, held still for two minutes, is the bias the filter reports (its
 // 0.02 Hz low-pass has long settled). With the tracking off nothing learns it.

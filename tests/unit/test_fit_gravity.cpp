@@ -369,6 +369,22 @@ TEST(FitGravity, FindsAMagnetometerTurnedAQuarterAgainstTheAccelerometerAndCorre
     EXPECT_LT(tilted_heading_rms_deg(cal, rig, rng), 0.3);
 }
 
+// The gravity method's free rows are fitted as the ellipsoid method fits them, noise floor
+// included: on the same rows (rounding their only noise, so the floor decides the fit's noise)
+// both give the same offset and state the same noise.
+TEST(FitGravity, ItsFreeRowsAreFittedAsTheEllipsoidMethodFitsThem) {
+    std::mt19937_64 rng(21);
+    sim::RandomSensorSpec quiet;
+    quiet.noise_counts = 0.0;
+    sim::SensorModel mag(sim::WorldField{50.0, 65.0}, sim::random_sensor(quiet, rng), gravity_test::kGain, rng());
+    Rig rig{std::move(mag), random_accel(rng)};
+    const Samples rows = record(rig, twelve_ups(rng), rng);
+    const Calibration gravity = fit(CalibrationMethod::Gravity, rows);
+    const Calibration ellipsoid = fit(CalibrationMethod::Ellipsoid, rows);
+    EXPECT_EQ(gravity.offset_ut, ellipsoid.offset_ut);
+    EXPECT_EQ(gravity.quality.noise_ut, ellipsoid.quality.noise_ut);
+}
+
 TEST(FitGravity, SaysWhichStageRefused) {
     Rig rig = make_rig(31);
     std::mt19937_64 rng(6);

@@ -368,6 +368,15 @@ TEST(SvgPlot, TheDirectionMapSitsUnderThePanels) {
               attribute_after(faces_only, rect, "y") + attribute_after(faces_only, rect, "height") + 50.0);
 }
 
+// The picture is as wide as its left margin, the three panels with their two gaps, and the
+// legend's 140 px to the right of them, in its width and its view box alike.
+TEST(SvgPlot, ThePictureHoldsThePanelsAndTheLegendBesideThem) {
+    const std::string svg = render_calibration_svg(with_free_rows(worked_example_turns()), worked_example_calibration());
+    const double width = 60 + 3 * 300 + 2 * 20 + 140;
+    EXPECT_EQ(attribute_after(svg, 0, "width"), width);
+    EXPECT_NE(svg.find(fmt::format("viewBox=\"0 0 {} ", width)), std::string::npos);
+}
+
 // The direction map's height lines are at z = 0.5, 0 and -0.5: a quarter of its height apart
 // from the top, each band a quarter of the sphere.
 TEST(SvgPlot, TheDirectionMapsHeightLinesQuarterIt) {

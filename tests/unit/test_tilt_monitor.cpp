@@ -110,6 +110,28 @@ TEST(TiltMonitor, AShakeHoldsTheLastSteadyTiltThenDropsItAfterTheHold) {
     EXPECT_NE(monitor.detail().find("more than 2.0 s"), std::string::npos) << monitor.detail();
 }
 
+// The spread limit holds at its value: readings whose spread is exactly the limit (the spread a
+// monitor with a wide limit finds in the same readings) are steady; a hair under it they are not.
+TEST(TiltMonitor, ASpreadExactlyAtItsLimitIsSteady) {
+    const auto wobbling = [](double s) { return Eigen::Vector3d(0.02 * std::sin(2 * M_PI * 3 * s), 0, 1); };
+    TiltLimits wide;
+    wide.spread_limit_g = 1.0;
+    TiltMonitor measuring(wide);
+    const std::uint64_t end = tilt_monitor_feed(measuring, 0, 1.0, wobbling);
+    const double spread = measuring.spread_g();
+    ASSERT_GT(spread, 0.01);
+    TiltLimits at_spread;
+    at_spread.spread_limit_g = spread;
+    TiltMonitor exact(at_spread);
+    tilt_monitor_feed(exact, 0, 1.0, wobbling);
+    EXPECT_EQ(exact.spread_g(), spread);
+    EXPECT_EQ(exact.trust(), TiltTrust::Steady);
+    at_spread.spread_limit_g = std::nextafter(spread, 0.0);
+    TiltMonitor under(at_spread);
+    EXPECT_EQ(tilt_monitor_feed(under, 0, 1.0, wobbling), end);
+    EXPECT_NE(under.trust(), TiltTrust::Steady);
+}
+
 // An accelerometer read more slowly than the lookback (5 Hz, readings 200 ms apart): the tilt
 // held at a shake is the last steady one, the only one within the lookback when it was taken,
 // not the one before it.
