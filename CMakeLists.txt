@@ -27,6 +27,12 @@ add_compile_options(-Wall -Wextra)
 if(MAGCALD_WERROR)
   add_compile_options(-Werror)
 endif()
+# libstdc++'s precondition checks (a subscript past a vector's or a string_view's end, front()
+# of an empty deque abort instead of reading what lies there): Fedora's default hardening. Every
+# method of the daemon is reachable by any local user, so an abort (systemd restarts it) beats a
+# quiet read past the end; the cost is a compare per subscript. The tests then see such a read
+# in every build, not only under the sanitizers (which miss one inside an allocation's capacity).
+add_compile_definitions(_GLIBCXX_ASSERTIONS)
 # On 32-bit targets (armhf) glibc's readdir() fails with EOVERFLOW as soon as a directory
 # cookie does not fit a 32-bit off_t, which ext4's hashed directories hand out under a 64-bit
 # kernel (a Pi 4 or 5 running 32-bit Raspberry Pi OS, or qemu-arm): the stale-temp cleanup saw

@@ -37,6 +37,8 @@ struct Rows {
 
 Rows split_rows(const Samples& samples, double to_ut) {
     Rows rows;
+    rows.points_ut.reserve(samples.size());  // exactly: a read past the last row is past the allocation
+    rows.face.reserve(samples.size());
     for (const Sample& s : samples) {
         rows.points_ut.push_back(s.raw * to_ut);
         rows.face.push_back(s.face);

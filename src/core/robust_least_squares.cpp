@@ -147,7 +147,7 @@ RobustFitResult robust_fit(const LeastSquaresProblem& problem, const Eigen::Vect
     Jacobian& j = work.j;
     problem.evaluate(result.parameters, r, &j);
     result.sigma = std::max(options.sigma_floor, kMadToSigma * median_abs_of_inliers(r, reading_of, result.inlier));
-    Eigen::VectorXd keep(r.size());
+    Eigen::VectorXd keep = Eigen::VectorXd::Zero(r.size());  // a row left unset counts as rejected, not as garbage
     for (Eigen::Index i = 0; i < r.size(); ++i)
         keep[i] = result.inlier[static_cast<std::size_t>(reading_of[static_cast<std::size_t>(i)])] ? 1.0 : 0.0;
     work.wj = j.array().colwise() * keep.array();

@@ -785,6 +785,29 @@ TEST_P(AttitudeFilterTest, AHeldFieldTurnsWithTheBody) {
     EXPECT_NEAR(angle_difference(filter.heading_deg(), 45.0), 0.0, 0.3);
 }
 
+// The held field turns by the gyroscope's rate with the bias taken off, as the attitude does: a
+// still body whose gyroscope reads a known 10 deg/s bias keeps its heading through a second
+// without a field (the held field does not turn at all).
+TEST_P(AttitudeFilterTest, AHeldFieldTurnsByTheRateWithoutItsBias) {
+    Scenario scenario;
+    scenario.body_to_world = [](double) { return pose(30.0); };
+    scenario.gyro_bias_dps = {0.0, 0.0, 10.0};
+    AttitudeFilterSettings s = settings();
+    s.magnetic_rejection_deg = 0.0;  // a held field that turned would be used, not rejected
+    s.field_hold_s = 2.0;
+    s.track_gyro_bias = false;
+    AttitudeFilter filter(s);
+    filter.set_gyro_bias_dps(scenario.gyro_bias_dps);
+    run(filter, scenario, 1, samples(6.0));
+    ASSERT_EQ(filter.state(), FilterState::Running);
+    for (int k = samples(6.0); k <= samples(7.0); ++k) {
+        ImuSample still = scenario.sample(k);
+        still.field.reset();
+        filter.update(still, kDt);
+    }
+    EXPECT_NEAR(angle_difference(filter.heading_deg(), 30.0), 0.0, 0.3);
+}
+
 TEST_P(AttitudeFilterTest, AFieldIsHeldUpToAndIncludingItsHoldTime) {
     const auto heading_after_two_fieldless_samples = [this](double hold_s) {
         Scenario scenario;

@@ -20,13 +20,13 @@ std::vector<Eigen::Vector3d> ellipse_points(const Eigen::Vector3d& centre, const
                                             double rb, double span_deg, int count, double noise,
                                             std::uint64_t seed) {
     std::mt19937_64 rng(seed);
-    std::normal_distribution<double> normal(0.0, noise);
+    std::normal_distribution<double> normal(0.0, 1.0);  // scaled below: a distribution of sigma 0 is not one
     std::vector<Eigen::Vector3d> points;
     for (int i = 0; i < count; ++i) {
         const double t = (10.0 + span_deg * i / count) * kDegToRad;
         const Eigen::Vector3d local(ra * std::cos(t), rb * std::sin(t), 0.0);
         const Eigen::Vector3d jitter(normal(rng), normal(rng), normal(rng));
-        points.push_back(centre + tilt * local + jitter);
+        points.push_back(centre + tilt * local + noise * jitter);
     }
     return points;
 }

@@ -21,6 +21,10 @@ TEST(FitAuto, FaceRowsOnlyChooseSixFace) {
     EXPECT_EQ(a.method, CalibrationMethod::SixFace);
     EXPECT_EQ(a.calibration.method, CalibrationMethod::SixFace);
     EXPECT_THAT(a.reason, HasSubstr("216 face rows on 6 faces and no free-rotation rows"));
+    // Six-face alone is offered: the hybrid needs free rows too, and is not tried to fail.
+    const std::vector<MethodChoice> choices = candidate_methods(record_whole_turns(recorder, 36));
+    ASSERT_EQ(choices.size(), 1u);
+    EXPECT_EQ(choices[0].method, CalibrationMethod::SixFace);
 }
 
 // A single row of either kind counts: with one free row beside the faces no reason says there
@@ -43,6 +47,9 @@ TEST(FitAuto, FreeRowsOnlyChooseEllipsoidAndSayWhatItCannotSee) {
     EXPECT_EQ(a.calibration.method, CalibrationMethod::Ellipsoid);
     EXPECT_THAT(a.reason, HasSubstr("300 free-rotation rows and no face rows"));
     EXPECT_THAT(a.reason, HasSubstr("tan(inclination)"));
+    const std::vector<MethodChoice> choices = candidate_methods(record_free(recorder, 300, 2));
+    ASSERT_EQ(choices.size(), 1u);
+    EXPECT_EQ(choices[0].method, CalibrationMethod::Ellipsoid);
 }
 
 TEST(FitAuto, BothKindsChooseHybrid) {

@@ -116,6 +116,26 @@ TEST(FitDecisions, TheSeedNoiseEstimateCountsEachPositionsMeanAsFitted) {
     EXPECT_LT((cal.offset_ut - fit_seed(means).offset_ut).norm(), 1e-9);
 }
 
+// The whole-face centres group labels exactly the tolerance apart into one position: one of
+// +z's readings at 180 labelled 179.5 leaves the centres and the noise (from each position's
+// scatter about its mean) exactly as they were.
+TEST(FitDecisions, SixFaceCentresGroupLabelsTheToleranceApartAsOnePosition) {
+    sim::SensorModel model = gain_mismatched_model();
+    Samples samples = ideal_positions(model, 4);
+    for (std::size_t i = 0; i < samples.size(); ++i)  // a scatter for the noise to measure
+        samples[i].raw += Eigen::Vector3d(double(i % 3) - 1.0, double(i / 3 % 3) - 1.0, i % 2 ? 1.0 : -1.0);
+    const FaceCentres reference = six_face_centres(samples, CentreOptions{});
+    ASSERT_TRUE(reference.noise_measured);
+    const auto last_at_180 = std::find_if(samples.rbegin(), samples.rend(), [](const Sample& s) {
+        return s.face == Face::PlusZ && s.turn_deg == 180.0;
+    });
+    ASSERT_NE(last_at_180, samples.rend());
+    last_at_180->turn_deg = 180.0 - kPositionToleranceDeg;
+    const FaceCentres relabelled = six_face_centres(samples, CentreOptions{});
+    EXPECT_EQ(relabelled.noise_ut, reference.noise_ut);
+    for (Face face : kAllFaces) EXPECT_EQ(relabelled[face].centre_ut, reference[face].centre_ut) << face_name(face);
+}
+
 // Turn labels within 0.5 degrees are one position ("180" and "179.8" are the same place); a
 // position 3 degrees away is another one, which the seed method (positions 0 and 180 only) must
 // leave out entirely.

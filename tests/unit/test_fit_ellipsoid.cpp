@@ -71,6 +71,18 @@ TEST(FitEllipsoid, NoiseFreeReadingsStateTheNoiseFloorInMicrotesla) {
     }
 }
 
+// With no noise floor given the noise is never taken under one part in 1e9 of the readings'
+// radius: noise-free readings state that, at any radius (not rounding's 1e-14 of it).
+TEST(FitEllipsoid, WithoutANoiseFloorTheNoiseIsAtLeastAPartInABillionOfTheRadius) {
+    const Eigen::Vector3d centre(12.0, -30.0, 45.0);
+    for (const double radius : {0.5, 48.0}) {
+        std::vector<Eigen::Vector3d> points;
+        for (const Eigen::Vector3d& u : fibonacci_sphere(300)) points.push_back(centre + radius * u);
+        const EllipsoidShape shape = estimate_ellipsoid_shape(points, 0.0, FitOptions{});
+        EXPECT_NEAR(shape.sigma_ut, 1e-9 * radius, 1e-6 * 1e-9 * radius) << "radius " << radius;
+    }
+}
+
 // The refinement's Jacobian is its residuals' derivative, every entry of it: checked against
 // central differences away from the solution (readings on an ellipsoid, a start off in every
 // parameter), where no residual is zero.
@@ -184,6 +196,13 @@ TEST(FitEllipsoid, TheCorrectedCoverageIsTheShareOfTheSphereInPercent) {
     const Calibration identity;
     EXPECT_NEAR(corrected_coverage_percent(identity, everywhere), 100.0, 1e-9);
     EXPECT_NEAR(corrected_coverage_percent(identity, upper_half), 50.0, 5.0);
+    // A saturated reading's direction is not one the sensor saw: readings saturated on an axis
+    // (-4096 counts) pointing into the empty lower half add nothing.
+    Samples with_saturated = upper_half;
+    for (const Eigen::Vector3d& raw : {Eigen::Vector3d(-4096, 0, -3000), Eigen::Vector3d(0, -4096, -3000),
+                                      Eigen::Vector3d(300, 200, -4096), Eigen::Vector3d(-4096, -4096, -4096)})
+        with_saturated.push_back({raw, std::nullopt, std::nullopt});
+    EXPECT_EQ(corrected_coverage_percent(identity, with_saturated), corrected_coverage_percent(identity, upper_half));
 }
 
 // The scale is taken over the readings kept: with outliers rejected, the kept readings'

@@ -282,6 +282,18 @@ TEST(AccelPoses, RefusesTooFewPosesPosesOnOneSideAndAPoseThatMoved) {
     means[6] = Eigen::Vector3d(0.0, 0.0, 9.81);  // m/s^2, not g
     EXPECT_NE(refusal([&] { (void)fit_accel_poses(means); }).find("accelerometer pose 7: the mean reading is 9.810 g"),
               std::string::npos);
+
+    // The magnitude limits (0.7 and 1.3 g) hold at their values: a pose of exactly 1.3 g or 0.7 g
+    // is about 1 g (then named as a pose that moved, as it is), a hair beyond is not.
+    for (const double g : {kMaxStillAccelG, kMinStillAccelG}) {
+        means = pose_means(accel, ups);
+        means[6] = Eigen::Vector3d(0.0, 0.0, g);
+        const std::string at_limit = refusal([&] { (void)fit_accel_poses(means); });
+        EXPECT_EQ(at_limit.find("not about 1 g"), std::string::npos) << at_limit;
+        means[6] = Eigen::Vector3d(0.0, 0.0, std::nextafter(g, g > 1.0 ? 2.0 : 0.0));
+        EXPECT_NE(refusal([&] { (void)fit_accel_poses(means); }).find("accelerometer pose 7: the mean reading is"),
+                  std::string::npos);
+    }
 }
 
 // Both sides of the 35 degrees: the boundary itself is outside ("within" is strict). The

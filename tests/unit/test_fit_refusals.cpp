@@ -146,10 +146,10 @@ TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
                     AllOf(HasSubstr("ill-conditioned"), HasSubstr("condition number"), HasSubstr("labelled")));
 }
 
-// The angles the refusal names are real angles even for axes exactly parallel: the y faces here
-// are the x faces read at twice the gain, so the y axis is the x one to the last bit or two,
-// where rounding can put the cosine of their angle a hair over 1.
-TEST(FitRefusals, ParallelAxesAreNamedAtZeroDegrees) {
+// The angles the refusal names are real angles even for axes exactly parallel or opposite: the
+// y faces here are the x faces read at twice the gain, so the y axis is the x one to the last
+// bit or two, where rounding can put the cosine of their angle a hair beyond 1 or -1.
+TEST(FitRefusals, ParallelAxesAreNamedAtZeroDegreesOppositeOnesAt180) {
     Samples samples = seed_samples();
     erase_face(samples, Face::PlusY);
     erase_face(samples, Face::MinusY);
@@ -160,6 +160,16 @@ TEST(FitRefusals, ParallelAxesAreNamedAtZeroDegrees) {
     }
     for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace})
         EXPECT_THAT(fit_error_of([&] { fit(method, samples); }), HasSubstr("angles x^y 0, y^z 90.82"));
+    // The x faces swapped as the y faces: the y axis points against the x one, 180 degrees (the
+    // seed method scales each axis by its largest member, sign and all, so its two are parallel).
+    erase_face(samples, Face::PlusY);
+    erase_face(samples, Face::MinusY);
+    for (const Sample& s : copy) {
+        if (s.face == Face::MinusX) samples.push_back({s.raw * 2.0, Face::PlusY, s.turn_deg});
+        if (s.face == Face::PlusX) samples.push_back({s.raw * 2.0, Face::MinusY, s.turn_deg});
+    }
+    EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }), HasSubstr("angles x^y 180, y^z 89.18"));
+    EXPECT_THAT(fit_error_of([&] { fit_seed(samples); }), HasSubstr("angles x^y 0, y^z 90.82"));
 }
 
 TEST(FitRefusals, SeedRefusesAMirrorImageMatrix) {

@@ -97,7 +97,7 @@ TEST(ExpectedHeadingError, FieldVectorsThatDoNotSpanTheModelGiveInfinity) {
 // calibration, each reading off by `sigma` uT of white noise per axis.
 Samples exact_face_turns(double horizontal, double vertical, double sigma, std::uint64_t seed) {
     std::mt19937_64 rng(seed);
-    std::normal_distribution<double> noise(0.0, sigma);
+    std::normal_distribution<double> noise(0.0, 1.0);  // scaled below: a distribution of sigma 0 is not one
     Samples samples;
     for (Face face : kAllFaces) {
         const int k = face_axis(face);
@@ -107,7 +107,7 @@ Samples exact_face_turns(double horizontal, double vertical, double sigma, std::
             b[k] = face_sign(face) * vertical;
             b[(k + 1) % 3] = horizontal * std::cos(psi);
             b[(k + 2) % 3] = horizontal * std::sin(psi);
-            if (sigma > 0.0) b += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+            if (sigma > 0.0) b += sigma * Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
             samples.push_back({b * 1090.0 / 100.0, face, std::nullopt});
         }
     }
@@ -132,6 +132,12 @@ TEST(ExpectedHeadingError, ExactFaceRowsGiveTheLinearModelsFigureAtTheNoiseGiven
     EXPECT_NEAR(face_rows_heading_error_deg(cal, samples, 0.3),
                 expected_heading_error_deg(vectors, 0.3, horizontal, vertical), 1e-9);
     EXPECT_LT(face_rows_heading_error_deg(cal, samples, 0.0), 1e-5) << "no noise, no residual: no error";
+    // Near a magnetic pole too: with 0.5 uT of horizontal field the figure is the model's at 0.5 uT.
+    const Samples near_pole = exact_face_turns(0.5, vertical, 0.0, 1);
+    std::vector<Eigen::Vector3d> near_pole_vectors;
+    for (const Sample& s : near_pole) near_pole_vectors.push_back(counts_to_microtesla(s.raw, 1090.0));
+    const double near_pole_expected = expected_heading_error_deg(near_pole_vectors, 0.3, 0.5, vertical);
+    EXPECT_NEAR(face_rows_heading_error_deg(cal, near_pole, 0.3), near_pole_expected, 1e-6 * near_pole_expected);
     // Only face rows count: free rows among them change nothing.
     Samples with_free = samples;
     for (int i = 0; i < 10; ++i) with_free.push_back({Eigen::Vector3d(300.0 + i, -200.0, 100.0), std::nullopt, std::nullopt});

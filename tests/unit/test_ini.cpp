@@ -78,6 +78,8 @@ TEST(Ini, ALongLineIsRefusedWithItsNumberAndNeverSplit) {
 TEST(Ini, BadBytesAndBadLinesNameTheLine) {
     EXPECT_EQ(ini_error_of(std::string("A=1\nB=\0x\n", 8)), "f.conf:2: contains a NUL byte (column 3); not a text file");
     EXPECT_EQ(ini_error_of("A=1\rB=2\r"), "f.conf: lines end in CR only (old Mac style); save it with LF line ends");
+    EXPECT_EQ(ini_error_of("#\r"), "f.conf: lines end in CR only (old Mac style); save it with LF line ends")
+        << "two bytes are a line already";
     EXPECT_EQ(ini_error_of("A=1\nB=2\rC=3\n"), "f.conf:2: contains a CR that does not end the line");
     EXPECT_EQ(ini_error_of("[Open\n"), "f.conf:1: '[Open' is not a [Section] header");
     EXPECT_EQ(ini_error_of("[ ]\n"), "f.conf:1: empty section name []");

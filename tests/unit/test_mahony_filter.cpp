@@ -49,6 +49,23 @@ void ramp_level_and_still(MahonyFilter& filter) {
         filter.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, 1.0), std::nullopt, 0.01);
 }
 
+// Fusion's start-up ramp: the gain falls from 10 to the proportional gain in equal steps over
+// 3 s of updates, 300 at 100 Hz, whatever that gain (then the ramp is over).
+TEST(MahonyStartup, TheRampLastsThreeSecondsOfUpdates) {
+    for (const double gain : {0.5, 2.0}) {
+        MahonySettings settings;
+        settings.sample_rate_hz = 100.0;
+        settings.proportional_gain = gain;
+        MahonyFilter filter(settings);
+        int updates = 0;
+        while (filter.starting_up() && updates < 1000) {
+            filter.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, 1.0), std::nullopt, 0.01);
+            ++updates;
+        }
+        EXPECT_NEAR(updates, 300, 1) << "gain " << gain;
+    }
+}
+
 // Fusion's recovery: each rejected update adds one to the counter, and once it exceeds the
 // timeout (in updates) the accelerometer is used again: ignored for exactly `timeout` updates.
 TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {

@@ -76,15 +76,29 @@ TEST(RobustFit, TinyParametersAreFittedAsPreciselyAsLargeOnes) {
 }
 
 // max_iterations counts the steps taken: one step on a line, damped a little, lands next to
-// the answer, far from the start.
+// the answer, far from the start. It is Marquardt's step at the first damping, 1e-3 of the
+// normal matrix's diagonal: -(N + 1e-3 diag N)^-1 J^T r (every weight 1 from so far off: the
+// Huber threshold is 1.5 sigma of the start's residuals).
 TEST(RobustFit, OneIterationIsOneStep) {
     RobustFitOptions one;
     one.max_iterations = 1;
     one.max_rounds = 1;
     one.finish_with_least_squares = false;
-    const RobustFitResult fit = robust_fit(line_problem(line_points(20)), start_at(0.0, 0.0), one);
+    const std::vector<Point> points = line_points(20);
+    const RobustFitResult fit = robust_fit(line_problem(points), start_at(0.0, 0.0), one);
     EXPECT_NEAR(fit.parameters[0], 2.0, 0.05);  // a few percent short: the damping
     EXPECT_NEAR(fit.parameters[1], 0.5, 0.0125);
+    Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d gradient = Eigen::Vector2d::Zero();
+    for (const Point& q : points) {
+        const Eigen::Vector2d row(1.0, q.x);
+        normal += row * row.transpose();
+        gradient += row * (0.0 - q.y);  // the residual at the start, 0 + 0 x - y
+    }
+    Eigen::Matrix2d damped = normal;
+    damped.diagonal() += 1e-3 * normal.diagonal();
+    const Eigen::Vector2d step = -damped.ldlt().solve(gradient);
+    EXPECT_LT((fit.parameters - step).norm(), 1e-9 * step.norm()) << fit.parameters.transpose() << " / " << step.transpose();
 }
 
 TEST(RobustFit, AnOutlierIsRejectedAndLeavesTheLineAndTheNormalMatrix) {
@@ -122,6 +136,30 @@ TEST(RobustFit, TheFinishingPassIsPlainLeastSquaresOverTheInliers) {
     huber_only.finish_with_least_squares = false;
     const RobustFitResult robust = robust_fit(line_problem(points), start_at(0.0, 0.0), huber_only);
     EXPECT_GT((robust.parameters - least_squares).norm(), 1e-3) << "the Huber answer weighs the 0.4 down";
+}
+
+// The Huber estimate of a location has a known answer: nine readings at 0 and one at 5, the
+// threshold at 1.5 (the noise floor, 1, as sigma): the outlier pulls with k = 1.5 only, so
+// 9 p = 1.5 and p = 1/6 (least squares gives 0.5; weights of k |r| instead of k / |r|, 1.76).
+// Nothing rejected, one round, no finishing pass: the Huber answer itself.
+TEST(RobustFit, TheHuberEstimateOfALocationIsItsKnownAnswer) {
+    const std::vector<double> y{0, 0, 0, 0, 0, 0, 0, 0, 0, 5};
+    LeastSquaresProblem problem;
+    problem.reading_count = static_cast<int>(y.size());
+    for (int i = 0; i < problem.reading_count; ++i) problem.reading_of_residual.push_back(i);
+    problem.evaluate = [y](const Eigen::VectorXd& p, Eigen::VectorXd& r, Jacobian* j) {
+        const auto n = static_cast<Eigen::Index>(y.size());
+        r = Eigen::VectorXd::Constant(n, p[0]) - Eigen::Map<const Eigen::VectorXd>(y.data(), n);
+        if (j) *j = Jacobian::Ones(n, 1);
+    };
+    RobustFitOptions huber;
+    huber.reject_sigmas = std::numeric_limits<double>::infinity();
+    huber.sigma_floor = 1.0;
+    huber.max_rounds = 1;
+    huber.finish_with_least_squares = false;
+    const RobustFitResult fit = robust_fit(problem, Eigen::VectorXd::Zero(1), huber);
+    EXPECT_EQ(fit.rejected, 0);
+    EXPECT_NEAR(fit.parameters[0], 1.0 / 6.0, 1e-4);  // the stopping test's precision on this flat a cost
 }
 
 // The rounds stop once the selection repeats: with no reading to reject, round 1 selects what

@@ -82,6 +82,15 @@ TEST(StillnessMonitor, ASlowTurnPassesTheWindowButNotTheDriftOverAMeasurement) {
     EXPECT_FALSE(with_drift.still());
 }
 
+// The spread allowed likewise takes the noise as at least one count: a window with a standard
+// deviation of 1.5 counts against 0.5 counts of noise (factor 3) is half of the 3 counts allowed.
+TEST(StillnessMonitor, TheSpreadAllowedTakesTheNoiseAsAtLeastOneCount) {
+    WindowSpread spread;
+    spread.std_dev = Eigen::Vector3d(0.5, 1.5, 1.0);
+    EXPECT_DOUBLE_EQ(spread_ratio(spread, {20, 0.5, 3.0}), 0.5);
+    EXPECT_DOUBLE_EQ(spread_ratio(spread, {20, 1.5, 3.0}), 1.0 / 3.0);
+}
+
 // The drift allowed is drift_factor times the noise, the noise taken as at least one count
 // (a quieter chip still rounds to counts).
 TEST(StillnessMonitor, TheAllowedDriftTakesTheNoiseAsAtLeastOneCount) {
@@ -159,6 +168,24 @@ TEST(TurnCoverage, GrowsWithTheTurnAndReachesOneAfterAWholeTurn) {
     const auto centre = coverage.centre();
     ASSERT_TRUE(centre);
     EXPECT_NEAR((*centre - Eigen::Vector3d(100, -50, -470)).norm(), 0.0, 1e-6);
+}
+
+// No reading yet: nothing covered, no centre, and the mean along the axis and the excursion
+// from it both 0 (not a reading never taken); after clear() the same.
+TEST(TurnCoverage, NoReadingsAreNoTurn) {
+    TurnCoverage coverage(2);
+    const auto expect_empty = [&coverage] {
+        EXPECT_EQ(coverage.count(), 0u);
+        EXPECT_EQ(coverage.fraction(), 0.0);
+        EXPECT_FALSE(coverage.centre());
+        EXPECT_EQ(coverage.mean_normal(), 0.0);
+        EXPECT_EQ(coverage.normal_excursion(), 0.0);
+    };
+    expect_empty();
+    for (int deg = 0; deg < 360; ++deg) coverage.add(on_turn(deg));
+    ASSERT_DOUBLE_EQ(coverage.mean_normal(), -470.0);
+    coverage.clear();
+    expect_empty();
 }
 
 TEST(TurnCoverage, NoiseWithoutATurnCoversNothing) {

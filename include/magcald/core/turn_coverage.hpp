@@ -39,7 +39,7 @@ public:
     // points spread over at least about 60 degrees of it).
     double fraction() const;
     std::optional<Circle2d> circle() const;
-    // Mean of the reading along the face axis (the normal of the turn's plane).
+    // Mean of the reading along the face axis (the normal of the turn's plane); 0 with none.
     double mean_normal() const;
     // Largest distance of a reading along the face axis from that mean.
     double normal_excursion() const;
