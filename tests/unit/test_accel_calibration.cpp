@@ -650,6 +650,12 @@ TEST(AccelCalibration, AMountTurnedAQuarterIsNamedAndParallelAxesAreNot) {
     EXPECT_NE(accel_mount_in_words(over).find("turned over (180 degrees) about x"), std::string::npos);
     const Eigen::Matrix3d small = Eigen::AngleAxisd(0.03, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
     EXPECT_EQ(accel_mount_in_words(small * scale), "") << "1.7 degrees is a misalignment, not a mount";
+    // Every one of the 23 whole-quarter mounts is named, whatever rounding does to the
+    // determinant of its nearest rotation (a hair under or over 1).
+    for (const Eigen::Matrix3d& mount : accel_detail::quarter_rotations()) {
+        if (mount.isIdentity()) continue;
+        EXPECT_FALSE(accel_mount_in_words(mount * scale).empty()) << mount;
+    }
 }
 
 // The mounts the alignment search starts from: each of the 24 axis-to-axis rotations once (a

@@ -110,6 +110,7 @@ TEST(BusLookups, FindNumbersOfAnyTypeAndTextByName) {
 TEST(FormatUtcMillis, KeepsTheMilliseconds) {
     EXPECT_EQ(format_utc_millis(1798097724815443), "2026-12-24T07:35:24.815Z");
     EXPECT_EQ(format_utc_millis(0), "1970-01-01T00:00:00.000Z");
+    EXPECT_EQ(format_utc_millis(1798097725815443), "2026-12-24T07:35:25.815Z") << "an odd second: 1815 ms past an even one";
 }
 
 }  // namespace

@@ -76,6 +76,17 @@ TEST(Compass, AngularRateTurnsWithTheAccelerometerCalibrationsRotationOnly) {
     EXPECT_TRUE(body_angular_rate(raw, settings).isApprox(settings.mount * body, 1e-12));
 }
 
+// A calibration matrix that is a reflection (refused when read, but never let it turn the rate's
+// sense) still turns the rate by a proper rotation: the nearest one with determinant +1.
+TEST(Compass, AngularRateTurnsByAProperRotationEvenForAReflectedCalibration) {
+    CompassSettings settings;
+    settings.accel_calibration.matrix = Eigen::Vector3d(1.02, 0.98, -1.0).asDiagonal();
+    Eigen::Matrix3d turn;
+    for (int k = 0; k < 3; ++k) turn.col(k) = body_angular_rate(Eigen::Vector3d::Unit(k), settings);
+    EXPECT_TRUE((turn.transpose() * turn).isIdentity(1e-12)) << turn;
+    EXPECT_NEAR(turn.determinant(), 1.0, 1e-12) << turn;
+}
+
 // The accelerometer uncalibrated turns by the configured accel_mount onto the magnetometer, then
 // by the mount into the body; calibrated on the brick's faces its calibration already holds that
 // turn, so the configured accel_mount is not applied again: mount * M * (raw - offset).

@@ -68,18 +68,10 @@ TEST(FitEllipsoid, NoiseFreeReadingsStateTheNoiseFloorInMicrotesla) {
         const EllipsoidShape scaled = estimate_ellipsoid_shape(points, 0.05, twice);
         EXPECT_NEAR(scaled.field_ut, 2.0 * radius, 1e-9);
         EXPECT_NEAR(scaled.sigma_ut, 0.1, 1e-9) << "radius " << radius;
-    }
-}
-
-// With no noise floor given the noise is never taken under one part in 1e9 of the readings'
-// radius: noise-free readings state that, at any radius (not rounding's 1e-14 of it).
-TEST(FitEllipsoid, WithoutANoiseFloorTheNoiseIsAtLeastAPartInABillionOfTheRadius) {
-    const Eigen::Vector3d centre(12.0, -30.0, 45.0);
-    for (const double radius : {0.5, 48.0}) {
-        std::vector<Eigen::Vector3d> points;
-        for (const Eigen::Vector3d& u : fibonacci_sphere(300)) points.push_back(centre + radius * u);
-        const EllipsoidShape shape = estimate_ellipsoid_shape(points, 0.0, FitOptions{});
-        EXPECT_NEAR(shape.sigma_ut, 1e-9 * radius, 1e-6 * 1e-9 * radius) << "radius " << radius;
+        // With no floor given the noise is never taken under one part in 1e9 of the radius (not
+        // rounding's 1e-14 of it).
+        EXPECT_NEAR(estimate_ellipsoid_shape(points, 0.0, FitOptions{}).sigma_ut, 1e-9 * radius, 1e-15 * radius)
+            << "radius " << radius;
     }
 }
 
@@ -366,6 +358,17 @@ TEST(FitEllipsoidRefusals, AGainThatIsNoPositiveNumberIsNamed) {
         options.gain_lsb_per_gauss = gain;
         EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(samples, options); }), HasSubstr("is not a positive number")) << gain;
     }
+    // Any positive gain is one, under 1 LSB/gauss too (the same readings in such counts); an
+    // expected field must be positive, so 0 uT is refused by name.
+    Samples in_half_counts = samples;
+    for (Sample& s : in_half_counts) s.raw *= 0.5 / 1090.0;
+    FitOptions half;
+    half.gain_lsb_per_gauss = 0.5;
+    const Calibration reference = fit_ellipsoid(samples);
+    EXPECT_LT((fit_ellipsoid(in_half_counts, half).offset_ut - reference.offset_ut).norm(), 1e-6 * reference.offset_ut.norm());
+    FitOptions no_field;
+    no_field.expected_field_ut = 0.0;
+    EXPECT_THAT(fit_error_of([&] { fit_ellipsoid(samples, no_field); }), HasSubstr("expected field 0 uT is not a positive number"));
 }
 
 TEST(FitEllipsoidRefusals, HalfTheSphereEmpty) {

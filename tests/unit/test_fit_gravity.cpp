@@ -423,7 +423,10 @@ TEST(FitGravity, StillPosesAreTheMeansOfTheirRowsAndFaceRowsAreNotPoses) {
     no_accel.pose = 1;
     Sample face{Eigen::Vector3d(9, 9, 9), Face::PlusZ, std::nullopt, Eigen::Vector3d(0, 0, 1)};
     face.pose = 1;
-    rows = {a, b, c, no_accel, face, {Eigen::Vector3d(1, 2, 3), std::nullopt, std::nullopt}};
+    // A magnetometer reading saturated on an axis (-4096) is no reading: left out of its pose.
+    Sample saturated{Eigen::Vector3d(-4096, 0, 0), std::nullopt, std::nullopt, Eigen::Vector3d(0, 0, 1)};
+    saturated.pose = 2;
+    rows = {a, b, c, no_accel, face, saturated, {Eigen::Vector3d(1, 2, 3), std::nullopt, std::nullopt}};
     const std::vector<StillPose> poses = still_poses_of(rows, 100.0);
     ASSERT_EQ(poses.size(), 2u);
     EXPECT_EQ(poses[0].number, 2);

@@ -147,6 +147,21 @@ TEST(FitHybridProblem, RowsWithoutATurnLabelMakeNoPair) {
     EXPECT_EQ(residuals.size(), 40 + 2 * (6 * 12 + 6 * 2)) << "free rows one residual, face rows two, no pairs";
 }
 
+// Whose each residual is: a free row one, a face row two (both its own), a pair two of its own,
+// numbered after the rows, so that rejecting a pair rejects the pair and not some row.
+TEST(FitHybridProblem, EachPairsResidualsAreItsOwnReading) {
+    sim::SensorModel recorder = random_sensor_model(3, 65.0);
+    const Samples samples = joined(record_free(recorder, 40, 3), record_seed(recorder, 2));
+    const LeastSquaresProblem problem = hybrid_detail::joint_problem_of(samples, 1090.0, 50.0, 1.0);
+    const int rows = static_cast<int>(samples.size()), pairs = 6;  // a face's positions 0 and 180: one pair
+    ASSERT_EQ(problem.reading_count, rows + pairs);
+    std::vector<int> expected;
+    for (int i = 0; i < rows; ++i)
+        for (int n = samples[static_cast<std::size_t>(i)].face ? 2 : 1; n > 0; --n) expected.push_back(i);
+    for (int k = 0; k < pairs; ++k) expected.insert(expected.end(), {rows + k, rows + k});
+    EXPECT_EQ(problem.reading_of_residual, expected);
+}
+
 // Labels exactly the tolerance apart (0 and 0.5 degrees) are one position: each face's labels
 // 0, 0.5 and 180 make one pair (two residuals), not two pairs.
 TEST(FitHybridProblem, LabelsTheToleranceApartAreOnePosition) {

@@ -18,6 +18,7 @@ using magcald::test::record_seed;
 using magcald::test::record_whole_turns;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 namespace {
 
@@ -126,21 +127,43 @@ TEST(FitRefusals, WeakVerticalFieldNearTheMagneticEquator) {
     }
 }
 
+// With one reading a position the noise cannot be measured; assumed to be none (a setting of 0
+// counts) the axis is no number of noise widths long: the refusal says 0 times its noise of 0 uT.
+TEST(FitRefusals, AWeakVerticalFieldWithNoNoiseAssumedSaysSo) {
+    sim::SensorModel model = random_model(3, 0.5);
+    FitOptions no_noise;
+    no_noise.assumed_noise_counts = 0.0;
+    EXPECT_THAT(fit_error_of([&] { fit_seed(record_seed(model, 1), no_noise); }),
+                AllOf(HasSubstr("vertical field is too weak"), HasSubstr(" uT), 0 times its noise of 0 uT")));
+}
+
 TEST(FitRefusals, ModerateInclinationIsAccepted) {
     sim::SensorModel model = random_model(3, 20.0);  // about Nairobi's, V = 17 uT
     EXPECT_NO_THROW(fit_six_face(record_whole_turns(model, 72)));
 }
 
-TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
-    // The +y/-y recordings are really +x/-x again: the y axis vector repeats the x one.
+namespace {
+
+// The seed samples with the y faces' recordings replaced by the x faces' times `scale`: +y from
+// +x and -y from -x, or, swapped, +y from -x and -y from +x.
+Samples y_faces_copied_from_x(double scale, bool swapped = false) {
     Samples samples = seed_samples();
     erase_face(samples, Face::PlusY);
     erase_face(samples, Face::MinusY);
     const Samples copy = samples;
     for (const Sample& s : copy) {
-        if (s.face == Face::PlusX) samples.push_back({s.raw * 1.001, Face::PlusY, s.turn_deg});
-        if (s.face == Face::MinusX) samples.push_back({s.raw * 1.001, Face::MinusY, s.turn_deg});
+        if (s.face != Face::PlusX && s.face != Face::MinusX) continue;
+        const bool plus = (s.face == Face::PlusX) != swapped;
+        samples.push_back({s.raw * scale, plus ? Face::PlusY : Face::MinusY, s.turn_deg});
     }
+    return samples;
+}
+
+}  // namespace
+
+TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
+    // The +y/-y recordings are really +x/-x again: the y axis vector repeats the x one.
+    const Samples samples = y_faces_copied_from_x(1.001);
     for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace})
         EXPECT_THAT(fit_error_of([&] { fit(method, samples); }),
                     AllOf(HasSubstr("ill-conditioned"), HasSubstr("condition number"), HasSubstr("labelled")));
@@ -150,26 +173,14 @@ TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
 // y faces here are the x faces read at twice the gain, so the y axis is the x one to the last
 // bit or two, where rounding can put the cosine of their angle a hair beyond 1 or -1.
 TEST(FitRefusals, ParallelAxesAreNamedAtZeroDegreesOppositeOnesAt180) {
-    Samples samples = seed_samples();
-    erase_face(samples, Face::PlusY);
-    erase_face(samples, Face::MinusY);
-    const Samples copy = samples;
-    for (const Sample& s : copy) {
-        if (s.face == Face::PlusX) samples.push_back({s.raw * 2.0, Face::PlusY, s.turn_deg});
-        if (s.face == Face::MinusX) samples.push_back({s.raw * 2.0, Face::MinusY, s.turn_deg});
-    }
+    const Samples parallel = y_faces_copied_from_x(2.0);
     for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace})
-        EXPECT_THAT(fit_error_of([&] { fit(method, samples); }), HasSubstr("angles x^y 0, y^z 90.82"));
+        EXPECT_THAT(fit_error_of([&] { fit(method, parallel); }), HasSubstr("angles x^y 0, y^z 90.82"));
     // The x faces swapped as the y faces: the y axis points against the x one, 180 degrees (the
     // seed method scales each axis by its largest member, sign and all, so its two are parallel).
-    erase_face(samples, Face::PlusY);
-    erase_face(samples, Face::MinusY);
-    for (const Sample& s : copy) {
-        if (s.face == Face::MinusX) samples.push_back({s.raw * 2.0, Face::PlusY, s.turn_deg});
-        if (s.face == Face::PlusX) samples.push_back({s.raw * 2.0, Face::MinusY, s.turn_deg});
-    }
-    EXPECT_THAT(fit_error_of([&] { fit_six_face(samples); }), HasSubstr("angles x^y 180, y^z 89.18"));
-    EXPECT_THAT(fit_error_of([&] { fit_seed(samples); }), HasSubstr("angles x^y 0, y^z 90.82"));
+    const Samples opposite = y_faces_copied_from_x(2.0, true);
+    EXPECT_THAT(fit_error_of([&] { fit_six_face(opposite); }), HasSubstr("angles x^y 180, y^z 89.18"));
+    EXPECT_THAT(fit_error_of([&] { fit_seed(opposite); }), HasSubstr("angles x^y 0, y^z 90.82"));
 }
 
 TEST(FitRefusals, SeedRefusesAMirrorImageMatrix) {
@@ -209,4 +220,15 @@ TEST(FitRefusals, BadGainIsNamed) {
                         HasSubstr(fmt::format("gain {} LSB/gauss is not a positive number", bad)))
                 << method_name(method) << " " << bad;
         }
+    // Any positive gain is one, under 1 LSB/gauss too: readings in counts of half a count per
+    // gauss may be refused for what such coarse counts make of them (a count is 200 uT: their
+    // rounding alone is 58 uT of noise), never for the gain.
+    Samples in_half_counts = samples;
+    for (Sample& s : in_half_counts) s.raw *= 0.5 / 1090.0;
+    options.gain_lsb_per_gauss = 0.5;
+    for (const CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace}) {
+        const std::string said = fit_error_of([&] { fit(method, in_half_counts, options); });
+        EXPECT_THAT(said, HasSubstr("the vertical field is too weak")) << method_name(method);
+        EXPECT_THAT(said, Not(HasSubstr("LSB/gauss"))) << method_name(method);
+    }
 }

@@ -485,22 +485,26 @@ TEST(HeadingErrorEstimate, ASaturatedReadingOnAFaceIsLeftOut) {
 // recorded: one x face (+x, its vertical 2 % long) against both y faces is x's scale 2 % off
 // y's, e V / H / sqrt 8 radians of level heading (e = 0.02, V = 45 uT, H the faces' mean height).
 TEST(HeadingErrorEstimate, OneFaceOfAnAxisIsEnoughToTellItsScale) {
-    const double horizontal = 21.0, vertical = 45.0, long_by = 0.02;
-    Samples samples;
-    for (const Face face : {Face::PlusX, Face::PlusY, Face::MinusY}) {
-        const int k = face_axis(face);
-        for (int step = 0; step < 90; ++step) {
-            const double psi = step * 4.0 * kDegToRad;
-            Eigen::Vector3d b;
-            b[k] = face_sign(face) * vertical * (face == Face::PlusX ? 1.0 + long_by : 1.0);
-            b[(k + 1) % 3] = horizontal * std::cos(psi);
-            b[(k + 2) % 3] = horizontal * std::sin(psi);
-            samples.push_back({b * 1090.0 / 100.0, face, std::nullopt});
+    // At 21 uT of horizontal field, and near a magnetic pole at 0.5 uT (circles of half a uT).
+    for (const double horizontal : {21.0, 0.5}) {
+        const double vertical = 45.0, long_by = 0.02;
+        Samples samples;
+        for (const Face face : {Face::PlusX, Face::PlusY, Face::MinusY}) {
+            const int k = face_axis(face);
+            for (int step = 0; step < 90; ++step) {
+                const double psi = step * 4.0 * kDegToRad;
+                Eigen::Vector3d b;
+                b[k] = face_sign(face) * vertical * (face == Face::PlusX ? 1.0 + long_by : 1.0);
+                b[(k + 1) % 3] = horizontal * std::cos(psi);
+                b[(k + 2) % 3] = horizontal * std::sin(psi);
+                samples.push_back({b * 1090.0 / 100.0, face, std::nullopt});
+            }
         }
+        const double mean_height = vertical * (3.0 + long_by) / 3.0;
+        EXPECT_NEAR(faces_heading_error_deg(identity_six_face(), samples, 0.0),
+                    kRadToDeg * long_by * vertical / mean_height / std::sqrt(8.0), 1e-6)
+            << horizontal;
     }
-    const double mean_height = vertical * (3.0 + long_by) / 3.0;
-    EXPECT_NEAR(faces_heading_error_deg(identity_six_face(), samples, 0.0),
-                kRadToDeg * long_by * vertical / mean_height / std::sqrt(8.0), 1e-6);
 }
 
 TEST(HeadingErrorEstimate, NoFacesNoFacesPart) {

@@ -43,6 +43,9 @@ TEST(Ini, InlineCommentsOnlyAfterABlankAndOnlyWhenAllowed) {
     EXPECT_EQ(parse_ini("A=1 ; one\n", "f")[0].value, "1");
     EXPECT_EQ(parse_ini("A=1\t# one\n", "f")[0].value, "1");
     EXPECT_EQ(parse_ini("A=x;y#z\n", "f")[0].value, "x;y#z");
+    // The blank must come before the mark, not after it.
+    EXPECT_EQ(parse_ini("A=1 ;one\n", "f")[0].value, "1");
+    EXPECT_EQ(parse_ini("A=1; one\n", "f")[0].value, "1; one");
     EXPECT_EQ(parse_ini("A=1 ; one\n", "f", IniOptions{.inline_comments = false})[0].value, "1 ; one");
 }
 

@@ -32,6 +32,9 @@ TEST(MahonySettings, ANegativeOrNonFiniteSettingIsRefusedByName) {
     MahonySettings not_a_number;
     not_a_number.integral_gain = std::nan("");
     EXPECT_THAT(refusal_of(not_a_number), ::testing::HasSubstr("integral gain is nan"));
+    MahonySettings no_rate;
+    no_rate.sample_rate_hz = 0.0;
+    EXPECT_THAT(refusal_of(no_rate), ::testing::HasSubstr("sample rate is 0 Hz, expected a finite number > 0"));
     EXPECT_EQ(refusal_of(MahonySettings{}), "") << "the defaults are taken";
 }
 
@@ -92,6 +95,25 @@ TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
         ++ignored;
     }
     EXPECT_EQ(ignored, 5) << "the second disturbance, after a recovery";
+}
+
+// A rejection timeout shorter than one update ignores nothing: 0 turns the rejection off (as in
+// Fusion), and 5 ms at 100 Hz is a timeout of zero updates, which every large acceleration is
+// already past, update after update (the recovery never ends in an ignored update).
+TEST(MahonyRejection, ATimeoutUnderOneUpdateNeverIgnores) {
+    for (const double timeout_s : {0.0, 0.005}) {
+        MahonySettings settings;
+        settings.sample_rate_hz = 100.0;
+        settings.rejection_timeout_s = timeout_s;
+        MahonyFilter filter(settings);
+        ramp_level_and_still(filter);
+        ASSERT_FALSE(filter.starting_up());
+        const Eigen::Vector3d pushed = Eigen::Vector3d(0.0, std::sin(0.8), std::cos(0.8));  // 46 degrees off
+        for (int i = 0; i < 10; ++i) {
+            filter.update(Eigen::Vector3d::Zero(), pushed, std::nullopt, 0.01);
+            EXPECT_FALSE(filter.accelerometer_ignored()) << timeout_s << " s, update " << i + 1;
+        }
+    }
 }
 
 // The bound is the threshold's sine and a residual on it is used: at 90 degrees the bound is 1,

@@ -160,6 +160,15 @@ TEST(SphereCoverage, ADirectionPassedOverIsNotNamedAgain) {
     EXPECT_FALSE(largest_empty_region(empty, all));
 }
 
+// A longitude a hair below 0 (below 360) is in its collar's last cell: the turn it makes,
+// 1 - 1e-300 / (2 pi), rounds to a whole 1, which must not count as a cell beyond the collar.
+TEST(SphereCoverage, ALongitudeAHairBelowZeroIsInItsCollarsLastCell) {
+    const Eigen::Vector3d hair_below(1.0, -1e-300, 0.5);
+    const Eigen::Vector3d a_little_below(1.0, -1e-6, 0.5);
+    EXPECT_EQ(sphere_cell_of(hair_below), sphere_cell_of(a_little_below));
+    EXPECT_EQ(sphere_cell_of(Eigen::Vector3d(1.0, -1e-300, -0.5)), sphere_cell_of(Eigen::Vector3d(1.0, -1e-6, -0.5)));
+}
+
 TEST(SphereCoverage, OneGreatCircleCoversLittle) {
     // A turn about one axis: the directions stay on one circle, crossing a few cells only.
     std::vector<Eigen::Vector3d> circle;

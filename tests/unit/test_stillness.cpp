@@ -99,6 +99,19 @@ TEST(StillnessMonitor, TheAllowedDriftTakesTheNoiseAsAtLeastOneCount) {
     EXPECT_DOUBLE_EQ(StillnessMonitor({20, 0.5, 3.0, 100, 2.0}).allowed_drift(), 2.0);
 }
 
+// No drift is measured before the window has readings before it, nor without a drift span.
+TEST(StillnessMonitor, NoDriftBeforeTheSpanHasReadingsOrWithoutASpan) {
+    StillnessMonitor with_span({4, 2.0, 3.0, 100, 3.0});
+    StillnessMonitor without({4, 2.0, 3.0});
+    for (int i = 0; i < 4; ++i) {
+        with_span.add(Eigen::Vector3d(10.0 * i, 0.0, 0.0));
+        without.add(Eigen::Vector3d(10.0 * i, 0.0, 0.0));
+    }
+    EXPECT_EQ(with_span.drift(), 0.0) << "the window alone: nothing before it to drift from";
+    for (int i = 4; i < 10; ++i) without.add(Eigen::Vector3d(10.0 * i, 0.0, 0.0));
+    EXPECT_EQ(without.drift(), 0.0);
+}
+
 // The shortest drift span, one reading: the window's mean against the reading before it.
 TEST(StillnessMonitor, ADriftSpanOfOneComparesTheWindowWithTheReadingBeforeIt) {
     StillnessMonitor monitor({4, 2.0, 3.0, 1, 3.0});

@@ -285,6 +285,9 @@ TEST(SvgPlot, TitlesAreCentredOverTheirPanelsAndTheLegendsLinesHaveLength) {
         const std::size_t line = svg.rfind("<line ", label);
         ASSERT_NE(line, std::string::npos);
         EXPECT_EQ(attribute_after(svg, line, "x2") - attribute_after(svg, line, "x1"), 12.0) << axis;
+        EXPECT_EQ(attribute_after(svg, line, "y1"), attribute_after(svg, line, "y2")) << axis << ": level";
+        EXPECT_EQ(attribute_after(svg, line, "y1"), attribute_after(svg, svg.rfind("<text ", label), "y") - 4.0)
+            << axis << ": 4 px over its text's baseline";
     }
 }
 
@@ -358,6 +361,7 @@ TEST(SvgPlot, TheDirectionMapSitsUnderThePanels) {
     const std::size_t title = svg.rfind("<text ", svg.find("free rotation: directions of the corrected readings"));
     EXPECT_EQ(attribute_after(svg, title, "x"), rect_corner_before(svg, map).first + (3 * 300 + 2 * 20) / 2.0)
         << "its title centred over it";
+    EXPECT_EQ(attribute_after(svg, title, "y"), rect_corner_before(svg, map).second - 6.0) << "6 px above it";
     EXPECT_NE(svg.find(fmt::format("height=\"{}\"", 60 + 2 * (300 + 20 + 10) + 10 + 160 + 30)), std::string::npos);
     // Without free rows there is no map: the picture ends 50 px under the second row's panels.
     const std::string faces_only = render_calibration_svg(worked_example_turns(), worked_example_calibration());
