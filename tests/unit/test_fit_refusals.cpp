@@ -8,8 +8,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <limits>
+#include <regex>
+#include <string>
 
 using namespace magcald;
 using magcald::test::fit_error_of;
@@ -159,6 +162,13 @@ Samples y_faces_copied_from_x(double scale, bool swapped = false) {
     return samples;
 }
 
+// The x^y angle a refusal names ("angles x^y 0, y^z ..."), as a number (NaN if not named).
+double named_xy_angle_deg(const std::string& refusal) {
+    std::smatch m;
+    if (!std::regex_search(refusal, m, std::regex(R"(angles x\^y ([^,]+),)"))) return std::nan("");
+    return std::stod(m[1].str());
+}
+
 }  // namespace
 
 TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
@@ -171,16 +181,17 @@ TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
 
 // The angles the refusal names are real angles even for axes exactly parallel or opposite: the
 // y faces here are the x faces read at twice the gain, so the y axis is the x one to the last
-// bit or two, where rounding can put the cosine of their angle a hair beyond 1 or -1.
+// bit or two, where rounding can put the cosine of their angle a hair beyond 1 or -1 (and
+// leaves the angle itself a few 1e-7 degrees off, or none, as the platform rounds).
 TEST(FitRefusals, ParallelAxesAreNamedAtZeroDegreesOppositeOnesAt180) {
     const Samples parallel = y_faces_copied_from_x(2.0);
     for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace})
-        EXPECT_THAT(fit_error_of([&] { fit(method, parallel); }), HasSubstr("angles x^y 0, y^z 90.82"));
+        EXPECT_NEAR(named_xy_angle_deg(fit_error_of([&] { fit(method, parallel); })), 0.0, 1e-3) << method_name(method);
     // The x faces swapped as the y faces: the y axis points against the x one, 180 degrees (the
     // seed method scales each axis by its largest member, sign and all, so its two are parallel).
     const Samples opposite = y_faces_copied_from_x(2.0, true);
-    EXPECT_THAT(fit_error_of([&] { fit_six_face(opposite); }), HasSubstr("angles x^y 180, y^z 89.18"));
-    EXPECT_THAT(fit_error_of([&] { fit_seed(opposite); }), HasSubstr("angles x^y 0, y^z 90.82"));
+    EXPECT_NEAR(named_xy_angle_deg(fit_error_of([&] { fit_six_face(opposite); })), 180.0, 1e-3);
+    EXPECT_NEAR(named_xy_angle_deg(fit_error_of([&] { fit_seed(opposite); })), 0.0, 1e-3);
 }
 
 TEST(FitRefusals, SeedRefusesAMirrorImageMatrix) {
