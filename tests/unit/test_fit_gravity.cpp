@@ -93,9 +93,10 @@ struct Rig {
     TrueAccel accel;
 };
 
-Rig make_rig(std::uint64_t seed, const Eigen::Matrix3d& accel_turn = Eigen::Matrix3d::Identity()) {
+Rig make_rig(std::uint64_t seed, const Eigen::Matrix3d& accel_turn = Eigen::Matrix3d::Identity(),
+             const sim::RandomSensorSpec& spec = {}) {
     std::mt19937_64 rng(seed);
-    sim::SensorModel mag(sim::WorldField{50.0, 65.0}, sim::random_sensor(sim::RandomSensorSpec{}, rng), kGain, rng());
+    sim::SensorModel mag(sim::WorldField{50.0, 65.0}, sim::random_sensor(spec, rng), kGain, rng());
     return {std::move(mag), random_accel(rng, accel_turn)};
 }
 
@@ -385,11 +386,10 @@ TEST(FitGravity, FindsAMagnetometerTurnedAQuarterAgainstTheAccelerometerAndCorre
 // included: on the same rows (rounding their only noise, so the floor decides the fit's noise)
 // both give the same offset and state the same noise.
 TEST(FitGravity, ItsFreeRowsAreFittedAsTheEllipsoidMethodFitsThem) {
-    std::mt19937_64 rng(21);
     sim::RandomSensorSpec quiet;
     quiet.noise_counts = 0.0;
-    sim::SensorModel mag(sim::WorldField{50.0, 65.0}, sim::random_sensor(quiet, rng), gravity_test::kGain, rng());
-    Rig rig{std::move(mag), random_accel(rng)};
+    Rig rig = make_rig(21, Eigen::Matrix3d::Identity(), quiet);
+    std::mt19937_64 rng(21 * 7);
     const Samples rows = record(rig, twelve_ups(rng), rng);
     const Calibration gravity = fit(CalibrationMethod::Gravity, rows);
     const Calibration ellipsoid = fit(CalibrationMethod::Ellipsoid, rows);

@@ -95,18 +95,24 @@ TEST(ExpectedHeadingError, FieldVectorsThatDoNotSpanTheModelGiveInfinity) {
 
 // Six level whole turns of a field exactly (F, dipping V), in counts of an identity
 // calibration, each reading off by `sigma` uT of white noise per axis.
+// The field face `face` up reads at turn psi: `vertical` along its up axis (signed by the face),
+// `horizontal` turning in the plane of the other two.
+Eigen::Vector3d level_turn_field(Face face, double horizontal, double vertical, double psi) {
+    const int k = face_axis(face);
+    Eigen::Vector3d b;
+    b[k] = face_sign(face) * vertical;
+    b[(k + 1) % 3] = horizontal * std::cos(psi);
+    b[(k + 2) % 3] = horizontal * std::sin(psi);
+    return b;
+}
+
 Samples exact_face_turns(double horizontal, double vertical, double sigma, std::uint64_t seed) {
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> noise(0.0, 1.0);  // scaled below: a distribution of sigma 0 is not one
     Samples samples;
     for (Face face : kAllFaces) {
-        const int k = face_axis(face);
         for (int step = 0; step < 90; ++step) {
-            const double psi = step * 4.0 * kDegToRad;
-            Eigen::Vector3d b;
-            b[k] = face_sign(face) * vertical;
-            b[(k + 1) % 3] = horizontal * std::cos(psi);
-            b[(k + 2) % 3] = horizontal * std::sin(psi);
+            Eigen::Vector3d b = level_turn_field(face, horizontal, vertical, step * 4.0 * kDegToRad);
             if (sigma > 0.0) b += sigma * Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
             samples.push_back({b * 1090.0 / 100.0, face, std::nullopt});
         }
@@ -490,15 +496,10 @@ TEST(HeadingErrorEstimate, OneFaceOfAnAxisIsEnoughToTellItsScale) {
         const double vertical = 45.0, long_by = 0.02;
         Samples samples;
         for (const Face face : {Face::PlusX, Face::PlusY, Face::MinusY}) {
-            const int k = face_axis(face);
-            for (int step = 0; step < 90; ++step) {
-                const double psi = step * 4.0 * kDegToRad;
-                Eigen::Vector3d b;
-                b[k] = face_sign(face) * vertical * (face == Face::PlusX ? 1.0 + long_by : 1.0);
-                b[(k + 1) % 3] = horizontal * std::cos(psi);
-                b[(k + 2) % 3] = horizontal * std::sin(psi);
-                samples.push_back({b * 1090.0 / 100.0, face, std::nullopt});
-            }
+            const double face_vertical = vertical * (face == Face::PlusX ? 1.0 + long_by : 1.0);
+            for (int step = 0; step < 90; ++step)
+                samples.push_back({level_turn_field(face, horizontal, face_vertical, step * 4.0 * kDegToRad) * 1090.0 / 100.0,
+                                   face, std::nullopt});
         }
         const double mean_height = vertical * (3.0 + long_by) / 3.0;
         EXPECT_NEAR(faces_heading_error_deg(identity_six_face(), samples, 0.0),

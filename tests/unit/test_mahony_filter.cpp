@@ -46,6 +46,9 @@ MahonyFilter five_update_timeout_filter() {
     return MahonyFilter(settings);
 }
 
+// A specific force 46 degrees off the level filter's vertical: well past the rejection angle.
+const Eigen::Vector3d kPushed46Deg(0.0, std::sin(0.8), std::cos(0.8));
+
 // Level and still, without a field, until the start-up ramp is over.
 void ramp_level_and_still(MahonyFilter& filter) {
     for (int i = 0; i < 400 && filter.starting_up(); ++i)
@@ -76,17 +79,16 @@ TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
     const Eigen::Vector3d still = Eigen::Vector3d::Zero();
     ramp_level_and_still(filter);
     ASSERT_FALSE(filter.starting_up());
-    const Eigen::Vector3d pushed = Eigen::Vector3d(0.0, std::sin(0.8), std::cos(0.8));  // 46 degrees off
     int ignored = 0;
     for (int i = 0; i < 20; ++i) {
-        filter.update(still, pushed, std::nullopt, 0.01);
+        filter.update(still, kPushed46Deg, std::nullopt, 0.01);
         if (!filter.accelerometer_ignored()) break;
         ++ignored;
     }
     EXPECT_EQ(ignored, 5);
     // Used from then on, the push becomes the attitude and the counter runs down; the recovery
     // is over, so going back to level is a new disturbance, ignored for the timeout again.
-    for (int i = 0; i < 3000; ++i) filter.update(still, pushed, std::nullopt, 0.01);  // 30 s at gain 0.1
+    for (int i = 0; i < 3000; ++i) filter.update(still, kPushed46Deg, std::nullopt, 0.01);  // 30 s at gain 0.1
     ASSERT_FALSE(filter.accelerometer_ignored());
     ignored = 0;
     for (int i = 0; i < 20; ++i) {
@@ -95,25 +97,6 @@ TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
         ++ignored;
     }
     EXPECT_EQ(ignored, 5) << "the second disturbance, after a recovery";
-}
-
-// A rejection timeout shorter than one update ignores nothing: 0 turns the rejection off (as in
-// Fusion), and 5 ms at 100 Hz is a timeout of zero updates, which every large acceleration is
-// already past, update after update (the recovery never ends in an ignored update).
-TEST(MahonyRejection, ATimeoutUnderOneUpdateNeverIgnores) {
-    for (const double timeout_s : {0.0, 0.005}) {
-        MahonySettings settings;
-        settings.sample_rate_hz = 100.0;
-        settings.rejection_timeout_s = timeout_s;
-        MahonyFilter filter(settings);
-        ramp_level_and_still(filter);
-        ASSERT_FALSE(filter.starting_up());
-        const Eigen::Vector3d pushed = Eigen::Vector3d(0.0, std::sin(0.8), std::cos(0.8));  // 46 degrees off
-        for (int i = 0; i < 10; ++i) {
-            filter.update(Eigen::Vector3d::Zero(), pushed, std::nullopt, 0.01);
-            EXPECT_FALSE(filter.accelerometer_ignored()) << timeout_s << " s, update " << i + 1;
-        }
-    }
 }
 
 // The bound is the threshold's sine and a residual on it is used: at 90 degrees the bound is 1,
@@ -133,19 +116,27 @@ TEST(MahonyRejection, ANinetyDegreeThresholdRejectsNothing) {
 }
 
 // As in Fusion, rejection needs both a gain and a timeout: with either at 0 a large acceleration
-// is used at once, never ignored.
-TEST(MahonyRejection, AZeroGainOrAZeroTimeoutTurnsRejectionOff) {
+// is used at once, never ignored. A timeout under one update (5 ms at 100 Hz: zero updates)
+// ignores nothing either: every large acceleration is already past it, update after update
+// (the recovery never ends in an ignored update).
+TEST(MahonyRejection, AZeroGainOrATimeoutUnderOneUpdateTurnsRejectionOff) {
     MahonySettings no_gain;
     no_gain.proportional_gain = 0.0;
     MahonySettings no_timeout;
     no_timeout.rejection_timeout_s = 0.0;
-    for (const MahonySettings& settings : {no_gain, no_timeout}) {
+    MahonySettings zero_updates;
+    zero_updates.sample_rate_hz = 100.0;
+    zero_updates.rejection_timeout_s = 0.005;
+    for (const MahonySettings& settings : {no_gain, no_timeout, zero_updates}) {
         MahonyFilter filter(settings);
         ramp_level_and_still(filter);
         ASSERT_FALSE(filter.starting_up());
-        filter.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, std::sin(0.8), std::cos(0.8)), std::nullopt, 0.01);
-        EXPECT_FALSE(filter.accelerometer_ignored())
-            << "gain " << settings.proportional_gain << ", timeout " << settings.rejection_timeout_s;
+        for (int i = 0; i < 10; ++i) {
+            filter.update(Eigen::Vector3d::Zero(), kPushed46Deg, std::nullopt, 0.01);
+            EXPECT_FALSE(filter.accelerometer_ignored())
+                << "gain " << settings.proportional_gain << ", timeout " << settings.rejection_timeout_s << " s, update "
+                << i + 1;
+        }
     }
 }
 
@@ -167,8 +158,7 @@ TEST(MahonyOverrange, ARateBeyondTheRangeRestartsTheRamp) {
 TEST(MahonyRejection, ARestartOfTheRampClearsTheIgnoredFlags) {
     MahonyFilter filter = five_update_timeout_filter();
     ramp_level_and_still(filter);
-    filter.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, std::sin(0.8), std::cos(0.8)),
-                  Eigen::Vector3d(0.0, -0.4, -0.9), 0.01);
+    filter.update(Eigen::Vector3d::Zero(), kPushed46Deg, Eigen::Vector3d(0.0, -0.4, -0.9), 0.01);
     ASSERT_TRUE(filter.accelerometer_ignored());
     ASSERT_TRUE(filter.magnetometer_ignored());
     filter.restart_ramp();

@@ -45,6 +45,21 @@ LeastSquaresProblem line_problem(const std::vector<Point>& points) {
 
 Eigen::VectorXd start_at(double a, double b) { return Eigen::Vector2d(a, b); }
 
+// The line's normal equations: sum of (1, x)(1, x)^T, and sum of (1, x) y.
+struct LineNormalEquations {
+    Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+};
+LineNormalEquations normal_equations_of(const std::vector<Point>& points) {
+    LineNormalEquations e;
+    for (const Point& q : points) {
+        const Eigen::Vector2d row(1.0, q.x);
+        e.normal += row * row.transpose();
+        e.rhs += row * q.y;
+    }
+    return e;
+}
+
 TEST(RobustFit, FindsTheLineAndItsResidualScale) {
     const RobustFitResult fit = robust_fit(line_problem(line_points(20)), start_at(0.0, 0.0), {});
     ASSERT_TRUE(fit.converged);
@@ -88,15 +103,10 @@ TEST(RobustFit, OneIterationIsOneStep) {
     const RobustFitResult fit = robust_fit(line_problem(points), start_at(0.0, 0.0), one);
     EXPECT_NEAR(fit.parameters[0], 2.0, 0.05);  // a few percent short: the damping
     EXPECT_NEAR(fit.parameters[1], 0.5, 0.0125);
-    Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d gradient = Eigen::Vector2d::Zero();
-    for (const Point& q : points) {
-        const Eigen::Vector2d row(1.0, q.x);
-        normal += row * row.transpose();
-        gradient += row * (0.0 - q.y);  // the residual at the start, 0 + 0 x - y
-    }
-    Eigen::Matrix2d damped = normal;
-    damped.diagonal() += 1e-3 * normal.diagonal();
+    const LineNormalEquations e = normal_equations_of(points);
+    const Eigen::Vector2d gradient = -e.rhs;  // J^T r with the residual at the start, 0 + 0 x - y
+    Eigen::Matrix2d damped = e.normal;
+    damped.diagonal() += 1e-3 * e.normal.diagonal();
     const Eigen::Vector2d step = -damped.ldlt().solve(gradient);
     EXPECT_LT((fit.parameters - step).norm(), 1e-9 * step.norm()) << fit.parameters.transpose() << " / " << step.transpose();
 }
@@ -121,14 +131,8 @@ TEST(RobustFit, AnOutlierIsRejectedAndLeavesTheLineAndTheNormalMatrix) {
 TEST(RobustFit, TheFinishingPassIsPlainLeastSquaresOverTheInliers) {
     std::vector<Point> points = line_points(20);
     points.push_back({5.0, 2.0 + 0.5 * 5.0 + 0.4});
-    Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
-    for (const Point& q : points) {
-        const Eigen::Vector2d row(1.0, q.x);
-        normal += row * row.transpose();
-        rhs += row * q.y;
-    }
-    const Eigen::Vector2d least_squares = normal.ldlt().solve(rhs);
+    const LineNormalEquations e = normal_equations_of(points);
+    const Eigen::Vector2d least_squares = e.normal.ldlt().solve(e.rhs);
     const RobustFitResult fit = robust_fit(line_problem(points), start_at(0.0, 0.0), {});
     EXPECT_EQ(fit.rejected, 0);
     EXPECT_LT((fit.parameters - least_squares).norm(), 1e-6) << fit.parameters.transpose();
