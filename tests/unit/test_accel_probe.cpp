@@ -176,5 +176,25 @@ TEST(MpuBypassSearch, NoMpuIsNoBypassAndABusErrorIsSaid) {
     EXPECT_EQ(open_mpu_bypass(stuck, AccelChoice{}), "cannot open the I2C bypass of the MPU at 0x68: bus stuck (errno 5)");
 }
 
+// Where the bypass is looked for: at a configured address only when it can name an MPU; with
+// Chip=none or an ADXL345 configured, at the MPU's own two addresses (a GY-87 used as a plain
+// compass, its address setting meant for another chip).
+TEST(MpuBypassSearch, AConfiguredAddressIsTriedOnlyWhenItCanNameAnMpu) {
+    const auto addresses_tried = [](const AccelChoice& choice) {
+        std::vector<int> tried;
+        const DeviceOpener silent = [&tried](std::uint8_t address) -> std::unique_ptr<i2c::Device> {
+            tried.push_back(address);
+            throw i2c::BusError("no ack (errno 121)", EREMOTEIO);
+        };
+        EXPECT_EQ(open_mpu_bypass(silent, choice), "");
+        return tried;
+    };
+    using Mode = AccelChoice::Mode;
+    EXPECT_EQ(addresses_tried({.mode = Mode::Fixed, .model = AccelModel::Mpu6050, .address = 0x69}), (std::vector<int>{0x69}));
+    EXPECT_EQ(addresses_tried({.mode = Mode::Auto, .model = {}, .address = 0x69}), (std::vector<int>{0x69}));
+    EXPECT_EQ(addresses_tried({.mode = Mode::None, .model = AccelModel::Mpu6050, .address = 0x69}), (std::vector<int>{0x68, 0x69}));
+    EXPECT_EQ(addresses_tried({.mode = Mode::Fixed, .model = AccelModel::Adxl345, .address = 0x53}), (std::vector<int>{0x68, 0x69}));
+}
+
 }  // namespace
 }  // namespace magcald::chip

@@ -24,6 +24,7 @@ using ::testing::AnyNumber;
 using ::testing::HasSubstr;
 using ::testing::InSequence;
 using ::testing::Return;
+using ::testing::StartsWith;
 using ::testing::StrictMock;
 using ::testing::Throw;
 using magcald::testing::FillRegisters;
@@ -253,6 +254,14 @@ TEST(ChipSelfTest, AFailureHalfwayRestoresThePreviousConfiguration) {
     ASSERT_TRUE(report);
     EXPECT_TRUE(report->passed) << report->summary;
     EXPECT_THAT(report->details, HasSubstr("axis  positive  negative"));
+    // The limits line, the heading, then one row per axis, X first.
+    std::vector<std::string> rows;
+    for (std::size_t start = 0, end; (end = report->details.find('\n', start)) != std::string::npos; start = end + 1)
+        rows.push_back(report->details.substr(start, end - start));
+    ASSERT_EQ(rows.size(), 5u) << report->details;
+    EXPECT_THAT(rows[2], StartsWith("   X "));
+    EXPECT_THAT(rows[3], StartsWith("   Y "));
+    EXPECT_THAT(rows[4], StartsWith("   Z "));
     EXPECT_EQ((std::array<std::uint8_t, 3>{board->hmc().peek(0x00), board->hmc().peek(0x01), board->hmc().peek(0x02)}),
               before);
 }
