@@ -223,7 +223,11 @@ std::string accel_mount_in_words(const Eigen::Matrix3d& accel_to_magnetometer) {
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(accel_to_magnetometer, Eigen::ComputeFullU | Eigen::ComputeFullV);
     Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
     if (r.determinant() < 0.0) return "";  // a mirror: the fit refuses those, nothing to name
-    return accel_internal::mount_words(r, accel_detail::quarter_rotations());
+    return accel_detail::rotation_in_words(r);
+}
+
+std::string accel_detail::rotation_in_words(const Eigen::Matrix3d& rotation) {
+    return accel_internal::mount_words(rotation, quarter_rotations());
 }
 
 std::vector<AccelPose> accel_poses_of(const Samples& samples) {

@@ -114,11 +114,10 @@ std::optional<FaceCircle> face_circle(const std::vector<FacePoint>& points, Face
     return circle;
 }
 
-// The face that adds most to `total` (squares per face), with its opposite when that adds at
-// least half as much.
-std::optional<Quality::EstimateParts::FaceFinding> worst_face(const std::array<double, 6>& face_sq,
-                                                              std::array<Quality::EstimateParts::FaceFinding, 6> finding,
-                                                              double total) {
+}  // namespace
+
+std::optional<Quality::EstimateParts::FaceFinding> fit_quality_detail::worst_face(
+    const std::array<double, 6>& face_sq, std::array<Quality::EstimateParts::FaceFinding, 6> finding, double total) {
     const auto worst = static_cast<std::size_t>(std::max_element(face_sq.begin(), face_sq.end()) - face_sq.begin());
     if (!(face_sq[worst] > 0.0) || !(total > 0.0)) return std::nullopt;
     const std::size_t opposite = worst ^ 1U;  // kAllFaces pairs +k and -k
@@ -133,8 +132,6 @@ std::optional<Quality::EstimateParts::FaceFinding> worst_face(const std::array<d
     }
     return f;
 }
-
-}  // namespace
 
 double faces_heading_error_deg(const Calibration& cal, const Samples& samples, double noise_ut,
                                std::optional<Quality::EstimateParts::FaceFinding>* worst) {
@@ -182,7 +179,7 @@ double faces_heading_error_deg(const Calibration& cal, const Samples& samples, d
     double scale_sq = 0.0;
     if (axis_faces[0] > 0 && axis_faces[1] > 0)
         scale_sq = std::pow((axis_height[0] / axis_faces[0] - axis_height[1] / axis_faces[1]) / height, 2) / 8.0;
-    if (worst != nullptr) *worst = worst_face(face_sq_of, finding_of, shift_sq + scale_sq);
+    if (worst != nullptr) *worst = fit_quality_detail::worst_face(face_sq_of, finding_of, shift_sq + scale_sq);
     return kRadToDeg * std::sqrt(shift_sq + scale_sq);
 }
 

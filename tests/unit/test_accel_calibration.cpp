@@ -637,6 +637,26 @@ TEST(Alignment, RefusesTooFewPosesAndUnusableReadings) {
     EXPECT_NE(alignment_error(poses).find("alignment pose 3: the field"), std::string::npos);
 }
 
+// The tolerance of a whole-quarter mount, 5 degrees, is itself "not a whole-quarter mount":
+// a turn about z whose angle, as the words take it, is exactly 5.0 degrees is told.
+TEST(AccelCalibration, AMountExactlyFiveDegreesOffIsNotAWholeQuarter) {
+    const auto turn = [](double angle_rad) { return Eigen::AngleAxisd(angle_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix(); };
+    double angle = 5.0 / kRadToDeg;
+    for (int step = 0; step < 200 && Eigen::AngleAxisd(turn(angle)).angle() * kRadToDeg != 5.0; ++step)
+        angle = std::nextafter(angle, Eigen::AngleAxisd(turn(angle)).angle() * kRadToDeg < 5.0 ? 1.0 : 0.0);
+    ASSERT_EQ(Eigen::AngleAxisd(turn(angle)).angle() * kRadToDeg, 5.0) << "no turn reads exactly 5 degrees";
+    EXPECT_EQ(accel_detail::rotation_in_words(turn(angle)), "turned 5.0 degrees from parallel axes (not a whole-quarter mount)");
+}
+
+// A mount exactly halfway between parallel axes and a quarter turn about z is as near to both:
+// it is told from parallel axes, the first and plainest of the two.
+TEST(AccelCalibration, AMountHalfwayBetweenTwoQuartersIsToldFromTheFirst) {
+    const double half = std::sqrt(0.5);
+    Eigen::Matrix3d halfway;
+    halfway << half, -half, 0, half, half, 0, 0, 0, 1;
+    EXPECT_EQ(accel_detail::rotation_in_words(halfway), "turned 45.0 degrees from parallel axes (not a whole-quarter mount)");
+}
+
 TEST(AccelCalibration, AMountTurnedAQuarterIsNamedAndParallelAxesAreNot) {
     // The accelerometer turned 90 degrees about z on the board: its x reads along the body's y.
     const Eigen::Matrix3d quarter = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();

@@ -203,6 +203,14 @@ TEST(Disturbance, TheDescriptionTellsOnlyWhatBothTheReferenceAndTheSampleHave) {
     EXPECT_THAT(text, HasSubstr("its inclination is 72.0 deg, 7.0 deg off the expected 65.0 deg"));
     EXPECT_THAT(text, Not(HasSubstr("the field is"))) << text;
     EXPECT_THAT(text, Not(HasSubstr("nan"))) << text;
+    // And the other way round: the inclination expected, none measured (no gravity known).
+    FieldDeparture strength_only;
+    strength_only.strength_ut = 57.5;
+    strength_only.strength_percent = 15.0;
+    const std::string strength_text = describe_disturbance(strength_only, reference, DisturbanceLimits{});
+    EXPECT_THAT(strength_text, HasSubstr("the field is 57.5 uT, 15.0 % above the 50.0 uT expected"));
+    EXPECT_THAT(strength_text, Not(HasSubstr("inclination is"))) << strength_text;
+    EXPECT_THAT(strength_text, Not(HasSubstr("nan"))) << strength_text;
 }
 
 TEST(Disturbance, InclinationAloneDisturbsAndIsJudgedOnlyWithAReference) {

@@ -77,18 +77,22 @@ TEST(FitEllipsoid, NoiseFreeReadingsStateTheNoiseFloorInMicrotesla) {
 
 // The refinement's Jacobian is its residuals' derivative, every entry of it: checked against
 // central differences away from the solution (readings on an ellipsoid, a start off in every
-// parameter), where no residual is zero.
+// parameter), where no residual is zero; in uT and in a unit a thousand times larger (the
+// readings then some 0.05 from the centre: the field's direction is no less defined under 1).
 TEST(FitEllipsoidProblem, ItsJacobianIsTheResidualsDerivative) {
     Eigen::Matrix3d m;
     m << 1.10, 0.08, -0.05, 0.08, 0.92, 0.11, -0.05, 0.11, 1.03;
-    const Eigen::Vector3d centre(12.0, -30.0, 45.0);
-    std::vector<Eigen::Vector3d> points;
-    for (const Eigen::Vector3d& u : fibonacci_sphere(60)) points.push_back(centre + 48.0 * m.inverse() * u);
-    const LeastSquaresProblem problem = ellipsoid_detail::field_strength_problem(points, 48.0);
     Eigen::Matrix3d start_m;
     start_m << 1.0, 0.03, 0.02, 0.03, 1.1, -0.04, 0.02, -0.04, 0.95;
-    const Eigen::VectorXd start = ellipsoid_detail::parameters_from(centre + Eigen::Vector3d(3.0, -2.0, 1.5), start_m);
-    EXPECT_LT(jacobian_error_against_differences(problem, start), 1e-7);
+    for (const double unit : {1.0, 1e-3}) {
+        const Eigen::Vector3d centre = unit * Eigen::Vector3d(12.0, -30.0, 45.0);
+        std::vector<Eigen::Vector3d> points;
+        for (const Eigen::Vector3d& u : fibonacci_sphere(60)) points.push_back(centre + unit * 48.0 * m.inverse() * u);
+        const LeastSquaresProblem problem = ellipsoid_detail::field_strength_problem(points, unit * 48.0);
+        const Eigen::VectorXd start =
+            ellipsoid_detail::parameters_from(centre + unit * Eigen::Vector3d(3.0, -2.0, 1.5), start_m);
+        EXPECT_LT(jacobian_error_against_differences(problem, start), 1e-7) << "unit " << unit;
+    }
 }
 
 // The start alone, on points exactly on a known ellipsoid: the refinement forgives a poor

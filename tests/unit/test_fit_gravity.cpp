@@ -244,6 +244,24 @@ TEST(AccelPoses, TheResidualIsTheRmsOfTheCorrectedMagnitudesOffOneG) {
     EXPECT_NEAR(fit.rms_residual_g, rms, 1e-9);
 }
 
+// The noise behind the expected tilt error is the residuals' over the poses the nine parameters
+// leave spare: the same twelve noisy poses taken twice have the same noise, twice the normal
+// matrix and 24 - 9 = 15 spare instead of 3, so the tilt error's variance is 3/15 of the once
+// taken's over two, its angle sqrt(3 / 15) as large.
+TEST(AccelPoses, TheExpectedTiltErrorCountsThePosesTheParametersLeaveSpare) {
+    std::mt19937_64 rng(6);
+    std::normal_distribution<double> normal(0.0, 0.003);
+    const TrueAccel accel = random_accel(rng);
+    std::vector<Eigen::Vector3d> means = pose_means(accel, twelve_ups(rng));
+    for (Eigen::Vector3d& a : means) a += Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    std::vector<Eigen::Vector3d> twice = means;
+    twice.insert(twice.end(), means.begin(), means.end());
+    const AccelFit once_fit = fit_accel_poses(means), twice_fit = fit_accel_poses(twice);
+    ASSERT_GT(once_fit.rms_residual_g * std::sqrt(12.0 / 3.0), 0.0003) << "over the assumed noise";
+    EXPECT_NEAR(twice_fit.calibration.expected_tilt_error_deg / once_fit.calibration.expected_tilt_error_deg,
+                std::sqrt(3.0 / 15.0), 1e-6);
+}
+
 TEST(AccelPoses, SixToNinePosesFitOffsetAndScaleOnly) {
     std::mt19937_64 rng(2);
     TrueAccel accel{Eigen::Vector3d(1.02, 0.97, 1.01).asDiagonal(), Eigen::Vector3d(0.03, -0.04, 0.07)};
@@ -452,6 +470,25 @@ TEST(FitGravity, AutoChoosesItForFreeRowsAndPosesAndTheCsvKeepsThePoses) {
 // The estimate it reports is of the error it leaves: within a factor of two of the tilted
 // heading error measured over the rig's own poses, seed after seed (a horizontal field taken
 // as sqrt(F^2 + V^2) instead of sqrt(F^2 - V^2) at 65 degrees of dip made it a third).
+// A heading has only the horizontal field: with the inclination kept (85 degrees), half the
+// field is half the horizontal field against the same noise, and a larger uncertainty (its
+// noise parts twice as large, the tilt's part, tan I times the tilt error, the same), however
+// far under 1 uT the horizontal field is (here 0.44 and 0.22 uT).
+TEST(FitGravity, TheUncertaintyGrowsAsTheHorizontalFieldShrinksHoweverWeak) {
+    sim::RandomSensorSpec spec;
+    spec.noise_counts = 0.5;  // the field is 55 and 27 counts
+    std::vector<double> uncertainty;
+    for (const double strength : {5.0, 2.5}) {
+        std::mt19937_64 rng(17);
+        sim::SensorModel mag(sim::WorldField{strength, 85.0}, sim::random_sensor(spec, rng), gravity_test::kGain, rng());
+        Rig rig{std::move(mag), random_accel(rng)};
+        const Calibration cal = fit(CalibrationMethod::Gravity, record(rig, twelve_ups(rng), rng));
+        uncertainty.push_back(cal.quality.estimate_parts.uncertainty_deg);
+    }
+    EXPECT_GT(uncertainty[1] / uncertainty[0], 1.25) << uncertainty[0] << " and " << uncertainty[1] << " deg";
+    EXPECT_LT(uncertainty[1] / uncertainty[0], 2.0) << uncertainty[0] << " and " << uncertainty[1] << " deg";
+}
+
 TEST(FitGravity, ItsExpectedHeadingErrorIsTheErrorItLeaves) {
     for (std::uint64_t seed : {11u, 12u, 13u, 14u, 15u, 16u}) {
         Rig rig = make_rig(seed);

@@ -93,6 +93,21 @@ TEST(ExpectedHeadingError, FieldVectorsThatDoNotSpanTheModelGiveInfinity) {
     EXPECT_TRUE(std::isfinite(expected_heading_error_deg(level_turn, 0.3, horizontal, vertical)));
 }
 
+// Where "do not span" begins: a pivot of the normal matrix under 1e-12 of its trace. Four
+// readings (scaled by the field, 5 here) at (+-1, 0, d) and (0, +-1, -d) make it diagonal,
+// (2, 2, 4 d^2, 4), its trace 8 + 4 d^2: the z pivot 4 d^2 at 1.5e-12 of the trace still spans
+// the model, at 0.5e-12 it does not.
+TEST(ExpectedHeadingError, ThePivotLimitIsOnePartInATrillionOfTheTrace) {
+    const double horizontal = 3.0, vertical = 4.0;  // a field of exactly 5
+    for (const double share : {1.5e-12, 0.5e-12}) {
+        const double d = std::sqrt(share * 8.0 / 4.0);
+        const std::vector<Eigen::Vector3d> flat{5.0 * Eigen::Vector3d(1, 0, d), 5.0 * Eigen::Vector3d(-1, 0, d),
+                                                5.0 * Eigen::Vector3d(0, 1, -d), 5.0 * Eigen::Vector3d(0, -1, -d)};
+        EXPECT_EQ(std::isfinite(expected_heading_error_deg(flat, 0.3, horizontal, vertical)), share > 1e-12)
+            << "a pivot of " << share << " of the trace";
+    }
+}
+
 // Six level whole turns of a field exactly (F, dipping V), in counts of an identity
 // calibration, each reading off by `sigma` uT of white noise per axis.
 // The field face `face` up reads at turn psi: `vertical` along its up axis (signed by the face),
@@ -365,6 +380,39 @@ TEST(HeadingErrorEstimate, TwoFacesToldTogetherTellTheLargerTip) {
     EXPECT_EQ(cal.quality.estimate_parts.worst_face->face, Face::PlusY);
     EXPECT_TRUE(cal.quality.estimate_parts.worst_face->with_opposite);
     EXPECT_NEAR(cal.quality.estimate_parts.worst_face->tip_deg, 12.0, 2.5) << "the opposite face's tip";
+}
+
+// The worst face on figures with a known answer: -y (index 3) adds most; +y, its opposite, adds
+// at least half as much (exactly half, at the limit) and is told with it: the shares summed,
+// the centres and radii averaged, the larger tip. Under half it is left out.
+TEST(HeadingErrorEstimate, TheWorstFaceIsToldWithItsOppositeFromHalfAsMuchOn) {
+    using Finding = Quality::EstimateParts::FaceFinding;
+    std::array<Finding, 6> finding{};
+    for (std::size_t f = 0; f < 6; ++f) finding[f] = {kAllFaces[f], false, 0.1, 0.1, 0.1, 0.0};
+    finding[3] = {Face::MinusY, false, 2.0, 4.0, 3.0, 0.0};
+    finding[2] = {Face::PlusY, false, 1.0, -2.0, 5.0, 0.0};
+    std::array<double, 6> face_sq{0.001, 0.001, 0.02, 0.04, 0.001, 0.001};
+    const std::optional<Finding> both = fit_quality_detail::worst_face(face_sq, finding, 0.1);
+    ASSERT_TRUE(both);
+    EXPECT_EQ(both->face, Face::MinusY);
+    EXPECT_TRUE(both->with_opposite);
+    EXPECT_DOUBLE_EQ(both->share, 0.6);
+    EXPECT_DOUBLE_EQ(both->centre_off_ut, 1.5);
+    EXPECT_DOUBLE_EQ(both->radius_off_percent, 1.0);
+    EXPECT_DOUBLE_EQ(both->tip_deg, 5.0);
+
+    face_sq[2] = 0.019;
+    const std::optional<Finding> alone = fit_quality_detail::worst_face(face_sq, finding, 0.1);
+    ASSERT_TRUE(alone);
+    EXPECT_EQ(alone->face, Face::MinusY);
+    EXPECT_FALSE(alone->with_opposite);
+    EXPECT_DOUBLE_EQ(alone->share, 0.4);
+    EXPECT_DOUBLE_EQ(alone->centre_off_ut, 2.0);
+    EXPECT_DOUBLE_EQ(alone->radius_off_percent, 4.0);
+    EXPECT_DOUBLE_EQ(alone->tip_deg, 3.0);
+
+    EXPECT_FALSE(fit_quality_detail::worst_face({}, finding, 0.1)) << "no face adds anything";
+    EXPECT_FALSE(fit_quality_detail::worst_face(face_sq, finding, 0.0)) << "nothing to share";
 }
 
 // The last case: GOOD with the +-x labels swapped, a mirrored heading.

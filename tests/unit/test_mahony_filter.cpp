@@ -152,6 +152,16 @@ TEST(MahonyOverrange, ARateBeyondTheRangeRestartsTheRamp) {
         filter.update(Eigen::Vector3d(0.0, 0.0, 1.0), Eigen::Vector3d(0.0, 0.0, 1.0), std::nullopt, 0.01);
         EXPECT_EQ(filter.starting_up(), range > 0.0) << "range " << range;
     }
+    // Fusion's trip is beyond 98 % of the range: a rate of exactly 98 % still integrates.
+    MahonySettings settings;
+    settings.gyro_range_dps = 2000.0;
+    for (const double rate : {0.98 * 2000.0, std::nextafter(0.98 * 2000.0, 3000.0)}) {
+        MahonyFilter filter(settings);
+        ramp_level_and_still(filter);
+        ASSERT_FALSE(filter.starting_up());
+        filter.update(Eigen::Vector3d(0.0, 0.0, rate), Eigen::Vector3d(0.0, 0.0, 1.0), std::nullopt, 0.01);
+        EXPECT_EQ(filter.starting_up(), rate > 0.98 * 2000.0) << rate << " deg/s";
+    }
 }
 
 // A restart of the ramp clears what the last update ignored: nothing is ignored until the next.

@@ -241,6 +241,9 @@ TEST(ScaledConditionNumber, IsTheEigenvalueRatioOnceTheDiagonalIsOne) {
     Eigen::MatrixXd singular(2, 2);
     singular << 1.0, 1.0, 1.0, 1.0;
     EXPECT_EQ(scaled_condition_number(singular), std::numeric_limits<double>::infinity());
+    // A singular matrix whose smallest eigenvalue rounds to -0 or a hair either side of it (five
+    // parameters alike): a huge condition number, never a negative one that passes any limit.
+    EXPECT_GE(scaled_condition_number(Eigen::MatrixXd::Ones(5, 5)), 1e15);
     Eigen::MatrixXd no_diagonal = Eigen::MatrixXd::Zero(2, 2);
     EXPECT_EQ(scaled_condition_number(no_diagonal), std::numeric_limits<double>::infinity());
 }

@@ -59,6 +59,26 @@ std::pair<double, double> rect_corner_before(const std::string& svg, std::size_t
     return {attribute_after(svg, rect, "x"), attribute_after(svg, rect, "y")};
 }
 
+// Whether every element of `svg` is closed, and in order: the empty string, or what is wrong.
+std::string unbalanced_elements(const std::string& svg) {
+    std::vector<std::string> open;
+    for (std::size_t at = svg.find('<'); at != std::string::npos; at = svg.find('<', at + 1)) {
+        const std::size_t end = svg.find('>', at);
+        if (end == std::string::npos) return "a tag never ends";
+        const bool closing = svg[at + 1] == '/';
+        const std::size_t name_start = at + (closing ? 2 : 1);
+        const std::string name = svg.substr(name_start, svg.find_first_of(" />", name_start) - name_start);
+        if (closing) {
+            if (open.empty() || open.back() != name) return "</" + name + "> closes " + (open.empty() ? "nothing" : open.back());
+            open.pop_back();
+        } else if (svg[end - 1] != '/') {
+            open.push_back(name);
+        }
+        at = end;
+    }
+    return open.empty() ? "" : "<" + open.back() + "> never closed";
+}
+
 // `count` free-rotation rows added (ten unless told): the plot then has its direction map.
 Samples with_free_rows(Samples samples, int count = 10) {
     for (int i = 0; i < count; ++i)
@@ -76,6 +96,11 @@ TEST(SvgPlot, IsOneSvgDocumentWithSixPanels) {
         EXPECT_NE(svg.find(title), std::string::npos) << title;
     }
     EXPECT_NE(svg.find("field spread 0.25 %"), std::string::npos);
+    // Well formed, with and without the direction map, on a white ground (not a viewer's own).
+    EXPECT_EQ(unbalanced_elements(svg), "");
+    EXPECT_EQ(unbalanced_elements(render_calibration_svg(with_free_rows(worked_example_turns()), worked_example_calibration())),
+              "");
+    EXPECT_NE(svg.find("</defs>\n<rect width=\"100%\" height=\"100%\" fill=\"#fff\"/>"), std::string::npos);
 }
 
 TEST(SvgPlot, FreeRotationRowsGetTheirLegendAndADirectionMapWithTheGapsLeftEmpty) {

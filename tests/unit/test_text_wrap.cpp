@@ -48,6 +48,8 @@ TEST(WrapText, ALabelLineKeepsItsColumnsAndContinuesUnderTheValue) {
 TEST(WrapText, AWordWiderThanTheLineBreaksOnlyAfterItsCommas) {
     EXPECT_EQ(wrap_text("columns: heading,pitch,roll,rate", 16), "columns:\nheading,pitch,\nroll,rate");
     EXPECT_EQ(wrap_text("saved to /var/lib/magcald/x.conf", 16), "saved to\n/var/lib/magcald/x.conf");
+    // A last item of one letter is a piece of its own like any other.
+    EXPECT_EQ(wrap_text("columns: heading,pitch,x", 14), "columns:\nheading,pitch,\nx");
 }
 
 // A list exactly as wide as the line fits it: it moves to a line of its own, whole.

@@ -251,6 +251,32 @@ TEST(TiltMonitor, ALearntReferenceIsNotDraggedAlongByASlowCreep) {
     EXPECT_NEAR(monitor.reference_g(), 1.08, 0.01);
 }
 
+// What the learnt reference does follow: a magnitude that steps by 0.02 g (within the tolerance,
+// too little for the spread) and stays, reached with a minute's time constant: after a minute
+// at 1.10 g, 1.10 - 0.02 / e.
+TEST(TiltMonitor, ALearntReferenceFollowsASteadyMagnitudeWithAMinutesTimeConstant) {
+    TiltLimits learning;
+    learning.reference_g.reset();
+    TiltMonitor monitor(learning);
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [](double) { return Eigen::Vector3d(0, 0, 1.08); });
+    ASSERT_DOUBLE_EQ(monitor.reference_g(), 1.08);
+    tilt_monitor_feed(monitor, t, 60.0, [](double) { return Eigen::Vector3d(0, 0, 1.10); });
+    EXPECT_EQ(monitor.trust(), TiltTrust::Steady);
+    EXPECT_NEAR(monitor.reference_g(), 1.10 - 0.02 * std::exp(-1.0), 1e-9);
+}
+
+// A magnitude exactly its tolerance from the reference (here 0.25 g, exact in binary) still
+// counts as gravity, above it and below.
+TEST(TiltMonitor, AMagnitudeExactlyAtItsToleranceIsSteady) {
+    TiltLimits limits;
+    limits.magnitude_tolerance_g = 0.25;
+    for (const double magnitude : {1.25, 0.75}) {
+        TiltMonitor monitor(limits);
+        tilt_monitor_feed(monitor, 0, 0.5, [&](double) { return Eigen::Vector3d(0, 0, magnitude); });
+        EXPECT_EQ(monitor.trust(), TiltTrust::Steady) << magnitude << " g";
+    }
+}
+
 TEST(TiltMonitor, ANewStillPoseAfterMotionStartsFromItsOwnReadings) {
     TiltMonitor monitor;
     std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [](double) { return Eigen::Vector3d(0, 0, 1); });

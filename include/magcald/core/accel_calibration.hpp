@@ -92,6 +92,11 @@ namespace accel_detail {
 // +1), each once: the whole-quarter mounts the alignment search starts from and names.
 std::vector<Eigen::Matrix3d> quarter_rotations();
 
+// accel_mount_in_words for a proper rotation, without the nearest-rotation step (whose SVD
+// rounds differently from one machine to the next): the nearest whole-quarter mount in words
+// and how far from it, "" for parallel axes.
+std::string rotation_in_words(const Eigen::Matrix3d& rotation);
+
 }  // namespace accel_detail
 
 }  // namespace magcald

@@ -6,6 +6,7 @@
 #include "magcald/core/samples.hpp"
 
 #include <Eigen/Core>
+#include <array>
 #include <optional>
 #include <span>
 #include <vector>
@@ -73,5 +74,16 @@ void finish_heading_error_estimate(Calibration& cal, const Samples& samples, std
 
 // Direction coverage (0..100) of the corrected readings, over the sphere_coverage cells.
 double corrected_coverage_percent(const Calibration& cal, const Samples& samples);
+
+namespace fit_quality_detail {
+
+// faces_heading_error_deg's `worst`: of the faces' squares `face_sq` (kAllFaces order, their
+// sum with the scale term `total`), the face that adds most, with its opposite when that adds at
+// least half as much (the two told together: their shares summed, their centre and radius
+// figures averaged, the larger tip); none when no face adds.
+std::optional<Quality::EstimateParts::FaceFinding> worst_face(
+    const std::array<double, 6>& face_sq, std::array<Quality::EstimateParts::FaceFinding, 6> finding, double total);
+
+}  // namespace fit_quality_detail
 
 }  // namespace magcald
