@@ -11,12 +11,11 @@
 #include <limits>
 
 namespace magcald {
-namespace {
 
-struct FacePoint {
-    Eigen::Vector3d ut;
-    int readings = 0;
-};
+using fit_quality_detail::FaceCircle;
+using fit_quality_detail::FacePoint;
+
+namespace {
 
 // A face's corrected readings; for a face whose readings all carry turn labels (the seed's
 // positions), the mean at each position, since the position is what the circle is drawn through.
@@ -33,7 +32,9 @@ std::vector<FacePoint> face_points(const Calibration& cal, const Samples& sample
             continue;
         }
         std::size_t j = 0;
-        while (j < labels.size() && std::abs(labels[j] - *s.turn_deg) >= kPositionToleranceDeg) ++j;
+        // One position as the six-face centres group them: within the tolerance, its limit
+        // included, across 0/360 too.
+        while (j < labels.size() && turn_distance_deg(labels[j], *s.turn_deg) > kPositionToleranceDeg) ++j;
         if (j == labels.size()) {
             labels.push_back(*s.turn_deg);
             points.push_back({Eigen::Vector3d::Zero(), 0});
@@ -46,18 +47,10 @@ std::vector<FacePoint> face_points(const Calibration& cal, const Samples& sample
     return points;
 }
 
-struct FaceCircle {
-    Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // across the up axis
-    double radius = 0.0;
-    double height = 0.0;              // mean reading along the up axis, signed as the face
-    double height_tilt_sq = 0.0;      // its variance beyond the noise
-    double tipped_share = 1.0;        // of the readings, those off the level (a tip's share of the turn)
-    int readings = 0;
-};
+}  // namespace
 
-// The circle through a face's points about its up axis: the midpoint of two positions, else an
-// algebraic (Kasa) circle fit, which is exact for points on a circle and needs no start.
-std::optional<FaceCircle> face_circle(const std::vector<FacePoint>& points, Face face, double noise_ut) {
+std::optional<FaceCircle> fit_quality_detail::face_circle(const std::vector<FacePoint>& points, Face face,
+                                                          double noise_ut) {
     if (points.size() < 2) return std::nullopt;
     const int k = face_axis(face);
     const double sign = face_sign(face);
@@ -114,8 +107,6 @@ std::optional<FaceCircle> face_circle(const std::vector<FacePoint>& points, Face
     return circle;
 }
 
-}  // namespace
-
 std::optional<Quality::EstimateParts::FaceFinding> fit_quality_detail::worst_face(
     const std::array<double, 6>& face_sq, std::array<Quality::EstimateParts::FaceFinding, 6> finding, double total) {
     const auto worst = static_cast<std::size_t>(std::max_element(face_sq.begin(), face_sq.end()) - face_sq.begin());
@@ -137,7 +128,7 @@ double faces_heading_error_deg(const Calibration& cal, const Samples& samples, d
                                std::optional<Quality::EstimateParts::FaceFinding>* worst) {
     std::vector<std::pair<Face, FaceCircle>> circles;
     for (Face face : kAllFaces)
-        if (auto circle = face_circle(face_points(cal, samples, face), face, noise_ut)) circles.emplace_back(face, *circle);
+        if (auto circle = fit_quality_detail::face_circle(face_points(cal, samples, face), face, noise_ut)) circles.emplace_back(face, *circle);
     if (circles.size() < 2) return 0.0;
     const double count = static_cast<double>(circles.size());
     double height = 0.0, radius = 0.0;

@@ -829,3 +829,23 @@ TEST_P(AttitudeFilterTest, AFieldIsHeldUpToAndIncludingItsHoldTime) {
     EXPECT_EQ(held, heading_after_two_fieldless_samples(0.6));
     EXPECT_NE(held, heading_after_two_fieldless_samples(0.4));
 }
+
+// Each new field starts its hold afresh: after a whole hold of 0.5 s without one, a field, then
+// a quarter second more without: held, as with a hold of 10 s, not dropped for the time before.
+TEST_P(AttitudeFilterTest, ANewFieldStartsItsHoldAfresh) {
+    const auto heading_after_gaps = [this](double hold_s) {
+        Scenario scenario;
+        AttitudeFilterSettings s = settings();
+        s.magnetic_rejection_deg = 0.0;
+        s.field_hold_s = hold_s;
+        AttitudeFilter filter(s);
+        run(filter, scenario, 1, samples(6.0));
+        ImuSample swung = scenario.sample(samples(6.0));
+        swung.field = world_field(kInclinationDeg, 20.0);
+        ImuSample none = swung;
+        none.field.reset();
+        for (const ImuSample* step : {&swung, &none, &none, &swung, &none}) filter.update(*step, step == &swung ? kDt : 0.25);
+        return filter.heading_deg();
+    };
+    EXPECT_EQ(heading_after_gaps(0.5), heading_after_gaps(10.0));
+}

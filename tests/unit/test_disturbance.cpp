@@ -99,6 +99,11 @@ TEST(Disturbance, AZeroReferenceStrengthIsNotJudged) {
     feed(m, 0, 5000 * kMs, 50.0, 0.0);
     EXPECT_TRUE(std::isnan(m.departure().strength_percent));
     EXPECT_FALSE(m.disturbed());
+    // Any strength above 0 is one, however small: a departure is a share of it.
+    DisturbanceMonitor weak(limits(0));
+    weak.set_reference({0.5, std::nullopt, "the calibration"});
+    EXPECT_TRUE(weak.observe(0, 0.6, 0.0));
+    EXPECT_NEAR(weak.departure().strength_percent, 20.0, 1e-12);
 }
 
 TEST(Disturbance, EntersOnlyAfterTheDepartureLastsTheHoldTime) {

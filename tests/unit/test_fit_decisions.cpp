@@ -6,6 +6,7 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/fit_quality.hpp"
 #include "magcald/core/planar_ellipse.hpp"
 #include "magcald/core/units.hpp"
 #include "test_errors_support.hpp"
@@ -134,6 +135,47 @@ TEST(FitDecisions, SixFaceCentresGroupLabelsTheToleranceApartAsOnePosition) {
     const FaceCentres relabelled = six_face_centres(samples, CentreOptions{});
     EXPECT_EQ(relabelled.noise_ut, reference.noise_ut);
     for (Face face : kAllFaces) EXPECT_EQ(relabelled[face].centre_ut, reference[face].centre_ut) << face_name(face);
+}
+
+// The faces' figure groups labels into positions as the centres do: one +z reading at 180
+// labelled 179.5 (the tolerance's limit) and one at 0 labelled 359.8 (across 0/360) leave it as
+// it was, while 178 is a position of its own and changes it.
+TEST(FitDecisions, TheFacesFigureGroupsLabelsAsTheCentresDo) {
+    sim::SensorModel model = gain_mismatched_model();
+    Samples samples = ideal_positions(model, 4);
+    for (std::size_t i = 0; i < samples.size(); ++i)  // a scatter, for a figure above zero
+        samples[i].raw += Eigen::Vector3d(double(i % 3) - 1.0, double(i / 3 % 3) - 1.0, i % 2 ? 1.0 : -1.0);
+    const Calibration cal = fit_six_face(samples);
+    const double reference = faces_heading_error_deg(cal, samples, 0.1);
+    ASSERT_GT(reference, 0.0);
+    const auto relabelled = [&](double from, double to) {
+        Samples out = samples;
+        const auto last = std::find_if(out.rbegin(), out.rend(),
+                                       [&](const Sample& s) { return s.face == Face::PlusZ && s.turn_deg == from; });
+        last->turn_deg = to;
+        return out;
+    };
+    EXPECT_EQ(faces_heading_error_deg(cal, relabelled(180.0, 180.0 - kPositionToleranceDeg), 0.1), reference);
+    EXPECT_EQ(faces_heading_error_deg(cal, relabelled(0.0, 359.8), 0.1), reference);
+    EXPECT_NE(faces_heading_error_deg(cal, relabelled(180.0, 178.0), 0.1), reference);
+}
+
+// Two positions pair when they are 180 degrees apart within the tolerance, its limit included:
+// +z's second position labelled 180.5 still pairs with its 0 (the same centres), at 181 it does
+// not and +z has no pair.
+TEST(FitDecisions, PositionsPairAtExactly180PlusTheTolerance) {
+    sim::SensorModel model = gain_mismatched_model();
+    const Samples samples = ideal_positions(model, 4);
+    const FaceCentres reference = six_face_centres(samples, CentreOptions{});
+    const auto relabelled = [&](double turn) {
+        Samples out = samples;
+        for (Sample& s : out)
+            if (s.face == Face::PlusZ && s.turn_deg == 180.0) s.turn_deg = turn;
+        return out;
+    };
+    const FaceCentres at_limit = six_face_centres(relabelled(180.0 + kPositionToleranceDeg), CentreOptions{});
+    EXPECT_EQ(at_limit[Face::PlusZ].centre_ut, reference[Face::PlusZ].centre_ut);
+    EXPECT_THROW(six_face_centres(relabelled(181.0), CentreOptions{}), FitError);
 }
 
 // Turn labels within 0.5 degrees are one position ("180" and "179.8" are the same place); a

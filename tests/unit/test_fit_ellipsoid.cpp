@@ -343,15 +343,22 @@ TEST(FitEllipsoidRefusals, RotationAboutOneAxisOnly) {
 
 // The thickness is the thinnest spread against the widest, in percent: a circle of radius 50
 // with its readings alternately 5 above and below its plane spreads 50 / sqrt(2) across and 5
-// through, 100 * 5 * sqrt(2) / 50 = 14.1 %, under the 15 % asked.
+// through, 100 * 5 * sqrt(2) / 50 = 14.1 %, under the 15 % asked; 60 readings (the fewest)
+// 2 above and below, 5.66 %: a ratio of spreads, whatever the readings' count.
 TEST(FitEllipsoidRefusals, TheThicknessNamedIsTheThinnestSpreadAgainstTheWidest) {
-    std::vector<Eigen::Vector3d> points;
-    for (int i = 0; i < 120; ++i) {
-        const double a = 2.0 * M_PI * i / 120.0;
-        points.push_back(Eigen::Vector3d(10.0 + 50.0 * std::cos(a), -20.0 + 50.0 * std::sin(a), 30.0 + (i % 2 ? 5.0 : -5.0)));
-    }
-    EXPECT_THAT(fit_error_of([&] { estimate_ellipsoid_shape(points, 0.05, FitOptions{}); }),
+    const auto thickness_refusal = [](int count, double height) {
+        std::vector<Eigen::Vector3d> points;
+        for (int i = 0; i < count; ++i) {
+            const double a = 2.0 * M_PI * i / count;
+            points.push_back(
+                Eigen::Vector3d(10.0 + 50.0 * std::cos(a), -20.0 + 50.0 * std::sin(a), 30.0 + (i % 2 ? height : -height)));
+        }
+        return fit_error_of([&] { estimate_ellipsoid_shape(points, 0.05, FitOptions{}); });
+    };
+    EXPECT_THAT(thickness_refusal(120, 5.0),
                 HasSubstr("the readings lie in one plane (thickness 14.1 % of their width, need at least 15 %)"));
+    EXPECT_THAT(thickness_refusal(60, 2.0),
+                HasSubstr("the readings lie in one plane (thickness 5.66 % of their width, need at least 15 %)"));
 }
 
 TEST(FitEllipsoidRefusals, AGainThatIsNoPositiveNumberIsNamed) {

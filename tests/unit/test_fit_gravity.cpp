@@ -22,6 +22,7 @@
 
 #include <array>
 #include <cmath>
+#include <numeric>
 #include <random>
 #include <string>
 #include <vector>
@@ -197,9 +198,17 @@ TEST(AccelPoses, TheFitsJacobianIsItsResidualsDerivative) {
             start << 0.02, -0.03, 0.05, 0.98, 0.01, 1.03, -0.02, 0.015, 0.97;
         else
             start << 0.02, -0.03, 0.05, 0.98, 1.03, 0.97;
-        EXPECT_LT(test::jacobian_error_against_differences(gravity_detail::pose_magnitude_problem(means, cross_axis), start),
-                  1e-7)
+        const LeastSquaresProblem problem = gravity_detail::pose_magnitude_problem(means, cross_axis);
+        EXPECT_LT(test::jacobian_error_against_differences(problem, start), 1e-7)
             << (cross_axis ? "with" : "without") << " the cross axis";
+        // One residual per pose, each mapped to its own pose (what the robust fit judges).
+        Eigen::VectorXd residuals;
+        problem.evaluate(start, residuals, nullptr);
+        EXPECT_EQ(problem.reading_count, 12);
+        EXPECT_EQ(residuals.size(), 12);
+        std::vector<int> own(12);
+        std::iota(own.begin(), own.end(), 0);
+        EXPECT_EQ(problem.reading_of_residual, own);
     }
 }
 

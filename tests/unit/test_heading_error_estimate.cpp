@@ -382,6 +382,56 @@ TEST(HeadingErrorEstimate, TwoFacesToldTogetherTellTheLargerTip) {
     EXPECT_NEAR(cal.quality.estimate_parts.worst_face->tip_deg, 12.0, 2.5) << "the opposite face's tip";
 }
 
+// A face's circle on points with a known answer. Two positions (face -z, heights signed as the
+// face): their midpoint and half their distance, no tip measured from two.
+TEST(HeadingErrorEstimate, AFacesCircleThroughTwoPositionsIsTheirMidpoint) {
+    using fit_quality_detail::FacePoint;
+    const std::vector<FacePoint> two{{Eigen::Vector3d(5, 2, 40), 5}, {Eigen::Vector3d(-3, 2, 40), 7}};
+    const auto circle = fit_quality_detail::face_circle(two, Face::MinusZ, 0.3);
+    ASSERT_TRUE(circle);
+    EXPECT_EQ(circle->centre, Eigen::Vector2d(1, 2));
+    EXPECT_EQ(circle->radius, 4.0);
+    EXPECT_EQ(circle->height, -40.0);
+    EXPECT_EQ(circle->readings, 12);
+    EXPECT_EQ(circle->height_tilt_sq, 0.0);
+    EXPECT_EQ(circle->tipped_share, 1.0);
+    EXPECT_FALSE(fit_quality_detail::face_circle({two[0]}, Face::MinusZ, 0.3)) << "one point is no circle";
+}
+
+// Twenty single readings of a whole turn about +z (centre (1, -2), radius 20), the second half
+// tipped 2 uT higher: the height's variance is 1 uT^2, of which the steps between neighbours
+// (one of 2 uT in 19) put 4 / 38 down to noise; the ten readings off the median are the tip's
+// half of the turn.
+TEST(HeadingErrorEstimate, AFacesCircleOfSingleReadingsTakesTheNoiseFromItsSteps) {
+    std::vector<fit_quality_detail::FacePoint> turn;
+    for (int i = 0; i < 20; ++i) {
+        const double psi = i * 18.0 / kRadToDeg;
+        turn.push_back({Eigen::Vector3d(1 + 20 * std::cos(psi), -2 + 20 * std::sin(psi), i < 10 ? -40.0 : -38.0), 1});
+    }
+    const auto circle = fit_quality_detail::face_circle(turn, Face::PlusZ, 5.0);  // the given noise unused
+    ASSERT_TRUE(circle);
+    EXPECT_LT((circle->centre - Eigen::Vector2d(1, -2)).norm(), 1e-9);
+    EXPECT_NEAR(circle->radius, 20.0, 1e-9);
+    EXPECT_DOUBLE_EQ(circle->height, -39.0);
+    EXPECT_NEAR(circle->height_tilt_sq, 1.0 - 4.0 / 38.0, 1e-12);
+    EXPECT_EQ(circle->tipped_share, 0.5);
+    EXPECT_EQ(circle->readings, 20);
+}
+
+// Four positions of ten readings each take their noise from `noise_ut`: 0.5 uT a reading is
+// 0.025 uT^2 on a position's mean, off the heights' variance of 0.25 uT^2.
+TEST(HeadingErrorEstimate, AFacesCircleOfPositionsTakesTheGivenNoise) {
+    std::vector<fit_quality_detail::FacePoint> positions;
+    for (int i = 0; i < 4; ++i)
+        positions.push_back({Eigen::Vector3d(20 * std::cos(i * M_PI / 2), 20 * std::sin(i * M_PI / 2), i < 2 ? 40.0 : 39.0), 10});
+    const auto circle = fit_quality_detail::face_circle(positions, Face::PlusZ, 0.5);
+    ASSERT_TRUE(circle);
+    EXPECT_NEAR(circle->radius, 20.0, 1e-9);
+    EXPECT_NEAR(circle->height_tilt_sq, 0.25 - 0.025, 1e-12);
+    EXPECT_EQ(circle->tipped_share, 1.0) << "too few points to count a tip's share";
+    EXPECT_EQ(circle->readings, 40);
+}
+
 // The worst face on figures with a known answer: -y (index 3) adds most; +y, its opposite, adds
 // at least half as much (exactly half, at the limit) and is told with it: the shares summed,
 // the centres and radii averaged, the larger tip. Under half it is left out.

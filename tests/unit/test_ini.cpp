@@ -90,6 +90,13 @@ TEST(Ini, BadBytesAndBadLinesNameTheLine) {
     EXPECT_EQ(ini_error_of("just words\n"), "f.conf:1: 'just words' is not a Key=value line, a [Section] header or a comment");
     EXPECT_EQ(ini_error_of(std::string(2000, 'a'), IniOptions{.max_text_bytes = 1000}),
               "f.conf: 2000 bytes is too large (at most 1000 bytes)");
+    std::string at_limit;  // 500 comment lines of two bytes: exactly the 1000 allowed
+    for (int i = 0; i < 500; ++i) at_limit += "#\n";
+    EXPECT_EQ(ini_error_of(at_limit, IniOptions{.max_text_bytes = 1000}), "(accepted)");
+    EXPECT_EQ(ini_error_of(at_limit + "\n", IniOptions{.max_text_bytes = 1000}),
+              "f.conf: 1001 bytes is too large (at most 1000 bytes)");
+    // One byte cannot be lines that end in CR: a lone CR is a blank file, accepted.
+    EXPECT_EQ(ini_error_of("\r"), "(accepted)");
 }
 
 TEST(Ini, MessagesShowAShortPrintableExcerpt) {

@@ -137,6 +137,28 @@ TEST(SphereCoverage, TheEmptyRegionNamedIsASideAnEdgeOrACorner) {
     EXPECT_EQ(nonzero, region->named_axes);
 }
 
+// Each of the six sides is named when only the cells about it are empty, +z and -z as well as
+// the four about the equator.
+TEST(SphereCoverage, EachSideIsNamedWhenOnlyItIsEmpty) {
+    for (int k = 0; k < 6; ++k) {
+        const Eigen::Vector3d side = (k % 2 ? -1.0 : 1.0) * Eigen::Vector3d::Unit(k / 2);
+        std::array<bool, kSphereCellCount> covered{};
+        for (int cell = 0; cell < kSphereCellCount; ++cell)
+            covered[static_cast<std::size_t>(cell)] = sphere_cell_centre(cell).dot(side) < std::cos(30.0 * std::numbers::pi / 180.0);
+        const auto region = largest_empty_region(covered);
+        ASSERT_TRUE(region) << side.transpose();
+        EXPECT_LT((region->direction - side).norm(), 1e-12) << region->direction.transpose();
+        EXPECT_EQ(region->named_axes, 1);
+    }
+}
+
+// The equator (z exactly 0) is the northern half's: its cells are numbered first.
+TEST(SphereCoverage, TheEquatorIsInTheNorthernHalf) {
+    EXPECT_LT(sphere_cell_of(Eigen::Vector3d(1.0, 0.2, 0.0)), kSphereCellCount / 2);
+    EXPECT_EQ(sphere_cell_of(Eigen::Vector3d(1.0, 0.2, 0.0)), sphere_cell_of(Eigen::Vector3d(1.0, 0.2, 1e-9)));
+    EXPECT_GE(sphere_cell_of(Eigen::Vector3d(1.0, 0.2, -1e-9)), kSphereCellCount / 2);
+}
+
 // A direction passed over is not named again, nor one within about 2.5 degrees of it (a
 // direction given back after a round trip through other units); once all 26 are passed over
 // nothing is left to name.

@@ -374,6 +374,22 @@ TEST(SvgPlot, TheLegendsCentreMarkIsCentredOnItsColumn) {
     EXPECT_EQ(svg.substr(svg.find('l', mark), 12), "l8 8m0 -8l-8");
 }
 
+// Every dot of the legend (the six faces' and the free rotation's) sits 4 px over its label's
+// baseline, 10 px left of it.
+TEST(SvgPlot, EachLegendDotSitsBesideItsLabel) {
+    const std::string svg = render_calibration_svg(with_free_rows(worked_example_turns()), worked_example_calibration());
+    std::vector<std::string> labels{">free rotation</text>"};
+    for (Face face : kAllFaces) labels.push_back(fmt::format(">face {} up</text>", face_name(face)));
+    for (const std::string& label : labels) {
+        const std::size_t at = svg.find(label);
+        ASSERT_NE(at, std::string::npos) << label;
+        const std::size_t text = svg.rfind("<text ", at), dot = svg.rfind("<circle ", at);
+        ASSERT_NE(dot, std::string::npos);
+        EXPECT_EQ(attribute_after(svg, dot, "cy"), attribute_after(svg, text, "y") - 4.0) << label;
+        EXPECT_EQ(attribute_after(svg, dot, "cx"), attribute_after(svg, text, "x") - 10.0) << label;
+    }
+}
+
 // The direction map sits right under the two rows of panels (each row 300 px and its 30 px of
 // gap and title), and the picture ends 30 px under the map.
 TEST(SvgPlot, TheDirectionMapSitsUnderThePanels) {

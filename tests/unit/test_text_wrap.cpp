@@ -58,6 +58,12 @@ TEST(WrapText, AListAsWideAsTheLineIsNotCut) {
     EXPECT_EQ(wrap_text("x heading,rolls", 12), "x heading,\nrolls") << "one wider is cut after its comma";
 }
 
+// Blanks that end a line too wide end no word: they go with the line's end.
+TEST(WrapText, BlanksAtTheEndOfAWrappedLineAreDropped) {
+    EXPECT_EQ(wrap_text("heading 12.5   ", 10), "heading\n12.5");
+    EXPECT_EQ(wrap_text("a b c d e f g h i j k l m n   ", 8), "a b c d\ne f g h\ni j k l\nm n");
+}
+
 TEST(WrapText, CountsColumnsNotBytes) {
     // 20 columns, 21 bytes: fits in 20.
     EXPECT_EQ(wrap_text("±z is up, not +x now", 20), "±z is up, not +x now");

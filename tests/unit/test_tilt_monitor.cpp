@@ -265,6 +265,45 @@ TEST(TiltMonitor, ALearntReferenceFollowsASteadyMagnitudeWithAMinutesTimeConstan
     EXPECT_NEAR(monitor.reference_g(), 1.10 - 0.02 * std::exp(-1.0), 1e-9);
 }
 
+// With no smoothing (a time constant of 0) the steady tilt is each reading as it is, also one
+// stamped at the same microsecond as the last.
+TEST(TiltMonitor, NoSmoothingMakesTheSteadyTiltEachReading) {
+    TiltLimits limits;
+    limits.smoothing_usec = 0;
+    TiltMonitor monitor(limits);
+    const std::uint64_t t = tilt_monitor_feed(monitor, 0, 0.5, [](double) { return tilt_monitor_pose(10); });
+    monitor.observe(t, tilt_monitor_pose(11));
+    ASSERT_EQ(monitor.trust(), TiltTrust::Steady);
+    EXPECT_EQ(*monitor.gravity(), tilt_monitor_pose(11));
+    monitor.observe(t, tilt_monitor_pose(12));
+    EXPECT_EQ(*monitor.gravity(), tilt_monitor_pose(12));
+}
+
+// The spread is over the readings of the last window only: two readings a second apart (a slow
+// step, each alone in its quarter-second window) spread nothing.
+TEST(TiltMonitor, AReadingAloneInItsWindowSpreadsNothing) {
+    TiltMonitor monitor;
+    monitor.observe(0, tilt_monitor_pose(10));
+    monitor.observe(1'000'000, tilt_monitor_pose(12));
+    EXPECT_EQ(monitor.spread_g(), 0.0);
+    EXPECT_EQ(monitor.trust(), TiltTrust::Steady);
+}
+
+// The held tilt is the steady one of the lookback (0.1 s) before the motion, that limit
+// included: a steady reading exactly 0.1 s before the last steady one is the one held.
+TEST(TiltMonitor, TheHeldTiltIsTheSteadyOneExactlyTheLookbackBefore) {
+    TiltLimits limits;
+    limits.smoothing_usec = 0;  // the steady tilt each reading itself
+    TiltMonitor monitor(limits);
+    std::uint64_t t = tilt_monitor_feed(monitor, 0, 1.0, [](double) { return tilt_monitor_pose(10); });
+    const std::uint64_t last_at_ten = t - kTiltMonitorStepUsec;
+    monitor.observe(last_at_ten + kHoldLookbackUsec, tilt_monitor_pose(11));
+    ASSERT_EQ(monitor.trust(), TiltTrust::Steady);
+    monitor.observe(last_at_ten + kHoldLookbackUsec + 1000, Eigen::Vector3d(0.6, 0.0, 1.0));  // a push
+    ASSERT_EQ(monitor.trust(), TiltTrust::Holding);
+    EXPECT_EQ(*monitor.gravity(), tilt_monitor_pose(10));
+}
+
 // A magnitude exactly its tolerance from the reference (here 0.25 g, exact in binary) still
 // counts as gravity, above it and below.
 TEST(TiltMonitor, AMagnitudeExactlyAtItsToleranceIsSteady) {

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <stdexcept>
+
 namespace magcald {
 namespace {
 
@@ -59,6 +62,10 @@ TEST(UtcTime, DaysFromCivilAndDaysInMonth) {
     EXPECT_EQ(days_in_month(2000, 2), 29u);
     EXPECT_EQ(days_in_month(2026, 12), 31u);
     EXPECT_EQ(days_in_month(2026, 11), 30u);
+    // Every month of a common year, and none past December.
+    const std::array<unsigned, 12> common{31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+    for (unsigned month = 1; month <= 12; ++month) EXPECT_EQ(days_in_month(2026, month), common[month - 1]) << month;
+    EXPECT_THROW(days_in_month(2026, 13), std::out_of_range);
 }
 
 }  // namespace

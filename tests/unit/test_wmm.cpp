@@ -155,6 +155,9 @@ TEST(ParseFiniteDouble, ReadsTheViewAndNothingPastIt) {
     EXPECT_EQ(parse_finite_double(std::string_view(text).substr(0, 3)), 123.0);
     EXPECT_FALSE(parse_finite_double(std::string_view(text).substr(4, 2)));
     EXPECT_EQ(parse_finite_double(std::string_view(text).substr(4, 3)), 4e5);
+    // One leading '+' is a sign, as from_chars alone would not take it; a second is no number.
+    EXPECT_EQ(parse_finite_double("+5"), 5.0);
+    EXPECT_FALSE(parse_finite_double("++5"));
 }
 
 TEST(WmmCoefficients, ParsesTheShippedFile) {
@@ -284,6 +287,11 @@ TEST(WmmCoefficients, RefusesAMissingOrIncompleteTerminatorAndTextAfterIt) {
                 AllOf(HasSubstr("test.COF:91:"), HasSubstr("ends without the two terminating lines of 9s")));
     EXPECT_THAT(cof_error_of(joined_lines(cof_lines()) + "\n 1 0 1.0 0.0 0.0 0.0\n"),
                 AllOf(HasSubstr("test.COF:95:"), HasSubstr("text after the terminating lines")));
+    // A terminating line is any line of four or more 9s, not only NOAA's 48.
+    std::vector<std::string> short_nines = cof_lines();
+    short_nines[short_nines.size() - 2] = "9999";
+    short_nines.back() = "99999";
+    EXPECT_NO_THROW(parse_wmm_coefficients(joined_lines(short_nines), "test.COF"));
 }
 
 // ---------------------------------------------------------------------------------------------

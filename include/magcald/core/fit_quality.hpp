@@ -77,6 +77,28 @@ double corrected_coverage_percent(const Calibration& cal, const Samples& samples
 
 namespace fit_quality_detail {
 
+// A point of a face's turn in the corrected frame: one reading, or a position's mean of several.
+struct FacePoint {
+    Eigen::Vector3d ut;
+    int readings = 0;
+};
+
+struct FaceCircle {
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // across the up axis
+    double radius = 0.0;
+    double height = 0.0;              // mean reading along the up axis, signed as the face
+    double height_tilt_sq = 0.0;      // its variance beyond the noise
+    double tipped_share = 1.0;        // of the readings, those off the level (a tip's share of the turn)
+    int readings = 0;
+};
+
+// The circle through a face's points about its up axis: the midpoint of two positions, else an
+// algebraic (Kasa) circle fit, which is exact for points on a circle and needs no start. The
+// height's variance beyond the noise (the noise from the steps between neighbours for ten or
+// more single readings in time order, else `noise_ut`) and the share of points off the median
+// height by more than three noise sigmas are a tip's. None for fewer than two points.
+std::optional<FaceCircle> face_circle(const std::vector<FacePoint>& points, Face face, double noise_ut);
+
 // faces_heading_error_deg's `worst`: of the faces' squares `face_sq` (kAllFaces order, their
 // sum with the scale term `total`), the face that adds most, with its opposite when that adds at
 // least half as much (the two told together: their shares summed, their centre and radius
