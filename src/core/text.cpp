@@ -112,7 +112,7 @@ void add_word(std::vector<Word>& words, std::string_view gap, std::string_view t
     }
     for (std::size_t start = 0; start < text.size();) {
         const std::size_t comma = text.find(',', start);
-        const std::size_t end = comma == std::string_view::npos || comma + 1 == text.size() ? text.size() : comma + 1;
+        const std::size_t end = comma == std::string_view::npos ? text.size() : comma + 1;
         words.push_back({start == 0 ? gap : std::string_view(), text.substr(start, end - start)});
         start = end;
     }

@@ -641,9 +641,16 @@ TEST(Alignment, RefusesTooFewPosesAndUnusableReadings) {
 // a turn about z whose angle, as the words take it, is exactly 5.0 degrees is told.
 TEST(AccelCalibration, AMountExactlyFiveDegreesOffIsNotAWholeQuarter) {
     const auto turn = [](double angle_rad) { return Eigen::AngleAxisd(angle_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix(); };
+    // The angle in radians whose turn reads back as exactly 5.0 degrees on this machine's
+    // rounding: among the few hundred doubles about 5 / kRadToDeg.
     double angle = 5.0 / kRadToDeg;
-    for (int step = 0; step < 200 && Eigen::AngleAxisd(turn(angle)).angle() * kRadToDeg != 5.0; ++step)
-        angle = std::nextafter(angle, Eigen::AngleAxisd(turn(angle)).angle() * kRadToDeg < 5.0 ? 1.0 : 0.0);
+    for (int step = 0; step < 400; ++step, angle = std::nextafter(angle, 1.0))
+        if (Eigen::AngleAxisd(turn(angle)).angle() * kRadToDeg == 5.0) break;
+    if (Eigen::AngleAxisd(turn(angle)).angle() * kRadToDeg != 5.0) {
+        angle = 5.0 / kRadToDeg;
+        for (int step = 0; step < 400; ++step, angle = std::nextafter(angle, 0.0))
+            if (Eigen::AngleAxisd(turn(angle)).angle() * kRadToDeg == 5.0) break;
+    }
     ASSERT_EQ(Eigen::AngleAxisd(turn(angle)).angle() * kRadToDeg, 5.0) << "no turn reads exactly 5 degrees";
     EXPECT_EQ(accel_detail::rotation_in_words(turn(angle)), "turned 5.0 degrees from parallel axes (not a whole-quarter mount)");
 }

@@ -484,6 +484,10 @@ TEST(CalibrationFile, TheGyroscopesBiasRoundTripsExactlyBesideTheAccelerometers)
     EXPECT_EQ(back.gyro_bias->temperature_c, cal.gyro_bias->temperature_c);
     ASSERT_TRUE(back.accel.has_value());
     EXPECT_EQ(back.accel->offset_g, cal.accel->offset_g);
+    // The accelerometer's matrix too, every entry in its place (a fit's is lower triangular).
+    Calibration lower = cal;
+    lower.accel->matrix << 1.02, 0.0, 0.0, 0.015, 0.98, 0.0, -0.01, 0.02, 1.01;
+    EXPECT_EQ(parse_calibration(format_calibration(lower), "formatted").accel->matrix, lower.accel->matrix);
     // SetCalibration's details carry it too, and rebuild the same calibration.
     const std::vector<double> matrix{1, 0, 0, 0, 1, 0, 0, 0, 1};
     const std::vector<double> offset{0, 0, 0};

@@ -493,6 +493,10 @@ TEST(FitGravity, TheUncertaintyGrowsAsTheHorizontalFieldShrinksHoweverWeak) {
         Rig rig{std::move(mag), random_accel(rng)};
         const Calibration cal = fit(CalibrationMethod::Gravity, record(rig, twelve_ups(rng), rng));
         uncertainty.push_back(cal.quality.estimate_parts.uncertainty_deg);
+        // It holds the tilt's part whatever the field: tan I (11.4) times the tilt error.
+        ASSERT_TRUE(cal.accel);
+        const double tilt_part = std::tan(85.0 * kDegToRad) * cal.accel->expected_tilt_error_deg;
+        EXPECT_GT(uncertainty.back(), 0.8 * tilt_part) << strength << " uT: the tilt's part " << tilt_part << " deg";
     }
     EXPECT_GT(uncertainty[1] / uncertainty[0], 1.25) << uncertainty[0] << " and " << uncertainty[1] << " deg";
     EXPECT_LT(uncertainty[1] / uncertainty[0], 2.0) << uncertainty[0] << " and " << uncertainty[1] << " deg";

@@ -80,6 +80,11 @@ TEST(WrapDegrees, WrapsIntoZeroTo360WithAHairBelowNorthAtZero) {
     EXPECT_EQ(wrap_degrees(-90.0), 270.0);
     EXPECT_EQ(wrap_degrees(725.5), 5.5);
     EXPECT_EQ(wrap_degrees(359.5), 359.5);
+    // North is +0, never -0 (which a display shows as "-0.0"): from -0 and from -360 too.
+    for (const double north : {0.0, -0.0, -360.0, 720.0}) {
+        EXPECT_EQ(wrap_degrees(north), 0.0) << north;
+        EXPECT_FALSE(std::signbit(wrap_degrees(north))) << north;
+    }
 }
 
 // The one-decimal heading every display uses (NMEA, `magcald status`): rounded, then wrapped.

@@ -58,6 +58,12 @@ TEST(WrapText, AListAsWideAsTheLineIsNotCut) {
     EXPECT_EQ(wrap_text("x heading,rolls", 12), "x heading,\nrolls") << "one wider is cut after its comma";
 }
 
+// A line that fits, to its last column, is left as it is, a blank at its end and all.
+TEST(WrapText, ALineAsWideAsTheWidthIsLeftAsItIs) {
+    EXPECT_EQ(wrap_text("abc ", 4), "abc ");
+    EXPECT_EQ(wrap_text("abc  ", 4), "abc");
+}
+
 // Blanks that end a line too wide end no word: they go with the line's end.
 TEST(WrapText, BlanksAtTheEndOfAWrappedLineAreDropped) {
     EXPECT_EQ(wrap_text("heading 12.5   ", 10), "heading\n12.5");

@@ -285,7 +285,7 @@ TEST(TiltMonitor, AReadingAloneInItsWindowSpreadsNothing) {
     TiltMonitor monitor;
     monitor.observe(0, tilt_monitor_pose(10));
     monitor.observe(1'000'000, tilt_monitor_pose(12));
-    EXPECT_EQ(monitor.spread_g(), 0.0);
+    EXPECT_LT(monitor.spread_g(), 1e-6) << "the running sums' rounding at most; the two readings are 0.035 g apart";
     EXPECT_EQ(monitor.trust(), TiltTrust::Steady);
 }
 

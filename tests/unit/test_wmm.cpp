@@ -231,6 +231,9 @@ TEST(WmmCoefficients, RefusesABadHeader) {
                 AllOf(HasSubstr("test.COF:1:"), HasSubstr("release date '2024-11-13' is not MM/DD/YYYY")));
     EXPECT_THAT(cof_error_of(cof_with_line(1, "2025.0 WMM-2025 02/29/2023")),
                 AllOf(HasSubstr("test.COF:1:"), HasSubstr("day 29 is outside 1..28"), HasSubstr("not a leap year")));
+    // Each group all digits: a letter after a digit is no date, though a number starts there.
+    EXPECT_THAT(cof_error_of(cof_with_line(1, "2025.0 WMM-2025 1a/13/2024")),
+                AllOf(HasSubstr("test.COF:1:"), HasSubstr("release date '1a/13/2024' is not MM/DD/YYYY")));
 }
 
 TEST(WmmCoefficients, RefusesABadRowNamingTheLineAndField) {
