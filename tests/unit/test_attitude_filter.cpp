@@ -809,31 +809,9 @@ TEST_P(AttitudeFilterTest, AHeldFieldTurnsByTheRateWithoutItsBias) {
 }
 
 TEST_P(AttitudeFilterTest, AFieldIsHeldUpToAndIncludingItsHoldTime) {
-    const auto heading_after_two_fieldless_samples = [this](double hold_s) {
-        Scenario scenario;
-        AttitudeFilterSettings s = settings();
-        s.magnetic_rejection_deg = 0.0;
-        s.field_hold_s = hold_s;
-        AttitudeFilter filter(s);
-        run(filter, scenario, 1, samples(6.0));
-        ImuSample swung = scenario.sample(samples(6.0));
-        swung.field = world_field(kInclinationDeg, 20.0);   // the last field, 20 degrees away
-        filter.update(swung, kDt);
-        ImuSample none = scenario.sample(samples(6.0));
-        none.field.reset();
-        filter.update(none, 0.25);
-        filter.update(none, 0.25);
-        return filter.heading_deg();
-    };
-    const double held = heading_after_two_fieldless_samples(0.5);
-    EXPECT_EQ(held, heading_after_two_fieldless_samples(0.6));
-    EXPECT_NE(held, heading_after_two_fieldless_samples(0.4));
-}
-
-// Each new field starts its hold afresh: after a whole hold of 0.5 s without one, a field, then
-// a quarter second more without: held, as with a hold of 10 s, not dropped for the time before.
-TEST_P(AttitudeFilterTest, ANewFieldStartsItsHoldAfresh) {
-    const auto heading_after_gaps = [this](double hold_s) {
+    // The last field 20 degrees away, then two fieldless samples; `refreshed`: then that field
+    // once more and a third fieldless sample.
+    const auto heading_after_fieldless_samples = [this](double hold_s, bool refreshed) {
         Scenario scenario;
         AttitudeFilterSettings s = settings();
         s.magnetic_rejection_deg = 0.0;
@@ -844,8 +822,20 @@ TEST_P(AttitudeFilterTest, ANewFieldStartsItsHoldAfresh) {
         swung.field = world_field(kInclinationDeg, 20.0);
         ImuSample none = swung;
         none.field.reset();
-        for (const ImuSample* step : {&swung, &none, &none, &swung, &none}) filter.update(*step, step == &swung ? kDt : 0.25);
+        filter.update(swung, kDt);
+        filter.update(none, 0.25);
+        filter.update(none, 0.25);
+        if (refreshed) {
+            filter.update(swung, kDt);
+            filter.update(none, 0.25);
+        }
         return filter.heading_deg();
     };
-    EXPECT_EQ(heading_after_gaps(0.5), heading_after_gaps(10.0));
+    const double held = heading_after_fieldless_samples(0.5, false);
+    EXPECT_EQ(held, heading_after_fieldless_samples(0.6, false));
+    EXPECT_NE(held, heading_after_fieldless_samples(0.4, false));
+    // Each new field starts its hold afresh: after a whole hold of 0.5 s without one, a field,
+    // then a quarter second more without: held, as with a hold of 10 s, not dropped for the
+    // time before.
+    EXPECT_EQ(heading_after_fieldless_samples(0.5, true), heading_after_fieldless_samples(10.0, true));
 }

@@ -237,14 +237,24 @@ TEST(AccelPoses, TheExpectedTiltErrorIsTheCovariancesMeanAcrossTheDirections) {
                 1e-9 * scale_deg);
 }
 
-// The residual a pose fit reports is the RMS of its poses' corrected magnitudes off 1 g: noisy
-// poses (3 mg a pose) checked against the calibration the fit returns.
-TEST(AccelPoses, TheResidualIsTheRmsOfTheCorrectedMagnitudesOffOneG) {
+namespace {
+
+// Twelve poses' means of a random accelerometer, each off by 3 mg of noise a pose.
+std::vector<Eigen::Vector3d> noisy_pose_means() {
     std::mt19937_64 rng(6);
     std::normal_distribution<double> normal(0.0, 0.003);
     const TrueAccel accel = random_accel(rng);
     std::vector<Eigen::Vector3d> means = pose_means(accel, twelve_ups(rng));
     for (Eigen::Vector3d& a : means) a += Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    return means;
+}
+
+}  // namespace
+
+// The residual a pose fit reports is the RMS of its poses' corrected magnitudes off 1 g: noisy
+// poses checked against the calibration the fit returns.
+TEST(AccelPoses, TheResidualIsTheRmsOfTheCorrectedMagnitudesOffOneG) {
+    const std::vector<Eigen::Vector3d> means = noisy_pose_means();
     const AccelFit fit = fit_accel_poses(means);
     double sum_sq = 0.0;
     for (const Eigen::Vector3d& a : means) sum_sq += std::pow(apply_accel_calibration(fit.calibration, a).norm() - 1.0, 2);
@@ -258,11 +268,7 @@ TEST(AccelPoses, TheResidualIsTheRmsOfTheCorrectedMagnitudesOffOneG) {
 // matrix and 24 - 9 = 15 spare instead of 3, so the tilt error's variance is 3/15 of the once
 // taken's over two, its angle sqrt(3 / 15) as large.
 TEST(AccelPoses, TheExpectedTiltErrorCountsThePosesTheParametersLeaveSpare) {
-    std::mt19937_64 rng(6);
-    std::normal_distribution<double> normal(0.0, 0.003);
-    const TrueAccel accel = random_accel(rng);
-    std::vector<Eigen::Vector3d> means = pose_means(accel, twelve_ups(rng));
-    for (Eigen::Vector3d& a : means) a += Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    const std::vector<Eigen::Vector3d> means = noisy_pose_means();
     std::vector<Eigen::Vector3d> twice = means;
     twice.insert(twice.end(), means.begin(), means.end());
     const AccelFit once_fit = fit_accel_poses(means), twice_fit = fit_accel_poses(twice);

@@ -232,6 +232,31 @@ TEST(RobustFit, TheResidualScaleIsNeverBelowItsFloor) {
     EXPECT_EQ(empty.parameters, start_at(3.0, -1.0));
 }
 
+// Rosenbrock's valley as residuals (10 (y - x^2), 1 - x) from (-1.2, 1), the classic test of a
+// damping that must rise to get round the bend and fall again to run down the valley: one
+// round of plain Levenberg-Marquardt reaches the minimum (1, 1) within its 100 steps.
+TEST(RobustFit, LevenbergMarquardtRunsDownRosenbrocksValley) {
+    LeastSquaresProblem problem;
+    problem.reading_count = 2;
+    problem.reading_of_residual = {0, 1};
+    problem.evaluate = [](const Eigen::VectorXd& p, Eigen::VectorXd& r, Jacobian* j) {
+        r.resize(2);
+        r << 10.0 * (p[1] - p[0] * p[0]), 1.0 - p[0];
+        if (j) {
+            j->resize(2, 2);
+            *j << -20.0 * p[0], 10.0, -1.0, 0.0;
+        }
+    };
+    RobustFitOptions plain;
+    plain.huber_sigmas = std::numeric_limits<double>::infinity();
+    plain.reject_sigmas = std::numeric_limits<double>::infinity();
+    plain.max_rounds = 1;
+    plain.finish_with_least_squares = false;
+    const RobustFitResult fit = robust_fit(problem, start_at(-1.2, 1.0), plain);
+    EXPECT_TRUE(fit.converged);
+    EXPECT_LT((fit.parameters - Eigen::Vector2d(1.0, 1.0)).norm(), 1e-6) << fit.parameters.transpose();
+}
+
 TEST(ScaledConditionNumber, IsTheEigenvalueRatioOnceTheDiagonalIsOne) {
     Eigen::MatrixXd diagonal = Eigen::Vector2d(400.0, 1.0).asDiagonal();
     EXPECT_NEAR(scaled_condition_number(diagonal), 1.0, 1e-12);  // units alone are no conditioning
