@@ -128,7 +128,8 @@ double faces_heading_error_deg(const Calibration& cal, const Samples& samples, d
                                std::optional<Quality::EstimateParts::FaceFinding>* worst) {
     std::vector<std::pair<Face, FaceCircle>> circles;
     for (Face face : kAllFaces)
-        if (auto circle = fit_quality_detail::face_circle(face_points(cal, samples, face), face, noise_ut)) circles.emplace_back(face, *circle);
+        if (auto circle = fit_quality_detail::face_circle(face_points(cal, samples, face), face, noise_ut))
+            circles.emplace_back(face, *circle);
     if (circles.size() < 2) return 0.0;
     const double count = static_cast<double>(circles.size());
     double height = 0.0, radius = 0.0;

@@ -6,8 +6,9 @@
 namespace magcald {
 
 // fmod keeps the sign of its argument, hence the fix-up, and a tiny negative value would
-// otherwise round up to exactly 360. A zero counts too: fmod gives -0 for -0 and -360 (atan2's
-// north for a field a hair west of it), which would be told as "-0.0"; 360 then makes it +0.
+// otherwise round up to exactly 360. A zero counts too: fmod gives -0 for -0 (atan2's north
+// when the field's east part is -0) and for -360, which would be told as "-0.0"; 360 then
+// makes it +0.
 double wrap_degrees(double degrees) {
     double wrapped = std::fmod(degrees, 360.0);
     if (wrapped <= 0.0) wrapped += 360.0;
