@@ -14,6 +14,7 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -166,6 +167,35 @@ TEST(AttitudeFilterSettingsTest, AnOutOfRangeSettingIsAnErrorNamingIt) {
     EXPECT_THROW(AttitudeFilter{s}, Error);
     AttitudeFilter filter;
     EXPECT_THROW(filter.set_gyro_bias_dps({std::nan(""), 0.0, 0.0}), Error);
+}
+
+// Every setting that must not be negative is refused at -1 by its own name, here, not by a
+// filter further in.
+TEST(AttitudeFilterSettingsTest, EachNegativeSettingIsRefusedByName) {
+    const std::array<std::pair<const char*, double AttitudeFilterSettings::*>, 15> settings{{
+        {"gain", &AttitudeFilterSettings::gain},
+        {"mahony_integral_gain", &AttitudeFilterSettings::mahony_integral_gain},
+        {"gyro_range_dps", &AttitudeFilterSettings::gyro_range_dps},
+        {"acceleration_rejection_deg", &AttitudeFilterSettings::acceleration_rejection_deg},
+        {"magnetic_rejection_deg", &AttitudeFilterSettings::magnetic_rejection_deg},
+        {"rejection_timeout_s", &AttitudeFilterSettings::rejection_timeout_s},
+        {"bias_still_threshold_dps", &AttitudeFilterSettings::bias_still_threshold_dps},
+        {"bias_still_period_s", &AttitudeFilterSettings::bias_still_period_s},
+        {"rate_of_turn_time_constant_s", &AttitudeFilterSettings::rate_of_turn_time_constant_s},
+        {"field_hold_s", &AttitudeFilterSettings::field_hold_s},
+        {"rest_window_s", &AttitudeFilterSettings::rest_window_s},
+        {"rest_gyro_spread_dps", &AttitudeFilterSettings::rest_gyro_spread_dps},
+        {"rest_accel_spread_g", &AttitudeFilterSettings::rest_accel_spread_g},
+        {"rest_field_turn_deg", &AttitudeFilterSettings::rest_field_turn_deg},
+        {"rest_share", &AttitudeFilterSettings::rest_share},
+    }};
+    for (const auto& [name, member] : settings) {
+        AttitudeFilterSettings s;
+        s.*member = -1.0;
+        EXPECT_THAT([&] { AttitudeFilter{s}; },
+                    ::testing::ThrowsMessage<Error>(::testing::HasSubstr(fmt::format("attitude filter: {} is -1", name))))
+            << name;
+    }
 }
 
 // The rest detector's share moves the bias part of the way: in (0, 1], both ends checked.

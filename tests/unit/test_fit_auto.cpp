@@ -38,6 +38,8 @@ TEST(FitAutoCandidates, OneFreeRowIsCountedInEveryReason) {
     EXPECT_THAT(choices[1].reason, HasSubstr("216 face rows on 6 faces: the faces give"));
     EXPECT_EQ(choices[2].method, CalibrationMethod::Ellipsoid);
     EXPECT_THAT(choices[2].reason, HasSubstr("1 free-rotation rows: offset"));
+    // As many free rows as face rows are rows all the same (216 of each).
+    EXPECT_EQ(candidate_methods(joined(record_whole_turns(recorder, 36), record_free(recorder, 216, 1))).size(), 3u);
 }
 
 TEST(FitAuto, FreeRowsOnlyChooseEllipsoidAndSayWhatItCannotSee) {

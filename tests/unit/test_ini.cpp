@@ -46,6 +46,7 @@ TEST(Ini, InlineCommentsOnlyAfterABlankAndOnlyWhenAllowed) {
     // The blank must come before the mark, not after it.
     EXPECT_EQ(parse_ini("A=1 ;one\n", "f")[0].value, "1");
     EXPECT_EQ(parse_ini("A=1; one\n", "f")[0].value, "1; one");
+    EXPECT_EQ(parse_ini("A= ;x\n", "f")[0].value, "") << "a comment right after the value's first blank";
     EXPECT_EQ(parse_ini("A=1 ; one\n", "f", IniOptions{.inline_comments = false})[0].value, "1 ; one");
 }
 

@@ -314,6 +314,11 @@ TEST(SvgPlot, TitlesAreCentredOverTheirPanelsAndTheLegendsLinesHaveLength) {
         EXPECT_EQ(attribute_after(svg, line, "y1"), attribute_after(svg, svg.rfind("<text ", label), "y") - 4.0)
             << axis << ": 4 px over its text's baseline";
     }
+    // The note under them starts where the lines do.
+    const std::size_t z_line = svg.rfind("<line ", svg.find(">Z axis</text>"));
+    const std::size_t note = svg.rfind("<text ", svg.find(">dashed: |field|"));
+    ASSERT_NE(note, std::string::npos);
+    EXPECT_EQ(attribute_after(svg, note, "x"), attribute_after(svg, z_line, "x1"));
 }
 
 // The corrected row's dashed circle is the field's strength at the panel's scale: the panel's
