@@ -44,7 +44,7 @@ void check_settings(const AttitudeFilterSettings& s) {
     const auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
     require_setting(std::isfinite(s.sample_rate_hz) && s.sample_rate_hz > 0.0, "sample_rate_hz", s.sample_rate_hz,
                     "a finite number > 0");
-    const std::array<std::pair<const char*, double>, 15> rest = {{
+    const std::array<std::pair<const char*, double>, 14> rest = {{
         {"gain", s.gain},
         {"mahony_integral_gain", s.mahony_integral_gain},
         {"gyro_range_dps", s.gyro_range_dps},
@@ -59,7 +59,6 @@ void check_settings(const AttitudeFilterSettings& s) {
         {"rest_gyro_spread_dps", s.rest_gyro_spread_dps},
         {"rest_accel_spread_g", s.rest_accel_spread_g},
         {"rest_field_turn_deg", s.rest_field_turn_deg},
-        {"rest_share", s.rest_share},
     }};
     require_setting(s.rest_share > 0.0 && s.rest_share <= 1.0, "rest_share", s.rest_share, "in (0, 1]");
     for (const auto& [name, value] : rest) require_setting(non_negative(value), name, value, "a finite number >= 0");

@@ -201,21 +201,21 @@ TEST(Disturbance, TheDescriptionTellsOnlyWhatBothTheReferenceAndTheSampleHave) {
     FieldReference reference;
     reference.strength_ut = 50.0;
     reference.inclination_deg = 65.0;
-    FieldDeparture departure;
-    departure.inclination_deg = 72.0;
-    departure.inclination_change_deg = 7.0;
-    const std::string text = describe_disturbance(departure, reference, DisturbanceLimits{});
-    EXPECT_THAT(text, HasSubstr("its inclination is 72.0 deg, 7.0 deg off the expected 65.0 deg"));
-    EXPECT_THAT(text, Not(HasSubstr("the field is"))) << text;
-    EXPECT_THAT(text, Not(HasSubstr("nan"))) << text;
+    const auto expect_only = [&](const FieldDeparture& departure, const std::string& told, const std::string& untold) {
+        const std::string text = describe_disturbance(departure, reference, DisturbanceLimits{});
+        EXPECT_THAT(text, HasSubstr(told));
+        EXPECT_THAT(text, Not(HasSubstr(untold))) << text;
+        EXPECT_THAT(text, Not(HasSubstr("nan"))) << text;
+    };
+    FieldDeparture inclination_only;
+    inclination_only.inclination_deg = 72.0;
+    inclination_only.inclination_change_deg = 7.0;
+    expect_only(inclination_only, "its inclination is 72.0 deg, 7.0 deg off the expected 65.0 deg", "the field is");
     // And the other way round: the inclination expected, none measured (no gravity known).
     FieldDeparture strength_only;
     strength_only.strength_ut = 57.5;
     strength_only.strength_percent = 15.0;
-    const std::string strength_text = describe_disturbance(strength_only, reference, DisturbanceLimits{});
-    EXPECT_THAT(strength_text, HasSubstr("the field is 57.5 uT, 15.0 % above the 50.0 uT expected"));
-    EXPECT_THAT(strength_text, Not(HasSubstr("inclination is"))) << strength_text;
-    EXPECT_THAT(strength_text, Not(HasSubstr("nan"))) << strength_text;
+    expect_only(strength_only, "the field is 57.5 uT, 15.0 % above the 50.0 uT expected", "inclination is");
 }
 
 TEST(Disturbance, InclinationAloneDisturbsAndIsJudgedOnlyWithAReference) {

@@ -442,24 +442,20 @@ TEST(HeadingErrorEstimate, TheWorstFaceIsToldWithItsOppositeFromHalfAsMuchOn) {
     finding[3] = {Face::MinusY, false, 2.0, 4.0, 3.0, 0.0};
     finding[2] = {Face::PlusY, false, 1.0, -2.0, 5.0, 0.0};
     std::array<double, 6> face_sq{0.001, 0.001, 0.02, 0.04, 0.001, 0.001};
-    const std::optional<Finding> both = fit_quality_detail::worst_face(face_sq, finding, 0.1);
-    ASSERT_TRUE(both);
-    EXPECT_EQ(both->face, Face::MinusY);
-    EXPECT_TRUE(both->with_opposite);
-    EXPECT_DOUBLE_EQ(both->share, 0.6);
-    EXPECT_DOUBLE_EQ(both->centre_off_ut, 1.5);
-    EXPECT_DOUBLE_EQ(both->radius_off_percent, 1.0);
-    EXPECT_DOUBLE_EQ(both->tip_deg, 5.0);
-
+    // -y is the worst either way; what it is told with: share, centre, radius, tip.
+    const auto expect_minus_y = [&](bool with_opposite, double share, double centre, double radius, double tip) {
+        const std::optional<Finding> worst = fit_quality_detail::worst_face(face_sq, finding, 0.1);
+        ASSERT_TRUE(worst);
+        EXPECT_EQ(worst->face, Face::MinusY);
+        EXPECT_EQ(worst->with_opposite, with_opposite);
+        EXPECT_DOUBLE_EQ(worst->share, share);
+        EXPECT_DOUBLE_EQ(worst->centre_off_ut, centre);
+        EXPECT_DOUBLE_EQ(worst->radius_off_percent, radius);
+        EXPECT_DOUBLE_EQ(worst->tip_deg, tip);
+    };
+    expect_minus_y(true, 0.6, 1.5, 1.0, 5.0);
     face_sq[2] = 0.019;
-    const std::optional<Finding> alone = fit_quality_detail::worst_face(face_sq, finding, 0.1);
-    ASSERT_TRUE(alone);
-    EXPECT_EQ(alone->face, Face::MinusY);
-    EXPECT_FALSE(alone->with_opposite);
-    EXPECT_DOUBLE_EQ(alone->share, 0.4);
-    EXPECT_DOUBLE_EQ(alone->centre_off_ut, 2.0);
-    EXPECT_DOUBLE_EQ(alone->radius_off_percent, 4.0);
-    EXPECT_DOUBLE_EQ(alone->tip_deg, 3.0);
+    expect_minus_y(false, 0.4, 2.0, 4.0, 3.0);
 
     EXPECT_FALSE(fit_quality_detail::worst_face({}, finding, 0.1)) << "no face adds anything";
     EXPECT_FALSE(fit_quality_detail::worst_face(face_sq, finding, 0.0)) << "nothing to share";

@@ -5,6 +5,7 @@
 #include "magcald/chip/probe.hpp"
 #include "magcald/chip/qmc5883l/qmc5883l_magnetometer.hpp"
 #include "magcald/chip/sensor.hpp"
+#include "magcald/core/text.hpp"
 #include "magcald/sim/sim_board.hpp"
 #include "mocks/mock_i2c_device.hpp"
 
@@ -255,13 +256,11 @@ TEST(ChipSelfTest, AFailureHalfwayRestoresThePreviousConfiguration) {
     EXPECT_TRUE(report->passed) << report->summary;
     EXPECT_THAT(report->details, HasSubstr("axis  positive  negative"));
     // The limits line, the heading, then one row per axis, X first.
-    std::vector<std::string> rows;
-    for (std::size_t start = 0, end; (end = report->details.find('\n', start)) != std::string::npos; start = end + 1)
-        rows.push_back(report->details.substr(start, end - start));
+    const std::vector<std::string_view> rows = split_lines(report->details);
     ASSERT_EQ(rows.size(), 5u) << report->details;
-    EXPECT_THAT(rows[2], StartsWith("   X "));
-    EXPECT_THAT(rows[3], StartsWith("   Y "));
-    EXPECT_THAT(rows[4], StartsWith("   Z "));
+    EXPECT_THAT(std::string(rows[2]), StartsWith("   X "));
+    EXPECT_THAT(std::string(rows[3]), StartsWith("   Y "));
+    EXPECT_THAT(std::string(rows[4]), StartsWith("   Z "));
     EXPECT_EQ((std::array<std::uint8_t, 3>{board->hmc().peek(0x00), board->hmc().peek(0x01), board->hmc().peek(0x02)}),
               before);
 }
