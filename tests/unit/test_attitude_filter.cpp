@@ -793,9 +793,6 @@ TEST_P(AttitudeFilterTest, OccasionalJoltsAreRejectedForAsLongAsTheyCome) {
     EXPECT_LT(std::abs(filter.roll_deg()), 0.5);
 }
 
-// A field is held (and keeps correcting the heading) up to and including field_hold_s after
-// the last one: with samples 0.25 s apart (exact in doubles) and a hold of 0.5 s, the second
-// sample without a field still uses it, as a longer hold does; a shorter one does not.
 // A held field is turned with the body by the gyroscope's rate: half a second of a 90 deg/s turn
 // with no new field ends at 45 degrees, the last field not pulling the heading back toward 0.
 TEST_P(AttitudeFilterTest, AHeldFieldTurnsWithTheBody) {
@@ -838,6 +835,9 @@ TEST_P(AttitudeFilterTest, AHeldFieldTurnsByTheRateWithoutItsBias) {
     EXPECT_NEAR(angle_difference(filter.heading_deg(), 30.0), 0.0, 0.3);
 }
 
+// A field is held (and keeps correcting the heading) up to and including field_hold_s after
+// the last one: with samples 0.25 s apart (exact in doubles) and a hold of 0.5 s, the second
+// sample without a field still uses it, as a longer hold does; a shorter one does not.
 TEST_P(AttitudeFilterTest, AFieldIsHeldUpToAndIncludingItsHoldTime) {
     // The last field 20 degrees away, then two fieldless samples; `refreshed`: then that field
     // once more and a third fieldless sample.
