@@ -622,6 +622,36 @@ TEST(Alignment, RefusesPosesAboutOneAxisOnly) {
         << message;
 }
 
+// The limit is on the RMS of the gravity directions' components along their least-visited
+// axis: 24 poses rolled 15 degrees apart about body x, each tipped a degrees out of the y-z plane
+// (alternately to +x and -x, so the cross terms cancel), have exactly sin a of RMS there; the
+// message gives it as a, and the limit is asin 0.15 = 8.6 degrees. (Their sum of squares, not
+// its mean, would be sqrt(24) times as large: over the limit at every tip.)
+TEST(Alignment, PosesAreAboutOneAxisWhileTheirTipOutOfItsPlaneIsUnderTheLimit) {
+    const auto tipped = [](double a_deg) {
+        std::vector<Eigen::Matrix3d> orientations;
+        const double a = a_deg * kDegToRad;
+        for (int i = 0; i < 24; ++i) {
+            const double roll = 15.0 * i * kDegToRad, side = i % 2 == 0 ? 1.0 : -1.0;
+            const Eigen::Vector3d up(side * std::sin(a), std::cos(a) * std::cos(roll), std::cos(a) * std::sin(roll));
+            orientations.push_back(face_up(up));
+        }
+        return observe(orientations, Eigen::Matrix3d::Identity(), 65.0);
+    };
+    const std::string four = alignment_error(tipped(4.0));
+    EXPECT_NE(four.find("the poses are all about one axis; tip the body onto other sides (their gravity directions "
+                        "leave one plane by 4.0 degrees RMS, at least 8.6 needed)"),
+              std::string::npos)
+        << four;
+    EXPECT_NE(alignment_error(tipped(8.0)).find("leave one plane by 8.0 degrees RMS"), std::string::npos);
+    // 9 degrees is past the limit: whatever else the fit finds, not that.
+    try {
+        (void)fit_alignment(tipped(9.0).field, tipped(9.0).force);
+    } catch (const FitError& e) {
+        EXPECT_EQ(std::string(e.what()).find("all about one axis"), std::string::npos) << e.what();
+    }
+}
+
 TEST(Alignment, RefusesTooFewPosesAndUnusableReadings) {
     std::mt19937_64 rng(38);
     AlignmentPoses poses = observe(random_orientations(5, rng), Eigen::Matrix3d::Identity(), 65.0);

@@ -348,10 +348,13 @@ TEST_P(AttitudeFilterTest, TheRestDetectorLearnsALargeBiasFromOneWindowOfRest) {
 // gyroscope x alternates 0.25 / 0.75 deg/s (spread 0.25 exactly) and whose force alternates
 // 1.5 / 0.5 g along z (spread 0.5 g exactly): binary fractions, so the sums are exact. The
 // directions (z up, the field along x) do not turn at all: a turn limit of 0 is met exactly.
+// The mean rate, 0.5 deg/s exactly, meets a gyroscope range of 0.5 exactly.
 TEST_P(AttitudeFilterTest, AWindowWhoseSpreadIsExactlyTheLimitIsRest) {
-    const auto windows_of_rest = [this](double gyro_limit_dps, double force_limit_g, double turn_limit_deg) {
+    const auto windows_of_rest = [this](double gyro_limit_dps, double force_limit_g, double turn_limit_deg,
+                                        double gyro_range_dps = 500.0) {
         AttitudeFilterSettings s = settings();
         s.rest_window_s = 0.1;
+        s.gyro_range_dps = gyro_range_dps;
         s.rest_gyro_spread_dps = gyro_limit_dps;
         s.rest_accel_spread_g = force_limit_g;
         s.rest_field_turn_deg = turn_limit_deg;
@@ -369,6 +372,9 @@ TEST_P(AttitudeFilterTest, AWindowWhoseSpreadIsExactlyTheLimitIsRest) {
     EXPECT_EQ(windows_of_rest(std::nextafter(0.25, 0.0), 0.5, 0.3), 0) << "the gyroscope's spread a hair over its limit";
     EXPECT_EQ(windows_of_rest(0.25, std::nextafter(0.5, 0.0), 0.3), 0) << "the force's spread a hair over its limit";
     EXPECT_EQ(windows_of_rest(0.25, 0.5, 0.0), 1) << "no turn at all, a limit of none";
+    // The mean rate (0.5 deg/s about x, exactly) may be the gyroscope's range but not beyond it.
+    EXPECT_EQ(windows_of_rest(0.25, 0.5, 0.3, 0.5), 1) << "a mean rate of exactly the range";
+    EXPECT_EQ(windows_of_rest(0.25, 0.5, 0.3, std::nextafter(0.5, 0.0)), 0) << "a mean rate a hair beyond the range";
 }
 
 // With a time constant the rate of turn is low-passed: a turn that starts at 10 deg/s shows

@@ -226,8 +226,9 @@ TEST(CalibrationFile, ImplausibleOffsetIsRefused) {
 }
 
 // Each limit holds at its value: a matrix whose condition number is exactly 20 (singular values
-// 5, 5 and 0.25, binary fractions, so the ratio is exact), an entry of exactly 10 and an offset
-// of exactly 800 uT are taken; a hair beyond each is refused.
+// 5, 5 and 0.25, binary fractions, so the ratio is exact), an entry of exactly 10, a smallest
+// singular value of exactly 0.05 and an offset of exactly 800 uT are taken; a hair beyond each
+// is refused.
 TEST(CalibrationFile, TheMatrixAndOffsetLimitsHoldAtTheirValue) {
     EXPECT_DOUBLE_EQ(parse_calibration(with_line("Matrix=", "Matrix=5 0 0 0 5 0 0 0 0.25"), "c").matrix(2, 2), 0.25);
     EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=5.0001 0 0 0 5 0 0 0 0.25")),
@@ -235,6 +236,10 @@ TEST(CalibrationFile, TheMatrixAndOffsetLimitsHoldAtTheirValue) {
     EXPECT_DOUBLE_EQ(parse_calibration(with_line("Matrix=", "Matrix=10 0 0 0 10 0 0 0 1"), "c").matrix(0, 0), 10.0);
     EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=10.001 0 0 0 10 0 0 0 1")),
                 HasSubstr("an entry of magnitude 10.001"));
+    // The smallest singular value may be 0.05 (a diagonal matrix's own entries), not under it.
+    EXPECT_DOUBLE_EQ(parse_calibration(with_line("Matrix=", "Matrix=0.05 0 0 0 0.05 0 0 0 0.05"), "c").matrix(1, 1), 0.05);
+    EXPECT_THAT(calibration_error_of(with_line("Matrix=", "Matrix=0.05 0 0 0 0.05 0 0 0 0.0499999")),
+                HasSubstr("the matrix is singular or nearly so (smallest singular value 0.0499999, minimum 0.05)"));
     EXPECT_DOUBLE_EQ(parse_calibration(with_line("Offset=", "Offset=0 -800 0"), "c").offset_ut.y(), -800.0);
     EXPECT_THAT(calibration_error_of(with_line("Offset=", "Offset=0 -800.01 0")),
                 HasSubstr("magnitude 800.0 uT) exceeds"));

@@ -317,6 +317,15 @@ TEST(AccelPoses, RefusesTooFewPosesPosesOnOneSideAndAPoseThatMoved) {
     EXPECT_NE(refusal([&] { (void)fit_accel_poses(means); }).find("accelerometer pose 7: the mean reading is 9.810 g"),
               std::string::npos);
 
+    // Every pose is checked, the first and the last too.
+    for (const std::size_t pose : {std::size_t{0}, means.size() - 1}) {
+        means = pose_means(accel, ups);
+        means[pose] = Eigen::Vector3d(0.0, 0.0, 0.5);
+        EXPECT_NE(refusal([&] { (void)fit_accel_poses(means); })
+                      .find("accelerometer pose " + std::to_string(pose + 1) + ": the mean reading is 0.500 g"),
+                  std::string::npos);
+    }
+
     // The magnitude limits (0.7 and 1.3 g) hold at their values: a pose of exactly 1.3 g or 0.7 g
     // is about 1 g (then named as a pose that moved, as it is), a hair beyond is not.
     for (const double g : {kMaxStillAccelG, kMinStillAccelG}) {

@@ -179,6 +179,26 @@ TEST(ExpectedHeadingError, ExactFaceRowsGiveTheLinearModelsFigureAtTheNoiseGiven
                 1e-9 * face_rows_heading_error_deg(cal, noisy, scatter));
 }
 
+// Four face rows are enough for a figure (the linear model's four unknowns), three are not: four
+// rows of four faces, each turned to its own heading so that they span the space, give the
+// model's figure for them; without the last, no figure (infinite).
+TEST(ExpectedHeadingError, FourFaceRowsGiveAFigureAndThreeDoNot) {
+    const double horizontal = 21.0, vertical = -45.0;
+    const Samples all = exact_face_turns(horizontal, vertical, 0.0, 1);
+    Samples four;
+    std::vector<Eigen::Vector3d> vectors;
+    for (int face = 0; face < 4; ++face) {
+        four.push_back(all[static_cast<std::size_t>(90 * face + 10 + 20 * face)]);
+        vectors.push_back(counts_to_microtesla(four.back().raw, 1090.0));
+    }
+    const double expected = expected_heading_error_deg(vectors, 0.3, horizontal, vertical);
+    ASSERT_TRUE(std::isfinite(expected));
+    const Calibration cal = identity_six_face();
+    EXPECT_NEAR(face_rows_heading_error_deg(cal, four, 0.3), expected, 1e-6 * expected);
+    four.pop_back();
+    EXPECT_EQ(face_rows_heading_error_deg(cal, four, 0.3), std::numeric_limits<double>::infinity());
+}
+
 // Whole turns read one reading at a time: the height's noise is taken from the steps between
 // neighbours, so level, untipped turns under an exact calibration are not taken for tipped ones
 // even when the noise given is a sixth of the readings' (a tip that size would be 1.4 degrees).

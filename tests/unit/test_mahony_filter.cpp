@@ -99,6 +99,30 @@ TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {
     EXPECT_EQ(ignored, 5) << "the second disturbance, after a recovery";
 }
 
+// Fusion's counter rises by one for each rejected update and falls by nine for each used one:
+// a sensor rejected in ten updates of every eleven recovers once the counter passes the timeout
+// (100 updates, about 92 cycles), one rejected in nine of every ten never does.
+TEST(MahonyRejection, OnlyMoreThanNineRejectionsInTenRecover) {
+    const auto used_pushes = [](int rejected_per_accepted) {
+        MahonySettings settings;
+        settings.sample_rate_hz = 100.0;
+        settings.rejection_timeout_s = 1.0;
+        MahonyFilter filter(settings);
+        ramp_level_and_still(filter);
+        int used = 0;
+        for (int cycle = 0; cycle < 200; ++cycle) {
+            filter.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, 1.0), std::nullopt, 0.01);
+            for (int i = 0; i < rejected_per_accepted; ++i) {
+                filter.update(Eigen::Vector3d::Zero(), kPushed46Deg, std::nullopt, 0.01);
+                if (!filter.accelerometer_ignored()) ++used;
+            }
+        }
+        return used;
+    };
+    EXPECT_EQ(used_pushes(9), 0);
+    EXPECT_GT(used_pushes(10), 0);
+}
+
 // The bound is the threshold's sine and a residual on it is used: at 90 degrees the bound is 1,
 // which every residual meets (at and beyond 90 degrees the residual is a unit vector), so a
 // 90-degree threshold rejects nothing.
