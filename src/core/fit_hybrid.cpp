@@ -290,6 +290,23 @@ void check_rows(const Rows& rows) {
                                    rows.free_rows, face_total));
 }
 
+// A face whose every row the robust fit rejected leaves its vertical part unknown and the
+// normal matrix singular: name the face (recorded, but with the field changed) rather than
+// report an infinite condition and ask for faces the user did record.
+void check_every_face_kept(const Rows& rows, const std::vector<bool>& inlier, const std::vector<Face>& faces) {
+    std::array<int, 6> kept{};
+    for (std::size_t i = 0; i < rows.points_ut.size(); ++i)
+        if (rows.face[i] && inlier[i]) ++kept[static_cast<std::size_t>(*rows.face[i])];
+    for (Face face : faces) {
+        const auto f = static_cast<std::size_t>(face);
+        if (kept[f] == 0)
+            throw FitError(fmt::format("hybrid: every reading of face {} up ({} of them) was rejected as an outlier, "
+                                       "off the field the other readings show: the field changed while that face "
+                                       "was recorded (iron or a magnet nearby); record it again",
+                                       face_name(face), rows.face_rows[f]));
+    }
+}
+
 }  // namespace
 
 void hybrid_detail::add_pair_residuals(const PositionPair& pair, const Eigen::Matrix3d& m, const Eigen::Vector3d& o,
@@ -378,6 +395,7 @@ Calibration fit_hybrid(const Samples& samples, const FitOptions& options) {
     RobustFitOptions robust;
     robust.sigma_floor = std::max(kQuantisationNoiseCounts * to_ut, 1e-9 * shape.field_ut);
     const RobustFitResult joint = robust_fit(problem, start, robust);
+    check_every_face_kept(rows, joint.inlier, faces);
     const double condition = scaled_condition_number(joint.normal);
     if (!(condition <= kMaxHybridCondition) || !joint.parameters.allFinite())
         throw FitError(fmt::format("hybrid: the face rows do not pin the rotation (normal-matrix condition {:.3g}, need "

@@ -341,6 +341,55 @@ TEST(FitHybrid, RejectsAndCountsOutliers) {
     EXPECT_LT(level_heading_error(cal, model).rms_deg, 0.15);
 }
 
+// A face whose every reading was taken with a magnet near (twice as strong): the ellipsoid
+// stage rejects them all (its start for that face's vertical part is then none), so does the
+// joint fit, and the refusal names that face (not "the face rows do not pin the
+// rotation ... record all six faces", the singular normal matrix's, when all six were recorded).
+// The face recorded again beside them, the fit goes on and rejects the spoilt readings only.
+TEST(FitHybridRefusals, AFaceWhoseEveryRowIsAnOutlierIsNamed) {
+    const sim::SensorModel model = random_sensor_model(8, 65.0);
+    sim::SensorModel recorder = model;
+    Samples samples = free_and_turns(recorder, 36, 8, false);
+    const Eigen::Vector3d offset_counts = model.errors().offset_ut * 10.9;
+    int spoilt = 0;
+    for (Sample& s : samples)
+        if (s.face == Face::MinusY) {
+            s.raw = offset_counts + 2.0 * (s.raw - offset_counts);
+            ++spoilt;
+        }
+    ASSERT_EQ(spoilt, 36);
+    EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }),
+                HasSubstr("hybrid: every reading of face -y up (36 of them) was rejected as an outlier, off the field "
+                          "the other readings show: the field changed while that face was recorded (iron or a magnet "
+                          "nearby); record it again"));
+    for (int i = 0; i < 36; ++i) {
+        recorder.set_orientation(sim::face_orientation(1, -1, 5.0 + 10.0 * i));
+        samples.push_back({recorder.ideal_counts(), Face::MinusY, std::nullopt});
+    }
+    const Calibration cal = fit_hybrid(samples);
+    EXPECT_EQ(cal.quality.rejected_count, 36);
+    EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-5);
+}
+
+// Faces of very unequal reading counts (one face 200 readings, the others 4 each): the start's
+// rotation weighs each face's mean alike, and noise-free rows still give the truth.
+TEST(FitHybrid, FacesOfUnequalReadingCountsStillGiveTheTruth) {
+    const sim::SensorModel model = random_sensor_model(3, 65.0);
+    sim::SensorModel recorder = model;
+    Samples samples = record_free(recorder, 600, 3, false);
+    for (Face face : kAllFaces) {
+        const int per_face = face == Face::PlusX ? 200 : 4;
+        for (int i = 0; i < per_face; ++i) {
+            recorder.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 3.0 + 360.0 * i / per_face));
+            samples.push_back({recorder.ideal_counts(), face, std::nullopt});
+        }
+    }
+    const Calibration cal = fit_hybrid(samples);
+    const Eigen::Matrix3d ma = cal.matrix * model.errors().distortion;
+    EXPECT_LT((ma / ma(0, 0) - Eigen::Matrix3d::Identity()).norm(), 1e-8);
+    EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-5);
+}
+
 TEST(FitHybridRefusals, NeedsBothKindsOfRows) {
     sim::SensorModel recorder = random_sensor_model(9);
     EXPECT_THAT(fit_error_of([&] { fit_hybrid(record_whole_turns(recorder, 36)); }),
