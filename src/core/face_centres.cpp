@@ -5,6 +5,9 @@
 #include "magcald/core/text.hpp"
 #include "magcald/core/units.hpp"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -179,6 +182,17 @@ void check_fit_samples(const Samples& samples, double gain_lsb_per_gauss) {
         }
         if (s.turn_deg && !std::isfinite(*s.turn_deg)) throw FitError(where + " has a non-finite turn value");
     }
+    // A chip that answers but does not measure (stuck, or left in standby: a QMC5883L's or an
+    // idle HMC5883L's registers keep their last value) gives the same counts whatever the pose;
+    // said here, before a fit takes it for a weak field or a turn that was never made.
+    const bool all_alike = samples.size() >= 2 && std::all_of(samples.begin(), samples.end(), [&](const Sample& s) {
+                               return s.raw == samples.front().raw;
+                           });
+    if (all_alike)
+        throw FitError(fmt::format("all {} samples read the same ({} {} {} counts): the chip is not measuring (stuck, "
+                                   "or left in standby); check it with `magcald read` while turning the sensor",
+                                   samples.size(), samples.front().raw.x(), samples.front().raw.y(),
+                                   samples.front().raw.z()));
 }
 
 FaceCentres seed_face_centres(const Samples& samples, const CentreOptions& options) {

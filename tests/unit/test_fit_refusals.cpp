@@ -2,6 +2,7 @@
 #include "magcald/core/fit.hpp"
 #include "test_errors_support.hpp"
 #include "test_fit_support.hpp"
+#include "test_free_rotation_support.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -170,6 +171,33 @@ double named_xy_angle_deg(const std::string& refusal) {
 }
 
 }  // namespace
+
+// A chip stuck at one reading (every face, every position, every free row the same counts) is
+// named as one, not taken for a weak vertical field (what the seed method's two positions a
+// face then showed) or a turn never made. One reading that differs is data again.
+TEST(FitRefusals, ASensorStuckAtOneReadingIsNamed) {
+    sim::SensorModel model = random_model(3);
+    const Samples free_rows = magcald::test::record_free(model, 300, 3);
+    for (CalibrationMethod method : {CalibrationMethod::Seed, CalibrationMethod::SixFace, CalibrationMethod::Ellipsoid,
+                                     CalibrationMethod::Hybrid}) {
+        Samples samples = method == CalibrationMethod::Seed        ? seed_samples()
+                          : method == CalibrationMethod::SixFace   ? whole_turn_samples()
+                          : method == CalibrationMethod::Ellipsoid ? free_rows
+                                                                   : magcald::test::joined(free_rows, whole_turn_samples());
+        for (Sample& s : samples) s.raw = Eigen::Vector3d(120.0, -35.0, 410.0);
+        EXPECT_EQ(fit_error_of([&] { fit(method, samples); }),
+                  fmt::format("all {} samples read the same (120 -35 410 counts): the chip is not measuring (stuck, or "
+                              "left in standby); check it with `magcald read` while turning the sensor",
+                              samples.size()))
+            << method_name(method);
+        samples.back().raw.x() += 1.0;
+        try {
+            (void)fit(method, samples);
+        } catch (const FitError& e) {
+            EXPECT_THAT(e.what(), Not(HasSubstr("read the same"))) << method_name(method);
+        }
+    }
+}
 
 TEST(FitRefusals, IllConditionedAxesFromMislabelledFaces) {
     // The +y/-y recordings are really +x/-x again: the y axis vector repeats the x one.

@@ -149,6 +149,19 @@ TEST(EvaluateQuality, OneReadingIsItsOwnStrength) {
     EXPECT_EQ(q.coverage_percent, 1.0) << "one cell of the sphere's 100";
 }
 
+// Readings that the calibration takes to zero (each at the offset itself) have no strength
+// and no spread: 0 %, not a division by their zero mean.
+TEST(EvaluateQuality, ReadingsCorrectedToZeroHaveNoSpread) {
+    Calibration cal;
+    cal.gain_lsb_per_gauss = 1000.0;  // 10 counts per uT
+    cal.offset_ut = Eigen::Vector3d(30.0, 0.0, -40.0);
+    const Samples at_offset(3, Sample{Eigen::Vector3d(300.0, 0.0, -400.0), Face::PlusZ, std::nullopt});
+    const Quality q = evaluate_quality(cal, at_offset);
+    EXPECT_EQ(q.sample_count, 3);
+    EXPECT_EQ(q.mean_field_ut, 0.0);
+    EXPECT_EQ(q.field_spread_percent, 0.0);
+}
+
 TEST(EvaluateQuality, IdentityOnAPerfectFieldHasNoSpread) {
     Calibration cal;
     cal.gain_lsb_per_gauss = 1000.0;  // 10 counts per uT

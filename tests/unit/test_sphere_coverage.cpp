@@ -35,8 +35,14 @@ std::vector<std::pair<double, int>> northern_collars() {
 
 }  // namespace
 
+// A centre is a direction (a unit vector; the caps' are the poles themselves) within its cell.
 TEST(SphereCoverage, EveryCellCentreFallsInItsOwnCell) {
-    for (int cell = 0; cell < kSphereCellCount; ++cell) EXPECT_EQ(sphere_cell_of(sphere_cell_centre(cell)), cell);
+    for (int cell = 0; cell < kSphereCellCount; ++cell) {
+        EXPECT_EQ(sphere_cell_of(sphere_cell_centre(cell)), cell);
+        EXPECT_NEAR(sphere_cell_centre(cell).norm(), 1.0, 1e-12) << "cell " << cell;
+    }
+    EXPECT_EQ(sphere_cell_centre(0), Eigen::Vector3d(0.0, 0.0, 1.0));
+    EXPECT_EQ(sphere_cell_centre(kSphereCellCount / 2), Eigen::Vector3d(0.0, 0.0, -1.0));
     EXPECT_DOUBLE_EQ(sphere_coverage(cell_centres(0, kSphereCellCount)), 1.0);
 }
 

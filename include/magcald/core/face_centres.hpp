@@ -46,7 +46,7 @@ struct CentreOptions {
 };
 
 // Refuses (FitError) saturated (is_saturated_count at the gain) or non-finite samples, naming
-// the sample and face.
+// the sample and face, and samples that all read the same (a chip that is not measuring).
 void check_fit_samples(const Samples& samples, double gain_lsb_per_gauss);
 
 // The paper's rule: on every face the mean of the samples at turn 0 and at turn 180 (a few
