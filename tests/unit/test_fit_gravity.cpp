@@ -101,8 +101,11 @@ Rig make_rig(std::uint64_t seed, const Eigen::Matrix3d& accel_turn = Eigen::Matr
     return {std::move(mag), random_accel(rng, accel_turn)};
 }
 
-// A free rotation of 600 readings, then the poses (`readings` each, noise-free accelerometer).
-Samples record(Rig& rig, const std::vector<Eigen::Vector3d>& ups, std::mt19937_64& rng, int readings = 20) {
+// A free rotation of 600 readings, then the poses (`readings` each, the accelerometer
+// noise-free unless `accel_noise_g` is given).
+Samples record(Rig& rig, const std::vector<Eigen::Vector3d>& ups, std::mt19937_64& rng, int readings = 20,
+               double accel_noise_g = 0.0) {
+    std::normal_distribution<double> unit_noise(0.0, 1.0);
     Samples rows;
     for (int i = 0; i < 600; ++i) {
         rig.mag.set_orientation(random_orientation(rng));
@@ -112,7 +115,9 @@ Samples record(Rig& rig, const std::vector<Eigen::Vector3d>& ups, std::mt19937_6
         const Eigen::Quaterniond q = pose_with_up(ups[p], rng);
         rig.mag.set_orientation(q);
         for (int i = 0; i < readings; ++i) {
-            Sample s{rig.mag.sample_counts(), std::nullopt, std::nullopt, rig.accel.raw(q.conjugate() * Eigen::Vector3d::UnitZ())};
+            Eigen::Vector3d force = rig.accel.raw(q.conjugate() * Eigen::Vector3d::UnitZ());
+            if (accel_noise_g > 0.0) force += accel_noise_g * Eigen::Vector3d(unit_noise(rng), unit_noise(rng), unit_noise(rng));
+            Sample s{rig.mag.sample_counts(), std::nullopt, std::nullopt, force};
             s.pose = static_cast<int>(p) + 1;
             rows.push_back(s);
         }
@@ -515,6 +520,23 @@ TEST(FitGravity, TheUncertaintyGrowsAsTheHorizontalFieldShrinksHoweverWeak) {
     }
     EXPECT_GT(uncertainty[1] / uncertainty[0], 1.25) << uncertainty[0] << " and " << uncertainty[1] << " deg";
     EXPECT_LT(uncertainty[1] / uncertainty[0], 2.0) << uncertainty[0] << " and " << uncertainty[1] << " deg";
+}
+
+// The tilt's part is there under 1 uT of horizontal field too: a noisy accelerometer (0.02 g a
+// reading) at 5 uT dipping 85 degrees (0.44 uT horizontal) leaves a tilt error that tan I (11.4)
+// makes most of the estimate.
+TEST(FitGravity, TheTiltsPartCountsUnderOneMicroteslaOfHorizontalField) {
+    sim::RandomSensorSpec spec;
+    spec.noise_counts = 0.5;
+    std::mt19937_64 rng(19);
+    sim::SensorModel mag(sim::WorldField{5.0, 85.0}, sim::random_sensor(spec, rng), gravity_test::kGain, rng());
+    Rig rig{std::move(mag), random_accel(rng)};
+    const Calibration cal = fit(CalibrationMethod::Gravity, record(rig, twelve_ups(rng), rng, 20, 0.02));
+    ASSERT_TRUE(cal.accel);
+    const double tilt_part = std::tan(85.0 * kDegToRad) * cal.accel->expected_tilt_error_deg;
+    ASSERT_GT(tilt_part, 1.0);
+    EXPECT_GT(cal.quality.estimate_parts.uncertainty_deg, tilt_part);
+    EXPECT_LT(cal.quality.estimate_parts.uncertainty_deg, 2.0 * tilt_part);
 }
 
 TEST(FitGravity, ItsExpectedHeadingErrorIsTheErrorItLeaves) {
