@@ -722,6 +722,18 @@ TEST_P(AttitudeFilterTest, ABiasChangeOverHalfADegreeASecondRunsTheRampAgain) {
     };
     EXPECT_EQ(state_at_4_s(0.5), FilterState::Running);
     EXPECT_EQ(state_at_4_s(0.5 + 1e-6), FilterState::Initialising) << "the ramp ran again at the window's end";
+    // The change, not the bias: a stored 3 deg/s that a window of 3.2 moves a quarter of the way
+    // (0.05 deg/s) runs no ramp, however large the bias itself.
+    ImuSample still;
+    still.gyro_dps = Eigen::Vector3d(3.2, 0.0, 0.0);
+    still.specific_force_g = Eigen::Vector3d::UnitZ();
+    still.field = Eigen::Vector3d(20.0, 0.0, -40.0);
+    AttitudeFilter stored(settings());
+    stored.set_gyro_bias_dps(Eigen::Vector3d(3.0, 0.0, 0.0));
+    for (int k = 1; k < samples(4.0); ++k) stored.update(still, kDt);
+    EXPECT_EQ(stored.rest_windows(), 1);
+    EXPECT_NEAR(stored.gyro_bias_dps().x(), 3.05, 1e-3);
+    EXPECT_EQ(stored.state(), FilterState::Running);
 }
 
 // Mahony's integral term is its bias estimate: with the rest detector off it is the bias the

@@ -220,6 +220,20 @@ TEST(FitHybrid, NoiseFreeRowsGiveTheFullCalibrationExactly) {
     EXPECT_NEAR(cal.quality.vertical_field_ut, model.field().vertical_ut(), 1e-6 * 50.0 + 0.03 * 50.0);
 }
 
+// A field under 1 uT is a field like any other: the same noisy counts read at a gain 92 times
+// as high (0.55 uT) give the same matrix and the offset in its own units, as the fit is
+// linear in the unit (its floors, 1e-9 of the field and a count's rounding, scale with it).
+TEST(FitHybrid, AFieldUnderOneMicroteslaFitsAsTheSameFieldInLargerUnits) {
+    sim::SensorModel recorder = random_sensor_model(1, 65.0);
+    const Samples samples = free_and_turns(recorder, 36, 1);
+    FitOptions weak;
+    weak.gain_lsb_per_gauss = 100000.0;
+    const Calibration usual = fit_hybrid(samples), small = fit_hybrid(samples, weak);
+    EXPECT_LT(small.quality.mean_field_ut, 1.0);
+    EXPECT_LT((small.matrix - usual.matrix).norm(), 1e-9 * usual.matrix.norm());
+    EXPECT_LT((small.offset_ut - usual.offset_ut * 1090.0 / 100000.0).norm(), 1e-9 * usual.offset_ut.norm());
+}
+
 // Two positions a face instead of whole turns: each pair's midpoint (the mean of each position's
 // readings) lies on the face's axis, so noise-free rows still give the truth to rounding.
 TEST(FitHybrid, NoiseFreeTwoPositionsAFaceGiveTheFullCalibrationExactly) {

@@ -362,6 +362,30 @@ TEST(SvgPlot, EachCorrectedPanelShowsItsTwoAxesAtTheFieldsLength) {
     }
 }
 
+// As on any plot, a panel's first axis runs to the right and its second up (SVG's y runs down):
+// each corrected panel's two full-length arrows, the body axes in its plane, point right or up.
+TEST(SvgPlot, EachCorrectedPanelsAxesPointRightAndUp) {
+    const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+    std::vector<std::pair<double, double>> steps;
+    for (std::size_t at = svg.find("marker-end=\"url(#arrow"); at != std::string::npos;
+         at = svg.find("marker-end=\"url(#arrow", at + 1)) {
+        const std::size_t line = svg.rfind("<line ", at);
+        steps.emplace_back(attribute_after(svg, line, "x2") - attribute_after(svg, line, "x1"),
+                           attribute_after(svg, line, "y2") - attribute_after(svg, line, "y1"));
+    }
+    ASSERT_EQ(steps.size(), 18u);
+    for (std::size_t panel = 3; panel < 6; ++panel) {
+        int right = 0, up = 0;
+        for (std::size_t k = 0; k < 3; ++k) {
+            const auto [dx, dy] = steps[3 * panel + k];
+            if (dx > 100.0 && std::abs(dy) < 0.2) ++right;
+            if (dy < -100.0 && std::abs(dx) < 0.2) ++up;
+        }
+        EXPECT_EQ(right, 1) << "panel " << panel;
+        EXPECT_EQ(up, 1) << "panel " << panel;
+    }
+}
+
 // The legend's symbols share one column: the centre mark's cross is centred on the face
 // colours' dots, 8 px wide.
 TEST(SvgPlot, TheLegendsCentreMarkIsCentredOnItsColumn) {

@@ -31,6 +31,9 @@ TEST(WrapText, ContinuationLinesKeepTheIndent) {
     EXPECT_EQ(wrap_text("  ! Check the wiring and press Enter", 16), "  ! Check the\n  wiring and\n  press Enter");
     // An indent of half the width or more is not repeated: it would leave no room.
     EXPECT_EQ(wrap_text("          aa bb cc", 16), "          aa bb\ncc");
+    // The limit is half the width: 7 of 16 is repeated, 8 is not.
+    EXPECT_EQ(wrap_text("       aa bb cc dd", 16), "       aa bb cc\n       dd");
+    EXPECT_EQ(wrap_text("        aa bb cc dd", 16), "        aa bb cc\ndd");
 }
 
 // A label line's aligned value ("Field:         48.50 uT") stays apart from its label, and its

@@ -289,6 +289,19 @@ TEST(TiltMonitor, AReadingAloneInItsWindowSpreadsNothing) {
     EXPECT_EQ(monitor.trust(), TiltTrust::Steady);
 }
 
+// The window includes its edge: a reading exactly 0.25 s old still counts, one a microsecond
+// older does not. Two readings 0.5 g apart along x (binary fractions: exact sums) spread 0.25 g.
+TEST(TiltMonitor, TheSpreadWindowIncludesAReadingExactlyItsLengthOld) {
+    const auto spread_after = [](std::uint64_t gap_usec) {
+        TiltMonitor monitor;
+        monitor.observe(0, Eigen::Vector3d(0.25, 0.0, 1.0));
+        monitor.observe(gap_usec, Eigen::Vector3d(-0.25, 0.0, 1.0));
+        return monitor.spread_g();
+    };
+    EXPECT_EQ(spread_after(250'000), 0.25);
+    EXPECT_EQ(spread_after(250'001), 0.0);
+}
+
 // The held tilt is the steady one of the lookback (0.1 s) before the motion, that limit
 // included: a steady reading exactly 0.1 s before the last steady one is the one held.
 TEST(TiltMonitor, TheHeldTiltIsTheSteadyOneExactlyTheLookbackBefore) {
