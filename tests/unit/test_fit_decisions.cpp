@@ -401,6 +401,36 @@ TEST(FitDecisions, TheCentreNoisePoolsTheTurnsInPlaneResidualsOverNMinusFive) {
     EXPECT_NEAR(centres.centre_noise_ut, centre_noise, 1e-9 * centre_noise);
 }
 
+// The fewest readings a whole turn takes (six: the conic's five unknowns and one to spare) on one
+// face, the other five by their positions: the in-plane residuals then have one degree of
+// freedom in all, and still count (the positions add none). Only the turn rocks (4 degrees), so
+// its in-plane scatter is well over the noise.
+TEST(FitDecisions, ASingleTurnOfSixReadingsStillGivesTheCentreNoise) {
+    sim::SensorModel model = magcald::test::random_model(100, 65.0);
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> direction(0.0, 2.0 * M_PI);
+    Samples samples;
+    std::vector<Eigen::Vector3d> turn_ut;
+    for (Face face : kAllFaces) {
+        const bool whole_turn = face == Face::PlusZ;
+        for (int i = 0; i < (whole_turn ? 6 : 20); ++i) {
+            const double a = direction(rng);
+            const double turn = whole_turn ? 60.0 * i : 180.0 * (i % 2);
+            const double tip_deg = whole_turn ? 4.0 : 0.0;  // the turn rocks, the positions are still
+            model.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), turn,
+                                                        tip_deg * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0)));
+            samples.push_back({model.sample_counts(), face, whole_turn ? std::nullopt : std::optional<double>(turn)});
+            if (whole_turn) turn_ut.push_back(samples.back().raw * kCountsToUt);
+        }
+    }
+    const PlanarEllipse e = fit_planar_ellipse(turn_ut, "six readings");
+    ASSERT_EQ(e.point_count, 6);
+    const FaceCentres centres = six_face_centres(samples, CentreOptions{});
+    const double in_plane = std::sqrt(6.0 * e.rms_in_plane * e.rms_in_plane / 1.0);
+    ASSERT_GT(in_plane, 1.5 * centres.noise_ut) << "the turn's in-plane part decides";
+    EXPECT_NEAR(centres.centre_noise_ut, in_plane, 1e-9 * in_plane);
+}
+
 TEST(FitDecisions, ARockingBricksExpectedErrorCountsTheScatterInTheFacesPlanes) {
     std::vector<double> ratios;
     const int runs = 20;

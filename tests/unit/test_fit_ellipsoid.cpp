@@ -146,6 +146,17 @@ TEST(FitEllipsoidStart, PointsOnNoEllipsoidStartFromTheirLeastSquaresSphere) {
     for (const auto& p : points) mean_sq += (p - start.centre).squaredNorm() / points.size();
     EXPECT_NEAR(1.0 / k, mean_sq, 1e-9 * mean_sq);
     EXPECT_GT(start.centre.z() - centre.z(), 1.0) << "drawn toward the points, all above the waist";
+    // Kasa's centre solves |p|^2 = 2 c.p + t in the least-squares sense, in any frame (a shift
+    // or a scale of the points only changes t): solved here in the points' own units.
+    Eigen::MatrixXd a(static_cast<Eigen::Index>(points.size()), 4);
+    Eigen::VectorXd b(a.rows());
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+        const Eigen::Vector3d& p = points[static_cast<std::size_t>(i)];
+        a.row(i) << 2.0 * p.transpose(), 1.0;
+        b[i] = p.squaredNorm();
+    }
+    const Eigen::Vector3d kasa = a.colPivHouseholderQr().solve(b).head<3>();
+    EXPECT_LT((start.centre - kasa).norm(), 1e-9 * kasa.norm()) << start.centre.transpose();
 }
 
 // The start's parameters are its matrix: a wrong packing only slowed the refinement down.

@@ -575,6 +575,28 @@ TEST(HeadingErrorEstimate, AFewPositionsHeightScatterIsATipOverTheWholeTurn) {
     EXPECT_NEAR(worst->share, 1.0, 1e-12) << "the level face adds nothing";
 }
 
+// The faces' figure needs a vertical field: with none (every face circle at height 0, the
+// magnetic equator) a tip and an offset cannot be told apart and the figure is infinite; with 1 uT
+// it is a number. Four exact positions of radius 20 uT on +Z and -Z, read at 100 LSB/gauss (one
+// count a microtesla), so every height is exactly 0 or exactly 1.
+TEST(HeadingErrorEstimate, TheFacesFigureIsInfiniteOnlyWithNoVerticalField) {
+    Calibration cal = identity_six_face();
+    cal.gain_lsb_per_gauss = 100.0;
+    const std::array<Eigen::Vector2d, 4> across{Eigen::Vector2d(20.0, 0.0), Eigen::Vector2d(0.0, 20.0),
+                                                Eigen::Vector2d(-20.0, 0.0), Eigen::Vector2d(0.0, -20.0)};
+    for (const double vertical : {0.0, 1.0}) {
+        Samples samples;
+        for (std::size_t position = 0; position < across.size(); ++position) {
+            const double turn_deg = 90.0 * static_cast<double>(position);
+            samples.push_back({Eigen::Vector3d(across[position].x(), across[position].y(), vertical), Face::PlusZ, turn_deg});
+            samples.push_back({Eigen::Vector3d(across[position].x(), across[position].y(), -vertical), Face::MinusZ, turn_deg});
+        }
+        const double figure = faces_heading_error_deg(cal, samples, 0.1);
+        if (vertical == 0.0) EXPECT_TRUE(std::isinf(figure)) << figure;
+        else EXPECT_TRUE(std::isfinite(figure)) << figure;
+    }
+}
+
 // The same faces, each position now the mean of three readings of noise sigma: the noise a
 // position's mean still carries, sigma^2 / 3, comes off the scatter before it counts as a tip,
 // and the noise of the face's twelve readings, 5 sigma^2 / 12, off the face's square.

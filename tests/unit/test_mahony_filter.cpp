@@ -72,6 +72,20 @@ TEST(MahonyStartup, TheRampLastsThreeSecondsOfUpdates) {
     }
 }
 
+// The ramp's end exactly: at 1 Hz from 10 to a gain of 7 the steps are exactly 1 (9, 8, 7), and
+// the update whose gain reaches the proportional gain is the ramp's last, not one more.
+TEST(MahonyStartup, TheUpdateThatReachesTheGainEndsTheRamp) {
+    MahonySettings settings;
+    settings.sample_rate_hz = 1.0;
+    settings.proportional_gain = 7.0;
+    MahonyFilter filter(settings);
+    for (int update = 1; update <= 3; ++update) {
+        ASSERT_TRUE(filter.starting_up()) << "before update " << update;
+        filter.update(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, 1.0), std::nullopt, 1.0);
+    }
+    EXPECT_FALSE(filter.starting_up()) << "three steps of 1 from 10 reach 7";
+}
+
 // Fusion's recovery: each rejected update adds one to the counter, and once it exceeds the
 // timeout (in updates) the accelerometer is used again: ignored for exactly `timeout` updates.
 TEST(MahonyRejection, ALargeAccelerationIsIgnoredForExactlyTheTimeoutThenUsed) {

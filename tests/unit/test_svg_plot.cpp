@@ -338,6 +338,21 @@ TEST(SvgPlot, TheReferenceCircleIsTheFieldAtThePanelsScale) {
     EXPECT_EQ(circles, 3u);
 }
 
+// A calibration that states no field strength (a file without MeanFieldUT reads as 0) is drawn
+// at 50 uT, Earth's field about: a circle and arrows of no length would show nothing.
+TEST(SvgPlot, ACalibrationWithoutAFieldStrengthIsDrawnAtFiftyMicrotesla) {
+    Calibration cal = worked_example_calibration();
+    cal.quality.mean_field_ut = 0.0;
+    const std::string svg = render_calibration_svg(worked_example_turns(), cal);
+    EXPECT_NE(svg.find(">dashed: |field| 50.0 uT<"), std::string::npos);
+    std::size_t circles = 0;
+    for (std::size_t at = svg.find("stroke-dasharray"); at != std::string::npos; at = svg.find("stroke-dasharray", at + 1)) {
+        EXPECT_GT(attribute_after(svg, svg.rfind("<circle ", at), "r"), 50.0);
+        ++circles;
+    }
+    EXPECT_EQ(circles, 3u);
+}
+
 // In each corrected panel the two body axes in its plane are arrows the field's length (the
 // dashed circle's radius, 150 / 1.15 px) and the third, seen end on, has none.
 TEST(SvgPlot, EachCorrectedPanelShowsItsTwoAxesAtTheFieldsLength) {

@@ -325,6 +325,9 @@ TEST(WmmDates, RefusesDatesThatDoNotExist) {
     EXPECT_NO_THROW(decimal_year_of_date(2000, 2, 29));
     EXPECT_THAT(date_error_of(2027, 2, 29), AllOf(HasSubstr("2027-02-29"), HasSubstr("not a leap year")));
     EXPECT_THAT(date_error_of(1900, 2, 29), HasSubstr("not a leap year"));
+    // Only February the 29th is a leap year's question: the 30th is in no year, leap or not.
+    EXPECT_THAT(date_error_of(2024, 2, 30), AllOf(HasSubstr("day 30 is outside 1..29"), Not(HasSubstr("leap"))));
+    EXPECT_THAT(date_error_of(2027, 2, 30), Not(HasSubstr("leap")));
     EXPECT_THAT(date_error_of(2026, 13, 1), HasSubstr("month 13 is outside 1..12"));
     EXPECT_THAT(date_error_of(2026, 4, 31), HasSubstr("day 31 is outside 1..30"));
     EXPECT_THAT(date_error_of(2026, 1, 0), HasSubstr("day 0 is outside 1..31"));
