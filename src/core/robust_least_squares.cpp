@@ -23,17 +23,6 @@ Eigen::VectorXd huber_weights(const Eigen::VectorXd& r, const std::vector<int>& 
     return w;
 }
 
-double huber_cost(const Eigen::VectorXd& r, const std::vector<int>& reading_of, const std::vector<bool>& inlier,
-                  double k) {
-    double cost = 0.0;
-    for (Eigen::Index j = 0; j < r.size(); ++j) {
-        if (!inlier[static_cast<std::size_t>(reading_of[static_cast<std::size_t>(j)])]) continue;
-        const double a = std::abs(r[j]);
-        cost += a <= k ? 0.5 * a * a : k * a - 0.5 * k * k;
-    }
-    return std::isfinite(cost) ? cost : std::numeric_limits<double>::infinity();
-}
-
 struct LmOutcome {
     Eigen::VectorXd parameters;
     bool converged = false;
@@ -55,7 +44,7 @@ LmOutcome levenberg_marquardt(const LeastSquaresProblem& problem, Eigen::VectorX
     Eigen::VectorXd &r = work.r, &r_trial = work.r_trial;
     Jacobian &j = work.j, &wj = work.wj;
     problem.evaluate(p, r, &j);
-    double cost = huber_cost(r, reading_of, inlier, k);
+    double cost = robust_detail::huber_cost(r, reading_of, inlier, k);
     double lambda = 1e-3;
     for (int iteration = 0; iteration < max_iterations; ++iteration) {
         const Eigen::VectorXd w = huber_weights(r, reading_of, inlier, k);
@@ -76,7 +65,7 @@ LmOutcome levenberg_marquardt(const LeastSquaresProblem& problem, Eigen::VectorX
             if (!(predicted_gain > 1e-10 * cost)) return {p, true};
             const Eigen::VectorXd trial = p + delta;
             problem.evaluate(trial, r_trial, nullptr);
-            const double trial_cost = huber_cost(r_trial, reading_of, inlier, k);
+            const double trial_cost = robust_detail::huber_cost(r_trial, reading_of, inlier, k);
             if (trial_cost <= cost) {
                 const bool small_step = delta.norm() <= 1e-10 * (p.norm() + 1e-10);
                 const bool small_gain = cost - trial_cost <= 1e-10 * cost;
@@ -116,6 +105,17 @@ std::vector<bool> select_inliers(const Eigen::VectorXd& r, const std::vector<int
 }
 
 }  // namespace
+
+double robust_detail::huber_cost(const Eigen::VectorXd& r, const std::vector<int>& reading_of,
+                                 const std::vector<bool>& inlier, double k) {
+    double cost = 0.0;
+    for (Eigen::Index j = 0; j < r.size(); ++j) {
+        if (!inlier[static_cast<std::size_t>(reading_of[static_cast<std::size_t>(j)])]) continue;
+        const double a = std::abs(r[j]);
+        cost += a <= k ? 0.5 * a * a : k * a - 0.5 * k * k;
+    }
+    return std::isfinite(cost) ? cost : std::numeric_limits<double>::infinity();
+}
 
 RobustFitResult robust_fit(const LeastSquaresProblem& problem, const Eigen::VectorXd& start,
                            const RobustFitOptions& options) {

@@ -49,6 +49,20 @@ TEST(PlanarEllipse, RecoversCentreOfExactEllipse) {
     EXPECT_EQ(e.point_count, 36);
 }
 
+// The fit has no unit of its own: the same ellipse in a unit a thousand times larger (readings
+// in mT, whose scatter is far under 1) fits to the same relative precision.
+TEST(PlanarEllipse, RecoversTheSameEllipseInAnyUnit) {
+    for (const double unit : {1e-3, 1e3}) {
+        const Eigen::Vector3d centre = unit * Eigen::Vector3d(12.0, -3.5, 40.0);
+        const auto points = ellipse_points(centre, some_tilt(), unit * 18.0, unit * 16.5, 360.0, 36, 0.0, 1);
+        const PlanarEllipse e = fit_planar_ellipse(points, "face +z");
+        EXPECT_LT((e.centre - centre).norm(), 1e-9 * centre.norm()) << "unit " << unit;
+        EXPECT_NEAR(e.mean_radius / unit, fit_planar_ellipse(ellipse_points(centre / unit, some_tilt(), 18.0, 16.5, 360.0,
+                                                                           36, 0.0, 1), "face +z").mean_radius, 1e-9)
+            << "unit " << unit;
+    }
+}
+
 // On a circle the mean radius is the circle's, exactly.
 TEST(PlanarEllipse, TheMeanRadiusOfACircleIsItsRadius) {
     const auto points = ellipse_points(Eigen::Vector3d(12.0, -3.5, 40.0), some_tilt(), 18.0, 18.0, 360.0, 36, 0.0, 1);

@@ -237,6 +237,11 @@ TEST(FitDecisions, TheVerticalFieldFloorIsOnHalfTheAxisVector) {
     sim::SensorModel weak = gain_mismatched_model(inclination_for(1.5), total);
     const std::string refusal = fit_error_of([&] { fit_six_face(ideal_whole_turns(weak, 72)); });
     EXPECT_THAT(refusal, HasSubstr("the vertical field is too weak"));
+    // And it says so: the vertical field it states is half the axis vector it states.
+    std::smatch said;
+    ASSERT_TRUE(std::regex_search(refusal, said, std::regex(R"(axis vector is (\S+) uT long \(vertical field about (\S+) uT\))")))
+        << refusal;
+    EXPECT_NEAR(std::stod(said[2].str()), std::stod(said[1].str()) / 2.0, 0.01 * std::stod(said[1].str())) << refusal;
 
     sim::SensorModel enough = gain_mismatched_model(inclination_for(2.5), total);
     const Calibration cal = fit_six_face(ideal_whole_turns(enough, 72));

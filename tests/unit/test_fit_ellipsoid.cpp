@@ -95,6 +95,21 @@ TEST(FitEllipsoidProblem, ItsJacobianIsTheResidualsDerivative) {
     }
 }
 
+// A reading exactly at the offset has no direction from it: its Jacobian row is zeros, not the
+// NaNs of 0 / 0 that would spoil every step of the refinement after it.
+TEST(FitEllipsoidProblem, AReadingAtTheOffsetItselfHasAFiniteJacobianRow) {
+    const Eigen::Vector3d offset(12.0, -30.0, 45.0);
+    const std::vector<Eigen::Vector3d> points{offset + Eigen::Vector3d(48.0, 0.0, 0.0), offset};
+    const LeastSquaresProblem problem = ellipsoid_detail::field_strength_problem(points, 48.0);
+    Eigen::VectorXd residuals;
+    Jacobian jacobian;
+    problem.evaluate(ellipsoid_detail::parameters_from(offset, Eigen::Matrix3d::Identity()), residuals, &jacobian);
+    ASSERT_EQ(jacobian.rows(), 2);
+    EXPECT_TRUE(jacobian.allFinite()) << jacobian;
+    EXPECT_EQ(jacobian.row(1).cwiseAbs().maxCoeff(), 0.0);
+    EXPECT_EQ(residuals[1], -48.0);
+}
+
 // The start alone, on points exactly on a known ellipsoid: the refinement forgives a poor
 // start, so the fit's own tests cannot say the start is the quadric through the points.
 TEST(FitEllipsoidStart, TheAlgebraicQuadricOfPointsOnAnEllipsoidIsThatEllipsoid) {

@@ -129,6 +129,15 @@ TEST(FitHybridProblem, ItsJacobianIsItsResidualsDerivative) {
     Eigen::VectorXd five_residuals;
     hybrid_detail::joint_problem_of(five_faces, 1090.0, 50.0, 1.7).evaluate(start.head(17), five_residuals, &five);
     EXPECT_EQ(five.cols(), 17);
+    // A face of a single row has its V too (one row is a face's rows, however few).
+    Samples one_row = five_faces;
+    const auto first_minus_z = std::find_if(samples.begin(), samples.end(), [](const Sample& s) { return s.face == Face::MinusZ; });
+    ASSERT_NE(first_minus_z, samples.end());
+    one_row.push_back(*first_minus_z);
+    Jacobian six;
+    Eigen::VectorXd six_residuals;
+    hybrid_detail::joint_problem_of(one_row, 1090.0, 50.0, 1.7).evaluate(start, six_residuals, &six);
+    EXPECT_EQ(six.cols(), 18);
     Eigen::VectorXd residuals;
     problem.evaluate(start, residuals, nullptr);
     EXPECT_EQ(residuals.size(), 300 + 2 * (4 * 12 + 2 * 4) + 2 * 2) << "a free row one, a face row two, a pair two";
@@ -468,6 +477,7 @@ TEST(FitHybridRefusals, AFaceThatWasNotTurned) {
     std::erase_if(samples, [](const Sample& s) { return s.face == Face::MinusY; });
     for (int i = 0; i < 10; ++i) samples.push_back({recorder.ideal_counts(), Face::MinusY, std::nullopt});
     EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }), HasSubstr("face -y was not turned (its readings span 0 uT"));
+    EXPECT_THAT(fit_error_of([&] { fit_hybrid(samples); }), HasSubstr(" uT, under 20 % of the field)")) << "the limit named";
 }
 
 TEST(FitHybridRefusals, EllipsoidStageNamesItself) {

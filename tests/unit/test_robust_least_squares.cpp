@@ -166,6 +166,40 @@ TEST(RobustFit, TheHuberEstimateOfALocationIsItsKnownAnswer) {
     EXPECT_NEAR(fit.parameters[0], 1.0 / 6.0, 1e-4);  // the stopping test's precision on this flat a cost
 }
 
+// The RMS is over the rows kept, however few: one reading whose residual cannot reach zero,
+// (p - 3)^2 + 2, ends at p = 3 with an RMS of exactly that residual, 2.
+TEST(RobustFit, TheRmsOfASingleKeptResidualIsThatResidual) {
+    LeastSquaresProblem problem;
+    problem.reading_count = 1;
+    problem.reading_of_residual = {0};
+    problem.evaluate = [](const Eigen::VectorXd& p, Eigen::VectorXd& r, Jacobian* j) {
+        r = Eigen::VectorXd::Constant(1, (p[0] - 3.0) * (p[0] - 3.0) + 2.0);
+        if (j) *j = Jacobian::Constant(1, 1, 2.0 * (p[0] - 3.0));
+    };
+    const RobustFitResult fit = robust_fit(problem, Eigen::VectorXd::Constant(1, 2.0), RobustFitOptions{});
+    ASSERT_EQ(fit.rejected, 0);
+    EXPECT_NEAR(fit.parameters[0], 3.0, 1e-3);
+    EXPECT_NEAR(fit.rms, 2.0, 1e-6);
+}
+
+// The Huber cost itself: r^2 / 2 within the threshold, k |r| - k^2 / 2 beyond it, so it is
+// continuous at k (the steps are judged by it: a jump there would accept or refuse a step for
+// a residual crossing k); rejected readings add nothing.
+TEST(HuberCost, IsHalfTheSquareWithinTheThresholdAndLinearAndContinuousBeyond) {
+    const std::vector<int> reading_of{0, 1, 2};
+    const std::vector<bool> all{true, true, true};
+    const double k = 1.5;
+    const auto cost_of = [&](double r) {
+        return robust_detail::huber_cost(Eigen::Vector3d(r, 0.0, 0.0), reading_of, all, k);
+    };
+    EXPECT_EQ(cost_of(1.0), 0.5);
+    EXPECT_EQ(cost_of(-4.0), 1.5 * 4.0 - 0.5 * 1.5 * 1.5);
+    EXPECT_NEAR(cost_of(std::nextafter(k, 2.0)), cost_of(k), 1e-12) << "continuous at k";
+    EXPECT_EQ(robust_detail::huber_cost(Eigen::Vector3d(1.0, 4.0, -2.0), reading_of, {true, false, true}, k),
+              0.5 + (1.5 * 2.0 - 0.5 * 1.5 * 1.5))
+        << "the rejected 4 adds nothing";
+}
+
 // The rounds stop once the selection repeats: with no reading to reject, round 1 selects what
 // round 0 did and the loop ends there, so allowing more rounds changes nothing, bit for bit.
 // (Another Huber round would move the answer: each round's threshold comes from the sigma of

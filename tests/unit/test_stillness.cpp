@@ -236,6 +236,35 @@ TEST(TurnCoverage, AReadingExactlyOneAndAHalfRadiiOutStillCounts) {
     EXPECT_DOUBLE_EQ(coverage.fraction(), 4.0 / 36.0);
 }
 
+// Readings far inside the circle (a jolt, a reading taken mid-swing) cover no angle: half a turn
+// of 180 readings plus four strays a fifth of a radius from the centre, toward the unturned half,
+// still cover the half turn's bins: 18, and one more at each end, as the strays pull the fitted
+// circle toward them (the strays' own four bins, 2, 6, 10 and 14, stay empty).
+TEST(TurnCoverage, ReadingsNearTheCentreCoverNoAngle) {
+    TurnCoverage coverage(2);
+    for (int deg = 0; deg < 180; ++deg) coverage.add(on_turn(deg));
+    for (const double deg : {200.0, 240.0, 280.0, 320.0}) {
+        const double a = deg * std::numbers::pi / 180.0;
+        coverage.add({100 + 40 * std::cos(a), -50 + 40 * std::sin(a), -470});
+    }
+    EXPECT_GE(coverage.fraction(), 18.0 / 36.0);
+    EXPECT_LE(coverage.fraction(), 20.0 / 36.0);
+}
+
+// The circle itself has no size floor (the fraction's is min_radius_counts): a circle of half a
+// count is found like any other.
+TEST(TurnCoverage, ACircleUnderOneCountIsStillACircle) {
+    TurnCoverage coverage(2);
+    for (int deg = 0; deg < 360; deg += 10) {
+        const double a = deg * std::numbers::pi / 180.0;
+        coverage.add({3.0 + 0.5 * std::cos(a), -2.0 + 0.5 * std::sin(a), -470});
+    }
+    const auto circle = coverage.circle();
+    ASSERT_TRUE(circle);
+    EXPECT_NEAR(circle->radius, 0.5, 1e-9);
+    EXPECT_NEAR((circle->centre - Eigen::Vector2d(3.0, -2.0)).norm(), 0.0, 1e-9);
+}
+
 TEST(TurnCoverage, TracksHowFarReadingsLeaveThePlane) {
     TurnCoverage coverage(0);
     coverage.add({10, 0, 0});

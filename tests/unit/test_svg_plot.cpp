@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <regex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -273,6 +275,40 @@ TEST(SvgPlot, ArrowsLongerThanTheReadingsStayInsideTheirPanels) {
         cal.quality.mean_field_ut *= 2.0;
         SCOPED_TRACE(::testing::Message() << "matrix diagonal " << matrix.diagonal().transpose());
         expect_every_arrow_inside_its_panel(render_calibration_svg(worked_example_turns(), cal));
+    }
+}
+
+// The frame is what the raw row draws, no more: with arrows longer than the readings (drawn from
+// the offset, never back from it) the contents of each raw panel, its dots and its arrows' ends,
+// span the frame's width less its 10 % margins, 300 / 1.1 px, along the panel's wider direction.
+TEST(SvgPlot, EachRawPanelsContentsSpanItsFrame) {
+    Calibration cal = worked_example_calibration();
+    cal.quality.mean_field_ut *= 2.0;
+    const std::string svg = render_calibration_svg(worked_example_turns(), cal);
+    const std::string panel_mark = "fill=\"#fafafa\"";
+    const std::regex dot(R"(M(-?[0-9.]+) (-?[0-9.]+)h0)");
+    std::size_t at = svg.find(panel_mark);
+    for (int panel = 0; panel < 3; ++panel) {  // the raw row comes first
+        ASSERT_NE(at, std::string::npos);
+        const std::size_t next = svg.find(panel_mark, at + 1);
+        const std::string section = svg.substr(at, next - at);
+        std::vector<double> xs, ys;
+        for (std::sregex_iterator m(section.begin(), section.end(), dot), end; m != end; ++m) {
+            xs.push_back(std::stod((*m)[1].str()));
+            ys.push_back(std::stod((*m)[2].str()));
+        }
+        for (std::size_t line = section.find("<line "); line != std::string::npos; line = section.find("<line ", line + 1)) {
+            for (const char* end : {"1", "2"}) {
+                xs.push_back(attribute_after(section, line, std::string("x") + end));
+                ys.push_back(attribute_after(section, line, std::string("y") + end));
+            }
+        }
+        ASSERT_GT(xs.size(), 100u) << "panel " << panel;
+        const auto span = [](const std::vector<double>& v) {
+            return *std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end());
+        };
+        EXPECT_NEAR(std::max(span(xs), span(ys)), 300.0 / 1.1, 0.3) << "panel " << panel;
+        at = next;
     }
 }
 

@@ -276,6 +276,8 @@ TEST(WmmCoefficients, RefusesAMissingCoefficientAtTheEndOfTheTable) {
                 HasSubstr("6 of the 90 coefficients (n, m) missing: (12, 7) (12, 8) (12, 9) (12, 10) (12, 11) ..."));
     // A zonal term (m = 0) is a coefficient like any other: without line 4 (n = 2, m = 0).
     EXPECT_THAT(cof_error_of(cof_without_line(4)), HasSubstr("1 of the 90 coefficients (n, m) missing: (2, 0)"));
+    // The dipole's own terms too, the first of the table: without line 2 (n = 1, m = 0).
+    EXPECT_THAT(cof_error_of(cof_without_line(2)), HasSubstr("1 of the 90 coefficients (n, m) missing: (1, 0)"));
 }
 
 TEST(WmmCoefficients, RefusesAMissingOrIncompleteTerminatorAndTextAfterIt) {

@@ -56,4 +56,13 @@ RobustFitResult robust_fit(const LeastSquaresProblem& problem, const Eigen::Vect
 // diagonal (so parameters in different units compare); infinity when singular.
 double scaled_condition_number(const Eigen::MatrixXd& normal);
 
+namespace robust_detail {
+
+// The Huber cost the Levenberg-Marquardt steps are judged by, over the inliers' residuals:
+// r^2 / 2 within k, k |r| - k^2 / 2 beyond (continuous at k, so a residual crossing the
+// threshold changes the cost smoothly). A non-finite total is +infinity.
+double huber_cost(const Eigen::VectorXd& r, const std::vector<int>& reading_of, const std::vector<bool>& inlier,
+                  double k);
+
+}  // namespace robust_detail
 }  // namespace magcald
