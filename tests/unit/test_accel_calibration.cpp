@@ -551,6 +551,24 @@ TEST(Alignment, RefusesSixFacesThatLeaveATurnFree) {
         << message;
 }
 
+// A turn that changes every dip by the same amount is as free as one that changes none: the
+// common dip the fit solves for takes it up. Body x kept at 60 degrees from the world's west in
+// every pose (the body turned about west, and about its own x, between poses) gives every cross
+// product the same x part, cos I / 2, and no spread along x: refused, as when that part is 0.
+TEST(Alignment, RefusesATurnThatChangesEveryDipAlike) {
+    const Eigen::Vector3d w0(std::sqrt(0.75) * std::cos(0.5), 0.5, std::sqrt(0.75) * std::sin(0.5));
+    const Eigen::Matrix3d x_to_w0 = rotation_between(Eigen::Vector3d::UnitX(), w0).toRotationMatrix();
+    std::vector<Eigen::Matrix3d> orientations;
+    for (int about_west = 0; about_west < 6; ++about_west)
+        for (const double about_x : {0.0, 90.0})
+            orientations.push_back(rotation_deg(Eigen::Vector3d::UnitY(), 60.0 * about_west) * x_to_w0 *
+                                   rotation_deg(Eigen::Vector3d::UnitX(), about_x + 20.0 * about_west));
+    for (const auto& q : orientations) EXPECT_NEAR((q * Eigen::Vector3d::UnitX()).y(), 0.5, 1e-12);
+    const std::string message =
+        alignment_error(observe(orientations, rotation_deg(Eigen::Vector3d(1, 2, 3), 1.5), 65.0));
+    EXPECT_NE(message.find("the poses leave a turn about the magnetometer's direction"), std::string::npos) << message;
+}
+
 // The limit is on the RMS of the cross products about their mean (u x m, how a small turn moves
 // each dip) along their least-visited direction: the six faces above, the four with body x
 // level turned 4.5 or 12 degrees about the vertical (alternately left and right), give the turn

@@ -367,6 +367,28 @@ TEST(FitDecisions, CoverageCountsTheGapAcrossMinus180) {
     EXPECT_NEAR(fit_planar_ellipse(mirrored, "mirrored part turn").coverage_deg, expected, 1e-6);
 }
 
+// A gap next to the -x end of an elongated part turn: one reading at -175 degrees (parameter
+// angle), then none until -100, then every 5 degrees to 175. The coverage is the turn's own,
+// whichever way round it lies: the same in all four of its reflections (through its centre,
+// across its long axis, both), whatever signs the plane's axes come out with for each.
+TEST(FitDecisions, CoverageIsTheSameInEveryReflectionOfTheTurn) {
+    const Eigen::Vector3d centre(10.0, 0.0, 3.0);
+    const auto at = [&](int deg) -> Eigen::Vector3d {  // a vector, not an expression of a temporary
+        return centre + Eigen::Vector3d(40.0 * std::cos(deg * kDegToRad), 12.0 * std::sin(deg * kDegToRad), 0.0);
+    };
+    const auto polar = [&](int deg) { return std::atan2((at(deg) - centre).y(), (at(deg) - centre).x()) / kDegToRad; };
+    const double expected = 360.0 - (polar(-100) - polar(-175));
+    for (const double sx : {1.0, -1.0}) {
+        for (const double sy : {1.0, -1.0}) {
+            std::vector<Eigen::Vector3d> points;
+            const auto add = [&](int deg) { points.push_back(centre + Eigen::Vector3d(sx, sy, 1.0).cwiseProduct(at(deg) - centre)); };
+            add(-175);
+            for (int deg = -100; deg <= 175; deg += 5) add(deg);
+            EXPECT_NEAR(fit_planar_ellipse(points, "part turn").coverage_deg, expected, 1e-6) << sx << " " << sy;
+        }
+    }
+}
+
 // A brick rocking through its turns (issue #22, finding 7): every reading tipped by 4 degrees
 // about a random level axis. A tip moves a reading V / H times further across the face's up
 // axis than along it, so the centres scatter by the readings' in-plane distance from their

@@ -539,6 +539,40 @@ TEST(FitGravity, TheTiltsPartCountsUnderOneMicroteslaOfHorizontalField) {
     EXPECT_LT(cal.quality.estimate_parts.uncertainty_deg, 2.0 * tilt_part);
 }
 
+// The alignment's part: the dips' scatter over the square root of the poses, for each of the
+// turn about the vertical (one to one) and the two tilts (tan I each), so sec I in all. A noisy
+// magnetometer dipping 80 degrees (sec I 5.8) with a noise-free accelerometer: that part is
+// most of the estimate, and the estimate is at least it (the dips' scatter worked out here from
+// the poses' own means, as the fit's alignment stage sees them).
+TEST(FitGravity, TheAlignmentsPartIsTheDipScatterOverRootNTimesSecantI) {
+    sim::RandomSensorSpec spec;
+    spec.noise_counts = 3.0;
+    std::mt19937_64 rng(23);
+    sim::SensorModel mag(sim::WorldField{50.0, 80.0}, sim::random_sensor(spec, rng), gravity_test::kGain, rng());
+    Rig rig{std::move(mag), random_accel(rng)};
+    const Samples samples = record(rig, twelve_ups(rng), rng, 2);  // two readings a pose: noisy dips
+    const Calibration cal = fit(CalibrationMethod::Gravity, samples);
+    ASSERT_TRUE(cal.accel);
+    std::vector<Eigen::Vector3d> field_sum(12, Eigen::Vector3d::Zero()), force_sum(12, Eigen::Vector3d::Zero());
+    std::vector<int> count(12, 0);
+    for (const Sample& s : samples) {
+        if (!s.pose) continue;
+        const auto p = static_cast<std::size_t>(*s.pose - 1);
+        field_sum[p] += counts_to_microtesla(s.raw, gravity_test::kGain);
+        force_sum[p] += *s.accel_g;
+        ++count[p];
+    }
+    std::vector<Eigen::Vector3d> fields, forces;
+    for (std::size_t p = 0; p < 12; ++p) {
+        fields.push_back(apply_calibration(cal, field_sum[p] / count[p]));
+        forces.push_back(apply_accel_calibration(*cal.accel, force_sum[p] / count[p]));
+    }
+    const AlignmentFit alignment = fit_alignment(fields, forces);
+    const double part = alignment.inclination_scatter_deg / std::sqrt(12.0) / std::cos(alignment.inclination_deg * kDegToRad);
+    EXPECT_GT(cal.quality.estimate_parts.uncertainty_deg, 0.98 * part);
+    EXPECT_LT(cal.quality.estimate_parts.uncertainty_deg, 1.5 * part) << "most of the estimate";
+}
+
 TEST(FitGravity, ItsExpectedHeadingErrorIsTheErrorItLeaves) {
     for (std::uint64_t seed : {11u, 12u, 13u, 14u, 15u, 16u}) {
         Rig rig = make_rig(seed);
