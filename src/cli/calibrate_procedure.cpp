@@ -345,10 +345,13 @@ Sample Procedure::sample_of(const RawReading& reading) const {
 }
 
 // With a gyroscope, a sample carries the recording's time and the mean rate of the frames since
-// the reading before (its integral over the interval is the turn: `apply` replays it).
+// the reading before (its integral over the interval is the turn: `apply` replays it). A reading
+// that found no new frame (read again before the FIFO's next one, as on a loaded machine) keeps
+// the time, unchanged on the gyroscope's clock, and has no rate of its own.
 Sample Procedure::with_time_and_gyro(Sample sample, const RawReading& reading) const {
-    if (reading.gyro.empty()) return sample;
+    if (!(reading.gyro_period_s > 0.0)) return sample;  // no gyroscope
     sample.time_s = gyro_clock_s_;
+    if (reading.gyro.empty()) return sample;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (const GyroFrame& frame : reading.gyro) sum += frame.rate_dps;
     const Eigen::Vector3d mean = sum / static_cast<double>(reading.gyro.size());

@@ -35,7 +35,8 @@ public:
     RawReading reading() {
         RawReading r{model_.sample_counts(), false, std::nullopt};
         r.gyro_period_s = kPeriodS;
-        const int frames = (count_++ % 3 == 0) ? 2 : 1;  // 4 frames every 3 readings: 100 against 75 Hz
+        int frames = (count_++ % 3 == 0) ? 2 : 1;  // 4 frames every 3 readings: 100 against 75 Hz
+        if (frameless_every > 0 && count_ % frameless_every == 0) frames = 0;
         for (int i = 0; i < frames; ++i) {
             const Eigen::Vector3d noise(normal_(rng_), normal_(rng_), normal_(rng_));
             r.gyro.push_back({bias_ + (0.04 + tremor_dps) * noise, 25.0 + 0.001 * static_cast<double>(count_)});
@@ -43,6 +44,7 @@ public:
         return r;
     }
     double tremor_dps = 0.0;
+    int frameless_every = 0;  // every n-th reading finds no new frame (0: none does)
 
 private:
     sim::SensorModel model_;
@@ -171,6 +173,32 @@ TEST(CalibrateGyroStep, BackFromTheFirstFaceIsTheGyroscopesStep) {
     EXPECT_EQ(seen.back().message, "Back to the gyroscope's step.");
     EXPECT_EQ(procedure.step_index(), 0u);
     EXPECT_FALSE(procedure.gyro_bias().has_value()) << "dropped with its step";
+}
+
+// A reading that finds no new frame in the FIFO (read again before the gyroscope's next one)
+// still carries the recording's time, the same as the reading before on the gyroscope's clock,
+// and no rate: every recorded row has its time.
+TEST(CalibrateGyroStep, AReadingWithoutANewFrameKeepsTheTime) {
+    ProcedureOptions options = gyro_options();
+    options.method = CalibrationMethod::Seed;  // positions: a step that ends by itself on a still board
+    Procedure procedure(options);
+    procedure.press(Key::Skip);
+    StillBoard board(Eigen::Vector3d(1, 1, 1));
+    board.frameless_every = 4;
+    for (int i = 0; i < 60; ++i) procedure.feed(board.reading());
+    procedure.press(Key::Take);
+    for (int i = 0; i < 400 && procedure.samples().empty(); ++i) procedure.feed(board.reading());
+    const Samples samples = procedure.samples();
+    ASSERT_GE(samples.size(), 8u);
+    int without_rate = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        ASSERT_TRUE(samples[i].time_s.has_value()) << "row " << i;
+        if (i > 0) {
+            EXPECT_GE(*samples[i].time_s, *samples[i - 1].time_s) << "row " << i;
+        }
+        if (!samples[i].gyro_dps) ++without_rate;
+    }
+    EXPECT_GT(without_rate, 0) << "the frameless readings carry no rate";
 }
 
 // auto's f finishes after the free rotation, not after the gyroscope's step before it.
