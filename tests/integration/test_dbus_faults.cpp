@@ -56,7 +56,9 @@ TEST(DbusFaults, AChipResetInPlaceIsConfiguredAgainAndCounted) {
     DaemonFixture f(sim_options("[Sensor]\nSampleRate=30\n"));
     EXPECT_EQ(f.client().get_u64("Reinitialisations"), 0u);
     f.control("replug");  // without an unplug: the registers reset, the bus never failed
-    ASSERT_TRUE(eventually([&] { return f.client().get_u64("Reinitialisations") == 1; }, 10s)) << f.daemon_log();
+    // The read-back comes every kConfigurationCheckInterval (300) data sets, 10 s at 30 Hz: a
+    // bound of one interval was met by a hair on an idle machine and missed on a loaded one.
+    ASSERT_TRUE(eventually([&] { return f.client().get_u64("Reinitialisations") == 1; }, 20s)) << f.daemon_log();
     EXPECT_THAT(f.daemon_log(), HasSubstr("the chip was configured again (1 times so far)"));
     ASSERT_TRUE(f.wait_for_state("running", 10s)) << f.daemon_log();
     EXPECT_TRUE(wait_for_fresh_sample(f.client(), 5s)) << "sampling again";

@@ -221,9 +221,15 @@ TEST(DbusFusion, ATurnToStarboardIsAPositiveRateOfTurnAndTheHeadingFollowsIt) {
     }
     f.control("spin 0");
     ASSERT_TRUE(eventually([&] { return std::abs(f.client().get_double("RateOfTurn")) < 0.5; }, 5s));
+    // Still again, the heading settles on the field's within a degree (on a loaded machine a
+    // sample or two after the rate has: not taken from the first sample alone).
     ASSERT_TRUE(wait_for_fresh_sample(f.client(), 5s));
-    const Client::Sample still = f.client().get_sample();
-    EXPECT_NEAR(heading_difference(still.heading, fusion_level_heading(still)), 0.0, 1.0);
+    double off_deg = 0.0;
+    EXPECT_TRUE(eventually([&] {
+        const Client::Sample still = f.client().get_sample();
+        off_deg = heading_difference(still.heading, fusion_level_heading(still));
+        return std::abs(off_deg) < 1.0;
+    }, 5s)) << off_deg << " degrees off the field's heading";
 }
 
 TEST(DbusFusion, AFifoOverflowIsCountedWordedAndTheFilterStartsAgainWhileTheCompassRuns) {
