@@ -153,9 +153,9 @@ TEST(EvaluateQuality, OneReadingIsItsOwnStrength) {
 // and no spread: 0 %, not a division by their zero mean.
 TEST(EvaluateQuality, ReadingsCorrectedToZeroHaveNoSpread) {
     Calibration cal;
-    cal.gain_lsb_per_gauss = 1000.0;  // 10 counts per uT
+    cal.gain_lsb_per_gauss = 100.0;  // one count a uT: the readings correct to exactly 0 on every machine
     cal.offset_ut = Eigen::Vector3d(30.0, 0.0, -40.0);
-    const Samples at_offset(3, Sample{Eigen::Vector3d(300.0, 0.0, -400.0), Face::PlusZ, std::nullopt});
+    const Samples at_offset(3, Sample{Eigen::Vector3d(30.0, 0.0, -40.0), Face::PlusZ, std::nullopt});
     const Quality q = evaluate_quality(cal, at_offset);
     EXPECT_EQ(q.sample_count, 3);
     EXPECT_EQ(q.mean_field_ut, 0.0);
