@@ -101,6 +101,15 @@ Rig make_rig(std::uint64_t seed, const Eigen::Matrix3d& accel_turn = Eigen::Matr
     return {std::move(mag), random_accel(rng, accel_turn)};
 }
 
+// A rig in `field` whose magnetometer reads with `noise_counts` of noise, drawn from `rng`, which
+// the recording then goes on drawing from.
+Rig noisy_rig(const sim::WorldField& field, double noise_counts, std::mt19937_64& rng) {
+    sim::RandomSensorSpec spec;
+    spec.noise_counts = noise_counts;
+    sim::SensorModel mag(field, sim::random_sensor(spec, rng), kGain, rng());
+    return {std::move(mag), random_accel(rng)};
+}
+
 // A free rotation of 600 readings, then the poses (`readings` each, the accelerometer
 // noise-free unless `accel_noise_g` is given).
 Samples record(Rig& rig, const std::vector<Eigen::Vector3d>& ups, std::mt19937_64& rng, int readings = 20,
@@ -526,11 +535,8 @@ TEST(FitGravity, TheUncertaintyGrowsAsTheHorizontalFieldShrinksHoweverWeak) {
 // reading) at 5 uT dipping 85 degrees (0.44 uT horizontal) leaves a tilt error that tan I (11.4)
 // makes most of the estimate.
 TEST(FitGravity, TheTiltsPartCountsUnderOneMicroteslaOfHorizontalField) {
-    sim::RandomSensorSpec spec;
-    spec.noise_counts = 0.5;
     std::mt19937_64 rng(19);
-    sim::SensorModel mag(sim::WorldField{5.0, 85.0}, sim::random_sensor(spec, rng), gravity_test::kGain, rng());
-    Rig rig{std::move(mag), random_accel(rng)};
+    Rig rig = noisy_rig(sim::WorldField{5.0, 85.0}, 0.5, rng);
     const Calibration cal = fit(CalibrationMethod::Gravity, record(rig, twelve_ups(rng), rng, 20, 0.02));
     ASSERT_TRUE(cal.accel);
     const double tilt_part = std::tan(85.0 * kDegToRad) * cal.accel->expected_tilt_error_deg;
@@ -547,11 +553,8 @@ TEST(FitGravity, TheTiltsPartCountsUnderOneMicroteslaOfHorizontalField) {
 // most of the estimate, and the estimate is at least it (the dips' scatter worked out here from
 // the poses' own means, as the fit's alignment stage sees them).
 TEST(FitGravity, TheAlignmentsPartIsTheDipScatterOverRootNTimesSecantI) {
-    sim::RandomSensorSpec spec;
-    spec.noise_counts = 3.0;
     std::mt19937_64 rng(23);
-    sim::SensorModel mag(sim::WorldField{50.0, 80.0}, sim::random_sensor(spec, rng), gravity_test::kGain, rng());
-    Rig rig{std::move(mag), random_accel(rng)};
+    Rig rig = noisy_rig(sim::WorldField{50.0, 80.0}, 3.0, rng);
     const Samples samples = record(rig, twelve_ups(rng), rng, 2);  // two readings a pose: noisy dips
     const Calibration cal = fit(CalibrationMethod::Gravity, samples);
     ASSERT_TRUE(cal.accel);
