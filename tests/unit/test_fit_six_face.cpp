@@ -252,3 +252,35 @@ TEST(FitSixFace, TheFaceFitsRecordTheGainTheCountsWereReadWith) {
         EXPECT_LT((read_as_qmc.matrix - hmc.matrix).cwiseAbs().maxCoeff(), 1e-9) << method_name(method);
     }
 }
+
+// Where the readings barely tell the column scales apart the fit keeps the axis vectors'
+// lengths rather than solve for them: here every reading's x and y are equally large but for a
+// part in 10^6 (two readings a face, 180 degrees apart), made by a y scale 1.1 times the x's.
+// The field's constant strength then fixes the x and y scales' split only to some part in
+// 10^12 of the normal matrix, a split a solve would take from the rounding. The fit leaves it.
+TEST(FitSixFace, ReadingsThatBarelyTellTheColumnScalesApartLeaveThemAlone) {
+    const double v = 30.0, field_sq = 3000.0, y_scale = 1.1;
+    Samples samples;
+    const auto add_pair = [&samples](Face face, const Eigen::Vector3d& vertical, const Eigen::Vector3d& horizontal) {
+        samples.push_back({(vertical + horizontal) * 10.0, face, 0.0});
+        samples.push_back({(vertical - horizontal) * 10.0, face, 180.0});
+    };
+    int k = 0;
+    const auto ratio = [&k] { return 1.0 + 1e-6 * ((k++ % 3) - 1.0); };  // y over x: 1 - 1e-6, 1, 1 + 1e-6
+    for (const double sign : {1.0, -1.0}) {
+        const double rho = ratio();  // z up: x^2 (1 + (1.1 rho)^2) = field_sq - v^2
+        const double x = std::sqrt((field_sq - v * v) / (1.0 + y_scale * y_scale * rho * rho));
+        add_pair(sign > 0 ? Face::PlusZ : Face::MinusZ, {0, 0, sign * v}, {x, x * rho, 0});
+        const double rx = ratio();  // x up: y = v rho, z^2 = field_sq - v^2 - (1.1 v rho)^2
+        add_pair(sign > 0 ? Face::PlusX : Face::MinusX, {sign * v, 0, 0},
+                 {0, v * rx, std::sqrt(field_sq - v * v - y_scale * y_scale * v * v * rx * rx)});
+        const double ry = ratio();  // y up: x = v rho, z^2 = field_sq - (v rho)^2 - (1.1 v)^2
+        add_pair(sign > 0 ? Face::PlusY : Face::MinusY, {0, sign * v, 0},
+                 {v * ry, 0, std::sqrt(field_sq - v * v * ry * ry - y_scale * y_scale * v * v)});
+    }
+    FitOptions options;
+    options.gain_lsb_per_gauss = 1000.0;  // ten counts a uT
+    const Calibration cal = fit_six_face(samples, options);
+    const Eigen::Vector3d lengths = cal.matrix.colwise().norm().transpose();
+    EXPECT_NEAR(lengths.minCoeff() / lengths.maxCoeff(), 1.0, 1e-6) << lengths.transpose();
+}
