@@ -518,5 +518,29 @@ TEST(SvgPlot, TheDirectionMapsHeightLinesQuarterIt) {
     }
 }
 
+
+// The frame is never smaller than 1e-6 uT from its middle to an edge, so a picture of next to
+// nothing (a chip reading 0, a field stated as 1e-7 uT) is drawn at that scale, not blown up to
+// fill the panel: the arrows, 1e-7 uT long, are a tenth of the panel's half, 15 px, in both rows.
+TEST(SvgPlot, APictureOfNextToNothingIsDrawnInAFrameOfAMillionthOfAMicrotesla) {
+    Calibration cal;
+    cal.quality.mean_field_ut = 1e-7;
+    Samples zero(1);
+    zero[0].raw = Eigen::Vector3d::Zero();
+    zero[0].face = Face::PlusZ;
+    const std::string svg = render_calibration_svg(zero, cal);
+    std::vector<double> lengths;
+    for (std::size_t at = svg.find("marker-end=\"url(#arrow"); at != std::string::npos;
+         at = svg.find("marker-end=\"url(#arrow", at + 1)) {
+        const std::size_t line = svg.rfind("<line ", at);
+        lengths.push_back(std::hypot(attribute_after(svg, line, "x2") - attribute_after(svg, line, "x1"),
+                                     attribute_after(svg, line, "y2") - attribute_after(svg, line, "y1")));
+    }
+    ASSERT_EQ(lengths.size(), 3u * 6u);
+    for (std::size_t panel = 0; panel < 6; ++panel)
+        EXPECT_NEAR(*std::max_element(lengths.begin() + 3 * panel, lengths.begin() + 3 * panel + 3), 15.0, 0.1)
+            << "panel " << panel;
+}
+
 }  // namespace
 }  // namespace magcald
