@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -87,6 +88,39 @@ TEST(PlanarEllipse, CoverageOfPartialTurnIsReported) {
     const auto points = ellipse_points(Eigen::Vector3d::Zero(), some_tilt(), 10.0, 9.0, 180.0, 40, 0.0, 1);
     const PlanarEllipse e = fit_planar_ellipse(points, "face +x");
     EXPECT_NEAR(e.coverage_deg, 180.0 - 180.0 / 40.0, 1.0);
+}
+
+// The coverage is 360 degrees less the largest gap seen from the centre, wherever the gap lies
+// and however wide it is: a turn of 36 readings, 10 degrees apart on an ellipse of 30 by 20 (its
+// long axis, not the gap, sets the plane's axes), with one to nine readings in a row left out,
+// the gap moved all round the turn and the ellipse spun in its plane. The gaps are worked out
+// from the ellipse itself; a fit's plane axes may turn or mirror the angles, never their gaps.
+// Among these the gap falls between every pair of neighbours the plane's angles sort into,
+// the two smallest included.
+TEST(PlanarEllipse, TheCoverageLeavesOutTheLargestGapWhereverItLies) {
+    const double ra = 30.0, rb = 20.0;
+    for (int spin_deg = 0; spin_deg < 180; spin_deg += 15) {
+        const Eigen::Matrix3d frame = some_tilt() * Eigen::AngleAxisd(spin_deg * kDegToRad, Eigen::Vector3d::UnitZ());
+        for (int missing = 1; missing <= 9; ++missing) {
+            for (int first_missing = 0; first_missing < 36; ++first_missing) {
+                std::vector<Eigen::Vector3d> points;
+                std::vector<double> seen_from_centre_deg;
+                for (int i = 0; i < 36; ++i) {
+                    if ((i - first_missing + 36) % 36 < missing) continue;
+                    const Eigen::Vector3d local(ra * std::cos(10.0 * i * kDegToRad), rb * std::sin(10.0 * i * kDegToRad), 0.0);
+                    points.push_back(Eigen::Vector3d(12.0, -3.5, 40.0) + frame * local);
+                    seen_from_centre_deg.push_back(std::atan2(local.y(), local.x()) / kDegToRad);
+                }
+                std::sort(seen_from_centre_deg.begin(), seen_from_centre_deg.end());
+                double gap = 360.0 + seen_from_centre_deg.front() - seen_from_centre_deg.back();
+                for (std::size_t k = 1; k < seen_from_centre_deg.size(); ++k)
+                    gap = std::max(gap, seen_from_centre_deg[k] - seen_from_centre_deg[k - 1]);
+                EXPECT_NEAR(fit_planar_ellipse(points, "face +z").coverage_deg, 360.0 - gap, 1e-6)
+                    << "spun " << spin_deg << " degrees, readings " << first_missing << " to "
+                    << first_missing + missing - 1 << " left out";
+            }
+        }
+    }
 }
 
 TEST(PlanarEllipse, RefusesTooFewPoints) {
