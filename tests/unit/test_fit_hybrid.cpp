@@ -1,6 +1,7 @@
 #include "magcald/core/error.hpp"
 #include "magcald/core/face_centres.hpp"
 #include "magcald/core/fit.hpp"
+#include "magcald/core/fit_ellipsoid.hpp"
 #include "magcald/core/fit_hybrid.hpp"
 #include "magcald/core/fit_quality.hpp"
 #include "magcald/core/units.hpp"
@@ -411,6 +412,93 @@ TEST(FitHybrid, FacesOfUnequalReadingCountsStillGiveTheTruth) {
     const Eigen::Matrix3d ma = cal.matrix * model.errors().distortion;
     EXPECT_LT((ma / ma(0, 0) - Eigen::Matrix3d::Identity()).norm(), 1e-8);
     EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-5);
+}
+
+// The uncertainty the hybrid states is its own problem's covariance, sigma^2 N^-1, with each
+// position pair weighed by the ellipsoid stage's noise and the horizontal field of the faces'
+// start, H = sqrt(F^2 - V^2) (F the field, V the faces' mean vertical part): worked out again here
+// from the joint problem at the fit's parameters, on noise-free rows (two positions a face, five
+// readings each, so pairs of ten), where the start's V is the fit's. Also at a dip of 89.6
+// degrees, H 0.35 uT, where a pair's turn part (H times 2 degrees, halved) is under its noise part
+// and the weight still follows H: there each face has a stray reading too (its field twice the
+// others', rejected), as its two positions alone span too little to count as turned.
+TEST(FitHybrid, TheUncertaintyIsTheCovarianceOfItsOwnProblem) {
+    for (const double dip_deg : {65.0, 89.6}) {
+        const sim::SensorModel model = random_sensor_model(2, dip_deg);
+        sim::SensorModel recorder = model;
+        const Samples inliers =
+            joined(record_free(recorder, 600, 2, false), record_seed(recorder, 5, 0.0, test::no_tilts(), false));
+        Samples samples = inliers;
+        if (dip_deg > 89.0) {
+            const Eigen::Vector3d offset_counts = model.errors().offset_ut * (kDefaultGainLsbPerGauss / 100.0);
+            for (Face face : kAllFaces) {
+                recorder.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 90.0));
+                samples.push_back({offset_counts + 2.0 * (recorder.ideal_counts() - offset_counts), face, std::nullopt});
+            }
+        }
+        const Calibration cal = fit_hybrid(samples);
+        EXPECT_EQ(cal.quality.rejected_count, static_cast<int>(samples.size() - inliers.size()));
+        std::vector<Eigen::Vector3d> points_ut;
+        for (const Sample& s : samples) points_ut.push_back(s.raw * (100.0 / kDefaultGainLsbPerGauss));
+        const EllipsoidShape shape =
+            fit_ellipsoid_shape(points_ut, kQuantisationNoiseCounts * 100.0 / kDefaultGainLsbPerGauss, FitOptions{});
+        const double field = shape.field_ut, vertical = cal.quality.vertical_field_ut;
+        const double horizontal = std::sqrt(field * field - vertical * vertical), sigma = cal.quality.noise_ut;
+        SCOPED_TRACE(::testing::Message() << "dip " << dip_deg << ", H " << horizontal << " uT");
+        ASSERT_NEAR(horizontal / field, model.field().horizontal_ut() / model.field().total_ut, 1e-6);
+        const LeastSquaresProblem problem = hybrid_detail::joint_problem_of(  // the rows the fit kept
+            inliers, kDefaultGainLsbPerGauss, field, hybrid_detail::pair_weight(shape.sigma_ut, 10, horizontal));
+        Eigen::VectorXd at_fit(18);
+        for (int row = 0; row < 3; ++row) at_fit.segment<3>(3 * row) = cal.matrix.row(row).transpose();
+        at_fit.segment<3>(9) = cal.offset_ut;
+        at_fit.tail<6>().setConstant(vertical);  // level faces: every face's vertical part is the field's
+        Eigen::VectorXd residuals;
+        Jacobian j;
+        problem.evaluate(at_fit, residuals, &j);
+        const double expected =
+            hybrid_detail::covariance_heading_error_deg(j.transpose() * j, sigma, cal.matrix, horizontal, vertical);
+        EXPECT_NEAR(cal.quality.estimate_parts.uncertainty_deg, expected, 1e-5 * expected);
+    }
+}
+
+// A face whose rows the ellipsoid stage leaves a single inlier still counts for the start's
+// rotation: here the y axis's only face, +y, has one good reading and one stray (its field twice
+// the others'), the x and z faces whole turns. Without it the start would see faces on two axes,
+// which cannot tell a field dipping down from one dipping up, and could start mirrored. The fit
+// is the truth for either dip.
+TEST(FitHybrid, AFaceLeftOneInlierCountsForTheStart) {
+    for (const double dip_deg : {65.0, -65.0}) {
+        SCOPED_TRACE(::testing::Message() << "dip " << dip_deg);
+        const sim::SensorModel model = random_sensor_model(4, dip_deg);
+        sim::SensorModel recorder = model;
+        Samples samples = free_and_turns(recorder, 36, 4, false);
+        std::erase_if(samples, [](const Sample& s) { return s.face && face_axis(*s.face) == 1; });
+        const Eigen::Vector3d offset_counts = model.errors().offset_ut * (kDefaultGainLsbPerGauss / 100.0);
+        recorder.set_orientation(sim::face_orientation(1, 1, 10.0));
+        samples.push_back({recorder.ideal_counts(), Face::PlusY, std::nullopt});
+        recorder.set_orientation(sim::face_orientation(1, 1, 190.0));
+        samples.push_back({offset_counts + 2.0 * (recorder.ideal_counts() - offset_counts), Face::PlusY, std::nullopt});
+        const Calibration cal = fit_hybrid(samples);
+        EXPECT_EQ(cal.quality.rejected_count, 1);
+        EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-5);
+        EXPECT_NEAR(cal.quality.vertical_field_ut / cal.quality.mean_field_ut,
+                    model.field().vertical_ut() / model.field().total_ut, 1e-6);
+    }
+}
+
+// The noise the fit states is never under a billionth of the field: noise-free readings of some
+// 10^9 counts (a field read a million times larger, at the HMC5883L's gain, whose only
+// saturation mark is -4096), where a count's rounding is some 3e-10 of the field, state that
+// floor, not the rounding's smaller one. (No chip reads so many counts: the rounding's floor is
+// the larger one for every reading a chip gives.)
+TEST(FitHybrid, NoiseFreeReadingsOfAThousandMillionCountsStateABillionthOfTheFieldAsTheirNoise) {
+    sim::SensorModel recorder = random_sensor_model(1, 65.0);
+    Samples samples = free_and_turns(recorder, 36, 1, false);
+    for (Sample& s : samples) s.raw *= 2e6;
+    const Calibration cal = fit_hybrid(samples);
+    const double field = cal.quality.mean_field_ut;
+    ASSERT_LT(kQuantisationNoiseCounts * 100.0 / kDefaultGainLsbPerGauss, 0.5e-9 * field);
+    EXPECT_NEAR(cal.quality.noise_ut, 1e-9 * field, 1e-12 * field);
 }
 
 TEST(FitHybridRefusals, NeedsBothKindsOfRows) {
