@@ -58,17 +58,24 @@ public:
     void sync() { client_.get_sample(); }
     const std::vector<std::string>& replies() const { return errors_; }
     long count(const std::string& name) const { return std::count(errors_.begin(), errors_.end(), name); }
+    // How many replies' error messages hold `words`.
+    long count_saying(const std::string& words) const {
+        return std::count_if(messages_.begin(), messages_.end(),
+                             [&](const std::string& m) { return m.find(words) != std::string::npos; });
+    }
 
 private:
     static int on_reply(sd_bus_message* m, void* userdata, sd_bus_error*) {
         auto* self = static_cast<PendingCalls*>(userdata);
         const sd_bus_error* e = sd_bus_message_get_error(m);
         self->errors_.push_back(e && e->name ? e->name : "");
+        self->messages_.push_back(e && e->message ? e->message : "");
         return 0;
     }
     Client& client_;
     std::vector<service::SlotPtr> slots_;
     std::vector<std::string> errors_;
+    std::vector<std::string> messages_;
     std::size_t sent_ = 0;
 };
 
@@ -134,6 +141,42 @@ TEST(DbusHardening, WaitingReadRawCallsAreBoundedPerCallerAndInTotal) {
     std::string message;
     EXPECT_EQ(f.client().read_raw(1, nullptr, &message), kLimitsExceeded);
     EXPECT_THAT(message, HasSubstr("64 ReadRaw calls are waiting already (at most 64)"));
+    EXPECT_TRUE(f.daemon().running());
+}
+
+// The questions to the bus about new ReadRaw callers are bounded too: 64 in flight, 4 a caller.
+// With the daemon stopped, 17 new callers queue 4 calls each; woken, it takes all 68 before the
+// bus can answer its first question (the answers come behind them on its socket), so 64 are
+// being identified when the last 4 arrive, and exactly those are refused.
+TEST(DbusHardening, AtMostSixtyFourReadRawCallersAreIdentifiedAtOnce) {
+    DaemonFixture f(sim_options("[Sensor]\nSampleRate=20\n"));
+    ASSERT_EQ(f.client().read_raw(1, nullptr), "");
+    std::vector<std::unique_ptr<Client>> clients;
+    std::vector<std::unique_ptr<PendingCalls>> calls;
+    for (int c = 0; c < 17; ++c) clients.push_back(std::make_unique<Client>(f.address()));
+    f.daemon().signal(SIGSTOP);
+    for (auto& client : clients) {
+        calls.push_back(std::make_unique<PendingCalls>(*client));
+        for (int i = 0; i < 4; ++i) calls.back()->read_raw(200);  // 10 s each: they stay waiting
+        sd_bus_flush(client->bus());
+    }
+    std::this_thread::sleep_for(500ms);  // the bus hands all 68 to the stopped daemon's socket
+    f.daemon().signal(SIGCONT);
+    // The refusal names how many were being identified: 64, the bound, not one more.
+    const std::string refusal = "64 ReadRaw callers are being identified already (at most 64, 4 a caller)";
+    const auto refused = [&] {
+        long n = 0;
+        for (auto& c : calls) n += c->count_saying(refusal);
+        return n;
+    };
+    EXPECT_TRUE(eventually([&] {
+        for (auto& c : calls) c->wait_for(c->replies().size() + 1, 10ms);
+        return refused() >= 4;
+    }, 10s)) << refused() << " refused";
+    const auto settled = std::chrono::steady_clock::now() + 500ms;  // any more would have come by then
+    while (std::chrono::steady_clock::now() < settled)
+        for (auto& c : calls) c->wait_for(c->replies().size() + 1, 10ms);
+    EXPECT_EQ(refused(), 4);
     EXPECT_TRUE(f.daemon().running());
 }
 
