@@ -201,8 +201,11 @@ double fusion_level_heading(const Client::Sample& s) {
     return heading_degrees(s.field.x(), s.field.y()).value_or(std::numeric_limits<double>::quiet_NaN());
 }
 
+// The FIFO runs at 50 Hz here, not the default 100: the filter steps each frame by the chip's own
+// sample period, which only a rate other than the default shows (stepped by 10 ms, the heading
+// would turn half as fast as the body).
 TEST(DbusFusion, ATurnToStarboardIsAPositiveRateOfTurnAndTheHeadingFollowsIt) {
-    DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n", {"heading 40"}));
+    DaemonFixture f(tilt_board("sim:gy87", "[Sensor]\nSampleRate=50\n[Gyroscope]\nRate=50\n", {"heading 40"}));
     ASSERT_NO_FATAL_FAILURE(fusion_calibrate_and_settle(f));
     for (const double rate : {30.0, -30.0}) {
         f.control(fmt::format("spin {}", rate));  // + : the heading grows, clockwise seen from above
