@@ -389,10 +389,8 @@ TEST(SvgPlot, ACalibrationWithoutAFieldStrengthIsDrawnAtFiftyMicrotesla) {
     EXPECT_EQ(circles, 3u);
 }
 
-// In each corrected panel the two body axes in its plane are arrows the field's length (the
-// dashed circle's radius, 150 / 1.15 px) and the third, seen end on, has none.
-TEST(SvgPlot, EachCorrectedPanelShowsItsTwoAxesAtTheFieldsLength) {
-    const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+// The length of every axis arrow, px, in the order drawn (three a panel, the raw row first).
+std::vector<double> arrow_lengths(const std::string& svg) {
     std::vector<double> lengths;
     for (std::size_t at = svg.find("marker-end=\"url(#arrow"); at != std::string::npos;
          at = svg.find("marker-end=\"url(#arrow", at + 1)) {
@@ -400,6 +398,14 @@ TEST(SvgPlot, EachCorrectedPanelShowsItsTwoAxesAtTheFieldsLength) {
         lengths.push_back(std::hypot(attribute_after(svg, line, "x2") - attribute_after(svg, line, "x1"),
                                      attribute_after(svg, line, "y2") - attribute_after(svg, line, "y1")));
     }
+    return lengths;
+}
+
+// In each corrected panel the two body axes in its plane are arrows the field's length (the
+// dashed circle's radius, 150 / 1.15 px) and the third, seen end on, has none.
+TEST(SvgPlot, EachCorrectedPanelShowsItsTwoAxesAtTheFieldsLength) {
+    const std::string svg = render_calibration_svg(worked_example_turns(), worked_example_calibration());
+    const std::vector<double> lengths = arrow_lengths(svg);
     ASSERT_EQ(lengths.size(), 18u) << "three arrows in each of six panels, raw first";
     for (std::size_t panel = 3; panel < 6; ++panel) {
         int full = 0, none = 0;
@@ -529,13 +535,7 @@ TEST(SvgPlot, APictureOfNextToNothingIsDrawnInAFrameOfAMillionthOfAMicrotesla) {
     zero[0].raw = Eigen::Vector3d::Zero();
     zero[0].face = Face::PlusZ;
     const std::string svg = render_calibration_svg(zero, cal);
-    std::vector<double> lengths;
-    for (std::size_t at = svg.find("marker-end=\"url(#arrow"); at != std::string::npos;
-         at = svg.find("marker-end=\"url(#arrow", at + 1)) {
-        const std::size_t line = svg.rfind("<line ", at);
-        lengths.push_back(std::hypot(attribute_after(svg, line, "x2") - attribute_after(svg, line, "x1"),
-                                     attribute_after(svg, line, "y2") - attribute_after(svg, line, "y1")));
-    }
+    const std::vector<double> lengths = arrow_lengths(svg);
     ASSERT_EQ(lengths.size(), 3u * 6u);
     for (std::size_t panel = 0; panel < 6; ++panel)
         EXPECT_NEAR(*std::max_element(lengths.begin() + 3 * panel, lengths.begin() + 3 * panel + 3), 15.0, 0.1)
