@@ -415,6 +415,17 @@ TEST(FitEllipsoidRefusals, HalfTheSphereEmpty) {
                 AllOf(HasSubstr("cover only"), HasSubstr("% of the direction sphere"), HasSubstr("need at least 60 %")));
 }
 
+// The coverage limit on both sides: the figure counts whole cells of 100, so exactly 60 % is a
+// coverage readings reach, and it is enough; 59 % is refused, naming both figures.
+TEST(FitEllipsoidRefusals, ExactlySixtyPercentOfTheSphereIsEnough) {
+    EllipsoidShape shape;
+    shape.coverage_percent = kMinCoveragePercent;
+    EXPECT_NO_THROW(check_ellipsoid_coverage(shape));
+    shape.coverage_percent = kMinCoveragePercent - 1.0;
+    EXPECT_THAT(fit_error_of([&] { check_ellipsoid_coverage(shape); }),
+                HasSubstr("the readings cover only 59 % of the direction sphere (need at least 60 %)"));
+}
+
 TEST(FitEllipsoidRefusals, FieldThatChangesWhileRecording) {
     // The field's strength wanders by +-12 % (iron moving nearby): no ellipsoid explains it.
     sim::SensorModel model = random_sensor_model(44);

@@ -353,6 +353,35 @@ TEST(AccelPoses, RefusesTooFewPosesPosesOnOneSideAndAPoseThatMoved) {
     }
 }
 
+// The first pose is judged by the others as every pose is: read while the body was pushed
+// (1.1 g along its up), pose 1 is the one named.
+TEST(AccelPoses, TheFirstPoseReadWhileTheBodyMovedIsNamed) {
+    std::mt19937_64 rng(3);
+    const TrueAccel accel = random_accel(rng);
+    const std::vector<Eigen::Vector3d> ups = twelve_ups(rng);
+    std::vector<Eigen::Vector3d> means = pose_means(accel, ups);
+    means[0] = accel.raw(1.1 * ups[0]);
+    const std::string moved = refusal([&] { (void)fit_accel_poses(means); });
+    EXPECT_NE(moved.find("accelerometer pose 1 reads"), std::string::npos) << "[" << moved << "]";
+}
+
+// An axis that reads under half a g per g is refused by its scale, also where no pose reads
+// under 0.7 g: here x reads 0.45 g per g, and the twelve poses keep x at most 0.7 of their up.
+TEST(AccelPoses, AnAxisOfUnderHalfAGPerGIsRefusedThoughEveryPoseReadsOverPointSeven) {
+    const TrueAccel accel{Eigen::Vector3d(0.45, 1.0, 1.0).asDiagonal(), Eigen::Vector3d::Zero()};
+    std::vector<Eigen::Vector3d> ups;
+    for (int i = 0; i < 12; ++i) {  // x from 0.7 to -0.7, turned about x by the golden angle
+        const double x = 0.7 - 0.35 * (i % 5), across = std::sqrt(1.0 - x * x), turn = 137.5 * i * kDegToRad;
+        ups.emplace_back(x, across * std::cos(turn), across * std::sin(turn));
+    }
+    const std::vector<Eigen::Vector3d> means = pose_means(accel, ups);
+    for (const Eigen::Vector3d& m : means) ASSERT_GT(m.norm(), kMinStillAccelG);
+    EXPECT_NE(refusal([&] { (void)fit_accel_poses(means); })
+                  .find("the accelerometer's fitted axis scales are 0.450..1.000 g per g, not about 1"),
+              std::string::npos)
+        << refusal([&] { (void)fit_accel_poses(means); });
+}
+
 // Both sides of the 35 degrees: the boundary itself is outside ("within" is strict). The
 // pose at exactly 35 degrees is exact in doubles: its components' squares sum to 1, so the
 // normalisation leaves its x, cos 35 degrees, to the last bit.

@@ -120,6 +120,22 @@ TEST(FitRefusals, EachAxisOfASampleIsChecked) {
     }
 }
 
+// The first sample is checked like any other: a NaN or a saturated count in it is named as
+// sample 1, by every fit method.
+TEST(FitRefusals, TheFirstSampleIsCheckedToo) {
+    for (const CalibrationMethod method : fit_methods()) {
+        Samples samples = seed_samples();
+        samples[0].raw.x() = std::numeric_limits<double>::quiet_NaN();
+        EXPECT_THAT(fit_error_of([&] { fit(method, samples); }), AllOf(HasSubstr("sample 1 ("), HasSubstr("non-finite x")))
+            << method_name(method);
+        samples = seed_samples();
+        samples[0].raw.y() = -4096;
+        EXPECT_THAT(fit_error_of([&] { fit(method, samples); }),
+                    AllOf(HasSubstr("sample 1 ("), HasSubstr("saturated (-4096 on y)")))
+            << method_name(method);
+    }
+}
+
 TEST(FitRefusals, WeakVerticalFieldNearTheMagneticEquator) {
     for (double inclination : {0.0, 0.5, 2.0}) {
         sim::SensorModel model = random_model(3, inclination);

@@ -79,6 +79,18 @@ TEST(ExpectedHeadingError, IsTheMeanOverTheWholeTurnWhereverTheReadingsCrowd) {
     }
 }
 
+// With no horizontal field there is no heading: the figure is infinite, for any noise, none
+// too (0 / 0 would be NaN, which every limit it is held to would let pass).
+TEST(ExpectedHeadingError, NoHorizontalFieldGivesInfinityWhateverTheNoise) {
+    std::vector<Eigen::Vector3d> vectors;
+    for (int axis = 0; axis < 3; ++axis)
+        for (const double sign : {1.0, -1.0}) vectors.push_back(50.0 * sign * Eigen::Vector3d::Unit(axis));
+    for (const double sigma : {0.3, 0.0}) {
+        EXPECT_TRUE(std::isinf(expected_heading_error_deg(vectors, sigma, 0.0, -50.0))) << "sigma " << sigma;
+        EXPECT_TRUE(std::isfinite(expected_heading_error_deg(vectors, sigma, 21.0, -45.0))) << "sigma " << sigma;
+    }
+}
+
 // Field vectors that do not span the model (a level turn: every reading's vertical the same,
 // so the model cannot tell the z offset from the z scale) give no estimate, not a figure.
 TEST(ExpectedHeadingError, FieldVectorsThatDoNotSpanTheModelGiveInfinity) {
