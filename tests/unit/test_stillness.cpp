@@ -236,6 +236,18 @@ TEST(TurnCoverage, AReadingExactlyOneAndAHalfRadiiOutStillCounts) {
     EXPECT_DOUBLE_EQ(coverage.fraction(), 4.0 / 36.0);
 }
 
+// The smallest turn that counts is min_radius_counts itself (40 counts): the same pattern 60
+// counts out fits a circle of radius exactly 40, and its four readings cover their bins.
+TEST(TurnCoverage, ACircleOfExactlyTheSmallestRadiusCounts) {
+    TurnCoverage coverage(2);
+    for (int i = 0; i < 5; ++i) coverage.add(Eigen::Vector3d(0.0, 0.0, -500.0));
+    for (const auto& [x, y] : {std::pair{60.0, 0.0}, {0.0, 60.0}, {-60.0, 0.0}, {0.0, -60.0}})
+        coverage.add(Eigen::Vector3d(x, y, -500.0));
+    ASSERT_TRUE(coverage.circle());
+    ASSERT_EQ(coverage.circle()->radius, TurnCoverageOptions{}.min_radius_counts);
+    EXPECT_DOUBLE_EQ(coverage.fraction(), 4.0 / 36.0);
+}
+
 // Readings far inside the circle (a jolt, a reading taken mid-swing) cover no angle: half a turn
 // of 180 readings plus four strays a fifth of a radius from the centre, toward the unturned half,
 // still cover the half turn's bins: 18, and one more at each end, as the strays pull the fitted

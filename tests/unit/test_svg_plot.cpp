@@ -174,6 +174,8 @@ TEST(SvgPlot, ThinsTheReadingsToTheRequestedNumberPerFace) {
     const std::string free_svg =
         render_calibration_svg(with_free_rows(worked_example_turns(), 90), worked_example_calibration(), options);
     EXPECT_EQ(count(free_svg, "h0"), 45u * 6u * 6u + 45u * 6u + 90u);
+    // Fewer readings than asked for are all drawn: 180 a face against 200 (the default).
+    EXPECT_EQ(count(render_calibration_svg(worked_example_turns(), worked_example_calibration()), "h0"), 180u * 6u * 6u);
 }
 
 TEST(SvgPlot, TheCorrectedCentreOfFacePlusZLiesOnTheZAxis) {
@@ -509,18 +511,21 @@ TEST(SvgPlot, ThePictureHoldsThePanelsAndTheLegendBesideThem) {
 }
 
 // The direction map's height lines are at z = 0.5, 0 and -0.5: a quarter of its height apart
-// from the top, each band a quarter of the sphere.
+// from the top, each band a quarter of the sphere; each runs across the whole map, edge to edge.
 TEST(SvgPlot, TheDirectionMapsHeightLinesQuarterIt) {
     const std::string svg = render_calibration_svg(with_free_rows(worked_example_turns()), worked_example_calibration());
     const std::size_t map = svg.find("fill=\"#f4f4f8\"");
     ASSERT_NE(map, std::string::npos);
-    const double top = rect_corner_before(svg, map).second;
+    const auto [left, top] = rect_corner_before(svg, map);
+    const double width = attribute_after(svg, svg.rfind("<rect ", map), "width");
     std::size_t at = map;
     for (double expected : {top + 120.0, top + 80.0, top + 40.0}) {  // z = -0.5, 0, 0.5
         at = svg.find("<line x1=", at + 1);
         ASSERT_NE(at, std::string::npos);
         EXPECT_EQ(attribute_after(svg, at, "y1"), expected);
         EXPECT_EQ(attribute_after(svg, at, "y2"), expected);
+        EXPECT_EQ(attribute_after(svg, at, "x1"), left);
+        EXPECT_EQ(attribute_after(svg, at, "x2"), left + width);
     }
 }
 

@@ -18,6 +18,11 @@ TEST(WrapText, BreaksAtTheLastSpaceThatFits) {
     EXPECT_EQ(wrap_text("exactly ten", 10), "exactly\nten");
 }
 
+// Nothing wraps to nothing, at any width (a status or a description may be empty).
+TEST(WrapText, AnEmptyTextStaysEmpty) {
+    for (const std::size_t width : {std::size_t{1}, std::size_t{10}, std::size_t{80}}) EXPECT_EQ(wrap_text("", width), "") << width;
+}
+
 TEST(WrapText, NeverBreaksInsideAWord) {
     EXPECT_EQ(wrap_text("saved to /var/lib/magcald/calibration.conf now", 10),
               "saved to\n/var/lib/magcald/calibration.conf\nnow");

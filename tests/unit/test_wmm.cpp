@@ -7,6 +7,7 @@
 #include "test_paths.hpp"
 #include "magcald/io/wmm_file.hpp"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -337,6 +338,19 @@ TEST(WmmDates, RefusesDatesThatDoNotExist) {
     EXPECT_THAT(date_error_of(10000, 1, 1), HasSubstr("year 10000 is outside 1..9999"));
     EXPECT_NO_THROW(decimal_year_of_date(9999, 12, 31)) << "both ends of the range are dates";
     EXPECT_NO_THROW(decimal_year_of_date(1, 1, 1));
+}
+
+// Every month's last day is a date and the day after it is not, December's 31st and 32nd too
+// (a common year; a leap year's February has 29).
+TEST(WmmDates, EachMonthEndsOnItsOwnLastDay) {
+    const std::array<int, 12> lengths{31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+    for (int month = 1; month <= 12; ++month) {
+        const int last = lengths[static_cast<std::size_t>(month - 1)];
+        EXPECT_NO_THROW(decimal_year_of_date(2026, month, last)) << "month " << month;
+        EXPECT_THAT(date_error_of(2026, month, last + 1),
+                    HasSubstr(fmt::format("day {} is outside 1..{} for 2026-{:02}", last + 1, last, month)));
+    }
+    EXPECT_NO_THROW(decimal_year_of_date(2028, 2, 29));
 }
 
 TEST(WmmDates, ParsesIsoDatesAndDecimalYears) {
