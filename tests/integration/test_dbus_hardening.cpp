@@ -160,7 +160,7 @@ TEST(DbusHardening, AtMostSixtyFourReadRawCallersAreIdentifiedAtOnce) {
         for (int i = 0; i < 4; ++i) calls.back()->read_raw(200);  // 10 s each: they stay waiting
         sd_bus_flush(client->bus());
     }
-    std::this_thread::sleep_for(500ms);  // the bus hands all 68 to the stopped daemon's socket
+    std::this_thread::sleep_for(1s);  // the bus hands all 68 to the stopped daemon's socket
     f.daemon().signal(SIGCONT);
     // The refusal names how many were being identified: 64, the bound, not one more.
     const std::string refusal = "64 ReadRaw callers are being identified already (at most 64, 4 a caller)";
