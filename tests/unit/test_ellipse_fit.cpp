@@ -95,8 +95,8 @@ TEST(PlanarEllipse, CoverageOfPartialTurnIsReported) {
 // long axis, not the gap, sets the plane's axes), with one to nine readings in a row left out,
 // the gap moved all round the turn and the ellipse spun in its plane. The gaps are worked out
 // from the ellipse itself; a fit's plane axes may turn or mirror the angles, never their gaps.
-// Among these the gap falls between every pair of neighbours the plane's angles sort into,
-// the two smallest included.
+// Some of these put the gap between the two smallest of the plane's sorted angles (69 of the
+// 3888 here), where a scan that skipped the first pair would miss it.
 TEST(PlanarEllipse, TheCoverageLeavesOutTheLargestGapWhereverItLies) {
     const double ra = 30.0, rb = 20.0;
     for (int spin_deg = 0; spin_deg < 180; spin_deg += 15) {
