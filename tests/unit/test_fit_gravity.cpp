@@ -20,6 +20,7 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numeric>
@@ -354,11 +355,13 @@ TEST(AccelPoses, RefusesTooFewPosesPosesOnOneSideAndAPoseThatMoved) {
 }
 
 // The first pose is judged by the others as every pose is: read while the body was pushed
-// (1.1 g along its up), pose 1 is the one named.
+// (1.1 g along its up), pose 1 is the one named. (The poses of the refusals' test, the one it
+// pushes put first: a pose of high leverage, which the others cannot judge, would not do.)
 TEST(AccelPoses, TheFirstPoseReadWhileTheBodyMovedIsNamed) {
     std::mt19937_64 rng(3);
     const TrueAccel accel = random_accel(rng);
-    const std::vector<Eigen::Vector3d> ups = twelve_ups(rng);
+    std::vector<Eigen::Vector3d> ups = twelve_ups(rng);
+    std::rotate(ups.begin(), ups.begin() + 3, ups.end());
     std::vector<Eigen::Vector3d> means = pose_means(accel, ups);
     means[0] = accel.raw(1.1 * ups[0]);
     const std::string moved = refusal([&] { (void)fit_accel_poses(means); });
