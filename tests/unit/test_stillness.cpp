@@ -222,15 +222,22 @@ TEST(TurnCoverage, AnArcSpanningLessThanItsRadiusCoversNothing) {
     EXPECT_NEAR(longer_arc.fraction(), 7.0 / 36.0, 1.01 / 36.0);
 }
 
+// Five readings of face +z at the centre and four `out` counts from it on the in-plane axes:
+// a circle of radius exactly out / 1.5 (the mean squared distance, 4 out^2 / 9).
+TurnCoverage centre_and_cross(double out) {
+    TurnCoverage coverage(2);
+    for (int i = 0; i < 5; ++i) coverage.add(Eigen::Vector3d(0.0, 0.0, -500.0));
+    for (const auto& [x, y] : {std::pair{out, 0.0}, {0.0, out}, {-out, 0.0}, {0.0, -out}})
+        coverage.add(Eigen::Vector3d(x, y, -500.0));
+    return coverage;
+}
+
 // Only readings within half a radius of the circle count, both ends included. Four readings
 // 150 counts out on the axes and five at the centre fit a circle of radius exactly 100 (the mean
 // squared distance, 4 * 150^2 / 9): the four lie on 1.5 radii and cover their four bins, the
 // five at the centre none.
 TEST(TurnCoverage, AReadingExactlyOneAndAHalfRadiiOutStillCounts) {
-    TurnCoverage coverage(2);
-    for (int i = 0; i < 5; ++i) coverage.add(Eigen::Vector3d(0.0, 0.0, -500.0));
-    for (const auto& [x, y] : {std::pair{150.0, 0.0}, {0.0, 150.0}, {-150.0, 0.0}, {0.0, -150.0}})
-        coverage.add(Eigen::Vector3d(x, y, -500.0));
+    const TurnCoverage coverage = centre_and_cross(150.0);
     ASSERT_TRUE(coverage.circle());
     ASSERT_EQ(coverage.circle()->radius, 100.0);
     EXPECT_DOUBLE_EQ(coverage.fraction(), 4.0 / 36.0);
@@ -239,10 +246,7 @@ TEST(TurnCoverage, AReadingExactlyOneAndAHalfRadiiOutStillCounts) {
 // The smallest turn that counts is min_radius_counts itself (40 counts): the same pattern 60
 // counts out fits a circle of radius exactly 40, and its four readings cover their bins.
 TEST(TurnCoverage, ACircleOfExactlyTheSmallestRadiusCounts) {
-    TurnCoverage coverage(2);
-    for (int i = 0; i < 5; ++i) coverage.add(Eigen::Vector3d(0.0, 0.0, -500.0));
-    for (const auto& [x, y] : {std::pair{60.0, 0.0}, {0.0, 60.0}, {-60.0, 0.0}, {0.0, -60.0}})
-        coverage.add(Eigen::Vector3d(x, y, -500.0));
+    const TurnCoverage coverage = centre_and_cross(60.0);
     ASSERT_TRUE(coverage.circle());
     ASSERT_EQ(coverage.circle()->radius, TurnCoverageOptions{}.min_radius_counts);
     EXPECT_DOUBLE_EQ(coverage.fraction(), 4.0 / 36.0);
