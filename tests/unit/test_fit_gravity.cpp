@@ -590,20 +590,12 @@ TEST(FitGravity, TheAlignmentsPartIsTheDipScatterOverRootNTimesSecantI) {
     const Samples samples = record(rig, twelve_ups(rng), rng, 2);  // two readings a pose: noisy dips
     const Calibration cal = fit(CalibrationMethod::Gravity, samples);
     ASSERT_TRUE(cal.accel);
-    std::vector<Eigen::Vector3d> field_sum(12, Eigen::Vector3d::Zero()), force_sum(12, Eigen::Vector3d::Zero());
-    std::vector<int> count(12, 0);
-    for (const Sample& s : samples) {
-        if (!s.pose) continue;
-        const auto p = static_cast<std::size_t>(*s.pose - 1);
-        field_sum[p] += counts_to_microtesla(s.raw, gravity_test::kGain);
-        force_sum[p] += *s.accel_g;
-        ++count[p];
-    }
     std::vector<Eigen::Vector3d> fields, forces;
-    for (std::size_t p = 0; p < 12; ++p) {
-        fields.push_back(apply_calibration(cal, field_sum[p] / count[p]));
-        forces.push_back(apply_accel_calibration(*cal.accel, force_sum[p] / count[p]));
+    for (const StillPose& pose : still_poses_of(samples, gravity_test::kGain)) {
+        fields.push_back(apply_calibration(cal, pose.mean_raw_ut));
+        forces.push_back(apply_accel_calibration(*cal.accel, pose.mean_raw_g));
     }
+    ASSERT_EQ(fields.size(), 12u);
     const AlignmentFit alignment = fit_alignment(fields, forces);
     const double part = alignment.inclination_scatter_deg / std::sqrt(12.0) / std::cos(alignment.inclination_deg * kDegToRad);
     EXPECT_GT(cal.quality.estimate_parts.uncertainty_deg, 0.98 * part);
