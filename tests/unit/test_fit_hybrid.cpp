@@ -46,6 +46,13 @@ Samples free_and_turns(sim::SensorModel& recorder, int per_face, std::uint64_t s
     return samples;
 }
 
+// A stray reading: `counts` of `model` pushed twice as far from its offset, a field twice the
+// others' (a magnet near), which the robust fits reject.
+Eigen::Vector3d stray_of(const sim::SensorModel& model, const Eigen::Vector3d& counts) {
+    const Eigen::Vector3d offset_counts = model.errors().offset_ut * (kDefaultGainLsbPerGauss / 100.0);
+    return offset_counts + 2.0 * (counts - offset_counts);
+}
+
 Eigen::Vector3d reported_mount(const Calibration& cal) {
     return {cal.quality.mount_rotation_deg[0], cal.quality.mount_rotation_deg[1], cal.quality.mount_rotation_deg[2]};
 }
@@ -374,11 +381,10 @@ TEST(FitHybridRefusals, AFaceWhoseEveryRowIsAnOutlierIsNamed) {
     const sim::SensorModel model = random_sensor_model(8, 65.0);
     sim::SensorModel recorder = model;
     Samples samples = free_and_turns(recorder, 36, 8, false);
-    const Eigen::Vector3d offset_counts = model.errors().offset_ut * 10.9;
     int spoilt = 0;
     for (Sample& s : samples)
         if (s.face == Face::MinusY) {
-            s.raw = offset_counts + 2.0 * (s.raw - offset_counts);
+            s.raw = stray_of(model, s.raw);
             ++spoilt;
         }
     ASSERT_EQ(spoilt, 36);
@@ -430,10 +436,9 @@ TEST(FitHybrid, TheUncertaintyIsTheCovarianceOfItsOwnProblem) {
             joined(record_free(recorder, 600, 2, false), record_seed(recorder, 5, 0.0, test::no_tilts(), false));
         Samples samples = inliers;
         if (dip_deg > 89.0) {
-            const Eigen::Vector3d offset_counts = model.errors().offset_ut * (kDefaultGainLsbPerGauss / 100.0);
             for (Face face : kAllFaces) {
                 recorder.set_orientation(sim::face_orientation(face_axis(face), face_sign(face), 90.0));
-                samples.push_back({offset_counts + 2.0 * (recorder.ideal_counts() - offset_counts), face, std::nullopt});
+                samples.push_back({stray_of(model, recorder.ideal_counts()), face, std::nullopt});
             }
         }
         const Calibration cal = fit_hybrid(samples);
@@ -473,11 +478,10 @@ TEST(FitHybrid, AFaceLeftOneInlierCountsForTheStart) {
         sim::SensorModel recorder = model;
         Samples samples = free_and_turns(recorder, 36, 4, false);
         std::erase_if(samples, [](const Sample& s) { return s.face && face_axis(*s.face) == 1; });
-        const Eigen::Vector3d offset_counts = model.errors().offset_ut * (kDefaultGainLsbPerGauss / 100.0);
         recorder.set_orientation(sim::face_orientation(1, 1, 10.0));
         samples.push_back({recorder.ideal_counts(), Face::PlusY, std::nullopt});
         recorder.set_orientation(sim::face_orientation(1, 1, 190.0));
-        samples.push_back({offset_counts + 2.0 * (recorder.ideal_counts() - offset_counts), Face::PlusY, std::nullopt});
+        samples.push_back({stray_of(model, recorder.ideal_counts()), Face::PlusY, std::nullopt});
         const Calibration cal = fit_hybrid(samples);
         EXPECT_EQ(cal.quality.rejected_count, 1);
         EXPECT_LT(level_heading_error(cal, model).max_deg, 1e-5);
