@@ -79,6 +79,11 @@ private:
     std::size_t sent_ = 0;
 };
 
+// One round over the connections: each takes the replies that came, waiting up to 10 ms for one.
+void take_replies(std::vector<std::unique_ptr<PendingCalls>>& calls) {
+    for (auto& c : calls) c->wait_for(c->replies().size() + 1, 10ms);
+}
+
 // 16 descriptors attached to each of 80 ReadRaw calls once filled the daemon's descriptor
 // table (the "u" signature ignored them; the pending calls kept them) and sd-bus dropped the
 // connection. The daemon now takes no descriptors at all, so the bus refuses such calls: with an
@@ -170,12 +175,12 @@ TEST(DbusHardening, AtMostSixtyFourReadRawCallersAreIdentifiedAtOnce) {
         return n;
     };
     EXPECT_TRUE(eventually([&] {
-        for (auto& c : calls) c->wait_for(c->replies().size() + 1, 10ms);
+        take_replies(calls);
         return refused() >= 4;
     }, 10s)) << refused() << " refused";
     const auto settled = std::chrono::steady_clock::now() + 500ms;  // any more would have come by then
     while (std::chrono::steady_clock::now() < settled)
-        for (auto& c : calls) c->wait_for(c->replies().size() + 1, 10ms);
+        take_replies(calls);
     EXPECT_EQ(refused(), 4);
     EXPECT_TRUE(f.daemon().running());
 }
@@ -363,7 +368,7 @@ long flood_of_read_raw(const std::string& address, long admitted) {
     };
     const auto deadline = std::chrono::steady_clock::now() + 30s;
     while (refused() < 100 * 128 - admitted && std::chrono::steady_clock::now() < deadline)
-        for (auto& c : calls) c->wait_for(c->replies().size() + 1, 10ms);
+        take_replies(calls);
     return refused();
 }
 
